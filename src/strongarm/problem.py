@@ -1,0 +1,326 @@
+"""The nonlinear program of paper eq. (4), built symbolically with CasADi.
+
+Decision vector (paper eq. 1): the interior knot positions of every joint, then T::
+
+    x = [z_11 .. z_(n1-1)1, z_12 .. z_(n2-1)2, ..., T]
+
+Constraints, at N sample times ``t_i = T * i / (N - 1)`` (i = 0 .. N-1) and at up to
+``refine_slots`` extra times supplied as *parameters* (so that points can be added where
+a solution breaks a limit between samples without rebuilding the solver):
+
+* torque ``tau_lower <= tau_j(t_i) <= tau_upper`` (scaled by the limit magnitude),
+* optional torque-speed line, position, velocity and acceleration limits,
+* jerk limits per spline piece (jerk is constant on a piece, so these are exact),
+* optional start/end accelerations as linear equalities.
+
+Objectives (all exact, CasADi-differentiated):
+
+* ``"time"``: T (s), the paper's objective;
+* ``"energy"``: E = integral over [0, T] of sum_j tau_j(t)^2 dt (N^2 m^2 s), the
+  actuators' resistive (copper) loss up to a constant per motor, by the trapezoidal rule
+  on the N samples;
+* ``"weighted"``: ``time_weight * T + energy_weight * E``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .limits import Limits
+from .robots.base import RobotModel
+from .spline import SplineTrajectory, spline_basis
+from .task import Task
+
+OBJECTIVES = ("time", "energy", "weighted")
+
+
+@dataclass(frozen=True)
+class ProblemOptions:
+    """Options of :class:`TrajectoryProblem` (SI units)."""
+
+    n_points: int = 100
+    objective: str = "time"
+    time_weight: float = 1.0
+    energy_weight: float = 0.0
+    min_duration: float = 0.01
+    max_duration: float = 60.0
+    refine_slots: int = 24
+
+    def __post_init__(self):
+        if int(self.n_points) != self.n_points or self.n_points < 2:
+            raise ValueError(f"n_points must be an integer >= 2, got {self.n_points}")
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if not (0 < self.min_duration < self.max_duration and np.isfinite(self.max_duration)):
+            raise ValueError("duration bounds must satisfy 0 < min_duration < max_duration < "
+                             f"inf (s), got {self.min_duration}, {self.max_duration}")
+        for label in ("time_weight", "energy_weight"):
+            v = getattr(self, label)
+            if not np.isfinite(v) or v < 0:
+                raise ValueError(f"{label} must be finite and >= 0, got {v}")
+        if self.objective == "weighted" and self.time_weight == 0 and self.energy_weight == 0:
+            raise ValueError("weighted objective needs time_weight or energy_weight > 0")
+        if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
+            raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+
+
+class TrajectoryProblem:
+    """Paper eq. (4) for one robot, task and set of limits.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    limits : Limits
+    n_splines : int or sequence of int
+        Cubic pieces per joint (>= 2 for at least one free knot); one value for all joints
+        or one per joint.
+    options : ProblemOptions, optional
+    """
+
+    def __init__(self, robot: RobotModel, task: Task, limits: Limits,
+                 n_splines: int | Sequence[int] = 6, options: ProblemOptions | None = None):
+        task.check_robot(robot)
+        limits.check_robot(robot)
+        self.robot, self.task, self.limits = robot, task, limits
+        self.options = options or ProblemOptions()
+        ns = np.atleast_1d(np.asarray(n_splines))
+        if ns.size == 1:
+            ns = np.full(robot.dof, ns[0])
+        if ns.size != robot.dof:
+            raise ValueError(f"n_splines needs 1 or {robot.dof} values, got {ns.size}")
+        if np.any(ns != np.round(ns)) or np.any(ns < 1):
+            raise ValueError(f"n_splines must be integers >= 1, got {ns.tolist()}")
+        self.n_splines = [int(n) for n in ns]
+        if task.start_acceleration is not None or task.end_acceleration is not None:
+            need = 1 + (task.start_acceleration is not None) + (task.end_acceleration is not None)
+            if min(self.n_splines) < need:
+                raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
+        self.bases = [spline_basis(n) for n in self.n_splines]
+        self.n_knots = [b.n_knots for b in self.bases]
+        self.n_x = sum(self.n_knots) + 1
+        self.sample_s = np.linspace(0.0, 1.0, self.options.n_points)
+        self._build()
+
+    # ------------------------------------------------------------------ layout
+    def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
+        """Knot positions per joint and T from a decision vector."""
+        x = np.asarray(x, dtype=float).ravel()
+        out, i = [], 0
+        for nk in self.n_knots:
+            out.append(x[i:i + nk])
+            i += nk
+        return out, float(x[-1])
+
+    def join(self, knots: Sequence[Sequence[float]], duration: float) -> np.ndarray:
+        """Decision vector from knot positions per joint and T."""
+        parts = [np.asarray(k, dtype=float).ravel() for k in knots]
+        for j, (p, nk) in enumerate(zip(parts, self.n_knots, strict=True)):
+            if p.size != nk:
+                raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
+        return np.concatenate([*parts, [duration]])
+
+    def trajectory(self, x: np.ndarray) -> SplineTrajectory:
+        """The spline trajectory a decision vector describes."""
+        knots, duration = self.split(x)
+        t = self.task
+        return SplineTrajectory(t.start_position, t.start_velocity, t.end_position,
+                                t.end_velocity, knots, duration)
+
+    @property
+    def n_params_per_slot(self) -> int:
+        return 3 * sum(n + 3 for n in self.n_splines)
+
+    def slot_parameters(self, s: Sequence[float]) -> np.ndarray:
+        """Parameter vector placing refinement points at normalised times ``s``.
+
+        Unused slots repeat the first sample (s = 0), which adds no new constraint.
+        """
+        s = list(np.clip(np.asarray(s, dtype=float).ravel(), 0.0, 1.0))
+        if len(s) > self.options.refine_slots:
+            raise ValueError(f"at most {self.options.refine_slots} refinement points, got "
+                             f"{len(s)}")
+        s = s + [0.0] * (self.options.refine_slots - len(s))
+        if not s:
+            return np.zeros(0)
+        # column-major: one column of rows per slot, as reshaped in _build
+        return self._point_rows(np.asarray(s)).ravel()
+
+    # ------------------------------------------------------------------ build
+    def _point_rows(self, s: np.ndarray) -> np.ndarray:
+        """Spline rows of every joint and order at normalised times ``s``: (R, 3 sum(n+3))."""
+        return np.concatenate([b.rows(s, o) for b in self.bases for o in range(3)], axis=1)
+
+    def _build(self) -> None:
+        robot, task, lim, opt = self.robot, self.task, self.limits, self.options
+        dof = robot.dof
+        # One sample point as a small SX function, mapped over all points as MX: the
+        # derivatives are then maps of small functions (cheap, compact) instead of one
+        # huge expanded expression graph.
+        xs = ca.SX.sym("x", self.n_x)
+        rs = ca.SX.sym("rows", self.n_params_per_slot // 1)
+        vs = self._v_expr(xs)
+        T = xs[-1]
+        q, qd, qdd, i = [], [], [], 0
+        for b, v in zip(self.bases, vs, strict=True):
+            m = b.n + 3
+            q.append(ca.dot(rs[i:i + m], v))
+            qd.append(ca.dot(rs[i + m:i + 2 * m], v) / T)
+            qdd.append(ca.dot(rs[i + 2 * m:i + 3 * m], v) / T**2)
+            i += 3 * m
+        q, qd, qdd = ca.vertcat(*q), ca.vertcat(*qd), ca.vertcat(*qdd)
+        tau = robot.inverse_dynamics_sym(q, qd, qdd)
+        scale = lim.torque_range()
+        rows, lo, hi, kinds = [], [], [], []
+
+        def add(expr, lower, upper, kind):
+            for j in range(dof):
+                if np.isfinite(lower[j]) or np.isfinite(upper[j]):
+                    rows.append(expr[j])
+                    lo.append(lower[j])
+                    hi.append(upper[j])
+                    kinds.append((kind, j))
+
+        add(tau / scale, lim.torque_lower / scale, lim.torque_upper / scale, "torque")
+        if lim.has_torque_speed:
+            st, w0 = lim.stall_torque, lim.no_load_speed
+            fin = np.isfinite(st)
+            st_f = np.where(fin, st, 1.0)
+            k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
+            add((tau + k * qd) / st_f, np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
+                "torque_speed")
+        if lim.has_position:
+            add(q, lim.position_lower, lim.position_upper, "position")
+        if lim.has_velocity:
+            add(qd, -lim.max_velocity, lim.max_velocity, "velocity")
+        if lim.has_acceleration:
+            add(qdd, -lim.max_acceleration, lim.max_acceleration, "acceleration")
+        self.point_kinds = kinds
+        self.point_lower, self.point_upper = np.array(lo), np.array(hi)
+        self.point_function = ca.Function("point", [xs, rs], [ca.vertcat(*rows), tau, q, qd, qdd],
+                                          ["x", "rows"], ["c", "tau", "q", "qd", "qdd"])
+
+        x = ca.MX.sym("x", self.n_x)
+        p = ca.MX.sym("p", opt.refine_slots * self.n_params_per_slot)
+        base_rows = ca.DM(self._point_rows(self.sample_s).T)  # columns are points
+        n_base = self.sample_s.size
+        cb, taub = self.point_function.map(n_base)(x, base_rows)[:2]
+        g = [ca.vec(cb)]
+        n_pc = len(kinds)
+        lbg = [np.tile(self.point_lower, n_base)]
+        ubg = [np.tile(self.point_upper, n_base)]
+        all_kinds = kinds * n_base
+        if opt.refine_slots:
+            pr = ca.reshape(p, self.n_params_per_slot, opt.refine_slots)
+            cr = self.point_function.map(opt.refine_slots)(x, pr)[0]
+            g.append(ca.vec(cr))
+            lbg.append(np.tile(self.point_lower, opt.refine_slots))
+            ubg.append(np.tile(self.point_upper, opt.refine_slots))
+            all_kinds += kinds * opt.refine_slots
+        vx = self._v_expr(x)
+        Tx = x[-1]
+        if lim.has_jerk:
+            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
+                if np.isfinite(lim.max_jerk[j]):
+                    g.append(ca.mtimes(ca.DM(b.jerk_rows()), v) / Tx**3 / lim.max_jerk[j])
+                    lbg.append(-np.ones(b.n))
+                    ubg.append(np.ones(b.n))
+                    all_kinds += [("jerk", j)] * b.n
+        self.n_inequalities = len(all_kinds)
+        for label, acc, s in (("start_acceleration", task.start_acceleration, 0.0),
+                              ("end_acceleration", task.end_acceleration, 1.0)):
+            if acc is None:
+                continue
+            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
+                g.append(ca.mtimes(ca.DM(b.rows([s], 2)), v) - acc[j] * Tx**2)
+                lbg.append(np.zeros(1))
+                ubg.append(np.zeros(1))
+                all_kinds.append((label, j))
+        self.n_point_constraints = n_pc
+
+        w = np.full(n_base, 1.0 / (n_base - 1))
+        w[0] = w[-1] = 0.5 / (n_base - 1)
+        energy = Tx * ca.mtimes(ca.sum1(taub**2), ca.DM(w))
+        if opt.objective == "time":
+            f = Tx
+        elif opt.objective == "energy":
+            f = energy
+        else:
+            f = opt.time_weight * Tx + opt.energy_weight * energy
+
+        self.x_sym, self.p_sym, self.f_sym = x, p, f
+        self.g_sym = ca.vertcat(*g)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.constraint_kinds = all_kinds
+        self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
+        self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
+        self.energy_function = ca.Function("energy", [x], [energy])
+        self.objective_function = ca.Function("f", [x], [f])
+        self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
+
+    def _v_expr(self, x):
+        """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""
+        task, T = self.task, x[-1]
+        out, i = [], 0
+        for j, nk in enumerate(self.n_knots):
+            out.append(ca.vertcat(task.start_position[j], x[i:i + nk], task.end_position[j],
+                                  T * task.start_velocity[j], T * task.end_velocity[j]))
+            i += nk
+        return out
+
+    def evaluate_points(self, x: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
+        """Scaled constraint values, torques and states at normalised times ``s``.
+
+        Returns arrays with one row per time: ``c`` (K, n_point_constraints), ``tau``,
+        ``q``, ``qd``, ``qdd`` (K, dof).
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        f = self.point_function.map(s.size)
+        out = f(np.asarray(x, float), self._point_rows(s).T)
+        names = ("c", "tau", "q", "qd", "qdd")
+        return {k: np.asarray(v).T.reshape(s.size, -1) for k, v in zip(names, out, strict=True)}
+
+    def nlp(self) -> dict:
+        """The CasADi NLP dict ``{x, p, f, g}``."""
+        return {"x": self.x_sym, "p": self.p_sym, "f": self.f_sym, "g": self.g_sym}
+
+    def energy(self, x: np.ndarray) -> float:
+        """Quadrature energy (N^2 m^2 s) of a decision vector, as used by the objective."""
+        return float(self.energy_function(x))
+
+    # ------------------------------------------------------------------ guesses
+    def random_guess(self, rng: np.random.Generator, knot_range: float = np.pi,
+                     duration: float | tuple[float, float] = 1.0) -> np.ndarray:
+        """Paper §3.2.3: knot positions uniform in [-knot_range, knot_range] rad.
+
+        ``duration`` is the initial T (s), or a (low, high) range to draw it from.
+        """
+        z = rng.uniform(-knot_range, knot_range, self.n_x - 1)
+        if np.ndim(duration):
+            t0 = rng.uniform(*duration)
+        else:
+            t0 = float(duration)
+        return np.concatenate([z, [t0]])
+
+    def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
+        """Knots on the straight joint-space line from start to end position."""
+        knots = []
+        for j, b in enumerate(self.bases):
+            s = np.arange(1, b.n) / b.n
+            knots.append(self.task.start_position[j]
+                         + s * (self.task.end_position[j] - self.task.start_position[j]))
+        return self.join(knots, duration)
+
+    def resample_guess(self, trajectory: SplineTrajectory) -> np.ndarray:
+        """Decision vector approximating another trajectory (e.g. another n) at the knots."""
+        knots = []
+        for b in self.bases:
+            t = trajectory.duration * np.arange(1, b.n) / b.n
+            knots.append(t)
+        pos = [trajectory.evaluate(k, 0)[:, j] if k.size else np.zeros(0)
+               for j, k in enumerate(knots)]
+        return self.join(pos, trajectory.duration)

@@ -1,0 +1,6 @@
+"""Robot models: the interface and the built-in arms."""
+
+from .base import RobotModel
+from .planar import PAPER_TABLE2, Payload, PlanarArm, PlanarLink, PlanarRR
+
+__all__ = ["RobotModel", "PlanarArm", "PlanarLink", "PlanarRR", "Payload", "PAPER_TABLE2"]

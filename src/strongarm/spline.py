@@ -1,0 +1,196 @@
+"""Series of equal-length cubic splines (paper section 2.2).
+
+One joint's trajectory over [0, T] is ``n`` cubic pieces of length T/n, continuous in
+position, velocity and acceleration at the n - 1 interior knots, with the task's start
+and end position and velocity. Given T, the n - 1 knot positions fix it completely,
+and every quantity is *linear* in the vector
+
+    v = [q(0), z_1, ..., z_{n-1}, q(T), T*qd(0), T*qd(T)]
+
+once time is normalised to s = t/T in [0, 1]. :class:`SplineBasis` is that linear map,
+computed once per n; the optimiser then only multiplies constant matrices.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import lru_cache
+
+import numpy as np
+
+
+class SplineBasis:
+    """Linear map from ``v`` to the piecewise-cubic coefficients in normalised time.
+
+    Parameters
+    ----------
+    n_splines : int
+        Number of cubic pieces (>= 1); there are ``n_splines - 1`` free knots.
+
+    Attributes
+    ----------
+    coefficients : ndarray, shape (n, 4, n + 3)
+        ``coefficients[k, m] @ v`` is the coefficient of ``u**m`` on piece ``k``, where
+        ``u = s - k/n`` is the local normalised time.
+    """
+
+    def __init__(self, n_splines: int):
+        n = int(n_splines)
+        if n < 1 or n != n_splines:
+            raise ValueError(f"n_splines must be an integer >= 1, got {n_splines}")
+        self.n = n
+        h = 1.0 / n
+        size = 4 * n
+        nv = n + 3
+        a = np.zeros((size, size))
+        r = np.zeros((size, nv))
+
+        def knot(j):  # column of v holding the position at knot j (0..n)
+            return j if j < n else n  # v[0]=q0, v[1..n-1]=z, v[n]=qT
+
+        row = 0
+        powers_h = np.array([1.0, h, h * h, h**3])
+        dpowers_h = np.array([0.0, 1.0, 2 * h, 3 * h * h])
+        ddpowers_h = np.array([0.0, 0.0, 2.0, 6 * h])
+        a[row, 1] = 1.0  # p'(0) = T qd(0)
+        r[row, n + 1] = 1.0
+        row += 1
+        for k in range(n):
+            a[row, 4 * k] = 1.0  # start of piece k at knot k
+            r[row, knot(k)] = 1.0
+            row += 1
+            a[row, 4 * k:4 * k + 4] = powers_h  # end of piece k at knot k + 1
+            r[row, knot(k + 1)] = 1.0
+            row += 1
+            if k + 1 < n:  # C1 and C2 at interior knot k + 1
+                a[row, 4 * k:4 * k + 4] = dpowers_h
+                a[row, 4 * (k + 1) + 1] = -1.0
+                row += 1
+                a[row, 4 * k:4 * k + 4] = ddpowers_h
+                a[row, 4 * (k + 1) + 2] = -2.0
+                row += 1
+        a[row, 4 * (n - 1):4 * n] = dpowers_h  # p'(1) = T qd(T)
+        r[row, n + 2] = 1.0
+        row += 1
+        assert row == size
+        self.coefficients = np.linalg.solve(a, r).reshape(n, 4, nv)
+
+    @property
+    def n_knots(self) -> int:
+        """Number of free interior knots (optimisation variables per joint)."""
+        return self.n - 1
+
+    def segment(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Piece index and local normalised time for each ``s`` in [0, 1]."""
+        s = np.asarray(s, dtype=float)
+        k = np.clip(np.floor(s * self.n).astype(int), 0, self.n - 1)
+        return k, s - k / self.n
+
+    def rows(self, s: Sequence[float] | np.ndarray, order: int = 0) -> np.ndarray:
+        """Rows mapping ``v`` to the ``order``-th derivative w.r.t. ``s`` at each ``s``.
+
+        Returns
+        -------
+        ndarray, shape (len(s), n + 3)
+        """
+        if order not in (0, 1, 2, 3):
+            raise ValueError(f"order must be 0..3, got {order}")
+        k, u = self.segment(s)
+        c = self.coefficients[k]  # (K, 4, nv)
+        if order == 0:
+            w = np.stack([np.ones_like(u), u, u * u, u**3], axis=1)
+        elif order == 1:
+            w = np.stack([np.zeros_like(u), np.ones_like(u), 2 * u, 3 * u * u], axis=1)
+        elif order == 2:
+            w = np.stack([np.zeros_like(u), np.zeros_like(u), 2 * np.ones_like(u), 6 * u], axis=1)
+        else:
+            w = np.stack([np.zeros_like(u)] * 3 + [6 * np.ones_like(u)], axis=1)
+        return np.einsum("km,kmv->kv", w, c)
+
+    def jerk_rows(self) -> np.ndarray:
+        """Rows mapping ``v`` to the (constant) third s-derivative of each piece: (n, n + 3)."""
+        return 6.0 * self.coefficients[:, 3, :]
+
+
+@lru_cache(maxsize=64)
+def spline_basis(n_splines: int) -> SplineBasis:
+    """Cached :class:`SplineBasis` (it depends on ``n_splines`` only)."""
+    return SplineBasis(n_splines)
+
+
+def boundary_vector(q0: float, knots: np.ndarray, qT: float, qd0: float, qdT: float,
+                    duration: float) -> np.ndarray:
+    """Assemble ``v`` for one joint (see module docstring)."""
+    return np.concatenate([[q0], np.asarray(knots, dtype=float).ravel(), [qT],
+                           [duration * qd0, duration * qdT]])
+
+
+class SplineTrajectory:
+    """A joint trajectory of equal-length cubic splines, evaluable at any time.
+
+    Parameters
+    ----------
+    start_position, start_velocity, end_position, end_velocity : array_like, (dof,)
+        Boundary conditions (rad, rad/s).
+    knots : sequence of array_like
+        Interior knot positions per joint (rad); joint ``j`` has ``n_j - 1`` of them.
+    duration : float
+        Total time T (s), > 0.
+    """
+
+    def __init__(self, start_position, start_velocity, end_position, end_velocity,
+                 knots: Sequence[Sequence[float]], duration: float):
+        self.start_position = np.asarray(start_position, dtype=float)
+        self.start_velocity = np.asarray(start_velocity, dtype=float)
+        self.end_position = np.asarray(end_position, dtype=float)
+        self.end_velocity = np.asarray(end_velocity, dtype=float)
+        self.knots = [np.asarray(k, dtype=float).ravel() for k in knots]
+        if len(self.knots) != self.start_position.size:
+            raise ValueError(f"knots given for {len(self.knots)} joints, "
+                             f"task has {self.start_position.size}")
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be finite and > 0 s, got {duration}")
+        self.duration = float(duration)
+        self.bases = [spline_basis(len(k) + 1) for k in self.knots]
+        self._v = [boundary_vector(self.start_position[j], self.knots[j], self.end_position[j],
+                                   self.start_velocity[j], self.end_velocity[j], self.duration)
+                   for j in range(self.dof)]
+
+    @property
+    def dof(self) -> int:
+        return len(self.knots)
+
+    @property
+    def n_splines(self) -> list[int]:
+        return [b.n for b in self.bases]
+
+    def knot_times(self, joint: int = 0) -> np.ndarray:
+        """Times (s) of the interior knots of a joint."""
+        n = self.bases[joint].n
+        return self.duration * np.arange(1, n) / n
+
+    def evaluate(self, t: np.ndarray | Sequence[float], order: int = 0) -> np.ndarray:
+        """The ``order``-th time derivative at times ``t`` (s): shape (len(t), dof).
+
+        order 0, 1, 2, 3 give position (rad), velocity (rad/s), acceleration (rad/s^2)
+        and jerk (rad/s^3). Times outside [0, T] are rejected.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        eps = 1e-12 * max(1.0, self.duration)
+        if np.any(~np.isfinite(t)) or np.any(t < -eps) or np.any(t > self.duration + eps):
+            raise ValueError(f"times must lie in [0, {self.duration}] s")
+        s = np.clip(t / self.duration, 0.0, 1.0)
+        scale = self.duration ** (-order)
+        out = np.empty((t.size, self.dof))
+        for j, (b, v) in enumerate(zip(self.bases, self._v, strict=True)):
+            out[:, j] = b.rows(s, order) @ v * scale
+        return out
+
+    def states(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at times ``t``."""
+        return self.evaluate(t, 0), self.evaluate(t, 1), self.evaluate(t, 2)
+
+    def segment_jerk(self) -> list[np.ndarray]:
+        """Constant jerk (rad/s^3) on each piece, per joint."""
+        return [b.jerk_rows() @ v / self.duration**3 for b, v in zip(self.bases, self._v,
+                                                                      strict=True)]

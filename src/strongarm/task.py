@@ -1,0 +1,118 @@
+"""Tasks: start and end states of every joint (paper section 2.1, Table 3)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> np.ndarray | None:
+    """Validate a per-joint vector: finite, right length. Errors name ``label``."""
+    if value is None:
+        if allow_none:
+            return None
+        raise ValueError(f"{label} is required")
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{label} must be a vector with one value per joint, got shape "
+                         f"{arr.shape}")
+    if dof is not None and arr.size != dof:
+        raise ValueError(f"{label} must have {dof} values (one per joint), got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{label} must be finite, got {arr.tolist()}")
+    return arr
+
+
+@dataclass(frozen=True)
+class Task:
+    """A point-to-point task: the state of every joint at t = 0 and at t = T.
+
+    Attributes
+    ----------
+    start_position, end_position : ndarray (dof,)
+        Joint positions (rad).
+    start_velocity, end_velocity : ndarray (dof,)
+        Joint velocities (rad/s); default zero.
+    start_acceleration, end_acceleration : ndarray (dof,) or None
+        Joint accelerations (rad/s^2); ``None`` leaves them free.
+    name : str
+        Label used in outputs.
+    """
+
+    start_position: np.ndarray
+    end_position: np.ndarray
+    start_velocity: np.ndarray = field(default=None)  # type: ignore[assignment]
+    end_velocity: np.ndarray = field(default=None)  # type: ignore[assignment]
+    start_acceleration: np.ndarray | None = None
+    end_acceleration: np.ndarray | None = None
+    name: str = "custom"
+
+    def __post_init__(self):
+        sp = as_vector(self.start_position, None, "start_position")
+        dof = sp.size
+        set_ = object.__setattr__
+        set_(self, "start_position", sp)
+        set_(self, "end_position", as_vector(self.end_position, dof, "end_position"))
+        for label in ("start_velocity", "end_velocity"):
+            v = getattr(self, label)
+            set_(self, label, np.zeros(dof) if v is None else as_vector(v, dof, label))
+        for label in ("start_acceleration", "end_acceleration"):
+            set_(self, label, as_vector(getattr(self, label), dof, label, allow_none=True))
+
+    @property
+    def dof(self) -> int:
+        return self.start_position.size
+
+    def check_robot(self, robot) -> None:
+        """Raise ``ValueError`` if the task does not fit ``robot``'s joint count."""
+        if robot.dof != self.dof:
+            raise ValueError(f"task {self.name!r} has {self.dof} joints, robot "
+                             f"{robot.name!r} has {robot.dof} ({list(robot.joint_names)})")
+
+    def to_dict(self) -> dict:
+        d = {"name": self.name}
+        for label in ("start_position", "start_velocity", "end_position", "end_velocity",
+                      "start_acceleration", "end_acceleration"):
+            v = getattr(self, label)
+            d[label] = None if v is None else v.tolist()
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Task:
+        keys = ("start_position", "end_position", "start_velocity", "end_velocity",
+                "start_acceleration", "end_acceleration")
+        unknown = set(d) - set(keys) - {"name"}
+        if unknown:
+            raise ValueError(f"unknown task fields {sorted(unknown)}; expected {list(keys)}")
+        return cls(**{k: d.get(k) for k in keys}, name=d.get("name", "custom"))
+
+
+def _paper(name, q10, q20, q1T, qd1T, q2T, qd2T) -> Task:
+    return Task(start_position=[q10, q20], end_position=[q1T, q2T],
+                start_velocity=[0.0, 0.0], end_velocity=[qd1T, qd2T], name=name)
+
+
+# Gallant & Gosselin (2016), Table 3: q1(0), q2(0), q1(T), qd1(T), q2(T), qd2(T); all
+# tasks start at rest. T2 uses -4.01 rather than the equivalent 2.27 on purpose (§3.2.1).
+PAPER_TASKS: dict[str, Task] = {
+    "T1": _paper("T1", -2.09, 0.0, 1.01, 0.0, 0.26, 0.0),
+    "T2": _paper("T2", -4.01, 0.0, -0.29, 0.0, 0.17, 0.0),
+    "T3": _paper("T3", -1.57, 0.0, 0.87, 4.20, -1.61, 3.20),
+    "T4": _paper("T4", 0.79, -0.79, -1.57, 10.74, 0.0, -5.49),
+}
+
+
+def get_task(name: str) -> Task:
+    """A built-in task by name (``T1`` .. ``T4``, case-insensitive)."""
+    key = name.strip().upper()
+    if key not in PAPER_TASKS:
+        raise KeyError(f"unknown task {name!r}; built-in tasks are {sorted(PAPER_TASKS)}")
+    return PAPER_TASKS[key]
+
+
+def task_names() -> Sequence[str]:
+    return sorted(PAPER_TASKS)
