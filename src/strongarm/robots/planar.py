@@ -105,11 +105,17 @@ class PlanarArm(RobotModel):
         self.links = tuple(links)
         self.payload = payload
         self.name = name
+        self._init_args = (self.links, payload, gravity,
+                           None if joint_names is None else tuple(joint_names), name)
         self._g = float(gravity)
         names = joint_names or [f"joint{i + 1}" for i in range(len(links))]
         if len(names) != len(links):
             raise ValueError(f"joint_names has {len(names)} names for {len(links)} links")
         super().__init__(names, (0.0, -self._g, 0.0))
+
+    def __reduce__(self):
+        # Rebuild from the constructor arguments (CasADi functions are made in __init__).
+        return (type(self), self._init_args)
 
     def effective_links(self) -> tuple[PlanarLink, ...]:
         """Links with the payload folded into the last one (mass, centre, inertia)."""
@@ -257,6 +263,7 @@ class PlanarRR(PlanarArm):
         payload = Payload(payload_mass, inertia=payload_inertia) if payload_mass else None
         super().__init__(links, payload=payload, gravity=gravity, name="planar_rr")
         self.payload_mass = float(payload_mass)
+        self._init_args = (payload_mass, link2_length, gravity, payload_inertia)
 
     def with_payload(self, mass: float) -> PlanarRR:
         """The same arm carrying an extra ``mass`` kg at the tip of link 2."""

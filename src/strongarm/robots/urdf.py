@@ -1,0 +1,559 @@
+"""Serial arms loaded from URDF files, with symbolic Newton-Euler inverse dynamics.
+
+The kinematic and inertial data come from Pinocchio (``pin.buildModelFromUrdf``); the
+symbolic inverse dynamics used by the optimiser are a recursive Newton-Euler algorithm
+written here in CasADi (Pinocchio's own CasADi bindings are not part of the PyPI wheel).
+Pinocchio itself is kept as the numeric reference: :meth:`URDFRobot.pinocchio_model`
+returns the model (payload included) for ``pin.rnea`` / ``pin.aba`` checks, and
+:meth:`URDFRobot.forward_dynamics_reference` is its ABA.
+
+Conventions follow Pinocchio: spatial vectors are ``(linear, angular)``, every body's
+quantities are expressed in its joint frame, and ``liMi = jointPlacement * M_joint(q)``
+maps child-frame coordinates to parent-frame coordinates.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import site
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .base import RobotModel
+from .planar import Payload
+
+Array = np.ndarray
+
+_REVOLUTE_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+_PRISMATIC_AXES = {"JointModelPX": 0, "JointModelPY": 1, "JointModelPZ": 2}
+_UNALIGNED = {"JointModelRevoluteUnaligned": "R", "JointModelPrismaticUnaligned": "P"}
+_CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
+               "JointModelRevoluteUnboundedUnaligned")
+_SNAP = 1e-14  # URDF rpy round-off (cos(pi/2) = 6e-17) is snapped to exact 0 / +-1
+
+#: URDFs shipped by the ``example-robot-data`` wheel, relative to its ``robots`` folder.
+EXAMPLE_ROBOTS: dict[str, str] = {
+    "ur3": "ur_description/urdf/ur3_robot.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "ur10": "ur_description/urdf/ur10_robot.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+}
+
+#: Actuated joints used by :func:`example_robot` (``None``: every 1-dof joint).
+EXAMPLE_JOINTS: dict[str, tuple[str, ...] | None] = {
+    "ur3": None,
+    "ur5": None,
+    "ur10": None,
+    "panda": tuple(f"panda_joint{i}" for i in range(1, 8)),  # fingers locked (closed)
+}
+
+
+# ---------------------------------------------------------------------- helpers
+def _snap(a: Array) -> Array:
+    a = np.array(a, dtype=float)
+    a[np.abs(a) < _SNAP] = 0.0
+    a[np.abs(a - 1.0) < _SNAP] = 1.0
+    a[np.abs(a + 1.0) < _SNAP] = -1.0
+    return a
+
+
+def _sx(a: Array) -> ca.SX:
+    """A numeric 3-vector or 3x3 matrix as an SX constant (exact zeros stay cheap)."""
+    return ca.SX(ca.DM(np.asarray(a, dtype=float)))
+
+
+class _Joint:
+    """What the Newton-Euler recursion needs to know about one 1-dof joint."""
+
+    def __init__(self, name: str, parent: int, kind: str, axis: Array, placement: pin.SE3,
+                 inertia: pin.Inertia):
+        self.name = name
+        self.parent = parent  # 0: the fixed base
+        self.kind = kind  # "R" revolute or "P" prismatic
+        self.axis = _snap(axis / np.linalg.norm(axis))
+        aligned = np.flatnonzero(self.axis)
+        # +-e_k axes get the cheap closed-form rotation, others Rodrigues' formula
+        self.k = int(aligned[0]) if aligned.size == 1 else None
+        self.sign = float(self.axis[self.k]) if self.k is not None else 1.0
+        self.R0 = _sx(_snap(placement.rotation))
+        self.R0T = _sx(_snap(placement.rotation.T))
+        self.p0 = _sx(_snap(placement.translation))
+        self.mass = float(inertia.mass)
+        self.lever = _sx(_snap(inertia.lever))
+        self.Ic = _sx(inertia.inertia)
+        self.a = _sx(self.axis)
+
+    # rotation of a 3-vector by the joint rotation (transpose=True: by its inverse)
+    def rotate(self, v: ca.SX, c: ca.SX, s: ca.SX, transpose: bool) -> ca.SX:
+        if transpose:
+            s = -s
+        if self.k is not None:
+            s = self.sign * s
+            i, j = (self.k + 1) % 3, (self.k + 2) % 3
+            out = [None, None, None]
+            out[self.k] = v[self.k]
+            out[i] = c * v[i] - s * v[j]
+            out[j] = s * v[i] + c * v[j]
+            return ca.vertcat(*out)
+        a = self.a
+        return c * v + s * ca.cross(a, v) + (1 - c) * ca.dot(a, v) * a
+
+    def motion_to_child(self, lin: ca.SX, ang: ca.SX, q: ca.SX, c, s):
+        """``liMi^{-1}`` acting on a parent-frame motion vector."""
+        lin = ca.mtimes(self.R0T, lin - ca.cross(self.p0, ang))
+        ang = ca.mtimes(self.R0T, ang)
+        if self.kind == "R":
+            return self.rotate(lin, c, s, True), self.rotate(ang, c, s, True)
+        return lin - ca.cross(q * self.a, ang), ang
+
+    def force_to_parent(self, f: ca.SX, n: ca.SX, q: ca.SX, c, s):
+        """``liMi`` acting on a child-frame force vector."""
+        if self.kind == "R":
+            f, n = self.rotate(f, c, s, False), self.rotate(n, c, s, False)
+        else:
+            n = n + ca.cross(q * self.a, f)
+        f = ca.mtimes(self.R0, f)
+        n = ca.mtimes(self.R0, n) + ca.cross(self.p0, f)
+        return f, n
+
+    def apply_inertia(self, lin: ca.SX, ang: ca.SX):
+        """Spatial inertia times a motion vector: momentum (linear, angular about origin)."""
+        h = self.mass * (lin - ca.cross(self.lever, ang))
+        return h, ca.mtimes(self.Ic, ang) + ca.cross(self.lever, h)
+
+
+def _payload_inertia(inertia) -> Array:
+    a = np.asarray(inertia, dtype=float)
+    if a.ndim == 0:
+        return float(a) * np.eye(3)  # scalar: isotropic
+    if a.shape != (3, 3):
+        raise ValueError(f"payload inertia must be a scalar or a 3x3 matrix (kg*m^2), "
+                         f"got shape {a.shape}")
+    if not np.all(np.isfinite(a)) or not np.allclose(a, a.T, atol=1e-12):
+        raise ValueError("payload inertia must be a finite symmetric 3x3 matrix (kg*m^2)")
+    if np.any(np.linalg.eigvalsh(a) < -1e-12):
+        raise ValueError("payload inertia must be positive semi-definite")
+    return a
+
+
+def _load_urdf(path: Path) -> pin.Model:
+    if not path.is_file():
+        raise ValueError(f"could not parse URDF {str(path)!r}: no such file")
+    try:
+        return pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad XML
+        raise ValueError(f"could not parse URDF {str(path)!r}: {exc}") from exc
+
+
+# ---------------------------------------------------------------------- robot
+class URDFRobot(RobotModel):
+    """A fixed-base serial (or tree) arm read from a URDF file.
+
+    Parameters
+    ----------
+    urdf_path : str or path-like
+        The URDF file. Only kinematics and inertias are read (meshes are not needed).
+    joints : sequence of str, optional
+        The actuated joints, by URDF joint name, in kinematic-tree order (the order of
+        ``q``). Default: every 1-dof joint of the model.
+    fixed_positions : dict of str to float, optional
+        Positions (rad or m) at which the non-actuated joints are locked; unlisted ones
+        are locked at 0. The reduced model is built with ``pin.buildReducedModel``.
+    payload : Payload, optional
+        A point mass (with optional inertia about its centre, a scalar meaning isotropic
+        or a 3x3 matrix in the frame's axes) at ``payload.offset`` metres in the Pinocchio
+        frame ``payload.frame`` (a link or joint name). ``frame=None`` means the child link
+        of the last actuated joint. It is added to the inertia of that frame's parent joint.
+    gravity : sequence of 3 floats, optional
+        Gravity in the base frame (m/s^2); default Pinocchio's ``[0, 0, -9.81]``.
+    name : str, optional
+        Robot name; default the URDF's robot name.
+
+    Raises
+    ------
+    ValueError
+        If the URDF is missing or unreadable, a joint is listed twice, out of tree order,
+        not a revolute/prismatic 1-dof joint (continuous joints are rejected), a locked
+        joint's position is not finite, or the payload is invalid.
+    KeyError
+        For an unknown joint, ``fixed_positions`` key or payload frame.
+    """
+
+    def __init__(self, urdf_path, joints: Sequence[str] | None = None,
+                 fixed_positions: Mapping[str, float] | None = None,
+                 payload: Payload | None = None, gravity: Sequence[float] | None = None,
+                 name: str | None = None):
+        path = Path(urdf_path).expanduser().resolve()
+        full = _load_urdf(path)
+        self.urdf_path = str(path)
+        self._init_args = (self.urdf_path, None if joints is None else tuple(joints),
+                           None if fixed_positions is None else dict(fixed_positions),
+                           payload, None if gravity is None else tuple(map(float, gravity)),
+                           name)
+        self.name = name if name is not None else (full.name or path.stem)
+
+        all_joints = list(full.names)[1:]
+        if joints is None:
+            joints = [full.names[i] for i in range(1, full.njoints) if full.joints[i].nv == 1]
+        joints = [str(j) for j in joints]
+        if not joints:
+            raise ValueError("a URDFRobot needs at least one actuated joint")
+        seen = set()
+        for j in joints:
+            if j in seen:
+                raise ValueError(f"joint {j!r} is listed more than once in joints={joints}")
+            seen.add(j)
+            if not full.existJointName(j):
+                raise KeyError(f"unknown joint {j!r}; the URDF has joints {all_joints}")
+        ids = [full.getJointId(j) for j in joints]
+        for j, jid in zip(joints, ids, strict=True):
+            jm = full.joints[jid]
+            if jm.shortname() in _CONTINUOUS:
+                raise ValueError(f"joint {j!r} is continuous (nq=2), which is not supported "
+                                 "as an actuated joint; lock it with fixed_positions")
+            if jm.nv != 1 or jm.nq != 1:
+                raise ValueError(f"joint {j!r} ({jm.shortname()}) is not a 1-dof joint")
+        if ids != sorted(ids):
+            expected = [full.names[i] for i in sorted(ids)]
+            raise ValueError(f"joints must be listed in kinematic-tree order: got {joints}, "
+                             f"expected {expected}")
+
+        # lock every other joint
+        fixed = dict(fixed_positions or {})
+        q_ref = pin.neutral(full)
+        for j, value in fixed.items():
+            if not full.existJointName(j):
+                raise KeyError(f"fixed_positions names unknown joint {j!r}; the URDF has "
+                               f"joints {all_joints}")
+            if j in seen:
+                raise ValueError(f"joint {j!r} is actuated and cannot also be in "
+                                 "fixed_positions")
+            value = float(value)
+            if not np.isfinite(value):
+                raise ValueError(f"fixed_positions[{j!r}] must be finite, got {value}")
+            jm = full.joints[full.getJointId(j)]
+            if jm.nv != 1:
+                raise ValueError(f"fixed_positions[{j!r}]: joint {j!r} has {jm.nv} dof, only "
+                                 "1-dof joints can be given a position")
+            if jm.nq == 2:  # continuous: (cos, sin)
+                q_ref[jm.idx_q:jm.idx_q + 2] = (np.cos(value), np.sin(value))
+            else:
+                q_ref[jm.idx_q] = value
+        self.fixed_positions = fixed
+        lock = [i for i in range(1, full.njoints) if i not in ids]
+        model = pin.buildReducedModel(full, lock, q_ref) if lock else pin.Model(full)
+        if gravity is not None:
+            g = np.asarray(gravity, dtype=float)
+            if g.shape != (3,) or not np.all(np.isfinite(g)):
+                raise ValueError(f"gravity must be a finite 3-vector (m/s^2), got {gravity}")
+            model.gravity.linear = g
+        assert list(model.names)[1:] == joints, (list(model.names), joints)
+        self._model_bare = pin.Model(model)
+
+        # payload
+        self.payload = payload
+        last = model.njoints - 1
+        self.tip_frame = next(f.name for f in reversed(model.frames) if f.parentJoint == last)
+        self.payload_frame: str | None = None
+        self._payload_placement: pin.SE3 | None = None
+        if payload is not None:
+            mass = float(payload.mass)
+            if not np.isfinite(mass) or mass < 0:
+                raise ValueError(f"payload mass must be finite and >= 0 kg, got {mass}")
+            offset = np.asarray(payload.offset, dtype=float)
+            if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+                raise ValueError(f"payload offset must be a finite 3-vector (m), got "
+                                 f"{payload.offset}")
+            ic = _payload_inertia(payload.inertia)
+            if payload.frame is None:
+                frame = self._child_body(model, last)
+            else:
+                frame = str(payload.frame)
+                if not model.existFrame(frame):
+                    raise KeyError(f"unknown payload frame {frame!r}; available frames: "
+                                   f"{[f.name for f in model.frames]}")
+            fid = model.getFrameId(frame)
+            fr = model.frames[fid]
+            placement = fr.placement * pin.SE3(np.eye(3), offset)
+            model.appendBodyToJoint(fr.parentJoint, pin.Inertia(mass, np.zeros(3), ic),
+                                    placement)
+            pname = "payload" if not model.existFrame("payload") else "strongarm_payload"
+            model.addFrame(pin.Frame(pname, fr.parentJoint, fid, placement,
+                                     pin.FrameType.OP_FRAME), False)
+            self.payload_frame = frame
+            self._payload_frame_name = pname
+            self._payload_mass = mass
+            self._payload_offset = offset
+            self._payload_inertia = ic
+        self._model = model
+        self._data = model.createData()
+        self._joints = self._extract_joints(model)
+        super().__init__(joints, model.gravity.linear.copy())
+
+    # ------------------------------------------------------------------ model data
+    @staticmethod
+    def _child_body(model: pin.Model, jid: int) -> str:
+        """The link frame directly attached to joint ``jid`` (its URDF child link)."""
+        jframe = next(i for i, f in enumerate(model.frames)
+                      if f.type == pin.FrameType.JOINT and f.parentJoint == jid)
+        for f in model.frames:
+            if f.type == pin.FrameType.BODY and f.parentFrame == jframe:
+                return f.name
+        return model.frames[jframe].name
+
+    @staticmethod
+    def _extract_joints(model: pin.Model) -> list[_Joint]:
+        out = []
+        for i in range(1, model.njoints):
+            jm = model.joints[i]
+            short = jm.shortname()
+            if short in _REVOLUTE_AXES:
+                kind, axis = "R", np.eye(3)[_REVOLUTE_AXES[short]]
+            elif short in _PRISMATIC_AXES:
+                kind, axis = "P", np.eye(3)[_PRISMATIC_AXES[short]]
+            elif short in _UNALIGNED:
+                kind, axis = _UNALIGNED[short], np.asarray(jm.extract().axis, dtype=float)
+            else:
+                raise ValueError(f"joint {model.names[i]!r} has unsupported type {short}; "
+                                 "only revolute and prismatic joints are supported")
+            out.append(_Joint(model.names[i], int(model.parents[i]), kind, axis,
+                              model.jointPlacements[i], model.inertias[i]))
+        return out
+
+    def pinocchio_model(self, with_payload: bool = True) -> pin.Model:
+        """A copy of the (reduced) Pinocchio model.
+
+        Parameters
+        ----------
+        with_payload : bool
+            Include the payload in the inertia of its parent joint (default) or not.
+
+        Returns
+        -------
+        pinocchio.Model
+            Joints in the order of :attr:`joint_names`; gravity as :attr:`gravity`.
+        """
+        return pin.Model(self._model if with_payload else self._model_bare)
+
+    # ------------------------------------------------------------------ dynamics
+    def _inverse_dynamics_expr(self, q, qd, qdd):
+        """Recursive Newton-Euler algorithm (Featherstone), joint-frame spatial algebra."""
+        joints = self._joints
+        n = len(joints)
+        zero3 = ca.SX.zeros(3)
+        g = _sx(_snap(self._model.gravity.linear))
+        vel: list = [None] * (n + 1)  # (linear, angular) per body; index 0 = base
+        acc: list = [None] * (n + 1)
+        acc[0] = (-g, zero3)  # base accelerates upwards: gravity for free
+        trig = [(ca.cos(q[i]), ca.sin(q[i])) if jt.kind == "R" else (None, None)
+                for i, jt in enumerate(joints)]
+        force: list = [None] * (n + 1)
+        for i, jt in enumerate(joints, start=1):
+            qi, qdi, qddi = q[i - 1], qd[i - 1], qdd[i - 1]
+            c, s = trig[i - 1]
+            p = jt.parent
+            a_lin, a_ang = jt.motion_to_child(*acc[p], qi, c, s)
+            sq = jt.a * qdi  # S * qd, in the joint's part of the spatial vector
+            if vel[p] is None:  # parent is the fixed base
+                v_lin, v_ang = (zero3, sq) if jt.kind == "R" else (sq, zero3)
+            else:
+                v_lin, v_ang = jt.motion_to_child(*vel[p], qi, c, s)
+                # a += (X v_parent) x (S qd)
+                if jt.kind == "R":
+                    a_lin = a_lin + ca.cross(v_lin, sq)
+                    a_ang = a_ang + ca.cross(v_ang, sq)
+                else:
+                    a_lin = a_lin + ca.cross(v_ang, sq)
+                if jt.kind == "R":
+                    v_ang = v_ang + sq
+                else:
+                    v_lin = v_lin + sq
+            if jt.kind == "R":
+                a_ang = a_ang + jt.a * qddi
+            else:
+                a_lin = a_lin + jt.a * qddi
+            vel[i] = (v_lin, v_ang)
+            acc[i] = (a_lin, a_ang)
+            # f = I a + v x* (I v)
+            f_lin, f_ang = jt.apply_inertia(a_lin, a_ang)
+            h_lin, h_ang = jt.apply_inertia(v_lin, v_ang)
+            force[i] = [f_lin + ca.cross(v_ang, h_lin),
+                        f_ang + ca.cross(v_ang, h_ang) + ca.cross(v_lin, h_lin)]
+        tau = [None] * n
+        for i in range(n, 0, -1):
+            jt = joints[i - 1]
+            f_lin, f_ang = force[i]
+            tau[i - 1] = ca.dot(jt.a, f_ang if jt.kind == "R" else f_lin)
+            p = jt.parent
+            if p > 0:
+                c, s = trig[i - 1]
+                pf_lin, pf_ang = jt.force_to_parent(f_lin, f_ang, q[i - 1], c, s)
+                force[p] = [force[p][0] + pf_lin, force[p][1] + pf_ang]
+        return ca.vertcat(*tau)
+
+    def forward_dynamics_reference(self) -> Callable[[Array, Array, Array], Array]:
+        """Pinocchio's ABA on the model with the payload: ``(q, qd, tau) -> qdd``.
+
+        Returns
+        -------
+        callable
+            Accepts ``(dof,)`` arrays (returns ``(dof,)``) or ``(K, dof)`` batches.
+        """
+        model = pin.Model(self._model)
+        data = model.createData()
+
+        def aba(q, qd, tau):
+            q, qd, tau = (np.asarray(a, dtype=float) for a in (q, qd, tau))
+            if q.ndim == 1:
+                return pin.aba(model, data, q, qd, tau).copy()
+            return np.array([pin.aba(model, data, *row).copy()
+                             for row in zip(q, qd, tau, strict=True)])
+
+        return aba
+
+    # ------------------------------------------------------------------ kinematics
+    def _frame_points(self, q: Array) -> tuple[Array, Array | None]:
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        if q.shape[1] != self.dof:
+            raise ValueError(f"q must have {self.dof} columns, got shape {q.shape}")
+        model, data = self._model, self._data
+        loaded = self.payload is not None
+        tip_id = model.getFrameId(self.payload_frame if loaded else self.tip_frame)
+        pay_id = model.getFrameId(self._payload_frame_name) if loaded else None
+        pts = np.zeros((q.shape[0], self.dof + 1, 3))
+        pay = np.zeros((q.shape[0], 3)) if loaded else None
+        for k, qk in enumerate(q):
+            pin.forwardKinematics(model, data, qk)
+            pin.updateFramePlacements(model, data)
+            for j in range(1, model.njoints):
+                pts[k, j - 1] = data.oMi[j].translation
+            pts[k, -1] = data.oMf[tip_id].translation
+            if loaded:
+                pay[k] = data.oMf[pay_id].translation
+        return pts, pay
+
+    def joint_positions(self, q: Array) -> Array:
+        """World positions (m) of the actuated joints' origins and of the tip.
+
+        Parameters
+        ----------
+        q : array, ``(dof,)`` or ``(K, dof)``
+            Joint positions.
+
+        Returns
+        -------
+        array, ``(K, dof + 1, 3)``
+            Origins of the actuated joints' frames, then the origin of the frame the
+            payload is attached to (:attr:`payload_frame`) if there is a payload, otherwise
+            of :attr:`tip_frame` (the last frame attached to the last actuated joint, e.g.
+            ``tool0`` on a UR5). The payload itself is :meth:`payload_position`.
+        """
+        return self._frame_points(q)[0]
+
+    def payload_position(self, q: Array) -> Array | None:
+        """World position (m) of the payload's centre of mass, ``(K, 3)``, or ``None``."""
+        return self._frame_points(q)[1]
+
+    # ------------------------------------------------------------------ misc
+    def describe(self) -> dict:
+        """JSON-ready description: base fields plus ``urdf``, ``joint_names``, ``payload``."""
+        d = super().describe()
+        d["urdf"] = self.urdf_path
+        d["joint_names"] = list(self.joint_names)
+        d["fixed_positions"] = {k: float(v) for k, v in self.fixed_positions.items()}
+        d["payload"] = None if self.payload is None else {
+            "mass_kg": self._payload_mass, "frame": self.payload_frame,
+            "offset_m": self._payload_offset.tolist(),
+            "inertia_kg_m2": self._payload_inertia.tolist()}
+        return d
+
+    def __reduce__(self):
+        return (type(self), self._init_args)
+
+    def __repr__(self) -> str:
+        pay = "" if self.payload is None else f", payload={self._payload_mass} kg"
+        return f"URDFRobot({self.name!r}, dof={self.dof}{pay})"
+
+
+# ---------------------------------------------------------------------- examples
+def _example_robot_data_roots() -> list[Path]:
+    """Candidate ``.../share/example-robot-data/robots`` folders, most likely first."""
+    rel = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
+    roots: list[Path] = []
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+        roots.append(Path(str(dist.locate_file(""))) / rel)
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    dirs = list(sys.path)
+    try:
+        dirs += site.getsitepackages()
+    except AttributeError:  # some virtualenv flavours lack it
+        pass
+    for d in dirs:
+        if d:
+            roots.append(Path(d) / rel)
+    for prefix in {sys.prefix, sys.exec_prefix}:
+        roots.append(Path(prefix) / "share" / "example-robot-data" / "robots")
+    return roots
+
+
+def example_robot_urdf(name: str) -> Path:
+    """Path of a URDF shipped by the ``example-robot-data`` wheel (no download).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`EXAMPLE_ROBOTS` (``"ur3"``, ``"ur5"``, ``"ur10"``, ``"panda"``).
+
+    Returns
+    -------
+    pathlib.Path
+        The URDF file.
+
+    Raises
+    ------
+    KeyError
+        For an unknown robot name.
+    FileNotFoundError
+        If the ``example-robot-data`` wheel is not installed.
+    """
+    if name not in EXAMPLE_ROBOTS:
+        raise KeyError(f"unknown example robot {name!r}; choose from {sorted(EXAMPLE_ROBOTS)}")
+    for root in _example_robot_data_roots():
+        path = root / EXAMPLE_ROBOTS[name]
+        if path.is_file():
+            return path
+    raise FileNotFoundError(f"URDF for example robot {name!r} not found: the example-robot-data "
+                            "wheel is not installed (pip install example-robot-data)")
+
+
+def example_robot(name: str, payload: Payload | None = None,
+                  gravity: Sequence[float] | None = None, **kwargs) -> URDFRobot:
+    """A :class:`URDFRobot` for one of the ``example-robot-data`` arms.
+
+    Parameters
+    ----------
+    name : str
+        ``"ur5"``, ``"panda"``, ... (see :data:`EXAMPLE_ROBOTS`). The Panda is actuated
+        by ``panda_joint1..7`` with its two finger joints locked at 0.
+    payload : Payload, optional
+        Payload, as for :class:`URDFRobot`.
+    gravity : sequence of 3 floats, optional
+        Gravity (m/s^2); default ``[0, 0, -9.81]``.
+    **kwargs
+        Further :class:`URDFRobot` arguments (``joints``, ``fixed_positions``, ``name``).
+
+    Returns
+    -------
+    URDFRobot
+    """
+    path = example_robot_urdf(name)
+    kwargs.setdefault("joints", EXAMPLE_JOINTS[name])
+    kwargs.setdefault("name", name)
+    return URDFRobot(path, payload=payload, gravity=gravity, **kwargs)
