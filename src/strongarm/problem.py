@@ -106,6 +106,10 @@ class TrajectoryProblem:
         self.sample_s = np.linspace(0.0, 1.0, self.options.n_points)
         self._build()
 
+    def __reduce__(self):
+        # Rebuilt from its definition: CasADi expressions are not sent between processes.
+        return (type(self), (self.robot, self.task, self.limits, self.n_splines, self.options))
+
     # ------------------------------------------------------------------ layout
     def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
         """Knot positions per joint and T from a decision vector."""
@@ -135,20 +139,33 @@ class TrajectoryProblem:
     def n_params_per_slot(self) -> int:
         return 3 * sum(n + 3 for n in self.n_splines)
 
-    def slot_parameters(self, s: Sequence[float]) -> np.ndarray:
-        """Parameter vector placing refinement points at normalised times ``s``.
+    def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0
+                   ) -> np.ndarray:
+        """The NLP parameter vector.
 
-        Unused slots repeat the first sample (s = 0), which adds no new constraint.
+        Parameters
+        ----------
+        refine_s : sequence of float
+            Normalised times (t/T in [0, 1]) of extra constraint points, at most
+            ``options.refine_slots``; unused slots repeat s = 0, adding no new constraint.
+        torque_scale : float
+            Factor (> 0) applied to every torque limit, for continuation.
         """
+        if not torque_scale > 0:
+            raise ValueError(f"torque_scale must be > 0, got {torque_scale}")
+        return np.concatenate([[float(torque_scale)], self._slot_parameters(refine_s)])
+
+    def _slot_parameters(self, s: Sequence[float]) -> np.ndarray:
         s = list(np.clip(np.asarray(s, dtype=float).ravel(), 0.0, 1.0))
-        if len(s) > self.options.refine_slots:
-            raise ValueError(f"at most {self.options.refine_slots} refinement points, got "
-                             f"{len(s)}")
-        s = s + [0.0] * (self.options.refine_slots - len(s))
+        r = self.options.refine_slots
+        if len(s) > r:
+            raise ValueError(f"at most {r} refinement points, got {len(s)}")
+        on = np.r_[np.ones(len(s)), np.zeros(r - len(s))]
+        s = s + [0.0] * (r - len(s))
         if not s:
             return np.zeros(0)
         # column-major: one column of rows per slot, as reshaped in _build
-        return self._point_rows(np.asarray(s)).ravel()
+        return np.concatenate([self._point_rows(np.asarray(s)).ravel(), on])
 
     # ------------------------------------------------------------------ build
     def _point_rows(self, s: np.ndarray) -> np.ndarray:
@@ -162,7 +179,8 @@ class TrajectoryProblem:
         # derivatives are then maps of small functions (cheap, compact) instead of one
         # huge expanded expression graph.
         xs = ca.SX.sym("x", self.n_x)
-        rs = ca.SX.sym("rows", self.n_params_per_slot // 1)
+        rs = ca.SX.sym("rows", self.n_params_per_slot)
+        ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         vs = self._v_expr(xs)
         T = xs[-1]
         q, qd, qdd, i = [], [], [], 0
@@ -185,13 +203,13 @@ class TrajectoryProblem:
                     hi.append(upper[j])
                     kinds.append((kind, j))
 
-        add(tau / scale, lim.torque_lower / scale, lim.torque_upper / scale, "torque")
+        add(tau / (scale * ks), lim.torque_lower / scale, lim.torque_upper / scale, "torque")
         if lim.has_torque_speed:
             st, w0 = lim.stall_torque, lim.no_load_speed
             fin = np.isfinite(st)
             st_f = np.where(fin, st, 1.0)
             k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-            add((tau + k * qd) / st_f, np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
+            add((tau + ks * k * qd) / (ks * st_f), np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
                 "torque_speed")
         if lim.has_position:
             add(q, lim.position_lower, lim.position_upper, "position")
@@ -201,22 +219,35 @@ class TrajectoryProblem:
             add(qdd, -lim.max_acceleration, lim.max_acceleration, "acceleration")
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
-        self.point_function = ca.Function("point", [xs, rs], [ca.vertcat(*rows), tau, q, qd, qdd],
-                                          ["x", "rows"], ["c", "tau", "q", "qd", "qdd"])
+        self.point_function = ca.Function("point", [xs, rs, ks],
+                                          [ca.vertcat(*rows), tau, q, qd, qdd],
+                                          ["x", "rows", "torque_scale"],
+                                          ["c", "tau", "q", "qd", "qdd"])
 
         x = ca.MX.sym("x", self.n_x)
-        p = ca.MX.sym("p", opt.refine_slots * self.n_params_per_slot)
+        p = ca.MX.sym("p", 1 + opt.refine_slots * (self.n_params_per_slot + 1))
+        k_torque = p[0]
         base_rows = ca.DM(self._point_rows(self.sample_s).T)  # columns are points
         n_base = self.sample_s.size
-        cb, taub = self.point_function.map(n_base)(x, base_rows)[:2]
+        n_pc = len(kinds)
+        cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque)[:2]
         g = [ca.vec(cb)]
         n_pc = len(kinds)
         lbg = [np.tile(self.point_lower, n_base)]
         ubg = [np.tile(self.point_upper, n_base)]
         all_kinds = kinds * n_base
         if opt.refine_slots:
-            pr = ca.reshape(p, self.n_params_per_slot, opt.refine_slots)
-            cr = self.point_function.map(opt.refine_slots)(x, pr)[0]
+            r_ = opt.refine_slots
+            pr = ca.reshape(p[1:1 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
+            on = p[1 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
+            cr = self.point_function.map(r_)(x, pr, k_torque)[0]
+            # An unused slot must not duplicate a constraint (degenerate for the solver):
+            # it is replaced by a constant strictly inside the bounds.
+            lo_, hi_ = self.point_lower, self.point_upper
+            centre = np.where(np.isfinite(lo_) & np.isfinite(hi_), 0.5 * (lo_ + hi_),
+                              np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
+            centre = np.where(np.isfinite(centre), centre, 0.0)
+            cr = cr * ca.repmat(on, n_pc, 1) + ca.mtimes(ca.DM(centre), 1 - on)
             g.append(ca.vec(cr))
             lbg.append(np.tile(self.point_lower, opt.refine_slots))
             ubg.append(np.tile(self.point_upper, opt.refine_slots))
@@ -258,8 +289,8 @@ class TrajectoryProblem:
         self.constraint_kinds = all_kinds
         self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
         self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
-        self.energy_function = ca.Function("energy", [x], [energy])
-        self.objective_function = ca.Function("f", [x], [f])
+        self._energy = ca.Function("energy", [x, p], [energy])
+        self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
 
     def _v_expr(self, x):
@@ -272,7 +303,8 @@ class TrajectoryProblem:
             i += nk
         return out
 
-    def evaluate_points(self, x: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
+    def evaluate_points(self, x: np.ndarray, s: np.ndarray,
+                        torque_scale: float = 1.0) -> dict[str, np.ndarray]:
         """Scaled constraint values, torques and states at normalised times ``s``.
 
         Returns arrays with one row per time: ``c`` (K, n_point_constraints), ``tau``,
@@ -280,7 +312,7 @@ class TrajectoryProblem:
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         f = self.point_function.map(s.size)
-        out = f(np.asarray(x, float), self._point_rows(s).T)
+        out = f(np.asarray(x, float), self._point_rows(s).T, torque_scale)
         names = ("c", "tau", "q", "qd", "qdd")
         return {k: np.asarray(v).T.reshape(s.size, -1) for k, v in zip(names, out, strict=True)}
 
@@ -290,7 +322,11 @@ class TrajectoryProblem:
 
     def energy(self, x: np.ndarray) -> float:
         """Quadrature energy (N^2 m^2 s) of a decision vector, as used by the objective."""
-        return float(self.energy_function(x))
+        return float(self._energy(x, self.parameters()))
+
+    def objective(self, x: np.ndarray) -> float:
+        """Objective value of a decision vector (s, N^2 m^2 s, or their weighted sum)."""
+        return float(self._objective(x, self.parameters()))
 
     # ------------------------------------------------------------------ guesses
     def random_guess(self, rng: np.random.Generator, knot_range: float = np.pi,

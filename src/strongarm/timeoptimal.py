@@ -1,0 +1,866 @@
+"""Time-optimal (Bang-bang) baseline under constant torque limits (paper §1, §3.3).
+
+The paper compares its smooth spline trajectories with the *optimal Bang-bang*
+trajectories of the same tasks (Gallant & Gosselin 2016, §3.3, Fig. 4c-d): every joint
+torque is at its lower or upper limit at all times and the optimisation vector is the
+set of switching times. This module computes that baseline in three stages:
+
+1. **Direct method.** Multiple shooting with piecewise-constant torques on a uniform
+   grid of ``N`` intervals over [0, T], T a decision variable in [0.01, 20] s, RK4
+   substeps of the CasADi forward dynamics inside every interval, solved by IPOPT with
+   exact (CasADi AD) first and second derivatives. Several seeded initial guesses
+   (straight line at several T, swings, random perturbations); the best converged one
+   is kept and the grid is doubled until T changes by less than ``rel_tol``.
+2. **Bang-bang refinement.** The switching structure of the direct solution (per joint,
+   arcs at the upper or lower limit) fixes the torque pattern; the decision variables are
+   then the arc durations (equivalently the switch times of every joint) and T, the end
+   state is reached by many fixed RK4 steps per arc (step = arc duration / steps), and
+   IPOPT minimises T warm-started from the direct solution. Interior (singular) arcs
+   cannot be written in this form, in which case the direct solution is kept.
+3. **Verification.** The final torques are simulated from the start state with
+   :func:`scipy.integrate.solve_ivp` (DOP853, ``rtol = atol = 1e-10``), arc by arc so the
+   torque discontinuities fall on integration boundaries, using the robot's independent
+   :meth:`~strongarm.robots.base.RobotModel.forward_dynamics_reference` (Pinocchio ABA for
+   the built-in arms). ``success`` requires solver convergence, every end position and
+   velocity within 1e-3 (rad, rad/s) of the task, and torques within the limits.
+
+All quantities are SI: s, rad, rad/s, rad/s^2, N*m.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import OptimizeResult
+
+from .limits import Limits
+from .robots.base import RobotModel
+from .task import Task
+
+# Gallant & Gosselin (2016), "Parametric trajectory optimisation for increased payload",
+# Trans. CSME, §3.3 (Results): "The trajectory times of the Bang-bang optimal
+# trajectories for each task were 0.7, 0.64, 0.9, and 0.85 s", for the planar RR arm of
+# Table 2, the tasks of Table 3 and torque limits of 50 % (joint 1) and 75 % (joint 2)
+# of the static effort (§3.2.4). Seconds.
+PAPER_BANGBANG_DURATIONS: dict[str, float] = {"T1": 0.7, "T2": 0.64, "T3": 0.9, "T4": 0.85}
+PAPER_PERCENT_OF_STATIC = (50.0, 75.0)  # the limits at which the durations above hold (%)
+
+MIN_DURATION = 0.01  # s, lower bound on T
+MAX_DURATION = 20.0  # s, upper bound on T
+STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
+TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+Arc = tuple[float, float, str]
+
+
+# ============================================================================ result
+class TimeOptimalResult(OptimizeResult):
+    """Result of :func:`solve_time_optimal` (a :class:`scipy.optimize.OptimizeResult`).
+
+    Attributes
+    ----------
+    success : bool
+        Solver converged, the verified end state is within 1e-3 rad (rad/s) of the task's
+        in every coordinate and the torques are within the limits.
+    status : int
+        0 success; 1 no solver run converged; 2 verified end-state error too large;
+        3 torques outside the limits.
+    message : str
+        What was done (Bang-bang refinement or direct solution, and why) and any failure.
+    x : ndarray
+        Final decision vector. Bang-bang: the switch times of joint 1, then of joint 2,
+        ..., then T (s), the paper's optimisation vector. Direct fallback: the torques of
+        every interval (row-major, ``N x dof``, N*m), then T.
+    nit : int
+        IPOPT iterations of the final solve.
+    fun : float
+        The objective, equal to ``duration``.
+    duration : float
+        Trajectory time T (s).
+    method : str
+        ``"bang-bang"`` (switch-time refinement) or ``"direct"`` (fallback).
+    switch_times : list of list of float
+        Per joint, the times (s) at which its torque switches limit.
+    arcs : list of list of (float, float, str)
+        Per joint, ``(t_start, t_end, kind)`` with kind ``"upper"``, ``"lower"`` or
+        ``"interior"`` (a singular arc, torque strictly inside the limits).
+    final_state_error : float
+        Max abs difference between the verified simulated end state and the task's end
+        state, over positions (rad) and velocities (rad/s).
+    final_state : ndarray
+        Simulated end state ``[q, qd]``.
+    torque_excess : float
+        Largest limit excess of the applied torques, relative to the torque range.
+    direct_duration : float
+        T (s) of the (mesh-refined) direct method.
+    n_intervals : int
+        Grid size N of the final direct solve.
+    mesh_history : list of (int, float)
+        ``(N, T)`` of every direct solve on the refinement ladder.
+    guesses : list of dict
+        Per initial guess: its description, initial T, final T, IPOPT status.
+    wall_time : float
+        Wall-clock time of the whole computation (s).
+    """
+
+    def sample(self, k: int = 200) -> dict[str, list]:
+        """Samples of the verified (simulated) trajectory at ``k`` equally spaced times.
+
+        Parameters
+        ----------
+        k : int
+            Number of samples, >= 2, from t = 0 to t = T inclusive.
+
+        Returns
+        -------
+        dict
+            ``t`` (k,) in s; ``q`` rad, ``qd`` rad/s, ``qdd`` rad/s^2 and ``tau`` N*m,
+            each a ``k x dof`` nested list. At a switch time the torque after the switch
+            is reported (right-continuous), at t = T the last arc's.
+        """
+        if int(k) != k or k < 2:
+            raise ValueError(f"the number of samples k must be an integer >= 2, got {k}")
+        sim: _Simulation = self._simulation
+        t = np.linspace(0.0, sim.boundaries[-1], int(k))
+        q, qd, qdd, tau = sim.evaluate(t, self._robot.forward_dynamics_reference())
+        return {"t": t.tolist(), "q": q.tolist(), "qd": qd.tolist(), "qdd": qdd.tolist(),
+                "tau": tau.tolist()}
+
+    def to_dict(self, samples: int = 200) -> dict:
+        """JSON-ready summary with ``samples`` points of the verified trajectory.
+
+        Parameters
+        ----------
+        samples : int
+            Number of time samples (see :meth:`sample`).
+
+        Returns
+        -------
+        dict
+            Keys ``success, message, duration, t, q, qd, qdd, tau, switch_times, arcs,
+            final_state_error, direct_duration, limits, task, robot, paper_duration,
+            units`` and a few diagnostics (``method``, ``status``, ``n_intervals``,
+            ``mesh_history``, ``wall_time``). ``paper_duration`` is the paper's Bang-bang
+            time (s) when robot, task and limits are the paper's, else ``None``.
+        """
+        s = self.sample(samples)
+        return {
+            "success": bool(self.success),
+            "status": int(self.status),
+            "message": str(self.message),
+            "method": self.method,
+            "duration": float(self.duration),
+            **s,
+            "switch_times": [[float(v) for v in ts] for ts in self.switch_times],
+            "arcs": [[[float(a), float(b), kind] for a, b, kind in arcs] for arcs in self.arcs],
+            "final_state_error": float(self.final_state_error),
+            "direct_duration": float(self.direct_duration),
+            "n_intervals": int(self.n_intervals),
+            "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
+            "wall_time": float(self.wall_time),
+            "limits": self._limits.to_dict(),
+            "task": self._task.to_dict(),
+            "robot": self._robot.describe(),
+            "paper_duration": paper_duration(self._robot, self._task, self._limits),
+            "units": {"t": "s", "duration": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2",
+                      "tau": "N*m", "switch_times": "s", "arcs": "s",
+                      "final_state_error": "rad (positions), rad/s (velocities)",
+                      "paper_duration": "s"},
+        }
+
+
+def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | None:
+    """The paper's Bang-bang time (s) if this is one of its cases, else ``None``.
+
+    A case is the paper's when the robot is the unloaded :class:`PlanarRR`, the task is
+    one of T1..T4 with Table 3's states, and the limits are 50 %/75 % of static effort.
+    """
+    from .robots.planar import PlanarRR
+    from .task import PAPER_TASKS
+
+    ref = PAPER_TASKS.get(task.name)
+    if ref is None or not isinstance(robot, PlanarRR) or robot.payload_mass != 0.0:
+        return None
+    same_task = all(np.allclose(getattr(task, f), getattr(ref, f)) for f in
+                    ("start_position", "end_position", "start_velocity", "end_velocity"))
+    paper_limits = Limits.percent_of_static(PlanarRR(), PAPER_PERCENT_OF_STATIC)
+    same_limits = (np.allclose(limits.torque_lower, paper_limits.torque_lower, rtol=1e-9)
+                   and np.allclose(limits.torque_upper, paper_limits.torque_upper, rtol=1e-9))
+    return PAPER_BANGBANG_DURATIONS[task.name] if same_task and same_limits else None
+
+
+# ============================================================================ dynamics
+def _rk4_function(robot: RobotModel, steps: int) -> ca.Function:
+    """``(x, tau, h) -> x(h)``: ``steps`` RK4 steps of the CasADi forward dynamics."""
+    n = robot.dof
+    x = ca.SX.sym("x", 2 * n)
+    u = ca.SX.sym("tau", n)
+    h = ca.SX.sym("h")
+
+    def f(xx):
+        return ca.vertcat(xx[n:], robot._fd(xx[:n], xx[n:], u))
+
+    dt = h / steps
+    xk = x
+    for _ in range(steps):
+        k1 = f(xk)
+        k2 = f(xk + dt / 2 * k1)
+        k3 = f(xk + dt / 2 * k2)
+        k4 = f(xk + dt * k3)
+        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function(f"rk4_{steps}", [x, u, h], [xk], ["x", "tau", "h"], ["xf"])
+
+
+def _ipopt_opts(extra: Mapping | None) -> dict:
+    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+            "ipopt.max_iter": 3000, "ipopt.tol": 1e-9}
+    for k, v in (extra or {}).items():
+        opts[k if "." in k else f"ipopt.{k}"] = v
+    return opts
+
+
+@dataclass
+class _DirectSolution:
+    n: int
+    duration: float
+    states: np.ndarray  # (N + 1, 2 dof)
+    torques: np.ndarray  # (N, dof), N*m
+    status: str
+    iterations: int
+    infeasibility: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status in _CONVERGED
+
+
+class _DirectProblem:
+    """Multiple-shooting minimum-time NLP on a uniform grid of ``n`` intervals."""
+
+    def __init__(self, robot: RobotModel, limits: Limits, x0: np.ndarray, xf: np.ndarray,
+                 n: int, substeps: int, ipopt_options: Mapping | None):
+        dof = robot.dof
+        self.n, self.dof, self.x0, self.xf = n, dof, x0, xf
+        self.scale = limits.torque_range()
+        self.step = _rk4_function(robot, substeps)
+        X = ca.MX.sym("X", 2 * dof, n + 1)
+        V = ca.MX.sym("V", dof, n)  # torque / scale
+        T = ca.MX.sym("T")
+        U = ca.diag(ca.DM(self.scale)) @ V
+        nxt = self.step.map(n)(X[:, :-1], U, ca.repmat(T / n, 1, n))
+        g = ca.vertcat(ca.vec(X[:, 1:] - nxt), X[:, 0] - x0, X[:, -1] - xf)
+        w = ca.vertcat(ca.vec(X), ca.vec(V), T)
+        self.nw, self.ng = w.shape[0], g.shape[0]
+        self.solver = ca.nlpsol(f"time_optimal_direct_{n}", "ipopt", {"x": w, "f": T, "g": g},
+                                _ipopt_opts(ipopt_options))
+        inf = np.full(2 * dof * (n + 1), np.inf)
+        self.lbw = np.r_[-inf, np.tile(limits.torque_lower / self.scale, n), MIN_DURATION]
+        self.ubw = np.r_[inf, np.tile(limits.torque_upper / self.scale, n), MAX_DURATION]
+
+    def solve(self, states: np.ndarray, torques: np.ndarray, duration: float) -> _DirectSolution:
+        n, dof = self.n, self.dof
+        v0 = np.clip(torques / self.scale, self.lbw[-1 - n * dof:-1].reshape(n, dof),
+                     self.ubw[-1 - n * dof:-1].reshape(n, dof))
+        w0 = np.r_[np.asarray(states, float).ravel(), v0.ravel(),
+                   np.clip(duration, MIN_DURATION, MAX_DURATION)]
+        sol = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=0.0, ubg=0.0)
+        stats = self.solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()
+        nx = 2 * dof * (n + 1)
+        return _DirectSolution(n=n, duration=float(w[-1]),
+                               states=w[:nx].reshape(n + 1, 2 * dof),
+                               torques=w[nx:-1].reshape(n, dof) * self.scale,
+                               status=str(stats["return_status"]),
+                               iterations=int(stats["iter_count"]),
+                               infeasibility=float(np.max(np.abs(g))) if g.size else 0.0)
+
+
+# ============================================================================ guesses
+def _hermite(p0, p1, v0, v1, s):
+    """Cubic Hermite position/derivative (w.r.t. s in [0, 1]) per joint: (K, dof)."""
+    s = s[:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
+    d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    pos = h00 * p0 + h10 * v0 + h01 * p1 + h11 * v1
+    der = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
+    return pos, der
+
+
+def _duration_estimate(robot: RobotModel, task: Task, limits: Limits) -> float:
+    """A rough T (s): per joint, rest-to-rest double integrator with its own inertia."""
+    inertia = np.diag(robot.mass_matrix(task.start_position))
+    tau = np.minimum(np.abs(limits.torque_lower), np.abs(limits.torque_upper))
+    dq = np.abs(task.end_position - task.start_position) + 0.1
+    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / tau)
+    return float(np.clip(np.max(t), 0.05, 0.5 * MAX_DURATION))
+
+
+def _guess_specs(count: int, t_est: float, dof: int, rng: np.random.Generator) -> list[dict]:
+    """Deterministic guesses first (line, swings, other T), then seeded random ones."""
+    fixed = [dict(kind="straight line", T=t_est, swing=np.zeros(dof)),
+             dict(kind="swing +", T=t_est, swing=np.r_[1.0, np.zeros(dof - 1)]),
+             dict(kind="swing -", T=t_est, swing=np.r_[-1.0, np.zeros(dof - 1)]),
+             dict(kind="straight line, short T", T=0.6 * t_est, swing=np.zeros(dof)),
+             dict(kind="straight line, long T", T=2.0 * t_est, swing=np.zeros(dof))]
+    specs = fixed[:count]
+    while len(specs) < count:
+        specs.append(dict(kind="random", T=t_est * float(np.exp(rng.uniform(np.log(0.5),
+                                                                            np.log(3.0)))),
+                          swing=rng.uniform(-1.5, 1.5, dof),
+                          swing2=rng.uniform(-0.5, 0.5, dof)))
+    return specs
+
+
+def _guess_trajectory(robot: RobotModel, task: Task, limits: Limits, n: int,
+                      spec: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """States (N+1, 2 dof), torques (N, dof) and T of one initial guess."""
+    T = spec["T"]
+    s = np.linspace(0.0, 1.0, n + 1)
+    q, dq = _hermite(task.start_position, task.end_position, task.start_velocity * T,
+                     task.end_velocity * T, s)
+    bump = np.sin(np.pi * s)[:, None]
+    dbump = (np.pi * np.cos(np.pi * s))[:, None]
+    q = q + bump * spec["swing"]
+    dq = dq + dbump * spec["swing"]
+    if "swing2" in spec:  # a second harmonic, zero at both ends
+        b2 = np.sin(2 * np.pi * s) * np.sin(np.pi * s)
+        db2 = (2 * np.pi * np.cos(2 * np.pi * s) * np.sin(np.pi * s)
+               + np.pi * np.sin(2 * np.pi * s) * np.cos(np.pi * s))
+        q = q + b2[:, None] * spec["swing2"]
+        dq = dq + db2[:, None] * spec["swing2"]
+    qd = dq / T
+    qdd = np.gradient(qd, T / n, axis=0)
+    qm, qdm, qddm = (0.5 * (a[:-1] + a[1:]) for a in (q, qd, qdd))
+    tau = np.clip(robot.inverse_dynamics(qm, qdm, qddm), limits.torque_lower,
+                  limits.torque_upper)
+    return np.hstack([q, qd]), tau, T
+
+
+def _refine_grid(sol: _DirectSolution, step: ca.Function) -> tuple[np.ndarray, np.ndarray]:
+    """Warm start on a grid twice as fine: halve every interval, same torques."""
+    h = sol.duration / sol.n
+    mids = np.asarray(step.map(sol.n)(sol.states[:-1].T, sol.torques.T,
+                                      np.full((1, sol.n), h / 2))).T
+    states = np.empty((2 * sol.n + 1, sol.states.shape[1]))
+    states[0::2] = sol.states
+    states[1::2] = mids
+    return states, np.repeat(sol.torques, 2, axis=0)
+
+
+# ============================================================================ structure
+@dataclass
+class _Structure:
+    """Switching structure of one joint from a direct solution."""
+
+    arcs: list[Arc]
+    switch_times: list[float]
+    first: str  # "upper" or "lower": the limit of the first arc
+    interior: bool  # some arc is interior (singular)
+
+
+def _extract_structure(torques: np.ndarray, duration: float, lower: float, upper: float,
+                       tol: float, max_transition: int = 2) -> _Structure:
+    """Arcs and switch times of one joint's piecewise-constant torques (N intervals).
+
+    An interval is at a limit when within ``tol * (upper - lower)`` of it. Runs of at
+    most ``max_transition`` off-limit intervals next to limit arcs are switches inside
+    those intervals (the interval average gives the switch time: a piecewise-constant
+    control on a grid averages a bang-bang one); longer runs are interior arcs.
+    """
+    n = torques.size
+    h = duration / n
+    span = upper - lower
+    label = np.where(torques >= upper - tol * span, 1,
+                     np.where(torques <= lower + tol * span, -1, 0))
+    frac_up = np.clip((torques - lower) / span, 0.0, 1.0)  # time fraction at upper
+    runs: list[list[int]] = []  # [label, start, stop)
+    for k in range(n):
+        if runs and runs[-1][0] == label[k]:
+            runs[-1][2] = k + 1
+        else:
+            runs.append([int(label[k]), k, k + 1])
+    # A piecewise "bang" description: list of (kind, t_start, t_end), kinds +1/-1/0.
+    pieces: list[list] = []
+
+    def push(kind, a, b):
+        if b - a <= 0:
+            return
+        if pieces and pieces[-1][0] == kind:
+            pieces[-1][2] = b
+        else:
+            pieces.append([kind, a, b])
+
+    for i, (lab, a, b) in enumerate(runs):
+        t0, t1 = a * h, b * h
+        if lab != 0:
+            push(lab, t0, t1)
+            continue
+        prev = runs[i - 1][0] if i > 0 else None
+        nxt = runs[i + 1][0] if i + 1 < len(runs) else None
+        up = float(np.sum(frac_up[a:b])) * h  # time at upper within the run
+        lo = (t1 - t0) - up
+        if b - a > max_transition or (prev in (None, 0) and nxt in (None, 0)):
+            push(0, t0, t1)
+        elif prev == 1 and nxt == -1:
+            push(1, t0, t0 + up)
+            push(-1, t0 + up, t1)
+        elif prev == -1 and nxt == 1:
+            push(-1, t0, t0 + lo)
+            push(1, t0 + lo, t1)
+        elif prev == nxt:  # a short arc of the other limit inside
+            other_time = lo if prev == 1 else up
+            c = 0.5 * (t0 + t1)
+            push(prev, t0, c - other_time / 2)
+            push(-prev, c - other_time / 2, c + other_time / 2)
+            push(prev, c + other_time / 2, t1)
+        else:  # at the start or the end, or next to an interior arc
+            side = nxt if prev in (None, 0) else prev
+            other_time = lo if side == 1 else up
+            if prev in (None, 0):  # short arc of the other limit first, then `side`
+                if prev == 0:
+                    push(0, t0, t1)
+                    continue
+                push(-side, t0, t0 + other_time)
+                push(side, t0 + other_time, t1)
+            else:
+                if nxt == 0:
+                    push(0, t0, t1)
+                    continue
+                push(side, t0, t1 - other_time)
+                push(-side, t1 - other_time, t1)
+    names = {1: "upper", -1: "lower", 0: "interior"}
+    arcs = [(float(a), float(b), names[k]) for k, a, b in pieces]
+    arcs[0] = (0.0, arcs[0][1], arcs[0][2])
+    arcs[-1] = (arcs[-1][0], float(duration), arcs[-1][2])
+    interior = any(kind == "interior" for _, _, kind in arcs)
+    switches = [arcs[i][1] for i in range(len(arcs) - 1)]
+    first = arcs[0][2] if arcs[0][2] != "interior" else "upper"
+    return _Structure(arcs=arcs, switch_times=switches, first=first, interior=interior)
+
+
+# ============================================================================ bang-bang
+@dataclass
+class _Segments:
+    """Constant-torque segments of the merged switching sequence of all joints."""
+
+    durations: np.ndarray  # (K,)
+    torques: np.ndarray  # (K, dof)
+    owners: list[int]  # joint whose switch ends segment i (len K - 1)
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        return np.r_[0.0, np.cumsum(self.durations)]
+
+
+def _merge(structures: Sequence[_Structure], duration: float, limits: Limits) -> _Segments:
+    events = sorted((t, j) for j, st in enumerate(structures) for t in st.switch_times)
+    times = [0.0] + [t for t, _ in events] + [duration]
+    durations = np.diff(times)
+    dof = len(structures)
+    state = [1.0 if st.first == "upper" else -1.0 for st in structures]
+    torques = []
+    for i in range(len(durations)):
+        torques.append([limits.torque_upper[j] if state[j] > 0 else limits.torque_lower[j]
+                        for j in range(dof)])
+        if i < len(events):
+            state[events[i][1]] *= -1
+    return _Segments(durations=np.maximum(durations, 0.0), torques=np.asarray(torques),
+                     owners=[j for _, j in events])
+
+
+def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.ndarray,
+                     states: np.ndarray, steps_total: int, ipopt_options: Mapping | None
+                     ) -> tuple[_Segments, str, int, np.ndarray]:
+    """Minimise T over the segment durations (switch times) with a fixed torque pattern.
+
+    Multiple shooting at the switch times; inside a segment ``m_i`` fixed RK4 steps of
+    length ``duration_i / m_i`` (``m_i`` proportional to the warm-start duration).
+    ``states`` are warm-start states at the inner boundaries, ``(K - 1, 2 dof)``.
+    """
+    k = seg.durations.size
+    t0 = float(np.sum(seg.durations))
+    h_target = t0 / steps_total
+    steps = [max(4, math.ceil(d / h_target)) for d in seg.durations]
+    step1 = _rk4_function(robot, 1)
+    accum: dict[int, ca.Function] = {}
+    nx = x0.size
+    D = ca.MX.sym("D", k)
+    S = ca.MX.sym("S", nx, k - 1)
+    g = []
+    xi = ca.DM(x0)
+    for i in range(k):
+        m = steps[i]
+        if m not in accum:
+            accum[m] = step1.mapaccum(f"acc_{m}", m)
+        traj = accum[m](xi, ca.repmat(ca.DM(seg.torques[i]), 1, m), ca.repmat(D[i] / m, 1, m))
+        xe = traj[:, -1]
+        if i < k - 1:
+            g.append(xe - S[:, i])
+            xi = S[:, i]
+        else:
+            g.append(xe - xf)
+    total = ca.sum1(D)
+    g.append(total)
+    w = ca.vertcat(D, ca.vec(S))
+    solver = ca.nlpsol("time_optimal_switching", "ipopt", {"x": w, "f": total,
+                                                           "g": ca.vertcat(*g)},
+                       _ipopt_opts(ipopt_options))
+    nS = nx * (k - 1)
+    lbw = np.r_[np.zeros(k), np.full(nS, -np.inf)]
+    ubw = np.r_[np.full(k, MAX_DURATION), np.full(nS, np.inf)]
+    lbg = np.r_[np.zeros(nx * k), MIN_DURATION]
+    ubg = np.r_[np.zeros(nx * k), MAX_DURATION]
+    w0 = np.r_[seg.durations, np.asarray(states, float).ravel()]
+    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    w = np.asarray(sol["x"]).ravel()
+    durations = np.maximum(w[:k], 0.0)
+    new = _Segments(durations=durations, torques=seg.torques, owners=seg.owners)
+    return new, str(stats["return_status"]), int(stats["iter_count"]), \
+        w[k:].reshape(k - 1, nx) if k > 1 else np.zeros((0, nx))
+
+
+def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
+                              min_arc: float) -> list[_Structure]:
+    """Per-joint arcs of a segment sequence, dropping arcs shorter than ``min_arc`` s."""
+    bounds = seg.boundaries
+    out = []
+    for j in range(dof):
+        kinds = ["upper" if seg.torques[i, j] == limits.torque_upper[j] else "lower"
+                 for i in range(seg.durations.size)]
+        arcs: list[list] = []
+        for i, kind in enumerate(kinds):
+            a, b = bounds[i], bounds[i + 1]
+            if arcs and arcs[-1][2] == kind:
+                arcs[-1][1] = b
+            else:
+                arcs.append([a, b, kind])
+        # drop vanishing arcs (two switches of the same joint coinciding)
+        changed = True
+        while changed and len(arcs) > 1:
+            changed = False
+            for i, (a, b, _) in enumerate(arcs):
+                if b - a < min_arc:
+                    if i == 0:
+                        arcs[1][0] = a
+                    elif i == len(arcs) - 1:
+                        arcs[-2][1] = b
+                    else:
+                        arcs[i - 1][1] = arcs[i + 1][1]
+                        del arcs[i + 1]
+                    del arcs[i]
+                    changed = True
+                    break
+        tup = [(float(a), float(b), kind) for a, b, kind in arcs]
+        out.append(_Structure(arcs=tup, switch_times=[a[1] for a in tup[:-1]],
+                              first=tup[0][2], interior=False))
+    return out
+
+
+# ============================================================================ simulation
+@dataclass
+class _Simulation:
+    """Verified forward simulation: constant torques on consecutive time segments."""
+
+    boundaries: np.ndarray  # (K + 1,) s
+    torques: np.ndarray  # (K, dof)
+    solutions: list  # scipy OdeSolution per segment (None for zero-length segments)
+    final_state: np.ndarray
+
+    def evaluate(self, t: np.ndarray, fd: Callable) -> tuple[np.ndarray, ...]:
+        t = np.atleast_1d(np.asarray(t, float))
+        k = self.torques.shape[0]
+        idx = np.clip(np.searchsorted(self.boundaries, t, side="right") - 1, 0, k - 1)
+        dof = self.torques.shape[1]
+        x = np.empty((t.size, 2 * dof))
+        for i in np.unique(idx):
+            sel = idx == i
+            sol = self.solutions[i]
+            x[sel] = sol(t[sel]).T if sol is not None else self._start(i)
+        tau = self.torques[idx]
+        qdd = np.array([fd(x[m, :dof], x[m, dof:], tau[m]) for m in range(t.size)])
+        return x[:, :dof], x[:, dof:], qdd.reshape(t.size, dof), tau
+
+    def _start(self, i: int) -> np.ndarray:
+        for s in self.solutions[i:]:
+            if s is not None:
+                return s(s.ts[0])
+        return self.final_state
+
+
+def _simulate(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
+              torques: np.ndarray) -> _Simulation:
+    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc."""
+    fd = robot.forward_dynamics_reference()
+    n = robot.dof
+    x = np.asarray(x0, float).copy()
+    sols = []
+    for i in range(torques.shape[0]):
+        a, b = float(boundaries[i]), float(boundaries[i + 1])
+        if b - a <= 0.0:
+            sols.append(None)
+            continue
+        tau = torques[i]
+
+        def rhs(_t, y, tau=tau):
+            return np.concatenate([y[n:], fd(y[:n], y[n:], tau)])
+
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-10,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"verification simulation failed on [{a}, {b}] s: "
+                               f"{sol.message}")
+        x = sol.y[:, -1].copy()
+        sols.append(sol.sol)
+    return _Simulation(boundaries=np.asarray(boundaries, float), torques=torques,
+                       solutions=sols, final_state=x)
+
+
+# ============================================================================ main
+def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
+                       n_intervals: int = 100, guesses: int = 8, seed: int = 0,
+                       refine_mesh: bool = True, rel_tol: float = 1e-3,
+                       max_intervals: int = 800, substeps: int | None = None,
+                       switch_tol: float = 1e-3, bangbang: bool = True,
+                       bangbang_steps: int = 1000,
+                       ipopt_options: Mapping | None = None,
+                       progress: Callable[[str], None] | None = None) -> TimeOptimalResult:
+    """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The arm; its CasADi forward dynamics are used by the optimiser and its
+        :meth:`~strongarm.robots.base.RobotModel.forward_dynamics_reference` for the
+        verification.
+    task : Task
+        Start and end positions (rad) and velocities (rad/s). Prescribed accelerations
+        are not imposed (Bang-bang torques fix them); the message says so.
+    limits : Limits
+        Only the constant torque limits ``torque_lower``/``torque_upper`` (N*m) apply;
+        other limits are ignored and the message says so.
+    n_intervals : int
+        Grid size N of the first direct solve (>= 2).
+    guesses : int
+        Number of initial guesses of the direct method (>= 1).
+    seed : int
+        Seed of the random initial guesses.
+    refine_mesh : bool
+        Double N (warm-started from the best solution) until T changes by less than
+        ``rel_tol`` or N would exceed ``max_intervals``.
+    rel_tol : float
+        Relative change of T (> 0) that ends the mesh refinement (1e-3 = 0.1 %).
+    max_intervals : int
+        Cap on N during refinement.
+    substeps : int, optional
+        RK4 steps per grid interval; default ``max(1, ceil(200 / N))``.
+    switch_tol : float
+        A torque within ``switch_tol`` times its range of a limit is on that limit.
+    bangbang : bool
+        Refine the switch times in Bang-bang form (otherwise keep the direct solution).
+    bangbang_steps : int
+        Total RK4 steps over [0, T] in the Bang-bang refinement (shared among arcs in
+        proportion to their durations, at least 4 per arc).
+    ipopt_options : mapping, optional
+        Extra IPOPT options (e.g. ``{"print_level": 5}``).
+    progress : callable, optional
+        Called with a short text after every solver stage.
+
+    Returns
+    -------
+    TimeOptimalResult
+        See :class:`TimeOptimalResult`.
+
+    Raises
+    ------
+    ValueError
+        If task or limits do not match the robot's joint count, or for invalid options.
+    """
+    start_time = time.perf_counter()
+    task.check_robot(robot)
+    limits.check_robot(robot)
+    for label, v, lo in (("n_intervals", n_intervals, 2), ("guesses", guesses, 1),
+                         ("max_intervals", max_intervals, 2), ("bangbang_steps",
+                                                               bangbang_steps, 1)):
+        if int(v) != v or v < lo:
+            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    if not (np.isfinite(rel_tol) and rel_tol > 0):
+        raise ValueError(f"rel_tol must be > 0, got {rel_tol}")
+    if not (0 < switch_tol < 0.5):
+        raise ValueError(f"switch_tol must be in (0, 0.5), got {switch_tol}")
+    if substeps is not None and (int(substeps) != substeps or substeps < 1):
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
+    say = progress or (lambda _msg: None)
+    notes = []
+    if task.start_acceleration is not None or task.end_acceleration is not None:
+        notes.append("task accelerations are not imposed (Bang-bang torques fix them)")
+    extra = [name for name, flag in (("torque-speed", limits.has_torque_speed),
+                                     ("position", limits.has_position),
+                                     ("velocity", limits.has_velocity),
+                                     ("acceleration", limits.has_acceleration),
+                                     ("jerk", limits.has_jerk)) if flag]
+    if extra:
+        notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
+                     "limits are ignored")
+    dof = robot.dof
+    x0 = np.r_[task.start_position, task.start_velocity]
+    xf = np.r_[task.end_position, task.end_velocity]
+
+    problems: dict[int, _DirectProblem] = {}
+
+    def problem(n: int) -> _DirectProblem:
+        if n not in problems:
+            m = substeps if substeps is not None else max(1, math.ceil(200 / n))
+            problems[n] = _DirectProblem(robot, limits, x0, xf, n, m, ipopt_options)
+        return problems[n]
+
+    # ---- 1. direct method, several initial guesses
+    rng = np.random.default_rng(seed)
+    n = int(n_intervals)
+    t_est = _duration_estimate(robot, task, limits)
+    tried = []
+    best: _DirectSolution | None = None
+    fallback: _DirectSolution | None = None
+    for spec in _guess_specs(int(guesses), t_est, dof, rng):
+        states, torques, t_guess = _guess_trajectory(robot, task, limits, n, spec)
+        sol = problem(n).solve(states, torques, t_guess)
+        tried.append({"guess": spec["kind"], "initial_duration": float(t_guess),
+                      "duration": sol.duration, "status": sol.status,
+                      "iterations": sol.iterations})
+        say(f"direct N={n} guess {len(tried)} ({spec['kind']}, T0={t_guess:.3f} s): "
+            f"{sol.status}, T={sol.duration:.6f} s")
+        if sol.converged and (best is None or sol.duration < best.duration):
+            best = sol
+        if fallback is None or sol.infeasibility < fallback.infeasibility:
+            fallback = sol
+    converged = best is not None
+    current = best if best is not None else fallback
+    assert current is not None
+    history = [(current.n, current.duration)]
+
+    # ---- mesh refinement
+    if converged and refine_mesh:
+        while 2 * current.n <= max_intervals:
+            states, torques = _refine_grid(current, problem(current.n).step)
+            new = problem(2 * current.n).solve(states, torques, current.duration)
+            say(f"direct N={new.n}: {new.status}, T={new.duration:.6f} s")
+            if not new.converged:
+                notes.append(f"mesh refinement stopped: N={new.n} did not converge "
+                             f"({new.status})")
+                break
+            change = abs(new.duration - current.duration) / current.duration
+            current = new
+            history.append((new.n, new.duration))
+            if change < rel_tol:
+                break
+        else:
+            if len(history) > 1 and abs(history[-1][1] - history[-2][1]) / history[-1][1] \
+                    >= rel_tol:
+                notes.append(f"mesh refinement reached max_intervals={max_intervals} "
+                             f"before T changed by less than {rel_tol:g}")
+    direct = current
+
+    # ---- 2. switching structure and Bang-bang refinement
+    structures = [_extract_structure(direct.torques[:, j], direct.duration,
+                                     limits.torque_lower[j], limits.torque_upper[j],
+                                     switch_tol) for j in range(dof)]
+    interior = [j for j, st in enumerate(structures) if st.interior]
+    method = "direct"
+    nit = direct.iterations
+    final_segments: _Segments | None = None
+    if not converged:
+        notes.insert(0, f"no direct solve converged ({guesses} guesses); returning the "
+                     "least infeasible one")
+    elif interior:
+        names = [robot.joint_names[j] for j in interior]
+        notes.insert(0, f"direct solution has interior (singular) arcs on {names}; "
+                     "not a Bang-bang solution, the direct solution is kept")
+    elif not bangbang:
+        notes.insert(0, "Bang-bang refinement disabled; direct solution kept")
+    else:
+        seg = _merge(structures, direct.duration, limits)
+        t_grid = np.linspace(0.0, direct.duration, direct.n + 1)
+        inner = seg.boundaries[1:-1]
+        warm = np.column_stack([np.interp(inner, t_grid, direct.states[:, c])
+                                for c in range(2 * dof)]) if inner.size else \
+            np.zeros((0, 2 * dof))
+        status = ""
+        for _attempt in range(3):
+            new_seg, status, iters, warm_new = _solve_switching(
+                robot, seg, x0, xf, warm, bangbang_steps, ipopt_options)
+            say(f"bang-bang refinement ({seg.durations.size} arcs): {status}, "
+                f"T={new_seg.durations.sum():.6f} s")
+            if status not in _CONVERGED:
+                break
+            # re-solve if an arc grew so much that its RK4 steps became coarse
+            h_target = new_seg.durations.sum() / bangbang_steps
+            old_steps = [max(4, math.ceil(d / (seg.durations.sum() / bangbang_steps)))
+                         for d in seg.durations]
+            coarse = any(d / m > 2 * h_target for d, m in
+                         zip(new_seg.durations, old_steps, strict=True))
+            seg, warm = new_seg, warm_new
+            nit = iters
+            if not coarse:
+                break
+        if status in _CONVERGED:
+            final_segments = seg
+            method = "bang-bang"
+        else:
+            notes.insert(0, f"Bang-bang refinement did not converge ({status}); direct "
+                         "solution kept")
+
+    # ---- 3. verification
+    if final_segments is not None:
+        structures = _structures_from_segments(final_segments, dof, limits, min_arc=1e-9)
+        duration = float(final_segments.durations.sum())
+        boundaries = final_segments.boundaries
+        applied = final_segments.torques
+        x = np.r_[[t for st in structures for t in st.switch_times], duration]
+        notes.insert(0, f"Bang-bang: {sum(len(s.switch_times) for s in structures)} "
+                     f"switches refined from the direct solution (N={direct.n}, "
+                     f"T={direct.duration:.6f} s)")
+    else:
+        duration = direct.duration
+        boundaries = np.linspace(0.0, duration, direct.n + 1)
+        applied = np.clip(direct.torques, limits.torque_lower, limits.torque_upper)
+        x = np.r_[applied.ravel(), duration]
+    sim = _simulate(robot, x0, boundaries, applied)
+    final_error = float(np.max(np.abs(sim.final_state - xf)))
+    span = limits.torque_upper - limits.torque_lower
+    excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),
+                       np.max((limits.torque_lower - applied) / span)))
+    if not converged or (final_segments is None and method == "direct" and not direct.converged):
+        status_code, ok = 1, False
+    elif final_error > STATE_TOLERANCE:
+        status_code, ok = 2, False
+        notes.insert(0, f"verified end-state error {final_error:.3g} exceeds "
+                     f"{STATE_TOLERANCE:g} (rad, rad/s)")
+    elif excess > TORQUE_TOLERANCE:
+        status_code, ok = 3, False
+        notes.insert(0, f"torques exceed the limits by {excess:.3g} of their range")
+    else:
+        status_code, ok = 0, True
+    notes.append(f"T = {duration:.6f} s, verified end-state error {final_error:.2e}")
+    result = TimeOptimalResult(
+        success=ok, status=status_code, message="; ".join(notes), x=x, nit=nit,
+        fun=duration, duration=duration, method=method,
+        switch_times=[list(st.switch_times) for st in structures],
+        arcs=[list(st.arcs) for st in structures], final_state_error=final_error,
+        final_state=sim.final_state, torque_excess=excess,
+        direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
+        guesses=tried, wall_time=time.perf_counter() - start_time)
+    object.__setattr__(result, "_simulation", sim)
+    object.__setattr__(result, "_robot", robot)
+    object.__setattr__(result, "_task", task)
+    object.__setattr__(result, "_limits", limits)
+    return result

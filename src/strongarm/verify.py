@@ -1,0 +1,269 @@
+"""Independent re-checks of a planned trajectory, after the solver has returned.
+
+A solver's "converged" is not success. :func:`verify` checks
+
+1. the boundary conditions of the task at t = 0 and t = T;
+2. every limit on a dense grid (``dense_factor`` x the N constraint points, plus the
+   knot times), with each near-active local maximum then located precisely by a bounded
+   scalar search between grid points -- so limits hold everywhere, not only at samples;
+3. a forward simulation of the robot's dynamics (scipy ``solve_ivp``, DOP853,
+   rtol = atol = 1e-10, piece by piece between knots) from the start state under the
+   planned torques, using the robot's *reference* forward dynamics (Pinocchio's ABA for
+   the built-in and URDF arms, i.e. not the planner's own equations).
+
+Default tolerances (:class:`Tolerances`): boundary 1e-6 (rad, rad/s, rad/s^2); limits
+1e-6 of each limit's magnitude; final state 1e-5 (rad, rad/s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize_scalar
+
+from .spline import SplineTrajectory
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Acceptance tolerances of :func:`verify` (SI units)."""
+
+    boundary: float = 1e-6
+    limit_rel: float = 1e-6
+    final_state: float = 1e-5
+    dense_factor: int = 20
+
+    def __post_init__(self):
+        for label in ("boundary", "limit_rel", "final_state"):
+            v = getattr(self, label)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"tolerance {label} must be finite and > 0, got {v}")
+        if int(self.dense_factor) != self.dense_factor or self.dense_factor < 1:
+            raise ValueError(f"dense_factor must be an integer >= 1, got {self.dense_factor}")
+
+
+@dataclass
+class LimitCheck:
+    """Worst limit violations found on the dense grid and between its points.
+
+    Violations are in units of each limit's magnitude (0.01 = 1 % beyond the limit);
+    negative values are margins.
+    """
+
+    max_violation: float
+    by_kind: dict[str, float]
+    max_torque_violation_nm: float
+    worst_s: list[float] = field(default_factory=list)
+    worst_time: float = 0.0
+    n_points: int = 0
+
+
+def _dense_grid(problem, factor: int) -> np.ndarray:
+    n = problem.options.n_points
+    s = np.linspace(0.0, 1.0, factor * (n - 1) + 1)
+    knots = np.concatenate([np.arange(1, b.n) / b.n for b in problem.bases])
+    return np.unique(np.concatenate([s, knots]))
+
+
+def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
+                 torque_scale: float = 1.0, max_refined: int = 48) -> LimitCheck:
+    """Check every limit of ``problem`` for decision vector ``x`` between the samples.
+
+    Returns the worst violation and the normalised times of violating local maxima
+    (most violated first), which :mod:`strongarm.solve` adds as constraint points.
+    """
+    tol = tolerances or Tolerances()
+    s = _dense_grid(problem, tol.dense_factor)
+    ev = problem.evaluate_points(x, s, torque_scale)
+    c = ev["c"]
+    lo, hi = problem.point_lower, problem.point_upper
+    viol = np.maximum(c - hi, lo - c)  # (K, n_constraints)
+    kinds = problem.point_kinds
+    candidates: list[tuple[float, float, int]] = []  # (violation, s, column)
+    near = -1e-3
+    for col in range(viol.shape[1]):
+        v = viol[:, col]
+        left = np.concatenate([[-np.inf], v[:-1]])
+        right = np.concatenate([v[1:], [-np.inf]])
+        idx = np.where((v >= left) & (v >= right) & (v > near))[0]
+        candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
+    candidates.sort(reverse=True)
+    point = problem.point_function
+    lower, upper = lo, hi
+    refined: list[tuple[float, float, int]] = []
+    for v0, s0, col in candidates[:max_refined]:
+        i = int(np.searchsorted(s, s0))
+        a, b = s[max(i - 1, 0)], s[min(i + 1, s.size - 1)]
+
+        def neg(si, col=col):
+            ci = float(point(x, problem._point_rows(np.array([si])).T, torque_scale)[0][col])
+            return -max(ci - upper[col], lower[col] - ci)
+
+        if b > a:
+            r = minimize_scalar(neg, bounds=(a, b), method="bounded",
+                                options={"xatol": 1e-12, "maxiter": 60})
+            vbest, sbest = (-r.fun, float(r.x)) if -r.fun > v0 else (v0, s0)
+        else:
+            vbest, sbest = v0, s0
+        refined.append((vbest, sbest, col))
+    by_kind: dict[str, float] = {}
+    for col, (kind, _j) in enumerate(kinds):
+        by_kind[kind] = max(by_kind.get(kind, -np.inf), float(viol[:, col].max()))
+    for vb, _sb, col in refined:
+        kind = kinds[col][0]
+        by_kind[kind] = max(by_kind[kind], vb)
+    # Jerk is constant on each piece: checked exactly.
+    lim = problem.limits
+    if lim.has_jerk:
+        traj = problem.trajectory(x)
+        jerks = traj.segment_jerk()
+        by_kind["jerk"] = max(float(np.max(np.abs(jk) / lim.max_jerk[j] - 1.0))
+                              for j, jk in enumerate(jerks))
+    worst = max(by_kind.values()) if by_kind else -np.inf
+    scale = lim.torque_range() * torque_scale
+    tq = [vb * scale[kinds[col][1]] for vb, _s, col in refined if kinds[col][0] == "torque"]
+    tq_dense = [float(viol[:, col].max()) * scale[kinds[col][1]]
+                for col in range(viol.shape[1]) if kinds[col][0] == "torque"]
+    torque_nm = max(tq + tq_dense) if (tq or tq_dense) else 0.0
+    bad = sorted(((vb, sb) for vb, sb, _ in refined if vb > tol.limit_rel), reverse=True)
+    worst_s = [sb for _, sb in bad]
+    duration = float(np.asarray(x).ravel()[-1])
+    wt = max(refined, default=(0.0, 0.0, 0))[1] * duration
+    return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
+
+
+def boundary_error(task, trajectory: SplineTrajectory) -> float:
+    """Largest deviation from the task's boundary conditions (rad, rad/s, rad/s^2)."""
+    ends = np.array([0.0, trajectory.duration])
+    q = trajectory.evaluate(ends, 0)
+    qd = trajectory.evaluate(ends, 1)
+    errs = [q[0] - task.start_position, q[1] - task.end_position,
+            qd[0] - task.start_velocity, qd[1] - task.end_velocity]
+    qdd = trajectory.evaluate(ends, 2)
+    if task.start_acceleration is not None:
+        errs.append(qdd[0] - task.start_acceleration)
+    if task.end_acceleration is not None:
+        errs.append(qdd[1] - task.end_acceleration)
+    return float(np.max(np.abs(np.concatenate(errs))))
+
+
+@dataclass
+class Simulation:
+    """Forward simulation under the planned torques."""
+
+    final_state_error: float
+    max_tracking_error: float
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    success: bool
+    message: str
+
+
+def simulate(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-10,
+             atol: float = 1e-10) -> Simulation:
+    """Integrate the dynamics from the start state under the planned torques.
+
+    The torques are tau(t) = inverse dynamics of the planned state at t, fed to the
+    robot's reference forward dynamics. Integration restarts at every knot, where the
+    jerk (hence d tau/dt) jumps.
+    """
+    fd = robot.forward_dynamics_reference()
+    dof = robot.dof
+    T = trajectory.duration
+
+    def planned_tau(t):
+        q, qd, qdd = trajectory.states([t])
+        return robot.inverse_dynamics(q[0], qd[0], qdd[0])
+
+    def rhs(t, y):
+        tau = planned_tau(min(max(t, 0.0), T))
+        return np.concatenate([y[dof:], fd(y[:dof], y[dof:], tau)])
+
+    breaks = np.unique(np.concatenate([[0.0, T]] + [trajectory.knot_times(j)
+                                                    for j in range(dof)]))
+    y = np.concatenate([task.start_position, task.start_velocity])
+    ts, ys = [0.0], [y]
+    ok, msg = True, "ok"
+    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol)
+        if not sol.success or not np.all(np.isfinite(sol.y)):
+            ok, msg = False, f"integration failed at t = {a:.6g} s: {sol.message}"
+            break
+        y = sol.y[:, -1]
+        ts.append(b)
+        ys.append(y)
+    ys_arr = np.array(ys)
+    tt = np.array(ts)
+    q_plan, qd_plan = trajectory.evaluate(tt, 0), trajectory.evaluate(tt, 1)
+    track = float(np.max(np.abs(np.hstack([ys_arr[:, :dof] - q_plan,
+                                           ys_arr[:, dof:] - qd_plan]))))
+    target = np.concatenate([task.end_position, task.end_velocity])
+    final = float(np.max(np.abs(y - target))) if ok else float("inf")
+    return Simulation(final, track, tt, ys_arr[:, :dof], ys_arr[:, dof:], ok, msg)
+
+
+@dataclass
+class VerificationReport:
+    """Outcome of :func:`verify`; ``passed`` is the only basis for ``success``."""
+
+    passed: bool
+    boundary_error: float
+    max_violation: float
+    violation_by_kind: dict[str, float]
+    max_torque_violation_nm: float
+    worst_time: float
+    final_state_error: float
+    max_tracking_error: float
+    dense_points: int
+    reasons: list[str]
+    tolerances: Tolerances
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["tolerances"] = asdict(self.tolerances)
+        return d
+
+
+def verify(problem, x: np.ndarray, tolerances: Tolerances | None = None,
+           simulate_dynamics: bool = True, torque_scale: float = 1.0) -> VerificationReport:
+    """Re-check a decision vector of ``problem`` (see module docstring).
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    x : ndarray
+        Decision vector (knots, T).
+    tolerances : Tolerances, optional
+    simulate_dynamics : bool
+        Run the forward simulation (the slowest check).
+    torque_scale : float
+        Factor on the torque limits (1 for the problem's own limits).
+    """
+    tol = tolerances or Tolerances()
+    traj = problem.trajectory(x)
+    reasons = []
+    be = boundary_error(problem.task, traj)
+    if not be <= tol.boundary:
+        reasons.append(f"boundary conditions off by {be:.3g} (tolerance {tol.boundary:g})")
+    lc = check_limits(problem, x, tol, torque_scale)
+    if not lc.max_violation <= tol.limit_rel:
+        kind = max(lc.by_kind, key=lc.by_kind.get)
+        reasons.append(f"{kind} limit exceeded by {100 * lc.max_violation:.3g}% of the limit "
+                       f"at t = {lc.worst_time:.6g} s")
+    if simulate_dynamics:
+        sim = simulate(problem.robot, problem.task, traj)
+        fse, track = sim.final_state_error, sim.max_tracking_error
+        if not sim.success:
+            reasons.append(sim.message)
+        elif not fse <= tol.final_state:
+            reasons.append(f"forward simulation ends {fse:.3g} from the target state "
+                           f"(tolerance {tol.final_state:g})")
+    else:
+        fse, track = float("nan"), float("nan")
+        reasons.append("forward simulation not run")
+    return VerificationReport(not reasons, be, lc.max_violation, lc.by_kind,
+                              lc.max_torque_violation_nm, lc.worst_time, fse, track,
+                              lc.n_points, reasons, tol)
