@@ -1,0 +1,312 @@
+"""The ``strongarm`` command line (argparse). All quantities SI: rad, rad/s, s, N*m, kg, m.
+
+Every command validates its input before any work and writes its output files
+atomically, so bad input exits non-zero and leaves no file behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+EXIT_BAD_INPUT = 2
+EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
+
+
+class InputError(ValueError):
+    """Bad command-line input; the message names the quantity."""
+
+
+# ---------------------------------------------------------------- parsing helpers
+def floats(text: str, label: str) -> list[float]:
+    """Parse ``"1, 2.5,3"`` into floats; errors name ``label``."""
+    try:
+        vals = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise InputError(f"{label}: expected numbers separated by commas, got {text!r}") from None
+    if not vals:
+        raise InputError(f"{label}: no values given")
+    if not all(np.isfinite(vals)):
+        raise InputError(f"{label} must be finite, got {text!r}")
+    return vals
+
+
+def parse_limits(tokens: Sequence[str], robot):
+    """``50% 75%`` (percent of static effort) or ``0.409 0.121`` (N*m), one per joint."""
+    from .limits import Limits
+
+    if len(tokens) != robot.dof:
+        raise InputError(f"--limits needs {robot.dof} values (one per joint of "
+                         f"{robot.name}), got {len(tokens)}: {' '.join(tokens)}")
+    pct = [t.endswith("%") for t in tokens]
+    if any(pct) and not all(pct):
+        raise InputError("--limits: give every joint as a percentage (50%) or every joint "
+                         "in N*m, not a mix")
+    try:
+        vals = [float(t.rstrip("%")) for t in tokens]
+    except ValueError:
+        raise InputError(f"--limits: not a number in {' '.join(tokens)}") from None
+    if not all(np.isfinite(vals)) or any(v <= 0 for v in vals):
+        raise InputError(f"--limits must be finite and > 0, got {' '.join(tokens)}")
+    if all(pct):
+        return Limits.percent_of_static(robot, vals)
+    return Limits.symmetric(vals)
+
+
+def build_robot(args):
+    from .robots import PlanarRR
+
+    payload = getattr(args, "payload", None) or 0.0
+    if not np.isfinite(payload) or payload < 0:
+        raise InputError(f"--payload must be >= 0 kg, got {payload}")
+    return PlanarRR(payload_mass=payload, link2_length=args.link2_length)
+
+
+def build_task(args, robot):
+    from .task import Task, get_task
+
+    explicit = [args.start_position, args.end_position, args.start_velocity, args.end_velocity]
+    if args.task and any(e is not None for e in explicit):
+        raise InputError("give either --task or explicit --start-position/--end-position, "
+                         "not both")
+    if args.task:
+        try:
+            task = get_task(args.task)
+        except KeyError as err:
+            raise InputError(str(err).strip('"')) from None
+    else:
+        if args.start_position is None or args.end_position is None:
+            raise InputError("a task is needed: --task T1..T4, or --start-position and "
+                             "--end-position (rad, comma separated)")
+        vel = {k: None if getattr(args, k) is None else floats(getattr(args, k), "--" + k)
+               for k in ("start_velocity", "end_velocity")}
+        task = Task(floats(args.start_position, "--start-position"),
+                    floats(args.end_position, "--end-position"), **vel, name="custom")
+    task.check_robot(robot)
+    return task
+
+
+def parse_splines(text: str, dof: int) -> int | list[int]:
+    vals = floats(text, "--splines")
+    if any(v != int(v) or v < 2 for v in vals):
+        raise InputError(f"--splines must be integers >= 2, got {text}")
+    if len(vals) not in (1, dof):
+        raise InputError(f"--splines needs 1 or {dof} values, got {len(vals)}")
+    return int(vals[0]) if len(vals) == 1 else [int(v) for v in vals]
+
+
+def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
+    if path is None:
+        return
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise InputError(f"{label}: directory {d!r} does not exist")
+    if suffixes and not path.lower().endswith(tuple(suffixes)):
+        raise InputError(f"{label}: file name must end with {' or '.join(suffixes)}, "
+                         f"got {path!r}")
+
+
+def positive_int(label: str, value: int, minimum: int = 1) -> int:
+    if value < minimum:
+        raise InputError(f"{label} must be >= {minimum}, got {value}")
+    return value
+
+
+# ---------------------------------------------------------------- commands
+def add_problem_args(p: argparse.ArgumentParser, limits_default: Sequence[str] | None) -> None:
+    g = p.add_argument_group("task (rad, rad/s)")
+    g.add_argument("--task", help="built-in task T1..T4 (paper Table 3)")
+    g.add_argument("--start-position", help="start joint positions, rad, comma separated")
+    g.add_argument("--end-position", help="end joint positions, rad")
+    g.add_argument("--start-velocity", help="start joint velocities, rad/s (default 0)")
+    g.add_argument("--end-velocity", help="end joint velocities, rad/s (default 0)")
+    r = p.add_argument_group("robot (built-in planar RR arm, paper Table 2)")
+    r.add_argument("--payload", type=float, default=0.0,
+                   help="extra point mass at the tip of link 2, kg (default 0)")
+    r.add_argument("--link2-length", type=float, default=0.286,
+                   help="distance joint 2 -> tip where the payload sits, m (default 0.286)")
+    p.add_argument("--limits", nargs="+", default=limits_default, metavar="L",
+                   help="torque limit per joint: percent of static effort (50%% 75%%) or "
+                        "N*m (0.409 0.121); symmetric +/-")
+
+
+def add_solver_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--splines", default="6", help="cubic splines per joint (one value or one "
+                                                 "per joint; default 6)")
+    p.add_argument("--points", type=int, default=100,
+                   help="N, constraint points on [0, T] (default 100)")
+    p.add_argument("--starts", type=int, default=100, help="random starts (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--objective", choices=("time", "energy", "weighted"), default="time",
+                   help="minimise T (s), energy (integral of sum tau^2 dt, N^2 m^2 s) or "
+                        "time-weight*T + energy-weight*energy")
+    p.add_argument("--time-weight", type=float, default=1.0)
+    p.add_argument("--energy-weight", type=float, default=1.0)
+    p.add_argument("--solver", choices=("ipopt", "sqp"), default="ipopt",
+                   help="NLP solver (default ipopt; see README for the measurements)")
+    p.add_argument("--init", choices=("random", "continuation"), default="continuation",
+                   help="random: the paper's protocol; continuation: the same random "
+                        "guesses solved first at looser torque limits (default)")
+    p.add_argument("--max-duration", type=float, default=60.0, help="upper bound on T, s")
+    p.add_argument("--jit", action="store_true",
+                   help="compile the NLP with the C compiler (faster on long runs)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def make_problem(args, robot, task, limits):
+    from .problem import ProblemOptions, TrajectoryProblem
+
+    positive_int("--points", args.points, 2)
+    opts = ProblemOptions(n_points=args.points, objective=args.objective,
+                          time_weight=args.time_weight, energy_weight=args.energy_weight,
+                          max_duration=args.max_duration)
+    return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
+
+
+def summary(res, data: dict) -> str:
+    lines = []
+    st = data["starts"]
+    state = "SUCCESS" if res.success else "FAILED"
+    lines.append(f"{state}: {res.message}")
+    if data.get("duration") is not None:
+        lines.append(f"  duration T           {data['duration']:.6f} s")
+        if data.get("time_optimal_duration"):
+            lines.append(f"  time-optimal T       {data['time_optimal_duration']:.6f} s "
+                         f"(ratio {data['time_optimal_ratio']:.4f})")
+        lines.append(f"  energy               {data['energy']:.6g} N^2*m^2*s")
+        lines.append(f"  max limit violation  {100 * data['max_violation']:.3g} % of the limit"
+                     f" (negative = margin), dense grid of "
+                     f"{data['verification']['dense_points']} points")
+        lines.append(f"  forward simulation   final state error "
+                     f"{data['final_state_error']:.3g} (rad, rad/s)")
+    lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
+                 f"{st['succeeded']} feasible")
+    lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
+    return "\n".join(lines)
+
+
+def cmd_solve(args) -> int:
+    from .jsonio import write_json
+    from .multistart import default_jobs
+    from .solve import SolverOptions, solve
+
+    if args.spec:
+        from .spec import run_spec_solve
+
+        return run_spec_solve(args)
+    robot = build_robot(args)
+    task = build_task(args, robot)
+    if not args.limits:
+        raise InputError("--limits is required (e.g. --limits 50% 75%)")
+    limits = parse_limits(args.limits, robot)
+    problem = make_problem(args, robot, task, limits)
+    positive_int("--starts", args.starts)
+    positive_int("--samples", args.samples, 2)
+    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
+    check_out(args.out, "--out", (".json",))
+    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_out(getattr(args, "report", None), "--report", (".html",))
+    t0 = time.perf_counter()
+    res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
+                solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
+                progress=not args.no_progress)
+    res.wall_time_s = time.perf_counter() - t0
+    attach_time_optimal(res, robot, task, limits)
+    data = res.to_dict(samples=args.samples)
+    return emit(res, data, args)
+
+
+def attach_time_optimal(res, robot, task, limits) -> None:
+    """Add the cached time-optimal duration and ratio, when a baseline exists."""
+    try:
+        from .timeoptimal_cache import lookup
+    except ImportError:  # pragma: no cover - baseline module absent
+        return
+    t_opt = lookup(robot, task, limits)
+    if t_opt and res.trajectory is not None:
+        res["time_optimal_duration"] = t_opt
+        res["time_optimal_ratio"] = res.trajectory.duration / t_opt
+
+
+def emit(res, data: dict, args) -> int:
+    from .jsonio import write_json
+
+    if args.out:
+        write_json(args.out, data)
+    if args.plot and data.get("t"):
+        from .plot import plot_trajectory
+
+        plot_trajectory(data, args.plot)
+    if getattr(args, "report", None) and data.get("t"):
+        from .report import write_report
+
+        write_report(data, args.report)
+    print(summary(res, data))
+    for label, path in (("result", args.out), ("figure", args.plot),
+                        ("report", getattr(args, "report", None))):
+        if path:
+            print(f"  {label:<20} {path}")
+    return 0 if res.success else EXIT_NOT_FOUND
+
+
+# ---------------------------------------------------------------- entry point
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="strongarm",
+        description="Smooth trajectories that let a robot arm carry more than its rated "
+                    "payload (Gallant & Gosselin 2016). SI units throughout.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("solve", help="plan a verified smooth trajectory",
+                       description="Plan a smooth (C2) trajectory that performs the task and "
+                                   "keeps every joint within its limits everywhere.")
+    p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
+    add_problem_args(p, None)
+    add_solver_args(p)
+    p.add_argument("--samples", type=int, default=201,
+                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+    p.add_argument("--out", help="write the result as JSON (.json)")
+    p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
+    p.add_argument("--report", help="write a self-contained HTML report (.html)")
+    p.set_defaults(func=cmd_solve)
+    for register in _extra_commands():
+        register(sub)
+    return parser
+
+
+def _extra_commands():
+    """Sub-commands living in their own modules (registered if present)."""
+    import importlib
+
+    out = []
+    for mod in ("strongarm.cli_baseline", "strongarm.cli_payload", "strongarm.cli_analysis",
+                "strongarm.cli_view"):
+        try:
+            out.append(importlib.import_module(mod).register)
+        except ModuleNotFoundError as err:
+            if err.name != mod:
+                raise
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (InputError, ValueError, KeyError, FileNotFoundError) as err:
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
+        print(f"strongarm {args.command}: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("strongarm: interrupted; finished work was kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
