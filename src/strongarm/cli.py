@@ -296,7 +296,10 @@ def _extra_commands():
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2): return, don't exit
+        return int(exc.code or 0)
     try:
         return int(args.func(args) or 0)
     except (InputError, ValueError, KeyError, FileNotFoundError) as err:
