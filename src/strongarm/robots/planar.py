@@ -265,6 +265,22 @@ class PlanarRR(PlanarArm):
         self.payload_mass = float(payload_mass)
         self._init_args = (payload_mass, link2_length, gravity, payload_inertia)
 
+    def _inverse_dynamics_expr(self, q, qd, qdd):
+        # Closed form of the two-link equations (the generic Lagrangian is ~4x larger as
+        # an expression, and the NLP's derivatives scale with it).
+        l1, l2 = self.effective_links()
+        g = self._g
+        c2, s2 = ca.cos(q[1]), ca.sin(q[1])
+        h = l2.mass * l1.length * l2.com
+        m22 = l2.inertia + l2.mass * l2.com**2
+        m12 = m22 + h * c2
+        m11 = l1.inertia + l1.mass * l1.com**2 + l2.mass * l1.length**2 + m12 + h * c2
+        grav2 = g * l2.mass * l2.com * ca.cos(q[0] + q[1])
+        grav1 = g * (l1.mass * l1.com + l2.mass * l1.length) * ca.cos(q[0]) + grav2
+        tau1 = m11 * qdd[0] + m12 * qdd[1] - h * s2 * (2 * qd[0] * qd[1] + qd[1]**2) + grav1
+        tau2 = m12 * qdd[0] + m22 * qdd[1] + h * s2 * qd[0]**2 + grav2
+        return ca.vertcat(tau1, tau2)
+
     def with_payload(self, mass: float) -> PlanarRR:
         """The same arm carrying an extra ``mass`` kg at the tip of link 2."""
         return PlanarRR(mass, self.links[1].length, self._g)

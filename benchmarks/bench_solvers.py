@@ -1,0 +1,110 @@
+"""Solvers side by side on the paper's four tasks (6 splines, 50 %/75 % limits).
+
+For each task and method, the same random guesses (paper §3.2.3 protocol, start i from
+``default_rng([seed, i])``) are solved and every outcome is verified the same way
+(dense grid between the N points). Printed per row: starts that converged and were
+feasible at the N points, starts verified between the points, best verified T, median
+wall time per start (one process, one core) and its ratio to IPOPT's.
+
+Methods:
+  ipopt         CasADi + IPOPT, exact Hessian, refinement between points
+  ipopt+cont    the same guesses with continuation over looser limits (x2, x1.5, x1.2)
+  sqp           CasADi sqpmethod + qpOASES, exact Hessian (convexified), refinement
+  naive-slsqp   scipy SLSQP with finite-difference gradients, constraints at the N
+                points only, no refinement: the paper's style (fmincon-like SQP)
+
+Usage: python benchmarks/bench_solvers.py [--starts 100] [--tasks T1,T2,T3,T4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from scipy.optimize import minimize
+
+from strongarm.limits import Limits
+from strongarm.multistart import CONTINUATION_FACTORS, initial_guess
+from strongarm.problem import TrajectoryProblem
+from strongarm.robots import PlanarRR
+from strongarm.solve import NLPSolver, SolverOptions, optimise_start
+from strongarm.task import get_task
+from strongarm.verify import check_limits
+
+METHODS = ("ipopt", "ipopt+cont", "sqp", "naive-slsqp")
+
+
+def problem_for(task: str, n: int = 6) -> TrajectoryProblem:
+    robot = PlanarRR()
+    return TrajectoryProblem(robot, get_task(task), Limits.percent_of_static(robot, [50, 75]), n)
+
+
+def naive_start(pb: TrajectoryProblem, x0: np.ndarray) -> tuple[bool, bool, float, float]:
+    """SLSQP with finite differences, limits at the N points only."""
+    p = pb.parameters()
+    lo, hi = pb.lbg, pb.ubg
+
+    def cons(x):
+        g = np.asarray(pb.constraint_function(x, p)).ravel()
+        return np.concatenate([g - lo, hi - g])
+
+    bounds = [(None, None)] * (pb.n_x - 1) + [(pb.options.min_duration,
+                                                pb.options.max_duration)]
+    t0 = time.perf_counter()
+    r = minimize(lambda x: x[-1], x0, method="SLSQP", bounds=bounds,
+                 constraints=[{"type": "ineq", "fun": cons}],
+                 options={"maxiter": 300, "ftol": 1e-8})
+    wall = time.perf_counter() - t0
+    at_points = bool(r.success and cons(r.x).min() >= -1e-7)
+    verified = at_points and check_limits(pb, r.x).max_violation <= 1e-6
+    return at_points, verified, float(r.x[-1]), wall
+
+
+def run(task: str, method: str, starts: int, seed: int) -> dict:
+    pb = problem_for(task)
+    rows = []
+    if method == "naive-slsqp":
+        for i in range(starts):
+            rows.append(naive_start(pb, initial_guess(pb, seed, i)))
+    else:
+        solver = NLPSolver(pb, SolverOptions(method="sqp" if method == "sqp" else "ipopt"))
+        cont = CONTINUATION_FACTORS if method == "ipopt+cont" else ()
+        for i in range(starts):
+            o = optimise_start(pb, solver, initial_guess(pb, seed, i), i, continuation=cont)
+            rows.append((o.converged, o.feasible, o.duration, o.wall_time_s))
+    ok = [r for r in rows if r[1]]
+    return {"task": task, "method": method, "starts": starts,
+            "at_points": sum(r[0] for r in rows), "verified": len(ok),
+            "best": min((r[2] for r in ok), default=float("nan")),
+            "median_ms": 1000 * float(np.median([r[3] for r in rows]))}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--starts", type=int, default=100)
+    ap.add_argument("--tasks", default="T1,T2,T3,T4")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--jobs", type=int, default=2, help="(task, method) cells run in parallel")
+    a = ap.parse_args()
+    cells = [(t, m) for t in a.tasks.split(",") for m in a.methods.split(",")]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.jobs) as pool:
+        results = list(pool.map(run, *zip(*cells, strict=True), [a.starts] * len(cells),
+                                [a.seed] * len(cells)))
+    print(f"{'task':<5}{'method':<13}{'starts':>7}{'ok@N':>6}{'verified':>9}{'best T (s)':>12}"
+          f"{'median ms/start':>17}{'x ipopt':>9}")
+    for t in a.tasks.split(","):
+        base = next((r["median_ms"] for r in results if r["task"] == t
+                     and r["method"] == "ipopt"), float("nan"))
+        for r in (r for r in results if r["task"] == t):
+            print(f"{r['task']:<5}{r['method']:<13}{r['starts']:>7}{r['at_points']:>6}"
+                  f"{r['verified']:>9}{r['best']:>12.5f}{r['median_ms']:>17.1f}"
+                  f"{r['median_ms'] / base:>9.2f}")
+    print(f"total wall time {time.perf_counter() - t0:.1f} s, {a.jobs} processes")
+
+
+if __name__ == "__main__":
+    main()
