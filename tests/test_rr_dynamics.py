@@ -3,8 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from paper_cases import PaperRR
+
 from strongarm.limits import Limits
 from strongarm.robots import PAPER_TABLE2, PlanarRR
 

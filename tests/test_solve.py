@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
-
 from paper_cases import T1At50_75
+
 from strongarm.cli import main
 from strongarm.limits import Limits
 from strongarm.multistart import initial_guess

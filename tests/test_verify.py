@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from paper_cases import T1At50_75
+
 from strongarm.limits import Limits
 from strongarm.problem import ProblemOptions, TrajectoryProblem
 from strongarm.robots import PlanarRR

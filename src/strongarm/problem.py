@@ -209,8 +209,8 @@ class TrajectoryProblem:
             fin = np.isfinite(st)
             st_f = np.where(fin, st, 1.0)
             k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-            add((tau + ks * k * qd) / (ks * st_f), np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
-                "torque_speed")
+            add((tau + ks * k * qd) / (ks * st_f), np.where(fin, -1.0, -np.inf),
+                np.where(fin, 1.0, np.inf), "torque_speed")
         if lim.has_position:
             add(q, lim.position_lower, lim.position_upper, "position")
         if lim.has_velocity:

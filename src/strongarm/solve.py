@@ -170,7 +170,6 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     t0 = time.perf_counter()
     x = np.asarray(x0, dtype=float)
     iters = 0
-    lam = (None, None)
     for factor in continuation:
         raw = solver(x, problem.parameters((), factor * torque_scale))
         iters += raw.iterations
