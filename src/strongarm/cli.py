@@ -192,7 +192,6 @@ def summary(res, data: dict) -> str:
 
 
 def cmd_solve(args) -> int:
-    from .jsonio import write_json
     from .multistart import default_jobs
     from .solve import SolverOptions, solve
 
