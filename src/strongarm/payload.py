@@ -1,0 +1,196 @@
+"""The maximum-payload question: how heavy a part can this arm move through this task?
+
+* :func:`static_capacity` -- the largest mass the arm can *hold at rest* at every posture
+  of the task's straight joint-space path (gravity torque is affine in the payload mass,
+  so each posture gives an interval of admissible masses; capacity is their
+  intersection). It is 0 when the arm cannot hold even itself at some posture.
+* :func:`max_payload` -- the largest mass for which a verified smooth trajectory exists,
+  to a relative resolution (default 1 %), by bracketing then bisection, each probe
+  warm-started from the last feasible solution and backed by a few random starts.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .limits import Limits
+from .problem import ProblemOptions, TrajectoryProblem
+from .robots.base import RobotModel
+from .robots.planar import Payload, PlanarRR
+from .solve import SolverOptions, TrajectoryResult, solve
+from .task import Task
+
+
+def with_payload_mass(robot: RobotModel, mass: float) -> RobotModel:
+    """The same robot carrying a payload of ``mass`` kg (same frame, offset, inertia)."""
+    if not np.isfinite(mass) or mass < 0:
+        raise ValueError(f"payload mass must be finite and >= 0 kg, got {mass}")
+    if isinstance(robot, PlanarRR):
+        return PlanarRR(mass, robot.links[1].length, robot._g)
+    from .robots.urdf import URDFRobot
+
+    if isinstance(robot, URDFRobot):
+        path, joints, fixed, payload, gravity, name = robot._init_args
+        payload = replace(payload, mass=float(mass)) if payload else Payload(float(mass))
+        return URDFRobot(path, joints, fixed, payload, gravity, name)
+    from .robots.planar import PlanarArm
+
+    if isinstance(robot, PlanarArm):
+        links, payload, gravity, names, name = robot._init_args
+        payload = replace(payload, mass=float(mass)) if payload else Payload(float(mass))
+        return PlanarArm(links, payload, gravity, names, name)
+    raise ValueError(f"robot {robot.name!r} does not support a payload")
+
+
+def static_capacity(robot: RobotModel, task: Task, limits: Limits, samples: int = 201
+                    ) -> tuple[float, str]:
+    """Largest payload (kg) holdable at rest along the straight joint-space path.
+
+    Returns
+    -------
+    capacity : float
+        kg; 0 if even the unloaded arm cannot hold some posture of the path.
+    reason : str
+        What limits it (joint and posture), for the user.
+    """
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    path = task.start_position + s * (task.end_position - task.start_position)
+    bare = with_payload_mass(robot, 0.0)
+    g0 = np.array([bare.gravity_torque(q) for q in path])
+    unit = with_payload_mass(robot, 1.0)
+    g1 = np.array([unit.gravity_torque(q) for q in path]) - g0  # N*m per kg
+    lo, hi = limits.torque_lower, limits.torque_upper
+    bad = (g0 < lo - 1e-12) | (g0 > hi + 1e-12)
+    if np.any(bad):
+        i, j = np.argwhere(bad)[0]
+        return 0.0, (f"the unloaded arm needs {g0[i, j]:.4g} N*m at joint "
+                     f"{robot.joint_names[j]} to hold posture {np.round(path[i], 4).tolist()} "
+                     f"rad of the straight path, beyond its limits [{lo[j]:.4g}, {hi[j]:.4g}]")
+    cap, why = np.inf, "no joint is loaded by the payload"
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m_hi = np.where(g1 > 1e-12, (hi - g0) / g1, np.inf)
+        m_lo = np.where(g1 < -1e-12, (lo - g0) / g1, np.inf)
+    m = np.minimum(m_hi, m_lo)
+    i, j = np.unravel_index(np.argmin(m), m.shape)
+    if np.isfinite(m[i, j]):
+        cap = float(m[i, j])
+        why = (f"joint {robot.joint_names[j]} reaches its torque limit at posture "
+               f"{np.round(path[i], 4).tolist()} rad")
+    return cap, why
+
+
+@dataclass
+class PayloadResult:
+    """Outcome of :func:`max_payload` (SI: kg, s)."""
+
+    max_payload_kg: float
+    static_capacity_kg: float
+    ratio: float | None
+    static_reason: str
+    resolution: float
+    trajectory: TrajectoryResult | None
+    probes: list[dict] = field(default_factory=list)
+    wall_time_s: float = 0.0
+    message: str = ""
+
+    def to_dict(self, samples: int = 201) -> dict:
+        return {
+            "format": "strongarm.payload/1",
+            "units": {"mass": "kg", "duration": "s"},
+            "success": self.trajectory is not None and bool(self.trajectory.success),
+            "max_payload_kg": self.max_payload_kg,
+            "static_capacity_kg": self.static_capacity_kg,
+            "ratio": self.ratio,
+            "static_capacity_reason": self.static_reason,
+            "resolution": self.resolution,
+            "message": self.message,
+            "probes": self.probes,
+            "wall_time_s": self.wall_time_s,
+            "trajectory": None if self.trajectory is None
+            else self.trajectory.to_dict(samples),
+        }
+
+
+def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
+                options: ProblemOptions | None = None, solver: SolverOptions | None = None,
+                starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
+                max_mass: float = 1e3, progress: bool = False) -> PayloadResult:
+    """Largest verified payload mass (kg) for ``task`` under ``limits``.
+
+    Parameters
+    ----------
+    starts : int
+        Random starts per probe when the warm start from the last feasible payload fails
+        (continuation initialisation).
+    resolution : float
+        Relative bracket width at which bisection stops (0.01 = 1 %).
+    max_mass : float
+        Give up bracketing above this mass (kg).
+    """
+    if not 0 < resolution < 1:
+        raise ValueError(f"resolution must be in (0, 1), got {resolution}")
+    t0 = time.perf_counter()
+    cap, why = static_capacity(robot, task, limits)
+    probes: list[dict] = []
+    best: dict = {}
+
+    def feasible(m: float, guess: np.ndarray | None) -> TrajectoryResult:
+        pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
+        guesses = [guess] if guess is not None else []
+        res = solve(pb, starts=starts, seed=seed, jobs=jobs, solver=solver,
+                    init="continuation", guesses=guesses, progress=False)
+        probes.append({"mass_kg": m, "success": bool(res.success),
+                       "duration": res.duration if res.success else None,
+                       "wall_time_s": res.wall_time_s})
+        if progress:
+            print(f"  payload {m:.6g} kg: {'feasible' if res.success else 'not found'}"
+                  + (f", T = {res.duration:.4f} s" if res.success else ""), flush=True)
+        if res.success:
+            best["m"], best["res"] = m, res
+        return res
+
+    r0 = feasible(0.0, None)
+    if not r0.success:
+        return PayloadResult(0.0, cap, None if cap == 0 else 0.0, why, resolution, None, probes,
+                             time.perf_counter() - t0,
+                             "no verified trajectory even without payload")
+    lo, hi = 0.0, None
+    m = max(cap if 0 < cap < np.inf else 0.0, 0.01 * max(1.0, _mass_scale(robot)))
+    while hi is None:
+        r = feasible(m, best["res"].x)
+        if r.success:
+            lo = m
+            m *= 2.0
+            if m > max_mass:
+                hi = np.inf
+                break
+        else:
+            hi = m
+    while np.isfinite(hi) and (hi - lo) > resolution * hi:
+        mid = 0.5 * (lo + hi)
+        r = feasible(mid, best["res"].x)
+        if r.success:
+            lo = mid
+        else:
+            hi = mid
+    res = best["res"]
+    ratio = None if cap == 0 else (lo / cap if np.isfinite(cap) else None)
+    msg = (f"largest verified payload {lo:.4g} kg (next probe {hi:.4g} kg failed)"
+           if np.isfinite(hi) else f"feasible up to the search cap {max_mass} kg")
+    if cap == 0:
+        msg += "; static capacity is 0 (the arm cannot hold itself at some posture of the "\
+               "straight path), so the ratio is null"
+    return PayloadResult(float(lo), float(cap), ratio, why, resolution, res, probes,
+                         time.perf_counter() - t0, msg)
+
+
+def _mass_scale(robot: RobotModel) -> float:
+    """A rough arm mass (kg) to start bracketing from."""
+    d = robot.describe()
+    links = d.get("links")
+    if links:
+        return float(sum(link["mass"] for link in links))
+    return 1.0
