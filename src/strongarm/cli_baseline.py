@@ -1,0 +1,131 @@
+"""``strongarm bangbang`` and ``strongarm compare``: the time-optimal baseline."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub) -> None:
+    from .cli import add_problem_args, add_solver_args
+
+    p = sub.add_parser("bangbang", help="time-optimal (Bang-bang) trajectory under the torque "
+                                        "limits",
+                       description="Minimum-time trajectory under the torque limits (N*m), "
+                                   "by direct multiple shooting with mesh refinement, then "
+                                   "refined in Bang-bang form (switch times as variables) "
+                                   "and verified by forward simulation.")
+    add_problem_args(p, None)
+    p.add_argument("--intervals", type=int, default=100,
+                   help="initial shooting intervals (doubled until T changes < 0.1%%)")
+    p.add_argument("--guesses", type=int, default=8, help="initial guesses (default 8)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--samples", type=int, default=201, help="samples written to the JSON")
+    p.add_argument("--out", help="write the result as JSON (.json)")
+    p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png)")
+    p.set_defaults(func=cmd_bangbang)
+
+    c = sub.add_parser("compare", help="smooth trajectory vs Bang-bang (paper Fig. 5)",
+                       description="Plan the smooth trajectory and the time-optimal one for "
+                                   "the same task and limits and plot both over normalised "
+                                   "time (q, qdd, tau).")
+    add_problem_args(c, None)
+    add_solver_args(c)
+    c.set_defaults(starts=20)
+    c.add_argument("--samples", type=int, default=501)
+    c.add_argument("--plot", required=True, help="figure file (.png/.pdf/.svg)")
+    c.add_argument("--out", help="write both results as JSON (.json)")
+    c.set_defaults(func=cmd_compare)
+
+
+def _setup(args):
+    from .cli import InputError, build_robot, build_task, parse_limits, positive_int
+
+    robot = build_robot(args)
+    task = build_task(args, robot)
+    if not args.limits:
+        raise InputError("--limits is required (e.g. --limits 50% 75%)")
+    limits = parse_limits(args.limits, robot)
+    positive_int("--samples", args.samples, 2)
+    return robot, task, limits
+
+
+def baseline(robot, task, limits, intervals=100, guesses=8, seed=0, samples=501,
+             use_cache=True) -> dict:
+    """The time-optimal result as JSON, from the cache or computed (and cached)."""
+    from . import timeoptimal_cache as cache
+    from .timeoptimal import solve_time_optimal
+
+    if use_cache:
+        hit = cache.load(robot, task, limits)
+        if hit is not None and len(hit.get("t", [])) >= samples:
+            return hit
+    res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
+                             seed=seed)
+    data = res.to_dict(samples)
+    cache.store(robot, task, limits, data)
+    return data
+
+
+def cmd_bangbang(args: argparse.Namespace) -> int:
+    from .cli import EXIT_NOT_FOUND, check_out, positive_int
+    from .jsonio import write_json
+
+    robot, task, limits = _setup(args)
+    positive_int("--intervals", args.intervals, 4)
+    positive_int("--guesses", args.guesses)
+    check_out(args.out, "--out", (".json",))
+    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    data = baseline(robot, task, limits, args.intervals, args.guesses, args.seed,
+                    args.samples, use_cache=False)
+    if args.out:
+        write_json(args.out, data)
+    if args.plot and data.get("t"):
+        from .plot import plot_trajectory
+
+        plot_trajectory(data, args.plot, title=f"{task.name}: Bang-bang, T = "
+                                              f"{data['duration']:.4f} s")
+    state = "SUCCESS" if data["success"] else "FAILED"
+    print(f"{state}: {data.get('message', '')}")
+    if data.get("duration"):
+        print(f"  time-optimal T       {data['duration']:.6f} s")
+    if data.get("paper_duration"):
+        print(f"  paper (§3.3)         {data['paper_duration']:.2f} s")
+    print(f"  final state error    {data.get('final_state_error')}")
+    for j, sw in enumerate(data.get("switch_times") or []):
+        print(f"  switches, joint {j + 1}   " + ", ".join(f"{t:.4f}" for t in sw) + " s")
+    if args.out:
+        print(f"  result               {args.out}")
+    return 0 if data["success"] else EXIT_NOT_FOUND
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .cli import EXIT_NOT_FOUND, check_out, make_problem, positive_int
+    from .jsonio import write_json
+    from .multistart import default_jobs
+    from .plot import plot_comparison
+    from .solve import SolverOptions, solve
+
+    robot, task, limits = _setup(args)
+    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_out(args.out, "--out", (".json",))
+    problem = make_problem(args, robot, task, limits)
+    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
+    bb = baseline(robot, task, limits, samples=args.samples)
+    res = solve(problem, starts=positive_int("--starts", args.starts), seed=args.seed,
+                jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
+                progress=not args.no_progress)
+    if bb.get("success") and res.trajectory is not None:
+        res["time_optimal_duration"] = bb["duration"]
+        res["time_optimal_ratio"] = res.trajectory.duration / bb["duration"]
+    smooth = res.to_dict(args.samples)
+    if not (res.success and bb.get("success")):
+        print("FAILED: " + ("smooth: " + res.message if not res.success else "")
+              + ("; Bang-bang: " + bb.get("message", "") if not bb.get("success") else ""))
+        return EXIT_NOT_FOUND
+    plot_comparison(smooth, bb, args.plot)
+    if args.out:
+        write_json(args.out, {"smooth": smooth, "bangbang": bb})
+    print(f"smooth T = {res.duration:.6f} s, Bang-bang T = {bb['duration']:.6f} s, ratio "
+          f"{res.duration / bb['duration']:.4f}")
+    print(f"  figure               {args.plot}")
+    return 0
