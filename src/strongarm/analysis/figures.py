@@ -1,0 +1,234 @@
+"""CSV tables and figures of the analyses, drawn from ``DIR/analysis.sqlite`` alone.
+
+* ``first.csv`` / ``fig4.png``: per task and n, computation time, success rate, mean
+  and minimum T relative to the time-optimal T (paper Fig. 4 (a)-(d)).
+* ``second.csv`` / ``fig6.png``: per variant, task and n, the lowest Table 4 level at
+  which a feasible trajectory was found (paper Fig. 6).
+
+:func:`plot_all` redraws whichever of them the database has rows for.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tempfile
+from collections.abc import Sequence
+
+from ..plot import bar_panels
+from .store import Store
+
+FIRST_COLUMNS = (
+    "task", "n_splines", "limit1_pct", "limit2_pct", "seed", "init", "solver", "n_points",
+    "starts", "feasible", "converged_infeasible", "failed", "success_rate_pct",
+    "cpu_time_s", "wall_clock_s", "jobs", "reference_duration_s", "reference_source",
+    "mean_T_s", "min_T_s", "mean_T_ratio", "min_T_ratio", "paper_bangbang_s",
+    "mean_T_over_paper", "min_T_over_paper")
+SECOND_COLUMNS = (
+    "analysis", "task", "n_splines", "seed", "init", "solver", "n_points", "max_failures",
+    "lowest_level", "lowest_limit1_pct", "lowest_limit2_pct", "stopped_at_level",
+    "complete", "starts", "feasible_T_at_lowest_s", "cpu_time_s", "wall_clock_s")
+_CONFIG = ("seed", "init", "solver", "n_points")
+
+
+def write_csv(path: str, columns: Sequence[str], rows: Sequence[dict]) -> None:
+    """Write ``rows`` as CSV atomically (NaN/None as empty cells)."""
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=d, suffix=".csv", prefix=".tmp-")
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(columns))
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: _cell(r.get(k)) for k in columns})
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _cell(v):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ""
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return v
+
+
+def _mean(v: Sequence[float]) -> float:
+    return sum(v) / len(v) if v else float("nan")
+
+
+# ---------------------------------------------------------------- first analysis
+def first_table(store: Store) -> list[dict]:
+    """One dict per (task, n, limits, seed, init, solver, N) of the first analysis."""
+    from .first import PAPER_BANGBANG_DURATIONS, PAPER_LIMITS_PCT
+
+    groups: dict[tuple, list[dict]] = {}
+    for r in store.rows("first"):
+        key = (r["task"], r["n_splines"], r["limit1_pct"], r["limit2_pct"],
+               *(r[c] for c in _CONFIG))
+        groups.setdefault(key, []).append(r)
+    refs = store.references()
+    clocks = store.wall_clock("first")
+    jobs = store.jobs_used("first")
+    out = []
+    for key in sorted(groups):
+        rows = groups[key]
+        task, n, l1, l2, seed, init, solver, n_points = key
+        feas = [r["duration"] for r in rows if r["outcome"] == "feasible"]
+        ref, source = refs.get((task, l1, l2), (None, None))
+        mean_t, min_t = _mean(feas), (min(feas) if feas else float("nan"))
+        paper = (PAPER_BANGBANG_DURATIONS.get(task)
+                 if (l1, l2) == tuple(PAPER_LIMITS_PCT) else None)
+        out.append({
+            "task": task, "n_splines": n, "limit1_pct": l1, "limit2_pct": l2, "seed": seed,
+            "init": init, "solver": solver, "n_points": n_points, "starts": len(rows),
+            "feasible": len(feas),
+            "converged_infeasible": sum(r["outcome"] == "converged-infeasible" for r in rows),
+            "failed": sum(r["outcome"] == "failed" for r in rows),
+            "success_rate_pct": 100.0 * len(feas) / len(rows),
+            "cpu_time_s": sum(r["wall_time_s"] or 0.0 for r in rows),
+            "wall_clock_s": clocks.get((task, n, seed, init, solver, n_points)),
+            "jobs": ",".join(map(str, jobs)),
+            "reference_duration_s": ref, "reference_source": source,
+            "mean_T_s": mean_t, "min_T_s": min_t,
+            "mean_T_ratio": mean_t / ref if ref else float("nan"),
+            "min_T_ratio": min_t / ref if ref else float("nan"),
+            "paper_bangbang_s": paper,
+            "mean_T_over_paper": mean_t / paper if paper else float("nan"),
+            "min_T_over_paper": min_t / paper if paper else float("nan"),
+        })
+    return out
+
+
+def _series(table: Sequence[dict], value: str, label_keys: Sequence[str]):
+    xs = sorted({r["n_splines"] for r in table})
+    configs = {tuple(r[k] for k in label_keys[1:]) for r in table}
+    series: dict[str, list[float]] = {}
+    for r in table:
+        extra = tuple(r[k] for k in label_keys[1:])
+        label = str(r[label_keys[0]])
+        if len(configs) > 1:
+            label += " (" + ", ".join(f"{k}={v}" for k, v in zip(label_keys[1:], extra,
+                                                                  strict=True)) + ")"
+        y = series.setdefault(label, [float("nan")] * len(xs))
+        v = r[value]
+        y[xs.index(r["n_splines"])] = float("nan") if v is None else float(v)
+    return xs, dict(sorted(series.items()))
+
+
+def plot_first(table: Sequence[dict], path: str) -> None:
+    """Fig. 4 (a)-(d) from :func:`first_table` rows."""
+    keys = ("task", "limit1_pct", "limit2_pct", *_CONFIG)
+    jobs = table[0]["jobs"] if table else ""
+    starts = sorted({r["starts"] for r in table})
+    panels = []
+    for value, title, ylabel, hline in (
+            ("wall_clock_s", f"(a) computation time for {'/'.join(map(str, starts))} "
+                             f"optimisations ({jobs} jobs)", "wall-clock time (s)", None),
+            ("success_rate_pct", "(b) successful optimisations", "success rate (%)", None),
+            ("mean_T_ratio", "(c) mean T / time-optimal T", "T / T_bang-bang", 1.0),
+            ("min_T_ratio", "(d) min T / time-optimal T", "T / T_bang-bang", 1.0)):
+        xs, series = _series(table, value, keys)
+        panels.append({"title": title, "ylabel": ylabel, "x": xs, "series": series,
+                       "hline": hline})
+    bar_panels(path, panels, "number of splines n",
+               "First analysis (Gallant & Gosselin 2016, Fig. 4)")
+
+
+def write_first(store: Store, directory: str) -> list[dict]:
+    """Write ``first.csv`` and ``fig4.png`` into ``directory``; returns the table."""
+    table = first_table(store)
+    write_csv(os.path.join(directory, "first.csv"), FIRST_COLUMNS, table)
+    if table:
+        plot_first(table, os.path.join(directory, "fig4.png"))
+    return table
+
+
+# ---------------------------------------------------------------- second analysis
+def second_table(store: Store) -> list[dict]:
+    """One dict per (variant, task, n, seed, init, solver, N): the lowest level reached."""
+    from .second import LEVELS_JOINT1, MAX_FAILURES_KEY, candidates, level_limits
+
+    cap = int(store.setting(MAX_FAILURES_KEY, 200))
+    groups: dict[tuple, list[dict]] = {}
+    for analysis in ("second", "second-continuation"):
+        for r in store.rows(analysis):
+            key = (analysis, r["task"], r["n_splines"], *(r[c] for c in _CONFIG))
+            groups.setdefault(key, []).append(r)
+    clocks = {("second",) + k: v for k, v in store.wall_clock("second").items()}
+    clocks |= {("second-continuation",) + k: v
+               for k, v in store.wall_clock("second-continuation").items()}
+    out = []
+    for key in sorted(groups):
+        rows = groups[key]
+        analysis, task, n, seed, init, solver, n_points = key
+        by_level: dict[int, dict[int, dict]] = {}
+        for r in rows:
+            by_level.setdefault(r["level"], {})[r["start_index"]] = r
+        lowest, t_low, stopped, complete = None, None, None, True
+        for level in range(len(LEVELS_JOINT1)):
+            here = by_level.get(level, {})
+            order = candidates(analysis, level, cap)
+            win = next((here[i] for i in order if i in here
+                        and here[i]["outcome"] == "feasible"), None)
+            if win is not None:
+                lowest, t_low = level, win["duration"]
+                continue
+            stopped = level
+            complete = all(i in here for i in order)
+            break
+        l1, l2 = level_limits(lowest) if lowest is not None else (None, None)
+        out.append({
+            "analysis": analysis, "task": task, "n_splines": n, "seed": seed, "init": init,
+            "solver": solver, "n_points": n_points, "max_failures": cap,
+            "lowest_level": lowest, "lowest_limit1_pct": l1, "lowest_limit2_pct": l2,
+            "stopped_at_level": stopped, "complete": complete, "starts": len(rows),
+            "feasible_T_at_lowest_s": t_low,
+            "cpu_time_s": sum(r["wall_time_s"] or 0.0 for r in rows),
+            "wall_clock_s": clocks.get((analysis, task, n, seed, init, solver, n_points)),
+        })
+    return out
+
+
+def plot_second(table: Sequence[dict], path: str) -> None:
+    """Fig. 6: lowest joint-1 limit reached (% of static effort) against n, per variant."""
+    panels = []
+    for analysis, title in (("second", "random starts (paper §3.2.5)"),
+                            ("second-continuation",
+                             "warm start from the previous level, then random")):
+        sub = [r for r in table if r["analysis"] == analysis]
+        if not sub:
+            continue
+        xs, series = _series(sub, "lowest_limit1_pct", ("task", *_CONFIG))
+        panels.append({"title": title, "ylabel": "lowest joint 1 limit (% of static; "
+                                                  "joint 2 = 1.5 x)",
+                       "x": xs, "series": series, "hline": None})
+    bar_panels(path, panels, "number of splines n",
+               "Second analysis (Gallant & Gosselin 2016, Fig. 6): lower is better")
+
+
+def write_second(store: Store, directory: str) -> list[dict]:
+    """Write ``second.csv`` and ``fig6.png`` into ``directory``; returns the table."""
+    table = second_table(store)
+    write_csv(os.path.join(directory, "second.csv"), SECOND_COLUMNS, table)
+    if table:
+        plot_second(table, os.path.join(directory, "fig6.png"))
+    return table
+
+
+def plot_all(directory: str) -> list[str]:
+    """Redraw every CSV and figure of ``directory`` from its database; returns paths."""
+    written = []
+    with Store(directory, create=False) as store:
+        if store.count("first"):
+            write_first(store, directory)
+            written += ["first.csv", "fig4.png"]
+        if store.count("second") or store.count("second-continuation"):
+            write_second(store, directory)
+            written += ["second.csv", "fig6.png"]
+    if not written:
+        raise ValueError(f"{directory}: the analysis database has no rows to plot")
+    return [os.path.join(directory, p) for p in written]

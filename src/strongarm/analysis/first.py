@@ -1,0 +1,304 @@
+"""First analysis (Gallant & Gosselin 2016, §3.2.4, Fig. 4).
+
+For every task T1..T4 and every number of splines n = 2..10, 100 random starts (the
+paper's protocol: knots uniform in [-pi, pi] rad, T0 = 1 s) at torque limits of 50 %
+(joint 1) and 75 % (joint 2) of the static effort, N = 100 constraint points. Measured:
+computation time, success rate, and mean / minimum T of the feasible starts relative to
+the time-optimal (Bang-bang) T of the same task and limits.
+
+Each optimisation is one row of ``DIR/analysis.sqlite`` (see :mod:`.store`); the CSV
+``DIR/first.csv`` and the figure ``DIR/fig4.png`` are then drawn from the database
+(:mod:`.figures`).
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from ..limits import Limits
+from ..multistart import INITS, StartSpec
+from ..problem import ProblemOptions, TrajectoryProblem
+from ..robots import PlanarRR
+from ..solve import METHODS, SolverOptions
+from ..task import get_task
+from .runner import Pool, Unit, UnitResult, run_units, units_for
+from .store import Store, make_row
+
+try:
+    from ..timeoptimal import PAPER_BANGBANG_DURATIONS
+except Exception:  # noqa: BLE001 - module being written elsewhere; same values
+    # Gallant & Gosselin (2016), §3.3: Bang-bang times of T1..T4 at 50 % / 75 % (s).
+    PAPER_BANGBANG_DURATIONS = {"T1": 0.7, "T2": 0.64, "T3": 0.9, "T4": 0.85}
+PAPER_LIMITS_PCT = (50.0, 75.0)
+PAPER_TASKS = ("T1", "T2", "T3", "T4")
+PAPER_SPLINES = tuple(range(2, 11))
+REFERENCES = ("computed", "paper")
+
+
+def check_common(tasks: Sequence[str], splines: Sequence[int], starts: int, seed: int,
+                 n_points: int, solver: str, init: str) -> tuple[tuple[str, ...],
+                                                                 tuple[int, ...]]:
+    """Validate the options shared by both analyses; errors name the CLI option.
+
+    Returns
+    -------
+    tuple
+        Canonical task names and spline counts.
+    """
+    if not tasks:
+        raise ValueError("--tasks: no task given")
+    names = []
+    for t in tasks:
+        try:
+            names.append(get_task(t).name)
+        except KeyError:
+            raise ValueError(f"--tasks: unknown task {t!r}; built-in tasks are "
+                             f"{', '.join(PAPER_TASKS)}") from None
+    if len(set(names)) != len(names):
+        raise ValueError(f"--tasks: a task is repeated in {', '.join(tasks)}")
+    if not splines:
+        raise ValueError("--splines: no value given")
+    for n in splines:
+        if int(n) != n or n < 2:
+            raise ValueError(f"--splines: numbers of splines must be integers >= 2, got {n}")
+    if len(set(splines)) != len(splines):
+        raise ValueError("--splines: a value is repeated")
+    for label, v, lo in (("--starts", starts, 1), ("--seed", seed, 0),
+                         ("--points", n_points, 2)):
+        if int(v) != v or v < lo:
+            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    if solver not in METHODS:
+        raise ValueError(f"--solver must be one of {', '.join(METHODS)}, got {solver!r}")
+    if init not in INITS:
+        raise ValueError(f"--init must be one of {', '.join(INITS)}, got {init!r}")
+    return tuple(names), tuple(int(n) for n in splines)
+
+
+@dataclass(frozen=True)
+class FirstConfig:
+    """Options of the first analysis (defaults: the paper's protocol).
+
+    Attributes
+    ----------
+    tasks : tuple of str
+    splines : tuple of int
+        Numbers of cubic splines per joint (n).
+    starts : int
+        Random starts per task and n.
+    limits_pct : (float, float)
+        Torque limits of joints 1 and 2, % of the static effort.
+    seed : int
+        Start ``i`` uses ``numpy.random.default_rng([seed, i])``.
+    n_points : int
+        N, constraint points on [0, T].
+    solver : {"ipopt", "sqp"}
+    init : {"random", "continuation"}
+        ``"random"``: the paper's protocol.
+    reference : {"computed", "paper"}
+        Time-optimal T from :func:`strongarm.timeoptimal.solve_time_optimal` (falling
+        back to the paper's values at 50 %/75 % if it fails or is unavailable), or the
+        paper's values only.
+    """
+
+    tasks: tuple[str, ...] = PAPER_TASKS
+    splines: tuple[int, ...] = PAPER_SPLINES
+    starts: int = 100
+    limits_pct: tuple[float, float] = PAPER_LIMITS_PCT
+    seed: int = 0
+    n_points: int = 100
+    solver: str = "ipopt"
+    init: str = "random"
+    reference: str = "computed"
+
+    def __post_init__(self):
+        tasks, splines = check_common(self.tasks, self.splines, self.starts, self.seed,
+                                      self.n_points, self.solver, self.init)
+        object.__setattr__(self, "tasks", tasks)
+        object.__setattr__(self, "splines", splines)
+        lim = tuple(float(v) for v in self.limits_pct)
+        if len(lim) != 2 or not all(0 < v < 1e6 for v in lim):
+            raise ValueError(f"--limits needs two percentages > 0 (joint 1, joint 2), got "
+                             f"{list(self.limits_pct)}")
+        object.__setattr__(self, "limits_pct", lim)
+        if self.reference not in REFERENCES:
+            raise ValueError(f"--reference must be one of {', '.join(REFERENCES)}, got "
+                             f"{self.reference!r}")
+        if self.reference == "paper" and not self.paper_limits:
+            raise ValueError("--reference paper: the paper's Bang-bang times hold only for "
+                             "--limits 50% 75%")
+
+    @property
+    def paper_limits(self) -> bool:
+        """Whether the limits are the paper's 50 % / 75 %."""
+        return tuple(self.limits_pct) == PAPER_LIMITS_PCT
+
+
+def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
+                           fallback: Mapping[str, float] | None = None) -> tuple[float | None,
+                                                                               str]:
+    """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
+
+    Uses :func:`strongarm.timeoptimal.solve_time_optimal`; if that module is missing or
+    broken, or the solve does not succeed, ``fallback[task]`` is used when the limits
+    are the paper's (default: the paper's values).
+    """
+    fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
+    paper = tuple(float(v) for v in limits_pct) == PAPER_LIMITS_PCT
+    why = ""
+    try:
+        from ..timeoptimal import solve_time_optimal
+    except Exception as err:  # noqa: BLE001 - module being written elsewhere
+        why = f"strongarm.timeoptimal unavailable ({type(err).__name__})"
+    else:
+        robot = PlanarRR()
+        try:
+            res = solve_time_optimal(robot, get_task(task_name),
+                                     Limits.percent_of_static(robot, limits_pct))
+        except Exception as err:  # noqa: BLE001
+            why = f"time-optimal solve raised {type(err).__name__}"
+        else:
+            if res.success:
+                return float(res.duration), "strongarm.timeoptimal"
+            why = "time-optimal solve failed"
+    if paper and task_name in fallback:
+        return float(fallback[task_name]), f"paper §3.3 ({why})"
+    return None, why
+
+
+def reference_durations(store: Store, config: FirstConfig, pool: Pool,
+                        given: Mapping[str, float] | None = None) -> list:
+    """Make sure ``store`` has a reference T for every task; returns pending futures.
+
+    ``given`` (task -> s) overrides everything; otherwise ``config.reference`` decides.
+    Computations are submitted to ``pool``; call :func:`collect_references` after.
+    """
+    have = store.references()
+    l1, l2 = config.limits_pct
+    todo = []
+    for t in config.tasks:
+        if given is not None and t in given:
+            store.set_reference(t, config.limits_pct, float(given[t]), "given")
+        elif (t, l1, l2) in have:
+            continue
+        elif config.reference == "paper":
+            store.set_reference(t, config.limits_pct, PAPER_BANGBANG_DURATIONS[t],
+                                "paper §3.3")
+        else:
+            todo.append((t, pool.submit_call(time_optimal_reference, t,
+                                             list(config.limits_pct))))
+    return todo
+
+
+def collect_references(store: Store, config: FirstConfig, todo: list) -> None:
+    """Store the results of :func:`reference_durations`' computations."""
+    for t, fut in todo:
+        duration, source = fut.result()
+        if duration is not None:
+            store.set_reference(t, config.limits_pct, duration, source)
+
+
+def _check_existing_limits(store: Store, config: FirstConfig) -> None:
+    cur = store.conn.execute("SELECT DISTINCT limit1_pct, limit2_pct FROM runs WHERE "
+                             "analysis = 'first'")
+    other = [tuple(r) for r in cur if tuple(r) != tuple(config.limits_pct)]
+    if other:
+        a, b = other[0]
+        raise ValueError(f"--limits: {store.directory} already holds first-analysis rows "
+                         f"at {a:g}% {b:g}%; use another --out for other limits")
+
+
+@dataclass
+class RunSummary:
+    """What a run did: units run now, rows written, rows already done, wall time (s)."""
+
+    units_run: int
+    rows_written: int
+    rows_skipped: int
+    wall_time_s: float
+
+
+def first_units(config: FirstConfig, done: set[tuple]) -> tuple[list[Unit], int]:
+    """Units of the first analysis not yet in ``done`` (keys), and how many were."""
+    robot = PlanarRR()
+    limits = Limits.percent_of_static(robot, config.limits_pct)
+    units: list[Unit] = []
+    skipped = 0
+    for t in config.tasks:
+        task = get_task(t)
+        for n in config.splines:
+            problem = TrajectoryProblem(robot, task, limits, n,
+                                        ProblemOptions(n_points=config.n_points))
+            spec = StartSpec(problem=problem, solver=SolverOptions(method=config.solver),
+                             init=config.init, seed=config.seed)
+            todo = [i for i in range(config.starts)
+                    if ("first", t, n, 0, config.seed, i, config.init, config.solver,
+                        config.n_points) not in done]
+            skipped += config.starts - len(todo)
+            if todo:
+                units.extend(units_for(spec, todo, [(t, n)] * len(todo)))
+    return units, skipped
+
+
+def run_first(directory: str, config: FirstConfig | None = None, jobs: int = 1,
+              scheduler=None, progress: bool = True,
+              reference_durations_s: Mapping[str, float] | None = None,
+              write_outputs: bool = True) -> RunSummary:
+    """Run (or resume) the first analysis into ``directory``.
+
+    Parameters
+    ----------
+    directory : str
+        Output directory (``analysis.sqlite``, ``first.csv``, ``fig4.png``).
+    config : FirstConfig, optional
+        Defaults to the paper's protocol.
+    jobs : int
+        Local worker processes (1: in this process).
+    scheduler : str or distributed.Client, optional
+        Dask scheduler address: run the optimisations on its workers.
+    progress : bool
+        Show a progress bar with rate and ETA.
+    reference_durations_s : mapping, optional
+        Time-optimal T per task (s) to use instead of computing them.
+    write_outputs : bool
+        Write ``first.csv`` and ``fig4.png`` at the end.
+
+    Returns
+    -------
+    RunSummary
+    """
+    config = config or FirstConfig()
+    t0 = time.perf_counter()
+    store = Store(directory)
+    try:
+        _check_existing_limits(store, config)
+        units, skipped = first_units(config, store.done_keys("first"))
+        session = uuid.uuid4().hex
+        written = 0
+        with Pool(jobs, scheduler) as pool:
+            todo = reference_durations(store, config, pool, reference_durations_s)
+
+            def on_row(unit: Unit, res: UnitResult) -> None:
+                nonlocal written
+                t, n = unit.tag
+                row = make_row("first", t, n, config.limits_pct, 0, config.seed,
+                               config.init, config.solver, config.n_points, res.outcome)
+                written += store.insert_rows([row])
+                store.add_timing(session, {"analysis": "first", "task": t, "n_splines": n,
+                                           "seed": config.seed, "init": config.init,
+                                           "solver": config.solver,
+                                           "n_points": config.n_points},
+                                 pool.jobs, res.started, res.finished)
+
+            run_units(units, progress=progress, on_row=on_row, pool=pool,
+                      label="first analysis")
+            collect_references(store, config, todo)
+        if write_outputs:
+            from .figures import write_first
+
+            write_first(store, directory)
+        return RunSummary(len(units), written, skipped, time.perf_counter() - t0)
+    finally:
+        store.close()
