@@ -139,8 +139,8 @@ class TrajectoryProblem:
     def n_params_per_slot(self) -> int:
         return 3 * sum(n + 3 for n in self.n_splines)
 
-    def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0
-                   ) -> np.ndarray:
+    def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0,
+                   shrink: float = 1.0) -> np.ndarray:
         """The NLP parameter vector.
 
         Parameters
@@ -150,10 +150,16 @@ class TrajectoryProblem:
             ``options.refine_slots``; unused slots repeat s = 0, adding no new constraint.
         torque_scale : float
             Factor (> 0) applied to every torque limit, for continuation.
+        shrink : float
+            Safety factor in (0, 1] on the torque, torque-speed, velocity and acceleration
+            limits (used when refinement points alone do not remove a tiny excess).
         """
         if not torque_scale > 0:
             raise ValueError(f"torque_scale must be > 0, got {torque_scale}")
-        return np.concatenate([[float(torque_scale)], self._slot_parameters(refine_s)])
+        if not 0 < shrink <= 1:
+            raise ValueError(f"shrink must be in (0, 1], got {shrink}")
+        return np.concatenate([[float(torque_scale), float(shrink)],
+                               self._slot_parameters(refine_s)])
 
     def _slot_parameters(self, s: Sequence[float]) -> np.ndarray:
         s = list(np.clip(np.asarray(s, dtype=float).ravel(), 0.0, 1.0))
@@ -181,6 +187,7 @@ class TrajectoryProblem:
         xs = ca.SX.sym("x", self.n_x)
         rs = ca.SX.sym("rows", self.n_params_per_slot)
         ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
+        sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
         vs = self._v_expr(xs)
         T = xs[-1]
         q, qd, qdd, i = [], [], [], 0
@@ -203,34 +210,34 @@ class TrajectoryProblem:
                     hi.append(upper[j])
                     kinds.append((kind, j))
 
-        add(tau / (scale * ks), lim.torque_lower / scale, lim.torque_upper / scale, "torque")
+        add(tau / (scale * ks * sh), lim.torque_lower / scale, lim.torque_upper / scale, "torque")
         if lim.has_torque_speed:
             st, w0 = lim.stall_torque, lim.no_load_speed
             fin = np.isfinite(st)
             st_f = np.where(fin, st, 1.0)
             k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-            add((tau + ks * k * qd) / (ks * st_f), np.where(fin, -1.0, -np.inf),
+            add((tau + ks * k * qd) / (ks * sh * st_f), np.where(fin, -1.0, -np.inf),
                 np.where(fin, 1.0, np.inf), "torque_speed")
         if lim.has_position:
             add(q, lim.position_lower, lim.position_upper, "position")
         if lim.has_velocity:
-            add(qd, -lim.max_velocity, lim.max_velocity, "velocity")
+            add(qd / sh, -lim.max_velocity, lim.max_velocity, "velocity")
         if lim.has_acceleration:
-            add(qdd, -lim.max_acceleration, lim.max_acceleration, "acceleration")
+            add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
-        self.point_function = ca.Function("point", [xs, rs, ks],
+        self.point_function = ca.Function("point", [xs, rs, ks, sh],
                                           [ca.vertcat(*rows), tau, q, qd, qdd],
-                                          ["x", "rows", "torque_scale"],
+                                          ["x", "rows", "torque_scale", "shrink"],
                                           ["c", "tau", "q", "qd", "qdd"])
 
         x = ca.MX.sym("x", self.n_x)
-        p = ca.MX.sym("p", 1 + opt.refine_slots * (self.n_params_per_slot + 1))
-        k_torque = p[0]
+        p = ca.MX.sym("p", 2 + opt.refine_slots * (self.n_params_per_slot + 1))
+        k_torque, shrink = p[0], p[1]
         base_rows = ca.DM(self._point_rows(self.sample_s).T)  # columns are points
         n_base = self.sample_s.size
         n_pc = len(kinds)
-        cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque)[:2]
+        cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque, shrink)[:2]
         g = [ca.vec(cb)]
         n_pc = len(kinds)
         lbg = [np.tile(self.point_lower, n_base)]
@@ -238,9 +245,9 @@ class TrajectoryProblem:
         all_kinds = kinds * n_base
         if opt.refine_slots:
             r_ = opt.refine_slots
-            pr = ca.reshape(p[1:1 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
-            on = p[1 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
-            cr = self.point_function.map(r_)(x, pr, k_torque)[0]
+            pr = ca.reshape(p[2:2 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
+            on = p[2 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
+            cr = self.point_function.map(r_)(x, pr, k_torque, shrink)[0]
             # An unused slot must not duplicate a constraint (degenerate for the solver):
             # it is replaced by a constant strictly inside the bounds.
             lo_, hi_ = self.point_lower, self.point_upper
@@ -312,7 +319,7 @@ class TrajectoryProblem:
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         f = self.point_function.map(s.size)
-        out = f(np.asarray(x, float), self._point_rows(s).T, torque_scale)
+        out = f(np.asarray(x, float), self._point_rows(s).T, torque_scale, 1.0)
         names = ("c", "tau", "q", "qd", "qdd")
         return {k: np.asarray(v).T.reshape(s.size, -1) for k, v in zip(names, out, strict=True)}
 

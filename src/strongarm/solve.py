@@ -152,7 +152,7 @@ class StartOutcome:
 
 def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray,
                    index: int = 0, tolerances: Tolerances | None = None,
-                   continuation: Sequence[float] = (), max_refinements: int = 6,
+                   continuation: Sequence[float] = (), max_refinements: int = 8,
                    torque_scale: float = 1.0) -> StartOutcome:
     """Solve from one initial guess, then refine until limits hold between samples.
 
@@ -194,13 +194,13 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         new = [s for s in check.worst_s if all(abs(s - o) > 1e-7 for o in slots)][:max(room, 0)]
         slots.extend(new)
         # Each round moves the maxima a little; after a few rounds (or with no room left)
-        # also shrink the torque limits by 1.5 x what is still violated.
+        # also shrink the limits by 1.5 x what is still violated.
         if not new or refinements >= 3:
             margin += 1.5 * viol
         if margin >= 0.5:
             break
         refinements += 1
-        raw = solver(raw.x, problem.parameters(slots, torque_scale * (1.0 - margin)),
+        raw = solver(raw.x, problem.parameters(slots, torque_scale, 1.0 - margin),
                      raw.lam_x, None)
         iters += raw.iterations
     if not raw.converged:

@@ -98,7 +98,8 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         a, b = s[max(i - 1, 0)], s[min(i + 1, s.size - 1)]
 
         def neg(si, col=col):
-            ci = float(point(x, problem._point_rows(np.array([si])).T, torque_scale)[0][col])
+            ci = float(point(x, problem._point_rows(np.array([si])).T, torque_scale,
+                             1.0)[0][col])
             return -max(ci - upper[col], lower[col] - ci)
 
         if b > a:
