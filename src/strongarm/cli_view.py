@@ -1,0 +1,129 @@
+"""``strongarm animate`` and ``strongarm report``: look at a saved result.
+
+Registered into the main parser by :func:`strongarm.cli.build_parser` through
+:func:`register`. Every command checks its input (files exist and hold JSON results,
+output suffix and directory) before any work, raising :class:`ValueError` with a
+message naming the argument; ``strongarm``'s ``main`` turns that into exit code 2 and no
+output file is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from collections.abc import Sequence
+
+from .animate import FORMATS, PROJECTIONS
+
+REPORT_SUFFIXES = (".html",)
+
+
+def load_result(path: str, label: str) -> dict:
+    """Read a JSON result file; errors name ``label`` (the argument) and the file.
+
+    Raises
+    ------
+    ValueError
+        If the file is missing, is not a file, is not valid JSON, or is not an object.
+    """
+    if not os.path.exists(path):
+        raise ValueError(f"{label}: file {path!r} does not exist")
+    if not os.path.isfile(path):
+        raise ValueError(f"{label}: {path!r} is not a file")
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{label}: {path!r} is not valid JSON ({err})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{label}: {path!r} is not a JSON text file") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{label}: {path!r} does not hold a JSON object (a strongarm result)")
+    return data
+
+
+def check_trajectory(data: dict, label: str) -> None:
+    """Require the sampled trajectory (``t``, ``q``) that drawing needs."""
+    from .animate import check_samples
+
+    try:
+        check_samples(data)
+    except ValueError as err:
+        raise ValueError(f"{label}: {err}") from None
+
+
+def check_output(path: str, label: str, suffixes: Sequence[str]) -> None:
+    """Output file name: suffix in ``suffixes`` and an existing directory."""
+    if not path.lower().endswith(tuple(suffixes)):
+        raise ValueError(f"{label}: file name must end with {' or '.join(suffixes)}, "
+                         f"got {path!r}")
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise ValueError(f"{label}: directory {d!r} does not exist")
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    """Write the animation of a result (``strongarm animate``)."""
+    from .animate import animate
+
+    data = load_result(args.result, "RESULT")
+    check_trajectory(data, "RESULT")
+    check_output(args.out, "--out", FORMATS)
+    if not math.isfinite(args.fps) or not 0 < args.fps <= 120:
+        raise ValueError(f"--fps must be in (0, 120] frames per second, got {args.fps}")
+    if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
+        raise ValueError(f"--duration must be > 0 s, got {args.duration}")
+    animate(data, args.out, fps=args.fps, duration_s=args.duration,
+            projection=args.projection)
+    print(f"animation  {args.out}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write the HTML report of a result (``strongarm report``)."""
+    from .report import write_report
+
+    data = load_result(args.result, "RESULT")
+    check_trajectory(data, "RESULT")
+    check_output(args.out, "--out", REPORT_SUFFIXES)
+    bangbang = None
+    if args.bangbang is not None:
+        bangbang = load_result(args.bangbang, "--bangbang")
+        check_trajectory(bangbang, "--bangbang")
+    try:
+        write_report(data, args.out, bangbang=bangbang, projection=args.projection)
+    except ValueError as err:
+        msg = str(err)
+        raise ValueError("--" + msg if msg.startswith("bangbang:") else msg) from None
+    print(f"report  {args.out}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``animate`` and ``report`` sub-commands to ``strongarm``'s parser."""
+    p = subparsers.add_parser(
+        "animate", help="animate a saved result (GIF, or MP4 with ffmpeg)",
+        description="Draw the arm following a saved trajectory: the arm, its tip path, the "
+                    "payload, and each joint's torque against its limits.")
+    p.add_argument("result", metavar="RESULT.json", help="a result written by strongarm solve")
+    p.add_argument("--out", required=True, help="animation file (.gif, or .mp4 with ffmpeg)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="playback length, s (default: the trajectory's, at least 2 s)")
+    p.add_argument("--projection", choices=PROJECTIONS, default="xz",
+                   help="drawing plane of URDF arms (default xz; planar arms use their own)")
+    p.set_defaults(func=cmd_animate)
+
+    r = subparsers.add_parser(
+        "report", help="write a self-contained HTML report of a saved result",
+        description="One HTML file that opens offline: summary, task, limits, interactive "
+                    "plots, an animation of the arm and the time-optimal comparison.")
+    r.add_argument("result", metavar="RESULT.json", help="a result written by strongarm solve")
+    r.add_argument("--out", required=True, help="report file (.html)")
+    r.add_argument("--bangbang", default=None, metavar="BB.json",
+                   help="a Bang-bang (time-optimal) result to compare with")
+    r.add_argument("--projection", choices=PROJECTIONS, default="xz",
+                   help="drawing plane of URDF arms (default xz)")
+    r.set_defaults(func=cmd_report)
