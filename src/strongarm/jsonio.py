@@ -33,6 +33,7 @@ def write_json(path: str, data: dict) -> None:
     try:
         with os.fdopen(fd, "w") as f:
             json.dump(_clean(data), f, indent=1)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are ordinary files
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
