@@ -168,22 +168,28 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     """
     tol = tolerances or Tolerances()
     t0 = time.perf_counter()
-    x = np.asarray(x0, dtype=float)
+    x0 = np.asarray(x0, dtype=float)
+    x = x0
     iters = 0
+    stage_note = ""
     for factor in continuation:
         raw = solver(x, problem.parameters((), factor * torque_scale))
         iters += raw.iterations
         if not raw.converged:
-            return StartOutcome(index, False, False, float(raw.x[-1]), float("nan"), iters,
-                                time.perf_counter() - t0, f"continuation x{factor:g}: "
-                                f"{raw.status}", float("nan"), 0, raw.x.tolist(),
-                                list(map(float, x0)))
+            stage_note = f" (continuation stopped at x{factor:g}: {raw.status})"
+            break
         x = raw.x
     slots: list[float] = []
     refinements = 0
     margin = 0.0  # extra relative tightening of the torque limits, when points are not enough
     raw = solver(x, problem.parameters(slots, torque_scale))
     iters += raw.iterations
+    if not raw.converged and continuation and x is not x0:
+        # The looser limits led to a basin without a feasible point: fall back to the
+        # plain protocol from the original guess, so continuation never loses a start.
+        raw = solver(np.asarray(x0, dtype=float), problem.parameters(slots, torque_scale))
+        iters += raw.iterations
+        stage_note += "; fell back to the original guess"
     viol = float("nan")
     while raw.converged:
         check = check_limits(problem, raw.x, tol, torque_scale)
@@ -208,7 +214,8 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     feasible = bool(raw.converged and viol <= tol.limit_rel)
     obj = problem.objective(raw.x) if raw.converged else float("nan")
     return StartOutcome(index, raw.converged, feasible, float(raw.x[-1]), obj, iters,
-                        time.perf_counter() - t0, raw.status, float(viol), refinements,
+                        time.perf_counter() - t0, raw.status + stage_note, float(viol),
+                        refinements,
                         raw.x.tolist(), list(map(float, x0)))
 
 
