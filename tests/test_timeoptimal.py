@@ -137,3 +137,20 @@ def test_extract_structure_grid_switches():
     st = _extract_structure(tau, 1.0, -1.0, 1.0, tol=1e-3)
     assert st.interior
     assert [k for _, _, k in st.arcs] == ["upper", "interior", "lower"]
+
+
+def test_singular_arc_falls_back_to_direct():
+    # Joint 2 is ten times stronger than it needs to be: its torque is not at a limit
+    # on the time-optimal solution (a singular arc), so the Bang-bang form does not apply.
+    robot = PlanarArm([PlanarLink(0.3, 0.0, 0.0, 0.02), PlanarLink(0.2, 0.0, 0.0, 0.002)],
+                      gravity=0.0)
+    task = Task(start_position=[0.0, 0.0], end_position=[1.2, 0.1], name="strong-wrist")
+    limits = Limits.symmetric([0.5, 5.0])
+    res = solve_time_optimal(robot, task, limits, guesses=2)
+    assert res.success, res.message
+    assert res.method == "direct"
+    assert "interior (singular) arcs" in res.message and "direct solution is kept" in res.message
+    assert any(kind == "interior" for _, _, kind in res.arcs[1])
+    assert [kind for _, _, kind in res.arcs[0]] == ["upper", "lower"]
+    assert res.final_state_error <= 1e-3
+    assert res.x.size == res.n_intervals * 2 + 1

@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import OptimizeResult
+from scipy.stats import qmc
 
 from .limits import Limits
 from .robots.base import RobotModel
@@ -55,7 +56,9 @@ MIN_DURATION = 0.01  # s, lower bound on T
 MAX_DURATION = 20.0  # s, upper bound on T
 STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
 TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
+MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose"}
 
 Arc = tuple[float, float, str]
 
@@ -222,7 +225,7 @@ def _ipopt_opts(extra: Mapping | None) -> dict:
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
             "ipopt.max_iter": 3000, "ipopt.tol": 1e-9}
     for k, v in (extra or {}).items():
-        opts[k if "." in k else f"ipopt.{k}"] = v
+        opts[k if "." in k or k in _NLPSOL_OPTIONS else f"ipopt.{k}"] = v
     return opts
 
 
@@ -301,23 +304,26 @@ def _duration_estimate(robot: RobotModel, task: Task, limits: Limits) -> float:
     inertia = np.diag(robot.mass_matrix(task.start_position))
     tau = np.minimum(np.abs(limits.torque_lower), np.abs(limits.torque_upper))
     dq = np.abs(task.end_position - task.start_position) + 0.1
-    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / tau)
+    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / np.maximum(tau, 1e-12))
     return float(np.clip(np.max(t), 0.05, 0.5 * MAX_DURATION))
 
 
-def _guess_specs(count: int, t_est: float, dof: int, rng: np.random.Generator) -> list[dict]:
-    """Deterministic guesses first (line, swings, other T), then seeded random ones."""
-    fixed = [dict(kind="straight line", T=t_est, swing=np.zeros(dof)),
-             dict(kind="swing +", T=t_est, swing=np.r_[1.0, np.zeros(dof - 1)]),
-             dict(kind="swing -", T=t_est, swing=np.r_[-1.0, np.zeros(dof - 1)]),
-             dict(kind="straight line, short T", T=0.6 * t_est, swing=np.zeros(dof)),
-             dict(kind="straight line, long T", T=2.0 * t_est, swing=np.zeros(dof))]
-    specs = fixed[:count]
-    while len(specs) < count:
-        specs.append(dict(kind="random", T=t_est * float(np.exp(rng.uniform(np.log(0.5),
-                                                                            np.log(3.0)))),
-                          swing=rng.uniform(-1.5, 1.5, dof),
-                          swing2=rng.uniform(-0.5, 0.5, dof)))
+def _guess_specs(count: int, t_est: float, dof: int, seed: int) -> list[dict]:
+    """The straight line at the estimated T, then seeded space-filling swings.
+
+    The swings are scrambled-Sobol points over per-joint amplitudes in [-2, 2] rad (a
+    half-sine bump added to the straight line, so the arm swings back or overshoots
+    first) and a log-uniform factor of the estimated T in [0.5, 2.5].
+    """
+    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof))]
+    if count > 1:
+        sobol = qmc.Sobol(d=dof + 1, scramble=True, seed=seed)
+        m = max(1, math.ceil(math.log2(count - 1)))
+        pts = sobol.random_base2(m)[:count - 1]
+        for p in pts:
+            specs.append(dict(kind="swing", T=t_est * float(np.exp(np.log(0.5) + p[-1]
+                                                                   * np.log(5.0))),
+                              swing=-2.0 + 4.0 * p[:dof]))
     return specs
 
 
@@ -332,12 +338,6 @@ def _guess_trajectory(robot: RobotModel, task: Task, limits: Limits, n: int,
     dbump = (np.pi * np.cos(np.pi * s))[:, None]
     q = q + bump * spec["swing"]
     dq = dq + dbump * spec["swing"]
-    if "swing2" in spec:  # a second harmonic, zero at both ends
-        b2 = np.sin(2 * np.pi * s) * np.sin(np.pi * s)
-        db2 = (2 * np.pi * np.cos(2 * np.pi * s) * np.sin(np.pi * s)
-               + np.pi * np.sin(2 * np.pi * s) * np.cos(np.pi * s))
-        q = q + b2[:, None] * spec["swing2"]
-        dq = dq + db2[:, None] * spec["swing2"]
     qd = dq / T
     qdd = np.gradient(qd, T / n, axis=0)
     qm, qdm, qddm = (0.5 * (a[:-1] + a[1:]) for a in (q, qd, qdd))
@@ -419,6 +419,9 @@ def _extract_structure(torques: np.ndarray, duration: float, lower: float, upper
             push(1, t0 + lo, t1)
         elif prev == nxt:  # a short arc of the other limit inside
             other_time = lo if prev == 1 else up
+            if other_time <= tol * h:  # barely off the limit: no arc
+                push(prev, t0, t1)
+                continue
             c = 0.5 * (t0 + t1)
             push(prev, t0, c - other_time / 2)
             push(-prev, c - other_time / 2, c + other_time / 2)
@@ -426,6 +429,9 @@ def _extract_structure(torques: np.ndarray, duration: float, lower: float, upper
         else:  # at the start or the end, or next to an interior arc
             side = nxt if prev in (None, 0) else prev
             other_time = lo if side == 1 else up
+            if other_time <= tol * h and 0 not in (prev, nxt):
+                push(side, t0, t1)
+                continue
             if prev in (None, 0):  # short arc of the other limit first, then `side`
                 if prev == 0:
                     push(0, t0, t1)
@@ -652,9 +658,13 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     n_intervals : int
         Grid size N of the first direct solve (>= 2).
     guesses : int
-        Number of initial guesses of the direct method (>= 1).
+        Number of initial guesses of the direct method (>= 1): the straight joint-space
+        line (cubic Hermite between the task's states) at an estimated T, then seeded
+        scrambled-Sobol (quasi-random) perturbations of it: a half-sine swing of
+        -2..2 rad per joint and T from 0.5 to 2.5 times the estimate. The task has
+        several local minima (see the module notes); more guesses find better ones.
     seed : int
-        Seed of the random initial guesses.
+        Seed of the quasi-random initial guesses.
     refine_mesh : bool
         Double N (warm-started from the best solution) until T changes by less than
         ``rel_tol`` or N would exceed ``max_intervals``.
@@ -725,13 +735,12 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         return problems[n]
 
     # ---- 1. direct method, several initial guesses
-    rng = np.random.default_rng(seed)
     n = int(n_intervals)
     t_est = _duration_estimate(robot, task, limits)
     tried = []
     best: _DirectSolution | None = None
     fallback: _DirectSolution | None = None
-    for spec in _guess_specs(int(guesses), t_est, dof, rng):
+    for spec in _guess_specs(int(guesses), t_est, dof, seed):
         states, torques, t_guess = _guess_trajectory(robot, task, limits, n, spec)
         sol = problem(n).solve(states, torques, t_guess)
         tried.append({"guess": spec["kind"], "initial_duration": float(t_guess),
@@ -775,6 +784,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                                      limits.torque_lower[j], limits.torque_upper[j],
                                      switch_tol) for j in range(dof)]
     interior = [j for j, st in enumerate(structures) if st.interior]
+    n_direct_switches = sum(len(st.switch_times) for st in structures)
     method = "direct"
     nit = direct.iterations
     final_segments: _Segments | None = None
@@ -782,9 +792,11 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         notes.insert(0, f"no direct solve converged ({guesses} guesses); returning the "
                      "least infeasible one")
     elif interior:
-        names = [robot.joint_names[j] for j in interior]
-        notes.insert(0, f"direct solution has interior (singular) arcs on {names}; "
-                     "not a Bang-bang solution, the direct solution is kept")
+        where = ", ".join(f"{robot.joint_names[j]} {a:.4f}-{b:.4f} s"
+                          for j in interior for a, b, kind in structures[j].arcs
+                          if kind == "interior")
+        notes.insert(0, f"direct solution has interior (singular) arcs ({where}); not a "
+                     "Bang-bang solution, the direct solution is kept")
     elif not bangbang:
         notes.insert(0, "Bang-bang refinement disabled; direct solution kept")
     else:
@@ -821,14 +833,22 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
 
     # ---- 3. verification
     if final_segments is not None:
-        structures = _structures_from_segments(final_segments, dof, limits, min_arc=1e-9)
         duration = float(final_segments.durations.sum())
+        structures = _structures_from_segments(final_segments, dof, limits, min_arc=MIN_ARC)
+        final_segments = _merge(structures, duration, limits)  # without vanished arcs
         boundaries = final_segments.boundaries
         applied = final_segments.torques
         x = np.r_[[t for st in structures for t in st.switch_times], duration]
-        notes.insert(0, f"Bang-bang: {sum(len(s.switch_times) for s in structures)} "
-                     f"switches refined from the direct solution (N={direct.n}, "
-                     f"T={direct.duration:.6f} s)")
+        n_switches = sum(len(st.switch_times) for st in structures)
+        plural = "" if n_switches == 1 else "es"
+        text = (f"Bang-bang: {n_switches} switch{plural} refined from the direct solution "
+                f"(N={direct.n}, T={direct.duration:.6f} s)")
+        if duration > direct.duration * (1 + rel_tol):
+            text += (f"; note: longer than the direct solution by "
+                     f"{duration / direct.duration - 1:.2%}")
+        if n_switches < n_direct_switches:
+            text += f"; {n_direct_switches - n_switches} switches vanished (arcs < {MIN_ARC:g} s)"
+        notes.insert(0, text)
     else:
         duration = direct.duration
         boundaries = np.linspace(0.0, duration, direct.n + 1)
@@ -839,7 +859,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     span = limits.torque_upper - limits.torque_lower
     excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),
                        np.max((limits.torque_lower - applied) / span)))
-    if not converged or (final_segments is None and method == "direct" and not direct.converged):
+    if not converged:
         status_code, ok = 1, False
     elif final_error > STATE_TOLERANCE:
         status_code, ok = 2, False
