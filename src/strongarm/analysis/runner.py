@@ -113,7 +113,16 @@ class Pool:
     jobs : int
         Local worker processes (1: run in this process). Ignored with ``scheduler``.
     scheduler : str or distributed.Client, optional
-        Address of a Dask scheduler (``tcp://host:8786``), or a connected client.
+        Address of a Dask scheduler (``tcp://host:8786``), or a connected client. The
+        workers need ``strongarm`` installed; a worker process solves one unit at a
+        time (its cached solvers are not shared between threads), so start workers with
+        one thread each (``dask worker ADDRESS --nthreads 1 --nworkers K``).
+
+    Notes
+    -----
+    Local workers are started with the ``spawn`` method (no fork of a parent that runs
+    threads) and ignore SIGINT: Ctrl-C reaches the parent only, which cancels what is
+    queued and terminates its workers; rows already written stay.
     """
 
     def __init__(self, jobs: int = 1, scheduler=None):
