@@ -17,7 +17,9 @@ def register(sub) -> None:
     add_problem_args(p, None)
     p.add_argument("--intervals", type=int, default=100,
                    help="initial shooting intervals (doubled until T changes < 0.1%%)")
-    p.add_argument("--guesses", type=int, default=8, help="initial guesses (default 8)")
+    p.add_argument("--guesses", type=int, default=64,
+                   help="initial guesses of the direct method (default 64: the problem has "
+                        "several local minima; 8 misses the best for T2 and T4)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--samples", type=int, default=201, help="samples written to the JSON")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -49,7 +51,7 @@ def _setup(args):
     return robot, task, limits
 
 
-def baseline(robot, task, limits, intervals=100, guesses=8, seed=0, samples=501,
+def baseline(robot, task, limits, intervals=100, guesses=64, seed=0, samples=501,
              use_cache=True) -> dict:
     """The time-optimal result as JSON, from the cache or computed (and cached)."""
     from . import timeoptimal_cache as cache
