@@ -34,7 +34,8 @@ def test_time_optimal_is_never_slower_than_a_feasible_smooth_trajectory(t2):
 def test_solve_reports_cached_time_optimal_duration(tmp_path):
     bb_json, out = tmp_path / "bb.json", tmp_path / "s.json"
     args = ["--task", "T2", "--limits", "50%", "75%"]
-    assert main(["bangbang", *args, "--samples", "51", "--out", str(bb_json)]) == 0
+    assert main(["bangbang", *args, "--guesses", "8", "--samples", "51", "--out",
+                 str(bb_json)]) == 0
     bb = json.loads(bb_json.read_text())
     assert bb["success"] and bb["final_state_error"] <= 1e-3
     assert main(["solve", *args, "--starts", "2", "--seed", "1", "--jobs", "1", "--out",
