@@ -24,20 +24,25 @@ def _clean(obj):
     return obj
 
 
-def write_json(path: str, data: dict) -> None:
-    """Write ``data`` as JSON to ``path`` atomically (temp file + rename)."""
+def write_text(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temp file + rename), mode 0644."""
     d = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(d):
         raise ValueError(f"output directory {d!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".json")
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.splitext(path)[1])
     try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(_clean(data), f, indent=1)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
         os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are ordinary files
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def write_json(path: str, data: dict) -> None:
+    """Write ``data`` as JSON to ``path`` atomically (no partial file on failure)."""
+    write_text(path, json.dumps(_clean(data), indent=1))
 
 
 def read_json(path: str) -> dict:

@@ -18,13 +18,12 @@ from __future__ import annotations
 import html
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 
 import numpy as np
 
 from .animate import arm_geometry, check_samples, torque_bounds
+from .jsonio import write_text
 
 MAX_SAMPLES = 2001  # longer results are thinned (evenly) for the page
 
@@ -268,27 +267,6 @@ def _compare_html(data: dict, bb: dict | None, t_opt: float | None) -> str:
         "</section>"
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _atomic_write_text(path: str, text: str) -> None:
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise ValueError(f"output directory {d!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".html")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 # ------------------------------------------------------------------ entry point
 def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz") -> str:
     """The report as one HTML string (see :func:`write_report`)."""
@@ -389,7 +367,7 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
         output directory does not exist.
     """
     text = build_report(data, bangbang, projection)
-    _atomic_write_text(out, text)
+    write_text(out, text)
     return out
 
 
