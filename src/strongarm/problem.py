@@ -357,13 +357,3 @@ class TrajectoryProblem:
             knots.append(self.task.start_position[j]
                          + s * (self.task.end_position[j] - self.task.start_position[j]))
         return self.join(knots, duration)
-
-    def resample_guess(self, trajectory: SplineTrajectory) -> np.ndarray:
-        """Decision vector approximating another trajectory (e.g. another n) at the knots."""
-        knots = []
-        for b in self.bases:
-            t = trajectory.duration * np.arange(1, b.n) / b.n
-            knots.append(t)
-        pos = [trajectory.evaluate(k, 0)[:, j] if k.size else np.zeros(0)
-               for j, k in enumerate(knots)]
-        return self.join(pos, trajectory.duration)
