@@ -239,7 +239,6 @@ class TrajectoryProblem:
         n_pc = len(kinds)
         cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque, shrink)[:2]
         g = [ca.vec(cb)]
-        n_pc = len(kinds)
         lbg = [np.tile(self.point_lower, n_base)]
         ubg = [np.tile(self.point_upper, n_base)]
         all_kinds = kinds * n_base
