@@ -141,28 +141,25 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
                                                                                str]:
     """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
 
-    Uses :func:`strongarm.timeoptimal.solve_time_optimal`; if that module is missing or
-    broken, or the solve does not succeed, ``fallback[task]`` is used when the limits
-    are the paper's (default: the paper's values).
+    Uses the cached baseline of :func:`strongarm.cli_baseline.baseline` (computed by
+    :func:`strongarm.timeoptimal.solve_time_optimal` when absent); if the solve does not
+    succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
+    paper's values).
     """
     fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
     paper = tuple(float(v) for v in limits_pct) == PAPER_LIMITS_PCT
-    why = ""
+    # The same baseline as `strongarm bangbang` (64 guesses), shared through its cache.
+    from ..cli_baseline import baseline
+
+    robot = PlanarRR()
     try:
-        from ..timeoptimal import solve_time_optimal
-    except Exception as err:  # noqa: BLE001 - module being written elsewhere
-        why = f"strongarm.timeoptimal unavailable ({type(err).__name__})"
+        data = baseline(robot, get_task(task_name), Limits.percent_of_static(robot, limits_pct))
+    except Exception as err:  # noqa: BLE001 - fall back to the paper's figures below
+        why = f"time-optimal solve raised {type(err).__name__}"
     else:
-        robot = PlanarRR()
-        try:
-            res = solve_time_optimal(robot, get_task(task_name),
-                                     Limits.percent_of_static(robot, limits_pct))
-        except Exception as err:  # noqa: BLE001
-            why = f"time-optimal solve raised {type(err).__name__}"
-        else:
-            if res.success:
-                return float(res.duration), "strongarm.timeoptimal"
-            why = "time-optimal solve failed"
+        if data.get("success"):
+            return float(data["duration"]), "strongarm.timeoptimal"
+        why = "time-optimal solve failed"
     if paper and task_name in fallback:
         return float(fallback[task_name]), f"paper §3.3 ({why})"
     return None, why
