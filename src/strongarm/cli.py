@@ -191,19 +191,27 @@ def summary(res, data: dict) -> str:
     return "\n".join(lines)
 
 
-def cmd_solve(args) -> int:
-    from .multistart import default_jobs
-    from .solve import SolverOptions, solve
-
-    if args.spec:
-        from .spec import run_spec_solve
-
-        return run_spec_solve(args)
+def problem_inputs(args):
+    """Robot, task and limits from the command-line options (built-in arm)."""
     robot = build_robot(args)
     task = build_task(args, robot)
     if not args.limits:
         raise InputError("--limits is required (e.g. --limits 50% 75%)")
-    limits = parse_limits(args.limits, robot)
+    return robot, task, parse_limits(args.limits, robot)
+
+
+def cmd_solve(args) -> int:
+    from .multistart import default_jobs
+    from .solve import SolverOptions, solve
+
+    spec = None
+    if args.spec:
+        from .spec import spec_inputs
+
+        spec = spec_inputs(args)
+        robot, task, limits = spec.robot, spec.task, spec.limits
+    else:
+        robot, task, limits = problem_inputs(args)
     problem = make_problem(args, robot, task, limits)
     positive_int("--starts", args.starts)
     positive_int("--samples", args.samples, 2)
@@ -218,6 +226,8 @@ def cmd_solve(args) -> int:
     res.wall_time_s = time.perf_counter() - t0
     attach_time_optimal(res, robot, task, limits)
     data = res.to_dict(samples=args.samples)
+    if spec is not None:
+        data["spec"] = str(spec.path)
     return emit(res, data, args)
 
 

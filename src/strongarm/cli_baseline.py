@@ -40,13 +40,9 @@ def register(sub) -> None:
 
 
 def _setup(args):
-    from .cli import InputError, build_robot, build_task, parse_limits, positive_int
+    from .cli import positive_int, problem_inputs
 
-    robot = build_robot(args)
-    task = build_task(args, robot)
-    if not args.limits:
-        raise InputError("--limits is required (e.g. --limits 50% 75%)")
-    limits = parse_limits(args.limits, robot)
+    robot, task, limits = problem_inputs(args)
     positive_int("--samples", args.samples, 2)
     return robot, task, limits
 

@@ -187,32 +187,20 @@ def _check_reachable(task: Task, limits: Limits) -> None:
             raise ValueError(f"task {label} {v[bad].tolist()} rad/s exceeds max_velocity")
 
 
-def run_spec_solve(args) -> int:
-    """``strongarm solve SPEC.toml``: the spec's settings, overridden by explicit options."""
-    from .cli import InputError, check_out, emit, make_problem, positive_int
-    from .multistart import default_jobs
-    from .solve import SolverOptions, solve
+def spec_inputs(args) -> Spec:
+    """``strongarm solve SPEC.toml``: load the spec and apply its ``[solve]`` settings to
+    ``args`` wherever the command line left the default."""
+    from .cli import InputError
 
     if args.task or args.start_position or args.limits:
         raise InputError("with a spec file, give the task and limits in the file, not as "
                          "options")
     spec = load_spec(args.spec)
-    s = spec.solve
     defaults = {"splines": "6", "points": 100, "starts": 100, "objective": "time",
                 "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "ipopt",
                 "time_weight": 1.0, "energy_weight": 1.0}
     for key, default in defaults.items():
-        if key in s and getattr(args, key) == default:
-            setattr(args, key, str(s[key]) if key == "splines" else s[key])
-    positive_int("--starts", args.starts)
-    positive_int("--samples", args.samples, 2)
-    check_out(args.out, "--out", (".json",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    problem = make_problem(args, spec.robot, spec.task, spec.limits)
-    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
-    res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
-                solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
-                progress=not args.no_progress)
-    data = res.to_dict(samples=args.samples)
-    data["spec"] = str(spec.path)
-    return emit(res, data, args)
+        if key in spec.solve and getattr(args, key) == default:
+            value = spec.solve[key]
+            setattr(args, key, str(value) if key == "splines" else value)
+    return spec
