@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .problem import TrajectoryProblem
+from .progress import progress_bar
 from .solve import NLPSolver, SolverOptions, StartOutcome, optimise_start
 from .verify import Tolerances
 
@@ -90,12 +91,6 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _progress(total: int, label: str, enabled: bool):
-    from .progress import progress_bar
-
-    return progress_bar(total, label, enabled)
-
-
 def run_starts(spec: StartSpec, indices: Iterable[int], jobs: int = 1, progress: bool = False,
                guesses: Sequence[np.ndarray] = (),
                on_result: Callable[[StartOutcome], None] | None = None) -> list[StartOutcome]:
@@ -108,7 +103,7 @@ def run_starts(spec: StartSpec, indices: Iterable[int], jobs: int = 1, progress:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     out: list[StartOutcome] = []
     total = len(indices) + len(guesses)
-    with _progress(total, f"{spec.problem.task.name}: starts", progress) as bar:
+    with progress_bar(total, f"{spec.problem.task.name}: starts", progress) as bar:
         for k, g in enumerate(guesses):
             o = run_one(spec, -(k + 1), np.asarray(g, float))
             out.append(o)

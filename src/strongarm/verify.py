@@ -91,7 +91,6 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
     candidates.sort(reverse=True)
     point = problem.point_function
-    lower, upper = lo, hi
     refined: list[tuple[float, float, int]] = []
     for v0, s0, col in candidates[:max_refined]:
         i = int(np.searchsorted(s, s0))
@@ -100,7 +99,7 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         def neg(si, col=col):
             ci = float(point(x, problem._point_rows(np.array([si])).T, torque_scale,
                              1.0)[0][col])
-            return -max(ci - upper[col], lower[col] - ci)
+            return -max(ci - hi[col], lo[col] - ci)
 
         if b > a:
             r = minimize_scalar(neg, bounds=(a, b), method="bounded",
