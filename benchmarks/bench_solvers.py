@@ -6,10 +6,12 @@ For each task and method, the same random guesses (paper §3.2.3 protocol, start
 feasible at the N points, starts verified between the points, best verified T, median
 wall time per start (one process, one core) and its ratio to IPOPT's.
 
-Methods:
-  ipopt         CasADi + IPOPT, exact Hessian, refinement between points
-  ipopt+cont    the same guesses with continuation over looser limits (x2, x1.5, x1.2)
-  sqp           CasADi sqpmethod + qpOASES, exact Hessian (convexified), refinement
+Methods (all with exact CasADi derivatives and refinement between points, except the
+naive baseline):
+  sqp           strongarm's elastic trust-region SQP (strongarm.sqp, DAQP subproblems)
+  ipopt         IPOPT (MUMPS), exact Hessian
+  casadi-sqp    CasADi sqpmethod + qpOASES, exact Hessian (convexified)
+  M+cont        method M with continuation over looser limits (x2, x1.5, x1.2)
   naive-slsqp   scipy SLSQP with finite-difference gradients, constraints at the N
                 points only, no refinement: the paper's style (fmincon-like SQP)
 
@@ -33,7 +35,7 @@ from strongarm.solve import NLPSolver, SolverOptions, optimise_start
 from strongarm.task import get_task
 from strongarm.verify import check_limits
 
-METHODS = ("ipopt", "ipopt+cont", "sqp", "naive-slsqp")
+METHODS = ("sqp", "sqp+cont", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
 
 
 def problem_for(task: str, n: int = 6) -> TrajectoryProblem:
@@ -69,8 +71,9 @@ def run(task: str, method: str, starts: int, seed: int) -> dict:
         for i in range(starts):
             rows.append(naive_start(pb, initial_guess(pb, seed, i)))
     else:
-        solver = NLPSolver(pb, SolverOptions(method="sqp" if method == "sqp" else "ipopt"))
-        cont = CONTINUATION_FACTORS if method == "ipopt+cont" else ()
+        name, _, variant = method.partition("+")
+        solver = NLPSolver(pb, SolverOptions(method=name))
+        cont = CONTINUATION_FACTORS if variant == "cont" else ()
         for i in range(starts):
             o = optimise_start(pb, solver, initial_guess(pb, seed, i), i, continuation=cont)
             rows.append((o.converged, o.feasible, o.duration, o.wall_time_s))

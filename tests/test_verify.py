@@ -7,7 +7,7 @@ from paper_cases import T1At50_75
 from strongarm.limits import Limits
 from strongarm.problem import ProblemOptions, TrajectoryProblem
 from strongarm.robots import PlanarRR
-from strongarm.solve import NLPSolver
+from strongarm.solve import NLPSolver, SolverOptions
 from strongarm.task import get_task
 from strongarm.verify import Tolerances, check_limits, simulate, verify
 
@@ -22,8 +22,9 @@ def t1():
 @pytest.fixture(scope="module")
 def sampled_optimum(t1):
     """T1 solved with the limits enforced at the N = 100 points only (the paper's way),
-    reached by continuation from the straight line."""
-    solver = NLPSolver(t1)
+    reached by continuation from the straight line. IPOPT: this fine continuation path
+    goes through every level with it; the SQP stalls at one of them."""
+    solver = NLPSolver(t1, SolverOptions(method="ipopt"))
     x = t1.straight_line_guess(1.0)
     for factor in (8, 6, 4, 3, 2.5, 2, 1.7, 1.5, 1.3, 1.15, 1.0):
         raw = solver(x, t1.parameters((), factor))

@@ -148,8 +148,9 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
                         "time-weight*T + energy-weight*energy")
     p.add_argument("--time-weight", type=float, default=1.0)
     p.add_argument("--energy-weight", type=float, default=1.0)
-    p.add_argument("--solver", choices=("ipopt", "sqp"), default="ipopt",
-                   help="NLP solver (default ipopt; see README for the measurements)")
+    p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default="sqp",
+                   help="NLP solver: sqp (strongarm's trust-region SQP, default), ipopt, or "
+                        "casadi-sqp (see README, 'Solvers', for the measurements)")
     p.add_argument("--init", choices=("random", "continuation"), default="continuation",
                    help="random: the paper's protocol; continuation: the same random "
                         "guesses solved first at looser torque limits (default)")

@@ -148,7 +148,8 @@ def _common(p: argparse.ArgumentParser, starts_help: str) -> None:
                    help="seed; start i uses default_rng([seed, i]) (default 0)")
     p.add_argument("--points", type=int, default=100,
                    help="N, constraint points on [0, T] (default 100)")
-    p.add_argument("--solver", choices=("ipopt", "sqp"), default="ipopt")
+    p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default="sqp",
+                   help="NLP solver (default sqp; see README, 'Solvers')")
     p.add_argument("--init", choices=("random", "continuation"), default="random",
                    help="random: the paper's protocol (default); continuation: each random "
                         "guess solved first at looser torque limits")

@@ -226,6 +226,9 @@ class TrajectoryProblem:
             add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
+        self._c_point = ca.Function("c_point", [xs, rs, ks, sh], [ca.vertcat(*rows)])
+        self._c_maps: dict[int, ca.Function] = {}
+        self._grids: dict[int, tuple[np.ndarray, ca.DM]] = {}
         self.point_function = ca.Function("point", [xs, rs, ks, sh],
                                           [ca.vertcat(*rows), tau, q, qd, qdd],
                                           ["x", "rows", "torque_scale", "shrink"],
@@ -321,6 +324,32 @@ class TrajectoryProblem:
         out = f(np.asarray(x, float), self._point_rows(s).T, torque_scale, 1.0)
         names = ("c", "tau", "q", "qd", "qdd")
         return {k: np.asarray(v).T.reshape(s.size, -1) for k, v in zip(names, out, strict=True)}
+
+    def constraint_values(self, x: np.ndarray, s: np.ndarray, torque_scale: float = 1.0,
+                          rows: ca.DM | None = None) -> np.ndarray:
+        """Scaled point-constraint values at normalised times ``s``: (K, n_point_constraints).
+
+        ``rows`` (from :meth:`grid`) skips rebuilding the spline rows of a fixed grid.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        k = s.size
+        if k not in self._c_maps:
+            if len(self._c_maps) > 64:
+                self._c_maps.clear()
+            self._c_maps[k] = self._c_point.map(k)
+        r = self._point_rows(s).T if rows is None else rows
+        out = self._c_maps[k](np.asarray(x, float), r, torque_scale, 1.0)
+        return np.asarray(out).T.reshape(k, -1)
+
+    def grid(self, factor: int) -> tuple[np.ndarray, ca.DM]:
+        """The dense check grid (``factor`` x denser than N, plus the knots) and its rows."""
+        if factor not in self._grids:
+            n = self.options.n_points
+            s = np.linspace(0.0, 1.0, factor * (n - 1) + 1)
+            knots = np.concatenate([np.arange(1, b.n) / b.n for b in self.bases])
+            s = np.unique(np.concatenate([s, knots]))
+            self._grids[factor] = (s, ca.DM(self._point_rows(s).T))
+        return self._grids[factor]
 
     def nlp(self) -> dict:
         """The CasADi NLP dict ``{x, p, f, g}``."""

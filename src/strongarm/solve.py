@@ -1,7 +1,8 @@
 """NLP solvers and the one-call planner.
 
-:class:`NLPSolver` wraps a CasADi ``nlpsol`` (IPOPT, or CasADi's SQP method with qpOASES)
-built once per problem; exact first and second derivatives come from CasADi.
+:class:`NLPSolver` wraps strongarm's trust-region SQP (:mod:`strongarm.sqp`, the default),
+IPOPT, or CasADi's own SQP method, built once per problem; exact first and second
+derivatives come from CasADi in every case.
 :func:`optimise_start` runs one start: optional continuation over looser torque limits,
 the solve, then *refinement* -- the trajectory is checked between the N points and,
 where it breaks a limit, those times become extra constraint points and the NLP is
@@ -21,9 +22,10 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .problem import TrajectoryProblem
+from .sqp import ElasticSQP
 from .verify import Tolerances, VerificationReport, check_limits, verify
 
-METHODS = ("ipopt", "sqp")
+METHODS = ("sqp", "ipopt", "casadi-sqp")
 
 
 @dataclass(frozen=True)
@@ -32,7 +34,10 @@ class SolverOptions:
 
     Attributes
     ----------
-    method : {"ipopt", "sqp"}
+    method : {"sqp", "ipopt", "casadi-sqp"}
+        ``"sqp"``: :class:`strongarm.sqp.ElasticSQP` (dense elastic trust-region SQP with
+        DAQP subproblems); ``"ipopt"``: IPOPT with MUMPS; ``"casadi-sqp"``: CasADi's
+        ``sqpmethod`` with qpOASES (kept for comparison: it fails from random guesses).
     max_iter : int
         Iteration cap per NLP solve.
     tol : float
@@ -44,7 +49,7 @@ class SolverOptions:
         seconds to build).
     """
 
-    method: str = "ipopt"
+    method: str = "sqp"
     max_iter: int = 300
     tol: float = 1e-8
     constr_viol_tol: float = 1e-9
@@ -80,7 +85,11 @@ class NLPSolver:
                        "jit_options": {"flags": ["-O1"], "verbose": False}}
         else:
             common["expand"] = True
-        if opt.method == "ipopt":
+        self._sqp = None
+        if opt.method == "sqp":
+            self._sqp = ElasticSQP(problem.nlp(), max_iter=opt.max_iter, tol=opt.tol,
+                                   constr_viol_tol=opt.constr_viol_tol)
+        elif opt.method == "ipopt":
             settings = common | {
                 "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": opt.max_iter,
                 "ipopt.tol": opt.tol, "ipopt.constr_viol_tol": opt.constr_viol_tol,
@@ -97,9 +106,19 @@ class NLPSolver:
                 "error_on_fail": False}
             self._solver = ca.nlpsol("strongarm_sqp", "sqpmethod", problem.nlp(), settings)
 
+    @property
+    def warm_starts_duals(self) -> bool:
+        """Whether passing the previous multipliers helps (the SQP's Hessian uses them)."""
+        return self._sqp is not None
+
     def __call__(self, x0: np.ndarray, params: np.ndarray, lam_x0=None, lam_g0=None
                  ) -> RawSolution:
         pb = self.problem
+        if self._sqp is not None:
+            r = self._sqp.solve(x0, params, pb.lbx, pb.ubx, pb.lbg, pb.ubg, lam_g0=lam_g0,
+                                warm=lam_g0 is not None)
+            return RawSolution(r.x, r.success, r.status, r.iterations, r.wall_time_s,
+                               None, r.lam_g)
         args = {"x0": x0, "p": params, "lbx": pb.lbx, "ubx": pb.ubx, "lbg": pb.lbg,
                 "ubg": pb.ubg}
         if lam_x0 is not None:
@@ -197,17 +216,26 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         if viol <= tol.limit_rel or refinements >= max_refinements:
             break
         room = problem.options.refine_slots - len(slots)
-        new = [s for s in check.worst_s if all(abs(s - o) > 1e-7 for o in slots)][:max(room, 0)]
+        # A point at a violating maximum alone just pushes the maximum aside by up to half
+        # the gap to the next point (so the excess falls only ~4x per round); flanking
+        # points at a quarter of the sample spacing shrink that gap 4x (excess ~16x).
+        h = 0.25 / (problem.options.n_points - 1)
+        new = []
+        for s0 in check.worst_s:
+            for s in (s0, s0 - h, s0 + h):
+                if 0.0 <= s <= 1.0 and all(abs(s - o) > 1e-7 for o in slots + new):
+                    new.append(s)
+        new = new[:max(room, 0)]
         slots.extend(new)
-        # Each round moves the maxima a little; after a few rounds (or with no room left)
+        # Each round moves the maxima a little; from the second round (or with no room left)
         # also shrink the limits by 1.5 x what is still violated.
-        if not new or refinements >= 3:
+        if not new or refinements >= 1:
             margin += 1.5 * viol
         if margin >= 0.5:
             break
         refinements += 1
         raw = solver(raw.x, problem.parameters(slots, torque_scale, 1.0 - margin),
-                     raw.lam_x, None)
+                     raw.lam_x, raw.lam_g if solver.warm_starts_duals else None)
         iters += raw.iterations
     if not raw.converged:
         viol = float("nan")

@@ -197,7 +197,7 @@ def spec_inputs(args) -> Spec:
                          "options")
     spec = load_spec(args.spec)
     defaults = {"splines": "6", "points": 100, "starts": 100, "objective": "time",
-                "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "ipopt",
+                "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "sqp",
                 "time_weight": 1.0, "energy_weight": 1.0}
     for key, default in defaults.items():
         if key in spec.solve and getattr(args, key) == default:

@@ -21,7 +21,6 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar
 
 from .spline import SplineTrajectory
 
@@ -60,11 +59,49 @@ class LimitCheck:
     n_points: int = 0
 
 
-def _dense_grid(problem, factor: int) -> np.ndarray:
-    n = problem.options.n_points
-    s = np.linspace(0.0, 1.0, factor * (n - 1) + 1)
-    knots = np.concatenate([np.arange(1, b.n) / b.n for b in problem.bases])
-    return np.unique(np.concatenate([s, knots]))
+def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 24
+                   ) -> list[tuple[float, float, int]]:
+    """Golden-section search for the true maximum of each candidate's violation.
+
+    Every candidate is a local maximum on the dense grid; its true maximum lies between
+    the grid's neighbours. All candidates are searched together (one batched evaluation
+    per step), 24 steps shrinking each bracket by 0.618^24 (about 1e-5 of the grid step,
+    so the value found is within ~1e-12 of the maximum for these smooth functions).
+    """
+    if not candidates:
+        return []
+    lo, hi = problem.point_lower, problem.point_upper
+    v0 = np.array([c[0] for c in candidates])
+    s0 = np.array([c[1] for c in candidates])
+    col = np.array([c[2] for c in candidates])
+    i = np.searchsorted(s, s0)
+    a = s[np.maximum(i - 1, 0)]
+    b = s[np.minimum(i + 1, s.size - 1)]
+    rows = np.arange(col.size)
+
+    def viol(si):
+        c = problem.constraint_values(x, si, torque_scale)[rows, col]
+        return np.maximum(c - hi[col], lo[col] - c)
+
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    c_, d_ = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = viol(c_), viol(d_)
+    for _ in range(iterations):
+        left = fc > fd  # the maximum is in [a, d]
+        a = np.where(left, a, c_)
+        b = np.where(left, d_, b)
+        c_new = np.where(left, b - ratio * (b - a), d_)
+        d_new = np.where(left, c_, a + ratio * (b - a))
+        probe = np.where(left, c_new, d_new)
+        fp = viol(probe)
+        fc, fd = np.where(left, fp, fd), np.where(left, fc, fp)
+        c_, d_ = c_new, d_new
+    best_f = np.maximum(fc, fd)
+    best_s = np.where(fc >= fd, c_, d_)
+    better = best_f > v0
+    return [(float(best_f[k]) if better[k] else float(v0[k]),
+             float(best_s[k]) if better[k] else float(s0[k]), int(col[k]))
+            for k in range(col.size)]
 
 
 def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
@@ -75,9 +112,8 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     (most violated first), which :mod:`strongarm.solve` adds as constraint points.
     """
     tol = tolerances or Tolerances()
-    s = _dense_grid(problem, tol.dense_factor)
-    ev = problem.evaluate_points(x, s, torque_scale)
-    c = ev["c"]
+    s, grid_rows = problem.grid(tol.dense_factor)
+    c = problem.constraint_values(x, s, torque_scale, grid_rows)
     lo, hi = problem.point_lower, problem.point_upper
     viol = np.maximum(c - hi, lo - c)  # (K, n_constraints)
     kinds = problem.point_kinds
@@ -90,24 +126,7 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         idx = np.where((v >= left) & (v >= right) & (v > near))[0]
         candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
     candidates.sort(reverse=True)
-    point = problem.point_function
-    refined: list[tuple[float, float, int]] = []
-    for v0, s0, col in candidates[:max_refined]:
-        i = int(np.searchsorted(s, s0))
-        a, b = s[max(i - 1, 0)], s[min(i + 1, s.size - 1)]
-
-        def neg(si, col=col):
-            ci = float(point(x, problem._point_rows(np.array([si])).T, torque_scale,
-                             1.0)[0][col])
-            return -max(ci - hi[col], lo[col] - ci)
-
-        if b > a:
-            r = minimize_scalar(neg, bounds=(a, b), method="bounded",
-                                options={"xatol": 1e-12, "maxiter": 60})
-            vbest, sbest = (-r.fun, float(r.x)) if -r.fun > v0 else (v0, s0)
-        else:
-            vbest, sbest = v0, s0
-        refined.append((vbest, sbest, col))
+    refined = _refine_maxima(problem, x, s, candidates[:max_refined], torque_scale)
     by_kind: dict[str, float] = {}
     for col, (kind, _j) in enumerate(kinds):
         by_kind[kind] = max(by_kind.get(kind, -np.inf), float(viol[:, col].max()))

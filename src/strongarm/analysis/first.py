@@ -94,7 +94,7 @@ class FirstConfig:
         Start ``i`` uses ``numpy.random.default_rng([seed, i])``.
     n_points : int
         N, constraint points on [0, T].
-    solver : {"ipopt", "sqp"}
+    solver : {"sqp", "ipopt", "casadi-sqp"}
     init : {"random", "continuation"}
         ``"random"``: the paper's protocol.
     reference : {"computed", "paper"}
@@ -109,7 +109,7 @@ class FirstConfig:
     limits_pct: tuple[float, float] = PAPER_LIMITS_PCT
     seed: int = 0
     n_points: int = 100
-    solver: str = "ipopt"
+    solver: str = "sqp"
     init: str = "random"
     reference: str = "computed"
 

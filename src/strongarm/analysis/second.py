@@ -76,7 +76,7 @@ class SecondConfig:
     starts: int = 200
     seed: int = 0
     n_points: int = 100
-    solver: str = "ipopt"
+    solver: str = "sqp"
     init: str = "random"
     variant: str = "both"
 

@@ -1,0 +1,299 @@
+"""A dense trust-region SQP for small NLPs with many inequality rows (Fletcher's Sl-inf-QP).
+
+Why a solver of our own: the trajectory NLP has about ten variables and a few hundred
+inequality rows. IPOPT spends most of each iteration in its own sparse machinery (about
+2 ms for an NLP whose functions take 0.4 ms), and CasADi's ``sqpmethod`` stops as soon as a
+linearisation from a random guess is infeasible, which is almost always. This method:
+
+* evaluates f, its gradient, g, its Jacobian and the exact Hessian of the Lagrangian
+  with CasADi (exact derivatives, no finite differences);
+* makes the Hessian positive definite by clipping its eigenvalues (it is only n x n);
+* takes each step from an *elastic* QP solved by DAQP (a dense dual active-set solver)::
+
+      min_{d, t}  1/2 d'Hd + grad_f'd + rho t
+      s.t.        lbg - g - t <= J d <= ubg - g + t,   t >= 0,
+                  lbx - x <= d <= ubx - x,   |d_i| <= Delta s_i
+
+  which is always feasible, so a start far from feasibility still moves towards it;
+* accepts or rejects the step by the ratio of actual to predicted decrease of the exact
+  penalty ``phi = f + rho * max(0, max violation)`` and adapts the trust region Delta,
+  with a second-order correction against the Maratos effect;
+* raises rho (up to ``rho_max``) when the multipliers call for it or the linearisation
+  stays infeasible.
+
+References: R. Fletcher, *Practical Methods of Optimization*, 2nd ed., Wiley 1987, §14.5
+(the Sl1QP method; here with the l-infinity norm, so one elastic variable suffices);
+J. Nocedal and S. Wright, *Numerical Optimization*, 2nd ed., Springer 2006, §18.5 and
+§15.6 (second-order correction).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import daqp
+import numpy as np
+
+_BIG = 1e30  # DAQP's "no bound"
+
+
+class _Buffered:
+    """Zero-copy evaluation of a CasADi function with dense inputs and outputs.
+
+    A plain ``Function.__call__`` converts every argument to a DM and every result back,
+    which costs more than evaluating these functions; ``Function.buffer`` does not.
+    """
+
+    def __init__(self, fn: ca.Function):
+        self._buf, self._eval = fn.buffer()
+        self.inputs = [np.zeros(fn.sparsity_in(i).nnz()) for i in range(fn.n_in())]
+        shapes = [fn.sparsity_out(i).shape for i in range(fn.n_out())]
+        self._flat = [np.zeros(r * c) for r, c in shapes]
+        # CasADi stores column-major: a Fortran-ordered view gives the matrix
+        self.outputs = [o.reshape(shape, order="F") for o, shape in zip(self._flat, shapes)]
+        for i, a in enumerate(self.inputs):
+            self._buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self._flat):
+            self._buf.set_res(i, memoryview(o))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for dst, a in zip(self.inputs, args, strict=True):
+            dst[:] = np.ravel(a)
+        self._eval()
+        return [o.copy() for o in self.outputs]
+
+
+@dataclass
+class SQPResult:
+    x: np.ndarray
+    lam_g: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    wall_time_s: float
+    violation: float
+    rho: float
+
+
+class ElasticSQP:
+    """Trust-region Sl-inf-QP for ``min f(x, p)  s.t.  lbg <= g(x, p) <= ubg, lbx <= x <= ubx``.
+
+    Parameters
+    ----------
+    nlp : dict
+        CasADi NLP ``{"x", "p", "f", "g"}`` (SX or MX; expanded to SX here).
+    max_iter : int
+        Iteration cap (one QP and one trial evaluation per iteration).
+    tol : float
+        Stationarity tolerance on the step (infinity norm of d, scaled).
+    constr_viol_tol : float
+        Largest accepted violation of a row of g (in g's units).
+    step_scale : array_like, optional
+        Per-variable scale of the trust region (default 1).
+    """
+
+    def __init__(self, nlp: dict, max_iter: int = 300, tol: float = 1e-8,
+                 constr_viol_tol: float = 1e-9, step_scale=None):
+        x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+        lam = type(x).sym("lam", g.shape[0])
+        lag = f + ca.dot(lam, g)
+        dense = ca.densify
+        self._first = _Buffered(ca.Function(
+            "sqp_first", [x, p], [f, dense(ca.gradient(f, x)), dense(g),
+                                  dense(ca.jacobian(g, x))]).expand())
+        self._values = _Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
+        self._hess = _Buffered(ca.Function("sqp_hess", [x, p, lam],
+                                           [dense(ca.hessian(lag, x)[0])]).expand())
+        self.n = x.shape[0]
+        self.m = g.shape[0]
+        self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
+        self.step_scale = (np.ones(self.n) if step_scale is None
+                           else np.asarray(step_scale, float).ravel())
+        self.delta0 = 0.3
+        self.rho0 = 1.0
+        self.rho_max = 1e8
+        self.eig_min = 1e-6
+        self.t_reg = 1e-2
+        self.verbose = False
+        self.expand_ratio = 0.75
+        self.hessian = "exact"
+        self.reflect = True
+        self.t_tol = 1e-12
+        self.qp_primal_tol = 1e-11
+
+    # ------------------------------------------------------------------ pieces
+    @staticmethod
+    def _violation(g, lbg, ubg) -> float:
+        v = np.maximum(lbg - g, g - ubg)
+        return float(max(0.0, v.max())) if v.size else 0.0
+
+    def _convexify(self, H: np.ndarray) -> np.ndarray:
+        H = 0.5 * (H + H.T)
+        w, V = np.linalg.eigh(H)
+        floor = self.eig_min * max(1.0, float(np.abs(w).max()))
+        w = np.maximum(np.abs(w) if self.reflect else w, floor)
+        return (V * w) @ V.T
+
+    @staticmethod
+    def _bfgs(H, s, y):
+        """Powell-damped BFGS update (keeps H positive definite)."""
+        Hs = H @ s
+        sHs = float(s @ Hs)
+        if sHs <= 1e-16:
+            return H
+        sy = float(s @ y)
+        theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
+        r = theta * y + (1 - theta) * Hs
+        return H - np.outer(Hs, Hs) / sHs + np.outer(r, r) / float(s @ r)
+
+    def _qp(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho, lo_rows, up_rows,
+            primal_start=None):
+        """Elastic QP; returns d, t, multipliers of g, model value."""
+        n = self.n
+        Hq = np.zeros((n + 1, n + 1))
+        Hq[:n, :n] = H
+        Hq[n, n] = self.t_reg
+        fq = np.r_[grad, rho]
+        box = delta * self.step_scale
+        lb_d = np.maximum(-box, lbx - x)
+        ub_d = np.minimum(box, ubx - x)
+        ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
+        # Rows that no step inside the box can bring to their bound are left out: exact,
+        # and most rows far from the optimum's active set drop out.
+        reach = np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
+        lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
+        up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
+        Jl, Jh = J[lo_rows], J[up_rows]
+        A = np.vstack([np.hstack([Jl, np.ones((Jl.shape[0], 1))]),
+                       np.hstack([Jh, -np.ones((Jh.shape[0], 1))])])
+        bl = np.r_[lb_d, 0.0, lbg[lo_rows] - g[lo_rows], np.full(Jh.shape[0], -_BIG)]
+        bu = np.r_[ub_d, _BIG, np.full(Jl.shape[0], _BIG), ubg[up_rows] - g[up_rows]]
+        z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_start=primal_start,
+                                      primal_tol=self.qp_primal_tol)
+        if flag < 1:  # cycling on a degenerate active set: retry with proximal iterations
+            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=self.qp_primal_tol,
+                                          eps_prox=1e-8, cycle_tol=50)
+        if flag < 1:
+            self.last_qp_flag = flag
+            return None
+        z = np.asarray(z)
+        lam = np.asarray(info["lam"])[n + 1:]
+        mu = np.zeros(self.m)
+        np.add.at(mu, lo_rows, lam[:Jl.shape[0]])
+        np.add.at(mu, up_rows, lam[Jl.shape[0]:])
+        d, t = z[:n], max(0.0, float(z[n]))
+        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t + 0.5 * self.t_reg * t * t
+        return d, t, mu, model
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, x0, p, lbx, ubx, lbg, ubg, lam_g0=None, warm: bool = False
+              ) -> SQPResult:
+        """Solve from ``x0`` (``warm``: near a solution, so start with a small region)."""
+        t_start = time.perf_counter()
+        lbx = np.asarray(lbx, float)
+        ubx = np.asarray(ubx, float)
+        lbg = np.asarray(lbg, float)
+        ubg = np.asarray(ubg, float)
+        x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
+        lo_rows = np.flatnonzero(np.isfinite(lbg))
+        up_rows = np.flatnonzero(np.isfinite(ubg))
+        mu = np.zeros(self.m) if lam_g0 is None else np.asarray(lam_g0, float).ravel()
+        delta, rho = (0.05 * self.delta0 if warm else self.delta0), self.rho0
+        f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
+        f, grad, g = float(f.item()), grad.ravel(), g.ravel()
+        viol = self._violation(g, lbg, ubg)
+        status, success = "maximum iterations", False
+        it = 0
+        while it < self.max_iter:
+            it += 1
+            if self.hessian == "exact":
+                H = self._convexify(self._hess(x, p, mu)[0])
+            elif it == 1:
+                H = np.eye(self.n)
+            sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
+                           lo_rows, up_rows)
+            if sol is None:
+                status = f"QP failure {self.last_qp_flag}"
+                break
+            d, t, mu_qp, model = sol
+            if t > self.t_tol:
+                # Steering (Byrd, Nocedal & Waltz 2008): the step must reduce the
+                # linearised violation by a fair share of what the trust region allows.
+                feas = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
+                                self.rho_max, lo_rows, up_rows)
+                t_best = feas[1] if feas is not None else 0.0
+                for _ in range(8):
+                    if t <= 1e-12 + t_best or viol - t >= 0.3 * (viol - t_best):
+                        break
+                    if rho >= self.rho_max:
+                        break
+                    rho = min(self.rho_max, 10.0 * rho)
+                    sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
+                                   lo_rows, up_rows)
+                    if sol is None:
+                        break
+                    d, t, mu_qp, model = sol
+                if sol is None:
+                    status = "QP failure"
+                    break
+            else:
+                # exact penalty: rho above the l1 norm of the multipliers
+                need = 1.2 * float(np.abs(mu_qp).sum())
+                if need > rho:
+                    rho = min(self.rho_max, max(need, 2.0 * rho))
+            step = float(np.max(np.abs(d) / self.step_scale)) if d.size else 0.0
+            if viol <= self.constr_viol_tol and t <= self.t_tol and step <= self.tol:
+                status, success = "converged", True
+                mu = mu_qp
+                break
+            phi = f + rho * viol
+            pred = phi - (f + model)
+            if pred <= 1e-16 * max(1.0, abs(phi)):
+                if viol <= self.constr_viol_tol:
+                    status, success = "converged (no predicted decrease)", True
+                    break
+                if rho >= self.rho_max:
+                    status = "stationary point of the violation"
+                    break
+                rho = min(self.rho_max, 10.0 * rho)  # weigh feasibility more and retry
+                continue
+            f_new, g_new = (np.asarray(a, float) for a in self._values(x + d, p))
+            f_new, g_new = float(f_new.item()), g_new.ravel()
+            v_new = self._violation(g_new, lbg, ubg)
+            ratio = (phi - (f_new + rho * v_new)) / pred
+            x_try = x + d
+            if ratio < 0.1 and viol < 1e-2:
+                # second-order correction: same QP with the constraints re-linearised at
+                # x + d (removes the Maratos effect near a feasible point)
+                sol2 = self._qp(H, grad + H @ d, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
+                                delta, rho, lo_rows, up_rows)
+                if sol2 is not None:
+                    d2 = sol2[0]
+                    f2, g2 = (np.asarray(a, float) for a in self._values(x + d2, p))
+                    f2, g2 = float(f2.item()), g2.ravel()
+                    v2 = self._violation(g2, lbg, ubg)
+                    ratio2 = (phi - (f2 + rho * v2)) / pred
+                    if ratio2 >= 0.1:
+                        ratio, x_try, f_new, g_new, v_new = ratio2, x + d2, f2, g2, v2
+            if self.verbose:
+                print(f"{it:4d} f={f:.6f} v={viol:.2e} t={t:.2e} rho={rho:.0e} D={delta:.2e} step={step:.2e} r={ratio:.3f} pred={pred:.2e}")
+            if ratio >= 0.1:
+                x_old, gl_old = x, grad + J.T @ mu_qp
+                x = np.clip(x_try, lbx, ubx)
+                mu = mu_qp
+                f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
+                f, grad, g = float(f.item()), grad.ravel(), g.ravel()
+                if self.hessian == "bfgs":
+                    H = self._bfgs(H, x - x_old, grad + J.T @ mu - gl_old)
+                viol = self._violation(g, lbg, ubg)
+                if ratio >= self.expand_ratio and step >= 0.99 * delta:
+                    delta = min(2.0 * delta, 1e3)
+            else:
+                delta = 0.25 * min(delta, step)
+                if delta < 1e-12:
+                    status = "trust region collapsed"
+                    break
+        success = success and bool(np.all(np.isfinite(x)))
+        return SQPResult(x, mu, success, status, it, time.perf_counter() - t_start, viol, rho)
