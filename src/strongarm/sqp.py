@@ -118,10 +118,12 @@ class ElasticSQP:
         self.t_reg = 1e-2
         self.verbose = False
         self.expand_ratio = 0.75
+        self.warm_delta = 0.015
         self.hessian = "exact"
         self.reflect = True
         self.t_tol = 1e-12
         self.qp_primal_tol = 1e-11
+        self.tol_pred = 1e-9
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -155,7 +157,7 @@ class ElasticSQP:
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
         Hq[n, n] = self.t_reg
-        fq = np.r_[grad, rho]
+        fq = np.append(grad, rho)
         box = delta * self.step_scale
         lb_d = np.maximum(-box, lbx - x)
         ub_d = np.minimum(box, ubx - x)
@@ -165,11 +167,20 @@ class ElasticSQP:
         reach = np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
         lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
         up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
-        Jl, Jh = J[lo_rows], J[up_rows]
-        A = np.vstack([np.hstack([Jl, np.ones((Jl.shape[0], 1))]),
-                       np.hstack([Jh, -np.ones((Jh.shape[0], 1))])])
-        bl = np.r_[lb_d, 0.0, lbg[lo_rows] - g[lo_rows], np.full(Jh.shape[0], -_BIG)]
-        bu = np.r_[ub_d, _BIG, np.full(Jl.shape[0], _BIG), ubg[up_rows] - g[up_rows]]
+        nl, nh = lo_rows.size, up_rows.size
+        A = np.empty((nl + nh, n + 1))
+        A[:nl, :n] = J[lo_rows]
+        A[:nl, n] = 1.0
+        A[nl:, :n] = J[up_rows]
+        A[nl:, n] = -1.0
+        bl = np.empty(n + 1 + nl + nh)
+        bu = np.empty_like(bl)
+        bl[:n], bu[:n] = lb_d, ub_d
+        bl[n], bu[n] = 0.0, _BIG
+        bl[n + 1:n + 1 + nl] = lbg[lo_rows] - g[lo_rows]
+        bu[n + 1:n + 1 + nl] = _BIG
+        bl[n + 1 + nl:] = -_BIG
+        bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
         z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_start=primal_start,
                                       primal_tol=self.qp_primal_tol)
         if flag < 1:  # cycling on a degenerate active set: retry with proximal iterations
@@ -181,8 +192,8 @@ class ElasticSQP:
         z = np.asarray(z)
         lam = np.asarray(info["lam"])[n + 1:]
         mu = np.zeros(self.m)
-        np.add.at(mu, lo_rows, lam[:Jl.shape[0]])
-        np.add.at(mu, up_rows, lam[Jl.shape[0]:])
+        mu[lo_rows] += lam[:nl]  # rows are unique within each set
+        mu[up_rows] += lam[nl:]
         d, t = z[:n], max(0.0, float(z[n]))
         model = float(grad @ d + 0.5 * d @ H @ d) + rho * t + 0.5 * self.t_reg * t * t
         return d, t, mu, model
@@ -200,7 +211,7 @@ class ElasticSQP:
         lo_rows = np.flatnonzero(np.isfinite(lbg))
         up_rows = np.flatnonzero(np.isfinite(ubg))
         mu = np.zeros(self.m) if lam_g0 is None else np.asarray(lam_g0, float).ravel()
-        delta, rho = (0.05 * self.delta0 if warm else self.delta0), self.rho0
+        delta, rho = (self.warm_delta if warm else self.delta0), self.rho0
         f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
         f, grad, g = float(f.item()), grad.ravel(), g.ravel()
         viol = self._violation(g, lbg, ubg)
@@ -250,6 +261,12 @@ class ElasticSQP:
                 break
             phi = f + rho * viol
             pred = phi - (f + model)
+            if viol <= self.constr_viol_tol and pred <= self.tol_pred * (1.0 + abs(f)):
+                # feasible and the model promises (relatively) less than tol_pred: done
+                # (near-flat directions otherwise cost many tiny trust-region steps)
+                status, success = "converged (predicted decrease below tolerance)", True
+                mu = mu_qp
+                break
             if pred <= 1e-16 * max(1.0, abs(phi)):
                 if viol <= self.constr_viol_tol:
                     status, success = "converged (no predicted decrease)", True
@@ -267,7 +284,7 @@ class ElasticSQP:
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
-                sol2 = self._qp(H, grad + H @ d, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
+                sol2 = self._qp(H, grad, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
                                 delta, rho, lo_rows, up_rows)
                 if sol2 is not None:
                     d2 = sol2[0]
