@@ -51,7 +51,7 @@ def test_rows_written(first_dir):
     for r in rows:
         assert r["analysis"] == "first" and r["task"] == "T1" and r["level"] == 0
         assert (r["limit1_pct"], r["limit2_pct"]) == (50.0, 75.0)
-        assert (r["seed"], r["init"], r["solver"], r["n_points"]) == (0, "random", "ipopt", 30)
+        assert (r["seed"], r["init"], r["solver"], r["n_points"]) == (0, "random", "sqp", 30)
         assert r["outcome"] in ("feasible", "converged-infeasible", "failed")
         assert (r["duration"] is None) == (r["outcome"] == "failed")
         assert (r["x"] is not None) == (r["outcome"] == "feasible")

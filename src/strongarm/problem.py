@@ -176,7 +176,8 @@ class TrajectoryProblem:
     # ------------------------------------------------------------------ build
     def _point_rows(self, s: np.ndarray) -> np.ndarray:
         """Spline rows of every joint and order at normalised times ``s``: (R, 3 sum(n+3))."""
-        return np.concatenate([b.rows(s, o) for b in self.bases for o in range(3)], axis=1)
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        return np.concatenate([b.rows_012(s) for b in self.bases], axis=1)
 
     def _build(self) -> None:
         robot, task, lim, opt = self.robot, self.task, self.limits, self.options
@@ -298,9 +299,93 @@ class TrajectoryProblem:
         self.constraint_kinds = all_kinds
         self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
         self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
+        self._base_rows = np.asarray(base_rows)
+        self._n_base = n_base
+        n_rest = sum(len(a) for a in lbg[1 + bool(opt.refine_slots):])
+        rest = ca.vertcat(*g[1 + bool(opt.refine_slots):]) if n_rest else ca.MX(0, 1)
+        self._build_hessian(xs, rs, ks, sh, x, p, f, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
+
+    # ------------------------------------------------------------------ Hessian
+    _HESS_CHUNK = 16  # points per call of the summed point-Hessian function
+
+    def _build_hessian(self, xs, rs, ks, sh, x, p, f, rest) -> None:
+        """Pieces of the Lagrangian's Hessian that skip points without a multiplier.
+
+        The Lagrangian is f + sum over points of w_i . c(x, rows_i) + mu_rest . g_rest.
+        At an SQP iterate only a few points carry non-zero multipliers (at most about
+        n_x, the active set of a vertex-like QP solution), so summing the point Hessians
+        over those alone is exact and several times cheaper than the full Hessian.
+        """
+        n_pc, k = len(self.point_kinds), self._HESS_CHUNK
+        rk = ca.SX.sym("rows", self.n_params_per_slot, k)
+        wk = ca.SX.sym("w", n_pc, k)
+        c = self._c_point
+        lag = sum(ca.dot(wk[:, i], c(xs, rk[:, i], ks, sh)) for i in range(k))
+        self._hess_points = ca.Function("hess_points", [xs, rk, ks, sh, wk],
+                                        [ca.densify(ca.hessian(lag, xs)[0])])
+        mu_rest = ca.MX.sym("mu_rest", rest.shape[0])
+        lag_rest = f + (ca.dot(mu_rest, rest) if rest.shape[0] else 0)
+        self._hess_rest = ca.Function("hess_rest", [x, p, mu_rest],
+                                      [ca.densify(ca.hessian(lag_rest, x)[0])]).expand()
+        self.n_rest = rest.shape[0]
+
+    def lagrangian_hessian(self):
+        """A callable ``(x, p, mu) -> H``, the exact Hessian of the NLP's Lagrangian
+        ``f + mu . g``, summed over the points that carry a multiplier only.
+
+        ``None`` unless the objective is time (the energy objective couples every point,
+        so the full Hessian is as cheap).
+        """
+        if self.options.objective != "time":
+            return None
+        from .sqp import Buffered
+
+        points = Buffered(self._hess_points.expand())
+        rest = Buffered(self._hess_rest)
+        k = self._HESS_CHUNK
+        nb_rows = self._n_base * len(self.point_kinds)
+        n_slot_rows = self.options.refine_slots * len(self.point_kinds)
+        rest_from = nb_rows + n_slot_rows
+
+        def hessian(x, p, mu):
+            mu = np.asarray(mu, float)
+            H = rest(x, p, mu[rest_from:rest_from + self.n_rest])[0]
+            rows, w = self.active_points(np.asarray(p, float), mu)
+            for i in range(0, w.shape[1], k):
+                r_, w_ = rows[:, i:i + k], w[:, i:i + k]
+                if w_.shape[1] < k:  # pad with zero-weight copies of a real point
+                    pad = k - w_.shape[1]
+                    r_ = np.concatenate([r_, np.repeat(r_[:, :1], pad, axis=1)], axis=1)
+                    w_ = np.concatenate([w_, np.zeros((w_.shape[0], pad))], axis=1)
+                H = H + points(x, r_, p[0], p[1], w_)[0]
+            return H
+
+        return hessian
+
+    def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (n_params_per_slot, K) and weights (n_pc, K) of the points with multipliers.
+
+        ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
+        """
+        n_pc, nb, r = len(self.point_kinds), self._n_base, self.options.refine_slots
+        w_base = mu[:nb * n_pc].reshape(nb, n_pc)
+        act = np.flatnonzero(np.any(w_base != 0.0, axis=1))
+        rows = [self._base_rows[:, act]]
+        weights = [w_base[act].T]
+        if r:
+            m = self.n_params_per_slot
+            w_slot = mu[nb * n_pc:(nb + r) * n_pc].reshape(r, n_pc)
+            on = p[2 + r * m:2 + r * m + r]
+            w_slot = w_slot * on[:, None]  # an unused slot is a constant row
+            act_s = np.flatnonzero(np.any(w_slot != 0.0, axis=1))
+            if act_s.size:
+                slot_rows = p[2:2 + r * m].reshape(r, m).T  # column-major, as in _build
+                rows.append(slot_rows[:, act_s])
+                weights.append(w_slot[act_s].T)
+        return np.concatenate(rows, axis=1), np.concatenate(weights, axis=1)
 
     def _v_expr(self, x):
         """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""

@@ -88,7 +88,8 @@ class NLPSolver:
         self._sqp = None
         if opt.method == "sqp":
             self._sqp = ElasticSQP(problem.nlp(), max_iter=opt.max_iter, tol=opt.tol,
-                                   constr_viol_tol=opt.constr_viol_tol)
+                                   constr_viol_tol=opt.constr_viol_tol,
+                                   hessian=problem.lagrangian_hessian())
         elif opt.method == "ipopt":
             settings = common | {
                 "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": opt.max_iter,
@@ -191,17 +192,20 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     x = x0
     iters = 0
     stage_note = ""
+    lam = None  # multipliers of the last stage, for solvers that warm-start on them
     for factor in continuation:
-        raw = solver(x, problem.parameters((), factor * torque_scale))
+        raw = solver(x, problem.parameters((), factor * torque_scale), None, lam)
         iters += raw.iterations
         if not raw.converged:
             stage_note = f" (continuation stopped at x{factor:g}: {raw.status})"
+            lam = None
             break
         x = raw.x
+        lam = raw.lam_g if solver.warm_starts_duals else None
     slots: list[float] = []
     refinements = 0
     margin = 0.0  # extra relative tightening of the torque limits, when points are not enough
-    raw = solver(x, problem.parameters(slots, torque_scale))
+    raw = solver(x, problem.parameters(slots, torque_scale), None, lam)
     iters += raw.iterations
     if not raw.converged and continuation and x is not x0:
         # The looser limits led to a basin without a feasible point: fall back to the

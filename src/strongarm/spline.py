@@ -107,6 +107,16 @@ class SplineBasis:
             w = np.stack([np.zeros_like(u)] * 3 + [6 * np.ones_like(u)], axis=1)
         return np.einsum("km,kmv->kv", w, c)
 
+    def rows_012(self, s: Sequence[float] | np.ndarray) -> np.ndarray:
+        """``[rows(s, 0), rows(s, 1), rows(s, 2)]`` side by side: (len(s), 3 (n + 3))."""
+        k, u = self.segment(s)
+        c = self.coefficients[k]  # (K, 4, nv)
+        one, zero = np.ones_like(u), np.zeros_like(u)
+        w = np.stack([np.stack([one, u, u * u, u**3], axis=1),
+                      np.stack([zero, one, 2 * u, 3 * u * u], axis=1),
+                      np.stack([zero, zero, 2 * one, 6 * u], axis=1)], axis=1)  # (K, 3, 4)
+        return np.einsum("kom,kmv->kov", w, c).reshape(len(u), -1)
+
     def jerk_rows(self) -> np.ndarray:
         """Rows mapping ``v`` to the (constant) third s-derivative of each piece: (n, n + 3)."""
         return 6.0 * self.coefficients[:, 3, :]

@@ -37,9 +37,10 @@ import daqp
 import numpy as np
 
 _BIG = 1e30  # DAQP's "no bound"
+_T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
 
 
-class _Buffered:
+class Buffered:
     """Zero-copy evaluation of a CasADi function with dense inputs and outputs.
 
     A plain ``Function.__call__`` converts every argument to a DM and every result back,
@@ -52,7 +53,8 @@ class _Buffered:
         shapes = [fn.sparsity_out(i).shape for i in range(fn.n_out())]
         self._flat = [np.zeros(r * c) for r, c in shapes]
         # CasADi stores column-major: a Fortran-ordered view gives the matrix
-        self.outputs = [o.reshape(shape, order="F") for o, shape in zip(self._flat, shapes)]
+        self.outputs = [o.reshape(shape, order="F")
+                        for o, shape in zip(self._flat, shapes, strict=True)]
         for i, a in enumerate(self.inputs):
             self._buf.set_arg(i, memoryview(a))
         for i, o in enumerate(self._flat):
@@ -60,7 +62,7 @@ class _Buffered:
 
     def __call__(self, *args) -> list[np.ndarray]:
         for dst, a in zip(self.inputs, args, strict=True):
-            dst[:] = np.ravel(a)
+            dst[:] = np.ravel(a, order="F")  # CasADi is column-major
         self._eval()
         return [o.copy() for o in self.outputs]
 
@@ -75,6 +77,42 @@ class SQPResult:
     wall_time_s: float
     violation: float
     rho: float
+
+
+@dataclass(frozen=True)
+class SQPSettings:
+    """Tuning constants of :class:`ElasticSQP` (defaults measured on the paper's tasks).
+
+    Attributes
+    ----------
+    delta0 : float
+        Initial trust-region radius (infinity norm, in the variables' units: rad and s).
+    warm_delta : float
+        Initial radius for a warm start (near a solution, e.g. a refinement round).
+    rho0, rho_max : float
+        Initial and largest exact-penalty weight. A small rho0 lets the objective shape
+        the path from a random guess (better local optima); rho grows as needed.
+    eig_min : float
+        Floor of the convexified Hessian's eigenvalues, relative to the largest.
+    t_reg : float
+        Quadratic weight on the elastic variable (DAQP needs a positive definite QP).
+    expand_ratio : float
+        Actual/predicted decrease above which a step on the boundary doubles the radius.
+    tol_pred : float
+        Stop when feasible and the predicted decrease is below tol_pred (1 + |f|).
+    qp_primal_tol : float
+        DAQP's primal feasibility tolerance (its default, 1e-6, is looser than ours).
+    """
+
+    delta0: float = 0.3
+    warm_delta: float = 0.015
+    rho0: float = 1.0
+    rho_max: float = 1e8
+    eig_min: float = 1e-6
+    t_reg: float = 1e-2
+    expand_ratio: float = 0.75
+    tol_pred: float = 1e-9
+    qp_primal_tol: float = 1e-11
 
 
 class ElasticSQP:
@@ -92,38 +130,41 @@ class ElasticSQP:
         Largest accepted violation of a row of g (in g's units).
     step_scale : array_like, optional
         Per-variable scale of the trust region (default 1).
+    settings : SQPSettings, optional
+    hessian : callable, optional
+        ``(x, p, mu) -> H``, the Hessian of ``f + mu . g`` (a cheaper exact form the caller
+        knows, e.g. one that skips rows without multipliers); default: CasADi's, of the
+        whole Lagrangian.
+    verbose : bool
+        Print one line per iteration.
     """
 
     def __init__(self, nlp: dict, max_iter: int = 300, tol: float = 1e-8,
-                 constr_viol_tol: float = 1e-9, step_scale=None):
+                 constr_viol_tol: float = 1e-9, step_scale=None,
+                 settings: SQPSettings | None = None, hessian=None, verbose: bool = False):
         x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
-        lam = type(x).sym("lam", g.shape[0])
-        lag = f + ca.dot(lam, g)
         dense = ca.densify
-        self._first = _Buffered(ca.Function(
+        self._first = Buffered(ca.Function(
             "sqp_first", [x, p], [f, dense(ca.gradient(f, x)), dense(g),
                                   dense(ca.jacobian(g, x))]).expand())
-        self._values = _Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
-        self._hess = _Buffered(ca.Function("sqp_hess", [x, p, lam],
-                                           [dense(ca.hessian(lag, x)[0])]).expand())
+        self._values = Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
+        if hessian is None:
+            lam = type(x).sym("lam", g.shape[0])
+            lag = f + ca.dot(lam, g)
+            full = Buffered(ca.Function("sqp_hess", [x, p, lam],
+                                        [dense(ca.hessian(lag, x)[0])]).expand())
+
+            def hessian(x_, p_, mu_):
+                return full(x_, p_, mu_)[0]
+        self._hess = hessian
         self.n = x.shape[0]
         self.m = g.shape[0]
         self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
         self.step_scale = (np.ones(self.n) if step_scale is None
                            else np.asarray(step_scale, float).ravel())
-        self.delta0 = 0.3
-        self.rho0 = 1.0
-        self.rho_max = 1e8
-        self.eig_min = 1e-6
-        self.t_reg = 1e-2
-        self.verbose = False
-        self.expand_ratio = 0.75
-        self.warm_delta = 0.015
-        self.hessian = "exact"
-        self.reflect = True
-        self.t_tol = 1e-12
-        self.qp_primal_tol = 1e-11
-        self.tol_pred = 1e-9
+        self.settings = settings or SQPSettings()
+        self.verbose = verbose
+        self.last_qp_flag = 0
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -134,29 +175,18 @@ class ElasticSQP:
     def _convexify(self, H: np.ndarray) -> np.ndarray:
         H = 0.5 * (H + H.T)
         w, V = np.linalg.eigh(H)
-        floor = self.eig_min * max(1.0, float(np.abs(w).max()))
-        w = np.maximum(np.abs(w) if self.reflect else w, floor)
+        floor = self.settings.eig_min * max(1.0, float(np.abs(w).max()))
+        w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
-
-    @staticmethod
-    def _bfgs(H, s, y):
-        """Powell-damped BFGS update (keeps H positive definite)."""
-        Hs = H @ s
-        sHs = float(s @ Hs)
-        if sHs <= 1e-16:
-            return H
-        sy = float(s @ y)
-        theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
-        r = theta * y + (1 - theta) * Hs
-        return H - np.outer(Hs, Hs) / sHs + np.outer(r, r) / float(s @ r)
 
     def _qp(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho, lo_rows, up_rows,
             primal_start=None):
-        """Elastic QP; returns d, t, multipliers of g, model value."""
+        """Elastic QP; returns d, t, multipliers of g, model value (or None)."""
+        cfg = self.settings
         n = self.n
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
-        Hq[n, n] = self.t_reg
+        Hq[n, n] = cfg.t_reg
         fq = np.append(grad, rho)
         box = delta * self.step_scale
         lb_d = np.maximum(-box, lbx - x)
@@ -182,9 +212,9 @@ class ElasticSQP:
         bl[n + 1 + nl:] = -_BIG
         bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
         z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_start=primal_start,
-                                      primal_tol=self.qp_primal_tol)
+                                      primal_tol=cfg.qp_primal_tol)
         if flag < 1:  # cycling on a degenerate active set: retry with proximal iterations
-            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=self.qp_primal_tol,
+            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol,
                                           eps_prox=1e-8, cycle_tol=50)
         if flag < 1:
             self.last_qp_flag = flag
@@ -195,7 +225,7 @@ class ElasticSQP:
         mu[lo_rows] += lam[:nl]  # rows are unique within each set
         mu[up_rows] += lam[nl:]
         d, t = z[:n], max(0.0, float(z[n]))
-        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t + 0.5 * self.t_reg * t * t
+        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t + 0.5 * cfg.t_reg * t * t
         return d, t, mu, model
 
     # ------------------------------------------------------------------ solve
@@ -203,6 +233,7 @@ class ElasticSQP:
               ) -> SQPResult:
         """Solve from ``x0`` (``warm``: near a solution, so start with a small region)."""
         t_start = time.perf_counter()
+        cfg = self.settings
         lbx = np.asarray(lbx, float)
         ubx = np.asarray(ubx, float)
         lbg = np.asarray(lbg, float)
@@ -211,7 +242,7 @@ class ElasticSQP:
         lo_rows = np.flatnonzero(np.isfinite(lbg))
         up_rows = np.flatnonzero(np.isfinite(ubg))
         mu = np.zeros(self.m) if lam_g0 is None else np.asarray(lam_g0, float).ravel()
-        delta, rho = (self.warm_delta if warm else self.delta0), self.rho0
+        delta, rho = (cfg.warm_delta if warm else cfg.delta0), cfg.rho0
         f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
         f, grad, g = float(f.item()), grad.ravel(), g.ravel()
         viol = self._violation(g, lbg, ubg)
@@ -219,28 +250,25 @@ class ElasticSQP:
         it = 0
         while it < self.max_iter:
             it += 1
-            if self.hessian == "exact":
-                H = self._convexify(self._hess(x, p, mu)[0])
-            elif it == 1:
-                H = np.eye(self.n)
+            H = self._convexify(self._hess(x, p, mu))
             sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
                            lo_rows, up_rows)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
                 break
             d, t, mu_qp, model = sol
-            if t > self.t_tol:
+            if t > _T_TOL:
                 # Steering (Byrd, Nocedal & Waltz 2008): the step must reduce the
                 # linearised violation by a fair share of what the trust region allows.
                 feas = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
-                                self.rho_max, lo_rows, up_rows)
+                                cfg.rho_max, lo_rows, up_rows)
                 t_best = feas[1] if feas is not None else 0.0
                 for _ in range(8):
                     if t <= 1e-12 + t_best or viol - t >= 0.3 * (viol - t_best):
                         break
-                    if rho >= self.rho_max:
+                    if rho >= cfg.rho_max:
                         break
-                    rho = min(self.rho_max, 10.0 * rho)
+                    rho = min(cfg.rho_max, 10.0 * rho)
                     sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
                                    lo_rows, up_rows)
                     if sol is None:
@@ -253,15 +281,16 @@ class ElasticSQP:
                 # exact penalty: rho above the l1 norm of the multipliers
                 need = 1.2 * float(np.abs(mu_qp).sum())
                 if need > rho:
-                    rho = min(self.rho_max, max(need, 2.0 * rho))
+                    rho = min(cfg.rho_max, max(need, 2.0 * rho))
             step = float(np.max(np.abs(d) / self.step_scale)) if d.size else 0.0
-            if viol <= self.constr_viol_tol and t <= self.t_tol and step <= self.tol:
+            if viol <= self.constr_viol_tol and t <= _T_TOL and step <= self.tol:
                 status, success = "converged", True
                 mu = mu_qp
                 break
             phi = f + rho * viol
             pred = phi - (f + model)
-            if viol <= self.constr_viol_tol and pred <= self.tol_pred * (1.0 + abs(f)):
+            if (viol <= self.constr_viol_tol and delta >= 1e-6
+                    and pred <= cfg.tol_pred * (1.0 + abs(f))):
                 # feasible and the model promises (relatively) less than tol_pred: done
                 # (near-flat directions otherwise cost many tiny trust-region steps)
                 status, success = "converged (predicted decrease below tolerance)", True
@@ -271,10 +300,10 @@ class ElasticSQP:
                 if viol <= self.constr_viol_tol:
                     status, success = "converged (no predicted decrease)", True
                     break
-                if rho >= self.rho_max:
+                if rho >= cfg.rho_max:
                     status = "stationary point of the violation"
                     break
-                rho = min(self.rho_max, 10.0 * rho)  # weigh feasibility more and retry
+                rho = min(cfg.rho_max, 10.0 * rho)  # weigh feasibility more and retry
                 continue
             f_new, g_new = (np.asarray(a, float) for a in self._values(x + d, p))
             f_new, g_new = float(f_new.item()), g_new.ravel()
@@ -295,17 +324,15 @@ class ElasticSQP:
                     if ratio2 >= 0.1:
                         ratio, x_try, f_new, g_new, v_new = ratio2, x + d2, f2, g2, v2
             if self.verbose:
-                print(f"{it:4d} f={f:.6f} v={viol:.2e} t={t:.2e} rho={rho:.0e} D={delta:.2e} step={step:.2e} r={ratio:.3f} pred={pred:.2e}")
+                print(f"{it:4d} f={f:.8g} viol={viol:.2e} t={t:.2e} rho={rho:.0e} "
+                      f"radius={delta:.2e} step={step:.2e} ratio={ratio:.3f} pred={pred:.2e}")
             if ratio >= 0.1:
-                x_old, gl_old = x, grad + J.T @ mu_qp
                 x = np.clip(x_try, lbx, ubx)
                 mu = mu_qp
                 f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
                 f, grad, g = float(f.item()), grad.ravel(), g.ravel()
-                if self.hessian == "bfgs":
-                    H = self._bfgs(H, x - x_old, grad + J.T @ mu - gl_old)
                 viol = self._violation(g, lbg, ubg)
-                if ratio >= self.expand_ratio and step >= 0.99 * delta:
+                if ratio >= cfg.expand_ratio and step >= 0.99 * delta:
                     delta = min(2.0 * delta, 1e3)
             else:
                 delta = 0.25 * min(delta, step)

@@ -59,14 +59,15 @@ class LimitCheck:
     n_points: int = 0
 
 
-def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 24
+def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 16
                    ) -> list[tuple[float, float, int]]:
     """Golden-section search for the true maximum of each candidate's violation.
 
     Every candidate is a local maximum on the dense grid; its true maximum lies between
     the grid's neighbours. All candidates are searched together (one batched evaluation
-    per step), 24 steps shrinking each bracket by 0.618^24 (about 1e-5 of the grid step,
-    so the value found is within ~1e-12 of the maximum for these smooth functions).
+    per step). 16 steps shrink each bracket (two grid steps h = 1 / (20 (N - 1))) by
+    0.618^16 = 4.6e-4, so the maximum is missed by at most c'' w^2 / 8 with w = 4.6e-7:
+    below 1e-13 of the limit even for a curvature c'' = 1e3 per unit normalised time^2.
     """
     if not candidates:
         return []

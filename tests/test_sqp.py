@@ -1,0 +1,133 @@
+"""The elastic trust-region SQP on textbook problems with known optima."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from strongarm.sqp import ElasticSQP
+
+
+class HS71:
+    """Hock & Schittkowski (1981), *Test Examples for Nonlinear Programming Codes*,
+    problem 71 (also IPOPT's tutorial problem): an inequality, an equality and bounds."""
+
+    x0 = [1.0, 5.0, 5.0, 1.0]
+    lbx, ubx = [1.0] * 4, [5.0] * 4
+    lbg, ubg = [25.0, 40.0], [np.inf, 40.0]
+    f_opt = 17.0140173
+    x_opt = [1.0, 4.7429994, 3.8211503, 1.3794082]
+
+    @staticmethod
+    def nlp():
+        x = ca.SX.sym("x", 4)
+        f = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2]
+        g = ca.vertcat(x[0] * x[1] * x[2] * x[3], ca.sumsqr(x))
+        return {"x": x, "p": ca.SX.sym("p", 0), "f": f, "g": g}
+
+
+class HS35:
+    """Hock & Schittkowski (1981), problem 35: convex QP, optimum (4/3, 7/9, 4/9), f = 1/9."""
+
+    x0 = [0.5, 0.5, 0.5]
+    lbx, ubx = [0.0] * 3, [np.inf] * 3
+    lbg, ubg = [-np.inf], [3.0]
+    f_opt = 1.0 / 9.0
+    x_opt = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0]
+
+    @staticmethod
+    def nlp():
+        x = ca.SX.sym("x", 3)
+        f = (9 - 8 * x[0] - 6 * x[1] - 4 * x[2] + 2 * x[0] ** 2 + 2 * x[1] ** 2 + x[2] ** 2
+             + 2 * x[0] * x[1] + 2 * x[0] * x[2])
+        return {"x": x, "p": ca.SX.sym("p", 0), "f": f, "g": x[0] + x[1] + 2 * x[2]}
+
+
+class RosenbrockDisk:
+    """Rosenbrock's function on the disk x^2 + y^2 <= 2 (the unconstrained optimum (1, 1)
+    lies on its boundary), from an infeasible start: non-convex objective, active
+    constraint at the solution. Optimum f = 0 at (1, 1)."""
+
+    x0 = [-1.5, 1.5]
+    lbx, ubx = [-np.inf] * 2, [np.inf] * 2
+    lbg, ubg = [-np.inf], [2.0]
+    f_opt = 0.0
+    x_opt = [1.0, 1.0]
+
+    @staticmethod
+    def nlp():
+        x = ca.SX.sym("x", 2)
+        f = (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2
+        return {"x": x, "p": ca.SX.sym("p", 0), "f": f, "g": ca.sumsqr(x)}
+
+
+@pytest.mark.parametrize("case", [HS71, HS35, RosenbrockDisk], ids=lambda c: c.__name__)
+def test_textbook_optimum(case):
+    nlp = case.nlp()
+    solver = ElasticSQP(nlp)
+    r = solver.solve(case.x0, [], case.lbx, case.ubx, case.lbg, case.ubg)
+    assert r.success, r.status
+    assert r.violation <= 1e-9
+    f = float(ca.Function("f", [nlp["x"]], [nlp["f"]])(r.x))
+    assert f == pytest.approx(case.f_opt, abs=1e-6)
+    np.testing.assert_allclose(r.x, case.x_opt, atol=1e-5)
+
+
+def test_kkt_multipliers_hs71():
+    # Stationarity of the Lagrangian at the returned point, with the returned multipliers
+    # (bounds x1 = 1 active: its multiplier is the residual in that coordinate).
+    nlp = HS71.nlp()
+    solver = ElasticSQP(nlp)
+    r = solver.solve(HS71.x0, [], HS71.lbx, HS71.ubx, HS71.lbg, HS71.ubg)
+    grad = ca.Function("gl", [nlp["x"]], [ca.gradient(nlp["f"], nlp["x"]),
+                                          ca.jacobian(nlp["g"], nlp["x"])])
+    gf, jg = (np.asarray(a) for a in grad(r.x))
+    residual = gf.ravel() + jg.T @ r.lam_g
+    np.testing.assert_allclose(residual[1:], 0.0, atol=1e-6)
+    assert residual[0] > 0  # pushes against the active lower bound x1 >= 1
+
+
+def test_infeasible_problem_is_not_success():
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "p": ca.SX.sym("p", 0), "f": x[0], "g": ca.sumsqr(x)}
+    r = ElasticSQP(nlp).solve([1.0, 2.0], [], [-np.inf] * 2, [np.inf] * 2, [-np.inf], [-1.0])
+    assert not r.success
+    assert r.violation == pytest.approx(1.0, abs=1e-6)  # the least violation: x = 0
+
+
+def test_parameters_reach_the_functions():
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    nlp = {"x": x, "p": p, "f": (x - p) ** 2, "g": x}
+    solver = ElasticSQP(nlp)
+    for target in (-2.0, 0.5, 3.0):
+        r = solver.solve([0.0], [target], [-10.0], [10.0], [-1.0], [1.0])
+        assert r.success
+        assert r.x[0] == pytest.approx(np.clip(target, -1.0, 1.0), abs=1e-8)
+
+
+@pytest.mark.parametrize("extra", [{}, {"max_jerk": [300.0, 300.0], "max_velocity": [5.0, 5.0]}],
+                         ids=["torque", "jerk+velocity"])
+def test_active_point_hessian_is_the_full_hessian(extra):
+    # The problem's Hessian over points with multipliers only must equal CasADi's Hessian
+    # of the whole Lagrangian (same multipliers), with refinement slots in use.
+    from strongarm.limits import Limits
+    from strongarm.problem import TrajectoryProblem
+    from strongarm.robots import PlanarRR
+    from strongarm.task import get_task
+
+    robot = PlanarRR()
+    pb = TrajectoryProblem(robot, get_task("T1"),
+                           Limits.percent_of_static(robot, [50, 75], **extra), 6)
+    nlp = pb.nlp()
+    lam = ca.MX.sym("lam", nlp["g"].shape[0])
+    full = ca.Function("h", [nlp["x"], nlp["p"], lam],
+                       [ca.hessian(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])[0]]).expand()
+    fast = pb.lagrangian_hessian()
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x = np.r_[rng.uniform(-2, 2, pb.n_x - 1), 0.8]
+        p = pb.parameters(rng.uniform(0, 1, 5), 1.3, 0.97)
+        mu = np.zeros(nlp["g"].shape[0])
+        idx = rng.choice(mu.size, 40, replace=False)  # spread over > one 16-point chunk
+        mu[idx] = rng.normal(size=idx.size)
+        ref = np.asarray(full(x, p, mu))
+        np.testing.assert_allclose(fast(x, p, mu), ref, atol=1e-9 * np.abs(ref).max())
