@@ -75,10 +75,40 @@ def test_unsolvable_request_is_not_success():
     assert "feasible" in res.message or "verification" in res.message
 
 
-def test_sqp_solver_runs():
+@pytest.mark.parametrize("method", ["sqp", "ipopt", "casadi-sqp"])
+def test_every_solver_runs(method):
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T1"), Limits.percent_of_static(robot, [100, 150]),
                            4)
-    res = solve(pb, starts=2, seed=0, solver=SolverOptions(method="sqp", max_iter=100))
+    res = solve(pb, starts=2, seed=0, solver=SolverOptions(method=method, max_iter=100))
     assert len(res.starts) == 2  # it may or may not succeed; it must not crash
     assert res.success == (res.verification is not None and res.verification.passed)
+
+
+def test_default_solver_succeeds_from_random_guesses():
+    # 100 %/150 % of static effort, 4 splines: an easy case that the default SQP must
+    # solve from the paper's random guesses (it verified 4 of 4 when this was written).
+    robot = PlanarRR()
+    pb = TrajectoryProblem(robot, get_task("T2"), Limits.percent_of_static(robot, [100, 150]),
+                           4)
+    res = solve(pb, starts=4, seed=0)
+    assert res.success and res.get("solver") == "sqp"
+    assert sum(o.feasible for o in res.starts) >= 2
+
+
+def test_knot_times_are_constraint_points():
+    robot = PlanarRR()
+    lim = Limits.percent_of_static(robot, [50, 75])
+    from strongarm.problem import ProblemOptions
+
+    with_knots = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4])
+    paper = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4],
+                              ProblemOptions(knot_points=False))
+    knots = np.array([1 / 4, 1 / 3, 1 / 2, 2 / 3, 3 / 4])  # union over both joints
+    assert np.allclose(with_knots.knot_s(), knots)
+    assert all(np.min(np.abs(with_knots.sample_s - k)) < 1e-15 for k in knots)
+    assert paper.sample_s.size == 100 and np.allclose(np.diff(paper.sample_s), 1 / 99)
+    # the trapezoidal rule on the uneven points agrees with the even one
+    x = with_knots.straight_line_guess(1.0)
+    assert with_knots.energy(x) > 0 and paper.energy(x) == pytest.approx(
+        with_knots.energy(x), rel=1e-3)

@@ -16,7 +16,9 @@ from strongarm.verify import Tolerances, check_limits, simulate, verify
 def t1():
     robot = PlanarRR()
     lim = Limits.percent_of_static(robot, T1At50_75.percent)
-    return TrajectoryProblem(robot, get_task("T1"), lim, T1At50_75.n_splines)
+    # the paper's problem: constraints at the N = 100 even points only (no knot points)
+    return TrajectoryProblem(robot, get_task("T1"), lim, T1At50_75.n_splines,
+                             ProblemOptions(knot_points=False))
 
 
 @pytest.fixture(scope="module")

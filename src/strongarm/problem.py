@@ -4,9 +4,11 @@ Decision vector (paper eq. 1): the interior knot positions of every joint, then 
 
     x = [z_11 .. z_(n1-1)1, z_12 .. z_(n2-1)2, ..., T]
 
-Constraints, at N sample times ``t_i = T * i / (N - 1)`` (i = 0 .. N-1) and at up to
-``refine_slots`` extra times supplied as *parameters* (so that points can be added where
-a solution breaks a limit between samples without rebuilding the solver):
+Constraints, at N sample times ``t_i = T * i / (N - 1)`` (i = 0 .. N-1, paper eq. 3),
+at the interior knot times (``knot_points``, default on: the jerk jumps there, so the
+torque has a corner whose peak an even grid misses by a first-order amount), and at up
+to ``refine_slots`` extra times supplied as *parameters* (so that points can be added
+where a solution breaks a limit between samples without rebuilding the solver):
 
 * torque ``tau_lower <= tau_j(t_i) <= tau_upper`` (scaled by the limit magnitude),
 * optional torque-speed line, position, velocity and acceleration limits,
@@ -40,7 +42,12 @@ OBJECTIVES = ("time", "energy", "weighted")
 
 @dataclass(frozen=True)
 class ProblemOptions:
-    """Options of :class:`TrajectoryProblem` (SI units)."""
+    """Options of :class:`TrajectoryProblem` (SI units).
+
+    ``n_points`` is N, the evenly spaced constraint points; ``knot_points`` adds every
+    joint's interior knot times to them (False: the paper's N points only);
+    ``refine_slots`` is the number of extra points refinement may add without a rebuild.
+    """
 
     n_points: int = 100
     objective: str = "time"
@@ -49,6 +56,7 @@ class ProblemOptions:
     min_duration: float = 0.01
     max_duration: float = 60.0
     refine_slots: int = 24
+    knot_points: bool = True
 
     def __post_init__(self):
         if int(self.n_points) != self.n_points or self.n_points < 2:
@@ -66,6 +74,16 @@ class ProblemOptions:
             raise ValueError("weighted objective needs time_weight or energy_weight > 0")
         if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+
+
+def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
+    """Sorted union of two sets of normalised times, merging points closer than ``tol``
+    (a knot 1e-16 from a grid point would otherwise make a degenerate pair)."""
+    allt = np.sort(np.concatenate([np.asarray(s, float), np.asarray(extra, float)]))
+    if allt.size == 0:
+        return allt
+    keep = np.r_[True, np.diff(allt) > tol]
+    return allt[keep]
 
 
 class TrajectoryProblem:
@@ -103,7 +121,8 @@ class TrajectoryProblem:
         self.bases = [spline_basis(n) for n in self.n_splines]
         self.n_knots = [b.n_knots for b in self.bases]
         self.n_x = sum(self.n_knots) + 1
-        self.sample_s = np.linspace(0.0, 1.0, self.options.n_points)
+        self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
+                                     self.knot_s() if self.options.knot_points else [])
         self._build()
 
     def __reduce__(self):
@@ -111,6 +130,11 @@ class TrajectoryProblem:
         return (type(self), (self.robot, self.task, self.limits, self.n_splines, self.options))
 
     # ------------------------------------------------------------------ layout
+    def knot_s(self) -> np.ndarray:
+        """Normalised times (t/T) of every joint's interior knots, sorted, unique."""
+        ks = [np.arange(1, b.n) / b.n for b in self.bases]
+        return _merge_times(np.zeros(0), np.concatenate(ks) if ks else [])
+
     def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
         """Knot positions per joint and T from a decision vector."""
         x = np.asarray(x, dtype=float).ravel()
@@ -283,8 +307,11 @@ class TrajectoryProblem:
                 all_kinds.append((label, j))
         self.n_point_constraints = n_pc
 
-        w = np.full(n_base, 1.0 / (n_base - 1))
-        w[0] = w[-1] = 0.5 / (n_base - 1)
+        # trapezoidal weights on the (not necessarily even) sample times
+        ss = self.sample_s
+        w = np.zeros(n_base)
+        w[1:] += 0.5 * np.diff(ss)
+        w[:-1] += 0.5 * np.diff(ss)
         energy = Tx * ca.mtimes(ca.sum1(taub**2), ca.DM(w))
         if opt.objective == "time":
             f = Tx
@@ -430,9 +457,7 @@ class TrajectoryProblem:
         """The dense check grid (``factor`` x denser than N, plus the knots) and its rows."""
         if factor not in self._grids:
             n = self.options.n_points
-            s = np.linspace(0.0, 1.0, factor * (n - 1) + 1)
-            knots = np.concatenate([np.arange(1, b.n) / b.n for b in self.bases])
-            s = np.unique(np.concatenate([s, knots]))
+            s = _merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
             self._grids[factor] = (s, ca.DM(self._point_rows(s).T))
         return self._grids[factor]
 

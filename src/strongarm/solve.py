@@ -41,7 +41,8 @@ class SolverOptions:
     max_iter : int
         Iteration cap per NLP solve.
     tol : float
-        Optimality tolerance (IPOPT ``tol``; SQP ``tol_du``).
+        Optimality tolerance: IPOPT's ``tol``; CasADi sqpmethod's ``tol_du``; for
+        ``"sqp"`` the step-length tolerance (see :class:`strongarm.sqp.ElasticSQP`).
     constr_viol_tol : float
         Constraint violation tolerance on the scaled constraints (fraction of a limit).
     jit : bool

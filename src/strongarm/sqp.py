@@ -7,7 +7,8 @@ linearisation from a random guess is infeasible, which is almost always. This me
 
 * evaluates f, its gradient, g, its Jacobian and the exact Hessian of the Lagrangian
   with CasADi (exact derivatives, no finite differences);
-* makes the Hessian positive definite by clipping its eigenvalues (it is only n x n);
+* makes the Hessian positive definite by reflecting negative eigenvalues and flooring
+  tiny ones (it is only n x n);
 * takes each step from an *elastic* QP solved by DAQP (a dense dual active-set solver)::
 
       min_{d, t}  1/2 d'Hd + grad_f'd + rho t
@@ -93,7 +94,7 @@ class SQPSettings:
         Initial and largest exact-penalty weight. A small rho0 lets the objective shape
         the path from a random guess (better local optima); rho grows as needed.
     eig_min : float
-        Floor of the convexified Hessian's eigenvalues, relative to the largest.
+        Floor of the convexified Hessian's eigenvalues, relative to max(1, largest).
     t_reg : float
         Quadratic weight on the elastic variable (DAQP needs a positive definite QP).
     expand_ratio : float
@@ -102,6 +103,10 @@ class SQPSettings:
         Stop when feasible and the predicted decrease is below tol_pred (1 + |f|).
     qp_primal_tol : float
         DAQP's primal feasibility tolerance (its default, 1e-6, is looser than ours).
+    stall_iterations, stall_decrease : int, float
+        Give up when still infeasible and the violation fell by less than the fraction
+        ``stall_decrease`` over the last ``stall_iterations`` iterations (a local method
+        in such a basin has as good as failed; stopping saves the start's time).
     """
 
     delta0: float = 0.3
@@ -113,6 +118,8 @@ class SQPSettings:
     expand_ratio: float = 0.75
     tol_pred: float = 1e-9
     qp_primal_tol: float = 1e-11
+    stall_iterations: int = 80
+    stall_decrease: float = 0.01
 
 
 class ElasticSQP:
@@ -125,7 +132,8 @@ class ElasticSQP:
     max_iter : int
         Iteration cap (one QP and one trial evaluation per iteration).
     tol : float
-        Stationarity tolerance on the step (infinity norm of d, scaled).
+        Stationarity tolerance on the step (infinity norm of d, scaled), for steps the
+        trust region does not cut short.
     constr_viol_tol : float
         Largest accepted violation of a row of g (in g's units).
     step_scale : array_like, optional
@@ -225,7 +233,8 @@ class ElasticSQP:
         mu[lo_rows] += lam[:nl]  # rows are unique within each set
         mu[up_rows] += lam[nl:]
         d, t = z[:n], max(0.0, float(z[n]))
-        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t + 0.5 * cfg.t_reg * t * t
+        # the model of the merit function (the QP's t_reg term is only a regulariser)
+        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t
         return d, t, mu, model
 
     # ------------------------------------------------------------------ solve
@@ -248,6 +257,7 @@ class ElasticSQP:
         viol = self._violation(g, lbg, ubg)
         status, success = "maximum iterations", False
         it = 0
+        history = [viol]  # violation at each iterate, to detect an infeasible stall
         while it < self.max_iter:
             it += 1
             H = self._convexify(self._hess(x, p, mu))
@@ -269,36 +279,37 @@ class ElasticSQP:
                     if rho >= cfg.rho_max:
                         break
                     rho = min(cfg.rho_max, 10.0 * rho)
-                    sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
-                                   lo_rows, up_rows)
-                    if sol is None:
+                    retry = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
+                                     lo_rows, up_rows)
+                    if retry is None:  # keep the last good subproblem solution
                         break
-                    d, t, mu_qp, model = sol
-                if sol is None:
-                    status = "QP failure"
-                    break
+                    d, t, mu_qp, model = retry
             else:
                 # exact penalty: rho above the l1 norm of the multipliers
                 need = 1.2 * float(np.abs(mu_qp).sum())
                 if need > rho:
                     rho = min(cfg.rho_max, max(need, 2.0 * rho))
             step = float(np.max(np.abs(d) / self.step_scale)) if d.size else 0.0
-            if viol <= self.constr_viol_tol and t <= _T_TOL and step <= self.tol:
+            inside = step < 0.99 * delta  # the trust region does not limit the step
+            if viol <= self.constr_viol_tol and t <= _T_TOL and step <= self.tol and inside:
                 status, success = "converged", True
                 mu = mu_qp
                 break
             phi = f + rho * viol
             pred = phi - (f + model)
-            if (viol <= self.constr_viol_tol and delta >= 1e-6
+            if (viol <= self.constr_viol_tol and (inside or delta >= 1e-6)
                     and pred <= cfg.tol_pred * (1.0 + abs(f))):
-                # feasible and the model promises (relatively) less than tol_pred: done
-                # (near-flat directions otherwise cost many tiny trust-region steps)
+                # Feasible and the model promises (relatively) less than tol_pred from a
+                # step that the region does not cut short, or from a region of at least
+                # 1e-3 (so the reduced gradient is below ~1e-6): done. Near-flat
+                # directions otherwise cost many tiny trust-region steps.
                 status, success = "converged (predicted decrease below tolerance)", True
                 mu = mu_qp
                 break
             if pred <= 1e-16 * max(1.0, abs(phi)):
                 if viol <= self.constr_viol_tol:
                     status, success = "converged (no predicted decrease)", True
+                    mu = mu_qp
                     break
                 if rho >= cfg.rho_max:
                     status = "stationary point of the violation"
@@ -339,5 +350,11 @@ class ElasticSQP:
                 if delta < 1e-12:
                     status = "trust region collapsed"
                     break
+            history.append(viol)
+            window = cfg.stall_iterations
+            if (viol > self.constr_viol_tol and len(history) > window
+                    and viol > (1.0 - cfg.stall_decrease) * history[-1 - window]):
+                status = "stalled while infeasible"
+                break
         success = success and bool(np.all(np.isfinite(x)))
         return SQPResult(x, mu, success, status, it, time.perf_counter() - t_start, viol, rho)

@@ -4,8 +4,9 @@ A solver's "converged" is not success. :func:`verify` checks
 
 1. the boundary conditions of the task at t = 0 and t = T;
 2. every limit on a dense grid (``dense_factor`` x the N constraint points, plus the
-   knot times), with each near-active local maximum then located precisely by a bounded
-   scalar search between grid points -- so limits hold everywhere, not only at samples;
+   knot times), with every local maximum within 1e-3 of its limit then located by a
+   golden-section search between its grid neighbours -- so limits hold everywhere, not
+   only at samples;
 3. a forward simulation of the robot's dynamics (scipy ``solve_ivp``, DOP853,
    rtol = atol = 1e-10, piece by piece between knots) from the start state under the
    planned torques, using the robot's *reference* forward dynamics (Pinocchio's ABA for
@@ -106,8 +107,14 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 16
 
 
 def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
-                 torque_scale: float = 1.0, max_refined: int = 48) -> LimitCheck:
+                 torque_scale: float = 1.0, max_refined: int | None = None) -> LimitCheck:
     """Check every limit of ``problem`` for decision vector ``x`` between the samples.
+
+    Every local maximum of a limit's violation on the dense grid that lies within 1e-3 of
+    the limit is refined between its grid neighbours (all of them by default;
+    ``max_refined`` caps the count, largest first). A maximum further below the limit
+    than 1e-3 cannot reach it between grid points unless the curvature exceeds
+    8e-3 / h^2 (about 3e4 per unit normalised time^2 for N = 100 and a 20x grid).
 
     Returns the worst violation and the normalised times of violating local maxima
     (most violated first), which :mod:`strongarm.solve` adds as constraint points.
@@ -128,6 +135,7 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
     candidates.sort(reverse=True)
     refined = _refine_maxima(problem, x, s, candidates[:max_refined], torque_scale)
+    grid_worst = max(candidates, default=(-np.inf, 0.0, 0))
     by_kind: dict[str, float] = {}
     for col, (kind, _j) in enumerate(kinds):
         by_kind[kind] = max(by_kind.get(kind, -np.inf), float(viol[:, col].max()))
@@ -150,7 +158,7 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     bad = sorted(((vb, sb) for vb, sb, _ in refined if vb > tol.limit_rel), reverse=True)
     worst_s = [sb for _, sb in bad]
     duration = float(np.asarray(x).ravel()[-1])
-    wt = max(refined, default=(0.0, 0.0, 0))[1] * duration
+    wt = max([*refined, grid_worst])[1] * duration  # time of the worst point-limit excess
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
 
 
