@@ -12,6 +12,8 @@ naive baseline):
   ipopt         IPOPT (MUMPS), exact Hessian
   casadi-sqp    CasADi sqpmethod + qpOASES, exact Hessian (convexified)
   M+cont        method M with continuation over looser limits (x2, x1.5, x1.2)
+  sqp@N         the SQP alone with the limits at the N points only (the paper's problem:
+                no refinement; "verified" counts those that happen to hold in between)
   naive-slsqp   scipy SLSQP with finite-difference gradients, constraints at the N
                 points only, no refinement: the paper's style (fmincon-like SQP)
 
@@ -35,7 +37,7 @@ from strongarm.solve import NLPSolver, SolverOptions, optimise_start
 from strongarm.task import get_task
 from strongarm.verify import check_limits
 
-METHODS = ("sqp", "sqp+cont", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
+METHODS = ("sqp", "sqp+cont", "sqp@N", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
 
 
 def problem_for(task: str, n: int = 6) -> TrajectoryProblem:
@@ -70,6 +72,12 @@ def run(task: str, method: str, starts: int, seed: int) -> dict:
     if method == "naive-slsqp":
         for i in range(starts):
             rows.append(naive_start(pb, initial_guess(pb, seed, i)))
+    elif method == "sqp@N":
+        solver = NLPSolver(pb, SolverOptions(method="sqp"))
+        for i in range(starts):
+            raw = solver(initial_guess(pb, seed, i), pb.parameters())
+            ok = raw.converged and check_limits(pb, raw.x).max_violation <= 1e-6
+            rows.append((raw.converged, ok, float(raw.x[-1]), raw.wall_time_s))
     else:
         name, _, variant = method.partition("+")
         solver = NLPSolver(pb, SolverOptions(method=name))

@@ -101,7 +101,8 @@ def bar_panels(path: str, panels: Sequence[dict], xlabel: str, title: str) -> No
     n = len(panels)
     cols = 2 if n > 1 else 1
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 4 * rows), squeeze=False,
+                             layout="constrained")  # keeps x labels clear of titles
     for ax, p in zip(axes.ravel(), panels, strict=False):
         for label, y in p["series"].items():
             ax.plot(p["x"], y, marker="o", label=label)
