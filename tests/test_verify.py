@@ -88,3 +88,15 @@ def test_extra_limits_are_checked(t1, sampled_optimum):
     pb = TrajectoryProblem(robot, t1.task, lim, 6, ProblemOptions())
     check = check_limits(pb, sampled_optimum)
     assert check.by_kind["velocity"] > 1.0  # this fast swing far exceeds 1 rad/s
+
+
+def test_quick_check_agrees_on_a_clear_excess(t1, sampled_optimum):
+    # quick mode skips the search between grid points only when the grid already shows
+    # an excess > 100 x tolerance: same verdict, same places, a lower bound on the excess.
+    full = check_limits(t1, sampled_optimum)
+    quick = check_limits(t1, sampled_optimum, quick=True)
+    assert quick.max_violation > 100 * Tolerances().limit_rel
+    assert quick.max_violation <= full.max_violation + 1e-15
+    assert quick.max_violation == pytest.approx(full.max_violation, rel=1e-2)
+    assert quick.worst_s and full.worst_s
+    assert min(abs(quick.worst_s[0] - s) for s in full.worst_s) < 1e-3

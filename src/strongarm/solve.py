@@ -216,7 +216,7 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         stage_note += "; fell back to the original guess"
     viol = float("nan")
     while raw.converged:
-        check = check_limits(problem, raw.x, tol, torque_scale)
+        check = check_limits(problem, raw.x, tol, torque_scale, quick=True)
         viol = check.max_violation
         if viol <= tol.limit_rel or refinements >= max_refinements:
             break

@@ -107,7 +107,8 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 16
 
 
 def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
-                 torque_scale: float = 1.0, max_refined: int | None = None) -> LimitCheck:
+                 torque_scale: float = 1.0, max_refined: int | None = None,
+                 quick: bool = False) -> LimitCheck:
     """Check every limit of ``problem`` for decision vector ``x`` between the samples.
 
     Every local maximum of a limit's violation on the dense grid that lies within 1e-3 of
@@ -115,6 +116,10 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     ``max_refined`` caps the count, largest first). A maximum further below the limit
     than 1e-3 cannot reach it between grid points unless the curvature exceeds
     8e-3 / h^2 (about 3e4 per unit normalised time^2 for N = 100 and a 20x grid).
+
+    ``quick``: when the grid alone already shows a clear excess (over 100 x the
+    tolerance), skip the search between grid points and report the grid's values (a
+    lower bound on the excess, enough to decide "infeasible" and where to add points).
 
     Returns the worst violation and the normalised times of violating local maxima
     (most violated first), which :mod:`strongarm.solve` adds as constraint points.
@@ -134,7 +139,10 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         idx = np.where((v >= left) & (v >= right) & (v > near))[0]
         candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
     candidates.sort(reverse=True)
-    refined = _refine_maxima(problem, x, s, candidates[:max_refined], torque_scale)
+    if quick and candidates and candidates[0][0] > 100.0 * tol.limit_rel:
+        refined = candidates[:max_refined]
+    else:
+        refined = _refine_maxima(problem, x, s, candidates[:max_refined], torque_scale)
     grid_worst = max(candidates, default=(-np.inf, 0.0, 0))
     by_kind: dict[str, float] = {}
     for col, (kind, _j) in enumerate(kinds):
