@@ -11,11 +11,12 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 
+from ..jsonio import write_text
 from ..plot import bar_panels
 from .store import Store
 
@@ -33,19 +34,13 @@ _CONFIG = ("seed", "init", "solver", "n_points")
 
 
 def write_csv(path: str, columns: Sequence[str], rows: Sequence[dict]) -> None:
-    """Write ``rows`` as CSV atomically (NaN/None as empty cells)."""
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=d, suffix=".csv", prefix=".tmp-")
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(columns))
-            w.writeheader()
-            for r in rows:
-                w.writerow({k: _cell(r.get(k)) for k in columns})
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    """Write ``rows`` as CSV atomically, mode 0644 (NaN/None as empty cells)."""
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=list(columns))
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: _cell(r.get(k)) for k in columns})
+    write_text(path, buf.getvalue())
 
 
 def _cell(v):
