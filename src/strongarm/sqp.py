@@ -19,13 +19,20 @@ linearisation from a random guess is infeasible, which is almost always. This me
 * accepts or rejects the step by the ratio of actual to predicted decrease of the exact
   penalty ``phi = f + rho * max(0, max violation)`` and adapts the trust region Delta,
   with a second-order correction against the Maratos effect;
-* raises rho (up to ``rho_max``) when the multipliers call for it or the linearisation
-  stays infeasible.
+* raises rho (up to ``rho_max``) when the multipliers call for it, or when the step
+  does not reduce the linearised violation by a fair share of what the trust region
+  allows (the steering rule);
+* gives up early when still infeasible and the violation has stalled.
+
+Success means: the violation of every row is at most ``constr_viol_tol`` and the step
+(or the predicted decrease) is negligible. It is a solver's claim only; strongarm
+re-checks every trajectory (:mod:`strongarm.verify`).
 
 References: R. Fletcher, *Practical Methods of Optimization*, 2nd ed., Wiley 1987, §14.5
 (the Sl1QP method; here with the l-infinity norm, so one elastic variable suffices);
 J. Nocedal and S. Wright, *Numerical Optimization*, 2nd ed., Springer 2006, §18.5 and
-§15.6 (second-order correction).
+§15.6 (second-order correction); R. H. Byrd, J. Nocedal and R. A. Waltz, "Steering exact
+penalty methods for nonlinear programming", *Optim. Methods Softw.* 23 (2008) 197-213.
 """
 
 from __future__ import annotations
@@ -70,6 +77,10 @@ class Buffered:
 
 @dataclass
 class SQPResult:
+    """Outcome of :meth:`ElasticSQP.solve`: the last iterate, the multipliers of g (the
+    Lagrangian is f + lam_g . g), whether it converged, why it stopped, iterations,
+    wall time (s), the largest row violation at ``x`` and the final penalty weight."""
+
     x: np.ndarray
     lam_g: np.ndarray
     success: bool
