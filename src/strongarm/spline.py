@@ -96,30 +96,25 @@ class SplineBasis:
         if order not in (0, 1, 2, 3):
             raise ValueError(f"order must be 0..3, got {order}")
         k, u = self.segment(s)
-        c = self.coefficients[k]  # (K, 4, nv)
-        if order == 0:
-            w = np.stack([np.ones_like(u), u, u * u, u**3], axis=1)
-        elif order == 1:
-            w = np.stack([np.zeros_like(u), np.ones_like(u), 2 * u, 3 * u * u], axis=1)
-        elif order == 2:
-            w = np.stack([np.zeros_like(u), np.zeros_like(u), 2 * np.ones_like(u), 6 * u], axis=1)
-        else:
-            w = np.stack([np.zeros_like(u)] * 3 + [6 * np.ones_like(u)], axis=1)
-        return np.einsum("km,kmv->kv", w, c)
+        return np.einsum("km,kmv->kv", _power_weights(u, order), self.coefficients[k])
 
     def rows_012(self, s: Sequence[float] | np.ndarray) -> np.ndarray:
         """``[rows(s, 0), rows(s, 1), rows(s, 2)]`` side by side: (len(s), 3 (n + 3))."""
         k, u = self.segment(s)
-        c = self.coefficients[k]  # (K, 4, nv)
-        one, zero = np.ones_like(u), np.zeros_like(u)
-        w = np.stack([np.stack([one, u, u * u, u**3], axis=1),
-                      np.stack([zero, one, 2 * u, 3 * u * u], axis=1),
-                      np.stack([zero, zero, 2 * one, 6 * u], axis=1)], axis=1)  # (K, 3, 4)
-        return np.einsum("kom,kmv->kov", w, c).reshape(len(u), -1)
+        w = np.stack([_power_weights(u, o) for o in range(3)], axis=1)  # (K, 3, 4)
+        return np.einsum("kom,kmv->kov", w, self.coefficients[k]).reshape(len(u), -1)
 
     def jerk_rows(self) -> np.ndarray:
         """Rows mapping ``v`` to the (constant) third s-derivative of each piece: (n, n + 3)."""
         return 6.0 * self.coefficients[:, 3, :]
+
+
+def _power_weights(u: np.ndarray, order: int) -> np.ndarray:
+    """(K, 4): the ``order``-th derivative of [1, u, u^2, u^3] at each local time u."""
+    one, zero = np.ones_like(u), np.zeros_like(u)
+    cols = ((one, u, u * u, u**3), (zero, one, 2 * u, 3 * u * u),
+            (zero, zero, 2 * one, 6 * u), (zero, zero, zero, 6 * one))[order]
+    return np.stack(cols, axis=1)
 
 
 @lru_cache(maxsize=64)
