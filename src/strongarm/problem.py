@@ -424,19 +424,6 @@ class TrajectoryProblem:
             i += nk
         return out
 
-    def evaluate_points(self, x: np.ndarray, s: np.ndarray,
-                        torque_scale: float = 1.0) -> dict[str, np.ndarray]:
-        """Scaled constraint values, torques and states at normalised times ``s``.
-
-        Returns arrays with one row per time: ``c`` (K, n_point_constraints), ``tau``,
-        ``q``, ``qd``, ``qdd`` (K, dof).
-        """
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        f = self.point_function.map(s.size)
-        out = f(np.asarray(x, float), self._point_rows(s).T, torque_scale, 1.0)
-        names = ("c", "tau", "q", "qd", "qdd")
-        return {k: np.asarray(v).T.reshape(s.size, -1) for k, v in zip(names, out, strict=True)}
-
     def constraint_values(self, x: np.ndarray, s: np.ndarray, torque_scale: float = 1.0,
                           rows: ca.DM | None = None) -> np.ndarray:
         """Scaled point-constraint values at normalised times ``s``: (K, n_point_constraints).
