@@ -327,9 +327,12 @@ class TrajectoryProblem:
         self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
         self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
         self._base_rows = np.asarray(base_rows)
-        self._n_base = n_base
-        n_rest = sum(len(a) for a in lbg[1 + bool(opt.refine_slots):])
-        rest = ca.vertcat(*g[1 + bool(opt.refine_slots):]) if n_rest else ca.MX(0, 1)
+        # rows after the base and slot points (jerk, boundary accelerations): their own
+        # small Hessian term; _rest_from is where they start in g
+        n_points_blocks = 1 + bool(opt.refine_slots)
+        self._rest_from = sum(len(a) for a in lbg[:n_points_blocks])
+        rest_rows = g[n_points_blocks:]
+        rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
         self._build_hessian(xs, rs, ks, sh, x, p, f, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
@@ -373,9 +376,7 @@ class TrajectoryProblem:
         points = Buffered(self._hess_points.expand())
         rest = Buffered(self._hess_rest)
         k = self._HESS_CHUNK
-        nb_rows = self._n_base * len(self.point_kinds)
-        n_slot_rows = self.options.refine_slots * len(self.point_kinds)
-        rest_from = nb_rows + n_slot_rows
+        rest_from = self._rest_from
 
         def hessian(x, p, mu):
             mu = np.asarray(mu, float)
@@ -397,7 +398,7 @@ class TrajectoryProblem:
 
         ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
         """
-        n_pc, nb, r = len(self.point_kinds), self._n_base, self.options.refine_slots
+        n_pc, nb, r = len(self.point_kinds), self.sample_s.size, self.options.refine_slots
         w_base = mu[:nb * n_pc].reshape(nb, n_pc)
         act = np.flatnonzero(np.any(w_base != 0.0, axis=1))
         rows = [self._base_rows[:, act]]
