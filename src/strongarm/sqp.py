@@ -198,15 +198,18 @@ class ElasticSQP:
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
 
-    def _qp(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho, lo_rows, up_rows,
-            primal_start=None):
-        """Elastic QP; returns d, t, multipliers of g, model value (or None)."""
+    def _subproblem(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, lo_rows, up_rows):
+        """The elastic QP at ``x``, assembled once; returns ``solve(rho)``.
+
+        ``solve(rho)`` gives (d, t, multipliers of g, model value), or None if DAQP
+        fails. Only the elastic variable's cost depends on rho, so the steering rule's
+        re-solves share the assembly.
+        """
         cfg = self.settings
         n = self.n
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
         Hq[n, n] = cfg.t_reg
-        fq = np.append(grad, rho)
         box = delta * self.step_scale
         lb_d = np.maximum(-box, lbx - x)
         ub_d = np.minimum(box, ubx - x)
@@ -230,23 +233,28 @@ class ElasticSQP:
         bu[n + 1:n + 1 + nl] = _BIG
         bl[n + 1 + nl:] = -_BIG
         bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
-        z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_start=primal_start,
-                                      primal_tol=cfg.qp_primal_tol)
-        if flag < 1:  # cycling on a degenerate active set: retry with proximal iterations
-            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol,
-                                          eps_prox=1e-8, cycle_tol=50)
-        if flag < 1:
-            self.last_qp_flag = flag
-            return None
-        z = np.asarray(z)
-        lam = np.asarray(info["lam"])[n + 1:]
-        mu = np.zeros(self.m)
-        mu[lo_rows] += lam[:nl]  # rows are unique within each set
-        mu[up_rows] += lam[nl:]
-        d, t = z[:n], max(0.0, float(z[n]))
-        # the model of the merit function (the QP's t_reg term is only a regulariser)
-        model = float(grad @ d + 0.5 * d @ H @ d) + rho * t
-        return d, t, mu, model
+
+        def solve(rho):
+            fq = np.append(grad, rho)
+            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol)
+            if flag < 1:  # cycling on a degenerate active set: retry, proximal iterations
+                z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,
+                                              primal_tol=cfg.qp_primal_tol,
+                                              eps_prox=1e-8, cycle_tol=50)
+            if flag < 1:
+                self.last_qp_flag = flag
+                return None
+            z = np.asarray(z)
+            lam = np.asarray(info["lam"])[n + 1:]
+            mu = np.zeros(self.m)
+            mu[lo_rows] += lam[:nl]  # rows are unique within each set
+            mu[up_rows] += lam[nl:]
+            d, t = z[:n], max(0.0, float(z[n]))
+            # the model of the merit function (the QP's t_reg term is only a regulariser)
+            model = float(grad @ d + 0.5 * d @ H @ d) + rho * t
+            return d, t, mu, model
+
+        return solve
 
     # ------------------------------------------------------------------ solve
     def solve(self, x0, p, lbx, ubx, lbg, ubg, lam_g0=None, warm: bool = False
@@ -272,8 +280,9 @@ class ElasticSQP:
         while it < self.max_iter:
             it += 1
             H = self._convexify(self._hess(x, p, mu))
-            sol = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
-                           lo_rows, up_rows)
+            qp = self._subproblem(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
+                                  lo_rows, up_rows)
+            sol = qp(rho)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
                 break
@@ -281,8 +290,7 @@ class ElasticSQP:
             if t > _T_TOL:
                 # Steering (Byrd, Nocedal & Waltz 2008): the step must reduce the
                 # linearised violation by a fair share of what the trust region allows.
-                feas = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
-                                cfg.rho_max, lo_rows, up_rows)
+                feas = qp(cfg.rho_max)
                 t_best = feas[1] if feas is not None else 0.0
                 for _ in range(8):
                     if t <= 1e-12 + t_best or viol - t >= 0.3 * (viol - t_best):
@@ -290,8 +298,7 @@ class ElasticSQP:
                     if rho >= cfg.rho_max:
                         break
                     rho = min(cfg.rho_max, 10.0 * rho)
-                    retry = self._qp(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, rho,
-                                     lo_rows, up_rows)
+                    retry = qp(rho)
                     if retry is None:  # keep the last good subproblem solution
                         break
                     d, t, mu_qp, model = retry
@@ -312,7 +319,7 @@ class ElasticSQP:
                     and pred <= cfg.tol_pred * (1.0 + abs(f))):
                 # Feasible and the model promises (relatively) less than tol_pred from a
                 # step that the region does not cut short, or from a region of at least
-                # 1e-3 (so the reduced gradient is below ~1e-6): done. Near-flat
+                # 1e-6 (the reduced gradient is then below ~1e-3): done. Near-flat
                 # directions otherwise cost many tiny trust-region steps.
                 status, success = "converged (predicted decrease below tolerance)", True
                 mu = mu_qp
@@ -335,8 +342,8 @@ class ElasticSQP:
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
-                sol2 = self._qp(H, grad, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
-                                delta, rho, lo_rows, up_rows)
+                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
+                                        delta, lo_rows, up_rows)(rho)
                 if sol2 is not None:
                     d2 = sol2[0]
                     f2, g2 = (np.asarray(a, float) for a in self._values(x + d2, p))
