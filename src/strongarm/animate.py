@@ -10,11 +10,12 @@ All quantities SI: rad, s, m, N*m.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from .jsonio import atomic_path
 
 PROJECTIONS = ("xy", "xz", "yz")
 FORMATS = (".gif", ".mp4")
@@ -366,19 +367,13 @@ def animate(data: dict, out: str, fps: float = 30, duration_s: float | None = No
             labels[j].set_text(f"{tauf[k, j]:+.2g}" if many else f"{tauf[k, j]:+.3g} N·m")
         title.set_text(f"{robot_name} {task_name}   t = {tf[k]:.3f} s of {t[-1]:.3f} s")
 
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=ext)
-    os.close(fd)
+    mask = os.umask(0o022)
+    os.umask(mask)
     try:
-        with writer.saving(fig, tmp, dpi):
+        with atomic_path(out, ext, 0o666 & ~mask) as tmp, writer.saving(fig, tmp, dpi):
             for k in range(tf.size):
                 draw(k)
                 writer.grab_frame()
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, out)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         plt.close(fig)
     return out

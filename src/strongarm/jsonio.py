@@ -1,11 +1,13 @@
-"""Atomic JSON files: a result is written whole or not at all."""
+"""Atomic result files (JSON, CSV, figures, animations): written whole or not at all."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import tempfile
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -24,20 +26,30 @@ def _clean(obj):
     return obj
 
 
+@contextlib.contextmanager
+def atomic_path(path: str, suffix: str | None = None, mode: int = 0o644) -> Iterator[str]:
+    """Yield a temporary path beside ``path``; on success it becomes ``path`` (``mode``),
+    on any error it is removed, so ``path`` is never left half-written."""
+    d = os.path.dirname(os.path.abspath(path))
+    ext = os.path.splitext(path)[1] if suffix is None else suffix
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=ext)
+    os.close(fd)
+    try:
+        yield tmp
+        os.chmod(tmp, mode)  # mkstemp makes 0600; results are ordinary files
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
 def write_text(path: str, text: str) -> None:
     """Write ``text`` to ``path`` atomically (temp file + rename), mode 0644."""
     d = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(d):
         raise ValueError(f"output directory {d!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.splitext(path)[1])
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are ordinary files
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
 
 
 def write_json(path: str, data: dict) -> None:
