@@ -133,13 +133,19 @@ def plot_first(table: Sequence[dict], path: str) -> None:
                "First analysis (Gallant & Gosselin 2016, Fig. 4)")
 
 
+def _write_outputs(directory: str, table: list[dict], csv_name: str, columns, plot,
+                   fig_name: str) -> list[dict]:
+    """The CSV of ``table`` and, if it has rows, its figure, into ``directory``."""
+    write_csv(os.path.join(directory, csv_name), columns, table)
+    if table:
+        plot(table, os.path.join(directory, fig_name))
+    return table
+
+
 def write_first(store: Store, directory: str) -> list[dict]:
     """Write ``first.csv`` and ``fig4.png`` into ``directory``; returns the table."""
-    table = first_table(store)
-    write_csv(os.path.join(directory, "first.csv"), FIRST_COLUMNS, table)
-    if table:
-        plot_first(table, os.path.join(directory, "fig4.png"))
-    return table
+    return _write_outputs(directory, first_table(store), "first.csv", FIRST_COLUMNS,
+                          plot_first, "fig4.png")
 
 
 # ---------------------------------------------------------------- second analysis
@@ -207,11 +213,8 @@ def plot_second(table: Sequence[dict], path: str) -> None:
 
 def write_second(store: Store, directory: str) -> list[dict]:
     """Write ``second.csv`` and ``fig6.png`` into ``directory``; returns the table."""
-    table = second_table(store)
-    write_csv(os.path.join(directory, "second.csv"), SECOND_COLUMNS, table)
-    if table:
-        plot_second(table, os.path.join(directory, "fig6.png"))
-    return table
+    return _write_outputs(directory, second_table(store), "second.csv", SECOND_COLUMNS,
+                          plot_second, "fig6.png")
 
 
 def plot_all(directory: str) -> list[str]:
