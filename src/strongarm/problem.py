@@ -333,7 +333,9 @@ class TrajectoryProblem:
         self._rest_from = sum(len(a) for a in lbg[:n_points_blocks])
         rest_rows = g[n_points_blocks:]
         rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
-        self._build_hessian(xs, rs, ks, sh, x, p, f, rest)
+        # built on first use by lagrangian_hessian (only the SQP needs it)
+        self._hessian_symbols = (xs, rs, ks, sh, x, p, f, rest)
+        self._hess_points = None
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
@@ -373,6 +375,8 @@ class TrajectoryProblem:
             return None
         from .sqp import Buffered
 
+        if self._hess_points is None:
+            self._build_hessian(*self._hessian_symbols)
         points = Buffered(self._hess_points.expand())
         rest = Buffered(self._hess_rest)
         k = self._HESS_CHUNK
