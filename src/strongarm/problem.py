@@ -252,8 +252,9 @@ class TrajectoryProblem:
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
         self._c_point = ca.Function("c_point", [xs, rs, ks, sh], [ca.vertcat(*rows)])
-        self._c_maps: dict[int, ca.Function] = {}
-        self._grids: dict[int, tuple[np.ndarray, ca.DM]] = {}
+        self._grids: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pointwise = None
+        self._slot_centre = np.zeros(len(kinds))
         self.point_function = ca.Function("point", [xs, rs, ks, sh],
                                           [ca.vertcat(*rows), tau, q, qd, qdd],
                                           ["x", "rows", "torque_scale", "shrink"],
@@ -281,6 +282,7 @@ class TrajectoryProblem:
             centre = np.where(np.isfinite(lo_) & np.isfinite(hi_), 0.5 * (lo_ + hi_),
                               np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
             centre = np.where(np.isfinite(centre), centre, 0.0)
+            self._slot_centre = centre
             cr = cr * ca.repmat(on, n_pc, 1) + ca.mtimes(ca.DM(centre), 1 - on)
             g.append(ca.vec(cr))
             lbg.append(np.tile(self.point_lower, opt.refine_slots))
@@ -333,36 +335,21 @@ class TrajectoryProblem:
         self._rest_from = sum(len(a) for a in lbg[:n_points_blocks])
         rest_rows = g[n_points_blocks:]
         rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
-        # built on first use by lagrangian_hessian (only the SQP needs it)
-        self._hessian_symbols = (xs, rs, ks, sh, x, p, f, rest)
-        self._hess_points = None
+        # what strongarm.pointwise builds its functions from, on first use
+        self._point_symbols = (xs, rs, ks, sh, x, p, f, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
 
-    # ------------------------------------------------------------------ Hessian
-    _HESS_CHUNK = 16  # points per call of the summed point-Hessian function
+    # ------------------------------------------------------------------ point by point
+    def pointwise(self):
+        """The :class:`~strongarm.pointwise.PointwiseNLP` of this problem (built once,
+        compiled unless ``STRONGARM_COMPILE=0``)."""
+        if self._pointwise is None:
+            from .pointwise import PointwiseNLP
 
-    def _build_hessian(self, xs, rs, ks, sh, x, p, f, rest) -> None:
-        """Pieces of the Lagrangian's Hessian that skip points without a multiplier.
-
-        The Lagrangian is f + sum over points of w_i . c(x, rows_i) + mu_rest . g_rest.
-        At an SQP iterate only a few points carry non-zero multipliers (at most about
-        n_x, the active set of a vertex-like QP solution), so summing the point Hessians
-        over those alone is exact and several times cheaper than the full Hessian.
-        """
-        n_pc, k = len(self.point_kinds), self._HESS_CHUNK
-        rk = ca.SX.sym("rows", self.n_params_per_slot, k)
-        wk = ca.SX.sym("w", n_pc, k)
-        c = self._c_point
-        lag = sum(ca.dot(wk[:, i], c(xs, rk[:, i], ks, sh)) for i in range(k))
-        self._hess_points = ca.Function("hess_points", [xs, rk, ks, sh, wk],
-                                        [ca.densify(ca.hessian(lag, xs)[0])])
-        mu_rest = ca.MX.sym("mu_rest", rest.shape[0])
-        lag_rest = f + (ca.dot(mu_rest, rest) if rest.shape[0] else 0)
-        self._hess_rest = ca.Function("hess_rest", [x, p, mu_rest],
-                                      [ca.densify(ca.hessian(lag_rest, x)[0])]).expand()
-        self.n_rest = rest.shape[0]
+            self._pointwise = PointwiseNLP(self)
+        return self._pointwise
 
     def lagrangian_hessian(self):
         """A callable ``(x, p, mu) -> H``, the exact Hessian of the NLP's Lagrangian
@@ -373,51 +360,7 @@ class TrajectoryProblem:
         """
         if self.options.objective != "time":
             return None
-        from .sqp import Buffered
-
-        if self._hess_points is None:
-            self._build_hessian(*self._hessian_symbols)
-        points = Buffered(self._hess_points.expand())
-        rest = Buffered(self._hess_rest)
-        k = self._HESS_CHUNK
-        rest_from = self._rest_from
-
-        def hessian(x, p, mu):
-            mu = np.asarray(mu, float)
-            H = rest(x, p, mu[rest_from:rest_from + self.n_rest])[0]
-            rows, w = self.active_points(np.asarray(p, float), mu)
-            for i in range(0, w.shape[1], k):
-                r_, w_ = rows[:, i:i + k], w[:, i:i + k]
-                if w_.shape[1] < k:  # pad with zero-weight copies of a real point
-                    pad = k - w_.shape[1]
-                    r_ = np.concatenate([r_, np.repeat(r_[:, :1], pad, axis=1)], axis=1)
-                    w_ = np.concatenate([w_, np.zeros((w_.shape[0], pad))], axis=1)
-                H = H + points(x, r_, p[0], p[1], w_)[0]
-            return H
-
-        return hessian
-
-    def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (n_params_per_slot, K) and weights (n_pc, K) of the points with multipliers.
-
-        ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
-        """
-        n_pc, nb, r = len(self.point_kinds), self.sample_s.size, self.options.refine_slots
-        w_base = mu[:nb * n_pc].reshape(nb, n_pc)
-        act = np.flatnonzero(np.any(w_base != 0.0, axis=1))
-        rows = [self._base_rows[:, act]]
-        weights = [w_base[act].T]
-        if r:
-            m = self.n_params_per_slot
-            w_slot = mu[nb * n_pc:(nb + r) * n_pc].reshape(r, n_pc)
-            on = p[2 + r * m:2 + r * m + r]
-            w_slot = w_slot * on[:, None]  # an unused slot is a constant row
-            act_s = np.flatnonzero(np.any(w_slot != 0.0, axis=1))
-            if act_s.size:
-                slot_rows = p[2:2 + r * m].reshape(r, m).T  # column-major, as in _build
-                rows.append(slot_rows[:, act_s])
-                weights.append(w_slot[act_s].T)
-        return np.concatenate(rows, axis=1), np.concatenate(weights, axis=1)
+        return self.pointwise().hessian
 
     def _v_expr(self, x):
         """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""
@@ -430,27 +373,22 @@ class TrajectoryProblem:
         return out
 
     def constraint_values(self, x: np.ndarray, s: np.ndarray, torque_scale: float = 1.0,
-                          rows: ca.DM | None = None) -> np.ndarray:
+                          rows: np.ndarray | None = None) -> np.ndarray:
         """Scaled point-constraint values at normalised times ``s``: (K, n_point_constraints).
 
         ``rows`` (from :meth:`grid`) skips rebuilding the spline rows of a fixed grid.
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        k = s.size
-        if k not in self._c_maps:
-            if len(self._c_maps) > 64:
-                self._c_maps.clear()
-            self._c_maps[k] = self._c_point.map(k)
         r = self._point_rows(s).T if rows is None else rows
-        out = self._c_maps[k](np.asarray(x, float), r, torque_scale, 1.0)
-        return np.asarray(out).T.reshape(k, -1)
+        return self.pointwise().values_at(np.asarray(x, float), r, torque_scale)
 
-    def grid(self, factor: int) -> tuple[np.ndarray, ca.DM]:
-        """The dense check grid (``factor`` x denser than N, plus the knots) and its rows."""
+    def grid(self, factor: int) -> tuple[np.ndarray, np.ndarray]:
+        """The dense check grid (``factor`` x denser than N, plus the knots) and its rows
+        (one column per time)."""
         if factor not in self._grids:
             n = self.options.n_points
             s = _merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
-            self._grids[factor] = (s, ca.DM(self._point_rows(s).T))
+            self._grids[factor] = (s, np.ascontiguousarray(self._point_rows(s).T))
         return self._grids[factor]
 
     def nlp(self) -> dict:

@@ -88,9 +88,11 @@ class NLPSolver:
             common["expand"] = True
         self._sqp = None
         if opt.method == "sqp":
-            self._sqp = ElasticSQP(problem.nlp(), max_iter=opt.max_iter, tol=opt.tol,
-                                   constr_viol_tol=opt.constr_viol_tol,
-                                   hessian=problem.lagrangian_hessian())
+            # time objective: the point-by-point (compiled) functions; else CasADi's
+            funcs = (problem.pointwise() if problem.options.objective == "time"
+                     else problem.nlp())
+            self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
+                                   constr_viol_tol=opt.constr_viol_tol)
         elif opt.method == "ipopt":
             settings = common | {
                 "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": opt.max_iter,

@@ -133,13 +133,49 @@ class SQPSettings:
     stall_decrease: float = 0.01
 
 
+class CasadiFunctions:
+    """The functions :class:`ElasticSQP` calls, from a CasADi NLP dict ``{x, p, f, g}``.
+
+    Any object with the same members can stand in for it (strongarm's trajectory
+    problems use :class:`strongarm.pointwise.PointwiseNLP`): ``n`` and ``m`` (variables,
+    rows of g), ``first(x, p) -> (f, grad f, g, dg/dx)``, ``values(x, p) -> (f, g)``
+    and ``hessian(x, p, mu) -> H``, the Hessian of ``f + mu . g``.
+
+    Parameters
+    ----------
+    nlp : dict
+        SX or MX expressions; expanded to SX.
+    hessian : callable, optional
+        ``(x, p, mu) -> H`` in place of CasADi's Hessian of the whole Lagrangian (e.g. a
+        cheaper exact form that skips rows without multipliers).
+    """
+
+    def __init__(self, nlp: dict, hessian=None):
+        x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+        dense = ca.densify
+        self.first = Buffered(ca.Function(
+            "sqp_first", [x, p], [f, dense(ca.gradient(f, x)), dense(g),
+                                  dense(ca.jacobian(g, x))]).expand())
+        self.values = Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
+        if hessian is None:
+            lam = type(x).sym("lam", g.shape[0])
+            full = Buffered(ca.Function("sqp_hess", [x, p, lam],
+                                        [dense(ca.hessian(f + ca.dot(lam, g), x)[0])]).expand())
+
+            def hessian(x_, p_, mu_):
+                return full(x_, p_, mu_)[0]
+        self.hessian = hessian
+        self.n, self.m = x.shape[0], g.shape[0]
+
+
 class ElasticSQP:
     """Trust-region Sl-inf-QP for ``min f(x, p)  s.t.  lbg <= g(x, p) <= ubg, lbx <= x <= ubx``.
 
     Parameters
     ----------
-    nlp : dict
-        CasADi NLP ``{"x", "p", "f", "g"}`` (SX or MX; expanded to SX here).
+    nlp : dict or CasadiFunctions-like
+        CasADi NLP ``{"x", "p", "f", "g"}`` (SX or MX; expanded to SX here), or an object
+        with the members of :class:`CasadiFunctions`.
     max_iter : int
         Iteration cap (one QP and one trial evaluation per iteration).
     tol : float
@@ -151,33 +187,18 @@ class ElasticSQP:
         Per-variable scale of the trust region (default 1).
     settings : SQPSettings, optional
     hessian : callable, optional
-        ``(x, p, mu) -> H``, the Hessian of ``f + mu . g`` (a cheaper exact form the caller
-        knows, e.g. one that skips rows without multipliers); default: CasADi's, of the
-        whole Lagrangian.
+        With an NLP dict: ``(x, p, mu) -> H``, the Hessian of ``f + mu . g`` (a cheaper
+        exact form the caller knows); default: CasADi's, of the whole Lagrangian.
     verbose : bool
         Print one line per iteration.
     """
 
-    def __init__(self, nlp: dict, max_iter: int = 300, tol: float = 1e-8,
+    def __init__(self, nlp, max_iter: int = 300, tol: float = 1e-8,
                  constr_viol_tol: float = 1e-9, step_scale=None,
                  settings: SQPSettings | None = None, hessian=None, verbose: bool = False):
-        x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
-        dense = ca.densify
-        self._first = Buffered(ca.Function(
-            "sqp_first", [x, p], [f, dense(ca.gradient(f, x)), dense(g),
-                                  dense(ca.jacobian(g, x))]).expand())
-        self._values = Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
-        if hessian is None:
-            lam = type(x).sym("lam", g.shape[0])
-            lag = f + ca.dot(lam, g)
-            full = Buffered(ca.Function("sqp_hess", [x, p, lam],
-                                        [dense(ca.hessian(lag, x)[0])]).expand())
-
-            def hessian(x_, p_, mu_):
-                return full(x_, p_, mu_)[0]
-        self._hess = hessian
-        self.n = x.shape[0]
-        self.m = g.shape[0]
+        funcs = CasadiFunctions(nlp, hessian) if isinstance(nlp, dict) else nlp
+        self._first, self._values, self._hess = funcs.first, funcs.values, funcs.hessian
+        self.n, self.m = int(funcs.n), int(funcs.m)
         self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
         self.step_scale = (np.ones(self.n) if step_scale is None
                            else np.asarray(step_scale, float).ravel())
@@ -191,14 +212,31 @@ class ElasticSQP:
         v = np.maximum(lbg - g, g - ubg)
         return float(max(0.0, v.max())) if v.size else 0.0
 
-    def _convexify(self, H: np.ndarray) -> np.ndarray:
+    def _convexify(self, H: np.ndarray, J: np.ndarray | None = None,
+                   mu: np.ndarray | None = None) -> np.ndarray:
         H = 0.5 * (H + H.T)
         w, V = np.linalg.eigh(H)
         floor = self.settings.eig_min * max(1.0, float(np.abs(w).max()))
+        if w[0] >= floor:
+            return H
+        if J is not None and mu is not None:
+            act = np.flatnonzero(mu)
+            if act.size:
+                Ja = J[act]
+                Ja = Ja / np.maximum(np.linalg.norm(Ja, axis=1), 1e-300)[:, None]
+                G = Ja.T @ Ja
+                sigma = max(1.0, float(np.abs(w).max()))
+                for _ in range(6):
+                    Hs = H + sigma * G
+                    ws = np.linalg.eigvalsh(Hs)
+                    if ws[0] >= floor:
+                        return Hs
+                    sigma *= 10.0
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
 
-    def _subproblem(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, lo_rows, up_rows):
+    def _subproblem(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, lo_rows, up_rows,
+                    mu_prev=None):
         """The elastic QP at ``x``, assembled once; returns ``solve(rho)``.
 
         ``solve(rho)`` gives (d, t, multipliers of g, model value), or None if DAQP
@@ -234,9 +272,19 @@ class ElasticSQP:
         bl[n + 1 + nl:] = -_BIG
         bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
 
+        warm = {}
+        if mu_prev is not None:
+            # the last QP's active rows as DAQP's starting working set (by multiplier sign)
+            ds = np.zeros(n + 1 + nl + nh)
+            ds[n + 1:n + 1 + nl] = np.minimum(mu_prev[lo_rows], 0.0)
+            ds[n + 1 + nl:] = np.maximum(mu_prev[up_rows], 0.0)
+            if np.any(ds):
+                warm["dual_start"] = ds
+
         def solve(rho):
             fq = np.append(grad, rho)
-            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol)
+            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol,
+                                          **warm)
             if flag < 1:  # cycling on a degenerate active set: retry, proximal iterations
                 z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,
                                               primal_tol=cfg.qp_primal_tol,
@@ -277,16 +325,18 @@ class ElasticSQP:
         status, success = "maximum iterations", False
         it = 0
         history = [viol]  # violation at each iterate, to detect an infeasible stall
+        local = False
         while it < self.max_iter:
             it += 1
-            H = self._convexify(self._hess(x, p, mu))
+            H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
             qp = self._subproblem(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
-                                  lo_rows, up_rows)
+                                  lo_rows, up_rows, mu)
             sol = qp(rho)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
                 break
             d, t, mu_qp, model = sol
+            local = t <= _T_TOL and viol < 1e-2
             if t > _T_TOL:
                 # Steering (Byrd, Nocedal & Waltz 2008): the step must reduce the
                 # linearised violation by a fair share of what the trust region allows.

@@ -5,8 +5,8 @@ A solver's "converged" is not success. :func:`verify` checks
 1. the boundary conditions of the task at t = 0 and t = T;
 2. every limit on a dense grid (``dense_factor`` x the N constraint points, plus the
    knot times), with every local maximum within 1e-3 of its limit then located by a
-   golden-section search between its grid neighbours -- so limits hold everywhere, not
-   only at samples;
+   batched search between its grid neighbours -- so limits hold everywhere, not only at
+   samples;
 3. a forward simulation of the robot's dynamics (scipy ``solve_ivp``, DOP853,
    rtol = atol = 1e-10, piece by piece between knots) from the start state under the
    planned torques, using the robot's *reference* forward dynamics (Pinocchio's ABA for
@@ -60,15 +60,17 @@ class LimitCheck:
     n_points: int = 0
 
 
-def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 16
-                   ) -> list[tuple[float, float, int]]:
-    """Golden-section search for the true maximum of each candidate's violation.
+def _refine_maxima(problem, x, s, candidates, torque_scale, rounds: int = 3,
+                   samples: int = 33) -> list[tuple[float, float, int]]:
+    """Search between grid points for the true maximum of each candidate's violation.
 
     Every candidate is a local maximum on the dense grid; its true maximum lies between
-    the grid's neighbours. All candidates are searched together (one batched evaluation
-    per step). 16 steps shrink each bracket (two grid steps h = 1 / (20 (N - 1))) by
-    0.618^16 = 4.6e-4, so the maximum is missed by at most c'' w^2 / 8 with w = 4.6e-7:
-    below 1e-13 of the limit even for a curvature c'' = 1e3 per unit normalised time^2.
+    the grid's neighbours. Each round samples every candidate's bracket at ``samples``
+    evenly spaced times -- all candidates in one batched evaluation -- and narrows the
+    bracket to the best sample's neighbours (1/16 of its width). Three rounds leave the
+    best sample within w / 8192 of the maximum (w: the first bracket, two grid steps
+    h = 1 / (20 (N - 1))), so it is missed by at most c'' (w / 8192)^2 / 2: below 1e-13
+    of the limit even for a curvature c'' = 1e3 per unit normalised time^2.
     """
     if not candidates:
         return []
@@ -79,31 +81,21 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, iterations: int = 16
     i = np.searchsorted(s, s0)
     a = s[np.maximum(i - 1, 0)]
     b = s[np.minimum(i + 1, s.size - 1)]
-    rows = np.arange(col.size)
-
-    def viol(si):
-        c = problem.constraint_values(x, si, torque_scale)[rows, col]
-        return np.maximum(c - hi[col], lo[col] - c)
-
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-    c_, d_ = b - ratio * (b - a), a + ratio * (b - a)
-    fc, fd = viol(c_), viol(d_)
-    for _ in range(iterations):
-        left = fc > fd  # the maximum is in [a, d]
-        a = np.where(left, a, c_)
-        b = np.where(left, d_, b)
-        c_new = np.where(left, b - ratio * (b - a), d_)
-        d_new = np.where(left, c_, a + ratio * (b - a))
-        probe = np.where(left, c_new, d_new)
-        fp = viol(probe)
-        fc, fd = np.where(left, fp, fd), np.where(left, fc, fp)
-        c_, d_ = c_new, d_new
-    best_f = np.maximum(fc, fd)
-    best_s = np.where(fc >= fd, c_, d_)
-    better = best_f > v0
-    return [(float(best_f[k]) if better[k] else float(v0[k]),
-             float(best_s[k]) if better[k] else float(s0[k]), int(col[k]))
-            for k in range(col.size)]
+    frac = np.linspace(0.0, 1.0, samples)
+    best_f, best_s = v0.copy(), s0.copy()
+    for _ in range(rounds):
+        probe = a[:, None] + (b - a)[:, None] * frac  # (candidates, samples)
+        c = problem.constraint_values(x, probe.ravel(), torque_scale)
+        c = c[np.arange(probe.size), np.repeat(col, samples)].reshape(probe.shape)
+        f = np.maximum(c - hi[col][:, None], lo[col][:, None] - c)
+        j = np.argmax(f, axis=1)
+        rows = np.arange(col.size)
+        better = f[rows, j] > best_f
+        best_f = np.where(better, f[rows, j], best_f)
+        best_s = np.where(better, probe[rows, j], best_s)
+        step = (b - a) / (samples - 1)
+        a, b = np.maximum(probe[rows, j] - step, a), np.minimum(probe[rows, j] + step, b)
+    return [(float(best_f[k]), float(best_s[k]), int(col[k])) for k in range(col.size)]
 
 
 def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,

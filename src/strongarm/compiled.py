@@ -1,0 +1,108 @@
+"""CasADi functions compiled to machine code, cached on disk.
+
+strongarm's NLP functions are small CasADi SX functions of one sample point, mapped over
+a hundred or so points. CasADi's virtual machine runs them at about 3 ns per instruction;
+the same functions written out as C by CasADi's code generator and compiled by the
+system C compiler run 4-6x faster (measured in ``benchmarks/bench_kernels.py``). One
+problem's functions compile in about 0.2-0.5 s; the shared library is cached under
+:func:`cache_dir`, named by a hash of its C source, so an identical problem later (another
+process, another run) only loads it.
+
+Environment:
+
+* ``STRONGARM_COMPILE=0`` turns compilation off (the VM is used: same results, slower);
+* ``STRONGARM_CACHE`` moves the cache (default ``~/.cache/strongarm``; the libraries go
+  to its ``kernels`` folder);
+* ``CC`` names the C compiler (default: ``cc``, then ``gcc``).
+
+Any failure to compile or load falls back to the VM with a warning: compilation only
+ever changes speed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+_FLAGS = ("-O1", "-shared", "-fPIC")
+
+
+def cache_dir() -> Path:
+    """Directory of the compiled libraries: ``$STRONGARM_CACHE/kernels`` (default
+    ``~/.cache/strongarm/kernels``)."""
+    root = Path(os.environ.get("STRONGARM_CACHE", Path.home() / ".cache" / "strongarm"))
+    return root / "kernels"
+
+
+def compiler() -> str | None:
+    """The C compiler to use, or None when compilation is off or none is installed."""
+    if os.environ.get("STRONGARM_COMPILE", "1").strip().lower() in ("0", "false", "no", "off"):
+        return None
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc)
+    return shutil.which("cc") or shutil.which("gcc")
+
+
+def compile_functions(functions: list[ca.Function], label: str = "kernel"
+                      ) -> tuple[dict[str, ca.Function], bool]:
+    """Compiled versions of ``functions`` (by name), and whether they were compiled.
+
+    Falls back to the functions themselves, expanded to SX, when there is no compiler
+    or compiling fails.
+    """
+    names = [f.name() for f in functions]
+    if len(set(names)) != len(names):
+        raise ValueError(f"function names must be unique, got {names}")
+    fallback = {f.name(): _expanded(f) for f in functions}
+    cc = compiler()
+    if cc is None:
+        return fallback, False
+    try:
+        path = _library(functions, label, cc)
+        return {n: ca.external(n, str(path)) for n in names}, True
+    except (OSError, RuntimeError, subprocess.SubprocessError) as err:
+        warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM "
+                      f"(slower, same results): {str(err).splitlines()[0] if str(err) else err}",
+                      RuntimeWarning, stacklevel=2)
+        return fallback, False
+
+
+def _expanded(f: ca.Function) -> ca.Function:
+    try:
+        return f.expand()
+    except RuntimeError:  # already SX, or not expandable: use as is
+        return f
+
+
+def _library(functions: list[ca.Function], label: str, cc: str) -> Path:
+    gen = ca.CodeGenerator(f"{label}.c", {"with_header": False})
+    for f in functions:
+        gen.add(f)
+    source = gen.dump()
+    key = hashlib.sha256("\0".join([source, cc, *_FLAGS, ca.__version__]).encode())
+    folder = cache_dir()
+    path = folder / f"{label}_{key.hexdigest()[:24]}.so"
+    if path.exists():
+        return path
+    folder.mkdir(parents=True, exist_ok=True)
+    # Compile in a private temporary directory, then rename into place: concurrent
+    # processes building the same library never see a partial file.
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        c_file = Path(tmp) / f"{label}.c"
+        c_file.write_text(source)
+        out = Path(tmp) / path.name
+        run = subprocess.run([cc, *_FLAGS, "-o", str(out), str(c_file)],
+                             capture_output=True, text=True, timeout=600)
+        if run.returncode != 0:
+            raise RuntimeError(f"{cc} exited with {run.returncode}: {run.stderr.strip()[:500]}")
+        os.chmod(out, 0o755)
+        os.replace(out, path)
+    return path

@@ -1,0 +1,205 @@
+"""The trajectory NLP evaluated point by point: what strongarm's SQP and checks call.
+
+Every torque (and velocity, acceleration, ...) constraint of the NLP is one small
+function ``c(x, rows)`` of one sample point, where ``rows`` are the spline rows of that
+point's normalised time (:meth:`strongarm.problem.TrajectoryProblem._point_rows`). This
+module evaluates the NLP's ``g``, its Jacobian and the Hessian of its Lagrangian from
+that function *mapped over points* and compiled to machine code
+(:mod:`strongarm.compiled`), then puts the rows together with numpy. It is the same
+NLP as :meth:`~strongarm.problem.TrajectoryProblem.nlp` (a test checks every output
+against CasADi's own functions of it), only cheaper to evaluate:
+
+* the fixed points (N evenly spaced ones and the knots) and the refinement slots are
+  two mapped calls of one compiled function that returns ``c`` and ``dc/dx``;
+* the few remaining rows (jerk, boundary accelerations) are a small CasADi function;
+* the Hessian of the Lagrangian sums point Hessians over the points that carry a
+  multiplier only (at an SQP iterate, about as many as there are variables);
+* :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
+  compiled chunks (the checks between points, :mod:`strongarm.verify`).
+
+Only the time objective is evaluated here (``f = T``); the SQP falls back to CasADi's
+functions of the whole NLP for the energy objectives.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .compiled import compile_functions
+
+
+def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
+    """``fn`` over ``count`` points (the rows input: one column per point; the others shared)."""
+    x = ca.MX.sym("x", fn.sparsity_in(0).shape)
+    rows = ca.MX.sym("rows", fn.sparsity_in(1).shape[0], count)
+    ks, sh = ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
+    out = fn.map(count)(x, rows, ks, sh)
+    return ca.Function(name, [x, rows, ks, sh], list(out) if isinstance(out, tuple) else [out])
+
+
+class PointwiseNLP:
+    """Point-by-point evaluation of a :class:`~strongarm.problem.TrajectoryProblem`.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    compile : bool
+        Compile the point functions to machine code (see :mod:`strongarm.compiled`);
+        False: CasADi's VM (same values).
+
+    Attributes
+    ----------
+    n, m : int
+        Number of variables and of rows of g.
+    compiled : bool
+        Whether the point functions run as compiled code.
+    """
+
+    CHUNKS = (32, 512)  # points per compiled call in values_at: few, many
+    HESS_CHUNK = 16  # points per call of the summed point-Hessian function
+
+    def __init__(self, problem, compile: bool = True):
+        from .sqp import Buffered
+
+        pb = self.problem = problem
+        xs, rs, ks, sh, x, p, f, rest = pb._point_symbols
+        self.n, self.m = pb.n_x, pb.lbg.size
+        self.n_pc = n_pc = len(pb.point_kinds)
+        self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
+        self.slot_size = pb.n_params_per_slot
+        c = pb._c_point(xs, rs, ks, sh)
+        pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
+        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(ca.jacobian(c, xs))])
+        w = ca.SX.sym("w", n_pc)
+        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w],
+                           [ca.densify(ca.hessian(ca.dot(w, c), xs)[0])])
+        # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
+        hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
+        hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)
+        hw = ca.MX.sym("w", n_pc, self.HESS_CHUNK)
+        hsum = pt_h.map("pt_h_sum", "serial", self.HESS_CHUNK, [0, 2, 3], [0])
+        hess = ca.Function("hess_chunk", [hx, hr, hks, hsh, hw], [hsum(hx, hr, hks, hsh, hw)])
+        functions = [_mapped("vj_base", pt_vj, self.n_base), _mapped("v_base", pt_v, self.n_base),
+                     *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
+        if self.n_slots:
+            functions += [_mapped("vj_slot", pt_vj, self.n_slots),
+                          _mapped("v_slot", pt_v, self.n_slots)]
+        fns, self.compiled = compile_functions(functions, "strongarm_points") if compile \
+            else ({fn.name(): fn.expand() for fn in functions}, False)
+        self._fn = {name: Buffered(fn) for name, fn in fns.items()}
+        self.n_rest = rest.shape[0]
+        self.rest_from = (self.n_base + self.n_slots) * n_pc
+        mu_rest = ca.MX.sym("mu_rest", self.n_rest)
+        if self.n_rest:
+            self._rest_vj = Buffered(ca.Function(
+                "rest_vj", [x, p], [rest, ca.densify(ca.jacobian(rest, x))]).expand())
+            self._rest_v = Buffered(ca.Function("rest_v", [x, p], [rest]).expand())
+        lag_rest = f + (ca.dot(mu_rest, rest) if self.n_rest else 0)
+        self._hess_rest = Buffered(ca.Function(
+            "hess_rest", [x, p, mu_rest], [ca.densify(ca.hessian(lag_rest, x)[0])]).expand())
+        self._base_rows = np.asarray(pb._base_rows)
+        self._centre = pb._slot_centre
+
+    # ------------------------------------------------------------------ layout
+    def _slots(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (slot_size, R) of the refinement slots and their on/off flags (R,)."""
+        r, m = self.n_slots, self.slot_size
+        return p[2:2 + r * m].reshape(r, m).T, p[2 + r * m:2 + r * m + r]
+
+    def _stack_jac(self, jac: np.ndarray, count: int) -> np.ndarray:
+        # the map returns [dc_1/dx, dc_2/dx, ...] side by side; g stacks points' rows
+        return jac.reshape(self.n_pc, count, self.n).transpose(1, 0, 2).reshape(-1, self.n)
+
+    # ------------------------------------------------------------------ NLP functions
+    def first(self, x: np.ndarray, p: np.ndarray):
+        """``f, grad f, g, dg/dx`` at ``x`` (time objective: f = T)."""
+        p = np.asarray(p, float)
+        ks, sh = p[0], p[1]
+        g, J = np.empty(self.m), np.empty((self.m, self.n))
+        nb = self.n_base * self.n_pc
+        cb, jb = self._fn["vj_base"](x, self._base_rows, ks, sh)
+        g[:nb] = cb.ravel(order="F")
+        J[:nb] = self._stack_jac(jb, self.n_base)
+        if self.n_slots:
+            rows, on = self._slots(p)
+            cr, jr = self._fn["vj_slot"](x, rows, ks, sh)
+            # an unused slot is a constant strictly inside the bounds (as in the NLP)
+            g[nb:self.rest_from] = (cr * on + self._centre[:, None] * (1.0 - on)).ravel(order="F")
+            used = np.repeat(on, self.n_pc)[:, None]
+            J[nb:self.rest_from] = self._stack_jac(jr, self.n_slots) * used
+        if self.n_rest:
+            gr, jrest = self._rest_vj(x, p)
+            g[self.rest_from:] = gr.ravel()
+            J[self.rest_from:] = jrest
+        grad = np.zeros(self.n)
+        grad[-1] = 1.0
+        return np.asarray(x[-1], float), grad, g, J
+
+    def values(self, x: np.ndarray, p: np.ndarray):
+        """``f, g`` at ``x``."""
+        p = np.asarray(p, float)
+        ks, sh = p[0], p[1]
+        g = np.empty(self.m)
+        nb = self.n_base * self.n_pc
+        g[:nb] = self._fn["v_base"](x, self._base_rows, ks, sh)[0].ravel(order="F")
+        if self.n_slots:
+            rows, on = self._slots(p)
+            cr = self._fn["v_slot"](x, rows, ks, sh)[0]
+            g[nb:self.rest_from] = (cr * on + self._centre[:, None] * (1.0 - on)).ravel(order="F")
+        if self.n_rest:
+            g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
+        return np.asarray(x[-1], float), g
+
+    def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
+        p, mu = np.asarray(p, float), np.asarray(mu, float)
+        H = self._hess_rest(x, p, mu[self.rest_from:self.rest_from + self.n_rest])[0]
+        rows, w = self.active_points(p, mu)
+        k = self.HESS_CHUNK
+        for i in range(0, w.shape[1], k):
+            r_, w_ = rows[:, i:i + k], w[:, i:i + k]
+            if w_.shape[1] < k:  # pad with zero-weight copies of a real point
+                pad = k - w_.shape[1]
+                r_ = np.concatenate([r_, np.repeat(r_[:, :1], pad, axis=1)], axis=1)
+                w_ = np.concatenate([w_, np.zeros((w_.shape[0], pad))], axis=1)
+            H = H + self._fn["hess_chunk"](x, r_, p[0], p[1], w_)[0]
+        return H
+
+    def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (slot_size, K) and weights (n_pc, K) of the points with multipliers.
+
+        ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
+        """
+        n_pc, nb = self.n_pc, self.n_base
+        w_base = mu[:nb * n_pc].reshape(nb, n_pc)
+        act = np.flatnonzero(np.any(w_base != 0.0, axis=1))
+        rows = [self._base_rows[:, act]]
+        weights = [w_base[act].T]
+        if self.n_slots:
+            w_slot = mu[nb * n_pc:self.rest_from].reshape(self.n_slots, n_pc)
+            slot_rows, on = self._slots(p)
+            w_slot = w_slot * on[:, None]  # an unused slot is a constant row
+            act_s = np.flatnonzero(np.any(w_slot != 0.0, axis=1))
+            if act_s.size:
+                rows.append(slot_rows[:, act_s])
+                weights.append(w_slot[act_s].T)
+        return np.concatenate(rows, axis=1), np.concatenate(weights, axis=1)
+
+    # ------------------------------------------------------------------ checks
+    def values_at(self, x: np.ndarray, rows: np.ndarray, torque_scale: float = 1.0,
+                  shrink: float = 1.0) -> np.ndarray:
+        """Point-constraint values at the points whose spline rows are the columns of
+        ``rows`` (slot_size, K): an array (K, n_point_constraints)."""
+        rows = np.asarray(rows, float)
+        count = rows.shape[1]
+        ch = next((k for k in self.CHUNKS if count <= k), self.CHUNKS[-1])
+        fn = self._fn[f"v_chunk{ch}"]
+        out = np.empty((count, self.n_pc))
+        for i in range(0, count, ch):
+            block = rows[:, i:i + ch]
+            w = block.shape[1]
+            if w < ch:  # pad with copies of a real point
+                block = np.concatenate([block, np.repeat(block[:, :1], ch - w, axis=1)], axis=1)
+            out[i:i + w] = fn(x, block, torque_scale, shrink)[0][:, :w].T
+        return out

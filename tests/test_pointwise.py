@@ -1,0 +1,106 @@
+"""The point-by-point (compiled) NLP functions against CasADi's functions of the whole NLP."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from strongarm import compiled
+from strongarm.limits import Limits
+from strongarm.pointwise import PointwiseNLP
+from strongarm.problem import TrajectoryProblem
+from strongarm.robots import PlanarRR
+from strongarm.sqp import CasadiFunctions
+from strongarm.task import Task, get_task
+
+EXTRA = [{}, {"max_jerk": [300.0, 300.0], "max_velocity": [5.0, 5.0],
+              "max_acceleration": [60.0, 80.0], "stall_torque": [2.0, 1.0],
+              "no_load_speed": [20.0, 30.0]}]
+
+
+def _problem(extra, accelerations=False, n=6):
+    robot = PlanarRR()
+    task = get_task("T1")
+    if accelerations:  # adds the boundary-acceleration rows after the point rows
+        task = Task(task.start_position, task.end_position, task.start_velocity,
+                    task.end_velocity, start_acceleration=[0.0, 0.0],
+                    end_acceleration=[1.0, -1.0])
+    return TrajectoryProblem(robot, task, Limits.percent_of_static(robot, [50, 75], **extra),
+                             n)
+
+
+@pytest.mark.parametrize("compile_", [True, False], ids=["compiled", "vm"])
+@pytest.mark.parametrize("extra,acc", [(EXTRA[0], False), (EXTRA[1], True)],
+                         ids=["torque", "all-limits+acc"])
+def test_functions_equal_casadi_nlp(extra, acc, compile_):
+    # Reference: CasADi's own f, grad f, g and dg/dx of the problem's NLP dict.
+    pb = _problem(extra, acc)
+    pw = PointwiseNLP(pb, compile=compile_)
+    ref = CasadiFunctions(pb.nlp())
+    assert (pw.n, pw.m) == (ref.n, ref.m)
+    assert pw.n_rest == (pb.lbg.size - pw.rest_from)
+    rng = np.random.default_rng(7)
+    for k in range(3):
+        x = np.r_[rng.uniform(-2, 2, pb.n_x - 1), rng.uniform(0.5, 2.0)]
+        # some slots in use (k of them), the others off
+        p = pb.parameters(rng.uniform(0, 1, 3 * k), rng.uniform(0.8, 2.0), 0.97)
+        for mine, theirs in zip(pw.first(x, p), ref.first(x, p), strict=True):
+            theirs = np.asarray(theirs).reshape(np.shape(mine))
+            tol = 1e-12 * (1 + np.abs(theirs).max())
+            np.testing.assert_allclose(mine, theirs, rtol=1e-12, atol=tol)
+        for mine, theirs in zip(pw.values(x, p), ref.values(x, p), strict=True):
+            np.testing.assert_allclose(np.ravel(mine), np.ravel(theirs), rtol=1e-12,
+                                       atol=1e-12)
+
+
+@pytest.mark.parametrize("count", [1, 31, 32, 33, 600, 1100])
+def test_values_at_any_number_of_points(count):
+    # Reference: the problem's point function mapped by CasADi (no chunking, no padding).
+    pb = _problem(EXTRA[1])
+    pw = pb.pointwise()
+    rng = np.random.default_rng(count)
+    x = np.r_[rng.uniform(-2, 2, pb.n_x - 1), 1.1]
+    s = rng.uniform(0, 1, count)
+    rows = pb._point_rows(s).T
+    ref = np.asarray(pb._c_point.map(count)(x, rows, 1.4, 1.0)).T
+    np.testing.assert_allclose(pw.values_at(x, rows, 1.4), ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(pb.constraint_values(x, s, 1.4), ref, rtol=1e-12, atol=1e-12)
+
+
+def test_compilation_off_uses_the_vm(monkeypatch):
+    monkeypatch.setenv("STRONGARM_COMPILE", "0")
+    assert compiled.compiler() is None
+    assert not PointwiseNLP(_problem({})).compiled
+
+
+def test_broken_compiler_falls_back_with_a_warning(monkeypatch, tmp_path):
+    monkeypatch.setenv("STRONGARM_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # exits 1 without compiling anything
+    if compiled.compiler() is None:
+        pytest.skip("no 'false' program on this machine")
+    with pytest.warns(RuntimeWarning, match="compiling strongarm_points failed"):
+        pw = PointwiseNLP(_problem({}))
+    assert not pw.compiled
+    assert not list((tmp_path / "kernels").glob("*.so"))  # no partial library left behind
+    x = np.r_[np.zeros(pw.n - 1), 1.0]
+    assert np.all(np.isfinite(pw.first(x, _problem({}).parameters())[2]))
+
+
+def test_compiled_library_is_cached_and_reused(monkeypatch, tmp_path):
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("STRONGARM_CACHE", str(tmp_path))
+    assert PointwiseNLP(_problem({})).compiled
+    libs = list((tmp_path / "kernels").glob("*.so"))
+    assert len(libs) == 1
+    stamp = libs[0].stat().st_mtime_ns
+    assert PointwiseNLP(_problem({})).compiled  # same problem: same source, same file
+    assert [p.stat().st_mtime_ns for p in (tmp_path / "kernels").glob("*.so")] == [stamp]
+    PointwiseNLP(_problem({}, n=5))  # another problem: another library
+    assert len(list((tmp_path / "kernels").glob("*.so"))) == 2
+
+
+def test_duplicate_function_names_are_refused():
+    x = ca.SX.sym("x")
+    f = ca.Function("same", [x], [2 * x])
+    with pytest.raises(ValueError, match="function names must be unique"):
+        compiled.compile_functions([f, f])
