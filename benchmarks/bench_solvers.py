@@ -17,12 +17,24 @@ naive baseline):
   naive-slsqp   scipy SLSQP with finite-difference gradients, constraints at the N
                 points only, no refinement: the paper's style (fmincon-like SQP)
 
+Also printed: "build s", the time to set up the solver for the cell's problem (for
+"sqp" this includes compiling its point functions, see strongarm.compiled: the run uses
+a fresh compile cache, so the first cell of a task pays the compilation and later
+cells of the same task load the library).
+
+This machine (a small VM) runs a process's first seconds of work up to 2x slower than
+its steady state (measured: ~950 us per SQP iteration in the first 3 s, ~500 us after,
+for the same iterations; a 4 s busy loop beforehand removes the difference), so every
+worker first spends --warmup seconds on untimed starts.
+
 Usage: python benchmarks/bench_solvers.py [--starts 100] [--tasks T1,T2,T3,T4]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -66,8 +78,29 @@ def naive_start(pb: TrajectoryProblem, x0: np.ndarray) -> tuple[bool, bool, floa
     return at_points, verified, float(r.x[-1]), wall
 
 
-def run(task: str, method: str, starts: int, seed: int) -> dict:
+_WARMED = False
+
+
+def _warm_up(seconds: float) -> None:
+    """Untimed starts until ``seconds`` have passed (once per worker process)."""
+    global _WARMED
+    if _WARMED or seconds <= 0:
+        return
+    pb = problem_for("T1")
+    solver = NLPSolver(pb, SolverOptions(method="sqp"))
+    t0, i = time.perf_counter(), 0
+    while time.perf_counter() - t0 < seconds:
+        optimise_start(pb, solver, initial_guess(pb, 99, i), i)
+        i += 1
+    _WARMED = True
+
+
+def run(task: str, method: str, starts: int, seed: int, warmup: float = 0.0) -> dict:
+    _warm_up(warmup)
+    t_build = time.perf_counter()
     pb = problem_for(task)
+    pb.pointwise()  # what the SQP solves and every method's checks evaluate
+    build = time.perf_counter() - t_build
     rows = []
     if method == "naive-slsqp":
         for i in range(starts):
@@ -86,7 +119,7 @@ def run(task: str, method: str, starts: int, seed: int) -> dict:
             o = optimise_start(pb, solver, initial_guess(pb, seed, i), i, continuation=cont)
             rows.append((o.converged, o.feasible, o.duration, o.wall_time_s))
     ok = [r for r in rows if r[1]]
-    return {"task": task, "method": method, "starts": starts,
+    return {"task": task, "method": method, "starts": starts, "build": build,
             "at_points": sum(r[0] for r in rows), "verified": len(ok),
             "best": min((r[2] for r in ok), default=float("nan")),
             "median_ms": 1000 * float(np.median([r[3] for r in rows]))}
@@ -99,21 +132,27 @@ def main() -> None:
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2, help="(task, method) cells run in parallel")
+    ap.add_argument("--warmup", type=float, default=4.0,
+                    help="untimed seconds of work per worker before its first cell")
+    ap.add_argument("--keep-cache", action="store_true",
+                    help="use the usual compile cache instead of a fresh one")
     a = ap.parse_args()
+    if not a.keep_cache:
+        os.environ["STRONGARM_CACHE"] = tempfile.mkdtemp(prefix="strongarm-bench-cache-")
     cells = [(t, m) for t in a.tasks.split(",") for m in a.methods.split(",")]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:
         results = list(pool.map(run, *zip(*cells, strict=True), [a.starts] * len(cells),
-                                [a.seed] * len(cells)))
+                                [a.seed] * len(cells), [a.warmup] * len(cells)))
     print(f"{'task':<5}{'method':<13}{'starts':>7}{'ok@N':>6}{'verified':>9}{'best T (s)':>12}"
-          f"{'median ms/start':>17}{'x ipopt':>9}")
+          f"{'median ms/start':>17}{'x ipopt':>9}{'build s':>9}")
     for t in a.tasks.split(","):
         base = next((r["median_ms"] for r in results if r["task"] == t
                      and r["method"] == "ipopt"), float("nan"))
         for r in (r for r in results if r["task"] == t):
             print(f"{r['task']:<5}{r['method']:<13}{r['starts']:>7}{r['at_points']:>6}"
                   f"{r['verified']:>9}{r['best']:>12.5f}{r['median_ms']:>17.1f}"
-                  f"{r['median_ms'] / base:>9.2f}")
+                  f"{r['median_ms'] / base:>9.2f}{r['build']:>9.2f}")
     print(f"total wall time {time.perf_counter() - t0:.1f} s, {a.jobs} processes")
 
 

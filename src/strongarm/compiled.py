@@ -31,7 +31,10 @@ from pathlib import Path
 
 import casadi as ca
 
-_FLAGS = ("-O1", "-shared", "-fPIC")
+_FLAGS = ("-shared", "-fPIC")
+# gcc's -O1 makes these functions about 2x faster than -O0 but takes 4-5x longer to
+# compile; above this many lines of C (a 6-joint arm's Hessian, say) -O0 is used.
+_O1_MAX_LINES = 20_000
 
 
 def cache_dir() -> Path:
@@ -87,7 +90,8 @@ def _library(functions: list[ca.Function], label: str, cc: str) -> Path:
     for f in functions:
         gen.add(f)
     source = gen.dump()
-    key = hashlib.sha256("\0".join([source, cc, *_FLAGS, ca.__version__]).encode())
+    flags = (*_FLAGS, "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0")
+    key = hashlib.sha256("\0".join([source, cc, *flags, ca.__version__]).encode())
     folder = cache_dir()
     path = folder / f"{label}_{key.hexdigest()[:24]}.so"
     if path.exists():
@@ -99,7 +103,7 @@ def _library(functions: list[ca.Function], label: str, cc: str) -> Path:
         c_file = Path(tmp) / f"{label}.c"
         c_file.write_text(source)
         out = Path(tmp) / path.name
-        run = subprocess.run([cc, *_FLAGS, "-o", str(out), str(c_file)],
+        run = subprocess.run([cc, *flags, "-o", str(out), str(c_file)],
                              capture_output=True, text=True, timeout=600)
         if run.returncode != 0:
             raise RuntimeError(f"{cc} exited with {run.returncode}: {run.stderr.strip()[:500]}")

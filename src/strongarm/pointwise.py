@@ -154,7 +154,10 @@ class PointwiseNLP:
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
         p, mu = np.asarray(p, float), np.asarray(mu, float)
-        H = self._hess_rest(x, p, mu[self.rest_from:self.rest_from + self.n_rest])[0]
+        if self.n_rest:
+            H = self._hess_rest(x, p, mu[self.rest_from:])[0]
+        else:  # f = T is linear: no term besides the points'
+            H = np.zeros((self.n, self.n))
         rows, w = self.active_points(p, mu)
         k = self.HESS_CHUNK
         for i in range(0, w.shape[1], k):

@@ -43,9 +43,15 @@ from dataclasses import dataclass
 import casadi as ca
 import daqp
 import numpy as np
+from scipy.linalg.lapack import dpotrf
 
 _BIG = 1e30  # DAQP's "no bound"
 _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
+
+
+def _positive_definite(M: np.ndarray) -> bool:
+    """Whether the symmetric ``M`` is positive definite (a Cholesky factorisation exists)."""
+    return dpotrf(M, lower=1, clean=0, overwrite_a=0)[1] == 0
 
 
 class Buffered:
@@ -70,9 +76,12 @@ class Buffered:
 
     def __call__(self, *args) -> list[np.ndarray]:
         for dst, a in zip(self.inputs, args, strict=True):
-            dst[:] = np.ravel(a, order="F")  # CasADi is column-major
+            if isinstance(a, np.ndarray) and a.ndim > 1:
+                dst[:] = a.ravel(order="F")  # CasADi is column-major
+            else:
+                dst[:] = a  # scalar or vector
         self._eval()
-        return [o.copy() for o in self.outputs]
+        return [o.copy(order="K") for o in self.outputs]
 
 
 @dataclass
@@ -214,24 +223,37 @@ class ElasticSQP:
 
     def _convexify(self, H: np.ndarray, J: np.ndarray | None = None,
                    mu: np.ndarray | None = None) -> np.ndarray:
+        """A positive definite stand-in for the Lagrangian's Hessian ``H``.
+
+        ``H`` itself if it is positive definite (eigenvalues above the floor); else, with
+        the Jacobian ``J`` and multipliers ``mu`` (given near a solution),
+        ``H + sigma Ja'Ja`` over the rows with multipliers, if a sigma makes it positive
+        definite; else ``H`` with its eigenvalues reflected and floored.
+        """
         H = 0.5 * (H + H.T)
-        w, V = np.linalg.eigh(H)
-        floor = self.settings.eig_min * max(1.0, float(np.abs(w).max()))
-        if w[0] >= floor:
+        top = max(1.0, float(np.linalg.norm(H)))  # Frobenius norm >= largest |eigenvalue|
+        floor = self.settings.eig_min * top
+        shift = floor * np.eye(H.shape[0])
+        if _positive_definite(H - shift):
             return H
         if J is not None and mu is not None:
             act = np.flatnonzero(mu)
             if act.size:
                 Ja = J[act]
                 Ja = Ja / np.maximum(np.linalg.norm(Ja, axis=1), 1e-300)[:, None]
+                # Near a minimiser the Hessian is positive definite on the null space of
+                # the active rows; H + sigma Ja'Ja is then positive definite for a large
+                # enough sigma and has the same curvature on that null space, where
+                # reflecting H's negative eigenvalues would distort it (measured: the
+                # tails then converge linearly, at ~0.8 per iteration).
                 G = Ja.T @ Ja
-                sigma = max(1.0, float(np.abs(w).max()))
+                sigma = top
                 for _ in range(6):
                     Hs = H + sigma * G
-                    ws = np.linalg.eigvalsh(Hs)
-                    if ws[0] >= floor:
+                    if _positive_definite(Hs - shift):
                         return Hs
                     sigma *= 10.0
+        w, V = np.linalg.eigh(H)
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
 
@@ -337,9 +359,11 @@ class ElasticSQP:
                 break
             d, t, mu_qp, model = sol
             local = t <= _T_TOL and viol < 1e-2
-            if t > _T_TOL:
+            if t > _T_TOL and viol - t < 0.3 * viol:
                 # Steering (Byrd, Nocedal & Waltz 2008): the step must reduce the
                 # linearised violation by a fair share of what the trust region allows.
+                # (A step that removes 30 % of the violation passes whatever the best
+                # is, so the best is computed only when needed.)
                 feas = qp(cfg.rho_max)
                 t_best = feas[1] if feas is not None else 0.0
                 for _ in range(8):
@@ -352,7 +376,7 @@ class ElasticSQP:
                     if retry is None:  # keep the last good subproblem solution
                         break
                     d, t, mu_qp, model = retry
-            else:
+            elif t <= _T_TOL:
                 # exact penalty: rho above the l1 norm of the multipliers
                 need = 1.2 * float(np.abs(mu_qp).sum())
                 if need > rho:
