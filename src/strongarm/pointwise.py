@@ -175,19 +175,17 @@ class PointwiseNLP:
         ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
         """
         n_pc, nb = self.n_pc, self.n_base
-        w_base = mu[:nb * n_pc].reshape(nb, n_pc)
-        act = np.flatnonzero(np.any(w_base != 0.0, axis=1))
-        rows = [self._base_rows[:, act]]
-        weights = [w_base[act].T]
+        w = mu[:self.rest_from].reshape(-1, n_pc)  # one row per point: base, then slots
         if self.n_slots:
-            w_slot = mu[nb * n_pc:self.rest_from].reshape(self.n_slots, n_pc)
             slot_rows, on = self._slots(p)
-            w_slot = w_slot * on[:, None]  # an unused slot is a constant row
-            act_s = np.flatnonzero(np.any(w_slot != 0.0, axis=1))
-            if act_s.size:
-                rows.append(slot_rows[:, act_s])
-                weights.append(w_slot[act_s].T)
-        return np.concatenate(rows, axis=1), np.concatenate(weights, axis=1)
+            w = w.copy()
+            w[nb:] *= on[:, None]  # an unused slot is a constant row
+        act = np.flatnonzero(np.any(w != 0.0, axis=1))
+        base, slot = act[act < nb], act[act >= nb] - nb
+        rows = self._base_rows[:, base]
+        if slot.size:
+            rows = np.concatenate([rows, slot_rows[:, slot]], axis=1)
+        return rows, w[act].T
 
     # ------------------------------------------------------------------ checks
     def values_at(self, x: np.ndarray, rows: np.ndarray, torque_scale: float = 1.0,

@@ -233,27 +233,28 @@ class ElasticSQP:
         H = 0.5 * (H + H.T)
         top = max(1.0, float(np.linalg.norm(H)))  # Frobenius norm >= largest |eigenvalue|
         floor = self.settings.eig_min * top
-        shift = floor * np.eye(H.shape[0])
-        if _positive_definite(H - shift):
-            return H
-        if J is not None and mu is not None:
-            act = np.flatnonzero(mu)
-            if act.size:
-                Ja = J[act]
-                Ja = Ja / np.maximum(np.linalg.norm(Ja, axis=1), 1e-300)[:, None]
-                # Near a minimiser the Hessian is positive definite on the null space of
-                # the active rows; H + sigma Ja'Ja is then positive definite for a large
-                # enough sigma and has the same curvature on that null space, where
-                # reflecting H's negative eigenvalues would distort it (measured: the
-                # tails then converge linearly, at ~0.8 per iteration).
-                G = Ja.T @ Ja
-                sigma = top
-                for _ in range(6):
-                    Hs = H + sigma * G
-                    if _positive_definite(Hs - shift):
-                        return Hs
-                    sigma *= 10.0
+        act = np.flatnonzero(mu) if J is not None and mu is not None else np.zeros(0, int)
+        if act.size:
+            shift = floor * np.eye(H.shape[0])
+            if _positive_definite(H - shift):
+                return H
+            Ja = J[act]
+            Ja = Ja / np.maximum(np.linalg.norm(Ja, axis=1), 1e-300)[:, None]
+            # Near a minimiser the Hessian is positive definite on the null space of the
+            # active rows; H + sigma Ja'Ja is then positive definite for a large enough
+            # sigma and has the same curvature on that null space, where reflecting H's
+            # negative eigenvalues would distort it (measured: the tails then converge
+            # linearly, at ~0.8 per iteration).
+            G = Ja.T @ Ja
+            sigma = top
+            for _ in range(6):
+                Hs = H + sigma * G
+                if _positive_definite(Hs - shift):
+                    return Hs
+                sigma *= 10.0
         w, V = np.linalg.eigh(H)
+        if w[0] >= floor:
+            return H
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
 
