@@ -17,10 +17,10 @@ naive baseline):
   naive-slsqp   scipy SLSQP with finite-difference gradients, constraints at the N
                 points only, no refinement: the paper's style (fmincon-like SQP)
 
-Also printed: "build s", the time to set up the solver for the cell's problem (for
-"sqp" this includes compiling its point functions, see strongarm.compiled: the run uses
-a fresh compile cache, so the first cell of a task pays the compilation and later
-cells of the same task load the library).
+Also printed: "build s", the time to build the cell's problem and its point functions
+(strongarm.compiled; the solver's own set-up is not included). The run uses a fresh
+compile cache, deleted at the end, so the first cell of a task that a worker meets pays
+the compilation and later cells load the library (T1 is compiled during the warm-up).
 
 This machine (a small VM) runs a process's first seconds of work up to 2x slower than
 its steady state (measured: ~950 us per SQP iteration in the first 3 s, ~500 us after,
@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -137,8 +138,9 @@ def main() -> None:
     ap.add_argument("--keep-cache", action="store_true",
                     help="use the usual compile cache instead of a fresh one")
     a = ap.parse_args()
-    if not a.keep_cache:
-        os.environ["STRONGARM_CACHE"] = tempfile.mkdtemp(prefix="strongarm-bench-cache-")
+    fresh = None if a.keep_cache else tempfile.mkdtemp(prefix="strongarm-bench-cache-")
+    if fresh:
+        os.environ["STRONGARM_CACHE"] = fresh
     cells = [(t, m) for t in a.tasks.split(",") for m in a.methods.split(",")]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:
@@ -154,6 +156,8 @@ def main() -> None:
                   f"{r['verified']:>9}{r['best']:>12.5f}{r['median_ms']:>17.1f}"
                   f"{r['median_ms'] / base:>9.2f}{r['build']:>9.2f}")
     print(f"total wall time {time.perf_counter() - t0:.1f} s, {a.jobs} processes")
+    if fresh:
+        shutil.rmtree(fresh, ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -104,3 +104,68 @@ def test_duplicate_function_names_are_refused():
     f = ca.Function("same", [x], [2 * x])
     with pytest.raises(ValueError, match="function names must be unique"):
         compiled.compile_functions([f, f])
+
+
+def _hessian_reference(pb):
+    nlp = pb.nlp()
+    lam = ca.MX.sym("lam", nlp["g"].shape[0])
+    return ca.Function("h", [nlp["x"], nlp["p"], lam],
+                       [ca.hessian(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])[0]]).expand()
+
+
+def test_three_joint_arm_without_slots_equals_casadi_nlp():
+    # A 3-link planar arm, no refinement slots, torque and velocity limits, different n
+    # per joint. Reference: CasADi's functions of the problem's NLP dict.
+    from strongarm.problem import ProblemOptions
+    from strongarm.robots.planar import PlanarArm, PlanarLink
+
+    robot = PlanarArm([PlanarLink(0.4, 1.0, 0.2, 0.02), PlanarLink(0.3, 0.8, 0.15, 0.01),
+                       PlanarLink(0.2, 0.5, 0.1, 0.004)])
+    task = Task([0.0, 0.1, -0.2], [1.0, -0.5, 0.3], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    limits = Limits.percent_of_static(robot, [60, 70, 80], max_velocity=[4.0, 5.0, 6.0])
+    pb = TrajectoryProblem(robot, task, limits, [4, 5, 3], ProblemOptions(refine_slots=0))
+    pw = PointwiseNLP(pb)
+    assert pw.n_slots == 0 and pw.n_rest == 0
+    ref, href = CasadiFunctions(pb.nlp()), _hessian_reference(pb)
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        x = np.r_[rng.uniform(-2, 2, pb.n_x - 1), rng.uniform(0.5, 2.0)]
+        p = pb.parameters((), rng.uniform(0.8, 2.0), 0.98)
+        for mine, theirs in zip(pw.first(x, p), ref.first(x, p), strict=True):
+            theirs = np.asarray(theirs).reshape(np.shape(mine))
+            np.testing.assert_allclose(mine, theirs, rtol=1e-12,
+                                       atol=1e-12 * (1 + np.abs(theirs).max()))
+        mu = np.zeros(pw.m)
+        idx = rng.choice(mu.size, 30, replace=False)  # more than one 16-point chunk
+        mu[idx] = rng.normal(size=idx.size)
+        h = np.asarray(href(x, p, mu))
+        np.testing.assert_allclose(pw.hessian(x, p, mu), h, rtol=1e-12,
+                                   atol=1e-12 * np.abs(h).max())
+
+
+def test_energy_objective_is_refused_by_the_pointwise_functions():
+    from strongarm.problem import ProblemOptions
+
+    robot = PlanarRR()
+    pb = TrajectoryProblem(robot, get_task("T1"), Limits.percent_of_static(robot, [50, 75]),
+                           6, ProblemOptions(objective="energy"))
+    pw = pb.pointwise()
+    x = np.r_[np.zeros(pb.n_x - 1), 1.0]
+    with pytest.raises(NotImplementedError, match="time objective only, not 'energy'"):
+        pw.first(x, pb.parameters())
+    # the checks between points do not depend on the objective
+    assert pw.values_at(x, pb.grid(2)[1]).shape[1] == len(pb.point_kinds)
+
+
+def test_buffered_accepts_matrices_lists_and_dm():
+    from strongarm.sqp import Buffered
+
+    a = ca.SX.sym("a", 2, 3)
+    b = ca.SX.sym("b")
+    fn = Buffered(ca.Function("f", [a, b], [a * b, ca.sum1(a)]))
+    m = np.arange(6.0).reshape(2, 3)
+    expect = [m * 2.0, m.sum(axis=0, keepdims=True)]
+    for arg in (m, m.tolist(), ca.DM(m), np.asfortranarray(m)):
+        out = fn(arg, 2.0)
+        for o, e in zip(out, expect, strict=True):
+            np.testing.assert_array_equal(o, e)

@@ -3,10 +3,10 @@
 strongarm's NLP functions are small CasADi SX functions of one sample point, mapped over
 a hundred or so points. CasADi's virtual machine runs them at about 3 ns per instruction;
 the same functions written out as C by CasADi's code generator and compiled by the
-system C compiler run 4-6x faster (measured in ``benchmarks/bench_kernels.py``). One
-problem's functions compile in about 0.2-0.5 s; the shared library is cached under
-:func:`cache_dir`, named by a hash of its C source, so an identical problem later (another
-process, another run) only loads it.
+system C compiler run 2-10x faster (``benchmarks/bench_kernels.py``). One problem's
+functions compile in about 0.3-1 s for the planar RR arm (1.5 s for a UR5); the shared
+library is cached under :func:`cache_dir`, named by a hash of its C source, so an
+identical problem later (another process, another run) only loads it.
 
 Environment:
 
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -44,14 +45,22 @@ def cache_dir() -> Path:
     return root / "kernels"
 
 
-def compiler() -> str | None:
-    """The C compiler to use, or None when compilation is off or none is installed."""
+def compiler() -> list[str] | None:
+    """The C compiler command, or None when compilation is off or no compiler is found
+    (a ``$CC`` that is not found is warned about)."""
     if os.environ.get("STRONGARM_COMPILE", "1").strip().lower() in ("0", "false", "no", "off"):
         return None
-    cc = os.environ.get("CC")
+    cc = os.environ.get("CC", "").strip()
     if cc:
-        return shutil.which(cc)
-    return shutil.which("cc") or shutil.which("gcc")
+        words = shlex.split(cc)  # e.g. "ccache gcc"
+        found = shutil.which(words[0])
+        if found is None:
+            warnings.warn(f"strongarm: CC={cc!r} is not found; using CasADi's VM (slower, "
+                          "same results)", RuntimeWarning, stacklevel=3)
+            return None
+        return [found, *words[1:]]
+    found = shutil.which("cc") or shutil.which("gcc")
+    return [found] if found else None
 
 
 def compile_functions(functions: list[ca.Function], label: str = "kernel"
@@ -59,23 +68,28 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
     """Compiled versions of ``functions`` (by name), and whether they were compiled.
 
     Falls back to the functions themselves, expanded to SX, when there is no compiler
-    or compiling fails.
+    or compiling fails (with a warning). A cached library that fails to load is
+    rebuilt once.
     """
     names = [f.name() for f in functions]
     if len(set(names)) != len(names):
         raise ValueError(f"function names must be unique, got {names}")
-    fallback = {f.name(): _expanded(f) for f in functions}
     cc = compiler()
-    if cc is None:
-        return fallback, False
-    try:
-        path = _library(functions, label, cc)
-        return {n: ca.external(n, str(path)) for n in names}, True
-    except (OSError, RuntimeError, subprocess.SubprocessError) as err:
-        warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM "
-                      f"(slower, same results): {str(err).splitlines()[0] if str(err) else err}",
-                      RuntimeWarning, stacklevel=2)
-        return fallback, False
+    if cc is not None:
+        try:
+            for attempt in range(2):
+                path = _library(functions, label, cc)
+                try:
+                    return {n: ca.external(n, str(path)) for n in names}, True
+                except RuntimeError:
+                    if attempt:
+                        raise
+                    path.unlink(missing_ok=True)  # damaged file: build it again
+        except (OSError, RuntimeError, subprocess.SubprocessError) as err:
+            first = str(err).splitlines()[0] if str(err) else repr(err)
+            warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM "
+                          f"(slower, same results): {first}", RuntimeWarning, stacklevel=2)
+    return {f.name(): _expanded(f) for f in functions}, False
 
 
 def _expanded(f: ca.Function) -> ca.Function:
@@ -85,13 +99,13 @@ def _expanded(f: ca.Function) -> ca.Function:
         return f
 
 
-def _library(functions: list[ca.Function], label: str, cc: str) -> Path:
+def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
     gen = ca.CodeGenerator(f"{label}.c", {"with_header": False})
     for f in functions:
         gen.add(f)
     source = gen.dump()
     flags = (*_FLAGS, "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0")
-    key = hashlib.sha256("\0".join([source, cc, *flags, ca.__version__]).encode())
+    key = hashlib.sha256("\0".join([source, *cc, *flags, ca.__version__]).encode())
     folder = cache_dir()
     path = folder / f"{label}_{key.hexdigest()[:24]}.so"
     if path.exists():
@@ -103,10 +117,11 @@ def _library(functions: list[ca.Function], label: str, cc: str) -> Path:
         c_file = Path(tmp) / f"{label}.c"
         c_file.write_text(source)
         out = Path(tmp) / path.name
-        run = subprocess.run([cc, *flags, "-o", str(out), str(c_file)],
+        run = subprocess.run([*cc, *flags, "-o", str(out), str(c_file)],
                              capture_output=True, text=True, timeout=600)
         if run.returncode != 0:
-            raise RuntimeError(f"{cc} exited with {run.returncode}: {run.stderr.strip()[:500]}")
+            raise RuntimeError(f"{' '.join(cc)} exited with {run.returncode}: "
+                               f"{run.stderr.strip()[:500]}")
         os.chmod(out, 0o755)
         os.replace(out, path)
     return path

@@ -63,12 +63,12 @@ class PointwiseNLP:
         from .sqp import Buffered
 
         pb = self.problem = problem
-        xs, rs, ks, sh, x, p, f, rest = pb._point_symbols
+        xs, rs, ks, sh, x, p, _f, rest = pb._point_symbols
         self.n, self.m = pb.n_x, pb.lbg.size
         self.n_pc = n_pc = len(pb.point_kinds)
         self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
         self.slot_size = pb.n_params_per_slot
-        c = pb._c_point(xs, rs, ks, sh)
+        c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
         pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
         pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(ca.jacobian(c, xs))])
         w = ca.SX.sym("w", n_pc)
@@ -90,15 +90,17 @@ class PointwiseNLP:
         self._fn = {name: Buffered(fn) for name, fn in fns.items()}
         self.n_rest = rest.shape[0]
         self.rest_from = (self.n_base + self.n_slots) * n_pc
-        mu_rest = ca.MX.sym("mu_rest", self.n_rest)
         if self.n_rest:
+            mu_rest = ca.MX.sym("mu_rest", self.n_rest)
             self._rest_vj = Buffered(ca.Function(
                 "rest_vj", [x, p], [rest, ca.densify(ca.jacobian(rest, x))]).expand())
             self._rest_v = Buffered(ca.Function("rest_v", [x, p], [rest]).expand())
-        lag_rest = f + (ca.dot(mu_rest, rest) if self.n_rest else 0)
-        self._hess_rest = Buffered(ca.Function(
-            "hess_rest", [x, p, mu_rest], [ca.densify(ca.hessian(lag_rest, x)[0])]).expand())
-        self._base_rows = np.asarray(pb._base_rows)
+            # f = T contributes no curvature: the rest rows' term is the whole of it
+            self._hess_rest = Buffered(ca.Function(
+                "hess_rest", [x, p, mu_rest],
+                [ca.densify(ca.hessian(ca.dot(mu_rest, rest), x)[0])]).expand())
+        self._base_rows = np.asfortranarray(pb._base_rows)  # copied as is into CasADi
+        self.time_objective = pb.options.objective == "time"
         self._centre = pb._slot_centre
 
     # ------------------------------------------------------------------ layout
@@ -112,8 +114,15 @@ class PointwiseNLP:
         return jac.reshape(self.n_pc, count, self.n).transpose(1, 0, 2).reshape(-1, self.n)
 
     # ------------------------------------------------------------------ NLP functions
+    def _time_only(self) -> None:
+        if not self.time_objective:
+            raise NotImplementedError(
+                f"PointwiseNLP evaluates the time objective only, not "
+                f"{self.problem.options.objective!r}: use the problem's nlp()")
+
     def first(self, x: np.ndarray, p: np.ndarray):
         """``f, grad f, g, dg/dx`` at ``x`` (time objective: f = T)."""
+        self._time_only()
         p = np.asarray(p, float)
         ks, sh = p[0], p[1]
         g, J = np.empty(self.m), np.empty((self.m, self.n))
@@ -138,6 +147,7 @@ class PointwiseNLP:
 
     def values(self, x: np.ndarray, p: np.ndarray):
         """``f, g`` at ``x``."""
+        self._time_only()
         p = np.asarray(p, float)
         ks, sh = p[0], p[1]
         g = np.empty(self.m)
@@ -153,6 +163,7 @@ class PointwiseNLP:
 
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
+        self._time_only()
         p, mu = np.asarray(p, float), np.asarray(mu, float)
         if self.n_rest:
             H = self._hess_rest(x, p, mu[self.rest_from:])[0]

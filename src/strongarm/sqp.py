@@ -7,8 +7,10 @@ linearisation from a random guess is infeasible, which is almost always. This me
 
 * evaluates f, its gradient, g, its Jacobian and the exact Hessian of the Lagrangian
   with CasADi (exact derivatives, no finite differences);
-* makes the Hessian positive definite by reflecting negative eigenvalues and flooring
-  tiny ones (it is only n x n);
+* makes the Hessian positive definite (it is only n x n): near a solution by adding
+  sigma Ja'Ja over the rows with multipliers, which keeps its curvature on their null
+  space and so the superlinear convergence of the tail; otherwise, or if no sigma up to
+  1e5 times its norm works, by reflecting negative eigenvalues and flooring tiny ones;
 * takes each step from an *elastic* QP solved by DAQP (a dense dual active-set solver)::
 
       min_{d, t}  1/2 d'Hd + grad_f'd + rho t
@@ -76,10 +78,10 @@ class Buffered:
 
     def __call__(self, *args) -> list[np.ndarray]:
         for dst, a in zip(self.inputs, args, strict=True):
-            if isinstance(a, np.ndarray) and a.ndim > 1:
-                dst[:] = a.ravel(order="F")  # CasADi is column-major
-            else:
-                dst[:] = a  # scalar or vector
+            if isinstance(a, float | int) or (isinstance(a, np.ndarray) and a.ndim <= 1):
+                dst[:] = a  # scalar or vector: no reordering needed
+            else:  # matrices (and DM, lists): column-major
+                dst[:] = np.ravel(a.full() if isinstance(a, ca.DM) else a, order="F")
         self._eval()
         return [o.copy(order="K") for o in self.outputs]
 
@@ -238,13 +240,16 @@ class ElasticSQP:
             shift = floor * np.eye(H.shape[0])
             if _positive_definite(H - shift):
                 return H
-            Ja = J[act]
-            Ja = Ja / np.maximum(np.linalg.norm(Ja, axis=1), 1e-300)[:, None]
+            norms = np.maximum(np.linalg.norm(J[act], axis=1), 1e-300)
+            Ja = J[act] / norms[:, None]
             # Near a minimiser the Hessian is positive definite on the null space of the
             # active rows; H + sigma Ja'Ja is then positive definite for a large enough
             # sigma and has the same curvature on that null space, where reflecting H's
             # negative eigenvalues would distort it (measured: the tails then converge
-            # linearly, at ~0.8 per iteration).
+            # linearly, at ~0.8 per iteration). The QP's multipliers are kept as they are:
+            # moving the added term's gradient sigma Ja'Ja d into them (so that they fit
+            # the unmodified H) made them large far from convergence and measured worse
+            # (success from random guesses fell from 55-78 to 45-52 of 100).
             G = Ja.T @ Ja
             sigma = top
             for _ in range(6):
