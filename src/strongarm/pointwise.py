@@ -80,11 +80,9 @@ class PointwiseNLP:
         hw = ca.MX.sym("w", n_pc, self.HESS_CHUNK)
         hsum = pt_h.map("pt_h_sum", "serial", self.HESS_CHUNK, [0, 2, 3], [0])
         hess = ca.Function("hess_chunk", [hx, hr, hks, hsh, hw], [hsum(hx, hr, hks, hsh, hw)])
-        functions = [_mapped("vj_base", pt_vj, self.n_base), _mapped("v_base", pt_v, self.n_base),
+        n_points = self.n_base + self.n_slots  # the NLP's points: fixed ones, then slots
+        functions = [_mapped("vj_points", pt_vj, n_points), _mapped("v_points", pt_v, n_points),
                      *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
-        if self.n_slots:
-            functions += [_mapped("vj_slot", pt_vj, self.n_slots),
-                          _mapped("v_slot", pt_v, self.n_slots)]
         fns, self.compiled = compile_functions(functions, "strongarm_points") if compile \
             else ({fn.name(): fn.expand() for fn in functions}, False)
         self._fn = {name: Buffered(fn) for name, fn in fns.items()}
@@ -99,7 +97,11 @@ class PointwiseNLP:
             self._hess_rest = Buffered(ca.Function(
                 "hess_rest", [x, p, mu_rest],
                 [ca.densify(ca.hessian(ca.dot(mu_rest, rest), x)[0])]).expand())
-        self._base_rows = np.asfortranarray(pb._base_rows)  # copied as is into CasADi
+        self._base_rows = np.asfortranarray(pb._base_rows)
+        # rows of every NLP point, one column each: the fixed points', then the slots'
+        # (rewritten from p at each call); column-major, as CasADi reads them
+        self._rows = np.zeros((self.slot_size, n_points), order="F")
+        self._rows[:, :self.n_base] = self._base_rows
         self.time_objective = pb.options.objective == "time"
         self._centre = pb._slot_centre
 
@@ -120,23 +122,32 @@ class PointwiseNLP:
                 f"PointwiseNLP evaluates the time objective only, not "
                 f"{self.problem.options.objective!r}: use the problem's nlp()")
 
+    def _point_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Rows of every NLP point for parameters ``p``, and the slots' on/off flags."""
+        if not self.n_slots:
+            return self._rows, None
+        rows, on = self._slots(p)
+        self._rows[:, self.n_base:] = rows
+        return self._rows, on
+
+    def _mask_slots(self, c: np.ndarray, on: np.ndarray | None) -> np.ndarray:
+        # an unused slot is a constant strictly inside the bounds (as in the NLP)
+        if on is not None:
+            c[:, self.n_base:] = (c[:, self.n_base:] * on
+                                  + self._centre[:, None] * (1.0 - on))
+        return c.ravel(order="F")
+
     def first(self, x: np.ndarray, p: np.ndarray):
         """``f, grad f, g, dg/dx`` at ``x`` (time objective: f = T)."""
         self._time_only()
         p = np.asarray(p, float)
-        ks, sh = p[0], p[1]
+        rows, on = self._point_rows(p)
         g, J = np.empty(self.m), np.empty((self.m, self.n))
-        nb = self.n_base * self.n_pc
-        cb, jb = self._fn["vj_base"](x, self._base_rows, ks, sh)
-        g[:nb] = cb.ravel(order="F")
-        J[:nb] = self._stack_jac(jb, self.n_base)
-        if self.n_slots:
-            rows, on = self._slots(p)
-            cr, jr = self._fn["vj_slot"](x, rows, ks, sh)
-            # an unused slot is a constant strictly inside the bounds (as in the NLP)
-            g[nb:self.rest_from] = (cr * on + self._centre[:, None] * (1.0 - on)).ravel(order="F")
-            used = np.repeat(on, self.n_pc)[:, None]
-            J[nb:self.rest_from] = self._stack_jac(jr, self.n_slots) * used
+        c, jac = self._fn["vj_points"](x, rows, p[0], p[1])
+        g[:self.rest_from] = self._mask_slots(c, on)
+        J[:self.rest_from] = self._stack_jac(jac, self.n_base + self.n_slots)
+        if on is not None:
+            J[self.n_base * self.n_pc:self.rest_from] *= np.repeat(on, self.n_pc)[:, None]
         if self.n_rest:
             gr, jrest = self._rest_vj(x, p)
             g[self.rest_from:] = gr.ravel()
@@ -149,14 +160,9 @@ class PointwiseNLP:
         """``f, g`` at ``x``."""
         self._time_only()
         p = np.asarray(p, float)
-        ks, sh = p[0], p[1]
+        rows, on = self._point_rows(p)
         g = np.empty(self.m)
-        nb = self.n_base * self.n_pc
-        g[:nb] = self._fn["v_base"](x, self._base_rows, ks, sh)[0].ravel(order="F")
-        if self.n_slots:
-            rows, on = self._slots(p)
-            cr = self._fn["v_slot"](x, rows, ks, sh)[0]
-            g[nb:self.rest_from] = (cr * on + self._centre[:, None] * (1.0 - on)).ravel(order="F")
+        g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
         if self.n_rest:
             g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
         return np.asarray(x[-1], float), g
