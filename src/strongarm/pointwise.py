@@ -102,6 +102,8 @@ class PointwiseNLP:
         # (rewritten from p at each call); column-major, as CasADi reads them
         self._rows = np.zeros((self.slot_size, n_points), order="F")
         self._rows[:, :self.n_base] = self._base_rows
+        self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
+        self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
         self.time_objective = pb.options.objective == "time"
         self._centre = pb._slot_centre
 
@@ -177,13 +179,15 @@ class PointwiseNLP:
             H = np.zeros((self.n, self.n))
         rows, w = self.active_points(p, mu)
         k = self.HESS_CHUNK
+        rbuf, wbuf = self._hess_rows, self._hess_w
         for i in range(0, w.shape[1], k):
             r_, w_ = rows[:, i:i + k], w[:, i:i + k]
-            if w_.shape[1] < k:  # pad with zero-weight copies of a real point
-                pad = k - w_.shape[1]
-                r_ = np.concatenate([r_, np.repeat(r_[:, :1], pad, axis=1)], axis=1)
-                w_ = np.concatenate([w_, np.zeros((w_.shape[0], pad))], axis=1)
-            H = H + self._fn["hess_chunk"](x, r_, p[0], p[1], w_)[0]
+            used = w_.shape[1]
+            rbuf[:, :used], wbuf[:, :used] = r_, w_
+            if used < k:  # pad with zero-weight copies of a real point
+                rbuf[:, used:] = r_[:, :1]
+                wbuf[:, used:] = 0.0
+            H = H + self._fn["hess_chunk"](x, rbuf, p[0], p[1], wbuf)[0]
         return H
 
     def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -216,6 +216,7 @@ class ElasticSQP:
         self.settings = settings or SQPSettings()
         self.verbose = verbose
         self.last_qp_flag = 0
+        self._reach_J = self._reach_box = self._reach = None  # |J| times the box
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -282,7 +283,12 @@ class ElasticSQP:
         ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
         # Rows that no step inside the box can bring to their bound are left out: exact,
         # and most rows far from the optimum's active set drop out.
-        reach = np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
+        box_key = (lb_d.tobytes(), ub_d.tobytes())
+        if self._reach_J is not J or self._reach_box != box_key:
+            # (kept with a reference to J itself: the second-order correction reuses it)
+            self._reach_J, self._reach_box = J, box_key
+            self._reach = np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
+        reach = self._reach
         lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
         up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
         nl, nh = lo_rows.size, up_rows.size
