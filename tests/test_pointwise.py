@@ -92,9 +92,9 @@ def test_compiled_library_is_cached_and_reused(monkeypatch, tmp_path):
     assert PointwiseNLP(_problem({})).compiled
     libs = list((tmp_path / "kernels").glob("*.so"))
     assert len(libs) == 1
-    stamp = libs[0].stat().st_mtime_ns
+    inode = libs[0].stat().st_ino
     assert PointwiseNLP(_problem({})).compiled  # same problem: same source, same file
-    assert [p.stat().st_mtime_ns for p in (tmp_path / "kernels").glob("*.so")] == [stamp]
+    assert [p.stat().st_ino for p in (tmp_path / "kernels").glob("*.so")] == [inode]
     PointwiseNLP(_problem({}, n=5))  # another problem: another library
     assert len(list((tmp_path / "kernels").glob("*.so"))) == 2
 
@@ -169,3 +169,39 @@ def test_buffered_accepts_matrices_lists_and_dm():
         out = fn(arg, 2.0)
         for o, e in zip(out, expect, strict=True):
             np.testing.assert_array_equal(o, e)
+
+
+def test_cache_keeps_the_most_recently_used_libraries(monkeypatch, tmp_path):
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("STRONGARM_CACHE", str(tmp_path))
+    monkeypatch.setattr(compiled, "MAX_LIBRARIES", 2)
+    x = ca.SX.sym("x")
+    for k in range(4):  # four different sources: four libraries, the last two kept
+        compiled.compile_functions([ca.Function("f", [x], [x * (k + 2)])], "t")
+    left = list((tmp_path / "kernels").glob("*.so"))
+    assert len(left) == 2
+    fns, ok = compiled.compile_functions([ca.Function("f", [x], [x * 5])], "t")
+    assert ok and float(fns["f"](2.0)) == 10.0  # the newest is still there: loaded as is
+
+
+def test_sqp_gives_the_same_starts_compiled_or_not(monkeypatch):
+    # End to end: the compiled point functions change speed only. Same guesses, same
+    # outcomes (durations to 1e-9 s) with compilation off.
+    from strongarm.multistart import initial_guess
+    from strongarm.solve import NLPSolver, SolverOptions, optimise_start
+
+    def outcomes():
+        pb = _problem({})
+        solver = NLPSolver(pb, SolverOptions(method="sqp"))
+        return pb, [optimise_start(pb, solver, initial_guess(pb, 0, i), i) for i in range(4)]
+
+    pb_c, fast = outcomes()
+    assert pb_c.pointwise().compiled
+    monkeypatch.setenv("STRONGARM_COMPILE", "0")
+    pb_v, slow = outcomes()
+    assert not pb_v.pointwise().compiled
+    assert any(o.feasible for o in fast)
+    for a, b in zip(fast, slow, strict=True):
+        assert (a.feasible, a.iterations) == (b.feasible, b.iterations)
+        assert a.duration == pytest.approx(b.duration, abs=1e-9)

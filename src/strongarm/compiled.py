@@ -16,7 +16,7 @@ Environment:
 * ``CC`` names the C compiler (default: ``cc``, then ``gcc``).
 
 Any failure to compile or load falls back to the VM with a warning: compilation only
-ever changes speed.
+ever changes speed. The cache keeps the ``MAX_LIBRARIES`` most recently used libraries.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ _FLAGS = ("-shared", "-fPIC")
 # gcc's -O1 makes these functions about 2x faster than -O0 but takes 4-5x longer to
 # compile; above this many lines of C (a 6-joint arm's Hessian, say) -O0 is used.
 _O1_MAX_LINES = 20_000
+MAX_LIBRARIES = 300  # the cache keeps the most recently used (about 0.1-1 MB each)
 
 
 def cache_dir() -> Path:
@@ -109,6 +110,10 @@ def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
     folder = cache_dir()
     path = folder / f"{label}_{key.hexdigest()[:24]}.so"
     if path.exists():
+        try:
+            os.utime(path)  # last use, for pruning
+        except OSError:
+            pass  # a read-only cache still serves
         return path
     folder.mkdir(parents=True, exist_ok=True)
     # Compile in a private temporary directory, then rename into place: concurrent
@@ -124,4 +129,20 @@ def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
                                f"{run.stderr.strip()[:500]}")
         os.chmod(out, 0o755)
         os.replace(out, path)
+    _prune(folder, keep=path)
     return path
+
+
+def _prune(folder: Path, keep: Path) -> None:
+    """Delete the least recently used libraries beyond ``MAX_LIBRARIES`` (a process that
+    has one loaded keeps it: the mapping outlives the file)."""
+    libs = []
+    for p in folder.glob("*.so"):
+        try:
+            libs.append((p.stat().st_mtime, p))
+        except OSError:  # removed meanwhile by another process
+            pass
+    libs.sort(reverse=True)
+    for _, p in libs[MAX_LIBRARIES:]:
+        if p != keep:
+            p.unlink(missing_ok=True)
