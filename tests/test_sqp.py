@@ -121,7 +121,7 @@ def test_active_point_hessian_is_the_full_hessian(extra):
     lam = ca.MX.sym("lam", nlp["g"].shape[0])
     full = ca.Function("h", [nlp["x"], nlp["p"], lam],
                        [ca.hessian(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])[0]]).expand()
-    fast = pb.lagrangian_hessian()
+    fast = pb.pointwise().hessian
     rng = np.random.default_rng(3)
     for _ in range(3):
         x = np.r_[rng.uniform(-2, 2, pb.n_x - 1), 0.8]

@@ -90,14 +90,18 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
             first = str(err).splitlines()[0] if str(err) else repr(err)
             warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM "
                           f"(slower, same results): {first}", RuntimeWarning, stacklevel=2)
-    return {f.name(): _expanded(f) for f in functions}, False
+    return vm_functions(functions), False
 
 
-def _expanded(f: ca.Function) -> ca.Function:
-    try:
-        return f.expand()
-    except RuntimeError:  # already SX, or not expandable: use as is
-        return f
+def vm_functions(functions: list[ca.Function]) -> dict[str, ca.Function]:
+    """``functions`` by name as they run in CasADi's VM: expanded to SX where possible."""
+    out = {}
+    for f in functions:
+        try:
+            out[f.name()] = f.expand()
+        except RuntimeError:  # already SX, or not expandable: use as is
+            out[f.name()] = f
+    return out
 
 
 def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:

@@ -26,7 +26,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .compiled import compile_functions
+from .compiled import compile_functions, vm_functions
+from .sqp import Buffered
 
 
 def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
@@ -60,10 +61,8 @@ class PointwiseNLP:
     HESS_CHUNK = 16  # points per call of the summed point-Hessian function
 
     def __init__(self, problem, compile: bool = True):
-        from .sqp import Buffered
-
         pb = self.problem = problem
-        xs, rs, ks, sh, x, p, _f, rest = pb._point_symbols
+        xs, rs, ks, sh, x, p, rest = pb._point_symbols
         self.n, self.m = pb.n_x, pb.lbg.size
         self.n_pc = n_pc = len(pb.point_kinds)
         self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
@@ -84,7 +83,7 @@ class PointwiseNLP:
         functions = [_mapped("vj_points", pt_vj, n_points), _mapped("v_points", pt_v, n_points),
                      *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
         fns, self.compiled = compile_functions(functions, "strongarm_points") if compile \
-            else ({fn.name(): fn.expand() for fn in functions}, False)
+            else (vm_functions(functions), False)
         self._fn = {name: Buffered(fn) for name, fn in fns.items()}
         self.n_rest = rest.shape[0]
         self.rest_from = (self.n_base + self.n_slots) * n_pc
@@ -97,11 +96,10 @@ class PointwiseNLP:
             self._hess_rest = Buffered(ca.Function(
                 "hess_rest", [x, p, mu_rest],
                 [ca.densify(ca.hessian(ca.dot(mu_rest, rest), x)[0])]).expand())
-        self._base_rows = np.asfortranarray(pb._base_rows)
         # rows of every NLP point, one column each: the fixed points', then the slots'
         # (rewritten from p at each call); column-major, as CasADi reads them
         self._rows = np.zeros((self.slot_size, n_points), order="F")
-        self._rows[:, :self.n_base] = self._base_rows
+        self._rows[:, :self.n_base] = pb._base_rows
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
         self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
         self.time_objective = pb.options.objective == "time"
@@ -124,7 +122,7 @@ class PointwiseNLP:
                 f"PointwiseNLP evaluates the time objective only, not "
                 f"{self.problem.options.objective!r}: use the problem's nlp()")
 
-    def _point_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def _nlp_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rows of every NLP point for parameters ``p``, and the slots' on/off flags."""
         if not self.n_slots:
             return self._rows, None
@@ -143,7 +141,7 @@ class PointwiseNLP:
         """``f, grad f, g, dg/dx`` at ``x`` (time objective: f = T)."""
         self._time_only()
         p = np.asarray(p, float)
-        rows, on = self._point_rows(p)
+        rows, on = self._nlp_rows(p)
         g, J = np.empty(self.m), np.empty((self.m, self.n))
         c, jac = self._fn["vj_points"](x, rows, p[0], p[1])
         g[:self.rest_from] = self._mask_slots(c, on)
@@ -162,7 +160,7 @@ class PointwiseNLP:
         """``f, g`` at ``x``."""
         self._time_only()
         p = np.asarray(p, float)
-        rows, on = self._point_rows(p)
+        rows, on = self._nlp_rows(p)
         g = np.empty(self.m)
         g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
         if self.n_rest:
@@ -195,18 +193,13 @@ class PointwiseNLP:
 
         ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
         """
-        n_pc, nb = self.n_pc, self.n_base
-        w = mu[:self.rest_from].reshape(-1, n_pc)  # one row per point: base, then slots
-        if self.n_slots:
-            slot_rows, on = self._slots(p)
+        rows, on = self._nlp_rows(p)
+        w = mu[:self.rest_from].reshape(-1, self.n_pc)  # one row per point, as in rows
+        if on is not None:
             w = w.copy()
-            w[nb:] *= on[:, None]  # an unused slot is a constant row
+            w[self.n_base:] *= on[:, None]  # an unused slot is a constant row
         act = np.flatnonzero(np.any(w != 0.0, axis=1))
-        base, slot = act[act < nb], act[act >= nb] - nb
-        rows = self._base_rows[:, base]
-        if slot.size:
-            rows = np.concatenate([rows, slot_rows[:, slot]], axis=1)
-        return rows, w[act].T
+        return rows[:, act], w[act].T
 
     # ------------------------------------------------------------------ checks
     def values_at(self, x: np.ndarray, rows: np.ndarray, torque_scale: float = 1.0,

@@ -329,14 +329,11 @@ class TrajectoryProblem:
         self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
         self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
         self._base_rows = np.asarray(base_rows)
-        # rows after the base and slot points (jerk, boundary accelerations): their own
-        # small Hessian term; _rest_from is where they start in g
-        n_points_blocks = 1 + bool(opt.refine_slots)
-        self._rest_from = sum(len(a) for a in lbg[:n_points_blocks])
-        rest_rows = g[n_points_blocks:]
+        # the rows after the base and slot points (jerk, boundary accelerations)
+        rest_rows = g[1 + bool(opt.refine_slots):]
         rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
         # what strongarm.pointwise builds its functions from, on first use
-        self._point_symbols = (xs, rs, ks, sh, x, p, f, rest)
+        self._point_symbols = (xs, rs, ks, sh, x, p, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
@@ -350,17 +347,6 @@ class TrajectoryProblem:
 
             self._pointwise = PointwiseNLP(self)
         return self._pointwise
-
-    def lagrangian_hessian(self):
-        """A callable ``(x, p, mu) -> H``, the exact Hessian of the NLP's Lagrangian
-        ``f + mu . g``, summed over the points that carry a multiplier only.
-
-        ``None`` unless the objective is time (the energy objective couples every point,
-        so the full Hessian is as cheap).
-        """
-        if self.options.objective != "time":
-            return None
-        return self.pointwise().hessian
 
     def _v_expr(self, x):
         """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""

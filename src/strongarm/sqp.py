@@ -156,25 +156,21 @@ class CasadiFunctions:
     ----------
     nlp : dict
         SX or MX expressions; expanded to SX.
-    hessian : callable, optional
-        ``(x, p, mu) -> H`` in place of CasADi's Hessian of the whole Lagrangian (e.g. a
-        cheaper exact form that skips rows without multipliers).
     """
 
-    def __init__(self, nlp: dict, hessian=None):
+    def __init__(self, nlp: dict):
         x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
         dense = ca.densify
         self.first = Buffered(ca.Function(
             "sqp_first", [x, p], [f, dense(ca.gradient(f, x)), dense(g),
                                   dense(ca.jacobian(g, x))]).expand())
         self.values = Buffered(ca.Function("sqp_values", [x, p], [f, dense(g)]).expand())
-        if hessian is None:
-            lam = type(x).sym("lam", g.shape[0])
-            full = Buffered(ca.Function("sqp_hess", [x, p, lam],
-                                        [dense(ca.hessian(f + ca.dot(lam, g), x)[0])]).expand())
+        lam = type(x).sym("lam", g.shape[0])
+        full = Buffered(ca.Function("sqp_hess", [x, p, lam],
+                                    [dense(ca.hessian(f + ca.dot(lam, g), x)[0])]).expand())
 
-            def hessian(x_, p_, mu_):
-                return full(x_, p_, mu_)[0]
+        def hessian(x_, p_, mu_):
+            return full(x_, p_, mu_)[0]
         self.hessian = hessian
         self.n, self.m = x.shape[0], g.shape[0]
 
@@ -197,17 +193,14 @@ class ElasticSQP:
     step_scale : array_like, optional
         Per-variable scale of the trust region (default 1).
     settings : SQPSettings, optional
-    hessian : callable, optional
-        With an NLP dict: ``(x, p, mu) -> H``, the Hessian of ``f + mu . g`` (a cheaper
-        exact form the caller knows); default: CasADi's, of the whole Lagrangian.
     verbose : bool
         Print one line per iteration.
     """
 
     def __init__(self, nlp, max_iter: int = 300, tol: float = 1e-8,
                  constr_viol_tol: float = 1e-9, step_scale=None,
-                 settings: SQPSettings | None = None, hessian=None, verbose: bool = False):
-        funcs = CasadiFunctions(nlp, hessian) if isinstance(nlp, dict) else nlp
+                 settings: SQPSettings | None = None, verbose: bool = False):
+        funcs = CasadiFunctions(nlp) if isinstance(nlp, dict) else nlp
         self._first, self._values, self._hess = funcs.first, funcs.values, funcs.hessian
         self.n, self.m = int(funcs.n), int(funcs.m)
         self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
@@ -216,7 +209,6 @@ class ElasticSQP:
         self.settings = settings or SQPSettings()
         self.verbose = verbose
         self.last_qp_flag = 0
-        self._reach_J = self._reach_box = self._reach = None  # |J| times the box
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -264,31 +256,32 @@ class ElasticSQP:
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
         return (V * w) @ V.T
 
-    def _subproblem(self, H, grad, g, J, lbg, ubg, x, lbx, ubx, delta, lo_rows, up_rows,
-                    mu_prev=None):
-        """The elastic QP at ``x``, assembled once; returns ``solve(rho)``.
+    def _step_box(self, x, lbx, ubx, delta, J):
+        """Bounds on the step (the trust region within the variable bounds) and, per row
+        of g, the most a step inside them can change it (``|J| @ max(|lb|, |ub|)``)."""
+        box = delta * self.step_scale
+        lb_d = np.maximum(-box, lbx - x)
+        ub_d = np.minimum(box, ubx - x)
+        ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
+        return lb_d, ub_d, np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
 
-        ``solve(rho)`` gives (d, t, multipliers of g, model value), or None if DAQP
-        fails. Only the elastic variable's cost depends on rho, so the steering rule's
-        re-solves share the assembly.
+    def _subproblem(self, H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows,
+                    mu_prev=None):
+        """The elastic QP, assembled once; returns ``solve(rho)``.
+
+        ``step_box`` is :meth:`_step_box` at the iterate. ``solve(rho)`` gives (d, t,
+        multipliers of g, model value), or None if DAQP fails. Only the elastic
+        variable's cost depends on rho, so the steering rule's re-solves share the
+        assembly.
         """
         cfg = self.settings
         n = self.n
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
         Hq[n, n] = cfg.t_reg
-        box = delta * self.step_scale
-        lb_d = np.maximum(-box, lbx - x)
-        ub_d = np.minimum(box, ubx - x)
-        ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
+        lb_d, ub_d, reach = step_box
         # Rows that no step inside the box can bring to their bound are left out: exact,
         # and most rows far from the optimum's active set drop out.
-        box_key = (lb_d.tobytes(), ub_d.tobytes())
-        if self._reach_J is not J or self._reach_box != box_key:
-            # (kept with a reference to J itself: the second-order correction reuses it)
-            self._reach_J, self._reach_box = J, box_key
-            self._reach = np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
-        reach = self._reach
         lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
         up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
         nl, nh = lo_rows.size, up_rows.size
@@ -363,8 +356,8 @@ class ElasticSQP:
         while it < self.max_iter:
             it += 1
             H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
-            qp = self._subproblem(H, grad, g, J, lbg, ubg, x, lbx, ubx, delta,
-                                  lo_rows, up_rows, mu)
+            step_box = self._step_box(x, lbx, ubx, delta, J)
+            qp = self._subproblem(H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows, mu)
             sol = qp(rho)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
@@ -428,8 +421,8 @@ class ElasticSQP:
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
-                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lbg, ubg, x, lbx, ubx,
-                                        delta, lo_rows, up_rows)(rho)
+                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lbg, ubg, step_box,
+                                        lo_rows, up_rows)(rho)
                 if sol2 is not None:
                     d2 = sol2[0]
                     f2, g2 = (np.asarray(a, float) for a in self._values(x + d2, p))

@@ -83,13 +83,13 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, rounds: int = 3,
     b = s[np.minimum(i + 1, s.size - 1)]
     frac = np.linspace(0.0, 1.0, samples)
     best_f, best_s = v0.copy(), s0.copy()
+    rows = np.arange(col.size)
     for _ in range(rounds):
         probe = a[:, None] + (b - a)[:, None] * frac  # (candidates, samples)
         c = problem.constraint_values(x, probe.ravel(), torque_scale)
         c = c[np.arange(probe.size), np.repeat(col, samples)].reshape(probe.shape)
         f = np.maximum(c - hi[col][:, None], lo[col][:, None] - c)
         j = np.argmax(f, axis=1)
-        rows = np.arange(col.size)
         better = f[rows, j] > best_f
         best_f = np.where(better, f[rows, j], best_f)
         best_s = np.where(better, probe[rows, j], best_s)
