@@ -10,7 +10,7 @@ NLP as :meth:`~strongarm.problem.TrajectoryProblem.nlp` (a test checks every out
 against CasADi's own functions of it), only cheaper to evaluate:
 
 * the fixed points (N evenly spaced ones and the knots) and the refinement slots are
-  two mapped calls of one compiled function that returns ``c`` and ``dc/dx``;
+  one mapped call of a compiled function that returns ``c`` and ``dc/dx``;
 * the few remaining rows (jerk, boundary accelerations) are a small CasADi function;
 * the Hessian of the Lagrangian sums point Hessians over the points that carry a
   multiplier only (at an SQP iterate, about as many as there are variables);
