@@ -151,7 +151,7 @@ def test_energy_objective_is_refused_by_the_pointwise_functions():
                            6, ProblemOptions(objective="energy"))
     pw = pb.pointwise()
     x = np.r_[np.zeros(pb.n_x - 1), 1.0]
-    with pytest.raises(NotImplementedError, match="time objective only, not 'energy'"):
+    with pytest.raises(NotImplementedError, match="time and effort objectives only, not 'energy'"):
         pw.first(x, pb.parameters())
     # the checks between points do not depend on the objective
     assert pw.values_at(x, pb.grid(2)[1]).shape[1] == len(pb.point_kinds)

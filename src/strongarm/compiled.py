@@ -104,12 +104,57 @@ def vm_functions(functions: list[ca.Function]) -> dict[str, ca.Function]:
     return out
 
 
+def compile_nlpsol(name: str, nlp: dict, options: dict, label: str
+                   ) -> tuple[ca.Function | None, bool]:
+    """An IPOPT ``nlpsol`` whose NLP functions run as compiled C, and whether it is.
+
+    CasADi writes the NLP's functions (objective, constraints, their derivatives and the
+    Lagrangian's Hessian) as C; the library is cached like the point kernels. Returns
+    ``(None, False)`` when there is no compiler or the build fails (with a warning):
+    the caller then builds the solver for CasADi's VM (same results, slower).
+    """
+    cc = compiler()
+    if cc is None:
+        return None, False
+    try:
+        vm = ca.nlpsol(name, "ipopt", nlp, options)
+        with tempfile.TemporaryDirectory() as tmp:
+            # CasADi writes the file into the working directory under a plain name
+            here = os.getcwd()
+            os.chdir(tmp)
+            try:
+                vm.generate_dependencies(f"{label}.c")
+            finally:
+                os.chdir(here)
+            source = (Path(tmp) / f"{label}.c").read_text()
+        for attempt in range(2):
+            path = _library_from_source(source, label, cc, "-O1")
+            try:
+                return ca.nlpsol(name, "ipopt", str(path), options), True
+            except RuntimeError:
+                if attempt:
+                    raise
+                path.unlink(missing_ok=True)
+    except (OSError, RuntimeError, subprocess.SubprocessError) as err:
+        first = str(err).splitlines()[0] if str(err) else repr(err)
+        warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM (slower, "
+                      f"same results): {first}", RuntimeWarning, stacklevel=2)
+    return None, False
+
+
 def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
     gen = ca.CodeGenerator(f"{label}.c", {"with_header": False})
     for f in functions:
         gen.add(f)
-    source = gen.dump()
-    flags = (*_FLAGS, "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0")
+    return _library_from_source(gen.dump(), label, cc)
+
+
+def _library_from_source(source: str, label: str, cc: list[str],
+                         optimisation: str | None = None) -> Path:
+    """The cached shared library compiled from C ``source`` (built if missing)."""
+    if optimisation is None:
+        optimisation = "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0"
+    flags = (*_FLAGS, optimisation)
     key = hashlib.sha256("\0".join([source, *cc, *flags, ca.__version__]).encode())
     folder = cache_dir()
     path = folder / f"{label}_{key.hexdigest()[:24]}.so"

@@ -17,8 +17,8 @@ against CasADi's own functions of it), only cheaper to evaluate:
 * :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
   compiled chunks (the checks between points, :mod:`strongarm.verify`).
 
-Only the time objective is evaluated here (``f = T``); the SQP falls back to CasADi's
-functions of the whole NLP for the energy objectives.
+Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
+the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ class PointwiseNLP:
             self._rest_vj = Buffered(ca.Function(
                 "rest_vj", [x, p], [rest, ca.densify(ca.jacobian(rest, x))]).expand())
             self._rest_v = Buffered(ca.Function("rest_v", [x, p], [rest]).expand())
-            # f = T contributes no curvature: the rest rows' term is the whole of it
+            # a linear f contributes no curvature: the rest rows' term is the whole of it
             self._hess_rest = Buffered(ca.Function(
                 "hess_rest", [x, p, mu_rest],
                 [ca.densify(ca.hessian(ca.dot(mu_rest, rest), x)[0])]).expand())
@@ -102,7 +102,9 @@ class PointwiseNLP:
         self._rows[:, :self.n_base] = pb._base_rows
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
         self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
-        self.time_objective = pb.options.objective == "time"
+        # index of x that is the (linear) objective: T, or the effort's limit scale
+        self.objective_index = {"time": pb.t_index, "effort": pb.n_x - 1}.get(
+            pb.options.objective)
         self._centre = pb._slot_centre
 
     # ------------------------------------------------------------------ layout
@@ -116,11 +118,12 @@ class PointwiseNLP:
         return jac.reshape(self.n_pc, count, self.n).transpose(1, 0, 2).reshape(-1, self.n)
 
     # ------------------------------------------------------------------ NLP functions
-    def _time_only(self) -> None:
-        if not self.time_objective:
+    def _linear_only(self) -> int:
+        if self.objective_index is None:
             raise NotImplementedError(
-                f"PointwiseNLP evaluates the time objective only, not "
+                f"PointwiseNLP evaluates the time and effort objectives only, not "
                 f"{self.problem.options.objective!r}: use the problem's nlp()")
+        return self.objective_index
 
     def _nlp_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rows of every NLP point for parameters ``p``, and the slots' on/off flags."""
@@ -138,8 +141,8 @@ class PointwiseNLP:
         return c.ravel(order="F")
 
     def first(self, x: np.ndarray, p: np.ndarray):
-        """``f, grad f, g, dg/dx`` at ``x`` (time objective: f = T)."""
-        self._time_only()
+        """``f, grad f, g, dg/dx`` at ``x`` (f = T, or the limit scale s)."""
+        k = self._linear_only()
         p = np.asarray(p, float)
         rows, on = self._nlp_rows(p)
         g, J = np.empty(self.m), np.empty((self.m, self.n))
@@ -153,27 +156,27 @@ class PointwiseNLP:
             g[self.rest_from:] = gr.ravel()
             J[self.rest_from:] = jrest
         grad = np.zeros(self.n)
-        grad[-1] = 1.0
-        return np.asarray(x[-1], float), grad, g, J
+        grad[k] = 1.0
+        return np.asarray(x[k], float), grad, g, J
 
     def values(self, x: np.ndarray, p: np.ndarray):
         """``f, g`` at ``x``."""
-        self._time_only()
+        k = self._linear_only()
         p = np.asarray(p, float)
         rows, on = self._nlp_rows(p)
         g = np.empty(self.m)
         g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
         if self.n_rest:
             g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
-        return np.asarray(x[-1], float), g
+        return np.asarray(x[k], float), g
 
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
-        self._time_only()
+        self._linear_only()
         p, mu = np.asarray(p, float), np.asarray(mu, float)
         if self.n_rest:
             H = self._hess_rest(x, p, mu[self.rest_from:])[0]
-        else:  # f = T is linear: no term besides the points'
+        else:  # f is linear: no term besides the points'
             H = np.zeros((self.n, self.n))
         rows, w = self.active_points(p, mu)
         k = self.HESS_CHUNK

@@ -21,7 +21,12 @@ Objectives (all exact, CasADi-differentiated):
 * ``"energy"``: E = integral over [0, T] of sum_j tau_j(t)^2 dt (N^2 m^2 s), the
   actuators' resistive (copper) loss up to a constant per motor, by the trapezoidal rule
   on the N samples;
-* ``"weighted"``: ``time_weight * T + energy_weight * E``.
+* ``"weighted"``: ``time_weight * T + energy_weight * E``;
+* ``"effort"``: the *limit scale* s, a decision variable appended to x: every limit kind
+  that scales with the actuator (constant torque limits and the torque-speed line's
+  stall torque) becomes s times its given value, and s is minimised. s answers "how weak
+  may the actuators be for this task within ``max_duration``?"; position, velocity,
+  acceleration and jerk limits are kept as given.
 """
 
 from __future__ import annotations
@@ -37,7 +42,9 @@ from .robots.base import RobotModel
 from .spline import SplineTrajectory, spline_basis
 from .task import Task
 
-OBJECTIVES = ("time", "energy", "weighted")
+OBJECTIVES = ("time", "energy", "weighted", "effort")
+# bounds of the effort objective's limit scale s (fraction of the given limits)
+MIN_LIMIT_SCALE, MAX_LIMIT_SCALE = 1e-4, 1e3
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,9 @@ def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
 class TrajectoryProblem:
     """Paper eq. (4) for one robot, task and set of limits.
 
+    The decision vector is ``[knots of joint 1, ..., knots of joint M, T]``, followed by
+    the limit scale ``s`` for the ``"effort"`` objective (:attr:`t_index` is T's index).
+
     Parameters
     ----------
     robot : RobotModel
@@ -120,7 +130,9 @@ class TrajectoryProblem:
                 raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
         self.bases = [spline_basis(n) for n in self.n_splines]
         self.n_knots = [b.n_knots for b in self.bases]
-        self.n_x = sum(self.n_knots) + 1
+        self.t_index = sum(self.n_knots)
+        self.effort = self.options.objective == "effort"
+        self.n_x = self.t_index + 1 + int(self.effort)
         self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
@@ -142,15 +154,38 @@ class TrajectoryProblem:
         for nk in self.n_knots:
             out.append(x[i:i + nk])
             i += nk
-        return out, float(x[-1])
+        return out, float(x[self.t_index])
 
-    def join(self, knots: Sequence[Sequence[float]], duration: float) -> np.ndarray:
-        """Decision vector from knot positions per joint and T."""
+    def duration_of(self, x: np.ndarray) -> float:
+        """T (s) of a decision vector."""
+        return float(np.asarray(x, dtype=float).ravel()[self.t_index])
+
+    def limit_scale_of(self, x: np.ndarray) -> float:
+        """The limit scale s of a decision vector (1 unless the objective is effort)."""
+        return float(np.asarray(x, dtype=float).ravel()[-1]) if self.effort else 1.0
+
+    def join(self, knots: Sequence[Sequence[float]], duration: float,
+             limit_scale: float = 1.0) -> np.ndarray:
+        """Decision vector from knot positions per joint, T and (effort objective only)
+        the limit scale."""
         parts = [np.asarray(k, dtype=float).ravel() for k in knots]
+        if len(parts) != len(self.n_knots):
+            raise ValueError(f"knots given for {len(parts)} joints, problem has "
+                             f"{len(self.n_knots)}")
         for j, (p, nk) in enumerate(zip(parts, self.n_knots, strict=True)):
             if p.size != nk:
                 raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
-        return np.concatenate([*parts, [duration]])
+        tail = [duration, limit_scale] if self.effort else [duration]
+        return np.concatenate([*parts, tail])
+
+    def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
+                  limit_scale: float | None = None) -> np.ndarray:
+        """This problem's decision vector for ``other``'s vector ``x`` with the same
+        number of knots (adds or drops the limit scale)."""
+        knots, duration = other.split(x)
+        if limit_scale is None:
+            limit_scale = other.limit_scale_of(x)
+        return self.join(knots, duration, limit_scale)
 
     def trajectory(self, x: np.ndarray) -> SplineTrajectory:
         """The spline trajectory a decision vector describes."""
@@ -211,10 +246,12 @@ class TrajectoryProblem:
         # huge expanded expression graph.
         xs = ca.SX.sym("x", self.n_x)
         rs = ca.SX.sym("rows", self.n_params_per_slot)
-        ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
+        ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
         vs = self._v_expr(xs)
-        T = xs[-1]
+        T = xs[self.t_index]
+        if self.effort:
+            ks = ks * xs[-1]  # the limit scale is a decision variable
         q, qd, qdd, i = [], [], [], 0
         for b, v in zip(self.bases, vs, strict=True):
             m = b.n + 3
@@ -251,11 +288,11 @@ class TrajectoryProblem:
             add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
-        self._c_point = ca.Function("c_point", [xs, rs, ks, sh], [ca.vertcat(*rows)])
+        self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows)])
         self._grids: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._pointwise = None
         self._slot_centre = np.zeros(len(kinds))
-        self.point_function = ca.Function("point", [xs, rs, ks, sh],
+        self.point_function = ca.Function("point", [xs, rs, ks_in, sh],
                                           [ca.vertcat(*rows), tau, q, qd, qdd],
                                           ["x", "rows", "torque_scale", "shrink"],
                                           ["c", "tau", "q", "qd", "qdd"])
@@ -289,7 +326,7 @@ class TrajectoryProblem:
             ubg.append(np.tile(self.point_upper, opt.refine_slots))
             all_kinds += kinds * opt.refine_slots
         vx = self._v_expr(x)
-        Tx = x[-1]
+        Tx = x[self.t_index]
         if lim.has_jerk:
             for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
                 if np.isfinite(lim.max_jerk[j]):
@@ -317,6 +354,8 @@ class TrajectoryProblem:
         energy = Tx * ca.mtimes(ca.sum1(taub**2), ca.DM(w))
         if opt.objective == "time":
             f = Tx
+        elif opt.objective == "effort":
+            f = x[-1]
         elif opt.objective == "energy":
             f = energy
         else:
@@ -326,14 +365,17 @@ class TrajectoryProblem:
         self.g_sym = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.constraint_kinds = all_kinds
-        self.lbx = np.concatenate([np.full(self.n_x - 1, -np.inf), [opt.min_duration]])
-        self.ubx = np.concatenate([np.full(self.n_x - 1, np.inf), [opt.max_duration]])
+        free = np.full(self.t_index, np.inf)
+        self.lbx = np.concatenate([-free, [opt.min_duration]]
+                                  + ([[MIN_LIMIT_SCALE]] if self.effort else []))
+        self.ubx = np.concatenate([free, [opt.max_duration]]
+                                  + ([[MAX_LIMIT_SCALE]] if self.effort else []))
         self._base_rows = np.asarray(base_rows)
         # the rows after the base and slot points (jerk, boundary accelerations)
         rest_rows = g[1 + bool(opt.refine_slots):]
         rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
         # what strongarm.pointwise builds its functions from, on first use
-        self._point_symbols = (xs, rs, ks, sh, x, p, rest)
+        self._point_symbols = (xs, rs, ks_in, sh, x, p, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
@@ -350,7 +392,7 @@ class TrajectoryProblem:
 
     def _v_expr(self, x):
         """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""
-        task, T = self.task, x[-1]
+        task, T = self.task, x[self.t_index]
         out, i = [], 0
         for j, nk in enumerate(self.n_knots):
             out.append(ca.vertcat(task.start_position[j], x[i:i + nk], task.end_position[j],
@@ -394,14 +436,15 @@ class TrajectoryProblem:
                      duration: float | tuple[float, float] = 1.0) -> np.ndarray:
         """Paper §3.2.3: knot positions uniform in [-knot_range, knot_range] rad.
 
-        ``duration`` is the initial T (s), or a (low, high) range to draw it from.
+        ``duration`` is the initial T (s), or a (low, high) range to draw it from. The
+        effort objective's limit scale starts at 1 (the given limits).
         """
-        z = rng.uniform(-knot_range, knot_range, self.n_x - 1)
+        z = rng.uniform(-knot_range, knot_range, self.t_index)
         if np.ndim(duration):
             t0 = rng.uniform(*duration)
         else:
             t0 = float(duration)
-        return np.concatenate([z, [t0]])
+        return np.concatenate([z, [t0], [1.0] if self.effort else []])
 
     def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
         """Knots on the straight joint-space line from start to end position."""

@@ -88,8 +88,8 @@ class NLPSolver:
             common["expand"] = True
         self._sqp = None
         if opt.method == "sqp":
-            # time objective: the point-by-point (compiled) functions; else CasADi's
-            funcs = (problem.pointwise() if problem.options.objective == "time"
+            # linear objectives: the point-by-point (compiled) functions; else CasADi's
+            funcs = (problem.pointwise() if problem.options.objective in ("time", "effort")
                      else problem.nlp())
             self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
                                    constr_viol_tol=opt.constr_viol_tol)
@@ -196,6 +196,8 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     iters = 0
     stage_note = ""
     lam = None  # multipliers of the last stage, for solvers that warm-start on them
+    if problem.effort:
+        continuation = ()  # looser limits only rescale the limit scale s being minimised
     for factor in continuation:
         raw = solver(x, problem.parameters((), factor * torque_scale), None, lam)
         iters += raw.iterations
@@ -248,7 +250,7 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         viol = float("nan")
     feasible = bool(raw.converged and viol <= tol.limit_rel)
     obj = problem.objective(raw.x) if raw.converged else float("nan")
-    return StartOutcome(index, raw.converged, feasible, float(raw.x[-1]), obj, iters,
+    return StartOutcome(index, raw.converged, feasible, problem.duration_of(raw.x), obj, iters,
                         time.perf_counter() - t0, raw.status + stage_note, float(viol),
                         refinements,
                         raw.x.tolist(), list(map(float, x0)))
@@ -391,18 +393,21 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         report = verify(problem, x, tol)
         first_report = first_report or (o, report)
         if report.passed:
+            best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
+                    f"{problem.duration_of(x):.6g} s)" if problem.effort
+                    else f"best T = {problem.duration_of(x):.6g} s")
             res.update(success=True, status=0, x=x, nit=o.iterations,
-                       trajectory=problem.trajectory(x), duration=float(x[-1]),
+                       trajectory=problem.trajectory(x), duration=problem.duration_of(x),
                        verification=report,
                        message=f"verified: {len(feasible)} of {len(outcomes)} starts feasible; "
-                               f"best T = {x[-1]:.6g} s (start {o.index})")
+                               f"{best} (start {o.index})")
             break
     else:
         if first_report is not None:
             o, report = first_report
             x = np.asarray(o.x)
             res.update(status=2, x=x, nit=o.iterations, trajectory=problem.trajectory(x),
-                       duration=float(x[-1]), verification=report,
+                       duration=problem.duration_of(x), verification=report,
                        message="no candidate passed verification: " + "; ".join(report.reasons))
     res.wall_time_s = wall
     return res

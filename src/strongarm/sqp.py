@@ -126,9 +126,11 @@ class SQPSettings:
     qp_primal_tol : float
         DAQP's primal feasibility tolerance (its default, 1e-6, is looser than ours).
     stall_iterations, stall_decrease : int, float
-        Give up when still infeasible and the violation fell by less than the fraction
-        ``stall_decrease`` over the last ``stall_iterations`` iterations (a local method
-        in such a basin has as good as failed; stopping saves the start's time).
+        Give up when still infeasible, the violation fell by less than the fraction
+        ``stall_decrease`` over the last ``stall_iterations`` iterations and the
+        objective by less than ``stall_decrease * max(1, |f|)`` (a local method in such a
+        basin has as good as failed; stopping saves the start's time). A path that
+        hovers near feasibility while the objective falls is not a stall.
     """
 
     delta0: float = 0.3
@@ -351,7 +353,7 @@ class ElasticSQP:
         viol = self._violation(g, lbg, ubg)
         status, success = "maximum iterations", False
         it = 0
-        history = [viol]  # violation at each iterate, to detect an infeasible stall
+        history = [(viol, f)]  # violation and objective at each iterate: infeasible stall
         local = False
         while it < self.max_iter:
             it += 1
@@ -447,10 +449,12 @@ class ElasticSQP:
                 if delta < 1e-12:
                     status = "trust region collapsed"
                     break
-            history.append(viol)
+            history.append((viol, f))
             window = cfg.stall_iterations
             if (viol > self.constr_viol_tol and len(history) > window
-                    and viol > (1.0 - cfg.stall_decrease) * history[-1 - window]):
+                    and viol > (1.0 - cfg.stall_decrease) * history[-1 - window][0]
+                    and f > history[-1 - window][1] - cfg.stall_decrease
+                    * max(1.0, abs(f))):
                 status = "stalled while infeasible"
                 break
         success = success and bool(np.all(np.isfinite(x)))

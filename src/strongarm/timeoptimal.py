@@ -36,13 +36,21 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import OptimizeResult
-from scipy.stats import qmc
 
 from .limits import Limits
 from .robots.base import RobotModel
 from .task import Task
+from .transcription import (
+    CONVERGED,
+    MIN_DURATION,
+    Simulation,
+    default_jobs,
+    ipopt_settings,
+    rk4_function,
+    simulate_torques,
+    solve_direct,
+)
 
 # Gallant & Gosselin (2016), "Parametric trajectory optimisation for increased payload",
 # Trans. CSME, §3.3 (Results): "The trajectory times of the Bang-bang optimal
@@ -52,13 +60,11 @@ from .task import Task
 PAPER_BANGBANG_DURATIONS: dict[str, float] = {"T1": 0.7, "T2": 0.64, "T3": 0.9, "T4": 0.85}
 PAPER_PERCENT_OF_STATIC = (50.0, 75.0)  # the limits at which the durations above hold (%)
 
-MIN_DURATION = 0.01  # s, lower bound on T
 MAX_DURATION = 20.0  # s, upper bound on T
 STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
 TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
-_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose"}
+_CONVERGED = CONVERGED
 
 Arc = tuple[float, float, str]
 
@@ -130,7 +136,7 @@ class TimeOptimalResult(OptimizeResult):
         """
         if int(k) != k or k < 2:
             raise ValueError(f"the number of samples k must be an integer >= 2, got {k}")
-        sim: _Simulation = self._simulation
+        sim: Simulation = self._simulation
         t = np.linspace(0.0, sim.boundaries[-1], int(k))
         q, qd, qdd, tau = sim.evaluate(t, self._robot.forward_dynamics_reference())
         return {"t": t.tolist(), "q": q.tolist(), "qd": qd.tolist(), "qdd": qdd.tolist(),
@@ -197,164 +203,6 @@ def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | Non
     same_limits = (np.allclose(limits.torque_lower, paper_limits.torque_lower, rtol=1e-9)
                    and np.allclose(limits.torque_upper, paper_limits.torque_upper, rtol=1e-9))
     return PAPER_BANGBANG_DURATIONS[task.name] if same_task and same_limits else None
-
-
-# ============================================================================ dynamics
-def _rk4_function(robot: RobotModel, steps: int) -> ca.Function:
-    """``(x, tau, h) -> x(h)``: ``steps`` RK4 steps of the CasADi forward dynamics."""
-    n = robot.dof
-    x = ca.SX.sym("x", 2 * n)
-    u = ca.SX.sym("tau", n)
-    h = ca.SX.sym("h")
-
-    def f(xx):
-        return ca.vertcat(xx[n:], robot._fd(xx[:n], xx[n:], u))
-
-    dt = h / steps
-    xk = x
-    for _ in range(steps):
-        k1 = f(xk)
-        k2 = f(xk + dt / 2 * k1)
-        k3 = f(xk + dt / 2 * k2)
-        k4 = f(xk + dt * k3)
-        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function(f"rk4_{steps}", [x, u, h], [xk], ["x", "tau", "h"], ["xf"])
-
-
-def _ipopt_opts(extra: Mapping | None) -> dict:
-    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-            "ipopt.max_iter": 3000, "ipopt.tol": 1e-9}
-    for k, v in (extra or {}).items():
-        opts[k if "." in k or k in _NLPSOL_OPTIONS else f"ipopt.{k}"] = v
-    return opts
-
-
-@dataclass
-class _DirectSolution:
-    n: int
-    duration: float
-    states: np.ndarray  # (N + 1, 2 dof)
-    torques: np.ndarray  # (N, dof), N*m
-    status: str
-    iterations: int
-    infeasibility: float
-
-    @property
-    def converged(self) -> bool:
-        return self.status in _CONVERGED
-
-
-class _DirectProblem:
-    """Multiple-shooting minimum-time NLP on a uniform grid of ``n`` intervals."""
-
-    def __init__(self, robot: RobotModel, limits: Limits, x0: np.ndarray, xf: np.ndarray,
-                 n: int, substeps: int, ipopt_options: Mapping | None):
-        dof = robot.dof
-        self.n, self.dof, self.x0, self.xf = n, dof, x0, xf
-        self.scale = limits.torque_range()
-        self.step = _rk4_function(robot, substeps)
-        X = ca.MX.sym("X", 2 * dof, n + 1)
-        V = ca.MX.sym("V", dof, n)  # torque / scale
-        T = ca.MX.sym("T")
-        U = ca.diag(ca.DM(self.scale)) @ V
-        nxt = self.step.map(n)(X[:, :-1], U, ca.repmat(T / n, 1, n))
-        g = ca.vertcat(ca.vec(X[:, 1:] - nxt), X[:, 0] - x0, X[:, -1] - xf)
-        w = ca.vertcat(ca.vec(X), ca.vec(V), T)
-        self.nw, self.ng = w.shape[0], g.shape[0]
-        self.solver = ca.nlpsol(f"time_optimal_direct_{n}", "ipopt", {"x": w, "f": T, "g": g},
-                                _ipopt_opts(ipopt_options))
-        inf = np.full(2 * dof * (n + 1), np.inf)
-        self.lbw = np.r_[-inf, np.tile(limits.torque_lower / self.scale, n), MIN_DURATION]
-        self.ubw = np.r_[inf, np.tile(limits.torque_upper / self.scale, n), MAX_DURATION]
-
-    def solve(self, states: np.ndarray, torques: np.ndarray, duration: float) -> _DirectSolution:
-        n, dof = self.n, self.dof
-        v0 = np.clip(torques / self.scale, self.lbw[-1 - n * dof:-1].reshape(n, dof),
-                     self.ubw[-1 - n * dof:-1].reshape(n, dof))
-        w0 = np.r_[np.asarray(states, float).ravel(), v0.ravel(),
-                   np.clip(duration, MIN_DURATION, MAX_DURATION)]
-        sol = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=0.0, ubg=0.0)
-        stats = self.solver.stats()
-        w = np.asarray(sol["x"]).ravel()
-        g = np.asarray(sol["g"]).ravel()
-        nx = 2 * dof * (n + 1)
-        return _DirectSolution(n=n, duration=float(w[-1]),
-                               states=w[:nx].reshape(n + 1, 2 * dof),
-                               torques=w[nx:-1].reshape(n, dof) * self.scale,
-                               status=str(stats["return_status"]),
-                               iterations=int(stats["iter_count"]),
-                               infeasibility=float(np.max(np.abs(g))) if g.size else 0.0)
-
-
-# ============================================================================ guesses
-def _hermite(p0, p1, v0, v1, s):
-    """Cubic Hermite position/derivative (w.r.t. s in [0, 1]) per joint: (K, dof)."""
-    s = s[:, None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
-    d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-    pos = h00 * p0 + h10 * v0 + h01 * p1 + h11 * v1
-    der = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
-    return pos, der
-
-
-def _duration_estimate(robot: RobotModel, task: Task, limits: Limits) -> float:
-    """A rough T (s): per joint, rest-to-rest double integrator with its own inertia."""
-    inertia = np.diag(robot.mass_matrix(task.start_position))
-    tau = np.minimum(np.abs(limits.torque_lower), np.abs(limits.torque_upper))
-    dq = np.abs(task.end_position - task.start_position) + 0.1
-    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / np.maximum(tau, 1e-12))
-    return float(np.clip(np.max(t), 0.05, 0.5 * MAX_DURATION))
-
-
-def _guess_specs(count: int, t_est: float, dof: int, seed: int) -> list[dict]:
-    """The straight line at the estimated T, then seeded space-filling swings.
-
-    The swings are scrambled-Sobol points over per-joint amplitudes in [-2, 2] rad (a
-    half-sine bump added to the straight line, so the arm swings back or overshoots
-    first) and a log-uniform factor of the estimated T in [0.5, 2.5].
-    """
-    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof))]
-    if count > 1:
-        sobol = qmc.Sobol(d=dof + 1, scramble=True, seed=seed)
-        m = max(1, math.ceil(math.log2(count - 1)))
-        pts = sobol.random_base2(m)[:count - 1]
-        for p in pts:
-            specs.append(dict(kind="swing", T=t_est * float(np.exp(np.log(0.5) + p[-1]
-                                                                   * np.log(5.0))),
-                              swing=-2.0 + 4.0 * p[:dof]))
-    return specs
-
-
-def _guess_trajectory(robot: RobotModel, task: Task, limits: Limits, n: int,
-                      spec: dict) -> tuple[np.ndarray, np.ndarray, float]:
-    """States (N+1, 2 dof), torques (N, dof) and T of one initial guess."""
-    T = spec["T"]
-    s = np.linspace(0.0, 1.0, n + 1)
-    q, dq = _hermite(task.start_position, task.end_position, task.start_velocity * T,
-                     task.end_velocity * T, s)
-    bump = np.sin(np.pi * s)[:, None]
-    dbump = (np.pi * np.cos(np.pi * s))[:, None]
-    q = q + bump * spec["swing"]
-    dq = dq + dbump * spec["swing"]
-    qd = dq / T
-    qdd = np.gradient(qd, T / n, axis=0)
-    qm, qdm, qddm = (0.5 * (a[:-1] + a[1:]) for a in (q, qd, qdd))
-    tau = np.clip(robot.inverse_dynamics(qm, qdm, qddm), limits.torque_lower,
-                  limits.torque_upper)
-    return np.hstack([q, qd]), tau, T
-
-
-def _refine_grid(sol: _DirectSolution, step: ca.Function) -> tuple[np.ndarray, np.ndarray]:
-    """Warm start on a grid twice as fine: halve every interval, same torques."""
-    h = sol.duration / sol.n
-    mids = np.asarray(step.map(sol.n)(sol.states[:-1].T, sol.torques.T,
-                                      np.full((1, sol.n), h / 2))).T
-    states = np.empty((2 * sol.n + 1, sol.states.shape[1]))
-    states[0::2] = sol.states
-    states[1::2] = mids
-    return states, np.repeat(sol.torques, 2, axis=0)
 
 
 # ============================================================================ structure
@@ -497,7 +345,7 @@ def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.n
     t0 = float(np.sum(seg.durations))
     h_target = t0 / steps_total
     steps = [max(4, math.ceil(d / h_target)) for d in seg.durations]
-    step1 = _rk4_function(robot, 1)
+    step1 = rk4_function(robot, 1)
     accum: dict[int, ca.Function] = {}
     nx = x0.size
     D = ca.MX.sym("D", k)
@@ -520,7 +368,7 @@ def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.n
     w = ca.vertcat(D, ca.vec(S))
     solver = ca.nlpsol("time_optimal_switching", "ipopt", {"x": w, "f": total,
                                                            "g": ca.vertcat(*g)},
-                       _ipopt_opts(ipopt_options))
+                       ipopt_settings(ipopt_options))
     nS = nx * (k - 1)
     lbw = np.r_[np.zeros(k), np.full(nS, -np.inf)]
     ubw = np.r_[np.full(k, MAX_DURATION), np.full(nS, np.inf)]
@@ -573,65 +421,6 @@ def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
     return out
 
 
-# ============================================================================ simulation
-@dataclass
-class _Simulation:
-    """Verified forward simulation: constant torques on consecutive time segments."""
-
-    boundaries: np.ndarray  # (K + 1,) s
-    torques: np.ndarray  # (K, dof)
-    solutions: list  # scipy OdeSolution per segment (None for zero-length segments)
-    final_state: np.ndarray
-
-    def evaluate(self, t: np.ndarray, fd: Callable) -> tuple[np.ndarray, ...]:
-        t = np.atleast_1d(np.asarray(t, float))
-        k = self.torques.shape[0]
-        idx = np.clip(np.searchsorted(self.boundaries, t, side="right") - 1, 0, k - 1)
-        dof = self.torques.shape[1]
-        x = np.empty((t.size, 2 * dof))
-        for i in np.unique(idx):
-            sel = idx == i
-            sol = self.solutions[i]
-            x[sel] = sol(t[sel]).T if sol is not None else self._start(i)
-        tau = self.torques[idx]
-        qdd = np.array([fd(x[m, :dof], x[m, dof:], tau[m]) for m in range(t.size)])
-        return x[:, :dof], x[:, dof:], qdd.reshape(t.size, dof), tau
-
-    def _start(self, i: int) -> np.ndarray:
-        for s in self.solutions[i:]:
-            if s is not None:
-                return s(s.ts[0])
-        return self.final_state
-
-
-def _simulate(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
-              torques: np.ndarray) -> _Simulation:
-    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc."""
-    fd = robot.forward_dynamics_reference()
-    n = robot.dof
-    x = np.asarray(x0, float).copy()
-    sols = []
-    for i in range(torques.shape[0]):
-        a, b = float(boundaries[i]), float(boundaries[i + 1])
-        if b - a <= 0.0:
-            sols.append(None)
-            continue
-        tau = torques[i]
-
-        def rhs(_t, y, tau=tau):
-            return np.concatenate([y[n:], fd(y[:n], y[n:], tau)])
-
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-10,
-                        dense_output=True)
-        if not sol.success:
-            raise RuntimeError(f"verification simulation failed on [{a}, {b}] s: "
-                               f"{sol.message}")
-        x = sol.y[:, -1].copy()
-        sols.append(sol.sol)
-    return _Simulation(boundaries=np.asarray(boundaries, float), torques=torques,
-                       solutions=sols, final_state=x)
-
-
 # ============================================================================ main
 def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        n_intervals: int = 100, guesses: int = 8, seed: int = 0,
@@ -639,7 +428,8 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        max_intervals: int = 800, substeps: int | None = None,
                        switch_tol: float = 1e-3, bangbang: bool = True,
                        bangbang_steps: int = 1000,
-                       ipopt_options: Mapping | None = None,
+                       ipopt_options: Mapping | None = None, jobs: int | None = None,
+                       compile: bool = True,
                        progress: Callable[[str], None] | None = None) -> TimeOptimalResult:
     """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
 
@@ -683,6 +473,11 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         proportion to their durations, at least 4 per arc).
     ipopt_options : mapping, optional
         Extra IPOPT options (e.g. ``{"print_level": 5}``).
+    jobs : int, optional
+        Worker processes for the guesses (default: the cores this process may use).
+    compile : bool
+        Compile the direct NLP to C (cached on disk, shared by every task and limit of the
+        robot); False: CasADi's VM (same results, slower).
     progress : callable, optional
         Called with a short text after every solver stage.
 
@@ -711,6 +506,9 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     if substeps is not None and (int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
     say = progress or (lambda _msg: None)
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
     notes = []
     if task.start_acceleration is not None or task.end_acceleration is not None:
         notes.append("task accelerations are not imposed (Bang-bang torques fix them)")
@@ -726,57 +524,14 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     x0 = np.r_[task.start_position, task.start_velocity]
     xf = np.r_[task.end_position, task.end_velocity]
 
-    problems: dict[int, _DirectProblem] = {}
-
-    def problem(n: int) -> _DirectProblem:
-        if n not in problems:
-            m = substeps if substeps is not None else max(1, math.ceil(200 / n))
-            problems[n] = _DirectProblem(robot, limits, x0, xf, n, m, ipopt_options)
-        return problems[n]
-
-    # ---- 1. direct method, several initial guesses
-    n = int(n_intervals)
-    t_est = _duration_estimate(robot, task, limits)
-    tried = []
-    best: _DirectSolution | None = None
-    fallback: _DirectSolution | None = None
-    for spec in _guess_specs(int(guesses), t_est, dof, seed):
-        states, torques, t_guess = _guess_trajectory(robot, task, limits, n, spec)
-        sol = problem(n).solve(states, torques, t_guess)
-        tried.append({"guess": spec["kind"], "initial_duration": float(t_guess),
-                      "duration": sol.duration, "status": sol.status,
-                      "iterations": sol.iterations})
-        say(f"direct N={n} guess {len(tried)} ({spec['kind']}, T0={t_guess:.3f} s): "
-            f"{sol.status}, T={sol.duration:.6f} s")
-        if sol.converged and (best is None or sol.duration < best.duration):
-            best = sol
-        if fallback is None or sol.infeasibility < fallback.infeasibility:
-            fallback = sol
-    converged = best is not None
-    current = best if best is not None else fallback
-    assert current is not None
-    history = [(current.n, current.duration)]
-
-    # ---- mesh refinement
-    if converged and refine_mesh:
-        while 2 * current.n <= max_intervals:
-            states, torques = _refine_grid(current, problem(current.n).step)
-            new = problem(2 * current.n).solve(states, torques, current.duration)
-            say(f"direct N={new.n}: {new.status}, T={new.duration:.6f} s")
-            if not new.converged:
-                notes.append(f"mesh refinement stopped: N={new.n} did not converge "
-                             f"({new.status})")
-                break
-            change = abs(new.duration - current.duration) / current.duration
-            current = new
-            history.append((new.n, new.duration))
-            if change < rel_tol:
-                break
-        else:
-            if len(history) > 1 and abs(history[-1][1] - history[-2][1]) / history[-1][1] \
-                    >= rel_tol:
-                notes.append(f"mesh refinement reached max_intervals={max_intervals} "
-                             f"before T changed by less than {rel_tol:g}")
+    run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
+                       guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
+                       refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
+                       substeps=substeps, ipopt_options=ipopt_options, jobs=jobs,
+                       compile=compile, progress=say)
+    converged, current, history, tried = run.converged, run.solution, run.mesh_history, \
+        run.guesses
+    notes.extend(run.notes)
     direct = current
 
     # ---- 2. switching structure and Bang-bang refinement
@@ -854,7 +609,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         boundaries = np.linspace(0.0, duration, direct.n + 1)
         applied = np.clip(direct.torques, limits.torque_lower, limits.torque_upper)
         x = np.r_[applied.ravel(), duration]
-    sim = _simulate(robot, x0, boundaries, applied)
+    sim = simulate_torques(robot, x0, boundaries, applied)
     final_error = float(np.max(np.abs(sim.final_state - xf)))
     span = limits.torque_upper - limits.torque_lower
     excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),

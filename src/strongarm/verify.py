@@ -150,14 +150,14 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         by_kind["jerk"] = max(float(np.max(np.abs(jk) / lim.max_jerk[j] - 1.0))
                               for j, jk in enumerate(jerks))
     worst = max(by_kind.values()) if by_kind else -np.inf
-    scale = lim.torque_range() * torque_scale
+    scale = lim.torque_range() * torque_scale * problem.limit_scale_of(x)
     tq = [vb * scale[kinds[col][1]] for vb, _s, col in refined if kinds[col][0] == "torque"]
     tq_dense = [float(viol[:, col].max()) * scale[kinds[col][1]]
                 for col in range(viol.shape[1]) if kinds[col][0] == "torque"]
     torque_nm = max(tq + tq_dense) if (tq or tq_dense) else 0.0
     bad = sorted(((vb, sb) for vb, sb, _ in refined if vb > tol.limit_rel), reverse=True)
     worst_s = [sb for _, sb in bad]
-    duration = float(np.asarray(x).ravel()[-1])
+    duration = problem.duration_of(x)
     wt = max([*refined, grid_worst])[1] * duration  # time of the worst point-limit excess
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
 
