@@ -39,13 +39,13 @@ def test_solve_reports_cached_time_optimal_duration(tmp_path):
     bb = json.loads(bb_json.read_text())
     assert bb["success"] and bb["final_state_error"] <= 1e-3
     assert main(["solve", *args, "--starts", "2", "--seed", "1", "--jobs", "1", "--out",
-                 str(out), "--no-progress"]) == 0
+                 str(out), "--no-progress", "--init", "continuation"]) == 0
     d = json.loads(out.read_text())
     assert d["time_optimal_duration"] == pytest.approx(bb["duration"])
     assert d["time_optimal_ratio"] == pytest.approx(d["duration"] / bb["duration"])
     # Different limits: a different problem, so no stale baseline is reported.
     assert main(["solve", "--task", "T2", "--limits", "60%", "90%", "--starts", "1",
-                 "--jobs", "1", "--out", str(out), "--no-progress"]) in (0, 1)
+                 "--jobs", "1", "--out", str(out), "--no-progress", "--init", "random"]) in (0, 1)
     assert "time_optimal_duration" not in json.loads(out.read_text())
 
 

@@ -20,7 +20,7 @@ def t1_json(tmp_path_factory):
     out = tmp_path_factory.mktemp("t1") / "t1.json"
     code = main(["solve", "--task", "T1", "--splines", "6", "--limits", "50%", "75%",
                  "--starts", "6", "--seed", "0", "--jobs", "2", "--samples", "2001",
-                 "--out", str(out), "--no-progress"])
+                 "--out", str(out), "--no-progress", "--init", "continuation"])
     assert code == 0
     return json.loads(out.read_text())
 
@@ -73,6 +73,11 @@ def test_unsolvable_request_is_not_success():
     res = solve(pb, starts=2, seed=0, solver=SolverOptions(max_iter=60))
     assert not res.success and res.status in (1, 2)
     assert "feasible" in res.message or "verification" in res.message
+    # and why: no torque history at all does T1 within 2 s at 1 % of static effort
+    from strongarm.bounds import explain_failure
+
+    why = explain_failure(res)
+    assert "out of reach for any torque history found within 2 s" in why, why
 
 
 @pytest.mark.parametrize("method", ["sqp", "ipopt", "casadi-sqp"])
@@ -80,7 +85,8 @@ def test_every_solver_runs(method):
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T1"), Limits.percent_of_static(robot, [100, 150]),
                            4)
-    res = solve(pb, starts=2, seed=0, solver=SolverOptions(method=method, max_iter=100))
+    res = solve(pb, starts=2, seed=0, solver=SolverOptions(method=method, max_iter=100),
+                init="random")
     assert len(res.starts) == 2  # it may or may not succeed; it must not crash
     assert res.success == (res.verification is not None and res.verification.passed)
 
@@ -91,7 +97,7 @@ def test_default_solver_succeeds_from_random_guesses():
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T2"), Limits.percent_of_static(robot, [100, 150]),
                            4)
-    res = solve(pb, starts=4, seed=0)
+    res = solve(pb, starts=4, seed=0, init="random")
     assert res.success and res.get("solver") == "sqp"
     assert sum(o.feasible for o in res.starts) >= 2
 

@@ -138,35 +138,54 @@ def add_problem_args(p: argparse.ArgumentParser, limits_default: Sequence[str] |
 def add_solver_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--splines", default="6", help="cubic splines per joint (one value or one "
                                                  "per joint; default 6)")
-    p.add_argument("--points", type=int, default=100,
-                   help="N, constraint points on [0, T] (default 100)")
-    p.add_argument("--starts", type=int, default=100, help="random starts (default 100)")
+    p.add_argument("--points", type=int, default=None,
+                   help="N, constraint points on [0, T] (default: 100 up to 10 splines, 10 "
+                        "per spline beyond)")
+    p.add_argument("--starts", type=int, default=100,
+                   help="random starts, after the seeded ones (default 100)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--objective", choices=("time", "energy", "weighted"), default="time",
-                   help="minimise T (s), energy (integral of sum tau^2 dt, N^2 m^2 s) or "
-                        "time-weight*T + energy-weight*energy")
+    p.add_argument("--objective", choices=("time", "energy", "weighted", "effort"),
+                   default="time",
+                   help="minimise T (s), energy (integral of sum tau^2 dt, N^2 m^2 s), "
+                        "time-weight*T + energy-weight*energy, or effort: the scale s of the "
+                        "torque limits (and torque-speed lines) with which the task is still "
+                        "done within --max-duration ('how weak may the actuators be?')")
     p.add_argument("--time-weight", type=float, default=1.0)
     p.add_argument("--energy-weight", type=float, default=1.0)
     p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default="sqp",
                    help="NLP solver: sqp (strongarm's trust-region SQP, default), ipopt, or "
                         "casadi-sqp (see README, 'Solvers', for the measurements)")
-    p.add_argument("--init", choices=("random", "continuation"), default="continuation",
-                   help="random: the paper's protocol; continuation: the same random "
-                        "guesses solved first at looser torque limits (default)")
-    p.add_argument("--max-duration", type=float, default=60.0, help="upper bound on T, s")
+    p.add_argument("--init", choices=("seeded", "random", "continuation"), default="seeded",
+                   help="seeded (default): starts fitted to the time-optimal and "
+                        "minimum-effort torque histories and the solution on fewer splines, "
+                        "then the random starts; random: the paper's protocol only; "
+                        "continuation: random starts solved first at looser torque limits")
+    p.add_argument("--transcription", choices=("auto", "on", "off"), default="auto",
+                   help="seeded starts from direct transcription (auto: for arms of up to 3 "
+                        "joints; a one-off computation per task and limits, cached)")
+    p.add_argument("--max-duration", type=float, default=None,
+                   help="upper bound on T, s (default 60; 5 for --objective effort, since "
+                        "the effort needed keeps falling as the time allowed grows)")
     p.add_argument("--jit", action="store_true",
                    help="compile the NLP with the C compiler (faster on long runs)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def make_problem(args, robot, task, limits):
+    from .effortbound import DEFAULT_HORIZON
     from .problem import ProblemOptions, TrajectoryProblem
 
-    positive_int("--points", args.points, 2)
+    if args.points is not None:
+        positive_int("--points", args.points, 2)
+    max_duration = args.max_duration
+    if max_duration is None:
+        max_duration = DEFAULT_HORIZON if args.objective == "effort" else 60.0
+    if not (np.isfinite(max_duration) and max_duration > 0.02):
+        raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
     opts = ProblemOptions(n_points=args.points, objective=args.objective,
                           time_weight=args.time_weight, energy_weight=args.energy_weight,
-                          max_duration=args.max_duration)
+                          max_duration=max_duration)
     return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
 
 
@@ -175,7 +194,15 @@ def summary(res, data: dict) -> str:
     st = data["starts"]
     state = "SUCCESS" if res.success else "FAILED"
     lines.append(f"{state}: {res.message}")
+    if data.get("why"):
+        lines.append(f"  why                  {data['why']}")
     if data.get("duration") is not None:
+        if data.get("limit_scale") is not None:
+            lines.append(f"  limit scale s        {data['limit_scale']:.6g} of the given limits "
+                         f"(T <= {data['max_duration_s']:g} s)")
+            if data.get("effort_bound"):
+                lines.append(f"  effort bound         {data['effort_bound']:.6g} for any torque "
+                             f"history (ratio {data['effort_bound_ratio']:.4f})")
         lines.append(f"  duration T           {data['duration']:.6f} s")
         if data.get("time_optimal_duration"):
             lines.append(f"  time-optimal T       {data['time_optimal_duration']:.6f} s "
@@ -187,7 +214,9 @@ def summary(res, data: dict) -> str:
         lines.append(f"  forward simulation   final state error "
                      f"{data['final_state_error']:.3g} (rad, rad/s)")
     lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
-                 f"{st['succeeded']} feasible")
+                 f"{st['succeeded']} feasible"
+                 + (f"; best from a {st['winner_family']} start" if st.get("winner_family")
+                    else ""))
     lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
@@ -201,7 +230,11 @@ def problem_inputs(args):
     return robot, task, parse_limits(args.limits, robot)
 
 
+TRANSCRIPTION = {"auto": None, "on": True, "off": False}
+
+
 def cmd_solve(args) -> int:
+    from .bounds import attach_bounds, explain_failure
     from .multistart import default_jobs
     from .solve import SolverOptions, solve
 
@@ -223,25 +256,16 @@ def cmd_solve(args) -> int:
     t0 = time.perf_counter()
     res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
-                progress=not args.no_progress)
+                progress=not args.no_progress,
+                transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")])
     res.wall_time_s = time.perf_counter() - t0
-    attach_time_optimal(res, robot, task, limits)
+    attach_bounds(res)
+    if not res.success:
+        res["why"] = explain_failure(res, jobs=jobs)
     data = res.to_dict(samples=args.samples)
     if spec is not None:
         data["spec"] = str(spec.path)
     return emit(res, data, args)
-
-
-def attach_time_optimal(res, robot, task, limits) -> None:
-    """Add the cached time-optimal duration and ratio, when a baseline exists."""
-    try:
-        from .timeoptimal_cache import lookup
-    except ImportError:  # pragma: no cover - baseline module absent
-        return
-    t_opt = lookup(robot, task, limits)
-    if t_opt and res.trajectory is not None:
-        res["time_optimal_duration"] = t_opt
-        res["time_optimal_ratio"] = res.trajectory.duration / t_opt
 
 
 def emit(res, data: dict, args) -> int:

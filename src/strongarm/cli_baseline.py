@@ -1,4 +1,9 @@
-"""``strongarm bangbang`` and ``strongarm compare``: the time-optimal baseline."""
+"""``strongarm bangbang`` and ``strongarm compare``: the unrestricted baselines.
+
+``bangbang`` answers the time question (the time-optimal Bang-bang trajectory) or, with
+``--objective effort``, the effort question (the least limit scale at which any torque
+history does the task within ``--max-duration``).
+"""
 
 from __future__ import annotations
 
@@ -9,17 +14,28 @@ def register(sub) -> None:
     from .cli import add_problem_args, add_solver_args
 
     p = sub.add_parser("bangbang", help="time-optimal (Bang-bang) trajectory under the torque "
-                                        "limits",
+                                        "limits, or the least effort of any torque history",
                        description="Minimum-time trajectory under the torque limits (N*m), "
                                    "by direct multiple shooting with mesh refinement, then "
                                    "refined in Bang-bang form (switch times as variables) "
-                                   "and verified by forward simulation.")
+                                   "and verified by forward simulation. With --objective "
+                                   "effort: the least scale s of the torque limits at which "
+                                   "a piecewise-constant torque history does the task within "
+                                   "--max-duration, the bound for `strongarm solve "
+                                   "--objective effort`.")
     add_problem_args(p, None)
+    p.add_argument("--objective", choices=("time", "effort"), default="time",
+                   help="time: minimise T (s); effort: minimise the limit scale s")
+    p.add_argument("--max-duration", type=float, default=None,
+                   help="effort: horizon, s (T free up to it; default 5)")
     p.add_argument("--intervals", type=int, default=100,
-                   help="initial shooting intervals (doubled until T changes < 0.1%%)")
-    p.add_argument("--guesses", type=int, default=64,
-                   help="initial guesses of the direct method (default 64: the problem has "
-                        "several local minima; 8 misses the best for T2 and T4)")
+                   help="initial shooting intervals (time: doubled until T changes < 0.1%%)")
+    p.add_argument("--guesses", type=int, default=None,
+                   help="initial guesses of the direct method (default 64 for time: the "
+                        "problem has several local minima and 8 miss the best for T2 and T4; "
+                        "16 for effort)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="worker processes for the guesses (default: cores)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--samples", type=int, default=201, help="samples written to the JSON")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -47,34 +63,25 @@ def _setup(args):
     return robot, task, limits
 
 
-def baseline(robot, task, limits, intervals=100, guesses=64, seed=0, samples=501,
-             use_cache=True) -> dict:
-    """The time-optimal result as JSON, from the cache or computed (and cached)."""
-    from . import timeoptimal_cache as cache
-    from .timeoptimal import solve_time_optimal
-
-    if use_cache:
-        hit = cache.load(robot, task, limits)
-        if hit is not None and len(hit.get("t", [])) >= samples:
-            return hit
-    res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
-                             seed=seed)
-    data = res.to_dict(samples)
-    cache.store(robot, task, limits, data)
-    return data
-
-
 def cmd_bangbang(args: argparse.Namespace) -> int:
-    from .cli import EXIT_NOT_FOUND, check_out, positive_int
+    from .cli import EXIT_NOT_FOUND, InputError, check_out, positive_int
     from .jsonio import write_json
+    from .timeoptimal_cache import time_optimal
 
     robot, task, limits = _setup(args)
     positive_int("--intervals", args.intervals, 4)
-    positive_int("--guesses", args.guesses)
+    if args.guesses is not None:
+        positive_int("--guesses", args.guesses)
+    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else None
     check_out(args.out, "--out", (".json",))
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    data = baseline(robot, task, limits, args.intervals, args.guesses, args.seed,
-                    args.samples, use_cache=False)
+    if args.objective == "effort":
+        return _effort_bound(args, robot, task, limits, jobs)
+    if args.max_duration is not None:
+        raise InputError("--max-duration applies to --objective effort only (the time-optimal "
+                         "T is searched up to 20 s)")
+    data = time_optimal(robot, task, limits, args.intervals, args.guesses or 64, args.seed,
+                        args.samples, use_cache=False, jobs=jobs)
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
@@ -96,19 +103,48 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     return 0 if data["success"] else EXIT_NOT_FOUND
 
 
+def _effort_bound(args, robot, task, limits, jobs) -> int:
+    from .bounds import BOUND_GUESSES
+    from .cli import EXIT_NOT_FOUND, InputError
+    from .effortbound import DEFAULT_HORIZON
+    from .jsonio import write_json
+    from .timeoptimal_cache import effort_bound
+
+    horizon = DEFAULT_HORIZON if args.max_duration is None else args.max_duration
+    if not (horizon == horizon and 0.02 < horizon < float("inf")):
+        raise InputError(f"--max-duration must be a finite time > 0.02 s, got {horizon}")
+    data = effort_bound(robot, task, limits, horizon, args.guesses or BOUND_GUESSES,
+                        args.seed, args.intervals, args.samples, use_cache=False, jobs=jobs)
+    if args.out:
+        write_json(args.out, data)
+    if args.plot and data.get("t"):
+        from .plot import plot_trajectory
+
+        plot_trajectory(data, args.plot, title=f"{task.name}: least effort, s = "
+                                              f"{data['limit_scale']:.4f}")
+    print(f"{'SUCCESS' if data['success'] else 'FAILED'}: {data.get('message', '')}")
+    print(f"  limit scale s        {data['limit_scale']:.6g} of the given torque limits, for "
+          f"any torque history found (T = {data['duration']:.4f} s <= {horizon:g} s)")
+    print(f"  node mismatch        {data['max_defect']:.3g} (rad, rad/s), interval by interval")
+    if args.out:
+        print(f"  result               {args.out}")
+    return 0 if data["success"] else EXIT_NOT_FOUND
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     from .cli import EXIT_NOT_FOUND, check_out, make_problem, positive_int
     from .jsonio import write_json
     from .multistart import default_jobs
     from .plot import plot_comparison
     from .solve import SolverOptions, solve
+    from .timeoptimal_cache import time_optimal
 
     robot, task, limits = _setup(args)
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_out(args.out, "--out", (".json",))
     problem = make_problem(args, robot, task, limits)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
-    bb = baseline(robot, task, limits, samples=args.samples)
+    bb = time_optimal(robot, task, limits, samples=args.samples)
     res = solve(problem, starts=positive_int("--starts", args.starts), seed=args.seed,
                 jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
                 progress=not args.no_progress)

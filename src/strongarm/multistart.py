@@ -23,7 +23,7 @@ from .progress import progress_bar
 from .solve import NLPSolver, SolverOptions, StartOutcome, optimise_start
 from .verify import Tolerances
 
-INITS = ("random", "continuation")
+INITS = ("seeded", "random", "continuation")
 CONTINUATION_FACTORS = (2.0, 1.5, 1.2)
 KNOT_RANGE = np.pi  # paper §3.2.3: knots uniform in [-pi, pi] rad
 INITIAL_DURATION = 1.0  # s
@@ -41,8 +41,8 @@ class StartSpec:
     torque_scale: float = 1.0
 
     def __post_init__(self):
-        if self.init not in INITS:
-            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
+        if self.init not in INITS[1:]:  # "seeded" runs its random starts as "random"
+            raise ValueError(f"init must be one of {INITS[1:]}, got {self.init!r}")
 
     def key(self) -> str:
         """Identity of the problem + solver (what a worker caches on)."""

@@ -32,7 +32,7 @@ Objectives (all exact, CasADi-differentiated):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -51,12 +51,13 @@ MIN_LIMIT_SCALE, MAX_LIMIT_SCALE = 1e-4, 1e3
 class ProblemOptions:
     """Options of :class:`TrajectoryProblem` (SI units).
 
-    ``n_points`` is N, the evenly spaced constraint points; ``knot_points`` adds every
+    ``n_points`` is N, the evenly spaced constraint points (None: :func:`default_points`,
+    the paper's 100 up to 10 splines, 10 per spline beyond); ``knot_points`` adds every
     joint's interior knot times to them (False: the paper's N points only);
     ``refine_slots`` is the number of extra points refinement may add without a rebuild.
     """
 
-    n_points: int = 100
+    n_points: int | None = None
     objective: str = "time"
     time_weight: float = 1.0
     energy_weight: float = 0.0
@@ -66,7 +67,8 @@ class ProblemOptions:
     knot_points: bool = True
 
     def __post_init__(self):
-        if int(self.n_points) != self.n_points or self.n_points < 2:
+        if self.n_points is not None and (int(self.n_points) != self.n_points
+                                          or self.n_points < 2):
             raise ValueError(f"n_points must be an integer >= 2, got {self.n_points}")
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
@@ -81,6 +83,14 @@ class ProblemOptions:
             raise ValueError("weighted objective needs time_weight or energy_weight > 0")
         if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+
+
+def default_points(n_splines: int | Sequence[int]) -> int:
+    """N when none is given: the paper's 100 (§3.3) up to 10 splines, then 10 per spline
+    of the joint with the most (so every piece keeps about as many points as at n = 10;
+    with 100 points a 40-spline trajectory broke its limits between them by up to 2.6 %,
+    with 400 by 0.1-1 %, refined from there)."""
+    return max(100, 10 * int(np.max(np.atleast_1d(n_splines))))
 
 
 def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
@@ -128,6 +138,9 @@ class TrajectoryProblem:
             need = 1 + (task.start_acceleration is not None) + (task.end_acceleration is not None)
             if min(self.n_splines) < need:
                 raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
+        self.auto_points = self.options.n_points is None
+        if self.auto_points:
+            self.options = replace(self.options, n_points=default_points(self.n_splines))
         self.bases = [spline_basis(n) for n in self.n_splines]
         self.n_knots = [b.n_knots for b in self.bases]
         self.t_index = sum(self.n_knots)
@@ -136,6 +149,16 @@ class TrajectoryProblem:
         self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
+
+    def variant(self, n_splines: int | Sequence[int] | None = None, limits: Limits | None = None,
+                **options) -> TrajectoryProblem:
+        """The same problem with other spline counts, limits or options (``objective=``,
+        ``max_duration=``, ...); N follows the spline count if it was not given."""
+        if self.auto_points and n_splines is not None:
+            options.setdefault("n_points", None)
+        return TrajectoryProblem(self.robot, self.task, limits or self.limits,
+                                 self.n_splines if n_splines is None else n_splines,
+                                 replace(self.options, **options))
 
     def __reduce__(self):
         # Rebuilt from its definition: CasADi expressions are not sent between processes.

@@ -164,6 +164,7 @@ class StartOutcome:
     refinements: int
     x: list[float] = field(repr=False, default_factory=list)
     x0: list[float] = field(repr=False, default_factory=list)
+    family: str = "random"  # where the initial guess came from (strongarm.seeded.FAMILIES)
 
     def to_dict(self, with_vectors: bool = False) -> dict:
         d = asdict(self)
@@ -256,6 +257,29 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
                         raw.x.tolist(), list(map(float, x0)))
 
 
+def _family_counts(starts: Sequence[StartOutcome]) -> dict:
+    out: dict[str, dict[str, int]] = {}
+    for o in starts:
+        c = out.setdefault(o.family, {"tried": 0, "feasible": 0})
+        c["tried"] += 1
+        c["feasible"] += int(o.feasible)
+    return out
+
+
+def evaluate_as_is(problem: TrajectoryProblem, x: np.ndarray, index: int, family: str,
+                   tolerances: Tolerances | None = None,
+                   torque_scale: float = 1.0) -> StartOutcome:
+    """A start taken as it is, without optimisation: feasible if every limit holds
+    between the samples (used for exact embeddings of known feasible solutions)."""
+    tol = tolerances or Tolerances()
+    t0 = time.perf_counter()
+    x = np.asarray(x, dtype=float)
+    viol = check_limits(problem, x, tol, torque_scale).max_violation
+    return StartOutcome(index, True, bool(viol <= tol.limit_rel), problem.duration_of(x),
+                        problem.objective(x), 0, time.perf_counter() - t0, "taken as given",
+                        float(viol), 0, x.tolist(), x.tolist(), family)
+
+
 class TrajectoryResult(OptimizeResult):
     """Result of :func:`solve` (a :class:`scipy.optimize.OptimizeResult`).
 
@@ -307,9 +331,16 @@ class TrajectoryResult(OptimizeResult):
             "starts": {"tried": len(self.starts),
                        "converged": sum(s.converged for s in self.starts),
                        "succeeded": sum(s.feasible for s in self.starts),
-                       "seed": self.get("seed"), "init": self.get("init")},
+                       "seed": self.get("seed"), "init": self.get("init"),
+                       "winner_family": self.get("seed_family"),
+                       "families": _family_counts(self.starts)},
+            "max_duration_s": pb.options.max_duration,
             "wall_time_s": float(self.wall_time_s),
         }
+        if pb.effort:
+            d["limit_scale"] = (None if self.trajectory is None
+                                else float(pb.limit_scale_of(self.x)))
+            d["units"]["limit_scale"] = "fraction of the given limits"
         if self.trajectory is not None:
             traj = self.trajectory
             smp = self.sample(samples)
@@ -329,53 +360,102 @@ class TrajectoryResult(OptimizeResult):
         d["final_state_error"] = None if ver is None else ver.final_state_error
         d["boundary_error"] = None if ver is None else ver.boundary_error
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
-        for key in ("time_optimal_duration", "time_optimal_ratio"):
+        for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
+                    "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
+                    "why"):
             if key in self:
                 d[key] = self[key]
         return d
 
 
 def solve(problem: TrajectoryProblem, starts: int = 100, seed: int = 0, jobs: int = 1,
-          solver: SolverOptions | None = None, init: str = "random",
+          solver: SolverOptions | None = None, init: str = "seeded",
           tolerances: Tolerances | None = None, progress: bool = False,
-          guesses: Sequence[np.ndarray] | None = None) -> TrajectoryResult:
-    """Plan a verified trajectory from many starts (paper §3.2.3 protocol by default).
+          guesses: Sequence[np.ndarray] | None = None,
+          transcription: bool | None = None) -> TrajectoryResult:
+    """Plan a verified trajectory from seeded and random starts.
 
     Parameters
     ----------
     problem : TrajectoryProblem
     starts : int
-        Number of starts (each a seeded random initial guess).
+        Number of random starts (the paper's guesses, §3.2.3), >= 0.
     seed : int
-        Seed; start ``i`` uses ``numpy.random.default_rng([seed, i])``, so results do not
-        depend on ``jobs``.
+        Seed; random start ``i`` uses ``numpy.random.default_rng([seed, i])``, so
+        results do not depend on ``jobs``.
     jobs : int
         Worker processes (1: run in this process).
     solver : SolverOptions, optional
-    init : {"random", "continuation"}
-        ``"random"``: the paper's protocol (knots uniform in [-pi, pi] rad, T0 = 1 s).
-        ``"continuation"``: the same random guesses, each solved first at looser torque
-        limits (x2, x1.5, x1.2) and warm-started down to the real ones.
+    init : {"seeded", "random", "continuation"}
+        ``"seeded"``: starts that know the dynamics first (see :mod:`strongarm.seeded`:
+        fitted to the time-optimal or minimum-effort trajectories, and the solution on
+        fewer splines embedded exactly), then the random starts of the paper's protocol.
+        ``"random"``: the paper's protocol only (knots uniform in [-pi, pi] rad,
+        T0 = 1 s). ``"continuation"``: the same random guesses, each solved first at
+        looser torque limits (x2, x1.5, x1.2) and warm-started down to the real ones.
     tolerances : Tolerances, optional
     progress : bool
-        Show a progress bar.
+        Show a progress bar (and what the seeds are computing, on stderr).
     guesses : sequence of ndarray, optional
-        Extra initial guesses (e.g. a previous solution), tried before the random ones.
+        Extra initial guesses (e.g. a previous solution), tried before the others.
+    transcription : bool, optional
+        Whether ``"seeded"`` uses direct-transcription seeds (default: for arms of up
+        to 3 joints; they cost a one-off computation per task and limits, cached).
 
     Returns
     -------
     TrajectoryResult
+        ``seed_family`` says which family of starts produced the returned trajectory.
     """
-    from .multistart import StartSpec, run_starts
+    from .multistart import INITS, StartSpec, run_starts
+    from .seeded import seeds_for
 
+    if init not in INITS:
+        raise ValueError(f"init must be one of {INITS}, got {init!r}")
+    if int(starts) != starts or starts < 0:
+        raise ValueError(f"starts must be an integer >= 0, got {starts}")
     solver = solver or SolverOptions()
     tol = tolerances or Tolerances()
     t0 = time.perf_counter()
-    spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init=init, seed=seed)
-    outcomes = run_starts(spec, range(starts), jobs=jobs, progress=progress,
-                          guesses=list(guesses or []))
+    explicit = [("given", np.asarray(g, float)) for g in (guesses or [])]
+    as_is: list[tuple[str, np.ndarray]] = []
+    info: dict = {}
+    if init == "seeded":
+        def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
+            return solve(p, starts=0, jobs=1, solver=solver, init="seeded", tolerances=tol,
+                         progress=progress, transcription=transcription)
+
+        seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
+                                progress)
+        for sd in seeds:
+            explicit.append((sd.family, sd.x0))
+            if sd.as_is:
+                as_is.append((sd.family, sd.x0))
+    spec = StartSpec(problem=problem, solver=solver, tolerances=tol,
+                     init="random" if init == "seeded" else init, seed=seed)
+    outcomes = run_starts(spec, range(int(starts)), jobs=jobs, progress=progress,
+                          guesses=[x for _, x in explicit])
+    for o in outcomes:
+        if o.index < 0:
+            o.family = explicit[-o.index - 1][0]
+    for k, (family, x) in enumerate(as_is):
+        outcomes.append(evaluate_as_is(problem, x, -(len(explicit) + k + 1), family, tol))
     return finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
-                  seed=seed, init=init)
+                  seed=seed, init=init, seed_info=info)
+
+
+def _tightest_scale(problem: TrajectoryProblem, x: np.ndarray, report: VerificationReport,
+                    tol: Tolerances) -> tuple[np.ndarray, VerificationReport]:
+    """Effort objective: the least limit scale at which ``x``'s trajectory (which does not
+    depend on it) still passes verification -- the solver's s keeps the refinement's
+    safety margin. Returns ``x`` with that scale and its report (or the input's)."""
+    margin = max(report.violation_by_kind.get(k, -np.inf) for k in ("torque", "torque_speed"))
+    if not np.isfinite(margin) or margin >= 0:
+        return x, report
+    tight = x.copy()
+    tight[-1] = x[-1] * (1.0 + margin + 0.5 * tol.limit_rel)
+    again = verify(problem, tight, tol)
+    return (tight, again) if again.passed else (x, report)
 
 
 def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolerances,
@@ -384,6 +464,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
     feasible = sorted((o for o in outcomes if o.feasible), key=lambda o: o.objective)
     res = TrajectoryResult(success=False, status=1, x=None, nit=0, trajectory=None,
                            duration=float("nan"), verification=None, starts=outcomes,
+                           seed_family=None, limit_scale=float("nan"),
                            problem=problem, wall_time_s=wall,
                            message=f"no start out of {len(outcomes)} reached a feasible "
                                    f"trajectory", **extra)
@@ -392,13 +473,16 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         x = np.asarray(o.x)
         report = verify(problem, x, tol)
         first_report = first_report or (o, report)
+        if report.passed and problem.effort:
+            x, report = _tightest_scale(problem, x, report, tol)
         if report.passed:
             best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
                     f"{problem.duration_of(x):.6g} s)" if problem.effort
                     else f"best T = {problem.duration_of(x):.6g} s")
             res.update(success=True, status=0, x=x, nit=o.iterations,
                        trajectory=problem.trajectory(x), duration=problem.duration_of(x),
-                       verification=report,
+                       verification=report, seed_family=o.family,
+                       limit_scale=problem.limit_scale_of(x),
                        message=f"verified: {len(feasible)} of {len(outcomes)} starts feasible; "
                                f"{best} (start {o.index})")
             break
@@ -408,6 +492,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
             x = np.asarray(o.x)
             res.update(status=2, x=x, nit=o.iterations, trajectory=problem.trajectory(x),
                        duration=problem.duration_of(x), verification=report,
+                       seed_family=o.family, limit_scale=problem.limit_scale_of(x),
                        message="no candidate passed verification: " + "; ".join(report.reasons))
     res.wall_time_s = wall
     return res

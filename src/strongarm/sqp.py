@@ -27,8 +27,10 @@ linearisation from a random guess is infeasible, which is almost always. This me
 * gives up early when still infeasible and the violation has stalled.
 
 Success means: the violation of every row is at most ``constr_viol_tol`` and the step
-(or the predicted decrease) is negligible. It is a solver's claim only; strongarm
-re-checks every trajectory (:mod:`strongarm.verify`).
+(or the predicted decrease) is negligible -- or, when the method stops otherwise (stall,
+iteration cap, ...), that it passed a feasible iterate, which is then returned (the
+best such one). It is a solver's claim only; strongarm re-checks every trajectory
+(:mod:`strongarm.verify`).
 
 References: R. Fletcher, *Practical Methods of Optimization*, 2nd ed., Wiley 1987, §14.5
 (the Sl1QP method; here with the l-infinity norm, so one elastic variable suffices);
@@ -354,6 +356,8 @@ class ElasticSQP:
         status, success = "maximum iterations", False
         it = 0
         history = [(viol, f)]  # violation and objective at each iterate: infeasible stall
+        # the best feasible iterate, returned if the method stops elsewhere without success
+        best = (f, x.copy(), mu.copy(), viol) if viol <= self.constr_viol_tol else None
         local = False
         while it < self.max_iter:
             it += 1
@@ -442,6 +446,8 @@ class ElasticSQP:
                 f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
                 f, grad, g = float(f.item()), grad.ravel(), g.ravel()
                 viol = self._violation(g, lbg, ubg)
+                if viol <= self.constr_viol_tol and (best is None or f < best[0]):
+                    best = (f, x.copy(), mu.copy(), viol)
                 if ratio >= cfg.expand_ratio and step >= 0.99 * delta:
                     delta = min(2.0 * delta, 1e3)
             else:
@@ -457,5 +463,10 @@ class ElasticSQP:
                     * max(1.0, abs(f))):
                 status = "stalled while infeasible"
                 break
+        if not success and best is not None and np.all(np.isfinite(best[1])):
+            # e.g. a degenerate problem (the effort objective) that crept along the
+            # boundary until the stall rule fired: the feasible point it passed is kept
+            status = f"best feasible iterate kept ({status})"
+            success, (f, x, mu, viol) = True, best
         success = success and bool(np.all(np.isfinite(x)))
         return SQPResult(x, mu, success, status, it, time.perf_counter() - t_start, viol, rho)

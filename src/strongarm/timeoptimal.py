@@ -173,6 +173,7 @@ class TimeOptimalResult(OptimizeResult):
             "direct_duration": float(self.direct_duration),
             "n_intervals": int(self.n_intervals),
             "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
+            "direct": self._direct_nodes(),
             "wall_time": float(self.wall_time),
             "limits": self._limits.to_dict(),
             "task": self._task.to_dict(),
@@ -183,6 +184,14 @@ class TimeOptimalResult(OptimizeResult):
                       "final_state_error": "rad (positions), rad/s (velocities)",
                       "paper_duration": "s"},
         }
+
+
+    def _direct_nodes(self) -> dict:
+        """The direct solution's node states (what seeds are fitted to): its times (s),
+        positions (rad) and velocities (rad/s)."""
+        d, dof = self._direct, self._robot.dof
+        return {"t": d.times.tolist(), "q": d.states[:, :dof].tolist(),
+                "qd": d.states[:, dof:].tolist(), "duration": float(d.duration)}
 
 
 def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | None:
@@ -634,6 +643,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         final_state=sim.final_state, torque_excess=excess,
         direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
         guesses=tried, wall_time=time.perf_counter() - start_time)
+    object.__setattr__(result, "_direct", direct)
     object.__setattr__(result, "_simulation", sim)
     object.__setattr__(result, "_robot", robot)
     object.__setattr__(result, "_task", task)

@@ -51,12 +51,17 @@ OBJECTIVES = ("time", "effort")
 MIN_DURATION = 0.01  # s, lower bound on T
 MIN_SCALE, MAX_SCALE = 1e-4, 1e3  # bounds of the effort objective's limit scale
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose"}
+_NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose",
+                   "show_eval_warnings"}
 
 
 # ============================================================================ dynamics
 def rk4_function(robot: RobotModel, steps: int) -> ca.Function:
-    """``(x, tau, h) -> x(h)``: ``steps`` RK4 steps of the CasADi forward dynamics."""
+    """``(x, tau, h) -> x(h)``: ``steps`` RK4 steps of the CasADi forward dynamics.
+
+    One step is an SX function; several are its ``mapaccum`` (a loop, so the compiled
+    code does not grow with the number of steps).
+    """
     n = robot.dof
     x = ca.SX.sym("x", 2 * n)
     u = ca.SX.sym("tau", n)
@@ -65,21 +70,26 @@ def rk4_function(robot: RobotModel, steps: int) -> ca.Function:
     def f(xx):
         return ca.vertcat(xx[n:], robot._fd(xx[:n], xx[n:], u))
 
-    dt = h / steps
-    xk = x
-    for _ in range(steps):
-        k1 = f(xk)
-        k2 = f(xk + dt / 2 * k1)
-        k3 = f(xk + dt / 2 * k2)
-        k4 = f(xk + dt * k3)
-        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function(f"rk4_{steps}", [x, u, h], [xk], ["x", "tau", "h"], ["xf"])
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    one = ca.Function("rk4_1", [x, u, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                      ["x", "tau", "h"], ["xf"])
+    if steps == 1:
+        return one
+    acc = one.mapaccum("rk4_acc", int(steps), [0], [0])
+    xm, um, hm = ca.MX.sym("x", 2 * n), ca.MX.sym("tau", n), ca.MX.sym("h")
+    out = acc(xm, ca.repmat(um, 1, steps), ca.repmat(hm / steps, 1, steps))
+    return ca.Function(f"rk4_{steps}", [xm, um, hm], [out[:, -1]], ["x", "tau", "h"], ["xf"])
 
 
 def ipopt_settings(extra: Mapping | None = None, max_iter: int = 3000) -> dict:
     """IPOPT settings of every direct solve; ``extra`` keys without a dot go to IPOPT."""
+    # a trial point that diverges to NaN is simply rejected by IPOPT: no warning for it
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-            "ipopt.max_iter": max_iter, "ipopt.tol": 1e-9, "ipopt.mu_strategy": "adaptive"}
+            "show_eval_warnings": False, "ipopt.max_iter": max_iter, "ipopt.tol": 1e-9,
+            "ipopt.mu_strategy": "adaptive"}
     for k, v in (extra or {}).items():
         opts[k if "." in k or k in _NLPSOL_OPTIONS else f"ipopt.{k}"] = v
     return opts
@@ -407,6 +417,7 @@ class Simulation:
     torques: np.ndarray  # (K, dof)
     solutions: list  # scipy OdeSolution per segment (None for zero-length segments)
     final_state: np.ndarray
+    defects: np.ndarray | None = None  # per arc, with restarts: end-state mismatch
 
     def evaluate(self, t: np.ndarray, fd: Callable) -> tuple[np.ndarray, ...]:
         t = np.atleast_1d(np.asarray(t, float))
@@ -430,13 +441,21 @@ class Simulation:
 
 
 def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
-                     torques: np.ndarray) -> Simulation:
-    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc."""
+                     torques: np.ndarray, restarts: np.ndarray | None = None) -> Simulation:
+    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc.
+
+    ``restarts`` (K + 1, 2 dof): start arc i from ``restarts[i]`` instead of where arc
+    i - 1 ended (an interval-by-interval check of a multiple-shooting solution);
+    ``Simulation.defects`` then holds each arc's end-state distance to ``restarts[i+1]``.
+    """
     fd = robot.forward_dynamics_reference()
     n = robot.dof
     x = np.asarray(x0, float).copy()
     sols = []
+    defects = []
     for i in range(torques.shape[0]):
+        if restarts is not None:
+            x = np.asarray(restarts[i], float).copy()
         a, b = float(boundaries[i]), float(boundaries[i + 1])
         if b - a <= 0.0:
             sols.append(None)
@@ -453,8 +472,10 @@ def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
                                f"{sol.message}")
         x = sol.y[:, -1].copy()
         sols.append(sol.sol)
+        if restarts is not None:
+            defects.append(float(np.max(np.abs(x - restarts[i + 1]))))
     return Simulation(boundaries=np.asarray(boundaries, float), torques=torques,
-                      solutions=sols, final_state=x)
+                      solutions=sols, final_state=x, defects=np.asarray(defects))
 
 
 # ============================================================================ the direct stage
@@ -479,9 +500,13 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
                  rel_tol: float = 1e-3, max_intervals: int = 800,
                  substeps: int | None = None, max_step: float | None = None,
                  ipopt_options: Mapping | None = None, jobs: int = 1,
-                 compile: bool = True,
+                 compile: bool = True, extra_guesses: Sequence[tuple] = (),
                  progress: Callable[[str], None] | None = None) -> DirectRun:
     """Solve the direct problem from ``guesses`` guesses, then double the grid.
+
+    ``extra_guesses`` are ``(states (N+1, 2 dof), torques (N, dof) N*m, T s)`` on the
+    first grid (e.g. a smooth solution resampled), solved in this process after the
+    generated ones.
 
     The guesses run on ``n_intervals`` intervals (in ``jobs`` processes, with the NLP
     compiled); the best converged one is warm-started on grids twice as fine until the
@@ -496,10 +521,14 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
         return substeps if substeps is not None else default_substeps(k, t_hi, max_step)
 
     t_est = duration_estimate(robot, task, limits, t_hi) if t_estimate is None else t_estimate
-    specs = guess_specs(int(guesses), t_est, robot.dof, seed, t_factors)
+    specs = guess_specs(int(guesses), t_est, robot.dof, seed, t_factors) if guesses else []
     job = GuessJob(robot, task, limits, n, steps(n), objective, tuple(duration_bounds),
                    dict(ipopt_options) if ipopt_options else None, compile)
-    sols = solve_guesses(job, specs, jobs, progress)
+    sols = solve_guesses(job, specs, jobs, progress) if specs else []
+    for states, torques, t_guess in extra_guesses:
+        specs.append({"kind": "given", "T": float(t_guess)})
+        sols.append(_nlp_for(job).solve(task, limits, states, torques, t_guess,
+                                        duration_bounds))
 
     def value(s: DirectSolution) -> float:
         return s.duration if objective == "time" else s.limit_scale
@@ -517,7 +546,9 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
         while 2 * current.n <= max_intervals:
             k = 2 * current.n
             if k not in fine:  # one warm-started solve per grid: CasADi's VM suffices
-                fine[k] = ShootingNLP(robot, k, steps(k), objective, ipopt_options)
+                # a small initial barrier keeps IPOPT near the warm start
+                warm = dict(ipopt_options or {}) | {"mu_init": 1e-6}
+                fine[k] = ShootingNLP(robot, k, steps(k), objective, warm)
             states, torques = refine_grid(current, rk4_function(robot, steps(current.n)))
             new = fine[k].solve(task, limits, states, torques, current.duration,
                                 duration_bounds, current.limit_scale)

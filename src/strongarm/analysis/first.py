@@ -141,7 +141,7 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
                                                                                str]:
     """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
 
-    Uses the cached baseline of :func:`strongarm.cli_baseline.baseline` (computed by
+    Uses the cached baseline of :func:`strongarm.timeoptimal_cache.time_optimal` (computed by
     :func:`strongarm.timeoptimal.solve_time_optimal` when absent); if the solve does not
     succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
     paper's values).
@@ -149,11 +149,12 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
     fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
     paper = tuple(float(v) for v in limits_pct) == PAPER_LIMITS_PCT
     # The same baseline as `strongarm bangbang` (64 guesses), shared through its cache.
-    from ..cli_baseline import baseline
+    from ..timeoptimal_cache import time_optimal
 
     robot = PlanarRR()
     try:
-        data = baseline(robot, get_task(task_name), Limits.percent_of_static(robot, limits_pct))
+        data = time_optimal(robot, get_task(task_name),
+                            Limits.percent_of_static(robot, limits_pct))
     except Exception as err:  # noqa: BLE001 - fall back to the paper's figures below
         why = f"time-optimal solve raised {type(err).__name__}"
     else:

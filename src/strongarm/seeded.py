@@ -1,0 +1,149 @@
+"""The seeds of ``solve(init="seeded")``: starts that know the dynamics, beside random ones.
+
+For a problem on n splines the seeded initialisation tries, before the random starts
+(the paper's protocol, §3.2.3):
+
+* ``"time-optimal"`` (time, energy and weighted objectives): the knots fitted to the
+  time-optimal trajectory of the same task and torque limits (direct multiple shooting,
+  :mod:`strongarm.timeoptimal`, cached on disk);
+* ``"effort"`` (same objectives): the minimum-effort spline trajectory of the same
+  problem within :data:`~strongarm.effortbound.DEFAULT_HORIZON` s -- when its certified
+  limit scale is at most 1 it is a feasible start at the given limits;
+* ``"transcription"`` (effort objective): the knots fitted to the best distinct
+  minimum-effort torque histories (:mod:`strongarm.effortbound`, cached on disk);
+* ``"refined"``: the seeded solution on n/p splines (p the smallest prime factor of n),
+  embedded exactly on n splines (:func:`strongarm.seeding.embed`), both as a start and
+  as it is, so n splines never end worse than n/p.
+
+Direct transcription is only used for arms of up to :data:`TRANSCRIPTION_MAX_DOF`
+joints by default (its cost grows steeply with the joint count); the refined seeds
+always are. Seed problems solved here are kept in memory for the process, so a run
+over many levels or spline counts solves each once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .effortbound import DEFAULT_HORIZON
+from .problem import TrajectoryProblem
+from .seeding import embed, fit_knots, refinement_chain
+
+FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
+TRANSCRIPTION_MAX_DOF = 3
+_MEMO: dict[str, object] = {}
+_MEMO_SIZE = 256
+
+
+@dataclass
+class Seed:
+    """One seeded start: its family, decision vector, and whether it is also to be
+    taken as it is (no optimisation) when it already satisfies every limit."""
+
+    family: str
+    x0: np.ndarray
+    as_is: bool = False
+
+
+def _key(*parts) -> str:
+    return hashlib.sha1(pickle.dumps(parts)).hexdigest()
+
+
+def _memo(key: str, compute: Callable[[], object]):
+    if key not in _MEMO:
+        if len(_MEMO) >= _MEMO_SIZE:
+            _MEMO.clear()
+        _MEMO[key] = compute()
+    return _MEMO[key]
+
+
+def clear_memo() -> None:
+    """Forget the seed problems solved in this process."""
+    _MEMO.clear()
+
+
+def _say(progress: bool, text: str) -> None:
+    if progress:
+        print(f"strongarm: {text}", file=sys.stderr, flush=True)
+
+
+def use_transcription(problem: TrajectoryProblem, transcription: bool | None) -> bool:
+    """Whether direct-transcription seeds are used (default: up to 3 joints)."""
+    if transcription is None:
+        return problem.robot.dof <= TRANSCRIPTION_MAX_DOF
+    return bool(transcription)
+
+
+def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProblem], object],
+              context: tuple = (), transcription: bool | None = None, jobs: int = 1,
+              progress: bool = False) -> tuple[list[Seed], dict]:
+    """The seeds of ``problem`` (see module docstring), and what was learnt on the way:
+    ``effort_scale`` (the certified limit scale of the minimum-effort spline solution
+    with as many splines, or None), ``bound_scale`` (the minimum-effort bound's scale,
+    effort problems), ``time_optimal`` (T of the direct time-optimal solution, s, or
+    None). The time-optimal trajectory is not computed when the bound already shows the
+    task out of reach within ``max_duration``.
+
+    ``solve_seeded(p)`` solves a seed problem ``p`` with seeds only (no random starts)
+    and returns its :class:`~strongarm.solve.TrajectoryResult`; results are memoised
+    under ``p`` and ``context`` (the solver settings that change them).
+    """
+    from . import timeoptimal_cache as cache
+
+    robot, task, limits = problem.robot, problem.task, problem.limits
+    seeds: list[Seed] = []
+    info: dict = {"effort_scale": None, "time_optimal": None, "effort_horizon": None,
+                  "bound_scale": None}
+    tx = use_transcription(problem, transcription)
+    if problem.effort:
+        if tx:
+            _say(progress, f"minimum-effort torque histories of {task.name} within "
+                           f"{problem.options.max_duration:g} s (cached after the first run)")
+            data = cache.effort_bound(robot, task, limits, problem.options.max_duration,
+                                      jobs=jobs)
+            if data.get("success"):
+                info["bound_scale"] = float(data["limit_scale"])
+            for c in data.get("candidates") or []:
+                seeds.append(Seed("transcription", fit_knots(
+                    problem, np.asarray(c["t"]), np.asarray(c["q"]), np.asarray(c["qd"]),
+                    limit_scale=c["limit_scale"])))
+    else:
+        # the minimum-effort spline solution first: it also says (through its bound)
+        # whether any torque history can do the task in the time allowed
+        horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
+        ep = problem.variant(objective="effort", max_duration=horizon)
+        eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
+        info["effort_horizon"] = horizon
+        if eff.success:
+            info["effort_scale"] = ep.limit_scale_of(eff.x)
+        if eff.success and ep.limit_scale_of(eff.x) <= 1.0:
+            seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
+        bound = eff.get("seed_info", {}).get("bound_scale")
+        hopeless = (bound is not None and bound > 1.0
+                    and problem.options.max_duration <= horizon)
+        if tx and not hopeless:
+            _say(progress, f"time-optimal trajectory of {task.name} (cached after the first "
+                           "run)")
+            data = cache.time_optimal(robot, task, limits, jobs=jobs)
+            nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
+            if nodes.get("t"):
+                info["time_optimal"] = float(nodes["duration"])
+            if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
+                seeds.append(Seed("time-optimal", fit_knots(
+                    problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
+                    np.asarray(nodes["qd"]))))
+    ns = set(problem.n_splines)
+    if len(ns) == 1:
+        chain = refinement_chain(problem.n_splines[0])
+        if len(chain) > 1:
+            low = problem.variant(n_splines=chain[-2])
+            prev = _memo(_key("seed", low, tx, context), lambda: solve_seeded(low))
+            if prev.success:
+                seeds.append(Seed("refined", embed(low, prev.x, problem), as_is=True))
+    return seeds, info
