@@ -24,7 +24,7 @@ from strongarm.cli_analysis import parse_limits_pct, parse_splines
 from strongarm.solve import StartOutcome
 
 REF = {"T1": 0.7}  # s; the paper's Bang-bang time, to skip the time-optimal solve here
-TINY = FirstConfig(tasks=("T1",), splines=(2, 3), starts=3, n_points=30)
+TINY = FirstConfig(tasks=("T1",), splines=(2, 3), starts=3, n_points=30, init="random")
 TIMING = ("wall_time_s", "created_at")
 
 
@@ -76,7 +76,7 @@ def test_more_starts_run_only_the_new_ones(first_dir, tmp_path):
     d = str(tmp_path / "copy")
     shutil.copytree(first_dir, d)
     before = content(d)
-    more = FirstConfig(tasks=("T1",), splines=(2,), starts=4, n_points=30)
+    more = FirstConfig(tasks=("T1",), splines=(2,), starts=4, n_points=30, init="random")
     s = run_first(d, more, jobs=1, progress=False, reference_durations_s=REF)
     assert (s.units_run, s.rows_written, s.rows_skipped) == (1, 1, 3)
     after = content(d)
@@ -88,7 +88,7 @@ def test_more_starts_run_only_the_new_ones(first_dir, tmp_path):
 def _cli_first(out: str, starts: int) -> list[str]:
     return [sys.executable, "-m", "strongarm.cli", "analysis", "first", "--out", out,
             "--tasks", "T1", "--splines", "2-3", "--starts", str(starts), "--points", "30",
-            "--jobs", "2", "--reference", "paper", "--no-progress"]
+            "--jobs", "2", "--reference", "paper", "--no-progress", "--init", "random"]
 
 
 def _count(out: str) -> int:
@@ -120,7 +120,7 @@ def test_killed_run_resumes_to_the_same_rows(tmp_path):
                           timeout=300)
     assert done.returncode == 0, done.stderr
     assert f"{n_killed} already done" in done.stdout
-    cfg = FirstConfig(tasks=("T1",), splines=(2, 3), starts=starts, n_points=30,
+    cfg = FirstConfig(tasks=("T1",), splines=(2, 3), starts=starts, n_points=30, init="random",
                       reference="paper")
     run_first(clean, cfg, jobs=1, progress=False)  # uninterrupted, in this process
     assert len(content(clean)) == 2 * starts
@@ -136,7 +136,7 @@ def test_dask_gives_the_same_rows(first_dir, tmp_path):
                       progress=False, reference_durations_s=REF)
         assert s.units_run == 6
         # The second analysis too: walks, warm starts and the winner logic.
-        cfg = SecondConfig(tasks=("T1",), splines=(3,), starts=2, n_points=30)
+        cfg = SecondConfig(tasks=("T1",), splines=(3,), starts=2, n_points=30, init="random")
         run_second(str(tmp_path / "second-dask"), cfg, scheduler=cluster.scheduler_address,
                    progress=False)
     assert content(str(tmp_path)) == content(first_dir)
@@ -160,7 +160,7 @@ def test_plot_regenerates_from_database(first_dir, capsys):
 
 # ---------------------------------------------------------------- second analysis
 def test_second_analysis_walk(tmp_path):
-    cfg = SecondConfig(tasks=("T1",), splines=(3,), starts=2, n_points=30)
+    cfg = SecondConfig(tasks=("T1",), splines=(3,), starts=2, n_points=30, init="random")
     d = str(tmp_path)
     s = run_second(d, cfg, jobs=2, progress=False)
     assert s.units_run >= 2
@@ -197,7 +197,7 @@ def _fake(index: int, feasible: bool) -> UnitResult:
 @pytest.mark.parametrize("arrival", [[0, 1, 2, 3], [3, 2, 1, 0], [2, 0, 3, 1]])
 def test_level_winner_is_the_lowest_feasible_index(arrival):
     feasible = {0: False, 1: True, 2: True, 3: False}
-    cfg = SecondConfig(tasks=("T1",), splines=(2,), starts=5, n_points=10)
+    cfg = SecondConfig(tasks=("T1",), splines=(2,), starts=5, n_points=10, init="random")
     w = Walk("second", "T1", 2, _spec("T1", 2, cfg), 5)
     w.start_level(0)
     units = [w.next_unit() for _ in range(4)]
@@ -277,7 +277,7 @@ def test_plot_needs_a_database(tmp_path, capsys):
 
 
 def test_other_limits_need_another_directory(first_dir):
-    cfg = FirstConfig(tasks=("T1",), splines=(2,), starts=1, n_points=30,
+    cfg = FirstConfig(tasks=("T1",), splines=(2,), starts=1, n_points=30, init="random",
                       limits_pct=(40.0, 60.0))
     with pytest.raises(ValueError, match="--limits: .* already holds first-analysis rows"):
         run_first(first_dir, cfg, jobs=1, progress=False, reference_durations_s=REF)

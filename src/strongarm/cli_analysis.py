@@ -119,7 +119,8 @@ def cmd_second(args) -> int:
     cfg = SecondConfig(tasks=parse_tasks(args.tasks), splines=parse_splines(args.splines),
                        starts=args.starts if args.starts is not None else 200,
                        seed=args.seed, n_points=args.points, solver=args.solver,
-                       init=args.init, variant=args.variant)
+                       init=args.init, variant=args.variant,
+                       **({} if args.horizon is None else {"horizon": args.horizon}))
     out, jobs, sched = _check_out(args.out), _jobs(args), _scheduler(args)
     s = run_second(out, cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
     _report(s, out, ("analysis.sqlite", "second.csv", "fig6.png"))
@@ -146,13 +147,16 @@ def _common(p: argparse.ArgumentParser, starts_help: str) -> None:
     p.add_argument("--starts", type=int, default=None, help=starts_help)
     p.add_argument("--seed", type=int, default=0,
                    help="seed; start i uses default_rng([seed, i]) (default 0)")
-    p.add_argument("--points", type=int, default=100,
-                   help="N, constraint points on [0, T] (default 100)")
+    p.add_argument("--points", type=int, default=None,
+                   help="N, constraint points on [0, T] (default: 100 up to 10 splines, 10 "
+                        "per spline beyond)")
     p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default="sqp",
                    help="NLP solver (default sqp; see README, 'Solvers')")
-    p.add_argument("--init", choices=("random", "continuation"), default="random",
-                   help="random: the paper's protocol (default); continuation: each random "
-                        "guess solved first at looser torque limits")
+    p.add_argument("--init", choices=("seeded", "random", "continuation"), default="seeded",
+                   help="seeded (default): seeded starts (fitted to direct transcriptions, "
+                        "refined from fewer splines), then the paper's random starts; "
+                        "random: the paper's protocol; continuation: each random guess "
+                        "solved first at looser torque limits")
     p.add_argument("--jobs", type=int, default=None,
                    help="local worker processes (default: cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -182,6 +186,8 @@ def register(subparsers) -> None:
     s.add_argument("--variant", choices=("both", "plain", "continuation"), default="both",
                    help="plain: random starts (paper); continuation: warm start from the "
                         "previous level first; both (default)")
+    s.add_argument("--horizon", type=float, default=None,
+                   help="seeded: longest T of the minimum-effort seeds, s (default 5)")
     s.set_defaults(func=cmd_second)
     p = sub.add_parser("plot", help="redraw every CSV and figure from DIR's database")
     p.add_argument("dir", metavar="DIR")

@@ -20,7 +20,7 @@ import numpy as np
 
 from .problem import TrajectoryProblem
 from .progress import progress_bar
-from .solve import NLPSolver, SolverOptions, StartOutcome, optimise_start
+from .solve import NLPSolver, SolverOptions, StartOutcome, evaluate_as_is, optimise_start
 from .verify import Tolerances
 
 INITS = ("seeded", "random", "continuation")
@@ -68,14 +68,27 @@ def _built(spec: StartSpec) -> tuple[TrajectoryProblem, NLPSolver]:
     return _CACHE[key]
 
 
-def run_one(spec: StartSpec, index: int, x0: np.ndarray | None = None) -> StartOutcome:
-    """Run start ``index`` of ``spec`` (in whatever process this is)."""
+def run_one(spec: StartSpec, index: int, x0: np.ndarray | None = None,
+            as_is: bool = False) -> StartOutcome:
+    """Run start ``index`` of ``spec`` (in whatever process this is).
+
+    ``as_is``: when the optimised start is not feasible, the guess ``x0`` itself is
+    returned if it satisfies every limit (a known feasible seed is never lost).
+    """
     problem, solver = _built(spec)
     if x0 is None:
         x0 = initial_guess(problem, spec.seed, index)
     cont = CONTINUATION_FACTORS if spec.init == "continuation" else ()
-    return optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
-                          torque_scale=spec.torque_scale)
+    out = optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
+                         torque_scale=spec.torque_scale)
+    if as_is and not out.feasible:
+        kept = evaluate_as_is(problem, x0, index, out.family, spec.tolerances,
+                              spec.torque_scale)
+        if kept.feasible:
+            kept.wall_time_s += out.wall_time_s
+            kept.status = f"taken as given ({out.status})"
+            return kept
+    return out
 
 
 def _run_batch(spec_bytes: bytes, indices: Sequence[int]) -> list[StartOutcome]:

@@ -372,7 +372,8 @@ def solve(problem: TrajectoryProblem, starts: int = 100, seed: int = 0, jobs: in
           solver: SolverOptions | None = None, init: str = "seeded",
           tolerances: Tolerances | None = None, progress: bool = False,
           guesses: Sequence[np.ndarray] | None = None,
-          transcription: bool | None = None) -> TrajectoryResult:
+          transcription: bool | None = None, seeds: Sequence | None = None
+          ) -> TrajectoryResult:
     """Plan a verified trajectory from seeded and random starts.
 
     Parameters
@@ -401,6 +402,9 @@ def solve(problem: TrajectoryProblem, starts: int = 100, seed: int = 0, jobs: in
     transcription : bool, optional
         Whether ``"seeded"`` uses direct-transcription seeds (default: for arms of up
         to 3 joints; they cost a one-off computation per task and limits, cached).
+    seeds : sequence of strongarm.seeded.Seed, optional
+        With ``"seeded"``: these seeds instead of the computed ones (a caller that
+        schedules the seed problems itself, like the analyses).
 
     Returns
     -------
@@ -425,8 +429,9 @@ def solve(problem: TrajectoryProblem, starts: int = 100, seed: int = 0, jobs: in
             return solve(p, starts=0, jobs=1, solver=solver, init="seeded", tolerances=tol,
                          progress=progress, transcription=transcription)
 
-        seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
-                                progress)
+        if seeds is None:
+            seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
+                                    progress)
         for sd in seeds:
             explicit.append((sd.family, sd.x0))
             if sd.as_is:

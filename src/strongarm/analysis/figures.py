@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 from ..jsonio import write_text
 from ..plot import bar_panels
-from .store import Store
+from .store import BOUND_KEY, Store
 
 FIRST_COLUMNS = (
     "task", "n_splines", "limit1_pct", "limit2_pct", "seed", "init", "solver", "n_points",
@@ -29,7 +29,8 @@ FIRST_COLUMNS = (
 SECOND_COLUMNS = (
     "analysis", "task", "n_splines", "seed", "init", "solver", "n_points", "max_failures",
     "lowest_level", "lowest_limit1_pct", "lowest_limit2_pct", "stopped_at_level",
-    "complete", "starts", "feasible_T_at_lowest_s", "cpu_time_s", "wall_clock_s")
+    "complete", "starts", "feasible_T_at_lowest_s", "winner_index", "effort_seed_pct",
+    "bound_pct", "cpu_time_s", "wall_clock_s")
 _CONFIG = ("seed", "init", "solver", "n_points")
 
 
@@ -98,12 +99,21 @@ def first_table(store: Store) -> list[dict]:
     return out
 
 
+def _label_value(r: dict, k: str):
+    """A row's value of a label key; N is "auto" where it is the planner's default."""
+    from ..problem import default_points
+
+    if k == "n_points" and r[k] == default_points(r["n_splines"]):
+        return "auto"
+    return r[k]
+
+
 def _series(table: Sequence[dict], value: str, label_keys: Sequence[str]):
     xs = sorted({r["n_splines"] for r in table})
-    configs = {tuple(r[k] for k in label_keys[1:]) for r in table}
+    configs = {tuple(_label_value(r, k) for k in label_keys[1:]) for r in table}
     series: dict[str, list[float]] = {}
     for r in table:
-        extra = tuple(r[k] for k in label_keys[1:])
+        extra = tuple(_label_value(r, k) for k in label_keys[1:])
         label = str(r[label_keys[0]])
         if len(configs) > 1:
             label += " (" + ", ".join(f"{k}={v}" for k, v in zip(label_keys[1:], extra,
@@ -150,7 +160,8 @@ def write_first(store: Store, directory: str) -> list[dict]:
 
 # ---------------------------------------------------------------- second analysis
 def second_table(store: Store) -> list[dict]:
-    """One dict per (variant, task, n, seed, init, solver, N): the lowest level reached."""
+    """One dict per (variant, task, n, seed, init, solver, N): the lowest level reached,
+    and (seeded runs) the limit scale of the effort seed and of the bound."""
     from .second import LEVELS_JOINT1, MAX_FAILURES_KEY, candidates, level_limits
 
     cap = int(store.setting(MAX_FAILURES_KEY, 200))
@@ -162,6 +173,7 @@ def second_table(store: Store) -> list[dict]:
     clocks = {("second",) + k: v for k, v in store.wall_clock("second").items()}
     clocks |= {("second-continuation",) + k: v
                for k, v in store.wall_clock("second-continuation").items()}
+    efforts = store.effort_seeds()
     out = []
     for key in sorted(groups):
         rows = groups[key]
@@ -169,25 +181,33 @@ def second_table(store: Store) -> list[dict]:
         by_level: dict[int, dict[int, dict]] = {}
         for r in rows:
             by_level.setdefault(r["level"], {})[r["start_index"]] = r
-        lowest, t_low, stopped, complete = None, None, None, True
+        lowest, t_low, win_index, stopped, complete = None, None, None, None, True
         for level in range(len(LEVELS_JOINT1)):
             here = by_level.get(level, {})
-            order = candidates(analysis, level, cap)
+            order = candidates(analysis, level, cap, init)
             win = next((here[i] for i in order if i in here
                         and here[i]["outcome"] == "feasible"), None)
             if win is not None:
-                lowest, t_low = level, win["duration"]
+                lowest, t_low, win_index = level, win["duration"], win["start_index"]
                 continue
             stopped = level
-            complete = all(i in here for i in order)
+            # the seeded candidates (-2, -3) exist only where they apply
+            complete = all(i in here for i in order if i >= -1)
             break
         l1, l2 = level_limits(lowest) if lowest is not None else (None, None)
+        eff = next((e for k, e in efforts.items() if k[:5] == (task, n, seed, solver,
+                                                                n_points)), None)
+        bound = store.setting(BOUND_KEY + task)
         out.append({
             "analysis": analysis, "task": task, "n_splines": n, "seed": seed, "init": init,
             "solver": solver, "n_points": n_points, "max_failures": cap,
             "lowest_level": lowest, "lowest_limit1_pct": l1, "lowest_limit2_pct": l2,
             "stopped_at_level": stopped, "complete": complete, "starts": len(rows),
-            "feasible_T_at_lowest_s": t_low,
+            "feasible_T_at_lowest_s": t_low, "winner_index": win_index,
+            "effort_seed_pct": (100.0 * eff["limit_scale"] if init == "seeded" and eff
+                                and eff["success"] else None),
+            "bound_pct": (100.0 * bound["limit_scale"] if init == "seeded" and bound
+                          else None),
             "cpu_time_s": sum(r["wall_time_s"] or 0.0 for r in rows),
             "wall_clock_s": clocks.get((analysis, task, n, seed, init, solver, n_points)),
         })
@@ -195,20 +215,45 @@ def second_table(store: Store) -> list[dict]:
 
 
 def plot_second(table: Sequence[dict], path: str) -> None:
-    """Fig. 6: lowest joint-1 limit reached (% of static effort) against n, per variant."""
-    panels = []
-    for analysis, title in (("second", "random starts (paper §3.2.5)"),
-                            ("second-continuation",
-                             "warm start from the previous level, then random")):
-        sub = [r for r in table if r["analysis"] == analysis]
-        if not sub:
-            continue
-        xs, series = _series(sub, "lowest_limit1_pct", ("task", *_CONFIG))
-        panels.append({"title": title, "ylabel": "lowest joint 1 limit (% of static; "
-                                                  "joint 2 = 1.5 x)",
-                       "x": xs, "series": series, "hline": None})
-    bar_panels(path, panels, "number of splines n",
-               "Second analysis (Gallant & Gosselin 2016, Fig. 6): lower is better")
+    """Fig. 6: per task, the lowest joint-1 limit reached (% of static effort) against n,
+    for each variant and initialisation, with the seeded runs' effort seed (the least
+    limit scale of a smooth trajectory on n splines) and the bound over any torque
+    history."""
+    from ..plot import _mpl, save_figure
+
+    plt = _mpl()
+    tasks = sorted({r["task"] for r in table})
+    cols = 2 if len(tasks) > 1 else 1
+    rows_ = -(-len(tasks) // cols)
+    fig, axes = plt.subplots(rows_, cols, figsize=(6.5 * cols, 4.2 * rows_), squeeze=False,
+                             layout="constrained")
+    names = {"second": "plain", "second-continuation": "warm start"}
+    for ax, task in zip(axes.ravel(), tasks, strict=False):
+        sub = [r for r in table if r["task"] == task]
+        for key in sorted({(r["init"], r["analysis"]) for r in sub}):
+            pts = sorted((r["n_splines"], r["lowest_limit1_pct"]) for r in sub
+                         if (r["init"], r["analysis"]) == key)
+            ax.plot([p[0] for p in pts], [float("nan") if p[1] is None else p[1] for p in pts],
+                    marker="o", ms=3.5, label=f"{key[0]}, {names[key[1]]}")
+        eff = sorted({(r["n_splines"], r["effort_seed_pct"]) for r in sub
+                      if r["effort_seed_pct"] is not None})
+        if eff:
+            ax.plot([e[0] for e in eff], [e[1] for e in eff], color="0.35", lw=1, ls="--",
+                    label="least smooth effort on n splines")
+        bound = next((r["bound_pct"] for r in sub if r["bound_pct"] is not None), None)
+        if bound is not None:
+            ax.axhline(bound, color="k", lw=1, ls=":",
+                       label=f"bound, any torque history ({bound:.1f} %)")
+        ax.set_title(task)
+        ax.set_xlabel("number of splines n")
+        ax.set_ylabel("lowest joint 1 limit (% of static; joint 2 = 1.5 x)")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes.ravel()[len(tasks):]:
+        ax.set_visible(False)
+    fig.suptitle("Second analysis (Gallant & Gosselin 2016, Fig. 6): lower is better")
+    save_figure(fig, path)
 
 
 def write_second(store: Store, directory: str) -> list[dict]:

@@ -67,7 +67,7 @@ def check_common(tasks: Sequence[str], splines: Sequence[int], starts: int, seed
     if len(set(splines)) != len(splines):
         raise ValueError("--splines: a value is repeated")
     for label, v, lo in (("--starts", starts, 1), ("--seed", seed, 0),
-                         ("--points", n_points, 2)):
+                         ("--points", 2 if n_points is None else n_points, 2)):
         if int(v) != v or v < lo:
             raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
     if solver not in METHODS:
@@ -92,11 +92,13 @@ class FirstConfig:
         Torque limits of joints 1 and 2, % of the static effort.
     seed : int
         Start ``i`` uses ``numpy.random.default_rng([seed, i])``.
-    n_points : int
-        N, constraint points on [0, T].
+    n_points : int or None
+        N, constraint points on [0, T] (None: 100 up to 10 splines, 10 per spline beyond).
     solver : {"sqp", "ipopt", "casadi-sqp"}
-    init : {"random", "continuation"}
-        ``"random"``: the paper's protocol.
+    init : {"seeded", "random", "continuation"}
+        ``"random"``: the paper's protocol. ``"seeded"`` (default): the same random
+        starts, after the seeded ones of :func:`strongarm.solve.solve` (rows with
+        negative start indices; their status names the seed family).
     reference : {"computed", "paper"}
         Time-optimal T from :func:`strongarm.timeoptimal.solve_time_optimal` (falling
         back to the paper's values at 50 %/75 % if it fails or is unavailable), or the
@@ -108,9 +110,9 @@ class FirstConfig:
     starts: int = 100
     limits_pct: tuple[float, float] = PAPER_LIMITS_PCT
     seed: int = 0
-    n_points: int = 100
+    n_points: int | None = None
     solver: str = "sqp"
-    init: str = "random"
+    init: str = "seeded"
     reference: str = "computed"
 
     def __post_init__(self):
@@ -208,6 +210,53 @@ def _check_existing_limits(store: Store, config: FirstConfig) -> None:
                          f"at {a:g}% {b:g}%; use another --out for other limits")
 
 
+def _seed_transcriptions(config: FirstConfig, pool: Pool) -> None:
+    """Compute (or find cached) the direct transcriptions every seed unit reads."""
+    from .. import timeoptimal_cache as cache
+    from ..effortbound import DEFAULT_HORIZON
+
+    jobs = pool.jobs if pool.kind != "dask" else 1
+    for t in config.tasks:
+        pb = _problem(config, t, 2)
+        cache.time_optimal(pb.robot, pb.task, pb.limits, jobs=jobs)
+        cache.effort_bound(pb.robot, pb.task, pb.limits,
+                           min(DEFAULT_HORIZON, pb.options.max_duration), jobs=jobs)
+
+
+def _run_seed_units(config: FirstConfig, store: Store, pool: Pool, write,
+                    progress: bool) -> None:
+    """One unit per (task, n) without seed rows yet: its seeded starts, written as rows
+    with negative start indices."""
+    from ..progress import progress_bar
+
+    have = {(r["task"], r["n_splines"]) for r in store.rows("first", {
+        "seed": config.seed, "init": config.init, "solver": config.solver})
+        if r["start_index"] < 0}
+    todo = [(t, n) for t in config.tasks for n in sorted(config.splines)
+            if (t, n) not in have]
+    pending = {}
+    with progress_bar(len(todo), "first analysis (seeded starts)", progress) as bar:
+        while todo or pending:
+            while todo and len(pending) < 2 * pool.jobs:
+                t, n = todo.pop(0)
+                pending[pool.submit_call(_timed_seed_outcomes, t, n, config)] = (t, n)
+            done, _ = pool.wait(pending)
+            for fut in done:
+                t, n = pending.pop(fut)
+                outcomes, started, finished = fut.result()
+                for o in outcomes:
+                    write(t, n, o, started, finished)
+                bar.advance(any(o.feasible for o in outcomes))
+
+
+def _timed_seed_outcomes(t: str, n: int, config: FirstConfig):
+    import time as _time
+
+    started = _time.time()
+    out = seed_outcomes(t, n, config)
+    return out, started, _time.time()
+
+
 @dataclass
 class RunSummary:
     """What a run did: units run now, rows written, rows already done, wall time (s)."""
@@ -218,26 +267,43 @@ class RunSummary:
     wall_time_s: float
 
 
+def _problem(config: FirstConfig, t: str, n: int) -> TrajectoryProblem:
+    robot = PlanarRR()
+    return TrajectoryProblem(robot, get_task(t), Limits.percent_of_static(robot,
+                                                                         config.limits_pct),
+                             n, ProblemOptions(n_points=config.n_points))
+
+
 def first_units(config: FirstConfig, done: set[tuple]) -> tuple[list[Unit], int]:
     """Units of the first analysis not yet in ``done`` (keys), and how many were."""
-    robot = PlanarRR()
-    limits = Limits.percent_of_static(robot, config.limits_pct)
     units: list[Unit] = []
     skipped = 0
     for t in config.tasks:
-        task = get_task(t)
         for n in config.splines:
-            problem = TrajectoryProblem(robot, task, limits, n,
-                                        ProblemOptions(n_points=config.n_points))
+            problem = _problem(config, t, n)
             spec = StartSpec(problem=problem, solver=SolverOptions(method=config.solver),
-                             init=config.init, seed=config.seed)
+                             init="random" if config.init == "seeded" else config.init,
+                             seed=config.seed)
             todo = [i for i in range(config.starts)
                     if ("first", t, n, 0, config.seed, i, config.init, config.solver,
-                        config.n_points) not in done]
+                        problem.options.n_points) not in done]
             skipped += config.starts - len(todo)
             if todo:
                 units.extend(units_for(spec, todo, [(t, n)] * len(todo)))
     return units, skipped
+
+
+def seed_outcomes(t: str, n: int, config: FirstConfig) -> list:
+    """The seeded starts of (task, n) (run in a worker): their outcomes, each status
+    prefixed with its seed family."""
+    from ..solve import solve
+
+    res = solve(_problem(config, t, n), starts=0, jobs=1, init="seeded",
+                solver=SolverOptions(method=config.solver))
+    for o in res.starts:
+        o.status = f"[{o.family}] {o.status}"
+        o.x0 = []
+    return list(res.starts)
 
 
 def run_first(directory: str, config: FirstConfig | None = None, jobs: int = 1,
@@ -278,18 +344,26 @@ def run_first(directory: str, config: FirstConfig | None = None, jobs: int = 1,
         with Pool(jobs, scheduler) as pool:
             todo = reference_durations(store, config, pool, reference_durations_s)
 
-            def on_row(unit: Unit, res: UnitResult) -> None:
+            def write(t: str, n: int, outcome, started: float, finished: float) -> None:
                 nonlocal written
-                t, n = unit.tag
+                points = _problem(config, t, n).options.n_points
                 row = make_row("first", t, n, config.limits_pct, 0, config.seed,
-                               config.init, config.solver, config.n_points, res.outcome)
+                               config.init, config.solver, points, outcome)
                 written += store.insert_rows([row])
                 store.add_timing(session, {"analysis": "first", "task": t, "n_splines": n,
                                            "seed": config.seed, "init": config.init,
-                                           "solver": config.solver,
-                                           "n_points": config.n_points},
-                                 pool.jobs, res.started, res.finished)
+                                           "solver": config.solver, "n_points": points},
+                                 pool.jobs, started, finished)
 
+            def on_row(unit: Unit, res: UnitResult) -> None:
+                write(*unit.tag, res.outcome, res.started, res.finished)
+
+            if config.init == "seeded":
+                # the seeds' transcriptions are computed once here (cached on disk)
+                collect_references(store, config, todo)
+                todo = []
+                _seed_transcriptions(config, pool)
+                _run_seed_units(config, store, pool, write, progress)
             run_units(units, progress=progress, on_row=on_row, pool=pool,
                       label="first analysis")
             collect_references(store, config, todo)

@@ -42,13 +42,14 @@ class Unit:
     x0: Sequence[float] | None = None
     tag: Any = None
     _blob: bytes | None = field(default=None, repr=False, compare=False)
+    as_is: bool = False  # keep a feasible x0 if the optimisation loses it
 
-    def payload(self) -> tuple[bytes, int, list[float] | None]:
-        """What is sent to a worker: the pickled spec, the index and the guess."""
+    def payload(self) -> tuple[bytes, int, list[float] | None, bool]:
+        """What is sent to a worker: the pickled spec, the index, the guess, as-is."""
         if self._blob is None:
             self._blob = spec_bytes(self.spec)
         x0 = None if self.x0 is None else [float(v) for v in self.x0]
-        return self._blob, int(self.index), x0
+        return self._blob, int(self.index), x0, bool(self.as_is)
 
 
 @dataclass
@@ -79,7 +80,7 @@ _SPECS: dict[str, StartSpec] = {}
 _LOCK = threading.Lock()  # one solve at a time per process (cached solvers are shared)
 
 
-def work(blob: bytes, index: int, x0: list[float] | None) -> UnitResult:
+def work(blob: bytes, index: int, x0: list[float] | None, as_is: bool = False) -> UnitResult:
     """Run one unit (in a worker process, a Dask worker or this process)."""
     key = hashlib.sha1(blob).hexdigest()
     with _LOCK:
@@ -89,7 +90,8 @@ def work(blob: bytes, index: int, x0: list[float] | None) -> UnitResult:
                 _SPECS.clear()
             spec = _SPECS[key] = pickle.loads(blob)
         started = time.time()
-        out = run_one(spec, index, None if x0 is None else np.asarray(x0, dtype=float))
+        out = run_one(spec, index, None if x0 is None else np.asarray(x0, dtype=float),
+                      as_is)
         finished = time.time()
     out.x0 = []  # the guess is reproducible from (seed, index); do not ship it back
     return UnitResult(out, started, finished)

@@ -14,6 +14,23 @@ Variants
     At every level after the first, the previous level's feasible solution is tried
     first (start index -1), then random starts as above.
 
+Seeded initialisation (``init="seeded"``, the default)
+------------------------------------------------------
+Before the walks, the minimum-effort spline solution of every (task, n) is computed
+once (:func:`effort_seed`; the limit scale s of 100 %/150 % with T up to ``horizon``),
+each started from the minimum-effort torque histories fitted to n splines and from the
+solution on n/p splines embedded exactly (p the smallest prime factor of n). At each
+level two more candidates then come before the random starts:
+
+* -2: the effort solution, at every level whose scale is at least its s (it is feasible
+  there as it is, and the level's minimum-time search starts from it);
+* -3: the walk on n/p splines' solution at the same level, embedded exactly on n (the
+  walk on n starts once that walk is done), so that the lowest level never rises where
+  n is multiplied.
+
+Both are kept as they are when the minimum-time search from them fails. The random
+starts are the paper's (plain, no continuation).
+
 Determinism
 -----------
 (task, n) walks are independent and run in parallel; within a level several starts run
@@ -33,15 +50,17 @@ import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from ..effortbound import DEFAULT_HORIZON
 from ..limits import Limits
 from ..multistart import StartSpec
 from ..problem import ProblemOptions, TrajectoryProblem
 from ..robots import PlanarRR
+from ..seeding import embed, refinement_chain
 from ..solve import SolverOptions
 from ..task import get_task
 from .first import PAPER_SPLINES, PAPER_TASKS, RunSummary, check_common
 from .runner import Pool, Unit, UnitResult, spec_bytes
-from .store import Store, decode_x, make_row
+from .store import BOUND_KEY, Store, decode_x, encode_x, make_row
 
 # Gallant & Gosselin (2016), Table 4: torque limits, % of static effort.
 LEVELS_JOINT1: tuple[float, ...] = (100, 90, 80, 70, 60, 50, 40, 34, 28, 24, 20, 16, 12,
@@ -50,6 +69,7 @@ LEVELS_JOINT2: tuple[float, ...] = tuple(1.5 * p for p in LEVELS_JOINT1)
 VARIANTS = {"plain": ("second",), "continuation": ("second-continuation",),
             "both": ("second", "second-continuation")}
 MAX_FAILURES_KEY = "second.max_failures"
+EFFORT, REFINED = -2, -3  # start indices of the seeded candidates
 
 
 def level_limits(level: int) -> tuple[float, float]:
@@ -63,22 +83,30 @@ class SecondConfig:
 
     Attributes
     ----------
-    tasks, splines, seed, n_points, solver, init
+    tasks, splines, seed, solver
         As in :class:`~strongarm.analysis.first.FirstConfig`.
+    n_points : int or None
+        N; None: the planner's default (100 up to 10 splines, 10 per spline beyond).
+    init : {"seeded", "random", "continuation"}
+        ``"seeded"``: the effort and refined candidates before the paper's random starts
+        (see the module notes); ``"random"``: the paper's protocol.
     starts : int
         Failed random starts at one level after which the walk stops (paper: 200).
     variant : {"both", "plain", "continuation"}
         Which of ``second`` / ``second-continuation`` to run.
+    horizon : float
+        Seeded: the effort seeds' longest T (s).
     """
 
     tasks: tuple[str, ...] = PAPER_TASKS
     splines: tuple[int, ...] = PAPER_SPLINES
     starts: int = 200
     seed: int = 0
-    n_points: int = 100
+    n_points: int | None = None
     solver: str = "sqp"
-    init: str = "random"
+    init: str = "seeded"
     variant: str = "both"
+    horizon: float = DEFAULT_HORIZON
 
     def __post_init__(self):
         tasks, splines = check_common(self.tasks, self.splines, self.starts, self.seed,
@@ -88,6 +116,8 @@ class SecondConfig:
         if self.variant not in VARIANTS:
             raise ValueError(f"--variant must be one of {', '.join(VARIANTS)}, got "
                              f"{self.variant!r}")
+        if not (0.02 < self.horizon < float("inf")):
+            raise ValueError(f"--horizon must be a finite time > 0.02 s, got {self.horizon}")
 
     @property
     def analyses(self) -> tuple[str, ...]:
@@ -95,10 +125,18 @@ class SecondConfig:
         return VARIANTS[self.variant]
 
 
-def candidates(analysis: str, level: int, max_failures: int) -> list[int]:
-    """Start indices tried at ``level``, in the order that decides the winner."""
+def candidates(analysis: str, level: int, max_failures: int, init: str = "random"
+               ) -> list[int]:
+    """Start indices tried at ``level``, in the order that decides the winner (the
+    seeded ones, -2 and -3, only where they apply: see the module notes)."""
     warm = [-1] if analysis == "second-continuation" and level > 0 else []
-    return warm + list(range(max_failures))
+    seeded = [EFFORT, REFINED] if init == "seeded" else []
+    return warm + seeded + list(range(max_failures))
+
+
+def level_scale(level: int) -> float:
+    """Torque scale of ``level`` on the 100 %/150 % problem."""
+    return LEVELS_JOINT1[level] / 100.0
 
 
 @dataclass
@@ -118,7 +156,26 @@ class Walk:
     prev_x: list[float] | None = None
     done: bool = False
     lowest: int | None = None  # lowest level passed
+    init: str = "random"
+    effort: tuple[float, list[float]] | None = None  # seeded: (s, x of the time problem)
+    pred: Walk | None = None  # seeded: the walk on n/p splines
+    solutions: dict[int, list[float]] = field(default_factory=dict)  # level -> winner x
+    started: bool = False
     _blobs: dict[int, bytes] = field(default_factory=dict, repr=False)
+
+    def applies(self, index: int, level: int) -> bool:
+        """Whether a seeded candidate exists at ``level`` (random ones always do)."""
+        if index == EFFORT:
+            return self.effort is not None and self.effort[0] <= level_scale(level) * (
+                1 + 1e-9)
+        if index == REFINED:
+            return self.pred is not None and level in self.pred.solutions
+        return True
+
+    def order_at(self, level: int) -> list[int]:
+        """This walk's candidates at ``level``."""
+        return [i for i in candidates(self.analysis, level, self.max_failures, self.init)
+                if self.applies(i, level)]
 
     def start_level(self, level: int, rows: Sequence[dict] = ()) -> None:
         """Begin ``level`` (rows: this level's rows already in the database)."""
@@ -127,7 +184,7 @@ class Walk:
         if level >= len(LEVELS_JOINT1):
             self.done = True
             return
-        self.order = candidates(self.analysis, level, self.max_failures)
+        self.order = self.order_at(level)
         have = {r["start_index"] for r in rows}
         k = 0
         while k < len(self.order) and self.order[k] in have:
@@ -150,13 +207,23 @@ class Walk:
         """The next start to submit at this level, or None."""
         if self.done or self.submitted >= len(self.order):
             return None
-        # The warm start (-1) usually wins: do not start random guesses alongside it.
-        if self.order[self.written] == -1 and self.submitted > self.written:
+        # The warm and seeded starts (< 0) usually win: do not start random guesses
+        # alongside them.
+        if self.order[self.written] < 0 and self.submitted > self.written:
             return None
         idx = self.order[self.submitted]
         self.submitted += 1
         spec, blob = self.level_spec()
-        return Unit(spec, idx, self.prev_x if idx == -1 else None, (self, self.level), blob)
+        x0, as_is = None, False
+        if idx == -1:
+            x0 = self.prev_x
+        elif idx == EFFORT:
+            x0, as_is = self.effort[1], True
+        elif idx == REFINED:
+            low = self.pred.spec.problem
+            x0 = embed(low, self.pred.solutions[self.level], self.spec.problem).tolist()
+            as_is = True
+        return Unit(spec, idx, x0, (self, self.level), blob, as_is)
 
     @property
     def outstanding(self) -> int:
@@ -181,6 +248,7 @@ class Walk:
             self.written += 1
             if r.outcome.feasible:
                 self.prev_x = list(r.outcome.x)
+                self.solutions[self.level] = self.prev_x
                 self.lowest = self.level
                 self.start_level(self.level + 1)
                 return 1, True
@@ -190,13 +258,58 @@ class Walk:
         return 0, False
 
 
-def _spec(task: str, n: int, config: SecondConfig) -> StartSpec:
+def _problem(task: str, n: int, config: SecondConfig, **options) -> TrajectoryProblem:
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, level_limits(0))
-    problem = TrajectoryProblem(robot, get_task(task), limits, n,
-                                ProblemOptions(n_points=config.n_points))
-    return StartSpec(problem=problem, solver=SolverOptions(method=config.solver),
-                     init=config.init, seed=config.seed)
+    return TrajectoryProblem(robot, get_task(task), limits, n,
+                             ProblemOptions(n_points=config.n_points, **options))
+
+
+def _spec(task: str, n: int, config: SecondConfig) -> StartSpec:
+    return StartSpec(problem=_problem(task, n, config),
+                     solver=SolverOptions(method=config.solver),
+                     init="random" if config.init == "seeded" else config.init,
+                     seed=config.seed)
+
+
+def predecessor(n: int, splines: Sequence[int]) -> int | None:
+    """The n/p of :func:`strongarm.seeding.refinement_chain` if it is among ``splines``."""
+    chain = refinement_chain(n)
+    return chain[-2] if len(chain) > 1 and chain[-2] in splines else None
+
+
+def effort_seed(task: str, n: int, config: SecondConfig,
+                lower: tuple[int, list[float]] | None) -> dict:
+    """The minimum-effort spline solution of ``task`` on ``n`` splines (at 100 %/150 %,
+    T up to ``config.horizon``), started from the fitted minimum-effort torque histories
+    and ``lower = (n_low, x_low)``, the effort solution on n_low splines (embedded).
+    Runs in a worker; returns the ``effort_seeds`` row."""
+    import numpy as np
+
+    from .. import timeoptimal_cache as cache
+    from ..seeded import Seed
+    from ..seeding import fit_knots
+    from ..solve import solve
+
+    t0 = time.time()
+    pe = _problem(task, n, config, objective="effort", max_duration=config.horizon)
+    data = cache.effort_bound(pe.robot, pe.task, pe.limits, config.horizon, jobs=1)
+    seeds = [Seed("transcription", fit_knots(pe, np.asarray(c["t"]), np.asarray(c["q"]),
+                                             np.asarray(c["qd"]),
+                                             limit_scale=c["limit_scale"]))
+             for c in data.get("candidates") or []]
+    if lower is not None:
+        low = pe.variant(n_splines=lower[0])
+        seeds.append(Seed("refined", embed(low, np.asarray(lower[1]), pe), as_is=True))
+    res = solve(pe, starts=0, jobs=1, solver=SolverOptions(method=config.solver),
+                init="seeded", seeds=seeds)
+    return {"task": task, "n_splines": n, "seed": config.seed, "solver": config.solver,
+            "n_points": pe.options.n_points, "horizon": config.horizon,
+            "success": int(bool(res.success)),
+            "limit_scale": float(res.limit_scale) if res.success else None,
+            "duration": float(res.duration) if res.success else None,
+            "x": encode_x(res.x) if res.success else None, "family": res.seed_family,
+            "wall_time_s": time.time() - t0, "created_at": time.time()}
 
 
 def resume_walk(walk: Walk, rows: Sequence[dict]) -> None:
@@ -207,16 +320,18 @@ def resume_walk(walk: Walk, rows: Sequence[dict]) -> None:
     level = 0
     while level < len(LEVELS_JOINT1):
         here = by_level.get(level, [])
-        order = candidates(walk.analysis, level, walk.max_failures)
+        order = walk.order_at(level)
         rank = {i: k for k, i in enumerate(order)}
         wins = [r for r in here if r["outcome"] == "feasible" and r["start_index"] in rank]
         if not wins:
             break
         best = min(wins, key=lambda r: rank[r["start_index"]])
         walk.prev_x = decode_x(best["x"])
+        walk.solutions[level] = walk.prev_x
         walk.lowest = level
         level += 1
     walk.start_level(level, by_level.get(level, []))
+    walk.started = True
 
 
 def _resolved_before(w: Walk) -> int:
@@ -232,15 +347,62 @@ class _SecondRun:
 
     def write(self, walk: Walk, res: UnitResult) -> None:
         cfg = self.config
+        n_points = walk.spec.problem.options.n_points
         row = make_row(walk.analysis, walk.task, walk.n, level_limits(walk.level),
-                       walk.level, cfg.seed, cfg.init, cfg.solver, cfg.n_points,
+                       walk.level, cfg.seed, cfg.init, cfg.solver, n_points,
                        res.outcome)
         self.written += self.store.insert_rows([row])
         self.store.add_timing(self.session, {"analysis": walk.analysis, "task": walk.task,
                                              "n_splines": walk.n, "seed": cfg.seed,
                                              "init": cfg.init, "solver": cfg.solver,
-                                             "n_points": cfg.n_points},
+                                             "n_points": n_points},
                               self.pool.jobs, res.started, res.finished)
+
+    def rows_of(self, walk: Walk) -> list[dict]:
+        """The database rows of one walk."""
+        cfg = self.config
+        return self.store.rows(walk.analysis, {
+            "task": walk.task, "n_splines": walk.n, "seed": cfg.seed, "init": cfg.init,
+            "solver": cfg.solver, "n_points": walk.spec.problem.options.n_points})
+
+    def effort_seeds(self, tasks_n: list[tuple[str, int]], progress: bool) -> dict:
+        """Seeded: the effort seed of every (task, n), computed (in the pool, each after
+        the one on n/p splines) or read from the database; ``{(task, n): row}``."""
+        from ..progress import progress_bar
+
+        cfg = self.config
+        stored = self.store.effort_seeds()
+
+        def key(task, n):
+            points = _problem(task, n, cfg).options.n_points
+            return (task, n, cfg.seed, cfg.solver, points, float(cfg.horizon))
+
+        out = {tn: stored[key(*tn)] for tn in tasks_n if key(*tn) in stored}
+        todo = [tn for tn in tasks_n if tn not in out]
+        pending: dict = {}
+        with progress_bar(len(todo), "second analysis (effort seeds)", progress) as bar:
+            while todo or pending:
+                for tn in list(todo):
+                    if len(pending) >= 2 * self.pool.jobs:
+                        break
+                    low = predecessor(tn[1], cfg.splines)
+                    if low is not None and (tn[0], low) not in out:
+                        continue  # waits for the seed on n/p splines
+                    lower = None
+                    if low is not None and out[(tn[0], low)]["success"]:
+                        lower = (low, decode_x(out[(tn[0], low)]["x"]))
+                    pending[self.pool.submit_call(effort_seed, *tn, cfg, lower)] = tn
+                    todo.remove(tn)
+                if not pending:
+                    break
+                done, _ = self.pool.wait(pending)
+                for fut in done:
+                    tn = pending.pop(fut)
+                    row = fut.result()
+                    self.store.insert_effort_seed(row)
+                    out[tn] = row
+                    bar.advance(bool(row["success"]))
+        return out
 
     def run(self, walks: list[Walk], progress: bool) -> int:
         from ..progress import progress_bar
@@ -250,12 +412,16 @@ class _SecondRun:
         pending: dict = {}
         units_run = 0
         with progress_bar(total, "second analysis (levels)", progress) as bar:
-            bar.advance(False, sum(_resolved_before(w) for w in walks))
             while True:
+                # Walks start once the walk they build on is done (seeded: n/p splines).
+                for w in walks:
+                    if not w.started and (w.pred is None or w.pred.done):
+                        resume_walk(w, self.rows_of(w))
+                        bar.advance(False, _resolved_before(w))
                 # Fill: the walk with the fewest outstanding starts first.
                 while len(pending) < limit:
                     unit = None
-                    for w in sorted((w for w in walks if not w.done),
+                    for w in sorted((w for w in walks if w.started and not w.done),
                                     key=lambda w: w.outstanding):
                         unit = w.next_unit()
                         if unit is not None:
@@ -264,6 +430,8 @@ class _SecondRun:
                         break
                     pending[self.pool.submit(unit)] = unit.tag
                 if not pending:
+                    if any(not w.started for w in walks):
+                        continue  # a walk just finished: start those that wait for it
                     break
                 done, _ = self.pool.wait(pending)
                 for fut in done:
@@ -316,20 +484,40 @@ def run_second(directory: str, config: SecondConfig | None = None, jobs: int = 1
     try:
         store.set_setting(MAX_FAILURES_KEY, config.starts)
         walks: list[Walk] = []
-        skipped = 0
+        by_key: dict[tuple, Walk] = {}
         for analysis in config.analyses:
             for t in config.tasks:
-                for n in config.splines:
-                    w = Walk(analysis, t, n, _spec(t, n, config), config.starts)
-                    rows = store.rows(analysis, {"task": t, "n_splines": n,
-                                                 "seed": config.seed, "init": config.init,
-                                                 "solver": config.solver,
-                                                 "n_points": config.n_points})
-                    skipped += len(rows)
-                    resume_walk(w, rows)
+                for n in sorted(config.splines):
+                    w = Walk(analysis, t, n, _spec(t, n, config), config.starts,
+                             init=config.init)
+                    low = predecessor(n, config.splines)
+                    if config.init == "seeded" and low is not None:
+                        w.pred = by_key[(analysis, t, low)]
+                    by_key[(analysis, t, n)] = w
                     walks.append(w)
         with Pool(jobs, scheduler) as pool:
             run = _SecondRun(store, config, pool, uuid.uuid4().hex)
+            skipped = sum(len(run.rows_of(w)) for w in walks)
+            if config.init == "seeded":
+                from .. import timeoptimal_cache as cache
+
+                for t in config.tasks:  # the bounds first: every effort seed reads one
+                    pe = _problem(t, 2, config)
+                    b = cache.effort_bound(pe.robot, pe.task, pe.limits, config.horizon,
+                                           jobs=pool.jobs if pool.kind != "dask" else 1)
+                    if b.get("success"):
+                        store.set_setting(BOUND_KEY + t, {
+                            "limit_scale": b["limit_scale"], "duration": b["duration"],
+                            "horizon": config.horizon})
+                seeds = run.effort_seeds([(t, n) for t in config.tasks
+                                          for n in config.splines], progress)
+                for w in walks:
+                    row = seeds.get((w.task, w.n))
+                    if row is not None and row["success"]:
+                        pe = _problem(w.task, w.n, config, objective="effort",
+                                      max_duration=config.horizon)
+                        x = w.spec.problem.with_x_of(pe, decode_x(row["x"]))
+                        w.effort = (float(row["limit_scale"]), x.tolist())
             units_run = run.run(walks, progress)
         if write_outputs:
             from .figures import write_second

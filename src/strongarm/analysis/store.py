@@ -16,6 +16,10 @@ Tables
     ``(analysis, task, n_splines, level, seed, start_index, init, solver, n_points)``.
 ``meta``
     Time-optimal (Bang-bang) reference duration per task and limits, and its source.
+``effort_seeds``
+    The seeded second analysis' minimum-effort spline solution per task and n (limit
+    scale s of 100 %/150 % of static effort, T, decision vector): a start at every level
+    at or above s.
 ``settings``
     Key/value (JSON) settings needed to redraw the outputs (the second analysis'
     failure cap).
@@ -46,6 +50,7 @@ KEY_COLUMNS = ("analysis", "task", "n_splines", "level", "seed", "start_index", 
 ROW_COLUMNS = KEY_COLUMNS[:3] + ("limit1_pct", "limit2_pct") + KEY_COLUMNS[3:] + (
     "outcome", "duration", "objective", "iterations", "wall_time_s", "max_violation",
     "status", "x", "created_at")
+BOUND_KEY = "second.bound."  # + task: a setting, the minimum-effort bound of the task
 GROUP_COLUMNS = ("analysis", "task", "n_splines", "seed", "init", "solver", "n_points")
 
 _SCHEMA = """
@@ -80,6 +85,22 @@ CREATE TABLE IF NOT EXISTS meta (
     source TEXT NOT NULL,
     created_at REAL NOT NULL,
     PRIMARY KEY (task, limit1_pct, limit2_pct)
+);
+CREATE TABLE IF NOT EXISTS effort_seeds (
+    task TEXT NOT NULL,
+    n_splines INTEGER NOT NULL,
+    seed INTEGER NOT NULL,
+    solver TEXT NOT NULL,
+    n_points INTEGER NOT NULL,
+    horizon REAL NOT NULL,
+    success INTEGER NOT NULL,
+    limit_scale REAL,
+    duration REAL,
+    x TEXT,
+    family TEXT,
+    wall_time_s REAL,
+    created_at REAL NOT NULL,
+    PRIMARY KEY (task, n_splines, seed, solver, n_points, horizon)
 );
 CREATE TABLE IF NOT EXISTS settings (
     key TEXT PRIMARY KEY,
@@ -196,6 +217,28 @@ class Store:
             return int(self.conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
         return int(self.conn.execute("SELECT COUNT(*) FROM runs WHERE analysis = ?",
                                      (analysis,)).fetchone()[0])
+
+    # ------------------------------------------------------------------ effort seeds
+    EFFORT_COLUMNS = ("task", "n_splines", "seed", "solver", "n_points", "horizon", "success",
+                      "limit_scale", "duration", "x", "family", "wall_time_s", "created_at")
+
+    def insert_effort_seed(self, row: Mapping) -> None:
+        """Store one minimum-effort seed (a dict with :attr:`EFFORT_COLUMNS`)."""
+        cols = self.EFFORT_COLUMNS
+        with _transaction(self.conn):
+            self.conn.execute(f"INSERT OR IGNORE INTO effort_seeds ({', '.join(cols)}) VALUES "
+                              f"({', '.join('?' for _ in cols)})",
+                              tuple(_clean(row.get(c)) for c in cols))
+
+    def effort_seeds(self) -> dict[tuple, dict]:
+        """``{(task, n_splines, seed, solver, n_points, horizon): row}``."""
+        cols = self.EFFORT_COLUMNS
+        cur = self.conn.execute(f"SELECT {', '.join(cols)} FROM effort_seeds")
+        out = {}
+        for r in cur:
+            d = dict(zip(cols, r, strict=True))
+            out[tuple(d[c] for c in cols[:6])] = d
+        return out
 
     # ------------------------------------------------------------------ meta
     def set_reference(self, task: str, limits_pct: Sequence[float], duration: float,
