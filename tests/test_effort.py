@@ -92,17 +92,21 @@ def test_certified_scale_is_an_independent_feasibility_check(double_integrator):
     assert check_limits(tight, x).max_violation > 1e-3
 
 
+EFFORT_HORIZON = 3.0  # s: the walk's trajectories below took at most 2.4 s
+
+
 @pytest.fixture(scope="module")
 def paper_efforts():
-    """Bound (16 guesses, 5 s) and smooth effort (6 splines, seeded) of T1..T4 at
+    """Bound (32 guesses, T <= 3 s) and smooth effort (6 splines, seeded) of T1..T4 at
     100 %/150 % of static effort."""
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, [100, 150])
     out = {}
     for name in ("T1", "T2", "T3", "T4"):
         task = get_task(name)
-        bound = cache.effort_bound(robot, task, limits, 5.0, jobs=2)
-        smooth = solve(_effort_problem(robot, task, limits, 6, 5.0), starts=10, jobs=2)
+        bound = cache.effort_bound(robot, task, limits, EFFORT_HORIZON, jobs=2)
+        smooth = solve(_effort_problem(robot, task, limits, 6, EFFORT_HORIZON), starts=10,
+                       jobs=2)
         out[name] = (bound, smooth)
     return out
 
@@ -125,7 +129,7 @@ def test_effort_result_json(paper_efforts):
     _, smooth = paper_efforts["T3"]
     d = smooth.to_dict(samples=11)
     assert d["objective"] == "effort" and d["limit_scale"] == pytest.approx(smooth.limit_scale)
-    assert d["max_duration_s"] == 5.0 and d["units"]["limit_scale"]
+    assert d["max_duration_s"] == EFFORT_HORIZON and d["units"]["limit_scale"]
     assert d["starts"]["winner_family"] in ("transcription", "refined", "random")
     assert sum(c["tried"] for c in d["starts"]["families"].values()) == d["starts"]["tried"]
-    assert math.isfinite(d["duration"]) and d["duration"] <= 5.0
+    assert math.isfinite(d["duration"]) and d["duration"] <= EFFORT_HORIZON

@@ -15,7 +15,7 @@ from __future__ import annotations
 from . import timeoptimal_cache as cache
 from .effortbound import DEFAULT_HORIZON
 
-BOUND_GUESSES = 16  # the effort bound's guesses (strongarm bangbang --objective effort)
+BOUND_GUESSES = 32  # the effort bound's guesses (strongarm bangbang --objective effort)
 
 
 def bound_settings(max_duration: float) -> dict:
@@ -30,7 +30,9 @@ def effort_bound_data(robot, task, limits, max_duration: float, compute: bool = 
     settings = bound_settings(max_duration)
     if compute:
         return cache.effort_bound(robot, task, limits, **settings, jobs=jobs)
-    return cache.load(robot, task, limits, "effort", verified=False, **settings)
+    m, unit = cache.unit_limits(limits)
+    hit = cache.load(robot, task, unit, "effort", verified=False, **settings)
+    return None if hit is None else dict(hit, limit_scale=hit["limit_scale"] / m)
 
 
 def attach_bounds(res, compute: bool = False, jobs: int | None = None,

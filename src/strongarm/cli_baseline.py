@@ -33,7 +33,7 @@ def register(sub) -> None:
     p.add_argument("--guesses", type=int, default=None,
                    help="initial guesses of the direct method (default 64 for time: the "
                         "problem has several local minima and 8 miss the best for T2 and T4; "
-                        "16 for effort)")
+                        "32 for effort)")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes for the guesses (default: cores)")
     p.add_argument("--seed", type=int, default=0)

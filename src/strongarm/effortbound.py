@@ -10,7 +10,7 @@ grid), the ratio smooth s / bound s says how much the spline restriction costs.
 What the number is, honestly: the best such history found from ``guesses`` seeded
 guesses, refined on finer grids and verified interval by interval: DOP853 with the
 robot's reference dynamics, started at each grid node under that interval's torque,
-reaches the next node within 1e-5 (rad, rad/s), and the solution starts and ends at the
+reaches the next node within 1e-4 (rad, rad/s), and the solution starts and ends at the
 task's states. (A single open-loop simulation over the whole horizon is reported too,
 but not required: these swinging motions are chaotic, and over several seconds the
 1e-10 integration error alone grows beyond any tolerance -- executing such a
@@ -45,12 +45,18 @@ from .transcription import (
 
 DEFAULT_HORIZON = 5.0  # s: the effort objective's default max_duration
 CANDIDATES = 3  # distinct local minima kept as seeds for the spline NLP
-DEFECT_TOLERANCE = 1e-5  # rad, rad/s: allowed mismatch at a node of the interval check
+# Guesses swing back and forth up to this many times: the least effort often pumps
+# energy into the swing (T1 within 5 s: 0.15 from 16 single-swing guesses, 0.07 found)
+HARMONICS = 3
+DEFECT_TOLERANCE = 1e-4  # rad, rad/s: allowed mismatch at a node of the interval check (the
+# RK4 step below leaves 1e-6 to 1.2e-5 on the paper's tasks)
 MAX_STEP = 0.0025  # s: RK4 step of the NLP (12.5 ms left 1e-3 rad errors on T1, 5 ms 1e-4)
-# IPOPT on the effort problem: most guesses converge in 50-600 iterations; the rest
-# wander (restoration phase) for minutes, so they are cut short. The default constraint
-# tolerance (1e-4) leaves node mismatches that the chaotic motion amplifies.
-_IPOPT = {"max_iter": 600, "constr_viol_tol": 1e-9}
+# IPOPT on the effort problem: most guesses converge in 50-600 iterations and 0.2-5 s;
+# the rest wander (restoration phase) for minutes, so they are cut short (the wall-time
+# cap makes which of those few guesses count depend a little on the machine's speed).
+# The default constraint tolerance (1e-4) leaves node mismatches that the chaotic
+# motion amplifies.
+_IPOPT = {"max_iter": 600, "max_wall_time": 15.0, "constr_viol_tol": 1e-9}
 
 
 class EffortBoundResult(OptimizeResult):
@@ -60,7 +66,7 @@ class EffortBoundResult(OptimizeResult):
     ----------
     success : bool
         A direct solve converged and its torques, each within ``limit_scale`` times its
-        limits, carry every grid node to the next within 1e-5 (rad, rad/s) when
+        limits, carry every grid node to the next within 1e-4 (rad, rad/s) when
         simulated interval by interval (see the module notes).
     status : int
         0 success; 1 no guess converged; 2 a node mismatch too large.
@@ -145,7 +151,7 @@ def exact_scale(torques: np.ndarray, limits: Limits) -> float:
 
 def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        max_duration: float = DEFAULT_HORIZON, n_intervals: int = 100,
-                       guesses: int = 16, seed: int = 0, refine_mesh: bool = False,
+                       guesses: int = 32, seed: int = 0, refine_mesh: bool = False,
                        rel_tol: float = 1e-3, max_intervals: int = 400,
                        jobs: int | None = None, compile: bool = True,
                        ipopt_options: Mapping | None = None,
@@ -221,7 +227,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
              if traj.duration <= h]
     run = solve_direct(robot, task, limits, objective="effort", n_intervals=n_intervals,
                        guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, h),
-                       t_estimate=h / 2, t_factors=(0.2, 2.0), refine_mesh=refine_mesh,
+                       t_estimate=h / 2, t_factors=(0.2, 2.0), harmonics=HARMONICS,
+                       refine_mesh=refine_mesh,
                        rel_tol=rel_tol, max_intervals=max_intervals, max_step=MAX_STEP,
                        ipopt_options=_IPOPT | dict(ipopt_options or {}), jobs=jobs,
                        compile=compile, extra_guesses=extra, progress=progress)

@@ -65,6 +65,7 @@ class ProblemOptions:
     max_duration: float = 60.0
     refine_slots: int = 24
     knot_points: bool = True
+    breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -141,7 +142,8 @@ class TrajectoryProblem:
         self.auto_points = self.options.n_points is None
         if self.auto_points:
             self.options = replace(self.options, n_points=default_points(self.n_splines))
-        self.bases = [spline_basis(n) for n in self.n_splines]
+        self.bases = [spline_basis(n, b) for n, b in zip(self.n_splines, self._breaks(),
+                                                           strict=True)]
         self.n_knots = [b.n_knots for b in self.bases]
         self.t_index = sum(self.n_knots)
         self.effort = self.options.objective == "effort"
@@ -160,6 +162,18 @@ class TrajectoryProblem:
                                  self.n_splines if n_splines is None else n_splines,
                                  replace(self.options, **options))
 
+    def _breaks(self) -> list[tuple[float, ...] | None]:
+        """Per joint, the normalised knot times (None: equal-length pieces)."""
+        b = self.options.breaks
+        if b is None:
+            return [None] * len(self.n_splines)
+        per_joint = b if len(b) and isinstance(b[0], tuple | list | np.ndarray) else \
+            [b] * len(self.n_splines)
+        if len(per_joint) != len(self.n_splines):
+            raise ValueError(f"breaks: give one tuple of knot times for all joints or one per "
+                             f"joint ({len(self.n_splines)}), got {len(per_joint)}")
+        return [tuple(float(v) for v in t) for t in per_joint]
+
     def __reduce__(self):
         # Rebuilt from its definition: CasADi expressions are not sent between processes.
         return (type(self), (self.robot, self.task, self.limits, self.n_splines, self.options))
@@ -167,7 +181,7 @@ class TrajectoryProblem:
     # ------------------------------------------------------------------ layout
     def knot_s(self) -> np.ndarray:
         """Normalised times (t/T) of every joint's interior knots, sorted, unique."""
-        ks = [np.arange(1, b.n) / b.n for b in self.bases]
+        ks = [b.knot_s for b in self.bases]
         return _merge_times(np.zeros(0), np.concatenate(ks) if ks else [])
 
     def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
@@ -215,7 +229,7 @@ class TrajectoryProblem:
         knots, duration = self.split(x)
         t = self.task
         return SplineTrajectory(t.start_position, t.start_velocity, t.end_position,
-                                t.end_velocity, knots, duration)
+                                t.end_velocity, knots, duration, self._breaks())
 
     @property
     def n_params_per_slot(self) -> int:
@@ -473,7 +487,7 @@ class TrajectoryProblem:
         """Knots on the straight joint-space line from start to end position."""
         knots = []
         for j, b in enumerate(self.bases):
-            s = np.arange(1, b.n) / b.n
+            s = b.knot_s
             knots.append(self.task.start_position[j]
                          + s * (self.task.end_position[j] - self.task.start_position[j]))
         return self.join(knots, duration)

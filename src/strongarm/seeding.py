@@ -84,13 +84,14 @@ def embed(source: TrajectoryProblem, x: np.ndarray, target: TrajectoryProblem,
     """``source``'s solution ``x`` as a decision vector of ``target`` (same task).
 
     The target's knots are the source trajectory's positions at the target's knot
-    times; exact when every joint's target spline count is a multiple of the source's
-    (see :func:`nests`), a fit otherwise. ``limit_scale`` defaults to the source's.
+    times; exact when every source knot is a target knot (equal-length pieces: every
+    joint's target spline count a multiple of the source's, :func:`nests`), an
+    interpolation otherwise. ``limit_scale`` defaults to the source's.
     """
     traj = source.trajectory(x)
     knots = []
     for j, b in enumerate(target.bases):
-        times = traj.duration * np.arange(1, b.n) / b.n
+        times = traj.duration * b.knot_s
         knots.append(traj.evaluate(times, 0)[:, j] if times.size else np.zeros(0))
     scale = source.limit_scale_of(x) if limit_scale is None else limit_scale
     return target.join(knots, traj.duration, scale)

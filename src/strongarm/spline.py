@@ -26,20 +26,37 @@ class SplineBasis:
     ----------
     n_splines : int
         Number of cubic pieces (>= 1); there are ``n_splines - 1`` free knots.
+    breaks : sequence of float, optional
+        The n - 1 interior knot times, normalised (strictly increasing in (0, 1));
+        default ``k / n``, the paper's equal-length pieces.
 
     Attributes
     ----------
     coefficients : ndarray, shape (n, 4, n + 3)
         ``coefficients[k, m] @ v`` is the coefficient of ``u**m`` on piece ``k``, where
-        ``u = s - k/n`` is the local normalised time.
+        ``u = s - s_k`` is the local normalised time (``s_k`` the piece's start).
+    starts : ndarray, shape (n + 1,)
+        The pieces' normalised start times, then 1.
     """
 
-    def __init__(self, n_splines: int):
+    def __init__(self, n_splines: int, breaks=None):
         n = int(n_splines)
         if n < 1 or n != n_splines:
             raise ValueError(f"n_splines must be an integer >= 1, got {n_splines}")
         self.n = n
-        h = 1.0 / n
+        if breaks is None:
+            self.uniform = True
+            self.starts = np.arange(n + 1) / n
+            hs = np.full(n, 1.0 / n)
+        else:
+            b = np.asarray(breaks, dtype=float).ravel()
+            if b.size != n - 1 or not np.all(np.isfinite(b)) or np.any(np.diff(
+                    np.r_[0.0, b, 1.0]) <= 1e-9):
+                raise ValueError(f"breaks must be {n - 1} increasing knot times inside "
+                                 f"(0, 1), got {b.tolist()}")
+            self.uniform = False
+            self.starts = np.r_[0.0, b, 1.0]
+            hs = np.diff(self.starts)
         size = 4 * n
         nv = n + 3
         a = np.zeros((size, size))
@@ -48,14 +65,16 @@ class SplineBasis:
         def knot(j):  # column of v holding the position at knot j (0..n)
             return j if j < n else n  # v[0]=q0, v[1..n-1]=z, v[n]=qT
 
+        def powers(h):
+            return (np.array([1.0, h, h * h, h**3]), np.array([0.0, 1.0, 2 * h, 3 * h * h]),
+                    np.array([0.0, 0.0, 2.0, 6 * h]))
+
         row = 0
-        powers_h = np.array([1.0, h, h * h, h**3])
-        dpowers_h = np.array([0.0, 1.0, 2 * h, 3 * h * h])
-        ddpowers_h = np.array([0.0, 0.0, 2.0, 6 * h])
         a[row, 1] = 1.0  # p'(0) = T qd(0)
         r[row, n + 1] = 1.0
         row += 1
         for k in range(n):
+            powers_h, dpowers_h, ddpowers_h = powers(hs[k])
             a[row, 4 * k] = 1.0  # start of piece k at knot k
             r[row, knot(k)] = 1.0
             row += 1
@@ -69,7 +88,7 @@ class SplineBasis:
                 a[row, 4 * k:4 * k + 4] = ddpowers_h
                 a[row, 4 * (k + 1) + 2] = -2.0
                 row += 1
-        a[row, 4 * (n - 1):4 * n] = dpowers_h  # p'(1) = T qd(T)
+        a[row, 4 * (n - 1):4 * n] = powers(hs[-1])[1]  # p'(1) = T qd(T)
         r[row, n + 2] = 1.0
         row += 1
         assert row == size
@@ -80,11 +99,19 @@ class SplineBasis:
         """Number of free interior knots (optimisation variables per joint)."""
         return self.n - 1
 
+    @property
+    def knot_s(self) -> np.ndarray:
+        """Normalised times of the interior knots."""
+        return self.starts[1:-1]
+
     def segment(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Piece index and local normalised time for each ``s`` in [0, 1]."""
         s = np.asarray(s, dtype=float)
-        k = np.clip(np.floor(s * self.n).astype(int), 0, self.n - 1)
-        return k, s - k / self.n
+        if self.uniform:
+            k = np.clip(np.floor(s * self.n).astype(int), 0, self.n - 1)
+            return k, s - k / self.n
+        k = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, self.n - 1)
+        return k, s - self.starts[k]
 
     def rows(self, s: Sequence[float] | np.ndarray, order: int = 0) -> np.ndarray:
         """Rows mapping ``v`` to the ``order``-th derivative w.r.t. ``s`` at each ``s``.
@@ -117,10 +144,10 @@ def _power_weights(u: np.ndarray, order: int) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-@lru_cache(maxsize=64)
-def spline_basis(n_splines: int) -> SplineBasis:
-    """Cached :class:`SplineBasis` (it depends on ``n_splines`` only)."""
-    return SplineBasis(n_splines)
+@lru_cache(maxsize=256)
+def spline_basis(n_splines: int, breaks: tuple[float, ...] | None = None) -> SplineBasis:
+    """Cached :class:`SplineBasis` (it depends on ``n_splines`` and ``breaks`` only)."""
+    return SplineBasis(n_splines, breaks)
 
 
 def boundary_vector(q0: float, knots: np.ndarray, qT: float, qd0: float, qdT: float,
@@ -141,10 +168,13 @@ class SplineTrajectory:
         Interior knot positions per joint (rad); joint ``j`` has ``n_j - 1`` of them.
     duration : float
         Total time T (s), > 0.
+    breaks : sequence, optional
+        Per joint, the normalised knot times (None: equal-length pieces).
     """
 
     def __init__(self, start_position, start_velocity, end_position, end_velocity,
-                 knots: Sequence[Sequence[float]], duration: float):
+                 knots: Sequence[Sequence[float]], duration: float,
+                 breaks: Sequence | None = None):
         self.start_position = np.asarray(start_position, dtype=float)
         self.start_velocity = np.asarray(start_velocity, dtype=float)
         self.end_position = np.asarray(end_position, dtype=float)
@@ -156,7 +186,10 @@ class SplineTrajectory:
         if not (np.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be finite and > 0 s, got {duration}")
         self.duration = float(duration)
-        self.bases = [spline_basis(len(k) + 1) for k in self.knots]
+        if breaks is None:
+            breaks = [None] * len(self.knots)
+        self.bases = [spline_basis(len(k) + 1, None if b is None else tuple(map(float, b)))
+                      for k, b in zip(self.knots, breaks, strict=True)]
         self._v = [boundary_vector(self.start_position[j], self.knots[j], self.end_position[j],
                                    self.start_velocity[j], self.end_velocity[j], self.duration)
                    for j in range(self.dof)]
@@ -171,8 +204,7 @@ class SplineTrajectory:
 
     def knot_times(self, joint: int = 0) -> np.ndarray:
         """Times (s) of the interior knots of a joint."""
-        n = self.bases[joint].n
-        return self.duration * np.arange(1, n) / n
+        return self.duration * self.bases[joint].knot_s
 
     def evaluate(self, t: np.ndarray | Sequence[float], order: int = 0) -> np.ndarray:
         """The ``order``-th time derivative at times ``t`` (s): shape (len(t), dof).

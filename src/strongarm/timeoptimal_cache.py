@@ -26,7 +26,7 @@ from .jsonio import _clean, write_json
 KINDS = ("timeoptimal", "effort")
 # part of every key: raised whenever the computation changes its answers, so a result
 # (verified or not) computed by older code is never read back
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 # JSON of the time-optimal baseline, when computed here for another caller
 TIME_OPTIMAL_GUESSES = 64  # the bangbang default: 8 miss the best minima of T2 and T4
 TIME_OPTIMAL_SAMPLES = 501
@@ -100,22 +100,53 @@ def time_optimal(robot, task, limits, intervals: int = 100,
     return data
 
 
-def effort_bound(robot, task, limits, max_duration: float, guesses: int = 16,
+def unit_limits(limits):
+    """``(m, limits / m)`` with m the largest torque magnitude (N*m), the scaled limits
+    rounded to 12 digits so that limits of one shape give one cache key."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    m = float(max(limits.torque_range()))
+    unit = limits.scaled(1.0 / m)
+
+    def r(v):
+        return np.where(np.isfinite(v), np.round(v, 12), v)
+
+    return m, replace(unit, torque_lower=r(unit.torque_lower),
+                      torque_upper=r(unit.torque_upper),
+                      stall_torque=r(unit.stall_torque), description="normalised")
+
+
+def effort_bound(robot, task, limits, max_duration: float, guesses: int = 32,
                  seed: int = 0, intervals: int = 100, samples: int = 201,
                  use_cache: bool = True, jobs: int | None = None, progress=None) -> dict:
     """The minimum-effort bound as JSON (with its best distinct direct solutions under
-    ``candidates``), from the cache or computed (and cached)."""
+    ``candidates``), from the cache or computed (and cached).
+
+    The bound is computed for the limits divided by their largest magnitude m (its
+    answer scales: s times the given limits is s / m times those), so limits of the
+    same shape -- 50 %/75 % and 100 %/150 % of static effort, every level of the second
+    analysis -- share one computation and one answer. ``limit_scale`` values returned
+    are relative to ``limits``.
+    """
     from .effortbound import solve_effort_bound
 
+    m, unit = unit_limits(limits)
     settings = {"max_duration": float(max_duration), "guesses": int(guesses),
                 "seed": int(seed), "intervals": int(intervals)}
+    data = None
     if use_cache:
-        hit = load(robot, task, limits, "effort", verified=False, **settings)
+        hit = load(robot, task, unit, "effort", verified=False, **settings)
         if hit is not None and len(hit.get("t", [])) >= samples:
-            return hit
-    res = solve_effort_bound(robot, task, limits, max_duration=max_duration,
-                             n_intervals=intervals, guesses=guesses, seed=seed, jobs=jobs,
-                             progress=progress)
-    data = res.to_dict(samples)
-    store(robot, task, limits, data, "effort", **settings)
-    return data
+            data = hit
+    if data is None:
+        res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
+                                 n_intervals=intervals, guesses=guesses, seed=seed,
+                                 jobs=jobs, progress=progress)
+        data = res.to_dict(samples)
+        store(robot, task, unit, data, "effort", **settings)
+    out = dict(data, limits=limits.to_dict(), limit_scale=data["limit_scale"] / m)
+    out["candidates"] = [dict(c, limit_scale=c["limit_scale"] / m)
+                         for c in data.get("candidates") or []]
+    return out

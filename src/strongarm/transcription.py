@@ -274,22 +274,27 @@ def duration_estimate(robot: RobotModel, task: Task, limits: Limits,
 
 
 def guess_specs(count: int, t_est: float, dof: int, seed: int,
-                t_factors: tuple[float, float] = (0.5, 2.5)) -> list[dict]:
+                t_factors: tuple[float, float] = (0.5, 2.5), harmonics: int = 1
+                ) -> list[dict]:
     """The straight line at the estimated T, then seeded space-filling swings.
 
     The swings are scrambled-Sobol points over per-joint amplitudes in [-2, 2] rad (a
     half-sine bump added to the straight line, so the arm swings back or overshoots
-    first) and a log-uniform factor of the estimated T in ``t_factors``.
+    first), a log-uniform factor of the estimated T in ``t_factors`` and, with
+    ``harmonics`` > 1, the number of half-swings k = 1..harmonics (``sin(k pi t/T)``:
+    an arm that pumps energy into a swing goes back and forth several times).
     """
-    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof))]
+    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof), k=1)]
     if count > 1:
-        sobol = qmc.Sobol(d=dof + 1, scramble=True, seed=seed)
+        sobol = qmc.Sobol(d=dof + 1 + (harmonics > 1), scramble=True, seed=seed)
         m = max(1, math.ceil(math.log2(count - 1)))
         pts = sobol.random_base2(m)[:count - 1]
         lo, hi = np.log(t_factors[0]), np.log(t_factors[1])
         for pt in pts:
-            specs.append(dict(kind="swing", T=t_est * float(np.exp(lo + pt[-1] * (hi - lo))),
-                              swing=-2.0 + 4.0 * pt[:dof]))
+            k = 1 + min(int(pt[-1] * harmonics), harmonics - 1) if harmonics > 1 else 1
+            specs.append(dict(kind="swing" if k == 1 else f"swing x{k}",
+                              T=t_est * float(np.exp(lo + pt[dof] * (hi - lo))),
+                              swing=-2.0 + 4.0 * pt[:dof], k=k))
     return specs
 
 
@@ -301,8 +306,9 @@ def guess_trajectory(robot: RobotModel, task: Task, limits: Limits | None, n: in
     s = np.linspace(0.0, 1.0, n + 1)
     q, dq = _hermite(task.start_position, task.end_position, task.start_velocity * T,
                      task.end_velocity * T, s)
-    bump = np.sin(np.pi * s)[:, None]
-    dbump = (np.pi * np.cos(np.pi * s))[:, None]
+    k = spec.get("k", 1)
+    bump = np.sin(k * np.pi * s)[:, None]
+    dbump = (k * np.pi * np.cos(k * np.pi * s))[:, None]
     q = q + bump * spec["swing"]
     dq = dq + dbump * spec["swing"]
     qd = dq / T
@@ -496,7 +502,8 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
                  n_intervals: int = 100, guesses: int = 8, seed: int = 0,
                  duration_bounds: tuple[float, float] = (MIN_DURATION, 20.0),
                  t_estimate: float | None = None,
-                 t_factors: tuple[float, float] = (0.5, 2.5), refine_mesh: bool = True,
+                 t_factors: tuple[float, float] = (0.5, 2.5), harmonics: int = 1,
+                 refine_mesh: bool = True,
                  rel_tol: float = 1e-3, max_intervals: int = 800,
                  substeps: int | None = None, max_step: float | None = None,
                  ipopt_options: Mapping | None = None, jobs: int = 1,
@@ -521,7 +528,8 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
         return substeps if substeps is not None else default_substeps(k, t_hi, max_step)
 
     t_est = duration_estimate(robot, task, limits, t_hi) if t_estimate is None else t_estimate
-    specs = guess_specs(int(guesses), t_est, robot.dof, seed, t_factors) if guesses else []
+    specs = (guess_specs(int(guesses), t_est, robot.dof, seed, t_factors, harmonics)
+             if guesses else [])
     job = GuessJob(robot, task, limits, n, steps(n), objective, tuple(duration_bounds),
                    dict(ipopt_options) if ipopt_options else None, compile)
     sols = solve_guesses(job, specs, jobs, progress) if specs else []
