@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     p.add_argument("--tasks", default="T1,T2,T3,T4")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    from strongarm.cli_analysis import parse_splines, parse_tasks
+    from strongarm.cli.analysis import parse_splines, parse_tasks
 
     out = args.out or tempfile.mkdtemp(prefix="strongarm-bench-first-")
     if os.path.exists(os.path.join(out, "analysis.sqlite")):

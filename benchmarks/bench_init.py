@@ -41,13 +41,13 @@ def main() -> None:
     args = ap.parse_args()
     cache = tempfile.mkdtemp(prefix="strongarm-bench-init-")
     os.environ["STRONGARM_CACHE"] = cache  # fresh: compile and transcription caches
-    from strongarm import timeoptimal_cache
+    from strongarm import baselines
     from strongarm.effortbound import DEFAULT_HORIZON
     from strongarm.limits import Limits
+    from strongarm.planner import solve
     from strongarm.problem import TrajectoryProblem
     from strongarm.robots import PlanarRR
     from strongarm.seeded import clear_memo
-    from strongarm.solve import solve
     from strongarm.task import get_task
 
     robot = PlanarRR()
@@ -57,8 +57,8 @@ def main() -> None:
         for name in args.tasks.split(","):
             task = get_task(name)
             t0 = time.perf_counter()
-            bb = timeoptimal_cache.time_optimal(robot, task, limits, jobs=args.jobs)
-            timeoptimal_cache.effort_bound(robot, task, limits, DEFAULT_HORIZON,
+            bb = baselines.time_optimal(robot, task, limits, jobs=args.jobs)
+            baselines.effort_bound(robot, task, limits, DEFAULT_HORIZON,
                                            jobs=args.jobs)
             one_off = time.perf_counter() - t0
             problem = TrajectoryProblem(robot, task, limits, args.splines)

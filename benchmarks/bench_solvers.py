@@ -46,9 +46,10 @@ from strongarm.limits import Limits
 from strongarm.multistart import CONTINUATION_FACTORS, initial_guess
 from strongarm.problem import TrajectoryProblem
 from strongarm.robots import PlanarRR
-from strongarm.solve import NLPSolver, SolverOptions, optimise_start
+from strongarm.solvers import NLPSolver, SolverOptions
+from strongarm.start import optimise_start
 from strongarm.task import get_task
-from strongarm.verify import check_limits
+from strongarm.verification import check_limits
 
 METHODS = ("sqp", "sqp+cont", "sqp@N", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
 

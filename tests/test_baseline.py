@@ -6,9 +6,9 @@ import pytest
 
 from strongarm.cli import main
 from strongarm.limits import Limits
+from strongarm.planner import solve
 from strongarm.problem import TrajectoryProblem
 from strongarm.robots import PlanarRR
-from strongarm.solve import solve
 from strongarm.task import get_task
 from strongarm.timeoptimal import solve_time_optimal
 

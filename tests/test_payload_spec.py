@@ -9,12 +9,12 @@ import pytest
 from strongarm.cli import main
 from strongarm.limits import Limits
 from strongarm.payload import static_capacity, with_payload_mass
+from strongarm.planner import solve
 from strongarm.problem import ProblemOptions, TrajectoryProblem
 from strongarm.robots import PlanarArm, PlanarLink, PlanarRR
-from strongarm.solve import solve
 from strongarm.spec import load_spec
 from strongarm.task import Task, get_task
-from strongarm.verify import check_limits, verify
+from strongarm.verification import check_limits, verify_x
 
 
 def test_static_capacity_of_paper_limits_is_zero():
@@ -52,7 +52,7 @@ def test_torque_speed_line_rejects_fast_trajectory():
     x = pb.straight_line_guess(0.5)  # ~6 rad/s on joint 1: far past the 2 rad/s line
     check = check_limits(pb, x)
     assert check.by_kind["torque_speed"] > 0.5
-    rep = verify(pb, x)
+    rep = verify_x(pb, x)
     assert not rep.passed and any("torque_speed limit exceeded" in r for r in rep.reasons)
 
 

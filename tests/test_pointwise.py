@@ -189,7 +189,8 @@ def test_sqp_gives_the_same_starts_compiled_or_not(monkeypatch):
     # End to end: the compiled point functions change speed only. Same guesses, same
     # outcomes (durations to 1e-9 s) with compilation off.
     from strongarm.multistart import initial_guess
-    from strongarm.solve import NLPSolver, SolverOptions, optimise_start
+    from strongarm.solvers import NLPSolver, SolverOptions
+    from strongarm.start import optimise_start
 
     def outcomes():
         pb = _problem({})

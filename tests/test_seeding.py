@@ -10,7 +10,7 @@ from strongarm.problem import ProblemOptions, TrajectoryProblem
 from strongarm.robots import PlanarRR
 from strongarm.seeding import embed, fit_knots, nests, refinement_chain
 from strongarm.task import Task, get_task
-from strongarm.verify import boundary_error
+from strongarm.verification import boundary_error
 
 ROBOT = PlanarRR()
 LIMITS = Limits.percent_of_static(ROBOT, [50, 75])

@@ -9,9 +9,10 @@ from paper_cases import T1At50_75
 from strongarm.cli import main
 from strongarm.limits import Limits
 from strongarm.multistart import initial_guess
+from strongarm.planner import solve
 from strongarm.problem import TrajectoryProblem
 from strongarm.robots import PlanarRR
-from strongarm.solve import SolverOptions, solve
+from strongarm.solvers import SolverOptions
 from strongarm.task import get_task
 
 
@@ -65,7 +66,8 @@ def test_unsolvable_request_is_not_success():
     # 1 % of static effort cannot lift the arm through T1 within 2 s: nothing may be
     # reported as success, and the result says why.
     robot = PlanarRR()
-    lim = Limits.percent_of_static(robot, [1, 1])
+    with pytest.warns(UserWarning, match="these are percent"):  # 1 % is meant here
+        lim = Limits.percent_of_static(robot, [1, 1])
     pb = TrajectoryProblem(robot, get_task("T1"), lim, 3)
     from strongarm.problem import ProblemOptions
 
@@ -73,11 +75,12 @@ def test_unsolvable_request_is_not_success():
     res = solve(pb, starts=2, seed=0, solver=SolverOptions(max_iter=60))
     assert not res.success and res.status in (1, 2)
     assert "feasible" in res.message or "verification" in res.message
-    # and why: no torque history at all does T1 within 2 s at 1 % of static effort
+    # and why: no torque history at all does T1 within 2 s at 1 % of static effort (the
+    # fastest one takes about 10 s)
     from strongarm.bounds import explain_failure
 
     why = explain_failure(res)
-    assert "out of reach for any torque history found within 2 s" in why, why
+    assert "out of reach within max_duration = 2 s: the fastest torque history" in why, why
 
 
 @pytest.mark.parametrize("method", ["sqp", "ipopt", "casadi-sqp"])

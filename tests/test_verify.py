@@ -7,9 +7,9 @@ from paper_cases import T1At50_75
 from strongarm.limits import Limits
 from strongarm.problem import ProblemOptions, TrajectoryProblem
 from strongarm.robots import PlanarRR
-from strongarm.solve import NLPSolver, SolverOptions
+from strongarm.solvers import NLPSolver, SolverOptions
 from strongarm.task import get_task
-from strongarm.verify import Tolerances, check_limits, simulate, verify
+from strongarm.verification import Tolerances, check_limits, simulate, verify_x
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def sampled_optimum(t1):
 
 def test_too_fast_trajectory_is_rejected(t1):
     x = t1.straight_line_guess(0.3)  # far too fast for 50 %/75 % of static effort
-    rep = verify(t1, x)
+    rep = verify_x(t1, x)
     assert not rep.passed
     assert any("torque limit exceeded" in r for r in rep.reasons)
     assert rep.max_torque_violation_nm > 0.1
@@ -50,7 +50,7 @@ def test_sampled_optimum_breaks_limits_between_points(t1, sampled_optimum):
     assert np.all(g <= t1.ubg + 1e-8) and np.all(g >= t1.lbg - 1e-8)  # fine at samples
     check = check_limits(t1, sampled_optimum)
     assert 1e-4 < check.max_violation < 0.02  # a fraction of a percent between them
-    rep = verify(t1, sampled_optimum)
+    rep = verify_x(t1, sampled_optimum)
     assert not rep.passed and "torque limit exceeded" in rep.reasons[0]
 
 
@@ -70,7 +70,7 @@ def test_simulation_catches_a_wrong_model(t1, sampled_optimum):
 
 
 def test_boundary_error_is_zero_by_construction(t1, sampled_optimum):
-    rep = verify(t1, sampled_optimum, simulate_dynamics=False)
+    rep = verify_x(t1, sampled_optimum, simulate_dynamics=False)
     assert rep.boundary_error < 1e-12
     assert "forward simulation not run" in rep.reasons
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from strongarm import cli
-from strongarm.animate import animate, arm_geometry
+from strongarm.animation import animate, arm_geometry
 from strongarm.report import write_report
 
 DATA = Path(__file__).resolve().parent / "data" / "t1_result.json"

@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from . import timeoptimal_cache as cache
+from . import baselines as cache
 from .effortbound import DEFAULT_HORIZON
 
 BOUND_GUESSES = 32  # the effort bound's guesses (strongarm bangbang --objective effort)
@@ -105,6 +105,12 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
     parts = [f"tried {tried}, with {n} splines"]
     info = res.get("seed_info") or {}
     if pb.effort:
+        return "; ".join(parts)
+    fastest = info.get("time_optimal")
+    if fastest is not None and fastest > pb.options.max_duration:
+        parts.append(f"out of reach within max_duration = {pb.options.max_duration:g} s: the "
+                     f"fastest torque history found within the torque limits takes "
+                     f"{fastest:.4g} s (strongarm bangbang)")
         return "; ".join(parts)
     horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
     data = None

@@ -32,6 +32,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from . import defaults
 from .limits import Limits
 from .robots.base import RobotModel
 from .task import Task
@@ -43,7 +44,7 @@ from .transcription import (
     solve_direct,
 )
 
-DEFAULT_HORIZON = 5.0  # s: the effort objective's default max_duration
+DEFAULT_HORIZON = defaults.EFFORT_HORIZON  # s: the effort objective's default max_duration
 CANDIDATES = 3  # distinct local minima kept as seeds for the spline NLP
 # Guesses swing back and forth up to this many times: the least effort often pumps
 # energy into the swing (T1 within 5 s: 0.15 from 16 single-swing guesses, 0.07 found)
@@ -99,7 +100,13 @@ class EffortBoundResult(OptimizeResult):
 
     def sample(self, k: int = 201) -> dict:
         """``k`` samples of the verified (interval by interval simulated) trajectory:
-        t, q, qd, qdd, tau."""
+        t, q, qd, qdd, tau.
+
+        Parameters
+        ----------
+        k : int
+            Number of samples (>= 2) from 0 to T inclusive.
+        """
         if int(k) != k or k < 2:
             raise ValueError(f"the number of samples k must be an integer >= 2, got {k}")
         sim = self._simulation
@@ -108,7 +115,13 @@ class EffortBoundResult(OptimizeResult):
         return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
 
     def to_dict(self, samples: int = 201) -> dict:
-        """JSON-ready form (format ``strongarm.effort_bound/1``)."""
+        """JSON-ready form (format ``strongarm.effort_bound/1``).
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory.
+        """
         d = {"format": "strongarm.effort_bound/1", "success": bool(self.success),
              "status": int(self.status), "message": str(self.message),
              "objective": "effort", "limit_scale": float(self.limit_scale),

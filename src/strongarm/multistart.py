@@ -20,8 +20,9 @@ import numpy as np
 
 from .problem import TrajectoryProblem
 from .progress import progress_bar
-from .solve import NLPSolver, SolverOptions, StartOutcome, evaluate_as_is, optimise_start
-from .verify import Tolerances
+from .solvers import NLPSolver, SolverOptions
+from .start import StartOutcome, evaluate_as_is, optimise_start
+from .verification import Tolerances
 
 INITS = ("seeded", "random", "continuation")
 CONTINUATION_FACTORS = (2.0, 1.5, 1.2)

@@ -17,10 +17,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .limits import Limits
+from .planner import solve
 from .problem import ProblemOptions, TrajectoryProblem
+from .result import TrajectoryResult
 from .robots.base import RobotModel
 from .robots.planar import Payload, PlanarRR
-from .solve import SolverOptions, TrajectoryResult, solve
+from .solvers import SolverOptions
 from .task import Task
 
 
@@ -97,6 +99,13 @@ class PayloadResult:
     message: str = ""
 
     def to_dict(self, samples: int = 201) -> dict:
+        """JSON-ready form: the answer, its probes and its trajectory.
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory at the answer.
+        """
         return {
             "format": "strongarm.payload/1",
             "units": {"mass": "kg", "duration": "s"},
@@ -122,6 +131,15 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
 
     Parameters
     ----------
+    robot : RobotModel
+        The arm without the payload; the payload goes where
+        :func:`with_payload_mass` puts it (the tip, or the URDF robot's payload frame).
+    task : Task
+    limits : Limits
+        Absolute limits (N*m): percentages of static effort would change with the mass.
+    n_splines : int or sequence of int
+    options : ProblemOptions, optional
+    solver : SolverOptions, optional
     starts : int
         Random starts per probe when the warm start from the last feasible payload fails
         (continuation initialisation).
@@ -129,6 +147,16 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
         Relative bracket width at which bisection stops (0.01 = 1 %).
     max_mass : float
         Give up bracketing above this mass (kg).
+    seed : int
+        Seed of the random starts.
+    jobs : int
+        Worker processes.
+    progress : bool
+        Print each probe.
+
+    Returns
+    -------
+    PayloadResult
     """
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")

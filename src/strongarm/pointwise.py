@@ -15,7 +15,7 @@ against CasADi's own functions of it), only cheaper to evaluate:
 * the Hessian of the Lagrangian sums point Hessians over the points that carry a
   multiplier only (at an SQP iterate, about as many as there are variables);
 * :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
-  compiled chunks (the checks between points, :mod:`strongarm.verify`).
+  compiled chunks (the checks between points, :mod:`strongarm.verification`).
 
 Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
 the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
@@ -26,8 +26,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ._casadi import Buffered
 from .compiled import compile_functions, vm_functions
-from .sqp import Buffered
 
 
 def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:

@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
+from . import defaults
 from .limits import Limits
 from .robots.base import RobotModel
 from .spline import SplineTrajectory, spline_basis
@@ -58,11 +59,11 @@ class ProblemOptions:
     """
 
     n_points: int | None = None
-    objective: str = "time"
-    time_weight: float = 1.0
-    energy_weight: float = 0.0
+    objective: str = defaults.OBJECTIVE
+    time_weight: float = defaults.TIME_WEIGHT
+    energy_weight: float = defaults.ENERGY_WEIGHT
     min_duration: float = 0.01
-    max_duration: float = 60.0
+    max_duration: float = defaults.MAX_DURATION
     refine_slots: int = 24
     knot_points: bool = True
     breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
@@ -155,7 +156,17 @@ class TrajectoryProblem:
     def variant(self, n_splines: int | Sequence[int] | None = None, limits: Limits | None = None,
                 **options) -> TrajectoryProblem:
         """The same problem with other spline counts, limits or options (``objective=``,
-        ``max_duration=``, ...); N follows the spline count if it was not given."""
+        ``max_duration=``, ...); N follows the spline count if it was not given.
+
+        Parameters
+        ----------
+        n_splines : int or sequence of int, optional
+            Other spline counts.
+        limits : Limits, optional
+            Other limits.
+        **options
+            :class:`ProblemOptions` fields to change.
+        """
         if self.auto_points and n_splines is not None:
             options.setdefault("n_points", None)
         return TrajectoryProblem(self.robot, self.task, limits or self.limits,
@@ -185,7 +196,14 @@ class TrajectoryProblem:
         return _merge_times(np.zeros(0), np.concatenate(ks) if ks else [])
 
     def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
-        """Knot positions per joint and T from a decision vector."""
+        """Knot positions per joint and T from a decision vector.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         x = np.asarray(x, dtype=float).ravel()
         out, i = [], 0
         for nk in self.n_knots:
@@ -194,17 +212,41 @@ class TrajectoryProblem:
         return out, float(x[self.t_index])
 
     def duration_of(self, x: np.ndarray) -> float:
-        """T (s) of a decision vector."""
+        """T (s) of a decision vector.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         return float(np.asarray(x, dtype=float).ravel()[self.t_index])
 
     def limit_scale_of(self, x: np.ndarray) -> float:
-        """The limit scale s of a decision vector (1 unless the objective is effort)."""
+        """The limit scale s of a decision vector (1 unless the objective is effort).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         return float(np.asarray(x, dtype=float).ravel()[-1]) if self.effort else 1.0
 
     def join(self, knots: Sequence[Sequence[float]], duration: float,
              limit_scale: float = 1.0) -> np.ndarray:
         """Decision vector from knot positions per joint, T and (effort objective only)
-        the limit scale."""
+        the limit scale.
+
+        Parameters
+        ----------
+        knots : sequence of array_like
+            Interior knot positions per joint (rad).
+        duration : float
+            T (s).
+        limit_scale : float
+            The effort objective's limit scale (ignored otherwise).
+        """
         parts = [np.asarray(k, dtype=float).ravel() for k in knots]
         if len(parts) != len(self.n_knots):
             raise ValueError(f"knots given for {len(parts)} joints, problem has "
@@ -218,14 +260,31 @@ class TrajectoryProblem:
     def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
                   limit_scale: float | None = None) -> np.ndarray:
         """This problem's decision vector for ``other``'s vector ``x`` with the same
-        number of knots (adds or drops the limit scale)."""
+        number of knots (adds or drops the limit scale).
+
+        Parameters
+        ----------
+        other : TrajectoryProblem
+            A problem with the same knots (e.g. another objective).
+        x : ndarray
+            Its decision vector.
+        limit_scale : float, optional
+            Limit scale of the result (default: ``other``'s).
+        """
         knots, duration = other.split(x)
         if limit_scale is None:
             limit_scale = other.limit_scale_of(x)
         return self.join(knots, duration, limit_scale)
 
     def trajectory(self, x: np.ndarray) -> SplineTrajectory:
-        """The spline trajectory a decision vector describes."""
+        """The spline trajectory a decision vector describes.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         knots, duration = self.split(x)
         t = self.task
         return SplineTrajectory(t.start_position, t.start_velocity, t.end_position,
@@ -442,6 +501,18 @@ class TrajectoryProblem:
         """Scaled point-constraint values at normalised times ``s``: (K, n_point_constraints).
 
         ``rows`` (from :meth:`grid`) skips rebuilding the spline rows of a fixed grid.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        s : ndarray
+            Normalised times (t / T).
+        torque_scale : float
+            Factor on the torque limits.
+        rows : ndarray, optional
+            The spline rows of ``s`` from :meth:`grid`.
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         r = self._point_rows(s).T if rows is None else rows
@@ -449,7 +520,13 @@ class TrajectoryProblem:
 
     def grid(self, factor: int) -> tuple[np.ndarray, np.ndarray]:
         """The dense check grid (``factor`` x denser than N, plus the knots) and its rows
-        (one column per time)."""
+        (one column per time).
+
+        Parameters
+        ----------
+        factor : int
+            How many times denser than the N constraint points.
+        """
         if factor not in self._grids:
             n = self.options.n_points
             s = _merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
@@ -461,11 +538,25 @@ class TrajectoryProblem:
         return {"x": self.x_sym, "p": self.p_sym, "f": self.f_sym, "g": self.g_sym}
 
     def energy(self, x: np.ndarray) -> float:
-        """Quadrature energy (N^2 m^2 s) of a decision vector, as used by the objective."""
+        """Quadrature energy (N^2 m^2 s) of a decision vector, as used by the objective.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         return float(self._energy(x, self.parameters()))
 
     def objective(self, x: np.ndarray) -> float:
-        """Objective value of a decision vector (s, N^2 m^2 s, or their weighted sum)."""
+        """Objective value of a decision vector (s, N^2 m^2 s, or their weighted sum).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
         return float(self._objective(x, self.parameters()))
 
     # ------------------------------------------------------------------ guesses
@@ -475,6 +566,15 @@ class TrajectoryProblem:
 
         ``duration`` is the initial T (s), or a (low, high) range to draw it from. The
         effort objective's limit scale starts at 1 (the given limits).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Random numbers.
+        knot_range : float
+            Knot positions are drawn from [-knot_range, knot_range] rad.
+        duration : float or (float, float)
+            Initial T (s), or a range to draw it from.
         """
         z = rng.uniform(-knot_range, knot_range, self.t_index)
         if np.ndim(duration):
@@ -484,7 +584,13 @@ class TrajectoryProblem:
         return np.concatenate([z, [t0], [1.0] if self.effort else []])
 
     def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
-        """Knots on the straight joint-space line from start to end position."""
+        """Knots on the straight joint-space line from start to end position.
+
+        Parameters
+        ----------
+        duration : float
+            Initial T (s).
+        """
         knots = []
         for j, b in enumerate(self.bases):
             s = b.knot_s

@@ -10,7 +10,7 @@ animation there), an animation of the arm (play/pause, speed, scrubber), and, wh
 available, the comparison with the time-optimal (Bang-bang) trajectory.
 
 This module does not import matplotlib; the arm's drawing coordinates come from
-:func:`strongarm.animate.arm_geometry` (plain NumPy).
+:func:`strongarm.animation.arm_geometry` (plain NumPy).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .animate import arm_geometry, check_samples, torque_bounds
+from .animation import arm_geometry, check_samples, torque_bounds
 from .jsonio import write_text
 
 MAX_SAMPLES = 2001  # longer results are thinned (evenly) for the page

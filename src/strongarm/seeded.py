@@ -6,9 +6,10 @@ For a problem on n splines the seeded initialisation tries, before the random st
 * ``"time-optimal"`` (time, energy and weighted objectives): the knots fitted to the
   time-optimal trajectory of the same task and torque limits (direct multiple shooting,
   :mod:`strongarm.timeoptimal`, cached on disk);
-* ``"effort"`` (same objectives): the minimum-effort spline trajectory of the same
-  problem within :data:`~strongarm.effortbound.DEFAULT_HORIZON` s -- when its certified
-  limit scale is at most 1 it is a feasible start at the given limits;
+* ``"effort"`` (same objectives, only when the other seeds give nothing feasible): the
+  minimum-effort spline trajectory of the same problem within
+  :data:`~strongarm.effortbound.DEFAULT_HORIZON` s -- when its certified limit scale is
+  at most 1 it is a feasible start at the given limits (:func:`effort_seeds`);
 * ``"transcription"`` (effort objective): the knots fitted to the best distinct
   minimum-effort torque histories (:mod:`strongarm.effortbound`, cached on disk);
 * ``"refined"``: the seeded solution on n/p splines (p the smallest prime factor of n),
@@ -94,7 +95,7 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
     and returns its :class:`~strongarm.solve.TrajectoryResult`; results are memoised
     under ``p`` and ``context`` (the solver settings that change them).
     """
-    from . import timeoptimal_cache as cache
+    from . import baselines as cache
 
     robot, task, limits = problem.robot, problem.task, problem.limits
     seeds: list[Seed] = []
@@ -113,31 +114,16 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
                 seeds.append(Seed("transcription", fit_knots(
                     problem, np.asarray(c["t"]), np.asarray(c["q"]), np.asarray(c["qd"]),
                     limit_scale=c["limit_scale"])))
-    else:
-        # the minimum-effort spline solution first: it also says (through its bound)
-        # whether any torque history can do the task in the time allowed
-        horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
-        ep = problem.variant(objective="effort", max_duration=horizon)
-        eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
-        info["effort_horizon"] = horizon
-        if eff.success:
-            info["effort_scale"] = ep.limit_scale_of(eff.x)
-        if eff.success and ep.limit_scale_of(eff.x) <= 1.0:
-            seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
-        bound = eff.get("seed_info", {}).get("bound_scale")
-        hopeless = (bound is not None and bound > 1.0
-                    and problem.options.max_duration <= horizon)
-        if tx and not hopeless:
-            _say(progress, f"time-optimal trajectory of {task.name} (cached after the first "
-                           "run)")
-            data = cache.time_optimal(robot, task, limits, jobs=jobs)
-            nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
-            if nodes.get("t"):
-                info["time_optimal"] = float(nodes["duration"])
-            if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
-                seeds.append(Seed("time-optimal", fit_knots(
-                    problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
-                    np.asarray(nodes["qd"]))))
+    elif tx:
+        _say(progress, f"time-optimal trajectory of {task.name} (cached after the first run)")
+        data = cache.time_optimal(robot, task, limits, jobs=jobs)
+        nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
+        if nodes.get("t"):
+            info["time_optimal"] = float(nodes["duration"])
+        if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
+            seeds.append(Seed("time-optimal", fit_knots(
+                problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
+                np.asarray(nodes["qd"]))))
     ns = set(problem.n_splines)
     if len(ns) == 1:
         chain = refinement_chain(problem.n_splines[0])
@@ -146,4 +132,26 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
             prev = _memo(_key("seed", low, tx, context), lambda: solve_seeded(low))
             if prev.success:
                 seeds.append(Seed("refined", embed(low, prev.x, problem), as_is=True))
+    return seeds, info
+
+
+def effort_seeds(problem: TrajectoryProblem,
+                 solve_seeded: Callable[[TrajectoryProblem], object], context: tuple = (),
+                 transcription: bool | None = None) -> tuple[list[Seed], dict]:
+    """The ``"effort"`` seed of a time (energy, weighted) problem: the minimum-effort
+    spline solution with as many splines within min(max_duration, 5 s), a start at the
+    given limits when its certified limit scale is at most 1. Computed only when the
+    other seeds gave nothing feasible (it costs a chain of effort solves). Returns the
+    seeds and ``{effort_scale, effort_horizon, bound_scale}``."""
+    tx = use_transcription(problem, transcription)
+    horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
+    ep = problem.variant(objective="effort", max_duration=horizon)
+    eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
+    info = {"effort_horizon": horizon, "effort_scale": None,
+            "bound_scale": (eff.get("seed_info") or {}).get("bound_scale")}
+    seeds = []
+    if eff.success:
+        info["effort_scale"] = ep.limit_scale_of(eff.x)
+        if ep.limit_scale_of(eff.x) <= 1.0:
+            seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
     return seeds, info

@@ -15,7 +15,9 @@ Example (see ``examples/``)::
     offset = [0.0, 0.0, 0.05]     # m, in that frame
     inertia = 0.0                 # kg*m^2: scalar (isotropic) or 3x3
 
-    [limits]                      # N*m unless noted; one value per joint
+    [limits]                      # N*m unless noted; one value per joint. Optional for a
+                                  # URDF arm: its URDF's effort, velocity and position
+                                  # limits serve for every kind not given here
     torque = [150, 150, 150, 28, 28, 28]   # symmetric, or torque_lower/torque_upper,
                                            # or percent_of_static = [50, 75]
     stall_torque = [...]          # optional torque-speed line, N*m
@@ -124,17 +126,44 @@ def _robot(d: dict, base: Path) -> RobotModel:
                      payload=payload, gravity=gravity, name=d.get("name"))
 
 
-def _limits(d: dict, robot: RobotModel) -> Limits:
+def _limits(d: dict | None, robot: RobotModel) -> Limits:
+    """The spec's limits; a URDF robot's own limits for every kind the spec leaves out."""
+    urdf = hasattr(robot, "urdf_limits")
+    if d is None:
+        if not urdf:
+            raise ValueError("section [limits] is missing (the built-in arm has no limits "
+                             "of its own)")
+        return Limits.from_urdf(robot)
     _check_keys(d, LIMIT_KEYS, "[limits]")
     extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
                                "max_acceleration", "max_jerk", "position_lower",
                                "position_upper") if k in d}
     given = [k for k in ("torque", "percent_of_static", "torque_lower") if k in d]
-    if len(given) != 1:
+    if len(given) > 1 or (not given and not urdf):
         raise ValueError("[limits]: give exactly one of torque (symmetric, N*m), "
                          "percent_of_static (%) or torque_lower + torque_upper (N*m)")
     for k, v in list(extra.items()):
         extra[k] = as_vector(v, robot.dof, f"[limits] {k}")
+    if urdf:  # the URDF's limits for every kind the spec does not give
+        u = robot.urdf_limits()
+        sources = {k: "spec" for k in (*given, *extra)}
+        if "max_velocity" not in extra:
+            extra["max_velocity"] = u["velocity"]
+            sources["velocity"] = "URDF velocity"
+        if "position_lower" not in extra and "position_upper" not in extra:
+            extra["position_lower"], extra["position_upper"] = (u["position_lower"],
+                                                                u["position_upper"])
+            sources["position"] = "URDF lower/upper"
+        if not given:
+            base = Limits.from_urdf(robot, velocity=False, position=False)
+            sources["torque"] = "URDF effort"
+            lim = Limits(base.torque_lower, base.torque_upper, sources=sources,
+                         description=f"URDF limits of {robot.name}, spec overrides "
+                                     f"{sorted(k for k, v in sources.items() if v == 'spec')}",
+                         **extra)
+            lim.check_robot(robot)
+            return lim
+        extra["sources"] = sources
     if "torque" in d:
         lim = Limits.symmetric(as_vector(d["torque"], robot.dof, "[limits] torque"), **extra)
     elif "percent_of_static" in d:
@@ -149,7 +178,17 @@ def _limits(d: dict, robot: RobotModel) -> Limits:
 
 
 def load_spec(path: str | Path) -> Spec:
-    """Parse and validate a spec file; errors name the section and key."""
+    """Parse and validate a spec file; errors name the section and key.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    Spec
+    """
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"spec file {str(p)!r} does not exist")
@@ -158,11 +197,11 @@ def load_spec(path: str | Path) -> Spec:
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
     _check_keys(data, {"robot", "limits", "task", "solve"}, str(p))
-    for section in ("robot", "limits", "task"):
+    for section in ("robot", "task"):
         if section not in data:
             raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")
     robot = _robot(data["robot"], p.parent)
-    limits = _limits(data["limits"], robot)
+    limits = _limits(data.get("limits"), robot)
     _check_keys(data["task"], TASK_KEYS, "[task]")
     task = Task.from_dict(data["task"])
     task.check_robot(robot)
@@ -185,22 +224,3 @@ def _check_reachable(task: Task, limits: Limits) -> None:
         bad = np.abs(v) > limits.max_velocity
         if np.any(bad):
             raise ValueError(f"task {label} {v[bad].tolist()} rad/s exceeds max_velocity")
-
-
-def spec_inputs(args) -> Spec:
-    """``strongarm solve SPEC.toml``: load the spec and apply its ``[solve]`` settings to
-    ``args`` wherever the command line left the default."""
-    from .cli import InputError
-
-    if args.task or args.start_position or args.limits:
-        raise InputError("with a spec file, give the task and limits in the file, not as "
-                         "options")
-    spec = load_spec(args.spec)
-    defaults = {"splines": "6", "points": 100, "starts": 100, "objective": "time",
-                "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "sqp",
-                "time_weight": 1.0, "energy_weight": 1.0}
-    for key, default in defaults.items():
-        if key in spec.solve and getattr(args, key) == default:
-            value = spec.solve[key]
-            setattr(args, key, str(value) if key == "splines" else value)
-    return spec

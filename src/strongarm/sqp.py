@@ -30,7 +30,7 @@ Success means: the violation of every row is at most ``constr_viol_tol`` and the
 (or the predicted decrease) is negligible -- or, when the method stops otherwise (stall,
 iteration cap, ...), that it passed a feasible iterate, which is then returned (the
 best such one). It is a solver's claim only; strongarm re-checks every trajectory
-(:mod:`strongarm.verify`).
+(:mod:`strongarm.verification`).
 
 References: R. Fletcher, *Practical Methods of Optimization*, 2nd ed., Wiley 1987, §14.5
 (the Sl1QP method; here with the l-infinity norm, so one elastic variable suffices);
@@ -49,6 +49,8 @@ import daqp
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from ._casadi import Buffered
+
 _BIG = 1e30  # DAQP's "no bound"
 _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
 
@@ -56,36 +58,6 @@ _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-2
 def _positive_definite(M: np.ndarray) -> bool:
     """Whether the symmetric ``M`` is positive definite (a Cholesky factorisation exists)."""
     return dpotrf(M, lower=1, clean=0, overwrite_a=0)[1] == 0
-
-
-class Buffered:
-    """Zero-copy evaluation of a CasADi function with dense inputs and outputs.
-
-    A plain ``Function.__call__`` converts every argument to a DM and every result back,
-    which costs more than evaluating these functions; ``Function.buffer`` does not.
-    """
-
-    def __init__(self, fn: ca.Function):
-        self._buf, self._eval = fn.buffer()
-        self.inputs = [np.zeros(fn.sparsity_in(i).nnz()) for i in range(fn.n_in())]
-        shapes = [fn.sparsity_out(i).shape for i in range(fn.n_out())]
-        self._flat = [np.zeros(r * c) for r, c in shapes]
-        # CasADi stores column-major: a Fortran-ordered view gives the matrix
-        self.outputs = [o.reshape(shape, order="F")
-                        for o, shape in zip(self._flat, shapes, strict=True)]
-        for i, a in enumerate(self.inputs):
-            self._buf.set_arg(i, memoryview(a))
-        for i, o in enumerate(self._flat):
-            self._buf.set_res(i, memoryview(o))
-
-    def __call__(self, *args) -> list[np.ndarray]:
-        for dst, a in zip(self.inputs, args, strict=True):
-            if isinstance(a, float | int) or (isinstance(a, np.ndarray) and a.ndim <= 1):
-                dst[:] = a  # scalar or vector: no reordering needed
-            else:  # matrices (and DM, lists): column-major
-                dst[:] = np.ravel(a.full() if isinstance(a, ca.DM) else a, order="F")
-        self._eval()
-        return [o.copy(order="K") for o in self.outputs]
 
 
 @dataclass

@@ -68,12 +68,24 @@ class Task:
         return self.start_position.size
 
     def check_robot(self, robot) -> None:
-        """Raise ``ValueError`` if the task does not fit ``robot``'s joint count."""
+        """Raise ``ValueError`` if the task does not fit ``robot``'s joint count.
+
+        Parameters
+        ----------
+        robot : RobotModel
+            The arm.
+        """
         if robot.dof != self.dof:
             raise ValueError(f"task {self.name!r} has {self.dof} joints, robot "
                              f"{robot.name!r} has {robot.dof} ({list(robot.joint_names)})")
 
     def to_dict(self) -> dict:
+        """JSON-ready form (lists of floats, ``None`` for absent accelerations).
+
+        Returns
+        -------
+        dict
+        """
         d = {"name": self.name}
         for label in ("start_position", "start_velocity", "end_position", "end_velocity",
                       "start_acceleration", "end_acceleration"):
@@ -83,6 +95,13 @@ class Task:
 
     @classmethod
     def from_dict(cls, d: dict) -> Task:
+        """Rebuild a task from its :meth:`to_dict` form.
+
+        Parameters
+        ----------
+        d : dict
+            The :meth:`to_dict` form.
+        """
         keys = ("start_position", "end_position", "start_velocity", "end_velocity",
                 "start_acceleration", "end_acceleration")
         unknown = set(d) - set(keys) - {"name"}
@@ -107,7 +126,17 @@ PAPER_TASKS: dict[str, Task] = {
 
 
 def get_task(name: str) -> Task:
-    """A built-in task by name (``T1`` .. ``T4``, case-insensitive)."""
+    """A built-in task by name (``T1`` .. ``T4``, case-insensitive).
+
+    Parameters
+    ----------
+    name : str
+        ``T1`` .. ``T4`` (case-insensitive).
+
+    Returns
+    -------
+    Task
+    """
     key = name.strip().upper()
     if key not in PAPER_TASKS:
         raise KeyError(f"unknown task {name!r}; built-in tasks are {sorted(PAPER_TASKS)}")

@@ -39,6 +39,8 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .limits import Limits
+from .paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
+from .paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
 from .robots.base import RobotModel
 from .task import Task
 from .transcription import (
@@ -52,18 +54,13 @@ from .transcription import (
     solve_direct,
 )
 
-# Gallant & Gosselin (2016), "Parametric trajectory optimisation for increased payload",
-# Trans. CSME, §3.3 (Results): "The trajectory times of the Bang-bang optimal
-# trajectories for each task were 0.7, 0.64, 0.9, and 0.85 s", for the planar RR arm of
-# Table 2, the tasks of Table 3 and torque limits of 50 % (joint 1) and 75 % (joint 2)
-# of the static effort (§3.2.4). Seconds.
-PAPER_BANGBANG_DURATIONS: dict[str, float] = {"T1": 0.7, "T2": 0.64, "T3": 0.9, "T4": 0.85}
-PAPER_PERCENT_OF_STATIC = (50.0, 75.0)  # the limits at which the durations above hold (%)
-
 MAX_DURATION = 20.0  # s, upper bound on T
 STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
 TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
+# The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
+# for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
+_GUESS_IPOPT = {"max_iter": 1000, "max_wall_time": 15.0}
 _CONVERGED = CONVERGED
 
 Arc = tuple[float, float, str]
@@ -536,7 +533,8 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
                        guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
                        refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
-                       substeps=substeps, ipopt_options=ipopt_options, jobs=jobs,
+                       substeps=substeps,
+                       ipopt_options=_GUESS_IPOPT | dict(ipopt_options or {}), jobs=jobs,
                        compile=compile, progress=say)
     converged, current, history, tried = run.converged, run.solution, run.mesh_history, \
         run.guesses

@@ -17,7 +17,7 @@ import os
 from collections.abc import Sequence
 
 from ..jsonio import write_text
-from ..plot import bar_panels
+from ..plotting import bar_panels
 from .store import BOUND_KEY, Store
 
 FIRST_COLUMNS = (
@@ -59,7 +59,7 @@ def _mean(v: Sequence[float]) -> float:
 # ---------------------------------------------------------------- first analysis
 def first_table(store: Store) -> list[dict]:
     """One dict per (task, n, limits, seed, init, solver, N) of the first analysis."""
-    from .first import PAPER_BANGBANG_DURATIONS, PAPER_LIMITS_PCT
+    from .protocol import PAPER_BANGBANG_DURATIONS, PAPER_LIMITS_PCT
 
     groups: dict[tuple, list[dict]] = {}
     for r in store.rows("first"):
@@ -162,7 +162,7 @@ def write_first(store: Store, directory: str) -> list[dict]:
 def second_table(store: Store) -> list[dict]:
     """One dict per (variant, task, n, seed, init, solver, N): the lowest level reached,
     and (seeded runs) the limit scale of the effort seed and of the bound."""
-    from .second import LEVELS_JOINT1, MAX_FAILURES_KEY, candidates, level_limits
+    from .protocol import LEVELS_JOINT1, MAX_FAILURES_KEY, candidates, level_limits
 
     cap = int(store.setting(MAX_FAILURES_KEY, 200))
     groups: dict[tuple, list[dict]] = {}
@@ -219,7 +219,7 @@ def plot_second(table: Sequence[dict], path: str) -> None:
     for each variant and initialisation, with the seeded runs' effort seed (the least
     limit scale of a smooth trajectory on n splines) and the bound over any torque
     history."""
-    from ..plot import _mpl, save_figure
+    from ..plotting import _mpl, save_figure
 
     plt = _mpl()
     tasks = sorted({r["task"] for r in table})

@@ -19,62 +19,23 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from ..limits import Limits
-from ..multistart import INITS, StartSpec
+from ..multistart import StartSpec
 from ..problem import ProblemOptions, TrajectoryProblem
 from ..robots import PlanarRR
-from ..solve import METHODS, SolverOptions
+from ..solvers import SolverOptions
 from ..task import get_task
+from .protocol import (
+    PAPER_BANGBANG_DURATIONS,
+    PAPER_LIMITS_PCT,
+    PAPER_SPLINES,
+    PAPER_TASKS,
+    RunSummary,
+    check_common,
+)
 from .runner import Pool, Unit, UnitResult, run_units, units_for
 from .store import Store, make_row
 
-try:
-    from ..timeoptimal import PAPER_BANGBANG_DURATIONS
-except Exception:  # noqa: BLE001 - module being written elsewhere; same values
-    # Gallant & Gosselin (2016), §3.3: Bang-bang times of T1..T4 at 50 % / 75 % (s).
-    PAPER_BANGBANG_DURATIONS = {"T1": 0.7, "T2": 0.64, "T3": 0.9, "T4": 0.85}
-PAPER_LIMITS_PCT = (50.0, 75.0)
-PAPER_TASKS = ("T1", "T2", "T3", "T4")
-PAPER_SPLINES = tuple(range(2, 11))
 REFERENCES = ("computed", "paper")
-
-
-def check_common(tasks: Sequence[str], splines: Sequence[int], starts: int, seed: int,
-                 n_points: int, solver: str, init: str) -> tuple[tuple[str, ...],
-                                                                 tuple[int, ...]]:
-    """Validate the options shared by both analyses; errors name the CLI option.
-
-    Returns
-    -------
-    tuple
-        Canonical task names and spline counts.
-    """
-    if not tasks:
-        raise ValueError("--tasks: no task given")
-    names = []
-    for t in tasks:
-        try:
-            names.append(get_task(t).name)
-        except KeyError:
-            raise ValueError(f"--tasks: unknown task {t!r}; built-in tasks are "
-                             f"{', '.join(PAPER_TASKS)}") from None
-    if len(set(names)) != len(names):
-        raise ValueError(f"--tasks: a task is repeated in {', '.join(tasks)}")
-    if not splines:
-        raise ValueError("--splines: no value given")
-    for n in splines:
-        if int(n) != n or n < 2:
-            raise ValueError(f"--splines: numbers of splines must be integers >= 2, got {n}")
-    if len(set(splines)) != len(splines):
-        raise ValueError("--splines: a value is repeated")
-    for label, v, lo in (("--starts", starts, 1), ("--seed", seed, 0),
-                         ("--points", 2 if n_points is None else n_points, 2)):
-        if int(v) != v or v < lo:
-            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
-    if solver not in METHODS:
-        raise ValueError(f"--solver must be one of {', '.join(METHODS)}, got {solver!r}")
-    if init not in INITS:
-        raise ValueError(f"--init must be one of {', '.join(INITS)}, got {init!r}")
-    return tuple(names), tuple(int(n) for n in splines)
 
 
 @dataclass(frozen=True)
@@ -97,7 +58,7 @@ class FirstConfig:
     solver : {"sqp", "ipopt", "casadi-sqp"}
     init : {"seeded", "random", "continuation"}
         ``"random"``: the paper's protocol. ``"seeded"`` (default): the same random
-        starts, after the seeded ones of :func:`strongarm.solve.solve` (rows with
+        starts, after the seeded ones of :func:`strongarm.planner.solve` (rows with
         negative start indices; their status names the seed family).
     reference : {"computed", "paper"}
         Time-optimal T from :func:`strongarm.timeoptimal.solve_time_optimal` (falling
@@ -143,7 +104,7 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
                                                                                str]:
     """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
 
-    Uses the cached baseline of :func:`strongarm.timeoptimal_cache.time_optimal` (computed by
+    Uses the cached baseline of :func:`strongarm.baselines.time_optimal` (computed by
     :func:`strongarm.timeoptimal.solve_time_optimal` when absent); if the solve does not
     succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
     paper's values).
@@ -151,7 +112,7 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
     fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
     paper = tuple(float(v) for v in limits_pct) == PAPER_LIMITS_PCT
     # The same baseline as `strongarm bangbang` (64 guesses), shared through its cache.
-    from ..timeoptimal_cache import time_optimal
+    from ..baselines import time_optimal
 
     robot = PlanarRR()
     try:
@@ -212,7 +173,7 @@ def _check_existing_limits(store: Store, config: FirstConfig) -> None:
 
 def _seed_transcriptions(config: FirstConfig, pool: Pool) -> None:
     """Compute (or find cached) the direct transcriptions every seed unit reads."""
-    from .. import timeoptimal_cache as cache
+    from .. import baselines as cache
     from ..effortbound import DEFAULT_HORIZON
 
     jobs = pool.jobs if pool.kind != "dask" else 1
@@ -257,16 +218,6 @@ def _timed_seed_outcomes(t: str, n: int, config: FirstConfig):
     return out, started, _time.time()
 
 
-@dataclass
-class RunSummary:
-    """What a run did: units run now, rows written, rows already done, wall time (s)."""
-
-    units_run: int
-    rows_written: int
-    rows_skipped: int
-    wall_time_s: float
-
-
 def _problem(config: FirstConfig, t: str, n: int) -> TrajectoryProblem:
     robot = PlanarRR()
     return TrajectoryProblem(robot, get_task(t), Limits.percent_of_static(robot,
@@ -296,7 +247,7 @@ def first_units(config: FirstConfig, done: set[tuple]) -> tuple[list[Unit], int]
 def seed_outcomes(t: str, n: int, config: FirstConfig) -> list:
     """The seeded starts of (task, n) (run in a worker): their outcomes, each status
     prefixed with its seed family."""
-    from ..solve import solve
+    from ..planner import solve
 
     res = solve(_problem(config, t, n), starts=0, jobs=1, init="seeded",
                 solver=SolverOptions(method=config.solver))

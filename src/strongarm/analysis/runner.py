@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..multistart import StartSpec, run_one
-from ..solve import StartOutcome
+from ..start import StartOutcome
 
 
 @dataclass
@@ -229,8 +229,12 @@ def run_units(units: Sequence[Unit], jobs: int = 1, scheduler=None, progress: bo
     on_row : callable, optional
         Called with each unit and its :class:`UnitResult` as it arrives (e.g. to write
         the row).
+    label : str
+        What the progress bar counts.
     pool : Pool, optional
         An open pool to use instead of ``jobs``/``scheduler``.
+    in_flight : int, optional
+        Units submitted at once (default ``2 * jobs``).
 
     Returns
     -------

@@ -56,27 +56,27 @@ from ..multistart import StartSpec
 from ..problem import ProblemOptions, TrajectoryProblem
 from ..robots import PlanarRR
 from ..seeding import embed, refinement_chain
-from ..solve import SolverOptions
+from ..solvers import SolverOptions
 from ..task import get_task
-from .first import PAPER_SPLINES, PAPER_TASKS, RunSummary, check_common
+from .protocol import (
+    EFFORT,
+    LEVELS_JOINT1,
+    MAX_FAILURES_KEY,
+    PAPER_SPLINES,
+    PAPER_TASKS,
+    REFINED,
+    VARIANTS,
+    RunSummary,
+    candidates,
+    check_common,
+    level_limits,
+    level_scale,
+)
 from .runner import Pool, Unit, UnitResult, spec_bytes
 from .store import BOUND_KEY, Store, decode_x, encode_x, make_row
 
+
 # Gallant & Gosselin (2016), Table 4: torque limits, % of static effort.
-LEVELS_JOINT1: tuple[float, ...] = (100, 90, 80, 70, 60, 50, 40, 34, 28, 24, 20, 16, 12,
-                                    10, 8)
-LEVELS_JOINT2: tuple[float, ...] = tuple(1.5 * p for p in LEVELS_JOINT1)
-VARIANTS = {"plain": ("second",), "continuation": ("second-continuation",),
-            "both": ("second", "second-continuation")}
-MAX_FAILURES_KEY = "second.max_failures"
-EFFORT, REFINED = -2, -3  # start indices of the seeded candidates
-
-
-def level_limits(level: int) -> tuple[float, float]:
-    """Torque limits (% of static effort) of joints 1 and 2 at ``level`` (0 = loosest)."""
-    return float(LEVELS_JOINT1[level]), float(LEVELS_JOINT2[level])
-
-
 @dataclass(frozen=True)
 class SecondConfig:
     """Options of the second analysis (defaults: the paper's protocol).
@@ -123,20 +123,6 @@ class SecondConfig:
     def analyses(self) -> tuple[str, ...]:
         """The ``analysis`` labels this configuration runs."""
         return VARIANTS[self.variant]
-
-
-def candidates(analysis: str, level: int, max_failures: int, init: str = "random"
-               ) -> list[int]:
-    """Start indices tried at ``level``, in the order that decides the winner (the
-    seeded ones, -2 and -3, only where they apply: see the module notes)."""
-    warm = [-1] if analysis == "second-continuation" and level > 0 else []
-    seeded = [EFFORT, REFINED] if init == "seeded" else []
-    return warm + seeded + list(range(max_failures))
-
-
-def level_scale(level: int) -> float:
-    """Torque scale of ``level`` on the 100 %/150 % problem."""
-    return LEVELS_JOINT1[level] / 100.0
 
 
 @dataclass
@@ -286,10 +272,10 @@ def effort_seed(task: str, n: int, config: SecondConfig,
     Runs in a worker; returns the ``effort_seeds`` row."""
     import numpy as np
 
-    from .. import timeoptimal_cache as cache
+    from .. import baselines as cache
+    from ..planner import solve
     from ..seeded import Seed
     from ..seeding import fit_knots
-    from ..solve import solve
 
     t0 = time.time()
     pe = _problem(task, n, config, objective="effort", max_duration=config.horizon)
@@ -499,7 +485,7 @@ def run_second(directory: str, config: SecondConfig | None = None, jobs: int = 1
             run = _SecondRun(store, config, pool, uuid.uuid4().hex)
             skipped = sum(len(run.rows_of(w)) for w in walks)
             if config.init == "seeded":
-                from .. import timeoptimal_cache as cache
+                from .. import baselines as cache
 
                 for t in config.tasks:  # the bounds first: every effort seed reads one
                     pe = _problem(t, 2, config)

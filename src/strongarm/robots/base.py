@@ -87,7 +87,17 @@ class RobotModel(ABC):
 
     # ------------------------------------------------------------------ numeric
     def inverse_dynamics(self, q: Array, qd: Array, qdd: Array) -> Array:
-        """Joint torques in N*m for states given as ``(dof,)`` or ``(K, dof)`` arrays."""
+        """Joint torques in N*m for states given as ``(dof,)`` or ``(K, dof)`` arrays.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)`` or ``(K, dof)``.
+        qd : ndarray
+            Joint velocities (rad/s), same shape as ``q``.
+        qdd : ndarray
+            Joint accelerations (rad/s^2), same shape as ``q``.
+        """
         q, qd, qdd = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
         single = q.ndim == 1
         q2, qd2, qdd2 = (np.atleast_2d(a) for a in (q, qd, qdd))
@@ -100,19 +110,49 @@ class RobotModel(ABC):
     __call__ = inverse_dynamics  # toppra-style callable: robot(q, qd, qdd) -> tau
 
     def mass_matrix(self, q: Array) -> Array:
-        """Joint-space inertia matrix A(q) in kg*m^2."""
+        """Joint-space inertia matrix A(q) in kg*m^2.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)``.
+        """
         return np.asarray(self._mass(np.asarray(q, dtype=float)))
 
     def bias(self, q: Array, qd: Array) -> Array:
-        """Coriolis, centrifugal and gravity torques b(q, qd) + c(q) in N*m."""
+        """Coriolis, centrifugal and gravity torques b(q, qd) + c(q) in N*m.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)``.
+        qd : ndarray
+            Joint velocities (rad/s), ``(dof,)``.
+        """
         return np.asarray(self._bias(q, qd)).ravel()
 
     def gravity_torque(self, q: Array) -> Array:
-        """Torques c(q) that hold the arm still at posture ``q`` (N*m)."""
+        """Torques c(q) that hold the arm still at posture ``q`` (N*m).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)``.
+        """
         return self.bias(q, np.zeros(self.dof))
 
     def forward_dynamics(self, q: Array, qd: Array, tau: Array) -> Array:
-        """Joint accelerations (rad/s^2) produced by torques ``tau`` at state (q, qd)."""
+        """Joint accelerations (rad/s^2) produced by torques ``tau`` at state (q, qd).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)``.
+        qd : ndarray
+            Joint velocities (rad/s), ``(dof,)``.
+        tau : ndarray
+            Joint torques (N*m), ``(dof,)``.
+        """
         return np.asarray(self._fd(q, qd, tau)).ravel()
 
     def static_effort(self, q: Array | None = None) -> Array:
@@ -120,6 +160,11 @@ class RobotModel(ABC):
 
         The default posture is the robot's :meth:`reference_posture` (for the planar
         RR arm: both links horizontal, theta1 = theta2 = 0, paper section 3.2.4).
+
+        Parameters
+        ----------
+        q : ndarray, optional
+            Posture (rad); default :meth:`reference_posture`.
         """
         if q is None:
             q = self.reference_posture()
@@ -130,7 +175,13 @@ class RobotModel(ABC):
         return np.zeros(self.dof)
 
     def joint_index(self, name: str) -> int:
-        """Index of a joint by name; raises ``KeyError`` naming the unknown joint."""
+        """Index of a joint by name; raises ``KeyError`` naming the unknown joint.
+
+        Parameters
+        ----------
+        name : str
+            Joint name.
+        """
         try:
             return self.joint_names.index(name)
         except ValueError:
@@ -146,7 +197,7 @@ class RobotModel(ABC):
         """An independent forward-dynamics callable ``(q, qd, tau) -> qdd`` for verification.
 
         Robots that have a Pinocchio model return its ABA here, so the forward simulation
-        in :mod:`strongarm.verify` does not reuse the planner's own equations. The default
+        in :mod:`strongarm.verification` does not reuse the planner's own equations. The default
         falls back to :meth:`forward_dynamics`.
         """
         return self.forward_dynamics

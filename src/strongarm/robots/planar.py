@@ -164,7 +164,13 @@ class PlanarArm(RobotModel):
 
     # -------------------------------------------------------------- kinematics
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
-        """Positions (m) of every joint and the tip: ``(K, dof + 1, 3)`` for ``q`` of (K, dof)."""
+        """Positions (m) of every joint and the tip: ``(K, dof + 1, 3)`` for ``q`` of (K, dof).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)`` or ``(K, dof)``.
+        """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         phi = np.cumsum(q, axis=1)
         lengths = np.array([link.length for link in self.links])
@@ -176,7 +182,13 @@ class PlanarArm(RobotModel):
         return pts
 
     def payload_position(self, q: np.ndarray) -> np.ndarray | None:
-        """Payload position (m), ``(K, 3)``, or ``None`` without a payload."""
+        """Payload position (m), ``(K, 3)``, or ``None`` without a payload.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)`` or ``(K, dof)``.
+        """
         if self.payload is None:
             return None
         q = np.atleast_2d(np.asarray(q, dtype=float))
@@ -282,5 +294,11 @@ class PlanarRR(PlanarArm):
         return ca.vertcat(tau1, tau2)
 
     def with_payload(self, mass: float) -> PlanarRR:
-        """The same arm carrying an extra ``mass`` kg at the tip of link 2."""
+        """The same arm carrying an extra ``mass`` kg at the tip of link 2.
+
+        Parameters
+        ----------
+        mass : float
+            Payload mass (kg, >= 0) at the tip.
+        """
         return PlanarRR(mass, self.links[1].length, self._g)

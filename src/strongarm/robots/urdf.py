@@ -295,6 +295,36 @@ class URDFRobot(RobotModel):
         self._joints = self._extract_joints(model)
         super().__init__(joints, model.gravity.linear.copy())
 
+    # ------------------------------------------------------------------ limits
+    def urdf_limits(self) -> dict[str, np.ndarray]:
+        """The URDF's limits of the actuated joints: ``effort`` (N*m), ``velocity``
+        (rad/s or m/s), ``position_lower``/``position_upper`` (rad or m); NaN (effort,
+        velocity) or -inf/inf (positions) where the URDF gives none or 0."""
+        m = self._model_bare
+        eff, vel, lo, hi = (np.empty(self.dof) for _ in range(4))
+        for j in range(self.dof):
+            jm = m.joints[j + 1]
+            e, v = float(m.effortLimit[jm.idx_v]), float(m.velocityLimit[jm.idx_v])
+            eff[j] = e if 0 < e < 1e300 else np.nan
+            vel[j] = v if 0 < v < 1e300 else np.nan
+            a, b = float(m.lowerPositionLimit[jm.idx_q]), float(m.upperPositionLimit[jm.idx_q])
+            ok = np.isfinite(a) and np.isfinite(b) and a < b and max(abs(a), abs(b)) < 1e300
+            lo[j], hi[j] = (a, b) if ok else (-np.inf, np.inf)
+        return {"effort": eff, "velocity": np.where(np.isfinite(vel), vel, np.inf),
+                "position_lower": lo, "position_upper": hi}
+
+    def default_limits(self):
+        """:meth:`Limits.from_urdf` of this robot: the URDF's effort, velocity and
+        position limits.
+
+        Returns
+        -------
+        Limits
+        """
+        from ..limits import Limits
+
+        return Limits.from_urdf(self)
+
     # ------------------------------------------------------------------ model data
     @staticmethod
     def _child_body(model: pin.Model, jid: int) -> str:
@@ -456,7 +486,13 @@ class URDFRobot(RobotModel):
         return self._frame_points(q)[0]
 
     def payload_position(self, q: Array) -> Array | None:
-        """World position (m) of the payload's centre of mass, ``(K, 3)``, or ``None``."""
+        """World position (m) of the payload's centre of mass, ``(K, 3)``, or ``None``.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions (rad), ``(dof,)`` or ``(K, dof)``.
+        """
         return self._frame_points(q)[1]
 
     # ------------------------------------------------------------------ misc

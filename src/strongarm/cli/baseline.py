@@ -11,7 +11,7 @@ import argparse
 
 
 def register(sub) -> None:
-    from .cli import add_problem_args, add_solver_args
+    from ._args import add_problem_args, add_solver_args
 
     p = sub.add_parser("bangbang", help="time-optimal (Bang-bang) trajectory under the torque "
                                         "limits, or the least effort of any torque history",
@@ -56,7 +56,7 @@ def register(sub) -> None:
 
 
 def _setup(args):
-    from .cli import positive_int, problem_inputs
+    from ._args import positive_int, problem_inputs
 
     robot, task, limits = problem_inputs(args)
     positive_int("--samples", args.samples, 2)
@@ -64,9 +64,9 @@ def _setup(args):
 
 
 def cmd_bangbang(args: argparse.Namespace) -> int:
-    from .cli import EXIT_NOT_FOUND, InputError, check_out, positive_int
-    from .jsonio import write_json
-    from .timeoptimal_cache import time_optimal
+    from ..baselines import time_optimal
+    from ..jsonio import write_json
+    from ._args import EXIT_NOT_FOUND, InputError, check_out, positive_int
 
     robot, task, limits = _setup(args)
     positive_int("--intervals", args.intervals, 4)
@@ -85,7 +85,7 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
-        from .plot import plot_trajectory
+        from ..plotting import plot_trajectory
 
         plot_trajectory(data, args.plot, title=f"{task.name}: Bang-bang, T = "
                                               f"{data['duration']:.4f} s")
@@ -104,11 +104,11 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
 
 
 def _effort_bound(args, robot, task, limits, jobs) -> int:
-    from .bounds import BOUND_GUESSES
-    from .cli import EXIT_NOT_FOUND, InputError
-    from .effortbound import DEFAULT_HORIZON
-    from .jsonio import write_json
-    from .timeoptimal_cache import effort_bound
+    from ..baselines import effort_bound
+    from ..bounds import BOUND_GUESSES
+    from ..effortbound import DEFAULT_HORIZON
+    from ..jsonio import write_json
+    from ._args import EXIT_NOT_FOUND, InputError
 
     horizon = DEFAULT_HORIZON if args.max_duration is None else args.max_duration
     if not (horizon == horizon and 0.02 < horizon < float("inf")):
@@ -118,7 +118,7 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
-        from .plot import plot_trajectory
+        from ..plotting import plot_trajectory
 
         plot_trajectory(data, args.plot, title=f"{task.name}: least effort, s = "
                                               f"{data['limit_scale']:.4f}")
@@ -132,12 +132,13 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .cli import EXIT_NOT_FOUND, check_out, make_problem, positive_int
-    from .jsonio import write_json
-    from .multistart import default_jobs
-    from .plot import plot_comparison
-    from .solve import SolverOptions, solve
-    from .timeoptimal_cache import time_optimal
+    from ..baselines import time_optimal
+    from ..jsonio import write_json
+    from ..multistart import default_jobs
+    from ..planner import solve
+    from ..plotting import plot_comparison
+    from ..solvers import SolverOptions
+    from ._args import EXIT_NOT_FOUND, check_out, make_problem, positive_int
 
     robot, task, limits = _setup(args)
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))

@@ -60,7 +60,7 @@ def parse_limits_pct(tokens: Sequence[str]) -> tuple[float, float]:
 
 
 def _jobs(args) -> int:
-    from .multistart import default_jobs
+    from ..multistart import default_jobs
 
     if args.jobs is None:
         return default_jobs()
@@ -99,7 +99,7 @@ def _report(summary, out: str, files: Sequence[str]) -> None:
 
 def cmd_first(args) -> int:
     """``strongarm analysis first``."""
-    from .analysis.first import FirstConfig, run_first
+    from ..analysis.first import FirstConfig, run_first
 
     cfg = FirstConfig(tasks=parse_tasks(args.tasks), splines=parse_splines(args.splines),
                       starts=args.starts if args.starts is not None else 100,
@@ -114,7 +114,7 @@ def cmd_first(args) -> int:
 
 def cmd_second(args) -> int:
     """``strongarm analysis second``."""
-    from .analysis.second import SecondConfig, run_second
+    from ..analysis.second import SecondConfig, run_second
 
     cfg = SecondConfig(tasks=parse_tasks(args.tasks), splines=parse_splines(args.splines),
                        starts=args.starts if args.starts is not None else 200,
@@ -129,7 +129,7 @@ def cmd_second(args) -> int:
 
 def cmd_plot(args) -> int:
     """``strongarm analysis plot DIR``."""
-    from .analysis.figures import plot_all
+    from ..analysis.figures import plot_all
 
     if not os.path.isdir(args.dir):
         raise ValueError(f"DIR: {args.dir!r} is not a directory")

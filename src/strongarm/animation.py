@@ -2,7 +2,7 @@
 
 The geometry helpers (:func:`arm_geometry`, :func:`torque_bounds`) are plain NumPy and
 are shared with :mod:`strongarm.report`; matplotlib is imported only inside
-:func:`animate` (this module and :mod:`strongarm.plot` are the only ones that use it).
+:func:`animate` (this module and :mod:`strongarm.plotting` are the only ones that use it).
 
 All quantities SI: rad, s, m, N*m.
 """

@@ -8,7 +8,7 @@ import numpy as np
 
 
 def register(sub) -> None:
-    from .cli import add_problem_args
+    from ._args import add_problem_args
 
     p = sub.add_parser(
         "payload", help="largest payload (kg) for which the task is feasible",
@@ -38,7 +38,11 @@ def register(sub) -> None:
 
 
 def cmd_payload(args: argparse.Namespace) -> int:
-    from .cli import (
+    from ..jsonio import write_json
+    from ..multistart import default_jobs
+    from ..payload import max_payload
+    from ..problem import ProblemOptions
+    from ._args import (
         EXIT_NOT_FOUND,
         InputError,
         build_robot,
@@ -48,15 +52,11 @@ def cmd_payload(args: argparse.Namespace) -> int:
         parse_splines,
         positive_int,
     )
-    from .jsonio import write_json
-    from .multistart import default_jobs
-    from .payload import max_payload
-    from .problem import ProblemOptions
 
     if args.payload:
         raise InputError("--payload is what this command finds; do not give it")
     if args.spec:
-        from .spec import load_spec
+        from ..spec import load_spec
 
         spec = load_spec(args.spec)
         robot, task, limits = spec.robot, spec.task, spec.limits

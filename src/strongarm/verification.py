@@ -114,7 +114,7 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     lower bound on the excess, enough to decide "infeasible" and where to add points).
 
     Returns the worst violation and the normalised times of violating local maxima
-    (most violated first), which :mod:`strongarm.solve` adds as constraint points.
+    (most violated first), which :mod:`strongarm.planner` adds as constraint points.
     """
     tol = tolerances or Tolerances()
     s, grid_rows = problem.grid(tol.dense_factor)
@@ -250,13 +250,54 @@ class VerificationReport:
     tolerances: Tolerances
 
     def to_dict(self) -> dict:
+        """JSON-ready form of the verification report.
+
+        Returns
+        -------
+        dict
+        """
         d = asdict(self)
         d["tolerances"] = asdict(self.tolerances)
         return d
 
 
-def verify(problem, x: np.ndarray, tolerances: Tolerances | None = None,
-           simulate_dynamics: bool = True, torque_scale: float = 1.0) -> VerificationReport:
+def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None,
+           simulate_dynamics: bool = True) -> VerificationReport:
+    """Re-check a spline trajectory against a task and limits (see module docstring).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    limits : Limits
+    trajectory : SplineTrajectory or TrajectoryResult
+        The trajectory (a result's ``trajectory`` is taken).
+    tolerances : Tolerances, optional
+    simulate_dynamics : bool
+        Run the forward simulation (the slowest check).
+
+    Returns
+    -------
+    VerificationReport
+        ``passed`` is the only basis for ``success``.
+    """
+    from .problem import ProblemOptions, TrajectoryProblem
+
+    traj = getattr(trajectory, "trajectory", trajectory)
+    if not isinstance(traj, SplineTrajectory):
+        raise TypeError("trajectory must be a SplineTrajectory or a result with one, got "
+                        f"{type(trajectory).__name__}")
+    breaks = tuple(tuple(b.knot_s) for b in traj.bases)
+    uniform = all(b.uniform for b in traj.bases)
+    problem = TrajectoryProblem(robot, task, limits, traj.n_splines, ProblemOptions(
+        refine_slots=0, breaks=None if uniform else breaks,
+        max_duration=max(60.0, 2 * traj.duration)))
+    return verify_x(problem, problem.join(traj.knots, traj.duration), tolerances,
+                    simulate_dynamics)
+
+
+def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
+             simulate_dynamics: bool = True, torque_scale: float = 1.0) -> VerificationReport:
     """Re-check a decision vector of ``problem`` (see module docstring).
 
     Parameters
@@ -269,6 +310,10 @@ def verify(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         Run the forward simulation (the slowest check).
     torque_scale : float
         Factor on the torque limits (1 for the problem's own limits).
+
+    Returns
+    -------
+    VerificationReport
     """
     tol = tolerances or Tolerances()
     traj = problem.trajectory(x)

@@ -15,7 +15,7 @@ import math
 import os
 from collections.abc import Sequence
 
-from .animate import FORMATS, PROJECTIONS
+from ..animation import FORMATS, PROJECTIONS
 
 REPORT_SUFFIXES = (".html",)
 
@@ -46,7 +46,7 @@ def load_result(path: str, label: str) -> dict:
 
 def check_trajectory(data: dict, label: str) -> None:
     """Require the sampled trajectory (``t``, ``q``) that drawing needs."""
-    from .animate import check_samples
+    from ..animation import check_samples
 
     try:
         check_samples(data)
@@ -66,7 +66,7 @@ def check_output(path: str, label: str, suffixes: Sequence[str]) -> None:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """Write the animation of a result (``strongarm animate``)."""
-    from .animate import animate
+    from ..animation import animate
 
     data = load_result(args.result, "RESULT")
     check_trajectory(data, "RESULT")
@@ -83,7 +83,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the HTML report of a result (``strongarm report``)."""
-    from .report import write_report
+    from ..report import write_report
 
     data = load_result(args.result, "RESULT")
     check_trajectory(data, "RESULT")

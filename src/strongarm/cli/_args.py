@@ -1,25 +1,23 @@
-"""The ``strongarm`` command line (argparse). All quantities SI: rad, rad/s, s, N*m, kg, m.
+"""Parsing and checking the command line's values (argparse types, shared options).
 
-Every command validates its input before any work and writes its output files
-atomically, so bad input exits non-zero and leaves no file behind.
+Every command validates its input before any work with these helpers; they raise
+:class:`strongarm.errors.InputError` with a message naming the option.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import sys
-import time
 from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import InputError
+
 EXIT_BAD_INPUT = 2
 EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
 
-
-class InputError(ValueError):
-    """Bad command-line input; the message names the quantity."""
+__all__ = ["EXIT_BAD_INPUT", "EXIT_NOT_FOUND", "InputError"]
 
 
 # ---------------------------------------------------------------- parsing helpers
@@ -38,7 +36,7 @@ def floats(text: str, label: str) -> list[float]:
 
 def parse_limits(tokens: Sequence[str], robot):
     """``50% 75%`` (percent of static effort) or ``0.409 0.121`` (N*m), one per joint."""
-    from .limits import Limits
+    from ..limits import Limits
 
     if len(tokens) != robot.dof:
         raise InputError(f"--limits needs {robot.dof} values (one per joint of "
@@ -59,7 +57,7 @@ def parse_limits(tokens: Sequence[str], robot):
 
 
 def build_robot(args):
-    from .robots import PlanarRR
+    from ..robots import PlanarRR
 
     payload = getattr(args, "payload", None) or 0.0
     if not np.isfinite(payload) or payload < 0:
@@ -68,7 +66,7 @@ def build_robot(args):
 
 
 def build_task(args, robot):
-    from .task import Task, get_task
+    from ..task import Task, get_task
 
     explicit = [args.start_position, args.end_position, args.start_velocity, args.end_velocity]
     if args.task and any(e is not None for e in explicit):
@@ -173,8 +171,8 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
 
 
 def make_problem(args, robot, task, limits):
-    from .effortbound import DEFAULT_HORIZON
-    from .problem import ProblemOptions, TrajectoryProblem
+    from ..effortbound import DEFAULT_HORIZON
+    from ..problem import ProblemOptions, TrajectoryProblem
 
     if args.points is not None:
         positive_int("--points", args.points, 2)
@@ -189,38 +187,6 @@ def make_problem(args, robot, task, limits):
     return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
 
 
-def summary(res, data: dict) -> str:
-    lines = []
-    st = data["starts"]
-    state = "SUCCESS" if res.success else "FAILED"
-    lines.append(f"{state}: {res.message}")
-    if data.get("why"):
-        lines.append(f"  why                  {data['why']}")
-    if data.get("duration") is not None:
-        if data.get("limit_scale") is not None:
-            lines.append(f"  limit scale s        {data['limit_scale']:.6g} of the given limits "
-                         f"(T <= {data['max_duration_s']:g} s)")
-            if data.get("effort_bound"):
-                lines.append(f"  effort bound         {data['effort_bound']:.6g} for any torque "
-                             f"history (ratio {data['effort_bound_ratio']:.4f})")
-        lines.append(f"  duration T           {data['duration']:.6f} s")
-        if data.get("time_optimal_duration"):
-            lines.append(f"  time-optimal T       {data['time_optimal_duration']:.6f} s "
-                         f"(ratio {data['time_optimal_ratio']:.4f})")
-        lines.append(f"  energy               {data['energy']:.6g} N^2*m^2*s")
-        lines.append(f"  max limit violation  {100 * data['max_violation']:.3g} % of the limit"
-                     f" (negative = margin), dense grid of "
-                     f"{data['verification']['dense_points']} points")
-        lines.append(f"  forward simulation   final state error "
-                     f"{data['final_state_error']:.3g} (rad, rad/s)")
-    lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
-                 f"{st['succeeded']} feasible"
-                 + (f"; best from a {st['winner_family']} start" if st.get("winner_family")
-                    else ""))
-    lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
-    return "\n".join(lines)
-
-
 def problem_inputs(args):
     """Robot, task and limits from the command-line options (built-in arm)."""
     robot = build_robot(args)
@@ -230,120 +196,20 @@ def problem_inputs(args):
     return robot, task, parse_limits(args.limits, robot)
 
 
-TRANSCRIPTION = {"auto": None, "on": True, "off": False}
+def spec_inputs(args):
+    """``strongarm solve SPEC.toml``: load the spec and apply its ``[solve]`` settings to
+    ``args`` wherever the command line left the default."""
+    from ..spec import load_spec
 
-
-def cmd_solve(args) -> int:
-    from .bounds import attach_bounds, explain_failure
-    from .multistart import default_jobs
-    from .solve import SolverOptions, solve
-
-    spec = None
-    if args.spec:
-        from .spec import spec_inputs
-
-        spec = spec_inputs(args)
-        robot, task, limits = spec.robot, spec.task, spec.limits
-    else:
-        robot, task, limits = problem_inputs(args)
-    problem = make_problem(args, robot, task, limits)
-    positive_int("--starts", args.starts)
-    positive_int("--samples", args.samples, 2)
-    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
-    check_out(args.out, "--out", (".json",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    check_out(getattr(args, "report", None), "--report", (".html",))
-    t0 = time.perf_counter()
-    res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
-                solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
-                progress=not args.no_progress,
-                transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")])
-    res.wall_time_s = time.perf_counter() - t0
-    attach_bounds(res)
-    if not res.success:
-        res["why"] = explain_failure(res, jobs=jobs)
-    data = res.to_dict(samples=args.samples)
-    if spec is not None:
-        data["spec"] = str(spec.path)
-    return emit(res, data, args)
-
-
-def emit(res, data: dict, args) -> int:
-    from .jsonio import write_json
-
-    if args.out:
-        write_json(args.out, data)
-    if args.plot and data.get("t"):
-        from .plot import plot_trajectory
-
-        plot_trajectory(data, args.plot)
-    if getattr(args, "report", None) and data.get("t"):
-        from .report import write_report
-
-        write_report(data, args.report)
-    print(summary(res, data))
-    for label, path in (("result", args.out), ("figure", args.plot),
-                        ("report", getattr(args, "report", None))):
-        if path:
-            print(f"  {label:<20} {path}")
-    return 0 if res.success else EXIT_NOT_FOUND
-
-
-# ---------------------------------------------------------------- entry point
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="strongarm",
-        description="Smooth trajectories that let a robot arm carry more than its rated "
-                    "payload (Gallant & Gosselin 2016). SI units throughout.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("solve", help="plan a verified smooth trajectory",
-                       description="Plan a smooth (C2) trajectory that performs the task and "
-                                   "keeps every joint within its limits everywhere.")
-    p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
-    add_problem_args(p, None)
-    add_solver_args(p)
-    p.add_argument("--samples", type=int, default=201,
-                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
-    p.add_argument("--out", help="write the result as JSON (.json)")
-    p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
-    p.add_argument("--report", help="write a self-contained HTML report (.html)")
-    p.set_defaults(func=cmd_solve)
-    for register in _extra_commands():
-        register(sub)
-    return parser
-
-
-def _extra_commands():
-    """Sub-commands living in their own modules (registered if present)."""
-    import importlib
-
-    out = []
-    for mod in ("strongarm.cli_baseline", "strongarm.cli_payload", "strongarm.cli_analysis",
-                "strongarm.cli_view"):
-        try:
-            out.append(importlib.import_module(mod).register)
-        except ModuleNotFoundError as err:
-            if err.name != mod:
-                raise
-    return out
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a usage error (2): return, don't exit
-        return int(exc.code or 0)
-    try:
-        return int(args.func(args) or 0)
-    except (InputError, ValueError, KeyError, FileNotFoundError) as err:
-        msg = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
-        print(f"strongarm {args.command}: error: {msg}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("strongarm: interrupted; finished work was kept", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    if args.task or args.start_position or args.limits:
+        raise InputError("with a spec file, give the task and limits in the file, not as "
+                         "options")
+    spec = load_spec(args.spec)
+    defaults = {"splines": "6", "points": 100, "starts": 100, "objective": "time",
+                "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "sqp",
+                "time_weight": 1.0, "energy_weight": 1.0}
+    for key, default in defaults.items():
+        if key in spec.solve and getattr(args, key) == default:
+            value = spec.solve[key]
+            setattr(args, key, str(value) if key == "splines" else value)
+    return spec

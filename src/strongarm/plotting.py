@@ -28,40 +28,88 @@ def save_figure(fig, path: str, dpi: int = 120) -> None:
         _mpl().close(fig)
 
 
-def plot_trajectory(data: dict, path: str, title: str | None = None) -> None:
-    """q, qd, qdd and tau (with the torque limits) against time, from a result dict.
+def _as_data(result) -> dict:
+    """A result object's JSON form, or the dict itself (checked: strongarm.resultio)."""
+    from .resultio import check_document
 
-    ``data`` is the JSON form of a trajectory result (``t``, ``q``, ``qd``, ``qdd``,
-    ``tau``, ``limits``, ``robot``).
+    data = result.to_dict() if hasattr(result, "to_dict") else result
+    check_document(data, "result")
+    return data
+
+
+_ROWS = (("q", "position (rad)"), ("qd", "velocity (rad/s)"),
+         ("qdd", "acceleration (rad/s$^2$)"), ("tau", "torque (N·m)"))
+
+
+def plot(result, ax=None, path: str | None = None, title: str | None = None):
+    """q, qd, qdd and tau (with the torque limits and knot times) against time.
+
+    Parameters
+    ----------
+    result : TrajectoryResult, SavedResult, TimeOptimalResult or dict
+        A result object, or its JSON form (``t``, ``q``, ``qd``, ``qdd``, ``tau``,
+        ``limits``, ``robot``).
+    ax : matplotlib Axes or sequence of 4 Axes, optional
+        Draw there: four Axes get q, qd, qdd, tau; a single Axes the torques only.
+        Default: a new figure with four panels.
+    path : str, optional
+        Also save the figure there (atomically; .png, .pdf, .svg).
+    title : str, optional
+        Figure title (default: the task and T).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    plt = _mpl()
+    from matplotlib.figure import Figure
+
+    data = _as_data(result)
     t = np.asarray(data["t"])
-    names = data.get("robot", {}).get("joint_names") or [f"joint {j + 1}" for j in
-                                                         range(np.asarray(data["q"]).shape[1])]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
-    rows = [("q", "position (rad)"), ("qd", "velocity (rad/s)"),
-            ("qdd", "acceleration (rad/s$^2$)"), ("tau", "torque (N·m)")]
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, (key, label) in zip(axes, rows, strict=True):
+    q = np.asarray(data["q"])
+    names = (data.get("robot") or {}).get("joint_names") or [f"joint {j + 1}" for j in
+                                                            range(q.shape[1])]
+    if ax is None:
+        fig = Figure(figsize=(8, 10), layout="constrained")
+        axes = list(fig.subplots(4, 1, sharex=True))
+        rows = list(_ROWS)
+    elif isinstance(ax, Sequence) or isinstance(ax, np.ndarray):
+        axes = list(np.ravel(ax))
+        if len(axes) != 4:
+            raise ValueError(f"ax: give one Axes (torques) or four (q, qd, qdd, tau), got "
+                             f"{len(axes)}")
+        fig, rows = axes[0].figure, list(_ROWS)
+    else:
+        axes, fig, rows = [ax], ax.figure, [_ROWS[3]]
+    colors = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
+    for a, (key, label) in zip(axes, rows, strict=True):
         y = np.asarray(data[key])
         for j in range(y.shape[1]):
-            ax.plot(t, y[:, j], color=colors[j % len(colors)], label=names[j])
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
+            a.plot(t, y[:, j], color=colors[j % len(colors)], label=names[j])
+        a.set_ylabel(label)
+        a.grid(alpha=0.3)
     lim = data.get("limits") or {}
     for j, (lo, hi) in enumerate(zip(lim.get("lower", []), lim.get("upper", []), strict=False)):
         for v in (lo, hi):
             if v is not None:
-                axes[3].axhline(v, color=colors[j % len(colors)], ls="--", lw=0.8)
+                axes[-1].axhline(v, color=colors[j % len(colors)], ls="--", lw=0.8)
     for t_knot in (data.get("knot_times") or [[]])[0]:
-        for ax in axes:
-            ax.axvline(t_knot, color="0.8", lw=0.6, zorder=0)
+        for a in axes:
+            a.axvline(t_knot, color="0.8", lw=0.6, zorder=0)
     axes[0].legend(loc="best")
-    axes[3].set_xlabel("time (s)")
-    dur = data.get("duration")
-    fig.suptitle(title or f"{data.get('task', {}).get('name', '')}: T = "
-                 f"{dur:.4f} s" if dur else (title or ""))
-    save_figure(fig, path)
+    axes[-1].set_xlabel("time (s)")
+    if ax is None:
+        dur = data.get("duration")
+        name = (data.get("task") or {}).get("name", "")
+        fig.suptitle(title or (f"{name}: T = {dur:.4f} s" if dur else ""))
+    if path is not None:
+        with atomic_path(path, os.path.splitext(path)[1] or ".png") as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    return fig
+
+
+def plot_trajectory(data, path: str, title: str | None = None) -> None:
+    """Write :func:`plot`'s figure of ``data`` (a result or its JSON form) to ``path``."""
+    plot(data, path=path, title=title)
 
 
 def plot_comparison(smooth: dict, bangbang: dict, path: str) -> None:

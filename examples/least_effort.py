@@ -1,0 +1,18 @@
+"""How weak may the RR arm's actuators be for task T3 within 5 s? Smooth and unrestricted.
+
+    python examples/least_effort.py
+"""
+
+import strongarm as sa
+
+if __name__ == "__main__":
+    robot = sa.PlanarRR()
+    task = sa.paper_task("T3")
+    limits = sa.Limits.percent_of_static(robot, [100, 150])
+    smooth = sa.solve(robot, task, limits, n_splines=6, starts=10, seed=0,
+                      objective="effort", max_duration=5.0)
+    bound = sa.solve_effort_bound(robot, task, limits, max_duration=5.0, guesses=8)
+    print(f"smooth, 6 splines: {smooth.limit_scale:.4f} x the limits (T = "
+          f"{smooth.duration:.3f} s)")
+    print(f"any torque history found: {bound.limit_scale:.4f} x (T = {bound.duration:.3f} s)")
+    print(f"the spline restriction costs a factor {smooth.limit_scale / bound.limit_scale:.2f}")

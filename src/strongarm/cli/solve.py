@@ -1,0 +1,125 @@
+"""``strongarm solve``: plan a verified smooth trajectory."""
+
+from __future__ import annotations
+
+import time
+
+from ._args import (
+    EXIT_NOT_FOUND,
+    add_problem_args,
+    add_solver_args,
+    check_out,
+    make_problem,
+    positive_int,
+    problem_inputs,
+)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("solve", help="plan a verified smooth trajectory",
+                       description="Plan a smooth (C2) trajectory that performs the task and "
+                                   "keeps every joint within its limits everywhere.")
+    p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
+    add_problem_args(p, None)
+    add_solver_args(p)
+    p.add_argument("--samples", type=int, default=201,
+                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+    p.add_argument("--out", help="write the result as JSON (.json)")
+    p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
+    p.add_argument("--report", help="write a self-contained HTML report (.html)")
+    p.set_defaults(func=cmd_solve)
+
+
+def summary(res, data: dict) -> str:
+    lines = []
+    st = data["starts"]
+    state = "SUCCESS" if res.success else "FAILED"
+    lines.append(f"{state}: {res.message}")
+    if data.get("why"):
+        lines.append(f"  why                  {data['why']}")
+    if data.get("duration") is not None:
+        if data.get("limit_scale") is not None:
+            lines.append(f"  limit scale s        {data['limit_scale']:.6g} of the given limits "
+                         f"(T <= {data['max_duration_s']:g} s)")
+            if data.get("effort_bound"):
+                lines.append(f"  effort bound         {data['effort_bound']:.6g} for any torque "
+                             f"history (ratio {data['effort_bound_ratio']:.4f})")
+        lines.append(f"  duration T           {data['duration']:.6f} s")
+        if data.get("time_optimal_duration"):
+            lines.append(f"  time-optimal T       {data['time_optimal_duration']:.6f} s "
+                         f"(ratio {data['time_optimal_ratio']:.4f})")
+        lines.append(f"  energy               {data['energy']:.6g} N^2*m^2*s")
+        lines.append(f"  max limit violation  {100 * data['max_violation']:.3g} % of the limit"
+                     f" (negative = margin), dense grid of "
+                     f"{data['verification']['dense_points']} points")
+        lines.append(f"  forward simulation   final state error "
+                     f"{data['final_state_error']:.3g} (rad, rad/s)")
+    lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
+                 f"{st['succeeded']} feasible"
+                 + (f"; best from a {st['winner_family']} start" if st.get("winner_family")
+                    else ""))
+    lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
+    return "\n".join(lines)
+
+
+
+TRANSCRIPTION = {"auto": None, "on": True, "off": False}
+
+
+def cmd_solve(args) -> int:
+    from ..bounds import attach_bounds, explain_failure
+    from ..multistart import default_jobs
+    from ..planner import solve
+    from ..solvers import SolverOptions
+
+    spec = None
+    if args.spec:
+        from ._args import spec_inputs
+
+        spec = spec_inputs(args)
+        robot, task, limits = spec.robot, spec.task, spec.limits
+    else:
+        robot, task, limits = problem_inputs(args)
+    problem = make_problem(args, robot, task, limits)
+    positive_int("--starts", args.starts)
+    positive_int("--samples", args.samples, 2)
+    jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
+    check_out(args.out, "--out", (".json",))
+    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_out(getattr(args, "report", None), "--report", (".html",))
+    t0 = time.perf_counter()
+    res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
+                solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
+                progress=not args.no_progress,
+                transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")])
+    res.wall_time_s = time.perf_counter() - t0
+    attach_bounds(res)
+    if not res.success:
+        res["why"] = explain_failure(res, jobs=jobs)
+    data = res.to_dict(samples=args.samples)
+    if spec is not None:
+        data["spec"] = str(spec.path)
+    return emit(res, data, args)
+
+
+def emit(res, data: dict, args) -> int:
+    from ..jsonio import write_json
+
+    if args.out:
+        write_json(args.out, data)
+    if args.plot and data.get("t"):
+        from ..plotting import plot_trajectory
+
+        plot_trajectory(data, args.plot)
+    if getattr(args, "report", None) and data.get("t"):
+        from ..report import write_report
+
+        write_report(data, args.report)
+    print(summary(res, data))
+    for label, path in (("result", args.out), ("figure", args.plot),
+                        ("report", getattr(args, "report", None))):
+        if path:
+            print(f"  {label:<20} {path}")
+    return 0 if res.success else EXIT_NOT_FOUND
+
+

@@ -1,0 +1,19 @@
+"""Defaults shared by the library and the command line, defined once (SI units).
+
+``strongarm solve`` and :func:`strongarm.solve` (and the spec files' ``[solve]``
+section) read these, so a call from Python does what the same command does.
+"""
+
+from __future__ import annotations
+
+N_SPLINES = 6  # cubic pieces per joint (paper §3.3: the best trade-off on its tasks)
+STARTS = 100  # random starts after the seeded ones
+SEED = 0
+INIT = "seeded"  # see strongarm.seeded; "random" is the paper's protocol (§3.2.3)
+SOLVER = "sqp"
+OBJECTIVE = "time"
+TIME_WEIGHT = 1.0  # weighted objective: time_weight * T + energy_weight * E
+ENERGY_WEIGHT = 1.0
+MAX_DURATION = 60.0  # s, upper bound on T
+EFFORT_HORIZON = 5.0  # s, upper bound on T for the effort objective
+SAMPLES = 201  # samples of a trajectory in its JSON form

@@ -1,0 +1,174 @@
+"""The Python front door: ``import strongarm as sa`` reaches what a user needs."""
+
+from __future__ import annotations
+
+import inspect
+import re
+import subprocess
+import sys
+import textwrap
+import warnings
+
+import numpy as np
+import pytest
+
+import strongarm as sa
+
+
+def test_the_readme_snippet_runs(tmp_path):
+    robot = sa.PlanarRR()
+    task = sa.Task(start_position=[-2.09, 0.0], end_position=[1.01, 0.26])
+    limits = sa.Limits.percent_of_static(robot, [50, 75])
+    result = sa.solve(robot, task, limits, n_splines=6, starts=20, seed=0, jobs=1,
+                      transcription=False)
+    assert result.success
+    k = result.SAMPLES
+    assert result.t.shape == (k,) and result.q.shape == (k, 2)
+    for a in (result.qd, result.qdd, result.tau):
+        assert a.shape == (k, 2)
+    assert result.t[-1] == pytest.approx(result.duration) and result.fun == result.duration
+    # the torques are the robot's inverse dynamics of the samples (not read back)
+    np.testing.assert_allclose(result.tau, robot(result.q, result.qd, result.qdd), atol=1e-12)
+    fig = sa.plot(result)
+    assert len(fig.axes) == 4
+    path = tmp_path / "t1.json"
+    result.save(str(path))
+    again = sa.load_result(str(path))
+    assert again.success and again.duration == pytest.approx(result.duration)
+    np.testing.assert_allclose(again.q, result.q)
+    np.testing.assert_allclose(again.trajectory.evaluate([0.3], 0),
+                               result.trajectory.evaluate([0.3], 0), atol=1e-12)
+    assert len(sa.plot(again).axes) == 4
+    # the result verifies the same through the public check
+    assert sa.verify(robot, task, limits, result).passed
+    assert sa.verify(robot, task, limits, again.trajectory).passed
+    assert "verified" in repr(result) and len(repr(result)) < 200
+
+
+def test_plot_draws_on_given_axes():
+    from matplotlib.figure import Figure
+
+    robot = sa.PlanarRR()
+    task = sa.paper_task("T2")
+    res = sa.solve(robot, task, sa.Limits.percent_of_static(robot, [100, 150]),
+                   n_splines=4, starts=3, jobs=1, init="random")
+    assert res.success
+    fig = Figure()
+    ax = fig.subplots()
+    assert sa.plot(res, ax=ax) is fig and len(ax.lines) >= 2
+    with pytest.raises(ValueError, match="ax: give one Axes"):
+        sa.plot(res, ax=[ax, ax])
+
+
+def test_import_is_lazy_and_fast():
+    code = textwrap.dedent("""
+        import sys, strongarm as sa
+        heavy = [m for m in ("casadi", "matplotlib", "pinocchio") if m in sys.modules]
+        print(",".join(heavy))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == ""
+
+
+def test_every_public_name_is_reachable():
+    for name in sa.__all__:
+        assert getattr(sa, name) is not None, name
+    assert set(sa.__all__) <= set(dir(sa))
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        sa.nonexistent  # noqa: B018
+
+
+def test_percent_given_as_fractions_warns():
+    robot = sa.PlanarRR()
+    with pytest.warns(UserWarning, match="all <= 1.5: these are percent"):
+        sa.Limits.percent_of_static(robot, [0.5, 0.75])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sa.Limits.percent_of_static(robot, [50, 75])
+
+
+def test_urdf_limits_by_default():
+    robot = sa.example_robot("ur5")
+    lim = sa.Limits.from_urdf(robot)
+    # ur5_robot.urdf (example-robot-data): effort 150, 150, 150, 28, 28, 28 N*m;
+    # velocity 3.15 rad/s (joints 1-3) and 3.2 rad/s (wrist)
+    np.testing.assert_allclose(lim.torque_upper, [150, 150, 150, 28, 28, 28])
+    np.testing.assert_allclose(lim.max_velocity, [3.15, 3.15, 3.15, 3.2, 3.2, 3.2])
+    assert lim.sources["torque"].startswith("URDF effort")
+    assert lim.sources["velocity"] == "URDF velocity"
+    assert np.all(np.isfinite(lim.position_lower))
+    half = sa.Limits.from_urdf(robot, torque_scale=0.5, velocity=False)
+    np.testing.assert_allclose(half.torque_upper, [75, 75, 75, 14, 14, 14])
+    assert not half.has_velocity
+    assert robot.default_limits().to_dict() == lim.to_dict()
+    with pytest.raises(ValueError, match="needs a robot read from a URDF"):
+        sa.Limits.from_urdf(sa.PlanarRR())
+    with pytest.raises(ValueError, match="limits are needed"):
+        sa.solve(sa.PlanarRR(), sa.paper_task("T1"))
+
+
+def test_urdf_without_effort_limits_is_reported(tmp_path):
+    src = (sa.example_robot("ur5").urdf_path)
+    text = open(src).read()
+    text = re.sub(r'effort="[0-9.]+"', 'effort="0"', text, count=1)
+    urdf = tmp_path / "no_effort.urdf"
+    urdf.write_text(text)
+    robot = sa.URDFRobot(str(urdf))
+    with pytest.raises(ValueError, match=r"no effort limit \(absent or 0\) for joint"):
+        sa.Limits.from_urdf(robot)
+
+
+# ---------------------------------------------------------------- numpydoc
+_SECTION = re.compile(r"^\s*Parameters\s*\n\s*-{3,}\s*$", re.M)
+
+
+def _documented(doc: str) -> set[str]:
+    """Parameter names of a numpydoc 'Parameters' section."""
+    m = _SECTION.search(doc)
+    if not m:
+        return set()
+    names = set()
+    for line in doc[m.end():].splitlines():
+        if re.match(r"^\s*[A-Z][a-z]+\s*$", line) and names:
+            break  # next section title
+        if re.match(r"^\s*-{3,}\s*$", line):
+            break
+        hit = re.match(r"^\s{0,8}(\*{0,2}[A-Za-z_][\w, *]*?)\s*(:|$)", line)
+        if hit and not line.startswith(" " * 9):
+            for n in hit.group(1).split(","):
+                names.add(n.strip().lstrip("*"))
+    return names
+
+
+def _callables():
+    for name in sa.__all__:
+        obj = getattr(sa, name)
+        if inspect.isfunction(obj):
+            yield name, obj
+        elif inspect.isclass(obj):
+            yield name, obj
+            for attr, member in vars(obj).items():
+                if inspect.isfunction(member) and not attr.startswith("_"):
+                    yield f"{name}.{attr}", member
+                elif isinstance(member, classmethod) and not attr.startswith("_"):
+                    yield f"{name}.{attr}", member.__func__
+
+
+@pytest.mark.parametrize("name,obj", list(_callables()), ids=lambda v: v if
+                         isinstance(v, str) else "")
+def test_public_names_have_numpydoc_docstrings(name, obj):
+    doc = inspect.getdoc(obj)
+    assert doc and len(doc.strip()) > 20, f"{name} has no docstring"
+    if inspect.isclass(obj):
+        return
+    params = [p for p in inspect.signature(obj).parameters.values()
+              if p.name not in ("self", "cls")]
+    if not params:
+        return
+    documented = _documented(doc)
+    missing = [p.name for p in params if p.name not in documented
+               and not (p.kind == p.VAR_KEYWORD and "kwargs" in documented)
+               and not (p.kind == p.VAR_KEYWORD and f"**{p.name}" in doc)]
+    assert not missing, f"{name}: parameters not in its numpydoc 'Parameters' section: " \
+                        f"{missing}"

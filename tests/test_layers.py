@@ -1,0 +1,123 @@
+"""strongarm's layers: every import goes down (or stays within its layer), and no module
+imports itself back through others -- lazy imports inside functions included."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import strongarm
+
+ROOT = Path(strongarm.__file__).parent
+
+# lowest first; a module may import its own layer and the ones below
+LAYERS: list[tuple[str, tuple[str, ...]]] = [
+    ("utilities", ("errors", "defaults", "paper", "jsonio", "progress", "_casadi")),
+    ("model", ("robots", "task", "limits", "spline")),
+    ("NLP", ("problem", "pointwise", "compiled", "transcription", "seeding")),
+    ("solvers", ("sqp", "solvers", "timeoptimal", "effortbound", "baselines")),
+    ("planning", ("verification", "start", "result", "multistart", "seeded", "planner",
+                  "bounds", "resultio")),
+    ("questions", ("payload", "spec")),
+    ("analyses and display", ("analysis", "plotting", "animation", "report")),
+    ("command line", ("cli",)),
+]
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in ROOT.rglob("*.py"):
+        rel = path.relative_to(ROOT).with_suffix("")
+        parts = [p for p in rel.parts if p != "__init__"]
+        out[".".join(["strongarm", *parts])] = path
+    return out
+
+
+def _layer(module: str) -> int:
+    name = module.split(".")[1] if module.count(".") else ""
+    for k, (_, members) in enumerate(LAYERS):
+        if name in members:
+            return k
+    raise AssertionError(f"module {module} is in no layer: add it to LAYERS")
+
+
+def _imports(module: str, path: Path, known: set[str]) -> set[str]:
+    """strongarm modules that ``module`` imports anywhere in its text."""
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("strongarm")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            elif node.module and node.module.startswith("strongarm"):
+                target = node.module
+            else:
+                continue
+            for a in node.names:  # "from . import x": x may be a module
+                sub = f"{target}.{a.name}"
+                found.add(sub if sub in known else target)
+    return {m for m in found if m in known and m != module}
+
+
+def _graph() -> dict[str, set[str]]:
+    mods = _modules()
+    known = set(mods)
+    return {m: _imports(m, p, known) for m, p in mods.items()}
+
+
+def test_every_module_has_a_layer():
+    for m in _modules():
+        if m != "strongarm":
+            _layer(m)
+
+
+def test_no_upward_import():
+    bad = []
+    for m, deps in _graph().items():
+        if m == "strongarm":  # the public front door may name anything (lazily)
+            continue
+        for d in deps:
+            if d != "strongarm" and _layer(d) > _layer(m):
+                bad.append(f"{m} ({LAYERS[_layer(m)][0]}) imports {d} "
+                           f"({LAYERS[_layer(d)][0]})")
+            if d == "strongarm":
+                bad.append(f"{m} imports the package front door")
+    assert not bad, "\n".join(sorted(bad))
+
+
+def test_no_import_cycle():
+    graph = {m: {d for d in deps if d != "strongarm"} for m, deps in _graph().items()
+             if m != "strongarm"}
+    # a package's __init__ importing its own submodules is not a cycle of modules
+    for m, deps in graph.items():
+        graph[m] = {d for d in deps if not d.startswith(m + ".")}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m: str) -> list[str] | None:
+        state[m] = 1
+        stack.append(m)
+        for d in sorted(graph.get(m, ())):
+            if state.get(d) == 1:
+                return stack[stack.index(d):] + [d]
+            if d not in state:
+                cycle = visit(d)
+                if cycle:
+                    return cycle
+        stack.pop()
+        state[m] = 2
+        return None
+
+    for m in sorted(graph):
+        if m not in state:
+            cycle = visit(m)
+            assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_the_layer_test_sees_lazy_imports():
+    # planner imports multistart inside a function: the graph must contain it
+    assert "strongarm.multistart" in _graph()["strongarm.planner"]
