@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test lint bench
+.PHONY: setup demo test lint bench docs
 
 setup: $(STAMP)
 
@@ -24,3 +24,6 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_solvers.py
+
+docs: $(STAMP)  # the API reference, from the numpydoc docstrings, in docs/api/
+	$(PY) -m pdoc --docformat numpy -o docs/api strongarm

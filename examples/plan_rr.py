@@ -1,13 +1,9 @@
 """Plan the paper's task T1 on the built-in planar RR arm at 50 %/75 % of static effort.
 
-    python examples/plan_rr.py          (writes t1_api.json and t1_api.png here)
+    python examples/plan_rr.py     (writes t1_api.json and t1_api.png in the current directory)
 """
 
-from pathlib import Path
-
 import strongarm as sa
-
-HERE = Path(__file__).parent
 
 if __name__ == "__main__":  # worker processes import this file again
     robot = sa.PlanarRR()  # Gallant & Gosselin (2016), Table 2
@@ -17,7 +13,7 @@ if __name__ == "__main__":  # worker processes import this file again
     print(result)
     print(f"T = {result.duration:.6f} s; peak |tau| = {abs(result.tau).max(axis=0)} N*m "
           f"against {limits.torque_upper} N*m")
-    result.save(str(HERE / "t1_api.json"))
-    sa.plot(result, path=str(HERE / "t1_api.png"))
-    again = sa.load_result(str(HERE / "t1_api.json"))
+    result.save("t1_api.json")
+    sa.plot(result, path="t1_api.png")
+    again = sa.load_result("t1_api.json")
     print(f"read back: {again}")

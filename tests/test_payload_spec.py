@@ -128,8 +128,12 @@ def test_bad_spec_files(tmp_path, old, new, match):
 def test_bad_toml_and_missing_section(tmp_path):
     with pytest.raises(ValueError, match="not valid TOML"):
         load_spec(write(tmp_path, "[robot\n"))
+    # a URDF arm may leave out [limits] (its URDF's serve); the built-in arm may not
     with pytest.raises(ValueError, match=r"section \[limits\] is missing"):
-        load_spec(write(tmp_path, '[robot]\nurdf = "example:ur5"\n[task]\n'))
+        load_spec(write(tmp_path, '[robot]\nbuiltin = "planar_rr"\n[task]\n'
+                        'start_position = [0, 0]\nend_position = [1, 1]\n'))
+    with pytest.raises(ValueError, match=r"section \[task\] is missing"):
+        load_spec(write(tmp_path, '[robot]\nurdf = "example:ur5"\n'))
     bad = tmp_path / "robot.urdf"
     bad.write_text("<robot name='x'><link name=")
     with pytest.raises(ValueError, match="URDF"):

@@ -249,8 +249,8 @@ def animate(data: dict, out: str, fps: float = 30, duration_s: float | None = No
 
     Parameters
     ----------
-    data : dict
-        A trajectory result (JSON form, see :meth:`strongarm.solve.TrajectoryResult.to_dict`).
+    data : TrajectoryResult or dict
+        A trajectory result, or its JSON form (:meth:`TrajectoryResult.to_dict`).
     out : str
         Output file, ``.gif`` (Pillow) or ``.mp4`` (needs ffmpeg). Written atomically.
     fps : float
@@ -274,6 +274,10 @@ def animate(data: dict, out: str, fps: float = 30, duration_s: float | None = No
         For an unsupported format (or ``.mp4`` without ffmpeg), bad ``fps`` or
         ``duration_s``, a missing output directory, or a result without samples.
     """
+    if hasattr(data, "to_dict"):
+        from .resultio import as_document
+
+        data = as_document(data)
     if not np.isfinite(fps) or fps <= 0 or fps > 120:
         raise ValueError(f"fps must be in (0, 120], got {fps}")
     if duration_s is not None and (not np.isfinite(duration_s) or duration_s <= 0):

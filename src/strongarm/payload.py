@@ -21,30 +21,9 @@ from .planner import solve
 from .problem import ProblemOptions, TrajectoryProblem
 from .result import TrajectoryResult
 from .robots.base import RobotModel
-from .robots.planar import Payload, PlanarRR
+from .robots.payload import with_payload_mass
 from .solvers import SolverOptions
 from .task import Task
-
-
-def with_payload_mass(robot: RobotModel, mass: float) -> RobotModel:
-    """The same robot carrying a payload of ``mass`` kg (same frame, offset, inertia)."""
-    if not np.isfinite(mass) or mass < 0:
-        raise ValueError(f"payload mass must be finite and >= 0 kg, got {mass}")
-    if isinstance(robot, PlanarRR):
-        return PlanarRR(mass, robot.links[1].length, robot._g)
-    from .robots.urdf import URDFRobot
-
-    if isinstance(robot, URDFRobot):
-        path, joints, fixed, payload, gravity, name = robot._init_args
-        payload = replace(payload, mass=float(mass)) if payload else Payload(float(mass))
-        return URDFRobot(path, joints, fixed, payload, gravity, name)
-    from .robots.planar import PlanarArm
-
-    if isinstance(robot, PlanarArm):
-        links, payload, gravity, names, name = robot._init_args
-        payload = replace(payload, mass=float(mass)) if payload else Payload(float(mass))
-        return PlanarArm(links, payload, gravity, names, name)
-    raise ValueError(f"robot {robot.name!r} does not support a payload")
 
 
 def static_capacity(robot: RobotModel, task: Task, limits: Limits, samples: int = 201
@@ -123,43 +102,160 @@ class PayloadResult:
         }
 
 
+METHODS = ("nlp", "bisect")
+
+
 def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
                 options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                 starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
-                max_mass: float = 1e3, progress: bool = False) -> PayloadResult:
+                max_mass: float = 1e3, progress: bool = False, method: str = "nlp",
+                init: str = "seeded") -> PayloadResult:
     """Largest verified payload mass (kg) for ``task`` under ``limits``.
 
     Parameters
     ----------
     robot : RobotModel
-        The arm without the payload; the payload goes where
-        :func:`with_payload_mass` puts it (the tip, or the URDF robot's payload frame).
+        The arm; its payload (frame, offset, inertia per kg) is where the mass goes
+        (:func:`~strongarm.robots.payload.with_payload_mass`: the tip, or the URDF
+        robot's payload frame). Its own payload mass is ignored.
     task : Task
+        Start and end states (rad, rad/s).
     limits : Limits
         Absolute limits (N*m): percentages of static effort would change with the mass.
     n_splines : int or sequence of int
+        Cubic pieces per joint.
     options : ProblemOptions, optional
+        Problem options (``max_duration`` bounds T, s; the objective is set here).
     solver : SolverOptions, optional
+        The NLP solver.
     starts : int
-        Random starts per probe when the warm start from the last feasible payload fails
-        (continuation initialisation).
-    resolution : float
-        Relative bracket width at which bisection stops (0.01 = 1 %).
-    max_mass : float
-        Give up bracketing above this mass (kg).
+        ``"nlp"``: random starts of the unloaded time problem whose feasible solutions
+        start the payload NLP (besides the seeds), and random starts of the payload NLP
+        itself. ``"bisect"``: random starts per probe when the warm start fails.
     seed : int
         Seed of the random starts.
     jobs : int
         Worker processes.
+    resolution : float
+        ``"bisect"``: relative bracket width at which bisection stops (0.01 = 1 %);
+        ``"nlp"``: only reported (the mass is a decision variable, certified as is).
+    max_mass : float
+        Upper bound of the search (kg).
     progress : bool
-        Print each probe.
+        Print each stage or probe.
+    method : {"nlp", "bisect"}
+        ``"nlp"``: the payload mass joins the knots and T as a decision variable and is
+        maximised (one optimisation per start, warm-started from feasible unloaded
+        trajectories). ``"bisect"``: bracketing then bisection on the mass, one
+        feasibility search per probe.
+    init : {"seeded", "random", "continuation"}
+        Initialisation of the unloaded time problem (``"nlp"``).
 
     Returns
     -------
     PayloadResult
+        The trajectory at the answer is certified with the payload attached (dense grid
+        and forward simulation at that mass).
     """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
+    if not (np.isfinite(max_mass) and max_mass > 0):
+        raise ValueError(f"max_mass must be finite and > 0 kg, got {max_mass}")
+    if method == "nlp":
+        return _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
+                                jobs, resolution, max_mass, progress, init)
+    return _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed,
+                               jobs, resolution, max_mass, progress)
+
+
+def _ratio(mass: float, cap: float) -> float | None:
+    return None if cap == 0 else (mass / cap if np.isfinite(cap) else None)
+
+
+def _payload_problem(robot, task, limits, n_splines, options, max_mass, cap, max_duration=None):
+    """The payload NLP, its variable scaled so that the answer is of order 1."""
+    ref = cap if 0 < cap < np.inf else 0.05 * max(1.0, _mass_scale(robot))
+    opts = replace(options or ProblemOptions(), objective="payload",
+                   payload_scale=float(min(ref, max_mass)), max_payload=float(max_mass))
+    if max_duration is not None:
+        opts = replace(opts, max_duration=float(max_duration))
+    return TrajectoryProblem(robot, task, limits, n_splines, opts)
+
+
+def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed, jobs,
+                     resolution, max_mass, progress, init, guesses=(), max_duration=None,
+                     cap_why=None) -> PayloadResult:
+    t0 = time.perf_counter()
+    cap, why = cap_why or static_capacity(robot, task, limits)
+    probes: list[dict] = []
+    opts = options or ProblemOptions()
+    if max_duration is not None:
+        opts = replace(opts, max_duration=float(max_duration))
+    pp = _payload_problem(robot, task, limits, n_splines, opts, max_mass, cap)
+    starts_x = [np.asarray(g, float) for g in guesses]
+    if not starts_x:
+        bare = TrajectoryProblem(with_payload_mass(robot, 0.0), task, limits, n_splines,
+                                 replace(opts, objective="time"))
+        if progress:
+            print(f"  unloaded time problem: {starts} random starts ({init})", flush=True)
+        r0 = solve(bare, starts=starts, seed=seed, jobs=jobs, solver=solver, init=init,
+                   progress=False)
+        probes.append({"stage": "unloaded", "mass_kg": 0.0, "success": bool(r0.success),
+                       "duration": r0.duration if r0.success else None,
+                       "wall_time_s": r0.wall_time_s})
+        if not r0.success:
+            return PayloadResult(0.0, cap, _ratio(0.0, cap), why, resolution, None, probes,
+                                 time.perf_counter() - t0,
+                                 "no verified trajectory even without payload")
+        feas = sorted((o for o in r0.starts if o.feasible), key=lambda o: o.objective)
+        # distinct feasible unloaded trajectories (fastest first) start the payload NLP
+        seen: list[float] = []
+        for o in feas:
+            if all(abs(o.objective - v) > 1e-6 * max(1.0, v) for v in seen):
+                seen.append(o.objective)
+                starts_x.append(pp.with_x_of(bare, np.asarray(o.x)))
+            if len(starts_x) >= max(4, starts // 2):
+                break
+    if progress:
+        print(f"  payload NLP: {len(starts_x)} warm starts + {starts} random starts",
+              flush=True)
+    res = solve(pp, starts=starts, seed=seed, jobs=jobs, solver=solver, init="random",
+                guesses=starts_x, progress=False)
+    if res.success:  # polish: the best few re-solved from where they ended (the
+        # refinement's extra points and margins of their first solve are dropped)
+        best = sorted((o for o in res.starts if o.feasible), key=lambda o: o.objective)[:3]
+        again = solve(pp, starts=0, seed=seed, jobs=1, solver=solver, init="random",
+                      guesses=[np.asarray(o.x) for o in best], progress=False)
+        if again.success and again.payload_kg > res.payload_kg:
+            again.starts = res.starts + again.starts
+            again.wall_time_s += res.wall_time_s
+            res = again
+    m = float(res.payload_kg) if res.success else 0.0
+    probes.append({"stage": "payload NLP", "mass_kg": m, "success": bool(res.success),
+                   "duration": res.duration if res.success else None,
+                   "wall_time_s": res.wall_time_s,
+                   "feasible_starts": sum(o.feasible for o in res.starts),
+                   "starts": len(res.starts)})
+    if not res.success:
+        return PayloadResult(0.0, cap, _ratio(0.0, cap), why, resolution, None, probes,
+                             time.perf_counter() - t0,
+                             "the payload NLP found no verified trajectory: "
+                             + str(res.message))
+    msg = (f"largest verified payload {m:.4g} kg (payload mass as a decision variable, "
+           f"{sum(o.feasible for o in res.starts)} of {len(res.starts)} starts feasible)")
+    if m >= max_mass * (1 - 1e-6):
+        msg += f"; at the search cap {max_mass} kg"
+    if cap == 0:
+        msg += ("; static capacity is 0 (the arm cannot hold itself at some posture of the "
+                "straight path), so the ratio is null")
+    return PayloadResult(m, float(cap), _ratio(m, cap), why, resolution, res, probes,
+                         time.perf_counter() - t0, msg)
+
+
+def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed, jobs,
+                        resolution, max_mass, progress) -> PayloadResult:
     t0 = time.perf_counter()
     cap, why = static_capacity(robot, task, limits)
     probes: list[dict] = []
@@ -205,7 +301,7 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
         else:
             hi = mid
     res = best["res"]
-    ratio = None if cap == 0 else (lo / cap if np.isfinite(cap) else None)
+    ratio = _ratio(lo, cap)
     msg = (f"largest verified payload {lo:.4g} kg (next probe {hi:.4g} kg failed)"
            if np.isfinite(hi) else f"feasible up to the search cap {max_mass} kg")
     if cap == 0:

@@ -30,11 +30,9 @@ def save_figure(fig, path: str, dpi: int = 120) -> None:
 
 def _as_data(result) -> dict:
     """A result object's JSON form, or the dict itself (checked: strongarm.resultio)."""
-    from .resultio import check_document
+    from .resultio import as_document
 
-    data = result.to_dict() if hasattr(result, "to_dict") else result
-    check_document(data, "result")
-    return data
+    return as_document(result)
 
 
 _ROWS = (("q", "position (rad)"), ("qd", "velocity (rad/s)"),

@@ -103,8 +103,9 @@ class PointwiseNLP:
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
         self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
         # index of x that is the (linear) objective: T, or the effort's limit scale
-        self.objective_index = {"time": pb.t_index, "effort": pb.n_x - 1}.get(
-            pb.options.objective)
+        self.objective_index = {"time": pb.t_index, "effort": pb.n_x - 1,
+                                "payload": pb.n_x - 1}.get(pb.options.objective)
+        self.objective_sign = -1.0 if pb.options.objective == "payload" else 1.0
         self._centre = pb._slot_centre
 
     # ------------------------------------------------------------------ layout
@@ -156,8 +157,8 @@ class PointwiseNLP:
             g[self.rest_from:] = gr.ravel()
             J[self.rest_from:] = jrest
         grad = np.zeros(self.n)
-        grad[k] = 1.0
-        return np.asarray(x[k], float), grad, g, J
+        grad[k] = self.objective_sign
+        return np.asarray(self.objective_sign * x[k], float), grad, g, J
 
     def values(self, x: np.ndarray, p: np.ndarray):
         """``f, g`` at ``x``."""
@@ -168,7 +169,7 @@ class PointwiseNLP:
         g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
         if self.n_rest:
             g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
-        return np.asarray(x[k], float), g
+        return np.asarray(self.objective_sign * x[k], float), g
 
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""

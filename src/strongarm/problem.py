@@ -43,7 +43,7 @@ from .robots.base import RobotModel
 from .spline import SplineTrajectory, spline_basis
 from .task import Task
 
-OBJECTIVES = ("time", "energy", "weighted", "effort")
+OBJECTIVES = ("time", "energy", "weighted", "effort", "payload")
 # bounds of the effort objective's limit scale s (fraction of the given limits)
 MIN_LIMIT_SCALE, MAX_LIMIT_SCALE = 1e-4, 1e3
 
@@ -67,6 +67,8 @@ class ProblemOptions:
     refine_slots: int = 24
     knot_points: bool = True
     breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
+    payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
+    max_payload: float = 1e3  # kg, upper bound of the payload objective's mass
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -83,6 +85,10 @@ class ProblemOptions:
                 raise ValueError(f"{label} must be finite and >= 0, got {v}")
         if self.objective == "weighted" and self.time_weight == 0 and self.energy_weight == 0:
             raise ValueError("weighted objective needs time_weight or energy_weight > 0")
+        for label in ("payload_scale", "max_payload"):
+            v = getattr(self, label)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{label} must be finite and > 0 kg, got {v}")
         if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
 
@@ -109,7 +115,10 @@ class TrajectoryProblem:
     """Paper eq. (4) for one robot, task and set of limits.
 
     The decision vector is ``[knots of joint 1, ..., knots of joint M, T]``, followed by
-    the limit scale ``s`` for the ``"effort"`` objective (:attr:`t_index` is T's index).
+    the limit scale ``s`` for the ``"effort"`` objective, or by the payload mass over
+    ``options.payload_scale`` for the ``"payload"`` objective, which maximises the mass
+    of the robot's payload (its frame, offset and inertia per kg; :attr:`t_index` is T's
+    index).
 
     Parameters
     ----------
@@ -148,7 +157,14 @@ class TrajectoryProblem:
         self.n_knots = [b.n_knots for b in self.bases]
         self.t_index = sum(self.n_knots)
         self.effort = self.options.objective == "effort"
-        self.n_x = self.t_index + 1 + int(self.effort)
+        self.payload = self.options.objective == "payload"
+        if self.payload:
+            from .robots.payload import with_payload_mass
+
+            # tau(m) = tau(0) + m (tau(1 kg) - tau(0)): exact, the inertia scales with m
+            self._bare = with_payload_mass(robot, 0.0)
+            self._unit = with_payload_mass(robot, 1.0)
+        self.n_x = self.t_index + 1 + int(self.effort or self.payload)
         self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
@@ -233,8 +249,38 @@ class TrajectoryProblem:
         """
         return float(np.asarray(x, dtype=float).ravel()[-1]) if self.effort else 1.0
 
+    def payload_of(self, x: np.ndarray) -> float:
+        """The payload mass (kg) of a decision vector (the robot's own unless the
+        objective is payload).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and the objective's variable.
+        """
+        if self.payload:
+            return float(np.asarray(x, dtype=float).ravel()[-1]) * self.options.payload_scale
+        from .robots.payload import payload_mass
+
+        return payload_mass(self.robot)
+
+    def robot_at(self, x: np.ndarray) -> RobotModel:
+        """The robot carrying the payload of ``x`` (``robot`` itself unless the objective
+        is payload): what verification simulates.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector.
+        """
+        if not self.payload:
+            return self.robot
+        from .robots.payload import with_payload_mass
+
+        return with_payload_mass(self.robot, max(self.payload_of(x), 0.0))
+
     def join(self, knots: Sequence[Sequence[float]], duration: float,
-             limit_scale: float = 1.0) -> np.ndarray:
+             limit_scale: float = 1.0, payload: float = 0.0) -> np.ndarray:
         """Decision vector from knot positions per joint, T and (effort objective only)
         the limit scale.
 
@@ -246,6 +292,8 @@ class TrajectoryProblem:
             T (s).
         limit_scale : float
             The effort objective's limit scale (ignored otherwise).
+        payload : float
+            The payload objective's mass (kg; ignored otherwise).
         """
         parts = [np.asarray(k, dtype=float).ravel() for k in knots]
         if len(parts) != len(self.n_knots):
@@ -254,7 +302,8 @@ class TrajectoryProblem:
         for j, (p, nk) in enumerate(zip(parts, self.n_knots, strict=True)):
             if p.size != nk:
                 raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
-        tail = [duration, limit_scale] if self.effort else [duration]
+        tail = ([duration, limit_scale] if self.effort else
+                [duration, payload / self.options.payload_scale] if self.payload else [duration])
         return np.concatenate([*parts, tail])
 
     def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
@@ -274,7 +323,7 @@ class TrajectoryProblem:
         knots, duration = other.split(x)
         if limit_scale is None:
             limit_scale = other.limit_scale_of(x)
-        return self.join(knots, duration, limit_scale)
+        return self.join(knots, duration, limit_scale, other.payload_of(x))
 
     def trajectory(self, x: np.ndarray) -> SplineTrajectory:
         """The spline trajectory a decision vector describes.
@@ -356,7 +405,12 @@ class TrajectoryProblem:
             qdd.append(ca.dot(rs[i + 2 * m:i + 3 * m], v) / T**2)
             i += 3 * m
         q, qd, qdd = ca.vertcat(*q), ca.vertcat(*qd), ca.vertcat(*qdd)
-        tau = robot.inverse_dynamics_sym(q, qd, qdd)
+        if self.payload:
+            t0 = self._bare.inverse_dynamics_sym(q, qd, qdd)
+            tau = t0 + (opt.payload_scale * xs[-1]) * (
+                self._unit.inverse_dynamics_sym(q, qd, qdd) - t0)
+        else:
+            tau = robot.inverse_dynamics_sym(q, qd, qdd)
         scale = lim.torque_range()
         rows, lo, hi, kinds = [], [], [], []
 
@@ -452,6 +506,8 @@ class TrajectoryProblem:
             f = Tx
         elif opt.objective == "effort":
             f = x[-1]
+        elif opt.objective == "payload":
+            f = -x[-1]
         elif opt.objective == "energy":
             f = energy
         else:
@@ -463,9 +519,12 @@ class TrajectoryProblem:
         self.constraint_kinds = all_kinds
         free = np.full(self.t_index, np.inf)
         self.lbx = np.concatenate([-free, [opt.min_duration]]
-                                  + ([[MIN_LIMIT_SCALE]] if self.effort else []))
+                                  + ([[MIN_LIMIT_SCALE]] if self.effort else [])
+                                  + ([[0.0]] if self.payload else []))
         self.ubx = np.concatenate([free, [opt.max_duration]]
-                                  + ([[MAX_LIMIT_SCALE]] if self.effort else []))
+                                  + ([[MAX_LIMIT_SCALE]] if self.effort else [])
+                                  + ([[opt.max_payload / opt.payload_scale]] if self.payload
+                                     else []))
         self._base_rows = np.asarray(base_rows)
         # the rows after the base and slot points (jerk, boundary accelerations)
         rest_rows = g[1 + bool(opt.refine_slots):]
@@ -581,7 +640,8 @@ class TrajectoryProblem:
             t0 = rng.uniform(*duration)
         else:
             t0 = float(duration)
-        return np.concatenate([z, [t0], [1.0] if self.effort else []])
+        return np.concatenate([z, [t0], [1.0] if self.effort else [],
+                               [0.0] if self.payload else []])
 
     def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
         """Knots on the straight joint-space line from start to end position.

@@ -13,7 +13,7 @@ from scipy.optimize import OptimizeResult
 
 from .problem import TrajectoryProblem
 from .start import StartOutcome
-from .verification import Tolerances, VerificationReport, verify_x
+from .verification import Tolerances, VerificationReport, check_limits, verify_x
 
 
 def _family_counts(starts: Sequence[StartOutcome]) -> dict:
@@ -51,6 +51,9 @@ class TrajectoryResult(OptimizeResult):
         The objective at ``x`` (T in s, the limit scale, or the energy objective).
     limit_scale : float
         The effort objective's certified limit scale (1 otherwise).
+    payload_kg : float
+        The payload (kg) the trajectory was certified with (the payload objective's
+        answer, or the robot's own payload).
     seed_family : str or None
         Which family of starts gave the returned trajectory (:data:`strongarm.seeded.FAMILIES`).
     t, q, qd, qdd, tau : ndarray
@@ -67,6 +70,8 @@ class TrajectoryResult(OptimizeResult):
         what = (f"T = {self.duration:.6g} s" if self.trajectory is not None else "no trajectory")
         if self.get("problem") is not None and self.problem.effort and self.trajectory:
             what += f", limit scale {self.limit_scale:.6g}"
+        if self.get("problem") is not None and self.problem.payload and self.trajectory:
+            what += f", payload {self.payload_kg:.6g} kg"
         return (f"<TrajectoryResult {state}: {what}; {len(self.get('starts', []))} starts, "
                 f"{self.get('wall_time_s', float('nan')):.2f} s>")
 
@@ -140,7 +145,7 @@ class TrajectoryResult(OptimizeResult):
             raise ValueError("no trajectory to sample")
         t = np.linspace(0.0, self.trajectory.duration, int(k))
         q, qd, qdd = self.trajectory.states(t)
-        tau = self.problem.robot.inverse_dynamics(q, qd, qdd)
+        tau = self.problem.robot_at(self.x).inverse_dynamics(q, qd, qdd)
         return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
 
     def to_dict(self, samples: int = 201) -> dict:
@@ -158,7 +163,8 @@ class TrajectoryResult(OptimizeResult):
                       "duration": "s", "energy": "N^2*m^2*s", "knots": "rad"},
             "success": bool(self.success), "status": int(self.status),
             "message": str(self.message),
-            "robot": pb.robot.describe(), "task": pb.task.to_dict(),
+            "robot": (pb.robot if self.x is None else pb.robot_at(self.x)).describe(),
+            "task": pb.task.to_dict(),
             "limits": pb.limits.to_dict(), "objective": pb.options.objective,
             "n_splines": pb.n_splines, "n_points": pb.options.n_points,
             "solver": self.get("solver", "ipopt"),
@@ -175,6 +181,9 @@ class TrajectoryResult(OptimizeResult):
             d["limit_scale"] = (None if self.trajectory is None
                                 else float(pb.limit_scale_of(self.x)))
             d["units"]["limit_scale"] = "fraction of the given limits"
+        if pb.payload:
+            d["payload_kg"] = None if self.trajectory is None else float(pb.payload_of(self.x))
+            d["units"]["payload_kg"] = "kg"
         if self.trajectory is not None:
             traj = self.trajectory
             smp = self.sample(samples)
@@ -216,6 +225,31 @@ def _tightest_scale(problem: TrajectoryProblem, x: np.ndarray, report: Verificat
     return (tight, again) if again.passed else (x, report)
 
 
+def _heaviest_payload(problem: TrajectoryProblem, x: np.ndarray, report: VerificationReport,
+                      tol: Tolerances, steps: int = 8) -> tuple[np.ndarray, VerificationReport]:
+    """Payload objective: the heaviest payload with which ``x``'s trajectory still passes
+    verification (the solver's mass keeps the refinement's safety margin) -- bisection on
+    the mass with the trajectory fixed, the last passing one fully re-verified."""
+    margin = max(report.violation_by_kind.get(k, -np.inf) for k in ("torque", "torque_speed"))
+    if not np.isfinite(margin) or margin >= 0:
+        return x, report
+    lo, hi = float(x[-1]), float(x[-1]) * (1.0 + 4.0 * abs(margin)) + 1e-9
+    top = problem.options.max_payload / problem.options.payload_scale
+    hi = min(hi, top)
+    trial = x.copy()
+    for _ in range(steps):
+        trial[-1] = 0.5 * (lo + hi)
+        if check_limits(problem, trial, tol).max_violation <= tol.limit_rel:
+            lo = trial[-1]
+        else:
+            hi = trial[-1]
+    if lo <= x[-1]:
+        return x, report
+    trial[-1] = lo
+    again = verify_x(problem, trial, tol)
+    return (trial, again) if again.passed else (x, report)
+
+
 def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolerances,
            wall: float, **extra) -> TrajectoryResult:
     """Pick the best feasible start and fully verify it (next best if it fails)."""
@@ -228,7 +262,8 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         feasible.insert(0, first)
     res = TrajectoryResult(success=False, status=1, x=None, nit=0, trajectory=None,
                            duration=float("nan"), verification=None, starts=outcomes,
-                           seed_family=None, limit_scale=float("nan"), fun=float("nan"),
+                           seed_family=None, limit_scale=float("nan"), payload_kg=float("nan"),
+                           fun=float("nan"),
                            problem=problem, wall_time_s=wall,
                            message=f"no start out of {len(outcomes)} reached a feasible "
                                    f"trajectory", **extra)
@@ -239,14 +274,19 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         first_report = first_report or (o, report)
         if report.passed and problem.effort:
             x, report = _tightest_scale(problem, x, report, tol)
+        if report.passed and problem.payload:
+            x, report = _heaviest_payload(problem, x, report, tol)
         if report.passed:
             best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
                     f"{problem.duration_of(x):.6g} s)" if problem.effort
+                    else f"heaviest payload = {problem.payload_of(x):.6g} kg (T = "
+                    f"{problem.duration_of(x):.6g} s)" if problem.payload
                     else f"best T = {problem.duration_of(x):.6g} s")
             res.update(success=True, status=0, x=x, nit=o.iterations,
                        trajectory=problem.trajectory(x), duration=problem.duration_of(x),
                        verification=report, seed_family=o.family,
-                       limit_scale=problem.limit_scale_of(x), fun=problem.objective(x),
+                       limit_scale=problem.limit_scale_of(x), payload_kg=problem.payload_of(x),
+                       fun=problem.objective(x),
                        message=f"verified: {len(feasible)} of {len(outcomes)} starts feasible; "
                                f"{best} (start {o.index})")
             break
@@ -257,7 +297,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
             res.update(status=2, x=x, nit=o.iterations, trajectory=problem.trajectory(x),
                        duration=problem.duration_of(x), verification=report,
                        seed_family=o.family, limit_scale=problem.limit_scale_of(x),
-                       fun=problem.objective(x),
+                       payload_kg=problem.payload_of(x), fun=problem.objective(x),
                        message="no candidate passed verification: " + "; ".join(report.reasons))
     res.wall_time_s = wall
     return res

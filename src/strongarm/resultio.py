@@ -179,6 +179,26 @@ class SavedResult(OptimizeResult):
         write_json(str(path), self.data)
 
 
+def as_document(result, where: str = "result") -> dict:
+    """A result object's JSON form, or a result document itself, checked.
+
+    Parameters
+    ----------
+    result : TrajectoryResult, SavedResult, TimeOptimalResult or dict
+        Anything with ``to_dict()``, or its JSON form.
+    where : str
+        Names the result in error messages.
+
+    Returns
+    -------
+    dict
+        The document (validated by :func:`check_document`).
+    """
+    data = result.to_dict() if hasattr(result, "to_dict") else result
+    check_document(data, where)
+    return data
+
+
 def load_result(path: str) -> SavedResult:
     """Read a result file (``strongarm solve --out``, ``TrajectoryResult.save``, the
     baselines' JSON) back as a result object.

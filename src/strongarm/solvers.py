@@ -80,7 +80,7 @@ class NLPSolver:
         self._sqp = None
         if opt.method == "sqp":
             # linear objectives: the point-by-point (compiled) functions; else CasADi's
-            funcs = (problem.pointwise() if problem.options.objective in ("time", "effort")
+            funcs = (problem.pointwise() if problem.options.objective in ("time", "effort", "payload")
                      else problem.nlp())
             self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
                                    constr_viol_tol=opt.constr_viol_tol)

@@ -206,9 +206,45 @@ def load_spec(path: str | Path) -> Spec:
     task = Task.from_dict(data["task"])
     task.check_robot(robot)
     solve = data.get("solve", {})
+    if not isinstance(solve, dict):
+        raise ValueError("[solve] must be a table")
     _check_keys(solve, SOLVE_KEYS, "[solve]")
+    solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
     return Spec(p, robot, limits, task, solve)
+
+
+_CHOICES = {"objective": ("time", "energy", "weighted", "effort"),
+            "init": ("seeded", "random", "continuation"),
+            "solver": ("sqp", "ipopt", "casadi-sqp")}
+_INT_MIN = {"points": 2, "starts": 0, "seed": 0}
+
+
+def _solve_value(key: str, v):
+    """One ``[solve]`` value, checked for its type and range (errors name the key)."""
+    where = f"[solve] {key}"
+    if key in _CHOICES:
+        if not isinstance(v, str) or v not in _CHOICES[key]:
+            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {v!r}")
+        return v
+    if key in _INT_MIN:
+        if isinstance(v, bool) or not isinstance(v, int) or v < _INT_MIN[key]:
+            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {v!r}")
+        return v
+    if key == "splines":
+        items = v if isinstance(v, list) else [v]
+        if not items or any(isinstance(n, bool) or not isinstance(n, int) or n < 1
+                            for n in items):
+            raise ValueError(f"{where} must be an integer >= 1 or a list of them (one per "
+                             f"joint), got {v!r}")
+        return ",".join(str(n) for n in items)
+    # max_duration (s), time_weight, energy_weight: numbers
+    if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) or v < 0 \
+            or (key == "max_duration" and v <= 0):
+        unit = " s" if key == "max_duration" else ""
+        raise ValueError(f"{where} must be a finite number {'> 0' if key == 'max_duration' else '>= 0'}"
+                         f"{unit}, got {v!r}")
+    return float(v)
 
 
 def _check_reachable(task: Task, limits: Limits) -> None:

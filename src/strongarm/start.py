@@ -79,7 +79,7 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     iters = 0
     stage_note = ""
     lam = None  # multipliers of the last stage, for solvers that warm-start on them
-    if problem.effort:
+    if problem.effort or problem.payload:
         continuation = ()  # looser limits only rescale the limit scale s being minimised
     for factor in continuation:
         raw = solver(x, problem.parameters((), factor * torque_scale), None, lam)

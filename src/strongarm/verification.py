@@ -327,7 +327,7 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         reasons.append(f"{kind} limit exceeded by {100 * lc.max_violation:.3g}% of the limit "
                        f"at t = {lc.worst_time:.6g} s")
     if simulate_dynamics:
-        sim = simulate(problem.robot, problem.task, traj)
+        sim = simulate(problem.robot_at(x), problem.task, traj)
         fse, track = sim.final_state_error, sim.max_tracking_error
         if not sim.success:
             reasons.append(sim.message)

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import defaults
 from ..errors import InputError
 
 EXIT_BAD_INPUT = 2
@@ -133,28 +134,36 @@ def add_problem_args(p: argparse.ArgumentParser, limits_default: Sequence[str] |
                         "N*m (0.409 0.121); symmetric +/-")
 
 
+# the options' defaults, which a spec's [solve] section replaces (strongarm.defaults)
+SOLVE_DEFAULTS = {"splines": str(defaults.N_SPLINES), "points": None,
+                  "starts": defaults.STARTS, "seed": defaults.SEED, "objective": defaults.OBJECTIVE,
+                  "init": defaults.INIT, "max_duration": None, "solver": defaults.SOLVER,
+                  "time_weight": defaults.TIME_WEIGHT, "energy_weight": defaults.ENERGY_WEIGHT}
+
+
 def add_solver_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--splines", default="6", help="cubic splines per joint (one value or one "
-                                                 "per joint; default 6)")
+    d = SOLVE_DEFAULTS
+    p.add_argument("--splines", default=d["splines"], help="cubic splines per joint (one value "
+                   f"or one per joint; default {d['splines']})")
     p.add_argument("--points", type=int, default=None,
                    help="N, constraint points on [0, T] (default: 100 up to 10 splines, 10 "
                         "per spline beyond)")
-    p.add_argument("--starts", type=int, default=100,
-                   help="random starts, after the seeded ones (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--starts", type=int, default=d["starts"],
+                   help=f"random starts, after the seeded ones (default {d['starts']})")
+    p.add_argument("--seed", type=int, default=d["seed"], help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--objective", choices=("time", "energy", "weighted", "effort"),
-                   default="time",
+                   default=d["objective"],
                    help="minimise T (s), energy (integral of sum tau^2 dt, N^2 m^2 s), "
                         "time-weight*T + energy-weight*energy, or effort: the scale s of the "
                         "torque limits (and torque-speed lines) with which the task is still "
                         "done within --max-duration ('how weak may the actuators be?')")
-    p.add_argument("--time-weight", type=float, default=1.0)
-    p.add_argument("--energy-weight", type=float, default=1.0)
-    p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default="sqp",
+    p.add_argument("--time-weight", type=float, default=d["time_weight"])
+    p.add_argument("--energy-weight", type=float, default=d["energy_weight"])
+    p.add_argument("--solver", choices=("sqp", "ipopt", "casadi-sqp"), default=d["solver"],
                    help="NLP solver: sqp (strongarm's trust-region SQP, default), ipopt, or "
                         "casadi-sqp (see README, 'Solvers', for the measurements)")
-    p.add_argument("--init", choices=("seeded", "random", "continuation"), default="seeded",
+    p.add_argument("--init", choices=("seeded", "random", "continuation"), default=d["init"],
                    help="seeded (default): starts fitted to the time-optimal and "
                         "minimum-effort torque histories and the solution on fewer splines, "
                         "then the random starts; random: the paper's protocol only; "
@@ -205,11 +214,7 @@ def spec_inputs(args):
         raise InputError("with a spec file, give the task and limits in the file, not as "
                          "options")
     spec = load_spec(args.spec)
-    defaults = {"splines": "6", "points": 100, "starts": 100, "objective": "time",
-                "init": "continuation", "max_duration": 60.0, "seed": 0, "solver": "sqp",
-                "time_weight": 1.0, "energy_weight": 1.0}
-    for key, default in defaults.items():
-        if key in spec.solve and getattr(args, key) == default:
-            value = spec.solve[key]
-            setattr(args, key, str(value) if key == "splines" else value)
+    for key, value in spec.solve.items():  # the spec's value wherever the option was not given
+        if getattr(args, key, None) == SOLVE_DEFAULTS.get(key, object()):
+            setattr(args, key, value)
     return spec
