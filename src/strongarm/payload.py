@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -103,6 +104,7 @@ class PayloadResult:
 
 
 METHODS = ("nlp", "bisect")
+POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they ended
 
 
 def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
@@ -223,15 +225,19 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
               flush=True)
     res = solve(pp, starts=starts, seed=seed, jobs=jobs, solver=solver, init="random",
                 guesses=starts_x, progress=False)
-    if res.success:  # polish: the best few re-solved from where they ended (the
-        # refinement's extra points and margins of their first solve are dropped)
-        best = sorted((o for o in res.starts if o.feasible), key=lambda o: o.objective)[:3]
-        again = solve(pp, starts=0, seed=seed, jobs=1, solver=solver, init="random",
-                      guesses=[np.asarray(o.x) for o in best], progress=False)
-        if again.success and again.payload_kg > res.payload_kg:
-            again.starts = res.starts + again.starts
-            again.wall_time_s += res.wall_time_s
-            res = again
+    # polish: the best few re-solved from where they ended (the refinement's extra points
+    # and margins of their first solve are dropped), while that still gains
+    pool = [o for o in res.starts if o.feasible]
+    for _ in range(POLISH_ROUNDS if res.success else 0):
+        best = sorted(pool, key=lambda o: o.objective)[:3]
+        again = solve(pp, starts=0, seed=seed, jobs=min(jobs, len(best)), solver=solver,
+                      init="random", guesses=[np.asarray(o.x) for o in best], progress=False)
+        pool = [o for o in again.starts if o.feasible]
+        if not (again.success and again.payload_kg > res.payload_kg * (1 + 1e-4)):
+            break
+        again.starts = res.starts + again.starts
+        again.wall_time_s += res.wall_time_s
+        res = again
     m = float(res.payload_kg) if res.success else 0.0
     probes.append({"stage": "payload NLP", "mass_kg": m, "success": bool(res.success),
                    "duration": res.duration if res.success else None,
@@ -309,6 +315,130 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
                "straight path), so the ratio is null"
     return PayloadResult(float(lo), float(cap), ratio, why, resolution, res, probes,
                          time.perf_counter() - t0, msg)
+
+
+@dataclass
+class PayloadCurve:
+    """The payload-time trade-off (:func:`payload_curve`): per bound on T, the heaviest
+    certified payload (SI: s, kg)."""
+
+    points: list[dict]
+    static_capacity_kg: float
+    static_reason: str
+    time_optimal_duration: float | None
+    wall_time_s: float = 0.0
+    results: list[PayloadResult] = field(default_factory=list, repr=False)
+
+    def to_list(self) -> list[dict]:
+        """The curve as JSON-ready rows (``max_duration_s``, ``max_payload_kg``, ...).
+
+        Returns
+        -------
+        list of dict
+        """
+        return [dict(p) for p in self.points]
+
+
+def parse_durations(text: str) -> list[tuple[float, bool]]:
+    """``"1,1.5,2x"`` -> ``[(1.0, False), (1.5, False), (2.0, True)]``: seconds, or with
+    an ``x`` suffix multiples of the unloaded time-optimal T.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated positive numbers, each optionally suffixed ``x``.
+
+    Returns
+    -------
+    list of (float, bool)
+    """
+    out = []
+    for tok in str(text).split(","):
+        tok = tok.strip().lower()
+        rel = tok.endswith("x")
+        try:
+            v = float(tok[:-1] if rel else tok)
+        except ValueError:
+            raise ValueError(f"durations: {tok!r} is not a number of seconds (or a multiple "
+                             f"of the time-optimal T with an x suffix)") from None
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"durations must be finite and > 0, got {tok!r}")
+        out.append((v, rel))
+    if not out or len(out) > 50:
+        raise ValueError(f"durations: give 1 to 50 values, got {len(out)}")
+    return out
+
+
+def payload_curve(robot: RobotModel, task: Task, limits: Limits,
+                  durations: Sequence[float | tuple[float, bool]], n_splines=6,
+                  options: ProblemOptions | None = None, solver: SolverOptions | None = None,
+                  starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
+                  progress: bool = False, init: str = "seeded") -> PayloadCurve:
+    """The heaviest certified payload for each upper bound on the duration T.
+
+    Bounds are taken in increasing order; each payload NLP starts from the previous
+    bound's answer too (still feasible with a looser bound), so the curve never falls as
+    the bound grows.
+
+    Parameters
+    ----------
+    robot, task, limits
+        As for :func:`max_payload`.
+    durations : sequence of float or (float, bool)
+        Upper bounds on T (s), or ``(k, True)`` for k times the unloaded time-optimal T
+        (:func:`parse_durations`).
+    n_splines, options, solver, starts, seed, jobs, max_mass, progress, init
+        As for :func:`max_payload` (method ``"nlp"``).
+
+    Returns
+    -------
+    PayloadCurve
+    """
+    t0 = time.perf_counter()
+    items = [d if isinstance(d, tuple) else (float(d), False) for d in durations]
+    t_opt = None
+    if any(rel for _, rel in items):
+        from .baselines import time_optimal
+
+        bb = time_optimal(with_payload_mass(robot, 0.0), task, limits, jobs=jobs)
+        if not bb.get("success"):
+            raise ValueError("durations relative to the time-optimal T (x suffix) need the "
+                             "unloaded time-optimal trajectory, which was not found: "
+                             + str(bb.get("message")))
+        t_opt = float(bb["duration"])
+    bounds = sorted({round(v * t_opt if rel else v, 12) for v, rel in items})
+    cap_why = static_capacity(robot, task, limits)
+    points, results = [], []
+    prev: PayloadResult | None = None
+    for d in bounds:
+        if progress:
+            print(f"  T <= {d:.4g} s", flush=True)
+        guesses = []
+        if prev is not None and prev.trajectory is not None and prev.trajectory.success:
+            guesses = [np.asarray(prev.trajectory.x)]
+        r = _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
+                             jobs, 0.01, max_mass, False, init, max_duration=d,
+                             cap_why=cap_why)
+        if guesses:  # the looser bound keeps the previous answer feasible: start there too
+            again = _max_payload_nlp(robot, task, limits, n_splines, options, solver, 0,
+                                     seed, 1, 0.01, max_mass, False, init, guesses=guesses,
+                                     max_duration=d, cap_why=cap_why)
+            if again.max_payload_kg > r.max_payload_kg:
+                again.probes = r.probes + again.probes
+                r = again
+        if prev is not None and prev.max_payload_kg > r.max_payload_kg:
+            r = prev  # its trajectory (T <= the previous bound) is certified here too
+        results.append(r)
+        tr = r.trajectory
+        points.append({"max_duration_s": d,
+                       "max_duration_x_time_optimal": None if t_opt is None else d / t_opt,
+                       "max_payload_kg": r.max_payload_kg if tr is not None else None,
+                       "duration_s": tr.duration if tr is not None else None,
+                       "ratio_to_static": r.ratio, "verified": bool(tr is not None
+                                                                    and tr.success)})
+        prev = r
+    return PayloadCurve(points, float(cap_why[0]), cap_why[1], t_opt,
+                        time.perf_counter() - t0, results)
 
 
 def _mass_scale(robot: RobotModel) -> float:

@@ -105,6 +105,51 @@ def plot(result, ax=None, path: str | None = None, title: str | None = None):
     return fig
 
 
+def plot_payload_curve(curve, ax=None, path: str | None = None, title: str | None = None):
+    """Heaviest certified payload (kg) against the bound on T (s), with the static capacity.
+
+    Parameters
+    ----------
+    curve : PayloadCurve or list of dict
+        :func:`strongarm.payload_curve`'s result, or its rows (``max_duration_s``,
+        ``max_payload_kg``).
+    ax : matplotlib.axes.Axes, optional
+        Draw here (default: a new figure).
+    path : str, optional
+        Also write the figure (``.png``, ``.pdf``, ``.svg``), atomically.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    rows = curve.to_list() if hasattr(curve, "to_list") else list(curve)
+    cap = getattr(curve, "static_capacity_kg", None)
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(6.4, 4.0))
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    d = [r["max_duration_s"] for r in rows if r.get("max_payload_kg") is not None]
+    m = [r["max_payload_kg"] for r in rows if r.get("max_payload_kg") is not None]
+    ax.plot(d, m, "o-", color="C0", label="heaviest certified payload")
+    if cap is not None and np.isfinite(cap):
+        ax.axhline(cap, color="C3", ls="--", label=f"static capacity {cap:.3g} kg")
+    ax.set_xlabel("upper bound on the duration T (s)")
+    ax.set_ylabel("payload (kg)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    if title:
+        ax.set_title(title)
+    if path:
+        save_figure(fig, path)
+    return fig
+
+
 def plot_trajectory(data, path: str, title: str | None = None) -> None:
     """Write :func:`plot`'s figure of ``data`` (a result or its JSON form) to ``path``."""
     plot(data, path=path, title=title)

@@ -2,12 +2,12 @@
 
 :func:`write_report` writes a single ``.html`` file that needs nothing else: the CSS,
 the data (as inline JSON) and a small vanilla-JavaScript canvas plotter and arm
-animation (package data in ``assets/``) are all inline, and a Content-Security-Policy ``<meta>`` (``default-src
-'none'``) forbids the page from loading anything, so it opens offline and makes no
-network request. It shows the task, the limits, summary figures, interactive plots of
-q, qd, qdd and tau with their limits (hover for a read-out, click to move the
-animation there), an animation of the arm (play/pause, speed, scrubber), and, when
-available, the comparison with the time-optimal (Bang-bang) trajectory.
+animation (package data in ``assets/``) are all inline, and a Content-Security-Policy
+``<meta>`` (``default-src 'none'``) forbids the page from loading anything, so it opens
+offline and makes no network request. It shows the task, the limits, summary figures,
+interactive plots of q, qd, qdd and tau with their limits (hover for a read-out, click
+to move the animation there), an animation of the arm (play/pause, speed, scrubber),
+and, when available, the comparison with the time-optimal (Bang-bang) trajectory.
 
 This module does not import matplotlib; the arm's drawing coordinates come from
 :func:`strongarm.animation.arm_geometry` (plain NumPy).

@@ -80,8 +80,8 @@ class NLPSolver:
         self._sqp = None
         if opt.method == "sqp":
             # linear objectives: the point-by-point (compiled) functions; else CasADi's
-            funcs = (problem.pointwise() if problem.options.objective in ("time", "effort", "payload")
-                     else problem.nlp())
+            linear = problem.options.objective in ("time", "effort", "payload")
+            funcs = problem.pointwise() if linear else problem.nlp()
             self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
                                    constr_viol_tol=opt.constr_viol_tol)
         elif opt.method == "ipopt":

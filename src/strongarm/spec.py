@@ -241,9 +241,8 @@ def _solve_value(key: str, v):
     # max_duration (s), time_weight, energy_weight: numbers
     if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) or v < 0 \
             or (key == "max_duration" and v <= 0):
-        unit = " s" if key == "max_duration" else ""
-        raise ValueError(f"{where} must be a finite number {'> 0' if key == 'max_duration' else '>= 0'}"
-                         f"{unit}, got {v!r}")
+        need = "> 0 s" if key == "max_duration" else ">= 0"
+        raise ValueError(f"{where} must be a finite number {need}, got {v!r}")
     return float(v)
 
 

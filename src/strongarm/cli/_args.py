@@ -105,6 +105,12 @@ def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
     d = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(d):
         raise InputError(f"{label}: directory {d!r} does not exist")
+    if os.path.isdir(path):
+        raise InputError(f"{label}: {path!r} is a directory; give a file name")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise InputError(f"{label}: directory {d!r} is not writable")
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise InputError(f"{label}: file {path!r} exists and is not writable")
     if suffixes and not path.lower().endswith(tuple(suffixes)):
         raise InputError(f"{label}: file name must end with {' or '.join(suffixes)}, "
                          f"got {path!r}")

@@ -6,6 +6,9 @@ import argparse
 
 import numpy as np
 
+SPEC_CONFLICTS = ("task", "start_position", "end_position", "start_velocity", "end_velocity",
+                  "limits", "payload_frame")
+
 
 def register(sub) -> None:
     from ._args import add_problem_args
@@ -15,32 +18,62 @@ def register(sub) -> None:
         description="Largest payload mass (kg) for which a verified smooth trajectory "
                     "performs the task under absolute torque limits (N*m), beside the "
                     "static capacity (largest mass held at rest at every posture of the "
-                    "straight joint-space path).")
+                    "straight joint-space path). By default the mass is a decision variable "
+                    "of one optimisation (--method nlp); --durations gives the payload-time "
+                    "trade-off curve.")
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot with payload "
-                                           "frame, limits, task)")
+                                           "frame, limits, task, [solve] settings)")
     add_problem_args(p, None)
-    p.add_argument("--payload-frame", help="frame carrying the payload (URDF arms via spec); "
-                                           "the built-in arm carries it at the tip")
+    p.add_argument("--payload-frame", help="frame carrying the payload: the built-in arm "
+                                           "carries it at the tip; URDF arms say it in a spec")
+    p.add_argument("--method", choices=("nlp", "bisect"), default="nlp",
+                   help="nlp (default): maximise the mass over knots, T and mass in one "
+                        "optimisation per start; bisect: bisection on the mass, one "
+                        "feasibility search per probe")
+    p.add_argument("--durations", metavar="LIST",
+                   help="trade-off curve: upper bounds on T, comma separated, in s or as "
+                        "multiples of the unloaded time-optimal T with an x suffix "
+                        "(e.g. 1,1.5,2,4 or 1.5x,2x,4x); at most 50")
     p.add_argument("--splines", default="6", help="cubic splines per joint (default 6)")
-    p.add_argument("--points", type=int, default=100, help="N constraint points (default 100)")
-    p.add_argument("--starts", type=int, default=8,
-                   help="random starts per probe when the warm start fails (default 8)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--points", type=int, default=None,
+                   help="N constraint points (default: 100 up to 10 splines, 10 per spline "
+                        "beyond)")
+    p.add_argument("--starts", type=int, default=16,
+                   help="random starts (nlp: of the unloaded problem and of the payload NLP; "
+                        "bisect: per probe when the warm start fails; default 16)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--resolution", type=float, default=0.01,
-                   help="relative resolution of the answer (default 0.01 = 1%%)")
-    p.add_argument("--max-mass", type=float, default=100.0, help="search cap, kg")
-    p.add_argument("--max-duration", type=float, default=60.0, help="upper bound on T, s")
+                   help="bisect: relative resolution of the answer (default 0.01 = 1%%)")
+    p.add_argument("--max-mass", type=float, default=100.0, help="search cap, kg (default 100)")
+    p.add_argument("--max-duration", type=float, default=None,
+                   help="upper bound on T, s (default 60)")
     p.add_argument("--samples", type=int, default=201, help="samples of the trajectory in JSON")
     p.add_argument("--out", help="write the result as JSON (.json)")
+    p.add_argument("--csv", help="with --durations: write the curve as CSV (.csv)")
+    p.add_argument("--plot", help="with --durations: plot payload against the bound on T "
+                                  "(.png/.pdf/.svg)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
 
 
+def _spec_settings(args, spec) -> None:
+    """The spec's [solve] values wherever the command line left the default."""
+    own = {"splines": "6", "points": None, "starts": 16, "seed": 0, "max_duration": None,
+           "init": None}
+    for key, value in spec.solve.items():
+        if key in own and getattr(args, key, None) == own[key]:
+            setattr(args, key, value)
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
 def cmd_payload(args: argparse.Namespace) -> int:
-    from ..jsonio import write_json
+    from ..jsonio import write_json, write_text
     from ..multistart import default_jobs
-    from ..payload import max_payload
+    from ..payload import max_payload, parse_durations, payload_curve
     from ..problem import ProblemOptions
     from ._args import (
         EXIT_NOT_FOUND,
@@ -55,10 +88,16 @@ def cmd_payload(args: argparse.Namespace) -> int:
 
     if args.payload:
         raise InputError("--payload is what this command finds; do not give it")
+    args.init = None
     if args.spec:
         from ..spec import load_spec
 
+        given = [k for k in SPEC_CONFLICTS if getattr(args, k, None)]
+        if given:
+            flags = ", ".join("--" + k.replace("_", "-") for k in given)
+            raise InputError(f"with a spec file, give {flags} in the file, not as options")
         spec = load_spec(args.spec)
+        _spec_settings(args, spec)
         robot, task, limits = spec.robot, spec.task, spec.limits
     else:
         if args.payload_frame not in (None, "tip"):
@@ -72,32 +111,83 @@ def cmd_payload(args: argparse.Namespace) -> int:
             raise InputError("--limits: give absolute torques in N*m for the payload "
                              "question (percentages of static effort change with the payload)")
         limits = parse_limits(args.limits, robot)
-    positive_int("--points", args.points, 2)
-    positive_int("--starts", args.starts)
+    if args.points is not None:
+        positive_int("--points", args.points, 2)
+    positive_int("--starts", args.starts, 0)
     positive_int("--samples", args.samples, 2)
     if not 0 < args.resolution < 1:
         raise InputError(f"--resolution must be in (0, 1), got {args.resolution}")
     if not (np.isfinite(args.max_mass) and args.max_mass > 0):
         raise InputError(f"--max-mass must be > 0 kg, got {args.max_mass}")
+    max_duration = 60.0 if args.max_duration is None else float(args.max_duration)
+    if not (np.isfinite(max_duration) and max_duration > 0.02):
+        raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
+    durations = None
+    if args.durations is not None:
+        if args.method != "nlp":
+            raise InputError("--durations needs --method nlp")
+        try:
+            durations = parse_durations(args.durations)
+        except ValueError as err:
+            raise InputError(f"--durations: {err}") from None
+    elif args.csv or args.plot:
+        raise InputError("--csv and --plot draw the trade-off curve: give --durations too")
     check_out(args.out, "--out", (".json",))
+    check_out(args.csv, "--csv", (".csv",))
+    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
-    opts = ProblemOptions(n_points=args.points, max_duration=args.max_duration)
-    res = max_payload(robot, task, limits, parse_splines(args.splines, robot.dof), opts,
-                      starts=args.starts, seed=args.seed, jobs=jobs,
-                      resolution=args.resolution, max_mass=args.max_mass,
-                      progress=not args.no_progress)
+    splines = parse_splines(str(args.splines), robot.dof)
+    opts = ProblemOptions(n_points=args.points, max_duration=max_duration)
+    init = args.init or "seeded"
+    progress = not args.no_progress
+    res = max_payload(robot, task, limits, splines, opts, starts=args.starts, seed=args.seed,
+                      jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
+                      progress=progress, method=args.method, init=init)
     data = res.to_dict(args.samples)
-    if args.out:
-        write_json(args.out, data)
+    data["method"] = args.method
+    curve = None
+    if durations is not None:
+        curve = payload_curve(robot, task, limits, durations, splines, opts,
+                              starts=args.starts, seed=args.seed, jobs=jobs,
+                              max_mass=args.max_mass, progress=progress, init=init)
+        data["curve"] = curve.to_list()
+        data["curve_time_optimal_duration_s"] = curve.time_optimal_duration
     ratio = "null (static capacity is 0)" if res.ratio is None else f"{res.ratio:.3f}"
-    print(f"max payload        {res.max_payload_kg:.4g} kg (resolution "
-          f"{100 * res.resolution:g} %)")
+    how = ("payload mass as a decision variable" if args.method == "nlp"
+           else f"bisection, resolution {100 * res.resolution:g} %")
+    print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)")
     print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}")
     print(f"ratio              {ratio}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
-              f"{bool(res.trajectory.success)}")
-    print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} probes")
+              f"{bool(res.trajectory.success)} (with the payload attached)")
+    print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} "
+          f"{'stages' if args.method == 'nlp' else 'probes'}")
+    if curve is not None:
+        print("\nbound on T (s)  x T_opt   max payload (kg)   T (s)    verified")
+        for pnt in curve.points:
+            rel = pnt["max_duration_x_time_optimal"]
+            mp = pnt["max_payload_kg"]
+            print(f"{pnt['max_duration_s']:14.4g}  {'' if rel is None else f'{rel:6.3g}':>6}   "
+                  f"{_num(mp):>16}   "
+                  f"{_num(pnt['duration_s']):>6}"
+                  f"   {pnt['verified']}")
     if args.out:
-        print(f"result             {args.out}")
+        write_json(args.out, data)
+    if curve is not None and args.csv:
+        cols = ["max_duration_s", "max_duration_x_time_optimal", "max_payload_kg",
+                "duration_s", "ratio_to_static", "verified"]
+        lines = ["# strongarm payload trade-off; units: s, kg", ",".join(cols)]
+        lines += [",".join("" if p[c] is None else str(p[c]) for c in cols)
+                  for p in curve.points]
+        write_text(args.csv, "\n".join(lines) + "\n")
+    if curve is not None and args.plot:
+        from ..plotting import plot_payload_curve
+
+        plot_payload_curve(curve, path=args.plot,
+                           title=f"{robot.name} {task.name}: payload against time allowed")
+    for label, path in (("result", args.out), ("curve CSV", args.csv),
+                        ("curve plot", args.plot)):
+        if path:
+            print(f"{label:<18} {path}")
     return 0 if data["success"] else EXIT_NOT_FOUND
