@@ -165,3 +165,31 @@ def test_ur5_spec_solve_matches_pinocchio(tmp_path):
     assert np.all(np.abs(tau) <= np.array(d["limits"]["upper"]) * (1 + 1e-6))
     assert d["robot"]["payload"]["mass_kg"] == 2.0
     assert d["robot"]["joint_names"][0] == "shoulder_pan_joint"
+
+
+@pytest.mark.parametrize("line, match", [
+    ('points = "abc"', r"\[solve\] points must be an integer >= 2, got 'abc'"),
+    ("seed = 1.5", r"\[solve\] seed must be an integer >= 0"),
+    ("starts = true", r"\[solve\] starts must be an integer >= 0, got True"),
+    ('init = "warm"', r"\[solve\] init must be one of"),
+    ("max_duration = -1", r"\[solve\] max_duration must be a finite number > 0 s"),
+    ("splines = [3, 0]", r"\[solve\] splines must be an integer >= 1"),
+])
+def test_bad_solve_section_values(tmp_path, line, match):
+    with pytest.raises(ValueError, match=match):
+        load_spec(write(tmp_path, GOOD + "\n[solve]\n" + line + "\n"))
+
+
+def test_spec_solve_section_is_applied(tmp_path):
+    from strongarm.cli._args import SOLVE_DEFAULTS, spec_inputs
+
+    p = write(tmp_path, GOOD + '\n[solve]\ninit = "random"\nsplines = 4\npoints = 30\n')
+
+    class Args:
+        spec, task, start_position, limits = str(p), None, None, None
+
+    args = Args()
+    for k, v in SOLVE_DEFAULTS.items():
+        setattr(args, k, v)
+    spec_inputs(args)
+    assert (args.init, args.splines, args.points) == ("random", "4", 30)
