@@ -222,8 +222,8 @@ def test_level_winner_is_the_lowest_feasible_index(arrival):
     ({"starts": 0}, "--starts must be an integer >= 1"),
     ({"seed": -1}, "--seed must be an integer >= 0"),
     ({"n_points": 1}, "--points must be an integer >= 2"),
-    ({"solver": "newton"}, "--solver must be one of"),
-    ({"init": "zeros"}, "--init must be one of"),
+    ({"solver": "newton"}, "solver must be one of"),
+    ({"init": "zeros"}, "init must be one of"),
     ({"limits_pct": (50.0, 0.0)}, "--limits needs two percentages > 0"),
     ({"limits_pct": (40.0, 60.0), "reference": "paper"}, "--reference paper"),
 ])
@@ -233,7 +233,7 @@ def test_bad_first_config(kwargs, match):
 
 
 def test_bad_second_config():
-    with pytest.raises(ValueError, match="--variant must be one of"):
+    with pytest.raises(ValueError, match="variant must be one of"):
         SecondConfig(variant="sideways")
 
 
@@ -249,18 +249,23 @@ def test_parse_ok():
     assert parse_splines("2-4") == (2, 3, 4)
     assert parse_splines("6") == (6,)
     assert parse_splines("2,6") == (2, 6)
-    assert parse_limits_pct(["50%", "75"]) == (50.0, 75.0)
+    assert parse_limits_pct(["50%", "75%"]) == (50.0, 75.0)
     with pytest.raises(ValueError, match="--limits needs 2 values"):
         parse_limits_pct(["50%"])
     with pytest.raises(ValueError, match="--limits: not a percentage"):
-        parse_limits_pct(["50%", "lots"])
+        parse_limits_pct(["50%", "lots%"])
+    # bare numbers are not guessed to be percent (they would be N*m elsewhere)
+    with pytest.raises(ValueError, match="with a % sign"):
+        parse_limits_pct(["0.4", "0.1"])
+    with pytest.raises(ValueError, match="at most 100 values, each at most 200"):
+        parse_splines("2-1000000")
 
 
 @pytest.mark.parametrize("argv, match", [
     (["first", "--tasks", "T7"], "--tasks: unknown task 'T7'"),
     (["first", "--splines", "0-3"], "--splines"),
     (["first", "--limits", "50%"], "--limits needs 2 values"),
-    (["first", "--jobs", "0"], "--jobs must be >= 1"),
+    (["first", "--jobs", "0"], "--jobs must be an integer >= 1"),
     (["second", "--starts", "0"], "--starts must be an integer >= 1"),
     (["second", "--scheduler", " "], "--scheduler: empty address"),
 ])

@@ -54,4 +54,4 @@ def test_bangbang_bad_input(capsys):
     assert "--limits needs 2 values" in capsys.readouterr().err
     assert main(["bangbang", "--task", "T1", "--limits", "50%", "75%", "--intervals",
                  "2"]) == 2
-    assert "--intervals must be >= 4" in capsys.readouterr().err
+    assert "--intervals must be an integer >= 4" in capsys.readouterr().err

@@ -12,7 +12,7 @@ ROOT = Path(strongarm.__file__).parent
 
 # lowest first; a module may import its own layer and the ones below
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("utilities", ("errors", "defaults", "paper", "jsonio", "progress", "_casadi")),
+    ("utilities", ("errors", "defaults", "paper", "jsonio", "progress", "_casadi", "_pool")),
     ("model", ("robots", "task", "limits", "spline")),
     ("NLP", ("problem", "pointwise", "compiled", "transcription", "seeding")),
     ("solvers", ("sqp", "solvers", "timeoptimal", "effortbound", "baselines")),

@@ -181,7 +181,7 @@ def _bad_inputs(tmp_path: Path, result_file: Path) -> list[tuple[list[str], str]
         (["report", r, "--out", o, "--bangbang", str(empty)], "--bangbang: result has no"),
         (["animate", r, "--out", str(tmp_path / "o.gif"), "--fps", "0"], "--fps must be in"),
         (["animate", r, "--out", str(tmp_path / "o.gif"), "--duration", "-1"],
-         "--duration must be > 0"),
+         r"--duration must be in \(0, 600\] s"),
     ]
     return cases
 
@@ -215,7 +215,7 @@ def test_cli_bad_choice_and_bangbang_shape(tmp_path, result_file, t1, capsys):
     out = tmp_path / "r.html"
     assert cli.main(["report", str(result_file), "--out", str(out), "--bangbang",
                      str(bb_path)]) == 2
-    assert "--bangbang: q has 1 joints but the result has 2" in capsys.readouterr().err
+    assert "--bangbang: field 'tau' has 2 columns, the others 1" in capsys.readouterr().err
     assert not out.exists() and _leftovers(tmp_path) == []
 
 

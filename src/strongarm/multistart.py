@@ -10,14 +10,14 @@ workers or the order they finish in.
 from __future__ import annotations
 
 import hashlib
-import os
 import pickle
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._pool import pool_size, process_pool, usable_cores
 from .problem import TrajectoryProblem
 from .progress import progress_bar
 from .solvers import NLPSolver, SolverOptions
@@ -99,10 +99,7 @@ def _run_batch(spec_bytes: bytes, indices: Sequence[int]) -> list[StartOutcome]:
 
 def default_jobs() -> int:
     """Worker processes to use by default: the cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return max(1, os.cpu_count() or 1)
+    return usable_cores()
 
 
 def run_starts(spec: StartSpec, indices: Iterable[int], jobs: int = 1, progress: bool = False,
@@ -134,7 +131,7 @@ def run_starts(spec: StartSpec, indices: Iterable[int], jobs: int = 1, progress:
             # Small batches keep workers busy to the end and the progress bar moving.
             size = max(1, min(8, len(indices) // (4 * jobs) or 1))
             batches = [indices[i:i + size] for i in range(0, len(indices), size)]
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
+            with process_pool(pool_size(jobs, len(batches))) as pool:
                 futures = [pool.submit(_run_batch, blob, b) for b in batches]
                 for fut in as_completed(futures):
                     for o in fut.result():

@@ -35,7 +35,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import casadi as ca
@@ -43,6 +42,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.stats import qmc
 
+from ._pool import pool_size, process_pool
 from .limits import Limits
 from .robots.base import RobotModel
 from .task import Task
@@ -390,11 +390,9 @@ def solve_guesses(job: GuessJob, specs: Sequence[dict], jobs: int = 1,
                 + (f", s={sol.limit_scale:.4f}" if job.objective == "effort" else ""))
         return out
     _nlp_for(job)  # compile (or load) before the workers start
-    import multiprocessing
-
+    jobs = pool_size(jobs, len(specs))
     chunks = [list(range(k, len(specs), jobs)) for k in range(jobs)]
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with process_pool(jobs, spawn=True) as pool:
         futures = [pool.submit(_solve_specs, job, [specs[i] for i in idx]) for idx in chunks]
         results: list[DirectSolution | None] = [None] * len(specs)
         for idx, fut in zip(chunks, futures, strict=True):

@@ -87,7 +87,7 @@ class FirstConfig:
                              f"{list(self.limits_pct)}")
         object.__setattr__(self, "limits_pct", lim)
         if self.reference not in REFERENCES:
-            raise ValueError(f"--reference must be one of {', '.join(REFERENCES)}, got "
+            raise ValueError(f"reference must be one of {', '.join(REFERENCES)}, got "
                              f"{self.reference!r}")
         if self.reference == "paper" and not self.paper_limits:
             raise ValueError("--reference paper: the paper's Bang-bang times hold only for "

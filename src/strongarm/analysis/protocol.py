@@ -82,9 +82,9 @@ def check_common(tasks: Sequence[str], splines: Sequence[int], starts: int, seed
         if int(v) != v or v < lo:
             raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
     if solver not in METHODS:
-        raise ValueError(f"--solver must be one of {', '.join(METHODS)}, got {solver!r}")
+        raise ValueError(f"solver must be one of {', '.join(METHODS)}, got {solver!r}")
     if init not in INITS:
-        raise ValueError(f"--init must be one of {', '.join(INITS)}, got {init!r}")
+        raise ValueError(f"init must be one of {', '.join(INITS)}, got {init!r}")
     return tuple(names), tuple(int(n) for n in splines)
 
 

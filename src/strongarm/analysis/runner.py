@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._pool import abort_pool, usable_cores
 from ..multistart import StartSpec, run_one
 from ..start import StartOutcome
 
@@ -129,7 +130,7 @@ class Pool:
 
     def __init__(self, jobs: int = 1, scheduler=None):
         if int(jobs) != jobs or jobs < 1:
-            raise ValueError(f"--jobs must be an integer >= 1, got {jobs}")
+            raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
         self._client = self._own_client = None
         self._pool: ProcessPoolExecutor | None = None
         if scheduler is not None:
@@ -145,7 +146,7 @@ class Pool:
                 self._client = scheduler
             self.jobs = max(1, sum(self._client.nthreads().values()))
         else:
-            self.jobs = int(jobs)
+            self.jobs = min(int(jobs), usable_cores())
             if self.jobs > 1:
                 self._pool = ProcessPoolExecutor(
                     max_workers=self.jobs, initializer=_ignore_sigint,
@@ -188,13 +189,7 @@ class Pool:
         """Shut down; ``abort`` cancels pending work and stops the local workers now."""
         if self._pool is not None:
             if abort:
-                procs = list(getattr(self._pool, "_processes", {}).values())
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                for p in procs:  # our own worker processes
-                    if p.is_alive():
-                        p.terminate()
-                for p in procs:
-                    p.join(5)
+                abort_pool(self._pool)
             else:
                 self._pool.shutdown(wait=True)
             self._pool = None

@@ -114,10 +114,10 @@ class SecondConfig:
         object.__setattr__(self, "tasks", tasks)
         object.__setattr__(self, "splines", splines)
         if self.variant not in VARIANTS:
-            raise ValueError(f"--variant must be one of {', '.join(VARIANTS)}, got "
+            raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got "
                              f"{self.variant!r}")
         if not (0.02 < self.horizon < float("inf")):
-            raise ValueError(f"--horizon must be a finite time > 0.02 s, got {self.horizon}")
+            raise ValueError(f"horizon must be a finite time > 0.02 s, got {self.horizon}")
 
     @property
     def analyses(self) -> tuple[str, ...]:

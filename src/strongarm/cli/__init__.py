@@ -58,8 +58,17 @@ def _save_traceback() -> str:
     return path
 
 
+def _terminate(signum, frame):  # SIGTERM: unwind like Ctrl-C, removing partial files
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

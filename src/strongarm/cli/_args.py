@@ -18,6 +18,12 @@ from ..errors import InputError
 EXIT_BAD_INPUT = 2
 EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
 
+# Upper bounds on sizes, so that no request can run until the machine gives out; stated
+# in the help texts and the README ("Bad input").
+MAXIMA = {"--splines": 200, "--points": 20_000, "--samples": 100_001, "--starts": 100_000,
+          "--intervals": 5_000, "--guesses": 1_000, "--jobs": 1_024, "--fps": 120,
+          "--frames": 20_000}
+
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NOT_FOUND", "InputError"]
 
 
@@ -94,6 +100,8 @@ def parse_splines(text: str, dof: int) -> int | list[int]:
     vals = floats(text, "--splines")
     if any(v != int(v) or v < 2 for v in vals):
         raise InputError(f"--splines must be integers >= 2, got {text}")
+    if max(vals) > MAXIMA["--splines"]:
+        raise InputError(f"--splines must be at most {MAXIMA['--splines']} per joint, got {text}")
     if len(vals) not in (1, dof):
         raise InputError(f"--splines needs 1 or {dof} values, got {len(vals)}")
     return int(vals[0]) if len(vals) == 1 else [int(v) for v in vals]
@@ -117,9 +125,18 @@ def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
 
 
 def positive_int(label: str, value: int, minimum: int = 1) -> int:
-    if value < minimum:
-        raise InputError(f"{label} must be >= {minimum}, got {value}")
-    return value
+    """``value`` checked against ``minimum`` and the bound in :data:`MAXIMA` (``--jobs``
+    above the cores is capped to them, not refused)."""
+    if isinstance(value, bool) or int(value) != value or value < minimum:
+        raise InputError(f"{label} must be an integer >= {minimum}, got {value}")
+    top = MAXIMA.get(label)
+    if top is not None and value > top:
+        raise InputError(f"{label} must be at most {top}, got {value}")
+    if label == "--jobs":
+        from .._pool import usable_cores
+
+        return min(int(value), usable_cores())
+    return int(value)
 
 
 # ---------------------------------------------------------------- commands

@@ -11,6 +11,8 @@ import argparse
 import os
 from collections.abc import Sequence
 
+from ._args import MAXIMA, positive_int
+
 
 def parse_tasks(text: str) -> tuple[str, ...]:
     """``"T1,T2"`` -> ``("T1", "T2")`` (validated later by the analysis config)."""
@@ -42,6 +44,9 @@ def parse_splines(text: str) -> tuple[int, ...]:
         raise ValueError("--splines: no value given (e.g. --splines 2-10)")
     if any(n < 2 for n in out):
         raise ValueError(f"--splines: numbers of splines must be integers >= 2, got {text!r}")
+    if max(out) > MAXIMA["--splines"] or len(out) > 100:
+        raise ValueError(f"--splines: at most 100 values, each at most {MAXIMA['--splines']}, "
+                         f"got {text!r}")
     return tuple(out)
 
 
@@ -50,6 +55,9 @@ def parse_limits_pct(tokens: Sequence[str]) -> tuple[float, float]:
     if len(tokens) != 2:
         raise ValueError(f"--limits needs 2 values (joints 1 and 2, % of static effort), "
                          f"got {len(tokens)}: {' '.join(tokens)}")
+    if not all(t.strip().endswith("%") for t in tokens):
+        raise ValueError(f"--limits: give percentages of the static effort with a % sign "
+                         f"(e.g. 50% 75%), got {' '.join(tokens)}")
     try:
         vals = tuple(float(t.strip().rstrip("%")) for t in tokens)
     except ValueError:
@@ -64,9 +72,14 @@ def _jobs(args) -> int:
 
     if args.jobs is None:
         return default_jobs()
-    if args.jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    return args.jobs
+    return positive_int("--jobs", args.jobs)
+
+
+def _sizes(args) -> None:
+    if args.starts is not None:
+        positive_int("--starts", args.starts)
+    if args.points is not None:
+        positive_int("--points", args.points, 2)
 
 
 def _check_out(path: str) -> str:
@@ -101,6 +114,7 @@ def cmd_first(args) -> int:
     """``strongarm analysis first``."""
     from ..analysis.first import FirstConfig, run_first
 
+    _sizes(args)
     cfg = FirstConfig(tasks=parse_tasks(args.tasks), splines=parse_splines(args.splines),
                       starts=args.starts if args.starts is not None else 100,
                       limits_pct=parse_limits_pct(args.limits), seed=args.seed,
@@ -116,6 +130,7 @@ def cmd_second(args) -> int:
     """``strongarm analysis second``."""
     from ..analysis.second import SecondConfig, run_second
 
+    _sizes(args)
     cfg = SecondConfig(tasks=parse_tasks(args.tasks), splines=parse_splines(args.splines),
                        starts=args.starts if args.starts is not None else 200,
                        seed=args.seed, n_points=args.points, solver=args.solver,

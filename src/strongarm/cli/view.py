@@ -10,9 +10,7 @@ output file is written.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 from collections.abc import Sequence
 
 from ..animation import FORMATS, PROJECTIONS
@@ -20,61 +18,40 @@ from ..animation import FORMATS, PROJECTIONS
 REPORT_SUFFIXES = (".html",)
 
 
-def load_result(path: str, label: str) -> dict:
-    """Read a JSON result file; errors name ``label`` (the argument) and the file.
+MAX_PLAYBACK_S = 600.0  # s: longer animations are refused (say --duration)
 
-    Raises
-    ------
-    ValueError
-        If the file is missing, is not a file, is not valid JSON, or is not an object.
-    """
-    if not os.path.exists(path):
-        raise ValueError(f"{label}: file {path!r} does not exist")
-    if not os.path.isfile(path):
-        raise ValueError(f"{label}: {path!r} is not a file")
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{label}: {path!r} is not valid JSON ({err})") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{label}: {path!r} is not a JSON text file") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{label}: {path!r} does not hold a JSON object (a strongarm result)")
+
+def load_result(path: str, label: str) -> dict:
+    """A result file, checked against its format (:mod:`strongarm.resultio`); errors
+    name ``label`` (the argument) and the file."""
+    from ..resultio import check_document, read_document
+
+    data = read_document(path, label)
+    check_document(data, label)
     return data
 
 
-def check_trajectory(data: dict, label: str) -> None:
-    """Require the sampled trajectory (``t``, ``q``) that drawing needs."""
-    from ..animation import check_samples
-
-    try:
-        check_samples(data)
-    except ValueError as err:
-        raise ValueError(f"{label}: {err}") from None
-
-
 def check_output(path: str, label: str, suffixes: Sequence[str]) -> None:
-    """Output file name: suffix in ``suffixes`` and an existing directory."""
-    if not path.lower().endswith(tuple(suffixes)):
-        raise ValueError(f"{label}: file name must end with {' or '.join(suffixes)}, "
-                         f"got {path!r}")
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise ValueError(f"{label}: directory {d!r} does not exist")
+    """Output file name: suffix, an existing writable directory, not a directory."""
+    from ._args import check_out
+
+    check_out(path, label, suffixes)
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """Write the animation of a result (``strongarm animate``)."""
     from ..animation import animate
 
-    data = load_result(args.result, "RESULT")
-    check_trajectory(data, "RESULT")
     check_output(args.out, "--out", FORMATS)
+    data = load_result(args.result, "RESULT")
     if not math.isfinite(args.fps) or not 0 < args.fps <= 120:
         raise ValueError(f"--fps must be in (0, 120] frames per second, got {args.fps}")
-    if args.duration is not None and (not math.isfinite(args.duration) or args.duration <= 0):
-        raise ValueError(f"--duration must be > 0 s, got {args.duration}")
+    if args.duration is not None and (not math.isfinite(args.duration)
+                                      or not 0 < args.duration <= MAX_PLAYBACK_S):
+        raise ValueError(f"--duration must be in (0, {MAX_PLAYBACK_S:g}] s, got {args.duration}")
+    if args.duration is None and data["t"][-1] > MAX_PLAYBACK_S:
+        raise ValueError(f"RESULT: the trajectory lasts {data['t'][-1]:.4g} s, more than the "
+                         f"{MAX_PLAYBACK_S:g} s an animation may play; give --duration (s)")
     animate(data, args.out, fps=args.fps, duration_s=args.duration,
             projection=args.projection)
     print(f"animation  {args.out}")
@@ -85,13 +62,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Write the HTML report of a result (``strongarm report``)."""
     from ..report import write_report
 
-    data = load_result(args.result, "RESULT")
-    check_trajectory(data, "RESULT")
     check_output(args.out, "--out", REPORT_SUFFIXES)
+    data = load_result(args.result, "RESULT")
     bangbang = None
     if args.bangbang is not None:
         bangbang = load_result(args.bangbang, "--bangbang")
-        check_trajectory(bangbang, "--bangbang")
     try:
         write_report(data, args.out, bangbang=bangbang, projection=args.projection)
     except ValueError as err:
