@@ -200,9 +200,17 @@ def load_spec(path: str | Path) -> Spec:
     for section in ("robot", "task"):
         if section not in data:
             raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")
+    for section in ("robot", "limits", "task", "solve"):
+        if section in data and not isinstance(data[section], dict):
+            raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
+                             f"with keys), got {type(data[section]).__name__} "
+                             f"{data[section]!r}")
     robot = _robot(data["robot"], p.parent)
     limits = _limits(data.get("limits"), robot)
     _check_keys(data["task"], TASK_KEYS, "[task]")
+    for key in TASK_KEYS - {"name"}:
+        if key in data["task"]:
+            as_vector(data["task"][key], robot.dof, f"[task] {key}")
     task = Task.from_dict(data["task"])
     task.check_robot(robot)
     solve = data.get("solve", {})

@@ -14,7 +14,13 @@ def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> n
         if allow_none:
             return None
         raise ValueError(f"{label} is required")
-    arr = np.asarray(value, dtype=float)
+    items = value if isinstance(value, list | tuple) else [value]
+    if isinstance(value, str | bool) or any(isinstance(v, str | bool | dict) for v in items):
+        raise ValueError(f"{label} must be numbers (one per joint), got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{label} must be numbers (one per joint), got {value!r}") from None
     if arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.ndim != 1:

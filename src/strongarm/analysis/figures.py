@@ -265,7 +265,7 @@ def write_second(store: Store, directory: str) -> list[dict]:
 def plot_all(directory: str) -> list[str]:
     """Redraw every CSV and figure of ``directory`` from its database; returns paths."""
     written = []
-    with Store(directory, create=False) as store:
+    with Store(directory, read_only=True) as store:
         if store.count("first"):
             write_first(store, directory)
             written += ["first.csv", "fig4.png"]

@@ -169,6 +169,12 @@ def _check_existing_limits(store: Store, config: FirstConfig) -> None:
         a, b = other[0]
         raise ValueError(f"--limits: {store.directory} already holds first-analysis rows "
                          f"at {a:g}% {b:g}%; use another --out for other limits")
+    # claimed atomically, so that a concurrent run with other limits is refused too
+    mine = [float(v) for v in config.limits_pct]
+    held = store.claim_setting("first.limits_pct", mine)
+    if [float(v) for v in held] != mine:
+        raise ValueError(f"--limits: {store.directory} holds (or is running) a first analysis "
+                         f"at {held[0]:g}% {held[1]:g}%; use another --out for other limits")
 
 
 def _seed_transcriptions(config: FirstConfig, pool: Pool) -> None:

@@ -148,16 +148,49 @@ class Store:
         Create the database if it does not exist (otherwise ``FileNotFoundError``).
     """
 
-    def __init__(self, directory: str, create: bool = True):
+    def __init__(self, directory: str, create: bool = True, read_only: bool = False):
         self.directory = os.path.abspath(directory)
         self.path = os.path.join(self.directory, DB_NAME)
-        if not create and not os.path.exists(self.path):
+        if (read_only or not create) and not os.path.exists(self.path):
             raise FileNotFoundError(f"no analysis database {self.path!r}")
-        os.makedirs(self.directory, exist_ok=True)
-        self.conn = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
-        self.conn.execute("PRAGMA journal_mode=WAL")
-        self.conn.execute("PRAGMA synchronous=NORMAL")
-        self.conn.executescript(_SCHEMA)
+        if os.path.exists(self.path) and not os.path.isfile(self.path):
+            raise ValueError(f"{self.path!r} is not a file")
+        if not read_only:
+            os.makedirs(self.directory, exist_ok=True)
+        try:
+            if read_only:  # never writes: no schema, no journal-mode change
+                self.conn = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True,
+                                            timeout=60.0, isolation_level=None)
+            else:
+                self.conn = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            self._check_schema(read_only)
+            if not read_only:
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                self.conn.execute("PRAGMA synchronous=NORMAL")
+                self.conn.executescript(_SCHEMA)
+        except sqlite3.DatabaseError as err:
+            conn = getattr(self, "conn", None)
+            if conn is not None:
+                conn.close()
+            raise ValueError(f"{self.path!r} is not a readable strongarm analysis database "
+                             f"({err})") from None
+
+    def _check_schema(self, read_only: bool) -> None:
+        """Refuse a database that is not strongarm's (foreign tables or columns)."""
+        if self.conn.execute("PRAGMA quick_check").fetchone()[0] != "ok":
+            raise sqlite3.DatabaseError("the database is corrupted")
+        tables = {r[0] for r in self.conn.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table'")}
+        ours = {"runs", "meta", "effort_seeds", "settings", "timings"}
+        foreign = tables - ours - {"sqlite_sequence"}
+        if foreign or (tables and "runs" not in tables) or (read_only and not tables):
+            raise ValueError(f"{self.path!r} is not a strongarm analysis database (tables "
+                             f"{sorted(tables)})")
+        if "runs" in tables:
+            cols = {r[1] for r in self.conn.execute("PRAGMA table_info(runs)")}
+            if not set(ROW_COLUMNS) <= cols:
+                raise ValueError(f"{self.path!r} is not a strongarm analysis database (table "
+                                 f"runs lacks {sorted(set(ROW_COLUMNS) - cols)})")
 
     def close(self) -> None:
         """Close the connection."""
@@ -260,6 +293,14 @@ class Store:
         with _transaction(self.conn):
             self.conn.execute("INSERT OR REPLACE INTO settings VALUES (?, ?)",
                               (key, json.dumps(value)))
+
+    def claim_setting(self, key: str, value):
+        """Store ``value`` under ``key`` unless a value is there already (atomically);
+        returns the value that holds."""
+        with _transaction(self.conn):
+            self.conn.execute("INSERT OR IGNORE INTO settings VALUES (?, ?)",
+                              (key, json.dumps(value)))
+        return self.setting(key)
 
     def setting(self, key: str, default=None):
         """A stored setting, or ``default``."""

@@ -88,10 +88,17 @@ def build_task(args, robot):
         if args.start_position is None or args.end_position is None:
             raise InputError("a task is needed: --task T1..T4, or --start-position and "
                              "--end-position (rad, comma separated)")
-        vel = {k: None if getattr(args, k) is None else floats(getattr(args, k), "--" + k)
+        vel = {k: None if getattr(args, k) is None
+               else floats(getattr(args, k), "--" + k.replace("_", "-"))
                for k in ("start_velocity", "end_velocity")}
-        task = Task(floats(args.start_position, "--start-position"),
-                    floats(args.end_position, "--end-position"), **vel, name="custom")
+        given = {"--start-position": floats(args.start_position, "--start-position"),
+                 "--end-position": floats(args.end_position, "--end-position")}
+        given |= {"--" + k.replace("_", "-"): v for k, v in vel.items() if v is not None}
+        for label, v in given.items():
+            if len(v) != robot.dof:
+                raise InputError(f"{label} needs {robot.dof} values (one per joint of "
+                                 f"{robot.name}), got {len(v)}")
+        task = Task(given["--start-position"], given["--end-position"], **vel, name="custom")
     task.check_robot(robot)
     return task
 

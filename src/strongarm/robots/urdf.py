@@ -15,6 +15,7 @@ maps child-frame coordinates to parent-frame coordinates.
 from __future__ import annotations
 
 import importlib.metadata
+import math
 import site
 import sys
 from collections.abc import Callable, Mapping, Sequence
@@ -144,10 +145,49 @@ def _payload_inertia(inertia) -> Array:
 def _load_urdf(path: Path) -> pin.Model:
     if not path.is_file():
         raise ValueError(f"could not parse URDF {str(path)!r}: no such file")
+    _check_inertials(path)
     try:
         return pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad XML
         raise ValueError(f"could not parse URDF {str(path)!r}: {exc}") from exc
+
+
+def _check_inertials(path: Path) -> None:
+    """Every link's ``<inertial>``: a finite mass >= 0 kg and a finite, symmetric positive
+    semi-definite inertia (kg*m^2). Read from the XML itself, because Pinocchio turns a
+    ``nan`` mass into a massless link without a word."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ValueError(f"could not parse URDF {str(path)!r}: {exc}") from None
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"URDF {str(path)!r}, link {link.get('name')!r}"
+        mass = inertial.find("mass")
+        try:
+            m = float(mass.get("value")) if mass is not None else 0.0
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: mass is not a number") from None
+        if not (math.isfinite(m) and m >= 0):
+            raise ValueError(f"{where}: mass must be finite and >= 0 kg, got {m}")
+        ine = inertial.find("inertia")
+        if ine is None:
+            continue
+        try:
+            v = {k: float(ine.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        except ValueError:
+            raise ValueError(f"{where}: inertia values must be numbers (kg*m^2)") from None
+        I = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]],
+                      [v["ixz"], v["iyz"], v["izz"]]])
+        if not np.all(np.isfinite(I)):
+            raise ValueError(f"{where}: inertia must be finite (kg*m^2)")
+        if np.linalg.eigvalsh(I).min() < -1e-9 * max(1.0, np.abs(I).max()):
+            raise ValueError(f"{where}: inertia must be positive semi-definite (kg*m^2), "
+                             f"eigenvalues {np.linalg.eigvalsh(I).round(9).tolist()}")
 
 
 # ---------------------------------------------------------------------- robot
