@@ -19,6 +19,7 @@ import json
 import math
 import os
 import re
+import signal
 import tempfile
 import warnings
 from unittest import mock
@@ -26,15 +27,20 @@ from unittest import mock
 os.environ["MPLBACKEND"] = "Agg"
 
 import pytest  # noqa: E402
-from hypothesis import HealthCheck, settings  # noqa: E402
+from hypothesis import HealthCheck, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from hypothesis.strategies import composite  # noqa: E402
 
 from strongarm.cli import main  # noqa: E402
 
-FUZZ = settings(max_examples=40, deadline=None, database=None,
+FUZZ = settings(deadline=None, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture,
                                        HealthCheck.too_slow])
+
+
+def fuzz(examples: int) -> settings:
+    """The fuzz settings with ``examples`` examples (no deadline, no example database)."""
+    return settings(FUZZ, max_examples=examples)
 
 
 # ------------------------------------------------------------------ fixtures (files)
@@ -108,7 +114,7 @@ def tree(root: str) -> set[str]:
 
 
 # ------------------------------------------------------------------ running the CLI
-class ReachedWork(BaseException):  # noqa: N818 - not an error of the code under test
+class ReachedWork(BaseException):
     """Raised by the stubs of the expensive entry points (not caught by ``main``)."""
 
 
@@ -140,6 +146,8 @@ def run_cli(argv: list[str], cwd: str, stub: bool = True) -> tuple[int, str, str
             stack.enter_context(contextlib.redirect_stderr(err))
             stack.enter_context(warnings.catch_warnings())
             warnings.simplefilter("ignore")
+            # main() installs a SIGTERM handler; give the test process its own back
+            stack.callback(signal.signal, signal.SIGTERM, signal.getsignal(signal.SIGTERM))
             if stub:
                 stack.enter_context(work_stubbed())
             try:
@@ -188,8 +196,9 @@ def limits_lists(n_ok: int = 2):
 
 
 def nonpositive_floats():
+    """Values no positive finite quantity may take (as command-line text)."""
     return st.one_of(st.floats(max_value=0.0, allow_nan=False).map(repr),
-                     st.sampled_from(["nan", "inf", "-inf", "x", ""]))
+                     st.sampled_from(HOSTILE_NUM))
 
 
 def task_names():
@@ -246,10 +255,10 @@ def fmt(name: str, value, equals: bool) -> list[str]:
 
 
 # ------------------------------------------------------------------ CLI: solve
-SOLVE_BASE = [["--task", "T1", "--limits", "50%", "75%"],
-              ["--start-position", "0,0", "--end-position", "1,0.5", "--limits", "0.4",
-               "0.12"],
-              ["spec.toml"]]
+SOLVE_BASE = [([], ["--task", "T1", "--limits", "50%", "75%"]),
+              ([], ["--start-position", "0,0", "--end-position", "1,0.5", "--limits", "0.4",
+                    "0.12"]),
+              (["spec.toml"], [])]
 SPEC_BAD = ["nope.toml", "adir", "bad.toml", "notjson.json", "badspec.toml", "empty.json"]
 SOLVER_OK = {"--splines": ["2", "3,4", "100000"], "--points": ["10"], "--starts": ["1"],
              "--seed": ["0", "3"], "--jobs": ["1", "100000"],
@@ -291,3 +300,453 @@ def solve_argv():
     return cmd_spec("solve", SPEC_BAD, SOLVE_BASE, ok, bad, combos)
 
 
+@fuzz(100)
+@given(solve_argv())
+def test_fuzz_solve_argv(argv):
+    check_rejected(argv)
+
+
+# ------------------------------------------------------------------ CLI: bangbang
+def bangbang_argv():
+    base = [([], ["--task", "T1", "--limits", "50%", "75%"]),
+            ([], ["--task", "T3", "--limits", "0.4", "0.12", "--objective", "effort"]),
+            ([], ["--start-position", "0,0", "--end-position", "1,0.5", "--limits", "1", "1"])]
+    ok = {**TASK_OK, "--payload": ["0", "1e20"], "--objective": ["time", "effort"],
+          "--intervals": ["4", "50", "100000"], "--guesses": ["1", "100000"],
+          "--jobs": ["1"], "--seed": ["0", "-1"], "--samples": ["2", "100000"],
+          "--out": ["b.json"], "--plot": ["b.png", "b.pdf"]}
+    bad = {**TASK_BAD, "--payload": nonpositive_floats().filter(
+               lambda s: s not in ("0.0", "-0.0")),
+           "--limits": limits_lists(),
+           "--objective": st.sampled_from(["energy", "weighted", ""]),
+           "--max-duration": st.sampled_from(["nan", "0", "-1", "inf", "0.01", "x", ""]),
+           "--intervals": st.sampled_from(["3", "0", "-1", "x", "1e3"]),
+           "--guesses": st.sampled_from(["0", "-1", "x"]),
+           "--jobs": st.sampled_from(["0", "-1", "x"]),
+           "--samples": st.sampled_from(["1", "0", "x"]),
+           "--out": st.sampled_from(OUT_BAD),
+           "--plot": st.sampled_from(["b.gif", "nodir/b.png", "dir.png", "adir", ""])}
+    combos = [("--objective", "time", "--max-duration", "5"),
+              ("--task", "T1", "--start-position", "0,0")]
+    return cmd_spec("bangbang", [], base, ok, bad, combos)
+
+
+@fuzz(100)
+@given(bangbang_argv())
+def test_fuzz_bangbang_argv(argv):
+    check_rejected(argv)
+
+
+# ------------------------------------------------------------------ CLI: payload
+def payload_argv():
+    base = [([], ["--task", "T1", "--limits", "0.409", "0.121"]),
+            ([], ["--start-position", "0,0", "--end-position", "1,0.5", "--limits", "1", "1"]),
+            (["pspec.toml"], [])]
+    ok = {**TASK_OK, "--payload": ["0"], "--payload-frame": ["tip"],
+          "--method": ["nlp", "bisect"], "--durations": ["1,2", "1.5x,2x"],
+          "--splines": ["2", "3,4"], "--points": ["10"], "--starts": ["0", "2"],
+          "--seed": ["0"], "--jobs": ["1"], "--resolution": ["0.5"],
+          "--max-mass": ["1", "1e20"], "--max-duration": ["2", "1e20"],
+          "--samples": ["2"], "--out": ["p.json"], "--csv": ["c.csv"], "--plot": ["p.png"],
+          "--no-progress": [None]}
+    bad = {**TASK_BAD,
+           "--payload": st.sampled_from(["1", "nan", "-1", "0.5", "inf", "x"]),
+           "--payload-frame": st.sampled_from(["link3", "tool0"]),
+           "--limits": st.one_of(limits_lists(), st.just(["50%", "75%"])),
+           "--method": st.sampled_from(["newton", ""]),
+           "--durations": st.sampled_from(["", "x", "0", "-1", "nan", "inf", "1,,2", "1xx",
+                                           "2y", ",".join(["1"] * 51), "-2x"]),
+           "--splines": st.sampled_from(["1", "x", "", "2,3,4", "2.5", "nan"]),
+           "--points": st.sampled_from(["1", "0", "x"]),
+           "--starts": st.sampled_from(["-1", "x"]),
+           "--seed": st.sampled_from(["-1", "x"]),
+           "--jobs": st.sampled_from(["0", "-1"]),
+           "--resolution": st.sampled_from(["0", "1", "nan", "-0.5", "2", "inf", "x"]),
+           "--max-mass": st.sampled_from(["0", "-1", "nan", "inf", "x"]),
+           "--max-duration": st.sampled_from(["0", "nan", "inf", "0.01", "-1"]),
+           "--samples": st.sampled_from(["1", "0"]),
+           "--out": st.sampled_from(OUT_BAD),
+           "--csv": st.sampled_from(["c.txt", "nodir/c.csv", "dir.csv"]),
+           "--plot": st.sampled_from(["p.gif", "nodir/p.png", "dir.png"])}
+    combos = [("--method", "bisect", "--durations", "1,2"), ("--csv", "c.csv"),
+              ("--plot", "p.png")]
+    return cmd_spec("payload", SPEC_BAD, base, ok, bad, combos)
+
+
+@fuzz(100)
+@given(payload_argv())
+def test_fuzz_payload_argv(argv):
+    check_rejected(argv)
+
+
+# ------------------------------------------------------------------ CLI: animate, report
+RESULT_BAD = ["nope.json", "adir", "notjson.json", "array.json", "empty.json",
+              "nosamples.json", "nanq.json", "afile.txt"]
+
+
+def animate_argv():
+    base = [(["valid.json"], ["--out", "x.gif"])]
+    ok = {"--fps": ["2", "30", "120"], "--duration": ["1", "1e20"],
+          "--projection": ["xy", "xz", "yz"], "--out": ["x.gif", "X.GIF"]}
+    bad = {"--out": st.sampled_from(["x.txt", "nodir/x.gif", "adir", "dir.gif", "", "x.json"]),
+           "--fps": st.sampled_from(["0", "-1", "nan", "inf", "121", "x", "1e20"]),
+           "--duration": st.sampled_from(["0", "-1", "nan", "inf", "x"]),
+           "--projection": st.sampled_from(["xx", "", "XY"])}
+    return cmd_spec("animate", RESULT_BAD, base, ok, bad)
+
+
+def report_argv():
+    base = [(["valid.json"], ["--out", "r.html"])]
+    ok = {"--bangbang": ["valid.json"], "--projection": ["xy", "xz", "yz"],
+          "--out": ["r.html"]}
+    bad = {"--out": st.sampled_from(["r.htm", "nodir/r.html", "adir", "dir.html", ""]),
+           "--bangbang": st.sampled_from(RESULT_BAD),
+           "--projection": st.sampled_from(["xx", ""])}
+    return cmd_spec("report", RESULT_BAD, base, ok, bad)
+
+
+@fuzz(100)
+@given(animate_argv())
+def test_fuzz_animate_argv(argv):
+    check_rejected(argv)
+
+
+@fuzz(100)
+@given(report_argv())
+def test_fuzz_report_argv(argv):
+    check_rejected(argv)
+
+
+# ------------------------------------------------------------------ CLI: analysis
+def analysis_first_argv():
+    base = [([], ["--out", "res"]), ([], ["--out", "adir"])]
+    ok = {"--tasks": ["T1", "T1,T2"], "--splines": ["2", "2-4", "2,4", "2-100000"],
+          "--starts": ["1"], "--seed": ["0"], "--points": ["10"],
+          "--solver": ["sqp", "ipopt"], "--init": ["random", "seeded"], "--jobs": ["1"],
+          "--scheduler": ["tcp://127.0.0.1:1"], "--no-progress": [None],
+          "--limits": [["50%", "75%"], ["60", "80"]], "--reference": ["computed"]}
+    bad = {"--out": st.sampled_from(["afile.txt", "nodir/sub", ""]),
+           "--tasks": st.one_of(st.sampled_from(["", ",", "T9", "T1,T1", "T1,x", "t1,T5"]),
+                                task_names()),
+           "--splines": st.sampled_from(["1", "x", "5-2", "", "2,2", "2-x", "1e20", "-3",
+                                         "2--4", "-", "0-3", "2-100000000000"]),
+           "--starts": st.sampled_from(["0", "-1", "x"]),
+           "--seed": st.sampled_from(["-1", "x"]),
+           "--points": st.sampled_from(["1", "0", "x"]),
+           "--limits": st.one_of(limits_lists(), st.just(["1e6", "1"])),
+           "--jobs": st.sampled_from(["0", "-1", "x"]),
+           "--scheduler": st.sampled_from(["", "  "]),
+           "--reference": st.sampled_from(["book", ""]),
+           "--solver": st.sampled_from(["slsqp"]), "--init": st.sampled_from(["x"])}
+    combos = [("--reference", "paper", "--limits", "40%", "75%")]
+    return cmd_spec("analysis first", [], base, ok, bad, combos)
+
+
+@fuzz(100)
+@given(analysis_first_argv())
+def test_fuzz_analysis_first_argv(argv):
+    check_rejected(argv)
+
+
+@fuzz(100)
+@given(st.one_of(
+    st.tuples(st.sampled_from(["nope", "afile.txt", "adir", "baddb", "emptydb",
+                               "valid.json", ""])),
+    st.tuples(st.sampled_from(["adir", "baddb"]), st.sampled_from(["--bogus", "extra"])),
+    st.just(())))
+def test_fuzz_analysis_plot_argv(args):
+    check_rejected(["analysis", "plot", *args], stub=False)
+
+
+# ------------------------------------------------------------------ spec documents
+def toml_string(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def toml_key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else toml_string(k)
+
+
+def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return toml_string(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))
+
+
+def to_toml(doc: dict) -> str:
+    """A TOML text: top-level non-table values first, then one [section] per table."""
+    lines = [f"{toml_key(k)} = {toml_value(v)}" for k, v in doc.items()
+             if not isinstance(v, dict)]
+    for k, v in doc.items():
+        if isinstance(v, dict):
+            lines.append(f"[{toml_key(k)}]")
+            lines += [f"{toml_key(kk)} = {toml_value(vv)}" for kk, vv in v.items()]
+    return "\n".join(lines) + "\n"
+
+
+SCALARS = st.one_of(
+    st.integers(-3, 300), st.integers(min_value=-2**70, max_value=2**70),
+    st.floats(), st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -1.0, 1e20, 1e-300]),
+    st.booleans(), st.sampled_from(["", "x", "planar_rr", "50%", "1.0", "tip", "time", "nan"]),
+    st.text(max_size=4))
+VALUES = st.recursive(SCALARS, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
+    st.sampled_from(["a", "mass", "x", "0"]), inner, max_size=3), max_leaves=6)
+NUMBERS = st.one_of(st.floats(-5, 5), st.integers(-5, 5), st.floats(),
+                    st.sampled_from([math.nan, math.inf, 1e20, 0.0]))
+
+
+def vectors(lo: float = -3.0, hi: float = 3.0):
+    plausible = st.lists(st.floats(lo, hi), min_size=2, max_size=2)
+    return st.one_of(plausible, plausible, st.lists(NUMBERS, max_size=4), NUMBERS,
+                     st.lists(st.lists(NUMBERS, max_size=2), max_size=2), VALUES)
+
+
+def section(keys: dict):
+    """A table with a random subset of ``keys`` (each with its strategy), sometimes an
+    unknown key, or a value of the wrong type instead of a table."""
+    table = st.fixed_dictionaries({}, optional=keys)
+    unknown = st.dictionaries(st.sampled_from(["bogus", "Torque", ""]), VALUES, max_size=1)
+    tables = st.builds(lambda a, b: {**a, **b}, table, unknown)
+    return st.one_of(table, table, table, tables, VALUES)
+
+
+PAYLOAD_TABLE = st.one_of(
+    st.fixed_dictionaries({"mass": st.one_of(st.floats(0, 5), NUMBERS, VALUES)},
+                          optional={"frame": st.one_of(st.just("tip"), VALUES),
+                                    "offset": st.one_of(st.lists(st.floats(-1, 1), min_size=3,
+                                                                 max_size=3), VALUES),
+                                    "inertia": st.one_of(st.floats(0, 1), VALUES)}),
+    VALUES)
+ROBOT = section({"builtin": st.one_of(st.just("planar_rr"), st.just("planar_rr"), VALUES),
+                 "link2_length": st.one_of(st.floats(0.1, 1), NUMBERS, VALUES),
+                 "payload": PAYLOAD_TABLE,
+                 "urdf": st.sampled_from(["nope.urdf", "", "example:nope", "example:", 5]),
+                 "gravity": vectors(), "joints": VALUES, "fixed": VALUES, "name": VALUES})
+LIMITS = section({"torque": vectors(0.05, 2), "percent_of_static": vectors(10, 200),
+                  "torque_lower": vectors(-2, -0.05), "torque_upper": vectors(0.05, 2),
+                  "stall_torque": vectors(0.1, 3), "no_load_speed": vectors(1, 50),
+                  "max_velocity": vectors(1, 50), "max_acceleration": vectors(1, 500),
+                  "max_jerk": vectors(1, 1e4), "position_lower": vectors(-10, -5),
+                  "position_upper": vectors(5, 10)})
+TASK = section({"name": VALUES, "start_position": vectors(), "end_position": vectors(),
+                "start_velocity": vectors(), "end_velocity": vectors(),
+                "start_acceleration": vectors(), "end_acceleration": vectors()})
+SOLVE = section({"splines": st.one_of(st.integers(0, 12), st.lists(st.integers(0, 8),
+                                                                    max_size=3), VALUES),
+                 "points": st.one_of(st.integers(-1, 500), VALUES),
+                 "starts": st.one_of(st.integers(-1, 50), VALUES),
+                 "seed": st.one_of(st.integers(-1, 10), VALUES),
+                 "objective": st.one_of(st.sampled_from(["time", "energy", "weighted",
+                                                         "effort", "fast"]), VALUES),
+                 "init": st.one_of(st.sampled_from(["seeded", "random", "x"]), VALUES),
+                 "solver": st.one_of(st.sampled_from(["sqp", "ipopt", "slsqp"]), VALUES),
+                 "max_duration": st.one_of(st.floats(0.1, 100), NUMBERS, VALUES),
+                 "time_weight": NUMBERS, "energy_weight": NUMBERS})
+SPEC_DOCS = st.fixed_dictionaries(
+    {}, optional={"robot": ROBOT, "limits": LIMITS, "task": TASK, "solve": SOLVE,
+                  "extra": VALUES})
+
+
+SPEC_TAIL = '[limits]\ntorque = [0.4, 0.12]\n[task]\nstart_position = [0.0, 0.0]\n' \
+    'end_position = [1.0, 0.5]\n'
+
+
+def check_spec(text: str) -> None:
+    """``load_spec`` on ``text`` returns a Spec or raises ValueError/KeyError with a
+    message; any other exception propagates (and fails the test)."""
+    from strongarm.spec import Spec, load_spec
+
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "spec.toml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                spec = load_spec(path)
+            except (ValueError, KeyError) as err:
+                assert str(err).strip(), f"{type(err).__name__} without a message"
+                return
+    assert isinstance(spec, Spec)
+
+
+@fuzz(200)
+@given(st.one_of(SPEC_DOCS.map(to_toml), SPEC_DOCS.map(to_toml), SPEC_DOCS.map(to_toml),
+                 st.text(max_size=40)))
+def test_fuzz_load_spec(text):
+    note(text)
+    check_spec(text)
+
+
+# ------------------------------------------------------------------ result documents
+SAMPLES = ("t", "q", "qd", "qdd", "tau")
+WRONG = ["abc", 5, None, {}, True, [["a"]], [[1.0, 2.0], [3.0]], [[[1.0]]], [1, "x"], [None]]
+BAD_NUMBERS = [math.nan, math.inf, -math.inf]
+
+
+@composite
+def mutation(draw):
+    key = draw(st.sampled_from(SAMPLES))
+    return draw(st.one_of(
+        st.tuples(st.just("set"), st.just(key), st.sampled_from(WRONG)),
+        st.tuples(st.just("shorten"), st.just(key), st.integers(0, 200)),
+        st.tuples(st.just("narrow"), st.sampled_from(SAMPLES[1:])),
+        st.tuples(st.just("nonfinite"), st.just(key), st.integers(0, 200),
+                  st.sampled_from(BAD_NUMBERS)),
+        st.tuples(st.just("t"), st.sampled_from(["constant", "zeros", "offset", "reversed",
+                                                 "scaled"])),
+        st.tuples(st.just("delete"), st.sampled_from(
+            [*SAMPLES, "duration", "limits", "robot", "task", "success", "format"])),
+        st.tuples(st.just("set"), st.just("limits"), st.sampled_from(
+            ["none", 5, [], True, {"torque_lower": "x"}, {"torque_lower": [1.0]}])),
+        st.tuples(st.just("set"), st.just("success"), st.sampled_from(["yes", 1, None])),
+        st.tuples(st.just("set"), st.just("duration"), st.sampled_from(
+            ["x", -1, 0, math.nan, math.inf, 1e20, None, [1], True])),
+        st.tuples(st.just("set"), st.just("robot"), st.sampled_from(
+            ["x", 5, {}, {"links": []}, {"links": "x"}, {"name": 5},
+             {"links": [{"length": "x"}] * 2}, {"links": [{"length": 0.1}] * 3}])),
+        st.tuples(st.just("set"), st.just("task"), st.sampled_from(
+            ["x", {}, {"start_position": "x"}]))))
+
+
+def mutate(doc: dict, mutations) -> dict:
+    doc = copy.deepcopy(doc)
+    for m in mutations:
+        op, *rest = m
+        if op == "set":
+            doc[rest[0]] = copy.deepcopy(rest[1])
+        elif op == "delete":
+            doc.pop(rest[0], None)
+        elif op == "shorten" and isinstance(doc.get(rest[0]), list):
+            doc[rest[0]] = doc[rest[0]][:rest[1] % max(1, len(doc[rest[0]]))]
+        elif op == "narrow" and isinstance(doc.get(rest[0]), list):
+            doc[rest[0]] = [r[:1] if isinstance(r, list) else r for r in doc[rest[0]]]
+        elif op == "nonfinite" and isinstance(doc.get(rest[0]), list) and doc[rest[0]]:
+            arr = doc[rest[0]]
+            i = rest[1] % len(arr)
+            if isinstance(arr[i], list) and arr[i]:
+                arr[i][0] = rest[2]
+            else:
+                arr[i] = rest[2]
+        elif op == "t" and isinstance(doc.get("t"), list) and doc["t"]:
+            t = doc["t"]
+            doc["t"] = {"constant": [t[-1]] * len(t), "zeros": [0.0] * len(t),
+                        "offset": [v + 0.5 for v in t] if all(
+                            isinstance(v, int | float) for v in t) else t,
+                        "reversed": t[::-1],
+                        "scaled": [2 * v for v in t] if all(
+                            isinstance(v, int | float) for v in t) else t}[rest[0]]
+    return doc
+
+
+def check_result_document(mutations, not_object: bool = False) -> None:
+    """``check_document`` on the mutated valid document returns or raises ValueError;
+    ``animate`` and ``report`` exit 2 on a document it rejects (0 or 2 otherwise, 0 on
+    the valid one), without traceback, leaving only their output on success."""
+    from strongarm.resultio import check_document
+
+    doc = mutate(valid_document(), mutations)
+    if not_object:
+        doc = [doc]
+    try:
+        check_document(doc)
+        accepted = True
+    except ValueError as err:  # InputError; anything else fails the test
+        assert str(err).strip()
+        accepted = False
+    with tempfile.TemporaryDirectory() as root:
+        with open(os.path.join(root, "r.json"), "w") as f:
+            json.dump(doc, f)  # NaN and Infinity as JavaScript's literals
+        before = tree(root)
+        for argv, out in ((["animate", "r.json", "--out", "x.gif", "--fps", "2",
+                            "--duration", "1"], "x.gif"),
+                          (["report", "r.json", "--out", "x.html"], "x.html")):
+            code, stdout, stderr = run_cli(argv, root, stub=False)
+            assert "Traceback" not in stdout + stderr, (argv, stderr)
+            assert code in (0, 2), f"{argv[0]}: exit {code}: {stderr}"
+            if not accepted:
+                assert code == 2, f"{argv[0]}: exit {code} on a document check_document " \
+                                  f"rejects: {stdout}{stderr}"
+            if not mutations and not not_object:
+                assert code == 0, f"{argv[0]} failed on the valid document: {stderr}"
+            made = tree(root) - before
+            if code == 0:
+                assert made == {out}, made
+                os.unlink(os.path.join(root, out))
+            else:
+                assert not made, f"{argv[0]}: files left behind {sorted(made)}"
+
+
+@fuzz(50)
+@given(st.lists(mutation(), max_size=3), st.booleans())
+def test_fuzz_result_document(mutations, not_object):
+    note(f"mutations: {mutations!r}")
+    check_result_document(mutations, not_object)
+
+
+# ------------------------------------------------------------------ defects found
+# The minimal inputs of the defects these fuzz tests found, replayed every run (the
+# random search above need not meet them again). Each fails until src/ is fixed.
+SPEC_TAIL = ('[limits]\ntorque = [0.4, 0.12]\n[task]\nstart_position = [0.0, 0.0]\n'
+             'end_position = [1.0, 0.5]\n')
+BUILTIN = '[robot]\nbuiltin = "planar_rr"\n'
+
+
+@pytest.mark.parametrize("argv", [
+    # options beside a spec file are ignored without being checked
+    ["solve", "spec.toml", "--payload=-1"],
+    ["solve", "spec.toml", "--end-position", "nan,0"],
+    ["solve", "spec.toml", "--link2-length=-1"],
+    ["payload", "pspec.toml", "--link2-length=-1"],
+    ["payload", "pspec.toml", "--end-velocity", ""],
+    # a negative seed is not checked before the planner starts
+    ["solve", "--task", "T1", "--limits", "50%", "75%", "--seed", "-1"],
+    ["payload", "--task", "T1", "--limits", "0.409", "0.121", "--seed", "-1"],
+    # a huge spline range is expanded before its size is checked: MemoryError, exit 3
+    ["analysis", "first", "--out", "res", "--splines", "2-100000000000"],
+])
+def test_found_argv(argv):
+    check_rejected(argv)
+
+
+@pytest.mark.parametrize("text", [
+    '[robot]\npayload = 2\n[task]\n',
+    BUILTIN + 'payload = {mass = []}\n' + SPEC_TAIL,
+    BUILTIN + 'payload = {mass = 1.0, offset = 5}\n' + SPEC_TAIL,
+    BUILTIN + 'payload = {mass = 1.0, inertia = [1, 2]}\n' + SPEC_TAIL,
+    BUILTIN + 'link2_length = []\n' + SPEC_TAIL,
+    BUILTIN + SPEC_TAIL + '[solve]\nmax_duration = ' + "9" * 30 + "\n",
+])
+def test_found_spec(text):
+    check_spec(text)
+
+
+@pytest.mark.parametrize("mutations", [
+    [("set", "robot", "x")],
+    [("set", "robot", {"links": "x"})],
+    [("set", "task", "x")],
+])
+def test_found_result_document(mutations):
+    check_result_document(mutations)

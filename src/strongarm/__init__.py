@@ -58,6 +58,9 @@ _API: dict[str, tuple[str, str]] = {
     "EffortBoundResult": ("effortbound", "EffortBoundResult"),
     "max_payload": ("payload", "max_payload"),
     "PayloadResult": ("payload", "PayloadResult"),
+    "payload_curve": ("payload", "payload_curve"),
+    "PayloadCurve": ("payload", "PayloadCurve"),
+    "plot_payload_curve": ("plotting", "plot_payload_curve"),
     "load_spec": ("spec", "load_spec"),
     # display
     "plot": ("plotting", "plot"),
@@ -72,6 +75,7 @@ __all__ = [
     "InputError",
     "Limits",
     "Payload",
+    "PayloadCurve",
     "PayloadResult",
     "PlanarArm",
     "PlanarLink",
@@ -93,7 +97,9 @@ __all__ = [
     "load_spec",
     "max_payload",
     "paper_task",
+    "payload_curve",
     "plot",
+    "plot_payload_curve",
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
@@ -106,9 +112,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .effortbound import EffortBoundResult, solve_effort_bound
     from .errors import InputError
     from .limits import Limits
-    from .payload import PayloadResult, max_payload
+    from .payload import PayloadCurve, PayloadResult, max_payload, payload_curve
     from .planner import solve
-    from .plotting import plot
+    from .plotting import plot, plot_payload_curve
     from .problem import ProblemOptions, TrajectoryProblem
     from .report import write_report
     from .result import TrajectoryResult

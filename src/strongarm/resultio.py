@@ -122,10 +122,18 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
                 raise InputError(f"{where}: field {key!r} has {a.shape[1]} columns, the "
                                  f"others {dof}")
         out[key] = a
-    lim = data.get("limits")
-    if lim is not None and not isinstance(lim, dict):
-        raise InputError(f"{where}: field 'limits' must be an object, got "
-                         f"{type(lim).__name__}")
+    for key in ("limits", "robot", "task"):
+        v = data.get(key)
+        if v is not None and not isinstance(v, dict):
+            raise InputError(f"{where}: field {key!r} must be an object, got "
+                             f"{type(v).__name__}")
+    links = (data.get("robot") or {}).get("links")
+    if links is not None and not (isinstance(links, list) and all(
+            isinstance(k, dict) and all(isinstance(k.get(f, 0.0), int | float)
+                                        and not isinstance(k.get(f, 0.0), bool)
+                                        for f in ("length", "mass")) for k in links)):
+        raise InputError(f"{where}: field 'robot.links' must be a list of objects with "
+                         f"numeric 'length' (m) and 'mass' (kg)")
     return out
 
 

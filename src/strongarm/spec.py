@@ -40,6 +40,7 @@ Example (see ``examples/``)::
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,6 +83,9 @@ def _check_keys(section: dict, allowed: set[str], where: str) -> None:
 def _payload(d: dict | None) -> Payload | None:
     if d is None:
         return None
+    if not isinstance(d, dict):
+        raise ValueError(f"[robot.payload] must be a table (mass, frame, offset, inertia), got "
+                         f"{d!r}")
     _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
     if "mass" not in d:
         raise ValueError("[robot.payload]: mass (kg) is required")
@@ -205,8 +209,15 @@ def load_spec(path: str | Path) -> Spec:
             raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
                              f"with keys), got {type(data[section]).__name__} "
                              f"{data[section]!r}")
-    robot = _robot(data["robot"], p.parent)
-    limits = _limits(data.get("limits"), robot)
+    try:
+        robot = _robot(data["robot"], p.parent)
+    except (TypeError, AttributeError, OverflowError) as err:  # a value of the wrong type
+        raise ValueError(f"[robot]: a value has the wrong type ({err}); see the spec "
+                         f"format in strongarm.spec") from None
+    try:
+        limits = _limits(data.get("limits"), robot)
+    except (TypeError, AttributeError, OverflowError) as err:
+        raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
     _check_keys(data["task"], TASK_KEYS, "[task]")
     for key in TASK_KEYS - {"name"}:
         if key in data["task"]:
@@ -247,7 +258,11 @@ def _solve_value(key: str, v):
                              f"joint), got {v!r}")
         return ",".join(str(n) for n in items)
     # max_duration (s), time_weight, energy_weight: numbers
-    if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) or v < 0 \
+    try:
+        finite = math.isfinite(float(v)) and not isinstance(v, bool)
+    except (TypeError, ValueError, OverflowError):
+        finite = False
+    if not finite or not isinstance(v, int | float) or v < 0 \
             or (key == "max_duration" and v <= 0):
         need = "> 0 s" if key == "max_duration" else ">= 0"
         raise ValueError(f"{where} must be a finite number {need}, got {v!r}")

@@ -235,14 +235,26 @@ def problem_inputs(args):
     return robot, task, parse_limits(args.limits, robot)
 
 
+# the task and robot options, which a spec file replaces: given with one, they are refused
+SPEC_REPLACES = {"task": None, "start_position": None, "end_position": None,
+                 "start_velocity": None, "end_velocity": None, "limits": None,
+                 "payload": 0.0, "link2_length": 0.286, "payload_frame": None}
+
+
+def refuse_with_spec(args) -> None:
+    """Raise if a task, limits or robot option is given beside a spec file."""
+    given = [k for k, d in SPEC_REPLACES.items() if hasattr(args, k) and getattr(args, k) != d]
+    if given:
+        flags = ", ".join("--" + k.replace("_", "-") for k in given)
+        raise InputError(f"with a spec file, give {flags} in the file, not as options")
+
+
 def spec_inputs(args):
     """``strongarm solve SPEC.toml``: load the spec and apply its ``[solve]`` settings to
     ``args`` wherever the command line left the default."""
     from ..spec import load_spec
 
-    if args.task or args.start_position or args.limits:
-        raise InputError("with a spec file, give the task and limits in the file, not as "
-                         "options")
+    refuse_with_spec(args)
     spec = load_spec(args.spec)
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
         if getattr(args, key, None) == SOLVE_DEFAULTS.get(key, object()):

@@ -32,6 +32,9 @@ def parse_splines(text: str) -> tuple[int, ...]:
                 lo, hi = int(a), int(b)
                 if hi < lo:
                     raise ValueError(f"--splines: empty range {part!r}")
+                if hi > MAXIMA["--splines"]:
+                    raise ValueError(f"--splines: at most 100 values, each at most "
+                                     f"{MAXIMA['--splines']}, got {text!r}")
                 out.extend(range(lo, hi + 1))
             else:
                 out.append(int(part))
@@ -76,6 +79,7 @@ def _jobs(args) -> int:
 
 
 def _sizes(args) -> None:
+    positive_int("--seed", args.seed, 0)
     if args.starts is not None:
         positive_int("--starts", args.starts)
     if args.points is not None:

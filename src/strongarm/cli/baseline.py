@@ -70,6 +70,7 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
 
     robot, task, limits = _setup(args)
     positive_int("--intervals", args.intervals, 4)
+    positive_int("--seed", args.seed, 0)
     if args.guesses is not None:
         positive_int("--guesses", args.guesses)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else None
@@ -146,6 +147,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     problem = make_problem(args, robot, task, limits)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     bb = time_optimal(robot, task, limits, samples=args.samples)
+    positive_int("--seed", args.seed, 0)
     res = solve(problem, starts=positive_int("--starts", args.starts), seed=args.seed,
                 jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
                 progress=not args.no_progress)

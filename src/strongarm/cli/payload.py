@@ -6,9 +6,6 @@ import argparse
 
 import numpy as np
 
-SPEC_CONFLICTS = ("task", "start_position", "end_position", "start_velocity", "end_velocity",
-                  "limits", "payload_frame")
-
 
 def register(sub) -> None:
     from ._args import add_problem_args
@@ -84,6 +81,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
         parse_limits,
         parse_splines,
         positive_int,
+        refuse_with_spec,
     )
 
     if args.payload:
@@ -92,10 +90,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
     if args.spec:
         from ..spec import load_spec
 
-        given = [k for k in SPEC_CONFLICTS if getattr(args, k, None)]
-        if given:
-            flags = ", ".join("--" + k.replace("_", "-") for k in given)
-            raise InputError(f"with a spec file, give {flags} in the file, not as options")
+        refuse_with_spec(args)
         spec = load_spec(args.spec)
         _spec_settings(args, spec)
         robot, task, limits = spec.robot, spec.task, spec.limits
@@ -114,6 +109,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
     if args.points is not None:
         positive_int("--points", args.points, 2)
     positive_int("--starts", args.starts, 0)
+    positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
     if not 0 < args.resolution < 1:
         raise InputError(f"--resolution must be in (0, 1), got {args.resolution}")

@@ -82,6 +82,7 @@ def cmd_solve(args) -> int:
         robot, task, limits = problem_inputs(args)
     problem = make_problem(args, robot, task, limits)
     positive_int("--starts", args.starts)
+    positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     check_out(args.out, "--out", (".json",))
