@@ -36,7 +36,7 @@ def test_bad_solve_input(extra, match, capsys, tmp_path, monkeypatch):
     (["solve", "--task", "T7", "--limits", "50%", "75%"], "unknown task 'T7'"),
     (["solve", "--start-position", "0,0", "--limits", "50%", "75%"], "a task is needed"),
     (["solve", "--start-position", "0,0,0", "--end-position", "1,1,1", "--limits", "1",
-      "1"], "has 3 joints"),
+      "1"], "--start-position needs 2 values"),
     (["solve", "--start-position", "0,x", "--end-position", "1,1", "--limits", "1", "1"],
      "--start-position: expected numbers"),
     (["solve", "--task", "T1", "--end-position", "1,1", "--limits", "1", "1"],
