@@ -153,3 +153,8 @@ def test_cli_payload_curve_writes_table_csv_figure_json(tmp_path, capsys):
     assert csv.read_text().splitlines()[1].startswith("max_duration_s,")
     assert png.stat().st_size > 0
     assert "bound on T (s)" in capsys.readouterr().out
+    # the HTML report of a payload result shows the answer and the curve
+    page = tmp_path / "r.html"
+    assert main(["report", str(out), "--out", str(page)]) == 0
+    html = page.read_text()
+    assert 'id="payload"' in html and "bound on T (s)" in html and "<polyline" in html

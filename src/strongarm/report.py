@@ -269,8 +269,56 @@ def _compare_html(data: dict, bb: dict | None, t_opt: float | None) -> str:
         "</section>"
 
 
+def _payload_html(payload: dict | None) -> str:
+    """The payload answer and, when present, the payload-time trade-off as a table and an
+    inline SVG chart (payload against the bound on T, static capacity dashed)."""
+    if payload is None:
+        return ""
+    cap = payload.get("static_capacity_kg")
+    m = payload.get("max_payload_kg")
+    ratio = payload.get("ratio")
+    parts = [_table(["quantity", "value"], [
+        ["heaviest certified payload", _fmt(m, "kg", 5)],
+        ["static capacity (held at rest along the straight path)", _fmt(cap, "kg", 5)],
+        ["ratio", "null (static capacity 0)" if ratio is None else _fmt(ratio, "", 4)],
+        ["method", html.escape(str(payload.get("method", "")))]])]
+    curve = payload.get("curve") or []
+    pts = [(float(r["max_duration_s"]), float(r["max_payload_kg"])) for r in curve
+           if isinstance(r, dict) and isinstance(r.get("max_duration_s"), int | float)
+           and isinstance(r.get("max_payload_kg"), int | float)]
+    if curve:
+        parts.append(_table(["bound on T (s)", "max payload (kg)", "T (s)", "verified"], [
+            [_fmt(r.get("max_duration_s"), "", 5), _fmt(r.get("max_payload_kg"), "", 5),
+             _fmt(r.get("duration_s"), "", 5), html.escape(str(r.get("verified")))]
+            for r in curve if isinstance(r, dict)]))
+    if pts:
+        top = max([p[1] for p in pts] + ([cap] if isinstance(cap, int | float)
+                                         and math.isfinite(cap) else [])) or 1.0
+        right = max(p[0] for p in pts) or 1.0
+        X = lambda d: 50 + 360 * d / right  # noqa: E731 - tiny local mapping
+        Y = lambda v: 190 - 170 * v / top  # noqa: E731
+        line = " ".join(f"{X(d):.1f},{Y(v):.1f}" for d, v in pts)
+        svg = [f'<svg class="curve" viewBox="0 0 420 220" width="420" height="220" role="img" '
+               f'aria-label="payload against the bound on T">'
+               f'<line x1="50" y1="190" x2="410" y2="190" stroke="#999"/>'
+               f'<line x1="50" y1="20" x2="50" y2="190" stroke="#999"/>'
+               f'<polyline points="{line}" fill="none" stroke="#1f77b4" stroke-width="2"/>']
+        svg += [f'<circle cx="{X(d):.1f}" cy="{Y(v):.1f}" r="3" fill="#1f77b4"/>'
+                for d, v in pts]
+        if isinstance(cap, int | float) and math.isfinite(cap) and cap > 0:
+            svg.append(f'<line x1="50" y1="{Y(cap):.1f}" x2="410" y2="{Y(cap):.1f}" '
+                       f'stroke="#d62728" stroke-dasharray="5,4"/>')
+        svg.append(f'<text x="52" y="14" font-size="11">{top:.3g} kg</text>'
+                   f'<text x="360" y="208" font-size="11">{right:.3g} s</text></svg>')
+        parts.append("".join(svg))
+        parts.append('<p class="note">Heaviest certified payload against the upper bound on '
+                     'the duration T; dashed: static capacity.</p>')
+    return '<section id="payload"><h2>Payload</h2>' + "".join(parts) + "</section>"
+
+
 # ------------------------------------------------------------------ entry point
-def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz") -> str:
+def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz",
+                 payload: dict | None = None) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
     t, q = check_samples(data)
     dof = q.shape[1]
@@ -333,6 +381,7 @@ def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz
         "<section id=\"plots\"><h2>Trajectory</h2><p class=\"note\">Hover a plot for the "
         "values at that time, click to move the animation there. Dashed lines: limits; "
         f"thin grey lines: spline knot times.</p>{plots_html}</section>"
+        f"{_payload_html(payload)}"
         f"{_compare_html(data, bb, t_opt)}"
         f"<section id=\"task\"><h2>Task</h2>{_task_html(data, names)}</section>"
         f"<section id=\"limits\"><h2>Limits</h2>{_limits_html(data, names)}</section>")
@@ -353,8 +402,9 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
 
     Parameters
     ----------
-    data : TrajectoryResult or dict
-        A trajectory result, or its JSON form (:meth:`TrajectoryResult.to_dict`).
+    data : TrajectoryResult, PayloadResult or dict
+        A trajectory result, or its JSON form (:meth:`TrajectoryResult.to_dict`); a
+        payload result (``strongarm payload --out``) adds its answer and trade-off curve.
     out : str
         Output ``.html`` file, written atomically (temp file + rename).
     bangbang : dict, optional
@@ -376,11 +426,18 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
         output directory does not exist.
     """
     if hasattr(data, "to_dict"):
+        data = data.to_dict()
+    payload = None
+    if isinstance(data, dict) and data.get("format") == "strongarm.payload/1":
+        payload, data = data, data.get("trajectory")
+        if not isinstance(data, dict):
+            raise ValueError("the payload result has no trajectory (no payload was found)")
+    if hasattr(data, "to_dict") or payload is not None:
         from .resultio import as_document
 
         data = as_document(data)
     if hasattr(bangbang, "to_dict"):
         bangbang = bangbang.to_dict()
-    text = build_report(data, bangbang, projection)
+    text = build_report(data, bangbang, projection, payload)
     write_text(out, text)
     return out

@@ -21,12 +21,19 @@ REPORT_SUFFIXES = (".html",)
 MAX_PLAYBACK_S = 600.0  # s: longer animations are refused (say --duration)
 
 
-def load_result(path: str, label: str) -> dict:
+def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
     """A result file, checked against its format (:mod:`strongarm.resultio`); errors
-    name ``label`` (the argument) and the file."""
+    name ``label`` (the argument) and the file. With ``payload_ok``, a payload result
+    (its ``trajectory`` checked) is accepted too."""
     from ..resultio import check_document, read_document
 
     data = read_document(path, label)
+    if payload_ok and data.get("format") == "strongarm.payload/1":
+        if not isinstance(data.get("trajectory"), dict):
+            raise ValueError(f"{label}: the payload result has no trajectory (no payload was "
+                             "found)")
+        check_document(data["trajectory"], f"{label} (trajectory)")
+        return data
     check_document(data, label)
     return data
 
@@ -63,7 +70,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from ..report import write_report
 
     check_output(args.out, "--out", REPORT_SUFFIXES)
-    data = load_result(args.result, "RESULT")
+    data = load_result(args.result, "RESULT", payload_ok=True)
     bangbang = None
     if args.bangbang is not None:
         bangbang = load_result(args.bangbang, "--bangbang")
@@ -95,7 +102,9 @@ def register(subparsers) -> None:
         "report", help="write a self-contained HTML report of a saved result",
         description="One HTML file that opens offline: summary, task, limits, interactive "
                     "plots, an animation of the arm and the time-optimal comparison.")
-    r.add_argument("result", metavar="RESULT.json", help="a result written by strongarm solve")
+    r.add_argument("result", metavar="RESULT.json",
+                   help="a result written by strongarm solve (or strongarm payload: adds the "
+                        "payload answer and its trade-off curve)")
     r.add_argument("--out", required=True, help="report file (.html)")
     r.add_argument("--bangbang", default=None, metavar="BB.json",
                    help="a Bang-bang (time-optimal) result to compare with")
