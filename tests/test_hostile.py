@@ -110,6 +110,15 @@ def test_a_second_configuration_on_one_directory_is_refused(tmp_path):
         _check_existing_limits(s2, a)  # the same configuration may join
 
 
+def test_a_second_failure_cap_on_one_directory_is_refused(tmp_path):
+    from strongarm.analysis.second import SecondConfig, claim_failure_cap
+
+    with Store(str(tmp_path)) as s1, Store(str(tmp_path)) as s2:
+        claim_failure_cap(s1, SecondConfig(tasks=("T1",), splines=(2,), starts=10))
+        with pytest.raises(ValueError, match="stops a walk after 10 failed starts"):
+            claim_failure_cap(s2, SecondConfig(tasks=("T1",), splines=(2,), starts=20))
+
+
 @pytest.mark.parametrize("old, new, match", [
     ('<mass value="0.5"/>', '<mass value="nan"/>', "mass must be finite and >= 0 kg"),
     ('<mass value="0.5"/>', '<mass value="-0.5"/>', "mass must be finite and >= 0 kg"),
@@ -141,3 +150,28 @@ def test_spec_messages_name_the_key(tmp_path, doc, match):
     p.write_text(doc)
     with pytest.raises(ValueError, match=match):
         load_spec(p)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_interrupt_with_workers_stops_and_leaves_nothing(tmp_path, sig):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "strongarm.cli", "solve", "--task", "T1", "--limits", "50%",
+         "75%", "--starts", "3000", "--jobs", "2", "--init", "random", "--out", str(out),
+         "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8.0)  # into the multi-start (compiled kernels are cached by the session)
+    proc.send_signal(getattr(signal, sig))
+    try:
+        _, err = proc.communicate(timeout=60)  # a hang check, not a timing assertion
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f"{sig} did not stop the run with --jobs 2 within 60 s")
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []

@@ -258,6 +258,16 @@ def _spec(task: str, n: int, config: SecondConfig) -> StartSpec:
                      seed=config.seed)
 
 
+def claim_failure_cap(store: Store, config: SecondConfig) -> None:
+    """Claim the directory's failure cap (atomically): a run, concurrent or later, with
+    another cap would mix walks that stop by different rules, so it is refused."""
+    held = store.claim_setting(MAX_FAILURES_KEY, int(config.starts))
+    if int(held) != int(config.starts):
+        raise ValueError(f"--starts: {store.directory} holds (or is running) a second analysis "
+                         f"that stops a walk after {held} failed starts; use another --out "
+                         f"for {config.starts}")
+
+
 def predecessor(n: int, splines: Sequence[int]) -> int | None:
     """The n/p of :func:`strongarm.seeding.refinement_chain` if it is among ``splines``."""
     chain = refinement_chain(n)
@@ -468,7 +478,7 @@ def run_second(directory: str, config: SecondConfig | None = None, jobs: int = 1
     t0 = time.perf_counter()
     store = Store(directory)
     try:
-        store.set_setting(MAX_FAILURES_KEY, config.starts)
+        claim_failure_cap(store, config)
         walks: list[Walk] = []
         by_key: dict[tuple, Walk] = {}
         for analysis in config.analyses:
