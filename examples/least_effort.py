@@ -9,7 +9,9 @@ if __name__ == "__main__":
     robot = sa.PlanarRR()
     task = sa.paper_task("T3")
     limits = sa.Limits.percent_of_static(robot, [100, 150])
-    smooth = sa.solve(robot, task, limits, n_splines=6, starts=10, seed=0,
+    # random starts only (init="seeded" would fit the 32-guess bound first: a one-off
+    # of a minute or two per task, cached)
+    smooth = sa.solve(robot, task, limits, n_splines=6, starts=10, seed=0, init="random",
                       objective="effort", max_duration=5.0)
     bound = sa.solve_effort_bound(robot, task, limits, max_duration=5.0, guesses=8)
     print(f"smooth, 6 splines: {smooth.limit_scale:.4f} x the limits (T = "

@@ -207,6 +207,12 @@ def task_names():
         lambda s: s.strip().upper() not in ("T1", "T2", "T3", "T4"))
 
 
+def _not_a_task_list(s: str) -> bool:
+    """True unless ``s`` is a valid ``--tasks`` list (e.g. ``T1,T2`` or ``T1 T2``)."""
+    names = [p.strip().upper() for p in s.replace(",", " ").split()]
+    return not names or not all(n in ("T1", "T2", "T3", "T4") for n in names)
+
+
 TASK_BAD = {"--task": task_names(), "--start-position": st.sampled_from(POS_BAD),
             "--end-position": st.sampled_from(POS_BAD),
             "--start-velocity": st.sampled_from(POS_BAD),
@@ -427,7 +433,7 @@ def analysis_first_argv():
           "--limits": [["50%", "75%"], ["60", "80"]], "--reference": ["computed"]}
     bad = {"--out": st.sampled_from(["afile.txt", "nodir/sub", ""]),
            "--tasks": st.one_of(st.sampled_from(["", ",", "T9", "T1,T1", "T1,x", "t1,T5"]),
-                                task_names()),
+                                task_names().filter(_not_a_task_list)),
            "--splines": st.sampled_from(["1", "x", "5-2", "", "2,2", "2-x", "1e20", "-3",
                                          "2--4", "-", "0-3", "2-100000000000"]),
            "--starts": st.sampled_from(["0", "-1", "x"]),
