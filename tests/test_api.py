@@ -172,3 +172,15 @@ def test_public_names_have_numpydoc_docstrings(name, obj):
                and not (p.kind == p.VAR_KEYWORD and f"**{p.name}" in doc)]
     assert not missing, f"{name}: parameters not in its numpydoc 'Parameters' section: " \
                         f"{missing}"
+
+
+def test_one_progress_convention():
+    # False/None silent, True prints on stderr, a callable receives the messages
+    from strongarm.progress import reporter, shows_bar
+
+    got = []
+    reporter(got.append)("hello")
+    assert got == ["hello"]
+    reporter(False)("silent")
+    reporter(None)("silent")
+    assert shows_bar(True) and not shows_bar(got.append) and not shows_bar(False)

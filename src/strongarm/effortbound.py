@@ -34,6 +34,7 @@ from scipy.optimize import OptimizeResult
 
 from . import defaults
 from .limits import Limits
+from .progress import reporter
 from .robots.base import RobotModel
 from .task import Task
 from .transcription import (
@@ -169,7 +170,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        jobs: int | None = None, compile: bool = True,
                        ipopt_options: Mapping | None = None,
                        trajectories: Sequence = (),
-                       progress: Callable[[str], None] | None = None) -> EffortBoundResult:
+                       progress: bool | Callable[[str], None] | None = None
+                       ) -> EffortBoundResult:
     """The least limit scale at which some torque history performs the task in time.
 
     Parameters
@@ -244,7 +246,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        refine_mesh=refine_mesh,
                        rel_tol=rel_tol, max_intervals=max_intervals, max_step=MAX_STEP,
                        ipopt_options=_IPOPT | dict(ipopt_options or {}), jobs=jobs,
-                       compile=compile, extra_guesses=extra, progress=progress)
+                       compile=compile, extra_guesses=extra,
+                       progress=reporter(progress))
     notes.extend(run.notes)
     sol: DirectSolution = run.solution
     scale = exact_scale(sol.torques, limits)

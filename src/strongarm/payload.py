@@ -20,6 +20,7 @@ import numpy as np
 from .limits import Limits
 from .planner import solve
 from .problem import ProblemOptions, TrajectoryProblem
+from .progress import reporter
 from .result import TrajectoryResult
 from .robots.base import RobotModel
 from .robots.payload import with_payload_mass
@@ -110,7 +111,7 @@ POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they 
 def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
                 options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                 starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
-                max_mass: float = 1e3, progress: bool = False, method: str = "nlp",
+                max_mass: float = 1e3, progress=False, method: str = "nlp",
                 init: str = "seeded") -> PayloadResult:
     """Largest verified payload mass (kg) for ``task`` under ``limits``.
 
@@ -143,8 +144,9 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
         ``"nlp"``: only reported (the mass is a decision variable, certified as is).
     max_mass : float
         Upper bound of the search (kg).
-    progress : bool
-        Print each stage or probe.
+    progress : bool or callable
+        Report each stage or probe (``True``: on stderr; a callable receives the
+        messages; :mod:`strongarm.progress`).
     method : {"nlp", "bisect"}
         ``"nlp"``: the payload mass joins the knots and T as a decision variable and is
         maximised (one optimisation per start, warm-started from feasible unloaded
@@ -201,7 +203,7 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
         bare = TrajectoryProblem(with_payload_mass(robot, 0.0), task, limits, n_splines,
                                  replace(opts, objective="time"))
         if progress:
-            print(f"  unloaded time problem: {starts} random starts ({init})", flush=True)
+            reporter(progress)(f"unloaded time problem: {starts} random starts ({init})")
         r0 = solve(bare, starts=starts, seed=seed, jobs=jobs, solver=solver, init=init,
                    progress=False)
         probes.append({"stage": "unloaded", "mass_kg": 0.0, "success": bool(r0.success),
@@ -221,8 +223,8 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
             if len(starts_x) >= max(4, starts // 2):
                 break
     if progress:
-        print(f"  payload NLP: {len(starts_x)} warm starts + {starts} random starts",
-              flush=True)
+        reporter(progress)(f"payload NLP: {len(starts_x)} warm starts + {starts} random "
+                           f"starts")
     res = solve(pp, starts=starts, seed=seed, jobs=jobs, solver=solver, init="random",
                 guesses=starts_x, progress=False)
     # polish: the best few re-solved from where they ended (the refinement's extra points
@@ -276,8 +278,9 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
                        "duration": res.duration if res.success else None,
                        "wall_time_s": res.wall_time_s})
         if progress:
-            print(f"  payload {m:.6g} kg: {'feasible' if res.success else 'not found'}"
-                  + (f", T = {res.duration:.4f} s" if res.success else ""), flush=True)
+            reporter(progress)(f"payload {m:.6g} kg: "
+                               f"{'feasible' if res.success else 'not found'}"
+                               + (f", T = {res.duration:.4f} s" if res.success else ""))
         if res.success:
             best["m"], best["res"] = m, res
         return res
@@ -373,7 +376,7 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
                   durations: Sequence[float | tuple[float, bool]], n_splines=6,
                   options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                   starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
-                  progress: bool = False, init: str = "seeded") -> PayloadCurve:
+                  progress=False, init: str = "seeded") -> PayloadCurve:
     """The heaviest certified payload for each upper bound on the duration T.
 
     Bounds are taken in increasing order; each payload NLP starts from the previous
@@ -412,7 +415,7 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
     prev: PayloadResult | None = None
     for d in bounds:
         if progress:
-            print(f"  T <= {d:.4g} s", flush=True)
+            reporter(progress)(f"payload curve: T <= {d:.4g} s")
         guesses = []
         if prev is not None and prev.trajectory is not None and prev.trajectory.success:
             guesses = [np.asarray(prev.trajectory.x)]

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import defaults
 from .problem import TrajectoryProblem
+from .progress import shows_bar
 from .result import TrajectoryResult, finish
 from .solvers import SolverOptions
 from .start import evaluate_as_is
@@ -18,7 +19,7 @@ from .verification import Tolerances
 def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = defaults.N_SPLINES,
           starts: int = defaults.STARTS, seed: int = defaults.SEED, jobs: int | None = None,
           solver: SolverOptions | None = None, init: str = defaults.INIT,
-          tolerances: Tolerances | None = None, progress: bool = False,
+          tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
           seeds: Sequence | None = None, **options) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
@@ -51,8 +52,9 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         T0 = 1 s). ``"continuation"``: the same random guesses, each solved first at
         looser torque limits (x2, x1.5, x1.2) and warm-started down to the real ones.
     tolerances : Tolerances, optional
-    progress : bool
-        Show a progress bar (and what the seeds are computing, on stderr).
+    progress : bool or callable
+        ``True``: a progress bar, and what the seeds are computing on stderr; a callable
+        receives those messages instead (:mod:`strongarm.progress`).
     guesses : sequence of ndarray, optional
         Extra initial guesses (e.g. a previous solution), tried before the others.
     transcription : bool, optional
@@ -152,6 +154,6 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                 run([(sd.family, sd.x0, sd.as_is) for sd in more])
         else:
             run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
-    outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=progress)
+    outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
     return finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
                   seed=seed, init=init, seed_info=info)

@@ -1,8 +1,31 @@
-"""Progress bars for long runs (rich), with rate and ETA; silent when disabled."""
+"""Progress for long runs: one convention, and rich bars with rate and ETA.
+
+Every long-running function of strongarm (``solve``, ``max_payload``,
+``payload_curve``, ``solve_time_optimal``, ``solve_effort_bound``, the analyses) takes
+``progress``: ``False``/``None`` is silent; ``True`` shows a progress bar where there is
+one and prints what is being computed on stderr; a callable receives those messages
+(``progress(text)``) instead, and no bar is drawn.
+"""
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
 from contextlib import contextmanager
+
+
+def reporter(progress) -> Callable[[str], None]:
+    """The message sink of a ``progress`` argument (see the module docstring)."""
+    if callable(progress):
+        return progress
+    if progress:
+        return lambda text: print(f"strongarm: {text}", file=sys.stderr, flush=True)
+    return lambda text: None
+
+
+def shows_bar(progress) -> bool:
+    """Whether a ``progress`` argument asks for a progress bar (only ``True`` does)."""
+    return progress is True
 
 
 class _Bar:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import hashlib
 import pickle
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -34,6 +33,7 @@ import numpy as np
 
 from .effortbound import DEFAULT_HORIZON
 from .problem import TrajectoryProblem
+from .progress import reporter
 from .seeding import embed, fit_knots, refinement_chain
 
 FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
@@ -69,9 +69,8 @@ def clear_memo() -> None:
     _MEMO.clear()
 
 
-def _say(progress: bool, text: str) -> None:
-    if progress:
-        print(f"strongarm: {text}", file=sys.stderr, flush=True)
+def _say(progress, text: str) -> None:
+    reporter(progress)(text)
 
 
 def use_transcription(problem: TrajectoryProblem, transcription: bool | None) -> bool:

@@ -41,6 +41,7 @@ from scipy.optimize import OptimizeResult
 from .limits import Limits
 from .paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
 from .paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
+from .progress import reporter
 from .robots.base import RobotModel
 from .task import Task
 from .transcription import (
@@ -436,7 +437,8 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        bangbang_steps: int = 1000,
                        ipopt_options: Mapping | None = None, jobs: int | None = None,
                        compile: bool = True,
-                       progress: Callable[[str], None] | None = None) -> TimeOptimalResult:
+                       progress: bool | Callable[[str], None] | None = None
+                       ) -> TimeOptimalResult:
     """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
 
     Parameters
@@ -511,7 +513,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         raise ValueError(f"switch_tol must be in (0, 0.5), got {switch_tol}")
     if substeps is not None and (int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
-    say = progress or (lambda _msg: None)
+    say = reporter(progress)
     jobs = default_jobs() if jobs is None else int(jobs)
     if jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
