@@ -113,9 +113,16 @@ class TimeOptimalResult(OptimizeResult):
         ``(N, T)`` of every direct solve on the refinement ladder.
     guesses : list of dict
         Per initial guess: its description, initial T, final T, IPOPT status.
-    wall_time : float
-        Wall-clock time of the whole computation (s).
+    wall_time_s : float
+        Wall-clock time of the whole computation (s; same name as in
+        :class:`~strongarm.result.TrajectoryResult`).
     """
+
+    def __repr__(self) -> str:
+        state = "verified" if self.get("success") else "not verified"
+        return (f"<TimeOptimalResult {state}: T = {self.get('duration', float('nan')):.6g} s; "
+                f"{len(self.get('guesses', []))} guesses, "
+                f"{self.get('wall_time_s', float('nan')):.2f} s>")
 
     def sample(self, k: int = 200) -> dict[str, list]:
         """Samples of the verified (simulated) trajectory at ``k`` equally spaced times.
@@ -154,7 +161,7 @@ class TimeOptimalResult(OptimizeResult):
             Keys ``success, message, duration, t, q, qd, qdd, tau, switch_times, arcs,
             final_state_error, direct_duration, limits, task, robot, paper_duration,
             units`` and a few diagnostics (``method``, ``status``, ``n_intervals``,
-            ``mesh_history``, ``wall_time``). ``paper_duration`` is the paper's Bang-bang
+            ``mesh_history``, ``wall_time_s``). ``paper_duration`` is the paper's Bang-bang
             time (s) when robot, task and limits are the paper's, else ``None``.
         """
         s = self.sample(samples)
@@ -172,7 +179,7 @@ class TimeOptimalResult(OptimizeResult):
             "n_intervals": int(self.n_intervals),
             "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
             "direct": self._direct_nodes(),
-            "wall_time": float(self.wall_time),
+            "wall_time_s": float(self.wall_time_s),
             "limits": self._limits.to_dict(),
             "task": self._task.to_dict(),
             "robot": self._robot.describe(),
@@ -642,7 +649,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         arcs=[list(st.arcs) for st in structures], final_state_error=final_error,
         final_state=sim.final_state, torque_excess=excess,
         direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
-        guesses=tried, wall_time=time.perf_counter() - start_time)
+        guesses=tried, wall_time_s=time.perf_counter() - start_time)
     object.__setattr__(result, "_direct", direct)
     object.__setattr__(result, "_simulation", sim)
     object.__setattr__(result, "_robot", robot)
