@@ -184,3 +184,28 @@ def test_one_progress_convention():
     reporter(False)("silent")
     reporter(None)("silent")
     assert shows_bar(True) and not shows_bar(got.append) and not shows_bar(False)
+
+
+def test_ur5_spec_without_limits_plans_within_the_urdf_limits(tmp_path, capsys):
+    # issue "one front door": a spec with a payload and a task but no [limits] plans a
+    # move within the URDF's effort, velocity and position limits, and says so
+    import json
+
+    from strongarm.cli import main
+
+    spec = tmp_path / "ur5.toml"
+    spec.write_text('[robot]\nurdf = "example:ur5"\n[robot.payload]\nmass = 2.0\n'
+                    'frame = "tool0"\n[task]\nstart_position = [0, -1.57, 1.57, -1.57, -1.57, 0]'
+                    '\nend_position = [0.3, -1.4, 1.4, -1.57, -1.57, 0]\n[solve]\nsplines = 3\n'
+                    'points = 30\nstarts = 2\ninit = "random"\n')
+    out = tmp_path / "r.json"
+    assert main(["solve", str(spec), "--jobs", "1", "--no-progress", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "torque from URDF effort" in printed and "velocity from URDF velocity" in printed
+    d = json.loads(out.read_text())
+    lim = sa.example_robot("ur5").default_limits()
+    qd, tau, q = (np.array(d[k]) for k in ("qd", "tau", "q"))
+    assert np.all(np.abs(qd) <= lim.max_velocity * (1 + 1e-6))
+    assert np.all(np.abs(tau) <= lim.torque_upper * (1 + 1e-6))
+    assert np.all((q >= lim.position_lower - 1e-9) & (q <= lim.position_upper + 1e-9))
+    assert d["limits"]["sources"]["position"] == "URDF lower/upper"

@@ -54,6 +54,12 @@ def summary(res, data: dict) -> str:
                      f"{data['verification']['dense_points']} points")
         lines.append(f"  forward simulation   final state error "
                      f"{data['final_state_error']:.3g} (rad, rad/s)")
+    src = (data.get("limits") or {}).get("sources") or {}
+    if src:
+        given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
+        lines.append(f"  limits               {given}"
+                     + (f"; not given by the URDF: {', '.join(src['absent'])}"
+                        if src.get("absent") else ""))
     lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
                  f"{st['succeeded']} feasible"
                  + (f"; best from a {st['winner_family']} start" if st.get("winner_family")
