@@ -46,11 +46,12 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     solver : SolverOptions, optional
     init : {"seeded", "random", "continuation"}
         ``"seeded"``: starts that know the dynamics first (see :mod:`strongarm.seeded`:
-        fitted to the time-optimal or minimum-effort trajectories, and the solution on
-        fewer splines embedded exactly), then the random starts of the paper's protocol.
-        ``"random"``: the paper's protocol only (knots uniform in [-pi, pi] rad,
-        T0 = 1 s). ``"continuation"``: the same random guesses, each solved first at
-        looser torque limits (x2, x1.5, x1.2) and warm-started down to the real ones.
+        fitted to the time-optimal trajectory and the solution on fewer splines embedded
+        exactly), then the random starts, solved as ``"continuation"`` does; the
+        minimum-effort seed only if none of them is feasible. ``"random"``: the paper's
+        protocol only (knots uniform in [-pi, pi] rad, T0 = 1 s). ``"continuation"``: the
+        same random guesses, each solved first at looser torque limits (x2, x1.5, x1.2)
+        and warm-started down to the real ones.
     tolerances : Tolerances, optional
     progress : bool or callable
         ``True``: a progress bar, and what the seeds are computing on stderr; a callable
@@ -111,7 +112,7 @@ def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem
 def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,
                    solver: SolverOptions | None, init: str, tolerances: Tolerances | None,
                    progress: bool, guesses, transcription: bool | None,
-                   seeds) -> TrajectoryResult:
+                   seeds, simulate: bool = True) -> TrajectoryResult:
     from .multistart import INITS, StartSpec, run_one, run_starts
     from .seeded import effort_seeds, seeds_for
 
@@ -122,8 +123,9 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     solver = solver or SolverOptions()
     tol = tolerances or Tolerances()
     t0 = time.perf_counter()
+    # "seeded": its random starts are the continuation protocol's (looser limits first)
     spec = StartSpec(problem=problem, solver=solver, tolerances=tol,
-                     init="random" if init == "seeded" else init, seed=seed)
+                     init="continuation" if init == "seeded" else init, seed=seed)
     outcomes: list = []
 
     def run(batch) -> None:
@@ -140,20 +142,22 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     info: dict = {}
     if init == "seeded":
         def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
+            # a seed of this problem: checked, not simulated (the winner here will be)
             return _solve_problem(p, 0, seed, 1, solver, "seeded", tol, progress, None,
-                                  transcription, None)
+                                  transcription, None, simulate=False)
 
         if seeds is None:
             seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
                                     progress)
-            run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
-            too_slow = (info.get("time_optimal") or 0.0) > problem.options.max_duration
-            if not (problem.effort or too_slow or any(o.feasible for o in outcomes)):
-                more, extra = effort_seeds(problem, seeded_only, (solver, tol), transcription)
-                info |= extra
-                run([(sd.family, sd.x0, sd.as_is) for sd in more])
-        else:
-            run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
+        run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
     outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
-    return finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
-                  seed=seed, init=init, seed_info=info)
+    computed = init == "seeded" and "time_optimal" in info  # seeds found here, not given
+    if computed and not problem.effort and not any(o.feasible for o in outcomes):
+        # the minimum-effort seed costs a chain of effort solves: only when nothing else
+        # (seeded or random) was feasible, and the task is not too slow for max_duration
+        if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
+            more, extra = effort_seeds(problem, seeded_only, (solver, tol), transcription)
+            info |= extra
+            run([(sd.family, sd.x0, sd.as_is) for sd in more])
+    return finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
+                  solver=solver.method, seed=seed, init=init, seed_info=info)

@@ -251,8 +251,12 @@ def _heaviest_payload(problem: TrajectoryProblem, x: np.ndarray, report: Verific
 
 
 def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolerances,
-           wall: float, **extra) -> TrajectoryResult:
-    """Pick the best feasible start and fully verify it (next best if it fails)."""
+           wall: float, simulate: bool = True, **extra) -> TrajectoryResult:
+    """Pick the best feasible start and fully verify it (next best if it fails).
+
+    ``simulate=False`` skips the forward simulation: only for results that serve as
+    seeds of another problem (whose own result is then fully verified), never for a
+    result a user gets."""
     feasible = sorted((o for o in outcomes if o.feasible), key=lambda o: o.objective)
     if feasible:  # a tie (within 1e-9) goes to the earliest start: seeds come first
         best = feasible[0].objective
@@ -270,7 +274,9 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
     first_report = None
     for o in feasible:
         x = np.asarray(o.x)
-        report = verify_x(problem, x, tol)
+        report = verify_x(problem, x, tol, simulate_dynamics=simulate)
+        if not simulate and report.reasons == ["forward simulation not run"]:
+            report.passed = True  # a seed: limits and boundary checked, simulated later
         first_report = first_report or (o, report)
         if report.passed and problem.effort:
             x, report = _tightest_scale(problem, x, report, tol)

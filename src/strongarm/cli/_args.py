@@ -194,10 +194,11 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
                    help="NLP solver: sqp (strongarm's trust-region SQP, default), ipopt, or "
                         "casadi-sqp (see README, 'Solvers', for the measurements)")
     p.add_argument("--init", choices=("seeded", "random", "continuation"), default=d["init"],
-                   help="seeded (default): starts fitted to the time-optimal and "
-                        "minimum-effort torque histories and the solution on fewer splines, "
-                        "then the random starts; random: the paper's protocol only; "
-                        "continuation: random starts solved first at looser torque limits")
+                   help="seeded (default): starts fitted to the time-optimal torque history "
+                        "and the solution on fewer splines, then the random starts as "
+                        "continuation solves them (and the minimum-effort seed if nothing "
+                        "is feasible); random: the paper's protocol only; continuation: "
+                        "random starts solved first at looser torque limits")
     p.add_argument("--transcription", choices=("auto", "on", "off"), default="auto",
                    help="seeded starts from direct transcription (auto: for arms of up to 3 "
                         "joints; a one-off computation per task and limits, cached)")
