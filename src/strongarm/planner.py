@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -128,10 +129,13 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                      init="continuation" if init == "seeded" else init, seed=seed)
     outcomes: list = []
 
+    # seeds already satisfy the dynamics nearly: solved directly, without continuation
+    seed_spec = replace(spec, init="random") if init == "seeded" else spec
+
     def run(batch) -> None:
         """Seeded and given starts, in this process, indices -1, -2, ..."""
         for family, x0, as_is in batch:
-            o = run_one(spec, -(len(outcomes) + 1), np.asarray(x0, float))
+            o = run_one(seed_spec, -(len(outcomes) + 1), np.asarray(x0, float))
             o.family = family
             outcomes.append(o)
             if as_is:

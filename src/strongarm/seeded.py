@@ -38,6 +38,9 @@ from .seeding import embed, fit_knots, refinement_chain
 
 FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
 TRANSCRIPTION_MAX_DOF = 3
+# the embedded solution on fewer splines is a seed from this many splines on: below, the
+# extra solve costs more than it finds (benchmarks/bench_init.py at n = 6)
+REFINED_FROM = 8
 _MEMO: dict[str, object] = {}
 _MEMO_SIZE = 256
 
@@ -124,7 +127,7 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
                 problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
                 np.asarray(nodes["qd"]))))
     ns = set(problem.n_splines)
-    if len(ns) == 1:
+    if len(ns) == 1 and problem.n_splines[0] >= REFINED_FROM:
         chain = refinement_chain(problem.n_splines[0])
         if len(chain) > 1:
             low = problem.variant(n_splines=chain[-2])
