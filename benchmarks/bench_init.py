@@ -12,8 +12,9 @@ the other:
                 limits first (x2, x1.5, x1.2).
 
 "per verified" is wall time / verified starts (a start is verified when it passes the
-check between the points; the returned one is also forward-simulated). The seeded
-runs read their direct transcriptions from a cache filled before the timed runs; that
+check between the points; the returned one is also forward-simulated). The problem's
+point functions are compiled before the timed runs. The seeded runs read their direct
+transcriptions from a cache filled before the timed runs; that
 one-off cost per task and limits (time-optimal trajectory and minimum-effort bound,
 cached on disk afterwards) is printed separately, and "per verified, incl. one-off"
 adds it.
@@ -62,6 +63,10 @@ def main() -> None:
                                            jobs=args.jobs)
             one_off = time.perf_counter() - t0
             problem = TrajectoryProblem(robot, task, limits, args.splines)
+            # compile the point functions before the timed runs: whichever init ran first
+            # would otherwise pay the C compilation (an earlier version of this benchmark
+            # charged it to "seeded")
+            problem.pointwise()
             for init in ("seeded", "random", "continuation"):
                 clear_memo()
                 t0 = time.perf_counter()

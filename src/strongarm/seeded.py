@@ -38,8 +38,9 @@ from .seeding import embed, fit_knots, refinement_chain
 
 FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
 TRANSCRIPTION_MAX_DOF = 3
-# the embedded solution on fewer splines is a seed from this many splines on: below, the
-# extra solve costs more than it finds (benchmarks/bench_init.py at n = 6)
+# the embedded solution on fewer splines is a seed from this many splines on: below, its
+# extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
+# whose few-spline optima the time-optimal seed and the random starts already reach
 REFINED_FROM = 8
 _MEMO: dict[str, object] = {}
 _MEMO_SIZE = 256
