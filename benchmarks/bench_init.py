@@ -54,6 +54,10 @@ def main() -> None:
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, [50, 75])
     rows = []
+    # one untimed solve first: the process's first pool, imports and solver set-up would
+    # otherwise be charged to the first timed run
+    solve(TrajectoryProblem(robot, get_task("T1"), limits, 2), starts=2 * args.jobs, seed=0,
+          jobs=args.jobs, init="random")
     try:
         for name in args.tasks.split(","):
             task = get_task(name)
