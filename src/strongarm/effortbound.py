@@ -229,11 +229,7 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
             raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
     jobs = default_jobs() if jobs is None else int(jobs)
     notes = []
-    extra = [name for name, flag in (("torque-speed", limits.has_torque_speed),
-                                     ("position", limits.has_position),
-                                     ("velocity", limits.has_velocity),
-                                     ("acceleration", limits.has_acceleration),
-                                     ("jerk", limits.has_jerk)) if flag]
+    extra = limits.beyond_torque()
     if extra:
         notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
                      "limits are ignored")

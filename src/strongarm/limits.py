@@ -250,6 +250,21 @@ class Limits:
     def has_jerk(self) -> bool:
         return bool(np.any(np.isfinite(self.max_jerk)))
 
+    def beyond_torque(self) -> list[str]:
+        """The kinds of limit set besides the constant torque limits (``"torque-speed"``,
+        ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``): what a method that
+        imposes only constant torque limits must say it ignores.
+
+        Returns
+        -------
+        list of str
+        """
+        return [name for name, flag in (("torque-speed", self.has_torque_speed),
+                                        ("position", self.has_position),
+                                        ("velocity", self.has_velocity),
+                                        ("acceleration", self.has_acceleration),
+                                        ("jerk", self.has_jerk)) if flag]
+
     def scaled(self, factor: float) -> Limits:
         """Torque limits (constant and stall) multiplied by ``factor`` > 0.
 

@@ -527,11 +527,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     notes = []
     if task.start_acceleration is not None or task.end_acceleration is not None:
         notes.append("task accelerations are not imposed (Bang-bang torques fix them)")
-    extra = [name for name, flag in (("torque-speed", limits.has_torque_speed),
-                                     ("position", limits.has_position),
-                                     ("velocity", limits.has_velocity),
-                                     ("acceleration", limits.has_acceleration),
-                                     ("jerk", limits.has_jerk)) if flag]
+    extra = limits.beyond_torque()
     if extra:
         notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
                      "limits are ignored")

@@ -250,14 +250,17 @@ def refuse_with_spec(args) -> None:
         raise InputError(f"with a spec file, give {flags} in the file, not as options")
 
 
-def spec_inputs(args):
-    """``strongarm solve SPEC.toml``: load the spec and apply its ``[solve]`` settings to
-    ``args`` wherever the command line left the default."""
+def spec_inputs(args, option_defaults: dict | None = None):
+    """``strongarm solve SPEC.toml`` (and ``payload``): load the spec and apply its
+    ``[solve]`` settings to ``args`` wherever the command line left the option at its
+    default (``option_defaults``, default :data:`SOLVE_DEFAULTS`; keys not in it are
+    the spec's to ignore)."""
     from ..spec import load_spec
 
     refuse_with_spec(args)
     spec = load_spec(args.spec)
+    given = SOLVE_DEFAULTS if option_defaults is None else option_defaults
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
-        if getattr(args, key, None) == SOLVE_DEFAULTS.get(key, object()):
+        if key in given and getattr(args, key, None) == given[key]:
             setattr(args, key, value)
     return spec

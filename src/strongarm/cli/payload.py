@@ -54,13 +54,9 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
 
 
-def _spec_settings(args, spec) -> None:
-    """The spec's [solve] values wherever the command line left the default."""
-    own = {"splines": "6", "points": None, "starts": 16, "seed": 0, "max_duration": None,
-           "init": None}
-    for key, value in spec.solve.items():
-        if key in own and getattr(args, key, None) == own[key]:
-            setattr(args, key, value)
+# the options a spec's [solve] section may set for this command, at their defaults
+SPEC_OPTIONS = {"splines": "6", "points": None, "starts": 16, "seed": 0, "max_duration": None,
+                "init": None}
 
 
 def _num(v) -> str:
@@ -81,18 +77,14 @@ def cmd_payload(args: argparse.Namespace) -> int:
         parse_limits,
         parse_splines,
         positive_int,
-        refuse_with_spec,
+        spec_inputs,
     )
 
     if args.payload:
         raise InputError("--payload is what this command finds; do not give it")
     args.init = None
     if args.spec:
-        from ..spec import load_spec
-
-        refuse_with_spec(args)
-        spec = load_spec(args.spec)
-        _spec_settings(args, spec)
+        spec = spec_inputs(args, SPEC_OPTIONS)
         robot, task, limits = spec.robot, spec.task, spec.limits
     else:
         if args.payload_frame not in (None, "tip"):
