@@ -144,6 +144,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
 
     run([("given", g, False) for g in (guesses or [])])
     info: dict = {}
+    computed = init == "seeded" and seeds is None  # seeds found here, not given
     if init == "seeded":
         def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
             # a seed of this problem: checked, not simulated (the winner here will be)
@@ -155,7 +156,6 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                                     progress)
         run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
     outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
-    computed = init == "seeded" and "time_optimal" in info  # seeds found here, not given
     if computed and not problem.effort and not any(o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
         # (seeded or random) was feasible, and the task is not too slow for max_duration
