@@ -29,10 +29,10 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--guesses", type=int, default=64)
     args = ap.parse_args()
-    from strongarm.limits import Limits
-    from strongarm.robots import PlanarRR
-    from strongarm.task import get_task
-    from strongarm.timeoptimal import solve_time_optimal
+    from strongarm.baselines.timeoptimal import solve_time_optimal
+    from strongarm.model.limits import Limits
+    from strongarm.model.robots import PlanarRR
+    from strongarm.model.task import get_task
 
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, [50, 75])

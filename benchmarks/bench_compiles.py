@@ -49,9 +49,9 @@ def main() -> None:
     ap.add_argument("--splines", default="4,6")
     args = ap.parse_args()
     import strongarm as sa
-    from strongarm.paper import LEVELS_JOINT1, LEVELS_JOINT2
-    from strongarm.payload import _payload_problem
-    from strongarm.robots.payload import with_payload_mass
+    from strongarm.model.paper import LEVELS_JOINT1, LEVELS_JOINT2
+    from strongarm.model.robots.payload import with_payload_mass
+    from strongarm.questions.payload import _payload_problem
 
     LEVELS = list(zip(LEVELS_JOINT1, LEVELS_JOINT2, strict=True))
     tasks = args.tasks.split(",")

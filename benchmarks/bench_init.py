@@ -42,14 +42,14 @@ def main() -> None:
     args = ap.parse_args()
     cache = tempfile.mkdtemp(prefix="strongarm-bench-init-")
     os.environ["STRONGARM_CACHE"] = cache  # fresh: compile and transcription caches
-    from strongarm import baselines
-    from strongarm.effortbound import DEFAULT_HORIZON
-    from strongarm.limits import Limits
-    from strongarm.planner import solve
-    from strongarm.problem import TrajectoryProblem
-    from strongarm.robots import PlanarRR
-    from strongarm.seeded import clear_memo
-    from strongarm.task import get_task
+    from strongarm.baselines import cache as baselines
+    from strongarm.baselines.effortbound import DEFAULT_HORIZON
+    from strongarm.model.limits import Limits
+    from strongarm.model.robots import PlanarRR
+    from strongarm.model.task import get_task
+    from strongarm.nlp.problem import TrajectoryProblem
+    from strongarm.planning.planner import solve
+    from strongarm.planning.seeds import clear_memo
 
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, [50, 75])

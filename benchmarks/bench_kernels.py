@@ -3,10 +3,10 @@
 For one problem (default: the paper's T1, 6 splines, 50 %/75 %, N = 100), at random
 iterates with three refinement points in use, prints microseconds per call of
 
-* CasADi's functions of the whole NLP (``strongarm.sqp.CasadiFunctions``, expanded SX in
-  CasADi's virtual machine) -- what the SQP called before ``strongarm.pointwise``;
+* CasADi's functions of the whole NLP (``strongarm.nlp.sqp.CasadiFunctions``, expanded SX in
+  CasADi's virtual machine) -- what the SQP called before ``strongarm.nlp.pointwise``;
 * ``PointwiseNLP`` with the point functions in the VM (``compile=False``);
-* ``PointwiseNLP`` compiled (``strongarm.compiled``), and the time to build it (with a
+* ``PointwiseNLP`` compiled (``strongarm.nlp.compiled``), and the time to build it (with a
   fresh cache: code generation and compilation);
 
 for f, g and dg/dx (``first``), f and g (``values``), the Lagrangian's Hessian with four
@@ -42,12 +42,12 @@ def main() -> None:
     a = ap.parse_args()
     os.environ["STRONGARM_CACHE"] = tempfile.mkdtemp(prefix="strongarm-bench-kernels-")
 
-    from strongarm.limits import Limits
-    from strongarm.pointwise import PointwiseNLP
-    from strongarm.problem import TrajectoryProblem
-    from strongarm.robots import PlanarRR
-    from strongarm.sqp import CasadiFunctions
-    from strongarm.task import get_task
+    from strongarm.model.limits import Limits
+    from strongarm.model.robots import PlanarRR
+    from strongarm.model.task import get_task
+    from strongarm.nlp.pointwise import PointwiseNLP
+    from strongarm.nlp.problem import TrajectoryProblem
+    from strongarm.nlp.sqp import CasadiFunctions
 
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task(a.task), Limits.percent_of_static(robot, [50, 75]),

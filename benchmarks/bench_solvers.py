@@ -8,7 +8,7 @@ wall time per start (one process, one core) and its ratio to IPOPT's.
 
 Methods (all with exact CasADi derivatives and refinement between points, except the
 naive baseline):
-  sqp           strongarm's elastic trust-region SQP (strongarm.sqp, DAQP subproblems)
+  sqp           strongarm's elastic trust-region SQP (strongarm.nlp.sqp, DAQP subproblems)
   ipopt         IPOPT (MUMPS), exact Hessian
   casadi-sqp    CasADi sqpmethod + qpOASES, exact Hessian (convexified)
   M+cont        method M with continuation over looser limits (x2, x1.5, x1.2)
@@ -18,7 +18,7 @@ naive baseline):
                 points only, no refinement: the paper's style (fmincon-like SQP)
 
 Also printed: "build s", the time to build the cell's problem and its point functions
-(strongarm.compiled; the solver's own set-up is not included). The run uses a fresh
+(strongarm.nlp.compiled; the solver's own set-up is not included). The run uses a fresh
 compile cache, deleted at the end, so the first cell of a task that a worker meets pays
 the compilation and later cells load the library (T1 is compiled during the warm-up).
 
@@ -42,14 +42,14 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 from scipy.optimize import minimize
 
-from strongarm.limits import Limits
-from strongarm.multistart import CONTINUATION_FACTORS, initial_guess
-from strongarm.problem import TrajectoryProblem
-from strongarm.robots import PlanarRR
-from strongarm.solvers import NLPSolver, SolverOptions
-from strongarm.start import optimise_start
-from strongarm.task import get_task
-from strongarm.verification import check_limits
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import get_task
+from strongarm.nlp.problem import TrajectoryProblem
+from strongarm.nlp.solvers import NLPSolver, SolverOptions
+from strongarm.planning.multistart import CONTINUATION_FACTORS, initial_guess
+from strongarm.planning.start import optimise_start
+from strongarm.planning.verification import check_limits
 
 METHODS = ("sqp", "sqp+cont", "sqp@N", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
 

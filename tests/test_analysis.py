@@ -21,7 +21,7 @@ from strongarm.analysis.runner import UnitResult
 from strongarm.analysis.second import LEVELS_JOINT1, Walk, _spec, resume_walk
 from strongarm.cli import main
 from strongarm.cli.analysis import parse_limits_pct, parse_splines
-from strongarm.start import StartOutcome
+from strongarm.planning.start import StartOutcome
 
 REF = {"T1": 0.7}  # s; the paper's Bang-bang time, to skip the time-optimal solve here
 TINY = FirstConfig(tasks=("T1",), splines=(2, 3), starts=3, n_points=30, init="random")

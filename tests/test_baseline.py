@@ -4,13 +4,13 @@ import json
 
 import pytest
 
+from strongarm.baselines.timeoptimal import solve_time_optimal
 from strongarm.cli import main
-from strongarm.limits import Limits
-from strongarm.planner import solve
-from strongarm.problem import TrajectoryProblem
-from strongarm.robots import PlanarRR
-from strongarm.task import get_task
-from strongarm.timeoptimal import solve_time_optimal
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import get_task
+from strongarm.nlp.problem import TrajectoryProblem
+from strongarm.planning.planner import solve
 
 
 @pytest.fixture(scope="module")

@@ -5,15 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from strongarm import baselines as cache
-from strongarm.effortbound import exact_scale, solve_effort_bound
-from strongarm.limits import Limits
-from strongarm.planner import solve
-from strongarm.problem import ProblemOptions, TrajectoryProblem
-from strongarm.robots.planar import PlanarArm, PlanarLink, PlanarRR
-from strongarm.sqp import CasadiFunctions
-from strongarm.task import Task, get_task
-from strongarm.verification import check_limits
+from strongarm.baselines import cache
+from strongarm.baselines.effortbound import exact_scale, solve_effort_bound
+from strongarm.model.limits import Limits
+from strongarm.model.robots.planar import PlanarArm, PlanarLink, PlanarRR
+from strongarm.model.task import Task, get_task
+from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.sqp import CasadiFunctions
+from strongarm.planning.planner import solve
+from strongarm.planning.verification import check_limits
 
 INERTIA, TAU_MAX, DQ, HORIZON = 0.02, 0.5, 1.2, 1.0  # kg m^2, N m, rad, s
 

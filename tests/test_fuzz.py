@@ -118,10 +118,10 @@ class ReachedWork(BaseException):
     """Raised by the stubs of the expensive entry points (not caught by ``main``)."""
 
 
-WORK = ("strongarm.planner.solve", "strongarm.baselines.time_optimal",
-        "strongarm.baselines.effort_bound", "strongarm.payload.max_payload",
-        "strongarm.payload.payload_curve", "strongarm.analysis.first.run_first",
-        "strongarm.animation.animate")
+WORK = ("strongarm.planning.planner.solve", "strongarm.baselines.cache.time_optimal",
+        "strongarm.baselines.cache.effort_bound", "strongarm.questions.payload.max_payload",
+        "strongarm.questions.payload.payload_curve", "strongarm.analysis.first.run_first",
+        "strongarm.display.animation.animate")
 
 
 @contextlib.contextmanager
@@ -582,7 +582,7 @@ SPEC_TAIL = '[limits]\ntorque = [0.4, 0.12]\n[task]\nstart_position = [0.0, 0.0]
 def check_spec(text: str) -> None:
     """``load_spec`` on ``text`` returns a Spec or raises ValueError/KeyError with a
     message; any other exception propagates (and fails the test)."""
-    from strongarm.spec import Spec, load_spec
+    from strongarm.files.spec import Spec, load_spec
 
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "spec.toml")
@@ -671,7 +671,7 @@ def check_result_document(mutations, not_object: bool = False) -> None:
     """``check_document`` on the mutated valid document returns or raises ValueError;
     ``animate`` and ``report`` exit 2 on a document it rejects (0 or 2 otherwise, 0 on
     the valid one), without traceback, leaving only their output on success."""
-    from strongarm.resultio import check_document
+    from strongarm.files.results import check_document
 
     doc = mutate(valid_document(), mutations)
     if not_object:

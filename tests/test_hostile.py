@@ -11,8 +11,8 @@ import pytest
 from strongarm.analysis.first import FirstConfig, _check_existing_limits
 from strongarm.analysis.store import Store
 from strongarm.cli import main
-from strongarm.robots import URDFRobot
-from strongarm.spec import load_spec
+from strongarm.files.spec import load_spec
+from strongarm.model.robots import URDFRobot
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SOLVE = ["solve", "--task", "T1", "--limits", "50%", "75%", "--no-progress"]

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from strongarm.limits import Limits
-from strongarm.problem import ProblemOptions, TrajectoryProblem
-from strongarm.robots import PlanarRR
-from strongarm.task import PAPER_TASKS, Task, get_task
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import PAPER_TASKS, Task, get_task
+from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
 
 
 def test_paper_tasks_table3():

@@ -10,18 +10,23 @@ import strongarm
 
 ROOT = Path(strongarm.__file__).parent
 
-# lowest first; a module may import its own layer and the ones below
+# lowest first; a module may import its own layer and the ones below. Each folder of
+# src/strongarm/ is one layer (../shared/design/layout.md); baselines/ and display/ are
+# siblings and may not import each other.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("utilities", ("errors", "defaults", "paper", "jsonio", "progress", "_casadi", "_pool")),
-    ("model", ("robots", "task", "limits", "spline")),
-    ("NLP", ("problem", "pointwise", "compiled", "transcription", "seeding")),
-    ("solvers", ("sqp", "solvers", "timeoptimal", "effortbound", "baselines")),
-    ("planning", ("verification", "start", "result", "multistart", "seeded", "planner",
-                  "bounds", "resultio")),
-    ("questions", ("payload", "spec")),
-    ("analyses and display", ("analysis", "plotting", "animation", "report")),
-    ("command line", ("cli",)),
+    ("shared", ("errors", "defaults", "progress", "_pool")),
+    ("model", ("model",)),
+    ("nlp", ("nlp",)),
+    ("files", ("files",)),
+    ("baselines", ("baselines",)),
+    ("display", ("display",)),
+    ("planning", ("planning",)),
+    ("questions", ("questions",)),
+    ("analysis", ("analysis",)),
+    ("cli", ("cli",)),
 ]
+SIBLINGS = {frozenset({"baselines", "display"})}
+SHARED_TOP = {"__init__.py", "py.typed", "errors.py", "defaults.py", "progress.py", "_pool.py"}
 
 
 def _modules() -> dict[str, Path]:
@@ -81,7 +86,9 @@ def test_no_upward_import():
         if m == "strongarm":  # the public front door may name anything (lazily)
             continue
         for d in deps:
-            if d != "strongarm" and _layer(d) > _layer(m):
+            pair = frozenset({LAYERS[_layer(m)][0], LAYERS[_layer(d)][0]}) \
+                if d != "strongarm" else None
+            if d != "strongarm" and (_layer(d) > _layer(m) or pair in SIBLINGS):
                 bad.append(f"{m} ({LAYERS[_layer(m)][0]}) imports {d} "
                            f"({LAYERS[_layer(d)][0]})")
             if d == "strongarm":
@@ -120,4 +127,4 @@ def test_no_import_cycle():
 
 def test_the_layer_test_sees_lazy_imports():
     # planner imports multistart inside a function: the graph must contain it
-    assert "strongarm.multistart" in _graph()["strongarm.planner"]
+    assert "strongarm.planning.multistart" in _graph()["strongarm.planning.planner"]

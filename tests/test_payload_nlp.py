@@ -8,12 +8,12 @@ import pinocchio as pin
 import pytest
 
 from strongarm.cli import main
-from strongarm.limits import Limits
-from strongarm.payload import max_payload, parse_durations, payload_curve
-from strongarm.problem import ProblemOptions, TrajectoryProblem
-from strongarm.robots import Payload, PlanarRR, example_robot
-from strongarm.robots.payload import payload_mass, with_payload_mass
-from strongarm.task import Task, get_task
+from strongarm.model.limits import Limits
+from strongarm.model.robots import Payload, PlanarRR, example_robot
+from strongarm.model.robots.payload import payload_mass, with_payload_mass
+from strongarm.model.task import Task, get_task
+from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.questions.payload import max_payload, parse_durations, payload_curve
 
 # Limits of the README's payload example (N*m): the unloaded RR arm cannot hold T1's
 # straight path at rest with them (static capacity 0), yet a swing carries a payload.

@@ -7,14 +7,14 @@ import pinocchio as pin
 import pytest
 
 from strongarm.cli import main
-from strongarm.limits import Limits
-from strongarm.payload import static_capacity, with_payload_mass
-from strongarm.planner import solve
-from strongarm.problem import ProblemOptions, TrajectoryProblem
-from strongarm.robots import PlanarArm, PlanarLink, PlanarRR
-from strongarm.spec import load_spec
-from strongarm.task import Task, get_task
-from strongarm.verification import check_limits, verify_x
+from strongarm.files.spec import load_spec
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarArm, PlanarLink, PlanarRR
+from strongarm.model.task import Task, get_task
+from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.planning.planner import solve
+from strongarm.planning.verification import check_limits, verify_x
+from strongarm.questions.payload import static_capacity, with_payload_mass
 
 
 def test_static_capacity_of_paper_limits_is_zero():

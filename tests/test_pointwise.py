@@ -4,13 +4,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from strongarm import compiled
-from strongarm.limits import Limits
-from strongarm.pointwise import PointwiseNLP
-from strongarm.problem import TrajectoryProblem
-from strongarm.robots import PlanarRR
-from strongarm.sqp import CasadiFunctions
-from strongarm.task import Task, get_task
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import Task, get_task
+from strongarm.nlp import compiled
+from strongarm.nlp.pointwise import PointwiseNLP
+from strongarm.nlp.problem import TrajectoryProblem
+from strongarm.nlp.sqp import CasadiFunctions
 
 EXTRA = [{}, {"max_jerk": [300.0, 300.0], "max_velocity": [5.0, 5.0],
               "max_acceleration": [60.0, 80.0], "stall_torque": [2.0, 1.0],
@@ -116,8 +116,8 @@ def _hessian_reference(pb):
 def test_three_joint_arm_without_slots_equals_casadi_nlp():
     # A 3-link planar arm, no refinement slots, torque and velocity limits, different n
     # per joint. Reference: CasADi's functions of the problem's NLP dict.
-    from strongarm.problem import ProblemOptions
-    from strongarm.robots.planar import PlanarArm, PlanarLink
+    from strongarm.model.robots.planar import PlanarArm, PlanarLink
+    from strongarm.nlp.problem import ProblemOptions
 
     robot = PlanarArm([PlanarLink(0.4, 1.0, 0.2, 0.02), PlanarLink(0.3, 0.8, 0.15, 0.01),
                        PlanarLink(0.2, 0.5, 0.1, 0.004)])
@@ -144,7 +144,7 @@ def test_three_joint_arm_without_slots_equals_casadi_nlp():
 
 
 def test_energy_objective_is_refused_by_the_pointwise_functions():
-    from strongarm.problem import ProblemOptions
+    from strongarm.nlp.problem import ProblemOptions
 
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T1"), Limits.percent_of_static(robot, [50, 75]),
@@ -158,7 +158,7 @@ def test_energy_objective_is_refused_by_the_pointwise_functions():
 
 
 def test_buffered_accepts_matrices_lists_and_dm():
-    from strongarm.sqp import Buffered
+    from strongarm.nlp.sqp import Buffered
 
     a = ca.SX.sym("a", 2, 3)
     b = ca.SX.sym("b")
@@ -188,9 +188,9 @@ def test_cache_keeps_the_most_recently_used_libraries(monkeypatch, tmp_path):
 def test_sqp_gives_the_same_starts_compiled_or_not(monkeypatch):
     # End to end: the compiled point functions change speed only. Same guesses, same
     # outcomes (durations to 1e-9 s) with compilation off.
-    from strongarm.multistart import initial_guess
-    from strongarm.solvers import NLPSolver, SolverOptions
-    from strongarm.start import optimise_start
+    from strongarm.nlp.solvers import NLPSolver, SolverOptions
+    from strongarm.planning.multistart import initial_guess
+    from strongarm.planning.start import optimise_start
 
     def outcomes():
         pb = _problem({})

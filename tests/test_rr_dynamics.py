@@ -5,8 +5,8 @@ import pinocchio as pin
 import pytest
 from paper_cases import PaperRR
 
-from strongarm.limits import Limits
-from strongarm.robots import PAPER_TABLE2, PlanarRR
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PAPER_TABLE2, PlanarRR
 
 
 def reference_model(payload=0.0, link2_length=0.286):

@@ -7,13 +7,13 @@ import pytest
 from paper_cases import T1At50_75
 
 from strongarm.cli import main
-from strongarm.limits import Limits
-from strongarm.multistart import initial_guess
-from strongarm.planner import solve
-from strongarm.problem import TrajectoryProblem
-from strongarm.robots import PlanarRR
-from strongarm.solvers import SolverOptions
-from strongarm.task import get_task
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import get_task
+from strongarm.nlp.problem import TrajectoryProblem
+from strongarm.nlp.solvers import SolverOptions
+from strongarm.planning.multistart import initial_guess
+from strongarm.planning.planner import solve
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +69,7 @@ def test_unsolvable_request_is_not_success():
     with pytest.warns(UserWarning, match="these are percent"):  # 1 % is meant here
         lim = Limits.percent_of_static(robot, [1, 1])
     pb = TrajectoryProblem(robot, get_task("T1"), lim, 3)
-    from strongarm.problem import ProblemOptions
+    from strongarm.nlp.problem import ProblemOptions
 
     pb = TrajectoryProblem(robot, get_task("T1"), lim, 3, ProblemOptions(max_duration=2.0))
     res = solve(pb, starts=2, seed=0, solver=SolverOptions(max_iter=60))
@@ -77,7 +77,7 @@ def test_unsolvable_request_is_not_success():
     assert "feasible" in res.message or "verification" in res.message
     # and why: no torque history at all does T1 within 2 s at 1 % of static effort (the
     # fastest one takes about 10 s)
-    from strongarm.bounds import explain_failure
+    from strongarm.planning.bounds import explain_failure
 
     why = explain_failure(res)
     assert "out of reach within max_duration = 2 s: the fastest torque history" in why, why
@@ -108,7 +108,7 @@ def test_default_solver_succeeds_from_random_guesses():
 def test_knot_times_are_constraint_points():
     robot = PlanarRR()
     lim = Limits.percent_of_static(robot, [50, 75])
-    from strongarm.problem import ProblemOptions
+    from strongarm.nlp.problem import ProblemOptions
 
     with_knots = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4])
     paper = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4],

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from strongarm.spline import SplineBasis, SplineTrajectory
+from strongarm.model.spline import SplineBasis, SplineTrajectory
 
 finite = st.floats(-4.0, 4.0, allow_nan=False)
 

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from strongarm.sqp import ElasticSQP
+from strongarm.nlp.sqp import ElasticSQP
 
 
 class HS71:
@@ -109,10 +109,10 @@ def test_parameters_reach_the_functions():
 def test_active_point_hessian_is_the_full_hessian(extra):
     # The problem's Hessian over points with multipliers only must equal CasADi's Hessian
     # of the whole Lagrangian (same multipliers), with refinement slots in use.
-    from strongarm.limits import Limits
-    from strongarm.problem import TrajectoryProblem
-    from strongarm.robots import PlanarRR
-    from strongarm.task import get_task
+    from strongarm.model.limits import Limits
+    from strongarm.model.robots import PlanarRR
+    from strongarm.model.task import get_task
+    from strongarm.nlp.problem import TrajectoryProblem
 
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T1"),

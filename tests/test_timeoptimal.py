@@ -1,4 +1,4 @@
-"""Tests of the time-optimal (Bang-bang) baseline, strongarm.timeoptimal."""
+"""Tests of the time-optimal (Bang-bang) baseline, strongarm.baselines.timeoptimal."""
 
 from __future__ import annotations
 
@@ -8,16 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from strongarm.limits import Limits
-from strongarm.robots.planar import PlanarArm, PlanarLink, PlanarRR
-from strongarm.task import Task, get_task
-from strongarm.timeoptimal import (
+from strongarm.baselines.timeoptimal import (
     PAPER_BANGBANG_DURATIONS,
     TimeOptimalResult,
     _extract_structure,
     paper_duration,
     solve_time_optimal,
 )
+from strongarm.model.limits import Limits
+from strongarm.model.robots.planar import PlanarArm, PlanarLink, PlanarRR
+from strongarm.model.task import Task, get_task
 
 INERTIA = 0.02  # kg*m^2
 TAU_MAX = 0.5  # N*m

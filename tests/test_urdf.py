@@ -11,9 +11,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from strongarm.robots import Payload, PlanarArm, PlanarLink, URDFRobot, example_robot
-from strongarm.robots import urdf as urdf_mod
-from strongarm.robots.urdf import example_robot_urdf
+from strongarm.model.robots import Payload, PlanarArm, PlanarLink, URDFRobot, example_robot
+from strongarm.model.robots import urdf as urdf_mod
+from strongarm.model.robots.urdf import example_robot_urdf
 
 PLANAR3 = Path(__file__).resolve().parents[1] / "examples" / "planar3.urdf"
 N_STATES = 25
@@ -229,7 +229,7 @@ def test_pickle_round_trip():
 
 
 def test_pickle_planar_arms():
-    from strongarm.robots import PlanarRR
+    from strongarm.model.robots import PlanarRR
 
     q, qd, qdd = states(2, n=5, seed=1)
     for r in (PlanarRR(0.3, payload_inertia=1e-4),

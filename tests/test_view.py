@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from strongarm import cli
-from strongarm.animation import animate, arm_geometry
-from strongarm.report import write_report
+from strongarm.display.animation import animate, arm_geometry
+from strongarm.display.report import write_report
 
 DATA = Path(__file__).resolve().parent / "data" / "t1_result.json"
 PLANAR3 = Path(__file__).resolve().parents[1] / "examples" / "planar3.urdf"
@@ -116,7 +116,7 @@ def test_animate_marks_payload_of_a_planar_arm(t1, tmp_path):
 
 
 def test_animate_urdf_arm_in_a_projection(tmp_path):
-    from strongarm.robots import URDFRobot
+    from strongarm.model.robots import URDFRobot
 
     robot = URDFRobot(PLANAR3, gravity=[0.0, -9.81, 0.0])
     t = np.linspace(0.0, 1.0, 21)

@@ -29,43 +29,43 @@ __version__ = "0.2.0"
 # public name -> (module, attribute)
 _API: dict[str, tuple[str, str]] = {
     # robots, tasks, limits
-    "RobotModel": ("robots.base", "RobotModel"),
-    "PlanarRR": ("robots.planar", "PlanarRR"),
-    "PlanarArm": ("robots.planar", "PlanarArm"),
-    "PlanarLink": ("robots.planar", "PlanarLink"),
-    "Payload": ("robots.planar", "Payload"),
-    "URDFRobot": ("robots.urdf", "URDFRobot"),
-    "example_robot": ("robots.urdf", "example_robot"),
-    "Task": ("task", "Task"),
-    "paper_task": ("task", "get_task"),
-    "Limits": ("limits", "Limits"),
+    "RobotModel": ("model.robots.base", "RobotModel"),
+    "PlanarRR": ("model.robots.planar", "PlanarRR"),
+    "PlanarArm": ("model.robots.planar", "PlanarArm"),
+    "PlanarLink": ("model.robots.planar", "PlanarLink"),
+    "Payload": ("model.robots.planar", "Payload"),
+    "URDFRobot": ("model.robots.urdf", "URDFRobot"),
+    "example_robot": ("model.robots.urdf", "example_robot"),
+    "Task": ("model.task", "Task"),
+    "paper_task": ("model.task", "get_task"),
+    "Limits": ("model.limits", "Limits"),
     # the problem and its solver settings
-    "TrajectoryProblem": ("problem", "TrajectoryProblem"),
-    "ProblemOptions": ("problem", "ProblemOptions"),
-    "SolverOptions": ("solvers", "SolverOptions"),
-    "Tolerances": ("verification", "Tolerances"),
+    "TrajectoryProblem": ("nlp.problem", "TrajectoryProblem"),
+    "ProblemOptions": ("nlp.problem", "ProblemOptions"),
+    "SolverOptions": ("nlp.solvers", "SolverOptions"),
+    "Tolerances": ("planning.verification", "Tolerances"),
     # planning and its results
-    "solve": ("planner", "solve"),
-    "TrajectoryResult": ("result", "TrajectoryResult"),
-    "verify": ("verification", "verify"),
-    "VerificationReport": ("verification", "VerificationReport"),
-    "load_result": ("resultio", "load_result"),
-    "SavedResult": ("resultio", "SavedResult"),
+    "solve": ("planning.planner", "solve"),
+    "TrajectoryResult": ("planning.result", "TrajectoryResult"),
+    "verify": ("planning.verification", "verify"),
+    "VerificationReport": ("planning.verification", "VerificationReport"),
+    "load_result": ("files.results", "load_result"),
+    "SavedResult": ("files.results", "SavedResult"),
     # the questions
-    "solve_time_optimal": ("timeoptimal", "solve_time_optimal"),
-    "TimeOptimalResult": ("timeoptimal", "TimeOptimalResult"),
-    "solve_effort_bound": ("effortbound", "solve_effort_bound"),
-    "EffortBoundResult": ("effortbound", "EffortBoundResult"),
-    "max_payload": ("payload", "max_payload"),
-    "PayloadResult": ("payload", "PayloadResult"),
-    "payload_curve": ("payload", "payload_curve"),
-    "PayloadCurve": ("payload", "PayloadCurve"),
-    "plot_payload_curve": ("plotting", "plot_payload_curve"),
-    "load_spec": ("spec", "load_spec"),
+    "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
+    "TimeOptimalResult": ("baselines.timeoptimal", "TimeOptimalResult"),
+    "solve_effort_bound": ("baselines.effortbound", "solve_effort_bound"),
+    "EffortBoundResult": ("baselines.effortbound", "EffortBoundResult"),
+    "max_payload": ("questions.payload", "max_payload"),
+    "PayloadResult": ("questions.payload", "PayloadResult"),
+    "payload_curve": ("questions.payload", "payload_curve"),
+    "PayloadCurve": ("questions.payload", "PayloadCurve"),
+    "plot_payload_curve": ("display.plotting", "plot_payload_curve"),
+    "load_spec": ("files.spec", "load_spec"),
     # display
-    "plot": ("plotting", "plot"),
-    "animate": ("animation", "animate"),
-    "write_report": ("report", "write_report"),
+    "plot": ("display.plotting", "plot"),
+    "animate": ("display.animation", "animate"),
+    "write_report": ("display.report", "write_report"),
     # errors
     "InputError": ("errors", "InputError"),
 }
@@ -108,26 +108,26 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from .animation import animate
-    from .effortbound import EffortBoundResult, solve_effort_bound
+    from .baselines.effortbound import EffortBoundResult, solve_effort_bound
+    from .baselines.timeoptimal import TimeOptimalResult, solve_time_optimal
+    from .display.animation import animate
+    from .display.plotting import plot, plot_payload_curve
+    from .display.report import write_report
     from .errors import InputError
-    from .limits import Limits
-    from .payload import PayloadCurve, PayloadResult, max_payload, payload_curve
-    from .planner import solve
-    from .plotting import plot, plot_payload_curve
-    from .problem import ProblemOptions, TrajectoryProblem
-    from .report import write_report
-    from .result import TrajectoryResult
-    from .resultio import SavedResult, load_result
-    from .robots.base import RobotModel
-    from .robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
-    from .robots.urdf import URDFRobot, example_robot
-    from .solvers import SolverOptions
-    from .spec import load_spec
-    from .task import Task
-    from .task import get_task as paper_task
-    from .timeoptimal import TimeOptimalResult, solve_time_optimal
-    from .verification import Tolerances, VerificationReport, verify
+    from .files.results import SavedResult, load_result
+    from .files.spec import load_spec
+    from .model.limits import Limits
+    from .model.robots.base import RobotModel
+    from .model.robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
+    from .model.robots.urdf import URDFRobot, example_robot
+    from .model.task import Task
+    from .model.task import get_task as paper_task
+    from .nlp.problem import ProblemOptions, TrajectoryProblem
+    from .nlp.solvers import SolverOptions
+    from .planning.planner import solve
+    from .planning.result import TrajectoryResult
+    from .planning.verification import Tolerances, VerificationReport, verify
+    from .questions.payload import PayloadCurve, PayloadResult, max_payload, payload_curve
 
 
 def __getattr__(name: str):

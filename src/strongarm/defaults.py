@@ -9,7 +9,7 @@ from __future__ import annotations
 N_SPLINES = 6  # cubic pieces per joint (paper §3.3: the best trade-off on its tasks)
 STARTS = 100  # random starts after the seeded ones
 SEED = 0
-INIT = "seeded"  # see strongarm.seeded; "random" is the paper's protocol (§3.2.3)
+INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)
 SOLVER = "sqp"
 OBJECTIVE = "time"
 TIME_WEIGHT = 1.0  # weighted objective: time_weight * T + energy_weight * E

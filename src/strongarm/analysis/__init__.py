@@ -8,6 +8,8 @@
   resumable after an interruption;
 * :mod:`.runner`: local worker processes or a Dask cluster;
 * :mod:`.figures`: CSV tables and figures redrawn from the database alone.
+
+Imports ``questions/``, ``planning/`` and everything below them; never ``cli/``.
 """
 
 from .figures import plot_all

@@ -16,8 +16,8 @@ import math
 import os
 from collections.abc import Sequence
 
-from ..jsonio import write_text
-from ..plotting import bar_panels
+from ..display.plotting import bar_panels
+from ..files.atomic import write_text
 from .store import BOUND_KEY, Store
 
 FIRST_COLUMNS = (
@@ -101,7 +101,7 @@ def first_table(store: Store) -> list[dict]:
 
 def _label_value(r: dict, k: str):
     """A row's value of a label key; N is "auto" where it is the planner's default."""
-    from ..problem import default_points
+    from ..nlp.problem import default_points
 
     if k == "n_points" and r[k] == default_points(r["n_splines"]):
         return "auto"
@@ -219,7 +219,7 @@ def plot_second(table: Sequence[dict], path: str) -> None:
     for each variant and initialisation, with the seeded runs' effort seed (the least
     limit scale of a smooth trajectory on n splines) and the bound over any torque
     history."""
-    from ..plotting import _mpl, save_figure
+    from ..display.plotting import _mpl, save_figure
 
     plt = _mpl()
     tasks = sorted({r["task"] for r in table})

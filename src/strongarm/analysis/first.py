@@ -18,12 +18,12 @@ import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from ..limits import Limits
-from ..multistart import StartSpec
-from ..problem import ProblemOptions, TrajectoryProblem
-from ..robots import PlanarRR
-from ..solvers import SolverOptions
-from ..task import get_task
+from ..model.limits import Limits
+from ..model.robots import PlanarRR
+from ..model.task import get_task
+from ..nlp.problem import ProblemOptions, TrajectoryProblem
+from ..nlp.solvers import SolverOptions
+from ..planning.multistart import StartSpec
 from .protocol import (
     PAPER_BANGBANG_DURATIONS,
     PAPER_LIMITS_PCT,
@@ -58,10 +58,10 @@ class FirstConfig:
     solver : {"sqp", "ipopt", "casadi-sqp"}
     init : {"seeded", "random", "continuation"}
         ``"random"``: the paper's protocol. ``"seeded"`` (default): the same random
-        starts, after the seeded ones of :func:`strongarm.planner.solve` (rows with
+        starts, after the seeded ones of :func:`strongarm.planning.planner.solve` (rows with
         negative start indices; their status names the seed family).
     reference : {"computed", "paper"}
-        Time-optimal T from :func:`strongarm.timeoptimal.solve_time_optimal` (falling
+        Time-optimal T from :func:`strongarm.baselines.timeoptimal.solve_time_optimal` (falling
         back to the paper's values at 50 %/75 % if it fails or is unavailable), or the
         paper's values only.
     """
@@ -104,15 +104,15 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
                                                                                str]:
     """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
 
-    Uses the cached baseline of :func:`strongarm.baselines.time_optimal` (computed by
-    :func:`strongarm.timeoptimal.solve_time_optimal` when absent); if the solve does not
+    Uses the cached baseline of :func:`strongarm.baselines.cache.time_optimal` (computed by
+    :func:`strongarm.baselines.timeoptimal.solve_time_optimal` when absent); if the solve does not
     succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
     paper's values).
     """
     fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
     paper = tuple(float(v) for v in limits_pct) == PAPER_LIMITS_PCT
     # The same baseline as `strongarm bangbang` (64 guesses), shared through its cache.
-    from ..baselines import time_optimal
+    from ..baselines.cache import time_optimal
 
     robot = PlanarRR()
     try:
@@ -122,7 +122,7 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
         why = f"time-optimal solve raised {type(err).__name__}"
     else:
         if data.get("success"):
-            return float(data["duration"]), "strongarm.timeoptimal"
+            return float(data["duration"]), "strongarm.baselines.timeoptimal"
         why = "time-optimal solve failed"
     if paper and task_name in fallback:
         return float(fallback[task_name]), f"paper §3.3 ({why})"
@@ -179,8 +179,8 @@ def _check_existing_limits(store: Store, config: FirstConfig) -> None:
 
 def _seed_transcriptions(config: FirstConfig, pool: Pool) -> None:
     """Compute (or find cached) the direct transcriptions every seed unit reads."""
-    from .. import baselines as cache
-    from ..effortbound import DEFAULT_HORIZON
+    from ..baselines import cache
+    from ..baselines.effortbound import DEFAULT_HORIZON
 
     jobs = pool.jobs if pool.kind != "dask" else 1
     for t in config.tasks:
@@ -253,7 +253,7 @@ def first_units(config: FirstConfig, done: set[tuple]) -> tuple[list[Unit], int]
 def seed_outcomes(t: str, n: int, config: FirstConfig) -> list:
     """The seeded starts of (task, n) (run in a worker): their outcomes, each status
     prefixed with its seed family."""
-    from ..planner import solve
+    from ..planning.planner import solve
 
     res = solve(_problem(config, t, n), starts=0, jobs=1, init="seeded",
                 solver=SolverOptions(method=config.solver))

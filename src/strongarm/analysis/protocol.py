@@ -9,14 +9,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..multistart import INITS
-from ..paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS
-from ..paper import LEVELS_JOINT1, LEVELS_JOINT2
-from ..paper import PERCENT_OF_STATIC as PAPER_LIMITS_PCT
-from ..paper import SPLINES as PAPER_SPLINES
-from ..paper import TASKS as PAPER_TASKS
-from ..solvers import METHODS
-from ..task import get_task
+from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS
+from ..model.paper import LEVELS_JOINT1, LEVELS_JOINT2
+from ..model.paper import PERCENT_OF_STATIC as PAPER_LIMITS_PCT
+from ..model.paper import SPLINES as PAPER_SPLINES
+from ..model.paper import TASKS as PAPER_TASKS
+from ..model.task import get_task
+from ..nlp.solvers import METHODS
+from ..planning.multistart import INITS
 
 __all__ = ["LEVELS_JOINT1", "LEVELS_JOINT2", "PAPER_BANGBANG_DURATIONS", "PAPER_LIMITS_PCT",
            "PAPER_SPLINES", "PAPER_TASKS", "RunSummary", "candidates", "check_common",

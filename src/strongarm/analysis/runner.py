@@ -1,8 +1,8 @@
 """Running single optimisations on local worker processes or a Dask cluster.
 
-A *unit* is one start of one problem: a :class:`~strongarm.multistart.StartSpec`, a
+A *unit* is one start of one problem: a :class:`~strongarm.planning.multistart.StartSpec`, a
 start index and optionally an explicit initial guess. Workers run
-:func:`strongarm.multistart.run_one` and return the outcome with its start and end
+:func:`strongarm.planning.multistart.run_one` and return the outcome with its start and end
 times; only the parent process writes to the database. Start ``i`` draws its random
 guess from ``numpy.random.default_rng([seed, i])``, so a unit's result does not depend
 on which worker runs it, in which order, or whether the workers are local processes
@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from .._pool import abort_pool, usable_cores
-from ..multistart import StartSpec, run_one
-from ..start import StartOutcome
+from ..planning.multistart import StartSpec, run_one
+from ..planning.start import StartOutcome
 
 
 @dataclass

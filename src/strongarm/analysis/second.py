@@ -50,14 +50,14 @@ import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from ..effortbound import DEFAULT_HORIZON
-from ..limits import Limits
-from ..multistart import StartSpec
-from ..problem import ProblemOptions, TrajectoryProblem
-from ..robots import PlanarRR
-from ..seeding import embed, refinement_chain
-from ..solvers import SolverOptions
-from ..task import get_task
+from ..baselines.effortbound import DEFAULT_HORIZON
+from ..model.limits import Limits
+from ..model.robots import PlanarRR
+from ..model.task import get_task
+from ..nlp.problem import ProblemOptions, TrajectoryProblem
+from ..nlp.solvers import SolverOptions
+from ..planning.multistart import StartSpec
+from ..planning.seeds import embed, refinement_chain
 from .protocol import (
     EFFORT,
     LEVELS_JOINT1,
@@ -269,7 +269,7 @@ def claim_failure_cap(store: Store, config: SecondConfig) -> None:
 
 
 def predecessor(n: int, splines: Sequence[int]) -> int | None:
-    """The n/p of :func:`strongarm.seeding.refinement_chain` if it is among ``splines``."""
+    """The n/p of :func:`strongarm.planning.seeds.refinement_chain` if it is among ``splines``."""
     chain = refinement_chain(n)
     return chain[-2] if len(chain) > 1 and chain[-2] in splines else None
 
@@ -282,10 +282,9 @@ def effort_seed(task: str, n: int, config: SecondConfig,
     Runs in a worker; returns the ``effort_seeds`` row."""
     import numpy as np
 
-    from .. import baselines as cache
-    from ..planner import solve
-    from ..seeded import Seed
-    from ..seeding import fit_knots
+    from ..baselines import cache
+    from ..planning.planner import solve
+    from ..planning.seeds import Seed, fit_knots
 
     t0 = time.time()
     pe = _problem(task, n, config, objective="effort", max_duration=config.horizon)
@@ -495,7 +494,7 @@ def run_second(directory: str, config: SecondConfig | None = None, jobs: int = 1
             run = _SecondRun(store, config, pool, uuid.uuid4().hex)
             skipped = sum(len(run.rows_of(w)) for w in walks)
             if config.init == "seeded":
-                from .. import baselines as cache
+                from ..baselines import cache
 
                 for t in config.tasks:  # the bounds first: every effort seed reads one
                     pe = _problem(t, 2, config)

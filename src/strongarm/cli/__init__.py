@@ -10,7 +10,8 @@ atomically, so bad input exits non-zero and leaves no file behind. Exit codes:
 * 130 -- interrupted (Ctrl-C); finished work is kept.
 
 This package is the only code that knows the options' names; each sub-command lives in
-its own module and registers itself here.
+its own module and registers itself here. It may import every other layer; none
+imports it.
 """
 
 from __future__ import annotations

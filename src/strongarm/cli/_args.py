@@ -43,7 +43,7 @@ def floats(text: str, label: str) -> list[float]:
 
 def parse_limits(tokens: Sequence[str], robot):
     """``50% 75%`` (percent of static effort) or ``0.409 0.121`` (N*m), one per joint."""
-    from ..limits import Limits
+    from ..model.limits import Limits
 
     if len(tokens) != robot.dof:
         raise InputError(f"--limits needs {robot.dof} values (one per joint of "
@@ -64,7 +64,7 @@ def parse_limits(tokens: Sequence[str], robot):
 
 
 def build_robot(args):
-    from ..robots import PlanarRR
+    from ..model.robots import PlanarRR
 
     payload = getattr(args, "payload", None) or 0.0
     if not np.isfinite(payload) or payload < 0:
@@ -73,7 +73,7 @@ def build_robot(args):
 
 
 def build_task(args, robot):
-    from ..task import Task, get_task
+    from ..model.task import Task, get_task
 
     explicit = [args.start_position, args.end_position, args.start_velocity, args.end_velocity]
     if args.task and any(e is not None for e in explicit):
@@ -211,8 +211,8 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
 
 
 def make_problem(args, robot, task, limits):
-    from ..effortbound import DEFAULT_HORIZON
-    from ..problem import ProblemOptions, TrajectoryProblem
+    from ..baselines.effortbound import DEFAULT_HORIZON
+    from ..nlp.problem import ProblemOptions, TrajectoryProblem
 
     if args.points is not None:
         positive_int("--points", args.points, 2)
@@ -255,7 +255,7 @@ def spec_inputs(args, option_defaults: dict | None = None):
     ``[solve]`` settings to ``args`` wherever the command line left the option at its
     default (``option_defaults``, default :data:`SOLVE_DEFAULTS`; keys not in it are
     the spec's to ignore)."""
-    from ..spec import load_spec
+    from ..files.spec import load_spec
 
     refuse_with_spec(args)
     spec = load_spec(args.spec)

@@ -71,7 +71,7 @@ def parse_limits_pct(tokens: Sequence[str]) -> tuple[float, float]:
 
 
 def _jobs(args) -> int:
-    from ..multistart import default_jobs
+    from ..planning.multistart import default_jobs
 
     if args.jobs is None:
         return default_jobs()
@@ -197,7 +197,7 @@ def register(subparsers) -> None:
                    help="torque limits of joints 1 and 2, %% of static effort "
                         "(default 50%% 75%%)")
     f.add_argument("--reference", choices=("computed", "paper"), default="computed",
-                   help="time-optimal T: computed by strongarm.timeoptimal (default; the "
+                   help="time-optimal T: computed by strongarm.baselines.timeoptimal (default; the "
                         "paper's values if it fails) or the paper's 0.7/0.64/0.9/0.85 s")
     f.set_defaults(func=cmd_first)
     s = sub.add_parser("second", help="lowest torque limits reached (Table 4, Fig. 6)")

@@ -64,8 +64,8 @@ def _setup(args):
 
 
 def cmd_bangbang(args: argparse.Namespace) -> int:
-    from ..baselines import time_optimal
-    from ..jsonio import write_json
+    from ..baselines.cache import time_optimal
+    from ..files.atomic import write_json
     from ._args import EXIT_NOT_FOUND, InputError, check_out, positive_int
 
     robot, task, limits = _setup(args)
@@ -86,7 +86,7 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
-        from ..plotting import plot_trajectory
+        from ..display.plotting import plot_trajectory
 
         plot_trajectory(data, args.plot, title=f"{task.name}: Bang-bang, T = "
                                               f"{data['duration']:.4f} s")
@@ -105,10 +105,10 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
 
 
 def _effort_bound(args, robot, task, limits, jobs) -> int:
-    from ..baselines import effort_bound
-    from ..bounds import BOUND_GUESSES
-    from ..effortbound import DEFAULT_HORIZON
-    from ..jsonio import write_json
+    from ..baselines.cache import effort_bound
+    from ..baselines.effortbound import DEFAULT_HORIZON
+    from ..files.atomic import write_json
+    from ..planning.bounds import BOUND_GUESSES
     from ._args import EXIT_NOT_FOUND, InputError
 
     horizon = DEFAULT_HORIZON if args.max_duration is None else args.max_duration
@@ -119,7 +119,7 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
-        from ..plotting import plot_trajectory
+        from ..display.plotting import plot_trajectory
 
         plot_trajectory(data, args.plot, title=f"{task.name}: least effort, s = "
                                               f"{data['limit_scale']:.4f}")
@@ -133,12 +133,12 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from ..baselines import time_optimal
-    from ..jsonio import write_json
-    from ..multistart import default_jobs
-    from ..planner import solve
-    from ..plotting import plot_comparison
-    from ..solvers import SolverOptions
+    from ..baselines.cache import time_optimal
+    from ..display.plotting import plot_comparison
+    from ..files.atomic import write_json
+    from ..nlp.solvers import SolverOptions
+    from ..planning.multistart import default_jobs
+    from ..planning.planner import solve
     from ._args import EXIT_NOT_FOUND, check_out, make_problem, positive_int
 
     robot, task, limits = _setup(args)

@@ -64,10 +64,10 @@ def _num(v) -> str:
 
 
 def cmd_payload(args: argparse.Namespace) -> int:
-    from ..jsonio import write_json, write_text
-    from ..multistart import default_jobs
-    from ..payload import max_payload, parse_durations, payload_curve
-    from ..problem import ProblemOptions
+    from ..files.atomic import write_json, write_text
+    from ..nlp.problem import ProblemOptions
+    from ..planning.multistart import default_jobs
+    from ..questions.payload import max_payload, parse_durations, payload_curve
     from ._args import (
         EXIT_NOT_FOUND,
         InputError,
@@ -170,7 +170,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
                   for p in curve.points]
         write_text(args.csv, "\n".join(lines) + "\n")
     if curve is not None and args.plot:
-        from ..plotting import plot_payload_curve
+        from ..display.plotting import plot_payload_curve
 
         plot_payload_curve(curve, path=args.plot,
                            title=f"{robot.name} {task.name}: payload against time allowed")

@@ -73,10 +73,10 @@ TRANSCRIPTION = {"auto": None, "on": True, "off": False}
 
 
 def cmd_solve(args) -> int:
-    from ..bounds import attach_bounds, explain_failure
-    from ..multistart import default_jobs
-    from ..planner import solve
-    from ..solvers import SolverOptions
+    from ..nlp.solvers import SolverOptions
+    from ..planning.bounds import attach_bounds, explain_failure
+    from ..planning.multistart import default_jobs
+    from ..planning.planner import solve
 
     spec = None
     if args.spec:
@@ -110,16 +110,16 @@ def cmd_solve(args) -> int:
 
 
 def emit(res, data: dict, args) -> int:
-    from ..jsonio import write_json
+    from ..files.atomic import write_json
 
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
-        from ..plotting import plot_trajectory
+        from ..display.plotting import plot_trajectory
 
         plot_trajectory(data, args.plot)
     if getattr(args, "report", None) and data.get("t"):
-        from ..report import write_report
+        from ..display.report import write_report
 
         write_report(data, args.report)
     print(summary(res, data))

@@ -13,7 +13,7 @@ import argparse
 import math
 from collections.abc import Sequence
 
-from ..animation import FORMATS, PROJECTIONS
+from ..display.animation import FORMATS, PROJECTIONS
 
 REPORT_SUFFIXES = (".html",)
 
@@ -22,13 +22,13 @@ MAX_PLAYBACK_S = 600.0  # s: longer animations are refused (say --duration)
 
 
 def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
-    """A result file, checked against its format (:mod:`strongarm.resultio`); errors
+    """A result file, checked against its format (:mod:`strongarm.files.results`); errors
     name ``label`` (the argument) and the file. With ``payload_ok``, a payload result
     (its ``trajectory`` checked) is accepted too."""
-    from ..resultio import check_document, read_document
+    from ..files.results import check_document, read_document
 
     data = read_document(path, label)
-    if payload_ok and data.get("format") == "strongarm.payload/1":
+    if payload_ok and data.get("format") == "strongarm.questions.payload/1":
         if not isinstance(data.get("trajectory"), dict):
             raise ValueError(f"{label}: the payload result has no trajectory (no payload was "
                              "found)")
@@ -47,7 +47,7 @@ def check_output(path: str, label: str, suffixes: Sequence[str]) -> None:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     """Write the animation of a result (``strongarm animate``)."""
-    from ..animation import animate
+    from ..display.animation import animate
 
     check_output(args.out, "--out", FORMATS)
     data = load_result(args.result, "RESULT")
@@ -67,7 +67,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the HTML report of a result (``strongarm report``)."""
-    from ..report import write_report
+    from ..display.report import write_report
 
     check_output(args.out, "--out", REPORT_SUFFIXES)
     data = load_result(args.result, "RESULT", payload_ok=True)

@@ -1,0 +1,654 @@
+"""Time-optimal (Bang-bang) baseline under constant torque limits (paper §1, §3.3).
+
+The paper compares its smooth spline trajectories with the *optimal Bang-bang*
+trajectories of the same tasks (Gallant & Gosselin 2016, §3.3, Fig. 4c-d): every joint
+torque is at its lower or upper limit at all times and the optimisation vector is the
+set of switching times. This module computes that baseline in three stages:
+
+1. **Direct method.** Multiple shooting with piecewise-constant torques on a uniform
+   grid of ``N`` intervals over [0, T], T a decision variable in [0.01, 20] s, RK4
+   substeps of the CasADi forward dynamics inside every interval, solved by IPOPT with
+   exact (CasADi AD) first and second derivatives. Several seeded initial guesses
+   (straight line at several T, swings, random perturbations); the best converged one
+   is kept and the grid is doubled until T changes by less than ``rel_tol``.
+2. **Bang-bang refinement.** The switching structure of the direct solution (per joint,
+   arcs at the upper or lower limit) fixes the torque pattern; the decision variables are
+   then the arc durations (equivalently the switch times of every joint) and T, the end
+   state is reached by many fixed RK4 steps per arc (step = arc duration / steps), and
+   IPOPT minimises T warm-started from the direct solution. Interior (singular) arcs
+   cannot be written in this form, in which case the direct solution is kept.
+3. **Verification.** The final torques are simulated from the start state with
+   :func:`scipy.integrate.solve_ivp` (DOP853, ``rtol = atol = 1e-10``), arc by arc so the
+   torque discontinuities fall on integration boundaries, using the robot's independent
+   :meth:`~strongarm.model.robots.base.RobotModel.forward_dynamics_reference` (Pinocchio ABA for
+   the built-in arms). ``success`` requires solver convergence, every end position and
+   velocity within 1e-3 (rad, rad/s) of the task, and torques within the limits.
+
+All quantities are SI: s, rad, rad/s, rad/s^2, N*m.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from ..model.limits import Limits
+from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
+from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
+from ..model.robots.base import RobotModel
+from ..model.task import Task
+from ..progress import reporter
+from .transcription import (
+    CONVERGED,
+    MIN_DURATION,
+    Simulation,
+    default_jobs,
+    ipopt_settings,
+    rk4_function,
+    simulate_torques,
+    solve_direct,
+)
+
+MAX_DURATION = 20.0  # s, upper bound on T
+STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
+TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
+MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
+# The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
+# for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
+_GUESS_IPOPT = {"max_iter": 1000, "max_wall_time": 15.0}
+_CONVERGED = CONVERGED
+
+Arc = tuple[float, float, str]
+
+
+# ============================================================================ result
+class TimeOptimalResult(OptimizeResult):
+    """Result of :func:`solve_time_optimal` (a :class:`scipy.optimize.OptimizeResult`).
+
+    Attributes
+    ----------
+    success : bool
+        Solver converged, the verified end state is within 1e-3 rad (rad/s) of the task's
+        in every coordinate and the torques are within the limits.
+    status : int
+        0 success; 1 no solver run converged; 2 verified end-state error too large;
+        3 torques outside the limits.
+    message : str
+        What was done (Bang-bang refinement or direct solution, and why) and any failure.
+    x : ndarray
+        Final decision vector. Bang-bang: the switch times of joint 1, then of joint 2,
+        ..., then T (s), the paper's optimisation vector. Direct fallback: the torques of
+        every interval (row-major, ``N x dof``, N*m), then T.
+    nit : int
+        IPOPT iterations of the final solve.
+    fun : float
+        The objective, equal to ``duration``.
+    duration : float
+        Trajectory time T (s).
+    method : str
+        ``"bang-bang"`` (switch-time refinement) or ``"direct"`` (fallback).
+    switch_times : list of list of float
+        Per joint, the times (s) at which its torque switches limit.
+    arcs : list of list of (float, float, str)
+        Per joint, ``(t_start, t_end, kind)`` with kind ``"upper"``, ``"lower"`` or
+        ``"interior"`` (a singular arc, torque strictly inside the limits).
+    final_state_error : float
+        Max abs difference between the verified simulated end state and the task's end
+        state, over positions (rad) and velocities (rad/s).
+    final_state : ndarray
+        Simulated end state ``[q, qd]``.
+    torque_excess : float
+        Largest limit excess of the applied torques, relative to the torque range.
+    direct_duration : float
+        T (s) of the (mesh-refined) direct method.
+    n_intervals : int
+        Grid size N of the final direct solve.
+    mesh_history : list of (int, float)
+        ``(N, T)`` of every direct solve on the refinement ladder.
+    guesses : list of dict
+        Per initial guess: its description, initial T, final T, IPOPT status.
+    wall_time_s : float
+        Wall-clock time of the whole computation (s; same name as in
+        :class:`~strongarm.planning.result.TrajectoryResult`).
+    """
+
+    def __repr__(self) -> str:
+        state = "verified" if self.get("success") else "not verified"
+        return (f"<TimeOptimalResult {state}: T = {self.get('duration', float('nan')):.6g} s; "
+                f"{len(self.get('guesses', []))} guesses, "
+                f"{self.get('wall_time_s', float('nan')):.2f} s>")
+
+    def sample(self, k: int = 200) -> dict[str, list]:
+        """Samples of the verified (simulated) trajectory at ``k`` equally spaced times.
+
+        Parameters
+        ----------
+        k : int
+            Number of samples, >= 2, from t = 0 to t = T inclusive.
+
+        Returns
+        -------
+        dict
+            ``t`` (k,) in s; ``q`` rad, ``qd`` rad/s, ``qdd`` rad/s^2 and ``tau`` N*m,
+            each a ``k x dof`` nested list. At a switch time the torque after the switch
+            is reported (right-continuous), at t = T the last arc's.
+        """
+        if int(k) != k or k < 2:
+            raise ValueError(f"the number of samples k must be an integer >= 2, got {k}")
+        sim: Simulation = self._simulation
+        t = np.linspace(0.0, sim.boundaries[-1], int(k))
+        q, qd, qdd, tau = sim.evaluate(t, self._robot.forward_dynamics_reference())
+        return {"t": t.tolist(), "q": q.tolist(), "qd": qd.tolist(), "qdd": qdd.tolist(),
+                "tau": tau.tolist()}
+
+    def to_dict(self, samples: int = 200) -> dict:
+        """JSON-ready summary with ``samples`` points of the verified trajectory.
+
+        Parameters
+        ----------
+        samples : int
+            Number of time samples (see :meth:`sample`).
+
+        Returns
+        -------
+        dict
+            Keys ``success, message, duration, t, q, qd, qdd, tau, switch_times, arcs,
+            final_state_error, direct_duration, limits, task, robot, paper_duration,
+            units`` and a few diagnostics (``method``, ``status``, ``n_intervals``,
+            ``mesh_history``, ``wall_time_s``). ``paper_duration`` is the paper's Bang-bang
+            time (s) when robot, task and limits are the paper's, else ``None``.
+        """
+        s = self.sample(samples)
+        return {
+            "success": bool(self.success),
+            "status": int(self.status),
+            "message": str(self.message),
+            "method": self.method,
+            "duration": float(self.duration),
+            **s,
+            "switch_times": [[float(v) for v in ts] for ts in self.switch_times],
+            "arcs": [[[float(a), float(b), kind] for a, b, kind in arcs] for arcs in self.arcs],
+            "final_state_error": float(self.final_state_error),
+            "direct_duration": float(self.direct_duration),
+            "n_intervals": int(self.n_intervals),
+            "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
+            "direct": self._direct_nodes(),
+            "wall_time_s": float(self.wall_time_s),
+            "limits": self._limits.to_dict(),
+            "task": self._task.to_dict(),
+            "robot": self._robot.describe(),
+            "paper_duration": paper_duration(self._robot, self._task, self._limits),
+            "units": {"t": "s", "duration": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2",
+                      "tau": "N*m", "switch_times": "s", "arcs": "s",
+                      "final_state_error": "rad (positions), rad/s (velocities)",
+                      "paper_duration": "s"},
+        }
+
+
+    def _direct_nodes(self) -> dict:
+        """The direct solution's node states (what seeds are fitted to): its times (s),
+        positions (rad) and velocities (rad/s)."""
+        d, dof = self._direct, self._robot.dof
+        return {"t": d.times.tolist(), "q": d.states[:, :dof].tolist(),
+                "qd": d.states[:, dof:].tolist(), "duration": float(d.duration)}
+
+
+def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | None:
+    """The paper's Bang-bang time (s) if this is one of its cases, else ``None``.
+
+    A case is the paper's when the robot is the unloaded :class:`PlanarRR`, the task is
+    one of T1..T4 with Table 3's states, and the limits are 50 %/75 % of static effort.
+    """
+    from ..model.robots.planar import PlanarRR
+    from ..model.task import PAPER_TASKS
+
+    ref = PAPER_TASKS.get(task.name)
+    if ref is None or not isinstance(robot, PlanarRR) or robot.payload_mass != 0.0:
+        return None
+    same_task = all(np.allclose(getattr(task, f), getattr(ref, f)) for f in
+                    ("start_position", "end_position", "start_velocity", "end_velocity"))
+    paper_limits = Limits.percent_of_static(PlanarRR(), PAPER_PERCENT_OF_STATIC)
+    same_limits = (np.allclose(limits.torque_lower, paper_limits.torque_lower, rtol=1e-9)
+                   and np.allclose(limits.torque_upper, paper_limits.torque_upper, rtol=1e-9))
+    return PAPER_BANGBANG_DURATIONS[task.name] if same_task and same_limits else None
+
+
+# ============================================================================ structure
+@dataclass
+class _Structure:
+    """Switching structure of one joint from a direct solution."""
+
+    arcs: list[Arc]
+    switch_times: list[float]
+    first: str  # "upper" or "lower": the limit of the first arc
+    interior: bool  # some arc is interior (singular)
+
+
+def _extract_structure(torques: np.ndarray, duration: float, lower: float, upper: float,
+                       tol: float, max_transition: int = 2) -> _Structure:
+    """Arcs and switch times of one joint's piecewise-constant torques (N intervals).
+
+    An interval is at a limit when within ``tol * (upper - lower)`` of it. Runs of at
+    most ``max_transition`` off-limit intervals next to limit arcs are switches inside
+    those intervals (the interval average gives the switch time: a piecewise-constant
+    control on a grid averages a bang-bang one); longer runs are interior arcs.
+    """
+    n = torques.size
+    h = duration / n
+    span = upper - lower
+    label = np.where(torques >= upper - tol * span, 1,
+                     np.where(torques <= lower + tol * span, -1, 0))
+    frac_up = np.clip((torques - lower) / span, 0.0, 1.0)  # time fraction at upper
+    runs: list[list[int]] = []  # [label, start, stop)
+    for k in range(n):
+        if runs and runs[-1][0] == label[k]:
+            runs[-1][2] = k + 1
+        else:
+            runs.append([int(label[k]), k, k + 1])
+    # A piecewise "bang" description: list of (kind, t_start, t_end), kinds +1/-1/0.
+    pieces: list[list] = []
+
+    def push(kind, a, b):
+        if b - a <= 0:
+            return
+        if pieces and pieces[-1][0] == kind:
+            pieces[-1][2] = b
+        else:
+            pieces.append([kind, a, b])
+
+    for i, (lab, a, b) in enumerate(runs):
+        t0, t1 = a * h, b * h
+        if lab != 0:
+            push(lab, t0, t1)
+            continue
+        prev = runs[i - 1][0] if i > 0 else None
+        nxt = runs[i + 1][0] if i + 1 < len(runs) else None
+        up = float(np.sum(frac_up[a:b])) * h  # time at upper within the run
+        lo = (t1 - t0) - up
+        if b - a > max_transition or (prev in (None, 0) and nxt in (None, 0)):
+            push(0, t0, t1)
+        elif prev == 1 and nxt == -1:
+            push(1, t0, t0 + up)
+            push(-1, t0 + up, t1)
+        elif prev == -1 and nxt == 1:
+            push(-1, t0, t0 + lo)
+            push(1, t0 + lo, t1)
+        elif prev == nxt:  # a short arc of the other limit inside
+            other_time = lo if prev == 1 else up
+            if other_time <= tol * h:  # barely off the limit: no arc
+                push(prev, t0, t1)
+                continue
+            c = 0.5 * (t0 + t1)
+            push(prev, t0, c - other_time / 2)
+            push(-prev, c - other_time / 2, c + other_time / 2)
+            push(prev, c + other_time / 2, t1)
+        else:  # at the start or the end, or next to an interior arc
+            side = nxt if prev in (None, 0) else prev
+            other_time = lo if side == 1 else up
+            if other_time <= tol * h and 0 not in (prev, nxt):
+                push(side, t0, t1)
+                continue
+            if prev in (None, 0):  # short arc of the other limit first, then `side`
+                if prev == 0:
+                    push(0, t0, t1)
+                    continue
+                push(-side, t0, t0 + other_time)
+                push(side, t0 + other_time, t1)
+            else:
+                if nxt == 0:
+                    push(0, t0, t1)
+                    continue
+                push(side, t0, t1 - other_time)
+                push(-side, t1 - other_time, t1)
+    names = {1: "upper", -1: "lower", 0: "interior"}
+    arcs = [(float(a), float(b), names[k]) for k, a, b in pieces]
+    arcs[0] = (0.0, arcs[0][1], arcs[0][2])
+    arcs[-1] = (arcs[-1][0], float(duration), arcs[-1][2])
+    interior = any(kind == "interior" for _, _, kind in arcs)
+    switches = [arcs[i][1] for i in range(len(arcs) - 1)]
+    first = arcs[0][2] if arcs[0][2] != "interior" else "upper"
+    return _Structure(arcs=arcs, switch_times=switches, first=first, interior=interior)
+
+
+# ============================================================================ bang-bang
+@dataclass
+class _Segments:
+    """Constant-torque segments of the merged switching sequence of all joints."""
+
+    durations: np.ndarray  # (K,)
+    torques: np.ndarray  # (K, dof)
+    owners: list[int]  # joint whose switch ends segment i (len K - 1)
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        return np.r_[0.0, np.cumsum(self.durations)]
+
+
+def _merge(structures: Sequence[_Structure], duration: float, limits: Limits) -> _Segments:
+    events = sorted((t, j) for j, st in enumerate(structures) for t in st.switch_times)
+    times = [0.0] + [t for t, _ in events] + [duration]
+    durations = np.diff(times)
+    dof = len(structures)
+    state = [1.0 if st.first == "upper" else -1.0 for st in structures]
+    torques = []
+    for i in range(len(durations)):
+        torques.append([limits.torque_upper[j] if state[j] > 0 else limits.torque_lower[j]
+                        for j in range(dof)])
+        if i < len(events):
+            state[events[i][1]] *= -1
+    return _Segments(durations=np.maximum(durations, 0.0), torques=np.asarray(torques),
+                     owners=[j for _, j in events])
+
+
+def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.ndarray,
+                     states: np.ndarray, steps_total: int, ipopt_options: Mapping | None
+                     ) -> tuple[_Segments, str, int, np.ndarray]:
+    """Minimise T over the segment durations (switch times) with a fixed torque pattern.
+
+    Multiple shooting at the switch times; inside a segment ``m_i`` fixed RK4 steps of
+    length ``duration_i / m_i`` (``m_i`` proportional to the warm-start duration).
+    ``states`` are warm-start states at the inner boundaries, ``(K - 1, 2 dof)``.
+    """
+    k = seg.durations.size
+    t0 = float(np.sum(seg.durations))
+    h_target = t0 / steps_total
+    steps = [max(4, math.ceil(d / h_target)) for d in seg.durations]
+    step1 = rk4_function(robot, 1)
+    accum: dict[int, ca.Function] = {}
+    nx = x0.size
+    D = ca.MX.sym("D", k)
+    S = ca.MX.sym("S", nx, k - 1)
+    g = []
+    xi = ca.DM(x0)
+    for i in range(k):
+        m = steps[i]
+        if m not in accum:
+            accum[m] = step1.mapaccum(f"acc_{m}", m)
+        traj = accum[m](xi, ca.repmat(ca.DM(seg.torques[i]), 1, m), ca.repmat(D[i] / m, 1, m))
+        xe = traj[:, -1]
+        if i < k - 1:
+            g.append(xe - S[:, i])
+            xi = S[:, i]
+        else:
+            g.append(xe - xf)
+    total = ca.sum1(D)
+    g.append(total)
+    w = ca.vertcat(D, ca.vec(S))
+    solver = ca.nlpsol("time_optimal_switching", "ipopt", {"x": w, "f": total,
+                                                           "g": ca.vertcat(*g)},
+                       ipopt_settings(ipopt_options))
+    nS = nx * (k - 1)
+    lbw = np.r_[np.zeros(k), np.full(nS, -np.inf)]
+    ubw = np.r_[np.full(k, MAX_DURATION), np.full(nS, np.inf)]
+    lbg = np.r_[np.zeros(nx * k), MIN_DURATION]
+    ubg = np.r_[np.zeros(nx * k), MAX_DURATION]
+    w0 = np.r_[seg.durations, np.asarray(states, float).ravel()]
+    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    w = np.asarray(sol["x"]).ravel()
+    durations = np.maximum(w[:k], 0.0)
+    new = _Segments(durations=durations, torques=seg.torques, owners=seg.owners)
+    return new, str(stats["return_status"]), int(stats["iter_count"]), \
+        w[k:].reshape(k - 1, nx) if k > 1 else np.zeros((0, nx))
+
+
+def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
+                              min_arc: float) -> list[_Structure]:
+    """Per-joint arcs of a segment sequence, dropping arcs shorter than ``min_arc`` s."""
+    bounds = seg.boundaries
+    out = []
+    for j in range(dof):
+        kinds = ["upper" if seg.torques[i, j] == limits.torque_upper[j] else "lower"
+                 for i in range(seg.durations.size)]
+        arcs: list[list] = []
+        for i, kind in enumerate(kinds):
+            a, b = bounds[i], bounds[i + 1]
+            if arcs and arcs[-1][2] == kind:
+                arcs[-1][1] = b
+            else:
+                arcs.append([a, b, kind])
+        # drop vanishing arcs (two switches of the same joint coinciding)
+        changed = True
+        while changed and len(arcs) > 1:
+            changed = False
+            for i, (a, b, _) in enumerate(arcs):
+                if b - a < min_arc:
+                    if i == 0:
+                        arcs[1][0] = a
+                    elif i == len(arcs) - 1:
+                        arcs[-2][1] = b
+                    else:
+                        arcs[i - 1][1] = arcs[i + 1][1]
+                        del arcs[i + 1]
+                    del arcs[i]
+                    changed = True
+                    break
+        tup = [(float(a), float(b), kind) for a, b, kind in arcs]
+        out.append(_Structure(arcs=tup, switch_times=[a[1] for a in tup[:-1]],
+                              first=tup[0][2], interior=False))
+    return out
+
+
+# ============================================================================ main
+def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
+                       n_intervals: int = 100, guesses: int = 8, seed: int = 0,
+                       refine_mesh: bool = True, rel_tol: float = 1e-3,
+                       max_intervals: int = 800, substeps: int | None = None,
+                       switch_tol: float = 1e-3, bangbang: bool = True,
+                       bangbang_steps: int = 1000,
+                       ipopt_options: Mapping | None = None, jobs: int | None = None,
+                       compile: bool = True,
+                       progress: bool | Callable[[str], None] | None = None
+                       ) -> TimeOptimalResult:
+    """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The arm; its CasADi forward dynamics are used by the optimiser and its
+        :meth:`~strongarm.model.robots.base.RobotModel.forward_dynamics_reference` for the
+        verification.
+    task : Task
+        Start and end positions (rad) and velocities (rad/s). Prescribed accelerations
+        are not imposed (Bang-bang torques fix them); the message says so.
+    limits : Limits
+        Only the constant torque limits ``torque_lower``/``torque_upper`` (N*m) apply;
+        other limits are ignored and the message says so.
+    n_intervals : int
+        Grid size N of the first direct solve (>= 2).
+    guesses : int
+        Number of initial guesses of the direct method (>= 1): the straight joint-space
+        line (cubic Hermite between the task's states) at an estimated T, then seeded
+        scrambled-Sobol (quasi-random) perturbations of it: a half-sine swing of
+        -2..2 rad per joint and T from 0.5 to 2.5 times the estimate. The task has
+        several local minima (see the module notes); more guesses find better ones.
+    seed : int
+        Seed of the quasi-random initial guesses.
+    refine_mesh : bool
+        Double N (warm-started from the best solution) until T changes by less than
+        ``rel_tol`` or N would exceed ``max_intervals``.
+    rel_tol : float
+        Relative change of T (> 0) that ends the mesh refinement (1e-3 = 0.1 %).
+    max_intervals : int
+        Cap on N during refinement.
+    substeps : int, optional
+        RK4 steps per grid interval; default ``max(1, ceil(200 / N))``.
+    switch_tol : float
+        A torque within ``switch_tol`` times its range of a limit is on that limit.
+    bangbang : bool
+        Refine the switch times in Bang-bang form (otherwise keep the direct solution).
+    bangbang_steps : int
+        Total RK4 steps over [0, T] in the Bang-bang refinement (shared among arcs in
+        proportion to their durations, at least 4 per arc).
+    ipopt_options : mapping, optional
+        Extra IPOPT options (e.g. ``{"print_level": 5}``).
+    jobs : int, optional
+        Worker processes for the guesses (default: the cores this process may use).
+    compile : bool
+        Compile the direct NLP to C (cached on disk, shared by every task and limit of the
+        robot); False: CasADi's VM (same results, slower).
+    progress : callable, optional
+        Called with a short text after every solver stage.
+
+    Returns
+    -------
+    TimeOptimalResult
+        See :class:`TimeOptimalResult`.
+
+    Raises
+    ------
+    ValueError
+        If task or limits do not match the robot's joint count, or for invalid options.
+    """
+    start_time = time.perf_counter()
+    task.check_robot(robot)
+    limits.check_robot(robot)
+    for label, v, lo in (("n_intervals", n_intervals, 2), ("guesses", guesses, 1),
+                         ("max_intervals", max_intervals, 2), ("bangbang_steps",
+                                                               bangbang_steps, 1)):
+        if int(v) != v or v < lo:
+            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    if not (np.isfinite(rel_tol) and rel_tol > 0):
+        raise ValueError(f"rel_tol must be > 0, got {rel_tol}")
+    if not (0 < switch_tol < 0.5):
+        raise ValueError(f"switch_tol must be in (0, 0.5), got {switch_tol}")
+    if substeps is not None and (int(substeps) != substeps or substeps < 1):
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
+    say = reporter(progress)
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
+    notes = []
+    if task.start_acceleration is not None or task.end_acceleration is not None:
+        notes.append("task accelerations are not imposed (Bang-bang torques fix them)")
+    extra = limits.beyond_torque()
+    if extra:
+        notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
+                     "limits are ignored")
+    dof = robot.dof
+    x0 = np.r_[task.start_position, task.start_velocity]
+    xf = np.r_[task.end_position, task.end_velocity]
+
+    run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
+                       guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
+                       refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
+                       substeps=substeps,
+                       ipopt_options=_GUESS_IPOPT | dict(ipopt_options or {}), jobs=jobs,
+                       compile=compile, progress=say)
+    converged, current, history, tried = run.converged, run.solution, run.mesh_history, \
+        run.guesses
+    notes.extend(run.notes)
+    direct = current
+
+    # ---- 2. switching structure and Bang-bang refinement
+    structures = [_extract_structure(direct.torques[:, j], direct.duration,
+                                     limits.torque_lower[j], limits.torque_upper[j],
+                                     switch_tol) for j in range(dof)]
+    interior = [j for j, st in enumerate(structures) if st.interior]
+    n_direct_switches = sum(len(st.switch_times) for st in structures)
+    method = "direct"
+    nit = direct.iterations
+    final_segments: _Segments | None = None
+    if not converged:
+        notes.insert(0, f"no direct solve converged ({guesses} guesses); returning the "
+                     "least infeasible one")
+    elif interior:
+        where = ", ".join(f"{robot.joint_names[j]} {a:.4f}-{b:.4f} s"
+                          for j in interior for a, b, kind in structures[j].arcs
+                          if kind == "interior")
+        notes.insert(0, f"direct solution has interior (singular) arcs ({where}); not a "
+                     "Bang-bang solution, the direct solution is kept")
+    elif not bangbang:
+        notes.insert(0, "Bang-bang refinement disabled; direct solution kept")
+    else:
+        seg = _merge(structures, direct.duration, limits)
+        t_grid = np.linspace(0.0, direct.duration, direct.n + 1)
+        inner = seg.boundaries[1:-1]
+        warm = np.column_stack([np.interp(inner, t_grid, direct.states[:, c])
+                                for c in range(2 * dof)]) if inner.size else \
+            np.zeros((0, 2 * dof))
+        status = ""
+        for _attempt in range(3):
+            new_seg, status, iters, warm_new = _solve_switching(
+                robot, seg, x0, xf, warm, bangbang_steps, ipopt_options)
+            say(f"bang-bang refinement ({seg.durations.size} arcs): {status}, "
+                f"T={new_seg.durations.sum():.6f} s")
+            if status not in _CONVERGED:
+                break
+            # re-solve if an arc grew so much that its RK4 steps became coarse
+            h_target = new_seg.durations.sum() / bangbang_steps
+            old_steps = [max(4, math.ceil(d / (seg.durations.sum() / bangbang_steps)))
+                         for d in seg.durations]
+            coarse = any(d / m > 2 * h_target for d, m in
+                         zip(new_seg.durations, old_steps, strict=True))
+            seg, warm = new_seg, warm_new
+            nit = iters
+            if not coarse:
+                break
+        if status in _CONVERGED:
+            final_segments = seg
+            method = "bang-bang"
+        else:
+            notes.insert(0, f"Bang-bang refinement did not converge ({status}); direct "
+                         "solution kept")
+
+    # ---- 3. verification
+    if final_segments is not None:
+        duration = float(final_segments.durations.sum())
+        structures = _structures_from_segments(final_segments, dof, limits, min_arc=MIN_ARC)
+        final_segments = _merge(structures, duration, limits)  # without vanished arcs
+        boundaries = final_segments.boundaries
+        applied = final_segments.torques
+        x = np.r_[[t for st in structures for t in st.switch_times], duration]
+        n_switches = sum(len(st.switch_times) for st in structures)
+        plural = "" if n_switches == 1 else "es"
+        text = (f"Bang-bang: {n_switches} switch{plural} refined from the direct solution "
+                f"(N={direct.n}, T={direct.duration:.6f} s)")
+        if duration > direct.duration * (1 + rel_tol):
+            text += (f"; note: longer than the direct solution by "
+                     f"{duration / direct.duration - 1:.2%}")
+        if n_switches < n_direct_switches:
+            text += f"; {n_direct_switches - n_switches} switches vanished (arcs < {MIN_ARC:g} s)"
+        notes.insert(0, text)
+    else:
+        duration = direct.duration
+        boundaries = np.linspace(0.0, duration, direct.n + 1)
+        applied = np.clip(direct.torques, limits.torque_lower, limits.torque_upper)
+        x = np.r_[applied.ravel(), duration]
+    sim = simulate_torques(robot, x0, boundaries, applied)
+    final_error = float(np.max(np.abs(sim.final_state - xf)))
+    span = limits.torque_upper - limits.torque_lower
+    excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),
+                       np.max((limits.torque_lower - applied) / span)))
+    if not converged:
+        status_code, ok = 1, False
+    elif final_error > STATE_TOLERANCE:
+        status_code, ok = 2, False
+        notes.insert(0, f"verified end-state error {final_error:.3g} exceeds "
+                     f"{STATE_TOLERANCE:g} (rad, rad/s)")
+    elif excess > TORQUE_TOLERANCE:
+        status_code, ok = 3, False
+        notes.insert(0, f"torques exceed the limits by {excess:.3g} of their range")
+    else:
+        status_code, ok = 0, True
+    notes.append(f"T = {duration:.6f} s, verified end-state error {final_error:.2e}")
+    result = TimeOptimalResult(
+        success=ok, status=status_code, message="; ".join(notes), x=x, nit=nit,
+        fun=duration, duration=duration, method=method,
+        switch_times=[list(st.switch_times) for st in structures],
+        arcs=[list(st.arcs) for st in structures], final_state_error=final_error,
+        final_state=sim.final_state, torque_excess=excess,
+        direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
+        guesses=tried, wall_time_s=time.perf_counter() - start_time)
+    object.__setattr__(result, "_direct", direct)
+    object.__setattr__(result, "_simulation", sim)
+    object.__setattr__(result, "_robot", robot)
+    object.__setattr__(result, "_task", task)
+    object.__setattr__(result, "_limits", limits)
+    return result

@@ -1,0 +1,577 @@
+"""Direct multiple shooting with piecewise-constant torques (unrestricted torque histories).
+
+The spline NLP restricts the trajectory to n cubic pieces; this module solves the same
+tasks over *any* piecewise-constant torque history on a uniform grid of N intervals,
+which is what the arm's physics permits up to the grid. It serves three purposes:
+
+* the time-optimal (Bang-bang) baseline (:mod:`strongarm.baselines.timeoptimal`, objective
+  ``"time"``: minimise T within the torque limits);
+* the minimum-effort bound (:mod:`strongarm.baselines.effortbound`, objective ``"effort"``:
+  minimise the scale s such that every torque stays within s times its limits, T free
+  up to a horizon);
+* seeds for the spline NLP (:mod:`strongarm.planning.seeds` fits spline knots to these
+  trajectories).
+
+The NLP (:class:`ShootingNLP`): states ``X`` (2 dof x N+1) at the grid nodes, torques
+``V`` (dof x N, divided by the limits' magnitudes), T and, for the effort objective, s.
+Inside each interval ``substeps`` RK4 steps integrate the CasADi forward dynamics
+exactly differentiated; IPOPT solves it with exact Hessians. The task's states and the
+limits are NLP *parameters*, so one compiled library (CasADi's C code for the NLP,
+built by the system C compiler and cached like :mod:`strongarm.nlp.compiled`'s kernels)
+serves every task and limit of a robot on a grid. Joint velocities may be bounded at
+the nodes (``velocity_cap``, rad/s), a guard against diverging iterates on long
+horizons; it triples IPOPT's cost per iteration here, so it is off by default.
+
+Initial guesses (:func:`guess_specs`): the straight joint-space line at an estimated T,
+then seeded scrambled-Sobol swings; several run in parallel (:func:`solve_guesses`).
+Results are checked by forward simulation (:func:`simulate_torques`, DOP853 with the
+robot's reference forward dynamics, arc by arc).
+
+All quantities are SI: s, rad, rad/s, rad/s^2, N*m.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.stats import qmc
+
+from .._pool import pool_size, process_pool
+from ..model.limits import Limits
+from ..model.robots.base import RobotModel
+from ..model.task import Task
+
+OBJECTIVES = ("time", "effort")
+MIN_DURATION = 0.01  # s, lower bound on T
+MIN_SCALE, MAX_SCALE = 1e-4, 1e3  # bounds of the effort objective's limit scale
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose",
+                   "show_eval_warnings"}
+
+
+# ============================================================================ dynamics
+def rk4_function(robot: RobotModel, steps: int) -> ca.Function:
+    """``(x, tau, h) -> x(h)``: ``steps`` RK4 steps of the CasADi forward dynamics.
+
+    One step is an SX function; several are its ``mapaccum`` (a loop, so the compiled
+    code does not grow with the number of steps).
+    """
+    n = robot.dof
+    x = ca.SX.sym("x", 2 * n)
+    u = ca.SX.sym("tau", n)
+    h = ca.SX.sym("h")
+
+    def f(xx):
+        return ca.vertcat(xx[n:], robot._fd(xx[:n], xx[n:], u))
+
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    one = ca.Function("rk4_1", [x, u, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                      ["x", "tau", "h"], ["xf"])
+    if steps == 1:
+        return one
+    acc = one.mapaccum("rk4_acc", int(steps), [0], [0])
+    xm, um, hm = ca.MX.sym("x", 2 * n), ca.MX.sym("tau", n), ca.MX.sym("h")
+    out = acc(xm, ca.repmat(um, 1, steps), ca.repmat(hm / steps, 1, steps))
+    return ca.Function(f"rk4_{steps}", [xm, um, hm], [out[:, -1]], ["x", "tau", "h"], ["xf"])
+
+
+def ipopt_settings(extra: Mapping | None = None, max_iter: int = 3000) -> dict:
+    """IPOPT settings of every direct solve; ``extra`` keys without a dot go to IPOPT."""
+    # a trial point that diverges to NaN is simply rejected by IPOPT: no warning for it
+    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+            "show_eval_warnings": False, "ipopt.max_iter": max_iter, "ipopt.tol": 1e-9,
+            "ipopt.mu_strategy": "adaptive"}
+    for k, v in (extra or {}).items():
+        opts[k if "." in k or k in _NLPSOL_OPTIONS else f"ipopt.{k}"] = v
+    return opts
+
+
+@dataclass
+class DirectSolution:
+    """One direct solve: states at the N + 1 nodes, torques per interval, T, s."""
+
+    n: int
+    duration: float
+    states: np.ndarray  # (N + 1, 2 dof)
+    torques: np.ndarray  # (N, dof), N*m
+    limit_scale: float  # s (1 for the time objective)
+    status: str
+    iterations: int
+    infeasibility: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status in CONVERGED
+
+    @property
+    def times(self) -> np.ndarray:
+        """Node times (s)."""
+        return np.linspace(0.0, self.duration, self.n + 1)
+
+    def max_speed(self) -> float:
+        """Largest joint speed at the nodes (rad/s)."""
+        dof = self.torques.shape[1]
+        return float(np.max(np.abs(self.states[:, dof:])))
+
+
+class ShootingNLP:
+    """Multiple-shooting NLP on a uniform grid of ``n`` intervals for one robot.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    n : int
+        Number of intervals N (piecewise-constant torques).
+    substeps : int
+        RK4 steps per interval.
+    objective : {"time", "effort"}
+    ipopt_options : mapping, optional
+        Extra IPOPT options.
+    compile : bool
+        Compile the NLP's functions to C (cached on disk, shared by every task and limit
+        of this robot and grid); False or no compiler: CasADi's VM (same results).
+    max_iter : int
+        IPOPT's iteration cap.
+    """
+
+    def __init__(self, robot: RobotModel, n: int, substeps: int, objective: str = "time",
+                 ipopt_options: Mapping | None = None, compile: bool = False,
+                 max_iter: int = 3000):
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        dof = robot.dof
+        self.robot, self.n, self.dof, self.objective = robot, int(n), dof, objective
+        self.substeps = int(substeps)
+        self.step = rk4_function(robot, self.substeps)
+        X = ca.MX.sym("X", 2 * dof, n + 1)
+        V = ca.MX.sym("V", dof, n)  # torque / scale
+        T = ca.MX.sym("T")
+        p = ca.MX.sym("p", 7 * dof)  # x0, xf, scale, lower/scale, upper/scale
+        x0, xf, scale = p[:2 * dof], p[2 * dof:4 * dof], p[4 * dof:5 * dof]
+        lo_n, hi_n = p[5 * dof:6 * dof], p[6 * dof:]
+        U = ca.repmat(scale, 1, n) * V
+        nxt = self.step.map(n)(X[:, :-1], U, ca.repmat(T / n, 1, n))
+        g = [ca.vec(X[:, 1:] - nxt), X[:, 0] - x0, X[:, -1] - xf]
+        w = [ca.vec(X), ca.vec(V), T]
+        if objective == "effort":
+            s = ca.MX.sym("s")
+            w.append(s)
+            g += [ca.vec(V - s * ca.repmat(hi_n, 1, n)), ca.vec(V - s * ca.repmat(lo_n, 1, n))]
+            f = s
+        else:
+            f = T
+        self.n_eq = 2 * dof * (n + 2)  # continuity, start and end states
+        nlp = {"x": ca.vertcat(*w), "f": f, "g": ca.vertcat(*g), "p": p}
+        opts = ipopt_settings(ipopt_options, max_iter)
+        name = f"shooting_{objective}_{n}"
+        self.compiled = False
+        self.solver = None
+        if compile:
+            from ..nlp.compiled import compile_nlpsol
+
+            self.solver, self.compiled = compile_nlpsol(name, nlp, opts,
+                                                        f"shooting_{objective}")
+        if self.solver is None:
+            self.solver = ca.nlpsol(name, "ipopt", nlp, opts)
+        self.nw = nlp["x"].shape[0]
+
+    def solve(self, task: Task, limits: Limits, states: np.ndarray, torques: np.ndarray,
+              duration: float, duration_bounds: tuple[float, float],
+              limit_scale: float | None = None,
+              velocity_cap: float | None = None) -> DirectSolution:
+        """Solve from a guess: node states (N+1, 2 dof), torques (N, dof) N*m, T (s).
+
+        ``duration_bounds`` (s) bound T; ``limit_scale`` is the effort objective's
+        initial s (default: the guess's largest torque over its limit);
+        ``velocity_cap`` (rad/s) bounds every joint speed at the nodes.
+        """
+        n, dof = self.n, self.dof
+        scale = limits.torque_range()
+        lo_n, hi_n = limits.torque_lower / scale, limits.torque_upper / scale
+        p = np.r_[task.start_position, task.start_velocity, task.end_position,
+                  task.end_velocity, scale, lo_n, hi_n]
+        v0 = np.asarray(torques, float) / scale
+        t_lo, t_hi = float(duration_bounds[0]), float(duration_bounds[1])
+        cap = np.r_[np.full(dof, np.inf),
+                    np.full(dof, np.inf if velocity_cap is None else velocity_cap)]
+        st0 = np.clip(np.asarray(states, float), -cap, cap)
+        lbw = [np.tile(-cap, n + 1)]
+        ubw = [np.tile(cap, n + 1)]
+        if self.objective == "time":
+            v0 = np.clip(v0, lo_n, hi_n)
+            lbw.append(np.tile(lo_n, n))
+            ubw.append(np.tile(hi_n, n))
+        else:
+            lbw.append(np.full(n * dof, -np.inf))
+            ubw.append(np.full(n * dof, np.inf))
+        lbw.append([t_lo])
+        ubw.append([t_hi])
+        w0 = [st0.ravel(), v0.ravel(), [np.clip(duration, t_lo, t_hi)]]
+        ng = self.n_eq
+        lbg, ubg = [np.zeros(ng)], [np.zeros(ng)]
+        if self.objective == "effort":
+            if limit_scale is None:
+                limit_scale = float(np.max(np.maximum(v0 / hi_n, v0 / lo_n)))
+            lbw.append([MIN_SCALE])
+            ubw.append([MAX_SCALE])
+            w0.append([np.clip(limit_scale, MIN_SCALE, MAX_SCALE)])
+            lbg += [np.full(n * dof, -np.inf), np.zeros(n * dof)]
+            ubg += [np.zeros(n * dof), np.full(n * dof, np.inf)]
+        sol = self.solver(x0=np.concatenate(w0), p=p, lbx=np.concatenate(lbw),
+                          ubx=np.concatenate(ubw), lbg=np.concatenate(lbg),
+                          ubg=np.concatenate(ubg))
+        stats = self.solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()[:ng]
+        nx = 2 * dof * (n + 1)
+        return DirectSolution(
+            n=n, duration=float(w[nx + n * dof]), states=w[:nx].reshape(n + 1, 2 * dof),
+            torques=w[nx:nx + n * dof].reshape(n, dof) * scale,
+            limit_scale=float(w[-1]) if self.objective == "effort" else 1.0,
+            status=str(stats["return_status"]), iterations=int(stats["iter_count"]),
+            infeasibility=float(np.max(np.abs(g))) if g.size else 0.0)
+
+
+def default_substeps(n: int, horizon: float, max_step: float | None = None) -> int:
+    """RK4 steps per interval: ``ceil(200 / n)`` (at least 1), or enough that one step is
+    at most ``max_step`` s over ``horizon`` s."""
+    steps = max(1, math.ceil(200 / n))
+    if max_step is not None:
+        steps = max(steps, math.ceil(horizon / (n * max_step)))
+    return steps
+
+
+# ============================================================================ guesses
+def _hermite(p0, p1, v0, v1, s):
+    """Cubic Hermite position/derivative (w.r.t. s in [0, 1]) per joint: (K, dof)."""
+    s = s[:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
+    d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    pos = h00 * p0 + h10 * v0 + h01 * p1 + h11 * v1
+    der = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
+    return pos, der
+
+
+def duration_estimate(robot: RobotModel, task: Task, limits: Limits,
+                      max_duration: float = 20.0) -> float:
+    """A rough T (s): per joint, rest-to-rest double integrator with its own inertia."""
+    inertia = np.diag(robot.mass_matrix(task.start_position))
+    tau = np.minimum(np.abs(limits.torque_lower), np.abs(limits.torque_upper))
+    dq = np.abs(task.end_position - task.start_position) + 0.1
+    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / np.maximum(tau, 1e-12))
+    return float(np.clip(np.max(t), 0.05, 0.5 * max_duration))
+
+
+def guess_specs(count: int, t_est: float, dof: int, seed: int,
+                t_factors: tuple[float, float] = (0.5, 2.5), harmonics: int = 1
+                ) -> list[dict]:
+    """The straight line at the estimated T, then seeded space-filling swings.
+
+    The swings are scrambled-Sobol points over per-joint amplitudes in [-2, 2] rad (a
+    half-sine bump added to the straight line, so the arm swings back or overshoots
+    first), a log-uniform factor of the estimated T in ``t_factors`` and, with
+    ``harmonics`` > 1, the number of half-swings k = 1..harmonics (``sin(k pi t/T)``:
+    an arm that pumps energy into a swing goes back and forth several times).
+    """
+    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof), k=1)]
+    if count > 1:
+        sobol = qmc.Sobol(d=dof + 1 + (harmonics > 1), scramble=True, seed=seed)
+        m = max(1, math.ceil(math.log2(count - 1)))
+        pts = sobol.random_base2(m)[:count - 1]
+        lo, hi = np.log(t_factors[0]), np.log(t_factors[1])
+        for pt in pts:
+            k = 1 + min(int(pt[-1] * harmonics), harmonics - 1) if harmonics > 1 else 1
+            specs.append(dict(kind="swing" if k == 1 else f"swing x{k}",
+                              T=t_est * float(np.exp(lo + pt[dof] * (hi - lo))),
+                              swing=-2.0 + 4.0 * pt[:dof], k=k))
+    return specs
+
+
+def guess_trajectory(robot: RobotModel, task: Task, limits: Limits | None, n: int,
+                     spec: dict) -> tuple[np.ndarray, np.ndarray, float]:
+    """States (N+1, 2 dof), torques (N, dof) and T of one initial guess (torques clipped
+    to ``limits`` unless None)."""
+    T = spec["T"]
+    s = np.linspace(0.0, 1.0, n + 1)
+    q, dq = _hermite(task.start_position, task.end_position, task.start_velocity * T,
+                     task.end_velocity * T, s)
+    k = spec.get("k", 1)
+    bump = np.sin(k * np.pi * s)[:, None]
+    dbump = (k * np.pi * np.cos(k * np.pi * s))[:, None]
+    q = q + bump * spec["swing"]
+    dq = dq + dbump * spec["swing"]
+    qd = dq / T
+    qdd = np.gradient(qd, T / n, axis=0)
+    qm, qdm, qddm = (0.5 * (a[:-1] + a[1:]) for a in (q, qd, qdd))
+    tau = robot.inverse_dynamics(qm, qdm, qddm)
+    if limits is not None:
+        tau = np.clip(tau, limits.torque_lower, limits.torque_upper)
+    return np.hstack([q, qd]), tau, T
+
+
+def refine_grid(sol: DirectSolution, step: ca.Function) -> tuple[np.ndarray, np.ndarray]:
+    """Warm start on a grid twice as fine: halve every interval, same torques."""
+    h = sol.duration / sol.n
+    mids = np.asarray(step.map(sol.n)(sol.states[:-1].T, sol.torques.T,
+                                      np.full((1, sol.n), h / 2))).T
+    states = np.empty((2 * sol.n + 1, sol.states.shape[1]))
+    states[0::2] = sol.states
+    states[1::2] = mids
+    return states, np.repeat(sol.torques, 2, axis=0)
+
+
+# ============================================================================ parallel guesses
+@dataclass(frozen=True)
+class GuessJob:
+    """What a worker needs to solve guesses of one direct problem."""
+
+    robot: RobotModel
+    task: Task
+    limits: Limits
+    n: int
+    substeps: int
+    objective: str
+    duration_bounds: tuple[float, float]
+    ipopt_options: dict | None
+    compile: bool
+
+
+_NLPS: dict[tuple, ShootingNLP] = {}
+
+
+def _nlp_for(job: GuessJob) -> ShootingNLP:
+    key = (id(job.robot), job.robot.name, job.n, job.substeps, job.objective,
+           repr(sorted((job.ipopt_options or {}).items())), job.compile)
+    if key not in _NLPS:
+        if len(_NLPS) > 8:
+            _NLPS.clear()
+        _NLPS[key] = ShootingNLP(job.robot, job.n, job.substeps, job.objective,
+                                 job.ipopt_options, compile=job.compile)
+    return _NLPS[key]
+
+
+def _solve_specs(job: GuessJob, specs: Sequence[dict]) -> list[DirectSolution]:
+    nlp = _nlp_for(job)
+    clip = job.limits if job.objective == "time" else None
+    out = []
+    for spec in specs:
+        states, torques, t_guess = guess_trajectory(job.robot, job.task, clip, job.n, spec)
+        out.append(nlp.solve(job.task, job.limits, states, torques, t_guess,
+                             job.duration_bounds))
+    return out
+
+
+def solve_guesses(job: GuessJob, specs: Sequence[dict], jobs: int = 1,
+                  progress: Callable[[str], None] | None = None) -> list[DirectSolution]:
+    """Solve every guess of ``specs`` (in order), in ``jobs`` worker processes.
+
+    The compiled library (if any) is built here first, so the workers only load it.
+    """
+    say = progress or (lambda _m: None)
+    jobs = max(1, min(int(jobs), len(specs)))
+    if jobs == 1:
+        out = []
+        for k, spec in enumerate(specs):
+            out.extend(_solve_specs(job, [spec]))
+            sol = out[-1]
+            say(f"direct N={job.n} guess {k + 1} ({spec['kind']}, T0={spec['T']:.3f} s): "
+                f"{sol.status}, T={sol.duration:.6f} s"
+                + (f", s={sol.limit_scale:.4f}" if job.objective == "effort" else ""))
+        return out
+    _nlp_for(job)  # compile (or load) before the workers start
+    jobs = pool_size(jobs, len(specs))
+    chunks = [list(range(k, len(specs), jobs)) for k in range(jobs)]
+    with process_pool(jobs, spawn=True) as pool:
+        futures = [pool.submit(_solve_specs, job, [specs[i] for i in idx]) for idx in chunks]
+        results: list[DirectSolution | None] = [None] * len(specs)
+        for idx, fut in zip(chunks, futures, strict=True):
+            for i, sol in zip(idx, fut.result(), strict=True):
+                results[i] = sol
+    for k, sol in enumerate(results):
+        say(f"direct N={job.n} guess {k + 1} ({specs[k]['kind']}): {sol.status}, "
+            f"T={sol.duration:.6f} s")
+    return [r for r in results if r is not None]
+
+
+def default_jobs() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+# ============================================================================ simulation
+@dataclass
+class Simulation:
+    """Verified forward simulation: constant torques on consecutive time segments."""
+
+    boundaries: np.ndarray  # (K + 1,) s
+    torques: np.ndarray  # (K, dof)
+    solutions: list  # scipy OdeSolution per segment (None for zero-length segments)
+    final_state: np.ndarray
+    defects: np.ndarray | None = None  # per arc, with restarts: end-state mismatch
+
+    def evaluate(self, t: np.ndarray, fd: Callable) -> tuple[np.ndarray, ...]:
+        t = np.atleast_1d(np.asarray(t, float))
+        k = self.torques.shape[0]
+        idx = np.clip(np.searchsorted(self.boundaries, t, side="right") - 1, 0, k - 1)
+        dof = self.torques.shape[1]
+        x = np.empty((t.size, 2 * dof))
+        for i in np.unique(idx):
+            sel = idx == i
+            sol = self.solutions[i]
+            x[sel] = sol(t[sel]).T if sol is not None else self._start(i)
+        tau = self.torques[idx]
+        qdd = np.array([fd(x[m, :dof], x[m, dof:], tau[m]) for m in range(t.size)])
+        return x[:, :dof], x[:, dof:], qdd.reshape(t.size, dof), tau
+
+    def _start(self, i: int) -> np.ndarray:
+        for s in self.solutions[i:]:
+            if s is not None:
+                return s(s.ts[0])
+        return self.final_state
+
+
+def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
+                     torques: np.ndarray, restarts: np.ndarray | None = None) -> Simulation:
+    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc.
+
+    ``restarts`` (K + 1, 2 dof): start arc i from ``restarts[i]`` instead of where arc
+    i - 1 ended (an interval-by-interval check of a multiple-shooting solution);
+    ``Simulation.defects`` then holds each arc's end-state distance to ``restarts[i+1]``.
+    """
+    fd = robot.forward_dynamics_reference()
+    n = robot.dof
+    x = np.asarray(x0, float).copy()
+    sols = []
+    defects = []
+    for i in range(torques.shape[0]):
+        if restarts is not None:
+            x = np.asarray(restarts[i], float).copy()
+        a, b = float(boundaries[i]), float(boundaries[i + 1])
+        if b - a <= 0.0:
+            sols.append(None)
+            continue
+        tau = torques[i]
+
+        def rhs(_t, y, tau=tau):
+            return np.concatenate([y[n:], fd(y[:n], y[n:], tau)])
+
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-10,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"verification simulation failed on [{a}, {b}] s: "
+                               f"{sol.message}")
+        x = sol.y[:, -1].copy()
+        sols.append(sol.sol)
+        if restarts is not None:
+            defects.append(float(np.max(np.abs(x - restarts[i + 1]))))
+    return Simulation(boundaries=np.asarray(boundaries, float), torques=torques,
+                      solutions=sols, final_state=x, defects=np.asarray(defects))
+
+
+# ============================================================================ the direct stage
+@dataclass
+class DirectRun:
+    """Outcome of :func:`solve_direct`: the best converged (or least infeasible) solution
+    after mesh refinement, every guess's outcome and the refinement ladder."""
+
+    solution: DirectSolution
+    converged: bool
+    guesses: list[dict]
+    mesh_history: list[tuple[int, float]]
+    notes: list[str]
+    candidates: list[DirectSolution]  # converged first-grid solutions, best first
+
+
+def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: str = "time",
+                 n_intervals: int = 100, guesses: int = 8, seed: int = 0,
+                 duration_bounds: tuple[float, float] = (MIN_DURATION, 20.0),
+                 t_estimate: float | None = None,
+                 t_factors: tuple[float, float] = (0.5, 2.5), harmonics: int = 1,
+                 refine_mesh: bool = True,
+                 rel_tol: float = 1e-3, max_intervals: int = 800,
+                 substeps: int | None = None, max_step: float | None = None,
+                 ipopt_options: Mapping | None = None, jobs: int = 1,
+                 compile: bool = True, extra_guesses: Sequence[tuple] = (),
+                 progress: Callable[[str], None] | None = None) -> DirectRun:
+    """Solve the direct problem from ``guesses`` guesses, then double the grid.
+
+    ``extra_guesses`` are ``(states (N+1, 2 dof), torques (N, dof) N*m, T s)`` on the
+    first grid (e.g. a smooth solution resampled), solved in this process after the
+    generated ones.
+
+    The guesses run on ``n_intervals`` intervals (in ``jobs`` processes, with the NLP
+    compiled); the best converged one is warm-started on grids twice as fine until the
+    objective (T, or s) changes by less than ``rel_tol`` or N would exceed
+    ``max_intervals``. ``max_step`` (s) caps the RK4 step over the longest T allowed.
+    """
+    say = progress or (lambda _m: None)
+    t_hi = float(duration_bounds[1])
+    n = int(n_intervals)
+
+    def steps(k: int) -> int:
+        return substeps if substeps is not None else default_substeps(k, t_hi, max_step)
+
+    t_est = duration_estimate(robot, task, limits, t_hi) if t_estimate is None else t_estimate
+    specs = (guess_specs(int(guesses), t_est, robot.dof, seed, t_factors, harmonics)
+             if guesses else [])
+    job = GuessJob(robot, task, limits, n, steps(n), objective, tuple(duration_bounds),
+                   dict(ipopt_options) if ipopt_options else None, compile)
+    sols = solve_guesses(job, specs, jobs, progress) if specs else []
+    for states, torques, t_guess in extra_guesses:
+        specs.append({"kind": "given", "T": float(t_guess)})
+        sols.append(_nlp_for(job).solve(task, limits, states, torques, t_guess,
+                                        duration_bounds))
+
+    def value(s: DirectSolution) -> float:
+        return s.duration if objective == "time" else s.limit_scale
+
+    tried = [{"guess": spec["kind"], "initial_duration": float(spec["T"]),
+              "duration": s.duration, "limit_scale": s.limit_scale, "status": s.status,
+              "iterations": s.iterations} for spec, s in zip(specs, sols, strict=True)]
+    good = sorted((s for s in sols if s.converged), key=value)
+    notes: list[str] = []
+    converged = bool(good)
+    current = good[0] if good else min(sols, key=lambda s: s.infeasibility)
+    history = [(current.n, value(current))]
+    fine: dict[int, ShootingNLP] = {}
+    if converged and refine_mesh:
+        while 2 * current.n <= max_intervals:
+            k = 2 * current.n
+            if k not in fine:  # one warm-started solve per grid: CasADi's VM suffices
+                # a small initial barrier keeps IPOPT near the warm start
+                warm = dict(ipopt_options or {}) | {"mu_init": 1e-6}
+                fine[k] = ShootingNLP(robot, k, steps(k), objective, warm)
+            states, torques = refine_grid(current, rk4_function(robot, steps(current.n)))
+            new = fine[k].solve(task, limits, states, torques, current.duration,
+                                duration_bounds, current.limit_scale)
+            say(f"direct N={new.n}: {new.status}, T={new.duration:.6f} s"
+                + (f", s={new.limit_scale:.6f}" if objective == "effort" else ""))
+            if not new.converged:
+                notes.append(f"mesh refinement stopped: N={new.n} did not converge "
+                             f"({new.status})")
+                break
+            change = abs(value(new) - value(current)) / value(current)
+            current = new
+            history.append((new.n, value(new)))
+            if change < rel_tol:
+                break
+        else:
+            if len(history) > 1 and abs(history[-1][1] - history[-2][1]) / history[-1][1] \
+                    >= rel_tol:
+                notes.append(f"mesh refinement reached max_intervals={max_intervals} "
+                             f"before the objective changed by less than {rel_tol:g}")
+    return DirectRun(current, converged, tried, history, notes, good)

@@ -1,0 +1,253 @@
+"""Result files: reading them back, checked against their format, as result objects.
+
+:func:`load_result` reads a JSON file written by ``TrajectoryResult.save`` (or
+``strongarm solve --out``, format ``strongarm.trajectory/1``) or by the baselines
+(``strongarm.effort_bound/1``, time-optimal results) and returns a :class:`SavedResult`
+with the same field names as a fresh result (``success``, ``duration``, ``t``, ``q``,
+``qd``, ``qdd``, ``tau``, ...). :func:`check_document` validates a result document
+field by field, so display code never meets a malformed one: every error names the
+field and the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from ..errors import InputError
+from ..model.limits import Limits
+from ..model.spline import SplineTrajectory
+from ..model.task import Task
+
+SAMPLE_KEYS = ("t", "q", "qd", "qdd", "tau")
+
+
+def read_document(path: str, label: str = "result") -> dict:
+    """The JSON object in ``path``; errors name ``label`` and the file.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, not a file, not valid JSON, or not an object.
+    """
+    if not os.path.exists(path):
+        raise InputError(f"{label}: file {path!r} does not exist")
+    if not os.path.isfile(path):
+        raise InputError(f"{label}: {path!r} is not a file")
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except json.JSONDecodeError as err:
+        raise InputError(f"{label}: {path!r} is not valid JSON ({err})") from None
+    except (UnicodeDecodeError, OSError) as err:
+        raise InputError(f"{label}: {path!r} cannot be read as a JSON text file "
+                         f"({type(err).__name__})") from None
+    except RecursionError:
+        raise InputError(f"{label}: {path!r} is nested too deeply to be a result") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{label}: {path!r} does not hold a JSON object (a strongarm "
+                         f"result)")
+    return data
+
+
+def _array(data: dict, key: str, where: str, ndim: int) -> np.ndarray:
+    v = data.get(key)
+    if not isinstance(v, list):
+        raise InputError(f"{where}: field {key!r} must be a list of numbers"
+                         + (" (one row per time)" if ndim == 2 else "")
+                         + f", got {type(v).__name__}")
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: field {key!r} must hold numbers only"
+                         + (" in rows of equal length" if ndim == 2 else "")) from None
+    if v and a.ndim != ndim:
+        raise InputError(f"{where}: field {key!r} must be {ndim}-dimensional, got shape "
+                         f"{a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{where}: field {key!r} holds NaN or infinite values")
+    return a
+
+
+def check_document(data: dict, where: str = "result", need_samples: bool = True) -> dict:
+    """Check a result document's fields (see the README, "JSON result"); returns the
+    sample arrays ``{t, q, qd, qdd, tau}`` (those present; ``t`` and ``q`` required when
+    ``need_samples``).
+
+    Raises
+    ------
+    InputError
+        Naming the first field that is missing, of the wrong type or shape, non-finite,
+        or inconsistent (``t`` from 0 to ``duration``, strictly increasing; each other
+        sample field one row per time and one column per joint).
+    """
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: must be a JSON object (a strongarm result)")
+    if "success" in data and not isinstance(data["success"], bool):
+        raise InputError(f"{where}: field 'success' must be true or false")
+    out = {}
+    t = _array(data, "t", where, 1) if ("t" in data or need_samples) else None
+    if t is not None:
+        out["t"] = t
+        if need_samples and t.size < 2:
+            raise InputError(f"{where}: result has no trajectory samples (t is empty: the "
+                             "solve found no trajectory)")
+        if t.size >= 2:
+            if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+                raise InputError(f"{where}: field 't' must start at 0 s and increase "
+                                 "strictly")
+            dur = data.get("duration")
+            if dur is not None:
+                if not isinstance(dur, int | float) or not math.isfinite(dur) or dur <= 0:
+                    raise InputError(f"{where}: field 'duration' must be a time > 0 s, got "
+                                     f"{dur!r}")
+                if abs(t[-1] - dur) > 1e-9 * max(1.0, dur):
+                    raise InputError(f"{where}: field 't' must end at 'duration' "
+                                     f"({dur} s), ends at {t[-1]} s")
+    dof = None
+    for key in SAMPLE_KEYS[1:]:
+        if key not in data and not (need_samples and key == "q"):
+            continue
+        a = _array(data, key, where, 2)
+        if t is not None and t.size and a.shape[0] != t.size:
+            raise InputError(f"{where}: field {key!r} needs one row per time ({t.size}), has "
+                             f"{a.shape[0]}")
+        if a.size:
+            dof = a.shape[1] if dof is None else dof
+            if a.shape[1] != dof:
+                raise InputError(f"{where}: field {key!r} has {a.shape[1]} columns, the "
+                                 f"others {dof}")
+        out[key] = a
+    for key in ("limits", "robot", "task"):
+        v = data.get(key)
+        if v is not None and not isinstance(v, dict):
+            raise InputError(f"{where}: field {key!r} must be an object, got "
+                             f"{type(v).__name__}")
+    links = (data.get("robot") or {}).get("links")
+    if links is not None and not (isinstance(links, list) and all(
+            isinstance(k, dict) and all(isinstance(k.get(f, 0.0), int | float)
+                                        and not isinstance(k.get(f, 0.0), bool)
+                                        for f in ("length", "mass")) for k in links)):
+        raise InputError(f"{where}: field 'robot.links' must be a list of objects with "
+                         f"numeric 'length' (m) and 'mass' (kg)")
+    return out
+
+
+class SavedResult(OptimizeResult):
+    """A result read back from its JSON file by :func:`load_result`.
+
+    Attributes
+    ----------
+    success, status, message, duration, fun, limit_scale
+        As in the file (``fun``: the objective, when the file has it).
+    t, q, qd, qdd, tau : ndarray
+        The file's samples (s, rad, rad/s, rad/s^2, N*m).
+    task : Task or None
+    limits : Limits or None
+    trajectory : SplineTrajectory or None
+        Rebuilt from the knots, when the file has them (trajectory results).
+    data : dict
+        The document itself.
+    path : str
+    """
+
+    def __repr__(self) -> str:
+        state = "verified" if self.get("success") else "not verified"
+        return (f"<SavedResult {state}: T = {self.get('duration')} s, "
+                f"{len(self.get('t', []))} samples, from {self.get('path')!r}>")
+
+    def to_dict(self, samples: int | None = None) -> dict:
+        """The document (``samples`` is ignored: the file's samples are kept).
+
+        Parameters
+        ----------
+        samples : int, optional
+            Ignored.
+
+        Returns
+        -------
+        dict
+        """
+        return self.data
+
+    def save(self, path: str) -> None:
+        """Write the document again, atomically.
+
+        Parameters
+        ----------
+        path : str
+            Output file (``.json``).
+        """
+        from .atomic import write_json
+
+        write_json(str(path), self.data)
+
+
+def as_document(result, where: str = "result") -> dict:
+    """A result object's JSON form, or a result document itself, checked.
+
+    Parameters
+    ----------
+    result : TrajectoryResult, SavedResult, TimeOptimalResult or dict
+        Anything with ``to_dict()``, or its JSON form.
+    where : str
+        Names the result in error messages.
+
+    Returns
+    -------
+    dict
+        The document (validated by :func:`check_document`).
+    """
+    data = result.to_dict() if hasattr(result, "to_dict") else result
+    check_document(data, where)
+    return data
+
+
+def load_result(path: str) -> SavedResult:
+    """Read a result file (``strongarm solve --out``, ``TrajectoryResult.save``, the
+    baselines' JSON) back as a result object.
+
+    Parameters
+    ----------
+    path : str
+        The JSON file.
+
+    Returns
+    -------
+    SavedResult
+
+    Raises
+    ------
+    InputError
+        If the file is not a well-formed strongarm result (the message names the field).
+    """
+    data = read_document(path)
+    where = f"result file {path!r}"
+    arrays = check_document(data, where, need_samples=False)
+    task = limits = traj = None
+    try:
+        if isinstance(data.get("task"), dict):
+            task = Task.from_dict(data["task"])
+        if isinstance(data.get("limits"), dict):
+            limits = Limits.from_dict(data["limits"])
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: {err}") from None
+    knots = data.get("knots")
+    if task is not None and isinstance(knots, list) and data.get("duration"):
+        try:
+            traj = SplineTrajectory(task.start_position, task.start_velocity,
+                                    task.end_position, task.end_velocity, knots,
+                                    float(data["duration"]))
+        except (TypeError, ValueError) as err:
+            raise InputError(f"{where}: fields 'knots'/'duration' do not describe a "
+                             f"trajectory of its task ({err})") from None
+    return SavedResult(
+        success=bool(data.get("success", False)), status=data.get("status"),
+        message=data.get("message", ""), duration=data.get("duration"),
+        fun=data.get("fun", data.get("duration")), limit_scale=data.get("limit_scale"),
+        task=task, limits=limits, trajectory=traj, data=data, path=str(path),
+        **{k: arrays.get(k, np.zeros(0)) for k in SAMPLE_KEYS})

@@ -1,0 +1,284 @@
+"""TOML spec files: robot, payload, limits, task and solver settings, no code needed.
+
+Example (see ``examples/``)::
+
+    [robot]
+    urdf = "example:ur5"          # a path relative to this file, or example:<name>
+    joints = ["shoulder_pan_joint", ...]   # optional, default all 1-dof joints
+    gravity = [0.0, 0.0, -9.81]   # m/s^2, optional
+    fixed = { finger_joint = 0.0 } # rad or m, locked joints, optional
+    # or: builtin = "planar_rr" (with optional link2_length, m)
+
+    [robot.payload]               # optional
+    mass = 8.0                    # kg
+    frame = "tool0"               # frame name (URDF); the tip for built-in arms
+    offset = [0.0, 0.0, 0.05]     # m, in that frame
+    inertia = 0.0                 # kg*m^2: scalar (isotropic) or 3x3
+
+    [limits]                      # N*m unless noted; one value per joint. Optional for a
+                                  # URDF arm: its URDF's effort, velocity and position
+                                  # limits serve for every kind not given here
+    torque = [150, 150, 150, 28, 28, 28]   # symmetric, or torque_lower/torque_upper,
+                                           # or percent_of_static = [50, 75]
+    stall_torque = [...]          # optional torque-speed line, N*m
+    no_load_speed = [...]         # rad/s
+    max_velocity = [...]          # rad/s;  max_acceleration rad/s^2; max_jerk rad/s^3
+    position_lower = [...]        # rad;    position_upper
+
+    [task]
+    name = "pick"
+    start_position = [...]        # rad; end_position; start_velocity, end_velocity rad/s
+
+    [solve]                       # optional; command-line options override these
+    splines = 6
+    points = 100
+    starts = 20
+    objective = "time"            # time | energy | weighted
+    init = "continuation"
+    max_duration = 10.0           # s
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model.limits import Limits
+from ..model.robots.base import RobotModel
+from ..model.robots.planar import Payload, PlanarRR
+from ..model.task import Task, as_vector
+
+ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
+PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia"}
+LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "stall_torque",
+              "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
+              "position_lower", "position_upper"}
+TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
+             "start_acceleration", "end_acceleration"}
+SOLVE_KEYS = {"splines", "points", "starts", "objective", "init", "max_duration", "seed",
+              "solver", "time_weight", "energy_weight"}
+
+
+@dataclass
+class Spec:
+    """A parsed spec file."""
+
+    path: Path
+    robot: RobotModel
+    limits: Limits
+    task: Task
+    solve: dict = field(default_factory=dict)
+
+
+def _check_keys(section: dict, allowed: set[str], where: str) -> None:
+    unknown = set(section) - allowed
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+
+
+def _payload(d: dict | None) -> Payload | None:
+    if d is None:
+        return None
+    if not isinstance(d, dict):
+        raise ValueError(f"[robot.payload] must be a table (mass, frame, offset, inertia), got "
+                         f"{d!r}")
+    _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
+    if "mass" not in d:
+        raise ValueError("[robot.payload]: mass (kg) is required")
+    mass = float(d["mass"])
+    if not np.isfinite(mass) or mass < 0:
+        raise ValueError(f"[robot.payload]: mass must be >= 0 kg, got {d['mass']}")
+    offset = tuple(float(v) for v in d.get("offset", (0.0, 0.0, 0.0)))
+    if len(offset) != 3:
+        raise ValueError(f"[robot.payload]: offset needs 3 values (m), got {len(offset)}")
+    inertia = d.get("inertia", 0.0)
+    inertia = float(inertia) if np.ndim(inertia) == 0 else tuple(map(tuple, inertia))
+    return Payload(mass, offset, inertia, d.get("frame"))
+
+
+def _robot(d: dict, base: Path) -> RobotModel:
+    _check_keys(d, ROBOT_KEYS, "[robot]")
+    payload = _payload(d.get("payload"))
+    if "builtin" in d:
+        if d["builtin"] != "planar_rr":
+            raise ValueError(f"[robot]: unknown builtin {d['builtin']!r}; available: planar_rr")
+        if payload is not None and payload.frame not in (None, "tip"):
+            raise ValueError(f"[robot.payload]: unknown frame {payload.frame!r}; the built-in "
+                             "arm carries its payload at the tip")
+        return PlanarRR(payload.mass if payload else 0.0,
+                        float(d.get("link2_length", 0.286)))
+    if "urdf" not in d:
+        raise ValueError("[robot]: give urdf = \"path\" (or example:<name>) or builtin = "
+                         "\"planar_rr\"")
+    from ..model.robots.urdf import URDFRobot, example_robot_urdf
+
+    src = str(d["urdf"])
+    if src.startswith("example:"):
+        path = example_robot_urdf(src.split(":", 1)[1])
+    else:
+        path = (base / src).resolve()
+        if not path.is_file():
+            raise ValueError(f"[robot]: URDF file {str(path)!r} does not exist")
+    gravity = d.get("gravity")
+    if gravity is not None:
+        gravity = as_vector(gravity, 3, "[robot] gravity").tolist()
+    return URDFRobot(path, joints=d.get("joints"), fixed_positions=d.get("fixed"),
+                     payload=payload, gravity=gravity, name=d.get("name"))
+
+
+def _limits(d: dict | None, robot: RobotModel) -> Limits:
+    """The spec's limits; a URDF robot's own limits for every kind the spec leaves out."""
+    urdf = hasattr(robot, "urdf_limits")
+    if d is None:
+        if not urdf:
+            raise ValueError("section [limits] is missing (the built-in arm has no limits "
+                             "of its own)")
+        return Limits.from_urdf(robot)
+    _check_keys(d, LIMIT_KEYS, "[limits]")
+    extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
+                               "max_acceleration", "max_jerk", "position_lower",
+                               "position_upper") if k in d}
+    given = [k for k in ("torque", "percent_of_static", "torque_lower") if k in d]
+    if len(given) > 1 or (not given and not urdf):
+        raise ValueError("[limits]: give exactly one of torque (symmetric, N*m), "
+                         "percent_of_static (%) or torque_lower + torque_upper (N*m)")
+    for k, v in list(extra.items()):
+        extra[k] = as_vector(v, robot.dof, f"[limits] {k}")
+    if urdf:  # the URDF's limits for every kind the spec does not give
+        u = robot.urdf_limits()
+        sources = {k: "spec" for k in (*given, *extra)}
+        if "max_velocity" not in extra:
+            extra["max_velocity"] = u["velocity"]
+            sources["velocity"] = "URDF velocity"
+        if "position_lower" not in extra and "position_upper" not in extra:
+            extra["position_lower"], extra["position_upper"] = (u["position_lower"],
+                                                                u["position_upper"])
+            sources["position"] = "URDF lower/upper"
+        if not given:
+            base = Limits.from_urdf(robot, velocity=False, position=False)
+            sources["torque"] = "URDF effort"
+            lim = Limits(base.torque_lower, base.torque_upper, sources=sources,
+                         description=f"URDF limits of {robot.name}, spec overrides "
+                                     f"{sorted(k for k, v in sources.items() if v == 'spec')}",
+                         **extra)
+            lim.check_robot(robot)
+            return lim
+        extra["sources"] = sources
+    if "torque" in d:
+        lim = Limits.symmetric(as_vector(d["torque"], robot.dof, "[limits] torque"), **extra)
+    elif "percent_of_static" in d:
+        lim = Limits.percent_of_static(robot, d["percent_of_static"], **extra)
+    else:
+        if "torque_upper" not in d:
+            raise ValueError("[limits]: torque_lower needs torque_upper")
+        lim = Limits(as_vector(d["torque_lower"], robot.dof, "[limits] torque_lower"),
+                     as_vector(d["torque_upper"], robot.dof, "[limits] torque_upper"), **extra)
+    lim.check_robot(robot)
+    return lim
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Parse and validate a spec file; errors name the section and key.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    Spec
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"spec file {str(p)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
+    _check_keys(data, {"robot", "limits", "task", "solve"}, str(p))
+    for section in ("robot", "task"):
+        if section not in data:
+            raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")
+    for section in ("robot", "limits", "task", "solve"):
+        if section in data and not isinstance(data[section], dict):
+            raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
+                             f"with keys), got {type(data[section]).__name__} "
+                             f"{data[section]!r}")
+    try:
+        robot = _robot(data["robot"], p.parent)
+    except (TypeError, AttributeError, OverflowError) as err:  # a value of the wrong type
+        raise ValueError(f"[robot]: a value has the wrong type ({err}); see the spec "
+                         f"format in strongarm.files.spec") from None
+    try:
+        limits = _limits(data.get("limits"), robot)
+    except (TypeError, AttributeError, OverflowError) as err:
+        raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
+    _check_keys(data["task"], TASK_KEYS, "[task]")
+    for key in TASK_KEYS - {"name"}:
+        if key in data["task"]:
+            as_vector(data["task"][key], robot.dof, f"[task] {key}")
+    task = Task.from_dict(data["task"])
+    task.check_robot(robot)
+    solve = data.get("solve", {})
+    if not isinstance(solve, dict):
+        raise ValueError("[solve] must be a table")
+    _check_keys(solve, SOLVE_KEYS, "[solve]")
+    solve = {k: _solve_value(k, v) for k, v in solve.items()}
+    _check_reachable(task, limits)
+    return Spec(p, robot, limits, task, solve)
+
+
+_CHOICES = {"objective": ("time", "energy", "weighted", "effort"),
+            "init": ("seeded", "random", "continuation"),
+            "solver": ("sqp", "ipopt", "casadi-sqp")}
+_INT_MIN = {"points": 2, "starts": 0, "seed": 0}
+
+
+def _solve_value(key: str, v):
+    """One ``[solve]`` value, checked for its type and range (errors name the key)."""
+    where = f"[solve] {key}"
+    if key in _CHOICES:
+        if not isinstance(v, str) or v not in _CHOICES[key]:
+            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {v!r}")
+        return v
+    if key in _INT_MIN:
+        if isinstance(v, bool) or not isinstance(v, int) or v < _INT_MIN[key]:
+            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {v!r}")
+        return v
+    if key == "splines":
+        items = v if isinstance(v, list) else [v]
+        if not items or any(isinstance(n, bool) or not isinstance(n, int) or n < 1
+                            for n in items):
+            raise ValueError(f"{where} must be an integer >= 1 or a list of them (one per "
+                             f"joint), got {v!r}")
+        return ",".join(str(n) for n in items)
+    # max_duration (s), time_weight, energy_weight: numbers
+    try:
+        finite = math.isfinite(float(v)) and not isinstance(v, bool)
+    except (TypeError, ValueError, OverflowError):
+        finite = False
+    if not finite or not isinstance(v, int | float) or v < 0 \
+            or (key == "max_duration" and v <= 0):
+        need = "> 0 s" if key == "max_duration" else ">= 0"
+        raise ValueError(f"{where} must be a finite number {need}, got {v!r}")
+    return float(v)
+
+
+def _check_reachable(task: Task, limits: Limits) -> None:
+    """Boundary states outside the position/velocity limits are unreachable requests."""
+    for label, q in (("start_position", task.start_position),
+                     ("end_position", task.end_position)):
+        bad = (q < limits.position_lower) | (q > limits.position_upper)
+        if np.any(bad):
+            raise ValueError(f"task {label} {q[bad].tolist()} rad lies outside the joint "
+                             f"position limits")
+    for label, v in (("start_velocity", task.start_velocity),
+                     ("end_velocity", task.end_velocity)):
+        bad = np.abs(v) > limits.max_velocity
+        if np.any(bad):
+            raise ValueError(f"task {label} {v[bad].tolist()} rad/s exceeds max_velocity")

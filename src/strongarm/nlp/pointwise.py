@@ -1,0 +1,224 @@
+"""The trajectory NLP evaluated point by point: what strongarm's SQP and checks call.
+
+Every torque (and velocity, acceleration, ...) constraint of the NLP is one small
+function ``c(x, rows)`` of one sample point, where ``rows`` are the spline rows of that
+point's normalised time (:meth:`strongarm.nlp.problem.TrajectoryProblem._point_rows`). This
+module evaluates the NLP's ``g``, its Jacobian and the Hessian of its Lagrangian from
+that function *mapped over points* and compiled to machine code
+(:mod:`strongarm.nlp.compiled`), then puts the rows together with numpy. It is the same
+NLP as :meth:`~strongarm.nlp.problem.TrajectoryProblem.nlp` (a test checks every output
+against CasADi's own functions of it), only cheaper to evaluate:
+
+* the fixed points (N evenly spaced ones and the knots) and the refinement slots are
+  one mapped call of a compiled function that returns ``c`` and ``dc/dx``;
+* the few remaining rows (jerk, boundary accelerations) are a small CasADi function;
+* the Hessian of the Lagrangian sums point Hessians over the points that carry a
+  multiplier only (at an SQP iterate, about as many as there are variables);
+* :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
+  compiled chunks (the checks between points, :mod:`strongarm.planning.verification`).
+
+Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
+the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ._casadi import Buffered
+from .compiled import compile_functions, vm_functions
+
+
+def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
+    """``fn`` over ``count`` points (the rows input: one column per point; the others shared)."""
+    x = ca.MX.sym("x", fn.sparsity_in(0).shape)
+    rows = ca.MX.sym("rows", fn.sparsity_in(1).shape[0], count)
+    ks, sh = ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
+    out = fn.map(count)(x, rows, ks, sh)
+    return ca.Function(name, [x, rows, ks, sh], list(out) if isinstance(out, tuple) else [out])
+
+
+class PointwiseNLP:
+    """Point-by-point evaluation of a :class:`~strongarm.nlp.problem.TrajectoryProblem`.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    compile : bool
+        Compile the point functions to machine code (see :mod:`strongarm.nlp.compiled`);
+        False: CasADi's VM (same values).
+
+    Attributes
+    ----------
+    n, m : int
+        Number of variables and of rows of g.
+    compiled : bool
+        Whether the point functions run as compiled code.
+    """
+
+    CHUNKS = (32, 512)  # points per compiled call in values_at: few, many
+    HESS_CHUNK = 16  # points per call of the summed point-Hessian function
+
+    def __init__(self, problem, compile: bool = True):
+        pb = self.problem = problem
+        xs, rs, ks, sh, x, p, rest = pb._point_symbols
+        self.n, self.m = pb.n_x, pb.lbg.size
+        self.n_pc = n_pc = len(pb.point_kinds)
+        self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
+        self.slot_size = pb.n_params_per_slot
+        c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
+        pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
+        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(ca.jacobian(c, xs))])
+        w = ca.SX.sym("w", n_pc)
+        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w],
+                           [ca.densify(ca.hessian(ca.dot(w, c), xs)[0])])
+        # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
+        hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
+        hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)
+        hw = ca.MX.sym("w", n_pc, self.HESS_CHUNK)
+        hsum = pt_h.map("pt_h_sum", "serial", self.HESS_CHUNK, [0, 2, 3], [0])
+        hess = ca.Function("hess_chunk", [hx, hr, hks, hsh, hw], [hsum(hx, hr, hks, hsh, hw)])
+        n_points = self.n_base + self.n_slots  # the NLP's points: fixed ones, then slots
+        functions = [_mapped("vj_points", pt_vj, n_points), _mapped("v_points", pt_v, n_points),
+                     *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
+        fns, self.compiled = compile_functions(functions, "strongarm_points") if compile \
+            else (vm_functions(functions), False)
+        self._fn = {name: Buffered(fn) for name, fn in fns.items()}
+        self.n_rest = rest.shape[0]
+        self.rest_from = (self.n_base + self.n_slots) * n_pc
+        if self.n_rest:
+            mu_rest = ca.MX.sym("mu_rest", self.n_rest)
+            self._rest_vj = Buffered(ca.Function(
+                "rest_vj", [x, p], [rest, ca.densify(ca.jacobian(rest, x))]).expand())
+            self._rest_v = Buffered(ca.Function("rest_v", [x, p], [rest]).expand())
+            # a linear f contributes no curvature: the rest rows' term is the whole of it
+            self._hess_rest = Buffered(ca.Function(
+                "hess_rest", [x, p, mu_rest],
+                [ca.densify(ca.hessian(ca.dot(mu_rest, rest), x)[0])]).expand())
+        # rows of every NLP point, one column each: the fixed points', then the slots'
+        # (rewritten from p at each call); column-major, as CasADi reads them
+        self._rows = np.zeros((self.slot_size, n_points), order="F")
+        self._rows[:, :self.n_base] = pb._base_rows
+        self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
+        self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
+        # index of x that is the (linear) objective: T, or the effort's limit scale
+        self.objective_index = {"time": pb.t_index, "effort": pb.n_x - 1,
+                                "payload": pb.n_x - 1}.get(pb.options.objective)
+        self.objective_sign = -1.0 if pb.options.objective == "payload" else 1.0
+        self._centre = pb._slot_centre
+
+    # ------------------------------------------------------------------ layout
+    def _slots(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (slot_size, R) of the refinement slots and their on/off flags (R,)."""
+        r, m = self.n_slots, self.slot_size
+        return p[2:2 + r * m].reshape(r, m).T, p[2 + r * m:2 + r * m + r]
+
+    def _stack_jac(self, jac: np.ndarray, count: int) -> np.ndarray:
+        # the map returns [dc_1/dx, dc_2/dx, ...] side by side; g stacks points' rows
+        return jac.reshape(self.n_pc, count, self.n).transpose(1, 0, 2).reshape(-1, self.n)
+
+    # ------------------------------------------------------------------ NLP functions
+    def _linear_only(self) -> int:
+        if self.objective_index is None:
+            raise NotImplementedError(
+                f"PointwiseNLP evaluates the time and effort objectives only, not "
+                f"{self.problem.options.objective!r}: use the problem's nlp()")
+        return self.objective_index
+
+    def _nlp_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Rows of every NLP point for parameters ``p``, and the slots' on/off flags."""
+        if not self.n_slots:
+            return self._rows, None
+        rows, on = self._slots(p)
+        self._rows[:, self.n_base:] = rows
+        return self._rows, on
+
+    def _mask_slots(self, c: np.ndarray, on: np.ndarray | None) -> np.ndarray:
+        # an unused slot is a constant strictly inside the bounds (as in the NLP)
+        if on is not None:
+            c[:, self.n_base:] = (c[:, self.n_base:] * on
+                                  + self._centre[:, None] * (1.0 - on))
+        return c.ravel(order="F")
+
+    def first(self, x: np.ndarray, p: np.ndarray):
+        """``f, grad f, g, dg/dx`` at ``x`` (f = T, or the limit scale s)."""
+        k = self._linear_only()
+        p = np.asarray(p, float)
+        rows, on = self._nlp_rows(p)
+        g, J = np.empty(self.m), np.empty((self.m, self.n))
+        c, jac = self._fn["vj_points"](x, rows, p[0], p[1])
+        g[:self.rest_from] = self._mask_slots(c, on)
+        J[:self.rest_from] = self._stack_jac(jac, self.n_base + self.n_slots)
+        if on is not None:
+            J[self.n_base * self.n_pc:self.rest_from] *= np.repeat(on, self.n_pc)[:, None]
+        if self.n_rest:
+            gr, jrest = self._rest_vj(x, p)
+            g[self.rest_from:] = gr.ravel()
+            J[self.rest_from:] = jrest
+        grad = np.zeros(self.n)
+        grad[k] = self.objective_sign
+        return np.asarray(self.objective_sign * x[k], float), grad, g, J
+
+    def values(self, x: np.ndarray, p: np.ndarray):
+        """``f, g`` at ``x``."""
+        k = self._linear_only()
+        p = np.asarray(p, float)
+        rows, on = self._nlp_rows(p)
+        g = np.empty(self.m)
+        g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
+        if self.n_rest:
+            g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
+        return np.asarray(self.objective_sign * x[k], float), g
+
+    def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
+        self._linear_only()
+        p, mu = np.asarray(p, float), np.asarray(mu, float)
+        if self.n_rest:
+            H = self._hess_rest(x, p, mu[self.rest_from:])[0]
+        else:  # f is linear: no term besides the points'
+            H = np.zeros((self.n, self.n))
+        rows, w = self.active_points(p, mu)
+        k = self.HESS_CHUNK
+        rbuf, wbuf = self._hess_rows, self._hess_w
+        for i in range(0, w.shape[1], k):
+            r_, w_ = rows[:, i:i + k], w[:, i:i + k]
+            used = w_.shape[1]
+            rbuf[:, :used], wbuf[:, :used] = r_, w_
+            if used < k:  # pad with zero-weight copies of a real point
+                rbuf[:, used:] = r_[:, :1]
+                wbuf[:, used:] = 0.0
+            H = H + self._fn["hess_chunk"](x, rbuf, p[0], p[1], wbuf)[0]
+        return H
+
+    def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (slot_size, K) and weights (n_pc, K) of the points with multipliers.
+
+        ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
+        """
+        rows, on = self._nlp_rows(p)
+        w = mu[:self.rest_from].reshape(-1, self.n_pc)  # one row per point, as in rows
+        if on is not None:
+            w = w.copy()
+            w[self.n_base:] *= on[:, None]  # an unused slot is a constant row
+        act = np.flatnonzero(np.any(w != 0.0, axis=1))
+        return rows[:, act], w[act].T
+
+    # ------------------------------------------------------------------ checks
+    def values_at(self, x: np.ndarray, rows: np.ndarray, torque_scale: float = 1.0,
+                  shrink: float = 1.0) -> np.ndarray:
+        """Point-constraint values at the points whose spline rows are the columns of
+        ``rows`` (slot_size, K): an array (K, n_point_constraints)."""
+        rows = np.asarray(rows, float)
+        count = rows.shape[1]
+        ch = next((k for k in self.CHUNKS if count <= k), self.CHUNKS[-1])
+        fn = self._fn[f"v_chunk{ch}"]
+        out = np.empty((count, self.n_pc))
+        for i in range(0, count, ch):
+            block = rows[:, i:i + ch]
+            w = block.shape[1]
+            if w < ch:  # pad with copies of a real point
+                block = np.concatenate([block, np.repeat(block[:, :1], ch - w, axis=1)], axis=1)
+            out[i:i + w] = fn(x, block, torque_scale, shrink)[0][:, :w].T
+        return out

@@ -1,0 +1,659 @@
+"""The nonlinear program of paper eq. (4), built symbolically with CasADi.
+
+Decision vector (paper eq. 1): the interior knot positions of every joint, then T::
+
+    x = [z_11 .. z_(n1-1)1, z_12 .. z_(n2-1)2, ..., T]
+
+Constraints, at N sample times ``t_i = T * i / (N - 1)`` (i = 0 .. N-1, paper eq. 3),
+at the interior knot times (``knot_points``, default on: the jerk jumps there, so the
+torque has a corner whose peak an even grid misses by a first-order amount), and at up
+to ``refine_slots`` extra times supplied as *parameters* (so that points can be added
+where a solution breaks a limit between samples without rebuilding the solver):
+
+* torque ``tau_lower <= tau_j(t_i) <= tau_upper`` (scaled by the limit magnitude),
+* optional torque-speed line, position, velocity and acceleration limits,
+* jerk limits per spline piece (jerk is constant on a piece, so these are exact),
+* optional start/end accelerations as linear equalities.
+
+Objectives (all exact, CasADi-differentiated):
+
+* ``"time"``: T (s), the paper's objective;
+* ``"energy"``: E = integral over [0, T] of sum_j tau_j(t)^2 dt (N^2 m^2 s), the
+  actuators' resistive (copper) loss up to a constant per motor, by the trapezoidal rule
+  on the N samples;
+* ``"weighted"``: ``time_weight * T + energy_weight * E``;
+* ``"effort"``: the *limit scale* s, a decision variable appended to x: every limit kind
+  that scales with the actuator (constant torque limits and the torque-speed line's
+  stall torque) becomes s times its given value, and s is minimised. s answers "how weak
+  may the actuators be for this task within ``max_duration``?"; position, velocity,
+  acceleration and jerk limits are kept as given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from .. import defaults
+from ..model.limits import Limits
+from ..model.robots.base import RobotModel
+from ..model.spline import SplineTrajectory, spline_basis
+from ..model.task import Task
+
+OBJECTIVES = ("time", "energy", "weighted", "effort", "payload")
+# bounds of the effort objective's limit scale s (fraction of the given limits)
+MIN_LIMIT_SCALE, MAX_LIMIT_SCALE = 1e-4, 1e3
+
+
+@dataclass(frozen=True)
+class ProblemOptions:
+    """Options of :class:`TrajectoryProblem` (SI units).
+
+    ``n_points`` is N, the evenly spaced constraint points (None: :func:`default_points`,
+    the paper's 100 up to 10 splines, 10 per spline beyond); ``knot_points`` adds every
+    joint's interior knot times to them (False: the paper's N points only);
+    ``refine_slots`` is the number of extra points refinement may add without a rebuild.
+    """
+
+    n_points: int | None = None
+    objective: str = defaults.OBJECTIVE
+    time_weight: float = defaults.TIME_WEIGHT
+    energy_weight: float = defaults.ENERGY_WEIGHT
+    min_duration: float = 0.01
+    max_duration: float = defaults.MAX_DURATION
+    refine_slots: int = 24
+    knot_points: bool = True
+    breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
+    payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
+    max_payload: float = 1e3  # kg, upper bound of the payload objective's mass
+
+    def __post_init__(self):
+        if self.n_points is not None and (int(self.n_points) != self.n_points
+                                          or self.n_points < 2):
+            raise ValueError(f"n_points must be an integer >= 2, got {self.n_points}")
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if not (0 < self.min_duration < self.max_duration and np.isfinite(self.max_duration)):
+            raise ValueError("duration bounds must satisfy 0 < min_duration < max_duration < "
+                             f"inf (s), got {self.min_duration}, {self.max_duration}")
+        for label in ("time_weight", "energy_weight"):
+            v = getattr(self, label)
+            if not np.isfinite(v) or v < 0:
+                raise ValueError(f"{label} must be finite and >= 0, got {v}")
+        if self.objective == "weighted" and self.time_weight == 0 and self.energy_weight == 0:
+            raise ValueError("weighted objective needs time_weight or energy_weight > 0")
+        for label in ("payload_scale", "max_payload"):
+            v = getattr(self, label)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{label} must be finite and > 0 kg, got {v}")
+        if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
+            raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+
+
+def default_points(n_splines: int | Sequence[int]) -> int:
+    """N when none is given: the paper's 100 (§3.3) up to 10 splines, then 10 per spline
+    of the joint with the most (so every piece keeps about as many points as at n = 10;
+    with 100 points a 40-spline trajectory broke its limits between them by up to 2.6 %,
+    with 400 by 0.1-1 %, refined from there)."""
+    return max(100, 10 * int(np.max(np.atleast_1d(n_splines))))
+
+
+def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
+    """Sorted union of two sets of normalised times, merging points closer than ``tol``
+    (a knot 1e-16 from a grid point would otherwise make a degenerate pair)."""
+    allt = np.sort(np.concatenate([np.asarray(s, float), np.asarray(extra, float)]))
+    if allt.size == 0:
+        return allt
+    keep = np.r_[True, np.diff(allt) > tol]
+    return allt[keep]
+
+
+class TrajectoryProblem:
+    """Paper eq. (4) for one robot, task and set of limits.
+
+    The decision vector is ``[knots of joint 1, ..., knots of joint M, T]``, followed by
+    the limit scale ``s`` for the ``"effort"`` objective, or by the payload mass over
+    ``options.payload_scale`` for the ``"payload"`` objective, which maximises the mass
+    of the robot's payload (its frame, offset and inertia per kg; :attr:`t_index` is T's
+    index).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    limits : Limits
+    n_splines : int or sequence of int
+        Cubic pieces per joint (>= 2 for at least one free knot); one value for all joints
+        or one per joint.
+    options : ProblemOptions, optional
+    """
+
+    def __init__(self, robot: RobotModel, task: Task, limits: Limits,
+                 n_splines: int | Sequence[int] = 6, options: ProblemOptions | None = None):
+        task.check_robot(robot)
+        limits.check_robot(robot)
+        self.robot, self.task, self.limits = robot, task, limits
+        self.options = options or ProblemOptions()
+        ns = np.atleast_1d(np.asarray(n_splines))
+        if ns.size == 1:
+            ns = np.full(robot.dof, ns[0])
+        if ns.size != robot.dof:
+            raise ValueError(f"n_splines needs 1 or {robot.dof} values, got {ns.size}")
+        if np.any(ns != np.round(ns)) or np.any(ns < 1):
+            raise ValueError(f"n_splines must be integers >= 1, got {ns.tolist()}")
+        self.n_splines = [int(n) for n in ns]
+        if task.start_acceleration is not None or task.end_acceleration is not None:
+            need = 1 + (task.start_acceleration is not None) + (task.end_acceleration is not None)
+            if min(self.n_splines) < need:
+                raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
+        self.auto_points = self.options.n_points is None
+        if self.auto_points:
+            self.options = replace(self.options, n_points=default_points(self.n_splines))
+        self.bases = [spline_basis(n, b) for n, b in zip(self.n_splines, self._breaks(),
+                                                           strict=True)]
+        self.n_knots = [b.n_knots for b in self.bases]
+        self.t_index = sum(self.n_knots)
+        self.effort = self.options.objective == "effort"
+        self.payload = self.options.objective == "payload"
+        if self.payload:
+            from ..model.robots.payload import with_payload_mass
+
+            # tau(m) = tau(0) + m (tau(1 kg) - tau(0)): exact, the inertia scales with m
+            self._bare = with_payload_mass(robot, 0.0)
+            self._unit = with_payload_mass(robot, 1.0)
+        self.n_x = self.t_index + 1 + int(self.effort or self.payload)
+        self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
+                                     self.knot_s() if self.options.knot_points else [])
+        self._build()
+
+    def variant(self, n_splines: int | Sequence[int] | None = None, limits: Limits | None = None,
+                **options) -> TrajectoryProblem:
+        """The same problem with other spline counts, limits or options (``objective=``,
+        ``max_duration=``, ...); N follows the spline count if it was not given.
+
+        Parameters
+        ----------
+        n_splines : int or sequence of int, optional
+            Other spline counts.
+        limits : Limits, optional
+            Other limits.
+        **options
+            :class:`ProblemOptions` fields to change.
+        """
+        if self.auto_points and n_splines is not None:
+            options.setdefault("n_points", None)
+        return TrajectoryProblem(self.robot, self.task, limits or self.limits,
+                                 self.n_splines if n_splines is None else n_splines,
+                                 replace(self.options, **options))
+
+    def _breaks(self) -> list[tuple[float, ...] | None]:
+        """Per joint, the normalised knot times (None: equal-length pieces)."""
+        b = self.options.breaks
+        if b is None:
+            return [None] * len(self.n_splines)
+        per_joint = b if len(b) and isinstance(b[0], tuple | list | np.ndarray) else \
+            [b] * len(self.n_splines)
+        if len(per_joint) != len(self.n_splines):
+            raise ValueError(f"breaks: give one tuple of knot times for all joints or one per "
+                             f"joint ({len(self.n_splines)}), got {len(per_joint)}")
+        return [tuple(float(v) for v in t) for t in per_joint]
+
+    def __reduce__(self):
+        # Rebuilt from its definition: CasADi expressions are not sent between processes.
+        return (type(self), (self.robot, self.task, self.limits, self.n_splines, self.options))
+
+    # ------------------------------------------------------------------ layout
+    def knot_s(self) -> np.ndarray:
+        """Normalised times (t/T) of every joint's interior knots, sorted, unique."""
+        ks = [b.knot_s for b in self.bases]
+        return _merge_times(np.zeros(0), np.concatenate(ks) if ks else [])
+
+    def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
+        """Knot positions per joint and T from a decision vector.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        x = np.asarray(x, dtype=float).ravel()
+        out, i = [], 0
+        for nk in self.n_knots:
+            out.append(x[i:i + nk])
+            i += nk
+        return out, float(x[self.t_index])
+
+    def duration_of(self, x: np.ndarray) -> float:
+        """T (s) of a decision vector.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        return float(np.asarray(x, dtype=float).ravel()[self.t_index])
+
+    def limit_scale_of(self, x: np.ndarray) -> float:
+        """The limit scale s of a decision vector (1 unless the objective is effort).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        return float(np.asarray(x, dtype=float).ravel()[-1]) if self.effort else 1.0
+
+    def payload_of(self, x: np.ndarray) -> float:
+        """The payload mass (kg) of a decision vector (the robot's own unless the
+        objective is payload).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and the objective's variable.
+        """
+        if self.payload:
+            return float(np.asarray(x, dtype=float).ravel()[-1]) * self.options.payload_scale
+        from ..model.robots.payload import payload_mass
+
+        return payload_mass(self.robot)
+
+    def robot_at(self, x: np.ndarray) -> RobotModel:
+        """The robot carrying the payload of ``x`` (``robot`` itself unless the objective
+        is payload): what verification simulates.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector.
+        """
+        if not self.payload:
+            return self.robot
+        from ..model.robots.payload import with_payload_mass
+
+        return with_payload_mass(self.robot, max(self.payload_of(x), 0.0))
+
+    def join(self, knots: Sequence[Sequence[float]], duration: float,
+             limit_scale: float = 1.0, payload: float = 0.0) -> np.ndarray:
+        """Decision vector from knot positions per joint, T and (effort objective only)
+        the limit scale.
+
+        Parameters
+        ----------
+        knots : sequence of array_like
+            Interior knot positions per joint (rad).
+        duration : float
+            T (s).
+        limit_scale : float
+            The effort objective's limit scale (ignored otherwise).
+        payload : float
+            The payload objective's mass (kg; ignored otherwise).
+        """
+        parts = [np.asarray(k, dtype=float).ravel() for k in knots]
+        if len(parts) != len(self.n_knots):
+            raise ValueError(f"knots given for {len(parts)} joints, problem has "
+                             f"{len(self.n_knots)}")
+        for j, (p, nk) in enumerate(zip(parts, self.n_knots, strict=True)):
+            if p.size != nk:
+                raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
+        tail = ([duration, limit_scale] if self.effort else
+                [duration, payload / self.options.payload_scale] if self.payload else [duration])
+        return np.concatenate([*parts, tail])
+
+    def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
+                  limit_scale: float | None = None) -> np.ndarray:
+        """This problem's decision vector for ``other``'s vector ``x`` with the same
+        number of knots (adds or drops the limit scale).
+
+        Parameters
+        ----------
+        other : TrajectoryProblem
+            A problem with the same knots (e.g. another objective).
+        x : ndarray
+            Its decision vector.
+        limit_scale : float, optional
+            Limit scale of the result (default: ``other``'s).
+        """
+        knots, duration = other.split(x)
+        if limit_scale is None:
+            limit_scale = other.limit_scale_of(x)
+        return self.join(knots, duration, limit_scale, other.payload_of(x))
+
+    def trajectory(self, x: np.ndarray) -> SplineTrajectory:
+        """The spline trajectory a decision vector describes.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        knots, duration = self.split(x)
+        t = self.task
+        return SplineTrajectory(t.start_position, t.start_velocity, t.end_position,
+                                t.end_velocity, knots, duration, self._breaks())
+
+    @property
+    def n_params_per_slot(self) -> int:
+        return 3 * sum(n + 3 for n in self.n_splines)
+
+    def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0,
+                   shrink: float = 1.0) -> np.ndarray:
+        """The NLP parameter vector.
+
+        Parameters
+        ----------
+        refine_s : sequence of float
+            Normalised times (t/T in [0, 1]) of extra constraint points, at most
+            ``options.refine_slots``; unused slots repeat s = 0, adding no new constraint.
+        torque_scale : float
+            Factor (> 0) applied to every torque limit, for continuation.
+        shrink : float
+            Safety factor in (0, 1] on the torque, torque-speed, velocity and acceleration
+            limits (used when refinement points alone do not remove a tiny excess).
+        """
+        if not torque_scale > 0:
+            raise ValueError(f"torque_scale must be > 0, got {torque_scale}")
+        if not 0 < shrink <= 1:
+            raise ValueError(f"shrink must be in (0, 1], got {shrink}")
+        return np.concatenate([[float(torque_scale), float(shrink)],
+                               self._slot_parameters(refine_s)])
+
+    def _slot_parameters(self, s: Sequence[float]) -> np.ndarray:
+        s = list(np.clip(np.asarray(s, dtype=float).ravel(), 0.0, 1.0))
+        r = self.options.refine_slots
+        if len(s) > r:
+            raise ValueError(f"at most {r} refinement points, got {len(s)}")
+        on = np.r_[np.ones(len(s)), np.zeros(r - len(s))]
+        s = s + [0.0] * (r - len(s))
+        if not s:
+            return np.zeros(0)
+        # column-major: one column of rows per slot, as reshaped in _build
+        return np.concatenate([self._point_rows(np.asarray(s)).ravel(), on])
+
+    # ------------------------------------------------------------------ build
+    def _point_rows(self, s: np.ndarray) -> np.ndarray:
+        """Spline rows of every joint and order at normalised times ``s``: (R, 3 sum(n+3))."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        return np.concatenate([b.rows_012(s) for b in self.bases], axis=1)
+
+    def _build(self) -> None:
+        robot, task, lim, opt = self.robot, self.task, self.limits, self.options
+        dof = robot.dof
+        # One sample point as a small SX function, mapped over all points as MX: the
+        # derivatives are then maps of small functions (cheap, compact) instead of one
+        # huge expanded expression graph.
+        xs = ca.SX.sym("x", self.n_x)
+        rs = ca.SX.sym("rows", self.n_params_per_slot)
+        ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
+        sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
+        vs = self._v_expr(xs)
+        T = xs[self.t_index]
+        if self.effort:
+            ks = ks * xs[-1]  # the limit scale is a decision variable
+        q, qd, qdd, i = [], [], [], 0
+        for b, v in zip(self.bases, vs, strict=True):
+            m = b.n + 3
+            q.append(ca.dot(rs[i:i + m], v))
+            qd.append(ca.dot(rs[i + m:i + 2 * m], v) / T)
+            qdd.append(ca.dot(rs[i + 2 * m:i + 3 * m], v) / T**2)
+            i += 3 * m
+        q, qd, qdd = ca.vertcat(*q), ca.vertcat(*qd), ca.vertcat(*qdd)
+        if self.payload:
+            t0 = self._bare.inverse_dynamics_sym(q, qd, qdd)
+            tau = t0 + (opt.payload_scale * xs[-1]) * (
+                self._unit.inverse_dynamics_sym(q, qd, qdd) - t0)
+        else:
+            tau = robot.inverse_dynamics_sym(q, qd, qdd)
+        scale = lim.torque_range()
+        rows, lo, hi, kinds = [], [], [], []
+
+        def add(expr, lower, upper, kind):
+            for j in range(dof):
+                if np.isfinite(lower[j]) or np.isfinite(upper[j]):
+                    rows.append(expr[j])
+                    lo.append(lower[j])
+                    hi.append(upper[j])
+                    kinds.append((kind, j))
+
+        add(tau / (scale * ks * sh), lim.torque_lower / scale, lim.torque_upper / scale, "torque")
+        if lim.has_torque_speed:
+            st, w0 = lim.stall_torque, lim.no_load_speed
+            fin = np.isfinite(st)
+            st_f = np.where(fin, st, 1.0)
+            k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
+            add((tau + ks * k * qd) / (ks * sh * st_f), np.where(fin, -1.0, -np.inf),
+                np.where(fin, 1.0, np.inf), "torque_speed")
+        if lim.has_position:
+            add(q, lim.position_lower, lim.position_upper, "position")
+        if lim.has_velocity:
+            add(qd / sh, -lim.max_velocity, lim.max_velocity, "velocity")
+        if lim.has_acceleration:
+            add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
+        self.point_kinds = kinds
+        self.point_lower, self.point_upper = np.array(lo), np.array(hi)
+        self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows)])
+        self._grids: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._pointwise = None
+        self._slot_centre = np.zeros(len(kinds))
+        self.point_function = ca.Function("point", [xs, rs, ks_in, sh],
+                                          [ca.vertcat(*rows), tau, q, qd, qdd],
+                                          ["x", "rows", "torque_scale", "shrink"],
+                                          ["c", "tau", "q", "qd", "qdd"])
+
+        x = ca.MX.sym("x", self.n_x)
+        p = ca.MX.sym("p", 2 + opt.refine_slots * (self.n_params_per_slot + 1))
+        k_torque, shrink = p[0], p[1]
+        base_rows = ca.DM(self._point_rows(self.sample_s).T)  # columns are points
+        n_base = self.sample_s.size
+        n_pc = len(kinds)
+        cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque, shrink)[:2]
+        g = [ca.vec(cb)]
+        lbg = [np.tile(self.point_lower, n_base)]
+        ubg = [np.tile(self.point_upper, n_base)]
+        all_kinds = kinds * n_base
+        if opt.refine_slots:
+            r_ = opt.refine_slots
+            pr = ca.reshape(p[2:2 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
+            on = p[2 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
+            cr = self.point_function.map(r_)(x, pr, k_torque, shrink)[0]
+            # An unused slot must not duplicate a constraint (degenerate for the solver):
+            # it is replaced by a constant strictly inside the bounds.
+            lo_, hi_ = self.point_lower, self.point_upper
+            centre = np.where(np.isfinite(lo_) & np.isfinite(hi_), 0.5 * (lo_ + hi_),
+                              np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
+            centre = np.where(np.isfinite(centre), centre, 0.0)
+            self._slot_centre = centre
+            cr = cr * ca.repmat(on, n_pc, 1) + ca.mtimes(ca.DM(centre), 1 - on)
+            g.append(ca.vec(cr))
+            lbg.append(np.tile(self.point_lower, opt.refine_slots))
+            ubg.append(np.tile(self.point_upper, opt.refine_slots))
+            all_kinds += kinds * opt.refine_slots
+        vx = self._v_expr(x)
+        Tx = x[self.t_index]
+        if lim.has_jerk:
+            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
+                if np.isfinite(lim.max_jerk[j]):
+                    g.append(ca.mtimes(ca.DM(b.jerk_rows()), v) / Tx**3 / lim.max_jerk[j])
+                    lbg.append(-np.ones(b.n))
+                    ubg.append(np.ones(b.n))
+                    all_kinds += [("jerk", j)] * b.n
+        self.n_inequalities = len(all_kinds)
+        for label, acc, s in (("start_acceleration", task.start_acceleration, 0.0),
+                              ("end_acceleration", task.end_acceleration, 1.0)):
+            if acc is None:
+                continue
+            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
+                g.append(ca.mtimes(ca.DM(b.rows([s], 2)), v) - acc[j] * Tx**2)
+                lbg.append(np.zeros(1))
+                ubg.append(np.zeros(1))
+                all_kinds.append((label, j))
+        self.n_point_constraints = n_pc
+
+        # trapezoidal weights on the (not necessarily even) sample times
+        ss = self.sample_s
+        w = np.zeros(n_base)
+        w[1:] += 0.5 * np.diff(ss)
+        w[:-1] += 0.5 * np.diff(ss)
+        energy = Tx * ca.mtimes(ca.sum1(taub**2), ca.DM(w))
+        if opt.objective == "time":
+            f = Tx
+        elif opt.objective == "effort":
+            f = x[-1]
+        elif opt.objective == "payload":
+            f = -x[-1]
+        elif opt.objective == "energy":
+            f = energy
+        else:
+            f = opt.time_weight * Tx + opt.energy_weight * energy
+
+        self.x_sym, self.p_sym, self.f_sym = x, p, f
+        self.g_sym = ca.vertcat(*g)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.constraint_kinds = all_kinds
+        free = np.full(self.t_index, np.inf)
+        self.lbx = np.concatenate([-free, [opt.min_duration]]
+                                  + ([[MIN_LIMIT_SCALE]] if self.effort else [])
+                                  + ([[0.0]] if self.payload else []))
+        self.ubx = np.concatenate([free, [opt.max_duration]]
+                                  + ([[MAX_LIMIT_SCALE]] if self.effort else [])
+                                  + ([[opt.max_payload / opt.payload_scale]] if self.payload
+                                     else []))
+        self._base_rows = np.asarray(base_rows)
+        # the rows after the base and slot points (jerk, boundary accelerations)
+        rest_rows = g[1 + bool(opt.refine_slots):]
+        rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
+        # what strongarm.nlp.pointwise builds its functions from, on first use
+        self._point_symbols = (xs, rs, ks_in, sh, x, p, rest)
+        self._energy = ca.Function("energy", [x, p], [energy])
+        self._objective = ca.Function("f", [x, p], [f])
+        self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
+
+    # ------------------------------------------------------------------ point by point
+    def pointwise(self):
+        """The :class:`~strongarm.nlp.pointwise.PointwiseNLP` of this problem (built once,
+        compiled unless ``STRONGARM_COMPILE=0``)."""
+        if self._pointwise is None:
+            from .pointwise import PointwiseNLP
+
+            self._pointwise = PointwiseNLP(self)
+        return self._pointwise
+
+    def _v_expr(self, x):
+        """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""
+        task, T = self.task, x[self.t_index]
+        out, i = [], 0
+        for j, nk in enumerate(self.n_knots):
+            out.append(ca.vertcat(task.start_position[j], x[i:i + nk], task.end_position[j],
+                                  T * task.start_velocity[j], T * task.end_velocity[j]))
+            i += nk
+        return out
+
+    def constraint_values(self, x: np.ndarray, s: np.ndarray, torque_scale: float = 1.0,
+                          rows: np.ndarray | None = None) -> np.ndarray:
+        """Scaled point-constraint values at normalised times ``s``: (K, n_point_constraints).
+
+        ``rows`` (from :meth:`grid`) skips rebuilding the spline rows of a fixed grid.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        s : ndarray
+            Normalised times (t / T).
+        torque_scale : float
+            Factor on the torque limits.
+        rows : ndarray, optional
+            The spline rows of ``s`` from :meth:`grid`.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        r = self._point_rows(s).T if rows is None else rows
+        return self.pointwise().values_at(np.asarray(x, float), r, torque_scale)
+
+    def grid(self, factor: int) -> tuple[np.ndarray, np.ndarray]:
+        """The dense check grid (``factor`` x denser than N, plus the knots) and its rows
+        (one column per time).
+
+        Parameters
+        ----------
+        factor : int
+            How many times denser than the N constraint points.
+        """
+        if factor not in self._grids:
+            n = self.options.n_points
+            s = _merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
+            self._grids[factor] = (s, np.ascontiguousarray(self._point_rows(s).T))
+        return self._grids[factor]
+
+    def nlp(self) -> dict:
+        """The CasADi NLP dict ``{x, p, f, g}``."""
+        return {"x": self.x_sym, "p": self.p_sym, "f": self.f_sym, "g": self.g_sym}
+
+    def energy(self, x: np.ndarray) -> float:
+        """Quadrature energy (N^2 m^2 s) of a decision vector, as used by the objective.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        return float(self._energy(x, self.parameters()))
+
+    def objective(self, x: np.ndarray) -> float:
+        """Objective value of a decision vector (s, N^2 m^2 s, or their weighted sum).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector: knots of every joint, T (s) and, for the effort objective,
+            the limit scale.
+        """
+        return float(self._objective(x, self.parameters()))
+
+    # ------------------------------------------------------------------ guesses
+    def random_guess(self, rng: np.random.Generator, knot_range: float = np.pi,
+                     duration: float | tuple[float, float] = 1.0) -> np.ndarray:
+        """Paper §3.2.3: knot positions uniform in [-knot_range, knot_range] rad.
+
+        ``duration`` is the initial T (s), or a (low, high) range to draw it from. The
+        effort objective's limit scale starts at 1 (the given limits).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Random numbers.
+        knot_range : float
+            Knot positions are drawn from [-knot_range, knot_range] rad.
+        duration : float or (float, float)
+            Initial T (s), or a range to draw it from.
+        """
+        z = rng.uniform(-knot_range, knot_range, self.t_index)
+        if np.ndim(duration):
+            t0 = rng.uniform(*duration)
+        else:
+            t0 = float(duration)
+        return np.concatenate([z, [t0], [1.0] if self.effort else [],
+                               [0.0] if self.payload else []])
+
+    def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
+        """Knots on the straight joint-space line from start to end position.
+
+        Parameters
+        ----------
+        duration : float
+            Initial T (s).
+        """
+        knots = []
+        for j, b in enumerate(self.bases):
+            s = b.knot_s
+            knots.append(self.task.start_position[j]
+                         + s * (self.task.end_position[j] - self.task.start_position[j]))
+        return self.join(knots, duration)

@@ -1,0 +1,137 @@
+"""How far a smooth result is from what the arm's physics permits, and why a search failed.
+
+* :func:`attach_bounds` adds to a :class:`~strongarm.solve.TrajectoryResult` the
+  unrestricted baseline of the same question: the time-optimal T for the time
+  objective (``time_optimal_duration``, ``time_optimal_ratio``), the minimum-effort
+  bound for the effort objective (``effort_bound``, ``effort_bound_ratio``), from the
+  cache or computed on request.
+* :func:`explain_failure` says, for a result without a verified trajectory, what was
+  tried and whether any torque history can do the task: "out of reach for any torque
+  history within H s" is a different answer from "the spline search did not find one".
+"""
+
+from __future__ import annotations
+
+from ..baselines import cache
+from ..baselines.effortbound import DEFAULT_HORIZON
+
+BOUND_GUESSES = 32  # the effort bound's guesses (strongarm bangbang --objective effort)
+
+
+def bound_settings(max_duration: float) -> dict:
+    """The cache settings of the effort bound that ``solve`` and ``bangbang`` share."""
+    return {"max_duration": float(max_duration), "guesses": BOUND_GUESSES, "seed": 0,
+            "intervals": 100}
+
+
+def effort_bound_data(robot, task, limits, max_duration: float, compute: bool = False,
+                      jobs: int | None = None) -> dict | None:
+    """The effort bound's JSON for these inputs: cached, else computed if ``compute``."""
+    settings = bound_settings(max_duration)
+    if compute:
+        return cache.effort_bound(robot, task, limits, **settings, jobs=jobs)
+    m, unit = cache.unit_limits(limits)
+    hit = cache.load(robot, task, unit, "effort", verified=False, **settings)
+    return None if hit is None else dict(hit, limit_scale=hit["limit_scale"] / m)
+
+
+def attach_bounds(res, compute: bool = False, jobs: int | None = None,
+                  polish: bool | None = None) -> None:
+    """Add the baseline of ``res``'s question (see module docstring) when one is known.
+
+    Parameters
+    ----------
+    res : TrajectoryResult
+    compute : bool
+        Compute a missing baseline (a one-off of seconds to a minute, cached).
+    jobs : int, optional
+        Worker processes for that computation.
+    polish : bool, optional
+        Effort objective: also start the direct problem from the smooth solution itself
+        (one solve), so the bound is never above what the smooth result shows possible.
+        Default: for arms of up to 3 joints.
+    """
+    from .seeds import TRANSCRIPTION_MAX_DOF
+
+    pb = res.problem
+    if res.trajectory is None:
+        return
+    robot, task, limits = pb.robot, pb.task, pb.limits
+    if pb.effort:
+        h = pb.options.max_duration
+        found = []
+        data = effort_bound_data(robot, task, limits, h, compute, jobs)
+        if data is not None and data.get("success"):
+            found.append((float(data["limit_scale"]), float(data["duration"]), "guesses"))
+        if polish if polish is not None else robot.dof <= TRANSCRIPTION_MAX_DOF:
+            from ..baselines.effortbound import solve_effort_bound
+
+            own = solve_effort_bound(robot, task, limits, max_duration=h, guesses=0,
+                                     trajectories=[res.trajectory], jobs=1)
+            if own.success:
+                found.append((own.limit_scale, own.duration, "smooth solution"))
+        if found:
+            s, t, source = min(found)
+            res["effort_bound"] = s
+            res["effort_bound_duration"] = t
+            res["effort_bound_source"] = source
+            res["effort_bound_ratio"] = float(res["limit_scale"]) / s
+    elif pb.options.objective == "time":
+        data = (cache.time_optimal(robot, task, limits, jobs=jobs) if compute
+                else cache.load(robot, task, limits))
+        if data is not None and data.get("success"):
+            res["time_optimal_duration"] = float(data["duration"])
+            res["time_optimal_ratio"] = res.trajectory.duration / float(data["duration"])
+
+
+def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
+    """Why ``res`` has no verified trajectory, in words (empty for a success).
+
+    With ``compute``, the minimum-effort bound within ``min(max_duration, 5 s)`` is
+    computed if it is not cached (arms of up to 3 joints; a one-off, cached).
+    """
+    if res.success:
+        return ""
+    from .seeds import TRANSCRIPTION_MAX_DOF
+
+    pb = res.problem
+    fams = {}
+    for o in res.starts:
+        c = fams.setdefault(o.family, [0, 0])
+        c[0] += 1
+        c[1] += int(o.converged)
+    tried = ", ".join(f"{n} {f} ({c} converged)" for f, (n, c) in fams.items()) or "no start"
+    n = "/".join(str(k) for k in sorted(set(pb.n_splines)))
+    parts = [f"tried {tried}, with {n} splines"]
+    info = res.get("seed_info") or {}
+    if pb.effort:
+        return "; ".join(parts)
+    fastest = info.get("time_optimal")
+    if fastest is not None and fastest > pb.options.max_duration:
+        parts.append(f"out of reach within max_duration = {pb.options.max_duration:g} s: the "
+                     f"fastest torque history found within the torque limits takes "
+                     f"{fastest:.4g} s (strongarm bangbang)")
+        return "; ".join(parts)
+    horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
+    data = None
+    if compute and pb.robot.dof <= TRANSCRIPTION_MAX_DOF:
+        data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, True, jobs)
+    elif not compute:
+        data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon)
+    if data is not None and data.get("success"):
+        s = float(data["limit_scale"])
+        if s > 1.0:
+            parts.append(f"out of reach for any torque history found within {horizon:g} s: "
+                         f"the least found needs {s:.3g} x the torque limits (strongarm "
+                         f"bangbang --objective effort --max-duration {horizon:g})")
+        else:
+            smooth = info.get("effort_scale")
+            why = (f"; the smoothest found with {n} splines needs {smooth:.3g} x the limits"
+                   if smooth is not None else "")
+            parts.append(f"physically within reach: a torque history within {horizon:g} s "
+                         f"needs only {s:.3g} x the torque limits, so the spline search did "
+                         f"not find one{why}: try more splines")
+    elif data is not None:
+        parts.append(f"no torque history within {horizon:g} s was found either "
+                     f"({data.get('message', '')[:120]})")
+    return "; ".join(parts)

@@ -1,0 +1,167 @@
+"""``solve``: plan a verified trajectory from seeded and random starts."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from .. import defaults
+from ..nlp.problem import TrajectoryProblem
+from ..nlp.solvers import SolverOptions
+from ..progress import shows_bar
+from .result import TrajectoryResult, finish
+from .start import evaluate_as_is
+from .verification import Tolerances
+
+
+def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = defaults.N_SPLINES,
+          starts: int = defaults.STARTS, seed: int = defaults.SEED, jobs: int | None = None,
+          solver: SolverOptions | None = None, init: str = defaults.INIT,
+          tolerances: Tolerances | None = None, progress=False,
+          guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
+          seeds: Sequence | None = None, **options) -> TrajectoryResult:
+    """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
+
+    Parameters
+    ----------
+    robot : RobotModel or TrajectoryProblem
+        The arm; or a whole problem (then ``task``, ``limits``, ``n_splines`` and the
+        problem options are its own and must not be given).
+    task : Task
+        Start and end states (rad, rad/s).
+    limits : Limits, optional
+        Actuator and joint limits (N*m, rad, rad/s, ...); default: the robot's own
+        (:meth:`~strongarm.model.robots.base.RobotModel.default_limits`, a URDF's).
+    n_splines : int or sequence of int
+        Cubic pieces per joint.
+    starts : int
+        Number of random starts (the paper's guesses, §3.2.3), >= 0.
+    seed : int
+        Seed; random start ``i`` uses ``numpy.random.default_rng([seed, i])``, so
+        results do not depend on ``jobs``.
+    jobs : int, optional
+        Worker processes (default: the cores this process may use; 1: this process).
+    solver : SolverOptions, optional
+    init : {"seeded", "random", "continuation"}
+        ``"seeded"``: starts that know the dynamics first (see :mod:`strongarm.planning.seeds`:
+        fitted to the time-optimal trajectory and the solution on fewer splines embedded
+        exactly), then the random starts, solved as ``"continuation"`` does; the
+        minimum-effort seed only if none of them is feasible. ``"random"``: the paper's
+        protocol only (knots uniform in [-pi, pi] rad, T0 = 1 s). ``"continuation"``: the
+        same random guesses, each solved first at looser torque limits (x2, x1.5, x1.2)
+        and warm-started down to the real ones.
+    tolerances : Tolerances, optional
+    progress : bool or callable
+        ``True``: a progress bar, and what the seeds are computing on stderr; a callable
+        receives those messages instead (:mod:`strongarm.progress`).
+    guesses : sequence of ndarray, optional
+        Extra initial guesses (e.g. a previous solution), tried before the others.
+    transcription : bool, optional
+        Whether ``"seeded"`` uses direct-transcription seeds (default: for arms of up
+        to 3 joints; they cost a one-off computation per task and limits, cached).
+    seeds : sequence of strongarm.planning.seeds.Seed, optional
+        With ``"seeded"``: these seeds instead of the computed ones (a caller that
+        schedules the seed problems itself, like the analyses).
+    **options
+        :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
+        ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
+        "effort"), ``n_points``, ...
+
+    Returns
+    -------
+    TrajectoryResult
+        ``success`` only if the returned trajectory passed verification;
+        ``seed_family`` says which family of starts produced it.
+    """
+    problem = _problem(robot, task, limits, n_splines, options)
+    if jobs is None:
+        from .multistart import default_jobs
+
+        jobs = default_jobs()
+    return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
+                          guesses, transcription, seeds)
+
+
+def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem:
+    """The problem ``solve`` was asked about (see its parameters)."""
+    from ..nlp.problem import ProblemOptions
+
+    if isinstance(robot, TrajectoryProblem):
+        if task is not None or limits is not None or options:
+            raise ValueError("solve(problem): give task, limits and options in the problem, "
+                             "not as arguments")
+        return robot
+    if task is None:
+        raise ValueError("solve(robot, task, limits): a task is needed")
+    if limits is None:
+        if not hasattr(robot, "default_limits"):
+            raise ValueError("solve(robot, task, limits): limits are needed (this robot has "
+                             "no limits of its own)")
+        limits = robot.default_limits()
+    if options.get("objective") == "effort":
+        options.setdefault("max_duration", defaults.EFFORT_HORIZON)
+    try:
+        opts = ProblemOptions(**options)
+    except TypeError as err:
+        raise ValueError(f"solve: {err}") from None
+    return TrajectoryProblem(robot, task, limits, n_splines, opts)
+
+
+def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,
+                   solver: SolverOptions | None, init: str, tolerances: Tolerances | None,
+                   progress: bool, guesses, transcription: bool | None,
+                   seeds, simulate: bool = True) -> TrajectoryResult:
+    from .multistart import INITS, StartSpec, run_one, run_starts
+    from .seeds import effort_seeds, seeds_for
+
+    if init not in INITS:
+        raise ValueError(f"init must be one of {INITS}, got {init!r}")
+    if int(starts) != starts or starts < 0:
+        raise ValueError(f"starts must be an integer >= 0, got {starts}")
+    solver = solver or SolverOptions()
+    tol = tolerances or Tolerances()
+    t0 = time.perf_counter()
+    # "seeded": its random starts are the continuation protocol's (looser limits first)
+    spec = StartSpec(problem=problem, solver=solver, tolerances=tol,
+                     init="continuation" if init == "seeded" else init, seed=seed)
+    outcomes: list = []
+
+    # seeds already satisfy the dynamics nearly: solved directly, without continuation
+    seed_spec = replace(spec, init="random") if init == "seeded" else spec
+
+    def run(batch) -> None:
+        """Seeded and given starts, in this process, indices -1, -2, ..."""
+        for family, x0, as_is in batch:
+            o = run_one(seed_spec, -(len(outcomes) + 1), np.asarray(x0, float))
+            o.family = family
+            outcomes.append(o)
+            if as_is:
+                outcomes.append(evaluate_as_is(problem, x0, -(len(outcomes) + 1), family,
+                                               tol))
+
+    run([("given", g, False) for g in (guesses or [])])
+    info: dict = {}
+    computed = init == "seeded" and seeds is None  # seeds found here, not given
+    if init == "seeded":
+        def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
+            # a seed of this problem: checked, not simulated (the winner here will be)
+            return _solve_problem(p, 0, seed, 1, solver, "seeded", tol, progress, None,
+                                  transcription, None, simulate=False)
+
+        if seeds is None:
+            seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
+                                    progress)
+        run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
+    outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
+    if computed and not problem.effort and not any(o.feasible for o in outcomes):
+        # the minimum-effort seed costs a chain of effort solves: only when nothing else
+        # (seeded or random) was feasible, and the task is not too slow for max_duration
+        if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
+            more, extra = effort_seeds(problem, seeded_only, (solver, tol), transcription)
+            info |= extra
+            run([(sd.family, sd.x0, sd.as_is) for sd in more])
+    return finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
+                  solver=solver.method, seed=seed, init=init, seed_info=info)

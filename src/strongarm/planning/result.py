@@ -1,0 +1,310 @@
+"""The result of planning: :class:`TrajectoryResult`, and how the winner is picked.
+
+:func:`finish` sorts the feasible starts by objective and returns the first that passes
+:func:`strongarm.planning.verification.verify` -- success is never the solver's word.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from ..nlp.problem import TrajectoryProblem
+from .start import StartOutcome
+from .verification import Tolerances, VerificationReport, check_limits, verify_x
+
+
+def _family_counts(starts: Sequence[StartOutcome]) -> dict:
+    out: dict[str, dict[str, int]] = {}
+    for o in starts:
+        c = out.setdefault(o.family, {"tried": 0, "feasible": 0})
+        c["tried"] += 1
+        c["feasible"] += int(o.feasible)
+    return out
+
+
+class TrajectoryResult(OptimizeResult):
+    """Result of :func:`solve` (a :class:`scipy.optimize.OptimizeResult`).
+
+    Attributes
+    ----------
+    success : bool
+        True only if the returned trajectory passed :func:`strongarm.planning.verification.verify`.
+    status : int
+        0 verified; 1 no start converged to a feasible point; 2 candidates found but
+        none passed verification.
+    message : str
+    x : ndarray
+        Decision vector (knots of every joint, then T).
+    nit : int
+        NLP iterations of the returned start (all its solves).
+    trajectory : SplineTrajectory or None
+    duration : float
+        T (s).
+    verification : VerificationReport or None
+    starts : list of StartOutcome
+    problem : TrajectoryProblem
+    wall_time_s : float
+    fun : float
+        The objective at ``x`` (T in s, the limit scale, or the energy objective).
+    limit_scale : float
+        The effort objective's certified limit scale (1 otherwise).
+    payload_kg : float
+        The payload (kg) the trajectory was certified with (the payload objective's
+        answer, or the robot's own payload).
+    seed_family : str or None
+        Which family of starts gave the returned trajectory
+        (:data:`strongarm.planning.seeds.FAMILIES`).
+    t, q, qd, qdd, tau : ndarray
+        :data:`SAMPLES` evenly spaced samples of the trajectory: times (s), positions
+        (rad), velocities (rad/s), accelerations (rad/s^2) and the torques that realise
+        them (N*m), one row per time (empty without a trajectory). :meth:`sample` gives
+        any other number.
+    """
+
+    SAMPLES = 201
+
+    def __repr__(self) -> str:
+        state = "verified" if self.success else f"not verified (status {self.status})"
+        what = (f"T = {self.duration:.6g} s" if self.trajectory is not None else "no trajectory")
+        if self.get("problem") is not None and self.problem.effort and self.trajectory:
+            what += f", limit scale {self.limit_scale:.6g}"
+        if self.get("problem") is not None and self.problem.payload and self.trajectory:
+            what += f", payload {self.payload_kg:.6g} kg"
+        return (f"<TrajectoryResult {state}: {what}; {len(self.get('starts', []))} starts, "
+                f"{self.get('wall_time_s', float('nan')):.2f} s>")
+
+    def _samples(self) -> dict:
+        if self.trajectory is None:
+            dof = self.problem.robot.dof
+            return {k: np.zeros((0, dof)) if k != "t" else np.zeros(0)
+                    for k in ("t", "q", "qd", "qdd", "tau")}
+        cache = self.__dict__.get("_sampled")
+        if cache is None or cache[0] is not self.trajectory:
+            cache = (self.trajectory, self.sample(self.SAMPLES))
+            self.__dict__["_sampled"] = cache
+        return cache[1]
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times (s)."""
+        return self._samples()["t"]
+
+    @property
+    def q(self) -> np.ndarray:
+        """Positions at :attr:`t` (rad), one row per time."""
+        return self._samples()["q"]
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Velocities at :attr:`t` (rad/s)."""
+        return self._samples()["qd"]
+
+    @property
+    def qdd(self) -> np.ndarray:
+        """Accelerations at :attr:`t` (rad/s^2)."""
+        return self._samples()["qdd"]
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Torques at :attr:`t` (N*m), from the robot's inverse dynamics."""
+        return self._samples()["tau"]
+
+    def save(self, path: str, samples: int = SAMPLES) -> None:
+        """Write the JSON form (:meth:`to_dict`) atomically.
+
+        Parameters
+        ----------
+        path : str
+            Output file (``.json``).
+        samples : int
+            Number of samples of the trajectory in the file.
+        """
+        from ..files.atomic import write_json
+
+        write_json(str(path), self.to_dict(samples))
+
+    def sample(self, k: int) -> dict:
+        """``k`` evenly spaced samples from 0 to T inclusive: t, q, qd, qdd, tau.
+
+        Parameters
+        ----------
+        k : int
+            Number of samples (>= 2).
+
+        Returns
+        -------
+        dict
+            ``t`` (k,) s; ``q``, ``qd``, ``qdd`` (k, dof) rad, rad/s, rad/s^2; ``tau``
+            (k, dof) N*m.
+        """
+        if int(k) != k or k < 2:
+            raise ValueError(f"samples must be an integer >= 2, got {k}")
+        if self.trajectory is None:
+            raise ValueError("no trajectory to sample")
+        t = np.linspace(0.0, self.trajectory.duration, int(k))
+        q, qd, qdd = self.trajectory.states(t)
+        tau = self.problem.robot_at(self.x).inverse_dynamics(q, qd, qdd)
+        return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+
+    def to_dict(self, samples: int = 201) -> dict:
+        """JSON-ready result (see README, "JSON result").
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory (``t``, ``q``, ...).
+        """
+        pb: TrajectoryProblem = self.problem
+        d: dict = {
+            "format": "strongarm.trajectory/1",
+            "units": {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
+                      "duration": "s", "energy": "N^2*m^2*s", "knots": "rad"},
+            "success": bool(self.success), "status": int(self.status),
+            "message": str(self.message),
+            "robot": (pb.robot if self.x is None else pb.robot_at(self.x)).describe(),
+            "task": pb.task.to_dict(),
+            "limits": pb.limits.to_dict(), "objective": pb.options.objective,
+            "n_splines": pb.n_splines, "n_points": pb.options.n_points,
+            "solver": self.get("solver", "ipopt"),
+            "starts": {"tried": len(self.starts),
+                       "converged": sum(s.converged for s in self.starts),
+                       "succeeded": sum(s.feasible for s in self.starts),
+                       "seed": self.get("seed"), "init": self.get("init"),
+                       "winner_family": self.get("seed_family"),
+                       "families": _family_counts(self.starts)},
+            "max_duration_s": pb.options.max_duration,
+            "wall_time_s": float(self.wall_time_s),
+        }
+        if pb.effort:
+            d["limit_scale"] = (None if self.trajectory is None
+                                else float(pb.limit_scale_of(self.x)))
+            d["units"]["limit_scale"] = "fraction of the given limits"
+        if pb.payload:
+            d["payload_kg"] = None if self.trajectory is None else float(pb.payload_of(self.x))
+            d["units"]["payload_kg"] = "kg"
+        if self.trajectory is not None:
+            traj = self.trajectory
+            smp = self.sample(samples)
+            d |= {"duration": traj.duration,
+                  "energy": float(pb.energy(self.x)),
+                  "knots": [k.tolist() for k in traj.knots],
+                  "knot_times": [traj.knot_times(j).tolist() for j in range(traj.dof)],
+                  "x": np.asarray(self.x).tolist(), "nit": int(self.nit)}
+            d |= {k: np.asarray(v).tolist() for k, v in smp.items()}
+        else:
+            d |= {"duration": None, "knots": None, "t": [], "q": [], "qd": [], "qdd": [],
+                  "tau": []}
+        ver: VerificationReport | None = self.verification
+        d["verification"] = None if ver is None else ver.to_dict()
+        d["max_violation"] = None if ver is None else ver.max_violation
+        d["max_torque_violation_nm"] = None if ver is None else ver.max_torque_violation_nm
+        d["final_state_error"] = None if ver is None else ver.final_state_error
+        d["boundary_error"] = None if ver is None else ver.boundary_error
+        d["start_outcomes"] = [s.to_dict() for s in self.starts]
+        for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
+                    "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
+                    "why"):
+            if key in self:
+                d[key] = self[key]
+        return d
+
+
+def _tightest_scale(problem: TrajectoryProblem, x: np.ndarray, report: VerificationReport,
+                    tol: Tolerances) -> tuple[np.ndarray, VerificationReport]:
+    """Effort objective: the least limit scale at which ``x``'s trajectory (which does not
+    depend on it) still passes verification -- the solver's s keeps the refinement's
+    safety margin. Returns ``x`` with that scale and its report (or the input's)."""
+    margin = max(report.violation_by_kind.get(k, -np.inf) for k in ("torque", "torque_speed"))
+    if not np.isfinite(margin) or margin >= 0:
+        return x, report
+    tight = x.copy()
+    tight[-1] = x[-1] * (1.0 + margin + 0.5 * tol.limit_rel)
+    again = verify_x(problem, tight, tol)
+    return (tight, again) if again.passed else (x, report)
+
+
+def _heaviest_payload(problem: TrajectoryProblem, x: np.ndarray, report: VerificationReport,
+                      tol: Tolerances, steps: int = 8) -> tuple[np.ndarray, VerificationReport]:
+    """Payload objective: the heaviest payload with which ``x``'s trajectory still passes
+    verification (the solver's mass keeps the refinement's safety margin) -- bisection on
+    the mass with the trajectory fixed, the last passing one fully re-verified."""
+    margin = max(report.violation_by_kind.get(k, -np.inf) for k in ("torque", "torque_speed"))
+    if not np.isfinite(margin) or margin >= 0:
+        return x, report
+    lo, hi = float(x[-1]), float(x[-1]) * (1.0 + 4.0 * abs(margin)) + 1e-9
+    top = problem.options.max_payload / problem.options.payload_scale
+    hi = min(hi, top)
+    trial = x.copy()
+    for _ in range(steps):
+        trial[-1] = 0.5 * (lo + hi)
+        if check_limits(problem, trial, tol).max_violation <= tol.limit_rel:
+            lo = trial[-1]
+        else:
+            hi = trial[-1]
+    if lo <= x[-1]:
+        return x, report
+    trial[-1] = lo
+    again = verify_x(problem, trial, tol)
+    return (trial, again) if again.passed else (x, report)
+
+
+def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolerances,
+           wall: float, simulate: bool = True, **extra) -> TrajectoryResult:
+    """Pick the best feasible start and fully verify it (next best if it fails).
+
+    ``simulate=False`` skips the forward simulation: only for results that serve as
+    seeds of another problem (whose own result is then fully verified), never for a
+    result a user gets."""
+    feasible = sorted((o for o in outcomes if o.feasible), key=lambda o: o.objective)
+    if feasible:  # a tie (within 1e-9) goes to the earliest start: seeds come first
+        best = feasible[0].objective
+        tied = [o for o in feasible if o.objective <= best + 1e-9 * max(1.0, abs(best))]
+        first = min(tied, key=lambda o: outcomes.index(o))
+        feasible.remove(first)
+        feasible.insert(0, first)
+    res = TrajectoryResult(success=False, status=1, x=None, nit=0, trajectory=None,
+                           duration=float("nan"), verification=None, starts=outcomes,
+                           seed_family=None, limit_scale=float("nan"), payload_kg=float("nan"),
+                           fun=float("nan"),
+                           problem=problem, wall_time_s=wall,
+                           message=f"no start out of {len(outcomes)} reached a feasible "
+                                   f"trajectory", **extra)
+    first_report = None
+    for o in feasible:
+        x = np.asarray(o.x)
+        report = verify_x(problem, x, tol, simulate_dynamics=simulate)
+        if not simulate and report.reasons == ["forward simulation not run"]:
+            report.passed = True  # a seed: limits and boundary checked, simulated later
+        first_report = first_report or (o, report)
+        if report.passed and problem.effort:
+            x, report = _tightest_scale(problem, x, report, tol)
+        if report.passed and problem.payload:
+            x, report = _heaviest_payload(problem, x, report, tol)
+        if report.passed:
+            best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
+                    f"{problem.duration_of(x):.6g} s)" if problem.effort
+                    else f"heaviest payload = {problem.payload_of(x):.6g} kg (T = "
+                    f"{problem.duration_of(x):.6g} s)" if problem.payload
+                    else f"best T = {problem.duration_of(x):.6g} s")
+            res.update(success=True, status=0, x=x, nit=o.iterations,
+                       trajectory=problem.trajectory(x), duration=problem.duration_of(x),
+                       verification=report, seed_family=o.family,
+                       limit_scale=problem.limit_scale_of(x), payload_kg=problem.payload_of(x),
+                       fun=problem.objective(x),
+                       message=f"verified: {len(feasible)} of {len(outcomes)} starts feasible; "
+                               f"{best} (start {o.index})")
+            break
+    else:
+        if first_report is not None:
+            o, report = first_report
+            x = np.asarray(o.x)
+            res.update(status=2, x=x, nit=o.iterations, trajectory=problem.trajectory(x),
+                       duration=problem.duration_of(x), verification=report,
+                       seed_family=o.family, limit_scale=problem.limit_scale_of(x),
+                       payload_kg=problem.payload_of(x), fun=problem.objective(x),
+                       message="no candidate passed verification: " + "; ".join(report.reasons))
+    res.wall_time_s = wall
+    return res

@@ -1,0 +1,268 @@
+"""The seeds of ``solve(init="seeded")``: starts that know the dynamics, beside random ones.
+
+For a problem on n splines the seeded initialisation tries, before the random starts
+(the paper's protocol, §3.2.3):
+
+* ``"time-optimal"`` (time, energy and weighted objectives): the knots fitted to the
+  time-optimal trajectory of the same task and torque limits (direct multiple shooting,
+  :mod:`strongarm.baselines.timeoptimal`, cached on disk);
+* ``"effort"`` (same objectives, only when the other seeds give nothing feasible): the
+  minimum-effort spline trajectory of the same problem within
+  :data:`~strongarm.baselines.effortbound.DEFAULT_HORIZON` s -- when its certified limit scale is
+  at most 1 it is a feasible start at the given limits (:func:`effort_seeds`);
+* ``"transcription"`` (effort objective): the knots fitted to the best distinct
+  minimum-effort torque histories (:mod:`strongarm.baselines.effortbound`, cached on disk);
+* ``"refined"``: the seeded solution on n/p splines (p the smallest prime factor of n),
+  embedded exactly on n splines (:func:`strongarm.planning.seeds.embed`), both as a start and
+  as it is, so n splines never end worse than n/p.
+
+Direct transcription is only used for arms of up to :data:`TRANSCRIPTION_MAX_DOF`
+joints by default (its cost grows steeply with the joint count); the refined seeds
+always are. Seed problems solved here are kept in memory for the process, so a run
+over many levels or spline counts solves each once.
+
+The seeds are built from three pieces, also used by the second analysis:
+
+* :func:`fit_knots` -- the knots whose splines follow a given trajectory best (least
+  squares on positions and, weighted, velocities at its samples). The boundary
+  conditions hold exactly whatever the fit, because they are built into the spline
+  basis; only the interior knots are fitted. Used on the direct-transcription
+  trajectories of :mod:`strongarm.baselines.transcription` (time-optimal and minimum-effort).
+* :func:`embed` -- a solution on n pieces as a decision vector on m pieces. When every
+  joint's m is a multiple of its n, the knot set of n pieces is a subset of that of m
+  pieces, so the C2 cubic spline on n pieces *is* a spline on m pieces: sampling it at
+  the new knots reproduces it exactly (to rounding), and a feasible n-spline trajectory
+  is a feasible start for m splines. More splines then never need to do worse.
+* :func:`refinement_chain` -- the numbers of splines that nest below n (n, n/p, n/p^2,
+  ... for the smallest prime factor p), along which a solution is carried upwards.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..baselines.effortbound import DEFAULT_HORIZON
+from ..nlp.problem import TrajectoryProblem
+from ..progress import reporter
+
+
+def fit_knots(problem: TrajectoryProblem, t: np.ndarray, q: np.ndarray,
+              qd: np.ndarray | None = None, duration: float | None = None,
+              velocity_weight: float = 0.3, limit_scale: float = 1.0) -> np.ndarray:
+    """Decision vector of ``problem`` whose splines follow the samples ``(t, q, qd)``.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    t : ndarray (K,)
+        Sample times (s), from 0 to the trajectory's T.
+    q, qd : ndarray (K, dof)
+        Positions (rad) and optionally velocities (rad/s) at ``t``.
+    duration : float, optional
+        T of the fitted splines (s); default ``t[-1]`` (the samples are stretched in
+        time to fit another T).
+    velocity_weight : float
+        Weight of the velocity residuals (times T, so in rad like the positions).
+    limit_scale : float
+        The effort objective's initial limit scale (ignored by other objectives).
+
+    Returns
+    -------
+    ndarray
+        Knots of every joint, T (and s). The task's boundary conditions hold exactly.
+    """
+    t = np.asarray(t, float).ravel()
+    q = np.atleast_2d(np.asarray(q, float))
+    if q.shape != (t.size, problem.robot.dof):
+        raise ValueError(f"q must have shape ({t.size}, {problem.robot.dof}), got {q.shape}")
+    if t.size < 2 or not np.all(np.diff(t) > 0) or t[0] != 0.0:
+        raise ValueError("t must start at 0 s and increase strictly")
+    T_samples = float(t[-1])
+    T = T_samples if duration is None else float(duration)
+    s = t / T_samples
+    task = problem.task
+    knots = []
+    for j, b in enumerate(problem.bases):
+        n = b.n
+        fixed = np.zeros(n + 3)  # v = [q0, z_1..z_{n-1}, qT, T qd0, T qdT]
+        fixed[0], fixed[n] = task.start_position[j], task.end_position[j]
+        fixed[n + 1], fixed[n + 2] = T * task.start_velocity[j], T * task.end_velocity[j]
+        r0 = b.rows(s, 0)
+        blocks, rhs = [r0[:, 1:n]], [q[:, j] - r0 @ fixed]
+        if qd is not None and velocity_weight > 0:
+            qd_j = np.asarray(qd, float)[:, j] * T_samples / T  # stretched in time
+            r1 = b.rows(s, 1) * velocity_weight  # d/ds = T d/dt
+            blocks.append(r1[:, 1:n])
+            rhs.append(velocity_weight * T * qd_j - r1 @ fixed)
+        z, *_ = np.linalg.lstsq(np.vstack(blocks), np.concatenate(rhs), rcond=None)
+        knots.append(z)
+    return problem.join(knots, T, limit_scale)
+
+
+def embed(source: TrajectoryProblem, x: np.ndarray, target: TrajectoryProblem,
+          limit_scale: float | None = None) -> np.ndarray:
+    """``source``'s solution ``x`` as a decision vector of ``target`` (same task).
+
+    The target's knots are the source trajectory's positions at the target's knot
+    times; exact when every source knot is a target knot (equal-length pieces: every
+    joint's target spline count a multiple of the source's, :func:`nests`), an
+    interpolation otherwise. ``limit_scale`` defaults to the source's.
+    """
+    traj = source.trajectory(x)
+    knots = []
+    for j, b in enumerate(target.bases):
+        times = traj.duration * b.knot_s
+        knots.append(traj.evaluate(times, 0)[:, j] if times.size else np.zeros(0))
+    scale = source.limit_scale_of(x) if limit_scale is None else limit_scale
+    return target.join(knots, traj.duration, scale)
+
+
+def nests(n_from: Sequence[int], n_to: Sequence[int]) -> bool:
+    """Whether splines on ``n_from`` pieces per joint are splines on ``n_to`` pieces."""
+    return all(b % a == 0 for a, b in zip(n_from, n_to, strict=True))
+
+
+def refinement_chain(n: int, smallest: int = 3) -> list[int]:
+    """Spline counts that nest up to ``n``, smallest first: ``[.., n/p, n]``.
+
+    ``p`` is n's smallest prime factor at each step; the chain stops below ``smallest``
+    (40 -> [5, 10, 20, 40]; 9 -> [3, 9]; 7 -> [7]).
+    """
+    chain = [int(n)]
+    m = int(n)
+    while True:
+        p = next((k for k in range(2, m + 1) if m % k == 0), m)
+        if m // p < smallest or p == m:
+            break
+        m //= p
+        chain.append(m)
+    return chain[::-1]
+
+
+FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
+TRANSCRIPTION_MAX_DOF = 3
+# the embedded solution on fewer splines is a seed from this many splines on: below, its
+# extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
+# whose few-spline optima the time-optimal seed and the random starts already reach
+REFINED_FROM = 8
+_MEMO: dict[str, object] = {}
+_MEMO_SIZE = 256
+
+
+@dataclass
+class Seed:
+    """One seeded start: its family, decision vector, and whether it is also to be
+    taken as it is (no optimisation) when it already satisfies every limit."""
+
+    family: str
+    x0: np.ndarray
+    as_is: bool = False
+
+
+def _key(*parts) -> str:
+    return hashlib.sha1(pickle.dumps(parts)).hexdigest()
+
+
+def _memo(key: str, compute: Callable[[], object]):
+    if key not in _MEMO:
+        if len(_MEMO) >= _MEMO_SIZE:
+            _MEMO.clear()
+        _MEMO[key] = compute()
+    return _MEMO[key]
+
+
+def clear_memo() -> None:
+    """Forget the seed problems solved in this process."""
+    _MEMO.clear()
+
+
+def _say(progress, text: str) -> None:
+    reporter(progress)(text)
+
+
+def use_transcription(problem: TrajectoryProblem, transcription: bool | None) -> bool:
+    """Whether direct-transcription seeds are used (default: up to 3 joints)."""
+    if transcription is None:
+        return problem.robot.dof <= TRANSCRIPTION_MAX_DOF
+    return bool(transcription)
+
+
+def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProblem], object],
+              context: tuple = (), transcription: bool | None = None, jobs: int = 1,
+              progress: bool = False) -> tuple[list[Seed], dict]:
+    """The seeds of ``problem`` (see module docstring), and what was learnt on the way:
+    ``effort_scale`` (the certified limit scale of the minimum-effort spline solution
+    with as many splines, or None), ``bound_scale`` (the minimum-effort bound's scale,
+    effort problems), ``time_optimal`` (T of the direct time-optimal solution, s, or
+    None). The time-optimal trajectory is not computed when the bound already shows the
+    task out of reach within ``max_duration``.
+
+    ``solve_seeded(p)`` solves a seed problem ``p`` with seeds only (no random starts)
+    and returns its :class:`~strongarm.solve.TrajectoryResult`; results are memoised
+    under ``p`` and ``context`` (the solver settings that change them).
+    """
+    from ..baselines import cache
+
+    robot, task, limits = problem.robot, problem.task, problem.limits
+    seeds: list[Seed] = []
+    info: dict = {"effort_scale": None, "time_optimal": None, "effort_horizon": None,
+                  "bound_scale": None}
+    tx = use_transcription(problem, transcription)
+    if problem.effort:
+        if tx:
+            _say(progress, f"minimum-effort torque histories of {task.name} within "
+                           f"{problem.options.max_duration:g} s (cached after the first run)")
+            data = cache.effort_bound(robot, task, limits, problem.options.max_duration,
+                                      jobs=jobs)
+            if data.get("success"):
+                info["bound_scale"] = float(data["limit_scale"])
+            for c in data.get("candidates") or []:
+                seeds.append(Seed("transcription", fit_knots(
+                    problem, np.asarray(c["t"]), np.asarray(c["q"]), np.asarray(c["qd"]),
+                    limit_scale=c["limit_scale"])))
+    elif tx:
+        _say(progress, f"time-optimal trajectory of {task.name} (cached after the first run)")
+        data = cache.time_optimal(robot, task, limits, jobs=jobs)
+        nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
+        if nodes.get("t"):
+            info["time_optimal"] = float(nodes["duration"])
+        if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
+            seeds.append(Seed("time-optimal", fit_knots(
+                problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
+                np.asarray(nodes["qd"]))))
+    ns = set(problem.n_splines)
+    if len(ns) == 1 and problem.n_splines[0] >= REFINED_FROM:
+        chain = refinement_chain(problem.n_splines[0])
+        if len(chain) > 1:
+            low = problem.variant(n_splines=chain[-2])
+            prev = _memo(_key("seed", low, tx, context), lambda: solve_seeded(low))
+            if prev.success:
+                seeds.append(Seed("refined", embed(low, prev.x, problem), as_is=True))
+    return seeds, info
+
+
+def effort_seeds(problem: TrajectoryProblem,
+                 solve_seeded: Callable[[TrajectoryProblem], object], context: tuple = (),
+                 transcription: bool | None = None) -> tuple[list[Seed], dict]:
+    """The ``"effort"`` seed of a time (energy, weighted) problem: the minimum-effort
+    spline solution with as many splines within min(max_duration, 5 s), a start at the
+    given limits when its certified limit scale is at most 1. Computed only when the
+    other seeds gave nothing feasible (it costs a chain of effort solves). Returns the
+    seeds and ``{effort_scale, effort_horizon, bound_scale}``."""
+    tx = use_transcription(problem, transcription)
+    horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
+    ep = problem.variant(objective="effort", max_duration=horizon)
+    eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
+    info = {"effort_horizon": horizon, "effort_scale": None,
+            "bound_scale": (eff.get("seed_info") or {}).get("bound_scale")}
+    seeds = []
+    if eff.success:
+        info["effort_scale"] = ep.limit_scale_of(eff.x)
+        if ep.limit_scale_of(eff.x) <= 1.0:
+            seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
+    return seeds, info

@@ -1,0 +1,453 @@
+"""The maximum-payload question: how heavy a part can this arm move through this task?
+
+* :func:`static_capacity` -- the largest mass the arm can *hold at rest* at every posture
+  of the task's straight joint-space path (gravity torque is affine in the payload mass,
+  so each posture gives an interval of admissible masses; capacity is their
+  intersection). It is 0 when the arm cannot hold even itself at some posture.
+* :func:`max_payload` -- the largest mass for which a verified smooth trajectory exists,
+  to a relative resolution (default 1 %), by bracketing then bisection, each probe
+  warm-started from the last feasible solution and backed by a few random starts.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..model.limits import Limits
+from ..model.robots.base import RobotModel
+from ..model.robots.payload import with_payload_mass
+from ..model.task import Task
+from ..nlp.problem import ProblemOptions, TrajectoryProblem
+from ..nlp.solvers import SolverOptions
+from ..planning.planner import solve
+from ..planning.result import TrajectoryResult
+from ..progress import reporter
+
+
+def static_capacity(robot: RobotModel, task: Task, limits: Limits, samples: int = 201
+                    ) -> tuple[float, str]:
+    """Largest payload (kg) holdable at rest along the straight joint-space path.
+
+    Returns
+    -------
+    capacity : float
+        kg; 0 if even the unloaded arm cannot hold some posture of the path.
+    reason : str
+        What limits it (joint and posture), for the user.
+    """
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    path = task.start_position + s * (task.end_position - task.start_position)
+    bare = with_payload_mass(robot, 0.0)
+    g0 = np.array([bare.gravity_torque(q) for q in path])
+    unit = with_payload_mass(robot, 1.0)
+    g1 = np.array([unit.gravity_torque(q) for q in path]) - g0  # N*m per kg
+    lo, hi = limits.torque_lower, limits.torque_upper
+    bad = (g0 < lo - 1e-12) | (g0 > hi + 1e-12)
+    if np.any(bad):
+        i, j = np.argwhere(bad)[0]
+        return 0.0, (f"the unloaded arm needs {g0[i, j]:.4g} N*m at joint "
+                     f"{robot.joint_names[j]} to hold posture {np.round(path[i], 4).tolist()} "
+                     f"rad of the straight path, beyond its limits [{lo[j]:.4g}, {hi[j]:.4g}]")
+    cap, why = np.inf, "no joint is loaded by the payload"
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m_hi = np.where(g1 > 1e-12, (hi - g0) / g1, np.inf)
+        m_lo = np.where(g1 < -1e-12, (lo - g0) / g1, np.inf)
+    m = np.minimum(m_hi, m_lo)
+    i, j = np.unravel_index(np.argmin(m), m.shape)
+    if np.isfinite(m[i, j]):
+        cap = float(m[i, j])
+        why = (f"joint {robot.joint_names[j]} reaches its torque limit at posture "
+               f"{np.round(path[i], 4).tolist()} rad")
+    return cap, why
+
+
+@dataclass
+class PayloadResult:
+    """Outcome of :func:`max_payload` (SI: kg, s)."""
+
+    max_payload_kg: float
+    static_capacity_kg: float
+    ratio: float | None
+    static_reason: str
+    resolution: float
+    trajectory: TrajectoryResult | None
+    probes: list[dict] = field(default_factory=list)
+    wall_time_s: float = 0.0
+    message: str = ""
+
+    def to_dict(self, samples: int = 201) -> dict:
+        """JSON-ready form: the answer, its probes and its trajectory.
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory at the answer.
+        """
+        return {
+            "format": "strongarm.questions.payload/1",
+            "units": {"mass": "kg", "duration": "s"},
+            "success": self.trajectory is not None and bool(self.trajectory.success),
+            "max_payload_kg": self.max_payload_kg,
+            "static_capacity_kg": self.static_capacity_kg,
+            "ratio": self.ratio,
+            "static_capacity_reason": self.static_reason,
+            "resolution": self.resolution,
+            "message": self.message,
+            "probes": self.probes,
+            "wall_time_s": self.wall_time_s,
+            "trajectory": None if self.trajectory is None
+            else self.trajectory.to_dict(samples),
+        }
+
+
+METHODS = ("nlp", "bisect")
+POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they ended
+
+
+def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
+                options: ProblemOptions | None = None, solver: SolverOptions | None = None,
+                starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
+                max_mass: float = 1e3, progress=False, method: str = "nlp",
+                init: str = "seeded") -> PayloadResult:
+    """Largest verified payload mass (kg) for ``task`` under ``limits``.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The arm; its payload (frame, offset, inertia per kg) is where the mass goes
+        (:func:`~strongarm.model.robots.payload.with_payload_mass`: the tip, or the URDF
+        robot's payload frame). Its own payload mass is ignored.
+    task : Task
+        Start and end states (rad, rad/s).
+    limits : Limits
+        Absolute limits (N*m): percentages of static effort would change with the mass.
+    n_splines : int or sequence of int
+        Cubic pieces per joint.
+    options : ProblemOptions, optional
+        Problem options (``max_duration`` bounds T, s; the objective is set here).
+    solver : SolverOptions, optional
+        The NLP solver.
+    starts : int
+        ``"nlp"``: random starts of the unloaded time problem whose feasible solutions
+        start the payload NLP (besides the seeds), and random starts of the payload NLP
+        itself. ``"bisect"``: random starts per probe when the warm start fails.
+    seed : int
+        Seed of the random starts.
+    jobs : int
+        Worker processes.
+    resolution : float
+        ``"bisect"``: relative bracket width at which bisection stops (0.01 = 1 %);
+        ``"nlp"``: only reported (the mass is a decision variable, certified as is).
+    max_mass : float
+        Upper bound of the search (kg).
+    progress : bool or callable
+        Report each stage or probe (``True``: on stderr; a callable receives the
+        messages; :mod:`strongarm.progress`).
+    method : {"nlp", "bisect"}
+        ``"nlp"``: the payload mass joins the knots and T as a decision variable and is
+        maximised (one optimisation per start, warm-started from feasible unloaded
+        trajectories). ``"bisect"``: bracketing then bisection on the mass, one
+        feasibility search per probe.
+    init : {"seeded", "random", "continuation"}
+        Initialisation of the unloaded time problem (``"nlp"``).
+
+    Returns
+    -------
+    PayloadResult
+        The trajectory at the answer is certified with the payload attached (dense grid
+        and forward simulation at that mass).
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if not 0 < resolution < 1:
+        raise ValueError(f"resolution must be in (0, 1), got {resolution}")
+    if not (np.isfinite(max_mass) and max_mass > 0):
+        raise ValueError(f"max_mass must be finite and > 0 kg, got {max_mass}")
+    if method == "nlp":
+        return _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
+                                jobs, resolution, max_mass, progress, init)
+    return _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed,
+                               jobs, resolution, max_mass, progress)
+
+
+def _ratio(mass: float, cap: float) -> float | None:
+    return None if cap == 0 else (mass / cap if np.isfinite(cap) else None)
+
+
+def _payload_problem(robot, task, limits, n_splines, options, max_mass, cap, max_duration=None):
+    """The payload NLP, its variable scaled so that the answer is of order 1."""
+    ref = cap if 0 < cap < np.inf else 0.05 * max(1.0, _mass_scale(robot))
+    opts = replace(options or ProblemOptions(), objective="payload",
+                   payload_scale=float(min(ref, max_mass)), max_payload=float(max_mass))
+    if max_duration is not None:
+        opts = replace(opts, max_duration=float(max_duration))
+    return TrajectoryProblem(robot, task, limits, n_splines, opts)
+
+
+def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed, jobs,
+                     resolution, max_mass, progress, init, guesses=(), max_duration=None,
+                     cap_why=None) -> PayloadResult:
+    t0 = time.perf_counter()
+    cap, why = cap_why or static_capacity(robot, task, limits)
+    probes: list[dict] = []
+    opts = options or ProblemOptions()
+    if max_duration is not None:
+        opts = replace(opts, max_duration=float(max_duration))
+    pp = _payload_problem(robot, task, limits, n_splines, opts, max_mass, cap)
+    starts_x = [np.asarray(g, float) for g in guesses]
+    if not starts_x:
+        bare = TrajectoryProblem(with_payload_mass(robot, 0.0), task, limits, n_splines,
+                                 replace(opts, objective="time"))
+        if progress:
+            reporter(progress)(f"unloaded time problem: {starts} random starts ({init})")
+        r0 = solve(bare, starts=starts, seed=seed, jobs=jobs, solver=solver, init=init,
+                   progress=False)
+        probes.append({"stage": "unloaded", "mass_kg": 0.0, "success": bool(r0.success),
+                       "duration": r0.duration if r0.success else None,
+                       "wall_time_s": r0.wall_time_s})
+        if not r0.success:
+            return PayloadResult(0.0, cap, _ratio(0.0, cap), why, resolution, None, probes,
+                                 time.perf_counter() - t0,
+                                 "no verified trajectory even without payload")
+        feas = sorted((o for o in r0.starts if o.feasible), key=lambda o: o.objective)
+        # distinct feasible unloaded trajectories (fastest first) start the payload NLP
+        seen: list[float] = []
+        for o in feas:
+            if all(abs(o.objective - v) > 1e-6 * max(1.0, v) for v in seen):
+                seen.append(o.objective)
+                starts_x.append(pp.with_x_of(bare, np.asarray(o.x)))
+            if len(starts_x) >= max(4, starts // 2):
+                break
+    if progress:
+        reporter(progress)(f"payload NLP: {len(starts_x)} warm starts + {starts} random "
+                           f"starts")
+    res = solve(pp, starts=starts, seed=seed, jobs=jobs, solver=solver, init="random",
+                guesses=starts_x, progress=False)
+    # polish: the best few re-solved from where they ended (the refinement's extra points
+    # and margins of their first solve are dropped), while that still gains
+    pool = [o for o in res.starts if o.feasible]
+    for _ in range(POLISH_ROUNDS if res.success else 0):
+        best = sorted(pool, key=lambda o: o.objective)[:3]
+        again = solve(pp, starts=0, seed=seed, jobs=min(jobs, len(best)), solver=solver,
+                      init="random", guesses=[np.asarray(o.x) for o in best], progress=False)
+        pool = [o for o in again.starts if o.feasible]
+        if not (again.success and again.payload_kg > res.payload_kg * (1 + 1e-4)):
+            break
+        again.starts = res.starts + again.starts
+        again.wall_time_s += res.wall_time_s
+        res = again
+    m = float(res.payload_kg) if res.success else 0.0
+    probes.append({"stage": "payload NLP", "mass_kg": m, "success": bool(res.success),
+                   "duration": res.duration if res.success else None,
+                   "wall_time_s": res.wall_time_s,
+                   "feasible_starts": sum(o.feasible for o in res.starts),
+                   "starts": len(res.starts)})
+    if not res.success:
+        return PayloadResult(0.0, cap, _ratio(0.0, cap), why, resolution, None, probes,
+                             time.perf_counter() - t0,
+                             "the payload NLP found no verified trajectory: "
+                             + str(res.message))
+    msg = (f"largest verified payload {m:.4g} kg (payload mass as a decision variable, "
+           f"{sum(o.feasible for o in res.starts)} of {len(res.starts)} starts feasible)")
+    if m >= max_mass * (1 - 1e-6):
+        msg += f"; at the search cap {max_mass} kg"
+    if cap == 0:
+        msg += ("; static capacity is 0 (the arm cannot hold itself at some posture of the "
+                "straight path), so the ratio is null")
+    return PayloadResult(m, float(cap), _ratio(m, cap), why, resolution, res, probes,
+                         time.perf_counter() - t0, msg)
+
+
+def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed, jobs,
+                        resolution, max_mass, progress) -> PayloadResult:
+    t0 = time.perf_counter()
+    cap, why = static_capacity(robot, task, limits)
+    probes: list[dict] = []
+    best: dict = {}
+
+    def feasible(m: float, guess: np.ndarray | None) -> TrajectoryResult:
+        pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
+        guesses = [guess] if guess is not None else []
+        res = solve(pb, starts=starts, seed=seed, jobs=jobs, solver=solver,
+                    init="continuation", guesses=guesses, progress=False)
+        probes.append({"mass_kg": m, "success": bool(res.success),
+                       "duration": res.duration if res.success else None,
+                       "wall_time_s": res.wall_time_s})
+        if progress:
+            reporter(progress)(f"payload {m:.6g} kg: "
+                               f"{'feasible' if res.success else 'not found'}"
+                               + (f", T = {res.duration:.4f} s" if res.success else ""))
+        if res.success:
+            best["m"], best["res"] = m, res
+        return res
+
+    r0 = feasible(0.0, None)
+    if not r0.success:
+        return PayloadResult(0.0, cap, None if cap == 0 else 0.0, why, resolution, None, probes,
+                             time.perf_counter() - t0,
+                             "no verified trajectory even without payload")
+    lo, hi = 0.0, None
+    m = max(cap if 0 < cap < np.inf else 0.0, 0.01 * max(1.0, _mass_scale(robot)))
+    while hi is None:
+        r = feasible(m, best["res"].x)
+        if r.success:
+            lo = m
+            m *= 2.0
+            if m > max_mass:
+                hi = np.inf
+                break
+        else:
+            hi = m
+    while np.isfinite(hi) and (hi - lo) > resolution * hi:
+        mid = 0.5 * (lo + hi)
+        r = feasible(mid, best["res"].x)
+        if r.success:
+            lo = mid
+        else:
+            hi = mid
+    res = best["res"]
+    ratio = _ratio(lo, cap)
+    msg = (f"largest verified payload {lo:.4g} kg (next probe {hi:.4g} kg failed)"
+           if np.isfinite(hi) else f"feasible up to the search cap {max_mass} kg")
+    if cap == 0:
+        msg += "; static capacity is 0 (the arm cannot hold itself at some posture of the "\
+               "straight path), so the ratio is null"
+    return PayloadResult(float(lo), float(cap), ratio, why, resolution, res, probes,
+                         time.perf_counter() - t0, msg)
+
+
+@dataclass
+class PayloadCurve:
+    """The payload-time trade-off (:func:`payload_curve`): per bound on T, the heaviest
+    certified payload (SI: s, kg)."""
+
+    points: list[dict]
+    static_capacity_kg: float
+    static_reason: str
+    time_optimal_duration: float | None
+    wall_time_s: float = 0.0
+    results: list[PayloadResult] = field(default_factory=list, repr=False)
+
+    def to_list(self) -> list[dict]:
+        """The curve as JSON-ready rows (``max_duration_s``, ``max_payload_kg``, ...).
+
+        Returns
+        -------
+        list of dict
+        """
+        return [dict(p) for p in self.points]
+
+
+def parse_durations(text: str) -> list[tuple[float, bool]]:
+    """``"1,1.5,2x"`` -> ``[(1.0, False), (1.5, False), (2.0, True)]``: seconds, or with
+    an ``x`` suffix multiples of the unloaded time-optimal T.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated positive numbers, each optionally suffixed ``x``.
+
+    Returns
+    -------
+    list of (float, bool)
+    """
+    out = []
+    for tok in str(text).split(","):
+        tok = tok.strip().lower()
+        rel = tok.endswith("x")
+        try:
+            v = float(tok[:-1] if rel else tok)
+        except ValueError:
+            raise ValueError(f"durations: {tok!r} is not a number of seconds (or a multiple "
+                             f"of the time-optimal T with an x suffix)") from None
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"durations must be finite and > 0, got {tok!r}")
+        out.append((v, rel))
+    if not out or len(out) > 50:
+        raise ValueError(f"durations: give 1 to 50 values, got {len(out)}")
+    return out
+
+
+def payload_curve(robot: RobotModel, task: Task, limits: Limits,
+                  durations: Sequence[float | tuple[float, bool]], n_splines=6,
+                  options: ProblemOptions | None = None, solver: SolverOptions | None = None,
+                  starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
+                  progress=False, init: str = "seeded") -> PayloadCurve:
+    """The heaviest certified payload for each upper bound on the duration T.
+
+    Bounds are taken in increasing order; each payload NLP starts from the previous
+    bound's answer too (still feasible with a looser bound), so the curve never falls as
+    the bound grows.
+
+    Parameters
+    ----------
+    robot, task, limits
+        As for :func:`max_payload`.
+    durations : sequence of float or (float, bool)
+        Upper bounds on T (s), or ``(k, True)`` for k times the unloaded time-optimal T
+        (:func:`parse_durations`).
+    n_splines, options, solver, starts, seed, jobs, max_mass, progress, init
+        As for :func:`max_payload` (method ``"nlp"``).
+
+    Returns
+    -------
+    PayloadCurve
+    """
+    t0 = time.perf_counter()
+    items = [d if isinstance(d, tuple) else (float(d), False) for d in durations]
+    t_opt = None
+    if any(rel for _, rel in items):
+        from ..baselines.cache import time_optimal
+
+        bb = time_optimal(with_payload_mass(robot, 0.0), task, limits, jobs=jobs)
+        if not bb.get("success"):
+            raise ValueError("durations relative to the time-optimal T (x suffix) need the "
+                             "unloaded time-optimal trajectory, which was not found: "
+                             + str(bb.get("message")))
+        t_opt = float(bb["duration"])
+    bounds = sorted({round(v * t_opt if rel else v, 12) for v, rel in items})
+    cap_why = static_capacity(robot, task, limits)
+    points, results = [], []
+    prev: PayloadResult | None = None
+    for d in bounds:
+        if progress:
+            reporter(progress)(f"payload curve: T <= {d:.4g} s")
+        guesses = []
+        if prev is not None and prev.trajectory is not None and prev.trajectory.success:
+            guesses = [np.asarray(prev.trajectory.x)]
+        r = _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
+                             jobs, 0.01, max_mass, False, init, max_duration=d,
+                             cap_why=cap_why)
+        if guesses:  # the looser bound keeps the previous answer feasible: start there too
+            again = _max_payload_nlp(robot, task, limits, n_splines, options, solver, 0,
+                                     seed, 1, 0.01, max_mass, False, init, guesses=guesses,
+                                     max_duration=d, cap_why=cap_why)
+            if again.max_payload_kg > r.max_payload_kg:
+                again.probes = r.probes + again.probes
+                r = again
+        if prev is not None and prev.max_payload_kg > r.max_payload_kg:
+            r = prev  # its trajectory (T <= the previous bound) is certified here too
+        results.append(r)
+        tr = r.trajectory
+        points.append({"max_duration_s": d,
+                       "max_duration_x_time_optimal": None if t_opt is None else d / t_opt,
+                       "max_payload_kg": r.max_payload_kg if tr is not None else None,
+                       "duration_s": tr.duration if tr is not None else None,
+                       "ratio_to_static": r.ratio, "verified": bool(tr is not None
+                                                                    and tr.success)})
+        prev = r
+    return PayloadCurve(points, float(cap_why[0]), cap_why[1], t_opt,
+                        time.perf_counter() - t0, results)
+
+
+def _mass_scale(robot: RobotModel) -> float:
+    """A rough arm mass (kg) to start bracketing from."""
+    d = robot.describe()
+    links = d.get("links")
+    if links:
+        return float(sum(link["mass"] for link in links))
+    return 1.0
