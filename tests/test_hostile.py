@@ -53,6 +53,8 @@ def test_bangbang_intervals_bounded(capsys, tmp_path, monkeypatch):
      "--end-velocity must be finite"),
     (["--start-position", "0,0,0", "--end-position", "1,1"], "--start-position needs 2 values"),
     (["--start-position", "0,abc", "--end-position", "1,1"], "--start-position: expected numbers"),
+    # found by test_fuzz: an empty --task beside explicit positions reached the planner
+    (["--start-position", "0,0", "--end-position", "1,0.5", "--task", ""], "--task is empty"),
 ])
 def test_task_messages_name_the_option(argv, match, capsys, tmp_path, monkeypatch):
     code, err = _run(["solve", "--limits", "1", "1", "--no-progress", *argv], capsys,

@@ -76,6 +76,8 @@ def build_task(args, robot):
     from ..model.task import Task, get_task
 
     explicit = [args.start_position, args.end_position, args.start_velocity, args.end_velocity]
+    if args.task is not None and not args.task.strip():
+        raise InputError("--task is empty; give a built-in task T1..T4")
     if args.task and any(e is not None for e in explicit):
         raise InputError("give either --task or explicit --start-position/--end-position, "
                          "not both")
