@@ -100,3 +100,101 @@ def test_quick_check_agrees_on_a_clear_excess(t1, sampled_optimum):
     assert quick.max_violation == pytest.approx(full.max_violation, rel=1e-2)
     assert quick.worst_s and full.worst_s
     assert min(abs(quick.worst_s[0] - s) for s in full.worst_s) < 1e-3
+
+
+# ---------------------------------------------------------------- windowed simulation
+def _torque_error(robot, traj, joint: int, size_nm: float, start: float, length: float):
+    """The planned torques plus ``size_nm`` on ``joint`` for t in [start, start + length]."""
+    def torque(t):
+        q, qd, qdd = traj.states([t])
+        tau = robot.inverse_dynamics(q[0], qd[0], qdd[0]).copy()
+        if start <= t <= start + length:
+            tau[joint] += size_nm
+        return tau
+    return torque
+
+
+@pytest.fixture(scope="module")
+def t1_plan(t1, sampled_optimum):
+    return t1.trajectory(sampled_optimum)
+
+
+def test_windowed_simulation_of_a_consistent_plan_passes(t1, t1_plan):
+    sim = simulate(t1.robot, t1.task, t1_plan)
+    assert sim.success and sim.max_defect_rate < 1e-9  # integration error only
+    assert sim.growth_rate is not None and sim.growth_rate > 0  # the RR arm hangs unstably
+    assert sim.longest_window_s <= 1.0 / sim.growth_rate + 1e-12
+    assert sim.windows >= 6  # at least the knot intervals
+
+
+@pytest.mark.parametrize("joint", [0, 1])
+def test_one_percent_torque_error_for_five_percent_of_the_motion_fails(t1, t1_plan, joint):
+    T = t1_plan.duration
+    size = 0.01 * float(t1.limits.torque_range()[joint])  # 1 % of the limit
+    torque = _torque_error(t1.robot, t1_plan, joint, size, 0.40 * T, 0.05 * T)
+    sim = simulate(t1.robot, t1.task, t1_plan, torque=torque, open_loop=False)
+    assert sim.max_defect_rate > 100 * Tolerances().defect_rate
+    a, b = sim.worst_window
+    assert b > 0.40 * T and a < 0.45 * T  # found where the error was
+
+
+def test_a_payload_one_percent_off_in_the_simulated_model_fails():
+    # plan with 0.05 kg at the tip, simulate with 1.01 x 0.05 kg (Pinocchio's ABA)
+    planned, heavier = PlanarRR(payload_mass=0.05), PlanarRR(payload_mass=0.0505)
+    lim = Limits.percent_of_static(planned, [100, 150])
+    pb = TrajectoryProblem(planned, get_task("T1"), lim, 6)
+    traj = pb.trajectory(pb.straight_line_guess(1.0))
+
+    class Mismatched:
+        dof = 2
+        inverse_dynamics = planned.inverse_dynamics
+        forward_dynamics_reference = heavier.forward_dynamics_reference
+        pinocchio_model = heavier.pinocchio_model
+
+    bad = simulate(Mismatched(), pb.task, traj, open_loop=False)
+    assert bad.max_defect_rate > 100 * Tolerances().defect_rate
+    good = simulate(planned, pb.task, traj, open_loop=False)
+    assert good.max_defect_rate < 1e-9
+
+
+@pytest.mark.slow
+def test_long_slow_heavy_swing_passes_where_open_loop_diverges():
+    # A UR5 carrying 14.3 kg (the issue's payload) for 8 s near the upright posture,
+    # where the open-loop dynamics grow ~16-fold per second: the plan is exactly
+    # consistent, so the windows pass although the open-loop state leaves it by > 1.
+    import strongarm as sa
+
+    robot = sa.example_robot("ur5", payload=sa.Payload(14.3, frame="tool0"))
+    task = sa.Task(start_position=[0, -1.45, 0.1, -1.57, 0, 0],
+                   end_position=[1.0, -1.75, -0.2, -1.4, 0.5, 0])
+    pb = TrajectoryProblem(robot, task, Limits.from_urdf(robot), 6)
+    traj = pb.trajectory(pb.straight_line_guess(8.0))
+    sim = simulate(robot, task, traj)
+    assert sim.success and sim.max_defect_rate < 1e-8
+    assert sim.growth_rate > 5.0
+    assert sim.final_state_error > 1e-5 and sim.open_loop_horizon_s < 8.0  # drifts away
+    rep = verify_x(pb, pb.join(traj.knots, traj.duration), simulate_dynamics=True)
+    assert not any("simulation" in r for r in rep.reasons)
+    assert rep.inverse_dynamics_error_nm < 1e-9  # own RNEA vs pinocchio.rnea
+
+
+def test_planned_torques_are_checked_against_pinocchio_rnea(t1, sampled_optimum):
+    rep = verify_x(t1, sampled_optimum, simulate_dynamics=False)
+    assert rep.inverse_dynamics_error_nm < 1e-12
+
+    class Wrong(PlanarRR):  # the planner's equations with a 1e-3 N*m error on joint 2
+        def _inverse_dynamics_expr(self, q, qd, qdd):
+            tau = super()._inverse_dynamics_expr(q, qd, qdd)
+            tau[1] += 1e-3
+            return tau
+
+    pb = TrajectoryProblem(Wrong(), t1.task, t1.limits, t1.n_splines,
+                           ProblemOptions(knot_points=False))
+    rep = verify_x(pb, sampled_optimum, simulate_dynamics=False)
+    assert rep.inverse_dynamics_error_nm == pytest.approx(1e-3, rel=1e-6)
+    assert any("pinocchio.rnea" in r for r in rep.reasons)
+
+
+def test_tolerances_name_the_defect_rate():
+    with pytest.raises(ValueError, match="tolerance defect_rate"):
+        Tolerances(defect_rate=float("nan"))

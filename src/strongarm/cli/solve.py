@@ -52,8 +52,20 @@ def summary(res, data: dict) -> str:
         lines.append(f"  max limit violation  {100 * data['max_violation']:.3g} % of the limit"
                      f" (negative = margin), dense grid of "
                      f"{data['verification']['dense_points']} points")
-        lines.append(f"  forward simulation   final state error "
-                     f"{data['final_state_error']:.3g} (rad, rad/s)")
+        ver = data["verification"] or {}
+        if ver.get("simulation_windows"):
+            lines.append(f"  forward simulation   defect {ver['simulation_defect_rate']:.3g} "
+                         f"(rad, rad/s) per s over {ver['simulation_windows']} windows of at "
+                         f"most {ver['simulation_window_s']:.3g} s")
+        if data.get("final_state_error") is not None:
+            lines.append(f"  open-loop drift      {data['final_state_error']:.3g} (rad, rad/s) "
+                         f"at T without feedback (information)")
+        elif ver.get("open_loop_horizon_s") is not None:
+            lines.append(f"  open-loop drift      beyond 1 (rad, rad/s) after "
+                         f"{ver['open_loop_horizon_s']:.3g} s without feedback (information)")
+        if ver.get("inverse_dynamics_error_nm") is not None:
+            lines.append(f"  inverse dynamics     within {ver['inverse_dynamics_error_nm']:.3g} "
+                         f"N*m of pinocchio.rnea")
     src = (data.get("limits") or {}).get("sources") or {}
     if src:
         given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")

@@ -201,7 +201,9 @@ def _summary_html(data: dict, t_opt: float | None) -> str:
         ("energy ∫Στ² dt", _fmt(data.get("energy"), "N²·m²·s"), ""),
         ("max limit violation",
          "–" if viol is None else f"{100 * float(viol):.3g} % of limit", ""),
-        ("final state error", _fmt(data.get("final_state_error"), "(rad, rad/s)", 3), ""),
+        ("simulation defect", _fmt(ver.get("simulation_defect_rate"), "(rad, rad/s) per s",
+                                   3), ""),
+        ("open-loop drift", _fmt(data.get("final_state_error"), "(rad, rad/s)", 3), ""),
         ("starts", f"{st.get('tried', '–')} tried, {st.get('converged', '–')} converged, "
                    f"{st.get('succeeded', '–')} feasible", ""),
     ]

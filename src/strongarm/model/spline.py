@@ -13,7 +13,7 @@ computed once per n; the optimiser then only multiplies constant matrices.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -226,6 +226,37 @@ class SplineTrajectory:
     def states(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at times ``t``."""
         return self.evaluate(t, 0), self.evaluate(t, 1), self.evaluate(t, 2)
+
+    def polynomials(self, joint: int) -> tuple[np.ndarray, np.ndarray]:
+        """Joint ``joint`` as pieces in time: (starts (n + 1,) in s, coefficients (n, 4)).
+
+        On piece k, q(t) = sum_m c[k, m] (t - starts[k])^m (rad, t in s) -- the form a
+        one-time-at-a-time evaluation (an ODE right-hand side) needs, without the
+        batched machinery of :meth:`evaluate`.
+        """
+        b = self.bases[joint]
+        c = np.einsum("kmv,v->km", b.coefficients, self._v[joint])
+        return self.duration * b.starts, c / self.duration ** np.arange(4)
+
+    def state_at(self) -> Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """A fast ``t -> (q, qd, qdd)`` for one time t in [0, T] (s; clipped to it)."""
+        pieces = [self.polynomials(j) for j in range(self.dof)]
+        dof, T = self.dof, self.duration
+
+        def at(t: float):
+            t = min(max(float(t), 0.0), T)
+            q, qd, qdd = np.empty(dof), np.empty(dof), np.empty(dof)
+            for j, (starts, c) in enumerate(pieces):
+                k = min(max(int(np.searchsorted(starts, t, side="right")) - 1, 0),
+                        c.shape[0] - 1)
+                u = t - starts[k]
+                c0, c1, c2, c3 = c[k]
+                q[j] = c0 + u * (c1 + u * (c2 + u * c3))
+                qd[j] = c1 + u * (2.0 * c2 + 3.0 * u * c3)
+                qdd[j] = 2.0 * c2 + 6.0 * u * c3
+            return q, qd, qdd
+
+        return at
 
     def segment_jerk(self) -> list[np.ndarray]:
         """Constant jerk (rad/s^3) on each piece, per joint."""

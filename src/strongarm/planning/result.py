@@ -13,7 +13,13 @@ from scipy.optimize import OptimizeResult
 
 from ..nlp.problem import TrajectoryProblem
 from .start import StartOutcome
-from .verification import Tolerances, VerificationReport, check_limits, verify_x
+from .verification import (
+    Tolerances,
+    VerificationReport,
+    check_limits,
+    open_loop_drift,
+    verify_x,
+)
 
 
 def _family_counts(starts: Sequence[StartOutcome]) -> dict:
@@ -161,7 +167,9 @@ class TrajectoryResult(OptimizeResult):
         d: dict = {
             "format": "strongarm.trajectory/1",
             "units": {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
-                      "duration": "s", "energy": "N^2*m^2*s", "knots": "rad"},
+                      "duration": "s", "energy": "N^2*m^2*s", "knots": "rad",
+                      "final_state_error": "rad, rad/s (open-loop drift, information)",
+                      "simulation_defect_rate": "(rad, rad/s) per s of window"},
             "success": bool(self.success), "status": int(self.status),
             "message": str(self.message),
             "robot": (pb.robot if self.x is None else pb.robot_at(self.x)).describe(),
@@ -202,6 +210,7 @@ class TrajectoryResult(OptimizeResult):
         d["max_violation"] = None if ver is None else ver.max_violation
         d["max_torque_violation_nm"] = None if ver is None else ver.max_torque_violation_nm
         d["final_state_error"] = None if ver is None else ver.final_state_error
+        d["simulation_defect_rate"] = None if ver is None else ver.simulation_defect_rate
         d["boundary_error"] = None if ver is None else ver.boundary_error
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
@@ -275,7 +284,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
     first_report = None
     for o in feasible:
         x = np.asarray(o.x)
-        report = verify_x(problem, x, tol, simulate_dynamics=simulate)
+        report = verify_x(problem, x, tol, simulate_dynamics=simulate, open_loop=False)
         if not simulate and report.reasons == ["forward simulation not run"]:
             report.passed = True  # a seed: limits and boundary checked, simulated later
         first_report = first_report or (o, report)
@@ -284,6 +293,10 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         if report.passed and problem.payload:
             x, report = _heaviest_payload(problem, x, report, tol)
         if report.passed:
+            if simulate:  # the winner's open-loop drift: information for the controller
+                (report.final_state_error, report.max_tracking_error,
+                 report.open_loop_horizon_s) = open_loop_drift(
+                    problem.robot_at(x), problem.task, problem.trajectory(x))
             best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
                     f"{problem.duration_of(x):.6g} s)" if problem.effort
                     else f"heaviest payload = {problem.payload_of(x):.6g} kg (T = "

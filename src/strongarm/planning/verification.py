@@ -7,13 +7,22 @@ A solver's "converged" is not success. :func:`verify` checks
    knot times), with every local maximum within 1e-3 of its limit then located by a
    batched search between its grid neighbours -- so limits hold everywhere, not only at
    samples;
-3. a forward simulation of the robot's dynamics (scipy ``solve_ivp``, DOP853,
-   rtol = atol = 1e-10, piece by piece between knots) from the start state under the
-   planned torques, using the robot's *reference* forward dynamics (Pinocchio's ABA for
-   the built-in and URDF arms, i.e. not the planner's own equations).
+3. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
+   robots with a Pinocchio model) on the dense grid;
+4. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
+   the built-in and URDF arms, i.e. not the planner's own equations) under the planned
+   torques, by *windows*: each window starts from the planned state and its end-state
+   defect must stay below ``defect_rate`` x its length. The windows are the knot
+   intervals, cut so that none is longer than 1 / lambda, lambda the fastest growth rate
+   of the arm's linearised open-loop dynamics along the motion (``pinocchio``'s ABA
+   derivatives), so that an integration error is amplified at most e-fold within one.
+   An open-loop simulation over the whole motion (an unstable arm amplifies 1e-10 by
+   e^(lambda T)) proves nothing about the plan; its drift is reported as information on
+   how much feedback a controller needs (``final_state_error``), never as pass or fail.
 
 Default tolerances (:class:`Tolerances`): boundary 1e-6 (rad, rad/s, rad/s^2); limits
-1e-6 of each limit's magnitude; final state 1e-5 (rad, rad/s).
+1e-6 of each limit's magnitude; simulation defect 1e-5 (rad, rad/s) per second of window;
+inverse dynamics 1e-8 of the torque limit range.
 """
 
 from __future__ import annotations
@@ -25,6 +34,10 @@ from scipy.integrate import solve_ivp
 
 from ..model.spline import SplineTrajectory
 
+# Which rule certified a result, written into every report: 1 was the open-loop
+# final-state error over the whole motion, 2 the windowed simulation and the rnea check.
+RULE = 2
+
 
 @dataclass(frozen=True)
 class Tolerances:
@@ -32,11 +45,12 @@ class Tolerances:
 
     boundary: float = 1e-6
     limit_rel: float = 1e-6
-    final_state: float = 1e-5
+    defect_rate: float = 1e-5  # (rad, rad/s) per s of window
+    dynamics_rel: float = 1e-8  # planned vs reference inverse dynamics, of the torque range
     dense_factor: int = 20
 
     def __post_init__(self):
-        for label in ("boundary", "limit_rel", "final_state"):
+        for label in ("boundary", "limit_rel", "defect_rate", "dynamics_rel"):
             v = getattr(self, label)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"tolerance {label} must be finite and > 0, got {v}")
@@ -177,65 +191,236 @@ def boundary_error(task, trajectory: SplineTrajectory) -> float:
     return float(np.max(np.abs(np.concatenate(errs))))
 
 
+def reference_model(robot):
+    """The robot's Pinocchio model (payload included), or None for a robot without one."""
+    get = getattr(robot, "pinocchio_model", None)
+    if get is None:
+        return None
+    try:
+        return get()
+    except Exception:  # noqa: BLE001 - a model that cannot be built is "no reference"
+        return None
+
+
+def growth_rate(robot, trajectory: SplineTrajectory, samples: int = 41) -> float | None:
+    """The fastest growth rate (1/s) of the open-loop dynamics linearised along the plan.
+
+    The largest real part of the eigenvalues of [[0, I], [d qdd/d q, d qdd/d qd]] (from
+    ``pinocchio.computeABADerivatives`` under the planned torques) over ``samples``
+    times; 0 for a stable or neutral arm, None without a Pinocchio model.
+    """
+    model = reference_model(robot)
+    if model is None:
+        return None
+    import pinocchio as pin
+
+    data = model.createData()
+    dof = robot.dof
+    t = np.linspace(0.0, trajectory.duration, samples)
+    q, qd, qdd = trajectory.states(t)
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    rate = 0.0
+    jac = np.zeros((2 * dof, 2 * dof))
+    jac[:dof, dof:] = np.eye(dof)
+    for k in range(t.size):
+        pin.computeABADerivatives(model, data, q[k], qd[k], tau[k])
+        jac[dof:, :dof] = data.ddq_dq
+        jac[dof:, dof:] = data.ddq_dv
+        rate = max(rate, float(np.max(np.linalg.eigvals(jac).real)))
+    return rate
+
+
+def simulation_windows(trajectory: SplineTrajectory, rate: float | None,
+                       fallback: int = 100) -> np.ndarray:
+    """Window boundaries (s): the knot times, each interval cut into pieces of at most
+    1 / ``rate`` (at most T / ``fallback`` without a rate)."""
+    T = trajectory.duration
+    breaks = np.unique(np.concatenate([[0.0, T]] + [trajectory.knot_times(j)
+                                                    for j in range(trajectory.dof)]))
+    longest = T / fallback if rate is None else (1.0 / rate if rate > 0 else np.inf)
+    out = [breaks[:1]]
+    for lo, hi in zip(breaks[:-1], breaks[1:], strict=True):
+        pieces = max(1, int(np.ceil((hi - lo) / longest)))
+        out.append(np.linspace(lo, hi, pieces + 1)[1:])
+    return np.concatenate(out)
+
+
 @dataclass
 class Simulation:
-    """Forward simulation under the planned torques."""
+    """Forward simulation under the planned torques, by windows (see the module notes).
 
+    ``max_defect_rate`` is the worst window's end-state defect (rad, rad/s) divided by its
+    length (s); ``final_state_error``, ``max_tracking_error`` and ``open_loop_horizon_s``
+    are the open-loop drift (:func:`open_loop_drift`; NaN where not run): information,
+    not a criterion.
+    """
+
+    max_defect_rate: float
+    worst_window: tuple[float, float]
+    windows: int
+    longest_window_s: float
+    growth_rate: float | None
     final_state_error: float
     max_tracking_error: float
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
+    open_loop_horizon_s: float
     success: bool
     message: str
 
 
-def simulate(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-10,
-             atol: float = 1e-10) -> Simulation:
-    """Integrate the dynamics from the start state under the planned torques.
-
-    The torques are tau(t) = inverse dynamics of the planned state at t, fed to the
-    robot's reference forward dynamics. Integration restarts at every knot, where the
-    jerk (hence d tau/dt) jumps.
-    """
+def _planned_rhs(robot, trajectory: SplineTrajectory, torque=None):
+    """``(t, y) -> dy/dt`` of the reference dynamics under the planned torques (or under
+    ``torque(t)``, N*m, where given)."""
     fd = robot.forward_dynamics_reference()
     dof = robot.dof
-    T = trajectory.duration
+    if torque is not None:
+        return lambda t, y: np.concatenate([y[dof:], fd(y[:dof], y[dof:], torque(t))])
+    at = trajectory.state_at()
+    from ..model.robots.base import RobotModel
+    from ..nlp._casadi import Buffered
 
-    def planned_tau(t):
-        q, qd, qdd = trajectory.states([t])
-        return robot.inverse_dynamics(q[0], qd[0], qdd[0])
+    if getattr(type(robot), "inverse_dynamics", None) is RobotModel.inverse_dynamics:
+        f = Buffered(robot.inverse_dynamics_function)  # the same function, without copies
+
+        def planned_tau(q, qd, qdd):
+            return f(q, qd, qdd)[0].ravel()
+    else:
+        planned_tau = robot.inverse_dynamics
 
     def rhs(t, y):
-        tau = planned_tau(min(max(t, 0.0), T))
-        return np.concatenate([y[dof:], fd(y[:dof], y[dof:], tau)])
+        q, qd, qdd = at(t)
+        return np.concatenate([y[dof:], fd(y[:dof], y[dof:], planned_tau(q, qd, qdd))])
 
-    breaks = np.unique(np.concatenate([[0.0, T]] + [trajectory.knot_times(j)
-                                                    for j in range(dof)]))
-    y = np.concatenate([task.start_position, task.start_velocity])
-    ts, ys = [0.0], [y]
-    ok, msg = True, "ok"
-    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
-        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol)
-        if not sol.success or not np.all(np.isfinite(sol.y)):
-            ok, msg = False, f"integration failed at t = {a:.6g} s: {sol.message}"
+    return rhs
+
+
+def _integrate(rhs, a: float, b: float, y: np.ndarray, rtol: float, atol: float):
+    sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success or not np.all(np.isfinite(sol.y)):
+        return None, f"integration failed at t = {a:.6g} s: {sol.message}"
+    return sol.y[:, -1], "ok"
+
+
+def simulate(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-10,
+             atol: float = 1e-10, open_loop: bool = True, torque=None) -> Simulation:
+    """Integrate the reference dynamics under the planned torques, window by window.
+
+    The torques are tau(t) = inverse dynamics of the planned state at t, fed to the
+    robot's reference forward dynamics. Each window (:func:`simulation_windows`) starts
+    from the planned state; its defect is the distance of its end state from the planned
+    one. ``open_loop`` also integrates once from the start state to T (restarting at the
+    knots, where the jerk jumps), for the drift.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    trajectory : SplineTrajectory
+    rtol, atol : float
+        ``solve_ivp`` (DOP853) tolerances.
+    open_loop : bool
+        Also measure the open-loop drift over the whole motion.
+    torque : callable, optional
+        ``t -> tau`` (s -> N*m): the torques applied instead of the planned ones (to
+        check what another torque history does to the plan).
+
+    Returns
+    -------
+    Simulation
+    """
+    rhs = _planned_rhs(robot, trajectory, torque)
+    rate = growth_rate(robot, trajectory)
+    bounds = simulation_windows(trajectory, rate)
+    q_plan, qd_plan = trajectory.evaluate(bounds, 0), trajectory.evaluate(bounds, 1)
+    planned = np.hstack([q_plan, qd_plan])
+    worst, where, ok, msg = 0.0, (0.0, 0.0), True, "ok"
+    for k in range(bounds.size - 1):
+        a, b = float(bounds[k]), float(bounds[k + 1])
+        y, why = _integrate(rhs, a, b, planned[k], rtol, atol)
+        if y is None:
+            worst, where, ok, msg = float("inf"), (a, b), False, why
             break
+        r = float(np.max(np.abs(y - planned[k + 1]))) / (b - a)
+        if r > worst:
+            worst, where = r, (a, b)
+    final, track, horizon = (open_loop_drift(robot, task, trajectory, rtol, atol, rhs)
+                             if open_loop else (float("nan"),) * 3)
+    longest = float(np.max(np.diff(bounds)))
+    return Simulation(worst, where, int(bounds.size - 1), longest, rate, final, track,
+                      horizon, ok, msg)
+
+
+DRIFT_CAP = 1.0  # (rad, rad/s): the open-loop simulation stops this far from the plan
+
+
+def open_loop_drift(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-10,
+                    atol: float = 1e-10, rhs=None) -> tuple[float, float, float]:
+    """The open-loop simulation from the start state under the planned torques.
+
+    How far the arm drifts without feedback -- information for the controller, not a
+    test of the plan. Integrates knot interval by knot interval and stops where the
+    state leaves the plan by :data:`DRIFT_CAP`.
+
+    Returns
+    -------
+    final_state_error : float
+        Distance from the task's end state at T (rad, rad/s); inf if stopped before.
+    max_deviation : float
+        Largest distance from the plan at the knots (rad, rad/s), capped.
+    horizon_s : float
+        Time (s) until which the state stays within :data:`DRIFT_CAP` of the plan (T if
+        it always does).
+    """
+    rhs = rhs or _planned_rhs(robot, trajectory)
+    at = trajectory.state_at()
+    dof = robot.dof
+
+    def leaves(t, y):
+        q, qd, _ = at(t)
+        return DRIFT_CAP - max(float(np.max(np.abs(y[:dof] - q))),
+                               float(np.max(np.abs(y[dof:] - qd))))
+
+    leaves.terminal = True
+    knots = simulation_windows(trajectory, 0.0)  # the knot times alone
+    y = np.concatenate([task.start_position, task.start_velocity])
+    worst = 0.0
+    for a, b in zip(knots[:-1], knots[1:], strict=True):
+        sol = solve_ivp(rhs, (float(a), float(b)), y, method="DOP853", rtol=rtol, atol=atol,
+                        events=leaves)
+        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+            end = float(sol.t[-1]) if sol.t.size else float(a)
+            return float("inf"), DRIFT_CAP, end
         y = sol.y[:, -1]
-        ts.append(b)
-        ys.append(y)
-    ys_arr = np.array(ys)
-    tt = np.array(ts)
-    q_plan, qd_plan = trajectory.evaluate(tt, 0), trajectory.evaluate(tt, 1)
-    track = float(np.max(np.abs(np.hstack([ys_arr[:, :dof] - q_plan,
-                                           ys_arr[:, dof:] - qd_plan]))))
+        worst = max(worst, DRIFT_CAP - leaves(float(b), y))
     target = np.concatenate([task.end_position, task.end_velocity])
-    final = float(np.max(np.abs(y - target))) if ok else float("inf")
-    return Simulation(final, track, tt, ys_arr[:, :dof], ys_arr[:, dof:], ok, msg)
+    return float(np.max(np.abs(y - target))), worst, trajectory.duration
+
+
+def inverse_dynamics_error(robot, trajectory: SplineTrajectory,
+                           samples: int = 201) -> float | None:
+    """Largest difference (N*m) between the planned torques (the robot's own inverse
+    dynamics, the planner's equations) and ``pinocchio.rnea`` on its model, over
+    ``samples`` times; None for a robot without a Pinocchio model."""
+    model = reference_model(robot)
+    if model is None:
+        return None
+    import pinocchio as pin
+
+    data = model.createData()
+    t = np.linspace(0.0, trajectory.duration, samples)
+    q, qd, qdd = trajectory.states(t)
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    ref = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(t.size)])
+    return float(np.max(np.abs(tau - ref)))
 
 
 @dataclass
 class VerificationReport:
-    """Outcome of :func:`verify`; ``passed`` is the only basis for ``success``."""
+    """Outcome of :func:`verify`; ``passed`` is the only basis for ``success``.
+
+    ``simulation_defect_rate`` ((rad, rad/s) per s) is what passes or fails the
+    simulation; ``final_state_error`` and ``max_tracking_error`` (rad, rad/s) are the
+    open-loop drift over the whole motion, information only.
+    """
 
     passed: bool
     boundary_error: float
@@ -248,6 +433,13 @@ class VerificationReport:
     dense_points: int
     reasons: list[str]
     tolerances: Tolerances
+    simulation_defect_rate: float = float("nan")
+    simulation_windows: int = 0
+    simulation_window_s: float = float("nan")
+    growth_rate_per_s: float | None = None
+    inverse_dynamics_error_nm: float | None = None
+    open_loop_horizon_s: float = float("nan")
+    rule: int = RULE
 
     def to_dict(self) -> dict:
         """JSON-ready form of the verification report.
@@ -297,7 +489,8 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
 
 
 def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
-             simulate_dynamics: bool = True, torque_scale: float = 1.0) -> VerificationReport:
+             simulate_dynamics: bool = True, torque_scale: float = 1.0,
+             open_loop: bool = True) -> VerificationReport:
     """Re-check a decision vector of ``problem`` (see module docstring).
 
     Parameters
@@ -310,6 +503,8 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         Run the forward simulation (the slowest check).
     torque_scale : float
         Factor on the torque limits (1 for the problem's own limits).
+    open_loop : bool
+        Also measure the open-loop drift over the whole motion (information only).
 
     Returns
     -------
@@ -326,17 +521,32 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         kind = max(lc.by_kind, key=lc.by_kind.get)
         reasons.append(f"{kind} limit exceeded by {100 * lc.max_violation:.3g}% of the limit "
                        f"at t = {lc.worst_time:.6g} s")
+    sim = None
+    robot = problem.robot_at(x)
+    id_err = inverse_dynamics_error(robot, traj)
+    if id_err is not None:
+        allowed = tol.dynamics_rel * max(1.0, float(np.max(problem.limits.torque_range())))
+        if not id_err <= allowed:
+            reasons.append(f"planned torques differ from pinocchio.rnea by {id_err:.3g} N*m "
+                           f"(tolerance {allowed:.3g})")
     if simulate_dynamics:
-        sim = simulate(problem.robot_at(x), problem.task, traj)
-        fse, track = sim.final_state_error, sim.max_tracking_error
+        sim = simulate(robot, problem.task, traj, open_loop=open_loop)
         if not sim.success:
             reasons.append(sim.message)
-        elif not fse <= tol.final_state:
-            reasons.append(f"forward simulation ends {fse:.3g} from the target state "
-                           f"(tolerance {tol.final_state:g})")
+        elif not sim.max_defect_rate <= tol.defect_rate:
+            a, b = sim.worst_window
+            reasons.append(f"forward simulation leaves the plan by {sim.max_defect_rate:.3g} "
+                           f"(rad, rad/s) per s in [{a:.6g}, {b:.6g}] s (tolerance "
+                           f"{tol.defect_rate:g})")
     else:
-        fse, track = float("nan"), float("nan")
         reasons.append("forward simulation not run")
+    extra = {} if sim is None else dict(
+        simulation_defect_rate=sim.max_defect_rate, simulation_windows=sim.windows,
+        simulation_window_s=sim.longest_window_s, growth_rate_per_s=sim.growth_rate,
+        open_loop_horizon_s=sim.open_loop_horizon_s)
+    fse = float("nan") if sim is None else sim.final_state_error
+    track = float("nan") if sim is None else sim.max_tracking_error
     return VerificationReport(not reasons, be, lc.max_violation, lc.by_kind,
                               lc.max_torque_violation_nm, lc.worst_time, fse, track,
-                              lc.n_points, reasons, tol)
+                              lc.n_points, reasons, tol, inverse_dynamics_error_nm=id_err,
+                              **extra)
