@@ -51,6 +51,7 @@ _API: dict[str, tuple[str, str]] = {
     "VerificationReport": ("planning.verification", "VerificationReport"),
     "load_result": ("files.results", "load_result"),
     "SavedResult": ("files.results", "SavedResult"),
+    "ControllerSamples": ("files.exports", "ControllerSamples"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
     "TimeOptimalResult": ("baselines.timeoptimal", "TimeOptimalResult"),
@@ -71,6 +72,7 @@ _API: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "ControllerSamples",
     "EffortBoundResult",
     "InputError",
     "Limits",
@@ -114,6 +116,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .display.plotting import plot, plot_payload_curve
     from .display.report import write_report
     from .errors import InputError
+    from .files.exports import ControllerSamples
     from .files.results import SavedResult, load_result
     from .files.spec import load_spec
     from .model.limits import Limits

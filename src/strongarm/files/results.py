@@ -186,6 +186,71 @@ class SavedResult(OptimizeResult):
 
         write_json(str(path), self.data)
 
+    def sample(self, k: int | None = None, *, rate: float | None = None,
+               retime: bool = False, verify=None) -> dict:
+        """The plan's samples at a controller's ``rate`` (Hz), evaluated on the spline
+        itself (:mod:`strongarm.files.exports`); ``k`` evenly spaced ones otherwise.
+
+        Parameters
+        ----------
+        k : int, optional
+            Number of evenly spaced samples from 0 to T (>= 2).
+        rate : float, optional
+            Hz, in (0, 10 kHz]: t = k / rate, then a last sample at T.
+        retime : bool
+            Stretch T to the next whole period and re-verify (needs ``verify``).
+        verify : callable, optional
+            :func:`strongarm.verify`, for ``retime``.
+
+        Returns
+        -------
+        dict
+            ``t`` (s), ``q`` (rad), ``qd`` (rad/s), ``qdd`` (rad/s^2), ``tau`` (N*m).
+        """
+        from .exports import sample
+        from .plans import plan_of
+
+        if (k is None) == (rate is None):
+            raise ValueError("give the number of samples k or a rate (Hz)")
+        if rate is not None:
+            return sample(self, rate, retime, verify).as_dict()
+        if int(k) != k or k < 2:
+            raise ValueError(f"samples must be an integer >= 2, got {k}")
+        plan = plan_of(self)
+        t = np.linspace(0.0, plan.trajectory.duration, int(k))
+        q, qd, qdd = plan.trajectory.states(t)
+        return {"t": t, "q": q, "qd": qd, "qdd": qdd,
+                "tau": plan.robot.inverse_dynamics(q, qd, qdd)}
+
+    def export(self, path: str, rate: float, format: str | None = None,
+               retime: bool = False, verify=None, topic: str | None = None):
+        """Write the verified plan at a controller's ``rate`` (Hz) as CSV, ROS 2 YAML or
+        a rosbag2 (:mod:`strongarm.files.exports`).
+
+        Parameters
+        ----------
+        path : str
+            ``.csv`` / ``.yaml`` file, or a new bag directory (``format="mcap"``).
+        rate : float
+            Hz, in (0, 10 kHz].
+        format : {"csv", "ros2", "mcap"}, optional
+            Default: from the suffix of ``path``.
+        retime : bool
+            Stretch T to the next whole period and re-verify (needs ``verify``).
+        verify : callable, optional
+            :func:`strongarm.verify`, for ``retime``.
+        topic : str, optional
+            The bag's topic.
+
+        Returns
+        -------
+        ControllerSamples
+            What was written.
+        """
+        from .exports import TOPIC, export
+
+        return export(self, path, rate, format, retime, verify, topic or TOPIC)
+
 
 def as_document(result, where: str = "result") -> dict:
     """A result object's JSON form, or a result document itself, checked.

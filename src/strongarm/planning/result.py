@@ -13,7 +13,7 @@ from scipy.optimize import OptimizeResult
 
 from ..nlp.problem import TrajectoryProblem
 from .start import StartOutcome
-from .verification import Tolerances, VerificationReport, check_limits, verify_x
+from .verification import Tolerances, VerificationReport, check_limits, verify, verify_x
 
 
 def _family_counts(starts: Sequence[StartOutcome]) -> dict:
@@ -126,21 +126,36 @@ class TrajectoryResult(OptimizeResult):
 
         write_json(str(path), self.to_dict(samples))
 
-    def sample(self, k: int) -> dict:
-        """``k`` evenly spaced samples from 0 to T inclusive: t, q, qd, qdd, tau.
+    def sample(self, k: int | None = None, *, rate: float | None = None,
+               retime: bool = False) -> dict:
+        """``k`` evenly spaced samples from 0 to T inclusive, or the samples at a
+        controller's ``rate``: t, q, qd, qdd, tau.
 
         Parameters
         ----------
-        k : int
+        k : int, optional
             Number of samples (>= 2).
+        rate : float, optional
+            Instead of ``k``: a controller's rate (Hz, at most 10 kHz), t = k / rate and
+            a last sample at T (:mod:`strongarm.files.exports`); only for a verified
+            result.
+        retime : bool
+            With ``rate``: stretch T to the next whole period and re-verify.
 
         Returns
         -------
         dict
             ``t`` (k,) s; ``q``, ``qd``, ``qdd`` (k, dof) rad, rad/s, rad/s^2; ``tau``
-            (k, dof) N*m.
+            (k, dof) N*m (with ``rate`` for a payload interval: the midpoint's, and
+            ``tau_min``, ``tau_max`` the envelope of both ends).
         """
-        if int(k) != k or k < 2:
+        if rate is not None:
+            from ..files.exports import sample
+
+            if k is not None:
+                raise ValueError("give the number of samples k or a rate, not both")
+            return sample(self, rate, retime, verify).as_dict()
+        if k is None or int(k) != k or k < 2:
             raise ValueError(f"samples must be an integer >= 2, got {k}")
         if self.trajectory is None:
             raise ValueError("no trajectory to sample")
@@ -148,6 +163,33 @@ class TrajectoryResult(OptimizeResult):
         q, qd, qdd = self.trajectory.states(t)
         tau = self.problem.robot_at(self.x).inverse_dynamics(q, qd, qdd)
         return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+
+    def export(self, path: str, rate: float, format: str | None = None,
+               retime: bool = False, topic: str | None = None):
+        """Write the verified plan at a controller's ``rate`` (Hz) as CSV, ROS 2 YAML or
+        a rosbag2 (:mod:`strongarm.files.exports`).
+
+        Parameters
+        ----------
+        path : str
+            ``.csv`` / ``.yaml`` file, or a new bag directory (``format="mcap"``).
+        rate : float
+            Hz, in (0, 10 kHz].
+        format : {"csv", "ros2", "mcap"}, optional
+            Default: from the suffix of ``path``.
+        retime : bool
+            Stretch T to the next whole period and re-verify the stretched plan.
+        topic : str, optional
+            The bag's topic.
+
+        Returns
+        -------
+        ControllerSamples
+            What was written.
+        """
+        from ..files.exports import TOPIC, export
+
+        return export(self, path, rate, format, retime, verify, topic or TOPIC)
 
     def to_dict(self, samples: int = 201) -> dict:
         """JSON-ready result (see README, "JSON result").
