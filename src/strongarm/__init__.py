@@ -52,6 +52,9 @@ _API: dict[str, tuple[str, str]] = {
     "load_result": ("files.results", "load_result"),
     "SavedResult": ("files.results", "SavedResult"),
     "ControllerSamples": ("files.exports", "ControllerSamples"),
+    "track": ("planning.tracking", "track"),
+    "TrackingResult": ("planning.tracking", "TrackingResult"),
+    "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
     "TimeOptimalResult": ("baselines.timeoptimal", "TimeOptimalResult"),
@@ -89,6 +92,7 @@ __all__ = [
     "Task",
     "TimeOptimalResult",
     "Tolerances",
+    "TrackingResult",
     "TrajectoryProblem",
     "TrajectoryResult",
     "URDFRobot",
@@ -102,9 +106,11 @@ __all__ = [
     "payload_curve",
     "plot",
     "plot_payload_curve",
+    "plot_tracking",
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
+    "track",
     "verify",
     "write_report",
 ]
@@ -115,6 +121,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .display.animation import animate
     from .display.plotting import plot, plot_payload_curve
     from .display.report import write_report
+    from .display.tracking import plot_tracking
     from .errors import InputError
     from .files.exports import ControllerSamples
     from .files.results import SavedResult, load_result
@@ -129,6 +136,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .nlp.solvers import SolverOptions
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
+    from .planning.tracking import TrackingResult, track
     from .planning.verification import Tolerances, VerificationReport, verify
     from .questions.payload import PayloadCurve, PayloadResult, max_payload, payload_curve
 
