@@ -61,6 +61,8 @@ _API: dict[str, tuple[str, str]] = {
     "solve_effort_bound": ("baselines.effortbound", "solve_effort_bound"),
     "EffortBoundResult": ("baselines.effortbound", "EffortBoundResult"),
     "max_payload": ("questions.payload", "max_payload"),
+    "max_payload_interval": ("questions.payload", "max_payload_interval"),
+    "PayloadIntervalResult": ("questions.payload", "PayloadIntervalResult"),
     "PayloadResult": ("questions.payload", "PayloadResult"),
     "payload_curve": ("questions.payload", "payload_curve"),
     "PayloadCurve": ("questions.payload", "PayloadCurve"),
@@ -81,6 +83,7 @@ __all__ = [
     "Limits",
     "Payload",
     "PayloadCurve",
+    "PayloadIntervalResult",
     "PayloadResult",
     "PlanarArm",
     "PlanarLink",
@@ -102,6 +105,7 @@ __all__ = [
     "load_result",
     "load_spec",
     "max_payload",
+    "max_payload_interval",
     "paper_task",
     "payload_curve",
     "plot",
@@ -138,7 +142,14 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .planning.result import TrajectoryResult
     from .planning.tracking import TrackingResult, track
     from .planning.verification import Tolerances, VerificationReport, verify
-    from .questions.payload import PayloadCurve, PayloadResult, max_payload, payload_curve
+    from .questions.payload import (
+        PayloadCurve,
+        PayloadIntervalResult,
+        PayloadResult,
+        max_payload,
+        max_payload_interval,
+        payload_curve,
+    )
 
 
 def __getattr__(name: str):

@@ -223,7 +223,8 @@ def make_problem(args, robot, task, limits):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
     opts = ProblemOptions(n_points=args.points, objective=args.objective,
                           time_weight=args.time_weight, energy_weight=args.energy_weight,
-                          max_duration=max_duration)
+                          max_duration=max_duration,
+                          payload_range=getattr(args, "payload_range", None))
     return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
 
 

@@ -31,6 +31,10 @@ def register(sub) -> None:
                    help="trade-off curve: upper bounds on T, comma separated, in s or as "
                         "multiples of the unloaded time-optimal T with an x suffix "
                         "(e.g. 1,1.5,2,4 or 1.5x,2x,4x); at most 50")
+    p.add_argument("--around", type=float, metavar="KG",
+                   help="the dual question: the widest payload interval [KG - w, KG + w] "
+                        "that one verified plan holds for (its torque limits imposed at "
+                        "both ends), by bisection on w to --resolution x KG")
     p.add_argument("--splines", default="6", help="cubic splines per joint (default 6)")
     p.add_argument("--points", type=int, default=None,
                    help="N constraint points (default: 100 up to 10 splines, 10 per spline "
@@ -128,6 +132,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
     opts = ProblemOptions(n_points=args.points, max_duration=max_duration)
     init = args.init or "seeded"
     progress = not args.no_progress
+    if args.around is not None:
+        return _interval(args, robot, task, limits, splines, opts, jobs, init, progress)
     res = max_payload(robot, task, limits, splines, opts, starts=args.starts, seed=args.seed,
                       jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
                       progress=progress, method=args.method, init=init)
@@ -178,4 +184,30 @@ def cmd_payload(args: argparse.Namespace) -> int:
                         ("curve plot", args.plot)):
         if path:
             print(f"{label:<18} {path}")
+    return 0 if data["success"] else EXIT_NOT_FOUND
+
+
+def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) -> int:
+    """``strongarm payload --around KG``: the widest certified interval around KG."""
+    from ..files.atomic import write_json
+    from ..questions.payload import max_payload_interval
+    from ._args import EXIT_NOT_FOUND, InputError
+
+    if not (np.isfinite(args.around) and args.around > 0):
+        raise InputError(f"--around must be a mass > 0 kg, got {args.around}")
+    if args.durations is not None or args.method != "nlp":
+        raise InputError("--around answers its own question: give neither --durations nor "
+                         "--method")
+    res = max_payload_interval(robot, task, limits, args.around, splines, opts,
+                               starts=args.starts, seed=args.seed, jobs=jobs,
+                               resolution=args.resolution, progress=progress, init=init)
+    data = res.to_dict(args.samples)
+    print(f"payload interval   {res.message}")
+    if res.trajectory is not None:
+        print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
+              f"{bool(res.trajectory.success)} at both ends of the interval")
+    print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} probes")
+    if args.out:
+        write_json(args.out, data)
+        print(f"{'result':<18} {args.out}")
     return 0 if data["success"] else EXIT_NOT_FOUND

@@ -6,9 +6,11 @@ import time
 
 from ._args import (
     EXIT_NOT_FOUND,
+    InputError,
     add_problem_args,
     add_solver_args,
     check_out,
+    floats,
     make_problem,
     positive_int,
     problem_inputs,
@@ -22,12 +24,33 @@ def register(sub) -> None:
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
     add_problem_args(p, None)
     add_solver_args(p)
+    p.add_argument("--payload-range", metavar="LO,HI",
+                   help="certify the plan for every payload mass in [LO, HI] kg (the torque "
+                        "limits imposed at both ends; the arm carries the midpoint); a spec "
+                        "says it as [robot.payload] mass = [LO, HI] (this option replaces "
+                        "the spec's mass, keeping its frame, offset and inertia shape)")
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
     p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
     p.add_argument("--report", help="write a self-contained HTML report (.html)")
     p.set_defaults(func=cmd_solve)
+
+
+def payload_interval_lines(pi: dict | None) -> list[str]:
+    """The summary's lines of a plan certified for a payload interval."""
+    if not pi:
+        return []
+    lo, hi = pi["interval_kg"]
+    a, b = pi["holds_kg"]
+    out = [f"  payload interval     certified for {lo:g} .. {hi:g} kg: both ends verified "
+           f"(dense grid, simulation, RNEA); torque limits hold on the grid for "
+           f"{a:.4g} .. {b:.4g} kg"]
+    beyond = [p for p in pi["at"] if p["mass_kg"] < lo or p["mass_kg"] > hi]
+    if beyond:
+        out.append("  beyond the interval  torque margin " + ", ".join(
+            f"{100 * p['torque_margin']:+.3g} % at {p['mass_kg']:.4g} kg" for p in beyond))
+    return out
 
 
 def summary(res, data: dict) -> str:
@@ -54,6 +77,7 @@ def summary(res, data: dict) -> str:
                      f"{data['verification']['dense_points']} points")
         lines.append(f"  forward simulation   final state error "
                      f"{data['final_state_error']:.3g} (rad, rad/s)")
+        lines += payload_interval_lines(data.get("payload_interval"))
     src = (data.get("limits") or {}).get("sources") or {}
     if src:
         given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
@@ -72,6 +96,16 @@ def summary(res, data: dict) -> str:
 TRANSCRIPTION = {"auto": None, "on": True, "off": False}
 
 
+def payload_range(text: str | None) -> tuple[float, float] | None:
+    """``--payload-range 7.5,8.5`` -> (7.5, 8.5) kg; errors name the option."""
+    if text is None:
+        return None
+    vals = floats(text, "--payload-range")
+    if len(vals) != 2 or not 0 <= vals[0] <= vals[1]:
+        raise InputError(f"--payload-range needs two masses 0 <= LO <= HI (kg), got {text!r}")
+    return vals[0], vals[1]
+
+
 def cmd_solve(args) -> int:
     from ..nlp.solvers import SolverOptions
     from ..planning.bounds import attach_bounds, explain_failure
@@ -79,12 +113,21 @@ def cmd_solve(args) -> int:
     from ..planning.planner import solve
 
     spec = None
+    given_range = args.payload_range
+    args.payload_range = payload_range(given_range)
     if args.spec:
         from ._args import spec_inputs
 
         spec = spec_inputs(args)
         robot, task, limits = spec.robot, spec.task, spec.limits
+        if given_range is None:  # else the option replaces the spec's mass (frame, offset
+            args.payload_range = spec.payload_range  # and inertia shape are the spec's)
     else:
+        if args.payload_range is not None:
+            if args.payload:
+                raise InputError("give --payload (kg) or --payload-range (LO,HI kg), not "
+                                 "both")
+            args.payload = 0.5 * sum(args.payload_range)  # the arm carries the midpoint
         robot, task, limits = problem_inputs(args)
     problem = make_problem(args, robot, task, limits)
     positive_int("--starts", args.starts)

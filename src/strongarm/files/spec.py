@@ -10,7 +10,8 @@ Example (see ``examples/``)::
     # or: builtin = "planar_rr" (with optional link2_length, m)
 
     [robot.payload]               # optional
-    mass = 8.0                    # kg
+    mass = 8.0                    # kg; or [7.5, 8.5]: a plan certified for every mass
+                                  # between (it carries the midpoint; inertia is its)
     frame = "tool0"               # frame name (URDF); the tip for built-in arms
     offset = [0.0, 0.0, 0.05]     # m, in that frame
     inertia = 0.0                 # kg*m^2: scalar (isotropic) or 3x3
@@ -72,6 +73,7 @@ class Spec:
     limits: Limits
     task: Task
     solve: dict = field(default_factory=dict)
+    payload_range: tuple[float, float] | None = None  # kg: mass = [lower, upper]
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
@@ -89,7 +91,8 @@ def _payload(d: dict | None) -> Payload | None:
     _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
     if "mass" not in d:
         raise ValueError("[robot.payload]: mass (kg) is required")
-    mass = float(d["mass"])
+    rng = _payload_range(d)
+    mass = 0.5 * (rng[0] + rng[1]) if rng else float(d["mass"])
     if not np.isfinite(mass) or mass < 0:
         raise ValueError(f"[robot.payload]: mass must be >= 0 kg, got {d['mass']}")
     offset = tuple(float(v) for v in d.get("offset", (0.0, 0.0, 0.0)))
@@ -98,6 +101,22 @@ def _payload(d: dict | None) -> Payload | None:
     inertia = d.get("inertia", 0.0)
     inertia = float(inertia) if np.ndim(inertia) == 0 else tuple(map(tuple, inertia))
     return Payload(mass, offset, inertia, d.get("frame"))
+
+
+def _payload_range(d: dict | None) -> tuple[float, float] | None:
+    """``mass = [lower, upper]`` (kg): the interval the plan must hold for, or None."""
+    m = (d or {}).get("mass") if isinstance(d, dict) else None
+    if not isinstance(m, list):
+        return None
+    try:
+        lo, hi = (float(v) for v in m)
+    except (TypeError, ValueError):
+        raise ValueError(f"[robot.payload]: mass must be a number (kg) or an interval "
+                         f"[lower, upper] of two, got {m!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
+        raise ValueError(f"[robot.payload]: mass interval must satisfy 0 <= lower <= upper "
+                         f"(kg), got {m!r}")
+    return lo, hi
 
 
 def _robot(d: dict, base: Path) -> RobotModel:
@@ -230,7 +249,7 @@ def load_spec(path: str | Path) -> Spec:
     _check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
-    return Spec(p, robot, limits, task, solve)
+    return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")))
 
 
 _CHOICES = {"objective": ("time", "energy", "weighted", "effort"),

@@ -69,6 +69,9 @@ class ProblemOptions:
     breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
     payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
     max_payload: float = 1e3  # kg, upper bound of the payload objective's mass
+    # (lower, upper) kg: torque limits imposed at both masses, so they hold for every mass
+    # between (the torques are affine in it); the robot then carries the midpoint
+    payload_range: tuple[float, float] | None = None
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -91,6 +94,25 @@ class ProblemOptions:
                 raise ValueError(f"{label} must be finite and > 0 kg, got {v}")
         if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+        if self.payload_range is not None:
+            check_payload_range(self.payload_range)
+            if self.objective == "payload":
+                raise ValueError("payload_range fixes the payload; the payload objective "
+                                 "varies it: give one or the other")
+
+
+def check_payload_range(rng) -> tuple[float, float]:
+    """``(lower, upper)`` payload masses (kg): finite, 0 <= lower <= upper; ``ValueError``
+    naming ``payload_range`` otherwise."""
+    try:
+        lo, hi = (float(v) for v in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"payload_range must be two masses (lower, upper) in kg, got "
+                         f"{rng!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
+        raise ValueError(f"payload_range must satisfy 0 <= lower <= upper (kg, finite), got "
+                         f"{rng!r}")
+    return lo, hi
 
 
 def default_points(n_splines: int | Sequence[int]) -> int:
@@ -164,6 +186,14 @@ class TrajectoryProblem:
             # tau(m) = tau(0) + m (tau(1 kg) - tau(0)): exact, the inertia scales with m
             self._bare = with_payload_mass(robot, 0.0)
             self._unit = with_payload_mass(robot, 1.0)
+        self.payload_range = self._ends = None
+        if self.options.payload_range is not None:
+            from ..model.robots.payload import with_payload_mass
+
+            lo, hi = check_payload_range(self.options.payload_range)
+            self.payload_range = (lo, hi)
+            self.robot = robot = with_payload_mass(robot, 0.5 * (lo + hi))
+            self._ends = (with_payload_mass(robot, lo), with_payload_mass(robot, hi))
         self.n_x = self.t_index + 1 + int(self.effort or self.payload)
         self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
@@ -422,14 +452,21 @@ class TrajectoryProblem:
                     hi.append(upper[j])
                     kinds.append((kind, j))
 
-        add(tau / (scale * ks * sh), lim.torque_lower / scale, lim.torque_upper / scale, "torque")
+        # a payload interval: the torque rows at both end masses (affine in the mass, so
+        # they bound every mass between); the midpoint's tau stays for the energy
+        taus = [tau] if self._ends is None else [r.inverse_dynamics_sym(q, qd, qdd)
+                                                 for r in self._ends]
+        for tq in taus:
+            add(tq / (scale * ks * sh), lim.torque_lower / scale, lim.torque_upper / scale,
+                "torque")
         if lim.has_torque_speed:
             st, w0 = lim.stall_torque, lim.no_load_speed
             fin = np.isfinite(st)
             st_f = np.where(fin, st, 1.0)
             k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-            add((tau + ks * k * qd) / (ks * sh * st_f), np.where(fin, -1.0, -np.inf),
-                np.where(fin, 1.0, np.inf), "torque_speed")
+            for tq in taus:
+                add((tq + ks * k * qd) / (ks * sh * st_f), np.where(fin, -1.0, -np.inf),
+                    np.where(fin, 1.0, np.inf), "torque_speed")
         if lim.has_position:
             add(q, lim.position_lower, lim.position_upper, "position")
         if lim.has_velocity:

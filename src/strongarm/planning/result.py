@@ -54,6 +54,11 @@ class TrajectoryResult(OptimizeResult):
     payload_kg : float
         The payload (kg) the trajectory was certified with (the payload objective's
         answer, or the robot's own payload).
+    payload_interval : dict
+        Only for a plan certified for a payload interval (``payload_range``): both ends'
+        verification, the masses for which the torque limits hold on the dense grid and
+        the torque margin at masses beyond the interval
+        (:mod:`strongarm.planning.payloadrange`).
     seed_family : str or None
         Which family of starts gave the returned trajectory
         (:data:`strongarm.planning.seeds.FAMILIES`).
@@ -246,9 +251,11 @@ class TrajectoryResult(OptimizeResult):
         d["final_state_error"] = None if ver is None else ver.final_state_error
         d["boundary_error"] = None if ver is None else ver.boundary_error
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
+        if pb.payload_range is not None:
+            d["payload_range_kg"] = list(pb.payload_range)
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
                     "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
-                    "why"):
+                    "why", "payload_interval"):
             if key in self:
                 d[key] = self[key]
         return d
@@ -325,6 +332,12 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
             x, report = _tightest_scale(problem, x, report, tol)
         if report.passed and problem.payload:
             x, report = _heaviest_payload(problem, x, report, tol)
+        if report.passed and simulate and problem.payload_range is not None:
+            from .payloadrange import payload_margins, verify_ends
+
+            report, ends = verify_ends(problem, x, tol, report)
+            if report.passed:
+                res["payload_interval"] = {"ends": ends} | payload_margins(problem, x, tol)
         if report.passed:
             best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
                     f"{problem.duration_of(x):.6g} s)" if problem.effort
