@@ -229,6 +229,9 @@ def _baseline_like(t1: dict) -> dict:
     ("bagexists", "--out: .* already exists"),
     ("noformat", "--format: cannot tell it from --out"),
     ("missing", "does not exist"),
+    ("wrongrobot", "the robot rebuilt from field 'robot' does not reproduce the stored "
+                   "torques"),
+    ("nourdf", "the robot's URDF '/no/such.urdf' does not exist on this machine"),
 ])
 def test_bad_export_input(case, match, tmp_path, capsys):
     t1 = json.loads(DATA.read_text())
@@ -253,6 +256,13 @@ def test_bad_export_input(case, match, tmp_path, capsys):
         args["out"] = str(tmp_path / "x.dat")
     elif case == "missing":
         src = tmp_path / "none.json"
+    elif case == "wrongrobot":  # a heavier link 2 than the plan was made for
+        robot = t1["robot"] | {"links": [t1["robot"]["links"][0],
+                                         t1["robot"]["links"][1] | {"mass": 0.2}]}
+        src.write_text(json.dumps(t1 | {"robot": robot}))
+    elif case == "nourdf":
+        src.write_text(json.dumps(t1 | {"robot": {"name": "ur5", "urdf": "/no/such.urdf",
+                                                  "joint_names": ["a", "b"]}}))
     before = sorted(p.name for p in tmp_path.iterdir())
     argv = ["export", str(src), "--rate", args["rate"], "--out", args["out"]]
     if args["format"]:

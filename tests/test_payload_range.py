@@ -198,3 +198,12 @@ def test_ur5_example_certified_for_7_5_to_8_5_kg(tmp_path, capsys):
         np.testing.assert_allclose(ours, ref, atol=1e-9)
         if m == 8.5:  # the end whose torque limit binds, re-checked with the fresh arm
             assert sa.verify(fresh, saved.task, saved.limits, traj).passed
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--around", "-1"], "--around must be a mass > 0 kg"),
+    (["--around", "0.05", "--durations", "1,2"], "--around answers its own question"),
+])
+def test_bad_dual_option(argv, match, capsys):
+    code = main(["payload", "--task", "T2", "--limits", "0.6", "0.2", "--no-progress", *argv])
+    assert code == 2 and match in capsys.readouterr().err

@@ -223,7 +223,9 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
             mass = float(pay["mass_kg"]) if pay else 0.0
             inertia = float(np.asarray((pay or {}).get("inertia_kg_m2", 0.0)).ravel()[-1])
             if d.get("name") == "planar_rr" and len(links) == 2:
-                return PlanarRR(mass, links[1].length, g, inertia)
+                rr = PlanarRR(mass, links[1].length, g, inertia)
+                if list(rr.links) == links:  # the paper's arm (its closed-form dynamics)
+                    return rr
             payload = None if not pay else Payload(
                 mass, tuple(pay.get("offset_m") or (0.0, 0.0, 0.0)), inertia, None)
             return PlanarArm(links, payload, g, d.get("joint_names"), d.get("name", "planar"))
