@@ -207,3 +207,15 @@ def test_ur5_example_certified_for_7_5_to_8_5_kg(tmp_path, capsys):
 def test_bad_dual_option(argv, match, capsys):
     code = main(["payload", "--task", "T2", "--limits", "0.6", "0.2", "--no-progress", *argv])
     assert code == 2 and match in capsys.readouterr().err
+
+
+def test_report_shows_the_payload_interval(planar, tmp_path):
+    from strongarm.display.report import write_report
+
+    out = tmp_path / "r.html"
+    write_report(planar, str(out))
+    page = out.read_text()
+    section = page[page.index('<section id="payload-interval">'):]
+    section = section[:section.index("</section>")]
+    assert "0.04 kg" in section and "0.06 kg" in section
+    assert section.count("passed") == 2 and "<svg" in section

@@ -130,3 +130,23 @@ def test_ur5_example_tracking(tmp_path, capsys):
         errs.append(json.loads(out.read_text())["max_tracking_error"])
     assert all(b >= a for a, b in zip(errs, errs[1:], strict=False)), errs
     assert errs[0] < 1e-8
+
+
+def test_report_shows_the_tracking_check(planar, tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+
+    src, trk, out = tmp_path / "p.json", tmp_path / "tr.json", tmp_path / "r.html"
+    planar.save(str(src))
+    assert main(["track", str(src), "--mass-error", "10%", "--out", str(trk)]) == 0
+    assert main(["report", str(src), "--tracking", str(trk), "--out", str(out)]) == 0
+    page = out.read_text()
+    section = page[page.index('<section id="tracking">'):]
+    section = section[:section.index("</section>")]
+    assert "+10 %" in section and "max tracking error" in section
+    svgs = [s[:s.index("</svg>") + 6] for s in section.split("<svg")[1:]]
+    assert len(svgs) == 2
+    for svg in svgs:  # well-formed, one line per joint
+        assert len(ET.fromstring("<svg" + svg).findall("polyline")) == 2
+    capsys.readouterr()
+    assert main(["report", str(src), "--tracking", str(src), "--out", str(out)]) == 2
+    assert "--tracking: " in capsys.readouterr().err

@@ -74,11 +74,21 @@ def cmd_report(args: argparse.Namespace) -> int:
     bangbang = None
     if args.bangbang is not None:
         bangbang = load_result(args.bangbang, "--bangbang")
+    tracking = None
+    if getattr(args, "tracking", None) is not None:
+        from ..files.results import read_document
+
+        tracking = read_document(args.tracking, "--tracking")
+        if tracking.get("format") != "strongarm.tracking/1":
+            raise ValueError(f"--tracking: {args.tracking!r} is not a tracking result "
+                             "(strongarm track --out)")
     try:
-        write_report(data, args.out, bangbang=bangbang, projection=args.projection)
+        write_report(data, args.out, bangbang=bangbang, projection=args.projection,
+                     tracking=tracking)
     except ValueError as err:
         msg = str(err)
-        raise ValueError("--" + msg if msg.startswith("bangbang:") else msg) from None
+        raise ValueError("--" + msg if msg.startswith(("bangbang:", "tracking:"))
+                         else msg) from None
     print(f"report  {args.out}")
     return 0
 
@@ -110,4 +120,6 @@ def register(subparsers) -> None:
                    help="a Bang-bang (time-optimal) result to compare with")
     r.add_argument("--projection", choices=PROJECTIONS, default="xz",
                    help="drawing plane of URDF arms (default xz)")
+    r.add_argument("--tracking", default=None, metavar="TRACK.json",
+                   help="a tracking check of this plan (strongarm track --out) to add")
     r.set_defaults(func=cmd_report)

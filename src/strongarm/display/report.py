@@ -7,7 +7,8 @@ animation (package data in ``assets/``) are all inline, and a Content-Security-P
 offline and makes no network request. It shows the task, the limits, summary figures,
 interactive plots of q, qd, qdd and tau with their limits (hover for a read-out, click
 to move the animation there), an animation of the arm (play/pause, speed, scrubber),
-and, when available, the comparison with the time-optimal (Bang-bang) trajectory.
+and, when available, the comparison with the time-optimal (Bang-bang) trajectory, the
+payload interval a plan is certified for and a tracking check of it.
 
 This module does not import matplotlib; the arm's drawing coordinates come from
 :func:`strongarm.display.animation.arm_geometry` (plain NumPy).
@@ -316,9 +317,115 @@ def _payload_html(payload: dict | None) -> str:
     return '<section id="payload"><h2>Payload</h2>' + "".join(parts) + "</section>"
 
 
+_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
+
+
+def _svg_chart(x, ys, labels, ylabel: str, xlabel: str, hlines=()) -> str:
+    """A small inline SVG line chart: one polyline per row of ``ys`` against ``x``."""
+    x = np.asarray(x, dtype=float)
+    ys = np.atleast_2d(np.asarray(ys, dtype=float))
+    y0 = min(float(np.nanmin(ys)), *hlines) if hlines else float(np.nanmin(ys))
+    y1 = max(float(np.nanmax(ys)), *hlines) if hlines else float(np.nanmax(ys))
+    if not y1 > y0:
+        y0, y1 = y0 - 1.0, y1 + 1.0
+    x0, x1 = float(x.min()), float(x.max()) if x.max() > x.min() else float(x.min()) + 1.0
+    X = lambda v: 60 + 380 * (v - x0) / (x1 - x0)  # noqa: E731 - tiny local mapping
+    Y = lambda v: 170 - 150 * (v - y0) / (y1 - y0)  # noqa: E731
+    idx = np.unique(np.linspace(0, x.size - 1, min(x.size, 400)).round().astype(int))
+    out = [f'<svg class="curve" viewBox="0 0 560 200" width="560" height="200" role="img" '
+           f'aria-label="{html.escape(ylabel)}">'
+           '<line x1="60" y1="170" x2="440" y2="170" stroke="#999"/>'
+           '<line x1="60" y1="20" x2="60" y2="170" stroke="#999"/>']
+    for h in hlines:
+        out.append(f'<line x1="60" y1="{Y(h):.1f}" x2="440" y2="{Y(h):.1f}" stroke="#000" '
+                   f'stroke-dasharray="5,4"/>')
+    for k, (y, label) in enumerate(zip(ys, labels, strict=True)):
+        pts = " ".join(f"{X(a):.1f},{Y(b):.1f}" for a, b in zip(x[idx], y[idx], strict=True))
+        colour = _COLOURS[k % len(_COLOURS)]
+        out.append(f'<polyline points="{pts}" fill="none" stroke="{colour}" '
+                   f'stroke-width="1.5"/>'
+                   f'<text x="450" y="{30 + 14 * k}" font-size="11" fill="{colour}">'
+                   f'{html.escape(str(label))}</text>')
+    out.append(f'<text x="2" y="16" font-size="11">{html.escape(ylabel)}: {y0:.3g} .. '
+               f'{y1:.3g}</text><text x="380" y="190" font-size="11">'
+               f'{html.escape(xlabel)} {x1:.3g}</text></svg>')
+    return "".join(out)
+
+
+def _interval_html(data: dict) -> str:
+    """A plan certified for a payload interval: both ends' checks and the margins beyond."""
+    pi = data.get("payload_interval")
+    if not isinstance(pi, dict) or not pi.get("interval_kg"):
+        return ""
+    lo, hi = pi["interval_kg"]
+    rows = []
+    for label in ("lower", "upper"):
+        e = (pi.get("ends") or {}).get(label) or {}
+        ver = e.get("verification") or {}
+        rows.append([label, _fmt(e.get("mass_kg"), "kg", 5),
+                     "passed" if e.get("passed") else "failed",
+                     "–" if ver.get("max_violation") is None
+                     else f"{100 * float(ver['max_violation']):.3g} %",
+                     _fmt(ver.get("final_state_error"), "", 3),
+                     _fmt(e.get("rnea_error_nm"), "N·m", 3)])
+    parts = [f"<p>Certified for every payload mass from <b>{_fmt(lo, 'kg', 5)}</b> to "
+             f"<b>{_fmt(hi, 'kg', 5)}</b>: the torques are affine in the mass, so the limits "
+             f"hold between the ends when they hold at both; the trajectory's torques above "
+             f"are the midpoint's.</p>",
+             _table(["end", "mass", "verification", "max limit violation",
+                     "final state error (rad, rad/s)", "inverse dynamics vs RNEA"], rows)]
+    holds = pi.get("holds_kg") or [None, None]
+    parts.append(f'<p class="note">On the dense grid the torque limits hold for '
+                 f'{_fmt(holds[0], "kg", 5)} .. {_fmt(holds[1], "kg", 5)}.</p>')
+    at = [p for p in pi.get("at") or [] if isinstance(p, dict)]
+    if at:
+        parts.append(_table(["mass", "torque margin (fraction of the limit)"],
+                            [[_fmt(p.get("mass_kg"), "kg", 5),
+                              _fmt(p.get("torque_margin"), "", 4)] for p in at]))
+        parts.append(_svg_chart([p["mass_kg"] for p in at],
+                                [[p["torque_margin"] for p in at]], ["margin"],
+                                "torque margin", "kg", hlines=(0.0,)))
+    return '<section id="payload-interval"><h2>Payload interval</h2>' + "".join(parts) + \
+        "</section>"
+
+
+def _tracking_html(tracking: dict | None) -> str:
+    """The tracking check (``strongarm track --out``): its figures and error plots."""
+    if tracking is None:
+        return ""
+    try:
+        t = np.asarray(tracking["t"], dtype=float)
+        err = np.asarray(tracking["error"], dtype=float)
+        use = np.asarray(tracking["torque_use"], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        raise ValueError("tracking: not a tracking result (strongarm track --out): needs "
+                         "t, error and torque_use") from None
+    if err.ndim != 2 or err.shape != use.shape or err.shape[0] != t.size:
+        raise ValueError("tracking: error and torque_use must have one row per time")
+    names = tracking.get("joint_names") or [f"joint {j + 1}" for j in range(err.shape[1])]
+    me = float(tracking.get("mass_error", 0.0))
+    rows = [["payload simulated / planned",
+             f"{_fmt(tracking.get('mass_true_kg'), 'kg', 5)} / "
+             f"{_fmt(tracking.get('mass_planned_kg'), 'kg', 5)} ({100 * me:+.3g} %)"],
+            ["max tracking error", f"{_fmt(tracking.get('max_tracking_error'), 'rad', 4)} "
+             f"({html.escape(str(tracking.get('max_tracking_error_joint', '')))})"],
+            ["peak torque use", f"{_fmt(tracking.get('peak_torque_use'), '', 4)} of the limit"],
+            ["saturated samples", _fmt(100 * float(tracking.get("saturated_fraction", 0.0)),
+                                       "%", 3)],
+            ["gains", html.escape(str(tracking.get("gains", "")))]]
+    return ('<section id="tracking"><h2>Tracking check</h2>'
+            '<p class="note">Feed-forward (the planned torques) plus PD feedback, saturated at '
+            'the torque limits, on the arm with the simulated payload (Pinocchio ABA).</p>'
+            + _table(["quantity", "value"], rows)
+            + _svg_chart(t, err.T, names, "tracking error q - q_d (rad)", "t (s)")
+            + _svg_chart(t, use.T, names, "torque use (fraction of limit)", "t (s)",
+                         hlines=(1.0,))
+            + "</section>")
+
+
 # ------------------------------------------------------------------ entry point
 def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz",
-                 payload: dict | None = None) -> str:
+                 payload: dict | None = None, tracking: dict | None = None) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
     t, q = check_samples(data)
     dof = q.shape[1]
@@ -381,7 +488,7 @@ def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz
         "<section id=\"plots\"><h2>Trajectory</h2><p class=\"note\">Hover a plot for the "
         "values at that time, click to move the animation there. Dashed lines: limits; "
         f"thin grey lines: spline knot times.</p>{plots_html}</section>"
-        f"{_payload_html(payload)}"
+        f"{_payload_html(payload)}{_interval_html(data)}{_tracking_html(tracking)}"
         f"{_compare_html(data, bb, t_opt)}"
         f"<section id=\"task\"><h2>Task</h2>{_task_html(data, names)}</section>"
         f"<section id=\"limits\"><h2>Limits</h2>{_limits_html(data, names)}</section>")
@@ -397,7 +504,7 @@ def _asset(name: str) -> str:
 
 
 def write_report(data: dict, out: str, bangbang: dict | None = None,
-                 projection: str = "xz") -> str:
+                 projection: str = "xz", tracking: dict | None = None) -> str:
     """Write a self-contained, offline HTML report of a trajectory result.
 
     Parameters
@@ -413,6 +520,9 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
         comparison uses ``data["time_optimal_duration"]`` when present.
     projection : {"xz", "xy", "yz"}
         Drawing plane of URDF arms in the animation (planar arms use their own plane).
+    tracking : TrackingResult or dict, optional
+        A tracking check of this plan (:func:`strongarm.track`, ``strongarm track
+        --out``): adds its figures and the error and torque-use plots.
 
     Returns
     -------
@@ -438,6 +548,8 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
         data = as_document(data)
     if hasattr(bangbang, "to_dict"):
         bangbang = bangbang.to_dict()
-    text = build_report(data, bangbang, projection, payload)
+    if hasattr(tracking, "to_dict"):
+        tracking = tracking.to_dict()
+    text = build_report(data, bangbang, projection, payload, tracking)
     write_text(out, text)
     return out
