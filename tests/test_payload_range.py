@@ -171,6 +171,9 @@ def test_dual_widest_interval_around_a_nominal_mass():
     failed = [p for p in res.probes if not p["success"]]
     assert failed and min(p["half_width_kg"] for p in failed) <= res.half_width_kg + 0.02 * 0.05
     assert res.trajectory.duration <= 0.62
+    from strongarm.files.plans import plan_of  # the answer's document exports as a plan
+
+    assert plan_of(res.to_dict()).payload_range == pytest.approx(res.interval_kg)
 
 
 @pytest.mark.slow

@@ -15,8 +15,9 @@ Formats:
   ``q_<joint>``, ...; ``tau_min_<joint>``, ``tau_max_<joint>`` for an interval); joint
   names, units and the time grid in ``#`` header lines;
 * ``ros2``: one ``trajectory_msgs/msg/JointTrajectory`` in YAML, the form
-  ``ros2 topic pub TOPIC trajectory_msgs/msg/JointTrajectory "$(cat FILE)"`` takes
-  (``time_from_start`` as sec/nanosec, effort filled, header stamp 0 = "start now");
+  ``ros2 topic pub --once TOPIC trajectory_msgs/msg/JointTrajectory "$(cat FILE)"`` (or
+  ``--yaml-file FILE``) takes (``time_from_start`` as sec/nanosec, effort filled, header
+  stamp 0 = "start now");
 * ``mcap``: the same message in a rosbag2 directory (format version 8, MCAP storage,
   ROS 2 Jazzy message definitions), written with the ``rosbags`` library, for
   ``ros2 bag play DIR``.

@@ -25,7 +25,7 @@ from ..model.spline import SplineTrajectory
 from ..model.task import Task
 
 TRAJECTORY_FORMAT = "strongarm.trajectory/1"
-PAYLOAD_FORMAT = "strongarm.questions.payload/1"
+QUESTION_FORMATS = "strongarm.questions."  # payload, payload_interval: a "trajectory" inside
 # rebuilt robot vs the document's own torques: N*m, relative to the largest of them
 REBUILD_REL = 1e-9
 
@@ -92,8 +92,8 @@ def plan_of(result, where: str = "result") -> Plan:
     ----------
     result : TrajectoryResult, SavedResult or dict
         A fresh result, one read back with :func:`~strongarm.files.results.load_result`,
-        or a result document (``strongarm solve --out``; a ``strongarm payload`` document
-        gives its trajectory).
+        or a result document (``strongarm solve --out``; a ``strongarm payload`` document,
+        with or without ``--around``, gives its trajectory).
     where : str
         Names the result in error messages.
 
@@ -114,7 +114,7 @@ def plan_of(result, where: str = "result") -> Plan:
     where = getattr(result, "path", None) and f"result file {result.path!r}" or where
     if not isinstance(data, dict):
         raise InputError(f"{where}: not a strongarm result (got {type(data).__name__})")
-    if data.get("format") == PAYLOAD_FORMAT:
+    if str(data.get("format", "")).startswith(QUESTION_FORMATS):
         if not isinstance(data.get("trajectory"), dict):
             raise InputError(f"{where}: the payload result has no trajectory (no payload "
                              "was found)")
