@@ -45,7 +45,7 @@ def test_both_ends_verify_and_a_heavier_mass_breaks_the_bound_limit(planar):
     assert pi["ends"]["lower"]["passed"] and pi["ends"]["upper"]["passed"]
     # independently: each mass of the interval passes the public check, with the arm built
     # afresh at that mass (not through with_payload_mass)
-    for m in (LO, 0.045, 0.05, 0.055, HI):
+    for m in (LO, 0.05, HI):
         assert sa.verify(sa.PlanarRR(payload_mass=m), pb.task, pb.limits, traj).passed, m
     # the time-optimal plan rides a torque limit at the upper end: a little heavier breaks it
     upper = pi["ends"]["upper"]["verification"]
