@@ -117,8 +117,9 @@ def payload_margins(problem, x: np.ndarray, tolerances: Tolerances | None = None
     -------
     dict
         ``holds_kg``: the masses [low, high] for which every torque limit holds on the
-        grid (affine in the mass: exact there); ``at``: ``mass_kg`` and ``torque_margin``
-        (fraction of the limit; negative: a limit broken) for each mass.
+        grid, within the verification's tolerance (affine in the mass: exact there);
+        ``at``: ``mass_kg`` and ``torque_margin`` (fraction of the limit; negative: a limit
+        broken) for each mass.
     """
     tol = tolerances or Tolerances()
     lim = _limits(problem, x)
@@ -136,7 +137,8 @@ def payload_margins(problem, x: np.ndarray, tolerances: Tolerances | None = None
                      / np.where(fin, lim.no_load_speed, 1.0), 0.0)
         rows.append((tau0 + k * qd, -st, st, np.where(fin, st, 1.0)))
     lo_m, hi_m = 0.0, np.inf
-    for c, a, b, _ in rows:
+    for c, a, b, sc in rows:  # within the verification's tolerance, as the ends passed
+        a, b = a - tol.limit_rel * sc, b + tol.limit_rel * sc
         with np.errstate(divide="ignore", invalid="ignore"):
             up = np.where(per_kg > 0, (b - c) / per_kg, np.where(per_kg < 0, (a - c) / per_kg,
                                                                   np.inf))
