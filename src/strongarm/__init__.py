@@ -51,12 +51,18 @@ _API: dict[str, tuple[str, str]] = {
     "VerificationReport": ("planning.verification", "VerificationReport"),
     "load_result": ("files.results", "load_result"),
     "SavedResult": ("files.results", "SavedResult"),
+    "ControllerSamples": ("files.exports", "ControllerSamples"),
+    "track": ("planning.tracking", "track"),
+    "TrackingResult": ("planning.tracking", "TrackingResult"),
+    "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
     "TimeOptimalResult": ("baselines.timeoptimal", "TimeOptimalResult"),
     "solve_effort_bound": ("baselines.effortbound", "solve_effort_bound"),
     "EffortBoundResult": ("baselines.effortbound", "EffortBoundResult"),
     "max_payload": ("questions.payload", "max_payload"),
+    "max_payload_interval": ("questions.payload", "max_payload_interval"),
+    "PayloadIntervalResult": ("questions.payload", "PayloadIntervalResult"),
     "PayloadResult": ("questions.payload", "PayloadResult"),
     "payload_curve": ("questions.payload", "payload_curve"),
     "PayloadCurve": ("questions.payload", "PayloadCurve"),
@@ -71,11 +77,13 @@ _API: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "ControllerSamples",
     "EffortBoundResult",
     "InputError",
     "Limits",
     "Payload",
     "PayloadCurve",
+    "PayloadIntervalResult",
     "PayloadResult",
     "PlanarArm",
     "PlanarLink",
@@ -87,6 +95,7 @@ __all__ = [
     "Task",
     "TimeOptimalResult",
     "Tolerances",
+    "TrackingResult",
     "TrajectoryProblem",
     "TrajectoryResult",
     "URDFRobot",
@@ -96,13 +105,16 @@ __all__ = [
     "load_result",
     "load_spec",
     "max_payload",
+    "max_payload_interval",
     "paper_task",
     "payload_curve",
     "plot",
     "plot_payload_curve",
+    "plot_tracking",
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
+    "track",
     "verify",
     "write_report",
 ]
@@ -113,7 +125,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .display.animation import animate
     from .display.plotting import plot, plot_payload_curve
     from .display.report import write_report
+    from .display.tracking import plot_tracking
     from .errors import InputError
+    from .files.exports import ControllerSamples
     from .files.results import SavedResult, load_result
     from .files.spec import load_spec
     from .model.limits import Limits
@@ -126,8 +140,16 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .nlp.solvers import SolverOptions
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
+    from .planning.tracking import TrackingResult, track
     from .planning.verification import Tolerances, VerificationReport, verify
-    from .questions.payload import PayloadCurve, PayloadResult, max_payload, payload_curve
+    from .questions.payload import (
+        PayloadCurve,
+        PayloadIntervalResult,
+        PayloadResult,
+        max_payload,
+        max_payload_interval,
+        payload_curve,
+    )
 
 
 def __getattr__(name: str):

@@ -18,6 +18,7 @@ from .verification import (
     VerificationReport,
     check_limits,
     open_loop_drift,
+    verify,
     verify_x,
 )
 
@@ -60,6 +61,11 @@ class TrajectoryResult(OptimizeResult):
     payload_kg : float
         The payload (kg) the trajectory was certified with (the payload objective's
         answer, or the robot's own payload).
+    payload_interval : dict
+        Only for a plan certified for a payload interval (``payload_range``): both ends'
+        verification, the masses for which the torque limits hold on the dense grid and
+        the torque margin at masses beyond the interval
+        (:mod:`strongarm.planning.payloadrange`).
     seed_family : str or None
         Which family of starts gave the returned trajectory
         (:data:`strongarm.planning.seeds.FAMILIES`).
@@ -132,21 +138,36 @@ class TrajectoryResult(OptimizeResult):
 
         write_json(str(path), self.to_dict(samples))
 
-    def sample(self, k: int) -> dict:
-        """``k`` evenly spaced samples from 0 to T inclusive: t, q, qd, qdd, tau.
+    def sample(self, k: int | None = None, *, rate: float | None = None,
+               retime: bool = False) -> dict:
+        """``k`` evenly spaced samples from 0 to T inclusive, or the samples at a
+        controller's ``rate``: t, q, qd, qdd, tau.
 
         Parameters
         ----------
-        k : int
+        k : int, optional
             Number of samples (>= 2).
+        rate : float, optional
+            Instead of ``k``: a controller's rate (Hz, at most 10 kHz), t = k / rate and
+            a last sample at T (:mod:`strongarm.files.exports`); only for a verified
+            result.
+        retime : bool
+            With ``rate``: stretch T to the next whole period and re-verify.
 
         Returns
         -------
         dict
             ``t`` (k,) s; ``q``, ``qd``, ``qdd`` (k, dof) rad, rad/s, rad/s^2; ``tau``
-            (k, dof) N*m.
+            (k, dof) N*m (with ``rate`` for a payload interval: the midpoint's, and
+            ``tau_min``, ``tau_max`` the envelope of both ends).
         """
-        if int(k) != k or k < 2:
+        if rate is not None:
+            from ..files.exports import sample
+
+            if k is not None:
+                raise ValueError("give the number of samples k or a rate, not both")
+            return sample(self, rate, retime, verify).as_dict()
+        if k is None or int(k) != k or k < 2:
             raise ValueError(f"samples must be an integer >= 2, got {k}")
         if self.trajectory is None:
             raise ValueError("no trajectory to sample")
@@ -154,6 +175,33 @@ class TrajectoryResult(OptimizeResult):
         q, qd, qdd = self.trajectory.states(t)
         tau = self.problem.robot_at(self.x).inverse_dynamics(q, qd, qdd)
         return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+
+    def export(self, path: str, rate: float, format: str | None = None,
+               retime: bool = False, topic: str | None = None):
+        """Write the verified plan at a controller's ``rate`` (Hz) as CSV, ROS 2 YAML or
+        a rosbag2 (:mod:`strongarm.files.exports`).
+
+        Parameters
+        ----------
+        path : str
+            ``.csv`` / ``.yaml`` file, or a new bag directory (``format="mcap"``).
+        rate : float
+            Hz, in (0, 10 kHz].
+        format : {"csv", "ros2", "mcap"}, optional
+            Default: from the suffix of ``path``.
+        retime : bool
+            Stretch T to the next whole period and re-verify the stretched plan.
+        topic : str, optional
+            The bag's topic.
+
+        Returns
+        -------
+        ControllerSamples
+            What was written.
+        """
+        from ..files.exports import TOPIC, export
+
+        return export(self, path, rate, format, retime, verify, topic or TOPIC)
 
     def to_dict(self, samples: int = 201) -> dict:
         """JSON-ready result (see README, "JSON result").
@@ -213,9 +261,11 @@ class TrajectoryResult(OptimizeResult):
         d["simulation_defect_rate"] = None if ver is None else ver.simulation_defect_rate
         d["boundary_error"] = None if ver is None else ver.boundary_error
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
+        if pb.payload_range is not None:
+            d["payload_range_kg"] = list(pb.payload_range)
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
                     "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
-                    "why"):
+                    "why", "payload_interval"):
             if key in self:
                 d[key] = self[key]
         return d
@@ -292,6 +342,12 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
             x, report = _tightest_scale(problem, x, report, tol)
         if report.passed and problem.payload:
             x, report = _heaviest_payload(problem, x, report, tol)
+        if report.passed and simulate and problem.payload_range is not None:
+            from .payloadrange import payload_margins, verify_ends
+
+            report, ends = verify_ends(problem, x, tol, report)
+            if report.passed:
+                res["payload_interval"] = {"ends": ends} | payload_margins(problem, x, tol)
         if report.passed:
             if simulate:  # the winner's open-loop drift: information for the controller
                 (report.final_state_error, report.max_tracking_error,
