@@ -17,3 +17,7 @@ ENERGY_WEIGHT = 1.0
 MAX_DURATION = 60.0  # s, upper bound on T
 EFFORT_HORIZON = 5.0  # s, upper bound on T for the effort objective
 SAMPLES = 201  # samples of a trajectory in its JSON form
+# direct-transcription guesses of the baselines (strongarm bangbang), which a request of
+# STARTS random starts or more also gets for its seeds (strongarm.planning.budget)
+TIME_OPTIMAL_GUESSES = 64  # 8 miss the best minima of T2 and T4
+BOUND_GUESSES = 32  # the minimum-effort bound's

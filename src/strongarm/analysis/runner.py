@@ -13,20 +13,19 @@ on which worker runs it, in which order, or whether the workers are local proces
 from __future__ import annotations
 
 import hashlib
-import multiprocessing
 import pickle
-import signal
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as _futures_wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .._pool import abort_pool, usable_cores
+from .._pool import BROKEN, WorkerError, abort_pool, new_pool, usable_cores
 from ..planning.multistart import StartSpec, run_one
 from ..planning.start import StartOutcome
 
@@ -103,10 +102,6 @@ def call(fn: Callable, *args) -> Any:
     return fn(*args)
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 # ---------------------------------------------------------------- parent side
 class Pool:
     """Workers for units: inline (``jobs == 1``), local processes, or a Dask cluster.
@@ -123,9 +118,12 @@ class Pool:
 
     Notes
     -----
-    Local workers are started with the ``spawn`` method (no fork of a parent that runs
-    threads) and ignore SIGINT: Ctrl-C reaches the parent only, which cancels what is
-    queued and terminates its workers; rows already written stay.
+    Local workers start as every pool of strongarm does (:mod:`strongarm._pool`: no
+    fork of a parent that runs threads, no re-run of the caller's main module) and
+    ignore SIGINT: Ctrl-C or SIGTERM reaches the parent only, which cancels what is
+    queued and terminates its workers; rows already written stay. On Dask, an
+    interrupted run cancels the tasks it submitted; a cluster it did not start is left
+    running, a client it connected is closed.
     """
 
     def __init__(self, jobs: int = 1, scheduler=None):
@@ -133,6 +131,7 @@ class Pool:
             raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
         self._client = self._own_client = None
         self._pool: ProcessPoolExecutor | None = None
+        self._submitted: set = set()  # Dask futures of this pool, cancelled on abort
         if scheduler is not None:
             from dask.distributed import Client
 
@@ -148,9 +147,7 @@ class Pool:
         else:
             self.jobs = min(int(jobs), usable_cores())
             if self.jobs > 1:
-                self._pool = ProcessPoolExecutor(
-                    max_workers=self.jobs, initializer=_ignore_sigint,
-                    mp_context=multiprocessing.get_context("spawn"))
+                self._pool = new_pool(self.jobs)
 
     @property
     def kind(self) -> str:
@@ -160,7 +157,9 @@ class Pool:
     def submit_call(self, fn: Callable, *args):
         """Submit ``fn(*args)``; returns a future (``.result()``, ``.cancel()``)."""
         if self._client is not None:
-            return self._client.submit(call, fn, *args, pure=False)
+            fut = self._client.submit(call, fn, *args, pure=False)
+            self._submitted = {f for f in self._submitted if not f.done()} | {fut}
+            return fut
         if self._pool is not None:
             return self._pool.submit(call, fn, *args)
         fut: Future = Future()
@@ -183,6 +182,9 @@ class Pool:
             res = wait(futures, timeout=timeout, return_when="FIRST_COMPLETED")
             return set(res.done), set(res.not_done)
         done, pending = _futures_wait(futures, timeout=timeout, return_when=FIRST_COMPLETED)
+        if any(not f.cancelled() and isinstance(f.exception(), BrokenProcessPool)
+               for f in done):
+            raise WorkerError(BROKEN)
         return set(done), set(pending)
 
     def close(self, abort: bool = False) -> None:
@@ -193,6 +195,9 @@ class Pool:
             else:
                 self._pool.shutdown(wait=True)
             self._pool = None
+        if self._client is not None and abort and self._submitted:
+            self._client.cancel(list(self._submitted))  # this run's tasks, not the cluster
+        self._submitted = set()
         if self._own_client is not None:
             self._own_client.close()
             self._own_client = None

@@ -282,13 +282,12 @@ def effort_seed(task: str, n: int, config: SecondConfig,
     Runs in a worker; returns the ``effort_seeds`` row."""
     import numpy as np
 
-    from ..baselines import cache
     from ..planning.planner import solve
     from ..planning.seeds import Seed, fit_knots
 
     t0 = time.time()
     pe = _problem(task, n, config, objective="effort", max_duration=config.horizon)
-    data = cache.effort_bound(pe.robot, pe.task, pe.limits, config.horizon, jobs=1)
+    data = _bound(pe, config, 1) or {}
     seeds = [Seed("transcription", fit_knots(pe, np.asarray(c["t"]), np.asarray(c["q"]),
                                              np.asarray(c["qd"]),
                                              limit_scale=c["limit_scale"]))
@@ -305,6 +304,19 @@ def effort_seed(task: str, n: int, config: SecondConfig,
             "duration": float(res.duration) if res.success else None,
             "x": encode_x(res.x) if res.success else None, "family": res.seed_family,
             "wall_time_s": time.time() - t0, "created_at": time.time()}
+
+
+def _bound(pe: TrajectoryProblem, config: SecondConfig, jobs: int) -> dict | None:
+    """The minimum-effort bound the seeds start from, as far as the run's budget affords
+    (:class:`~strongarm.planning.budget.Budget` of ``config.starts``; else cached or None)."""
+    from ..baselines import cache
+    from ..planning.budget import Budget
+
+    budget = Budget.for_request(config.starts)
+    if budget.computes_bound:
+        return cache.effort_bound(pe.robot, pe.task, pe.limits, config.horizon,
+                                  budget.bound_guesses, jobs=jobs)
+    return cache.cached_effort_bound(pe.robot, pe.task, pe.limits, config.horizon)
 
 
 def resume_walk(walk: Walk, rows: Sequence[dict]) -> None:
@@ -494,13 +506,10 @@ def run_second(directory: str, config: SecondConfig | None = None, jobs: int = 1
             run = _SecondRun(store, config, pool, uuid.uuid4().hex)
             skipped = sum(len(run.rows_of(w)) for w in walks)
             if config.init == "seeded":
-                from ..baselines import cache
-
                 for t in config.tasks:  # the bounds first: every effort seed reads one
-                    pe = _problem(t, 2, config)
-                    b = cache.effort_bound(pe.robot, pe.task, pe.limits, config.horizon,
-                                           jobs=pool.jobs if pool.kind != "dask" else 1)
-                    if b.get("success"):
+                    b = _bound(_problem(t, 2, config), config,
+                               pool.jobs if pool.kind != "dask" else 1)
+                    if b is not None and b.get("success"):
                         store.set_setting(BOUND_KEY + t, {
                             "limit_scale": b["limit_scale"], "duration": b["duration"],
                             "horizon": config.horizon})

@@ -10,8 +10,12 @@ Two kinds are kept, each as its JSON form under ``$STRONGARM_CACHE`` (default
 
 The key hashes the full description of the robot (including payload), the task, the
 limits and the settings that change the answer, so changing any of them means a new
-baseline is computed. Unverified results are stored too (they still make good seeds);
-:func:`load` returns them only when asked (``verified=False``).
+baseline is computed. The number of guesses is not in the key: an entry serves every
+request of at most as many guesses (more guesses only find better minima), and a
+request of more replaces it. Unverified results are stored too (they still make good
+seeds); :func:`load` returns them only when asked (``verified=False``). Every entry
+read back is checked like a result file (:func:`strongarm.files.results.check_document`:
+a damaged or hand-edited entry with NaN is recomputed, never used).
 """
 
 from __future__ import annotations
@@ -21,14 +25,18 @@ import json
 import os
 from pathlib import Path
 
+from .. import defaults
 from ..files.atomic import _clean, write_json
+from ..files.results import check_document
 
 KINDS = ("timeoptimal", "effort")
 # part of every key: raised whenever the computation changes its answers, so a result
-# (verified or not) computed by older code is never read back
-CACHE_VERSION = 3
+# (verified or not) computed by older code is never read back (4: IPOPT's caps on a
+# guess count iterations, not seconds; guesses left the key)
+CACHE_VERSION = 4
 # JSON of the time-optimal baseline, when computed here for another caller
-TIME_OPTIMAL_GUESSES = 64  # the bangbang default: 8 miss the best minima of T2 and T4
+TIME_OPTIMAL_GUESSES = defaults.TIME_OPTIMAL_GUESSES
+BOUND_GUESSES = defaults.BOUND_GUESSES
 TIME_OPTIMAL_SAMPLES = 501
 
 
@@ -47,11 +55,20 @@ def key(robot, task, limits, **settings) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
 
+def guesses_of(data: dict) -> int:
+    """How many guesses a baseline's JSON was computed from."""
+    return len(data.get("guesses") or [])
+
+
 def store(robot, task, limits, data: dict, kind: str = "timeoptimal", **settings) -> Path:
-    """Keep a baseline's JSON (verified or not; one without a trajectory is ignored)."""
+    """Keep a baseline's JSON (verified or not; one without a trajectory is ignored, and
+    so is one from fewer guesses than the entry it would replace)."""
     d = cache_dir(kind)
     path = d / f"{key(robot, task, limits, **settings)}.json"
     if data.get("t"):
+        old = load(robot, task, limits, kind, verified=False, **settings)
+        if old is not None and guesses_of(old) > guesses_of(data):
+            return path
         try:
             d.mkdir(parents=True, exist_ok=True)
             write_json(str(path), data)
@@ -61,23 +78,25 @@ def store(robot, task, limits, data: dict, kind: str = "timeoptimal", **settings
 
 
 def load(robot, task, limits, kind: str = "timeoptimal", verified: bool = True,
-         **settings) -> dict | None:
-    """The cached baseline JSON for exactly these inputs, if any (only a verified one
-    unless ``verified`` is False)."""
+         guesses: int = 0, **settings) -> dict | None:
+    """The cached baseline JSON for exactly these inputs, if any: only a verified one
+    unless ``verified`` is False, computed from at least ``guesses`` guesses, and only
+    one that passes :func:`~strongarm.files.results.check_document`."""
     path = cache_dir(kind) / f"{key(robot, task, limits, **settings)}.json"
     try:
         with open(path) as f:
             data = json.load(f)
-    except (OSError, ValueError):
+        check_document(data, f"cached baseline {path}")
+    except (OSError, ValueError):  # InputError is a ValueError: recompute, never use
         return None
-    if not isinstance(data, dict) or (verified and not data.get("success")):
+    if (verified and not data.get("success")) or guesses_of(data) < guesses:
         return None
     return data
 
 
-def lookup(robot, task, limits) -> float | None:
-    """Cached time-optimal duration (s), or None."""
-    data = load(robot, task, limits)
+def lookup(robot, task, limits, guesses: int = 0) -> float | None:
+    """Cached verified time-optimal duration (s) from at least ``guesses`` guesses, or None."""
+    data = load(robot, task, limits, guesses=guesses, intervals=100, seed=0)
     return None if data is None else float(data["duration"])
 
 
@@ -86,17 +105,18 @@ def time_optimal(robot, task, limits, intervals: int = 100,
                  samples: int = TIME_OPTIMAL_SAMPLES, use_cache: bool = True,
                  jobs: int | None = None, progress=None) -> dict:
     """The time-optimal result as JSON (verified or not: see ``success``), from the cache
-    or computed (and cached)."""
+    (an entry of at least ``guesses`` guesses) or computed (and cached)."""
     from .timeoptimal import solve_time_optimal
 
+    settings = {"intervals": int(intervals), "seed": int(seed)}
     if use_cache:
-        hit = load(robot, task, limits, verified=False)
+        hit = load(robot, task, limits, verified=False, guesses=guesses, **settings)
         if hit is not None and len(hit.get("t", [])) >= samples:
             return hit
     res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
                              seed=seed, jobs=jobs, progress=progress)
     data = res.to_dict(samples)
-    store(robot, task, limits, data)
+    store(robot, task, limits, data, **settings)
     return data
 
 
@@ -118,11 +138,33 @@ def unit_limits(limits):
                       stall_torque=r(unit.stall_torque), description="normalised")
 
 
-def effort_bound(robot, task, limits, max_duration: float, guesses: int = 32,
+def cached_effort_bound(robot, task, limits, max_duration: float, guesses: int = 0,
+                        seed: int = 0, intervals: int = 100, samples: int = 201
+                        ) -> dict | None:
+    """The cached minimum-effort bound (see :func:`effort_bound`) from at least
+    ``guesses`` guesses, or None: never computed here."""
+    m, unit = unit_limits(limits)
+    hit = load(robot, task, unit, "effort", verified=False, guesses=guesses,
+               max_duration=float(max_duration), seed=int(seed), intervals=int(intervals))
+    if hit is None or len(hit.get("t", [])) < samples:
+        return None
+    return _relative(hit, limits, m)
+
+
+def _relative(data: dict, limits, m: float) -> dict:
+    """A bound computed for ``limits / m``, relative to ``limits``."""
+    out = dict(data, limits=limits.to_dict(), limit_scale=data["limit_scale"] / m)
+    out["candidates"] = [dict(c, limit_scale=c["limit_scale"] / m)
+                         for c in data.get("candidates") or []]
+    return out
+
+
+def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_GUESSES,
                  seed: int = 0, intervals: int = 100, samples: int = 201,
                  use_cache: bool = True, jobs: int | None = None, progress=None) -> dict:
     """The minimum-effort bound as JSON (with its best distinct direct solutions under
-    ``candidates``), from the cache or computed (and cached).
+    ``candidates``), from the cache (an entry of at least ``guesses`` guesses) or
+    computed (and cached).
 
     The bound is computed for the limits divided by their largest magnitude m (its
     answer scales: s times the given limits is s / m times those), so limits of the
@@ -132,21 +174,16 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = 32,
     """
     from .effortbound import solve_effort_bound
 
-    m, unit = unit_limits(limits)
-    settings = {"max_duration": float(max_duration), "guesses": int(guesses),
-                "seed": int(seed), "intervals": int(intervals)}
-    data = None
     if use_cache:
-        hit = load(robot, task, unit, "effort", verified=False, **settings)
-        if hit is not None and len(hit.get("t", [])) >= samples:
-            data = hit
-    if data is None:
-        res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
-                                 n_intervals=intervals, guesses=guesses, seed=seed,
-                                 jobs=jobs, progress=progress)
-        data = res.to_dict(samples)
-        store(robot, task, unit, data, "effort", **settings)
-    out = dict(data, limits=limits.to_dict(), limit_scale=data["limit_scale"] / m)
-    out["candidates"] = [dict(c, limit_scale=c["limit_scale"] / m)
-                         for c in data.get("candidates") or []]
-    return out
+        hit = cached_effort_bound(robot, task, limits, max_duration, guesses, seed,
+                                  intervals, samples)
+        if hit is not None:
+            return hit
+    m, unit = unit_limits(limits)
+    res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
+                             n_intervals=intervals, guesses=guesses, seed=seed,
+                             jobs=jobs, progress=progress)
+    data = res.to_dict(samples)
+    store(robot, task, unit, data, "effort", max_duration=float(max_duration),
+          seed=int(seed), intervals=int(intervals))
+    return _relative(data, limits, m)

@@ -53,12 +53,13 @@ HARMONICS = 3
 DEFECT_TOLERANCE = 1e-4  # rad, rad/s: allowed mismatch at a node of the interval check (the
 # RK4 step below leaves 1e-6 to 1.2e-5 on the paper's tasks)
 MAX_STEP = 0.0025  # s: RK4 step of the NLP (12.5 ms left 1e-3 rad errors on T1, 5 ms 1e-4)
-# IPOPT on the effort problem: most guesses converge in 50-600 iterations and 0.2-5 s;
-# the rest wander (restoration phase) for minutes, so they are cut short (the wall-time
-# cap makes which of those few guesses count depend a little on the machine's speed).
-# The default constraint tolerance (1e-4) leaves node mismatches that the chaotic
-# motion amplifies.
-_IPOPT = {"max_iter": 600, "max_wall_time": 15.0, "constr_viol_tol": 1e-9}
+# IPOPT on the effort problem: most guesses converge in 30-150 iterations (50-100 ms
+# each, 20 RK4 steps per interval); the rest wander (restoration phase) for minutes, so
+# they are cut short -- at an iteration count, never a time, so that which guesses count
+# does not depend on the machine (the 15 s wall-time cap this replaces cut them at
+# 150-300 iterations here). The default constraint tolerance (1e-4) leaves node
+# mismatches that the chaotic motion amplifies.
+_IPOPT = {"max_iter": 200, "constr_viol_tol": 1e-9}
 
 
 class EffortBoundResult(OptimizeResult):

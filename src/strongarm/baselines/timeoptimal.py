@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .._interrupt import watching
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
 from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
@@ -61,7 +62,9 @@ TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
 # The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
 # for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
-_GUESS_IPOPT = {"max_iter": 1000, "max_wall_time": 15.0}
+# It counts iterations, never seconds: which guesses converge must not depend on the
+# machine (the 15 s wall-time cap this replaces rarely bound at 10 ms per iteration).
+_GUESS_IPOPT = {"max_iter": 1000}
 _CONVERGED = CONVERGED
 
 Arc = tuple[float, float, str]
@@ -389,7 +392,8 @@ def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.n
     lbg = np.r_[np.zeros(nx * k), MIN_DURATION]
     ubg = np.r_[np.zeros(nx * k), MAX_DURATION]
     w0 = np.r_[seg.durations, np.asarray(states, float).ravel()]
-    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    with watching():  # IPOPT swallows Ctrl-C: raised here instead of a failed solve
+        sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     w = np.asarray(sol["x"]).ravel()
     durations = np.maximum(w[:k], 0.0)

@@ -42,6 +42,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.stats import qmc
 
+from .._interrupt import check as check_interrupt
+from .._interrupt import watching
 from .._pool import pool_size, process_pool
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
@@ -226,9 +228,10 @@ class ShootingNLP:
             w0.append([np.clip(limit_scale, MIN_SCALE, MAX_SCALE)])
             lbg += [np.full(n * dof, -np.inf), np.zeros(n * dof)]
             ubg += [np.zeros(n * dof), np.full(n * dof, np.inf)]
-        sol = self.solver(x0=np.concatenate(w0), p=p, lbx=np.concatenate(lbw),
-                          ubx=np.concatenate(ubw), lbg=np.concatenate(lbg),
-                          ubg=np.concatenate(ubg))
+        with watching():  # IPOPT swallows Ctrl-C: raised here instead of a failed solve
+            sol = self.solver(x0=np.concatenate(w0), p=p, lbx=np.concatenate(lbw),
+                              ubx=np.concatenate(ubw), lbg=np.concatenate(lbg),
+                              ubg=np.concatenate(ubg))
         stats = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()[:ng]
@@ -392,7 +395,7 @@ def solve_guesses(job: GuessJob, specs: Sequence[dict], jobs: int = 1,
     _nlp_for(job)  # compile (or load) before the workers start
     jobs = pool_size(jobs, len(specs))
     chunks = [list(range(k, len(specs), jobs)) for k in range(jobs)]
-    with process_pool(jobs, spawn=True) as pool:
+    with process_pool(jobs, work=job) as pool:
         futures = [pool.submit(_solve_specs, job, [specs[i] for i in idx]) for idx in chunks]
         results: list[DirectSolution | None] = [None] * len(specs)
         for idx, fut in zip(chunks, futures, strict=True):
@@ -471,6 +474,7 @@ def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
 
         sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-10,
                         dense_output=True)
+        check_interrupt()  # the dynamics are C code: an interrupt they swallowed
         if not sol.success:
             raise RuntimeError(f"verification simulation failed on [{a}, {b}] s: "
                                f"{sol.message}")

@@ -30,6 +30,10 @@ __all__ = ["EXIT_BAD_INPUT", "EXIT_NOT_FOUND", "InputError"]
 # ---------------------------------------------------------------- parsing helpers
 def floats(text: str, label: str) -> list[float]:
     """Parse ``"1, 2.5,3"`` into floats; errors name ``label``."""
+    fields = text.split(",")
+    empty = [k + 1 for k, f in enumerate(fields) if not f.strip()]
+    if empty and len(fields) > 1:  # "1,,2" is not "1,2": a value is missing
+        raise InputError(f"{label}: value {empty[0]} of {len(fields)} is empty in {text!r}")
     try:
         vals = [float(v) for v in text.replace(",", " ").split()]
     except ValueError:
@@ -178,8 +182,11 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--points", type=int, default=None,
                    help="N, constraint points on [0, T] (default: 100 up to 10 splines, 10 "
                         "per spline beyond)")
+    from ..planning.budget import rule
+
     p.add_argument("--starts", type=int, default=d["starts"],
-                   help=f"random starts, after the seeded ones (default {d['starts']})")
+                   help=f"random starts, after the seeded ones (default {d['starts']}); "
+                        f"{rule()}")
     p.add_argument("--seed", type=int, default=d["seed"], help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--objective", choices=("time", "energy", "weighted", "effort"),

@@ -201,7 +201,12 @@ def register(subparsers) -> None:
                         "paper's values if it fails) or the paper's 0.7/0.64/0.9/0.85 s")
     f.set_defaults(func=cmd_first)
     s = sub.add_parser("second", help="lowest torque limits reached (Table 4, Fig. 6)")
-    _common(s, "failed random starts per level before stopping (default 200)")
+    from ..planning.budget import Budget
+
+    _common(s, "failed random starts per level before stopping (default 200); with "
+               "--init seeded it also sizes the minimum-effort bound the seeds start from "
+               f"({Budget.full().bound_guesses} guesses per 100; computed from "
+               f"{Budget.bound_from()} on, else only read from the cache)")
     s.add_argument("--variant", choices=("both", "plain", "continuation"), default="both",
                    help="plain: random starts (paper); continuation: warm start from the "
                         "previous level first; both (default)")

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .._interrupt import watching
 from .problem import TrajectoryProblem
 from .sqp import ElasticSQP
 
@@ -122,7 +123,8 @@ class NLPSolver:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
         try:
-            sol = self._solver(**args)
+            with watching():  # IPOPT swallows Ctrl-C: raised here, not a failed start
+                sol = self._solver(**args)
         except RuntimeError as err:  # the SQP's QP solver can throw on a bad subproblem
             return RawSolution(np.asarray(x0, float), False, f"error: {err}".splitlines()[0],
                                0, time.perf_counter() - t0)

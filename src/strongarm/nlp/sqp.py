@@ -49,6 +49,7 @@ import daqp
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
 _BIG = 1e30  # DAQP's "no bound"
@@ -333,6 +334,7 @@ class ElasticSQP:
         local = False
         while it < self.max_iter:
             it += 1
+            check_interrupt()  # one that CasADi or DAQP swallowed in the last iteration
             H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
             step_box = self._step_box(x, lbx, ubx, delta, J)
             qp = self._subproblem(H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows, mu)

@@ -14,56 +14,66 @@ from __future__ import annotations
 
 from ..baselines import cache
 from ..baselines.effortbound import DEFAULT_HORIZON
-
-BOUND_GUESSES = 32  # the effort bound's guesses (strongarm bangbang --objective effort)
-
-
-def bound_settings(max_duration: float) -> dict:
-    """The cache settings of the effort bound that ``solve`` and ``bangbang`` share."""
-    return {"max_duration": float(max_duration), "guesses": BOUND_GUESSES, "seed": 0,
-            "intervals": 100}
+from ..defaults import BOUND_GUESSES  # noqa: F401 - the CLI's default --guesses
+from .budget import Budget
 
 
-def effort_bound_data(robot, task, limits, max_duration: float, compute: bool = False,
-                      jobs: int | None = None) -> dict | None:
-    """The effort bound's JSON for these inputs: cached, else computed if ``compute``."""
-    settings = bound_settings(max_duration)
-    if compute:
-        return cache.effort_bound(robot, task, limits, **settings, jobs=jobs)
-    m, unit = cache.unit_limits(limits)
-    hit = cache.load(robot, task, unit, "effort", verified=False, **settings)
-    return None if hit is None else dict(hit, limit_scale=hit["limit_scale"] / m)
+def _budget(res, budget: Budget | None) -> Budget:
+    """``budget``, else the one ``res`` was solved with, else a full one."""
+    return budget or res.get("budget") or Budget.full()
+
+
+def effort_bound_data(robot, task, limits, max_duration: float, budget: Budget | None = None,
+                      compute: bool = False, jobs: int | None = None) -> dict | None:
+    """The effort bound's JSON for these inputs: cached (from at least as many guesses as
+    ``budget`` affords; any, when it affords none), else computed with those guesses if
+    ``compute`` and the budget affords some; else None."""
+    guesses = (budget or Budget.full()).bound_guesses
+    if compute and guesses:
+        return cache.effort_bound(robot, task, limits, max_duration, guesses, jobs=jobs)
+    return cache.cached_effort_bound(robot, task, limits, max_duration, guesses)
+
+
+def effort_bound_hint(horizon: float) -> str:
+    """How to compute the effort bound alone (for messages)."""
+    return f"strongarm bangbang --objective effort --max-duration {horizon:g} computes it"
 
 
 def attach_bounds(res, compute: bool = False, jobs: int | None = None,
-                  polish: bool | None = None) -> None:
+                  polish: bool | None = None, budget: Budget | None = None) -> None:
     """Add the baseline of ``res``'s question (see module docstring) when one is known.
 
     Parameters
     ----------
     res : TrajectoryResult
     compute : bool
-        Compute a missing baseline (a one-off of seconds to a minute, cached).
+        Compute a missing baseline (a one-off of seconds to a minute, cached) within
+        the budget.
     jobs : int, optional
         Worker processes for that computation.
     polish : bool, optional
         Effort objective: also start the direct problem from the smooth solution itself
         (one solve), so the bound is never above what the smooth result shows possible.
-        Default: for arms of up to 3 joints.
+        Default: for arms of up to 3 joints, when the budget computes effort bounds.
+    budget : Budget, optional
+        Default: the one ``res`` was solved with (``res["budget"]``), else a full one. A
+        cached baseline serves if it is from at least as many guesses as the budget's.
     """
     from .seeds import TRANSCRIPTION_MAX_DOF
 
     pb = res.problem
     if res.trajectory is None:
         return
+    budget = _budget(res, budget)
     robot, task, limits = pb.robot, pb.task, pb.limits
     if pb.effort:
         h = pb.options.max_duration
         found = []
-        data = effort_bound_data(robot, task, limits, h, compute, jobs)
+        data = effort_bound_data(robot, task, limits, h, budget, compute, jobs)
         if data is not None and data.get("success"):
             found.append((float(data["limit_scale"]), float(data["duration"]), "guesses"))
-        if polish if polish is not None else robot.dof <= TRANSCRIPTION_MAX_DOF:
+        if polish if polish is not None else (robot.dof <= TRANSCRIPTION_MAX_DOF
+                                              and budget.computes_bound):
             from ..baselines.effortbound import solve_effort_bound
 
             own = solve_effort_bound(robot, task, limits, max_duration=h, guesses=0,
@@ -77,24 +87,31 @@ def attach_bounds(res, compute: bool = False, jobs: int | None = None,
             res["effort_bound_source"] = source
             res["effort_bound_ratio"] = float(res["limit_scale"]) / s
     elif pb.options.objective == "time":
-        data = (cache.time_optimal(robot, task, limits, jobs=jobs) if compute
-                else cache.load(robot, task, limits))
+        guesses = budget.time_optimal_guesses
+        data = (cache.time_optimal(robot, task, limits, guesses=guesses, jobs=jobs)
+                if compute else cache.load(robot, task, limits, guesses=guesses,
+                                           intervals=100, seed=0))
         if data is not None and data.get("success"):
             res["time_optimal_duration"] = float(data["duration"])
             res["time_optimal_ratio"] = res.trajectory.duration / float(data["duration"])
 
 
-def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
+def explain_failure(res, compute: bool = True, jobs: int | None = None,
+                    budget: Budget | None = None) -> str:
     """Why ``res`` has no verified trajectory, in words (empty for a success).
 
-    With ``compute``, the minimum-effort bound within ``min(max_duration, 5 s)`` is
-    computed if it is not cached (arms of up to 3 joints; a one-off, cached).
+    Cheap answers first: a time-optimal duration beyond ``max_duration`` (found by the
+    seeds), a cached minimum-effort bound within ``min(max_duration, 5 s)``. With
+    ``compute`` that bound is computed if it is not cached, for arms of up to 3 joints,
+    as far as ``budget`` affords (default: the one ``res`` was solved with); what is
+    skipped is said, with how to get it.
     """
     if res.success:
         return ""
     from .seeds import TRANSCRIPTION_MAX_DOF
 
     pb = res.problem
+    budget = _budget(res, budget)
     fams = {}
     for o in res.starts:
         c = fams.setdefault(o.family, [0, 0])
@@ -104,6 +121,7 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
     n = "/".join(str(k) for k in sorted(set(pb.n_splines)))
     parts = [f"tried {tried}, with {n} splines"]
     info = res.get("seed_info") or {}
+    parts += info.get("skipped") or []
     if pb.effort:
         return "; ".join(parts)
     fastest = info.get("time_optimal")
@@ -113,11 +131,8 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
                      f"{fastest:.4g} s (strongarm bangbang)")
         return "; ".join(parts)
     horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
-    data = None
-    if compute and pb.robot.dof <= TRANSCRIPTION_MAX_DOF:
-        data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, True, jobs)
-    elif not compute:
-        data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon)
+    compute = compute and pb.robot.dof <= TRANSCRIPTION_MAX_DOF
+    data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, budget, compute, jobs)
     if data is not None and data.get("success"):
         s = float(data["limit_scale"])
         if s > 1.0:
@@ -134,4 +149,8 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None) -> str:
     elif data is not None:
         parts.append(f"no torque history within {horizon:g} s was found either "
                      f"({data.get('message', '')[:120]})")
+    elif compute and not budget.computes_bound:
+        parts.append(budget.over(f"whether any torque history within {horizon:g} s can do "
+                                 "the task (the minimum-effort bound)",
+                                 effort_bound_hint(horizon)))
     return "; ".join(parts)

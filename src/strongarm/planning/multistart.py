@@ -112,31 +112,42 @@ def run_starts(spec: StartSpec, indices: Iterable[int], jobs: int = 1, progress:
     indices = list(indices)
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
-    out: list[StartOutcome] = []
     total = len(indices) + len(guesses)
-    with progress_bar(total, f"{spec.problem.task.name}: starts", progress) as bar:
-        for k, g in enumerate(guesses):
-            o = run_one(spec, -(k + 1), np.asarray(g, float))
-            out.append(o)
-            bar.advance(o.feasible)
-        if jobs == 1 or len(indices) <= 1:
-            for i in indices:
-                o = run_one(spec, i)
-                out.append(o)
-                if on_result:
-                    on_result(o)
-                bar.advance(o.feasible)
-        else:
-            blob = pickle.dumps(spec)
-            # Small batches keep workers busy to the end and the progress bar moving.
-            size = max(1, min(8, len(indices) // (4 * jobs) or 1))
-            batches = [indices[i:i + size] for i in range(0, len(indices), size)]
-            with process_pool(pool_size(jobs, len(batches))) as pool:
-                futures = [pool.submit(_run_batch, blob, b) for b in batches]
-                for fut in as_completed(futures):
-                    for o in fut.result():
-                        out.append(o)
-                        if on_result:
-                            on_result(o)
-                        bar.advance(o.feasible)
+    label = f"{spec.problem.task.name}: starts"
+    if jobs == 1 or len(indices) <= 1:
+        with progress_bar(total, label, progress) as bar:
+            return _run_here(spec, indices, guesses, on_result, bar)
+    blob = pickle.dumps(spec)
+    # Small batches keep workers busy to the end and the progress bar moving.
+    size = max(1, min(8, len(indices) // (4 * jobs) or 1))
+    batches = [indices[i:i + size] for i in range(0, len(indices), size)]
+    # the workers start at the first submit, before the bar's thread runs (_pool: a
+    # process without other threads may fork)
+    with process_pool(pool_size(jobs, len(batches)), work=spec) as pool:
+        futures = [pool.submit(_run_batch, blob, b) for b in batches]
+        with progress_bar(total, label, progress) as bar:
+            out = _run_here(spec, [], guesses, None, bar)
+            for fut in as_completed(futures):
+                for o in fut.result():
+                    out.append(o)
+                    if on_result:
+                        on_result(o)
+                    bar.advance(o.feasible)
+    return sorted(out, key=lambda o: o.index)
+
+
+def _run_here(spec: StartSpec, indices: Sequence[int], guesses: Sequence[np.ndarray],
+              on_result, bar) -> list[StartOutcome]:
+    """The explicit guesses (indices -1, -2, ...) and ``indices``, in this process."""
+    out: list[StartOutcome] = []
+    for k, g in enumerate(guesses):
+        o = run_one(spec, -(k + 1), np.asarray(g, float))
+        out.append(o)
+        bar.advance(o.feasible)
+    for i in indices:
+        o = run_one(spec, i)
+        out.append(o)
+        if on_result:
+            on_result(o)
+        bar.advance(o.feasible)
     return sorted(out, key=lambda o: o.index)

@@ -22,7 +22,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
           solver: SolverOptions | None = None, init: str = defaults.INIT,
           tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
-          seeds: Sequence | None = None, **options) -> TrajectoryResult:
+          seeds: Sequence | None = None, budget=None, **options) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
 
     Parameters
@@ -65,6 +65,10 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     seeds : sequence of strongarm.planning.seeds.Seed, optional
         With ``"seeded"``: these seeds instead of the computed ones (a caller that
         schedules the seed problems itself, like the analyses).
+    budget : strongarm.planning.budget.Budget, optional
+        What the seeds, bounds and failure explanation may spend (guesses, not
+        seconds); default ``Budget.for_request(starts)``: in proportion to the random
+        starts. Kept in the result as ``result["budget"]``.
     **options
         :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
         ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
@@ -81,8 +85,11 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         from .multistart import default_jobs
 
         jobs = default_jobs()
+    from .budget import Budget
+
+    budget = budget or Budget.for_request(starts)
     return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
-                          guesses, transcription, seeds)
+                          guesses, transcription, seeds, budget=budget)
 
 
 def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem:
@@ -113,7 +120,7 @@ def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem
 def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,
                    solver: SolverOptions | None, init: str, tolerances: Tolerances | None,
                    progress: bool, guesses, transcription: bool | None,
-                   seeds, simulate: bool = True) -> TrajectoryResult:
+                   seeds, simulate: bool = True, budget=None) -> TrajectoryResult:
     from .multistart import INITS, StartSpec, run_one, run_starts
     from .seeds import effort_seeds, seeds_for
 
@@ -149,19 +156,20 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
         def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
             # a seed of this problem: checked, not simulated (the winner here will be)
             return _solve_problem(p, 0, seed, 1, solver, "seeded", tol, progress, None,
-                                  transcription, None, simulate=False)
+                                  transcription, None, simulate=False, budget=budget)
 
         if seeds is None:
-            seeds, info = seeds_for(problem, seeded_only, (solver, tol), transcription, jobs,
-                                    progress)
+            seeds, info = seeds_for(problem, seeded_only, (solver, tol, budget), transcription,
+                                    jobs, progress, budget)
         run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
     outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
     if computed and not problem.effort and not any(o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
         # (seeded or random) was feasible, and the task is not too slow for max_duration
         if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
-            more, extra = effort_seeds(problem, seeded_only, (solver, tol), transcription)
-            info |= extra
+            more, extra = effort_seeds(problem, seeded_only, (solver, tol, budget),
+                                       transcription, budget)
+            info |= extra | {"skipped": info.get("skipped", []) + extra["skipped"]}
             run([(sd.family, sd.x0, sd.as_is) for sd in more])
     return finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
-                  solver=solver.method, seed=seed, init=init, seed_info=info)
+                  solver=solver.method, seed=seed, init=init, seed_info=info, budget=budget)

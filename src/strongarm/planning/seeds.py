@@ -18,7 +18,10 @@ For a problem on n splines the seeded initialisation tries, before the random st
 
 Direct transcription is only used for arms of up to :data:`TRANSCRIPTION_MAX_DOF`
 joints by default (its cost grows steeply with the joint count); the refined seeds
-always are. Seed problems solved here are kept in memory for the process, so a run
+always are. How many guesses the transcriptions get scales with the request
+(:class:`~strongarm.planning.budget.Budget`); a seed the budget cannot afford (and
+no cache holds) is skipped, and the result's ``seed_info["skipped"]`` says so. Seed
+problems solved here are kept in memory for the process, so a run
 over many levels or spline counts solves each once.
 
 The seeds are built from three pieces, also used by the second analysis:
@@ -49,6 +52,7 @@ import numpy as np
 from ..baselines.effortbound import DEFAULT_HORIZON
 from ..nlp.problem import TrajectoryProblem
 from ..progress import reporter
+from .budget import Budget
 
 
 def fit_knots(problem: TrajectoryProblem, t: np.ndarray, q: np.ndarray,
@@ -192,33 +196,47 @@ def use_transcription(problem: TrajectoryProblem, transcription: bool | None) ->
     return bool(transcription)
 
 
+def bound_hint(horizon: float) -> str:
+    """How to get a minimum-effort bound a budget skipped (it is then read from the cache)."""
+    return (f"strongarm bangbang --objective effort --max-duration {horizon:g} computes it "
+            "for the next run")
+
+
 def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProblem], object],
               context: tuple = (), transcription: bool | None = None, jobs: int = 1,
-              progress: bool = False) -> tuple[list[Seed], dict]:
+              progress: bool = False, budget: Budget | None = None
+              ) -> tuple[list[Seed], dict]:
     """The seeds of ``problem`` (see module docstring), and what was learnt on the way:
     ``effort_scale`` (the certified limit scale of the minimum-effort spline solution
     with as many splines, or None), ``bound_scale`` (the minimum-effort bound's scale,
-    effort problems), ``time_optimal`` (T of the direct time-optimal solution, s, or
-    None). The time-optimal trajectory is not computed when the bound already shows the
-    task out of reach within ``max_duration``.
+    effort problems), ``time_optimal`` (T of the converged direct time-optimal
+    solution, s, or None), ``skipped`` (what the budget did not afford, in words).
 
     ``solve_seeded(p)`` solves a seed problem ``p`` with seeds only (no random starts)
     and returns its :class:`~strongarm.solve.TrajectoryResult`; results are memoised
-    under ``p`` and ``context`` (the solver settings that change them).
+    under ``p`` and ``context`` (the solver settings that change them). ``budget``
+    (default: a full one) sets the transcriptions' guesses.
     """
     from ..baselines import cache
 
+    budget = budget or Budget.full()
     robot, task, limits = problem.robot, problem.task, problem.limits
     seeds: list[Seed] = []
     info: dict = {"effort_scale": None, "time_optimal": None, "effort_horizon": None,
-                  "bound_scale": None}
+                  "bound_scale": None, "skipped": []}
     tx = use_transcription(problem, transcription)
     if problem.effort:
         if tx:
-            _say(progress, f"minimum-effort torque histories of {task.name} within "
-                           f"{problem.options.max_duration:g} s (cached after the first run)")
-            data = cache.effort_bound(robot, task, limits, problem.options.max_duration,
-                                      jobs=jobs)
+            h = problem.options.max_duration
+            _say(progress, f"minimum-effort torque histories of {task.name} within {h:g} s "
+                           f"({budget.bound_guesses} guesses; cached after the first run)")
+            data = (cache.effort_bound(robot, task, limits, h, budget.bound_guesses,
+                                       jobs=jobs) if budget.computes_bound
+                    else cache.cached_effort_bound(robot, task, limits, h))
+            if data is None:
+                info["skipped"].append(budget.over("the minimum-effort torque histories "
+                                                   "(seeds)", bound_hint(h)))
+                data = {}
             if data.get("success"):
                 info["bound_scale"] = float(data["limit_scale"])
             for c in data.get("candidates") or []:
@@ -226,10 +244,12 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
                     problem, np.asarray(c["t"]), np.asarray(c["q"]), np.asarray(c["qd"]),
                     limit_scale=c["limit_scale"])))
     elif tx:
-        _say(progress, f"time-optimal trajectory of {task.name} (cached after the first run)")
-        data = cache.time_optimal(robot, task, limits, jobs=jobs)
+        _say(progress, f"time-optimal trajectory of {task.name} "
+                       f"({budget.time_optimal_guesses} guesses; cached after the first run)")
+        data = cache.time_optimal(robot, task, limits, guesses=budget.time_optimal_guesses,
+                                  jobs=jobs)
         nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
-        if nodes.get("t"):
+        if nodes.get("t") and data.get("status") != 1:  # 1: no direct solve converged
             info["time_optimal"] = float(nodes["duration"])
         if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
             seeds.append(Seed("time-optimal", fit_knots(
@@ -248,18 +268,35 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
 
 def effort_seeds(problem: TrajectoryProblem,
                  solve_seeded: Callable[[TrajectoryProblem], object], context: tuple = (),
-                 transcription: bool | None = None) -> tuple[list[Seed], dict]:
+                 transcription: bool | None = None, budget: Budget | None = None
+                 ) -> tuple[list[Seed], dict]:
     """The ``"effort"`` seed of a time (energy, weighted) problem: the minimum-effort
     spline solution with as many splines within min(max_duration, 5 s), a start at the
     given limits when its certified limit scale is at most 1. Computed only when the
-    other seeds gave nothing feasible (it costs a chain of effort solves). Returns the
-    seeds and ``{effort_scale, effort_horizon, bound_scale}``."""
+    other seeds gave nothing feasible (it costs a chain of effort solves), and not when
+    the cached minimum-effort bound already needs more than the limits, or the
+    ``budget`` cannot afford the bound it starts from. Returns the seeds and
+    ``{effort_scale, effort_horizon, bound_scale, skipped}``."""
+    from ..baselines import cache
+
+    budget = budget or Budget.full()
     tx = use_transcription(problem, transcription)
     horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
+    if tx:  # the cheap answers first: a cached bound, or none affordable
+        pb = problem
+        bound = cache.cached_effort_bound(pb.robot, pb.task, pb.limits, horizon)
+        if bound is not None and bound.get("success") and bound["limit_scale"] > 1.0:
+            # no torque history found does the task within the limits: no spline will
+            return [], {"effort_horizon": horizon, "effort_scale": None,
+                        "bound_scale": float(bound["limit_scale"]), "skipped": []}
+        if bound is None and not budget.computes_bound:
+            return [], {"effort_horizon": horizon, "effort_scale": None, "bound_scale": None,
+                        "skipped": [budget.over(f"the minimum-effort seed (within "
+                                                f"{horizon:g} s)", bound_hint(horizon))]}
     ep = problem.variant(objective="effort", max_duration=horizon)
     eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
     info = {"effort_horizon": horizon, "effort_scale": None,
-            "bound_scale": (eff.get("seed_info") or {}).get("bound_scale")}
+            "bound_scale": (eff.get("seed_info") or {}).get("bound_scale"), "skipped": []}
     seeds = []
     if eff.success:
         info["effort_scale"] = ep.limit_scale_of(eff.x)

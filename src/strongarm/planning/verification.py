@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._interrupt import check as check_interrupt
 from ..model.spline import SplineTrajectory
 
 
@@ -217,6 +218,7 @@ def simulate(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-10,
     ok, msg = True, "ok"
     for a, b in zip(breaks[:-1], breaks[1:], strict=True):
         sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol)
+        check_interrupt()  # one the C dynamics swallowed
         if not sol.success or not np.all(np.isfinite(sol.y)):
             ok, msg = False, f"integration failed at t = {a:.6g} s: {sol.message}"
             break
