@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .. import defaults
+from .._interrupt import interruptible
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.task import Task
@@ -164,6 +165,7 @@ def exact_scale(torques: np.ndarray, limits: Limits) -> float:
     return float(max(np.max(up), np.max(lo), 0.0))
 
 
+@interruptible
 def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        max_duration: float = DEFAULT_HORIZON, n_intervals: int = 100,
                        guesses: int = 32, seed: int = 0, refine_mesh: bool = False,

@@ -38,7 +38,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .._interrupt import watching
+from .._interrupt import interruptible, watching
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
 from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
@@ -440,6 +440,7 @@ def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
 
 
 # ============================================================================ main
+@interruptible
 def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        n_intervals: int = 100, guesses: int = 8, seed: int = 0,
                        refine_mesh: bool = True, rel_tol: float = 1e-3,

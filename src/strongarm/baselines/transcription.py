@@ -40,7 +40,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.stats import qmc
 
 from .._interrupt import check as check_interrupt
 from .._interrupt import watching
@@ -289,6 +288,8 @@ def guess_specs(count: int, t_est: float, dof: int, seed: int,
     """
     specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof), k=1)]
     if count > 1:
+        from scipy.stats import qmc  # a second of imports: only when swings are asked for
+
         sobol = qmc.Sobol(d=dof + 1 + (harmonics > 1), scramble=True, seed=seed)
         m = max(1, math.ceil(math.log2(count - 1)))
         pts = sobol.random_base2(m)[:count - 1]

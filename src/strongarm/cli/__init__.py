@@ -84,8 +84,11 @@ def _main(argv: Sequence[str] | None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2): return, don't exit
         return int(exc.code or 0)
+    from .._interrupt import watching
+
     try:
-        return int(args.func(args) or 0)
+        with watching():  # an interrupt that C code turned into another error is one
+            return int(args.func(args) or 0)
     except (InputError, ValueError, KeyError, FileNotFoundError) as err:
         msg = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
         print(f"strongarm {args.command}: error: {msg}", file=sys.stderr)

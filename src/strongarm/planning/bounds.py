@@ -16,6 +16,7 @@ from ..baselines import cache
 from ..baselines.effortbound import DEFAULT_HORIZON
 from ..defaults import BOUND_GUESSES  # noqa: F401 - the CLI's default --guesses
 from .budget import Budget
+from .seeds import bound_hint
 
 
 def _budget(res, budget: Budget | None) -> Budget:
@@ -32,11 +33,6 @@ def effort_bound_data(robot, task, limits, max_duration: float, budget: Budget |
     if compute and guesses:
         return cache.effort_bound(robot, task, limits, max_duration, guesses, jobs=jobs)
     return cache.cached_effort_bound(robot, task, limits, max_duration, guesses)
-
-
-def effort_bound_hint(horizon: float) -> str:
-    """How to compute the effort bound alone (for messages)."""
-    return f"strongarm bangbang --objective effort --max-duration {horizon:g} computes it"
 
 
 def attach_bounds(res, compute: bool = False, jobs: int | None = None,
@@ -121,8 +117,11 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
     n = "/".join(str(k) for k in sorted(set(pb.n_splines)))
     parts = [f"tried {tried}, with {n} splines"]
     info = res.get("seed_info") or {}
-    parts += info.get("skipped") or []
+    skipped = list(info.get("skipped") or [])
+    horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
     if pb.effort:
+        if skipped:
+            parts.append(budget.over(skipped, bound_hint(pb.options.max_duration)))
         return "; ".join(parts)
     fastest = info.get("time_optimal")
     if fastest is not None and fastest > pb.options.max_duration:
@@ -130,7 +129,6 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
                      f"fastest torque history found within the torque limits takes "
                      f"{fastest:.4g} s (strongarm bangbang)")
         return "; ".join(parts)
-    horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
     compute = compute and pb.robot.dof <= TRANSCRIPTION_MAX_DOF
     data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, budget, compute, jobs)
     if data is not None and data.get("success"):
@@ -150,7 +148,8 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
         parts.append(f"no torque history within {horizon:g} s was found either "
                      f"({data.get('message', '')[:120]})")
     elif compute and not budget.computes_bound:
-        parts.append(budget.over(f"whether any torque history within {horizon:g} s can do "
-                                 "the task (the minimum-effort bound)",
-                                 effort_bound_hint(horizon)))
+        skipped.append(f"whether any torque history within {horizon:g} s can do the task "
+                       "(the minimum-effort bound)")
+    if skipped:
+        parts.append(budget.over(skipped, bound_hint(horizon)))
     return "; ".join(parts)

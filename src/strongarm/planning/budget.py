@@ -29,7 +29,7 @@ from .. import defaults
 FULL_STARTS = defaults.STARTS  # requests of this many random starts get full baselines
 TIME_OPTIMAL_GUESSES = defaults.TIME_OPTIMAL_GUESSES
 BOUND_GUESSES = defaults.BOUND_GUESSES
-MIN_GUESSES = 2  # the time-optimal seed always gets its straight line and one swing
+MIN_GUESSES = 1  # the time-optimal seed always gets its first guess, the straight line
 MIN_BOUND_GUESSES = 4  # fewer would make "out of reach for any torque history" hollow
 
 
@@ -68,7 +68,7 @@ class Budget:
             raise ValueError(f"starts must be an integer >= 0, got {starts}")
         share = min(1.0, int(starts) / FULL_STARTS)
         bound = math.floor(BOUND_GUESSES * share + 1e-9)
-        return cls(int(starts), max(MIN_GUESSES, math.ceil(TIME_OPTIMAL_GUESSES * share)),
+        return cls(int(starts), max(MIN_GUESSES, round(TIME_OPTIMAL_GUESSES * share)),
                    bound if bound >= MIN_BOUND_GUESSES else 0)
 
     @classmethod
@@ -86,13 +86,13 @@ class Budget:
         """The fewest random starts whose budget computes the effort bound."""
         return math.ceil(MIN_BOUND_GUESSES * FULL_STARTS / BOUND_GUESSES)
 
-    def over(self, what: str, how: str) -> str:
+    def over(self, what: list[str], how: str) -> str:
         """The message for work this budget skipped: ``what`` it was, ``how`` to get it.
 
         Parameters
         ----------
-        what : str
-            What was not computed.
+        what : list of str
+            What was not computed (each once, in order).
         how : str
             How to get it nevertheless.
 
@@ -100,8 +100,9 @@ class Budget:
         -------
         str
         """
-        return (f"{what}: not computed: over budget ({self.starts} random starts; it is "
-                f"computed from {self.bound_from()} on); {how}")
+        items = list(dict.fromkeys(what))
+        return (f"not computed, over budget ({self.starts} random starts; computed from "
+                f"{self.bound_from()} on): {' and '.join(items)}; {how}")
 
 
 def rule() -> str:

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import defaults
+from .._interrupt import interruptible
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..progress import shows_bar
@@ -17,6 +18,7 @@ from .start import evaluate_as_is
 from .verification import Tolerances
 
 
+@interruptible
 def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = defaults.N_SPLINES,
           starts: int = defaults.STARTS, seed: int = defaults.SEED, jobs: int | None = None,
           solver: SolverOptions | None = None, init: str = defaults.INIT,

@@ -198,8 +198,8 @@ def use_transcription(problem: TrajectoryProblem, transcription: bool | None) ->
 
 def bound_hint(horizon: float) -> str:
     """How to get a minimum-effort bound a budget skipped (it is then read from the cache)."""
-    return (f"strongarm bangbang --objective effort --max-duration {horizon:g} computes it "
-            "for the next run")
+    return (f"strongarm bangbang --objective effort --max-duration {horizon:g} computes the "
+            "bound for the next run")
 
 
 def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProblem], object],
@@ -210,7 +210,8 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
     ``effort_scale`` (the certified limit scale of the minimum-effort spline solution
     with as many splines, or None), ``bound_scale`` (the minimum-effort bound's scale,
     effort problems), ``time_optimal`` (T of the converged direct time-optimal
-    solution, s, or None), ``skipped`` (what the budget did not afford, in words).
+    solution, s, or None), ``skipped`` (what the budget did not afford, in words: the
+    failure explanation says it).
 
     ``solve_seeded(p)`` solves a seed problem ``p`` with seeds only (no random starts)
     and returns its :class:`~strongarm.solve.TrajectoryResult`; results are memoised
@@ -234,8 +235,8 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
                                        jobs=jobs) if budget.computes_bound
                     else cache.cached_effort_bound(robot, task, limits, h))
             if data is None:
-                info["skipped"].append(budget.over("the minimum-effort torque histories "
-                                                   "(seeds)", bound_hint(h)))
+                info["skipped"].append(f"the seeds from the minimum-effort bound within "
+                                       f"{h:g} s")
                 data = {}
             if data.get("success"):
                 info["bound_scale"] = float(data["limit_scale"])
@@ -291,8 +292,7 @@ def effort_seeds(problem: TrajectoryProblem,
                         "bound_scale": float(bound["limit_scale"]), "skipped": []}
         if bound is None and not budget.computes_bound:
             return [], {"effort_horizon": horizon, "effort_scale": None, "bound_scale": None,
-                        "skipped": [budget.over(f"the minimum-effort seed (within "
-                                                f"{horizon:g} s)", bound_hint(horizon))]}
+                        "skipped": [f"the minimum-effort seed (within {horizon:g} s)"]}
     ep = problem.variant(objective="effort", max_duration=horizon)
     eff = _memo(_key("seed", ep, tx, context), lambda: solve_seeded(ep))
     info = {"effort_horizon": horizon, "effort_scale": None,
