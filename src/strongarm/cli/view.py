@@ -25,16 +25,13 @@ def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
     """A result file, checked against its format (:mod:`strongarm.files.results`); errors
     name ``label`` (the argument) and the file. With ``payload_ok``, a payload result
     (its ``trajectory`` checked) is accepted too."""
-    from ..files.results import check_document, read_document
+    from ..files.results import PAYLOAD_FORMAT, check_document, read_document
 
     data = read_document(path, label)
-    if payload_ok and data.get("format") == "strongarm.questions.payload/1":
-        if not isinstance(data.get("trajectory"), dict):
-            raise ValueError(f"{label}: the payload result has no trajectory (no payload was "
-                             "found)")
-        check_document(data["trajectory"], f"{label} (trajectory)")
-        return data
-    check_document(data, label)
+    if data.get("format") == PAYLOAD_FORMAT and not payload_ok:
+        raise ValueError(f"{label}: a payload answer ({PAYLOAD_FORMAT}), not a trajectory "
+                         "result; strongarm report shows it")
+    check_document(data, label)  # a payload answer: its numbers, then its trajectory
     return data
 
 

@@ -24,6 +24,21 @@ from ..model.spline import SplineTrajectory
 from ..model.task import Task
 
 SAMPLE_KEYS = ("t", "q", "qd", "qdd", "tau")
+PAYLOAD_FORMAT = "strongarm.questions.payload/1"
+# Numbers of the result formats (trajectory, time-optimal, effort bound, payload) that
+# must be finite where present; null is allowed where the format has no value (a failed
+# result has no duration; the writer turns inf and NaN into null). A NaN or an infinity
+# is a damaged or hand-made file.
+FINITE_KEYS = ("duration", "energy", "fun", "limit_scale", "payload_kg", "max_duration_s",
+               "wall_time_s", "max_violation", "max_torque_violation_nm",
+               "final_state_error", "boundary_error", "time_optimal_duration",
+               "time_optimal_ratio", "effort_bound", "effort_bound_duration",
+               "effort_bound_ratio", "direct_duration", "paper_duration", "max_defect",
+               "open_loop_error", "nit", "n_intervals", "status")
+PAYLOAD_KEYS = ("max_payload_kg", "static_capacity_kg", "ratio", "resolution",
+                "wall_time_s")
+CURVE_KEYS = ("max_duration_s", "max_payload_kg", "duration_s", "max_duration_x_time_optimal")
+ARC_KINDS = ("upper", "lower", "interior")
 
 
 def read_document(path: str, label: str = "result") -> dict:
@@ -73,20 +88,128 @@ def _array(data: dict, key: str, where: str, ndim: int) -> np.ndarray:
     return a
 
 
+def _number(v, where: str, key: str, null: bool = True) -> float | None:
+    """``v`` as a finite number (None if null and allowed)."""
+    if v is None and null:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InputError(f"{where}: field {key!r} must be a finite number"
+                         + (" or null" if null else "") + f", got {v!r}")
+    return float(v)
+
+
+def _numbers(v, where: str, key: str) -> list[float]:
+    """``v`` as a list of finite numbers (no null)."""
+    if not isinstance(v, list):
+        raise InputError(f"{where}: field {key!r} must be a list of numbers, got "
+                         f"{type(v).__name__}")
+    return [_number(e, where, key, null=False) for e in v]
+
+
+def _rows(v, where: str, key: str, null: bool = True) -> list[list[float]] | None:
+    """``v`` as a list of lists of finite numbers (one per joint), or None if null."""
+    if v is None and null:
+        return None
+    if not isinstance(v, list):
+        raise InputError(f"{where}: field {key!r} must be a list (one list per joint), got "
+                         f"{type(v).__name__}")
+    return [_numbers(r, where, key) for r in v]
+
+
+def _check_numbers(data: dict, where: str) -> None:
+    """Every number of the formats finite where the format says so (see FINITE_KEYS)."""
+    for key in FINITE_KEYS:
+        if key in data:
+            _number(data[key], where, key)
+    dur = data.get("duration")
+    top = dur * (1 + 1e-9) + 1e-12 if isinstance(dur, int | float) else math.inf
+    for key in ("knots", "knot_times"):
+        _rows(data.get(key), where, key)
+    if data.get("x") is not None:
+        _numbers(data["x"], where, "x")
+    switches = _rows(data.get("switch_times"), where, "switch_times")
+    for times in switches or []:
+        if np.any(np.diff(times) < 0) or any(not 0 <= t <= top for t in times):
+            raise InputError(f"{where}: field 'switch_times' must hold, per joint, times "
+                             f"from 0 to 'duration' ({dur} s) in increasing order")
+    arcs = data.get("arcs")
+    if arcs is not None:
+        ok = isinstance(arcs, list) and all(isinstance(j, list) for j in arcs)
+        for joint in arcs if ok else []:
+            for arc in joint:
+                ok = ok and isinstance(arc, list) and len(arc) == 3 and arc[2] in ARC_KINDS
+                if ok:
+                    a, b = (_number(e, where, "arcs", null=False) for e in arc[:2])
+                    ok = 0 <= a <= b <= top
+        if not ok:
+            raise InputError(f"{where}: field 'arcs' must hold, per joint, [start, end, kind] "
+                             f"with 0 <= start <= end <= duration (s) and kind one of "
+                             f"{', '.join(ARC_KINDS)}")
+    mesh = data.get("mesh_history")
+    if mesh is not None:
+        for row in _rows(mesh, where, "mesh_history"):
+            if len(row) != 2:
+                raise InputError(f"{where}: field 'mesh_history' must hold [N, value] pairs")
+    for key in ("direct",):
+        if data.get(key) is not None:
+            _check_nodes(data[key], where, key)
+    cands = data.get("candidates")
+    if cands is not None:
+        if not isinstance(cands, list):
+            raise InputError(f"{where}: field 'candidates' must be a list")
+        for k, c in enumerate(cands):
+            _check_nodes(c, where, f"candidates[{k}]")
+            _number(c.get("limit_scale"), where, f"candidates[{k}].limit_scale", null=False)
+
+
+def _check_nodes(d, where: str, key: str) -> None:
+    """A direct solution's nodes: ``t`` (s), ``q`` (rad), ``qd`` (rad/s), ``duration``."""
+    if not isinstance(d, dict):
+        raise InputError(f"{where}: field {key!r} must be an object")
+    if d.get("duration") is not None:
+        _number(d["duration"], where, f"{key}.duration", null=False)
+    for sub in ("t", "q", "qd"):
+        if sub in d:
+            _array(d, sub, f"{where}, field {key!r}", 1 if sub == "t" else 2)
+
+
+def _check_payload(data: dict, where: str) -> None:
+    """The numbers of a payload answer (``strongarm payload --out``)."""
+    for key in PAYLOAD_KEYS:
+        if key in data:
+            _number(data[key], where, key)
+    curve = data.get("curve")
+    if curve is not None:
+        if not isinstance(curve, list) or not all(isinstance(r, dict) for r in curve):
+            raise InputError(f"{where}: field 'curve' must be a list of objects")
+        for k, row in enumerate(curve):
+            for key in CURVE_KEYS:
+                if key in row:
+                    _number(row[key], where, f"curve[{k}].{key}")
+
+
 def check_document(data: dict, where: str = "result", need_samples: bool = True) -> dict:
     """Check a result document's fields (see the README, "JSON result"); returns the
     sample arrays ``{t, q, qd, qdd, tau}`` (those present; ``t`` and ``q`` required when
-    ``need_samples``).
+    ``need_samples``). A payload answer's own numbers are checked, then its trajectory.
 
     Raises
     ------
     InputError
         Naming the first field that is missing, of the wrong type or shape, non-finite,
         or inconsistent (``t`` from 0 to ``duration``, strictly increasing; each other
-        sample field one row per time and one column per joint).
+        sample field one row per time and one column per joint; switching times and
+        arcs within [0, ``duration``]).
     """
     if not isinstance(data, dict):
         raise InputError(f"{where}: must be a JSON object (a strongarm result)")
+    if data.get("format") == PAYLOAD_FORMAT:
+        _check_payload(data, where)
+        if not isinstance(data.get("trajectory"), dict):
+            raise InputError(f"{where}: the payload result has no trajectory (no payload was "
+                             "found)")
+        return check_document(data["trajectory"], f"{where} (trajectory)", need_samples)
+    _check_numbers(data, where)
     if "success" in data and not isinstance(data["success"], bool):
         raise InputError(f"{where}: field 'success' must be true or false")
     out = {}

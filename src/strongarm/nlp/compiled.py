@@ -25,6 +25,7 @@ import hashlib
 import os
 import shlex
 import shutil
+import signal
 import subprocess
 import tempfile
 import warnings
@@ -171,15 +172,34 @@ def _library_from_source(source: str, label: str, cc: list[str],
         c_file = Path(tmp) / f"{label}.c"
         c_file.write_text(source)
         out = Path(tmp) / path.name
-        run = subprocess.run([*cc, *flags, "-o", str(out), str(c_file)],
-                             capture_output=True, text=True, timeout=600)
-        if run.returncode != 0:
-            raise RuntimeError(f"{' '.join(cc)} exited with {run.returncode}: "
-                               f"{run.stderr.strip()[:500]}")
+        code, err = _compile([*cc, *flags, "-o", str(out), str(c_file)])
+        if code != 0:
+            raise RuntimeError(f"{' '.join(cc)} exited with {code}: {err.strip()[:500]}")
         os.chmod(out, 0o755)
         os.replace(out, path)
     _prune(folder, keep=path)
     return path
+
+
+def _compile(command: list[str], timeout: float = 600.0) -> tuple[int, str]:
+    """Run the C compiler; returns its exit code and stderr.
+
+    The compiler runs in a process group of its own, killed whole when this process is
+    interrupted (or the compiler times out): killing ``cc`` alone leaves its ``cc1``
+    compiling on into a deleted directory.
+    """
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except BaseException:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+        raise
+    return proc.returncode, err
 
 
 def _prune(folder: Path, keep: Path) -> None:
