@@ -75,12 +75,15 @@ def test_unsolvable_request_is_not_success():
     res = solve(pb, starts=2, seed=0, solver=SolverOptions(max_iter=60))
     assert not res.success and res.status in (1, 2)
     assert "feasible" in res.message or "verification" in res.message
-    # and why: no torque history at all does T1 within 2 s at 1 % of static effort (the
-    # fastest one takes about 10 s)
+    # and why, as far as a 2-start request affords (strongarm.planning.budget): one
+    # time-optimal guess (which does not converge here: no torque history found) and no
+    # minimum-effort bound, which the explanation says it did not compute
     from strongarm.planning.bounds import explain_failure
 
     why = explain_failure(res)
-    assert "out of reach within max_duration = 2 s: the fastest torque history" in why, why
+    assert why.startswith("tried 2 random ("), why
+    assert "not computed, over budget (2 random starts; computed from 13 on)" in why, why
+    assert "the minimum-effort bound" in why and "strongarm bangbang" in why
 
 
 @pytest.mark.parametrize("method", ["sqp", "ipopt", "casadi-sqp"])

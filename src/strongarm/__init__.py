@@ -44,6 +44,7 @@ _API: dict[str, tuple[str, str]] = {
     "ProblemOptions": ("nlp.problem", "ProblemOptions"),
     "SolverOptions": ("nlp.solvers", "SolverOptions"),
     "Tolerances": ("planning.verification", "Tolerances"),
+    "Budget": ("planning.budget", "Budget"),
     # planning and its results
     "solve": ("planning.planner", "solve"),
     "TrajectoryResult": ("planning.result", "TrajectoryResult"),
@@ -68,9 +69,11 @@ _API: dict[str, tuple[str, str]] = {
     "write_report": ("display.report", "write_report"),
     # errors
     "InputError": ("errors", "InputError"),
+    "WorkerError": ("_pool", "WorkerError"),
 }
 
 __all__ = [
+    "Budget",
     "EffortBoundResult",
     "InputError",
     "Limits",
@@ -91,6 +94,7 @@ __all__ = [
     "TrajectoryResult",
     "URDFRobot",
     "VerificationReport",
+    "WorkerError",
     "animate",
     "example_robot",
     "load_result",
@@ -108,6 +112,7 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from ._pool import WorkerError
     from .baselines.effortbound import EffortBoundResult, solve_effort_bound
     from .baselines.timeoptimal import TimeOptimalResult, solve_time_optimal
     from .display.animation import animate
@@ -124,6 +129,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.task import get_task as paper_task
     from .nlp.problem import ProblemOptions, TrajectoryProblem
     from .nlp.solvers import SolverOptions
+    from .planning.budget import Budget
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
     from .planning.verification import Tolerances, VerificationReport, verify

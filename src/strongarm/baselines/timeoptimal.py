@@ -164,8 +164,9 @@ class TimeOptimalResult(OptimizeResult):
             Keys ``success, message, duration, t, q, qd, qdd, tau, switch_times, arcs,
             final_state_error, direct_duration, limits, task, robot, paper_duration,
             units`` and a few diagnostics (``method``, ``status``, ``n_intervals``,
-            ``mesh_history``, ``wall_time_s``). ``paper_duration`` is the paper's Bang-bang
-            time (s) when robot, task and limits are the paper's, else ``None``.
+            ``mesh_history``, ``guesses``: one entry per guess, ``wall_time_s``).
+            ``paper_duration`` is the paper's Bang-bang time (s) when robot, task and
+            limits are the paper's, else ``None``.
         """
         s = self.sample(samples)
         return {
@@ -181,6 +182,7 @@ class TimeOptimalResult(OptimizeResult):
             "direct_duration": float(self.direct_duration),
             "n_intervals": int(self.n_intervals),
             "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
+            "guesses": self.guesses,
             "direct": self._direct_nodes(),
             "wall_time_s": float(self.wall_time_s),
             "limits": self._limits.to_dict(),

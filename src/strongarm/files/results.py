@@ -127,8 +127,10 @@ def _check_numbers(data: dict, where: str) -> None:
         _rows(data.get(key), where, key)
     if data.get("x") is not None:
         _numbers(data["x"], where, "x")
-    switches = _rows(data.get("switch_times"), where, "switch_times")
-    for times in switches or []:
+    switches = data.get("switch_times")
+    if isinstance(switches, list) and not any(isinstance(v, list) for v in switches):
+        switches = [switches]  # one sequence for all joints (older stand-ins)
+    for times in _rows(switches, where, "switch_times") or []:
         if np.any(np.diff(times) < 0) or any(not 0 <= t <= top for t in times):
             raise InputError(f"{where}: field 'switch_times' must hold, per joint, times "
                              f"from 0 to 'duration' ({dur} s) in increasing order")
@@ -209,7 +211,6 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
             raise InputError(f"{where}: the payload result has no trajectory (no payload was "
                              "found)")
         return check_document(data["trajectory"], f"{where} (trajectory)", need_samples)
-    _check_numbers(data, where)
     if "success" in data and not isinstance(data["success"], bool):
         raise InputError(f"{where}: field 'success' must be true or false")
     out = {}
@@ -257,6 +258,7 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
                                         for f in ("length", "mass")) for k in links)):
         raise InputError(f"{where}: field 'robot.links' must be a list of objects with "
                          f"numeric 'length' (m) and 'mass' (kg)")
+    _check_numbers(data, where)
     return out
 
 
