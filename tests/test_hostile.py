@@ -223,8 +223,9 @@ def _solving(pgid: int) -> bool:
 
 
 @pytest.fixture(scope="module")
-def signal_cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("signal-cache")
+def session_cache(tmp_path_factory):
+    """The test session's cache (tests/conftest.py): kernels compiled once serve all."""
+    return Path(os.environ.get("STRONGARM_CACHE") or tmp_path_factory.mktemp("cache"))
 
 
 SIGNAL_COMMANDS = {
@@ -247,19 +248,19 @@ SIGNAL_COMMANDS = {
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
 @pytest.mark.parametrize("jobs", [1, 2])
 @pytest.mark.parametrize("command", sorted(SIGNAL_COMMANDS))
-def test_a_signal_stops_every_command_at_once(command, jobs, sig, signal_cache, tmp_path):
+def test_a_signal_stops_every_command_at_once(command, jobs, sig, session_cache, tmp_path):
     import signal
     import subprocess
     import time
 
     out = tmp_path / "out"
     out.mkdir()
-    proc = _cli([*SIGNAL_COMMANDS[command](out), "--jobs", jobs], signal_cache)
+    proc = _cli([*SIGNAL_COMMANDS[command](out), "--jobs", jobs], session_cache)
     deadline = time.monotonic() + 180  # a cold cache compiles its kernels first
     while not _solving(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.1)
     assert proc.poll() is None, f"{command} ended before the signal: {proc.stderr.read()}"
-    time.sleep(1.0)  # into the solvers (IPOPT, the SQP, a pool, the effort bound ...)
+    time.sleep(0.5)  # into the solvers (IPOPT, the SQP, a pool, the effort bound ...)
     proc.send_signal(getattr(signal, sig))
     try:
         _, err = proc.communicate(timeout=STOP_CEILING_S)
@@ -319,19 +320,19 @@ REQUESTS = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(REQUESTS))
-def test_small_requests_answer_in_seconds(name, tmp_path, tmp_path_factory):
+def test_small_requests_answer_in_seconds(name, tmp_path, session_cache):
     import shutil
     import subprocess
 
     (tmp_path / "arm.toml").write_text(SPEC_D.format(urdf=EXAMPLES / "planar3.urdf"))
     args, codes = REQUESTS[name]
     args = [a.replace("{tmp}", str(tmp_path)) for a in args] + ["--no-progress"]
-    warm = tmp_path_factory.mktemp("warm")
-    _cli(args, warm).communicate(timeout=600)  # compiles the kernels
+    _cli(args, session_cache).communicate(timeout=600)  # compiles the kernels
     shutil.rmtree(tmp_path / "an", ignore_errors=True)
-    cold = tmp_path_factory.mktemp("cold")
-    if (warm / "kernels").is_dir():
-        shutil.copytree(warm / "kernels", cold / "kernels")  # no baselines: computed anew
+    cold = tmp_path / "cache"  # the compiled kernels, no baselines: those are computed
+    (session_cache / "kernels").mkdir(parents=True, exist_ok=True)
+    cold.mkdir()
+    (cold / "kernels").symlink_to(session_cache / "kernels")
     proc = _cli(args, cold)
     try:
         out, err = proc.communicate(timeout=ANSWER_CEILING_S)
