@@ -283,6 +283,45 @@ def test_a_signal_stops_every_command_at_once(command, jobs, sig, session_cache,
                             "analysis.sqlite-shm"}, written
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_an_interrupted_dask_run_cancels_its_tasks_and_keeps_the_cluster(sig, session_cache,
+                                                                         tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        def queued() -> int:
+            return sum(len(v) for v in client.processing().values()) + len(client.who_has())
+
+        proc = _cli(["analysis", "second", "--tasks", "T1", "--splines", "3", "--starts",
+                     "200", "--init", "random", "--scheduler", cluster.scheduler_address,
+                     "--out", tmp_path / "an", "--no-progress"], session_cache)
+        deadline = time.monotonic() + 120
+        while not queued() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert proc.poll() is None and queued(), "no task reached the cluster"
+        time.sleep(0.5)
+        proc.send_signal(getattr(signal, sig))
+        try:
+            _, err = proc.communicate(timeout=STOP_CEILING_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            pytest.fail(f"{sig} did not stop a Dask run within {STOP_CEILING_S} s")
+        assert proc.returncode == 130, err[-2000:]
+        for _ in range(50):  # the scheduler forgets the cancelled tasks
+            if not queued():
+                break
+            time.sleep(0.1)
+        assert queued() == 0
+        assert len(client.scheduler_info()["workers"]) == 1  # not its cluster to stop
+
+
 # The four requests of issue 20 that took minutes once the seeds came (150-570 s here):
 # each answers as its input deserves, within the ceiling, once its kernels are compiled
 # (a warm-up run compiles them; the answer is timed with an empty baseline cache).

@@ -103,20 +103,28 @@ def lookup(robot, task, limits, guesses: int = 0) -> float | None:
 def time_optimal(robot, task, limits, intervals: int = 100,
                  guesses: int = TIME_OPTIMAL_GUESSES, seed: int = 0,
                  samples: int = TIME_OPTIMAL_SAMPLES, use_cache: bool = True,
-                 jobs: int | None = None, progress=None) -> dict:
+                 jobs: int | None = None, progress=None, refine: bool = True) -> dict:
     """The time-optimal result as JSON (verified or not: see ``success``), from the cache
-    (an entry of at least ``guesses`` guesses) or computed (and cached)."""
+    (an entry of at least ``guesses`` guesses) or computed (and cached).
+
+    ``refine=False`` (a seed's need): the best direct solution of the guesses, without
+    mesh doubling and Bang-bang switching times (they cost more than a few guesses);
+    kept apart from the refined baselines, and a refined entry serves it too.
+    """
     from .timeoptimal import solve_time_optimal
 
     settings = {"intervals": int(intervals), "seed": int(seed)}
+    kinds = [settings] if refine else [settings, settings | {"refine": False}]
     if use_cache:
-        hit = load(robot, task, limits, verified=False, guesses=guesses, **settings)
-        if hit is not None and len(hit.get("t", [])) >= samples:
-            return hit
+        for kind in kinds:
+            hit = load(robot, task, limits, verified=False, guesses=guesses, **kind)
+            if hit is not None and len(hit.get("t", [])) >= samples:
+                return hit
     res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
-                             seed=seed, jobs=jobs, progress=progress)
+                             seed=seed, jobs=jobs, progress=progress, refine_mesh=refine,
+                             bangbang=refine)
     data = res.to_dict(samples)
-    store(robot, task, limits, data, **settings)
+    store(robot, task, limits, data, **kinds[-1])
     return data
 
 

@@ -35,9 +35,11 @@ def register(sub) -> None:
     p.add_argument("--points", type=int, default=None,
                    help="N constraint points (default: 100 up to 10 splines, 10 per spline "
                         "beyond)")
+    from ..planning.budget import rule
+
     p.add_argument("--starts", type=int, default=16,
                    help="random starts (nlp: of the unloaded problem and of the payload NLP; "
-                        "bisect: per probe when the warm start fails; default 16)")
+                        f"bisect: per probe when the warm start fails; default 16); {rule()}")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--resolution", type=float, default=0.01,

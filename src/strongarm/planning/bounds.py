@@ -121,7 +121,7 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
     horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
     if pb.effort:
         if skipped:
-            parts.append(budget.over(skipped, bound_hint(pb.options.max_duration)))
+            parts.append(budget.over(skipped, bound_hint(pb.options.max_duration, pb.robot)))
         return "; ".join(parts)
     fastest = info.get("time_optimal")
     if fastest is not None and fastest > pb.options.max_duration:
@@ -151,5 +151,5 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
         skipped.append(f"whether any torque history within {horizon:g} s can do the task "
                        "(the minimum-effort bound)")
     if skipped:
-        parts.append(budget.over(skipped, bound_hint(horizon)))
+        parts.append(budget.over(skipped, bound_hint(horizon, pb.robot)))
     return "; ".join(parts)

@@ -45,11 +45,16 @@ class Budget:
         Direct-transcription guesses of the time-optimal seed (>= 1).
     bound_guesses : int
         Guesses of the minimum-effort bound; 0: not computed (a cached one is used).
+    refine : bool
+        Whether a time-optimal seed computed here is refined into the baseline (mesh
+        doubling, Bang-bang switching times) -- what the time-optimal ratio reports
+        need; a seed alone does not. Refined from the same request size on as the bound.
     """
 
     starts: int
     time_optimal_guesses: int
     bound_guesses: int
+    refine: bool = True
 
     @classmethod
     def for_request(cls, starts: int) -> Budget:
@@ -69,7 +74,7 @@ class Budget:
         share = min(1.0, int(starts) / FULL_STARTS)
         bound = math.floor(BOUND_GUESSES * share + 1e-9)
         return cls(int(starts), max(MIN_GUESSES, round(TIME_OPTIMAL_GUESSES * share)),
-                   bound if bound >= MIN_BOUND_GUESSES else 0)
+                   bound if bound >= MIN_BOUND_GUESSES else 0, bound >= MIN_BOUND_GUESSES)
 
     @classmethod
     def full(cls) -> Budget:
@@ -109,6 +114,7 @@ def rule() -> str:
     """The scaling rule in words (for help texts and the README)."""
     return (f"seeds and bounds scale with the random starts: the time-optimal seed gets "
             f"{TIME_OPTIMAL_GUESSES} guesses per {FULL_STARTS} starts (at least "
-            f"{MIN_GUESSES}), the minimum-effort bound {BOUND_GUESSES} per {FULL_STARTS} "
-            f"(computed from {Budget.bound_from()} starts on, else only read from the "
-            f"cache); {FULL_STARTS} or more: the full baselines of strongarm bangbang")
+            f"{MIN_GUESSES}; refined into the baseline from {Budget.bound_from()} starts "
+            f"on), the minimum-effort bound {BOUND_GUESSES} per {FULL_STARTS} (computed "
+            f"from {Budget.bound_from()} starts on, else only read from the cache); "
+            f"{FULL_STARTS} or more: the full baselines of strongarm bangbang")

@@ -196,10 +196,16 @@ def use_transcription(problem: TrajectoryProblem, transcription: bool | None) ->
     return bool(transcription)
 
 
-def bound_hint(horizon: float) -> str:
-    """How to get a minimum-effort bound a budget skipped (it is then read from the cache)."""
-    return (f"strongarm bangbang --objective effort --max-duration {horizon:g} computes the "
-            "bound for the next run")
+def bound_hint(horizon: float, robot) -> str:
+    """How to get a minimum-effort bound a budget skipped (it is then read from the
+    cache): the command for the built-in arm, the library call for any other."""
+    from ..model.robots.planar import PlanarRR
+
+    if isinstance(robot, PlanarRR):
+        return (f"strongarm bangbang --objective effort --max-duration {horizon:g} "
+                "computes the bound for the next run")
+    return (f"strongarm.baselines.cache.effort_bound(robot, task, limits, {horizon:g}) "
+            "computes it for the next run")
 
 
 def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProblem], object],
@@ -248,7 +254,7 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
         _say(progress, f"time-optimal trajectory of {task.name} "
                        f"({budget.time_optimal_guesses} guesses; cached after the first run)")
         data = cache.time_optimal(robot, task, limits, guesses=budget.time_optimal_guesses,
-                                  jobs=jobs)
+                                  jobs=jobs, refine=budget.refine)
         nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
         if nodes.get("t") and data.get("status") != 1:  # 1: no direct solve converged
             info["time_optimal"] = float(nodes["duration"])
