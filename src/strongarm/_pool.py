@@ -9,9 +9,10 @@ process may use.
 
 How workers start (:func:`worker_context`, the one choice for every pool of strongarm):
 
-* ``fork`` while this process runs no other thread: a worker is a copy, nothing is
-  imported again, solvers built here are inherited. Fork is unsafe only once other
-  threads run: a lock one of them holds (stdout's, a logger's) stays locked in the copy.
+* ``fork`` on Linux while this process runs no other thread: a worker is a copy,
+  nothing is imported again, solvers built here are inherited. Fork is unsafe only once
+  other threads run: a lock one of them holds (stdout's, a logger's) stays locked in the
+  copy.
 * otherwise (a notebook kernel's threads, a progress bar's, Dask's): ``spawn`` whose
   workers do not import the caller's main module. Plain ``spawn`` and ``forkserver``
   re-run the main module of the caller in every worker; a script without an
@@ -33,6 +34,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
@@ -119,9 +121,9 @@ def _refers_to_main(work) -> bool:
 
 def worker_context(work=None) -> multiprocessing.context.BaseContext:
     """The start method of strongarm's workers for ``work`` (see the module notes)."""
-    if os.name == "posix" and threading.active_count() == 1 \
-            and "fork" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("fork")  # single-threaded: a copy is safe
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        # single-threaded: a copy is safe (not on macOS, whose system frameworks are not)
+        return multiprocessing.get_context("fork")
     if os.name != "posix" or _refers_to_main(work):
         return multiprocessing.get_context("spawn")
     return _OwnSpawnContext()
