@@ -8,13 +8,11 @@ import signal
 import subprocess
 import sys
 import textwrap
-import threading
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from strongarm import _interrupt, _pool
+from strongarm import _interrupt
 from strongarm.planning.budget import FULL_STARTS, MIN_BOUND_GUESSES, Budget
 
 SRC = str(Path(__file__).resolve().parent.parent / "src")
@@ -103,27 +101,31 @@ def test_a_user_handler_that_does_not_raise_is_no_interrupt():
         signal.signal(signal.SIGINT, old)
 
 
-def test_start_method_follows_threads_and_main_module_references(monkeypatch):
-    # fork only while no other thread runs; else spawn without the caller's main module,
-    # unless the work names something of __main__ (then plain spawn)
-    import multiprocessing
+START_METHODS = """
+import multiprocessing, sys, threading
+import numpy as np
+from strongarm import _pool
+print("alone", _pool.worker_context().get_start_method())
+class ScriptRobot:  # defined in __main__, as in a user's script
+    pass
+stop = threading.Event()
+threading.Thread(target=stop.wait).start()
+print("threads", type(_pool.worker_context(np.zeros(3))).__name__)
+print("main", type(_pool.worker_context([ScriptRobot()])).__name__,
+      _pool._refers_to_main(ScriptRobot()))
+stop.set()
+"""
 
-    if threading.active_count() != 1:
-        pytest.skip("another thread runs in this test process")
-    assert _pool.worker_context().get_start_method() == "fork"
-    main_class = type("ScriptRobot", (), {"__module__": "__main__"})
-    monkeypatch.setattr(sys.modules["__main__"], "ScriptRobot", main_class, raising=False)
-    stop = threading.Event()
-    t = threading.Thread(target=stop.wait)
-    t.start()
-    try:
-        assert isinstance(_pool.worker_context(np.zeros(3)), _pool._OwnSpawnContext)
-        assert _pool._refers_to_main(main_class())
-        plain = type(multiprocessing.get_context("spawn"))
-        assert type(_pool.worker_context([main_class()])) is plain
-    finally:
-        stop.set()
-        t.join()
+
+def test_start_method_follows_threads_and_main_module_references(tmp_path):
+    # fork only while no other thread runs (Linux); else spawn without the caller's main
+    # module, unless the work names something of __main__ (then plain spawn). In a
+    # fresh process: this one may run threads of earlier tests.
+    proc = _python(START_METHODS, tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.splitlines()
+    assert lines == [f"alone {'fork' if sys.platform.startswith('linux') else 'spawn'}",
+                     "threads _OwnSpawnContext", "main SpawnContext True"], lines
 
 
 UNGUARDED = """
