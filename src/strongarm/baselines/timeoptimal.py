@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .._interrupt import interruptible, watching
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
 from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
@@ -61,7 +62,9 @@ TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
 # The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
 # for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
-_GUESS_IPOPT = {"max_iter": 1000, "max_wall_time": 15.0}
+# It counts iterations, never seconds: which guesses converge must not depend on the
+# machine (the 15 s wall-time cap this replaces rarely bound at 10 ms per iteration).
+_GUESS_IPOPT = {"max_iter": 1000}
 _CONVERGED = CONVERGED
 
 Arc = tuple[float, float, str]
@@ -161,8 +164,9 @@ class TimeOptimalResult(OptimizeResult):
             Keys ``success, message, duration, t, q, qd, qdd, tau, switch_times, arcs,
             final_state_error, direct_duration, limits, task, robot, paper_duration,
             units`` and a few diagnostics (``method``, ``status``, ``n_intervals``,
-            ``mesh_history``, ``wall_time_s``). ``paper_duration`` is the paper's Bang-bang
-            time (s) when robot, task and limits are the paper's, else ``None``.
+            ``mesh_history``, ``guesses``: one entry per guess, ``wall_time_s``).
+            ``paper_duration`` is the paper's Bang-bang time (s) when robot, task and
+            limits are the paper's, else ``None``.
         """
         s = self.sample(samples)
         return {
@@ -178,6 +182,7 @@ class TimeOptimalResult(OptimizeResult):
             "direct_duration": float(self.direct_duration),
             "n_intervals": int(self.n_intervals),
             "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
+            "guesses": self.guesses,
             "direct": self._direct_nodes(),
             "wall_time_s": float(self.wall_time_s),
             "limits": self._limits.to_dict(),
@@ -389,7 +394,8 @@ def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.n
     lbg = np.r_[np.zeros(nx * k), MIN_DURATION]
     ubg = np.r_[np.zeros(nx * k), MAX_DURATION]
     w0 = np.r_[seg.durations, np.asarray(states, float).ravel()]
-    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    with watching():  # IPOPT swallows Ctrl-C: raised here instead of a failed solve
+        sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     stats = solver.stats()
     w = np.asarray(sol["x"]).ravel()
     durations = np.maximum(w[:k], 0.0)
@@ -436,6 +442,7 @@ def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
 
 
 # ============================================================================ main
+@interruptible
 def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        n_intervals: int = 100, guesses: int = 8, seed: int = 0,
                        refine_mesh: bool = True, rel_tol: float = 1e-3,

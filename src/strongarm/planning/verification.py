@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._interrupt import check as check_interrupt
 from ..model.spline import SplineTrajectory
 
 # Which rule certified a result, written into every report: 1 was the open-loop
@@ -295,6 +296,7 @@ def _planned_rhs(robot, trajectory: SplineTrajectory, torque=None):
 
 def _integrate(rhs, a: float, b: float, y: np.ndarray, rtol: float, atol: float):
     sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol)
+    check_interrupt()  # one the C dynamics swallowed
     if not sol.success or not np.all(np.isfinite(sol.y)):
         return None, f"integration failed at t = {a:.6g} s: {sol.message}"
     return sol.y[:, -1], "ok"
@@ -386,6 +388,7 @@ def open_loop_drift(robot, task, trajectory: SplineTrajectory, rtol: float = 1e-
     for a, b in zip(knots[:-1], knots[1:], strict=True):
         sol = solve_ivp(rhs, (float(a), float(b)), y, method="DOP853", rtol=rtol, atol=atol,
                         events=leaves)
+        check_interrupt()
         if sol.status != 0 or not np.all(np.isfinite(sol.y)):
             end = float(sol.t[-1]) if sol.t.size else float(a)
             return float("inf"), DRIFT_CAP, end
