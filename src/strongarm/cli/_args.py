@@ -81,6 +81,9 @@ def build_task(args, robot):
 
     explicit = [args.start_position, args.end_position, args.start_velocity, args.end_velocity]
     if args.task is not None and not args.task.strip():
+        for k in ("start_position", "end_position", "start_velocity", "end_velocity"):
+            if getattr(args, k) is not None:  # a malformed vector says so first
+                floats(getattr(args, k), "--" + k.replace("_", "-"))
         raise InputError("--task is empty; give a built-in task T1..T4")
     if args.task and any(e is not None for e in explicit):
         raise InputError("give either --task or explicit --start-position/--end-position, "

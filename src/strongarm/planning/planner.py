@@ -49,7 +49,8 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     solver : SolverOptions, optional
     init : {"seeded", "random", "continuation"}
         ``"seeded"``: starts that know the dynamics first (see :mod:`strongarm.planning.seeds`:
-        fitted to the time-optimal trajectory and the solution on fewer splines embedded
+        fitted to the time-optimal trajectory -- from 8 splines on, with fewer only if
+        no random start is feasible -- and the solution on fewer splines embedded
         exactly), then the random starts, solved as ``"continuation"`` does; the
         minimum-effort seed only if none of them is feasible. ``"random"``: the paper's
         protocol only (knots uniform in [-pi, pi] rad, T0 = 1 s). ``"continuation"``: the
@@ -124,7 +125,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                    progress: bool, guesses, transcription: bool | None,
                    seeds, simulate: bool = True, budget=None) -> TrajectoryResult:
     from .multistart import INITS, StartSpec, run_one, run_starts
-    from .seeds import effort_seeds, seeds_for
+    from .seeds import effort_seeds, seeds_for, time_optimal_seeds
 
     if init not in INITS:
         raise ValueError(f"init must be one of {INITS}, got {init!r}")
@@ -165,6 +166,12 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                                     jobs, progress, budget)
         run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
     outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
+    if computed and info.pop("time_optimal_deferred", False) and not any(
+            o.feasible for o in outcomes):
+        # few splines: the time-optimal seed only where the random starts failed
+        more, extra = time_optimal_seeds(problem, jobs, progress, budget)
+        info |= extra
+        run([(sd.family, sd.x0, sd.as_is) for sd in more])
     if computed and not problem.effort and not any(o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
         # (seeded or random) was feasible, and the task is not too slow for max_duration

@@ -5,7 +5,9 @@ For a problem on n splines the seeded initialisation tries, before the random st
 
 * ``"time-optimal"`` (time, energy and weighted objectives): the knots fitted to the
   time-optimal trajectory of the same task and torque limits (direct multiple shooting,
-  :mod:`strongarm.baselines.timeoptimal`, cached on disk);
+  :mod:`strongarm.baselines.timeoptimal`, cached on disk) -- from
+  :data:`TIME_OPTIMAL_FROM` splines on; with fewer, only when no random start is
+  feasible (:func:`time_optimal_seeds`);
 * ``"effort"`` (same objectives, only when the other seeds give nothing feasible): the
   minimum-effort spline trajectory of the same problem within
   :data:`~strongarm.baselines.effortbound.DEFAULT_HORIZON` s -- when its certified limit scale is
@@ -154,6 +156,10 @@ TRANSCRIPTION_MAX_DOF = 3
 # extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
 # whose few-spline optima the time-optimal seed and the random starts already reach
 REFINED_FROM = 8
+# Below this many splines the time-optimal seed is only computed when no other start is
+# feasible: with 6 splines on T1-T4 it never changed the best T, while its one-off
+# direct transcription was most of a first run (benchmarks/bench_init.py, README).
+TIME_OPTIMAL_FROM = 8
 _MEMO: dict[str, object] = {}
 _MEMO_SIZE = 256
 
@@ -250,18 +256,12 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
                 seeds.append(Seed("transcription", fit_knots(
                     problem, np.asarray(c["t"]), np.asarray(c["q"]), np.asarray(c["qd"]),
                     limit_scale=c["limit_scale"])))
+    elif tx and min(problem.n_splines) >= TIME_OPTIMAL_FROM:
+        more, extra = time_optimal_seeds(problem, jobs, progress, budget)
+        seeds += more
+        info |= extra
     elif tx:
-        _say(progress, f"time-optimal trajectory of {task.name} "
-                       f"({budget.time_optimal_guesses} guesses; cached after the first run)")
-        data = cache.time_optimal(robot, task, limits, guesses=budget.time_optimal_guesses,
-                                  jobs=jobs, refine=budget.refine)
-        nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
-        if nodes.get("t") and data.get("status") != 1:  # 1: no direct solve converged
-            info["time_optimal"] = float(nodes["duration"])
-        if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
-            seeds.append(Seed("time-optimal", fit_knots(
-                problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]),
-                np.asarray(nodes["qd"]))))
+        info["time_optimal_deferred"] = True  # planner: only if no other start is feasible
     ns = set(problem.n_splines)
     if len(ns) == 1 and problem.n_splines[0] >= REFINED_FROM:
         chain = refinement_chain(problem.n_splines[0])
@@ -270,6 +270,31 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
             prev = _memo(_key("seed", low, tx, context), lambda: solve_seeded(low))
             if prev.success:
                 seeds.append(Seed("refined", embed(low, prev.x, problem), as_is=True))
+    return seeds, info
+
+
+def time_optimal_seeds(problem: TrajectoryProblem, jobs: int = 1, progress: bool = False,
+                       budget: Budget | None = None) -> tuple[list[Seed], dict]:
+    """The ``"time-optimal"`` seed: the knots fitted to the direct time-optimal solution
+    of the same task and torque limits (cached on disk; ``budget`` sets its guesses).
+    Returns the seeds and ``{time_optimal}`` (T of the converged direct solution, s, or
+    None)."""
+    from ..baselines import cache
+
+    budget = budget or Budget.full()
+    _say(progress, f"time-optimal trajectory of {problem.task.name} "
+                   f"({budget.time_optimal_guesses} guesses; cached after the first run)")
+    data = cache.time_optimal(problem.robot, problem.task, problem.limits,
+                              guesses=budget.time_optimal_guesses, jobs=jobs,
+                              refine=budget.refine)
+    nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
+    info = {"time_optimal": None}
+    if nodes.get("t") and data.get("status") != 1:  # 1: no direct solve converged
+        info["time_optimal"] = float(nodes["duration"])
+    seeds = []
+    if nodes.get("t") and nodes["duration"] <= problem.options.max_duration:
+        seeds.append(Seed("time-optimal", fit_knots(
+            problem, np.asarray(nodes["t"]), np.asarray(nodes["q"]), np.asarray(nodes["qd"]))))
     return seeds, info
 
 
