@@ -39,6 +39,11 @@ _API: dict[str, tuple[str, str]] = {
     "Task": ("model.task", "Task"),
     "paper_task": ("model.task", "get_task"),
     "Limits": ("model.limits", "Limits"),
+    # the world around the arm
+    "Scene": ("model.scene.scene", "Scene"),
+    "Box": ("model.scene.scene", "Box"),
+    "Sphere": ("model.scene.scene", "Sphere"),
+    "Cylinder": ("model.scene.scene", "Cylinder"),
     # the problem and its solver settings
     "TrajectoryProblem": ("nlp.problem", "TrajectoryProblem"),
     "ProblemOptions": ("nlp.problem", "ProblemOptions"),
@@ -71,6 +76,8 @@ _API: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "Box",
+    "Cylinder",
     "EffortBoundResult",
     "InputError",
     "Limits",
@@ -83,7 +90,9 @@ __all__ = [
     "ProblemOptions",
     "RobotModel",
     "SavedResult",
+    "Scene",
     "SolverOptions",
+    "Sphere",
     "Task",
     "TimeOptimalResult",
     "Tolerances",
@@ -120,6 +129,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.robots.base import RobotModel
     from .model.robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
     from .model.robots.urdf import URDFRobot, example_robot
+    from .model.scene.scene import Box, Cylinder, Scene, Sphere
     from .model.task import Task
     from .model.task import get_task as paper_task
     from .nlp.problem import ProblemOptions, TrajectoryProblem

@@ -39,6 +39,26 @@ def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
     return ca.Function(name, [x, rows, ks, sh], list(out) if isinstance(out, tuple) else [out])
 
 
+def _derivatives(pb, c, xs, rs, w):
+    """dc/dx and the Hessian of w.c. Rows past ``pb.n_plain_rows`` (clearance) depend on x
+    only through the positions q, which are linear in x: their derivatives are taken in q
+    (a handful of joints instead of every knot) and mapped with the constant dq/dx."""
+    n_plain = getattr(pb, "n_plain_rows", c.shape[0])
+    if n_plain == c.shape[0]:
+        return ca.jacobian(c, xs), ca.hessian(ca.dot(w, c), xs)[0]
+    q = pb._q_point(xs, rs)
+    Q = ca.jacobian(q, xs)
+    qs = ca.SX.sym("q", q.shape[0])
+    d = ca.vertcat(*[e.q_function(qs) for e in pb.extra_constraints])
+    wq = ca.SX.sym("w", d.shape[0])
+    jq = ca.Function("jq", [qs], [ca.jacobian(d, qs)])
+    hq = ca.Function("hq", [qs, wq], [ca.hessian(ca.dot(wq, d), qs)[0]])
+    plain, wp = c[:n_plain], w[:n_plain]
+    jac = ca.vertcat(ca.jacobian(plain, xs), ca.mtimes(jq(q), Q))
+    hess = ca.hessian(ca.dot(wp, plain), xs)[0] + ca.mtimes([Q.T, hq(q, w[n_plain:]), Q])
+    return jac, hess
+
+
 class PointwiseNLP:
     """Point-by-point evaluation of a :class:`~strongarm.nlp.problem.TrajectoryProblem`.
 
@@ -69,10 +89,10 @@ class PointwiseNLP:
         self.slot_size = pb.n_params_per_slot
         c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
         pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
-        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(ca.jacobian(c, xs))])
         w = ca.SX.sym("w", n_pc)
-        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w],
-                           [ca.densify(ca.hessian(ca.dot(w, c), xs)[0])])
+        jac, hess_w = _derivatives(pb, c, xs, rs, w)
+        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(jac)])
+        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w], [ca.densify(hess_w)])
         # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
         hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
         hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)

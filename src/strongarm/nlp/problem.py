@@ -69,6 +69,7 @@ class ProblemOptions:
     breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
     payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
     max_payload: float = 1e3  # kg, upper bound of the payload objective's mass
+    scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.clearance)
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -436,6 +437,17 @@ class TrajectoryProblem:
             add(qd / sh, -lim.max_velocity, lim.max_velocity, "velocity")
         if lim.has_acceleration:
             add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
+        from .clearance import point_constraints
+
+        self.extra_constraints = point_constraints(self)  # more kinds, each its own class
+        self.n_plain_rows = len(rows)  # the rows after these depend on x through q only
+        self._q_point = ca.Function("q_point", [xs, rs], [q])
+        for extra in self.extra_constraints:
+            e, lo_, hi_, k_ = extra.rows(q, sh)
+            rows += e
+            lo += lo_
+            hi += hi_
+            kinds += k_
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
         self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows)])

@@ -1,0 +1,146 @@
+"""Clearance as a point-constraint kind: every checked pair keeps ``margin`` apart.
+
+One row per pair of bodies (:mod:`strongarm.model.scene.arm`) at every constraint point:
+the smooth minimum (never above the minimum, :func:`~strongarm.model.scene.distance.smooth_min`)
+of the signed distances between the two bodies' primitives, exact for spheres, capsules
+and the floor and a conservative bound for boxes and cylinders
+(:mod:`strongarm.model.scene.distance`), in metres, bounded below by ``margin +
+ALLOWANCE``. The allowance leaves the exact-mesh certificate
+(:mod:`strongarm.planning.clearance`) room to close its bound between samples.
+
+Rows go through the same machinery as the torque rows: the dense check
+(:func:`strongarm.planning.verification.check_limits`) finds where a pair comes closer
+than the bound between constraint points and refinement adds those times. The
+``shrink`` safety factor tightens the bound by ``(1 - shrink)`` metres.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..model.scene.arm import ArmGeometry, arm_geometry
+from ..model.scene.distance import distance_terms, smooth_min
+from ..model.scene.kinematics import joint_poses
+
+KIND = "clearance"
+ALLOWANCE = 5e-4  # m kept beyond the margin by the planner (room for the certificate)
+
+
+class ClearanceConstraint:
+    """The clearance rows of one robot in one scene.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    scene : Scene
+
+    Attributes
+    ----------
+    geometry : ArmGeometry
+    kind : str
+        ``"clearance"``.
+    lower : float
+        Bound of every row (m): the scene's margin plus :data:`ALLOWANCE`.
+    """
+
+    kind = KIND
+
+    def __init__(self, robot, scene):
+        self.geometry: ArmGeometry = arm_geometry(robot, scene)
+        self.lower = self.geometry.margin + ALLOWANCE
+        q = ca.SX.sym("q", robot.dof)
+        self._distances = ca.Function("pair_distances", [q], [self.distances_sym(q)])
+
+    @property
+    def n_rows(self) -> int:
+        """Rows per point: one per pair."""
+        return len(self.geometry.pairs)
+
+    def distances_sym(self, q) -> ca.SX:
+        """The smoothed signed distance (m) of every pair at symbolic positions ``q``."""
+        geo = self.geometry
+        poses = joint_poses(geo.model, q)
+        placed = []
+        for b in geo.bodies:
+            R, p = poses[b.joint] if not b.obstacle else (np.eye(3), np.zeros(3))
+            placed.append([pr.placed(R, p) for pr in b.prims])
+        rows = []
+        for i, j in geo.pairs:
+            terms = [t for A in placed[i] for B in placed[j] for t in distance_terms(A, B)]
+            rows.append(smooth_min(terms))
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+    def rows(self, q, shrink) -> tuple[list, list[float], list[float], list[tuple[str, int]]]:
+        """Expressions, lower and upper bounds and kinds of the rows at one point.
+
+        Parameters
+        ----------
+        q : casadi.SX
+            Joint positions of the point.
+        shrink : casadi.SX
+            The safety factor (<= 1) refinement lowers: the rows' bound rises by
+            ``1 - shrink`` m.
+        """
+        d = self._distances(q)
+        n = self.n_rows
+        return ([d[k] + shrink - 1.0 for k in range(n)], [self.lower] * n, [np.inf] * n,
+                [(KIND, k) for k in range(n)])
+
+    def q_function(self, q):
+        """The rows' x-dependent part as an expression of symbolic positions ``q`` (the
+        pair distances, m): what :mod:`strongarm.nlp.pointwise` differentiates."""
+        return self._distances(q)
+
+    def distances(self, q: np.ndarray) -> np.ndarray:
+        """Smoothed pair distances (m) at postures ``q``: (K, pairs) for (K, dof)."""
+        q = np.atleast_2d(np.asarray(q, float))
+        f = self._distances.map(q.shape[0])
+        return np.asarray(f(q.T)).T.reshape(q.shape[0], self.n_rows)
+
+    def pair_label(self, k: int) -> str:
+        """``"a / b"`` for pair ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Pair index (the second item of the row's kind).
+        """
+        a, b = self.geometry.pair_names(k)
+        return f"{a} / {b}"
+
+    def check_postures(self, task) -> None:
+        """Refuse a task whose start or end posture is already closer than the planner's
+        bound (the planner could never satisfy its own rows there).
+
+        Parameters
+        ----------
+        task : Task
+            Start and end positions.
+
+        Raises
+        ------
+        InputError
+            Naming the posture, the pair and its distance.
+        """
+        for label, q in (("start", task.start_position), ("end", task.end_position)):
+            d = self.distances(q)[0]
+            if d.size and d.min() < self.lower:
+                k = int(np.argmin(d))
+                raise InputError(
+                    f"the {label} posture leaves {self.pair_label(k)} {1000 * d[k]:.1f} mm "
+                    f"apart in the planner's shapes, less than the margin "
+                    f"{1000 * self.geometry.margin:g} mm (+ {1000 * ALLOWANCE:g} mm); lower "
+                    "[scene] margin, allow the pair or move the posture")
+
+
+def point_constraints(problem) -> list:
+    """The extra point-constraint kinds of ``problem`` (today: clearance, with a scene)."""
+    scene = getattr(problem.options, "scene", None)
+    if scene is None:
+        return []
+    c = ClearanceConstraint(problem.robot, scene)
+    if not c.n_rows:
+        return []
+    return [c]
