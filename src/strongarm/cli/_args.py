@@ -210,7 +210,78 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def make_problem(args, robot, task, limits):
+def add_scene_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("scene (m, base frame; added to a spec's [scene])")
+    g.add_argument("--floor", type=float, default=None, metavar="Z",
+                   help="height of the floor under the arm along -gravity, m")
+    g.add_argument("--box", action="append", default=None, metavar="CX,CY,CZ,SX,SY,SZ",
+                   help="a box obstacle: centre and full edge lengths, m (a planar arm: "
+                        "CX,CY,SX,SY); repeatable")
+    g.add_argument("--sphere", action="append", default=None, metavar="CX,CY,CZ,R",
+                   help="a sphere obstacle: centre and radius, m (a planar arm: CX,CY,R); "
+                        "repeatable")
+    g.add_argument("--margin", type=float, default=None,
+                   help="clearance every checked body keeps, m (default 0.01)")
+    g.add_argument("--no-self-collision", action="store_true",
+                   help="do not check the arm against itself (checked by default for URDF "
+                        "arms with collision geometry; the output then says unchecked)")
+
+
+def build_scene(args, robot, scene=None):
+    """The scene of ``strongarm solve``: the spec's (``scene``) with the command line's
+    obstacles added; for a URDF arm with collision geometry, self-collision alone when
+    nothing else is given. None: nothing is checked."""
+    from dataclasses import replace
+
+    from ..model.scene.arm import has_collision_geometry
+    from ..model.scene.scene import Box, Scene, Sphere
+
+    planar = not hasattr(robot, "urdf_path")
+    dim = 2 if planar else 3
+    boxes, spheres = [], []
+    for text in getattr(args, "box", None) or ():
+        v = floats(text, "--box")
+        if len(v) != 2 * dim:
+            raise InputError(f"--box needs {2 * dim} values (centre, full edge lengths, m) "
+                             f"for this arm, got {len(v)}: {text}")
+        boxes.append(Box(v[:dim], v[dim:], name=f"box{len(boxes) + 1}"))
+    for text in getattr(args, "sphere", None) or ():
+        v = floats(text, "--sphere")
+        if len(v) != dim + 1:
+            raise InputError(f"--sphere needs {dim + 1} values (centre, radius, m) for this "
+                             f"arm, got {len(v)}: {text}")
+        spheres.append(Sphere(v[:dim], v[dim], name=f"sphere{len(spheres) + 1}"))
+    floor, margin = getattr(args, "floor", None), getattr(args, "margin", None)
+    for label, v in (("--floor", floor), ("--margin", margin)):
+        if v is not None and not np.isfinite(v):
+            raise InputError(f"{label} must be finite, got {v}")
+    given = boxes or spheres or floor is not None or margin is not None
+    if scene is None and not given:
+        if planar or getattr(args, "no_self_collision", False) or \
+                not has_collision_geometry(robot):
+            return None
+        scene = Scene()
+    elif scene is None:
+        scene = Scene()
+    names = {o.name for o in scene.obstacles}
+    boxes = [replace(b, name=b.name if b.name not in names else f"cli_{b.name}") for b in boxes]
+    spheres = [replace(b, name=b.name if b.name not in names else f"cli_{b.name}")
+               for b in spheres]
+    changes = {"boxes": (*scene.boxes, *boxes), "spheres": (*scene.spheres, *spheres)}
+    if floor is not None:
+        changes["floor"] = floor
+    if margin is not None:
+        changes["margin"] = margin
+    if getattr(args, "no_self_collision", False):
+        changes["self_collision"] = False
+    scene = replace(scene, **changes)
+    from ..model.scene.arm import arm_geometry
+
+    arm_geometry(robot, scene)  # lengths and names checked now: exit 2 before any work
+    return scene
+
+
+def make_problem(args, robot, task, limits, scene=None):
     from ..baselines.effortbound import DEFAULT_HORIZON
     from ..nlp.problem import ProblemOptions, TrajectoryProblem
 
@@ -223,7 +294,7 @@ def make_problem(args, robot, task, limits):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
     opts = ProblemOptions(n_points=args.points, objective=args.objective,
                           time_weight=args.time_weight, energy_weight=args.energy_weight,
-                          max_duration=max_duration)
+                          max_duration=max_duration, scene=scene)
     return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
 
 

@@ -7,7 +7,9 @@ import time
 from ._args import (
     EXIT_NOT_FOUND,
     add_problem_args,
+    add_scene_args,
     add_solver_args,
+    build_scene,
     check_out,
     make_problem,
     positive_int,
@@ -22,6 +24,7 @@ def register(sub) -> None:
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
     add_problem_args(p, None)
     add_solver_args(p)
+    add_scene_args(p)
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -54,6 +57,7 @@ def summary(res, data: dict) -> str:
                      f"{data['verification']['dense_points']} points")
         lines.append(f"  forward simulation   final state error "
                      f"{data['final_state_error']:.3g} (rad, rad/s)")
+    lines += _clearance_lines(data)
     src = (data.get("limits") or {}).get("sources") or {}
     if src:
         given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
@@ -67,6 +71,30 @@ def summary(res, data: dict) -> str:
     lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
+
+
+def _clearance_lines(data: dict) -> list[str]:
+    """The scene's lines of the summary: certified clearance, closest pair, what was not
+    checked."""
+    sc = data.get("scene")
+    if sc is None:
+        return []
+    cc = (data.get("verification") or {}).get("clearance")
+    out = []
+    if cc is not None and cc.get("clearance_m") is not None:
+        state = "certified" if cc["passed"] else "NOT certified"
+        out.append(f"  clearance            {1000 * cc['clearance_m']:.3g} mm {state} over the "
+                   f"whole motion (margin {1000 * cc['margin_m']:g} mm); closest "
+                   f"{' / '.join(cc['pair'])} at t = {cc['time_s']:.4g} s "
+                   f"({cc['samples'] + cc['extra_samples']} samples, exact meshes)")
+    geo = sc.get("geometry") or {}
+    checks = "self-collision checked" if sc.get("self_collision") else \
+        "self-collision UNCHECKED (--no-self-collision)"
+    out.append(f"  scene                {len(geo.get('pairs', []))} pairs, {checks}")
+    for note in geo.get("notes", []):
+        if not note.startswith("self-collision not"):
+            out.append(f"                       {note}")
+    return out
 
 
 TRANSCRIPTION = {"auto": None, "on": True, "off": False}
@@ -86,7 +114,8 @@ def cmd_solve(args) -> int:
         robot, task, limits = spec.robot, spec.task, spec.limits
     else:
         robot, task, limits = problem_inputs(args)
-    problem = make_problem(args, robot, task, limits)
+    scene = build_scene(args, robot, spec.scene if spec is not None else None)
+    problem = make_problem(args, robot, task, limits, scene)
     positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
@@ -106,6 +135,15 @@ def cmd_solve(args) -> int:
     data = res.to_dict(samples=args.samples)
     if spec is not None:
         data["spec"] = str(spec.path)
+    if scene is not None:
+        from ..model.scene.arm import arm_geometry
+
+        data["scene"] = scene.to_dict() | {"geometry": arm_geometry(robot, scene).describe()}
+        cc = (data.get("verification") or {}).get("clearance") or {}
+        data["clearance_m"] = cc.get("clearance_m")
+        data["clearance_pair"] = cc.get("pair")
+        data["clearance_time_s"] = cc.get("time_s")
+        data["units"]["clearance_m"] = "m"
     return emit(res, data, args)
 
 

@@ -14,6 +14,19 @@ Example (see ``examples/``)::
     frame = "tool0"               # frame name (URDF); the tip for built-in arms
     offset = [0.0, 0.0, 0.05]     # m, in that frame
     inertia = 0.0                 # kg*m^2: scalar (isotropic) or 3x3
+    shape = { box = [0.1, 0.1, 0.1] }   # optional, m (or { sphere = 0.05 }): checked
+                                  # against the scene and the arm like a link
+
+    [scene]                       # optional: what the arm must keep clear of (m, rad)
+    floor = -0.35                 # height of the plane under the arm, along -gravity
+    margin = 0.01                 # clearance every checked body keeps (default 0.01)
+    mount = ["base_link", "shoulder_link"]  # not checked against the scene (default:
+                                  # the root link and the first moving link)
+    allow = [["link_a", "link_b"]]   # pairs never checked
+    self_collision = true         # links two or more joints apart (default true)
+    [[scene.boxes]]               # also [[scene.spheres]] (center, radius) and
+    center = [0.0, 0.0, -0.18]    # [[scene.cylinders]] (center, radius, length, rpy)
+    size = [0.16, 0.16, 0.34]     # full edge lengths; optional rpy, name
 
     [limits]                      # N*m unless noted; one value per joint. Optional for a
                                   # URDF arm: its URDF's effort, velocity and position
@@ -50,10 +63,11 @@ import numpy as np
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
+from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
-PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia"}
+PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
 LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "stall_torque",
               "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
               "position_lower", "position_upper"}
@@ -72,6 +86,7 @@ class Spec:
     limits: Limits
     task: Task
     solve: dict = field(default_factory=dict)
+    scene: Scene | None = None  # the [scene] section (and the payload's shape)
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
@@ -200,11 +215,11 @@ def load_spec(path: str | Path) -> Spec:
         data = tomllib.loads(p.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
-    _check_keys(data, {"robot", "limits", "task", "solve"}, str(p))
+    _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     for section in ("robot", "task"):
         if section not in data:
             raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")
-    for section in ("robot", "limits", "task", "solve"):
+    for section in ("robot", "limits", "task", "solve", "scene"):
         if section in data and not isinstance(data[section], dict):
             raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
                              f"with keys), got {type(data[section]).__name__} "
@@ -230,7 +245,23 @@ def load_spec(path: str | Path) -> Spec:
     _check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
-    return Spec(p, robot, limits, task, solve)
+    return Spec(p, robot, limits, task, solve, _scene(data, robot))
+
+
+def _scene(data: dict, robot: RobotModel) -> Scene | None:
+    """The ``[scene]`` section with the payload's shape, checked against the robot."""
+    from ..model.scene.arm import arm_geometry
+
+    shape = (data["robot"].get("payload") or {}).get("shape")
+    shape = None if shape is None else payload_shape(shape)
+    if "scene" not in data and shape is None:
+        return None
+    scene = Scene.from_dict(data.get("scene", {}), "[scene]", payload=shape)
+    try:
+        arm_geometry(robot, scene)  # vector lengths, link names: errors name the entry
+    except ValueError as err:
+        raise ValueError(f"[scene]: {err}") from None
+    return scene
 
 
 _CHOICES = {"objective": ("time", "energy", "weighted", "effort"),

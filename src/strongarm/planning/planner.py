@@ -68,7 +68,8 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     **options
         :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
         ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
-        "effort"), ``n_points``, ...
+        "effort"), ``n_points``, ``scene`` (a :class:`~strongarm.model.scene.scene.Scene`:
+        every body keeps its margin, certified on the exact meshes), ...
 
     Returns
     -------
@@ -77,6 +78,12 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``seed_family`` says which family of starts produced it.
     """
     problem = _problem(robot, task, limits, n_splines, options)
+    if problem.options.scene is not None:  # a posture in collision is bad input
+        from .clearance import check_postures
+
+        check_postures(problem.robot, problem.options.scene, problem.task)
+        for extra in problem.extra_constraints:
+            extra.check_postures(problem.task)
     if jobs is None:
         from .multistart import default_jobs
 

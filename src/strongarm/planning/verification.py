@@ -248,6 +248,7 @@ class VerificationReport:
     dense_points: int
     reasons: list[str]
     tolerances: Tolerances
+    clearance: dict | None = None  # strongarm.planning.clearance.ClearanceCheck, with a scene
 
     def to_dict(self) -> dict:
         """JSON-ready form of the verification report.
@@ -262,7 +263,7 @@ class VerificationReport:
 
 
 def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None,
-           simulate_dynamics: bool = True) -> VerificationReport:
+           simulate_dynamics: bool = True, scene=None) -> VerificationReport:
     """Re-check a spline trajectory against a task and limits (see module docstring).
 
     Parameters
@@ -275,6 +276,9 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
     tolerances : Tolerances, optional
     simulate_dynamics : bool
         Run the forward simulation (the slowest check).
+    scene : Scene, optional
+        Also certify the clearance in this scene
+        (:func:`strongarm.planning.clearance.check_clearance`).
 
     Returns
     -------
@@ -291,7 +295,7 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
     uniform = all(b.uniform for b in traj.bases)
     problem = TrajectoryProblem(robot, task, limits, traj.n_splines, ProblemOptions(
         refine_slots=0, breaks=None if uniform else breaks,
-        max_duration=max(60.0, 2 * traj.duration)))
+        max_duration=max(60.0, 2 * traj.duration), scene=scene))
     return verify_x(problem, problem.join(traj.knots, traj.duration), tolerances,
                     simulate_dynamics)
 
@@ -324,8 +328,17 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     lc = check_limits(problem, x, tol, torque_scale)
     if not lc.max_violation <= tol.limit_rel:
         kind = max(lc.by_kind, key=lc.by_kind.get)
-        reasons.append(f"{kind} limit exceeded by {100 * lc.max_violation:.3g}% of the limit "
-                       f"at t = {lc.worst_time:.6g} s")
+        excess = (f"{1000 * lc.max_violation:.3g} mm (planner's shapes)" if kind == "clearance"
+                  else f"{100 * lc.max_violation:.3g}% of the limit")
+        reasons.append(f"{kind} limit exceeded by {excess} at t = {lc.worst_time:.6g} s")
+    clearance = None
+    if getattr(problem.options, "scene", None) is not None:  # exact meshes, between samples
+        from .clearance import check_clearance
+
+        cc = check_clearance(problem, x=x, dense_factor=tol.dense_factor)
+        clearance = cc.to_dict()
+        if not cc.passed:
+            reasons.append(cc.reason)
     if simulate_dynamics:
         sim = simulate(problem.robot_at(x), problem.task, traj)
         fse, track = sim.final_state_error, sim.max_tracking_error
@@ -339,4 +352,4 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         reasons.append("forward simulation not run")
     return VerificationReport(not reasons, be, lc.max_violation, lc.by_kind,
                               lc.max_torque_violation_nm, lc.worst_time, fse, track,
-                              lc.n_points, reasons, tol)
+                              lc.n_points, reasons, tol, clearance)

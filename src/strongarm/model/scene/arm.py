@@ -233,6 +233,23 @@ def _build(robot, scene: Scene) -> ArmGeometry:
                        notes, srdf)
 
 
+def has_collision_geometry(robot) -> bool:
+    """Whether a URDF robot's file has any ``<collision>`` element.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Any robot (False unless it has a ``urdf_path``).
+    """
+    path = getattr(robot, "urdf_path", None)
+    if path is None:
+        return False
+    try:
+        return any(True for _ in ET.parse(path).getroot().iter("collision"))
+    except (OSError, ET.ParseError):
+        return False
+
+
 def _depths(model) -> list[int]:
     d = [0] * model.njoints
     for i in range(1, model.njoints):
