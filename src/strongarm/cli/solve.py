@@ -83,10 +83,11 @@ def _clearance_lines(data: dict) -> list[str]:
     out = []
     if cc is not None and cc.get("clearance_m") is not None:
         state = "certified" if cc["passed"] else "NOT certified"
-        out.append(f"  clearance            {1000 * cc['clearance_m']:.3g} mm {state} over the "
-                   f"whole motion (margin {1000 * cc['margin_m']:g} mm); closest "
-                   f"{' / '.join(cc['pair'])} at t = {cc['time_s']:.4g} s "
-                   f"({cc['samples'] + cc['extra_samples']} samples, exact meshes)")
+        out.append(f"  clearance            >= {1000 * cc['clearance_m']:.3g} mm {state} over "
+                   f"the whole motion (margin {1000 * cc['margin_m']:g} mm); closest sample "
+                   f"{1000 * cc['sampled_min_m']:.3g} mm, {' / '.join(cc['pair'])} at t = "
+                   f"{cc['time_s']:.4g} s ({cc['samples'] + cc['extra_samples']} samples, "
+                   "exact meshes)")
     geo = sc.get("geometry") or {}
     checks = "self-collision checked" if sc.get("self_collision") else \
         "self-collision UNCHECKED (--no-self-collision)"

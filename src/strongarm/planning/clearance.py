@@ -56,9 +56,9 @@ class ClearanceCheck:
     clearance_m : float
         Certified lower bound of the smallest distance over the continuous motion.
     pair : list of str
-        The two bodies where it is smallest.
+        The two bodies that come closest (at a sample).
     time_s : float
-        Where that pair comes closest (at a sample).
+        When.
     sampled_min_m : float
         Smallest exact distance at a sample (the true minimum lies between it and
         ``clearance_m``).
@@ -442,13 +442,8 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
         if v < worst[0]:
             worst = (v, pr)
     clearance = worst[0]
-    k_body = worst[1][0]
-    names = list(geo.pair_names(k_body))
-    # the time where that pair comes closest
-    st = state[pairs.index(worst[1])]
-    exact_idx = np.flatnonzero(st["lvl"] == 2)
-    time = float(st["t"][exact_idx[np.argmin(st["ell"][exact_idx])]]) if exact_idx.size \
-        else float(st["t"][np.argmin(st["ell"])])
+    names = list(geo.pair_names(best[2][0]))  # where the closest sample is
+    time = best[1]
     passed = bool(clearance >= geo.margin)
     reason = ""
     if not passed:
@@ -462,7 +457,8 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
                       f"t = {best[1]:.6g} s, below the margin {1000 * geo.margin:g} mm "
                       "(exact meshes)")
         else:
-            reason = (f"clearance not certified: between samples {names[0]} and {names[1]} "
+            wn = list(geo.pair_names(worst[1][0]))
+            reason = (f"clearance not certified: between samples {wn[0]} and {wn[1]} "
                       f"may come within {1000 * clearance:.3g} mm (margin "
                       f"{1000 * geo.margin:g} mm)")
     return ClearanceCheck(passed, float(clearance), names, time, float(best[0]), geo.margin,

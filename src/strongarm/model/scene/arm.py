@@ -45,8 +45,9 @@ class Body:
         Link name, ``"payload"``, an obstacle's name or ``"floor"``.
     joint : int
         Joint of the (reduced) kinematic model it moves with; 0: fixed to the base.
-    prims : list of Prim
-        The planner's convex shapes, in that joint's frame (the world for obstacles).
+    parts : list
+        The planner's convex shapes (:attr:`prims`), in that joint's frame (the world for
+        obstacles).
     objects : list of int
         Indices of its objects in :attr:`ArmGeometry.geometry` (the certificate's shapes).
     source : str
@@ -57,10 +58,21 @@ class Body:
 
     name: str
     joint: int
-    prims: list[Prim]
+    parts: list = field(default_factory=list)  # Prims, or callables giving lists of them
     objects: list[int] = field(default_factory=list)
     source: str = ""
     obstacle: bool = False
+
+    @property
+    def prims(self) -> list[Prim]:
+        """The planner's shapes (mesh covers are fitted on first use: the certificate
+        does not need them)."""
+        if any(callable(p) for p in self.parts):
+            flat = []
+            for p in self.parts:
+                flat += p() if callable(p) else [p]
+            self.parts = flat
+        return self.parts
 
 
 @dataclass
@@ -357,8 +369,7 @@ def _prims_of(go) -> tuple[list[Prim], str]:
         V = np.array(g.vertices(), dtype=float)
         T = np.array([[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
                      dtype=int)
-        prims = cached_cover(go.meshPath, go.meshScale, V, T)
-        return prims, f"mesh covered by {len(prims)} primitives"
+        return (lambda: cached_cover(go.meshPath, go.meshScale, V, T)), "mesh covered by capsules"
     raise InputError(f"collision geometry {go.name!r} is a {type(g).__name__}, which the scene "
                      "does not support (boxes, spheres, cylinders, capsules and meshes)")
 
@@ -398,13 +409,17 @@ def _urdf_bodies(robot, scene: Scene):
         link = model.frames[go.parentFrame].name
         prims, source = _prims_of(go)
         M = go.placement
-        prims = [p.moved(M.rotation, M.translation) for p in prims]
+        R, t = M.rotation.copy(), M.translation.copy()
+        if callable(prims):
+            prims = [(lambda f=prims, R=R, t=t: [p.moved(R, t) for p in f()])]
+        else:
+            prims = [p.moved(R, t) for p in prims]
         k = geom.addGeometryObject(pin.GeometryObject(go))
         if link not in by_link:
             by_link[link] = Body(link, int(go.parentJoint), [], [], source)
             order.append(link)
         body = by_link[link]
-        body.prims += prims
+        body.parts += prims
         body.objects.append(k)
         if source not in body.source:
             body.source += f"; {source}"
@@ -419,7 +434,7 @@ def _urdf_bodies(robot, scene: Scene):
         for a, b in segs:
             M = frame.placement
             pr = Prim.capsule(M.act(np.asarray(a)), M.act(np.asarray(b)), 0.5 * w)
-            body.prims.append(pr)
+            body.parts.append(pr)
             body.objects.append(_add_object(geom, f"{link}_capsule{len(body.objects)}",
                                             body.joint, model.getFrameId(link), pr))
         by_link[link] = body
