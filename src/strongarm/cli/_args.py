@@ -216,7 +216,8 @@ def add_scene_args(p: argparse.ArgumentParser) -> None:
                    help="height of the floor under the arm along -gravity, m")
     g.add_argument("--box", action="append", default=None, metavar="CX,CY,CZ,SX,SY,SZ",
                    help="a box obstacle: centre and full edge lengths, m (a planar arm: "
-                        "CX,CY,SX,SY); repeatable")
+                        "CX,CY,SX,SY); repeatable; write --box=-0.1,... when the first "
+                        "value is negative")
     g.add_argument("--sphere", action="append", default=None, metavar="CX,CY,CZ,R",
                    help="a sphere obstacle: centre and radius, m (a planar arm: CX,CY,R); "
                         "repeatable")
