@@ -91,7 +91,8 @@ def _clearance_lines(data: dict) -> list[str]:
     geo = sc.get("geometry") or {}
     checks = "self-collision checked" if sc.get("self_collision") else \
         "self-collision UNCHECKED (--no-self-collision)"
-    out.append(f"  scene                {len(geo.get('pairs', []))} pairs, {checks}")
+    n = len(geo.get("pairs", []))
+    out.append(f"  scene                {n} pair{'s' if n != 1 else ''} kept apart, {checks}")
     for note in geo.get("notes", []):
         if not note.startswith("self-collision not"):
             out.append(f"                       {note}")

@@ -10,7 +10,9 @@ triangle: the union contains the whole surface, whatever the search found. The k
 the least total volume (each extra capsule must save 10 %) wins.
 
 Fits are cached under ``$STRONGARM_CACHE/covers`` (default ``~/.cache/strongarm/covers``),
-named by the SHA-256 of the mesh file's content, its scale and this algorithm's version.
+named by the SHA-256 of the mesh file's content, its scale and this algorithm's version;
+the fits of the ``example-robot-data`` arms' meshes ship in ``covers/`` beside this file
+(made by the same function: ``python -m strongarm.model.scene.cover ur5 panda ...``).
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ MAX_PARTS = 3
 PAD = 1e-6  # m added to every radius: round-off of the containment
 EDGE = 0.02  # m: longest triangle edge when grouping triangles
 PART_COST = 0.15  # an extra capsule must cut the cover's mean stand-off by 15 %
+
+
+SHIPPED = Path(__file__).parent / "covers"  # fits of example-robot-data's meshes
 
 
 def cache_dir() -> Path:
@@ -298,10 +303,11 @@ def cached_cover(path: str, scale, vertices: np.ndarray, triangles: np.ndarray) 
     except OSError:
         return fit_cover(vertices, triangles)
     file = cache_dir() / f"{key}.json"
-    try:
-        return [Prim.from_dict(d) for d in json.loads(file.read_text())["prims"]]
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
+    for known in (SHIPPED / f"{key}.json", file):  # the example robots' fits ship as data
+        try:
+            return [Prim.from_dict(d) for d in json.loads(known.read_text())["prims"]]
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
     prims = fit_cover(vertices, triangles)
     try:
         file.parent.mkdir(parents=True, exist_ok=True)
@@ -312,3 +318,24 @@ def cached_cover(path: str, scale, vertices: np.ndarray, triangles: np.ndarray) 
     except OSError:
         pass  # a read-only cache only costs a refit next time
     return prims
+
+
+if __name__ == "__main__":  # refresh the shipped fits of example robots' meshes
+    import sys
+
+    from ..robots.urdf import example_robot
+    from .arm import arm_geometry
+    from .scene import Scene
+
+    SHIPPED.mkdir(exist_ok=True)
+    for name in sys.argv[1:]:
+        geo = arm_geometry(example_robot(name), Scene())
+        for body in geo.bodies:
+            body.prims  # noqa: B018 - fits and caches
+        for go in geo.geometry.geometryObjects:
+            if go.meshPath and Path(go.meshPath).is_file():
+                key = mesh_key(go.meshPath, go.meshScale)
+                src = cache_dir() / f"{key}.json"
+                if src.is_file():
+                    (SHIPPED / src.name).write_text(src.read_text())
+                    print(name, go.name, src.name)
