@@ -136,3 +136,21 @@ def test_planar_swing_goes_around_an_obstacle():
     cc = res.verification.clearance
     assert cc["passed"] and cc["clearance_m"] >= 0.01
     assert cc["clearance_m"] <= cc["sampled_min_m"]
+
+
+def test_independent_mesh_check_finds_the_floor(tmp_path):
+    """tests/scene_meshes.py (Pinocchio + coal on 2,001 samples, none of strongarm's scene
+    code) agrees with the certificate on the known plan: the wrist 411 mm into a floor
+    0.35 m below the mounting plane (exit 1)."""
+    import subprocess
+    import sys
+
+    script = Path(__file__).parent / "scene_meshes.py"
+    r = subprocess.run([sys.executable, str(script), str(DATA / "ur5_payload_no_scene.json"),
+                        "--floor", "-0.35", "--samples", "401"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 1, r.stderr
+    assert "wrist_1_link / floor" in r.stdout
+    d = float(r.stdout.split("smallest distance ")[1].split(" mm")[0])
+    cc = check_clearance(_ur5().robot, sa.Scene(floor=-0.35), _known_plan()[0])
+    assert d == pytest.approx(1000 * cc.sampled_min_m, abs=5.0)  # 401 vs the dense grid

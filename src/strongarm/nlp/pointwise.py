@@ -41,8 +41,10 @@ def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
 
 def _derivatives(pb, c, xs, rs, w):
     """dc/dx and the Hessian of w.c. Rows past ``pb.n_plain_rows`` (clearance) depend on x
-    only through the positions q, which are linear in x: their derivatives are taken in q
-    (a handful of joints instead of every knot) and mapped with the constant dq/dx."""
+    only through the positions q, which are linear in x: their Jacobian is taken in q (a
+    handful of joints instead of every knot) and mapped with the constant dq/dx. Their
+    curvature is left out of the Hessian (an SQP step still sees them to first order;
+    their second derivatives would be most of the compiled code)."""
     n_plain = getattr(pb, "n_plain_rows", c.shape[0])
     if n_plain == c.shape[0]:
         return ca.jacobian(c, xs), ca.hessian(ca.dot(w, c), xs)[0]
@@ -50,13 +52,10 @@ def _derivatives(pb, c, xs, rs, w):
     Q = ca.jacobian(q, xs)
     qs = ca.SX.sym("q", q.shape[0])
     d = ca.vertcat(*[e.q_function(qs) for e in pb.extra_constraints])
-    wq = ca.SX.sym("w", d.shape[0])
     jq = ca.Function("jq", [qs], [ca.jacobian(d, qs)])
-    hq = ca.Function("hq", [qs, wq], [ca.hessian(ca.dot(wq, d), qs)[0]])
     plain, wp = c[:n_plain], w[:n_plain]
     jac = ca.vertcat(ca.jacobian(plain, xs), ca.mtimes(jq(q), Q))
-    hess = ca.hessian(ca.dot(wp, plain), xs)[0] + ca.mtimes([Q.T, hq(q, w[n_plain:]), Q])
-    return jac, hess
+    return jac, ca.hessian(ca.dot(wp, plain), xs)[0]
 
 
 class PointwiseNLP:
@@ -192,7 +191,8 @@ class PointwiseNLP:
         return np.asarray(self.objective_sign * x[k], float), g
 
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
+        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier
+        (without the curvature of clearance rows, see :func:`_derivatives`)."""
         self._linear_only()
         p, mu = np.asarray(p, float), np.asarray(mu, float)
         if self.n_rest:

@@ -27,11 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
-from .cover import cached_cover
+from .cover import cached_cover, fit_capsule
 from .primitives import Prim, rpy_matrix, z_to
 from .scene import Box, Scene, Sphere
 
-SMALL = 0.01  # m: URDF boxes with no half edge longer are planned as their covering sphere
 PLANAR_SLAB = 1.0  # m: half thickness (normal to the plane) of a planar arm's obstacles
 
 
@@ -347,24 +346,31 @@ def _package_dirs(urdf: Path) -> list[str]:
     return dirs + [str(p) for p in (urdf.parent, urdf.parent.parent, urdf.parent.parent.parent)]
 
 
+class BoxCorners(np.ndarray):
+    """The 8 corners of a URDF box (m, in its frame): a link's boxes are planned as one
+    capsule containing all their corners."""
+
+    def __new__(cls, a):
+        return np.asarray(a, float).view(cls)
+
+
 def _prims_of(go) -> tuple[list[Prim], str]:
     """The planner's primitives of a geometry object, in its own frame."""
     import coal
 
     g = go.geometry
     eye, zero = np.eye(3), np.zeros(3)
-    if isinstance(g, coal.Box):
+    if isinstance(g, coal.Box):  # corners, merged per link into one covering capsule
         half = np.asarray(g.halfSide, float)
-        if half.max() <= SMALL:  # a fingertip-sized box: its circumscribed sphere is cheaper
-            return [Prim("sphere", (float(np.linalg.norm(half)),), eye, zero)], \
-                "URDF box (small: covered by a sphere)"
-        return [Prim("box", tuple(half), eye, zero)], "URDF box"
+        corners = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)])
+        return BoxCorners(corners * half), "URDF boxes covered by a capsule"
     if isinstance(g, coal.Sphere):
         return [Prim("sphere", (g.radius,), eye, zero)], "URDF sphere"
     if isinstance(g, coal.Capsule):
         return [Prim("capsule", (g.radius, g.halfLength), eye, zero)], "URDF capsule"
-    if isinstance(g, coal.Cylinder):
-        return [Prim("cylinder", (g.radius, g.halfLength), eye, zero)], "URDF cylinder"
+    if isinstance(g, coal.Cylinder):  # the capsule of the same axis and radius contains it
+        return [Prim("capsule", (g.radius, g.halfLength), eye, zero)], \
+            "URDF cylinder covered by a capsule"
     if isinstance(g, coal.BVHModelBase):
         V = np.array(g.vertices(), dtype=float)
         T = np.array([[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
@@ -405,24 +411,30 @@ def _urdf_bodies(robot, scene: Scene):
     geom = pin.GeometryModel()
     by_link: dict[str, Body] = {}
     order: list[str] = []
+    corners: dict[str, list[np.ndarray]] = {}
     for go in geom_robot.geometryObjects:
         link = model.frames[go.parentFrame].name
         prims, source = _prims_of(go)
         M = go.placement
         R, t = M.rotation.copy(), M.translation.copy()
-        if callable(prims):
-            prims = [(lambda f=prims, R=R, t=t: [p.moved(R, t) for p in f()])]
-        else:
-            prims = [p.moved(R, t) for p in prims]
         k = geom.addGeometryObject(pin.GeometryObject(go))
         if link not in by_link:
             by_link[link] = Body(link, int(go.parentJoint), [], [], source)
             order.append(link)
+            corners[link] = []
         body = by_link[link]
-        body.parts += prims
+        if isinstance(prims, BoxCorners):
+            corners[link].append(prims @ R.T + t)
+        elif callable(prims):
+            body.parts.append(lambda f=prims, R=R, t=t: [p.moved(R, t) for p in f()])
+        else:
+            body.parts += [p.moved(R, t) for p in prims]
         body.objects.append(k)
         if source not in body.source:
             body.source += f"; {source}"
+    for link, pts in corners.items():
+        if pts:  # one capsule about all of a link's boxes (cheaper than box distances)
+            by_link[link].parts.append(fit_capsule(np.vstack(pts), refine=False)[1])
     notes = []
     capsuled = []
     for link, segs in _link_segments(path, model).items():
