@@ -12,7 +12,7 @@ the least total volume (each extra capsule must save 10 %) wins.
 Fits are cached under ``$STRONGARM_CACHE/covers`` (default ``~/.cache/strongarm/covers``),
 named by the SHA-256 of the mesh file's content, its scale and this algorithm's version;
 the fits of the ``example-robot-data`` arms' meshes ship in ``covers/`` beside this file
-(made by the same function: ``python -m strongarm.model.scene.cover ur5 panda ...``).
+(made by the same function: ``python -m strongarm.model.scene.shipped ur5 panda ...``).
 """
 
 from __future__ import annotations
@@ -319,23 +319,3 @@ def cached_cover(path: str, scale, vertices: np.ndarray, triangles: np.ndarray) 
         pass  # a read-only cache only costs a refit next time
     return prims
 
-
-if __name__ == "__main__":  # refresh the shipped fits of example robots' meshes
-    import sys
-
-    from ..robots.urdf import example_robot
-    from .arm import arm_geometry
-    from .scene import Scene
-
-    SHIPPED.mkdir(exist_ok=True)
-    for name in sys.argv[1:]:
-        geo = arm_geometry(example_robot(name), Scene())
-        for body in geo.bodies:
-            body.prims  # noqa: B018 - fits and caches
-        for go in geo.geometry.geometryObjects:
-            if go.meshPath and Path(go.meshPath).is_file():
-                key = mesh_key(go.meshPath, go.meshScale)
-                src = cache_dir() / f"{key}.json"
-                if src.is_file():
-                    (SHIPPED / src.name).write_text(src.read_text())
-                    print(name, go.name, src.name)
