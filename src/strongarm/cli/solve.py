@@ -136,9 +136,9 @@ def cmd_solve(args) -> int:
         res["why"] = explain_failure(res, jobs=jobs)
         if scene is not None:
             why = res.get("why") or ""
-            res["why"] = (why + " " if why else "") + (
-                "No collision-free swing was found either: the scene keeps "
-                f"{scene.margin * 1000:g} mm between every checked pair, and may be what "
+            res["why"] = (why + "; " if why else "") + (
+                "these bounds ignore the scene, which keeps "
+                f"{scene.margin * 1000:g} mm between every checked pair and may be what "
                 "blocks this task (solve without it, or with --no-self-collision, to tell)")
     data = res.to_dict(samples=args.samples)
     if spec is not None:
