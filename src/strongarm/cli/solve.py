@@ -8,7 +8,9 @@ from ._args import (
     EXIT_NOT_FOUND,
     InputError,
     add_problem_args,
+    add_scene_args,
     add_solver_args,
+    build_scene,
     check_out,
     floats,
     make_problem,
@@ -29,6 +31,7 @@ def register(sub) -> None:
                         "limits imposed at both ends; the arm carries the midpoint); a spec "
                         "says it as [robot.payload] mass = [LO, HI] (this option replaces "
                         "the spec's mass, keeping its frame, offset and inertia shape)")
+    add_scene_args(p)
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -90,6 +93,7 @@ def summary(res, data: dict) -> str:
             lines.append(f"  inverse dynamics     within {ver['inverse_dynamics_error_nm']:.3g} "
                          f"N*m of pinocchio.rnea")
         lines += payload_interval_lines(data.get("payload_interval"))
+    lines += _clearance_lines(data)
     src = (data.get("limits") or {}).get("sources") or {}
     if src:
         given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
@@ -103,6 +107,32 @@ def summary(res, data: dict) -> str:
     lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
+
+
+def _clearance_lines(data: dict) -> list[str]:
+    """The scene's lines of the summary: certified clearance, closest pair, what was not
+    checked."""
+    sc = data.get("scene")
+    if sc is None:
+        return []
+    cc = (data.get("verification") or {}).get("clearance")
+    out = []
+    if cc is not None and cc.get("clearance_m") is not None:
+        state = "certified" if cc["passed"] else "NOT certified"
+        out.append(f"  clearance            >= {1000 * cc['clearance_m']:.3g} mm {state} over "
+                   f"the whole motion (margin {1000 * cc['margin_m']:g} mm); closest sample "
+                   f"{1000 * cc['sampled_min_m']:.3g} mm, {' / '.join(cc['pair'])} at t = "
+                   f"{cc['time_s']:.4g} s ({cc['samples'] + cc['extra_samples']} samples, "
+                   "exact meshes)")
+    geo = sc.get("geometry") or {}
+    checks = "self-collision checked" if sc.get("self_collision") else \
+        "self-collision UNCHECKED (--no-self-collision)"
+    n = len(geo.get("pairs", []))
+    out.append(f"  scene                {n} pair{'s' if n != 1 else ''} kept apart, {checks}")
+    for note in geo.get("notes", []):
+        if not note.startswith("self-collision not"):
+            out.append(f"                       {note}")
+    return out
 
 
 TRANSCRIPTION = {"auto": None, "on": True, "off": False}
@@ -141,7 +171,8 @@ def cmd_solve(args) -> int:
                                  "both")
             args.payload = 0.5 * sum(args.payload_range)  # the arm carries the midpoint
         robot, task, limits = problem_inputs(args)
-    problem = make_problem(args, robot, task, limits)
+    scene = build_scene(args, robot, spec.scene if spec is not None else None)
+    problem = make_problem(args, robot, task, limits, scene)
     positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
@@ -158,9 +189,24 @@ def cmd_solve(args) -> int:
     attach_bounds(res)
     if not res.success:
         res["why"] = explain_failure(res, jobs=jobs)
+        if scene is not None:
+            why = res.get("why") or ""
+            res["why"] = (why + "; " if why else "") + (
+                "these bounds ignore the scene, which keeps "
+                f"{scene.margin * 1000:g} mm between every checked pair and may be what "
+                "blocks this task (solve without it, or with --no-self-collision, to tell)")
     data = res.to_dict(samples=args.samples)
     if spec is not None:
         data["spec"] = str(spec.path)
+    if scene is not None:
+        from ..model.scene.arm import arm_geometry
+
+        data["scene"] = scene.to_dict() | {"geometry": arm_geometry(robot, scene).describe()}
+        cc = (data.get("verification") or {}).get("clearance") or {}
+        data["clearance_m"] = cc.get("clearance_m")
+        data["clearance_pair"] = cc.get("pair")
+        data["clearance_time_s"] = cc.get("time_s")
+        data["units"]["clearance_m"] = "m"
     return emit(res, data, args)
 
 

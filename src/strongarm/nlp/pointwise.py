@@ -39,6 +39,25 @@ def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
     return ca.Function(name, [x, rows, ks, sh], list(out) if isinstance(out, tuple) else [out])
 
 
+def _derivatives(pb, c, xs, rs, w):
+    """dc/dx and the Hessian of w.c. Rows past ``pb.n_plain_rows`` (clearance) depend on x
+    only through the positions q, which are linear in x: their Jacobian is taken in q (a
+    handful of joints instead of every knot) and mapped with the constant dq/dx. Their
+    curvature is left out of the Hessian (an SQP step still sees them to first order;
+    their second derivatives would be most of the compiled code)."""
+    n_plain = getattr(pb, "n_plain_rows", c.shape[0])
+    if n_plain == c.shape[0]:
+        return ca.jacobian(c, xs), ca.hessian(ca.dot(w, c), xs)[0]
+    q = pb._q_point(xs, rs)
+    Q = ca.jacobian(q, xs)
+    qs = ca.SX.sym("q", q.shape[0])
+    d = ca.vertcat(*[e.q_function(qs) for e in pb.extra_constraints])
+    jq = ca.Function("jq", [qs], [ca.jacobian(d, qs)])
+    plain, wp = c[:n_plain], w[:n_plain]
+    jac = ca.vertcat(ca.jacobian(plain, xs), ca.mtimes(jq(q), Q))
+    return jac, ca.hessian(ca.dot(wp, plain), xs)[0]
+
+
 class PointwiseNLP:
     """Point-by-point evaluation of a :class:`~strongarm.nlp.problem.TrajectoryProblem`.
 
@@ -69,10 +88,10 @@ class PointwiseNLP:
         self.slot_size = pb.n_params_per_slot
         c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
         pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
-        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(ca.jacobian(c, xs))])
         w = ca.SX.sym("w", n_pc)
-        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w],
-                           [ca.densify(ca.hessian(ca.dot(w, c), xs)[0])])
+        jac, hess_w = _derivatives(pb, c, xs, rs, w)
+        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(jac)])
+        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w], [ca.densify(hess_w)])
         # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
         hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
         hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)
@@ -172,7 +191,8 @@ class PointwiseNLP:
         return np.asarray(self.objective_sign * x[k], float), g
 
     def hessian(self, x: np.ndarray, p: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier."""
+        """Exact Hessian of ``f + mu . g``, summed over the points with a multiplier
+        (without the curvature of clearance rows, see :func:`_derivatives`)."""
         self._linear_only()
         p, mu = np.asarray(p, float), np.asarray(mu, float)
         if self.n_rest:

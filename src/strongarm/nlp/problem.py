@@ -72,6 +72,7 @@ class ProblemOptions:
     # (lower, upper) kg: torque limits imposed at both masses, so they hold for every mass
     # between (the torques are affine in it); the robot then carries the midpoint
     payload_range: tuple[float, float] | None = None
+    scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.clearance)
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -473,6 +474,17 @@ class TrajectoryProblem:
             add(qd / sh, -lim.max_velocity, lim.max_velocity, "velocity")
         if lim.has_acceleration:
             add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
+        from .clearance import point_constraints
+
+        self.extra_constraints = point_constraints(self)  # more kinds, each its own class
+        self.n_plain_rows = len(rows)  # the rows after these depend on x through q only
+        self._q_point = ca.Function("q_point", [xs, rs], [q])
+        for extra in self.extra_constraints:
+            e, lo_, hi_, k_ = extra.rows(q, sh)
+            rows += e
+            lo += lo_
+            hi += hi_
+            kinds += k_
         self.point_kinds = kinds
         self.point_lower, self.point_upper = np.array(lo), np.array(hi)
         self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows)])
