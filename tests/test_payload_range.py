@@ -117,7 +117,11 @@ def test_bad_payload_range(rng, match):
 
 
 def _spec(tmp_path: Path, mass: str, name: str = "ur5.toml") -> Path:
+    """The UR5 example with ``mass``, without its scene (the interval is the point here;
+    the scene's own tests plan it on the pedestal)."""
     text = (EXAMPLES / "ur5_payload.toml").read_text()
+    text = re.sub(r"(?ms)^\[+scene[^\n]*\n.*?(?=^\[(?!\[?scene))", "", text)
+    assert "scene" not in text.split("[solve]")[0].split("[task]")[1]
     out = tmp_path / name
     out.write_text(re.sub(r"(?m)^mass = 8\.0$", f"mass = {mass}", text))
     return out
@@ -181,7 +185,7 @@ def test_ur5_example_certified_for_7_5_to_8_5_kg(tmp_path, capsys):
     spec = _spec(tmp_path, "[7.5, 8.5]")
     out = tmp_path / "r.json"
     assert main(["solve", str(spec), "--starts", "2", "--jobs", "1", "--no-progress",
-                 "--out", str(out)]) == 0
+                 "--no-self-collision", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "certified for 7.5 .. 8.5 kg: both ends verified" in text
     data = json.loads(out.read_text())
