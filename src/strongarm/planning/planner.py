@@ -173,5 +173,18 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                                        transcription, budget)
             info |= extra | {"skipped": info.get("skipped", []) + extra["skipped"]}
             run([(sd.family, sd.x0, sd.as_is) for sd in more])
-    return finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
-                  solver=solver.method, seed=seed, init=init, seed_info=info, budget=budget)
+    walk = None
+    if computed and not (problem.effort or problem.payload) and not any(
+            o.feasible for o in outcomes):
+        from .walk import walk_request  # down the torque limits (planning.walk)
+
+        walk = walk_request(seed_spec, seeds, info, budget, progress)
+        if walk is not None and walk.reached is not None:
+            outcomes.append(walk.reached.outcome)  # verified at the requested limits
+    res = finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
+                 solver=solver.method, seed=seed, init=init, seed_info=info, budget=budget)
+    if walk is not None:
+        res["walk"] = walk.to_dict()
+        if not res.success:
+            res.message += "; " + walk.message()
+    return res

@@ -306,6 +306,7 @@ def effort_seeds(problem: TrajectoryProblem,
     seeds = []
     if eff.success:
         info["effort_scale"] = ep.limit_scale_of(eff.x)
+        info["effort_x"] = problem.with_x_of(ep, eff.x)  # the level walk may start there
         if ep.limit_scale_of(eff.x) <= 1.0:
             seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
     return seeds, info
