@@ -40,7 +40,9 @@ its level has been written, and results past the first feasible index are droppe
 rows (wall times apart) are therefore the same for any number of workers, local or Dask.
 
 The levels are run through the problem's ``torque_scale`` parameter on a problem built
-at 100 % / 150 %, so one solver serves every level.
+at 100 % / 150 %, so one solver serves every level: each level's start is a step of
+:mod:`strongarm.planning.walk` (:func:`~strongarm.planning.walk.at_scale`), the
+machinery ``solve``'s own level walk uses; the analysis keeps the paper's fixed levels.
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ from ..nlp.problem import ProblemOptions, TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..planning.multistart import StartSpec
 from ..planning.seeds import embed, refinement_chain
+from ..planning.walk import at_scale
 from .protocol import (
     EFFORT,
     LEVELS_JOINT1,
@@ -181,10 +184,8 @@ class Walk:
 
     def level_spec(self) -> tuple[StartSpec, bytes]:
         """The spec at this level's torque scale, and its pickled form."""
-        scale = LEVELS_JOINT1[self.level] / 100.0
-        s = self.spec
-        spec = StartSpec(problem=s.problem, solver=s.solver, tolerances=s.tolerances,
-                         init=s.init, seed=s.seed, torque_scale=scale)
+        # a step of the shared walk machinery: same compiled problem, the level's scale
+        spec = at_scale(self.spec, LEVELS_JOINT1[self.level] / 100.0)
         if self.level not in self._blobs:
             self._blobs = {self.level: spec_bytes(spec)}
         return spec, self._blobs[self.level]

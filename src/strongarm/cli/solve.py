@@ -18,9 +18,15 @@ from ._args import (
 
 
 def register(sub) -> None:
+    from ..planning.walk import rule
+
     p = sub.add_parser("solve", help="plan a verified smooth trajectory",
                        description="Plan a smooth (C2) trajectory that performs the task and "
-                                   "keeps every joint within its limits everywhere.")
+                                   "keeps every joint within its limits everywhere. "
+                                   f"With --init seeded, {rule()} (--starts), each step "
+                                   "warm-started from the last; a trajectory is returned "
+                                   "only if verified at the requested limits, else the "
+                                   "lowest level certified on the way is said.")
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task)")
     add_problem_args(p, None)
     add_solver_args(p)

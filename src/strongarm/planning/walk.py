@@ -6,7 +6,8 @@ from a given decision vector: the previous level's solution. Its bookkeeping
 (:class:`Step`: outcome, scale, iterations, wall time) is what both walks record.
 
 * The seeded second analysis (:mod:`strongarm.analysis.second`) steps down the paper's
-  fixed levels of Table 4.
+  fixed levels of Table 4, its steps (:func:`at_scale` specs, the previous level's
+  solution as start -1) run as units on its workers.
 * ``solve`` (:func:`walk_down`), when its direct starts found nothing feasible, walks
   from a level where a feasible smooth trajectory is at hand (the certified
   minimum-effort solution's limit scale, or x2 with the time-optimal seed) down to the
@@ -75,6 +76,25 @@ class Step:
                 "status": self.outcome.status}
 
 
+def at_scale(spec: StartSpec, scale: float) -> StartSpec:
+    """``spec`` solved at ``scale`` x its torque limits (same problem, same compiled
+    solver: only the ``torque_scale`` parameter differs).
+
+    Parameters
+    ----------
+    spec : StartSpec
+    scale : float
+        Factor (> 0) on the torque limits.
+
+    Returns
+    -------
+    StartSpec
+    """
+    if not scale > 0:
+        raise ValueError(f"torque scale must be > 0, got {scale}")
+    return replace(spec, torque_scale=float(scale))
+
+
 def step(spec: StartSpec, scale: float, x0, index: int = -1, as_is: bool = False,
          family: str | None = None) -> Step:
     """Solve start ``index`` of ``spec`` at ``scale`` x its torque limits from ``x0``.
@@ -98,10 +118,8 @@ def step(spec: StartSpec, scale: float, x0, index: int = -1, as_is: bool = False
     -------
     Step
     """
-    if not scale > 0:
-        raise ValueError(f"torque scale must be > 0, got {scale}")
     x = None if x0 is None else np.asarray(x0, float)
-    out = run_one(replace(spec, torque_scale=float(scale)), index, x, as_is)
+    out = run_one(at_scale(spec, scale), index, x, as_is)
     if family is not None:
         out.family = family
     return Step(float(scale), out)
@@ -159,6 +177,7 @@ class LevelWalk:
     stopped: str = "stalled"
     bound: float | None = None
     wall_time_s: float = 0.0
+    lowest_x: list[float] | None = None  # the decision vector certified at ``lowest``
 
     def message(self) -> str:
         """The walk in words (what was certified, and why it ended)."""
@@ -180,7 +199,7 @@ class LevelWalk:
         return {"start": self.start, "target": self.target, "lowest": self.lowest,
                 "reached": self.reached is not None, "stopped": self.stopped,
                 "bound": self.bound, "wall_time_s": self.wall_time_s,
-                "steps": [s.to_dict() for s in self.steps]}
+                "lowest_x": self.lowest_x, "steps": [s.to_dict() for s in self.steps]}
 
 
 def walk_down(spec: StartSpec, x0, start: float, solves: int, target: float = 1.0,
@@ -248,6 +267,7 @@ def walk_down(spec: StartSpec, x0, start: float, solves: int, target: float = 1.
             walk.stopped = "stalled"
             break
         cur = good[-1]
+        h = min(h, math.log(cur.scale / target))  # never past the target
         trial = max(target, cur.scale * math.exp(-h))
         s = run(trial, cur.outcome.x)
         if s.feasible:
@@ -264,7 +284,7 @@ def walk_down(spec: StartSpec, x0, start: float, solves: int, target: float = 1.
             rep = verify_x(spec.problem, np.asarray(s.outcome.x), tolerances or spec.tolerances,
                            torque_scale=s.scale, open_loop=False)
             if rep.passed:
-                walk.lowest = s.scale
+                walk.lowest, walk.lowest_x = s.scale, list(s.outcome.x)
                 break
     walk.wall_time_s = time.perf_counter() - t0
     return walk
@@ -312,7 +332,7 @@ def walk_request(spec: StartSpec, seeds, info: dict, budget, progress=False
         if walk is not None:  # one record of both walks: the steps, the lowest level
             w.steps = walk.steps + w.steps
             if w.lowest is None or (walk.lowest is not None and walk.lowest < w.lowest):
-                w.lowest = walk.lowest
+                w.lowest, w.lowest_x = walk.lowest, walk.lowest_x
         walk = w
         if w.stopped == "bound" or w.reached is not None or w.lowest is not None \
                 or spent >= solves:

@@ -1,0 +1,123 @@
+"""The level walk (strongarm.planning.walk): steps at a torque scale, solve's homotopy.
+
+Every claim of the walk is re-checked independently: a returned trajectory with
+``strongarm.verify`` at the requested limits (dense grid, forward simulation,
+pinocchio.rnea), the "certified at s x the limits" of a stalled walk with ``verify`` at
+the limits scaled by s.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import strongarm as sa
+from strongarm.cli import main
+from strongarm.model.limits import Limits
+from strongarm.model.robots import PlanarRR
+from strongarm.model.task import get_task
+from strongarm.nlp.problem import TrajectoryProblem
+from strongarm.planning.multistart import StartSpec
+from strongarm.planning.walk import (
+    FAMILY,
+    LevelWalk,
+    at_scale,
+    step,
+    walk_down,
+    walk_solves,
+)
+
+
+def _problem(task: str, pct: float, n: int) -> TrajectoryProblem:
+    robot = PlanarRR()
+    return TrajectoryProblem(robot, get_task(task), Limits.percent_of_static(
+        robot, (pct, 1.5 * pct)), n)
+
+
+def test_budget_in_proportion_to_starts():
+    assert walk_solves(0) == 0  # a seed's own solve (0 starts) asks for none
+    assert walk_solves(10) == 5
+    assert walk_solves(40) == 2 * walk_solves(20)
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, float("nan")])
+def test_scale_must_be_positive(scale):
+    spec = StartSpec(problem=_problem("T1", 100, 3))
+    with pytest.raises(ValueError, match="torque scale must be > 0"):
+        at_scale(spec, scale)
+    with pytest.raises(ValueError, match="torque scale must be > 0"):
+        step(spec, scale, None)
+
+
+def test_step_solves_at_its_scale():
+    # T1 at 100 %/150 % of the static effort is easy (paper Table 4: every n passes)
+    spec = StartSpec(problem=_problem("T1", 100, 3))
+    s = step(spec, 1.3, None, index=0, family=FAMILY)
+    assert s.scale == 1.3 and s.outcome.family == FAMILY and s.iterations > 0
+    if s.feasible:  # feasible at 1.3 x means within 1.3 x the limits on the dense grid
+        rep = sa.verify(spec.problem.robot, spec.problem.task,
+                        spec.problem.limits.scaled(1.3), spec.problem.trajectory(s.outcome.x))
+        assert rep.passed, rep.reasons
+
+
+def test_walk_does_not_start_beyond_the_bound():
+    spec = StartSpec(problem=_problem("T1", 100, 3))
+    w = walk_down(spec, np.zeros(spec.problem.n_x), 2.0, solves=10, bound=1.2)
+    assert w.stopped == "bound" and not w.steps and w.lowest is None
+    assert "was not reached" in w.message() and "1.2 x" in w.message()
+
+
+def test_walk_with_no_solves_spends_none():
+    spec = StartSpec(problem=_problem("T1", 100, 3))
+    w = walk_down(spec, np.zeros(spec.problem.n_x), 2.0, solves=0)
+    assert isinstance(w, LevelWalk) and w.stopped == "budget" and not w.steps
+
+
+def _cli(tmp_path, task, pct, n, starts, capsys):
+    out = tmp_path / "r.json"
+    code = main(["solve", "--task", task, "--splines", str(n), "--limits", f"{pct}%",
+                 f"{1.5 * pct}%", "--starts", str(starts), "--jobs", "1", "--no-progress",
+                 "--out", str(out)])
+    return code, json.loads(out.read_text()), capsys.readouterr().out
+
+
+# T3 on 10 splines at 27 %/40.5 % of the static effort: the 10 direct random starts and
+# the time-optimal seed find nothing feasible (measured, docs/reach_walk.md); the walk
+# from the time-optimal seed at 2 x the limits reaches the requested level.
+REACH = ("T3", 27.0, 10, 10)
+
+
+def test_walk_certifies_a_level_the_direct_starts_did_not_reach():
+    task, pct, n, starts = REACH
+    pb = _problem(task, pct, n)
+    res = sa.solve(pb, starts=starts, jobs=1)
+    direct = [o for o in res.starts if o.family != FAMILY]
+    assert direct and not any(o.feasible for o in direct)
+    assert res.success and res.seed_family == FAMILY
+    assert res["walk"]["reached"] and res["walk"]["start"] > 1.0
+    # independent re-check at the REQUESTED limits, not a looser level
+    rep = sa.verify(pb.robot, pb.task, pb.limits, res.trajectory)
+    assert rep.passed, rep.reasons
+    assert rep.max_violation <= sa.Tolerances().limit_rel
+
+
+def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):
+    # T3 at 10 %/15 %: below the minimum-effort bound of T3 (0.144 x 100 %/150 %, any
+    # torque history within 5 s; docs/second_seeded.csv bound_pct 14.4), so no
+    # trajectory can reach it; the walk certifies what it can on the way and says so.
+    code, data, out = _cli(tmp_path, "T3", 10, 5, 10, capsys)
+    assert code == 1 and not data["success"] and data["t"] == []
+    assert "the requested 1 x was not reached" in out
+    pb = _problem("T3", 10, 5)
+    res = sa.solve(pb, starts=10, jobs=1)
+    w = res["walk"]
+    assert not res.success and not w["reached"]
+    if w["lowest"] is not None:
+        assert f"certified at {w['lowest']:.3g} x the limits" in res.message
+        assert w["lowest"] > 1.0
+        # independent re-check of "certified at s x": the limits scaled by s
+        rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),
+                        pb.trajectory(np.asarray(w["lowest_x"])))
+        assert rep.passed, rep.reasons
+    else:
+        assert "nothing was certified on the way" in res.message
