@@ -36,7 +36,7 @@ def _problem(task: str, pct: float, n: int) -> TrajectoryProblem:
 
 def test_budget_in_proportion_to_starts():
     assert walk_solves(0) == 0  # a seed's own solve (0 starts) asks for none
-    assert walk_solves(10) == 5
+    assert walk_solves(10) == 20
     assert walk_solves(40) == 2 * walk_solves(20)
 
 

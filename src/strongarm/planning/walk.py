@@ -32,7 +32,7 @@ from .multistart import StartSpec, run_one
 from .start import StartOutcome
 from .verification import verify_x
 
-WALK_SOLVES_PER_START = 0.5  # a walk step costs about one random start
+WALK_SOLVES_PER_START = 2  # a warm-started step costs a fraction of a random start
 FIRST_STEP = math.log(1.25)  # the first step down: scale / 1.25
 GROW = 1.5  # factor on the (log) step after a success
 MIN_STEP = math.log(1.005)  # below this the walk has stalled
