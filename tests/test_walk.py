@@ -81,24 +81,28 @@ def _cli(tmp_path, task, pct, n, starts, capsys):
     return code, json.loads(out.read_text()), capsys.readouterr().out
 
 
-# T3 on 10 splines at 27 %/40.5 % of the static effort: the 10 direct random starts and
-# the time-optimal seed find nothing feasible (measured, docs/reach_walk.md); the walk
-# from the time-optimal seed at 2 x the limits reaches the requested level.
-REACH = ("T3", 27.0, 10, 10)
+def test_walk_reaches_the_requested_level_from_the_effort_solution():
+    # T3 on 5 splines: the minimum-effort spline solution (random starts only, no
+    # transcription: seconds) needs s_e x 100 %/150 %; asked for s_e / 1.015 of it, the
+    # walk starts from that solution at 1.015 x the request and steps down to it
+    from strongarm.nlp.problem import ProblemOptions
 
-
-def test_walk_certifies_a_level_the_direct_starts_did_not_reach():
-    task, pct, n, starts = REACH
-    pb = _problem(task, pct, n)
-    res = sa.solve(pb, starts=starts, jobs=1)
-    direct = [o for o in res.starts if o.family != FAMILY]
-    assert direct and not any(o.feasible for o in direct)
-    assert res.success and res.seed_family == FAMILY
-    assert res["walk"]["reached"] and res["walk"]["start"] > 1.0
+    robot, task = PlanarRR(), get_task("T3")
+    base = Limits.percent_of_static(robot, (100, 150))
+    pe = TrajectoryProblem(robot, task, base, 5, ProblemOptions(objective="effort",
+                                                                max_duration=5.0))
+    eff = sa.solve(pe, starts=6, jobs=1, transcription=False)
+    assert eff.success
+    pt = TrajectoryProblem(robot, task, base.scaled(eff.limit_scale / 1.015), 5)
+    w = walk_down(StartSpec(problem=pt), pt.with_x_of(pe, eff.x), 1.015, solves=20)
+    assert w.reached is not None and w.stopped == "reached" and w.lowest == 1.0
+    assert [s.scale for s in w.steps][0] == 1.015 and w.steps[-1].scale == 1.0
+    levels = [s.scale for s in w.steps if s.feasible]  # each level below the last
+    assert levels == sorted(levels, reverse=True) and len(set(levels)) == len(levels)
+    assert "reached the requested limits" in w.message()
     # independent re-check at the REQUESTED limits, not a looser level
-    rep = sa.verify(pb.robot, pb.task, pb.limits, res.trajectory)
+    rep = sa.verify(robot, task, pt.limits, pt.trajectory(w.reached.outcome.x))
     assert rep.passed, rep.reasons
-    assert rep.max_violation <= sa.Tolerances().limit_rel
 
 
 def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):

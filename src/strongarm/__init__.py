@@ -50,6 +50,7 @@ _API: dict[str, tuple[str, str]] = {
     "TrajectoryResult": ("planning.result", "TrajectoryResult"),
     "verify": ("planning.verification", "verify"),
     "VerificationReport": ("planning.verification", "VerificationReport"),
+    "LevelWalk": ("planning.walk", "LevelWalk"),
     "load_result": ("files.results", "load_result"),
     "SavedResult": ("files.results", "SavedResult"),
     "ControllerSamples": ("files.exports", "ControllerSamples"),
@@ -83,6 +84,7 @@ __all__ = [
     "ControllerSamples",
     "EffortBoundResult",
     "InputError",
+    "LevelWalk",
     "Limits",
     "Payload",
     "PayloadCurve",
@@ -148,6 +150,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .planning.result import TrajectoryResult
     from .planning.tracking import TrackingResult, track
     from .planning.verification import Tolerances, VerificationReport, verify
+    from .planning.walk import LevelWalk
     from .questions.payload import (
         PayloadCurve,
         PayloadIntervalResult,

@@ -180,7 +180,7 @@ class LevelWalk:
     lowest_x: list[float] | None = None  # the decision vector certified at ``lowest``
 
     def message(self) -> str:
-        """The walk in words (what was certified, and why it ended)."""
+        """The walk in words: what it certified, and why it ended."""
         n = len(self.steps)
         if self.reached is not None:
             return (f"level walk from {self.start:.3g} x the torque limits reached the "
@@ -195,7 +195,8 @@ class LevelWalk:
                 f"{self.target:.3g} x was not reached ({why})")
 
     def to_dict(self) -> dict:
-        """JSON-ready summary."""
+        """The walk as JSON-ready data (levels, why it ended, every step; no vectors
+        except the one certified at ``lowest``)."""
         return {"start": self.start, "target": self.target, "lowest": self.lowest,
                 "reached": self.reached is not None, "stopped": self.stopped,
                 "bound": self.bound, "wall_time_s": self.wall_time_s,
