@@ -148,7 +148,7 @@ def refinement_chain(n: int, smallest: int = 3) -> list[int]:
     return chain[::-1]
 
 
-FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
+FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random", "walk")
 TRANSCRIPTION_MAX_DOF = 3
 # the embedded solution on fewer splines is a seed from this many splines on: below, its
 # extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
