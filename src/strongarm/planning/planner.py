@@ -178,7 +178,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
             o.feasible for o in outcomes):
         from .walk import walk_request  # down the torque limits (planning.walk)
 
-        walk = walk_request(seed_spec, seeds, info, budget, progress)
+        walk = walk_request(seed_spec, outcomes, info, budget, progress)
         if walk is not None and walk.reached is not None:
             outcomes.append(walk.reached.outcome)  # verified at the requested limits
     res = finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,

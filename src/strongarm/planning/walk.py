@@ -291,25 +291,27 @@ def walk_down(spec: StartSpec, x0, start: float, solves: int, target: float = 1.
     return walk
 
 
-def starting_points(problem, seeds, info: dict) -> list[tuple[float, np.ndarray, str]]:
+def starting_points(outcomes, info: dict) -> list[tuple[float, np.ndarray, str]]:
     """Where ``solve``'s walk may start: ``(scale, x, family)``, best first.
 
     The certified minimum-effort solution at its limit scale (feasible there as it is),
-    else the time-optimal seed at :data:`LOOSE` x the limits, else random start 0 there.
+    else the time-optimal seed (the initial guess of the request's time-optimal start
+    in ``outcomes``) at :data:`LOOSE` x the limits.
     """
     out = []
     if info.get("effort_x") is not None and (info.get("effort_scale") or 0) > 1.0:
         out.append((float(info["effort_scale"]), np.asarray(info["effort_x"]), "effort"))
-    for sd in seeds or ():
-        if sd.family == "time-optimal":
-            out.append((LOOSE, np.asarray(sd.x0), "time-optimal"))
+    for o in outcomes or ():
+        if o.family == "time-optimal" and o.x0 and o.status != "taken as given":
+            out.append((LOOSE, np.asarray(o.x0), "time-optimal"))
+            break
     return out
 
 
 LOOSE = 2.0  # the level a seed that is not known to be feasible starts the walk from
 
 
-def walk_request(spec: StartSpec, seeds, info: dict, budget, progress=False
+def walk_request(spec: StartSpec, outcomes, info: dict, budget, progress=False
                  ) -> LevelWalk | None:
     """``solve``'s walk (see the module notes) for a request whose direct starts found
     nothing feasible: from the first starting point whose first solve is feasible, down
@@ -318,7 +320,7 @@ def walk_request(spec: StartSpec, seeds, info: dict, budget, progress=False
     from ..progress import reporter
 
     solves = walk_solves(budget.starts) if budget is not None else 0
-    points = starting_points(spec.problem, seeds, info)
+    points = starting_points(outcomes, info)
     if solves < 1 or not points:
         return None
     say = reporter(progress)
