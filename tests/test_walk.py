@@ -106,22 +106,19 @@ def test_walk_reaches_the_requested_level_from_the_effort_solution():
 
 
 def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):
-    # T3 at 10 %/15 %: below the minimum-effort bound of T3 (0.144 x 100 %/150 %, any
-    # torque history within 5 s; docs/second_seeded.csv bound_pct 14.4), so no
-    # trajectory can reach it; the walk certifies what it can on the way and says so.
-    code, data, out = _cli(tmp_path, "T3", 10, 5, 10, capsys)
+    # T1 at 8 %/12 %: below the minimum-effort bound of T1 (8.67 %/13 % for any torque
+    # history within 5 s: docs/second_seeded.csv, bound_pct), so no trajectory reaches
+    # it; the walk (from the time-optimal seed at 8 x) certifies what it can and says so
+    code, data, out = _cli(tmp_path, "T1", 8, 5, 10, capsys)
     assert code == 1 and not data["success"] and data["t"] == []
-    assert "the requested 1 x was not reached" in out
-    pb = _problem("T3", 10, 5)
+    assert "the requested 1 x was not reached" in out and "certified at" in out
+    pb = _problem("T1", 8, 5)
     res = sa.solve(pb, starts=10, jobs=1)
     w = res["walk"]
-    assert not res.success and not w["reached"]
-    if w["lowest"] is not None:
-        assert f"certified at {w['lowest']:.3g} x the limits" in res.message
-        assert w["lowest"] > 1.0
-        # independent re-check of "certified at s x": the limits scaled by s
-        rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),
-                        pb.trajectory(np.asarray(w["lowest_x"])))
-        assert rep.passed, rep.reasons
-    else:
-        assert "nothing was certified on the way" in res.message
+    assert not res.success and not w["reached"] and w["lowest"] is not None
+    assert f"certified at {w['lowest']:.3g} x the limits" in res.message
+    assert 1.0 < w["lowest"] < w["start"]
+    # independent re-check of "certified at s x": the limits scaled by s
+    rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),
+                    pb.trajectory(np.asarray(w["lowest_x"])))
+    assert rep.passed, rep.reasons

@@ -10,7 +10,7 @@ from a given decision vector: the previous level's solution. Its bookkeeping
   solution as start -1) run as units on its workers.
 * ``solve`` (:func:`walk_down`), when its direct starts found nothing feasible, walks
   from a level where a feasible smooth trajectory is at hand (the certified
-  minimum-effort solution's limit scale, or x2 with the time-optimal seed) down to the
+  minimum-effort solution's limit scale, or x2 (x4, x8) with the time-optimal seed) to the
   requested limits (scale 1), each step warm-started from the last solution, the step
   adapted: grown on success, halved on failure. The walk ends at the requested level
   (its solution is then a start of the request, verified there like any other), when
@@ -296,19 +296,21 @@ def starting_points(outcomes, info: dict) -> list[tuple[float, np.ndarray, str]]
 
     The certified minimum-effort solution at its limit scale (feasible there as it is),
     else the time-optimal seed (the initial guess of the request's time-optimal start
-    in ``outcomes``) at :data:`LOOSE` x the limits.
+    in ``outcomes``) at each of :data:`LOOSE` x the limits.
     """
     out = []
     if info.get("effort_x") is not None and (info.get("effort_scale") or 0) > 1.0:
         out.append((float(info["effort_scale"]), np.asarray(info["effort_x"]), "effort"))
     for o in outcomes or ():
         if o.family == "time-optimal" and o.x0 and o.status != "taken as given":
-            out.append((LOOSE, np.asarray(o.x0), "time-optimal"))
+            out += [(scale, np.asarray(o.x0), "time-optimal") for scale in LOOSE]
             break
     return out
 
 
-LOOSE = 2.0  # the level a seed that is not known to be feasible starts the walk from
+# the levels a seed not known to be feasible starts the walk from, tried in order until
+# its solve there is feasible (each try is one of the walk's solves)
+LOOSE = (2.0, 4.0, 8.0)
 
 
 def walk_request(spec: StartSpec, outcomes, info: dict, budget, progress=False
