@@ -150,7 +150,7 @@ def refinement_chain(n: int, smallest: int = 3) -> list[int]:
     return chain[::-1]
 
 
-FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random")
+FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random", "walk")
 TRANSCRIPTION_MAX_DOF = 3
 # the embedded solution on fewer splines is a seed from this many splines on: below, its
 # extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
@@ -331,6 +331,7 @@ def effort_seeds(problem: TrajectoryProblem,
     seeds = []
     if eff.success:
         info["effort_scale"] = ep.limit_scale_of(eff.x)
+        info["effort_x"] = problem.with_x_of(ep, eff.x)  # the level walk may start there
         if ep.limit_scale_of(eff.x) <= 1.0:
             seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
     return seeds, info
