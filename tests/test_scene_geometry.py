@@ -3,6 +3,8 @@ forward kinematics, and the mesh cover against the mesh it must contain."""
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -44,6 +46,14 @@ def _pose(kind, rng):
     return Rotation.random(random_state=rng).as_matrix(), rng.normal(size=3) * 0.3
 
 
+def _sphere_cylinder_exact(pa, r, Rb, pb, radius, half_length):
+    """Signed distance of a sphere and a cylinder (axis z, half-length), exactly: the
+    cylinder's signed distance function at the sphere's centre, minus its radius."""
+    p = Rb.T @ (pa - pb)
+    a, b = np.hypot(p[0], p[1]) - radius, abs(p[2]) - half_length
+    return min(max(a, b), 0.0) + np.hypot(max(a, 0.0), max(b, 0.0)) - r
+
+
 PAIRS = [(a, b) for i, a in enumerate(KINDS) for b in KINDS[i:] if (a, b) != ("plane", "plane")]
 
 
@@ -52,7 +62,8 @@ def test_distance_against_coal(ka, kb):
     """Random poses, apart and penetrating: the exact pairs (sphere, capsule, plane) equal
     coal's signed distance (up to the 1e-6 m smoothing at zero); the others (box,
     cylinder) are never above it and, apart, within a few mm of it on most poses."""
-    rng = np.random.default_rng(abs(hash((ka, kb))) % 2**32)
+    # crc32, not hash(): str hashes change from process to process
+    rng = np.random.default_rng(zlib.crc32(f"{ka}-{kb}".encode()))
     req = coal.DistanceRequest()
     gaps = []
     for trial in range(120):
@@ -63,6 +74,13 @@ def test_distance_against_coal(ka, kb):
         d = float(f(Ra, pa, Rb, pb))
         ref = coal.distance(_coal_shape(ka, da), coal.Transform3s(Ra, pa), _coal_shape(kb, db),
                             coal.Transform3s(Rb, pb), req, coal.DistanceResult())
+        if (ka, kb) == ("sphere", "cylinder"):
+            # coal's EPA is off by up to 7 cm deep inside a cylinder (measured): there
+            # the reference is the exact signed distance, equal to coal's when apart
+            exact = _sphere_cylinder_exact(pa, da[0], Rb, pb, *db)
+            if ref > 0:
+                assert exact == pytest.approx(ref, abs=1e-9)
+            ref = exact
         if is_exact(ka, kb):
             assert d == pytest.approx(ref, abs=2e-6)
         else:
