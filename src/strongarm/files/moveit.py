@@ -1,0 +1,664 @@
+"""MoveIt's YAML messages in: a planning scene as a :class:`Scene`, a motion-plan request as a
+:class:`Task` (MotionBenchMaker's problems are such pairs).
+
+* :func:`read_moveit_scene` reads a ``moveit_msgs/PlanningScene``: every collision object's
+  box, cylinder and sphere primitives become obstacles at the composed pose
+  ``object pose * primitive pose`` (a cylinder's ``dimensions`` are ``[height, radius]``, its
+  axis along the primitive's z; a box's are its full edges), named after the object's ``id``
+  (``id/1``, ``id/2``, ... when an object has several primitives); the allowed-collision
+  matrix's true entries become ``Scene.allow`` pairs.
+* :func:`read_moveit_request` reads a ``moveit_msgs/MotionPlanRequest``: the start state's and
+  the first goal's joint positions, ordered as the robot's joints, at rest; the start state's
+  other joints are the locked joints' positions (clamped to the URDF's limits).
+
+Both take a file or the message already loaded as a mapping. Every error is an
+:class:`~strongarm.errors.InputError` naming the file and the entry, for instance
+``scene0001.yaml: collision_objects[3] 'side_cap' primitives[1]: a box needs 3 dimensions,
+got 2`` (indices count from 0, as in the YAML lists). What the reader changed or left out
+(ACM pairs naming links the robot does not have, a clamped finger) is said in ``notes``.
+
+These are functions of the files layer rather than ``Scene.from_moveit`` /
+``Task.from_moveit`` class methods: ``Scene`` and ``Task`` live in ``model/``, which parses no
+file format and may not import ``files/`` (not even lazily; ``tests/test_layers.py``), so a
+class method there could take neither a path nor this module's conversion.
+
+Coordinates are the robot's base frame (m, rad): MoveIt's planning frame is taken as the
+robot's root link (MotionBenchMaker's Panda stands at the world origin); a frame transform
+that is not the identity is refused rather than guessed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.scene.scene import Box, Cylinder, Scene, Sphere
+from ..model.task import Task
+
+__all__ = ["MoveItRequest", "MoveItScene", "quaternion_matrix", "read_moveit_request",
+           "read_moveit_scene", "rpy_of_matrix"]
+
+# moveit_msgs/SolidPrimitive type constants
+_PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
+_DIMENSIONS = {"box": (3, "[x, y, z] (full edges, m)"), "cylinder": (2, "[height, radius] (m)"),
+               "sphere": (1, "[radius] (m)")}
+_WORLD_FRAMES = {"", "world", "/world"}
+_IDENTITY_TOL = 1e-9
+
+
+# ---------------------------------------------------------------------- rotations
+def quaternion_matrix(q: Sequence[float], label: str = "orientation") -> np.ndarray:
+    """The rotation matrix of a quaternion ``(x, y, z, w)`` (ROS order), normalised first.
+
+    Parameters
+    ----------
+    q : sequence of 4 float
+        ``x, y, z, w``; any non-zero length (it is normalised).
+    label : str
+        Names the quaternion in error messages.
+
+    Returns
+    -------
+    ndarray (3, 3)
+
+    Raises
+    ------
+    InputError
+        For a zero or non-finite quaternion.
+    """
+    x, y, z, w = (float(a) for a in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not all(math.isfinite(a) for a in (x, y, z, w)):
+        raise InputError(f"{label}: quaternion must be finite, got {[x, y, z, w]}")
+    if not n > 1e-12:
+        raise InputError(f"{label}: quaternion [x, y, z, w] = {[x, y, z, w]} has zero length "
+                         "and is no rotation")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def rpy_of_matrix(R) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (rad) of a rotation matrix, URDF convention ``R = Rz(y) Ry(p) Rx(r)``
+    (the inverse of :func:`strongarm.model.scene.primitives.rpy_matrix`).
+
+    Parameters
+    ----------
+    R : array_like (3, 3)
+        A rotation matrix.
+
+    Returns
+    -------
+    tuple of 3 float
+        ``(roll, pitch, yaw)``, pitch in [-pi/2, pi/2]; at pitch = +-pi/2 (gimbal lock) the
+        roll is 0 and the yaw carries the remaining turn.
+    """
+    R = np.asarray(R, float)
+    cp = math.hypot(R[0, 0], R[1, 0])
+    pitch = math.atan2(-R[2, 0], cp)
+    if cp > 1e-9:
+        return (math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0]))
+    return (0.0, pitch, math.atan2(-R[0, 1], R[1, 1]))
+
+
+# ---------------------------------------------------------------------- values
+def _number(v, label: str) -> float:
+    """A finite number; PyYAML reads ``1e-05`` (no dot) as a string, so such strings count."""
+    if isinstance(v, bool) or not isinstance(v, int | float | str):
+        raise InputError(f"{label} must be a number, got {v!r}")
+    try:
+        x = float(v)
+    except ValueError:
+        raise InputError(f"{label} must be a number, got {v!r}") from None
+    if not math.isfinite(x):
+        raise InputError(f"{label} must be finite, got {v!r}")
+    return x
+
+
+def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw") -> list[float]:
+    """A list of numbers, or a ROS mapping ``{x: .., y: .., z: .., w: ..}`` of ``n`` keys."""
+    if isinstance(v, Mapping) and n is not None:
+        want = keys[:n]
+        if set(v) != set(want):
+            raise InputError(f"{label} must have keys {list(want)}, got {sorted(v)}")
+        v = [v[k] for k in want]
+    if not isinstance(v, list | tuple):
+        raise InputError(f"{label} must be a list of numbers, got {v!r}")
+    if n is not None and len(v) != n:
+        raise InputError(f"{label} needs {n} numbers, got {len(v)}")
+    return [_number(a, f"{label}[{k}]") for k, a in enumerate(v)]
+
+
+def _pose(d, label: str) -> tuple[np.ndarray, np.ndarray]:
+    """``{position, orientation}`` -> (R, p); an absent pose (or part of one) is the identity."""
+    if d is None:
+        return np.eye(3), np.zeros(3)
+    if not isinstance(d, Mapping):
+        raise InputError(f"{label} must be a mapping with position and orientation, got {d!r}")
+    bad = set(d) - {"position", "orientation"}
+    if bad:
+        raise InputError(f"{label}: unknown key(s) {sorted(bad)}; a pose has position and "
+                         "orientation")
+    p = np.array(_numbers(d.get("position", [0, 0, 0]), f"{label} position", 3))
+    q = _numbers(d.get("orientation", [0, 0, 0, 1]), f"{label} orientation", 4)
+    return quaternion_matrix(q, f"{label} orientation"), p
+
+
+def _transform_is_identity(d, label: str) -> None:
+    """A ``geometry_msgs/Transform`` that must be the identity."""
+    if d is None:
+        return
+    if not isinstance(d, Mapping):
+        raise InputError(f"{label} must be a mapping with translation and rotation, got {d!r}")
+    t = _numbers(d.get("translation", [0, 0, 0]), f"{label} translation", 3)
+    R = quaternion_matrix(_numbers(d.get("rotation", [0, 0, 0, 1]), f"{label} rotation", 4),
+                          f"{label} rotation")
+    if max(map(abs, t)) > _IDENTITY_TOL or np.abs(R - np.eye(3)).max() > _IDENTITY_TOL:
+        raise InputError(f"{label}: only the identity is supported (strongarm places every "
+                         f"object in the robot's base frame), got translation {t} m")
+
+
+def _list(v, label: str) -> list:
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise InputError(f"{label} must be a list, got {v!r}")
+    return v
+
+
+def _load(source, kind: str) -> tuple[Mapping, str]:
+    """The message (a mapping) and the label its errors start with."""
+    if isinstance(source, Mapping):
+        return source, kind
+    if not isinstance(source, str | Path):
+        raise InputError(f"a {kind} must be a YAML file (path) or a mapping, got "
+                         f"{type(source).__name__}")
+    import yaml
+
+    path = Path(source)
+    label = str(source)
+    if not path.is_file():
+        raise InputError(f"{kind} file {label!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise InputError(f"{label}: not valid YAML: {err}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{label}: cannot be read as text: {err}") from None
+    if not isinstance(data, Mapping):
+        raise InputError(f"{label}: expected a {kind} (a YAML mapping), got "
+                         f"{type(data).__name__}")
+    return data, label
+
+
+# ---------------------------------------------------------------------- robots
+def _urdf_model(robot):
+    """The full (unreduced) Pinocchio model of a URDF robot, or None."""
+    if robot is None or not hasattr(robot, "urdf_path"):
+        return None
+    import pinocchio as pin
+
+    return pin.buildModelFromUrdf(str(robot.urdf_path))
+
+
+def _link_names(robot) -> set[str] | None:
+    """The robot's link names (None: no robot to check against)."""
+    model = _urdf_model(robot)
+    if model is None:
+        return None
+    import pinocchio as pin
+
+    return {f.name for f in model.frames if f.type == pin.FrameType.BODY}
+
+
+def _root_link(robot) -> str | None:
+    model = _urdf_model(robot)
+    if model is None:
+        return None
+    import pinocchio as pin
+
+    return next((f.name for f in model.frames if f.type == pin.FrameType.BODY), None)
+
+
+# ---------------------------------------------------------------------- the scene
+@dataclass(frozen=True)
+class MoveItScene:
+    """A MoveIt planning scene read as a :class:`~strongarm.Scene`.
+
+    Attributes
+    ----------
+    scene : Scene
+        The obstacles (base frame, m, rad) and the allowed pairs; margin, floor and
+        self-collision at the defaults of :class:`~strongarm.Scene`.
+    notes : tuple of str
+        What was dropped or ignored (ACM pairs naming unknown links, ...).
+    source : str
+        The file read, or ``"PlanningScene"`` for a mapping.
+    """
+
+    scene: Scene
+    notes: tuple[str, ...] = ()
+    source: str = "PlanningScene"
+
+
+def read_moveit_scene(source, robot=None) -> MoveItScene:
+    """Read a ``moveit_msgs/PlanningScene`` (YAML) as a scene of obstacles and allowed pairs.
+
+    Parameters
+    ----------
+    source : str, Path or mapping
+        The YAML file, or the message already loaded (``yaml.safe_load``).
+    robot : URDFRobot, optional
+        The arm: ACM pairs naming links it does not have are dropped (with a note), and an
+        object's ``header.frame_id`` may name its root link. Without it every pair is kept.
+
+    Returns
+    -------
+    MoveItScene
+        ``.scene`` (a :class:`~strongarm.Scene`) and ``.notes``.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the entry: a mesh, plane or cone, an unknown primitive type, a
+        wrong number of dimensions, a zero or non-finite quaternion, lists of different
+        lengths, NaN, an attached object, a frame transform that is not the identity.
+    """
+    msg, where = _load(source, "PlanningScene")
+    notes: list[str] = []
+    world = msg.get("world") or {}
+    if not isinstance(world, Mapping):
+        raise InputError(f"{where}: world must be a mapping with collision_objects, got "
+                         f"{world!r}")
+    frames = set(_WORLD_FRAMES)
+    root = _root_link(robot)
+    if root is not None:
+        frames.add(root)
+    for i, t in enumerate(_list(msg.get("fixed_frame_transforms"),
+                                f"{where}: fixed_frame_transforms")):
+        label = f"{where}: fixed_frame_transforms[{i}]"
+        if not isinstance(t, Mapping):
+            raise InputError(f"{label} must be a mapping, got {t!r}")
+        _transform_is_identity(t.get("transform"), label)
+        if t.get("child_frame_id"):
+            frames.add(str(t["child_frame_id"]))
+    state = msg.get("robot_state") or {}
+    if isinstance(state, Mapping) and _list(state.get("attached_collision_objects"),
+                                            f"{where}: robot_state attached_collision_objects"):
+        raise InputError(f"{where}: robot_state attached_collision_objects: objects held by "
+                         "the robot are not supported")
+    octomap = world.get("octomap") or {}
+    if isinstance(octomap, Mapping) and (octomap.get("octomap") or {}).get("data"):
+        raise InputError(f"{where}: world octomap: an octree of the world is not supported "
+                         "(box, cylinder and sphere primitives only)")
+    kinds: dict[str, list] = {"box": [], "cylinder": [], "sphere": []}
+    by_id: dict[str, list[str]] = {}
+    objects = _list(world.get("collision_objects"), f"{where}: world collision_objects")
+    for i, obj in enumerate(objects):
+        made = _collision_object(obj, f"{where}: collision_objects[{i}]", frames, notes)
+        oid = obj["id"]
+        if oid in by_id:
+            raise InputError(f"{where}: collision_objects[{i}]: id {oid!r} repeats an earlier "
+                             "object's")
+        by_id[oid] = [o.name for o in made]
+        for o in made:
+            kinds[type(o).__name__.lower()].append(o)
+    allow = _allowed_pairs(msg.get("allowed_collision_matrix"), where, by_id,
+                           _link_names(robot), notes)
+    try:
+        scene = Scene(allow=allow, boxes=kinds["box"], cylinders=kinds["cylinder"],
+                      spheres=kinds["sphere"])
+    except InputError as err:
+        raise InputError(f"{where}: {err}") from None
+    return MoveItScene(scene, tuple(notes), where)
+
+
+def _collision_object(obj, label: str, frames: set[str], notes: list[str]) -> list:
+    """The obstacles of one ``moveit_msgs/CollisionObject``."""
+    if not isinstance(obj, Mapping):
+        raise InputError(f"{label} must be a mapping (a CollisionObject), got {obj!r}")
+    oid = obj.get("id")
+    if not isinstance(oid, str) or not oid:
+        raise InputError(f"{label}: id must be a non-empty string, got {oid!r}")
+    label = f"{label} {oid!r}"
+    op = obj.get("operation", 0)
+    if op not in (0, "0", "add", "ADD", b"\x00"):
+        raise InputError(f"{label}: operation {op!r}: only ADD (0) is supported in a scene")
+    header = obj.get("header")
+    if header is not None and not isinstance(header, Mapping):
+        raise InputError(f"{label}: header must be a mapping with frame_id, got {header!r}")
+    frame = (header or {}).get("frame_id") or ""
+    if str(frame) not in frames:
+        raise InputError(f"{label}: header frame_id {frame!r} is unknown; strongarm places "
+                         f"objects in the robot's base frame, known frames: {sorted(frames)}")
+    for key, what in (("meshes", "meshes"), ("mesh_poses", "meshes"), ("planes", "planes"),
+                      ("plane_poses", "planes")):
+        if _list(obj.get(key), f"{label} {key}"):
+            hint = "; a horizontal floor is [scene] floor" if what == "planes" else ""
+            raise InputError(f"{label}: {what} are not supported (box, cylinder and sphere "
+                             f"primitives only){hint}")
+    R0, p0 = _pose(obj.get("pose"), f"{label} pose")
+    prims = _list(obj.get("primitives"), f"{label} primitives")
+    poses = _list(obj.get("primitive_poses"), f"{label} primitive_poses")
+    if len(poses) != len(prims):
+        raise InputError(f"{label}: {len(prims)} primitives but {len(poses)} primitive_poses "
+                         "(one pose per primitive)")
+    if not prims:
+        notes.append(f"{label} has no primitives: nothing to avoid")
+    out = []
+    for k, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
+        plabel = f"{label} primitives[{k}]"
+        name = oid if len(prims) == 1 else f"{oid}/{k + 1}"
+        R1, p1 = _pose(pose, f"{label} primitive_poses[{k}]")
+        R, p = R0 @ R1, p0 + R0 @ p1
+        out.append(_primitive(prim, plabel, name, R, p))
+    return out
+
+
+def _primitive(prim, label: str, name: str, R: np.ndarray, p: np.ndarray):
+    """One ``shape_msgs/SolidPrimitive`` at (R, p) in the base frame."""
+    if not isinstance(prim, Mapping):
+        raise InputError(f"{label} must be a mapping with type and dimensions, got {prim!r}")
+    t = prim.get("type")
+    kind = _PRIMITIVE_TYPES.get(t) if isinstance(t, int) and not isinstance(t, bool) else \
+        (t.lower() if isinstance(t, str) else None)
+    if kind not in _DIMENSIONS:
+        what = "a cone is not supported" if kind == "cone" else f"unknown primitive type {t!r}"
+        raise InputError(f"{label}: {what}; box, cylinder or sphere")
+    dims = prim.get("dimensions")
+    if not isinstance(dims, list | tuple):
+        raise InputError(f"{label}: dimensions must be a list of numbers, got {dims!r}")
+    n, meaning = _DIMENSIONS[kind]
+    if len(dims) != n:
+        raise InputError(f"{label}: a {kind} needs {n} dimension{'s' if n > 1 else ''} "
+                         f"{meaning}, got {len(dims)}")
+    d = [_number(a, f"{label} dimensions[{j}]") for j, a in enumerate(dims)]
+    center = tuple(float(a) for a in p)
+    rpy = rpy_of_matrix(R)
+    try:
+        if kind == "box":
+            return Box(center, d, rpy, name=name)
+        if kind == "cylinder":
+            return Cylinder(center, radius=d[1], length=d[0], rpy=rpy, name=name)
+        return Sphere(center, d[0], name=name)
+    except InputError as err:
+        raise InputError(f"{label}: {err}") from None
+
+
+def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str] | None,
+                   notes: list[str]) -> list[tuple[str, str]]:
+    """The true entries of a ``moveit_msgs/AllowedCollisionMatrix`` as pairs of body names."""
+    if acm is None:
+        return []
+    label = f"{where}: allowed_collision_matrix"
+    if not isinstance(acm, Mapping):
+        raise InputError(f"{label} must be a mapping with entry_names and entry_values")
+    names = _list(acm.get("entry_names"), f"{label} entry_names")
+    values = _list(acm.get("entry_values"), f"{label} entry_values")
+    for k, n in enumerate(names):
+        if not isinstance(n, str) or not n:
+            raise InputError(f"{label} entry_names[{k}] must be a name, got {n!r}")
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise InputError(f"{label} entry_names: {dup} repeat")
+    if len(values) != len(names):
+        raise InputError(f"{label}: {len(names)} entry_names but {len(values)} rows of "
+                         "entry_values")
+    rows = []
+    for i, row in enumerate(values):
+        if isinstance(row, Mapping):  # the ROS message form {enabled: [...]}
+            row = row.get("enabled")
+        if not isinstance(row, list) or len(row) != len(names):
+            got = len(row) if isinstance(row, list) else repr(row)
+            raise InputError(f"{label} entry_values[{i}] ({names[i]!r}) needs {len(names)} "
+                             f"true/false values, got {got}")
+        for j, v in enumerate(row):
+            if not isinstance(v, bool) and v not in (0, 1):
+                raise InputError(f"{label} entry_values[{i}][{j}] must be true or false, got "
+                                 f"{v!r}")
+        rows.append([bool(v) for v in row])
+    defaults = _list(acm.get("default_entry_values"), f"{label} default_entry_values")
+    if any(bool(v) for v in defaults):
+        notes.append(f"{label}: default_entry_values ignored (those bodies are checked "
+                     "against everything)")
+    pairs, unknown, asymmetric, dropped = [], set(), 0, 0
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if rows[i][j] != rows[j][i]:
+                asymmetric += 1
+            if not (rows[i][j] and rows[j][i]):
+                continue
+            a, b = names[i], names[j]
+            missing = [n for n in (a, b) if n not in by_id and links is not None
+                       and n not in links]
+            if missing:
+                unknown |= set(missing)
+                dropped += 1
+                continue
+            for x in by_id.get(a, [a]):
+                for y in by_id.get(b, [b]):
+                    pairs.append((x, y))
+    if asymmetric:
+        notes.append(f"{label}: {asymmetric} pair(s) true one way only are checked")
+    if dropped:
+        notes.append(f"{label}: {dropped} allowed pair(s) dropped: they name links the robot "
+                     f"does not have ({', '.join(sorted(unknown))})")
+    if links is None and pairs:
+        notes.append(f"{label}: link names not checked (no robot given)")
+    return pairs
+
+
+# ---------------------------------------------------------------------- the request
+@dataclass(frozen=True)
+class MoveItRequest:
+    """A MoveIt motion-plan request read as a :class:`~strongarm.Task`.
+
+    Attributes
+    ----------
+    task : Task
+        Start and goal postures (rad or m) in the order of the robot's ``joint_names``, at
+        rest (zero velocities).
+    fixed : dict of str to float
+        The start state's positions (rad or m) of the robot's locked joints (the URDF's
+        joints that are not actuated, e.g. a gripper's fingers), clamped to the URDF's
+        position limits.
+    notes : tuple of str
+        What was clamped, replaced or ignored.
+    source : str
+        The file read, or ``"MotionPlanRequest"`` for a mapping.
+    """
+
+    task: Task
+    fixed: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    source: str = "MotionPlanRequest"
+
+    def apply(self, robot):
+        """The robot with its locked joints at the request's positions.
+
+        Parameters
+        ----------
+        robot : URDFRobot
+            The arm the request was read for; its other locked positions are kept.
+
+        Returns
+        -------
+        URDFRobot
+            ``robot`` itself when nothing changes, else a new robot with the same URDF,
+            joints, payload, gravity and name.
+        """
+        if not self.fixed:
+            return robot
+        merged = {**dict(getattr(robot, "fixed_positions", {}) or {}), **self.fixed}
+        if merged == dict(getattr(robot, "fixed_positions", {}) or {}):
+            return robot
+        return type(robot)(robot.urdf_path, joints=list(robot.joint_names),
+                           fixed_positions=merged, payload=robot.payload,
+                           gravity=[float(g) for g in robot.gravity], name=robot.name)
+
+
+def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest:
+    """Read a ``moveit_msgs/MotionPlanRequest`` (YAML) as a point-to-point task.
+
+    Parameters
+    ----------
+    source : str, Path or mapping
+        The YAML file, or the message already loaded (``yaml.safe_load``).
+    robot : RobotModel
+        The arm (a :class:`~strongarm.URDFRobot` for locked joints): the start state and the
+        first goal's joint constraints must give every one of its ``joint_names``; the start
+        state's other joints of its URDF are its locked joints (see
+        :meth:`MoveItRequest.apply`).
+    name : str, optional
+        The task's name; default the file's stem (``request0001``), or ``"moveit"``.
+
+    Returns
+    -------
+    MoveItRequest
+        ``.task``, ``.fixed`` (locked joints' positions) and ``.notes``.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the entry: a joint of the robot missing from the start state or
+        the goal, a goal joint the robot does not actuate, lists of different lengths,
+        repeated names, NaN, a goal with position or orientation constraints.
+    """
+    msg, where = _load(source, "MotionPlanRequest")
+    if name is None:
+        name = Path(where).stem if not isinstance(source, Mapping) else "moveit"
+    notes: list[str] = []
+    start = _joint_state(msg.get("start_state"), f"{where}: start_state", notes)
+    goal = _goal(msg.get("goal_constraints"), f"{where}: goal_constraints", notes)
+    joints = list(robot.joint_names)
+    model = _urdf_model(robot)
+    urdf_joints = set(model.names[1:]) if model is not None else set()
+    missing = [j for j in joints if j not in start]
+    if missing:
+        raise InputError(f"{where}: start_state joint_state has no position for {missing} "
+                         f"(the robot's joints are {joints})")
+    missing = [j for j in joints if j not in goal]
+    if missing:
+        raise InputError(f"{where}: goal_constraints[0] joint_constraints give no position for "
+                         f"{missing} (the robot's joints are {joints})")
+    fixed, ignored = {}, []
+    for j, value in start.items():
+        if j in joints:
+            continue
+        if j not in urdf_joints:
+            ignored.append(j)
+            continue
+        fixed[j] = _locked(model, j, value, f"{where}: start_state", notes)
+        old = (getattr(robot, "fixed_positions", None) or {}).get(j)
+        if old is not None and float(old) != fixed[j]:
+            notes.append(f"locked joint {j}: the request's {fixed[j]:g} replaces the "
+                         f"robot's {float(old):g}")
+    if ignored:
+        notes.append(f"{where}: start_state joints not in the robot's URDF ignored: {ignored}")
+    for j, value in goal.items():
+        if j in joints:
+            continue
+        if j in fixed and abs(value - start[j]) <= 1e-9:
+            continue  # a locked joint asked to stay where it starts
+        what = (f"is locked in the robot (not one of its joints {joints}) and its goal "
+                f"{value:g} differs from its start {start[j]:g}" if j in start and
+                j in urdf_joints else f"is not one of the robot's joints {joints}")
+        raise InputError(f"{where}: goal_constraints[0] joint {j!r} {what}")
+    task = Task(start_position=[start[j] for j in joints], end_position=[goal[j] for j in joints],
+                name=name)
+    return MoveItRequest(task, fixed, tuple(notes), where)
+
+
+def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
+    """``start_state.joint_state`` as {name: position}."""
+    if not isinstance(state, Mapping):
+        raise InputError(f"{label} is missing (a RobotState with joint_state)")
+    _multi_dof_is_identity(state.get("multi_dof_joint_state"), f"{label} multi_dof_joint_state")
+    js = state.get("joint_state")
+    if not isinstance(js, Mapping):
+        raise InputError(f"{label} joint_state is missing (lists name and position)")
+    label = f"{label} joint_state"
+    names = _list(js.get("name"), f"{label} name")
+    positions = _list(js.get("position"), f"{label} position")
+    if len(names) != len(positions):
+        raise InputError(f"{label}: {len(names)} names but {len(positions)} positions")
+    for k, n in enumerate(names):
+        if not isinstance(n, str) or not n:
+            raise InputError(f"{label} name[{k}] must be a joint name, got {n!r}")
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(f"{label} name: {dup} repeat")
+    out = {n: _number(v, f"{label} position[{k}] ({n})")
+           for k, (n, v) in enumerate(zip(names, positions, strict=True))}
+    vel = _list(js.get("velocity"), f"{label} velocity")
+    if vel and any(_number(v, f"{label} velocity[{k}]") != 0 for k, v in enumerate(vel)):
+        notes.append(f"{label} velocity ignored: the task starts at rest")
+    return out
+
+
+def _multi_dof_is_identity(m, label: str) -> None:
+    """The virtual joint that places the robot in the world must leave it at the origin."""
+    if m is None:
+        return
+    if not isinstance(m, Mapping):
+        raise InputError(f"{label} must be a mapping, got {m!r}")
+    names = _list(m.get("joint_names"), f"{label} joint_names")
+    for k, t in enumerate(_list(m.get("transforms"), f"{label} transforms")):
+        j = f" ({names[k]})" if k < len(names) else ""
+        _transform_is_identity(t, f"{label} transforms[{k}]{j}")
+
+
+def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
+    """``goal_constraints[0].joint_constraints`` as {name: position}."""
+    goals = _list(goals, label)
+    if not goals:
+        raise InputError(f"{label} is missing or empty (a goal of joint constraints)")
+    if len(goals) > 1:
+        notes.append(f"{label}: {len(goals)} alternative goals, the first used")
+    g = goals[0]
+    label = f"{label}[0]"
+    if not isinstance(g, Mapping):
+        raise InputError(f"{label} must be a mapping (Constraints), got {g!r}")
+    for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
+        if _list(g.get(key), f"{label} {key}"):
+            raise InputError(f"{label}: {key} are not supported (joint goals only)")
+    cons = _list(g.get("joint_constraints"), f"{label} joint_constraints")
+    if not cons:
+        raise InputError(f"{label} has no joint_constraints (joint goals only)")
+    out: dict[str, float] = {}
+    for k, c in enumerate(cons):
+        clabel = f"{label} joint_constraints[{k}]"
+        if not isinstance(c, Mapping) or "joint_name" not in c or "position" not in c:
+            raise InputError(f"{clabel} needs joint_name and position, got {c!r}")
+        j = c["joint_name"]
+        if not isinstance(j, str) or not j:
+            raise InputError(f"{clabel} joint_name must be a name, got {j!r}")
+        if j in out:
+            raise InputError(f"{clabel}: joint {j!r} has an earlier constraint")
+        out[j] = _number(c["position"], f"{clabel} ({j}) position")
+    return out
+
+
+def _locked(model, joint: str, value: float, label: str, notes: list[str]) -> float:
+    """A locked joint's position, clamped to its URDF position limits (with a note)."""
+    jm = model.joints[model.getJointId(joint)]
+    if jm.nq != 1:  # continuous (cos, sin): no limits
+        return value
+    lo = float(model.lowerPositionLimit[jm.idx_q])
+    hi = float(model.upperPositionLimit[jm.idx_q])
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and max(abs(lo), abs(hi))
+            < 1e300):
+        return value
+    clamped = min(max(value, lo), hi)
+    if clamped != value:
+        kind = jm.shortname()
+        unit = "m" if kind.startswith("JointModelP") else "rad"  # PX..PZ, PrismaticUnaligned
+        notes.append(f"{label}: locked joint {joint} at {value:g} {unit} lies outside its URDF "
+                     f"limits [{lo:g}, {hi:g}] {unit}: clamped to {clamped:g} {unit}")
+    return clamped
