@@ -15,6 +15,13 @@ After Gallant & Gosselin, *Parametric trajectory optimisation for increased payl
     result.save("t1.json")
     again = sa.load_result("t1.json")
 
+MoveIt's files (a MotionBenchMaker problem, say) come in through the files layer::
+
+    robot = sa.example_robot("panda")
+    request = sa.read_moveit_request("request0001.yaml", robot)   # .task, .fixed, .notes
+    robot = request.apply(robot)                   # the fingers at the request's opening
+    scene = sa.read_moveit_scene("scene0001.yaml", robot).scene
+
 All quantities are SI: rad, rad/s, rad/s^2, s, N*m, kg, m. The defaults are the command
 line's (:mod:`strongarm.defaults`).
 """
@@ -75,6 +82,10 @@ _API: dict[str, tuple[str, str]] = {
     "PayloadCurve": ("questions.payload", "PayloadCurve"),
     "plot_payload_curve": ("display.plotting", "plot_payload_curve"),
     "load_spec": ("files.spec", "load_spec"),
+    "read_moveit_scene": ("files.moveit", "read_moveit_scene"),
+    "read_moveit_request": ("files.moveit", "read_moveit_request"),
+    "MoveItScene": ("files.moveit", "MoveItScene"),
+    "MoveItRequest": ("files.moveit", "MoveItRequest"),
     # display
     "plot": ("display.plotting", "plot"),
     "animate": ("display.animation", "animate"),
@@ -93,6 +104,8 @@ __all__ = [
     "InputError",
     "LevelWalk",
     "Limits",
+    "MoveItRequest",
+    "MoveItScene",
     "Payload",
     "PayloadCurve",
     "PayloadIntervalResult",
@@ -126,6 +139,8 @@ __all__ = [
     "plot",
     "plot_payload_curve",
     "plot_tracking",
+    "read_moveit_request",
+    "read_moveit_scene",
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
@@ -144,6 +159,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .display.tracking import plot_tracking
     from .errors import InputError
     from .files.exports import ControllerSamples
+    from .files.moveit import MoveItRequest, MoveItScene, read_moveit_request, read_moveit_scene
     from .files.results import SavedResult, load_result
     from .files.spec import load_spec
     from .model.limits import Limits

@@ -240,6 +240,34 @@ def add_scene_args(p: argparse.ArgumentParser) -> None:
                         "arms with collision geometry; the output then says unchecked)")
 
 
+def add_moveit_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("MoveIt files (YAML; with a spec file giving a URDF robot)")
+    g.add_argument("--moveit-scene", metavar="SCENE.yaml",
+                   help="a moveit_msgs/PlanningScene: its box, cylinder and sphere objects "
+                        "(m, base frame) join the spec's [scene] (margin, floor and "
+                        "self-collision stay the spec's), its allowed-collision matrix the "
+                        "pairs never checked; replaces the spec's [scene] moveit")
+    g.add_argument("--moveit-request", metavar="REQUEST.yaml",
+                   help="a moveit_msgs/MotionPlanRequest: start state and joint goal (rad or "
+                        "m), at rest; replaces the spec's [task]; the start state's other "
+                        "joints lock the URDF's (e.g. the fingers, m), clamped to its limits")
+
+
+def check_moveit_args(args) -> None:
+    """``--moveit-scene`` / ``--moveit-request`` need a spec (a URDF robot) and files."""
+    given = [f for f, k in (("--moveit-scene", "moveit_scene"),
+                            ("--moveit-request", "moveit_request"))
+             if getattr(args, k, None) is not None]
+    if given and not getattr(args, "spec", None):
+        raise InputError(f"{' and '.join(given)} need a spec file giving a URDF robot "
+                         "([robot] urdf = ...): the command line's own arm is the built-in "
+                         "planar one")
+    for flag, key in (("--moveit-scene", "moveit_scene"), ("--moveit-request", "moveit_request")):
+        path = getattr(args, key, None)
+        if path is not None and not os.path.isfile(path):
+            raise InputError(f"{flag}: file {path!r} does not exist")
+
+
 def build_scene(args, robot, scene=None):
     """The scene of ``strongarm solve``: the spec's (``scene``) with the command line's
     obstacles added; for a URDF arm with collision geometry, self-collision alone when
@@ -340,11 +368,13 @@ def spec_inputs(args, option_defaults: dict | None = None):
     """``strongarm solve SPEC.toml`` (and ``payload``): load the spec and apply its
     ``[solve]`` settings to ``args`` wherever the command line left the option at its
     default (``option_defaults``, default :data:`SOLVE_DEFAULTS`; keys not in it are
-    the spec's to ignore)."""
+    the spec's to ignore). ``--moveit-scene`` / ``--moveit-request``, where the command
+    has them, replace the spec's MoveIt scene and its ``[task]``."""
     from ..files.spec import load_spec
 
     refuse_with_spec(args)
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, moveit_scene=getattr(args, "moveit_scene", None),
+                     moveit_request=getattr(args, "moveit_request", None))
     given = SOLVE_DEFAULTS if option_defaults is None else option_defaults
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
         if key in given and getattr(args, key, None) == given[key]:

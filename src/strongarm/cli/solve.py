@@ -7,10 +7,12 @@ import time
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
+    add_moveit_args,
     add_problem_args,
     add_scene_args,
     add_solver_args,
     build_scene,
+    check_moveit_args,
     check_out,
     floats,
     make_problem,
@@ -38,6 +40,7 @@ def register(sub) -> None:
                         "says it as [robot.payload] mass = [LO, HI] (this option replaces "
                         "the spec's mass, keeping its frame, offset and inertia shape)")
     add_scene_args(p)
+    add_moveit_args(p)
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -100,6 +103,8 @@ def summary(res, data: dict) -> str:
                          f"N*m of pinocchio.rnea")
         lines += payload_interval_lines(data.get("payload_interval"))
     lines += _clearance_lines(data)
+    for k, note in enumerate(data.get("input_notes") or ()):
+        lines.append(f"  {'input' if k == 0 else '':<20} {note}")
     src = (data.get("limits") or {}).get("sources") or {}
     if src:
         given = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
@@ -163,6 +168,7 @@ def cmd_solve(args) -> int:
     spec = None
     given_range = args.payload_range
     args.payload_range = payload_range(given_range)
+    check_moveit_args(args)
     if args.spec:
         from ._args import spec_inputs
 
@@ -204,6 +210,8 @@ def cmd_solve(args) -> int:
     data = res.to_dict(samples=args.samples)
     if spec is not None:
         data["spec"] = str(spec.path)
+        if spec.notes:
+            data["input_notes"] = list(spec.notes)
     if scene is not None:
         from ..model.scene.arm import arm_geometry
 

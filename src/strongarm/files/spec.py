@@ -19,6 +19,9 @@ Example (see ``examples/``)::
                                   # against the scene and the arm like a link
 
     [scene]                       # optional: what the arm must keep clear of (m, rad)
+    moveit = "scene0001.yaml"     # optional: a MoveIt PlanningScene (path relative to this
+                                  # file) whose box/cylinder/sphere objects and allowed pairs
+                                  # join this table's (strongarm.files.moveit)
     floor = -0.35                 # height of the plane under the arm, along -gravity
     margin = 0.01                 # clearance every checked body keeps (default 0.01)
     mount = ["base_link", "shoulder_link"]  # not checked against the scene (default:
@@ -42,6 +45,9 @@ Example (see ``examples/``)::
     [task]
     name = "pick"
     start_position = [...]        # rad; end_position; start_velocity, end_velocity rad/s
+    # or: moveit = "request0001.yaml", a MoveIt MotionPlanRequest (path relative to this
+    # file) instead of start_position/end_position: its start state's other joints lock
+    # the URDF's joints (replacing [robot] fixed; clamped to the URDF's limits, with a note)
 
     [solve]                       # optional; command-line options override these
     splines = 6
@@ -73,7 +79,7 @@ LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "st
               "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
               "position_lower", "position_upper"}
 TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
-             "start_acceleration", "end_acceleration"}
+             "start_acceleration", "end_acceleration", "moveit"}
 SOLVE_KEYS = {"splines", "points", "starts", "objective", "init", "max_duration", "seed",
               "solver", "time_weight", "energy_weight"}
 
@@ -89,6 +95,7 @@ class Spec:
     solve: dict = field(default_factory=dict)
     payload_range: tuple[float, float] | None = None  # kg: mass = [lower, upper]
     scene: Scene | None = None  # the [scene] section (and the payload's shape)
+    notes: tuple[str, ...] = ()  # what reading the MoveIt files changed or left out
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
@@ -215,13 +222,19 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
     return lim
 
 
-def load_spec(path: str | Path) -> Spec:
+def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
+              moveit_request: str | Path | None = None) -> Spec:
     """Parse and validate a spec file; errors name the section and key.
 
     Parameters
     ----------
     path : str or Path
         The TOML file.
+    moveit_scene : str or Path, optional
+        A MoveIt PlanningScene (YAML) that replaces the spec's ``[scene] moveit`` (its
+        objects join the ``[scene]`` table's, which gives margin, floor and self-collision).
+    moveit_request : str or Path, optional
+        A MoveIt MotionPlanRequest (YAML) that replaces the spec's ``[task]`` section.
 
     Returns
     -------
@@ -235,6 +248,8 @@ def load_spec(path: str | Path) -> Spec:
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
     _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
+    if moveit_request is not None:  # the request replaces the [task] section
+        data["task"] = {"moveit": Path(moveit_request).resolve()}
     for section in ("robot", "task"):
         if section not in data:
             raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")
@@ -248,15 +263,24 @@ def load_spec(path: str | Path) -> Spec:
     except (TypeError, AttributeError, OverflowError) as err:  # a value of the wrong type
         raise ValueError(f"[robot]: a value has the wrong type ({err}); see the spec "
                          f"format in strongarm.files.spec") from None
+    notes: list[str] = []
+    request = _moveit_request(data["task"], robot, p.parent, notes)
+    if request is not None:  # the locked joints at the request's positions
+        robot = request.apply(robot)
     try:
         limits = _limits(data.get("limits"), robot)
     except (TypeError, AttributeError, OverflowError) as err:
         raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
     _check_keys(data["task"], TASK_KEYS, "[task]")
-    for key in TASK_KEYS - {"name"}:
+    for key in TASK_KEYS - {"name", "moveit"}:
         if key in data["task"]:
             as_vector(data["task"][key], robot.dof, f"[task] {key}")
-    task = Task.from_dict(data["task"])
+    table = {k: v for k, v in data["task"].items() if k != "moveit"}
+    if request is not None:
+        table = {"start_position": request.task.start_position.tolist(),
+                 "end_position": request.task.end_position.tolist(),
+                 "name": request.task.name} | table
+    task = Task.from_dict(table)
     task.check_robot(robot)
     solve = data.get("solve", {})
     if not isinstance(solve, dict):
@@ -264,19 +288,73 @@ def load_spec(path: str | Path) -> Spec:
     _check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
+    scene = _scene(data, robot, p.parent, moveit_scene, notes)
     return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")),
-                _scene(data, robot))
+                scene, tuple(notes))
 
 
-def _scene(data: dict, robot: RobotModel) -> Scene | None:
-    """The ``[scene]`` section with the payload's shape, checked against the robot."""
+def _moveit_path(value, base: Path, where: str) -> Path:
+    if isinstance(value, Path):
+        return value
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{where} must be the path of a YAML file (relative to the spec), "
+                         f"got {value!r}")
+    return (base / value).resolve()
+
+
+def _moveit_request(task: dict, robot: RobotModel, base: Path, notes: list[str]):
+    """``[task] moveit``: the request read for ``robot`` (None without the key)."""
+    if not isinstance(task, dict) or "moveit" not in task:
+        return None
+    both = sorted({"start_position", "end_position"} & set(task))
+    if both:
+        raise ValueError(f"[task]: give moveit (a MotionPlanRequest) or start_position and "
+                         f"end_position, not both (got moveit and {both})")
+    if not hasattr(robot, "urdf_path"):
+        raise ValueError("[task] moveit: a MoveIt request needs a URDF robot ([robot] urdf)")
+    from .moveit import read_moveit_request
+
+    path = _moveit_path(task["moveit"], base, "[task] moveit")
+    request = read_moveit_request(path, robot, name=task.get("name"))
+    notes += request.notes
+    return request
+
+
+def _scene(data: dict, robot: RobotModel, base: Path, moveit: str | Path | None = None,
+           notes: list[str] | None = None) -> Scene | None:
+    """The ``[scene]`` section with the payload's shape and the objects of its MoveIt
+    scene (``moveit``: the command line's file, else the table's ``moveit`` key), checked
+    against the robot."""
+    from dataclasses import replace
+
     from ..model.scene.arm import arm_geometry
 
     shape = (data["robot"].get("payload") or {}).get("shape")
     shape = None if shape is None else payload_shape(shape)
-    if "scene" not in data and shape is None:
+    table = data.get("scene", {})
+    if isinstance(table, dict) and "moveit" in table:
+        if moveit is None:
+            moveit = _moveit_path(table["moveit"], base, "[scene] moveit")
+        table = {k: v for k, v in table.items() if k != "moveit"}
+    if "scene" not in data and shape is None and moveit is None:
         return None
-    scene = Scene.from_dict(data.get("scene", {}), "[scene]", payload=shape)
+    scene = Scene.from_dict(table, "[scene]", payload=shape)
+    if moveit is not None:
+        if not hasattr(robot, "urdf_path"):
+            raise ValueError("[scene] moveit: a MoveIt scene needs a URDF robot ([robot] urdf)")
+        from .moveit import read_moveit_scene
+
+        read = read_moveit_scene(Path(moveit), robot)
+        if notes is not None:
+            notes += read.notes
+        ms = read.scene
+        try:
+            scene = replace(scene, boxes=(*scene.boxes, *ms.boxes),
+                            spheres=(*scene.spheres, *ms.spheres),
+                            cylinders=(*scene.cylinders, *ms.cylinders),
+                            allow=(*scene.allow, *ms.allow))
+        except ValueError as err:
+            raise ValueError(f"[scene] with {read.source}: {err}") from None
     try:
         arm_geometry(robot, scene)  # vector lengths, link names: errors name the entry
     except ValueError as err:
