@@ -135,12 +135,132 @@ class ClearanceConstraint:
                     "[scene] margin, allow the pair or move the posture")
 
 
+class MeshClearance:
+    """The clearance rows of a URDF arm in a scene, measured on its own geometry.
+
+    One row per pair of bodies at every constraint point, like
+    :class:`ClearanceConstraint`, but evaluated numerically rather than as CasADi
+    expressions: coal's signed distance on the URDF's collision meshes (convex ones as
+    their hulls, others as themselves while apart) and primitives, its gradient from the
+    witness points (:class:`~strongarm.model.scene.exact.PairDistances`). The rows depend on
+    x through the positions q only; :mod:`strongarm.nlp.pointwise` maps their q-gradient
+    through the constant dq/dx of each point. Their curvature is left out of the Hessian.
+
+    Parameters
+    ----------
+    robot : URDFRobot
+    scene : Scene
+
+    Attributes
+    ----------
+    geometry : ArmGeometry
+    kind : str
+        ``"clearance"``.
+    lower : float
+        Bound of every row (m): the scene's margin plus :data:`ALLOWANCE`.
+    """
+
+    kind = KIND
+    external = True  # measured outside CasADi: see TrajectoryProblem._build
+
+    def __init__(self, robot, scene):
+        from ..model.scene.exact import PairDistances
+
+        self.geometry: ArmGeometry = arm_geometry(robot, scene)
+        self.lower = self.geometry.margin + ALLOWANCE
+        self.pairs = PairDistances(self.geometry)
+
+    @property
+    def n_rows(self) -> int:
+        """Rows per point: one per pair."""
+        return len(self.geometry.pairs)
+
+    def bounds(self, task=None) -> tuple[list[float], list[float], list[tuple[str, int]]]:
+        """Lower and upper bounds and kinds of the rows at one point (m).
+
+        A pair that the task's start or end posture holds closer than ``margin +
+        ALLOWANCE`` (but not closer than the margin: :meth:`check_postures`) is bounded by
+        that distance: at rest there the certificate needs no room.
+
+        Parameters
+        ----------
+        task : Task, optional
+            The task whose postures may lower a pair's bound.
+        """
+        n = self.n_rows
+        lower = np.full(n, self.lower)
+        if task is not None and n:
+            ends = self.distances(np.stack([task.start_position, task.end_position]))
+            lower = np.maximum(self.geometry.margin, np.minimum(lower, ends.min(axis=0)))
+        return lower.tolist(), [np.inf] * n, [(KIND, k) for k in range(n)]
+
+    def evaluate(self, q: np.ndarray, gradient: bool = False):
+        """Pair distances (K, pairs) at postures ``q`` (K, dof) and, with ``gradient``,
+        their derivatives in q (K, pairs, dof).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions, one posture per row.
+        gradient : bool
+            Also return the derivatives.
+        """
+        return self.pairs.evaluate(q, gradient)
+
+    def distances(self, q: np.ndarray) -> np.ndarray:
+        """Pair distances (m) at postures ``q``: (K, pairs) for (K, dof).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint positions.
+        """
+        return self.pairs.evaluate(q)
+
+    pair_label = ClearanceConstraint.pair_label
+
+    def check_postures(self, task) -> None:
+        """Refuse a task whose start or end posture is closer than the margin on the exact
+        geometry (the planner's rows could not hold at t = 0 or T).
+
+        Parameters
+        ----------
+        task : Task
+            Start and end positions.
+
+        Raises
+        ------
+        InputError
+            Naming the posture, the pair and its distance.
+        """
+        margin = self.geometry.margin
+        for label, q in (("start", task.start_position), ("end", task.end_position)):
+            d = self.distances(q)[0]
+            if d.size and d.min() < margin:
+                k = int(np.argmin(d))
+                raise InputError(
+                    f"the {label} posture leaves {self.pair_label(k)} {1000 * d[k]:.1f} mm "
+                    f"apart (coal, on the URDF's collision geometry), less than the margin "
+                    f"{1000 * margin:g} mm; lower [scene] margin, allow the pair or move the "
+                    "posture")
+
+    def describe(self) -> dict:
+        """Per arm body, how far the measured shape can stand off its mesh (m; a hull's
+        excess, only where the hull penetrates: 0 when apart)."""
+        return {"method": "coal signed distances with witness-point gradients",
+                "hull_excess_m": self.pairs.excess_by_body()}
+
+
 def point_constraints(problem) -> list:
-    """The extra point-constraint kinds of ``problem`` (today: clearance, with a scene)."""
+    """The extra point-constraint kinds of ``problem`` (today: clearance, with a scene):
+    exact mesh distances for a URDF arm, CasADi distances of capsules for the built-in
+    planar arms (their shapes are capsules, so those distances are exact too)."""
     scene = getattr(problem.options, "scene", None)
     if scene is None:
         return []
-    c = ClearanceConstraint(problem.robot, scene)
+    geo = arm_geometry(problem.robot, scene)
+    c = ClearanceConstraint(problem.robot, scene) if geo.planar else \
+        MeshClearance(problem.robot, scene)
     if not c.n_rows:
         return []
     return [c]

@@ -15,7 +15,13 @@ against CasADi's own functions of it), only cheaper to evaluate:
 * the Hessian of the Lagrangian sums point Hessians over the points that carry a
   multiplier only (at an SQP iterate, about as many as there are variables);
 * :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
-  compiled chunks (the checks between points, :mod:`strongarm.planning.verification`).
+  compiled chunks (the checks between points, :mod:`strongarm.planning.verification`);
+* rows measured outside CasADi (a URDF arm's clearance: exact mesh distances,
+  :class:`strongarm.nlp.clearance.MeshClearance`) follow each point's compiled rows; they
+  depend on x through q only, and q is affine in x at a point (``q = A x + b``, A and b
+  from the point's spline rows), so their Jacobian is their q-gradient times A. A point
+  whose q does not depend on x (t = 0 and T) gets in-bounds constants there, as an unused
+  refinement slot does: the postures themselves are checked before any solve.
 
 Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
 the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
@@ -83,7 +89,10 @@ class PointwiseNLP:
         pb = self.problem = problem
         xs, rs, ks, sh, x, p, rest = pb._point_symbols
         self.n, self.m = pb.n_x, pb.lbg.size
-        self.n_pc = n_pc = len(pb.point_kinds)
+        self.n_pc = len(pb.point_kinds)
+        n_pc = self.n_sym = pb.n_symbolic_rows  # rows of the compiled point functions
+        self.external = list(pb.external_constraints)
+        self.n_ext = self.n_pc - self.n_sym
         self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
         self.slot_size = pb.n_params_per_slot
         c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
@@ -105,7 +114,7 @@ class PointwiseNLP:
             else (vm_functions(functions), False)
         self._fn = {name: Buffered(fn) for name, fn in fns.items()}
         self.n_rest = rest.shape[0]
-        self.rest_from = (self.n_base + self.n_slots) * n_pc
+        self.rest_from = (self.n_base + self.n_slots) * self.n_pc
         if self.n_rest:
             mu_rest = ca.MX.sym("mu_rest", self.n_rest)
             self._rest_vj = Buffered(ca.Function(
@@ -126,6 +135,62 @@ class PointwiseNLP:
                                 "payload": pb.n_x - 1}.get(pb.options.objective)
         self.objective_sign = -1.0 if pb.options.objective == "payload" else 1.0
         self._centre = pb._slot_centre
+        # q = A x + b at a point, from its spline rows (q is affine in x)
+        q_sym = pb._q_point(xs, rs)
+        self._q_affine = ca.Function("q_affine", [rs], [ca.densify(ca.jacobian(q_sym, xs)),
+                                                        ca.substitute(q_sym, xs, 0 * xs)])
+        self._affine_base = self._affine(pb._base_rows) if self.n_ext else None
+
+    # ------------------------------------------------------------------ external rows
+    def _affine(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A (K, dof, n), b (K, dof) of q = A x + b at the points of ``rows`` (one column
+        each), and which of them have a q that moves with x."""
+        count = rows.shape[1]
+        A, b = self._q_affine.map(count)(rows)
+        A = np.asarray(A).reshape(-1, count, self.n).transpose(1, 0, 2)
+        b = np.asarray(b).T
+        return A, b, np.abs(A).reshape(count, -1).max(axis=1) > 0
+
+    def _external(self, x: np.ndarray, affine, shrink: float, gradient: bool,
+                  fixed_constant: bool):
+        """Values (K, n_ext) of the external rows and, with ``gradient``, their Jacobian
+        (K, n_ext, n). ``fixed_constant``: points whose q does not move get in-bounds
+        constants (the NLP), else their true values (the checks)."""
+        A, b, moves = affine
+        Q = np.einsum("kdn,n->kd", A, x) + b
+        vals, jacs = [], []
+        for e in self.external:
+            out = e.evaluate(Q, gradient)
+            d, G = out if gradient else (out, None)
+            vals.append(d + (shrink - 1.0))
+            if gradient:
+                jacs.append(np.einsum("krd,kdn->krn", G, A))
+        v = np.concatenate(vals, axis=1)
+        J = np.concatenate(jacs, axis=1) if gradient else None
+        if fixed_constant and not moves.all():
+            v[~moves] = self._centre[self.n_sym:]
+            if gradient:
+                J[~moves] = 0.0
+        return v, J
+
+    def _point_affine(self, p: np.ndarray):
+        """The affine maps of every NLP point (the fixed ones cached, the slots' from p)."""
+        A, b, mv = self._affine_base
+        if not self.n_slots:
+            return A, b, mv
+        As, bs, ms = self._affine(self._slots(p)[0])
+        return np.concatenate([A, As]), np.concatenate([b, bs]), np.concatenate([mv, ms])
+
+    def _with_external(self, c: np.ndarray, x, p, jac=None):
+        """The compiled rows ``c`` (n_sym, P) and their Jacobian (P, n_sym, n) with the
+        external rows after each point's: (n_pc, P) and (P, n_pc, n)."""
+        if not self.n_ext:
+            return c, jac
+        v, J = self._external(x, self._point_affine(p), p[1], jac is not None, True)
+        c = np.concatenate([c, v.T], axis=0)
+        if jac is not None:
+            jac = np.concatenate([jac, J], axis=1)
+        return c, jac
 
     # ------------------------------------------------------------------ layout
     def _slots(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -133,9 +198,9 @@ class PointwiseNLP:
         r, m = self.n_slots, self.slot_size
         return p[2:2 + r * m].reshape(r, m).T, p[2 + r * m:2 + r * m + r]
 
-    def _stack_jac(self, jac: np.ndarray, count: int) -> np.ndarray:
-        # the map returns [dc_1/dx, dc_2/dx, ...] side by side; g stacks points' rows
-        return jac.reshape(self.n_pc, count, self.n).transpose(1, 0, 2).reshape(-1, self.n)
+    def _per_point(self, jac: np.ndarray, count: int) -> np.ndarray:
+        # the map returns [dc_1/dx, dc_2/dx, ...] side by side: (count, n_sym, n)
+        return jac.reshape(self.n_sym, count, self.n).transpose(1, 0, 2)
 
     # ------------------------------------------------------------------ NLP functions
     def _linear_only(self) -> int:
@@ -167,8 +232,10 @@ class PointwiseNLP:
         rows, on = self._nlp_rows(p)
         g, J = np.empty(self.m), np.empty((self.m, self.n))
         c, jac = self._fn["vj_points"](x, rows, p[0], p[1])
+        count = self.n_base + self.n_slots
+        c, jac = self._with_external(np.asarray(c), x, p, self._per_point(jac, count))
         g[:self.rest_from] = self._mask_slots(c, on)
-        J[:self.rest_from] = self._stack_jac(jac, self.n_base + self.n_slots)
+        J[:self.rest_from] = jac.reshape(-1, self.n)
         if on is not None:
             J[self.n_base * self.n_pc:self.rest_from] *= np.repeat(on, self.n_pc)[:, None]
         if self.n_rest:
@@ -185,7 +252,8 @@ class PointwiseNLP:
         p = np.asarray(p, float)
         rows, on = self._nlp_rows(p)
         g = np.empty(self.m)
-        g[:self.rest_from] = self._mask_slots(self._fn["v_points"](x, rows, p[0], p[1])[0], on)
+        c = self._with_external(np.asarray(self._fn["v_points"](x, rows, p[0], p[1])[0]), x, p)[0]
+        g[:self.rest_from] = self._mask_slots(c, on)
         if self.n_rest:
             g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
         return np.asarray(self.objective_sign * x[k], float), g
@@ -218,7 +286,8 @@ class PointwiseNLP:
         ``p`` is the NLP parameter vector, ``mu`` the multipliers of every g row.
         """
         rows, on = self._nlp_rows(p)
-        w = mu[:self.rest_from].reshape(-1, self.n_pc)  # one row per point, as in rows
+        # one row per point, as in rows; the external rows carry no curvature
+        w = mu[:self.rest_from].reshape(-1, self.n_pc)[:, :self.n_sym]
         if on is not None:
             w = w.copy()
             w[self.n_base:] *= on[:, None]  # an unused slot is a constant row
@@ -240,5 +309,8 @@ class PointwiseNLP:
             w = block.shape[1]
             if w < ch:  # pad with copies of a real point
                 block = np.concatenate([block, np.repeat(block[:, :1], ch - w, axis=1)], axis=1)
-            out[i:i + w] = fn(x, block, torque_scale, shrink)[0][:, :w].T
+            out[i:i + w, :self.n_sym] = fn(x, block, torque_scale, shrink)[0][:, :w].T
+        if self.n_ext:
+            out[:, self.n_sym:] = self._external(np.asarray(x, float), self._affine(rows),
+                                                 shrink, False, False)[0]
         return out

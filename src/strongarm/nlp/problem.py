@@ -479,9 +479,19 @@ class TrajectoryProblem:
         self.extra_constraints = point_constraints(self)  # more kinds, each its own class
         self.n_plain_rows = len(rows)  # the rows after these depend on x through q only
         self._q_point = ca.Function("q_point", [xs, rs], [q])
-        for extra in self.extra_constraints:
+        # symbolic kinds become expressions; external ones (exact mesh distances, measured
+        # numerically by strongarm.nlp.pointwise) come last and have bounds only
+        external = [e for e in self.extra_constraints if getattr(e, "external", False)]
+        for extra in [e for e in self.extra_constraints if e not in external]:
             e, lo_, hi_, k_ = extra.rows(q, sh)
             rows += e
+            lo += lo_
+            hi += hi_
+            kinds += k_
+        self.n_symbolic_rows = len(rows)
+        self.external_constraints = external
+        for extra in external:
+            lo_, hi_, k_ = extra.bounds(task)
             lo += lo_
             hi += hi_
             kinds += k_
@@ -507,6 +517,7 @@ class TrajectoryProblem:
         lbg = [np.tile(self.point_lower, n_base)]
         ubg = [np.tile(self.point_upper, n_base)]
         all_kinds = kinds * n_base
+        n_sym = self.n_symbolic_rows  # the CasADi graph holds these rows of each point
         if opt.refine_slots:
             r_ = opt.refine_slots
             pr = ca.reshape(p[2:2 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
@@ -519,7 +530,7 @@ class TrajectoryProblem:
                               np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
             centre = np.where(np.isfinite(centre), centre, 0.0)
             self._slot_centre = centre
-            cr = cr * ca.repmat(on, n_pc, 1) + ca.mtimes(ca.DM(centre), 1 - on)
+            cr = cr * ca.repmat(on, n_sym, 1) + ca.mtimes(ca.DM(centre[:n_sym]), 1 - on)
             g.append(ca.vec(cr))
             lbg.append(np.tile(self.point_lower, opt.refine_slots))
             ubg.append(np.tile(self.point_upper, opt.refine_slots))
@@ -642,7 +653,18 @@ class TrajectoryProblem:
         return self._grids[factor]
 
     def nlp(self) -> dict:
-        """The CasADi NLP dict ``{x, p, f, g}``."""
+        """The CasADi NLP dict ``{x, p, f, g}``.
+
+        Raises
+        ------
+        ValueError
+            When the problem has rows measured outside CasADi (a URDF arm's scene: exact
+            mesh distances), which only strongarm's SQP evaluates.
+        """
+        if self.external_constraints:
+            raise ValueError("a URDF arm's scene is measured on its exact meshes, which only "
+                             "strongarm's SQP takes (solver 'sqp') with the time, effort or "
+                             "payload objective")
         return {"x": self.x_sym, "p": self.p_sym, "f": self.f_sym, "g": self.g_sym}
 
     def energy(self, x: np.ndarray) -> float:
