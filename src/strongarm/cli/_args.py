@@ -259,7 +259,8 @@ def check_moveit_args(args) -> None:
                             ("--moveit-request", "moveit_request"))
              if getattr(args, k, None) is not None]
     if given and not getattr(args, "spec", None):
-        raise InputError(f"{' and '.join(given)} need a spec file giving a URDF robot "
+        raise InputError(f"{' and '.join(given)} need{'s' if len(given) == 1 else ''} a "
+                         "spec file giving a URDF robot "
                          "([robot] urdf = ...): the command line's own arm is the built-in "
                          "planar one")
     for flag, key in (("--moveit-scene", "moveit_scene"), ("--moveit-request", "moveit_request")):

@@ -554,11 +554,11 @@ def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest
         if j not in urdf_joints:
             ignored.append(j)
             continue
-        fixed[j] = _locked(model, j, value, f"{where}: start_state", notes)
+        fixed[j], unit = _locked(model, j, value, f"{where}: start_state", notes)
         old = (getattr(robot, "fixed_positions", None) or {}).get(j)
         if old is not None and float(old) != fixed[j]:
-            notes.append(f"locked joint {j}: the request's {fixed[j]:g} replaces the "
-                         f"robot's {float(old):g}")
+            notes.append(f"{where}: start_state: locked joint {j} at {fixed[j]:g} {unit} "
+                         f"replaces the robot's fixed position {float(old):g} {unit}")
     if ignored:
         notes.append(f"{where}: start_state joints not in the robot's URDF ignored: {ignored}")
     for j, value in goal.items():
@@ -645,20 +645,21 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
     return out
 
 
-def _locked(model, joint: str, value: float, label: str, notes: list[str]) -> float:
-    """A locked joint's position, clamped to its URDF position limits (with a note)."""
+def _locked(model, joint: str, value: float, label: str, notes: list[str]
+            ) -> tuple[float, str]:
+    """A locked joint's position, clamped to its URDF position limits (with a note), and
+    its unit."""
     jm = model.joints[model.getJointId(joint)]
+    unit = "m" if jm.shortname().startswith("JointModelP") else "rad"  # PX.., PrismaticUnal..
     if jm.nq != 1:  # continuous (cos, sin): no limits
-        return value
+        return value, unit
     lo = float(model.lowerPositionLimit[jm.idx_q])
     hi = float(model.upperPositionLimit[jm.idx_q])
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and max(abs(lo), abs(hi))
             < 1e300):
-        return value
+        return value, unit
     clamped = min(max(value, lo), hi)
     if clamped != value:
-        kind = jm.shortname()
-        unit = "m" if kind.startswith("JointModelP") else "rad"  # PX..PZ, PrismaticUnaligned
         notes.append(f"{label}: locked joint {joint} at {value:g} {unit} lies outside its URDF "
                      f"limits [{lo:g}, {hi:g}] {unit}: clamped to {clamped:g} {unit}")
-    return clamped
+    return clamped, unit
