@@ -432,6 +432,8 @@ def test_spec_moveit_keys(tmp_path):
     assert spec.scene.margin == 0.02
     assert [b.name for b in spec.scene.boxes][:2] == ["post", "base"]
     assert len(spec.scene.obstacles) == 8 and len(spec.scene.allow) == 34
+    assert spec.moveit == {"request": str(tmp_path / "request0001.yaml"),
+                           "scene": str(tmp_path / "scene0001.yaml")}
     # the call's files replace the spec's: another scene, another request
     other = MBM / "cage_panda"
     spec = sa.load_spec(_spec(tmp_path, 'moveit = "request0001.yaml"',

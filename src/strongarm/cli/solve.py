@@ -212,6 +212,8 @@ def cmd_solve(args) -> int:
         data["spec"] = str(spec.path)
         if spec.notes:
             data["input_notes"] = list(spec.notes)
+        if spec.moveit:
+            data["moveit"] = dict(spec.moveit)
     if scene is not None:
         from ..model.scene.arm import arm_geometry
 

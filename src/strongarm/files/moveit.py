@@ -294,7 +294,8 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
         raise InputError(f"{where}: robot_state attached_collision_objects: objects held by "
                          "the robot are not supported")
     octomap = world.get("octomap") or {}
-    if isinstance(octomap, Mapping) and (octomap.get("octomap") or {}).get("data"):
+    tree = octomap.get("octomap") if isinstance(octomap, Mapping) else None
+    if isinstance(tree, Mapping) and tree.get("data"):
         raise InputError(f"{where}: world octomap: an octree of the world is not supported "
                          "(box, cylinder and sphere primitives only)")
     kinds: dict[str, list] = {"box": [], "cylinder": [], "sphere": []}

@@ -96,6 +96,7 @@ class Spec:
     payload_range: tuple[float, float] | None = None  # kg: mass = [lower, upper]
     scene: Scene | None = None  # the [scene] section (and the payload's shape)
     notes: tuple[str, ...] = ()  # what reading the MoveIt files changed or left out
+    moveit: dict = field(default_factory=dict)  # the MoveIt files read: scene, request
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
@@ -264,8 +265,10 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         raise ValueError(f"[robot]: a value has the wrong type ({err}); see the spec "
                          f"format in strongarm.files.spec") from None
     notes: list[str] = []
+    files: dict[str, str] = {}
     request = _moveit_request(data["task"], robot, p.parent, notes)
     if request is not None:  # the locked joints at the request's positions
+        files["request"] = request.source
         robot = request.apply(robot)
     try:
         limits = _limits(data.get("limits"), robot)
@@ -288,9 +291,9 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     _check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
-    scene = _scene(data, robot, p.parent, moveit_scene, notes)
+    scene = _scene(data, robot, p.parent, moveit_scene, notes, files)
     return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")),
-                scene, tuple(notes))
+                scene, tuple(notes), files)
 
 
 def _moveit_path(value, base: Path, where: str) -> Path:
@@ -321,7 +324,7 @@ def _moveit_request(task: dict, robot: RobotModel, base: Path, notes: list[str])
 
 
 def _scene(data: dict, robot: RobotModel, base: Path, moveit: str | Path | None = None,
-           notes: list[str] | None = None) -> Scene | None:
+           notes: list[str] | None = None, files: dict | None = None) -> Scene | None:
     """The ``[scene]`` section with the payload's shape and the objects of its MoveIt
     scene (``moveit``: the command line's file, else the table's ``moveit`` key), checked
     against the robot."""
@@ -347,6 +350,8 @@ def _scene(data: dict, robot: RobotModel, base: Path, moveit: str | Path | None 
         read = read_moveit_scene(Path(moveit), robot)
         if notes is not None:
             notes += read.notes
+        if files is not None:
+            files["scene"] = read.source
         ms = read.scene
         try:
             scene = replace(scene, boxes=(*scene.boxes, *ms.boxes),

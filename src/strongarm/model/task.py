@@ -47,6 +47,11 @@ class Task:
         Joint accelerations (rad/s^2); ``None`` leaves them free.
     name : str
         Label used in outputs.
+
+    See Also
+    --------
+    strongarm.read_moveit_request : a task from a MoveIt MotionPlanRequest (YAML), in the
+        files layer since model/ parses no file format.
     """
 
     start_position: np.ndarray

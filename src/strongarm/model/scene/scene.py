@@ -206,6 +206,11 @@ class Scene:
     ------
     InputError
         For negative or zero sizes, NaN, vectors of mixed lengths or duplicate names.
+
+    See Also
+    --------
+    strongarm.read_moveit_scene : a scene from a MoveIt PlanningScene (YAML), in the files
+        layer since model/ parses no file format.
     """
 
     floor: float | None = None
