@@ -90,6 +90,7 @@ _API: dict[str, tuple[str, str]] = {
     "plot": ("display.plotting", "plot"),
     "animate": ("display.animation", "animate"),
     "write_report": ("display.report", "write_report"),
+    "view": ("cli.view", "view"),  # needs the certificate (planning/) and the display
     # errors
     "InputError": ("errors", "InputError"),
     "WorkerError": ("_pool", "WorkerError"),
@@ -146,6 +147,7 @@ __all__ = [
     "solve_time_optimal",
     "track",
     "verify",
+    "view",
     "write_report",
 ]
 
@@ -153,6 +155,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from ._pool import WorkerError
     from .baselines.effortbound import EffortBoundResult, solve_effort_bound
     from .baselines.timeoptimal import TimeOptimalResult, solve_time_optimal
+    from .cli.view import view
     from .display.animation import animate
     from .display.plotting import plot, plot_payload_curve
     from .display.report import write_report

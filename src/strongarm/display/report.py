@@ -427,7 +427,8 @@ def _tracking_html(tracking: dict | None) -> str:
 
 # ------------------------------------------------------------------ entry point
 def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz",
-                 payload: dict | None = None, tracking: dict | None = None) -> str:
+                 payload: dict | None = None, tracking: dict | None = None,
+                 clearance: dict | None = None, view3d: bool | None = None) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
     t, q = check_samples(data)
     dof = q.shape[1]
@@ -478,6 +479,11 @@ def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz
             '<input id="anim-scrub" type="range" min="0" max="1000" value="0" '
             'aria-label="time"> <span id="anim-time"></span></div>'
             '<canvas id="anim" width="900" height="420"></canvas>')
+    view3d_html = ""
+    if robot.get("urdf") if view3d is None else view3d:  # URDF arms' meshes, in 3-D
+        from .view3d import report_section
+
+        view3d_html = report_section(data, clearance)
     plots_html = "".join(
         f'<div class="plot" id="plot-{p["key"]}"><div class="ptitle">'
         f'{html.escape(p["title"])} ({html.escape(p["unit"])})</div>'
@@ -486,7 +492,7 @@ def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz
     body = (
         f"<h1>{html.escape(title)}</h1>"
         f"<section id=\"summary\"><h2>Summary</h2>{_summary_html(data, t_opt)}</section>"
-        f"<section id=\"animation\"><h2>Animation</h2>{anim_html}</section>"
+        f"<section id=\"animation\"><h2>Animation</h2>{anim_html}</section>{view3d_html}"
         "<section id=\"plots\"><h2>Trajectory</h2><p class=\"note\">Hover a plot for the "
         "values at that time, click to move the animation there. Dashed lines: limits; "
         f"thin grey lines: spline knot times.</p>{plots_html}</section>"
@@ -506,7 +512,8 @@ def _asset(name: str) -> str:
 
 
 def write_report(data: dict, out: str, bangbang: dict | None = None,
-                 projection: str = "xz", tracking: dict | None = None) -> str:
+                 projection: str = "xz", tracking: dict | None = None,
+                 clearance: dict | None = None, view3d: bool | None = None) -> str:
     """Write a self-contained, offline HTML report of a trajectory result.
 
     Parameters
@@ -525,6 +532,11 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
     tracking : TrackingResult or dict, optional
         A tracking check of this plan (:func:`strongarm.track`, ``strongarm track
         --out``): adds its figures and the error and torque-use plots.
+    clearance : dict, optional
+        Sampled exact distances along the plan for the 3-D view's clearance plot (see
+        :func:`strongarm.display.view3d.view_data`; ``strongarm report`` computes them).
+    view3d : bool, optional
+        Add the 3-D view (:mod:`strongarm.display.view3d`); default: for URDF arms.
 
     Returns
     -------
@@ -552,6 +564,6 @@ def write_report(data: dict, out: str, bangbang: dict | None = None,
         bangbang = bangbang.to_dict()
     if hasattr(tracking, "to_dict"):
         tracking = tracking.to_dict()
-    text = build_report(data, bangbang, projection, payload, tracking)
+    text = build_report(data, bangbang, projection, payload, tracking, clearance, view3d)
     write_text(out, text)
     return out

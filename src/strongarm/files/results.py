@@ -262,6 +262,69 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
     return out
 
 
+def scene_of(data: dict, where: str = "result"):
+    """The scene a result was planned in: its ``scene`` field (written by ``strongarm
+    solve``, :meth:`Scene.to_dict` plus the certificate's ``geometry``), rebuilt.
+
+    Parameters
+    ----------
+    data : dict
+        A result document; a payload answer's trajectory is looked in.
+    where : str
+        Names the result in error messages.
+
+    Returns
+    -------
+    Scene or None
+        None when the result has no scene (planned without one, or saved by a version
+        that did not record it).
+
+    Raises
+    ------
+    InputError
+        If the field is malformed (the message names the entry).
+    """
+    from ..model.scene.scene import DEFAULT_MARGIN, DEFAULT_WIDTH, Box, Cylinder, Scene, Sphere
+
+    if isinstance(data, dict) and data.get("format") == PAYLOAD_FORMAT:
+        data = data.get("trajectory") or {}
+    d = data.get("scene") if isinstance(data, dict) else None
+    if d is None:
+        return None
+    label = f"{where}: field 'scene'"
+    if not isinstance(d, dict):
+        raise InputError(f"{label} must be an object, got {type(d).__name__}")
+    kinds = {"box": Box, "sphere": Sphere, "cylinder": Cylinder}
+
+    def shape(o, what: str):
+        if not isinstance(o, dict) or o.get("shape") not in kinds:
+            raise InputError(f"{label}: {what} must be an object with 'shape' one of "
+                             f"{', '.join(kinds)}, got {o!r}")
+        try:
+            return kinds[o["shape"]](**{k: v for k, v in o.items() if k != "shape"})
+        except TypeError as err:
+            raise InputError(f"{label}: {what}: {err}") from None
+
+    try:
+        obstacles = [shape(o, f"obstacles[{i}]")
+                     for i, o in enumerate(d.get("obstacles") or [], start=1)]
+        pay = d.get("payload_shape")
+        payload = None if pay is None else shape(pay, "payload_shape")
+        return Scene(floor=d.get("floor_m"), margin=d.get("margin_m", DEFAULT_MARGIN),
+                     mount=d.get("mount"), allow=tuple(tuple(p) for p in d.get("allow") or ()),
+                     boxes=tuple(o for o in obstacles if isinstance(o, Box)),
+                     spheres=tuple(o for o in obstacles if isinstance(o, Sphere)),
+                     cylinders=tuple(o for o in obstacles if isinstance(o, Cylinder)),
+                     payload=payload, self_collision=d.get("self_collision", True),
+                     width=d.get("width_m", DEFAULT_WIDTH), widths=d.get("widths_m") or {})
+    except InputError as err:
+        if str(err).startswith(label):
+            raise
+        raise InputError(f"{label}: {err}") from None
+    except TypeError as err:
+        raise InputError(f"{label}: {err}") from None
+
+
 class SavedResult(OptimizeResult):
     """A result read back from its JSON file by :func:`load_result`.
 

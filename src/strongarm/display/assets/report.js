@@ -394,8 +394,16 @@ for (const p of D.plots) {
   });
   plots.push(new Plot(el, {series, hlines, vlines: D.knot_times, xlabel: "t (s)", xname: "t",
     xunit: "s", unit: p.unit, group: "time", alwaysLimits: p.key === "tau",
-    onclick: (t) => player && player.seek(t)}));
+    onclick: (t) => {
+      if (player) player.seek(t);
+      document.dispatchEvent(new CustomEvent("strongarm:seek", {detail: {t}}));  // 3-D view
+    }}));
 }
+// the 3-D view's time slider (view3d.js) moves the plots' cursor and the animation
+document.addEventListener("strongarm:time", (e) => {
+  for (const p of GROUPS.time || []) p.setCursor(e.detail.t);
+  if (player) player.seek(e.detail.t);
+});
 if (D.bb) {
   const T = D.t[D.t.length - 1], Tb = D.bb.t[D.bb.t.length - 1];
   const s1 = D.t.map((v) => v / T), s2 = D.bb.t.map((v) => v / Tb);
