@@ -222,8 +222,9 @@ def _colour(rgba) -> str:
     return f"#{r:02x}{g:02x}{b:02x}"
 
 
-def _visual_parts(robot, model) -> tuple[list[_Part], set[str]]:
-    """The URDF's visual geometry, reduced like the robot's model (links in joint frames)."""
+def _visual_parts(robot, notes: list[str]) -> tuple[list[_Part], set[str]]:
+    """The URDF's visual geometry, reduced like the robot's model (links in joint frames);
+    none, and a note, when its meshes cannot be read."""
     import pinocchio as pin
 
     from ..model.scene.arm import _package_dirs
@@ -233,9 +234,10 @@ def _visual_parts(robot, model) -> tuple[list[_Part], set[str]]:
     try:
         vis_full = pin.buildGeomFromUrdf(full, str(path), pin.GeometryType.VISUAL,
                                          package_dirs=_package_dirs(path))
-    except Exception as exc:  # a mesh not found, or not readable
-        raise InputError(f"URDF {str(path)!r}: could not load its visual geometry: "
-                         f"{exc}") from None
+    except Exception as exc:  # a mesh not found, or not readable: the certificate's shapes
+        notes.append(f"the URDF's visual meshes could not be read ({exc}); every link is "
+                     "drawn with the certificate's shapes")
+        return [], set()
     ids = [full.getJointId(j) for j in robot.joint_names]
     q_ref = pin.neutral(full)
     for j, value in robot.fixed_positions.items():
@@ -350,7 +352,7 @@ def _rig(robot, scene) -> _Rig:
         parts = _planar_parts(robot, geo.scene)
         drawn = {p.name for p in parts}
     else:
-        parts, drawn = _visual_parts(robot, model)
+        parts, drawn = _visual_parts(robot, notes)
     bodies = [b for b in geo.bodies if not b.obstacle]
     fallback = []
     for b in bodies:

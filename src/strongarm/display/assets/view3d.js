@@ -7,7 +7,7 @@ if (!el) return;
 const D = JSON.parse(el.textContent);
 const $ = (id) => document.getElementById(id);
 const canvas = $("v3d-canvas"), msg = $("v3d-msg");
-const api = {ready: false, error: null, t: 0, playing: false, frames: 0,
+const api = {ready: false, error: null, t: 0, playing: false, frames: 0, marked: false,
              duration: D.duration, seek: () => {}, play: () => {}, pause: () => {}};
 window.strongarmView3d = api;
 function fail(text) {
@@ -125,6 +125,7 @@ function pose(t) {
   // the closest pair shows at its time (within a pose interval)
   const near = CL && Math.abs(t - CL.time_s) <= Math.max(T / (K - 1), 0.01 * T);
   if (mark) mark.visible = !!near;
+  api.marked = !!near;
   for (const name of CL ? CL.pair : []) {
     for (const m of byName[name] || []) m.material.emissive.copy(near ? highlight : BLACK);
   }
