@@ -269,13 +269,16 @@ def _visual_parts(robot, notes: list[str]) -> tuple[list[_Part], set[str]]:
 
 def _certificate_parts(geo, body, role: str, colour: str, opacity: float = 1.0,
                        slab: float | None = None) -> list[_Part]:
+    """A body of the certificate's geometry (its collision shapes), as parts; a planar
+    arm's obstacle boxes ``slab`` thick across the plane."""
+    import coal
+
     out = []
     for k in body.objects:
         go = geo.geometry.geometryObjects[k]
         g = go.geometry
-        import coal
-
-        if isinstance(g, coal.Halfspace):
+        if isinstance(g, coal.Halfspace):  # the floor: drawn by the page
+            continue
             continue
         if slab is not None and isinstance(g, coal.Box):
             half = np.asarray(g.halfSide, float).copy()
