@@ -8,6 +8,10 @@ from __future__ import annotations
 
 N_SPLINES = 6  # cubic pieces per joint (paper §3.3: the best trade-off on its tasks)
 STARTS = 100  # random starts after the seeded ones
+# in a URDF arm's scene, "seeded" starts from collision-free paths instead (one planned per
+# start, strongarm.planning.seeds.path_guess): random knots seldom clear clutter, and a
+# few paths that go round it differently are what the optimisation needs
+SCENE_STARTS = 4
 SEED = 0
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)
 SOLVER = "sqp"

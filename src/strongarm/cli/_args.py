@@ -175,7 +175,7 @@ def add_problem_args(p: argparse.ArgumentParser, limits_default: Sequence[str] |
 
 # the options' defaults, which a spec's [solve] section replaces (strongarm.defaults)
 SOLVE_DEFAULTS = {"splines": str(defaults.N_SPLINES), "points": None,
-                  "starts": defaults.STARTS, "seed": defaults.SEED, "objective": defaults.OBJECTIVE,
+                  "starts": None, "seed": defaults.SEED, "objective": defaults.OBJECTIVE,
                   "init": defaults.INIT, "max_duration": None, "solver": defaults.SOLVER,
                   "time_weight": defaults.TIME_WEIGHT, "energy_weight": defaults.ENERGY_WEIGHT}
 
@@ -189,9 +189,11 @@ def add_solver_args(p: argparse.ArgumentParser) -> None:
                         "per spline beyond)")
     from ..planning.budget import rule
 
+    starts = d["starts"] if d["starts"] is not None else \
+        f"{defaults.STARTS}; a URDF arm in a scene with --init seeded: {defaults.SCENE_STARTS} " \
+        "starts, each from its own collision-free path"
     p.add_argument("--starts", type=int, default=d["starts"],
-                   help=f"random starts, after the seeded ones (default {d['starts']}); "
-                        f"{rule()}")
+                   help=f"random starts, after the seeded ones (default {starts}); {rule()}")
     p.add_argument("--seed", type=int, default=d["seed"], help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--objective", choices=("time", "energy", "weighted", "effort"),

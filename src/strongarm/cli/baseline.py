@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from .. import defaults
+
 
 def register(sub) -> None:
     from ._args import add_problem_args, add_solver_args
@@ -148,7 +150,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     bb = time_optimal(robot, task, limits, samples=args.samples)
     positive_int("--seed", args.seed, 0)
-    res = solve(problem, starts=positive_int("--starts", args.starts), seed=args.seed,
+    starts = defaults.STARTS if args.starts is None else args.starts
+    res = solve(problem, starts=positive_int("--starts", starts), seed=args.seed,
                 jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
                 progress=not args.no_progress)
     if bb.get("success") and res.trajectory is not None:

@@ -6,6 +6,8 @@ import argparse
 
 import numpy as np
 
+from .. import defaults
+
 
 def register(sub) -> None:
     from ._args import add_problem_args
@@ -106,6 +108,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
         limits = parse_limits(args.limits, robot)
     if args.points is not None:
         positive_int("--points", args.points, 2)
+    if args.starts is None:
+        args.starts = defaults.STARTS
     positive_int("--starts", args.starts, 0)
     positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)

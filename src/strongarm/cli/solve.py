@@ -185,7 +185,8 @@ def cmd_solve(args) -> int:
         robot, task, limits = problem_inputs(args)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
     problem = make_problem(args, robot, task, limits, scene)
-    positive_int("--starts", args.starts)
+    if args.starts is not None:
+        positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()

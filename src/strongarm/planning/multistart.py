@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import pickle
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field
@@ -25,6 +26,9 @@ from .start import StartOutcome, evaluate_as_is, optimise_start
 from .verification import Tolerances
 
 INITS = ("seeded", "random", "continuation")
+# how a start draws its guess: the paper's random knots (optionally with continuation), or
+# a collision-free path (a URDF arm in a scene under "seeded": strongarm.planning.seeds)
+START_KINDS = ("random", "continuation", "path")
 CONTINUATION_FACTORS = (2.0, 1.5, 1.2)
 KNOT_RANGE = np.pi  # paper §3.2.3: knots uniform in [-pi, pi] rad
 INITIAL_DURATION = 1.0  # s
@@ -42,8 +46,8 @@ class StartSpec:
     torque_scale: float = 1.0
 
     def __post_init__(self):
-        if self.init not in INITS[1:]:  # "seeded" runs its random starts as "random"
-            raise ValueError(f"init must be one of {INITS[1:]}, got {self.init!r}")
+        if self.init not in START_KINDS:  # "seeded" runs its starts as one of these
+            raise ValueError(f"init must be one of {START_KINDS}, got {self.init!r}")
 
     def key(self) -> str:
         """Identity of the problem + solver (what a worker caches on)."""
@@ -77,11 +81,25 @@ def run_one(spec: StartSpec, index: int, x0: np.ndarray | None = None,
     returned if it satisfies every limit (a known feasible seed is never lost).
     """
     problem, solver = _built(spec)
-    if x0 is None:
+    note = ""
+    if x0 is None and spec.init == "path":
+        from .path import PathNotFound
+        from .seeds import path_guess
+
+        t0 = time.perf_counter()
+        try:
+            x0, note = path_guess(problem, spec.seed, index)
+        except PathNotFound as exc:
+            nan = float("nan")
+            return StartOutcome(index, False, False, nan, nan, 0, time.perf_counter() - t0,
+                                f"no collision-free path: {exc}", nan, 0, family="path")
+    elif x0 is None:
         x0 = initial_guess(problem, spec.seed, index)
     cont = CONTINUATION_FACTORS if spec.init == "continuation" else ()
     out = optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
                          torque_scale=spec.torque_scale)
+    if note:
+        out.family, out.status = "path", f"{out.status} ({note})"
     if as_is and not out.feasible:
         kept = evaluate_as_is(problem, x0, index, out.family, spec.tolerances,
                               spec.torque_scale)

@@ -20,7 +20,7 @@ from .verification import Tolerances
 
 @interruptible
 def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = defaults.N_SPLINES,
-          starts: int = defaults.STARTS, seed: int = defaults.SEED, jobs: int | None = None,
+          starts: int | None = None, seed: int = defaults.SEED, jobs: int | None = None,
           solver: SolverOptions | None = None, init: str = defaults.INIT,
           tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
@@ -39,8 +39,12 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         (:meth:`~strongarm.model.robots.base.RobotModel.default_limits`, a URDF's).
     n_splines : int or sequence of int
         Cubic pieces per joint.
-    starts : int
-        Number of random starts (the paper's guesses, §3.2.3), >= 0.
+    starts : int, optional
+        Number of random starts (the paper's guesses, §3.2.3), >= 0; default 100. For a
+        URDF arm in a scene with ``init="seeded"``, each start is a collision-free path
+        instead (planned on the exact geometry with the start's own random numbers,
+        timed and fitted with the splines: :func:`strongarm.planning.seeds.path_guess`),
+        and the default is 4.
     seed : int
         Seed; random start ``i`` uses ``numpy.random.default_rng([seed, i])``, so
         results do not depend on ``jobs``.
@@ -85,6 +89,8 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``seed_family`` says which family of starts produced it.
     """
     problem = _problem(robot, task, limits, n_splines, options)
+    if starts is None:
+        starts = defaults.SCENE_STARTS if _path_starts(problem, init) else defaults.STARTS
     if problem.options.scene is not None:  # a posture in collision is bad input
         from .clearance import check_postures
 
@@ -100,6 +106,11 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     budget = budget or Budget.for_request(starts)
     return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
                           guesses, transcription, seeds, budget=budget)
+
+
+def _path_starts(problem: TrajectoryProblem, init: str) -> bool:
+    """Whether the starts are collision-free paths: a URDF arm in a scene, "seeded"."""
+    return init == "seeded" and bool(problem.external_constraints)
 
 
 def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem:
@@ -142,8 +153,10 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     tol = tolerances or Tolerances()
     t0 = time.perf_counter()
     # "seeded": its random starts are the continuation protocol's (looser limits first)
+    paths = _path_starts(problem, init)
     spec = StartSpec(problem=problem, solver=solver, tolerances=tol,
-                     init="continuation" if init == "seeded" else init, seed=seed)
+                     init="path" if paths else "continuation" if init == "seeded" else init,
+                     seed=seed)
     outcomes: list = []
 
     # seeds already satisfy the dynamics nearly: solved directly, without continuation
@@ -179,7 +192,8 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
         more, extra = time_optimal_seeds(problem, jobs, progress, budget)
         info |= extra
         run([(sd.family, sd.x0, sd.as_is) for sd in more])
-    if computed and not problem.effort and not any(o.feasible for o in outcomes):
+    # the fallbacks below start from random knots, which know nothing of a scene's clutter
+    if computed and not paths and not problem.effort and not any(o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
         # (seeded or random) was feasible, and the task is not too slow for max_duration
         if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
@@ -188,7 +202,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
             info |= extra | {"skipped": info.get("skipped", []) + extra["skipped"]}
             run([(sd.family, sd.x0, sd.as_is) for sd in more])
     walk = None
-    if computed and not (problem.effort or problem.payload) and not any(
+    if computed and not paths and not (problem.effort or problem.payload) and not any(
             o.feasible for o in outcomes):
         from .walk import walk_request  # down the torque limits (planning.walk)
 

@@ -150,7 +150,8 @@ def refinement_chain(n: int, smallest: int = 3) -> list[int]:
     return chain[::-1]
 
 
-FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random", "walk")
+FAMILIES = ("time-optimal", "effort", "transcription", "refined", "random", "walk", "path")
+PATH_TIME_LIMIT = 10.0  # s the collision-free path planner may search, per start
 TRANSCRIPTION_MAX_DOF = 3
 # the embedded solution on fewer splines is a seed from this many splines on: below, its
 # extra problem (built, compiled, solved) costs more than it finds on the paper's tasks,
@@ -335,3 +336,48 @@ def effort_seeds(problem: TrajectoryProblem,
         if ep.limit_scale_of(eff.x) <= 1.0:
             seeds.append(Seed("effort", problem.with_x_of(ep, eff.x), as_is=True))
     return seeds, info
+
+
+def path_guess(problem: TrajectoryProblem, seed: int, index: int,
+               time_limit: float = PATH_TIME_LIMIT) -> tuple[np.ndarray, str]:
+    """Start ``index`` of a problem in a scene: the knots fitted to a collision-free path.
+
+    The path is planned on the exact geometry (:func:`strongarm.planning.path.plan_path`,
+    its random numbers from ``(seed, index)``, so every start explores its own way
+    round), timed along the path under the velocity, acceleration and torque limits
+    (:func:`~strongarm.planning.path.time_path`) and fitted with the problem's splines
+    (:func:`fit_knots`): a guess that already goes round the obstacles, for the NLP to
+    make feasible and fast. The path itself is never the plan.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+        A problem with a scene.
+    seed, index : int
+        The run's seed and the start's index.
+    time_limit : float
+        Seconds the planner may search.
+
+    Returns
+    -------
+    ndarray, str
+        The decision vector, and what was done (for the start's status).
+
+    Raises
+    ------
+    strongarm.planning.path.PathNotFound
+        When no collision-free path was found in ``time_limit`` s.
+    """
+    from .path import plan_path, time_path
+
+    scene, task = problem.options.scene, problem.task
+    ompl_seed = int(np.random.SeedSequence([int(seed), int(index) & 0xFFFFFFFF]
+                                           ).generate_state(1)[0] & 0x7FFFFFFF)
+    path = plan_path(problem.robot, scene, task.start_position, task.end_position,
+                     problem.limits, time_limit=time_limit, seed=ompl_seed)
+    timed = time_path(problem.robot, path, problem.limits, scene=scene)
+    T = min(timed.duration, problem.options.max_duration)
+    x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
+    how = "straight line" if path.direct else f"{len(path.waypoints)} waypoints"
+    return x0, (f"from a collision-free path ({how}, {path.total_s:.2f} s; timed "
+                f"T = {timed.duration:.3g} s)")

@@ -15,10 +15,11 @@ Which shape of a mesh is measured:
   collision meshes) is measured as its hull: coal's GJK/EPA gives the signed distance,
   penetration included, equal to the mesh distance;
 * a **non-convex** mesh (the UR5's upper arm: its hull bridges the elbow by 37 mm) is
-  measured on the mesh itself while its hull is apart from the other body (coal's exact
-  mesh distance, >= 0), and by its hull's signed distance when the hull penetrates (a
-  negative number, as the mesh may be touching: a direction out of contact, never an
-  overstatement of the distance).
+  measured on the mesh itself while its hull is apart from the other body but within
+  :data:`CUTOFF` of it (coal's exact mesh distance, >= 0), by its hull's distance beyond
+  that (a lower bound, far from any margin), and by its hull's signed distance when the
+  hull penetrates (a negative number, as the mesh may be touching: a direction out of
+  contact, never an overstatement of the distance).
 
 So the planner's distance never exceeds coal's on the meshes, and equals it when the
 bodies are apart. A cheap broad phase comes first: bounding spheres give a lower bound of
@@ -37,8 +38,8 @@ import numpy as np
 
 from ...errors import InputError
 
-CUTOFF = 0.1  # m: object pairs whose bounding spheres are this far apart are not measured
-CONVEX_TOL = 2e-4  # m: a mesh whose hull is this close to it is measured as its hull
+CUTOFF = 0.06  # m: object pairs whose cheap bound exceeds this are not measured (> 50 mm)
+CONVEX_TOL = 5e-4  # m: a mesh whose hull is this close to it is measured as its hull (cheaper)
 
 
 @dataclass
@@ -148,14 +149,17 @@ class PairDistances:
     geo : ArmGeometry
         Bodies, pairs and the geometry objects.
     cutoff : float
-        Object pairs whose bounding spheres are farther apart than this (m) are not
-        measured; their bound stands in.
+        Object pairs whose cheap lower bound exceeds this (m) are not measured; the bound
+        stands in (an arm object's bounding sphere against an obstacle's exact shape, or
+        two bounding spheres).
 
     Attributes
     ----------
     n_rows : int
         Body pairs (one row each).
     shapes : list of ObjectShape
+    exact_calls : int
+        coal distance evaluations so far.
     """
 
     def __init__(self, geo, cutoff: float = CUTOFF):
@@ -170,6 +174,10 @@ class PairDistances:
         self.gdata = pin.GeometryData(self.gm)
         self.shapes = object_shapes(self.gm)
         self.dof = self.model.nv
+        static = np.zeros(len(self.shapes), bool)
+        for body in geo.bodies:
+            if body.obstacle:
+                static[body.objects] = True
         rows, a_, b_ = [], [], []
         for k, (i, j) in enumerate(geo.pairs):
             for a in geo.bodies[i].objects:
@@ -179,19 +187,72 @@ class PairDistances:
                     b_.append(b)
         self.n_rows = len(geo.pairs)
         self.row, self.a, self.b = np.array(rows, int), np.array(a_, int), np.array(b_, int)
-        self.centre = np.array([s.centre for s in self.shapes]).reshape(-1, 3)
+        objs = list(self.gm.geometryObjects)
+        # bounding-sphere centres in their joint's frame, and their joints
+        self.joint = np.array([s.joint for s in self.shapes], int)
+        self.local_centre = np.array([o.placement.act(s.centre) for o, s in
+                                      zip(objs, self.shapes, strict=True)]).reshape(-1, 3)
         self.radius = np.array([s.radius for s in self.shapes])
-        planes = [isinstance(s.shape, coal.Halfspace) for s in self.shapes]
-        self.plane = np.array(planes, bool)
-        self.plane_n = np.array([np.asarray(s.shape.n, float) if p else np.zeros(3)
-                                 for s, p in zip(self.shapes, planes, strict=True)]
-                                ).reshape(-1, 3)
-        self.plane_d = np.array([float(s.shape.d) if p else 0.0
-                                 for s, p in zip(self.shapes, planes, strict=True)])
+        # pairs with an obstacle: the arm object's sphere against the obstacle's own shape
+        self._static_pairs = {}
+        st = static[self.b] & ~static[self.a]
+        for kind, cls in (("box", coal.Box), ("sphere", coal.Sphere),
+                          ("cylinder", coal.Cylinder), ("plane", coal.Halfspace)):
+            sel = np.flatnonzero(st & np.array([isinstance(self.shapes[b].shape, cls)
+                                                for b in self.b], bool))
+            if sel.size:
+                self._static_pairs[kind] = (sel, self._static_data(kind, objs, self.b[sel]))
+        done = np.concatenate([v[0] for v in self._static_pairs.values()]) \
+            if self._static_pairs else np.zeros(0, int)
+        self._sphere_pairs = np.setdiff1d(np.arange(self.row.size), done)
         self._fn = {}
         self._req = coal.DistanceRequest()
+        self._req.gjk_tolerance = 1e-9  # curved shapes: witness points (the gradient) to ~1e-9 m
         self._res = coal.DistanceResult()
         self.exact_calls = 0
+
+    def _static_data(self, kind: str, objs, b: np.ndarray) -> dict:
+        """World placement and dimensions of obstacle objects ``b`` of one kind."""
+        R = np.array([objs[i].placement.rotation for i in b])
+        t = np.array([objs[i].placement.translation for i in b])
+        g = [self.shapes[i].shape for i in b]
+        if kind == "box":
+            return {"R": R, "t": t, "half": np.array([np.asarray(x.halfSide) for x in g])}
+        if kind == "sphere":
+            return {"t": t, "r": np.array([x.radius for x in g])}
+        if kind == "cylinder":
+            return {"R": R, "t": t, "r": np.array([x.radius for x in g]),
+                    "h": np.array([x.halfLength for x in g])}
+        n = np.array([np.asarray(x.n, float) for x in g])  # half-space n.x <= d
+        n_w = np.einsum("kij,kj->ki", R, n)
+        return {"n": n_w, "d": np.array([x.d for x in g]) + np.einsum("ki,ki->k", n_w, t)}
+
+    @staticmethod
+    def _to_static(kind: str, data: dict, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distance from points p (k, 3) to obstacle shapes, and their closest
+        points (k, 3; meaningful when outside)."""
+        if kind == "sphere":
+            u = p - data["t"]
+            r = np.linalg.norm(u, axis=1)
+            close = data["t"] + u * (data["r"] / np.maximum(r, 1e-12))[:, None]
+            return r - data["r"], close
+        if kind == "plane":
+            h = np.einsum("ki,ki->k", data["n"], p) - data["d"]
+            return h, p - h[:, None] * data["n"]
+        local = np.einsum("kji,kj->ki", data["R"], p - data["t"])  # R^T (p - t)
+        if kind == "box":
+            half = data["half"]
+            c = np.clip(local, -half, half)
+            inside = np.max(np.abs(local) - half, axis=1)
+        else:  # cylinder along its z
+            rho = np.hypot(local[:, 0], local[:, 1])
+            scale = np.minimum(1.0, data["r"] / np.maximum(rho, 1e-12))
+            c = np.column_stack([local[:, 0] * scale, local[:, 1] * scale,
+                                 np.clip(local[:, 2], -data["h"], data["h"])])
+            inside = np.maximum(rho - data["r"], np.abs(local[:, 2]) - data["h"])
+        out = np.linalg.norm(local - c, axis=1)
+        d = np.where(inside < 0, inside, out)
+        return d, np.einsum("kij,kj->ki", data["R"], c) + data["t"]
 
     # ------------------------------------------------------------------ pieces
     def _functor(self, x, y, which: str):
@@ -205,50 +266,83 @@ class PairDistances:
             fn = self._fn[key] = coal.ComputeDistance(sx, sy)
         return fn
 
-    def _measure(self, x: int, y: int, Tx, Ty):
-        """(distance, point on x, point on y, normal x -> y), world frame."""
+    def _measure(self, x: int, y: int, Tx, Ty, witness: bool):
+        """distance, and with ``witness`` (point on x, point on y, normal x -> y) in the
+        world frame."""
         sx, sy = self.shapes[x], self.shapes[y]
         res = self._res
         res.clear()
         d = self._functor(x, y, "hh")(Tx, Ty, self._req, res)
         self.exact_calls += 1
-        if d > 0 and (sx.mesh is not None or sy.mesh is not None):
+        # the mesh itself only near contact: beyond the cutoff the hull's distance (a lower
+        # bound) stands in, as the far pairs' bounds do
+        if 0 < d <= self.cutoff and (sx.mesh is not None or sy.mesh is not None):
             res.clear()
             d = self._functor(x, y, ("m" if sx.mesh is not None else "h")
                               + ("m" if sy.mesh is not None else "h"))(Tx, Ty, self._req, res)
             self.exact_calls += 1
-        p1, p2 = np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
-        n = np.array(res.normal)
-        nn = np.linalg.norm(n)
+        if not witness:
+            return float(d), None
+        w = np.array([res.getNearestPoint1(), res.getNearestPoint2(), res.normal])
+        nn = np.linalg.norm(w[2])
         if not nn > 0:  # coincident witness points: any unit direction between them
-            n = p2 - p1
-            nn = np.linalg.norm(n)
-            n = n / nn if nn > 0 else np.array([0.0, 0.0, 1.0])
+            u = w[1] - w[0]
+            nn = np.linalg.norm(u)
+            w[2] = u / nn if nn > 0 else (0.0, 0.0, 1.0)
         else:
-            n = n / nn
-        return float(d), p1, p2, n
+            w[2] /= nn
+        return float(d), w
 
-    def _joint_jacobians(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every joint's Jacobian (njoints, 6, dof), world-aligned at its origin, and the
-        origins (njoints, 3); joint 0 (the base) has none. After computeJointJacobians."""
+    @staticmethod
+    def _gradients(J, origin, px, py, n) -> np.ndarray:
+        """d/dq of n . (p_y - p_x) for points p_x, p_y fixed to the joints whose Jacobians
+        (world-aligned at their origins) are J = (Jx, Jy), each (r, 6, dof), with origins
+        (ox, oy): n . Jv + (r x n) . Jw at each point."""
+        def term(Jj, o, p):
+            rn = np.cross(p - o, n)
+            return np.einsum("ri,rij->rj", n, Jj[:, :3]) + np.einsum("ri,rij->rj", rn, Jj[:, 3:])
+
+        return term(J[1], origin[1], py) - term(J[0], origin[0], px)
+
+    def _kinematics(self, Q: np.ndarray, gradient: bool):
+        """Joint placements (K, nj, 3, 3), (K, nj, 3) and, with ``gradient``, the joints'
+        world-aligned Jacobians (K, nj, 6, dof) at every posture."""
         import pinocchio as pin
 
-        nj = self.model.njoints
-        J = np.zeros((nj, 6, self.dof))
-        for j in range(1, nj):
-            J[j] = pin.getJointJacobian(self.model, self.data, j,
-                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        return J, np.array([M.translation for M in self.data.oMi])
+        K, nj = Q.shape[0], self.model.njoints
+        R = np.empty((K, nj, 3, 3))
+        t = np.empty((K, nj, 3))
+        J = np.zeros((K, nj, 6, self.dof)) if gradient else None
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k in range(K):
+            if gradient:
+                pin.computeJointJacobians(self.model, self.data, Q[k])
+                for j in range(1, nj):
+                    J[k, j] = pin.getJointJacobian(self.model, self.data, j, frame)
+            else:
+                pin.forwardKinematics(self.model, self.data, Q[k])
+            for j, M in enumerate(self.data.oMi):
+                R[k, j] = M.rotation
+                t[k, j] = M.translation
+        return R, t, J
 
-    def _gradients(self, J, origin, jx, jy, px, py, n) -> np.ndarray:
-        """d/dq of n . (p_y - p_x) for points p_x, p_y fixed to joints jx, jy (arrays over
-        rows): n . Jv + (r x n) . Jw at each point, r from the joint's origin."""
-        def term(j, p):
-            r = p - origin[j]
-            rn = np.cross(r, n)
-            return np.einsum("ri,rij->rj", n, J[j, :3]) + np.einsum("ri,rij->rj", rn, J[j, 3:])
-
-        return term(jy, py) - term(jx, px)
+    def _bounds(self, cw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cheap lower bounds (K, P) of every object pair's distance from the objects'
+        world sphere centres ``cw`` (K, n_obj, 3), with the two points whose separation
+        gives them (for their gradient), (K, P, 3) each."""
+        K = cw.shape[0]
+        lb = np.empty((K, self.row.size))
+        pa, pb = cw[:, self.a], cw[:, self.b].copy()
+        e = self._sphere_pairs
+        lb[:, e] = (np.linalg.norm(pa[:, e] - pb[:, e], axis=2) - self.radius[self.a[e]]
+                    - self.radius[self.b[e]])
+        for kind, (sel, data) in self._static_pairs.items():
+            tiled = {k: np.broadcast_to(v, (K, *v.shape)).reshape(-1, *v.shape[1:])
+                     for k, v in data.items()}
+            d, close = self._to_static(kind, tiled, pa[:, sel].reshape(-1, 3))
+            lb[:, sel] = d.reshape(K, sel.size) - self.radius[self.a[sel]]
+            pb[:, sel] = close.reshape(K, sel.size, 3)
+        return lb, pa, pb
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, Q: np.ndarray, gradient: bool = False):
@@ -263,84 +357,63 @@ class PairDistances:
             Also return d(row)/dq.
         """
         import coal
-        import pinocchio as pin
 
         Q = np.atleast_2d(np.asarray(Q, float))
-        K, m = Q.shape[0], self.n_rows
+        K, m, P = Q.shape[0], self.n_rows, self.row.size
         D = np.full((K, m), math.inf)
         G = np.zeros((K, m, self.dof)) if gradient else None
-        if not m:
+        if not m or not K:
             return (D, G) if gradient else D
-        pl_a, pl_b = self.plane[self.a], self.plane[self.b]
-        for k in range(K):
-            q = Q[k]
-            if gradient:
-                pin.computeJointJacobians(self.model, self.data, q)
-            else:
-                pin.forwardKinematics(self.model, self.data, q)
-            pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gdata)
-            oMg = self.gdata.oMg
-            R = np.array([M.rotation for M in oMg])
-            t = np.array([M.translation for M in oMg])
-            cw = np.einsum("kij,kj->ki", R, self.centre) + t
-            ca_, cb_ = cw[self.a], cw[self.b]
-            lb = np.linalg.norm(ca_ - cb_, axis=1) - self.radius[self.a] - self.radius[self.b]
-            # half-spaces: the signed height of the other sphere's centre, less its radius
-            if pl_b.any():
-                nb, db = self.plane_n[self.b], self.plane_d[self.b]
-                lb = np.where(pl_b, np.einsum("ij,ij->i", nb, ca_) - db - self.radius[self.a],
-                              lb)
-            if pl_a.any():
-                na, da = self.plane_n[self.a], self.plane_d[self.a]
-                lb = np.where(pl_a, np.einsum("ij,ij->i", na, cb_) - da - self.radius[self.b],
-                              lb)
-            near = lb <= self.cutoff
-            best = np.full(m, math.inf)
-            arg: list = [None] * m
-            for e in np.flatnonzero(~near):  # far: the sphere bound stands in
-                r = self.row[e]
-                if lb[e] < best[r]:
-                    best[r] = lb[e]
-                    arg[r] = ("far", e)
-            Ts = {}
-            for e in np.flatnonzero(near):
-                x, y, r = int(self.a[e]), int(self.b[e]), int(self.row[e])
-                for o in (x, y):
-                    if o not in Ts:
-                        Ts[o] = coal.Transform3s(R[o], t[o])
-                d, p1, p2, n = self._measure(x, y, Ts[x], Ts[y])
-                if d < best[r]:
-                    best[r] = d
-                    arg[r] = ("near", e, p1, p2, n)
-            D[k] = best
-            if not gradient:
-                continue
-            rows = [r for r in range(m) if arg[r] is not None]
-            if not rows:
-                continue
-            jac, origin = self._joint_jacobians()
-            px, py, nn, ix, iy = [], [], [], [], []
-            for r in rows:
-                info = arg[r]
-                e = info[1]
+        Rj, tj, Jj = self._kinematics(Q, gradient)
+        jo = self.joint
+        cw = np.einsum("kaij,aj->kai", Rj[:, jo], self.local_centre) + tj[:, jo]
+        lb, pa, pb = self._bounds(cw)
+        # every object pair's value: its bound, replaced by coal's distance near contact
+        val = lb.copy()
+        near_k, near_e = np.nonzero(lb <= self.cutoff)
+        wit = np.empty((near_k.size, 3, 3)) if gradient else None
+        if near_k.size:
+            objs = np.unique(np.concatenate([self.a[near_e], self.b[near_e]]))
+            Rp = np.array([o.placement.rotation for o in self.gm.geometryObjects])[objs]
+            tp = np.array([o.placement.translation for o in self.gm.geometryObjects])[objs]
+            slot = np.full(len(self.shapes), -1)
+            slot[objs] = np.arange(objs.size)
+            Rg = np.einsum("koij,ojl->koil", Rj[:, jo[objs]], Rp)
+            tg = np.einsum("koij,oj->koi", Rj[:, jo[objs]], tp) + tj[:, jo[objs]]
+            Ts: dict = {}
+            for i, (k, e) in enumerate(zip(near_k.tolist(), near_e.tolist(), strict=True)):
                 x, y = int(self.a[e]), int(self.b[e])
-                if info[0] == "near":
-                    a_pt, b_pt, n = info[2], info[3], info[4]
-                elif pl_b[e]:  # the normal from a towards the half-space is -n
-                    n, a_pt, b_pt = -self.plane_n[y], ca_[e], ca_[e]
-                elif pl_a[e]:
-                    n, a_pt, b_pt = self.plane_n[x], cb_[e], cb_[e]
-                else:
-                    u = cb_[e] - ca_[e]
-                    n, a_pt, b_pt = u / max(np.linalg.norm(u), 1e-12), ca_[e], cb_[e]
-                px.append(a_pt)
-                py.append(b_pt)
-                nn.append(n)
-                ix.append(self.shapes[x].joint)
-                iy.append(self.shapes[y].joint)
-            G[k, rows] = self._gradients(jac, origin, np.array(ix), np.array(iy),
-                                         np.array(px), np.array(py), np.array(nn))
-        return (D, G) if gradient else D
+                for o in (x, y):
+                    if (k, o) not in Ts:
+                        Ts[k, o] = coal.Transform3s(Rg[k, slot[o]], tg[k, slot[o]])
+                d, w = self._measure(x, y, Ts[k, x], Ts[k, y], gradient)
+                val[k, e] = d
+                if gradient:
+                    wit[i] = w
+        # each row: its smallest object pair
+        order = np.lexsort((val, np.broadcast_to(self.row, (K, P))), axis=1)
+        rows_sorted = self.row[order]
+        first = np.ones((K, P), bool)
+        first[:, 1:] = rows_sorted[:, 1:] != rows_sorted[:, :-1]
+        kk, pos = np.nonzero(first)
+        src = order[kk, pos]  # object pair giving row rows_sorted[kk, pos] at posture kk
+        rr = rows_sorted[kk, pos]
+        D[kk, rr] = val[kk, src]
+        if not gradient:
+            return D
+        px, py = pa[kk, src], pb[kk, src]
+        u = py - px
+        n = u / np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
+        if near_k.size:  # where coal measured it: its witness points and normal
+            at = np.full((K, P), -1)
+            at[near_k, near_e] = np.arange(near_k.size)
+            hit = at[kk, src]
+            got = hit >= 0
+            px[got], py[got], n[got] = wit[hit[got], 0], wit[hit[got], 1], wit[hit[got], 2]
+        ja, jb = jo[self.a[src]], jo[self.b[src]]
+        G[kk, rr] = self._gradients((Jj[kk, ja], Jj[kk, jb]), (tj[kk, ja], tj[kk, jb]),
+                                    px, py, n)
+        return D, G
 
     def excess_by_body(self) -> dict[str, float]:
         """Per arm body with meshes, how far its convex hull stands off the mesh (m): the
