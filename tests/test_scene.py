@@ -104,6 +104,9 @@ def _spec(tmp_path, scene: str, payload: str = "") -> Path:
     ("[scene]\nmount = [\"base\"]\n", "", "mount names unknown link 'base'"),
     ("[scene]\nallow = [[\"link1\", \"link9\"]]\n", "", "allow names unknown body 'link9'"),
     ("[scene]\nfloors = 1\n", "", r"\[scene\]: unknown key\(s\) \['floors'\]"),
+    # a URDF arm's box with one rpy number (a planar yaw) is refused, not read as a yaw
+    ("[scene]\n[[scene.boxes]]\ncenter = [0.1, 0.2, 0]\nsize = [0.1, 0.1, 0.1]\nrpy = [0.1]\n",
+     "", r"\[scene\]: scene 'box1': rpy needs 3 angles \(rad\) for a URDF arm"),
     ("", "shape = { cube = 0.1 }", r"shape: give exactly one of box"),
     ("", "shape = { sphere = -0.1 }", r"shape: sphere radius must be finite and > 0"),
 ])
@@ -135,6 +138,15 @@ def test_cli_scene_options_refused():
     assert r.returncode == 2 and "sphere radius must be finite and > 0" in r.stderr
     r = _cli("solve", "--task", "T1", "--limits", "50%", "75%", "--floor", "nan")
     assert r.returncode == 2 and "--floor must be finite" in r.stderr
+
+
+def test_cli_one_rpy_angle_for_a_urdf_box_exits_2(tmp_path):
+    spec = _spec(tmp_path, "[scene]\n[[scene.boxes]]\nname = \"shelf\"\ncenter = [0.4, 0, 0]\n"
+                           "size = [0.1, 0.1, 0.1]\nrpy = [0.1]\n")
+    out = tmp_path / "r.json"
+    r = _cli("solve", str(spec), "--out", str(out), "--no-progress")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "scene 'shelf': rpy needs 3 angles" in r.stderr and not out.exists()
 
 
 def test_cli_start_in_collision_exits_2():

@@ -178,6 +178,15 @@ def _build(robot, scene: Scene) -> ArmGeometry:
         bad = [o for o in (*scene.obstacles, scene.payload) if o is not None and o.dim != dim]
         raise InputError(f"scene {bad[0].name!r}: vectors have {bad[0].dim} values; {what} "
                          f"needs {dim}")
+    # a 3-D shape's rpy has 3 angles, a planar one's 1 (its yaw): one number for a 3-D
+    # box would silently be read as a yaw
+    need = 1 if planar else 3
+    for o in (*scene.obstacles, scene.payload):
+        rpy = getattr(o, "rpy", None)
+        if rpy is not None and len(rpy) != need:
+            what = "1 angle (rad) for a built-in planar arm (its yaw)" if planar else \
+                "3 angles (rad) for a URDF arm (roll, pitch, yaw)"
+            raise InputError(f"scene {o.name!r}: rpy needs {what}, got {list(rpy)}")
     if planar and scene.cylinders:
         raise InputError(f"scene cylinder {scene.cylinders[0].name!r}: a planar arm's scene "
                          "has boxes (rectangles) and spheres (circles) only")
