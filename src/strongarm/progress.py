@@ -4,14 +4,19 @@ Every long-running function of strongarm (``solve``, ``max_payload``,
 ``payload_curve``, ``solve_time_optimal``, ``solve_effort_bound``, the analyses) takes
 ``progress``: ``False``/``None`` is silent; ``True`` shows a progress bar where there is
 one and prints what is being computed on stderr; a callable receives those messages
-(``progress(text)``) instead, and no bar is drawn.
+(``progress(text)``) instead, and no bar is drawn. Where stderr is not a terminal (a log
+file, a CI job), the bar is a plain line every :data:`PLAIN_EVERY` seconds instead.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
+import time
 from collections.abc import Callable
 from contextlib import contextmanager
+
+PLAIN_EVERY = 5.0  # s between plain progress lines (stderr not a terminal)
 
 
 def reporter(progress) -> Callable[[str], None]:
@@ -39,11 +44,46 @@ class _Bar:
             self._p.update(self._t, advance=n, ok=self.succeeded)
 
 
+class _PlainBar(_Bar):
+    """Progress as plain lines on stderr, every PLAIN_EVERY s and at the end."""
+
+    def __init__(self, total: int, label: str):
+        super().__init__()
+        self.total, self.label, self.done = total, label, 0
+        self.t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._tick, daemon=True)
+        self._thread.start()
+
+    def advance(self, succeeded: bool = False, n: int = 1) -> None:
+        self.succeeded += int(bool(succeeded))
+        self.done += n
+
+    def line(self) -> None:
+        print(f"strongarm: {self.label} {self.done}/{self.total} done, ok {self.succeeded}, "
+              f"{time.perf_counter() - self.t0:.0f} s", file=sys.stderr, flush=True)
+
+    def _tick(self) -> None:
+        while not self._stop.wait(PLAIN_EVERY):
+            self.line()
+
+    def close(self) -> None:
+        self._stop.set()
+        self.line()
+
+
 @contextmanager
 def progress_bar(total: int, label: str, enabled: bool = True):
     """Context manager yielding an object with ``advance(succeeded)``."""
     if not enabled or total <= 0:
         yield _Bar()
+        return
+    if not sys.stderr.isatty():
+        bar = _PlainBar(total, label)
+        try:
+            yield bar
+        finally:
+            bar.close()
         return
     from rich.progress import (
         BarColumn,

@@ -185,6 +185,12 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
             seeds, info = seeds_for(problem, seeded_only, (solver, tol, budget), transcription,
                                     jobs, progress, budget)
         run([(sd.family, sd.x0, sd.as_is) for sd in seeds])
+    if paths and starts:
+        from ..progress import reporter
+
+        reporter(progress)(f"{int(starts)} starts, each from its own collision-free path "
+                           "(RRT-Connect on the exact geometry, timed with TOPP-RA, fitted "
+                           f"with {max(problem.n_splines)} splines), then the NLP")
     outcomes += run_starts(spec, range(int(starts)), jobs=jobs, progress=shows_bar(progress))
     if computed and info.pop("time_optimal_deferred", False) and not any(
             o.feasible for o in outcomes):
