@@ -196,6 +196,30 @@ class _Certifier:
         return [coal.Transform3s(M.rotation.copy(), M.translation.copy())
                 for M in self.gdata.oMg]
 
+    def centres(self, Q: np.ndarray) -> np.ndarray:
+        """World centres (K, n_obj, 3) of every object's bounding sphere at postures Q."""
+        import pinocchio as pin
+
+        Q = np.atleast_2d(np.asarray(Q, float))
+        out = np.empty((Q.shape[0], self.n_obj, 3))
+        for k, q in enumerate(Q):
+            pin.forwardKinematics(self.model, self.data, q)
+            pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gdata)
+            R = np.array([M.rotation for M in self.gdata.oMg])
+            t = np.array([M.translation for M in self.gdata.oMg])
+            out[k] = np.einsum("oij,oj->oi", R, self.centre) + t
+        return out
+
+    def sphere_bounds(self, a: int, b: int, C: np.ndarray) -> np.ndarray:
+        """:meth:`sphere_bound` at many postures at once, from :meth:`centres` ``C``."""
+        if self.plane[b] is not None:
+            n, d = self.plane[b]
+            return C[:, a] @ n - d - self.radius[a]
+        if self.plane[a] is not None:
+            n, d = self.plane[a]
+            return C[:, b] @ n - d - self.radius[b]
+        return np.linalg.norm(C[:, a] - C[:, b], axis=1) - self.radius[a] - self.radius[b]
+
     def sphere_bound(self, a: int, b: int, Ms: list) -> float:
         """A lower bound of the distance from bounding spheres (or a half-space)."""
         ca_ = Ms[a].transform(self.centre[a]) if self.plane[a] is None else None
@@ -335,17 +359,17 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     coefs = {(a, b): cert.coefficients(a, b, q_max) for _, a, b in pairs}
     placements: dict[float, list] = {}
 
+    grid_q = {float(tt): qk for tt, qk in zip(t, q, strict=True)}
+
     def placed(tt: float) -> list:
         if tt not in placements:
             if len(placements) > 50_000:
                 placements.clear()
-            qq = traj.states([tt])[0][0]
+            qq = grid_q[tt] if tt in grid_q else traj.states([tt])[0][0]
             placements[tt] = cert.place(qq)
         return placements[tt]
 
-    grid_M = [cert.place(qk) for qk in q]
-    for tt, M in zip(t, grid_M, strict=True):
-        placements[float(tt)] = M
+    centres = cert.centres(q)  # the cheap bounds of every pair at every grid sample
     n_exact = 0
     extra = 0
 
@@ -359,7 +383,7 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     best = (math.inf, 0.0, pairs[0])  # smallest exact distance: (d, t, pair)
     for pr in pairs:
         _, a, b = pr
-        ell = np.array([cert.sphere_bound(a, b, M) for M in grid_M])
+        ell = cert.sphere_bounds(a, b, centres)
         state.append({"t": t.copy(), "ell": ell, "lvl": np.zeros(t.size, int),
                       "depth": np.zeros(t.size - 1, int), "qd": qd.copy(), "qdd": qdd.copy()})
 
