@@ -1,0 +1,899 @@
+"""Collision-free joint paths that seed the optimisation, and their timing along the path.
+
+The path planner stays behind this module (OMPL today) so that it can be swapped:
+
+* :func:`plan_path` -- RRT-Connect (OMPL) in the box of the joint position limits, on
+  the certificate's own geometry (:attr:`~strongarm.model.scene.arm.ArmGeometry.geometry`:
+  the URDF's exact collision meshes, the obstacles) and its pairs (arm against scene,
+  self-collision pairs minus the SRDF's and the scene's ``allow``). A posture is valid when
+  every pair is at least ``margin + padding`` apart, decided cheaply first: the bounding
+  spheres of :class:`~strongarm.planning.clearance._Certifier` against each other or an
+  obstacle's box, for every pair at once, then coal collision tests with that security
+  margin on the certifier's convex hulls and then on the exact meshes, only for the pairs
+  the bounds leave (in C++ through Pinocchio). The padding (1 cm) gives the path room
+  that sampling alone does not prove; it fades to nothing within :data:`TAPER` rad of the
+  start and goal, since grasp postures sit millimetres from their object. Motions are
+  checked every ``resolution`` rad of joint-space distance; the path is then shortened by
+  OMPL's ``PathSimplifier`` (vertex reduction and partial shortcuts, not its B-spline
+  smoothing, which :func:`time_path` replaces), and every segment of the result is
+  *certified* clear at the margin: along a straight joint-space segment a body's points
+  move, relative to the other body of a pair, by at most ``sum_i |dq_i| R_i`` (the
+  clearance check's speed coefficients), so the distance between two checked postures
+  is at least ``(da + db - sum_i |dq_i| R_i) / 2``; segments are halved where that bound
+  is below the margin (sphere and hull bounds first, exact distances where needed). A
+  segment that fails is planned again at a quarter of the resolution.
+* :func:`time_path` -- a cubic spline through the waypoints (chord-length parameter),
+  pulled towards the certified polyline where it would collide, timed by TOPP-RA
+  (``toppra``) under the velocity, acceleration and torque limits, at rest at both ends.
+
+Both are seeds: :func:`strongarm.planning.seeds.fit_knots` turns the timed samples into
+spline knots, which the NLP re-optimises and the certificate checks again; neither is
+ever returned as the plan itself.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .._interrupt import interrupted, interruptible
+from ..errors import InputError
+from ..model.scene.arm import arm_geometry
+from .clearance import _certifier
+
+TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their own)
+RESOLUTION = 0.05  # rad, joint-space (L2) distance between postures checked on a motion
+PADDING = 0.01  # m, extra clearance asked of checked postures away from the ends
+TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
+MAX_DEPTH = 24  # halvings of a segment in the certified check
+REPAIRS = 3  # rounds of re-planning uncertified segments
+SIMPLIFY_ROUNDS = 5
+# rad, RRT-Connect's longest step. OMPL's default (a fifth of the box's diagonal, 2.5 rad
+# for the Panda) fails most extensions out of a grasp posture millimetres from its object:
+# on MotionBenchMaker's Panda problems 0.3 rad found paths 3-30x sooner, and in cages and
+# tall shelves where the default found none in 30 s.
+RANGE = 0.3
+DEFAULT_VELOCITY = (2.0, 1.0)  # rad/s, m/s (revolute, prismatic) where limits give none
+DEFAULT_ACCELERATION = (10.0, 5.0)  # rad/s^2, m/s^2
+LIMIT_SHARE = 0.98  # TOPP-RA enforces limits at grid points only: aim a little below
+SPLINE_STEP = 0.01  # rad, spacing of the spline's checked postures in time_path
+SPLINE_ROUNDS = 8
+PLANNER = "RRT-Connect (OMPL)"
+
+
+class PathNotFound(RuntimeError):
+    """No collision-free path was found (in the time, or none certified).
+
+    Attributes
+    ----------
+    stats : dict
+        What was tried: ``time_limit_s``, ``plan_s``, ``states_checked``, ...
+    """
+
+    def __init__(self, message: str, stats: dict | None = None):
+        super().__init__(message)
+        self.stats = dict(stats or {})
+
+
+@dataclass
+class JointPath:
+    """A collision-free joint path (a polyline in joint space) and how it was found.
+
+    Attributes
+    ----------
+    waypoints : ndarray (K, dof)
+        The simplified path, from the start to the goal (rad, m); every segment between
+        consecutive waypoints is certified clear at ``margin_m``.
+    planned : ndarray (L, dof)
+        The planner's path before simplification.
+    margin_m : float
+        Clearance every segment keeps (certified).
+    padding_m : float
+        Extra clearance asked of the checked postures away from the ends.
+    resolution_rad : float
+        Joint-space distance between the postures checked on a motion.
+    seed : int
+    planner : str
+    plan_s, simplify_s, certify_s, total_s : float
+        Wall time of the planner, the simplification, the certified check (repairs
+        included) and the whole call (s).
+    states_checked : int
+        Postures the validity checker was asked about (planner, simplifier, repairs).
+    exact_distances : int
+        coal distances on the exact meshes (the validity checker and the certified check).
+    repairs : int
+        Segments planned again because the certified check failed on them.
+    direct : bool
+        The straight joint-space line was certified clear (no planner call).
+    notes : list of str
+    """
+
+    waypoints: np.ndarray
+    planned: np.ndarray
+    margin_m: float
+    padding_m: float
+    resolution_rad: float
+    seed: int
+    planner: str
+    plan_s: float
+    simplify_s: float
+    certify_s: float
+    total_s: float
+    states_checked: int
+    exact_distances: int
+    repairs: int = 0
+    direct: bool = False
+    notes: list = field(default_factory=list)
+    _checker: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def length(self) -> float:
+        """Joint-space length of :attr:`waypoints` (L2, rad)."""
+        return _length(self.waypoints)
+
+    @property
+    def planned_length(self) -> float:
+        """Joint-space length of :attr:`planned` (L2, rad)."""
+        return _length(self.planned)
+
+    def resample(self, step: float = SPLINE_STEP) -> np.ndarray:
+        """Postures along the polyline, at most ``step`` apart (rad), waypoints included.
+
+        Parameters
+        ----------
+        step : float
+            Largest joint-space distance between consecutive postures.
+        """
+        return _densify(self.waypoints, step)
+
+    def summary(self) -> str:
+        """One paragraph for the output."""
+        if self.direct:
+            found = f"the straight joint-space line is clear (checked in {self.certify_s:.2f} s)"
+        else:
+            found = (f"path found in {self.plan_s:.2f} s ({self.planner}, "
+                     f"{self.states_checked} postures checked), shortened from "
+                     f"{self.planned_length:.3g} to {self.length:.3g} rad "
+                     f"({len(self.planned)} -> {len(self.waypoints)} waypoints) in "
+                     f"{self.simplify_s:.2f} s, certified clear in {self.certify_s:.2f} s")
+            if self.repairs:
+                found += f" after {self.repairs} segment(s) planned again"
+        return f"{found}; {self.total_s:.2f} s in all, margin {1000 * self.margin_m:g} mm"
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
+        d["waypoints"] = self.waypoints.tolist()
+        d["planned"] = self.planned.tolist()
+        d["length_rad"], d["planned_length_rad"] = self.length, self.planned_length
+        return d
+
+
+@dataclass
+class TimedPath:
+    """Samples of a trajectory along a path (a seed for :func:`~strongarm.planning.seeds.
+    fit_knots`), at rest at both ends.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Times (s), from 0 to :attr:`duration`.
+    q, qd, qdd : ndarray (K, dof)
+        Positions, velocities, accelerations.
+    duration : float
+        T (s).
+    max_velocity, max_acceleration : ndarray (dof,)
+        The limits the timing respects (rad/s, rad/s^2; defaults where the limits give
+        none).
+    torque : bool
+        Torque limits were imposed too.
+    knots : ndarray (M, dof)
+        The spline's interpolation points (the path's waypoints and any added to keep it
+        near the certified polyline).
+    clear : bool or None
+        The spline's checked postures (every :data:`SPLINE_STEP` rad) are clear at the
+        margin; None if no scene was known.
+    time_s : float
+        Wall time (s).
+    notes : list of str
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    duration: float
+    max_velocity: np.ndarray
+    max_acceleration: np.ndarray
+    torque: bool
+    knots: np.ndarray
+    clear: bool | None
+    time_s: float
+    notes: list = field(default_factory=list)
+
+    def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, q, qd)``, as :func:`~strongarm.planning.seeds.fit_knots` takes them."""
+        return self.t, self.q, self.qd
+
+    def summary(self) -> str:
+        """One line for the output."""
+        what = "velocity, acceleration" + (" and torque" if self.torque else "") + " limits"
+        clear = {True: "clear", False: "NOT clear", None: "not checked"}[self.clear]
+        return (f"timed along the path by TOP-RA under {what}: T = {self.duration:.3g} s "
+                f"({len(self.knots)} spline points, {clear}) in {self.time_s:.2f} s")
+
+
+# ---------------------------------------------------------------------- helpers
+def _length(Q: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum()) if len(Q) > 1 else 0.0
+
+
+def _densify(Q: np.ndarray, step: float) -> np.ndarray:
+    out = [Q[:1]]
+    for a, b in zip(Q[:-1], Q[1:], strict=True):
+        n = max(1, math.ceil(np.linalg.norm(b - a) / step))
+        s = np.arange(1, n + 1)[:, None] / n
+        out.append(a + s * (b - a))
+    return np.vstack(out)
+
+
+def _vector(v, dof: int, label: str) -> np.ndarray:
+    try:
+        a = np.asarray(v, float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{label} must be {dof} numbers, got {v!r}") from None
+    if a.size != dof or not np.all(np.isfinite(a)):
+        raise InputError(f"{label} must be {dof} finite numbers (one per joint), got "
+                         f"{a.tolist()}")
+    return a
+
+
+def _bounds(robot, limits, start, goal) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The joint box: the limits' position bounds, else the URDF's; a joint without
+    either gets start/goal +- pi."""
+    notes = []
+    if limits is not None:
+        lo, hi = np.array(limits.position_lower, float), np.array(limits.position_upper, float)
+    elif hasattr(robot, "urdf_limits"):
+        u = robot.urdf_limits()
+        lo, hi = np.array(u["position_lower"], float), np.array(u["position_upper"], float)
+    else:
+        lo, hi = np.full(robot.dof, -np.inf), np.full(robot.dof, np.inf)
+    free = ~(np.isfinite(lo) & np.isfinite(hi))
+    if free.any():
+        lo[free] = np.minimum(start, goal)[free] - math.pi
+        hi[free] = np.maximum(start, goal)[free] + math.pi
+        names = [robot.joint_names[j] for j in np.flatnonzero(free)]
+        notes.append(f"no position limits for {', '.join(names)}: searched start/goal +- pi")
+    for label, q in (("start", start), ("goal", goal)):
+        out = np.flatnonzero((q < lo - 1e-9) | (q > hi + 1e-9))
+        if out.size:
+            j = int(out[0])
+            raise InputError(f"the {label} posture is outside the position limits: "
+                             f"{robot.joint_names[j]} = {q[j]:.6g}, limits [{lo[j]:.6g}, "
+                             f"{hi[j]:.6g}]")
+    return lo, hi, notes
+
+
+# ---------------------------------------------------------------------- checking
+class _Checker:
+    """Validity of postures and certified clearance of straight joint-space segments, on
+    the certificate's geometry and pairs (its :class:`_Certifier`'s shapes and bounds).
+
+    A posture's broad phase bounds every pair at once: the arm object's bounding sphere
+    against an obstacle box (a cylinder's box, a sphere, a half-space) or another bounding
+    sphere. Pairs it cannot clear go to the convex hulls and then the exact meshes, as
+    coal collision tests with the threshold as security margin (in C++, through Pinocchio
+    geometry models holding the pairs).
+    """
+
+    def __init__(self, robot, scene, margin: float | None, padding: float,
+                 ends: tuple[np.ndarray, ...] = (), taper: float = TAPER):
+        import coal
+        import pinocchio as pin
+
+        self.geo = geo = arm_geometry(robot, scene)
+        self.cert = cert = _certifier(geo)
+        self.margin = geo.margin if margin is None else float(margin)
+        if not (math.isfinite(self.margin) and self.margin >= 0):
+            raise InputError(f"margin must be finite and >= 0 m, got {margin!r}")
+        self.padding = float(padding)
+        self.ends = [np.asarray(e, float) for e in ends]
+        self.taper = float(taper)
+        self.pairs = cert.object_pairs()
+        n = len(self.pairs)
+        self.model, self.data = geo.model, geo.model.createData()
+        objs = list(geo.geometry.geometryObjects)
+        # bounding spheres in their joint's frame
+        self.joint = np.array(cert.joint, int)
+        self.local = np.array([o.placement.act(c) for o, c in zip(objs, cert.centre,
+                                                                  strict=True)])
+        radius = np.where(np.isfinite(cert.radius), cert.radius, 0.0)
+        self.pa = np.array([a for _, a, _ in self.pairs], int)
+        self.pb = np.array([b for _, _, b in self.pairs], int)
+        self.ra = radius[self.pa]
+        self.rsum = radius[self.pa] + radius[self.pb]
+        # obstacles (fixed, the second of a pair) as boxes or half-spaces where they are
+        box_of = {}
+        for k, (o, g) in enumerate(zip(objs, cert.shapes, strict=True)):
+            if o.parentJoint != 0:
+                continue
+            if isinstance(g, coal.Box):
+                half = np.asarray(g.halfSide, float)
+            elif isinstance(g, coal.Cylinder):
+                half = np.array([g.radius, g.radius, g.halfLength])
+            else:
+                continue
+            box_of[k] = (o.placement.rotation.copy(), o.placement.translation.copy(), half)
+        self.boxed = np.array([i for i in range(n) if int(self.pb[i]) in box_of], int)
+        self.box_R = np.array([box_of[int(self.pb[i])][0] for i in self.boxed]).reshape(-1, 3, 3)
+        self.box_p = np.array([box_of[int(self.pb[i])][1] for i in self.boxed]).reshape(-1, 3)
+        self.box_h = np.array([box_of[int(self.pb[i])][2] for i in self.boxed]).reshape(-1, 3)
+        self.planes = [(i, cert.plane[int(self.pb[i])]) for i in range(n)
+                       if cert.plane[int(self.pb[i])] is not None]
+        rest = np.ones(n, bool)
+        rest[self.boxed] = False
+        rest[[i for i, _ in self.planes]] = False
+        self.spherical = np.flatnonzero(rest)
+        if any(cert.plane[int(a)] is not None for a in self.pa):
+            raise InputError("a half-space moving with the arm is not supported")
+        self.hulled = np.array([cert.hull[a] is not None or cert.hull[b] is not None
+                                for _, a, b in self.pairs], bool)
+        # the pairs as Pinocchio geometry models: exact shapes, and convex hulls
+        self.exact_gm = pin.GeometryModel(geo.geometry)
+        self.hull_gm = pin.GeometryModel()
+        for k, o in enumerate(objs):
+            h = cert.hull[k]
+            self.hull_gm.addGeometryObject(o if h is None else pin.GeometryObject(
+                o.name, o.parentJoint, o.parentFrame, o.placement, h))
+        for gm in (self.exact_gm, self.hull_gm):
+            for _, a, b in self.pairs:
+                gm.addCollisionPair(pin.CollisionPair(int(a), int(b)))
+        self.exact_gd = pin.GeometryData(self.exact_gm)
+        self.hull_gd = pin.GeometryData(self.hull_gm)
+        self.states = 0
+        self.exact = 0
+        self.coef = np.zeros((n, geo.model.njoints - 1))
+        self._q_max = None
+
+    # one posture
+    def centres(self, q: np.ndarray) -> np.ndarray:
+        """World centres of every object's bounding sphere at q (kinematics updated)."""
+        import pinocchio as pin
+
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
+        oMi = self.data.oMi
+        H = np.array([oMi[j].homogeneous for j in range(self.model.njoints)])[self.joint]
+        return np.einsum("kij,kj->ki", H[:, :3, :3], self.local) + H[:, :3, 3]
+
+    def bounds(self, C: np.ndarray) -> np.ndarray:
+        """Lower bounds of every pair's distance (a sphere against a box, a half-space or
+        another sphere)."""
+        lb = np.empty(len(self.pairs))
+        s = self.spherical
+        lb[s] = np.linalg.norm(C[self.pa[s]] - C[self.pb[s]], axis=1) - self.rsum[s]
+        if self.boxed.size:
+            c = C[self.pa[self.boxed]] - self.box_p
+            local = np.einsum("kji,kj->ki", self.box_R, c)  # R^T (c - p)
+            out = np.maximum(np.abs(local) - self.box_h, 0.0)
+            lb[self.boxed] = np.sqrt(np.einsum("ki,ki->k", out, out)) - self.ra[self.boxed]
+        for i, (nrm, d) in self.planes:
+            lb[i] = float(nrm @ C[self.pa[i]] - d) - self.ra[i]
+        return lb
+
+    def threshold(self, q: np.ndarray) -> float:
+        if not self.padding:
+            return self.margin
+        near = min((float(np.linalg.norm(q - e)) for e in self.ends), default=math.inf)
+        return self.margin + self.padding * min(1.0, near / self.taper)
+
+    def valid(self, q: np.ndarray) -> bool:
+        """No pair closer than :meth:`threshold` at q (coal's collision test with that
+        security margin)."""
+        import pinocchio as pin
+
+        self.states += 1
+        thr = self.threshold(q)
+        lb = self.bounds(self.centres(q))
+        near = np.flatnonzero(lb <= thr)
+        if near.size == 0:
+            return True
+        pin.updateGeometryPlacements(self.model, self.data, self.hull_gm, self.hull_gd)
+        placed = False
+        for i in near[np.argsort(lb[near])]:
+            i = int(i)
+            if self.hulled[i]:
+                self.hull_gd.collisionRequests[i].security_margin = thr
+                if not pin.computeCollision(self.hull_gm, self.hull_gd, i):
+                    continue
+            if not placed:
+                pin.updateGeometryPlacements(self.model, self.data, self.exact_gm,
+                                             self.exact_gd)
+                placed = True
+            self.exact += 1
+            self.exact_gd.collisionRequests[i].security_margin = thr
+            if pin.computeCollision(self.exact_gm, self.exact_gd, i):
+                return False
+        return True
+
+    def closest(self, q: np.ndarray) -> tuple[float, int]:
+        """Smallest exact distance at q (negative: penetration depth) and its pair (index
+        into ``geo.pairs``)."""
+        Ms = self.cert.place(q)
+        best = (math.inf, -1)
+        for k, a, b in self.pairs:
+            d = self.cert.exact(a, b, Ms)
+            if d <= 0:
+                d = min(d, -self.cert.depth(a, b, Ms))
+            if d < best[0]:
+                best = (d, k)
+        return best
+
+    # straight segments
+    def prepare(self, Q: np.ndarray) -> None:
+        """Speed coefficients for segments within the range of the postures Q."""
+        q_max = np.abs(np.asarray(Q, float)).max(axis=0)
+        if self._q_max is not None and np.all(q_max <= self._q_max):
+            return
+        self._q_max = q_max if self._q_max is None else np.maximum(q_max, self._q_max)
+        for i, (_, a, b) in enumerate(self.pairs):
+            self.coef[i] = self.cert.coefficients(a, b, self._q_max)
+
+    def segment(self, qa: np.ndarray, qb: np.ndarray,
+                max_depth: int = MAX_DEPTH) -> tuple[bool, float, str]:
+        """Whether the straight segment qa -> qb keeps every pair at least the margin
+        apart (certified), else (False, where on it in [0, 1], why)."""
+        self.prepare(np.vstack([qa, qb]))
+        L = self.coef @ np.abs(qb - qa)  # bound on each pair's approach over the segment
+        points: dict[float, list] = {}  # s -> [q, transforms, lower bounds, levels]
+
+        def point(s: float) -> list:
+            if s not in points:
+                q = qa + s * (qb - qa)
+                points[s] = [q, None, self.bounds(self.centres(q)),
+                             np.zeros(len(self.pairs), int)]
+            return points[s]
+
+        def upgrade(p: list, i: int) -> None:
+            if p[1] is None:
+                p[1] = self.cert.place(p[0])
+            _, a, b = self.pairs[i]
+            if p[3][i] == 0 and self.hulled[i]:
+                p[2][i] = max(p[2][i], self.cert.hull_bound(a, b, p[1]))
+                p[3][i] = 1
+            else:
+                self.exact += 1
+                p[2][i], p[3][i] = self.cert.exact(a, b, p[1]), 2
+
+        m = self.margin
+        p0, p1 = point(0.0), point(1.0)
+        todo = np.flatnonzero(0.5 * (p0[2] + p1[2] - L) < m)
+        for i in todo:
+            stack = [(0.0, 1.0, 0)]
+            while stack:
+                s0, s1, depth = stack.pop()
+                p0, p1 = point(s0), point(s1)
+                while 0.5 * (p0[2][i] + p1[2][i] - (s1 - s0) * L[i]) < m:
+                    if p0[3][i] < 2 or p1[3][i] < 2:
+                        upgrade(p0 if p0[3][i] <= p1[3][i] else p1, i)
+                        continue
+                    na, nb = self.geo.pair_names(self.pairs[i][0])
+                    for s, p in ((s0, p0), (s1, p1)):
+                        if p[2][i] < m:
+                            return False, s, (f"{na} and {nb} {1000 * p[2][i]:.3g} mm apart "
+                                              "(exact meshes)")
+                    if depth >= max_depth:
+                        return False, 0.5 * (s0 + s1), (f"{na} and {nb}: clearance not "
+                                                        "certified between samples")
+                    mid = 0.5 * (s0 + s1)
+                    stack += [(s0, mid, depth + 1), (mid, s1, depth + 1)]
+                    break
+        return True, 1.0, ""
+
+    def polyline(self, Q: np.ndarray) -> list[tuple[int, float, str]]:
+        """Segments of Q not certified clear: (index, where, why)."""
+        self.prepare(Q)
+        bad = []
+        for k in range(len(Q) - 1):
+            ok, s, why = self.segment(Q[k], Q[k + 1])
+            if not ok:
+                bad.append((k, s, why))
+        return bad
+
+
+# ---------------------------------------------------------------------- OMPL
+class _Ompl:
+    """One joint box and motion resolution in OMPL: solve and simplify between postures."""
+
+    def __init__(self, checker: _Checker, lo: np.ndarray, hi: np.ndarray, resolution: float):
+        from ompl import base as ob
+
+        self.ob = ob
+        self.dof = dof = lo.size
+        self.space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for j in range(dof):
+            bounds.setLow(j, float(lo[j]))
+            bounds.setHigh(j, float(hi[j]))
+        self.space.setBounds(bounds)
+        self.si = ob.SpaceInformation(self.space)
+
+        def valid(state) -> bool:
+            return checker.valid(np.array(state[0:dof]))
+
+        self._valid = valid  # OMPL keeps a reference only to the wrapped function
+        self.si.setStateValidityChecker(valid)
+        # OMPL's resolution is a fraction of the space's extent (largest distance in it)
+        self.si.setStateValidityCheckingResolution(
+            min(1.0, resolution / self.space.getMaximumExtent()))
+        self.si.setup()
+
+    def state(self, q: np.ndarray):
+        s = self.si.allocState()
+        for j in range(self.dof):
+            s[j] = float(q[j])
+        return s
+
+    def array(self, path) -> np.ndarray:
+        return np.array([s[0:self.dof] for s in path.getStates()], float)
+
+    def ptc(self, deadline: float):
+        return self.ob.PlannerTerminationCondition(
+            lambda: time.perf_counter() > deadline or interrupted())
+
+    def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: float):
+        """An OMPL path qa -> qb, or None (no exact solution by the deadline)."""
+        from ompl import geometric as og
+
+        pdef = self.ob.ProblemDefinition(self.si)
+        pdef.setStartAndGoalStates(self.state(qa), self.state(qb))
+        planner = og.RRTConnect(self.si)
+        planner.setRange(RANGE)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        status = planner.solve(self.ptc(deadline))
+        if interrupted():
+            raise KeyboardInterrupt
+        exact = self.ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION
+        if status.getStatus() != exact:
+            return None
+        return og.PathGeometric(pdef.getSolutionPath())
+
+    def simplify(self, path, deadline: float) -> None:
+        """Shorten ``path`` in place: vertex reduction and partial shortcuts until neither
+        helps (OMPL's simplify without its B-spline smoothing; deterministic when it ends
+        before the deadline)."""
+        from ompl import geometric as og
+
+        ps = og.PathSimplifier(self.si)
+        ptc = self.ptc(deadline)
+        for _ in range(SIMPLIFY_ROUNDS):
+            if ptc():
+                break
+            changed = ps.reduceVertices(path)
+            changed |= ps.partialShortcutPath(path)
+            changed |= ps.collapseCloseVertices(path)
+            if not changed:
+                break
+        if interrupted():
+            raise KeyboardInterrupt
+
+
+# ---------------------------------------------------------------------- planning
+@interruptible
+def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIME_LIMIT,
+              seed: int = 0, margin: float | None = None, resolution: float = RESOLUTION,
+              padding: float = PADDING, simplify: bool = True) -> JointPath:
+    """A collision-free joint path from ``start`` to ``goal`` (see the module docstring).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        A URDF arm (or a built-in planar arm) with collision geometry for ``scene``.
+    scene : Scene
+        Obstacles, pairs allowed to touch, self-collision.
+    start, goal : sequence of float
+        Postures (rad, m), one value per joint.
+    limits : Limits, optional
+        Their position bounds make the joint box; default the URDF's.
+    time_limit : float
+        Seconds the planner may search (> 0); the simplification and any repairs get as
+        much again each.
+    seed : int
+        Seed of OMPL's random numbers (>= 0): the same seed gives the same path when
+        the planner and simplifier end before their time limits.
+    margin : float, optional
+        Clearance to keep (m); default the scene's.
+    resolution : float
+        Joint-space distance (rad, L2 over the joints) between the postures checked on a
+        motion; the final certified check does not depend on it.
+    padding : float
+        Extra clearance (m) asked of checked postures, fading to 0 within
+        :data:`TAPER` rad of the start and goal.
+    simplify : bool
+        Shorten the planner's path (OMPL's shortcutting).
+
+    Returns
+    -------
+    JointPath
+
+    Raises
+    ------
+    InputError
+        Postures of the wrong length, outside the joint box, or in collision (closer
+        than the margin), or bad options.
+    PathNotFound
+        No path within ``time_limit`` s, or none that could be certified clear.
+    KeyboardInterrupt
+        On Ctrl-C or SIGTERM (within a fraction of a second).
+    """
+    t_start = time.perf_counter()
+    dof = robot.dof
+    q0, q1 = _vector(start, dof, "start"), _vector(goal, dof, "goal")
+    for label, v in (("time_limit", time_limit), ("resolution", resolution)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise InputError(f"{label} must be a finite number > 0, got {v!r}")
+    if not (isinstance(padding, int | float) and math.isfinite(padding) and padding >= 0):
+        raise InputError(f"padding must be finite and >= 0 m, got {padding!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
+    lo, hi, notes = _bounds(robot, limits, q0, q1)
+    checker = _Checker(robot, scene, margin, padding, ends=(q0, q1))
+    checker.prepare(np.vstack([lo, hi]))
+    for label, q in (("start", q0), ("goal", q1)):
+        d, k = checker.closest(q)
+        if d < checker.margin:
+            na, nb = checker.geo.pair_names(k)
+            what = (f"{na} and {nb} penetrate by {1000 * -d:.3g} mm" if d < 0 else
+                    f"{na} and {nb} are {1000 * d:.3g} mm apart, below the margin "
+                    f"{1000 * checker.margin:g} mm")
+            raise InputError(f"the {label} posture is in collision: {what} (exact meshes); "
+                             "move the posture, change the scene or allow the pair")
+    common = dict(margin_m=checker.margin, padding_m=float(padding),
+                  resolution_rad=float(resolution), seed=int(seed), planner=PLANNER,
+                  notes=notes + list(checker.geo.notes), _checker=checker)
+
+    t0 = time.perf_counter()
+    if not checker.polyline(np.vstack([q0, q1])):
+        t1 = time.perf_counter()
+        return JointPath(np.vstack([q0, q1]), np.vstack([q0, q1]), plan_s=0.0, simplify_s=0.0,
+                         certify_s=t1 - t0, total_s=t1 - t_start,
+                         states_checked=checker.states, exact_distances=checker.exact,
+                         direct=True, **common)
+    t_direct = time.perf_counter() - t0
+
+    from ompl import util as ou
+
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)  # our own messages say what failed
+    try:
+        # OMPL seeds every generator made after this from it (0 means "no seed" to OMPL)
+        ou.RNG.setSeed(int(seed) + 1)
+        ompl = _Ompl(checker, lo, hi, resolution)
+        t0 = time.perf_counter()
+        path = ompl.solve(q0, q1, t0 + time_limit)
+        plan_s = time.perf_counter() - t0
+        stats = {"time_limit_s": float(time_limit), "plan_s": plan_s,
+                 "states_checked": checker.states, "exact_distances": checker.exact}
+        if path is None:
+            raise PathNotFound(f"no collision-free path found in {time_limit:g} s "
+                               f"({PLANNER}, {checker.states} postures checked, margin "
+                               f"{1000 * checker.margin:g} mm)", stats)
+        planned = ompl.array(path)
+        t0 = time.perf_counter()
+        if simplify:
+            ompl.simplify(path, t0 + time_limit)
+        simplify_s = time.perf_counter() - t0
+        Q = ompl.array(path)
+        t0 = time.perf_counter()
+        Q, repairs = _certified(checker, Q, lo, hi, resolution, t0 + time_limit, stats)
+        certify_s = time.perf_counter() - t0 + t_direct
+    finally:
+        ou.setLogLevel(level)
+    return JointPath(Q, planned, plan_s=plan_s, simplify_s=simplify_s, certify_s=certify_s,
+                     total_s=time.perf_counter() - t_start, states_checked=checker.states,
+                     exact_distances=checker.exact, repairs=repairs, **common)
+
+
+def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
+               deadline: float, stats: dict) -> tuple[np.ndarray, int]:
+    """Q with every segment certified clear, re-planning failing segments at finer
+    resolutions; raises PathNotFound if some segment cannot be."""
+    repairs = 0
+    for round_ in range(REPAIRS + 1):
+        bad = checker.polyline(Q)
+        if not bad:
+            return Q, repairs
+        if round_ == REPAIRS or time.perf_counter() > deadline:
+            break
+        fine = _Ompl(checker, lo, hi, resolution / 4 ** (round_ + 1))
+        pieces, last = [], 0
+        for k, _s, _why in bad:
+            sub = fine.solve(Q[k], Q[k + 1], deadline)
+            if sub is None:
+                continue
+            fine.simplify(sub, deadline)
+            pieces.append(Q[last:k + 1])
+            pieces.append(fine.array(sub)[1:-1])
+            last = k + 1
+            repairs += 1
+        Q = np.vstack(pieces + [Q[last:]])
+    k, s, why = bad[0]
+    stats = dict(stats, uncertified_segment=k)
+    raise PathNotFound(f"no certified collision-free path found: segment {k + 1} of "
+                       f"{len(Q) - 1} of the planned path fails at {100 * s:.3g} % ({why}), "
+                       f"after {repairs} re-planned segment(s)", stats)
+
+
+# ---------------------------------------------------------------------- timing
+def _defaults(robot, value, kind: str) -> tuple[np.ndarray, bool]:
+    """Finite per-joint limits, defaults where ``value`` has none; whether any was
+    defaulted."""
+    from ..model.scene.kinematics import joint_axes
+
+    rev, pri = DEFAULT_VELOCITY if kind == "velocity" else DEFAULT_ACCELERATION
+    kinds = [k for k, _ in joint_axes(robot.pinocchio_model())]
+    base = np.array([pri if k == "P" else rev for k in kinds], float)
+    v = np.full(robot.dof, np.inf) if value is None else np.asarray(value, float)
+    free = ~np.isfinite(v)
+    return np.where(free, base, v), bool(free.any())
+
+
+def _spline(W: np.ndarray):
+    import toppra
+
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    return toppra.SplineInterpolator(s, W, bc_type="natural" if len(W) > 2 else "not-a-knot")
+
+
+@interruptible
+def time_path(robot, path, limits=None, *, scene=None, margin: float | None = None,
+              torque: bool = True, samples: int = 201) -> TimedPath:
+    """Time a path with TOP-RA: a trajectory at rest at both ends that respects the
+    velocity, acceleration and (with ``torque``) torque limits.
+
+    The geometric path is a natural cubic spline through the waypoints, parametrised by
+    joint-space chord length. Where it strays into an obstacle (checked every
+    :data:`SPLINE_STEP` rad at the path's margin) points of the certified polyline are
+    added near the collision and the spline is rebuilt, so that it follows the polyline
+    more closely there (:data:`SPLINE_ROUNDS` times at most).
+
+    Parameters
+    ----------
+    robot : RobotModel
+    path : JointPath or ndarray (K, dof)
+        Waypoints.
+    limits : Limits, optional
+        Default the robot's (``robot.default_limits()``). Joints without a velocity
+        limit get 2 rad/s (1 m/s prismatic), without an acceleration limit 10 rad/s^2
+        (5 m/s^2): a seed needs finite ones, and the NLP re-optimises it. The torque
+        limits are imposed through Pinocchio's inverse dynamics (``rnea`` on
+        ``robot.pinocchio_model()``, payload included); a torque-speed line is not.
+    scene : Scene, optional
+        For the collision check of the spline; default the one ``path`` was planned in
+        (a plain array of waypoints is not checked without it).
+    margin : float, optional
+        Default the path's (or the scene's).
+    torque : bool
+        Impose the torque limits (falls back to velocity and acceleration alone, with a
+        note, when TOP-RA finds no parametrisation with them).
+    samples : int
+        Samples of the result, evenly spaced in time (>= 2).
+
+    Returns
+    -------
+    TimedPath
+
+    Raises
+    ------
+    ValueError
+        If the path has zero length or TOP-RA finds no parametrisation.
+    """
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    t_start = time.perf_counter()
+    W = np.atleast_2d(np.asarray(getattr(path, "waypoints", path), float))
+    if W.ndim != 2 or W.shape[1] != robot.dof or len(W) < 2:
+        raise ValueError(f"path must have at least 2 waypoints of {robot.dof} values")
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(W, axis=0), axis=1) > 1e-12])
+    W = W[keep]
+    if len(W) < 2:
+        raise ValueError("the path has zero length: start and goal are the same posture")
+    if not (isinstance(samples, int) and samples >= 2):
+        raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
+    if limits is None:
+        limits = robot.default_limits()
+    notes = []
+    vmax, dv = _defaults(robot, limits.max_velocity, "velocity")
+    amax, da = _defaults(robot, limits.max_acceleration, "acceleration")
+    if dv or da:
+        notes.append("defaults for joints without limits: "
+                     + ", ".join(w for w, d in (("velocity 2 rad/s (1 m/s)", dv),
+                                                ("acceleration 10 rad/s^2 (5 m/s^2)", da))
+                                 if d))
+    if np.any(np.isfinite(limits.stall_torque)):
+        notes.append("the torque-speed line is not imposed on the seed")
+
+    checker = getattr(path, "_checker", None)
+    if scene is not None:
+        checker = _Checker(robot, scene, margin if margin is not None else
+                           getattr(path, "margin_m", None), 0.0)
+    elif checker is not None and margin is not None and margin != checker.margin:
+        checker = _Checker(robot, checker.geo.scene, margin, 0.0)
+    knots, clear = W, None
+    if checker is not None:
+        knots, clear = _follow(checker, W)
+        if not clear:
+            notes.append("the spline comes closer than the margin to the scene; the seed is "
+                         "not clear (the certified polyline is)")
+    spline = _spline(knots)
+
+    model = robot.pinocchio_model()
+    data = model.createData()
+
+    def inv_dyn(q, qd, qdd):
+        import pinocchio as pin
+
+        return pin.rnea(model, data, q, qd, qdd)
+
+    base = [constraint.JointVelocityConstraint(np.column_stack([-vmax, vmax]) * LIMIT_SHARE),
+            constraint.JointAccelerationConstraint(np.column_stack([-amax, amax])
+                                                   * LIMIT_SHARE)]
+    tau = [constraint.JointTorqueConstraint(
+        inv_dyn, np.column_stack([limits.torque_lower, limits.torque_upper]) * LIMIT_SHARE,
+        np.zeros(robot.dof))] if torque else []
+    s_end = float(spline.path_interval[1])
+    grid = np.linspace(0.0, s_end, int(min(2000, max(101, math.ceil(s_end / 0.01) + 1))))
+    traj, used_torque = None, False
+    for cons in ([base + tau, base] if tau else [base]):
+        traj = algo.TOPPRA(cons, spline, gridpoints=grid,
+                           parametrizer="ParametrizeConstAccel").compute_trajectory(0.0, 0.0)
+        if traj is not None:
+            used_torque = len(cons) > len(base)
+            break
+    if traj is None:
+        raise ValueError("TOP-RA found no timing of the path within the velocity and "
+                         "acceleration limits")
+    if tau and not used_torque:
+        notes.append("no timing within the torque limits along this path (TOP-RA): "
+                     "velocity and acceleration limits only")
+    T = float(traj.path_interval[1])
+    t = np.linspace(0.0, T, samples)
+    q, qd, qdd = traj(t), traj(t, 1), traj(t, 2)
+    q[0], q[-1] = W[0], W[-1]
+    qd[0], qd[-1] = 0.0, 0.0
+    # between grid points TOP-RA's speed can exceed its limits a little: stretch time
+    ratio = max(float(np.max(np.abs(qd) / vmax)),
+                math.sqrt(float(np.max(np.abs(qdd) / amax))), 1.0)
+    if ratio > 1.0:
+        t, qd, qdd = t * ratio, qd / ratio, qdd / ratio ** 2
+        T *= ratio
+    return TimedPath(t, q, qd, qdd, T, vmax, amax, used_torque, knots, clear,
+                     time.perf_counter() - t_start, notes)
+
+
+def _follow(checker: _Checker, W: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Interpolation points whose spline stays clear, from the polyline W: where the
+    spline of the current points is not clear, the polyline's points near there join."""
+    dense = _densify(W, 4 * SPLINE_STEP)  # candidate points on the certified polyline
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    chosen = {int(np.argmin(np.linalg.norm(dense - w, axis=1))) for w in W}
+    chosen |= {0, len(dense) - 1}
+    for _ in range(SPLINE_ROUNDS + 1):
+        P = dense[sorted(chosen)]
+        spline = _spline(P)
+        s_end = float(spline.path_interval[1])
+        s = np.linspace(0.0, s_end, max(2, math.ceil(s_end / SPLINE_STEP) + 1))
+        Qs = spline(s)
+        bad = [k for k in range(len(Qs) - 1) if not checker.segment(Qs[k], Qs[k + 1])[0]]
+        if not bad:
+            return P, True
+        # the polyline's points about each offending place (by fraction of the way)
+        for k in bad:
+            j = int(np.searchsorted(along, s[k] / s_end * along[-1]))
+            chosen.update(range(max(0, j - 2), min(len(dense), j + 3)))
+    return P, False

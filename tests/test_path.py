@@ -1,0 +1,163 @@
+"""Collision-free seed paths (planning/path.py): the Panda around a wall, checked on the
+exact meshes with Pinocchio's own distance loop, not the planner's checker."""
+
+import dataclasses
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import strongarm as sa
+from strongarm.errors import InputError
+from strongarm.model.scene.arm import arm_geometry
+from strongarm.model.scene.scene import Box, Scene
+from strongarm.planning.path import PathNotFound, plan_path, time_path
+
+MARGIN = 0.01
+# the hand 0.49 m to the left of the base, then to the right; the wall stands between
+START = np.array([0.9, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
+GOAL = np.array([-0.9, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
+
+
+@pytest.fixture(scope="module")
+def robot():
+    # fingers open, as the MotionBenchMaker problems have them
+    return sa.example_robot("panda", fixed_positions={"panda_finger_joint1": 0.04,
+                                                      "panda_finger_joint2": 0.04})
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return Scene(margin=MARGIN, boxes=[Box((0.6, 0.0, 0.25), (0.5, 0.04, 0.5), name="wall")])
+
+
+@pytest.fixture(scope="module")
+def exact(robot, scene):
+    """Pinocchio's distances and collisions on the certificate's meshes and pairs."""
+    geo = arm_geometry(robot, scene)
+    gm = pin.GeometryModel(geo.geometry)
+    for i, j in geo.pairs:
+        for a in geo.bodies[i].objects:
+            for b in geo.bodies[j].objects:
+                gm.addCollisionPair(pin.CollisionPair(a, b))
+    gd = pin.GeometryData(gm)
+    model = geo.model
+    data = model.createData()
+
+    class Exact:
+        @staticmethod
+        def distance(q) -> float:
+            pin.computeDistances(model, data, gm, gd, np.asarray(q, float))
+            return min(r.min_distance for r in gd.distanceResults)
+
+        @staticmethod
+        def collides(q) -> bool:
+            return pin.computeCollisions(model, data, gm, gd, np.asarray(q, float), True)
+
+    return Exact
+
+
+@pytest.fixture(scope="module")
+def path(robot, scene):
+    return plan_path(robot, scene, START, GOAL, seed=0, time_limit=20.0)
+
+
+def _fine(W, step):
+    out = [W[:1]]
+    for a, b in zip(W[:-1], W[1:], strict=True):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        out.append(a + np.linspace(0, 1, n + 1)[1:, None] * (b - a))
+    return np.vstack(out)
+
+
+def test_the_straight_line_collides_and_the_path_is_clear(robot, scene, exact, path):
+    line = START + np.linspace(0, 1, 101)[:, None] * (GOAL - START)
+    assert any(exact.collides(q) for q in line)
+    assert not path.direct
+    W = path.waypoints
+    np.testing.assert_array_equal(W[0], START)
+    np.testing.assert_array_equal(W[-1], GOAL)
+    lim = robot.default_limits()
+    assert np.all(W >= lim.position_lower) and np.all(W <= lim.position_upper)
+    assert min(exact.distance(q) for q in W) >= MARGIN
+    fine = _fine(W, 0.01)
+    assert len(fine) > 100
+    assert min(exact.distance(q) for q in fine) >= MARGIN
+    # what the caller prints
+    assert path.plan_s > 0 and path.states_checked > 0 and path.length <= path.planned_length
+    assert "path found in" in path.summary() and path.margin_m == MARGIN
+    assert path.to_dict()["waypoints"][0] == START.tolist()
+
+
+def test_timing_respects_the_limits_at_rest_at_both_ends(robot, exact, path):
+    lim = robot.default_limits()
+    tp = time_path(robot, path, lim)
+    t, q, qd = tp.samples()
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0) and t[-1] == pytest.approx(tp.duration)
+    np.testing.assert_allclose(q[0], START, atol=1e-9)
+    np.testing.assert_allclose(q[-1], GOAL, atol=1e-9)
+    assert np.all(qd[0] == 0) and np.all(qd[-1] == 0)
+    np.testing.assert_array_equal(tp.max_velocity, lim.max_velocity)  # the URDF's
+    assert np.all(np.abs(qd) <= lim.max_velocity * (1 + 1e-9))
+    assert np.all(np.abs(tp.qdd) <= tp.max_acceleration * (1 + 1e-9))
+    assert np.all(np.isfinite(tp.max_acceleration))  # the Panda's URDF has none: defaults
+    assert tp.torque and tp.clear
+    # the torques stay within the limits (TOP-RA aims 2 % below them)
+    model = robot.pinocchio_model()
+    data = model.createData()
+    tau = np.array([pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, tp.qdd,
+                                                                      strict=True)])
+    assert np.all(tau <= lim.torque_upper * 1.01) and np.all(tau >= lim.torque_lower * 1.01)
+    # the timed samples are clear too
+    assert min(exact.distance(x) for x in q) >= MARGIN
+    assert "T =" in tp.summary()
+
+
+def test_same_seed_same_path(robot, scene, path):
+    again = plan_path(robot, scene, START, GOAL, seed=0, time_limit=20.0)
+    np.testing.assert_array_equal(again.waypoints, path.waypoints)
+    np.testing.assert_array_equal(again.planned, path.planned)
+
+
+def _boxed(robot, half=0.02):
+    """Joint limits that keep joints 2-7 near their start values: the hand can only swing
+    through the wall, so there is no path."""
+    lim = robot.default_limits()
+    lo, hi = lim.position_lower.copy(), lim.position_upper.copy()
+    lo[1:], hi[1:] = START[1:] - half, START[1:] + half
+    return dataclasses.replace(lim, position_lower=lo, position_upper=hi)
+
+
+def test_no_path_in_the_time_limit(robot, scene):
+    t0 = time.perf_counter()
+    with pytest.raises(PathNotFound, match=r"no collision-free path found in 0.5 s") as err:
+        plan_path(robot, scene, START, GOAL, _boxed(robot), time_limit=0.5)
+    assert time.perf_counter() - t0 < 3.0
+    assert err.value.stats["states_checked"] > 0
+
+
+def test_ctrl_c_stops_the_planner(robot, scene):
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            plan_path(robot, scene, START, GOAL, _boxed(robot), time_limit=30.0)
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_postures_in_collision_and_a_clear_line(robot, scene):
+    inside = np.array([0.0, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])  # the hand in the wall
+    with pytest.raises(InputError, match="the goal posture is in collision: .* wall"):
+        plan_path(robot, scene, START, inside)
+    with pytest.raises(InputError, match="start must be 7 finite numbers"):
+        plan_path(robot, scene, START[:6], GOAL)
+    near = START + np.array([0.2, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    direct = plan_path(robot, scene, START, near)
+    assert direct.direct and len(direct.waypoints) == 2 and "straight" in direct.summary()
