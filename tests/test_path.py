@@ -115,6 +115,12 @@ def test_timing_respects_the_limits_at_rest_at_both_ends(robot, exact, path):
     # the timed samples are clear too
     assert min(exact.distance(x) for x in q) >= MARGIN
     assert "T =" in tp.summary()
+    # plain waypoints: timed, not checked (no scene known)
+    bare = time_path(robot, path.waypoints, lim, torque=False)
+    assert bare.clear is None and not bare.torque
+    assert np.all(np.abs(bare.qd) <= lim.max_velocity * (1 + 1e-9))
+    with pytest.raises(ValueError, match="zero length"):
+        time_path(robot, np.vstack([START, START]), lim)
 
 
 def test_same_seed_same_path(robot, scene, path):

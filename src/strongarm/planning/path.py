@@ -12,7 +12,9 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   margin on the certifier's convex hulls and then on the exact meshes, only for the pairs
   the bounds leave (in C++ through Pinocchio). The padding (1 cm) gives the path room
   that sampling alone does not prove; it fades to nothing within :data:`TAPER` rad of the
-  start and goal, since grasp postures sit millimetres from their object. Motions are
+  start and goal, since grasp postures sit millimetres from their object, and it is
+  dropped for the second half of the time limit when no padded path was found (passages
+  narrower than that exist: a tall bookshelf of MotionBenchMaker's). Motions are
   checked every ``resolution`` rad of joint-space distance; the path is then shortened by
   OMPL's ``PathSimplifier`` (vertex reduction and partial shortcuts, not its B-spline
   smoothing, which :func:`time_path` replaces), and every segment of the result is
@@ -50,6 +52,7 @@ PADDING = 0.01  # m, extra clearance asked of checked postures away from the end
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
+PADDED_SHARE = 0.5  # of the time limit, searched with the padding before without it
 SIMPLIFY_ROUNDS = 5
 # rad, RRT-Connect's longest step. OMPL's default (a fifth of the box's diagonal, 2.5 rad
 # for the Panda) fails most extensions out of a grasp posture millimetres from its object:
@@ -92,18 +95,19 @@ class JointPath:
     margin_m : float
         Clearance every segment keeps (certified).
     padding_m : float
-        Extra clearance asked of the checked postures away from the ends.
+        Extra clearance asked of the checked postures away from the ends (0 if the
+        planner had to do without it).
     resolution_rad : float
         Joint-space distance between the postures checked on a motion.
     seed : int
     planner : str
-    plan_s, simplify_s, certify_s, total_s : float
-        Wall time of the planner, the simplification, the certified check (repairs
-        included) and the whole call (s).
-    states_checked : int
-        Postures the validity checker was asked about (planner, simplifier, repairs).
-    exact_distances : int
-        coal distances on the exact meshes (the validity checker and the certified check).
+    phases : dict
+        Per phase (``setup``: geometry and the end postures; ``direct``: the straight
+        line's certified check; ``plan``; ``simplify``; ``certify``: the certified check
+        of the result and any repairs), ``{"s": wall time, "states": postures the
+        validity checker was asked about, "exact": exact-mesh evaluations}``.
+    total_s : float
+        Wall time of the whole call (s).
     repairs : int
         Segments planned again because the certified check failed on them.
     direct : bool
@@ -118,16 +122,40 @@ class JointPath:
     resolution_rad: float
     seed: int
     planner: str
-    plan_s: float
-    simplify_s: float
-    certify_s: float
+    phases: dict
     total_s: float
-    states_checked: int
-    exact_distances: int
     repairs: int = 0
     direct: bool = False
     notes: list = field(default_factory=list)
     _checker: object = field(default=None, repr=False, compare=False)
+
+    def _phase(self, name: str, what: str):
+        return self.phases.get(name, {}).get(what, 0)
+
+    @property
+    def plan_s(self) -> float:
+        """Wall time of the planner (s)."""
+        return float(self._phase("plan", "s"))
+
+    @property
+    def simplify_s(self) -> float:
+        """Wall time of the simplification (s)."""
+        return float(self._phase("simplify", "s"))
+
+    @property
+    def certify_s(self) -> float:
+        """Wall time of the certified checks (the straight line's, the result's, repairs)."""
+        return float(self._phase("direct", "s") + self._phase("certify", "s"))
+
+    @property
+    def states_checked(self) -> int:
+        """Postures the validity checker was asked about, in all."""
+        return int(sum(p["states"] for p in self.phases.values()))
+
+    @property
+    def exact_distances(self) -> int:
+        """Exact-mesh evaluations (collision tests and certified distances), in all."""
+        return int(sum(p["exact"] for p in self.phases.values()))
 
     @property
     def length(self) -> float:
@@ -155,7 +183,7 @@ class JointPath:
             found = f"the straight joint-space line is clear (checked in {self.certify_s:.2f} s)"
         else:
             found = (f"path found in {self.plan_s:.2f} s ({self.planner}, "
-                     f"{self.states_checked} postures checked), shortened from "
+                     f"{self._phase('plan', 'states')} postures checked), shortened from "
                      f"{self.planned_length:.3g} to {self.length:.3g} rad "
                      f"({len(self.planned)} -> {len(self.waypoints)} waypoints) in "
                      f"{self.simplify_s:.2f} s, certified clear in {self.certify_s:.2f} s")
@@ -169,6 +197,7 @@ class JointPath:
         d["waypoints"] = self.waypoints.tolist()
         d["planned"] = self.planned.tolist()
         d["length_rad"], d["planned_length_rad"] = self.length, self.planned_length
+        d["states_checked"], d["exact_distances"] = self.states_checked, self.exact_distances
         return d
 
 
@@ -524,7 +553,6 @@ class _Ompl:
         def valid(state) -> bool:
             return checker.valid(np.array(state[0:dof]))
 
-        self._valid = valid  # OMPL keeps a reference only to the wrapped function
         self.si.setStateValidityChecker(valid)
         # OMPL's resolution is a fraction of the space's extent (largest distance in it)
         self.si.setStateValidityCheckingResolution(
@@ -612,7 +640,8 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         motion; the final certified check does not depend on it.
     padding : float
         Extra clearance (m) asked of checked postures, fading to 0 within
-        :data:`TAPER` rad of the start and goal.
+        :data:`TAPER` rad of the start and goal. The planner searches with it for
+        :data:`PADDED_SHARE` of the time limit, then without (``notes`` say so).
     simplify : bool
         Shorten the planner's path (OMPL's shortcutting).
 
@@ -641,61 +670,89 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"seed must be an integer >= 0, got {seed!r}")
     lo, hi, notes = _bounds(robot, limits, q0, q1)
-    checker = _Checker(robot, scene, margin, padding, ends=(q0, q1))
-    checker.prepare(np.vstack([lo, hi]))
-    for label, q in (("start", q0), ("goal", q1)):
-        d, k = checker.closest(q)
-        if d < checker.margin:
-            na, nb = checker.geo.pair_names(k)
-            what = (f"{na} and {nb} penetrate by {1000 * -d:.3g} mm" if d < 0 else
-                    f"{na} and {nb} are {1000 * d:.3g} mm apart, below the margin "
-                    f"{1000 * checker.margin:g} mm")
-            raise InputError(f"the {label} posture is in collision: {what} (exact meshes); "
-                             "move the posture, change the scene or allow the pair")
+    phases: dict[str, dict] = {}
+    with _phase(phases, "setup") as ph:
+        checker = ph.checker = _Checker(robot, scene, margin, padding, ends=(q0, q1))
+        checker.prepare(np.vstack([lo, hi]))
+        for label, q in (("start", q0), ("goal", q1)):
+            d, k = checker.closest(q)
+            if d < checker.margin:
+                na, nb = checker.geo.pair_names(k)
+                what = (f"{na} and {nb} penetrate by {1000 * -d:.3g} mm" if d < 0 else
+                        f"{na} and {nb} are {1000 * d:.3g} mm apart, below the margin "
+                        f"{1000 * checker.margin:g} mm")
+                raise InputError(f"the {label} posture is in collision: {what} (exact "
+                                 "meshes); move the posture, change the scene or allow the "
+                                 "pair")
     common = dict(margin_m=checker.margin, padding_m=float(padding),
                   resolution_rad=float(resolution), seed=int(seed), planner=PLANNER,
-                  notes=notes + list(checker.geo.notes), _checker=checker)
-
-    t0 = time.perf_counter()
-    if not checker.polyline(np.vstack([q0, q1])):
-        t1 = time.perf_counter()
-        return JointPath(np.vstack([q0, q1]), np.vstack([q0, q1]), plan_s=0.0, simplify_s=0.0,
-                         certify_s=t1 - t0, total_s=t1 - t_start,
-                         states_checked=checker.states, exact_distances=checker.exact,
+                  phases=phases, notes=notes + list(checker.geo.notes), _checker=checker)
+    line = np.vstack([q0, q1])
+    with _phase(phases, "direct", checker):
+        bad = checker.polyline(line)
+    if not bad:
+        return JointPath(line, line.copy(), total_s=time.perf_counter() - t_start,
                          direct=True, **common)
-    t_direct = time.perf_counter() - t0
 
     from ompl import util as ou
 
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)  # our own messages say what failed
     try:
-        # OMPL seeds every generator made after this from it (0 means "no seed" to OMPL)
-        ou.RNG.setSeed(int(seed) + 1)
-        ompl = _Ompl(checker, lo, hi, resolution)
-        t0 = time.perf_counter()
-        path = ompl.solve(q0, q1, t0 + time_limit)
-        plan_s = time.perf_counter() - t0
-        stats = {"time_limit_s": float(time_limit), "plan_s": plan_s,
-                 "states_checked": checker.states, "exact_distances": checker.exact}
+        # OMPL seeds every generator made after this from this seed (0 means "none")
+        ou.RNG.setSeed(int(seed) % (2**32 - 1) + 1)
+        with _phase(phases, "plan", checker):
+            ompl = _Ompl(checker, lo, hi, resolution)
+            end = time.perf_counter() + time_limit
+            path = None
+            if padding > 0:
+                path = ompl.solve(q0, q1, time.perf_counter() + PADDED_SHARE * time_limit)
+                if path is None:
+                    common["notes"].append(
+                        f"no path with {1000 * padding:g} mm padding in "
+                        f"{PADDED_SHARE * time_limit:.3g} s: planned without it")
+                    common["padding_m"] = checker.padding = 0.0
+            if path is None:
+                path = ompl.solve(q0, q1, end)
+        stats = {"time_limit_s": float(time_limit), "plan_s": phases["plan"]["s"],
+                 "states_checked": phases["plan"]["states"],
+                 "exact_distances": phases["plan"]["exact"]}
         if path is None:
             raise PathNotFound(f"no collision-free path found in {time_limit:g} s "
                                f"({PLANNER}, {checker.states} postures checked, margin "
                                f"{1000 * checker.margin:g} mm)", stats)
         planned = ompl.array(path)
-        t0 = time.perf_counter()
-        if simplify:
-            ompl.simplify(path, t0 + time_limit)
-        simplify_s = time.perf_counter() - t0
-        Q = ompl.array(path)
-        t0 = time.perf_counter()
-        Q, repairs = _certified(checker, Q, lo, hi, resolution, t0 + time_limit, stats)
-        certify_s = time.perf_counter() - t0 + t_direct
+        with _phase(phases, "simplify", checker):
+            if simplify:
+                ompl.simplify(path, time.perf_counter() + time_limit)
+        with _phase(phases, "certify", checker):
+            Q, repairs = _certified(checker, ompl.array(path), lo, hi, resolution,
+                                    time.perf_counter() + time_limit, stats)
     finally:
         ou.setLogLevel(level)
-    return JointPath(Q, planned, plan_s=plan_s, simplify_s=simplify_s, certify_s=certify_s,
-                     total_s=time.perf_counter() - t_start, states_checked=checker.states,
-                     exact_distances=checker.exact, repairs=repairs, **common)
+    return JointPath(Q, planned, total_s=time.perf_counter() - t_start, repairs=repairs,
+                     **common)
+
+
+class _phase:
+    """Time a phase and count the checker's work in it, into ``phases[name]``."""
+
+    def __init__(self, phases: dict, name: str, checker: _Checker | None = None):
+        self.phases, self.name, self.checker = phases, name, checker
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+        self.counts = (0, 0) if self.checker is None else (self.checker.states,
+                                                           self.checker.exact)
+        return self
+
+    def __exit__(self, *exc):
+        c = self.checker
+        states, exact = (0, 0) if c is None else (c.states - self.counts[0],
+                                                  c.exact - self.counts[1])
+        self.phases[self.name] = {"s": time.perf_counter() - self.t0, "states": states,
+                                  "exact": exact}
+        return False
 
 
 def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
