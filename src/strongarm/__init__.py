@@ -68,6 +68,7 @@ _API: dict[str, tuple[str, str]] = {
     "ControllerSamples": ("files.exports", "ControllerSamples"),
     "track": ("planning.tracking", "track"),
     "TrackingResult": ("planning.tracking", "TrackingResult"),
+    "robustness": ("planning.tracking", "robustness"),
     "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
@@ -142,6 +143,7 @@ __all__ = [
     "plot_tracking",
     "read_moveit_request",
     "read_moveit_scene",
+    "robustness",
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
@@ -177,7 +179,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .planning.budget import Budget
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
-    from .planning.tracking import TrackingResult, track
+    from .planning.tracking import TrackingResult, robustness, track
     from .planning.verification import Tolerances, VerificationReport, verify
     from .planning.walk import LevelWalk
     from .questions.payload import (

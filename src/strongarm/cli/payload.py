@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from .. import defaults
+from .solve import add_robustness, robustness_lines
 
 
 def register(sub) -> None:
@@ -19,7 +20,11 @@ def register(sub) -> None:
                     "static capacity (largest mass held at rest at every posture of the "
                     "straight joint-space path). By default the mass is a decision variable "
                     "of one optimisation (--method nlp); --durations gives the payload-time "
-                    "trade-off curve.")
+                    "trade-off curve. The plan found is then tracked (strongarm track's "
+                    "default controller) with its payload 5 % lighter and 5 % heavier than "
+                    "found (--around: at the interval's two ends, with the midpoint's "
+                    "feed-forward); the largest tracking error (rad) and the saturated "
+                    "samples are printed and stored (robustness in the JSON).")
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot with payload "
                                            "frame, limits, task, [solve] settings)")
     add_problem_args(p, None)
@@ -145,6 +150,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
                       progress=progress, method=args.method, init=init)
     data = res.to_dict(args.samples)
     data["method"] = args.method
+    add_robustness(data, res.trajectory, spec=bool(args.spec), heaviest=True)
     curve = None
     if durations is not None:
         curve = payload_curve(robot, task, limits, durations, splines, opts,
@@ -163,6 +169,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
               f"{bool(res.trajectory.success)} (with the payload attached)")
     print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} "
           f"{'stages' if args.method == 'nlp' else 'probes'}")
+    for line in robustness_lines(data, "", 18):
+        print(line)
     if curve is not None:
         print("\nbound on T (s)  x T_opt   max payload (kg)   T (s)    verified")
         for pnt in curve.points:
@@ -208,11 +216,14 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
                                starts=args.starts, seed=args.seed, jobs=jobs,
                                resolution=args.resolution, progress=progress, init=init)
     data = res.to_dict(args.samples)
+    add_robustness(data, res.trajectory, spec=bool(args.spec))
     print(f"payload interval   {res.message}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
               f"{bool(res.trajectory.success)} at both ends of the interval")
     print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} probes")
+    for line in robustness_lines(data, "", 18):
+        print(line)
     if args.out:
         write_json(args.out, data)
         print(f"{'result':<18} {args.out}")

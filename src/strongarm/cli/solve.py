@@ -46,7 +46,117 @@ def register(sub) -> None:
     p.add_argument("--out", help="write the result as JSON (.json)")
     p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
     p.add_argument("--report", help="write a self-contained HTML report (.html)")
+    p.add_argument("--no-robustness", action="store_true",
+                   help="skip the robustness check. By default, " + ROBUSTNESS_HELP)
     p.set_defaults(func=cmd_solve)
+
+
+ROBUSTNESS_HELP = (
+    "after a verified plan with a payload, the default tracking check (strongarm track: "
+    "the planned torque plus PD feedback at 5 Hz, saturated at the torque limits) runs with "
+    "the payload 5%% lighter and 5%% heavier than planned, and the largest tracking error "
+    "(rad) and the fraction of saturated samples are printed and stored (robustness in the "
+    "JSON; null without a payload). A plan for a payload interval carries its midpoint: it "
+    "is tracked at the interval's two ends with the midpoint's feed-forward. When the error "
+    "at +5%% exceeds 0.01 rad, a payload interval ([robot.payload] mass = [LO, HI]) is "
+    "suggested.")
+
+
+def add_robustness(data: dict, res, skip: str | None = None, spec: bool = True,
+                   heaviest: bool = False) -> None:
+    """Add the ``robustness`` fields of plan ``res`` to its result JSON ``data`` (``solve``
+    and ``payload``).
+
+    ``robustness``: the entries of :func:`strongarm.planning.tracking.robustness`, or None
+    (``robustness_skipped`` says why); ``robustness_hint``: the words suggesting a payload
+    interval when the +5 % error is beyond the threshold. ``spec``: name the spec key
+    first; ``heaviest``: the plan carries the heaviest payload (``strongarm payload``).
+    """
+    from ..errors import InputError as LibInputError
+    from ..planning import tracking
+
+    if skip is None and (res is None or not res.success):
+        skip = "no verified plan"
+    rob = None
+    t0 = time.perf_counter()
+    if skip is None:
+        try:
+            rob = tracking.robustness(res)
+        except (ValueError, LibInputError, RuntimeError) as err:  # never fails a solve
+            skip = f"the tracking check failed: {err}"
+        if rob is None and skip is None:
+            skip = "the plan carries no payload"
+    data["robustness"] = rob
+    data["robustness_wall_time_s"] = time.perf_counter() - t0
+    if skip:
+        data["robustness_skipped"] = skip
+    if rob:
+        data.setdefault("units", {})["robustness"] = (
+            "mass_error: fraction of the feed-forward mass; mass_kg, feed_forward_mass_kg: "
+            "kg; max_tracking_error_rad: rad; saturated_fraction: fraction of the samples; "
+            "peak_torque_use: fraction of the limit; bandwidth_hz: Hz")
+        hint = _robustness_hint(rob, tracking.ROBUSTNESS_LIMIT_RAD, spec, heaviest)
+        if hint:
+            data["robustness_hint"] = hint
+
+
+def _robustness_hint(rob: list[dict], limit: float, spec: bool, heaviest: bool) -> str | None:
+    heavy = rob[-1]
+    err = heavy["max_tracking_error_rad"]
+    if heavy["success"] and err <= limit:
+        return None
+    if heavy["end"] is not None:  # already an interval: its upper end is within the limits
+        return (f"the error at the interval's upper end ({heavy['mass_kg']:.4g} kg) exceeds "
+                f"{limit:g} rad although the torque limits hold there: the default 5 Hz "
+                "feedback is too soft for this plan (strongarm track --bandwidth, --kp, --kd "
+                "try others)")
+    m = heavy["feed_forward_mass_kg"]
+    e = heavy["mass_error"]
+    beyond = (f"{100 * e:+.3g} % of the payload puts the plan {err:.3g} rad off its path "
+              f"(more than {limit:g} rad): it rides its torque limits. ")
+    if heaviest:  # nothing heavier is feasible: a range below the heaviest payload
+        lo, hi = m * (1 - e) / (1 + e), m
+        how = (f"For a part whose mass is uncertain, plan for a range below the heaviest: "
+               f"[robot.payload] mass = [{lo:.4g}, {hi:.4g}] in a spec for strongarm solve "
+               f"(nominal {m / (1 + e):.4g} kg {100 * e:.3g} % either way; "
+               f"--payload-range {lo:.4g},{hi:.4g}), or strongarm payload --around KG for "
+               "the widest range one plan holds around a nominal mass")
+    else:
+        lo, hi = m * (1 - e), m * (1 + e)
+        flag = f"--payload-range {lo:.4g},{hi:.4g}"
+        how = (f"Plan for a payload interval instead: [robot.payload] mass = [{lo:.4g}, "
+               f"{hi:.4g}] " + (f"in the spec ({flag} on the command line)" if spec
+                               else f"in a spec, or {flag}")
+               + " certifies one plan for every mass between")
+    return beyond + how
+
+
+def robustness_lines(data: dict, indent: str = "  ", width: int = 20) -> list[str]:
+    """The summary's lines of the tracking check at the mass errors (none when skipped
+    for want of a payload or of a plan)."""
+    rob = data.get("robustness")
+    skipped = data.get("robustness_skipped") or ""
+    if not rob:
+        return ([f"{indent}{'tracking check':<{width}} {skipped}"]
+                if skipped.startswith("the tracking check failed") else [])
+    ff = rob[0]["feed_forward_mass_kg"]
+    mid = " (the interval's midpoint)" if rob[0]["end"] else ""
+    out = [f"{indent}{'tracking check':<{width}} feed-forward for {ff:.4g} kg{mid} + PD at "
+           f"{rob[0]['bandwidth_hz']:g} Hz, saturated at the torque limits (the default of "
+           f"strongarm track; {data.get('robustness_wall_time_s', 0.0):.2f} s)"]
+    for r in rob:
+        pct = f"{100 * r['mass_error']:+.3g} %"
+        which = f"{r['end']} end, {pct}" if r["end"] else pct
+        state = (f"max error {r['max_tracking_error_rad']:.3g} rad "
+                 f"({r['max_tracking_error_joint']}), saturated at "
+                 f"{100 * r['saturated_fraction']:.3g} % of {r['samples']} samples")
+        if not r["success"]:
+            state = f"SIMULATION FAILED: {r['message']}"
+        out.append(f"{indent}{'  at ' + format(r['mass_kg'], '.4g') + ' kg':<{width}} "
+                   f"({which}) {state}")
+    if data.get("robustness_hint"):
+        out.append(f"{indent}{'robustness':<{width}} {data['robustness_hint']}")
+    return out
 
 
 def payload_interval_lines(pi: dict | None) -> list[str]:
@@ -102,6 +212,7 @@ def summary(res, data: dict) -> str:
             lines.append(f"  inverse dynamics     within {ver['inverse_dynamics_error_nm']:.3g} "
                          f"N*m of pinocchio.rnea")
         lines += payload_interval_lines(data.get("payload_interval"))
+        lines += robustness_lines(data)
     lines += _clearance_lines(data)
     for k, note in enumerate(data.get("input_notes") or ()):
         lines.append(f"  {'input' if k == 0 else '':<20} {note}")
@@ -224,6 +335,8 @@ def cmd_solve(args) -> int:
         data["clearance_pair"] = cc.get("pair")
         data["clearance_time_s"] = cc.get("time_s")
         data["units"]["clearance_m"] = "m"
+    add_robustness(data, res, "--no-robustness" if args.no_robustness else None,
+                   spec=spec is not None)
     return emit(res, data, args)
 
 

@@ -20,7 +20,9 @@ def register(sub) -> None:
                     "limits, on an arm whose payload is heavier (or lighter) than planned, "
                     "moving by its reference forward dynamics (Pinocchio ABA). Prints and "
                     "stores the largest tracking error (rad) and the peak torque use "
-                    "(fraction of the limit).")
+                    "(fraction of the limit). strongarm solve and strongarm payload run this "
+                    "check with the default gains at -5 % and +5 % of the planned mass after "
+                    "every plan (a payload interval's plan at the interval's ends).")
     p.add_argument("result", metavar="RESULT.json",
                    help="a verified result of strongarm solve (or strongarm payload)")
     p.add_argument("--mass-error", default="5%",

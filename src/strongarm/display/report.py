@@ -391,6 +391,33 @@ def _interval_html(data: dict) -> str:
         "</section>"
 
 
+def _robustness_html(data: dict, payload: dict | None) -> str:
+    """The tracking check that solve and payload run after a plan (``robustness``): one
+    row per simulated payload mass, and the suggestion of a payload interval."""
+    src = data if data.get("robustness") else payload or {}
+    rob = [r for r in src.get("robustness") or [] if isinstance(r, dict)]
+    if not rob:
+        return ""
+    rows = [[_fmt(r.get("mass_kg"), "kg", 5)
+             + (f" ({html.escape(str(r['end']))} end)" if r.get("end") else ""),
+             f"{100 * float(r.get('mass_error', 0.0)):+.3g} %",
+             _fmt(r.get("max_tracking_error_rad"), "rad", 3)
+             + f" ({html.escape(str(r.get('max_tracking_error_joint', '')))})",
+             _fmt(100 * float(r.get("saturated_fraction", 0.0)), "%", 3)] for r in rob]
+    hint = src.get("robustness_hint")
+    return ('<section id="robustness"><h2>Robustness to the payload mass</h2>'
+            f'<p class="note">The plan under its default controller (the torques planned for '
+            f'{_fmt(rob[0].get("feed_forward_mass_kg"), "kg", 5)}'
+            + (" (the interval's midpoint)" if rob[0].get("end") else "")
+            + ' plus PD feedback at '
+            f'{_fmt(rob[0].get("bandwidth_hz"), "Hz", 3)}, saturated at the torque limits; '
+            '<code>strongarm track</code>) carrying another payload mass.</p>'
+            + _table(["payload simulated", "vs feed-forward", "max tracking error",
+                      "saturated samples"], rows)
+            + (f'<p><b>Suggestion:</b> {html.escape(str(hint))}</p>' if hint else "")
+            + "</section>")
+
+
 def _tracking_html(tracking: dict | None) -> str:
     """The tracking check (``strongarm track --out``): its figures and error plots."""
     if tracking is None:
@@ -492,6 +519,7 @@ def build_report(data: dict, bangbang: dict | None = None, projection: str = "xz
     body = (
         f"<h1>{html.escape(title)}</h1>"
         f"<section id=\"summary\"><h2>Summary</h2>{_summary_html(data, t_opt)}</section>"
+        f"{_robustness_html(data, payload)}"
         f"<section id=\"animation\"><h2>Animation</h2>{anim_html}</section>{view3d_html}"
         "<section id=\"plots\"><h2>Trajectory</h2><p class=\"note\">Hover a plot for the "
         "values at that time, click to move the animation there. Dashed lines: limits; "

@@ -13,6 +13,11 @@ carries a payload heavier than planned by ``mass_error`` times the planned mass
 forward dynamics (Pinocchio's ABA, not the planner's equations). It reports the largest
 tracking error (rad) and the peak torque use (fraction of the limit) over [0, T].
 
+:func:`robustness` is the short form that ``strongarm solve`` and ``strongarm payload``
+run after every verified plan: the default controller at -5 % and +5 % of the planned
+mass (at the two ends of a payload interval), reporting each case's largest tracking
+error and saturated fraction.
+
 Default gains come from the arm's inertia at the start posture: joint ``j`` gets
 ``Kp = A_jj(q0) w^2`` and ``Kd = 2 A_jj(q0) w`` (critically damped, ``w = 2 pi f``,
 ``f`` = :data:`DEFAULT_BANDWIDTH_HZ`), so every joint responds alike.
@@ -34,6 +39,11 @@ from ..model.robots.payload import with_payload_mass
 DEFAULT_BANDWIDTH_HZ = 5.0  # Hz: a position loop an industrial arm's servo drives manage
 DAMPING = 1.0  # critical
 MAX_MASS_ERROR = 10.0  # +-1000 % of the planned mass
+# robustness(): what solve and payload check after every plan
+ROBUSTNESS_MASS_ERROR = 0.05  # +-5 % of the planned payload mass
+ROBUSTNESS_LIMIT_RAD = 0.01  # a larger error at +5 %: the plan rides its torque limits
+ROBUSTNESS_SAMPLES = 201  # the errors and saturation measured there (and at the knots)
+ROBUSTNESS_TOL = 1e-6  # DOP853 rtol = atol: within 2e-5 rad of 1e-10 (measured), 3-4x faster
 
 
 class TrackingResult(OptimizeResult):
@@ -206,7 +216,12 @@ def track(result, mass_error: float = 0.05, kp=None, kd=None,
         For a mass error below -100 % or beyond +-1000 %, a plan without payload and a
         non-zero mass error, bad gains, or a result that is not a verified plan.
     """
-    plan = plan_of(result)
+    return _track(plan_of(result), mass_error, kp, kd, bandwidth_hz, samples, rtol, atol)
+
+
+def _track(plan: Plan, mass_error, kp, kd, bandwidth_hz, samples, rtol, atol
+           ) -> TrackingResult:
+    """:func:`track` of a plan already rebuilt (:func:`robustness` tracks one plan twice)."""
     if not plan.verified:
         raise ValueError(f"{plan.where}: did not pass verification; only a verified plan "
                          "is tracked")
@@ -340,3 +355,79 @@ def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> Trackin
         q_desired=sim["q_desired"], qd=sim["qd"], qd_desired=sim["qd_desired"], error=err,
         tau_command=sim["tau"], torque_use=use, joint_names=names,
         robot=plan.robot.name, task=plan.task.name)
+
+
+def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
+               samples: int = ROBUSTNESS_SAMPLES, bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ,
+               rtol: float = ROBUSTNESS_TOL, atol: float = ROBUSTNESS_TOL) -> list[dict] | None:
+    """How far a plan drifts when the payload is not the planned one: :func:`track` with the
+    default gains, a little lighter and a little heavier.
+
+    A plan for one mass ``m`` is simulated carrying ``(1 - mass_error) m`` and
+    ``(1 + mass_error) m``, its feed-forward the torques planned for ``m``. A plan certified
+    for a payload interval ``[lo, hi]`` carries its midpoint: it is simulated at ``lo`` and
+    at ``hi`` (the masses it promises to carry) with the midpoint's feed-forward, and
+    ``mass_error`` is not used. A time-optimal plan rides its torque limits, so a heavier
+    payload saturates the actuators and the error grows fast; an error at ``+mass_error``
+    beyond :data:`ROBUSTNESS_LIMIT_RAD` says so.
+
+    Parameters
+    ----------
+    result : TrajectoryResult, SavedResult or dict
+        A verified plan (:func:`strongarm.files.plans.plan_of`).
+    mass_error : float
+        Fraction of the planned mass on each side (0.05: -5 % and +5 %), in (0, 1].
+    samples : int
+        Evenly spaced samples over [0, T] where errors and saturation are measured (the
+        knots are added); fewer than :func:`track`'s default, since this runs after every
+        solve.
+    bandwidth_hz : float
+        Natural frequency of the default gains (Hz; :func:`default_gains`).
+    rtol, atol : float
+        Tolerances of the integration (DOP853).
+
+    Returns
+    -------
+    list of dict or None
+        None for a plan without payload (nothing to get wrong). Else one entry per
+        simulated mass, lighter first: ``mass_error`` (fraction of the feed-forward
+        mass), ``mass_kg`` (simulated), ``feed_forward_mass_kg``, ``end`` (``"lower"``
+        or ``"upper"`` for an interval's ends, else None), ``max_tracking_error_rad``,
+        ``max_tracking_error_joint``, ``saturated_fraction`` (of the samples, some
+        joint's command at its limit), ``peak_torque_use`` (fraction of the limit),
+        ``samples``, ``bandwidth_hz`` (Hz), ``success`` (the simulation reached T) and
+        ``message``.
+
+    Raises
+    ------
+    ValueError
+        For a plan that did not pass verification, or a ``mass_error`` outside (0, 1].
+
+    See Also
+    --------
+    track : one simulation, with its time histories and your own gains.
+    """
+    e = float(mass_error)
+    if not (math.isfinite(e) and 0 < e <= 1):
+        raise ValueError(f"mass_error must be a fraction in (0, 1], got {mass_error!r}")
+    plan = plan_of(result)
+    m = plan.payload_kg
+    if m == 0:
+        return None
+    if plan.payload_range is not None:
+        cases = [(end, mass / m - 1.0) for end, mass in zip(("lower", "upper"),
+                                                              plan.payload_range, strict=True)]
+    else:
+        cases = [(None, -e), (None, e)]
+    out = []
+    for end, err in cases:
+        tr = _track(plan, err, None, None, bandwidth_hz, samples, rtol, atol)
+        out.append({"mass_error": float(err), "mass_kg": tr.mass_true_kg,
+                    "feed_forward_mass_kg": float(m), "end": end,
+                    "max_tracking_error_rad": tr.max_tracking_error,
+                    "max_tracking_error_joint": tr.max_tracking_error_joint,
+                    "saturated_fraction": tr.saturated_fraction,
+                    "peak_torque_use": tr.peak_torque_use, "samples": int(tr.t.size),
+                    "bandwidth_hz": float(bandwidth_hz), "success": bool(tr.success),
+                    "message": str(tr.message)})
+    return out

@@ -1,0 +1,196 @@
+"""Robustness in the summary (issue 27, item 3): ``solve`` and ``payload`` track every
+verified plan with the default controller at -5 % and +5 % of its payload mass (an
+interval plan at its two ends, with the midpoint's feed-forward), print and store the
+largest tracking error and the saturated fraction, and suggest a payload interval when
+the +5 % error exceeds 0.01 rad."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+import strongarm as sa
+from strongarm.cli import main
+from strongarm.planning import tracking
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
+RR = ["solve", "--task", "T1", "--splines", "6", "--limits", "50%", "75%", "--starts", "4",
+      "--jobs", "1", "--seed", "0", "--init", "random", "--transcription", "off",
+      "--no-progress"]
+
+
+def _solve(tmp_path, capsys, *extra, name="r.json"):
+    out = tmp_path / name
+    assert main([*RR, *extra, "--out", str(out)]) == 0
+    return capsys.readouterr().out, json.loads(out.read_text()), out
+
+
+@pytest.fixture(scope="module")
+def light(tmp_path_factory):
+    """The RR arm carrying 50 g on T1: its +5 % error stays below 0.01 rad."""
+    out = tmp_path_factory.mktemp("light") / "r.json"
+    assert main([*RR, "--payload", "0.05", "--out", str(out)]) == 0
+    return out
+
+
+def test_lines_printed_and_stored(light, capsys):
+    capsys.readouterr()
+    assert main(["report", str(light), "--out", str(light.with_suffix(".html"))]) == 0
+    data = json.loads(light.read_text())
+    rob = data["robustness"]
+    assert [r["mass_error"] for r in rob] == [-0.05, 0.05]
+    assert [r["end"] for r in rob] == [None, None]
+    for r in rob:
+        assert r["feed_forward_mass_kg"] == pytest.approx(0.05)
+        assert r["mass_kg"] == pytest.approx(0.05 * (1 + r["mass_error"]))
+        assert 0 < r["max_tracking_error_rad"] < 0.01 and 0 <= r["saturated_fraction"] <= 1
+        assert r["success"] and r["samples"] > tracking.ROBUSTNESS_SAMPLES
+    assert "robustness_hint" not in data and "robustness_skipped" not in data
+    assert data["units"]["robustness"].startswith("mass_error: fraction")
+    # the library gives the same numbers from the saved result
+    again = sa.robustness(sa.load_result(str(light)))
+    for a, b in zip(again, rob, strict=True):
+        assert a["max_tracking_error_rad"] == pytest.approx(b["max_tracking_error_rad"],
+                                                            rel=1e-9)
+        assert a["saturated_fraction"] == b["saturated_fraction"]
+    # ... and close to track's own (tighter) integration
+    full = sa.track(sa.load_result(str(light)), 0.05, samples=tracking.ROBUSTNESS_SAMPLES)
+    assert abs(full.max_tracking_error - rob[1]["max_tracking_error_rad"]) < 1e-5
+    page = light.with_suffix(".html").read_text()
+    section = page[page.index('<section id="robustness">'):]
+    section = section[:section.index("</section>")]
+    assert "+5 %" in section and "-5 %" in section and "Suggestion" not in section
+
+
+def test_summary_lines(tmp_path, capsys):
+    text, data, _ = _solve(tmp_path, capsys, "--payload", "0.05")
+    assert "tracking check       feed-forward for 0.05 kg + PD at 5 Hz" in text
+    for r in data["robustness"]:
+        line = next(s for s in text.splitlines() if f"at {r['mass_kg']:.4g} kg" in s)
+        assert f"({100 * r['mass_error']:+.3g} %)" in line
+        assert f"max error {r['max_tracking_error_rad']:.3g} rad" in line
+        assert f"saturated at {100 * r['saturated_fraction']:.3g} % of" in line
+    assert "robustness  " not in text
+
+
+def test_suggestion_when_the_threshold_is_passed(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(tracking, "ROBUSTNESS_LIMIT_RAD", 1e-4)
+    text, data, out = _solve(tmp_path, capsys, "--payload", "0.05", "--report",
+                             str(tmp_path / "r.html"))
+    hint = data["robustness_hint"]
+    assert "more than 0.0001 rad" in hint
+    # no spec: the spec key in words and the option
+    assert "[robot.payload] mass = [0.0475, 0.0525] in a spec, or --payload-range " \
+           "0.0475,0.0525" in hint
+    assert re.search(r"^  robustness +\+5 % of the payload puts the plan", text, re.M)
+    page = (tmp_path / "r.html").read_text()
+    assert "<b>Suggestion:</b>" in page and "mass = [0.0475, 0.0525]" in page
+
+
+def test_a_real_case_past_the_threshold_and_its_interval(tmp_path, capsys):
+    """1 kg at the RR arm's tip at 50 %/75 % of its static torque: the time-optimal plan
+    drifts beyond 0.01 rad at +5 %; the interval the hint suggests absorbs it."""
+    _, data, _ = _solve(tmp_path, capsys, "--payload", "1.0")
+    heavy = data["robustness"][1]
+    assert heavy["max_tracking_error_rad"] > tracking.ROBUSTNESS_LIMIT_RAD, heavy
+    assert "mass = [0.95, 1.05]" in data["robustness_hint"]
+    text, data, out = _solve(tmp_path, capsys, "--payload-range", "0.95,1.05",
+                             name="range.json")
+    rob = data["robustness"]
+    assert [r["end"] for r in rob] == ["lower", "upper"]
+    assert [r["mass_kg"] for r in rob] == pytest.approx([0.95, 1.05])
+    assert all(r["feed_forward_mass_kg"] == pytest.approx(1.0) for r in rob)
+    assert "feed-forward for 1 kg (the interval's midpoint)" in text
+    assert "(upper end, +5 %)" in text
+    assert rob[1]["max_tracking_error_rad"] < 0.01 and "robustness_hint" not in data
+
+
+def test_interval_end_past_the_threshold_blames_the_feedback(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(tracking, "ROBUSTNESS_LIMIT_RAD", 1e-5)
+    _, data, _ = _solve(tmp_path, capsys, "--payload-range", "0.045,0.055")
+    assert [r["mass_error"] for r in data["robustness"]] == pytest.approx([-0.1, 0.1])
+    assert "the interval's upper end (0.055 kg) exceeds 1e-05 rad although the torque " \
+           "limits hold there" in data["robustness_hint"]
+
+
+def test_without_payload_or_with_the_flag_it_is_null(tmp_path, capsys):
+    text, data, _ = _solve(tmp_path, capsys)
+    assert data["robustness"] is None
+    assert data["robustness_skipped"] == "the plan carries no payload"
+    assert "tracking check" not in text
+    text, data, _ = _solve(tmp_path, capsys, "--payload", "0.05", "--no-robustness")
+    assert data["robustness"] is None and data["robustness_skipped"] == "--no-robustness"
+    assert "tracking check" not in text
+
+
+def test_library_checks_its_input(light):
+    res = sa.load_result(str(light))
+    with pytest.raises(ValueError, match="mass_error must be a fraction in"):
+        sa.robustness(res, 0.0)
+    rob = sa.robustness(res, 0.10)
+    assert [r["mass_error"] for r in rob] == [-0.10, 0.10]
+    data = json.loads(light.read_text())
+    with pytest.raises(ValueError, match="did not pass verification"):
+        sa.robustness(data | {"success": False})
+
+
+def test_payload_prints_the_lines_and_suggests_a_range_below(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(tracking, "ROBUSTNESS_LIMIT_RAD", 1e-6)
+    out = tmp_path / "p.json"
+    assert main(["payload", "--task", "T1", "--limits", "0.409", "0.121", "--starts", "2",
+                 "--jobs", "1", "--no-progress", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    data = json.loads(out.read_text())
+    m = data["max_payload_kg"]
+    rob = data["robustness"]
+    assert [r["mass_error"] for r in rob] == [-0.05, 0.05]
+    assert rob[0]["feed_forward_mass_kg"] == pytest.approx(m, rel=1e-9)
+    assert re.search(r"^tracking check +feed-forward for", text, re.M)
+    assert re.search(r"^  at .* kg +\(\+5 %\) max error", text, re.M)
+    hint = data["robustness_hint"]
+    assert f"mass = [{m * 0.95 / 1.05:.4g}, {m:.4g}] in a spec for strongarm solve" in hint
+    assert "strongarm payload --around KG" in hint
+    page = tmp_path / "p.html"
+    assert main(["report", str(out), "--out", str(page)]) == 0
+    assert '<section id="robustness">' in page.read_text()
+
+
+# ----------------------------------------------------------------------- the UR5 example
+def _ur5(tmp_path, *extra, name="ur5.json"):
+    out = tmp_path / name
+    assert main(["solve", str(EXAMPLES / "ur5_payload.toml"), "--starts", "2", "--jobs", "1",
+                 "--no-progress", *extra, "--out", str(out)]) == 0
+    return json.loads(out.read_text()), out
+
+
+@pytest.mark.slow
+def test_ur5_example_prints_the_lines(tmp_path, capsys):
+    data, _ = _ur5(tmp_path)
+    text = capsys.readouterr().out
+    assert "at 7.6 kg          (-5 %) max error" in text
+    assert "at 8.4 kg          (+5 %) max error" in text
+    rob = data["robustness"]
+    assert [r["mass_kg"] for r in rob] == pytest.approx([7.6, 8.4])
+    # the time-optimal 8 kg plan rides its torque limits (measured: 1.5 rad, 93 %)
+    assert rob[1]["max_tracking_error_rad"] > 0.01 and rob[1]["saturated_fraction"] > 0.5
+    assert "[robot.payload] mass = [7.6, 8.4] in the spec (--payload-range 7.6,8.4" \
+           in data["robustness_hint"]
+    assert data["robustness_wall_time_s"] < 0.1 * data["wall_time_s"]
+
+
+@pytest.mark.slow
+def test_ur5_interval_tracks_a_wrong_mass(tmp_path, capsys):
+    """Issue 27's done-when: planned for mass = [7.5, 8.5], tracked at 8.4 kg with the
+    feed-forward for 8.0 kg, the error stays below 0.01 rad."""
+    data, out = _ur5(tmp_path, "--payload-range", "7.5,8.5", name="range.json")
+    tr = sa.track(sa.load_result(str(out)), 0.05)
+    assert tr.mass_planned_kg == pytest.approx(8.0) and tr.mass_true_kg == pytest.approx(8.4)
+    assert tr.success and tr.max_tracking_error < 0.01, tr
+    rob = data["robustness"]
+    assert [r["mass_kg"] for r in rob] == pytest.approx([7.5, 8.5])
+    assert rob[1]["max_tracking_error_rad"] < 0.01, rob
+    print(f"UR5 [7.5, 8.5] at 8.4 kg: {tr.max_tracking_error:.4g} rad, saturated "
+          f"{100 * tr.saturated_fraction:.3g} %; ends {rob}")
