@@ -223,8 +223,10 @@ class TimedPath:
         The spline's interpolation points (the path's waypoints and any added to keep it
         near the certified polyline).
     clear : bool or None
-        The spline's checked postures (every :data:`SPLINE_STEP` rad) are clear at the
-        margin; None if no scene was known.
+        The chords between postures of the spline :data:`SPLINE_STEP` rad apart are
+        certified clear at the margin (as the path's segments are) and the postures within
+        the position limits; None if no scene was known (the limits hold then too, unless
+        a note says otherwise).
     time_s : float
         Wall time (s).
     notes : list of str
@@ -813,10 +815,10 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     velocity, acceleration and (with ``torque``) torque limits.
 
     The geometric path is a natural cubic spline through the waypoints, parametrised by
-    joint-space chord length. Where it strays into an obstacle (checked every
-    :data:`SPLINE_STEP` rad at the path's margin) points of the certified polyline are
-    added near the collision and the spline is rebuilt, so that it follows the polyline
-    more closely there (:data:`SPLINE_ROUNDS` times at most).
+    joint-space chord length. Where it strays into an obstacle (its chords
+    :data:`SPLINE_STEP` rad long are certified at the path's margin) points of the
+    certified polyline near there join the waypoints and the spline is rebuilt, so that
+    it follows the polyline more closely (:data:`SPLINE_ROUNDS` times at most).
 
     Parameters
     ----------
@@ -881,12 +883,10 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
                            getattr(path, "margin_m", None), 0.0)
     elif checker is not None and margin is not None and margin != checker.margin:
         checker = _Checker(robot, checker.geo.scene, margin, 0.0)
-    knots, clear = W, None
-    if checker is not None:
-        knots, clear = _follow(checker, W)
-        if not clear:
-            notes.append("the spline comes closer than the margin to the scene; the seed is "
-                         "not clear (the certified polyline is)")
+    knots, clear = _follow(checker, W, limits.position_lower, limits.position_upper)
+    if clear is False:
+        notes.append("the spline comes closer than the margin to the scene or leaves the "
+                     "position limits; the seed is not clear (the certified polyline is)")
     spline = _spline(knots)
 
     model = robot.pinocchio_model()
@@ -933,9 +933,11 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
                      time.perf_counter() - t_start, notes)
 
 
-def _follow(checker: _Checker, W: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Interpolation points whose spline stays clear, from the polyline W: where the
-    spline of the current points is not clear, the polyline's points near there join."""
+def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
+            hi: np.ndarray) -> tuple[np.ndarray, bool | None]:
+    """Interpolation points whose spline stays clear and within the position limits, from
+    the polyline W: where the spline of the current points is not, the polyline's points
+    near there join. Clear is None without a checker (and the spline within the limits)."""
     dense = _densify(W, 4 * SPLINE_STEP)  # candidate points on the certified polyline
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     chosen = {int(np.argmin(np.linalg.norm(dense - w, axis=1))) for w in W}
@@ -946,9 +948,11 @@ def _follow(checker: _Checker, W: np.ndarray) -> tuple[np.ndarray, bool]:
         s_end = float(spline.path_interval[1])
         s = np.linspace(0.0, s_end, max(2, math.ceil(s_end / SPLINE_STEP) + 1))
         Qs = spline(s)
-        bad = [k for k in range(len(Qs) - 1) if not checker.segment(Qs[k], Qs[k + 1])[0]]
+        out = np.any((Qs < lo) | (Qs > hi), axis=1)
+        bad = [k for k in range(len(Qs) - 1) if out[k] or out[k + 1] or (
+            checker is not None and not checker.segment(Qs[k], Qs[k + 1])[0])]
         if not bad:
-            return P, True
+            return P, None if checker is None else True
         # the polyline's points about each offending place (by fraction of the way)
         for k in bad:
             j = int(np.searchsorted(along, s[k] / s_end * along[-1]))
