@@ -108,7 +108,7 @@ def run_one(request: Path, scene: Path, timeout: float, work: Path) -> dict:
     if code == 0 and out.is_file():
         import json
 
-        duration = f"{json.loads(out.read_text())['duration_s']:.6g}"
+        duration = f"{json.loads(out.read_text())['duration']:.6g}"
     first = next((ln for ln in text.splitlines() if ln.startswith(("SUCCESS", "FAILED",
                                                                    "error", "strongarm"))),
                  text.strip().splitlines()[-1] if text.strip() else "")
