@@ -10,7 +10,7 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   spheres of :class:`~strongarm.planning.clearance._Certifier` against each other or an
   obstacle's box, for every pair at once, then coal collision tests with that security
   margin on the certifier's convex hulls and then on the exact meshes, only for the pairs
-  the bounds leave (in C++ through Pinocchio). The padding (1 cm) gives the path room
+  the bounds leave (in C++ through Pinocchio). The padding (5 mm) gives the path room
   that sampling alone does not prove; it fades to nothing within :data:`TAPER` rad of the
   start and goal, since grasp postures sit millimetres from their object, and it is
   dropped for the second half of the time limit when no padded path was found (passages
@@ -22,8 +22,8 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   move, relative to the other body of a pair, by at most ``sum_i |dq_i| R_i`` (the
   clearance check's speed coefficients), so the distance between two checked postures
   is at least ``(da + db - sum_i |dq_i| R_i) / 2``; segments are halved where that bound
-  is below the margin (sphere and hull bounds first, exact distances where needed). A
-  segment that fails is planned again at a quarter of the resolution.
+  is below the margin (sphere and hull bounds first, exact distances where needed). Where
+  a segment fails, a window about the failure is planned again at a finer resolution.
 * :func:`time_path` -- a cubic spline through the waypoints (chord-length parameter),
   pulled towards the certified polyline where it would collide, timed by TOPP-RA
   (``toppra``) under the velocity, acceleration and torque limits, at rest at both ends.
@@ -48,7 +48,7 @@ from .clearance import _certifier
 
 TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their own)
 RESOLUTION = 0.05  # rad, joint-space (L2) distance between postures checked on a motion
-PADDING = 0.01  # m, extra clearance asked of checked postures away from the ends
+PADDING = 0.005  # m, extra clearance asked of checked postures away from the ends
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
@@ -759,27 +759,45 @@ class _phase:
 
 def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
                deadline: float, stats: dict) -> tuple[np.ndarray, int]:
-    """Q with every segment certified clear, re-planning failing segments at finer
-    resolutions; raises PathNotFound if some segment cannot be."""
+    """Q with every segment certified clear; raises PathNotFound if some segment cannot be.
+
+    A failing segment is planned again at a finer resolution (a quarter, an eighth, ...),
+    only over a window of a few resolutions about the failure when the rest of the segment
+    certifies (the usual case: a shortcut that grazes an obstacle between two checked
+    postures), at the margin alone (the window's ends need not keep the padding)."""
     repairs = 0
-    for round_ in range(REPAIRS + 1):
-        bad = checker.polyline(Q)
-        if not bad:
-            return Q, repairs
-        if round_ == REPAIRS or time.perf_counter() > deadline:
-            break
-        fine = _Ompl(checker, lo, hi, resolution / 4 ** (round_ + 1))
-        pieces, last = [], 0
-        for k, _s, _why in bad:
-            sub = fine.solve(Q[k], Q[k + 1], deadline)
-            if sub is None:
-                continue
-            fine.simplify(sub, deadline)
-            pieces.append(Q[last:k + 1])
-            pieces.append(fine.array(sub)[1:-1])
-            last = k + 1
-            repairs += 1
-        Q = np.vstack(pieces + [Q[last:]])
+    padding = checker.padding
+    checker.padding = 0.0
+    try:
+        for round_ in range(REPAIRS + 1):
+            bad = checker.polyline(Q)
+            if not bad:
+                return Q, repairs
+            if round_ == REPAIRS or time.perf_counter() > deadline:
+                break
+            step = resolution / 2 ** (round_ + 2)
+            fine = _Ompl(checker, lo, hi, step)
+            pieces, last = [], 0
+            for k, s, _why in bad:
+                qa, qb = Q[k], Q[k + 1]
+                w = 4 * resolution / max(float(np.linalg.norm(qb - qa)), 1e-12)
+                sa, sb = max(0.0, s - w), min(1.0, s + w)
+                a, b = qa + sa * (qb - qa), qa + sb * (qb - qa)
+                if (sa > 0 and not checker.segment(qa, a)[0]) or (
+                        sb < 1 and not checker.segment(b, qb)[0]):
+                    a, b, sa, sb = qa, qb, 0.0, 1.0
+                sub = fine.solve(a, b, deadline)
+                if sub is None:
+                    continue
+                fine.simplify(sub, deadline)
+                inner = fine.array(sub)[1:-1]
+                pieces += [Q[last:k + 1]] + ([a[None]] if sa > 0 else []) + [inner] + (
+                    [b[None]] if sb < 1 else [])
+                last = k + 1
+                repairs += 1
+            Q = np.vstack(pieces + [Q[last:]])
+    finally:
+        checker.padding = padding
     k, s, why = bad[0]
     stats = dict(stats, uncertified_segment=k)
     raise PathNotFound(f"no certified collision-free path found: segment {k + 1} of "
