@@ -2,6 +2,7 @@
 exact meshes with Pinocchio's own distance loop, not the planner's checker."""
 
 import dataclasses
+import json
 import os
 import signal
 import threading
@@ -90,7 +91,7 @@ def test_the_straight_line_collides_and_the_path_is_clear(robot, scene, exact, p
     # what the caller prints
     assert path.plan_s > 0 and path.states_checked > 0 and path.length <= path.planned_length
     assert "path found in" in path.summary() and path.margin_m == MARGIN
-    assert path.to_dict()["waypoints"][0] == START.tolist()
+    assert json.loads(json.dumps(path.to_dict()))["waypoints"][0] == START.tolist()
 
 
 def test_timing_respects_the_limits_at_rest_at_both_ends(robot, exact, path):

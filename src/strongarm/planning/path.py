@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -47,7 +47,10 @@ from ..model.scene.arm import arm_geometry
 from .clearance import _certifier
 
 TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their own)
-RESOLUTION = 0.05  # rad, joint-space (L2) distance between postures checked on a motion
+# rad, joint-space (L2) distance between the postures checked on a motion: about MoveIt's
+# default for the Panda (0.005 of the joint box's diagonal, 0.06 rad); what it misses
+# between them the certified check of the result catches
+RESOLUTION = 0.05
 PADDING = 0.005  # m, extra clearance asked of checked postures away from the ends
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
@@ -193,7 +196,9 @@ class JointPath:
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
-        d = {k: v for k, v in asdict(self).items() if not k.startswith("_")}
+        d = {f.name: getattr(self, f.name) for f in fields(self) if not f.name.startswith("_")}
+        d["phases"] = {k: dict(v) for k, v in self.phases.items()}
+        d["notes"] = list(self.notes)
         d["waypoints"] = self.waypoints.tolist()
         d["planned"] = self.planned.tolist()
         d["length_rad"], d["planned_length_rad"] = self.length, self.planned_length
