@@ -11,7 +11,7 @@ STARTS = 100  # random starts after the seeded ones
 # in a URDF arm's scene, "seeded" starts from collision-free paths instead (one planned per
 # start, strongarm.planning.seeds.path_guess): random knots seldom clear clutter, and a
 # few paths that go round it differently are what the optimisation needs
-SCENE_STARTS = 4
+SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
 SEED = 0
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)
 SOLVER = "sqp"

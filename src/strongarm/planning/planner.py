@@ -44,7 +44,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         URDF arm in a scene with ``init="seeded"``, each start is a collision-free path
         instead (planned on the exact geometry with the start's own random numbers,
         timed and fitted with the splines: :func:`strongarm.planning.seeds.path_guess`),
-        and the default is 4.
+        and the default is 2.
     seed : int
         Seed; random start ``i`` uses ``numpy.random.default_rng([seed, i])``, so
         results do not depend on ``jobs``.

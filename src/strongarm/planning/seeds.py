@@ -378,7 +378,7 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     # timed along the spline through the waypoints as it is: the fit with the problem's
     # few splines departs from it more than any polyline-following would correct, and the
     # NLP's clearance rows take the motion out of whatever it then touches
-    timed = time_path(problem.robot, path.waypoints, problem.limits)
+    timed = time_path(problem.robot, path.waypoints, problem.limits, torque=False)
     T = min(timed.duration, problem.options.max_duration)
     x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
     how = "straight line" if path.direct else f"{len(path.waypoints)} waypoints"
