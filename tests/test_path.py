@@ -168,3 +168,24 @@ def test_postures_in_collision_and_a_clear_line(robot, scene):
     near = START + np.array([0.2, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
     direct = plan_path(robot, scene, START, near)
     assert direct.direct and len(direct.waypoints) == 2 and "straight" in direct.summary()
+
+
+def test_timing_along_the_polyline_when_the_spline_strays(robot, path, monkeypatch):
+    import strongarm.planning.path as module
+
+    monkeypatch.setattr(module, "_follow", lambda checker, W, lo, hi: (W, False))
+    lim = robot.default_limits()
+    tp = time_path(robot, path, lim, torque=False)
+    assert tp.clear and "at rest at each waypoint" in tp.notes[-1]
+    W = path.waypoints
+    for w in W:  # passes every waypoint, at rest there
+        k = int(np.argmin(np.linalg.norm(tp.q - w, axis=1)))
+        np.testing.assert_allclose(tp.q[k], w, atol=1e-9)
+        np.testing.assert_allclose(tp.qd[k], 0.0, atol=1e-9)
+    assert np.all(np.diff(tp.t) > 0)
+    assert np.all(np.abs(tp.qd) <= lim.max_velocity * (1 + 1e-9))
+    # every sample on the polyline: on some segment, between its ends
+    on = [min(np.linalg.norm((q - a) - np.clip((q - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+                             * (b - a)) for a, b in zip(W[:-1], W[1:], strict=True))
+          for q in tp.q]
+    assert max(on) < 1e-9

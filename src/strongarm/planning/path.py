@@ -13,9 +13,9 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   the bounds leave (in C++ through Pinocchio). The padding (5 mm) gives the path room
   that sampling alone does not prove; it fades to nothing within :data:`TAPER` rad of the
   start and goal, since grasp postures sit millimetres from their object, and it is
-  dropped for the second half of the time limit when no padded path was found (passages
-  narrower than that exist: a tall bookshelf of MotionBenchMaker's). Motions are
-  checked every ``resolution`` rad of joint-space distance; the path is then shortened by
+  dropped for the rest of the time limit when no padded path was found in a quarter of
+  it (passages narrower than that exist: a tall bookshelf of MotionBenchMaker's). Motions
+  are checked every ``resolution`` rad of joint-space distance; the path is then shortened by
   OMPL's ``PathSimplifier`` (vertex reduction and partial shortcuts, not its B-spline
   smoothing, which :func:`time_path` replaces), and every segment of the result is
   *certified* clear at the margin: along a straight joint-space segment a body's points
@@ -55,7 +55,7 @@ PADDING = 0.005  # m, extra clearance asked of checked postures away from the en
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
-PADDED_SHARE = 0.5  # of the time limit, searched with the padding before without it
+PADDED_SHARE = 0.25  # of the time limit, searched with the padding before without it
 SIMPLIFY_ROUNDS = 5
 # rad, RRT-Connect's longest step. OMPL's default (a fifth of the box's diagonal, 2.5 rad
 # for the Panda) fails most extensions out of a grasp posture millimetres from its object:
@@ -66,7 +66,7 @@ DEFAULT_VELOCITY = (2.0, 1.0)  # rad/s, m/s (revolute, prismatic) where limits g
 DEFAULT_ACCELERATION = (10.0, 5.0)  # rad/s^2, m/s^2
 LIMIT_SHARE = 0.98  # TOPP-RA enforces limits at grid points only: aim a little below
 SPLINE_STEP = 0.01  # rad, spacing of the spline's checked postures in time_path
-SPLINE_ROUNDS = 8
+SPLINE_ROUNDS = 4  # then the polyline itself, at rest at each waypoint
 PLANNER = "RRT-Connect (OMPL)"
 
 
@@ -226,7 +226,9 @@ class TimedPath:
         Torque limits were imposed too.
     knots : ndarray (M, dof)
         The spline's interpolation points (the path's waypoints and any added to keep it
-        near the certified polyline).
+        near the certified polyline), or the waypoints when the spline would not stay
+        clear and the polyline was timed instead, at rest at each of them (a note says
+        so).
     clear : bool or None
         The chords between postures of the spline :data:`SPLINE_STEP` rad apart are
         certified clear at the margin (as the path's segments are) and the postures within
@@ -839,9 +841,11 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
 
     The geometric path is a natural cubic spline through the waypoints, parametrised by
     joint-space chord length. Where it strays into an obstacle (its chords
-    :data:`SPLINE_STEP` rad long are certified at the path's margin) points of the
-    certified polyline near there join the waypoints and the spline is rebuilt, so that
-    it follows the polyline more closely (:data:`SPLINE_ROUNDS` times at most).
+    :data:`SPLINE_STEP` rad long are certified at the path's margin) or out of the
+    position limits, points of the certified polyline near there join the waypoints and
+    the spline is rebuilt, so that it follows the polyline more closely
+    (:data:`SPLINE_ROUNDS` times at most); if it still strays, the polyline itself is
+    timed, at rest at each waypoint.
 
     Parameters
     ----------
@@ -863,7 +867,8 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
         Impose the torque limits (falls back to velocity and acceleration alone, with a
         note, when TOP-RA finds no parametrisation with them).
     samples : int
-        Samples of the result, evenly spaced in time (>= 2).
+        Samples of the result (>= 2), evenly spaced in time (per straight piece, about
+        as many in all, when the polyline is timed instead of the spline).
 
     Returns
     -------
@@ -907,10 +912,13 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     elif checker is not None and margin is not None and margin != checker.margin:
         checker = _Checker(robot, checker.geo.scene, margin, 0.0)
     knots, clear = _follow(checker, W, limits.position_lower, limits.position_upper)
-    if clear is False:
-        notes.append("the spline comes closer than the margin to the scene or leaves the "
-                     "position limits; the seed is not clear (the certified polyline is)")
-    spline = _spline(knots)
+    pieces = [knots]
+    if clear is False:  # the polyline itself, at rest at every waypoint
+        notes.append("the spline through the waypoints would not stay clear (or within the "
+                     "position limits): timed along the certified polyline, at rest at "
+                     "each waypoint")
+        pieces, knots = [W[k:k + 2] for k in range(len(W) - 1)], W
+        clear = None if checker is None else True
 
     model = robot.pinocchio_model()
     data = model.createData()
@@ -926,24 +934,38 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     tau = [constraint.JointTorqueConstraint(
         inv_dyn, np.column_stack([limits.torque_lower, limits.torque_upper]) * LIMIT_SHARE,
         np.zeros(robot.dof))] if torque else []
-    s_end = float(spline.path_interval[1])
-    grid = np.linspace(0.0, s_end, int(min(2000, max(101, math.ceil(s_end / 0.01) + 1))))
-    traj, used_torque = None, False
-    for cons in ([base + tau, base] if tau else [base]):
-        traj = algo.TOPPRA(cons, spline, gridpoints=grid,
-                           parametrizer="ParametrizeConstAccel").compute_trajectory(0.0, 0.0)
-        if traj is not None:
-            used_torque = len(cons) > len(base)
-            break
-    if traj is None:
-        raise ValueError("TOP-RA found no timing of the path within the velocity and "
-                         "acceleration limits")
+    trajs, used_torque = [], bool(tau)
+    for P in pieces:
+        spline = _spline(P)
+        s_end = float(spline.path_interval[1])
+        grid = np.linspace(0.0, s_end, int(min(2000, max(101, math.ceil(s_end / 0.01) + 1))))
+        traj = None
+        for cons in ([base + tau, base] if used_torque else [base]):
+            traj = algo.TOPPRA(cons, spline, gridpoints=grid,
+                               parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0)
+            if traj is not None:
+                used_torque = len(cons) > len(base)
+                break
+        if traj is None:
+            raise ValueError("TOP-RA found no timing of the path within the velocity and "
+                             "acceleration limits")
+        trajs.append(traj)
     if tau and not used_torque:
-        notes.append("no timing within the torque limits along this path (TOP-RA): "
-                     "velocity and acceleration limits only")
-    T = float(traj.path_interval[1])
-    t = np.linspace(0.0, T, samples)
-    q, qd, qdd = traj(t), traj(t, 1), traj(t, 2)
+        notes.append("no timing within the torque limits along (part of) this path "
+                     "(TOP-RA): velocity and acceleration limits only there")
+    durations = [float(tr.path_interval[1]) for tr in trajs]
+    T = sum(durations)
+    t, q, qd, qdd = [], [], [], []
+    offset = 0.0
+    for k, (tr, d) in enumerate(zip(trajs, durations, strict=True)):
+        n = max(2, round(samples * d / T)) if len(trajs) > 1 else samples
+        tk = np.linspace(0.0, d, n)[(1 if k else 0):]
+        t.append(tk + offset)
+        q.append(tr(tk))
+        qd.append(tr(tk, 1))
+        qdd.append(tr(tk, 2))
+        offset += d
+    t, q, qd, qdd = (np.concatenate(a) for a in (t, q, qd, qdd))
     q[0], q[-1] = W[0], W[-1]
     qd[0], qd[-1] = 0.0, 0.0
     # between grid points TOP-RA's speed can exceed its limits a little: stretch time
