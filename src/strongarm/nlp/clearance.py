@@ -189,10 +189,21 @@ class MeshClearance:
         """
         n = self.n_rows
         lower = np.full(n, self.lower)
+        self.room = np.full(n, np.inf)  # how far the ends let refinement tighten a row (m)
         if task is not None and n:
             ends = self.distances(np.stack([task.start_position, task.end_position]))
-            lower = np.maximum(self.geometry.margin, np.minimum(lower, ends.min(axis=0)))
+            ends = ends.min(axis=0)
+            lower = np.maximum(self.geometry.margin, np.minimum(lower, ends))
+            self.room = np.maximum(ends - lower, 0.0)
         return lower.tolist(), [np.inf] * n, [(KIND, k) for k in range(n)]
+
+    def tightening(self, shrink: float) -> np.ndarray:
+        """Metres each row's distance is reduced by at safety factor ``shrink`` (<= 1):
+        ``1 - shrink``, but never more than the start and end postures leave above the
+        row's bound (near them the motion cannot get further away)."""
+        room = getattr(self, "room", None)
+        cut = max(1.0 - float(shrink), 0.0)
+        return np.full(self.n_rows, cut) if room is None else np.minimum(cut, room)
 
     def evaluate(self, q: np.ndarray, gradient: bool = False):
         """Pair distances (K, pairs) at postures ``q`` (K, dof) and, with ``gradient``,

@@ -162,7 +162,7 @@ class PointwiseNLP:
         for e in self.external:
             out = e.evaluate(Q, gradient)
             d, G = out if gradient else (out, None)
-            vals.append(d + (shrink - 1.0))
+            vals.append(d - e.tightening(shrink))
             if gradient:
                 jacs.append(np.einsum("krd,kdn->krn", G, A))
         v = np.concatenate(vals, axis=1)

@@ -338,25 +338,50 @@ def effort_seeds(problem: TrajectoryProblem,
     return seeds, info
 
 
+VIA_DRAWS = 200  # random postures tried for a start's via posture
+VIA_PADDING = 0.02  # m beyond the margin that a via posture keeps
+
+
+def _via_posture(problem: TrajectoryProblem, rng: np.random.Generator) -> np.ndarray | None:
+    """A random posture clear of the scene by the margin plus :data:`VIA_PADDING` (the
+    exact geometry), uniform in the joint box clipped to [-pi, pi] rad as the paper's
+    random knots are; None if :data:`VIA_DRAWS` draws find none."""
+    lim = problem.limits
+    lo = np.maximum(lim.position_lower, -np.pi)  # paper §3.2.3: knots in [-pi, pi] rad
+    hi = np.minimum(lim.position_upper, np.pi)
+    rows = problem.external_constraints[0]
+    Q = rng.uniform(lo, hi, size=(VIA_DRAWS, problem.robot.dof))
+    for i in range(0, VIA_DRAWS, 20):  # in batches: the first clear one wins
+        d = rows.distances(Q[i:i + 20]).min(axis=1)
+        ok = np.flatnonzero(d >= rows.geometry.margin + VIA_PADDING)
+        if ok.size:
+            return Q[i + ok[0]]
+    return None
+
+
 def path_guess(problem: TrajectoryProblem, seed: int, index: int,
                time_limit: float = PATH_TIME_LIMIT) -> tuple[np.ndarray, str]:
     """Start ``index`` of a problem in a scene: the knots fitted to a collision-free path.
 
-    The path is planned on the exact geometry (:func:`strongarm.planning.path.plan_path`,
-    its random numbers from ``(seed, index)``, so every start explores its own way
-    round), timed along the path under the velocity, acceleration and torque limits
-    (:func:`~strongarm.planning.path.time_path`) and fitted with the problem's splines
-    (:func:`fit_knots`): a guess that already goes round the obstacles, for the NLP to
-    make feasible and fast. The path itself is never the plan.
+    Start 0 takes the shortest way the planner finds from the start to the goal; every
+    other start goes through a *via posture* of its own, drawn at random (from ``(seed,
+    index)``) among the postures clear of the scene -- the paper's random guesses, made
+    collision-free, so that the starts explore different ways round the clutter and the
+    swings (folding the arm, going over or under) that torque limits may need. Each leg
+    is planned on the exact geometry (:func:`strongarm.planning.path.plan_path`), the
+    path is timed along its waypoints under the velocity and acceleration limits
+    (:func:`~strongarm.planning.path.time_path`; the torque limits are the NLP's) and
+    fitted with the problem's splines (:func:`fit_knots`). The path itself is never the
+    plan.
 
     Parameters
     ----------
     problem : TrajectoryProblem
-        A problem with a scene.
+        A problem with a scene measured on the exact geometry (a URDF arm).
     seed, index : int
         The run's seed and the start's index.
     time_limit : float
-        Seconds the planner may search.
+        Seconds the planner may search (shared by the legs).
 
     Returns
     -------
@@ -371,16 +396,27 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     from .path import plan_path, time_path
 
     scene, task = problem.options.scene, problem.task
-    ompl_seed = int(np.random.SeedSequence([int(seed), int(index) & 0xFFFFFFFF]
-                                           ).generate_state(1)[0] & 0x7FFFFFFF)
-    path = plan_path(problem.robot, scene, task.start_position, task.end_position,
-                     problem.limits, time_limit=time_limit, seed=ompl_seed)
+    rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
+    via = _via_posture(problem, rng) if index > 0 else None
+    ends = [task.start_position, task.end_position]
+    if via is not None:
+        ends.insert(1, via)
+    waypoints, spent, direct = [], 0.0, True
+    for a, b in zip(ends[:-1], ends[1:], strict=True):
+        path = plan_path(problem.robot, scene, a, b, problem.limits,
+                         time_limit=time_limit / (len(ends) - 1),
+                         seed=int(rng.integers(0, 2**31 - 1)))
+        waypoints.append(path.waypoints if not waypoints else path.waypoints[1:])
+        spent += path.total_s
+        direct &= path.direct
+    W = np.vstack(waypoints)
     # timed along the spline through the waypoints as it is: the fit with the problem's
     # few splines departs from it more than any polyline-following would correct, and the
     # NLP's clearance rows take the motion out of whatever it then touches
-    timed = time_path(problem.robot, path.waypoints, problem.limits, torque=False)
+    timed = time_path(problem.robot, W, problem.limits, torque=False)
     T = min(timed.duration, problem.options.max_duration)
     x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
-    how = "straight line" if path.direct else f"{len(path.waypoints)} waypoints"
-    return x0, (f"from a collision-free path ({how}, {path.total_s:.2f} s; timed "
+    how = ("straight line" if direct else f"{len(W)} waypoints") + \
+        (" through a random via posture" if via is not None else "")
+    return x0, (f"from a collision-free path ({how}, {spent:.2f} s; timed "
                 f"T = {timed.duration:.3g} s)")

@@ -274,16 +274,31 @@ class PairDistances:
         res.clear()
         d = self._functor(x, y, "hh")(Tx, Ty, self._req, res)
         self.exact_calls += 1
-        # the mesh itself only near contact: beyond the cutoff the hull's distance (a lower
-        # bound) stands in, as the far pairs' bounds do
-        if 0 < d <= self.cutoff and (sx.mesh is not None or sy.mesh is not None):
+        # the mesh itself near contact (beyond the cutoff the hull's distance, a lower
+        # bound, stands in as the far pairs' bounds do); where the mesh is apart its own
+        # distance holds even if the hull penetrates (no jump while apart), where it
+        # touches the hull's signed distance says how deep
+        if d <= self.cutoff and (sx.mesh is not None or sy.mesh is not None):
+            hull = (d, np.array([res.getNearestPoint1(), res.getNearestPoint2(),
+                                 res.normal])) if witness and d <= 0 else None
             res.clear()
-            d = self._functor(x, y, ("m" if sx.mesh is not None else "h")
-                              + ("m" if sy.mesh is not None else "h"))(Tx, Ty, self._req, res)
+            dm = self._functor(x, y, ("m" if sx.mesh is not None else "h")
+                               + ("m" if sy.mesh is not None else "h"))(Tx, Ty, self._req, res)
             self.exact_calls += 1
+            if dm > 0 or d > 0:
+                d = dm
+            elif hull is not None:
+                return self._witness(*hull)
+            else:
+                return float(d), None
         if not witness:
             return float(d), None
-        w = np.array([res.getNearestPoint1(), res.getNearestPoint2(), res.normal])
+        return self._witness(d, np.array([res.getNearestPoint1(), res.getNearestPoint2(),
+                                          res.normal]))
+
+    @staticmethod
+    def _witness(d: float, w: np.ndarray):
+        """(d, [point on x, point on y, unit normal x -> y])."""
         nn = np.linalg.norm(w[2])
         if not nn > 0:  # coincident witness points: any unit direction between them
             u = w[1] - w[0]
