@@ -313,7 +313,9 @@ def _bounds(robot, limits, start, goal) -> tuple[np.ndarray, np.ndarray, list[st
             raise InputError(f"the {label} posture is outside the position limits: "
                              f"{robot.joint_names[j]} = {q[j]:.6g}, limits [{lo[j]:.6g}, "
                              f"{hi[j]:.6g}]")
-    return lo, hi, notes
+    # a posture on a limit to rounding is inside OMPL's box (else "invalid start")
+    ends = np.vstack([start, goal])
+    return np.minimum(lo, ends.min(axis=0)), np.maximum(hi, ends.max(axis=0)), notes
 
 
 # ---------------------------------------------------------------------- checking
