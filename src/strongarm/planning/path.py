@@ -13,8 +13,8 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   the bounds leave (in C++ through Pinocchio). The padding (5 mm) gives the path room
   that sampling alone does not prove; it fades to nothing within :data:`TAPER` rad of the
   start and goal, since grasp postures sit millimetres from their object, and it is
-  dropped for the rest of the time limit when no padded path was found in a quarter of
-  it (passages narrower than that exist: a tall bookshelf of MotionBenchMaker's). Motions
+  dropped for the rest of the time limit when no padded path was found in a tenth of it
+  (passages narrower than that exist: a tall bookshelf of MotionBenchMaker's). Motions
   are checked every ``resolution`` rad of joint-space distance; the path is then shortened by
   OMPL's ``PathSimplifier`` (vertex reduction and partial shortcuts, not its B-spline
   smoothing, which :func:`time_path` replaces), and every segment of the result is
@@ -55,7 +55,7 @@ PADDING = 0.005  # m, extra clearance asked of checked postures away from the en
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
-PADDED_SHARE = 0.25  # of the time limit, searched with the padding before without it
+PADDED_SHARE = 0.1  # of the time limit, searched with the padding before without it
 SIMPLIFY_ROUNDS = 5
 # rad, RRT-Connect's longest step. OMPL's default (a fifth of the box's diagonal, 2.5 rad
 # for the Panda) fails most extensions out of a grasp posture millimetres from its object:
