@@ -18,7 +18,7 @@ or exit 2 on a valid problem, or the per-problem time limit), ``invalid``.
 Usage::
 
     python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--only box,cage]
-        [--first 1 --last 20] [--timeout 300] [--csv docs/bench_mbm.csv]
+        [--first 1 --last 20] [--timeout 300] [--csv docs/bench_mbm.csv] [--keep DIR]
 
 With ``--csv``, finished problems are appended as they end and skipped on a rerun (a long
 run loses nothing and resumes).
@@ -90,7 +90,8 @@ def validity(request: Path, scene: Path) -> str:
     return ""
 
 
-def run_one(request: Path, scene: Path, timeout: float, work: Path) -> dict:
+def run_one(request: Path, scene: Path, timeout: float, work: Path,
+            keep: Path | None = None) -> dict:
     spec = work / "spec.toml"
     spec.write_text(SPEC.format(joints=ARM, request=request.resolve(), scene=scene.resolve()))
     out = work / "r.json"
@@ -104,6 +105,12 @@ def run_one(request: Path, scene: Path, timeout: float, work: Path) -> dict:
         code = -1
         text = f"time limit {timeout:g} s " + str(exc.stdout or "")[-300:]
     wall = time.perf_counter() - t0
+    if keep is not None:  # the result and the output, for a look at what happened
+        keep.mkdir(parents=True, exist_ok=True)
+        stem = f"{request.parent.name}_{request.stem}"
+        (keep / f"{stem}.txt").write_text(text)
+        if out.is_file():
+            (keep / f"{stem}.json").write_text(out.read_text())
     duration = ""
     if code == 0 and out.is_file():
         import json
@@ -143,6 +150,8 @@ def main() -> None:
     ap.add_argument("--last", type=int, default=10**6)
     ap.add_argument("--timeout", type=float, default=300.0, help="s per problem")
     ap.add_argument("--csv", type=Path, default=None, help="append rows here; resume from it")
+    ap.add_argument("--keep", type=Path, default=None,
+                    help="folder for each problem's result JSON and output")
     args = ap.parse_args()
     if not args.problems.is_dir():
         ap.error(f"--problems {args.problems}: not a folder")
@@ -172,7 +181,7 @@ def main() -> None:
                    "detail": why[:200]}
         else:
             with tempfile.TemporaryDirectory() as tmp:
-                row = run_one(req, scene, args.timeout, Path(tmp))
+                row = run_one(req, scene, args.timeout, Path(tmp), args.keep)
         row = {"scenario": scenario, "problem": num, **row}
         rows.append(row)
         print(f"{scenario:<18}{num:>5}  {row['outcome']:<10}{float(row['wall_s']):>8.2f}"

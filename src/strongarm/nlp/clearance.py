@@ -26,6 +26,11 @@ from ..model.scene.kinematics import joint_poses
 
 KIND = "clearance"
 ALLOWANCE = 5e-4  # m kept beyond the margin by the planner (room for the certificate)
+# MeshClearance's rows are in mm: the SQP's merit weighs every row's violation alike (its
+# largest), so in metres a penetration of 0.3 m would cost what a torque 30 % over its
+# limit costs, and the iterates of a start far from the torque limits went through
+# obstacles for free; in mm a 1 mm penetration weighs like a 100 % torque excess
+ROW_UNIT = 1e-3  # m
 
 
 class ClearanceConstraint:
@@ -157,18 +162,20 @@ class MeshClearance:
     kind : str
         ``"clearance"``.
     lower : float
-        Bound of every row (m): the scene's margin plus :data:`ALLOWANCE`.
+        Bound of a row (m): the scene's margin plus :data:`ALLOWANCE` (the rows themselves
+        are in :data:`ROW_UNIT`).
     """
 
     kind = KIND
     external = True  # measured outside CasADi: see TrajectoryProblem._build
 
     def __init__(self, robot, scene):
-        from ..model.scene.exact import PairDistances
+        from ..model.scene.exact import CUTOFF, PairDistances
 
         self.geometry: ArmGeometry = arm_geometry(robot, scene)
         self.lower = self.geometry.margin + ALLOWANCE
-        self.pairs = PairDistances(self.geometry)
+        # measured exactly up to 5 cm beyond the margin at least (capped beyond)
+        self.pairs = PairDistances(self.geometry, max(CUTOFF, self.geometry.margin + 0.05))
 
     @property
     def n_rows(self) -> int:
@@ -195,7 +202,7 @@ class MeshClearance:
             ends = ends.min(axis=0)
             lower = np.maximum(self.geometry.margin, np.minimum(lower, ends))
             self.room = np.maximum(ends - lower, 0.0)
-        return lower.tolist(), [np.inf] * n, [(KIND, k) for k in range(n)]
+        return (lower / ROW_UNIT).tolist(), [np.inf] * n, [(KIND, k) for k in range(n)]
 
     def tightening(self, shrink: float) -> np.ndarray:
         """Metres each row's distance is reduced by at safety factor ``shrink`` (<= 1):
@@ -205,18 +212,23 @@ class MeshClearance:
         cut = max(1.0 - float(shrink), 0.0)
         return np.full(self.n_rows, cut) if room is None else np.minimum(cut, room)
 
-    def evaluate(self, q: np.ndarray, gradient: bool = False):
-        """Pair distances (K, pairs) at postures ``q`` (K, dof) and, with ``gradient``,
-        their derivatives in q (K, pairs, dof).
+    def evaluate(self, q: np.ndarray, shrink: float = 1.0, gradient: bool = False):
+        """The rows (K, pairs), in :data:`ROW_UNIT`, at postures ``q`` (K, dof) and, with
+        ``gradient``, their derivatives in q (K, pairs, dof).
 
         Parameters
         ----------
         q : ndarray
             Joint positions, one posture per row.
+        shrink : float
+            The refinement's safety factor (:meth:`tightening`).
         gradient : bool
             Also return the derivatives.
         """
-        return self.pairs.evaluate(q, gradient)
+        out = self.pairs.evaluate(q, gradient)
+        d, G = out if gradient else (out, None)
+        rows = (d - self.tightening(shrink)) / ROW_UNIT
+        return (rows, G / ROW_UNIT) if gradient else rows
 
     def distances(self, q: np.ndarray) -> np.ndarray:
         """Pair distances (m) at postures ``q``: (K, pairs) for (K, dof).

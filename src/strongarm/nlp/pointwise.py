@@ -160,9 +160,9 @@ class PointwiseNLP:
         Q = np.einsum("kdn,n->kd", A, x) + b
         vals, jacs = [], []
         for e in self.external:
-            out = e.evaluate(Q, gradient)
+            out = e.evaluate(Q, shrink, gradient)
             d, G = out if gradient else (out, None)
-            vals.append(d - e.tightening(shrink))
+            vals.append(d)
             if gradient:
                 jacs.append(np.einsum("krd,kdn->krn", G, A))
         v = np.concatenate(vals, axis=1)

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._interrupt import watching
 from .problem import TrajectoryProblem
-from .sqp import ElasticSQP
+from .sqp import ElasticSQP, SQPSettings
 
 METHODS = ("sqp", "ipopt", "casadi-sqp")
 
@@ -83,8 +83,11 @@ class NLPSolver:
             # linear objectives: the point-by-point (compiled) functions; else CasADi's
             linear = problem.options.objective in ("time", "effort", "payload")
             funcs = problem.pointwise() if linear else problem.nlp()
+            # rows measured on meshes (a URDF arm's scene) are only piecewise smooth
+            settings = SQPSettings(creep_ratio=0.4) if problem.external_constraints \
+                else None
             self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
-                                   constr_viol_tol=opt.constr_viol_tol)
+                                   constr_viol_tol=opt.constr_viol_tol, settings=settings)
         elif opt.method == "ipopt":
             settings = common | {
                 "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": opt.max_iter,

@@ -100,6 +100,11 @@ class SQPSettings:
         Stop when feasible and the predicted decrease is below tol_pred (1 + |f|).
     qp_primal_tol : float
         DAQP's primal feasibility tolerance (its default, 1e-6, is looser than ours).
+    creep_ratio : float or None
+        With piecewise-smooth rows (distances between meshes, whose witness features
+        switch) the model's ratio seldom reaches ``expand_ratio`` and the region would
+        creep at a fixed small radius: a step that hits the region with at least this
+        ratio grows it by half (TrajOpt's rule, Schulman et al. 2014). None: off.
     stall_iterations, stall_decrease : int, float
         Give up when still infeasible, the violation fell by less than the fraction
         ``stall_decrease`` over the last ``stall_iterations`` iterations and the
@@ -117,6 +122,7 @@ class SQPSettings:
     expand_ratio: float = 0.75
     tol_pred: float = 1e-9
     qp_primal_tol: float = 1e-11
+    creep_ratio: float | None = None
     stall_iterations: int = 80
     stall_decrease: float = 0.01
 
@@ -424,6 +430,9 @@ class ElasticSQP:
                     best = (f, x.copy(), mu.copy(), viol)
                 if ratio >= cfg.expand_ratio and step >= 0.99 * delta:
                     delta = min(2.0 * delta, 1e3)
+                elif (cfg.creep_ratio is not None and ratio >= cfg.creep_ratio
+                      and step >= 0.99 * delta):
+                    delta = min(1.5 * delta, 1e3)
             else:
                 delta = 0.25 * min(delta, step)
                 if delta < 1e-12:

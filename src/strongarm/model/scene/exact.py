@@ -24,9 +24,9 @@ Which shape of a mesh is measured:
 So the planner's distance never exceeds coal's on the meshes, and equals it when the
 bodies are apart. A cheap broad phase comes first: bounding spheres give a lower bound of
 every object pair's distance, and only pairs whose bound is below :data:`CUTOFF` get
-coal's distance; the others contribute that bound (with its gradient), which is far above
-any margin, so the rows it sets are inactive. The cost therefore grows with the pairs that
-come near, not with the clutter.
+coal's distance. Every value is capped at the cutoff, far above any margin: a pair is
+then continuous where the broad phase hands it over, and a far pair is an inactive
+constant. The cost therefore grows with the pairs that come near, not with the clutter.
 """
 
 from __future__ import annotations
@@ -413,7 +413,11 @@ class PairDistances:
         kk, pos = np.nonzero(first)
         src = order[kk, pos]  # object pair giving row rows_sorted[kk, pos] at posture kk
         rr = rows_sorted[kk, pos]
-        D[kk, rr] = val[kk, src]
+        # capped at the cutoff: a pair's value is continuous where the broad phase hands it
+        # from its bound to coal's distance (or the mesh's to its hull's), and far pairs
+        # are constants (inactive rows)
+        far = val[kk, src] >= self.cutoff
+        D[kk, rr] = np.minimum(val[kk, src], self.cutoff)
         if not gradient:
             return D
         px, py = pa[kk, src], pb[kk, src]
@@ -427,7 +431,7 @@ class PairDistances:
             px[got], py[got], n[got] = wit[hit[got], 0], wit[hit[got], 1], wit[hit[got], 2]
         ja, jb = jo[self.a[src]], jo[self.b[src]]
         G[kk, rr] = self._gradients((Jj[kk, ja], Jj[kk, jb]), (tj[kk, ja], tj[kk, jb]),
-                                    px, py, n)
+                                    px, py, n) * ~far[:, None]
         return D, G
 
     def excess_by_body(self) -> dict[str, float]:
