@@ -302,11 +302,10 @@ def test_obstacle_inside_a_mesh_is_contact_for_the_planner():
         planner.check_postures(sa.Task(q, q))
 
 
-@pytest.mark.xfail(strict=True, reason="planning.clearance.check_postures measures meshes "
-                   "by coal's (surface) distance only: a body inside a mesh reads as apart")
 def test_obstacle_inside_a_mesh_is_refused_by_the_certificate():
     """The same pebble: the certificate's posture check refuses the posture as in
-    collision."""
+    collision (coal's surface distance alone reads it as apart; the certificate tests
+    containment by ray parity, the planner by winding numbers)."""
     robot, q, scene = _pebble_in_upper_arm()
     with pytest.raises(InputError, match="in collision: upper_arm_link and pebble"):
         check_postures(robot, scene, sa.Task(q, q))

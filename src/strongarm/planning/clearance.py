@@ -490,8 +490,64 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
                           scene.self_collision, reason=reason, notes=list(geo.notes))
 
 
+_RAYS = np.array([[0.5773, 0.5774, 0.5773], [-0.2672, 0.5345, 0.8018],
+                  [0.8729, -0.2182, 0.4364]])  # oblique directions, no symmetry of a mesh
+
+
+def _inside_mesh(mesh, point: np.ndarray) -> bool:
+    """Whether ``point`` (mesh frame) lies inside a closed triangle mesh: the parity of
+    the triangles a ray from it crosses (Moller & Trumbore 1997), the majority of three
+    rays (a ray grazing an edge counts wrongly; three rarely all do). The planner tests the
+    same with winding numbers (:mod:`strongarm.model.scene.exact`): two methods, so that
+    one's blind spot is not the other's."""
+    V = np.asarray(mesh.vertices(), float)
+    T = np.array([[t[0], t[1], t[2]] for t in (mesh.tri_indices(i)
+                                               for i in range(mesh.num_tris))], int)
+    a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+    e1, e2 = b - a, c - a
+    votes = 0
+    for d in _RAYS:
+        h = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, h)
+        ok = np.abs(det) > 1e-12
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        s = point - a
+        u = np.einsum("ij,ij->i", s, h) * inv
+        qv = np.cross(s, e1)
+        v = (qv @ d) * inv
+        t = np.einsum("ij,ij->i", e2, qv) * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+        votes += int(np.count_nonzero(hit) % 2)
+    return votes >= 2
+
+
+def _contained(cert, a: int, b: int, M: list) -> bool:
+    """Whether object a lies wholly inside mesh b or b inside mesh a (their surfaces are
+    apart: coal's distance is positive, and would say so even then)."""
+    import coal
+
+    for inner, outer in ((a, b), (b, a)):
+        shape = cert.shapes[outer]
+        if not isinstance(shape, coal.BVHModelBase):
+            continue
+        # any point of the inner object: its placement's origin, or its first vertex
+        g = cert.shapes[inner]
+        p = np.asarray(g.vertices(), float)[0] if isinstance(g, coal.BVHModelBase) \
+            else np.zeros(3)
+        if cert.plane[inner] is not None:
+            continue
+        world = M[inner].transform(p)
+        R, t = np.asarray(M[outer].getRotation()), np.asarray(M[outer].getTranslation())
+        if _inside_mesh(shape, R.T @ (np.asarray(world) - t)):
+            return True
+    return False
+
+
 def check_postures(robot, scene, task) -> None:
-    """Refuse a task whose start or end posture is in collision (exact meshes).
+    """Refuse a task whose start or end posture is in collision (exact meshes): surfaces
+    that touch or cross, or one body wholly inside another's mesh (which no continuous
+    motion from a clear posture can reach without touching, so the certificate needs it
+    checked only here).
 
     Parameters
     ----------
@@ -510,9 +566,13 @@ def check_postures(robot, scene, task) -> None:
         M = cert.place(q)
         for k, a, b in cert.object_pairs():
             d = cert.exact(a, b, M)
+            na, nb = geo.pair_names(k)
             if d < 0 or (d == 0 and cert.depth(a, b, M) > 0):
                 depth = max(cert.depth(a, b, M), -d)
-                na, nb = geo.pair_names(k)
                 raise InputError(f"the {label} posture is in collision: {na} and {nb} "
                                  f"penetrate by {1000 * depth:.3g} mm (exact meshes); move "
                                  "the posture, change the scene or allow the pair")
+            if cert.hull_bound(a, b, M) <= 0 and _contained(cert, a, b, M):
+                raise InputError(f"the {label} posture is in collision: {na} and {nb}: one "
+                                 "lies inside the other's mesh (exact meshes); move the "
+                                 "posture, change the scene or allow the pair")

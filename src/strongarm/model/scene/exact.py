@@ -68,6 +68,20 @@ class ObjectShape:
     centre: np.ndarray
     radius: float
     excess: float = 0.0
+    triangles: np.ndarray | None = None  # (m, 3, 3) in the object's frame, non-convex meshes
+
+    def contains(self, p: np.ndarray) -> bool:
+        """Whether the point p (object frame) lies inside the (closed) mesh: its generalised
+        winding number (the triangles' solid angles seen from p, summed, over 4 pi; van
+        Oosterom & Strackee 1983) is about 1 inside and 0 outside."""
+        if self.triangles is None:
+            return False
+        a, b, c = (self.triangles[:, i] - p for i in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+        num = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+               + np.einsum("ij,ij->i", b, c) * la + np.einsum("ij,ij->i", c, a) * lb)
+        return abs(float(np.sum(2.0 * np.arctan2(num, den))) / (4.0 * math.pi)) > 0.5
 
 
 def _hull_excess(mesh, hull) -> float:
@@ -121,8 +135,11 @@ def object_shapes(geometry) -> list[ObjectShape]:
             g.buildConvexHull(True, "Qt")
             hull = g.convex
             excess = _hull_excess(g, hull)
-            out.append(ObjectShape(hull, None if excess <= CONVEX_TOL else g, joint, c, r,
-                                   excess))
+            convex = excess <= CONVEX_TOL
+            tris = None if convex else V[np.array(
+                [[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
+                int)]
+            out.append(ObjectShape(hull, None if convex else g, joint, c, r, excess, tris))
             continue
         if isinstance(g, coal.Box):
             r = float(np.linalg.norm(g.halfSide))
@@ -285,6 +302,8 @@ class PairDistances:
             dm = self._functor(x, y, ("m" if sx.mesh is not None else "h")
                                + ("m" if sy.mesh is not None else "h"))(Tx, Ty, self._req, res)
             self.exact_calls += 1
+            if d <= 0 < dm and self._inside(x, y, Tx, Ty, res):
+                dm = d  # one wholly inside the other: no surface touches, the hull says how deep
             if dm > 0 or d > 0:
                 d = dm
             elif hull is not None:
@@ -295,6 +314,17 @@ class PairDistances:
             return float(d), None
         return self._witness(d, np.array([res.getNearestPoint1(), res.getNearestPoint2(),
                                           res.normal]))
+
+    def _inside(self, x: int, y: int, Tx, Ty, res) -> bool:
+        """Whether one object lies wholly inside the other's non-convex mesh, given that
+        their surfaces are apart (``res``: the mesh distance's witness points)."""
+        for mesh, T, point in ((x, Tx, res.getNearestPoint2()), (y, Ty, res.getNearestPoint1())):
+            shape = self.shapes[mesh]
+            if shape.triangles is not None:
+                R, t = np.asarray(T.getRotation()), np.asarray(T.getTranslation())
+                if shape.contains(R.T @ (np.asarray(point, float) - t)):
+                    return True
+        return False
 
     @staticmethod
     def _witness(d: float, w: np.ndarray):
