@@ -30,7 +30,7 @@ ALLOWANCE = 5e-4  # m kept beyond the margin by the planner (room for the certif
 # largest), so in metres a penetration of 0.3 m would cost what a torque 30 % over its
 # limit costs, and the iterates of a start far from the torque limits went through
 # obstacles for free; in mm a 1 mm penetration weighs like a 100 % torque excess
-ROW_UNIT = 1e-3  # m
+ROW_UNIT = 1e-2  # m
 
 
 class ClearanceConstraint:
@@ -206,10 +206,11 @@ class MeshClearance:
 
     def tightening(self, shrink: float) -> np.ndarray:
         """Metres each row's distance is reduced by at safety factor ``shrink`` (<= 1):
-        ``1 - shrink``, but never more than the start and end postures leave above the
-        row's bound (near them the motion cannot get further away)."""
+        ``(1 - shrink)`` rows (:data:`ROW_UNIT`: a 5 % tighter torque limit goes with
+        0.5 mm more clearance), but never more than the start and end postures leave above
+        the row's bound (near them the motion cannot get further away)."""
         room = getattr(self, "room", None)
-        cut = max(1.0 - float(shrink), 0.0)
+        cut = max(1.0 - float(shrink), 0.0) * ROW_UNIT
         return np.full(self.n_rows, cut) if room is None else np.minimum(cut, room)
 
     def evaluate(self, q: np.ndarray, shrink: float = 1.0, gradient: bool = False):

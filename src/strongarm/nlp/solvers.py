@@ -84,8 +84,8 @@ class NLPSolver:
             linear = problem.options.objective in ("time", "effort", "payload")
             funcs = problem.pointwise() if linear else problem.nlp()
             # rows measured on meshes (a URDF arm's scene) are only piecewise smooth
-            settings = SQPSettings(creep_ratio=0.4) if problem.external_constraints \
-                else None
+            settings = SQPSettings(creep_ratio=0.4, flat_iterations=10) \
+                if problem.external_constraints else None
             self._sqp = ElasticSQP(funcs, max_iter=opt.max_iter, tol=opt.tol,
                                    constr_viol_tol=opt.constr_viol_tol, settings=settings)
         elif opt.method == "ipopt":

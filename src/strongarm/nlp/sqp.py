@@ -105,6 +105,10 @@ class SQPSettings:
         switch) the model's ratio seldom reaches ``expand_ratio`` and the region would
         creep at a fixed small radius: a step that hits the region with at least this
         ratio grows it by half (TrajOpt's rule, Schulman et al. 2014). None: off.
+    flat_iterations, flat_decrease : int or None, float
+        With such rows the tail is slow too: a feasible iterate that has improved the
+        objective by less than ``flat_decrease`` (relative) over ``flat_iterations``
+        iterations is taken as converged. None: off.
     stall_iterations, stall_decrease : int, float
         Give up when still infeasible, the violation fell by less than the fraction
         ``stall_decrease`` over the last ``stall_iterations`` iterations and the
@@ -123,6 +127,8 @@ class SQPSettings:
     tol_pred: float = 1e-9
     qp_primal_tol: float = 1e-11
     creep_ratio: float | None = None
+    flat_iterations: int | None = None
+    flat_decrease: float = 1e-6
     stall_iterations: int = 80
     stall_decrease: float = 0.01
 
@@ -439,6 +445,12 @@ class ElasticSQP:
                     status = "trust region collapsed"
                     break
             history.append((viol, f))
+            k = cfg.flat_iterations
+            if (k is not None and viol <= self.constr_viol_tol and len(history) > k
+                    and history[-1 - k][0] <= self.constr_viol_tol
+                    and f > history[-1 - k][1] - cfg.flat_decrease * (1.0 + abs(f))):
+                status, success = "converged (objective flat)", True
+                break
             window = cfg.stall_iterations
             if (viol > self.constr_viol_tol and len(history) > window
                     and viol > (1.0 - cfg.stall_decrease) * history[-1 - window][0]

@@ -170,8 +170,16 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     tq_dense = [float(viol[:, col].max()) * scale[kinds[col][1]]
                 for col in range(viol.shape[1]) if kinds[col][0] == "torque"]
     torque_nm = max(tq + tq_dense) if (tq or tq_dense) else 0.0
-    bad = sorted(((vb, sb) for vb, sb, _ in refined if vb > tol.limit_rel), reverse=True)
-    worst_s = [sb for _, sb in bad]
+    bad = sorted(((vb, sb, col) for vb, sb, col in refined if vb > tol.limit_rel),
+                 reverse=True)
+    # the worst excess of every kind first, then the others by size: the refinement's few
+    # slots then serve a small position excess near a joint limit as well as many
+    # clearance dips
+    first: dict[str, int] = {}
+    for i, (_vb, _sb, col) in enumerate(bad):
+        first.setdefault(kinds[col][0], i)
+    order = sorted(first.values()) + [i for i in range(len(bad)) if i not in first.values()]
+    worst_s = [bad[i][1] for i in order]
     duration = problem.duration_of(x)
     wt = max([*refined, grid_worst])[1] * duration  # time of the worst point-limit excess
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
