@@ -1,7 +1,8 @@
 """The cost of a scene: the UR5 example with and without its scene, side by side.
 
-``examples/ur5_payload.toml`` (4 splines, 60 points, random starts, seed 0) is solved in
-this one process three ways:
+``examples/ur5_payload.toml`` (4 splines, 60 points, seed 0, the default ``--init seeded``:
+continuation starts from random knots without a scene, starts from collision-free paths
+with one) is solved in this one process three ways:
 
   no scene        the problem as before issue 19 (nothing checked against the world);
   self only       the arm against its own links (what ``strongarm solve`` does by default
@@ -51,12 +52,12 @@ def main() -> None:
                                replace(opts, scene=scene))
         pb.pointwise()  # compile (or load) the point functions
         problems.append((label, scene, pb, time.perf_counter() - t0))
-    print(f"UR5 example, {args.starts} random starts, seed 0, --jobs {args.jobs}")
+    print(f"UR5 example, {args.starts} starts (--init seeded), seed 0, --jobs {args.jobs}")
     print(f"{'case':<16}{'rows/pt':>8}{'build s':>9}{'solve s':>9}{'s/start':>9}"
           f"{'verified':>9}{'s/verif.':>9}{'best T s':>10}{'clear. mm':>10}{'cert s':>8}")
     for label, scene, pb, build in problems:
         t0 = time.perf_counter()
-        res = sa.solve(pb, starts=args.starts, init="random", seed=0, jobs=args.jobs)
+        res = sa.solve(pb, starts=args.starts, seed=0, jobs=args.jobs)
         wall = time.perf_counter() - t0
         verified = sum(o.feasible for o in res.starts)
         clear, cert = "", ""
