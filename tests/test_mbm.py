@@ -94,7 +94,7 @@ def _reference(robot, scene):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["box", "bookshelf_small"]  # table_pick: bench_mbm)
+@pytest.mark.parametrize("scenario", ["box", "bookshelf_small"])  # table_pick: bench_mbm
 def test_mbm_problem_is_planned_clear_of_the_meshes(scenario, record_property):
     """The problem is planned and verified (``result.success``); the plan starts and ends
     at the request's postures; on 4,001 samples no checked pair comes closer than the
