@@ -1,5 +1,7 @@
 """The point-by-point (compiled) NLP functions against CasADi's functions of the whole NLP."""
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -206,3 +208,25 @@ def test_sqp_gives_the_same_starts_compiled_or_not(monkeypatch):
     for a, b in zip(fast, slow, strict=True):
         assert (a.feasible, a.iterations) == (b.feasible, b.iterations)
         assert a.duration == pytest.approx(b.duration, abs=1e-9)
+
+
+def test_affine_positions_of_external_rows_match_casadi():
+    """PointwiseNLP._affine reads q = A x + b off the spline rows (what the exact mesh rows
+    use); it must equal CasADi's Jacobian of the problem's own q expression, also with
+    boundary velocities and different spline counts per joint."""
+    import strongarm as sa
+    from strongarm.files.spec import load_spec
+    from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+
+    sp = load_spec(Path(__file__).parents[1] / "examples" / "panda_crate.toml")
+    task = sa.Task(sp.task.start_position, sp.task.end_position,
+                   start_velocity=np.full(7, 0.1), end_velocity=np.full(7, -0.2))
+    pb = TrajectoryProblem(sp.robot, task, sp.limits, [4, 5, 3, 4, 6, 4, 4],
+                           ProblemOptions(scene=sp.scene, n_points=30))
+    pw = pb.pointwise()
+    rows = pb._point_rows(np.linspace(0.0, 1.0, 17)).T
+    A, b, _ = pw._affine(rows)
+    A2, b2 = pw._q_affine.map(rows.shape[1])(rows)
+    A2 = np.asarray(A2).reshape(-1, rows.shape[1], pw.n).transpose(1, 0, 2)
+    np.testing.assert_allclose(A, A2, atol=1e-12)
+    np.testing.assert_allclose(b, np.asarray(b2).T, atol=1e-12)

@@ -144,12 +144,25 @@ class PointwiseNLP:
     # ------------------------------------------------------------------ external rows
     def _affine(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A (K, dof, n), b (K, dof) of q = A x + b at the points of ``rows`` (one column
-        each), and which of them have a q that moves with x."""
-        count = rows.shape[1]
-        A, b = self._q_affine.map(count)(rows)
-        A = np.asarray(A).reshape(-1, count, self.n).transpose(1, 0, 2)
-        b = np.asarray(b).T
-        return A, b, np.abs(A).reshape(count, -1).max(axis=1) > 0
+        each), and which of them have a q that moves with x. Read off the spline rows:
+        joint j's q is ``r . [q0, knots, qT, T qd0, T qdT]`` (see the problem's _v_expr),
+        so its knots' columns are the rows' middle entries, T's the boundary velocities'
+        (a test checks it against CasADi's Jacobian of q)."""
+        pb, count = self.problem, rows.shape[1]
+        A = np.zeros((count, pb.robot.dof, self.n))
+        b = np.zeros((count, pb.robot.dof))
+        task = pb.task
+        i = col = 0
+        for j, (basis, nk) in enumerate(zip(pb.bases, pb.n_knots, strict=True)):
+            m = basis.n + 3
+            r0 = rows[i:i + m]
+            A[:, j, col:col + nk] = r0[1:nk + 1].T
+            A[:, j, pb.t_index] = (r0[nk + 2] * task.start_velocity[j]
+                                   + r0[nk + 3] * task.end_velocity[j])
+            b[:, j] = r0[0] * task.start_position[j] + r0[nk + 1] * task.end_position[j]
+            i += 3 * m
+            col += nk
+        return A, b, np.abs(A).reshape(count, -1).max(axis=1) > 1e-12
 
     def _external(self, x: np.ndarray, affine, shrink: float, gradient: bool,
                   fixed_constant: bool):
