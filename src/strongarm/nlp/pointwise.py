@@ -170,20 +170,23 @@ class PointwiseNLP:
         (K, n_ext, n). ``fixed_constant``: points whose q does not move get in-bounds
         constants (the NLP), else their true values (the checks)."""
         A, b, moves = affine
-        Q = np.einsum("kdn,n->kd", A, x) + b
+        # the NLP's points whose q cannot move (t = 0 and T, unused slots) are constants:
+        # not measured
+        idx = np.flatnonzero(moves) if fixed_constant else np.arange(A.shape[0])
+        Q = np.einsum("kdn,n->kd", A[idx], x) + b[idx]
         vals, jacs = [], []
         for e in self.external:
             out = e.evaluate(Q, shrink, gradient)
             d, G = out if gradient else (out, None)
             vals.append(d)
             if gradient:
-                jacs.append(np.einsum("krd,kdn->krn", G, A))
-        v = np.concatenate(vals, axis=1)
-        J = np.concatenate(jacs, axis=1) if gradient else None
-        if fixed_constant and not moves.all():
-            v[~moves] = self._centre[self.n_sym:]
-            if gradient:
-                J[~moves] = 0.0
+                jacs.append(np.einsum("krd,kdn->krn", G, A[idx]))
+        v = np.tile(self._centre[self.n_sym:], (A.shape[0], 1))
+        v[idx] = np.concatenate(vals, axis=1)
+        J = None
+        if gradient:
+            J = np.zeros((A.shape[0], self.n_ext, self.n))
+            J[idx] = np.concatenate(jacs, axis=1)
         return v, J
 
     def _point_affine(self, p: np.ndarray):
@@ -191,8 +194,10 @@ class PointwiseNLP:
         A, b, mv = self._affine_base
         if not self.n_slots:
             return A, b, mv
-        As, bs, ms = self._affine(self._slots(p)[0])
-        return np.concatenate([A, As]), np.concatenate([b, bs]), np.concatenate([mv, ms])
+        rows, on = self._slots(p)
+        As, bs, ms = self._affine(rows)
+        return (np.concatenate([A, As]), np.concatenate([b, bs]),
+                np.concatenate([mv, ms & (on > 0.5)]))
 
     def _with_external(self, c: np.ndarray, x, p, jac=None):
         """The compiled rows ``c`` (n_sym, P) and their Jacobian (P, n_sym, n) with the

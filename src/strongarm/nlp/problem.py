@@ -55,7 +55,9 @@ class ProblemOptions:
     ``n_points`` is N, the evenly spaced constraint points (None: :func:`default_points`,
     the paper's 100 up to 10 splines, 10 per spline beyond); ``knot_points`` adds every
     joint's interior knot times to them (False: the paper's N points only);
-    ``refine_slots`` is the number of extra points refinement may add without a rebuild.
+    ``refine_slots`` is the number of extra points refinement may add without a rebuild
+    (default 24; 60 for a URDF arm in a scene, whose clearance dips between the points
+    in clutter need more of them).
     """
 
     n_points: int | None = None
@@ -64,7 +66,7 @@ class ProblemOptions:
     energy_weight: float = defaults.ENERGY_WEIGHT
     min_duration: float = 0.01
     max_duration: float = defaults.MAX_DURATION
-    refine_slots: int = 24
+    refine_slots: int | None = None
     knot_points: bool = True
     breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
     payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
@@ -93,7 +95,8 @@ class ProblemOptions:
             v = getattr(self, label)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{label} must be finite and > 0 kg, got {v}")
-        if int(self.refine_slots) != self.refine_slots or self.refine_slots < 0:
+        if self.refine_slots is not None and (int(self.refine_slots) != self.refine_slots
+                                              or self.refine_slots < 0):
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
         if self.payload_range is not None:
             check_payload_range(self.payload_range)
@@ -134,6 +137,10 @@ def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
     return allt[keep]
 
 
+SLOTS = 24  # refinement points (NLP parameters)
+SCENE_SLOTS = 60  # for a URDF arm in a scene
+
+
 class TrajectoryProblem:
     """Paper eq. (4) for one robot, task and set of limits.
 
@@ -172,6 +179,11 @@ class TrajectoryProblem:
             need = 1 + (task.start_acceleration is not None) + (task.end_acceleration is not None)
             if min(self.n_splines) < need:
                 raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
+        if self.options.refine_slots is None:
+            from ..model.robots.planar import PlanarArm
+
+            meshes = self.options.scene is not None and not isinstance(robot, PlanarArm)
+            self.options = replace(self.options, refine_slots=SCENE_SLOTS if meshes else SLOTS)
         self.auto_points = self.options.n_points is None
         if self.auto_points:
             self.options = replace(self.options, n_points=default_points(self.n_splines))

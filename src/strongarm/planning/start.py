@@ -120,9 +120,11 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         new = new[:max(room, 0)]
         slots.extend(new)
         # Each round moves the maxima a little; from the second round (or with no room left)
-        # also shrink the limits by 1.5 x what is still violated.
+        # also shrink the limits by 1.5 x what is still violated -- a relative excess: a
+        # mesh clearance dip (in cm) is left to the points added where it is
         if not new or refinements >= 1:
-            margin += 1.5 * viol
+            margin += 1.5 * (max([v for k, v in check.by_kind.items() if k != "clearance"]
+                                 + [0.0]) if problem.external_constraints else viol)
         if margin >= 0.5:
             break
         refinements += 1
