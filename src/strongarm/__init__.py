@@ -69,6 +69,11 @@ _API: dict[str, tuple[str, str]] = {
     "track": ("planning.tracking", "track"),
     "TrackingResult": ("planning.tracking", "TrackingResult"),
     "robustness": ("planning.tracking", "robustness"),
+    "plan_path": ("planning.path", "plan_path"),
+    "time_path": ("planning.path", "time_path"),
+    "JointPath": ("planning.path", "JointPath"),
+    "TimedPath": ("planning.path", "TimedPath"),
+    "PathNotFound": ("planning.path", "PathNotFound"),
     "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
@@ -138,6 +143,10 @@ __all__ = [
     "max_payload_interval",
     "paper_task",
     "payload_curve",
+    "plan_path",
+    "JointPath",
+    "TimedPath",
+    "PathNotFound",
     "plot",
     "plot_payload_curve",
     "plot_tracking",
@@ -147,6 +156,7 @@ __all__ = [
     "solve",
     "solve_effort_bound",
     "solve_time_optimal",
+    "time_path",
     "track",
     "verify",
     "view",
@@ -177,6 +187,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .nlp.problem import ProblemOptions, TrajectoryProblem
     from .nlp.solvers import SolverOptions
     from .planning.budget import Budget
+    from .planning.path import JointPath, PathNotFound, TimedPath, plan_path, time_path
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
     from .planning.tracking import TrackingResult, robustness, track

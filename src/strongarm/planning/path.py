@@ -195,7 +195,7 @@ class JointPath:
         return f"{found}; {self.total_s:.2f} s in all, margin {1000 * self.margin_m:g} mm"
 
     def to_dict(self) -> dict:
-        """JSON-ready form."""
+        """JSON-ready form (rad, m, s)."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if not f.name.startswith("_")}
         d["phases"] = {k: dict(v) for k, v in self.phases.items()}
         d["notes"] = list(self.notes)
