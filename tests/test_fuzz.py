@@ -374,8 +374,10 @@ def payload_argv():
            "--out": st.sampled_from(OUT_BAD),
            "--csv": st.sampled_from(["c.txt", "nodir/c.csv", "dir.csv"]),
            "--plot": st.sampled_from(["p.gif", "nodir/p.png", "dir.png"])}
-    combos = [("--method", "bisect", "--durations", "1,2"), ("--csv", "c.csv"),
-              ("--plot", "p.png")]
+    # --csv / --plot need --durations, which needs --method nlp: with bisect the pair is
+    # invalid whether or not a valid --durations came before it
+    combos = [("--method", "bisect", "--durations", "1,2"),
+              ("--method", "bisect", "--csv", "c.csv"), ("--method", "bisect", "--plot", "p.png")]
     return cmd_spec("payload", SPEC_BAD, base, ok, bad, combos)
 
 
