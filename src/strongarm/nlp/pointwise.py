@@ -135,10 +135,6 @@ class PointwiseNLP:
                                 "payload": pb.n_x - 1}.get(pb.options.objective)
         self.objective_sign = -1.0 if pb.options.objective == "payload" else 1.0
         self._centre = pb._slot_centre
-        # q = A x + b at a point, from its spline rows (q is affine in x)
-        q_sym = pb._q_point(xs, rs)
-        self._q_affine = ca.Function("q_affine", [rs], [ca.densify(ca.jacobian(q_sym, xs)),
-                                                        ca.substitute(q_sym, xs, 0 * xs)])
         self._affine_base = self._affine(pb._base_rows) if self.n_ext else None
 
     # ------------------------------------------------------------------ external rows
