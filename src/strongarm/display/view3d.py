@@ -227,7 +227,7 @@ def _visual_parts(robot, notes: list[str]) -> tuple[list[_Part], set[str]]:
     none, and a note, when its meshes cannot be read."""
     import pinocchio as pin
 
-    from ..model.scene.arm import _package_dirs
+    from ..model.scene.arm import _package_dirs, reduced_geometry
 
     path = Path(robot.urdf_path)
     full = pin.buildModelFromUrdf(str(path))
@@ -238,20 +238,7 @@ def _visual_parts(robot, notes: list[str]) -> tuple[list[_Part], set[str]]:
         notes.append(f"the URDF's visual meshes could not be read ({exc}); every link is "
                      "drawn with the certificate's shapes")
         return [], set()
-    ids = [full.getJointId(j) for j in robot.joint_names]
-    q_ref = pin.neutral(full)
-    for j, value in robot.fixed_positions.items():
-        jm = full.joints[full.getJointId(j)]
-        if jm.nq == 2:
-            q_ref[jm.idx_q:jm.idx_q + 2] = (math.cos(value), math.sin(value))
-        else:
-            q_ref[jm.idx_q] = value
-    lock = [i for i in range(1, full.njoints) if i not in ids]
-    if lock:
-        reduced, geoms = pin.buildReducedModel(full, [vis_full], lock, q_ref)
-        vis = geoms[0]
-    else:
-        reduced, vis = full, vis_full
+    reduced, vis = reduced_geometry(robot, full, vis_full)
     parts, links = [], set()
     order: list[str] = []
     for go in vis.geometryObjects:

@@ -389,6 +389,41 @@ def _prims_of(go) -> tuple[list[Prim], str]:
                      "does not support (boxes, spheres, cylinders, capsules and meshes)")
 
 
+def reduced_geometry(robot, full, geom_full):
+    """The robot's Pinocchio model and a geometry model of its URDF, reduced alike: the
+    joints it does not actuate locked at its ``fixed_positions`` (else their neutral
+    value).
+
+    Parameters
+    ----------
+    robot : URDFRobot
+        Its ``joint_names`` and ``fixed_positions``.
+    full : pinocchio.Model
+        The URDF's whole model.
+    geom_full : pinocchio.GeometryModel
+        A geometry model of ``full`` (collision or visual).
+
+    Returns
+    -------
+    pinocchio.Model, pinocchio.GeometryModel
+    """
+    import pinocchio as pin
+
+    ids = [full.getJointId(j) for j in robot.joint_names]
+    q_ref = pin.neutral(full)
+    for j, value in robot.fixed_positions.items():
+        jm = full.joints[full.getJointId(j)]
+        if jm.nq == 2:
+            q_ref[jm.idx_q:jm.idx_q + 2] = (math.cos(value), math.sin(value))
+        else:
+            q_ref[jm.idx_q] = value
+    lock = [i for i in range(1, full.njoints) if i not in ids]
+    if not lock:
+        return pin.Model(full), geom_full
+    model, geoms = pin.buildReducedModel(full, [geom_full], lock, q_ref)
+    return model, geoms[0]
+
+
 def _urdf_bodies(robot, scene: Scene):
     import pinocchio as pin
 
@@ -400,20 +435,7 @@ def _urdf_bodies(robot, scene: Scene):
     except Exception as exc:  # a mesh that is not found, or cannot be read
         raise InputError(f"URDF {str(path)!r}: could not load its collision geometry: "
                          f"{exc}") from None
-    ids = [full.getJointId(j) for j in robot.joint_names]
-    q_ref = pin.neutral(full)
-    for j, value in robot.fixed_positions.items():
-        jm = full.joints[full.getJointId(j)]
-        if jm.nq == 2:
-            q_ref[jm.idx_q:jm.idx_q + 2] = (math.cos(value), math.sin(value))
-        else:
-            q_ref[jm.idx_q] = value
-    lock = [i for i in range(1, full.njoints) if i not in ids]
-    if lock:
-        model, geoms = pin.buildReducedModel(full, [geom_full], lock, q_ref)
-        geom_robot = geoms[0]
-    else:
-        model, geom_robot = pin.Model(full), geom_full
+    model, geom_robot = reduced_geometry(robot, full, geom_full)
     assert list(model.names)[1:] == list(robot.joint_names), list(model.names)
     links = {f.name: int(f.parentJoint) for f in model.frames
              if f.type == pin.FrameType.BODY}
