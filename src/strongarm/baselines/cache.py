@@ -100,20 +100,60 @@ def lookup(robot, task, limits, guesses: int = 0) -> float | None:
     return None if data is None else float(data["duration"])
 
 
+def baseline_scene(robot, scene):
+    """The scene the direct baselines of ``robot`` can keep, and what they leave out.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    scene : Scene or None
+
+    Returns
+    -------
+    tuple
+        ``(scene or None, note or None)``: a planar arm's scene is kept (CasADi shapes);
+        a URDF arm's is not (its exact meshes are measured outside CasADi), and the note
+        says so in words.
+    """
+    from ..model.robots.planar import PlanarArm
+
+    if scene is None or isinstance(robot, PlanarArm):
+        return scene, None
+    return None, ("the direct baselines (time-optimal T, minimum-effort bound) ignore this "
+                  "URDF arm's scene: its meshes are measured outside CasADi")
+
+
+def scene_key(scene) -> dict:
+    """The scene's part of a key's settings: nothing without one (older entries stay
+    valid).
+
+    Parameters
+    ----------
+    scene : Scene or None
+
+    Returns
+    -------
+    dict
+    """
+    return {} if scene is None else {"scene": scene.to_dict()}
+
+
 def time_optimal(robot, task, limits, intervals: int = 100,
                  guesses: int = TIME_OPTIMAL_GUESSES, seed: int = 0,
                  samples: int = TIME_OPTIMAL_SAMPLES, use_cache: bool = True,
-                 jobs: int | None = None, progress=None, refine: bool = True) -> dict:
+                 jobs: int | None = None, progress=None, refine: bool = True,
+                 scene=None) -> dict:
     """The time-optimal result as JSON (verified or not: see ``success``), from the cache
     (an entry of at least ``guesses`` guesses) or computed (and cached).
 
     ``refine=False`` (a seed's need): the best direct solution of the guesses, without
     mesh doubling and Bang-bang switching times (they cost more than a few guesses);
     kept apart from the refined baselines, and a refined entry serves it too.
+    ``scene``: a planar arm's scene, kept clear by the margin (part of the key).
     """
     from .timeoptimal import solve_time_optimal
 
-    settings = {"intervals": int(intervals), "seed": int(seed)}
+    settings = {"intervals": int(intervals), "seed": int(seed)} | scene_key(scene)
     kinds = [settings] if refine else [settings, settings | {"refine": False}]
     if use_cache:
         for kind in kinds:
@@ -122,7 +162,7 @@ def time_optimal(robot, task, limits, intervals: int = 100,
                 return hit
     res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
                              seed=seed, jobs=jobs, progress=progress, refine_mesh=refine,
-                             bangbang=refine)
+                             bangbang=refine, scene=scene)
     data = res.to_dict(samples)
     store(robot, task, limits, data, **kinds[-1])
     return data
@@ -147,13 +187,14 @@ def unit_limits(limits):
 
 
 def cached_effort_bound(robot, task, limits, max_duration: float, guesses: int = 0,
-                        seed: int = 0, intervals: int = 100, samples: int = 201
-                        ) -> dict | None:
+                        seed: int = 0, intervals: int = 100, samples: int = 201,
+                        scene=None) -> dict | None:
     """The cached minimum-effort bound (see :func:`effort_bound`) from at least
     ``guesses`` guesses, or None: never computed here."""
     m, unit = unit_limits(limits)
     hit = load(robot, task, unit, "effort", verified=False, guesses=guesses,
-               max_duration=float(max_duration), seed=int(seed), intervals=int(intervals))
+               max_duration=float(max_duration), seed=int(seed), intervals=int(intervals),
+               **scene_key(scene))
     if hit is None or len(hit.get("t", [])) < samples:
         return None
     return _relative(hit, limits, m)
@@ -169,7 +210,8 @@ def _relative(data: dict, limits, m: float) -> dict:
 
 def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_GUESSES,
                  seed: int = 0, intervals: int = 100, samples: int = 201,
-                 use_cache: bool = True, jobs: int | None = None, progress=None) -> dict:
+                 use_cache: bool = True, jobs: int | None = None, progress=None,
+                 scene=None) -> dict:
     """The minimum-effort bound as JSON (with its best distinct direct solutions under
     ``candidates``), from the cache (an entry of at least ``guesses`` guesses) or
     computed (and cached).
@@ -178,20 +220,21 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
     answer scales: s times the given limits is s / m times those), so limits of the
     same shape -- 50 %/75 % and 100 %/150 % of static effort, every level of the second
     analysis -- share one computation and one answer. ``limit_scale`` values returned
-    are relative to ``limits``.
+    are relative to ``limits``. ``scene``: a planar arm's scene, kept clear by the
+    margin (part of the key).
     """
     from .effortbound import solve_effort_bound
 
     if use_cache:
         hit = cached_effort_bound(robot, task, limits, max_duration, guesses, seed,
-                                  intervals, samples)
+                                  intervals, samples, scene)
         if hit is not None:
             return hit
     m, unit = unit_limits(limits)
     res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
                              n_intervals=intervals, guesses=guesses, seed=seed,
-                             jobs=jobs, progress=progress)
+                             jobs=jobs, progress=progress, scene=scene)
     data = res.to_dict(samples)
     store(robot, task, unit, data, "effort", max_duration=float(max_duration),
-          seed=int(seed), intervals=int(intervals))
+          seed=int(seed), intervals=int(intervals), **scene_key(scene))
     return _relative(data, limits, m)

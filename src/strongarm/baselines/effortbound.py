@@ -42,11 +42,14 @@ from .transcription import (
     MIN_DURATION,
     DirectSolution,
     default_jobs,
+    motion_clearance,
+    scene_clearance,
     simulate_torques,
     solve_direct,
 )
 
 DEFAULT_HORIZON = defaults.EFFORT_HORIZON  # s: the effort objective's default max_duration
+CLEARANCE_CHECK_SAMPLES = 4001  # times at which a scene's clearance of the motion is checked
 CANDIDATES = 3  # distinct local minima kept as seeds for the spline NLP
 # Guesses swing back and forth up to this many times: the least effort often pumps
 # energy into the swing (T1 within 5 s: 0.15 from 16 single-swing guesses, 0.07 found)
@@ -73,7 +76,8 @@ class EffortBoundResult(OptimizeResult):
         limits, carry every grid node to the next within 1e-4 (rad, rad/s) when
         simulated interval by interval (see the module notes).
     status : int
-        0 success; 1 no guess converged; 2 a node mismatch too large.
+        0 success; 1 no guess converged; 2 a node mismatch too large; 3 the motion
+        inside a scene's margin.
     message : str
     fun, limit_scale : float
         The scale s (fraction of the given limits; 1 = the limits themselves).
@@ -99,6 +103,9 @@ class EffortBoundResult(OptimizeResult):
         The best solution and up to two more distinct local minima (s or T 1 % apart),
         best first: seeds for the spline NLP.
     wall_time_s : float
+    clearance : dict or None
+        With a scene: ``clearance_m`` (m, the planner's shapes), ``pair``, ``time_s``
+        (s), ``margin_m`` and ``samples`` of the verified motion; None without one.
     """
 
     def sample(self, k: int = 201) -> dict:
@@ -134,6 +141,7 @@ class EffortBoundResult(OptimizeResult):
              "n_intervals": int(self.n_intervals),
              "mesh_history": [[int(n), float(s)] for n, s in self.mesh_history],
              "guesses": self.guesses, "wall_time_s": float(self.wall_time_s),
+             "clearance": self.get("clearance"),
              "robot": self._robot.describe(), "task": self._task.to_dict(),
              "limits": self._limits.to_dict(),
              "units": {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
@@ -173,8 +181,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        jobs: int | None = None, compile: bool = True,
                        ipopt_options: Mapping | None = None,
                        trajectories: Sequence = (),
-                       progress: bool | Callable[[str], None] | None = None
-                       ) -> EffortBoundResult:
+                       progress: bool | Callable[[str], None] | None = None,
+                       scene=None) -> EffortBoundResult:
     """The least limit scale at which some torque history performs the task in time.
 
     Parameters
@@ -214,6 +222,11 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
         bound is then at most about their scale.
     progress : callable, optional
         Called with a short text after every solver stage.
+    scene : Scene, optional
+        A planar arm's scene: every checked pair keeps its margin (rows at the nodes,
+        raised where the motion dips between them), checked on the interval-by-interval
+        simulation at :data:`CLEARANCE_CHECK_SAMPLES` times. A URDF arm's scene is
+        refused (its meshes are not CasADi expressions).
 
     Returns
     -------
@@ -237,6 +250,7 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
         notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
                      "limits are ignored")
     h = float(max_duration)
+    clear = scene_clearance(robot, scene, task)
     extra = [_resampled(robot, traj, n_intervals) for traj in trajectories
              if traj.duration <= h]
     run = solve_direct(robot, task, limits, objective="effort", n_intervals=n_intervals,
@@ -246,7 +260,7 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
                        rel_tol=rel_tol, max_intervals=max_intervals, max_step=MAX_STEP,
                        ipopt_options=_IPOPT | dict(ipopt_options or {}), jobs=jobs,
                        compile=compile, extra_guesses=extra,
-                       progress=reporter(progress))
+                       progress=reporter(progress), scene=scene)
     notes.extend(run.notes)
     sol: DirectSolution = run.solution
     scale = exact_scale(sol.torques, limits)
@@ -259,9 +273,18 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
     defect = max(float(np.max(sim.defects)) if sim.defects.size else 0.0, ends)
     open_loop = float(np.max(np.abs(simulate_torques(robot, x0, sol.times, applied)
                                     .final_state - xf)))
+    clearance = None
+    if clear is not None:
+        gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
+        clearance = {"clearance_m": gap, "pair": pair, "time_s": t_gap,
+                     "margin_m": clear.geometry.margin, "samples": CLEARANCE_CHECK_SAMPLES}
     if not run.converged:
         status, ok = 1, False
         notes.insert(0, f"no direct solve converged ({guesses} guesses)")
+    elif clearance is not None and gap < clear.geometry.margin:
+        status, ok = 3, False
+        notes.insert(0, f"the motion comes {1000 * gap:.2f} mm close ({pair}), inside the "
+                     f"scene's margin {1000 * clear.geometry.margin:g} mm")
     elif not defect <= DEFECT_TOLERANCE:
         status, ok = 2, False
         notes.insert(0, f"node mismatch {defect:.3g} exceeds {DEFECT_TOLERANCE:g} "
@@ -285,7 +308,7 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
         max_defect=defect, open_loop_error=open_loop, n_intervals=sol.n,
         mesh_history=run.mesh_history,
         guesses=run.guesses, candidates=distinct, wall_time_s=time.perf_counter() - t_start,
-        x=np.r_[applied.ravel(), sol.duration])
+        x=np.r_[applied.ravel(), sol.duration], clearance=clearance)
     for k, v in (("_simulation", sim), ("_robot", robot), ("_task", task),
                  ("_limits", limits), ("_direct", sol)):
         object.__setattr__(res, k, v)

@@ -51,7 +51,9 @@ from .transcription import (
     Simulation,
     default_jobs,
     ipopt_settings,
+    motion_clearance,
     rk4_function,
+    scene_clearance,
     simulate_torques,
     solve_direct,
 )
@@ -60,6 +62,7 @@ MAX_DURATION = 20.0  # s, upper bound on T
 STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
 TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
+CLEARANCE_CHECK_SAMPLES = 4001  # times at which a scene's clearance of the motion is checked
 # The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
 # for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
 # It counts iterations, never seconds: which guesses converge must not depend on the
@@ -81,7 +84,7 @@ class TimeOptimalResult(OptimizeResult):
         in every coordinate and the torques are within the limits.
     status : int
         0 success; 1 no solver run converged; 2 verified end-state error too large;
-        3 torques outside the limits.
+        3 torques outside the limits; 4 the motion inside a scene's margin.
     message : str
         What was done (Bang-bang refinement or direct solution, and why) and any failure.
     x : ndarray
@@ -119,6 +122,10 @@ class TimeOptimalResult(OptimizeResult):
     wall_time_s : float
         Wall-clock time of the whole computation (s; same name as in
         :class:`~strongarm.planning.result.TrajectoryResult`).
+    clearance : dict or None
+        With a scene: the smallest pair distance of the verified motion
+        (``clearance_m``, m; the planner's shapes), its ``pair`` and ``time_s`` (s), the
+        scene's ``margin_m`` and the number of ``samples`` checked; None without one.
     """
 
     def __repr__(self) -> str:
@@ -189,6 +196,7 @@ class TimeOptimalResult(OptimizeResult):
             "task": self._task.to_dict(),
             "robot": self._robot.describe(),
             "paper_duration": paper_duration(self._robot, self._task, self._limits),
+            "clearance": self.get("clearance"),
             "units": {"t": "s", "duration": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2",
                       "tau": "N*m", "switch_times": "s", "arcs": "s",
                       "final_state_error": "rad (positions), rad/s (velocities)",
@@ -451,8 +459,8 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                        bangbang_steps: int = 1000,
                        ipopt_options: Mapping | None = None, jobs: int | None = None,
                        compile: bool = True,
-                       progress: bool | Callable[[str], None] | None = None
-                       ) -> TimeOptimalResult:
+                       progress: bool | Callable[[str], None] | None = None,
+                       scene=None) -> TimeOptimalResult:
     """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
 
     Parameters
@@ -502,6 +510,13 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         robot); False: CasADi's VM (same results, slower).
     progress : callable, optional
         Called with a short text after every solver stage.
+    scene : Scene, optional
+        A planar arm's scene: the trajectory keeps every checked pair its margin apart
+        (rows at the grid nodes, raised where the motion dips between them; the Bang-bang
+        form is kept only if its simulated motion keeps the margin too). The verified
+        motion is checked at :data:`CLEARANCE_CHECK_SAMPLES` times with the planner's
+        shapes (never farther than the true ones). A URDF arm's scene (exact meshes,
+        not CasADi expressions) is refused: its time-optimal baseline ignores the scene.
 
     Returns
     -------
@@ -541,13 +556,14 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     dof = robot.dof
     x0 = np.r_[task.start_position, task.start_velocity]
     xf = np.r_[task.end_position, task.end_velocity]
+    clear = scene_clearance(robot, scene, task)
 
     run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
                        guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
                        refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
                        substeps=substeps,
                        ipopt_options=_GUESS_IPOPT | dict(ipopt_options or {}), jobs=jobs,
-                       compile=compile, progress=say)
+                       compile=compile, progress=say, scene=scene)
     converged, current, history, tried = run.converged, run.solution, run.mesh_history, \
         run.guesses
     notes.extend(run.notes)
@@ -606,6 +622,15 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
                          "solution kept")
 
     # ---- 3. verification
+    if final_segments is not None and clear is not None:
+        sim_bb = simulate_torques(robot, x0, final_segments.boundaries, final_segments.torques)
+        gap, _pair, _t = motion_clearance(robot, clear, sim_bb, CLEARANCE_CHECK_SAMPLES)
+        if gap < clear.geometry.margin:
+            notes.insert(0, f"the Bang-bang form comes {1000 * gap:.2f} mm close in the "
+                         f"scene (margin {1000 * clear.geometry.margin:g} mm): its switch "
+                         "times ignore the scene; the direct solution is kept")
+            final_segments, method = None, "direct"
+            nit = direct.iterations
     if final_segments is not None:
         duration = float(final_segments.durations.sum())
         structures = _structures_from_segments(final_segments, dof, limits, min_arc=MIN_ARC)
@@ -633,8 +658,19 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     span = limits.torque_upper - limits.torque_lower
     excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),
                        np.max((limits.torque_lower - applied) / span)))
+    clearance = None
+    if clear is not None:
+        gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
+        clearance = {"clearance_m": gap, "pair": pair, "time_s": t_gap,
+                     "margin_m": clear.geometry.margin,
+                     "samples": CLEARANCE_CHECK_SAMPLES}
     if not converged:
         status_code, ok = 1, False
+    elif clearance is not None and clearance["clearance_m"] < clear.geometry.margin:
+        status_code, ok = 4, False
+        notes.insert(0, f"the motion comes {1000 * clearance['clearance_m']:.2f} mm close "
+                     f"({clearance['pair']}), inside the scene's margin "
+                     f"{1000 * clear.geometry.margin:g} mm")
     elif final_error > STATE_TOLERANCE:
         status_code, ok = 2, False
         notes.insert(0, f"verified end-state error {final_error:.3g} exceeds "
@@ -645,6 +681,12 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     else:
         status_code, ok = 0, True
     notes.append(f"T = {duration:.6f} s, verified end-state error {final_error:.2e}")
+    if clearance is not None:
+        notes.append(f"clearance {1000 * clearance['clearance_m']:.2f} mm >= margin "
+                     f"{1000 * clear.geometry.margin:g} mm at {CLEARANCE_CHECK_SAMPLES} "
+                     "times of the simulated motion (planner's shapes)" if ok else
+                     f"clearance {1000 * clearance['clearance_m']:.2f} mm at "
+                     f"{CLEARANCE_CHECK_SAMPLES} times")
     result = TimeOptimalResult(
         success=ok, status=status_code, message="; ".join(notes), x=x, nit=nit,
         fun=duration, duration=duration, method=method,
@@ -652,7 +694,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         arcs=[list(st.arcs) for st in structures], final_state_error=final_error,
         final_state=sim.final_state, torque_excess=excess,
         direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
-        guesses=tried, wall_time_s=time.perf_counter() - start_time)
+        guesses=tried, wall_time_s=time.perf_counter() - start_time, clearance=clearance)
     object.__setattr__(result, "_direct", direct)
     object.__setattr__(result, "_simulation", sim)
     object.__setattr__(result, "_robot", robot)

@@ -51,6 +51,7 @@ from ..model.task import Task
 OBJECTIVES = ("time", "effort")
 MIN_DURATION = 0.01  # s, lower bound on T
 MIN_SCALE, MAX_SCALE = 1e-4, 1e3  # bounds of the effort objective's limit scale
+SPEED_EPS = 1e-3  # rad/s: smooths |qd| in the clearance rows' reach term
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _NLPSOL_OPTIONS = {"print_time", "record_time", "expand", "error_on_fail", "verbose",
                    "show_eval_warnings"}
@@ -142,11 +143,15 @@ class ShootingNLP:
         of this robot and grid); False or no compiler: CasADi's VM (same results).
     max_iter : int
         IPOPT's iteration cap.
+    scene : Scene, optional
+        Keep every checked pair of the scene apart at the interior grid nodes (rows of
+        :class:`strongarm.nlp.clearance.ClearanceConstraint`: a planar arm's CasADi
+        shapes, m); each node's bound is given at :meth:`solve`.
     """
 
     def __init__(self, robot: RobotModel, n: int, substeps: int, objective: str = "time",
                  ipopt_options: Mapping | None = None, compile: bool = False,
-                 max_iter: int = 3000):
+                 max_iter: int = 3000, scene=None):
         if objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
         dof = robot.dof
@@ -171,9 +176,26 @@ class ShootingNLP:
         else:
             f = T
         self.n_eq = 2 * dof * (n + 2)  # continuity, start and end states
+        self.clearance = None
+        if scene is not None:
+            from ..nlp.clearance import ClearanceConstraint
+
+            clear = ClearanceConstraint(robot, scene)
+            if clear.n_rows:
+                self.clearance = clear
+                # the interior nodes only (the task's end postures are checked beforehand),
+                # each keeping what the arm can cover in half an interval at its speed on
+                # top of the margin: at the nodes alone the optimum tunnels through an
+                # obstacle between two of them (T then doubled with every doubling of N)
+                d = clear.distance_function.map(n - 1)(X[:dof, 1:-1])
+                speed = ca.sqrt(X[dof:, 1:-1] ** 2 + SPEED_EPS ** 2)
+                reach = 0.5 * (T / n) * ca.mtimes(ca.DM(clear.levers()).T, speed)
+                g.append(ca.vec(d - ca.repmat(reach, clear.n_rows, 1)))
         nlp = {"x": ca.vertcat(*w), "f": f, "g": ca.vertcat(*g), "p": p}
         opts = ipopt_settings(ipopt_options, max_iter)
         name = f"shooting_{objective}_{n}"
+        if self.clearance is not None:  # the compiled library holds the scene's shapes
+            name += "_scene_" + _scene_tag(scene)
         self.compiled = False
         self.solver = None
         if compile:
@@ -185,15 +207,23 @@ class ShootingNLP:
             self.solver = ca.nlpsol(name, "ipopt", nlp, opts)
         self.nw = nlp["x"].shape[0]
 
+    @property
+    def n_clearance(self) -> int:
+        """Clearance rows per interior node (0 without a scene)."""
+        return 0 if self.clearance is None else self.clearance.n_rows
+
     def solve(self, task: Task, limits: Limits, states: np.ndarray, torques: np.ndarray,
               duration: float, duration_bounds: tuple[float, float],
               limit_scale: float | None = None,
-              velocity_cap: float | None = None) -> DirectSolution:
+              velocity_cap: float | None = None,
+              clearance_lift: np.ndarray | None = None) -> DirectSolution:
         """Solve from a guess: node states (N+1, 2 dof), torques (N, dof) N*m, T (s).
 
         ``duration_bounds`` (s) bound T; ``limit_scale`` is the effort objective's
         initial s (default: the guess's largest torque over its limit);
-        ``velocity_cap`` (rad/s) bounds every joint speed at the nodes.
+        ``velocity_cap`` (rad/s) bounds every joint speed at the nodes;
+        ``clearance_lift`` (N - 1,) m raises the clearance bound of each interior node
+        above the scene's margin (plus the planner's allowance).
         """
         n, dof = self.n, self.dof
         scale = limits.torque_range()
@@ -227,6 +257,10 @@ class ShootingNLP:
             w0.append([np.clip(limit_scale, MIN_SCALE, MAX_SCALE)])
             lbg += [np.full(n * dof, -np.inf), np.zeros(n * dof)]
             ubg += [np.zeros(n * dof), np.full(n * dof, np.inf)]
+        if self.clearance is not None:
+            lift = np.zeros(n - 1) if clearance_lift is None else np.asarray(clearance_lift)
+            lbg.append(np.repeat(self.clearance.lower + lift, self.n_clearance))
+            ubg.append(np.full((n - 1) * self.n_clearance, np.inf))
         with watching():  # IPOPT swallows Ctrl-C: raised here instead of a failed solve
             sol = self.solver(x0=np.concatenate(w0), p=p, lbx=np.concatenate(lbw),
                               ubx=np.concatenate(ubw), lbg=np.concatenate(lbg),
@@ -241,6 +275,15 @@ class ShootingNLP:
             limit_scale=float(w[-1]) if self.objective == "effort" else 1.0,
             status=str(stats["return_status"]), iterations=int(stats["iter_count"]),
             infeasibility=float(np.max(np.abs(g))) if g.size else 0.0)
+
+
+def _scene_tag(scene) -> str:
+    """A short hash of a scene's description (its compiled library's and cache's name)."""
+    import hashlib
+    import json
+
+    blob = json.dumps(scene.to_dict(), sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
 def default_substeps(n: int, horizon: float, max_step: float | None = None) -> int:
@@ -349,6 +392,7 @@ class GuessJob:
     duration_bounds: tuple[float, float]
     ipopt_options: dict | None
     compile: bool
+    scene: object = None  # a Scene: clearance rows at the nodes (planar arms)
 
 
 _NLPS: dict[tuple, ShootingNLP] = {}
@@ -356,12 +400,13 @@ _NLPS: dict[tuple, ShootingNLP] = {}
 
 def _nlp_for(job: GuessJob) -> ShootingNLP:
     key = (id(job.robot), job.robot.name, job.n, job.substeps, job.objective,
-           repr(sorted((job.ipopt_options or {}).items())), job.compile)
+           repr(sorted((job.ipopt_options or {}).items())), job.compile,
+           None if job.scene is None else _scene_tag(job.scene))
     if key not in _NLPS:
         if len(_NLPS) > 8:
             _NLPS.clear()
         _NLPS[key] = ShootingNLP(job.robot, job.n, job.substeps, job.objective,
-                                 job.ipopt_options, compile=job.compile)
+                                 job.ipopt_options, compile=job.compile, scene=job.scene)
     return _NLPS[key]
 
 
@@ -487,6 +532,68 @@ def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
                       solutions=sols, final_state=x, defects=np.asarray(defects))
 
 
+def scene_clearance(robot, scene, task):
+    """The clearance rows of a planar arm's scene, for the direct baselines.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    scene : Scene or None
+    task : Task
+        Its end postures must keep the planner's bound.
+
+    Returns
+    -------
+    ClearanceConstraint or None
+        None without a scene or without a checked pair.
+
+    Raises
+    ------
+    ValueError
+        For a URDF arm's scene (its meshes are not CasADi expressions), or (InputError)
+        an end posture closer than the bound.
+    """
+    if scene is None:
+        return None
+    from ..model.robots.planar import PlanarArm
+    from ..nlp.clearance import ClearanceConstraint
+
+    if not isinstance(robot, PlanarArm):
+        raise ValueError("the direct baselines take a planar arm's scene only: a URDF arm's "
+                         "clearance is measured on its meshes, outside CasADi; solve this "
+                         "baseline without the scene (and say so)")
+    clear = ClearanceConstraint(robot, scene)
+    if not clear.n_rows:
+        return None
+    clear.check_postures(task)
+    return clear
+
+
+def motion_clearance(robot, clear, sim: Simulation, samples: int
+                     ) -> tuple[float, str, float]:
+    """Smallest smoothed pair distance of a simulated motion at equally spaced times.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    clear : ClearanceConstraint
+    sim : Simulation
+    samples : int
+        Times from 0 to T inclusive.
+
+    Returns
+    -------
+    tuple
+        The distance (m; the planner's shapes, never above the true one), its pair
+        (``"a / b"``) and its time (s).
+    """
+    t = np.linspace(0.0, float(sim.boundaries[-1]), int(samples))
+    q = sim.evaluate(t, robot.forward_dynamics_reference())[0]
+    d = clear.distances(q)
+    i, k = np.unravel_index(int(np.argmin(d)), d.shape)
+    return float(d[i, k]), clear.pair_label(int(k)), float(t[i])
+
+
 # ============================================================================ the direct stage
 @dataclass
 class DirectRun:
@@ -511,7 +618,7 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
                  substeps: int | None = None, max_step: float | None = None,
                  ipopt_options: Mapping | None = None, jobs: int = 1,
                  compile: bool = True, extra_guesses: Sequence[tuple] = (),
-                 progress: Callable[[str], None] | None = None) -> DirectRun:
+                 progress: Callable[[str], None] | None = None, scene=None) -> DirectRun:
     """Solve the direct problem from ``guesses`` guesses, then double the grid.
 
     ``extra_guesses`` are ``(states (N+1, 2 dof), torques (N, dof) N*m, T s)`` on the
@@ -522,6 +629,11 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
     compiled); the best converged one is warm-started on grids twice as fine until the
     objective (T, or s) changes by less than ``rel_tol`` or N would exceed
     ``max_intervals``. ``max_step`` (s) caps the RK4 step over the longest T allowed.
+
+    With a ``scene`` (a planar arm's), the nodes keep every checked pair the scene's
+    margin apart, and between the nodes too: where the motion integrated from a node
+    dips below the margin within its interval (:func:`interval_clearance`), the bounds of
+    that interval's nodes rise by the dip and the solve is repeated from its solution.
     """
     say = progress or (lambda _m: None)
     t_hi = float(duration_bounds[1])
@@ -534,7 +646,7 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
     specs = (guess_specs(int(guesses), t_est, robot.dof, seed, t_factors, harmonics)
              if guesses else [])
     job = GuessJob(robot, task, limits, n, steps(n), objective, tuple(duration_bounds),
-                   dict(ipopt_options) if ipopt_options else None, compile)
+                   dict(ipopt_options) if ipopt_options else None, compile, scene)
     sols = solve_guesses(job, specs, jobs, progress) if specs else []
     for states, torques, t_guess in extra_guesses:
         specs.append({"kind": "given", "T": float(t_guess)})
@@ -559,7 +671,7 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
             if k not in fine:  # one warm-started solve per grid: CasADi's VM suffices
                 # a small initial barrier keeps IPOPT near the warm start
                 warm = dict(ipopt_options or {}) | {"mu_init": 1e-6}
-                fine[k] = ShootingNLP(robot, k, steps(k), objective, warm)
+                fine[k] = ShootingNLP(robot, k, steps(k), objective, warm, scene=scene)
             states, torques = refine_grid(current, rk4_function(robot, steps(current.n)))
             new = fine[k].solve(task, limits, states, torques, current.duration,
                                 duration_bounds, current.limit_scale)
@@ -579,4 +691,77 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
                     >= rel_tol:
                 notes.append(f"mesh refinement reached max_intervals={max_intervals} "
                              f"before the objective changed by less than {rel_tol:g}")
+    nlp = fine.get(current.n) or _nlp_for(job)
+    if converged and nlp.clearance is not None:
+        current, ok = _clear_between_nodes(nlp, current, task, limits, duration_bounds,
+                                           rk4_function(robot, steps(current.n)), say)
+        converged = ok
+        if not ok:
+            notes.append("the scene's margin was not kept between the nodes after "
+                         f"{CLEARANCE_ROUNDS} rounds of raised node bounds")
     return DirectRun(current, converged, tried, history, notes, good)
+
+
+CLEARANCE_SAMPLES = 16  # per interval, where the motion between two nodes is checked
+CLEARANCE_ROUNDS = 6  # re-solves with raised node bounds at most
+
+
+def interval_clearance(nlp: ShootingNLP, sol: DirectSolution, step: ca.Function
+                       ) -> np.ndarray:
+    """Smallest smoothed pair distance (m; never above the true one, see
+    :mod:`strongarm.nlp.clearance`) on each interval of a direct solution: at its two
+    nodes and at :data:`CLEARANCE_SAMPLES` - 1 times between, the state integrated from
+    the interval's first node under its torque (``step``: the NLP's RK4 steps).
+
+    Parameters
+    ----------
+    nlp : ShootingNLP
+        The NLP with a scene (``nlp.clearance``).
+    sol : DirectSolution
+        Its solution.
+    step : casadi.Function
+        ``(x, tau, h) -> x(h)`` (:func:`rk4_function`).
+
+    Returns
+    -------
+    ndarray
+        (N,) m.
+    """
+    n, dof = sol.n, sol.torques.shape[1]
+    dist = nlp.clearance.distance_function.map(n + 1)
+    node = np.asarray(dist(sol.states[:, :dof].T)).min(axis=0)
+    worst = np.minimum(node[:-1], node[1:])
+    h = sol.duration / n
+    move = step.map(n)
+    inner = nlp.clearance.distance_function.map(n)
+    for frac in np.arange(1, CLEARANCE_SAMPLES) / CLEARANCE_SAMPLES:
+        x = np.asarray(move(sol.states[:-1].T, sol.torques.T, np.full((1, n), frac * h)))
+        worst = np.minimum(worst, np.asarray(inner(x[:dof])).min(axis=0))
+    return worst
+
+
+def _clear_between_nodes(nlp, current, task, limits, duration_bounds, step, say
+                         ) -> tuple[DirectSolution, bool]:
+    """Raise the node bounds of every interval that dips below the margin, re-solve."""
+    margin = nlp.clearance.geometry.margin
+    lift = np.zeros(current.n - 1)
+    for _round in range(CLEARANCE_ROUNDS + 1):
+        worst = interval_clearance(nlp, current, step)
+        short = np.flatnonzero(worst < margin)
+        if short.size == 0:
+            return current, True
+        if _round == CLEARANCE_ROUNDS:
+            break
+        deficit = nlp.clearance.lower - worst[short]
+        for i, dd in zip(short, deficit, strict=True):  # interval i: nodes i and i + 1
+            for node in (i, i + 1):
+                if 1 <= node <= current.n - 1:
+                    lift[node - 1] += dd
+        new = nlp.solve(task, limits, current.states, current.torques, current.duration,
+                        duration_bounds, current.limit_scale, clearance_lift=lift)
+        say(f"direct N={new.n}, node clearance raised on {short.size} intervals: "
+            f"{new.status}, T={new.duration:.6f} s")
+        if not new.converged:
+            break
+        current = new
+    return current, False

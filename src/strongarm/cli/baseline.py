@@ -13,7 +13,7 @@ from .. import defaults
 
 
 def register(sub) -> None:
-    from ._args import add_problem_args, add_solver_args
+    from ._args import add_problem_args, add_scene_args, add_solver_args
 
     p = sub.add_parser("bangbang", help="time-optimal (Bang-bang) trajectory under the torque "
                                         "limits, or the least effort of any torque history",
@@ -24,8 +24,13 @@ def register(sub) -> None:
                                    "effort: the least scale s of the torque limits at which "
                                    "a piecewise-constant torque history does the task within "
                                    "--max-duration, the bound for `strongarm solve "
-                                   "--objective effort`.")
+                                   "--objective effort`. A planar arm's scene (a spec's "
+                                   "[scene], the scene options) is kept clear by its "
+                                   "margin; a URDF arm's is not (said in the output).")
+    p.add_argument("spec", nargs="?", help="optional TOML spec file (robot, limits, task, "
+                                           "[scene])")
     add_problem_args(p, None)
+    add_scene_args(p)
     p.add_argument("--objective", choices=("time", "effort"), default="time",
                    help="time: minimise T (s); effort: minimise the limit scale s")
     p.add_argument("--max-duration", type=float, default=None,
@@ -65,12 +70,42 @@ def _setup(args):
     return robot, task, limits
 
 
+def _bangbang_inputs(args):
+    """Robot, task, limits and the scene the baselines keep (with the note of what they
+    leave out) of ``strongarm bangbang``: from a spec or the options."""
+    from ..baselines.cache import baseline_scene
+    from ._args import build_scene, positive_int, spec_inputs
+
+    spec = None
+    if getattr(args, "spec", None):
+        spec = spec_inputs(args, {})
+        robot, task, limits = spec.robot, spec.task, spec.limits
+        positive_int("--samples", args.samples, 2)
+    else:
+        robot, task, limits = _setup(args)
+    scene = build_scene(args, robot, spec.scene if spec is not None else None)
+    kept, note = baseline_scene(robot, scene)
+    return robot, task, limits, kept, note
+
+
+def _scene_line(data: dict, note: str | None) -> list[str]:
+    """The summary's clearance line (a kept scene) or the note (one left out)."""
+    if note:
+        return [f"  scene                {note}"]
+    cc = data.get("clearance")
+    if not cc:
+        return []
+    return [f"  clearance            {1000 * cc['clearance_m']:.3g} mm (margin "
+            f"{1000 * cc['margin_m']:g} mm), {cc['pair']} at t = {cc['time_s']:.4g} s, at "
+            f"{cc['samples']} times of the simulated motion (planner's shapes)"]
+
+
 def cmd_bangbang(args: argparse.Namespace) -> int:
     from ..baselines.cache import time_optimal
     from ..files.atomic import write_json
     from ._args import EXIT_NOT_FOUND, InputError, check_out, positive_int
 
-    robot, task, limits = _setup(args)
+    robot, task, limits, scene, note = _bangbang_inputs(args)
     positive_int("--intervals", args.intervals, 4)
     positive_int("--seed", args.seed, 0)
     if args.guesses is not None:
@@ -79,12 +114,14 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     check_out(args.out, "--out", (".json",))
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     if args.objective == "effort":
-        return _effort_bound(args, robot, task, limits, jobs)
+        return _effort_bound(args, robot, task, limits, jobs, scene, note)
     if args.max_duration is not None:
         raise InputError("--max-duration applies to --objective effort only (the time-optimal "
                          "T is searched up to 20 s)")
     data = time_optimal(robot, task, limits, args.intervals, args.guesses or 64, args.seed,
-                        args.samples, use_cache=False, jobs=jobs)
+                        args.samples, use_cache=False, jobs=jobs, scene=scene)
+    if note:
+        data["scene_note"] = note
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
@@ -99,6 +136,8 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if data.get("paper_duration"):
         print(f"  paper (§3.3)         {data['paper_duration']:.2f} s")
     print(f"  final state error    {data.get('final_state_error')}")
+    for line in _scene_line(data, note):
+        print(line)
     for j, sw in enumerate(data.get("switch_times") or []):
         print(f"  switches, joint {j + 1}   " + ", ".join(f"{t:.4f}" for t in sw) + " s")
     if args.out:
@@ -106,7 +145,7 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     return 0 if data["success"] else EXIT_NOT_FOUND
 
 
-def _effort_bound(args, robot, task, limits, jobs) -> int:
+def _effort_bound(args, robot, task, limits, jobs, scene=None, note=None) -> int:
     from ..baselines.cache import effort_bound
     from ..baselines.effortbound import DEFAULT_HORIZON
     from ..files.atomic import write_json
@@ -117,7 +156,10 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
     if not (horizon == horizon and 0.02 < horizon < float("inf")):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {horizon}")
     data = effort_bound(robot, task, limits, horizon, args.guesses or BOUND_GUESSES,
-                        args.seed, args.intervals, args.samples, use_cache=False, jobs=jobs)
+                        args.seed, args.intervals, args.samples, use_cache=False, jobs=jobs,
+                        scene=scene)
+    if note:
+        data["scene_note"] = note
     if args.out:
         write_json(args.out, data)
     if args.plot and data.get("t"):
@@ -129,6 +171,8 @@ def _effort_bound(args, robot, task, limits, jobs) -> int:
     print(f"  limit scale s        {data['limit_scale']:.6g} of the given torque limits, for "
           f"any torque history found (T = {data['duration']:.4f} s <= {horizon:g} s)")
     print(f"  node mismatch        {data['max_defect']:.3g} (rad, rad/s), interval by interval")
+    for line in _scene_line(data, note):
+        print(line)
     if args.out:
         print(f"  result               {args.out}")
     return 0 if data["success"] else EXIT_NOT_FOUND

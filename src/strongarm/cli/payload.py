@@ -7,11 +7,11 @@ import argparse
 import numpy as np
 
 from .. import defaults
-from .solve import add_robustness, robustness_lines
+from .solve import add_robustness, add_scene, robustness_lines, scene_lines
 
 
 def register(sub) -> None:
-    from ._args import add_problem_args
+    from ._args import add_moveit_args, add_problem_args, add_scene_args
 
     p = sub.add_parser(
         "payload", help="largest payload (kg) for which the task is feasible",
@@ -24,7 +24,9 @@ def register(sub) -> None:
                     "default controller) with its payload 5 % lighter and 5 % heavier than "
                     "found (--around: at the interval's two ends, with the midpoint's "
                     "feed-forward); the largest tracking error (rad) and the saturated "
-                    "samples are printed and stored (robustness in the JSON).")
+                    "samples are printed and stored (robustness in the JSON). A spec's "
+                    "[scene] (and the scene options) hold for every plan tried: the "
+                    "answer's plan is certified clear of it.")
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot with payload "
                                            "frame, limits, task, [solve] settings)")
     add_problem_args(p, None)
@@ -64,6 +66,8 @@ def register(sub) -> None:
     p.add_argument("--plot", help="with --durations: plot payload against the bound on T "
                                   "(.png/.pdf/.svg)")
     p.add_argument("--no-progress", action="store_true")
+    add_scene_args(p)
+    add_moveit_args(p)
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
 
 
@@ -85,7 +89,9 @@ def cmd_payload(args: argparse.Namespace) -> int:
         EXIT_NOT_FOUND,
         InputError,
         build_robot,
+        build_scene,
         build_task,
+        check_moveit_args,
         check_out,
         parse_limits,
         parse_splines,
@@ -96,6 +102,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
     if args.payload:
         raise InputError("--payload is what this command finds; do not give it")
     args.init = None
+    check_moveit_args(args)
+    spec = None
     if args.spec:
         spec = spec_inputs(args, SPEC_OPTIONS)
         robot, task, limits = spec.robot, spec.task, spec.limits
@@ -140,7 +148,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     splines = parse_splines(str(args.splines), robot.dof)
-    opts = ProblemOptions(n_points=args.points, max_duration=max_duration)
+    scene = build_scene(args, robot, spec.scene if spec is not None else None)
+    opts = ProblemOptions(n_points=args.points, max_duration=max_duration, scene=scene)
     init = args.init or "seeded"
     progress = not args.no_progress
     if args.around is not None:
@@ -150,6 +159,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
                       progress=progress, method=args.method, init=init)
     data = res.to_dict(args.samples)
     data["method"] = args.method
+    add_scene(data, scene, robot, data.get("trajectory") or {})
     add_robustness(data, res.trajectory, spec=bool(args.spec), heaviest=True)
     curve = None
     if durations is not None:
@@ -158,20 +168,28 @@ def cmd_payload(args: argparse.Namespace) -> int:
                               max_mass=args.max_mass, progress=progress, init=init)
         data["curve"] = curve.to_list()
         data["curve_time_optimal_duration_s"] = curve.time_optimal_duration
+        if curve.time_optimal_note:
+            data["curve_time_optimal_note"] = curve.time_optimal_note
     ratio = "null (static capacity is 0)" if res.ratio is None else f"{res.ratio:.3f}"
     how = ("payload mass as a decision variable" if args.method == "nlp"
            else f"bisection, resolution {100 * res.resolution:g} %")
     print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)")
-    print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}")
+    print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}"
+          + (" (at rest along the straight joint-space path, which the scene does not "
+             "constrain)" if scene is not None else ""))
     print(f"ratio              {ratio}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
               f"{bool(res.trajectory.success)} (with the payload attached)")
     print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} "
           f"{'stages' if args.method == 'nlp' else 'probes'}")
+    for line in scene_lines(data):
+        print(line)
     for line in robustness_lines(data, "", 18):
         print(line)
     if curve is not None:
+        if curve.time_optimal_note:
+            print(f"\nnote: {curve.time_optimal_note}")
         print("\nbound on T (s)  x T_opt   max payload (kg)   T (s)    verified")
         for pnt in curve.points:
             rel = pnt["max_duration_x_time_optimal"]
@@ -216,12 +234,15 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
                                starts=args.starts, seed=args.seed, jobs=jobs,
                                resolution=args.resolution, progress=progress, init=init)
     data = res.to_dict(args.samples)
+    add_scene(data, opts.scene, robot, data.get("trajectory") or {})
     add_robustness(data, res.trajectory, spec=bool(args.spec))
     print(f"payload interval   {res.message}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
               f"{bool(res.trajectory.success)} at both ends of the interval")
     print(f"wall time          {res.wall_time_s:.1f} s, {len(res.probes)} probes")
+    for line in scene_lines(data):
+        print(line)
     for line in robustness_lines(data, "", 18):
         print(line)
     if args.out:

@@ -231,6 +231,31 @@ def summary(res, data: dict) -> str:
 
 
 
+def add_scene(data: dict, scene, robot, plan: dict | None = None) -> None:
+    """Add the scene (its description and the arm's geometry) and the certified
+    clearance of ``plan`` (default ``data`` itself: its ``verification``) to a result's
+    JSON ``data``; nothing without a scene."""
+    if scene is None:
+        return
+    from ..model.scene.arm import arm_geometry
+
+    data["scene"] = scene.to_dict() | {"geometry": arm_geometry(robot, scene).describe()}
+    cc = ((data if plan is None else plan).get("verification") or {}).get("clearance") or {}
+    data["clearance_m"] = cc.get("clearance_m")
+    data["clearance_pair"] = cc.get("pair")
+    data["clearance_time_s"] = cc.get("time_s")
+    data.setdefault("units", {})["clearance_m"] = "m"
+
+
+def scene_lines(data: dict) -> list[str]:
+    """The scene's lines of ``strongarm payload``'s summary (its plan under
+    ``trajectory``), in its 19-column layout."""
+    plan = data.get("trajectory") or {}
+    lines = _clearance_lines({"scene": data.get("scene"),
+                              "verification": plan.get("verification")})
+    return [f"{line[2:23].strip():<19}{line[23:]}" for line in lines]
+
+
 def _clearance_lines(data: dict) -> list[str]:
     """The scene's lines of the summary: certified clearance, closest pair, what was not
     checked."""
@@ -313,12 +338,6 @@ def cmd_solve(args) -> int:
     attach_bounds(res)
     if not res.success:
         res["why"] = explain_failure(res, jobs=jobs)
-        if scene is not None:
-            why = res.get("why") or ""
-            res["why"] = (why + "; " if why else "") + (
-                "these bounds ignore the scene, which keeps "
-                f"{scene.margin * 1000:g} mm between every checked pair and may be what "
-                "blocks this task (solve without it, or with --no-self-collision, to tell)")
     data = res.to_dict(samples=args.samples)
     if spec is not None:
         data["spec"] = str(spec.path)
@@ -326,15 +345,7 @@ def cmd_solve(args) -> int:
             data["input_notes"] = list(spec.notes)
         if spec.moveit:
             data["moveit"] = dict(spec.moveit)
-    if scene is not None:
-        from ..model.scene.arm import arm_geometry
-
-        data["scene"] = scene.to_dict() | {"geometry": arm_geometry(robot, scene).describe()}
-        cc = (data.get("verification") or {}).get("clearance") or {}
-        data["clearance_m"] = cc.get("clearance_m")
-        data["clearance_pair"] = cc.get("pair")
-        data["clearance_time_s"] = cc.get("time_s")
-        data["units"]["clearance_m"] = "m"
+    add_scene(data, scene, robot)
     add_robustness(data, res, "--no-robustness" if args.no_robustness else None,
                    spec=spec is not None)
     return emit(res, data, args)

@@ -63,6 +63,32 @@ class ClearanceConstraint:
         """Rows per point: one per pair."""
         return len(self.geometry.pairs)
 
+    @property
+    def distance_function(self) -> ca.Function:
+        """``q -> d``: the smoothed pair distances (m) as a CasADi function of the joint
+        positions (rad), for other transcriptions (the direct baselines)."""
+        return self._distances
+
+    def levers(self) -> np.ndarray:
+        """Per joint, a bound (m per rad; 1 for a prismatic joint) on how fast any point
+        of the arm's checked bodies moves per unit of that joint's speed, whatever the
+        posture: the chain of joint offsets down to the body plus the reach of its
+        shapes. ``sum(levers * |qd|)`` bounds how fast any pair distance changes (m/s)."""
+        model = self.geometry.model
+        out = np.zeros(model.njoints - 1)
+        for b in self.geometry.bodies:
+            if b.obstacle or b.joint == 0:
+                continue
+            reach = max((float(np.linalg.norm(pr.p)) + pr.radius() for pr in b.prims),
+                        default=0.0)
+            k, chain = b.joint, 0.0
+            while k > 0:
+                prismatic = "P" in model.joints[k].shortname()
+                out[k - 1] = max(out[k - 1], 1.0 if prismatic else chain + reach)
+                chain += float(np.linalg.norm(model.jointPlacements[k].translation))
+                k = int(model.parents[k])
+        return out
+
     def distances_sym(self, q) -> ca.SX:
         """The smoothed signed distance (m) of every pair at symbolic positions ``q``."""
         geo = self.geometry
@@ -181,6 +207,12 @@ class MeshClearance:
     def n_rows(self) -> int:
         """Rows per point: one per pair."""
         return len(self.geometry.pairs)
+
+    @property
+    def distance_function(self) -> ca.Function:
+        """``q -> d``: the smoothed pair distances (m) as a CasADi function of the joint
+        positions (rad), for other transcriptions (the direct baselines)."""
+        return self._distances
 
     def bounds(self, task=None) -> tuple[list[float], list[float], list[tuple[str, int]]]:
         """Lower and upper bounds and kinds of the rows at one point (m).

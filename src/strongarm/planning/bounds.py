@@ -25,14 +25,24 @@ def _budget(res, budget: Budget | None) -> Budget:
 
 
 def effort_bound_data(robot, task, limits, max_duration: float, budget: Budget | None = None,
-                      compute: bool = False, jobs: int | None = None) -> dict | None:
+                      compute: bool = False, jobs: int | None = None,
+                      scene=None) -> dict | None:
     """The effort bound's JSON for these inputs: cached (from at least as many guesses as
     ``budget`` affords; any, when it affords none), else computed with those guesses if
-    ``compute`` and the budget affords some; else None."""
+    ``compute`` and the budget affords some; else None. ``scene``: a planar arm's scene
+    the bound keeps clear (:func:`strongarm.baselines.cache.baseline_scene`)."""
     guesses = (budget or Budget.full()).bound_guesses
     if compute and guesses:
-        return cache.effort_bound(robot, task, limits, max_duration, guesses, jobs=jobs)
-    return cache.cached_effort_bound(robot, task, limits, max_duration, guesses)
+        return cache.effort_bound(robot, task, limits, max_duration, guesses, jobs=jobs,
+                                  scene=scene)
+    return cache.cached_effort_bound(robot, task, limits, max_duration, guesses,
+                                     scene=scene)
+
+
+def problem_scene(problem):
+    """The scene a problem's direct baselines keep (a planar arm's) and the note of what
+    they leave out (a URDF arm's): :func:`strongarm.baselines.cache.baseline_scene`."""
+    return cache.baseline_scene(problem.robot, problem.options.scene)
 
 
 def attach_bounds(res, compute: bool = False, jobs: int | None = None,
@@ -62,10 +72,13 @@ def attach_bounds(res, compute: bool = False, jobs: int | None = None,
         return
     budget = _budget(res, budget)
     robot, task, limits = pb.robot, pb.task, pb.limits
+    scene, left_out = problem_scene(pb)
+    if left_out and pb.options.objective in ("time", "effort"):
+        res["bounds_note"] = left_out
     if pb.effort:
         h = pb.options.max_duration
         found = []
-        data = effort_bound_data(robot, task, limits, h, budget, compute, jobs)
+        data = effort_bound_data(robot, task, limits, h, budget, compute, jobs, scene)
         if data is not None and data.get("success"):
             found.append((float(data["limit_scale"]), float(data["duration"]), "guesses"))
         if polish if polish is not None else (robot.dof <= TRANSCRIPTION_MAX_DOF
@@ -73,7 +86,7 @@ def attach_bounds(res, compute: bool = False, jobs: int | None = None,
             from ..baselines.effortbound import solve_effort_bound
 
             own = solve_effort_bound(robot, task, limits, max_duration=h, guesses=0,
-                                     trajectories=[res.trajectory], jobs=1)
+                                     trajectories=[res.trajectory], jobs=1, scene=scene)
             if own.success:
                 found.append((own.limit_scale, own.duration, "smooth solution"))
         if found:
@@ -84,9 +97,10 @@ def attach_bounds(res, compute: bool = False, jobs: int | None = None,
             res["effort_bound_ratio"] = float(res["limit_scale"]) / s
     elif pb.options.objective == "time":
         guesses = budget.time_optimal_guesses
-        data = (cache.time_optimal(robot, task, limits, guesses=guesses, jobs=jobs)
+        data = (cache.time_optimal(robot, task, limits, guesses=guesses, jobs=jobs,
+                                   scene=scene)
                 if compute else cache.load(robot, task, limits, guesses=guesses,
-                                           intervals=100, seed=0))
+                                           intervals=100, seed=0, **cache.scene_key(scene)))
         if data is not None and data.get("success"):
             res["time_optimal_duration"] = float(data["duration"])
             res["time_optimal_ratio"] = res.trajectory.duration / float(data["duration"])
@@ -119,6 +133,13 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
     info = res.get("seed_info") or {}
     skipped = list(info.get("skipped") or [])
     horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
+    scene, left_out = problem_scene(pb)
+    kept = (f", keeping the scene's {1000 * scene.margin:g} mm" if scene is not None
+            else "")
+    if left_out:
+        parts.append(left_out + f", and the scene, which keeps {1000 * pb.options.scene.margin:g}"
+                     " mm between every checked pair, may be what blocks this task (solve "
+                     "without it, or with --no-self-collision, to tell)")
     if pb.effort:
         if skipped:
             parts.append(budget.over(skipped, bound_hint(pb.options.max_duration, pb.robot)))
@@ -130,20 +151,21 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
                      f"{fastest:.4g} s (strongarm bangbang)")
         return "; ".join(parts)
     compute = compute and pb.robot.dof <= TRANSCRIPTION_MAX_DOF
-    data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, budget, compute, jobs)
+    data = effort_bound_data(pb.robot, pb.task, pb.limits, horizon, budget, compute, jobs,
+                             scene)
     if data is not None and data.get("success"):
         s = float(data["limit_scale"])
         if s > 1.0:
-            parts.append(f"out of reach for any torque history found within {horizon:g} s: "
-                         f"the least found needs {s:.3g} x the torque limits (strongarm "
-                         f"bangbang --objective effort --max-duration {horizon:g})")
+            parts.append(f"out of reach for any torque history found within {horizon:g} s"
+                         f"{kept}: the least found needs {s:.3g} x the torque limits "
+                         f"(strongarm bangbang --objective effort --max-duration {horizon:g})")
         else:
             smooth = info.get("effort_scale")
             why = (f"; the smoothest found with {n} splines needs {smooth:.3g} x the limits"
                    if smooth is not None else "")
-            parts.append(f"physically within reach: a torque history within {horizon:g} s "
-                         f"needs only {s:.3g} x the torque limits, so the spline search did "
-                         f"not find one{why}: try more splines")
+            parts.append(f"physically within reach: a torque history within {horizon:g} s"
+                         f"{kept} needs only {s:.3g} x the torque limits, so the spline "
+                         f"search did not find one{why}: try more splines")
     elif data is not None:
         parts.append(f"no torque history within {horizon:g} s was found either "
                      f"({data.get('message', '')[:120]})")

@@ -239,14 +239,15 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
     info: dict = {"effort_scale": None, "time_optimal": None, "effort_horizon": None,
                   "bound_scale": None, "skipped": []}
     tx = use_transcription(problem, transcription)
+    scene = cache.baseline_scene(robot, problem.options.scene)[0]
     if problem.effort:
         if tx:
             h = problem.options.max_duration
             _say(progress, f"minimum-effort torque histories of {task.name} within {h:g} s "
                            f"({budget.bound_guesses} guesses; cached after the first run)")
             data = (cache.effort_bound(robot, task, limits, h, budget.bound_guesses,
-                                       jobs=jobs) if budget.computes_bound
-                    else cache.cached_effort_bound(robot, task, limits, h))
+                                       jobs=jobs, scene=scene) if budget.computes_bound
+                    else cache.cached_effort_bound(robot, task, limits, h, scene=scene))
             if data is None:
                 info["skipped"].append(f"the seeds from the minimum-effort bound within "
                                        f"{h:g} s")
@@ -287,7 +288,9 @@ def time_optimal_seeds(problem: TrajectoryProblem, jobs: int = 1, progress: bool
                    f"({budget.time_optimal_guesses} guesses; cached after the first run)")
     data = cache.time_optimal(problem.robot, problem.task, problem.limits,
                               guesses=budget.time_optimal_guesses, jobs=jobs,
-                              refine=budget.refine)
+                              refine=budget.refine,
+                              scene=cache.baseline_scene(problem.robot,
+                                                         problem.options.scene)[0])
     nodes = data.get("direct") or {}  # the direct solution's nodes, verified or not
     info = {"time_optimal": None}
     if nodes.get("t") and data.get("status") != 1:  # 1: no direct solve converged
@@ -317,7 +320,9 @@ def effort_seeds(problem: TrajectoryProblem,
     horizon = min(DEFAULT_HORIZON, problem.options.max_duration)
     if tx:  # the cheap answers first: a cached bound, or none affordable
         pb = problem
-        bound = cache.cached_effort_bound(pb.robot, pb.task, pb.limits, horizon)
+        bound = cache.cached_effort_bound(pb.robot, pb.task, pb.limits, horizon,
+                                          scene=cache.baseline_scene(pb.robot,
+                                                                     pb.options.scene)[0])
         if bound is not None and bound.get("success") and bound["limit_scale"] > 1.0:
             # no torque history found does the task within the limits: no spline will
             return [], {"effort_horizon": horizon, "effort_scale": None,

@@ -224,10 +224,13 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
                 starts_x.append(pp.with_x_of(bare, np.asarray(o.x)))
             if len(starts_x) >= max(4, starts // 2):
                 break
+    # random knots in a mesh scene's clutter start in collision and almost never leave it:
+    # there the payload NLP starts from the unloaded plans (collision-free paths) only
+    own = 0 if pp.external_constraints and starts_x else starts
     if progress:
-        reporter(progress)(f"payload NLP: {len(starts_x)} warm starts + {starts} random "
+        reporter(progress)(f"payload NLP: {len(starts_x)} warm starts + {own} random "
                            f"starts")
-    res = solve(pp, starts=starts, seed=seed, jobs=jobs, solver=solver, init="random",
+    res = solve(pp, starts=own, seed=seed, jobs=jobs, solver=solver, init="random",
                 guesses=starts_x, progress=False)
     # polish: the best few re-solved from where they ended (the refinement's extra points
     # and margins of their first solve are dropped), while that still gains
@@ -274,8 +277,10 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
     def feasible(m: float, guess: np.ndarray | None) -> TrajectoryResult:
         pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
         guesses = [guess] if guess is not None else []
+        # a mesh scene's starts are collision-free paths (init "seeded")
+        init = "seeded" if pb.external_constraints else "continuation"
         res = solve(pb, starts=starts, seed=seed, jobs=jobs, solver=solver,
-                    init="continuation", guesses=guesses, progress=False)
+                    init=init, guesses=guesses, progress=False)
         probes.append({"mass_kg": m, "success": bool(res.success),
                        "duration": res.duration if res.success else None,
                        "wall_time_s": res.wall_time_s})
@@ -476,6 +481,7 @@ class PayloadCurve:
     time_optimal_duration: float | None
     wall_time_s: float = 0.0
     results: list[PayloadResult] = field(default_factory=list, repr=False)
+    time_optimal_note: str = ""  # what the time-optimal T leaves out (a URDF arm's scene)
 
     def to_list(self) -> list[dict]:
         """The curve as JSON-ready rows (``max_duration_s``, ``max_payload_kg``, ...).
@@ -544,11 +550,14 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
     """
     t0 = time.perf_counter()
     items = [d if isinstance(d, tuple) else (float(d), False) for d in durations]
-    t_opt = None
+    t_opt, note = None, ""
     if any(rel for _, rel in items):
-        from ..baselines.cache import time_optimal
+        from ..baselines.cache import baseline_scene, time_optimal
 
-        bb = time_optimal(with_payload_mass(robot, 0.0), task, limits, jobs=jobs)
+        scene, left_out = baseline_scene(robot, (options or ProblemOptions()).scene)
+        note = left_out or ""
+        bb = time_optimal(with_payload_mass(robot, 0.0), task, limits, jobs=jobs,
+                          scene=scene)
         if not bb.get("success"):
             raise ValueError("durations relative to the time-optimal T (x suffix) need the "
                              "unloaded time-optimal trajectory, which was not found: "
@@ -586,7 +595,7 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
                                                                     and tr.success)})
         prev = r
     return PayloadCurve(points, float(cap_why[0]), cap_why[1], t_opt,
-                        time.perf_counter() - t0, results)
+                        time.perf_counter() - t0, results, note)
 
 
 def _mass_scale(robot: RobotModel) -> float:
