@@ -114,7 +114,7 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
                 options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                 starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
                 max_mass: float = 1e3, progress=False, method: str = "nlp",
-                init: str = "seeded") -> PayloadResult:
+                init: str = "seeded", scene=None) -> PayloadResult:
     """Largest verified payload mass (kg) for ``task`` under ``limits``.
 
     Parameters
@@ -156,6 +156,11 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
         feasibility search per probe.
     init : {"seeded", "random", "continuation"}
         Initialisation of the unloaded time problem (``"nlp"``).
+    scene : Scene, optional
+        The cell every plan tried keeps clear by its margin (replaces
+        ``options.scene``); the answer's plan is certified clear of it. The static
+        capacity is along the straight joint-space path, which the scene does not
+        constrain.
 
     Returns
     -------
@@ -165,6 +170,7 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    options = _with_scene(options, scene)
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     if not (np.isfinite(max_mass) and max_mass > 0):
@@ -174,6 +180,13 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
                                 jobs, resolution, max_mass, progress, init)
     return _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed,
                                jobs, resolution, max_mass, progress)
+
+
+def _with_scene(options: ProblemOptions | None, scene) -> ProblemOptions | None:
+    """``options`` with ``scene`` in place of its own (unchanged without one)."""
+    if scene is None:
+        return options
+    return replace(options or ProblemOptions(), scene=scene)
 
 
 def _ratio(mass: float, cap: float) -> float | None:
@@ -205,7 +218,9 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
         bare = TrajectoryProblem(with_payload_mass(robot, 0.0), task, limits, n_splines,
                                  replace(opts, objective="time"))
         if progress:
-            reporter(progress)(f"unloaded time problem: {starts} random starts ({init})")
+            kind = ("starts from collision-free paths" if bare.external_constraints
+                    and init == "seeded" else f"random starts ({init})")
+            reporter(progress)(f"unloaded time problem: {starts} {kind}")
         r0 = solve(bare, starts=starts, seed=seed, jobs=jobs, solver=solver, init=init,
                    progress=False)
         probes.append({"stage": "unloaded", "mass_kg": 0.0, "success": bool(r0.success),
@@ -365,7 +380,7 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
                          n_splines=6, options: ProblemOptions | None = None,
                          solver: SolverOptions | None = None, starts: int = 4, seed: int = 0,
                          jobs: int = 1, resolution: float = 0.01, progress=False,
-                         init: str = "seeded") -> PayloadIntervalResult:
+                         init: str = "seeded", scene=None) -> PayloadIntervalResult:
     """The widest payload interval ``[nominal - w, nominal + w]`` one plan is certified
     for: the dual of the payload-interval plan (``ProblemOptions.payload_range``).
 
@@ -401,6 +416,9 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
         Initialisation of the first probe (the nominal mass); later probes start from
         the last certified plan and random starts.
 
+    scene : Scene, optional
+        The cell the plan keeps clear by its margin (replaces ``options.scene``).
+
     Returns
     -------
     PayloadIntervalResult
@@ -415,7 +433,7 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     t0 = time.perf_counter()
-    opts = options or ProblemOptions()
+    opts = _with_scene(options, scene) or ProblemOptions()
     probes: list[dict] = []
     best: dict = {}
 
@@ -527,7 +545,7 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
                   durations: Sequence[float | tuple[float, bool]], n_splines=6,
                   options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                   starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
-                  progress=False, init: str = "seeded") -> PayloadCurve:
+                  progress=False, init: str = "seeded", scene=None) -> PayloadCurve:
     """The heaviest certified payload for each upper bound on the duration T.
 
     Bounds are taken in increasing order; each payload NLP starts from the previous
@@ -541,14 +559,17 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
     durations : sequence of float or (float, bool)
         Upper bounds on T (s), or ``(k, True)`` for k times the unloaded time-optimal T
         (:func:`parse_durations`).
-    n_splines, options, solver, starts, seed, jobs, max_mass, progress, init
-        As for :func:`max_payload` (method ``"nlp"``).
+    n_splines, options, solver, starts, seed, jobs, max_mass, progress, init, scene
+        As for :func:`max_payload` (method ``"nlp"``). With a URDF arm's scene the
+        unloaded time-optimal T (for an ``x`` suffix) ignores the scene
+        (``time_optimal_note`` says so).
 
     Returns
     -------
     PayloadCurve
     """
     t0 = time.perf_counter()
+    options = _with_scene(options, scene)
     items = [d if isinstance(d, tuple) else (float(d), False) for d in durations]
     t_opt, note = None, ""
     if any(rel for _, rel in items):
