@@ -180,3 +180,27 @@ class TestBaselineScene:
         with pytest.raises(ValueError, match="planar arm's scene only"):
             solve_time_optimal(robot, task, robot.default_limits(), guesses=1,
                                scene=sa.Scene(floor=-0.3))
+
+
+@pytest.mark.slow
+def test_ur5_payload_answer_is_clear_of_its_pedestal(tmp_path):
+    """``strongarm payload examples/ur5_payload.toml`` (2 starts): the answer's plan is
+    certified, and tests/scene_meshes.py -- Pinocchio + coal on the URDF's collision meshes,
+    none of strongarm's scene code -- finds it clear of the pedestal, the floor and the
+    arm's own body by the margin on 2,001 samples."""
+    out = tmp_path / "ur5_payload.json"
+    proc = subprocess.run([sys.executable, "-m", "strongarm.cli", "payload",
+                           str(EXAMPLES / "ur5_payload.toml"), "--starts", "2", "--jobs", "2",
+                           "--no-progress", "--no-robustness", "--out", str(out)],
+                          capture_output=True, text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    data = json.loads(out.read_text())
+    assert data["success"] and data["max_payload_kg"] > 8.0  # the example carries 8 kg
+    assert data["clearance_m"] >= 0.01
+    plan = tmp_path / "plan.json"  # the plan as a solve result, with the payload's scene
+    plan.write_text(json.dumps(data["trajectory"] | {"scene": data["scene"]}))
+    check = subprocess.run([sys.executable, str(Path(__file__).parent / "scene_meshes.py"),
+                            str(plan)], capture_output=True, text=True, timeout=600)
+    assert check.returncode == 0, check.stdout + check.stderr
+    d = float(check.stdout.split("smallest distance ")[1].split(" mm")[0])
+    assert d >= 10.0 - 1e-6

@@ -66,6 +66,8 @@ def register(sub) -> None:
     p.add_argument("--plot", help="with --durations: plot payload against the bound on T "
                                   "(.png/.pdf/.svg)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-robustness", action="store_true",
+                   help="skip the tracking check at -5 %% / +5 %% payload mass")
     add_scene_args(p)
     add_moveit_args(p)
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
@@ -160,7 +162,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
     data = res.to_dict(args.samples)
     data["method"] = args.method
     add_scene(data, scene, robot, data.get("trajectory") or {})
-    add_robustness(data, res.trajectory, spec=bool(args.spec), heaviest=True)
+    add_robustness(data, res.trajectory, "--no-robustness" if args.no_robustness else None,
+                   spec=bool(args.spec), heaviest=True)
     curve = None
     if durations is not None:
         curve = payload_curve(robot, task, limits, durations, splines, opts,
@@ -235,7 +238,8 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
                                resolution=args.resolution, progress=progress, init=init)
     data = res.to_dict(args.samples)
     add_scene(data, opts.scene, robot, data.get("trajectory") or {})
-    add_robustness(data, res.trajectory, spec=bool(args.spec))
+    add_robustness(data, res.trajectory, "--no-robustness" if args.no_robustness else None,
+                   spec=bool(args.spec))
     print(f"payload interval   {res.message}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "
