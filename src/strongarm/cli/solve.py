@@ -193,6 +193,9 @@ def summary(res, data: dict) -> str:
         if data.get("time_optimal_duration"):
             lines.append(f"  time-optimal T       {data['time_optimal_duration']:.6f} s "
                          f"(ratio {data['time_optimal_ratio']:.4f})")
+        if data.get("bounds_note") and (data.get("time_optimal_duration")
+                                        or data.get("effort_bound")):
+            lines.append(f"  bounds               {data['bounds_note']}")
         lines.append(f"  energy               {data['energy']:.6g} N^2*m^2*s")
         lines.append(f"  max limit violation  {100 * data['max_violation']:.3g} % of the limit"
                      f" (negative = margin), dense grid of "
