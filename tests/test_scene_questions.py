@@ -57,22 +57,9 @@ def _moved_post(spec, centre, radius):
 
 
 class TestTimeOptimalInAScene:
-    """The time-optimal baseline keeps the post's margin, and goes round a post on its
-    swing (a post placed where the free time-optimal swing passes 5 mm from it, inside the
-    10 mm margin: the distances are measured here)."""
-
-    def test_example_post_keeps_margin(self):
-        spec = load_spec(POST_SPEC)
-        res = solve_time_optimal(spec.robot, spec.task, spec.limits, guesses=8, jobs=2,
-                                 scene=spec.scene)
-        assert res.success, res.message
-        data = res.to_dict(801)
-        centre, radius, width, margin = _post(spec)
-        gap = post_clearance(spec.robot, np.asarray(data["q"]), centre, radius, width)
-        assert gap >= margin
-        assert data["clearance"]["clearance_m"] >= margin
-        # the planner's shapes are the capsules: its distance is the measured one, or less
-        assert data["clearance"]["clearance_m"] <= gap + 1e-6
+    """The time-optimal baseline goes round a post on its swing (a post placed where the
+    free time-optimal swing passes 5 mm from it, inside the 10 mm margin: the distances are
+    measured here)."""
 
     def test_post_on_the_swing_is_gone_round(self):
         spec = load_spec(POST_SPEC)
@@ -147,12 +134,22 @@ def test_payload_answer_keeps_the_scene(tmp_path):
     assert "clearance" in with_scene["stdout"] and "certified" in with_scene["stdout"]
 
 
-def test_bangbang_cli_takes_the_spec_scene():
+def test_bangbang_cli_keeps_the_example_post(tmp_path):
+    """``strongarm bangbang SPEC`` keeps the spec's post: the clearance measured here on the
+    verified motion's samples is at least the margin, and at least what it reports (the
+    planner's capsules are the measured ones)."""
+    out = tmp_path / "bb.json"
     proc = subprocess.run([sys.executable, "-m", "strongarm.cli", "bangbang", str(POST_SPEC),
-                           "--guesses", "4", "--jobs", "1"],
-                          capture_output=True, text=True, timeout=600)
+                           "--guesses", "8", "--jobs", "2", "--samples", "801",
+                           "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "clearance" in proc.stdout and "margin 10 mm" in proc.stdout
+    data = json.loads(out.read_text())
+    spec = load_spec(POST_SPEC)
+    centre, radius, width, margin = _post(spec)
+    gap = post_clearance(spec.robot, np.asarray(data["q"]), centre, radius, width)
+    assert gap >= margin
+    assert margin <= data["clearance"]["clearance_m"] <= gap + 1e-6
 
 
 class TestBaselineScene:
