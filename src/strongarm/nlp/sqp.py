@@ -49,6 +49,7 @@ import daqp
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from .._blas import single_threaded
 from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
@@ -321,6 +322,7 @@ class ElasticSQP:
         return solve
 
     # ------------------------------------------------------------------ solve
+    @single_threaded()  # small matrices: OpenBLAS's threads only wait (strongarm._blas)
     def solve(self, x0, p, lbx, ubx, lbg, ubg, lam_g0=None, warm: bool = False
               ) -> SQPResult:
         """Solve from ``x0`` (``warm``: near a solution, so start with a small region)."""

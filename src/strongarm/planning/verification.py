@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._blas import single_threaded
 from .._interrupt import check as check_interrupt
 from ..model.spline import SplineTrajectory
 
@@ -113,6 +114,7 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, rounds: int = 3,
     return [(float(best_f[k]), float(best_s[k]), int(col[k])) for k in range(col.size)]
 
 
+@single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
 def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
                  torque_scale: float = 1.0, max_refined: int | None = None,
                  quick: bool = False) -> LimitCheck:
@@ -465,6 +467,7 @@ class VerificationReport:
         return d
 
 
+@single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
 def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None,
            simulate_dynamics: bool = True, scene=None) -> VerificationReport:
     """Re-check a spline trajectory against a task and limits (see module docstring).
@@ -503,6 +506,7 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
                     simulate_dynamics)
 
 
+@single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
 def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
              simulate_dynamics: bool = True, torque_scale: float = 1.0,
              open_loop: bool = True) -> VerificationReport:
