@@ -141,7 +141,8 @@ def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem
 def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,
                    solver: SolverOptions | None, init: str, tolerances: Tolerances | None,
                    progress: bool, guesses, transcription: bool | None,
-                   seeds, simulate: bool = True, budget=None) -> TrajectoryResult:
+                   seeds, simulate: bool = True, budget=None,
+                   fallbacks: bool = True) -> TrajectoryResult:
     from .multistart import INITS, StartSpec, run_one, run_starts
     from .seeds import effort_seeds, seeds_for, time_optimal_seeds
 
@@ -177,9 +178,14 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     computed = init == "seeded" and seeds is None  # seeds found here, not given
     if init == "seeded":
         def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
-            # a seed of this problem: checked, not simulated (the winner here will be)
+            # a seed of this problem: checked, not simulated (the winner here will be); its
+            # cheap seeds only -- the effort seed and the level walk are this request's
+            # fallbacks, run once on its own splines (a seed problem on n/p splines that
+            # needed them cost minutes on the way to a level only n reaches: T4 at
+            # 12 %/18 %, 20 splines, 378 s on 1 core before its own walk began)
             return _solve_problem(p, 0, seed, 1, solver, "seeded", tol, progress, None,
-                                  transcription, None, simulate=False, budget=budget)
+                                  transcription, None, simulate=False, budget=budget,
+                                  fallbacks=False)
 
         if seeds is None:
             seeds, info = seeds_for(problem, seeded_only, (solver, tol, budget), transcription,
@@ -199,22 +205,40 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
         info |= extra
         run([(sd.family, sd.x0, sd.as_is) for sd in more])
     # the fallbacks below start from random knots, which know nothing of a scene's clutter
-    if computed and not paths and not problem.effort and not any(o.feasible for o in outcomes):
+    walk = None
+    walks = computed and fallbacks and not paths and not (problem.effort or problem.payload)
+    if walks and not any(o.feasible for o in outcomes):
+        from .walk import walk_request  # down the torque limits (planning.walk)
+
+        # first from the time-optimal seed: it needs no bound, and keeps the time-optimal
+        # motion's shape (its plan is close to the minimum time)
+        walk = walk_request(seed_spec, outcomes, info, budget, progress,
+                            families=("time-optimal",))
+        if walk is not None and walk.reached is not None:
+            outcomes.append(walk.reached.outcome)  # verified at the requested limits
+        elif walk is not None and walk.lowest_x is not None:
+            info |= {"walk_scale": walk.lowest, "walk_x": walk.lowest_x}
+    if computed and fallbacks and not paths and not problem.effort and not any(
+            o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
-        # (seeded or random) was feasible, and the task is not too slow for max_duration
+        # (seeded, random, the walk from the time-optimal seed) was feasible, and the
+        # task is not too slow for max_duration
         if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
             more, extra = effort_seeds(problem, seeded_only, (solver, tol, budget),
                                        transcription, budget)
             info |= extra | {"skipped": info.get("skipped", []) + extra["skipped"]}
             run([(sd.family, sd.x0, sd.as_is) for sd in more])
-    walk = None
-    if computed and not paths and not (problem.effort or problem.payload) and not any(
-            o.feasible for o in outcomes):
-        from .walk import walk_request  # down the torque limits (planning.walk)
+    if walks and not any(o.feasible for o in outcomes):
+        from .walk import walk_request
 
-        walk = walk_request(seed_spec, outcomes, info, budget, progress)
+        # from the certified points: the minimum-effort solution, the time-optimal walk's
+        # lowest level (the lower first), with what is left of the walks' budget
+        walk = walk_request(seed_spec, outcomes, info, budget, progress,
+                            families=("effort", "walk"),
+                            spent=len(walk.steps) if walk is not None else 0, before=walk)
         if walk is not None and walk.reached is not None:
-            outcomes.append(walk.reached.outcome)  # verified at the requested limits
+            outcomes.append(walk.reached.outcome)
+    info.pop("walk_x", None)  # a vector: the walk's record keeps it (result["walk"])
     res = finish(problem, outcomes, tol, time.perf_counter() - t0, simulate=simulate,
                  solver=solver.method, seed=seed, init=init, seed_info=info, budget=budget)
     if walk is not None:

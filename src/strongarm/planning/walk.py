@@ -294,18 +294,25 @@ def walk_down(spec: StartSpec, x0, start: float, solves: int, target: float = 1.
 def starting_points(outcomes, info: dict) -> list[tuple[float, np.ndarray, str]]:
     """Where ``solve``'s walk may start: ``(scale, x, family)``, best first.
 
-    The certified minimum-effort solution at its limit scale (feasible there as it is),
-    else the time-optimal seed (the initial guess of the request's time-optimal start
-    in ``outcomes``) at each of :data:`LOOSE` x the limits.
+    The time-optimal seed (the initial guess of the request's time-optimal start in
+    ``outcomes``) at each of :data:`LOOSE` x the limits: its walk keeps the time-optimal
+    motion's shape, so the plan it reaches is close to the minimum time (T4 at 12 %/18 %
+    of the static effort, 40 splines: 1.03 x the time-optimal T). Then the certified
+    points, lowest level first (feasible there as they are): the minimum-effort solution
+    at its limit scale, and the lowest level an earlier walk certified
+    (``info["walk_scale"]``, ``info["walk_x"]``), which the next walk continues from.
     """
     out = []
-    if info.get("effort_x") is not None and (info.get("effort_scale") or 0) > 1.0:
-        out.append((float(info["effort_scale"]), np.asarray(info["effort_x"]), "effort"))
     for o in outcomes or ():
         if o.family == "time-optimal" and o.x0 and o.status != "taken as given":
             out += [(scale, np.asarray(o.x0), "time-optimal") for scale in LOOSE]
             break
-    return out
+    certified = []
+    if info.get("effort_x") is not None and (info.get("effort_scale") or 0) > 1.0:
+        certified.append((float(info["effort_scale"]), np.asarray(info["effort_x"]), "effort"))
+    if info.get("walk_x") is not None and (info.get("walk_scale") or 0) > 1.0:
+        certified.append((float(info["walk_scale"]), np.asarray(info["walk_x"]), FAMILY))
+    return out + sorted(certified, key=lambda p: p[0])
 
 
 # the levels a seed not known to be feasible starts the walk from, tried in order until
@@ -313,22 +320,27 @@ def starting_points(outcomes, info: dict) -> list[tuple[float, np.ndarray, str]]
 LOOSE = (2.0, 4.0, 8.0)
 
 
-def walk_request(spec: StartSpec, outcomes, info: dict, budget, progress=False
-                 ) -> LevelWalk | None:
+def walk_request(spec: StartSpec, outcomes, info: dict, budget, progress=False,
+                 families: tuple[str, ...] | None = None, spent: int = 0,
+                 before: LevelWalk | None = None) -> LevelWalk | None:
     """``solve``'s walk (see the module notes) for a request whose direct starts found
     nothing feasible: from the first starting point whose first solve is feasible, down
     to the requested limits, within :func:`walk_solves` of ``budget.starts``. None when
-    the budget affords no walk or no starting point is at hand."""
+    the budget affords no walk or no starting point is at hand.
+
+    ``families`` keeps only the starting points of those families; ``spent`` solves of
+    the budget went to an earlier walk of the request, ``before`` (its record, merged
+    into the one returned: every step, the lowest level either certified)."""
     from ..progress import reporter
 
     solves = walk_solves(budget.starts) if budget is not None else 0
-    points = starting_points(outcomes, info)
-    if solves < 1 or not points:
-        return None
+    points = [p for p in starting_points(outcomes, info)
+              if families is None or p[2] in families]
+    if solves - spent < 1 or not points:
+        return before
     say = reporter(progress)
     bound = info.get("bound_scale")
-    walk = None
-    spent = 0
+    walk = before
     for scale, x0, family in points:
         say(f"level walk from the {family} solution at {scale:.3g} x the torque limits "
             f"(at most {solves - spent} solves)")
@@ -336,8 +348,10 @@ def walk_request(spec: StartSpec, outcomes, info: dict, budget, progress=False
         spent += len(w.steps)
         if walk is not None:  # one record of both walks: the steps, the lowest level
             w.steps = walk.steps + w.steps
-            if w.lowest is None or (walk.lowest is not None and walk.lowest < w.lowest):
-                w.lowest, w.lowest_x = walk.lowest, walk.lowest_x
+            w.wall_time_s += walk.wall_time_s
+            if walk.lowest is not None and (w.lowest is None or walk.lowest <= w.lowest):
+                # the earlier walk certified the lower level: its level and start
+                w.lowest, w.lowest_x, w.start = walk.lowest, walk.lowest_x, walk.start
         walk = w
         if w.stopped == "bound" or w.reached is not None or w.lowest is not None \
                 or spent >= solves:
