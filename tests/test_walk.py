@@ -122,3 +122,33 @@ def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):
     rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),
                     pb.trajectory(np.asarray(w["lowest_x"])))
     assert rep.passed, rep.reasons
+
+
+def test_starting_points_time_optimal_first_then_certified_lowest_first():
+    from strongarm.planning.start import StartOutcome
+    from strongarm.planning.walk import LOOSE, starting_points
+
+    to = StartOutcome(-1, True, False, 1.0, 1.0, 5, 0.1, "converged", 0.2, 0,
+                      x=[0.0], x0=[1.0, 2.0], family="time-optimal")
+    info = {"effort_x": [3.0], "effort_scale": 1.4, "walk_x": [4.0], "walk_scale": 1.05}
+    pts = starting_points([to], info)
+    assert [(s, f) for s, _, f in pts] == [(s, "time-optimal") for s in LOOSE] + [
+        (1.05, FAMILY), (1.4, "effort")]
+    # a point certified at or below the request is no walk's start (it is a start itself)
+    assert starting_points([], {"effort_x": [3.0], "effort_scale": 0.9}) == []
+
+
+@pytest.mark.slow
+def test_low_level_request_certifies_close_to_the_minimum_time():
+    # issue 29's cheapest request: T4 at 12 %/18 % of the static effort on 40 splines
+    # (the seeded second analysis' lowest level there, docs/second_seeded.csv). The
+    # time-optimal trajectory at that level, fitted to the splines, is the start that
+    # certifies; T within 1.15 x the time-optimal T at that level (T_OPT: strongarm
+    # bangbang --task T4 --limits 12% 18%, 64 guesses, benchmarks/bench_reach.py)
+    T_OPT = 1.1086
+    pb = _problem("T4", 12, 40)
+    res = sa.solve(pb, starts=2, jobs=1)
+    assert res.success, res.message
+    rep = sa.verify(pb.robot, pb.task, pb.limits, res.trajectory)  # independent re-check
+    assert rep.passed, rep.reasons
+    assert res.duration <= 1.15 * T_OPT

@@ -9,10 +9,13 @@ from a given decision vector: the previous level's solution. Its bookkeeping
   fixed levels of Table 4, its steps (:func:`at_scale` specs, the previous level's
   solution as start -1) run as units on its workers.
 * ``solve`` (:func:`walk_down`), when its direct starts found nothing feasible, walks
-  from a level where a feasible smooth trajectory is at hand (the certified
-  minimum-effort solution's limit scale, or x2 (x4, x8) with the time-optimal seed) to the
-  requested limits (scale 1), each step warm-started from the last solution, the step
-  adapted: grown on success, halved on failure. The walk ends at the requested level
+  from a level where a feasible smooth trajectory is at hand to the requested limits
+  (scale 1), each step warm-started from the last solution, the step adapted: grown on
+  success, halved on failure. It walks first from the time-optimal seed at x2 (x4, x8)
+  -- no bound is needed for it, and it keeps the time-optimal motion's shape -- and only
+  when that walk does not reach the request, from the certified points: the
+  minimum-effort solution's limit scale and the lowest level the first walk certified
+  (:func:`starting_points`), with what is left of one budget. The walk ends at the requested level
   (its solution is then a start of the request, verified there like any other), when
   the step falls below :data:`MIN_STEP`, when its solves (:func:`walk_solves`, in
   proportion to the random starts asked for) are spent, or at once when the
