@@ -143,6 +143,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                    progress: bool, guesses, transcription: bool | None,
                    seeds, simulate: bool = True, budget=None,
                    fallbacks: bool = True) -> TrajectoryResult:
+    # fallbacks=False: a seed problem of another request (see seeded_only below)
     from .multistart import INITS, StartSpec, run_one, run_starts
     from .seeds import effort_seeds, seeds_for, time_optimal_seeds
 
@@ -178,11 +179,12 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     computed = init == "seeded" and seeds is None  # seeds found here, not given
     if init == "seeded":
         def seeded_only(p: TrajectoryProblem) -> TrajectoryResult:
-            # a seed of this problem: checked, not simulated (the winner here will be); its
-            # cheap seeds only -- the effort seed and the level walk are this request's
-            # fallbacks, run once on its own splines (a seed problem on n/p splines that
-            # needed them cost minutes on the way to a level only n reaches: T4 at
-            # 12 %/18 %, 20 splines, 378 s on 1 core before its own walk began)
+            # a seed of this problem: checked, not simulated (the winner here will be); no
+            # level walk, and the effort seed only from a bound already cached -- the walk
+            # and computing the bound are this request's fallbacks, run once on its own
+            # splines (a seed problem on n/p splines that needed them cost minutes on the
+            # way to a level only n reaches: T4 at 12 %/18 %, 20 splines, 378 s on 1 core
+            # before its own walk began)
             return _solve_problem(p, 0, seed, 1, solver, "seeded", tol, progress, None,
                                   transcription, None, simulate=False, budget=budget,
                                   fallbacks=False)
@@ -218,14 +220,16 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
             outcomes.append(walk.reached.outcome)  # verified at the requested limits
         elif walk is not None and walk.lowest_x is not None:
             info |= {"walk_scale": walk.lowest, "walk_x": walk.lowest_x}
-    if computed and fallbacks and not paths and not problem.effort and not any(
+    if computed and not paths and not problem.effort and not any(
             o.feasible for o in outcomes):
         # the minimum-effort seed costs a chain of effort solves: only when nothing else
         # (seeded, random, the walk from the time-optimal seed) was feasible, and the
         # task is not too slow for max_duration
         if not (info.get("time_optimal") or 0.0) > problem.options.max_duration:
+            # a seed problem's effort seed reads a cached bound only (see seeded_only)
+            own = budget if fallbacks or budget is None else replace(budget, bound_guesses=0)
             more, extra = effort_seeds(problem, seeded_only, (solver, tol, budget),
-                                       transcription, budget)
+                                       transcription, own)
             info |= extra | {"skipped": info.get("skipped", []) + extra["skipped"]}
             run([(sd.family, sd.x0, sd.as_is) for sd in more])
     if walks and not any(o.feasible for o in outcomes):
