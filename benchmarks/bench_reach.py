@@ -89,7 +89,11 @@ def _time_optimal(task: str, pct: float, jobs: int) -> float:
     with _empty_cache():
         data = time_optimal(robot, get_task(task), limits, guesses=64, use_cache=False,
                             jobs=jobs)
-    return float(data["duration"]) if data.get("success") else float("nan")
+    # an unverified baseline is reported too, negative (printed with a '?'): the
+    # Bang-bang verification can fail at such low levels (T2 at 10 %/15 %)
+    if not data.get("duration"):
+        return float("nan")
+    return float(data["duration"]) * (1.0 if data.get("success") else -1.0)
 
 
 def _analysis(task: str, n: int, pct: float, starts: int, jobs: int) -> dict:
@@ -148,9 +152,11 @@ def main() -> None:
         aw = (f"{a['wall']:.1f}" if a["wall"] is not None
               else "-" if a["reached"] is None else f">{a['total']:.0f}")
         ok = "-" if a["reached"] is None else "yes" if a["reached"] else "no"
+        mark = "?" if t_opt < 0 else " "  # ?: the baseline did not pass its verification
+        t_opt = abs(t_opt)
         print(f"{case:<11} {'yes' if d['success'] else 'no':>3} {str(d['family']):<13} "
               f"{d['feasible']:>3}/{d['tried']:<4} {d['random']:>6} {d['wall']:>7.1f} "
-              f"{d['T']:>8.4f} {t_opt:>8.4f} {d['T'] / t_opt:>7.3f} {aw:>10} {ok:>3} "
+              f"{d['T']:>8.4f} {t_opt:>7.4f}{mark} {d['T'] / t_opt:>7.3f} {aw:>10} {ok:>3} "
               f"{load:>5.2f}", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f}")
 
