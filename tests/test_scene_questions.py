@@ -181,13 +181,13 @@ class TestBaselineScene:
 
 @pytest.mark.slow
 def test_ur5_payload_answer_is_clear_of_its_pedestal(tmp_path):
-    """``strongarm payload examples/ur5_payload.toml`` (2 starts): the answer's plan is
+    """``strongarm payload examples/ur5_payload.toml`` (1 start): the answer's plan is
     certified, and tests/scene_meshes.py -- Pinocchio + coal on the URDF's collision meshes,
     none of strongarm's scene code -- finds it clear of the pedestal, the floor and the
     arm's own body by the margin on 2,001 samples."""
     out = tmp_path / "ur5_payload.json"
     proc = subprocess.run([sys.executable, "-m", "strongarm.cli", "payload",
-                           str(EXAMPLES / "ur5_payload.toml"), "--starts", "2", "--jobs", "2",
+                           str(EXAMPLES / "ur5_payload.toml"), "--starts", "1", "--jobs", "2",
                            "--no-progress", "--no-robustness", "--out", str(out)],
                           capture_output=True, text=True, timeout=1200)
     assert proc.returncode == 0, proc.stdout + proc.stderr
