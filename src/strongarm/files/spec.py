@@ -62,11 +62,12 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
@@ -79,7 +80,9 @@ LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "st
               "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
               "position_lower", "position_upper"}
 TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
-             "start_acceleration", "end_acceleration", "moveit"}
+             "start_acceleration", "end_acceleration", "moveit", "start_pose", "end_pose",
+             "retreat", "approach", "via"}
+GEOMETRIC_KEYS = {"start_pose", "end_pose", "retreat", "approach", "via"}  # not per joint
 SOLVE_KEYS = {"splines", "points", "starts", "objective", "init", "max_duration", "seed",
               "solver", "time_weight", "energy_weight"}
 
@@ -275,7 +278,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     except (TypeError, AttributeError, OverflowError) as err:
         raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
     _check_keys(data["task"], TASK_KEYS, "[task]")
-    for key in TASK_KEYS - {"name", "moveit"}:
+    for key in TASK_KEYS - {"name", "moveit"} - GEOMETRIC_KEYS:
         if key in data["task"]:
             as_vector(data["task"][key], robot.dof, f"[task] {key}")
     table = {k: v for k, v in data["task"].items() if k != "moveit"}
@@ -283,7 +286,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         table = {"start_position": request.task.start_position.tolist(),
                  "end_position": request.task.end_position.tolist(),
                  "name": request.task.name} | table
-    task = Task.from_dict(table)
+    scene = _scene(data, robot, p.parent, moveit_scene, notes, files)
+    task = _task(table, robot, limits, scene)
     task.check_robot(robot)
     solve = data.get("solve", {})
     if not isinstance(solve, dict):
@@ -291,9 +295,48 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     _check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
-    scene = _scene(data, robot, p.parent, moveit_scene, notes, files)
     return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")),
                 scene, tuple(notes), files)
+
+
+def _task(table: dict, robot: RobotModel, limits: Limits, scene: Scene | None) -> Task:
+    """The ``[task]`` table: postures as given, poses turned into postures by inverse
+    kinematics among the branches the limits and the scene allow
+    (:func:`strongarm.model.posetask.pose_task`)."""
+    for end in ("start", "end"):
+        if f"{end}_pose" in table and f"{end}_position" in table:
+            raise ValueError(f"[task]: give {end}_position (rad) or {end}_pose (a tool pose), "
+                             "not both")
+        if f"{end}_pose" not in table and f"{end}_position" not in table:
+            raise ValueError(f"[task]: {end}_position (rad) or {end}_pose is required")
+    via = table.get("via", [])
+    if not isinstance(via, list):
+        raise ValueError("[task] via must be an array of tables ([[task.via]]), each with "
+                         f"position (rad) or pose, got {via!r}")
+    for i, v in enumerate(via):
+        if not isinstance(v, dict):
+            raise ValueError(f"[[task.via]] {i + 1} must be a table (position = [...] rad or "
+                             f"pose = {{...}}), got {v!r}")
+    poses = "start_pose" in table or "end_pose" in table or any("pose" in v for v in via)
+    if not poses:
+        return Task.from_dict(table)
+    from ..model.posetask import pose_task
+
+    if not hasattr(robot, "pinocchio_model"):
+        raise ValueError("[task]: poses need a URDF robot ([robot] urdf)")
+    lines = {k: table[k] for k in ("retreat", "approach") if k in table}
+    try:
+        task = pose_task(robot, table.get("start_pose", table.get("start_position")),
+                         table.get("end_pose", table.get("end_position")), limits=limits,
+                         scene=scene, via=via, start_velocity=table.get("start_velocity"),
+                         end_velocity=table.get("end_velocity"),
+                         name=table.get("name", "pose-task"), **lines)
+    except InputError:
+        raise
+    except ValueError as err:
+        raise ValueError(f"[task]: {err}") from None
+    acc = {k: table[k] for k in ("start_acceleration", "end_acceleration") if k in table}
+    return replace(task, **acc) if acc else task
 
 
 def _moveit_path(value, base: Path, where: str) -> Path:

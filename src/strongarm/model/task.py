@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .pose import Line, Pose, Via
+
 
 def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> np.ndarray | None:
     """Validate a per-joint vector: finite, right length. Errors name ``label``."""
@@ -47,6 +49,15 @@ class Task:
         Joint accelerations (rad/s^2); ``None`` leaves them free.
     name : str
         Label used in outputs.
+    start_pose, end_pose : Pose or None
+        The tool poses the start and end postures were solved for
+        (:func:`strongarm.pose_task`); the verification checks them (1e-6 m, 1e-6 rad).
+    retreat, approach : Line or None
+        A straight move of the start pose's frame after t = 0 (retreat) and of the end
+        pose's frame before t = T (approach); each needs the pose at its end.
+    via : tuple of Via
+        Postures (rad), each with the pose it was solved for if any, that the motion
+        passes through, in order.
 
     See Also
     --------
@@ -61,6 +72,11 @@ class Task:
     start_acceleration: np.ndarray | None = None
     end_acceleration: np.ndarray | None = None
     name: str = "custom"
+    start_pose: Pose | None = None
+    end_pose: Pose | None = None
+    retreat: Line | None = None
+    approach: Line | None = None
+    via: tuple = ()
 
     def __post_init__(self):
         sp = as_vector(self.start_position, None, "start_position")
@@ -73,6 +89,34 @@ class Task:
             set_(self, label, np.zeros(dof) if v is None else as_vector(v, dof, label))
         for label in ("start_acceleration", "end_acceleration"):
             set_(self, label, as_vector(getattr(self, label), dof, label, allow_none=True))
+        for label in ("start_pose", "end_pose"):
+            if getattr(self, label) is not None:
+                set_(self, label, Pose.from_dict(getattr(self, label), label))
+        for label, end in (("retreat", "start"), ("approach", "end")):
+            if getattr(self, label) is None:
+                continue
+            set_(self, label, Line.from_dict(getattr(self, label), label))
+            if getattr(self, f"{end}_pose") is None:
+                raise ValueError(f"{label} needs {end}_pose: the line starts from that pose "
+                                 "and moves its frame")
+            if np.any(getattr(self, f"{end}_velocity")):  # the line leaves from rest
+                raise ValueError(f"{label}: the arm must be at rest at the line's end (zero "
+                                 f"{end}_velocity)")
+        vias = self.via if isinstance(self.via, list | tuple) else [self.via]
+        vias = tuple(Via.from_dict(v, f"via {i + 1}") for i, v in enumerate(vias))
+        for i, v in enumerate(vias):
+            if v.position is None:
+                raise ValueError(f"via {i + 1}: a via pose must be turned into a posture "
+                                 "first (strongarm.pose_task)")
+            as_vector(v.position, dof, f"via {i + 1} position")
+        set_(self, "via", vias)
+
+    @property
+    def geometric(self) -> bool:
+        """Whether the task has poses, lines or via points (checked with forward
+        kinematics)."""
+        return bool(self.start_pose or self.end_pose or self.retreat or self.approach
+                    or self.via)
 
     @property
     def dof(self) -> int:
@@ -102,6 +146,11 @@ class Task:
                       "start_acceleration", "end_acceleration"):
             v = getattr(self, label)
             d[label] = None if v is None else v.tolist()
+        for label in ("start_pose", "end_pose", "retreat", "approach"):
+            if getattr(self, label) is not None:
+                d[label] = getattr(self, label).to_dict()
+        if self.via:
+            d["via"] = [v.to_dict() for v in self.via]
         return d
 
     @classmethod
@@ -114,11 +163,13 @@ class Task:
             The :meth:`to_dict` form.
         """
         keys = ("start_position", "end_position", "start_velocity", "end_velocity",
-                "start_acceleration", "end_acceleration")
+                "start_acceleration", "end_acceleration", "start_pose", "end_pose",
+                "retreat", "approach", "via")
         unknown = set(d) - set(keys) - {"name"}
         if unknown:
             raise ValueError(f"unknown task fields {sorted(unknown)}; expected {list(keys)}")
-        return cls(**{k: d.get(k) for k in keys}, name=d.get("name", "custom"))
+        return cls(**{k: d.get(k) for k in keys if k != "via"}, via=d.get("via") or (),
+                   name=d.get("name", "custom"))
 
 
 def _paper(name, q10, q20, q1T, qd1T, q2T, qd2T) -> Task:

@@ -184,6 +184,12 @@ class TrajectoryProblem:
 
             meshes = self.options.scene is not None and not isinstance(robot, PlanarArm)
             self.options = replace(self.options, refine_slots=SCENE_SLOTS if meshes else SLOTS)
+        if self.options.breaks is None and (task.retreat is not None
+                                            or task.approach is not None):
+            from .geometric import line_breaks  # the lines' pieces (strongarm.nlp.geometric)
+
+            self.options = replace(self.options, breaks=tuple(
+                line_breaks(task, n) for n in self.n_splines))
         self.auto_points = self.options.n_points is None
         if self.auto_points:
             self.options = replace(self.options, n_points=default_points(self.n_splines))
@@ -228,6 +234,9 @@ class TrajectoryProblem:
         """
         if self.auto_points and n_splines is not None:
             options.setdefault("n_points", None)
+        if n_splines is not None and (self.task.retreat is not None
+                                      or self.task.approach is not None):
+            options.setdefault("breaks", None)  # the lines' knots for the new count
         return TrajectoryProblem(self.robot, self.task, limits or self.limits,
                                  self.n_splines if n_splines is None else n_splines,
                                  replace(self.options, **options))
@@ -556,6 +565,14 @@ class TrajectoryProblem:
                     lbg.append(-np.ones(b.n))
                     ubg.append(np.ones(b.n))
                     all_kinds += [("jerk", j)] * b.n
+        from .geometric import geometric_rows
+
+        geo_rows, geo_lo, geo_hi, geo_kinds = geometric_rows(self, vx, Tx)
+        if geo_rows:  # lines (inequalities) and via postures (equalities)
+            g.append(ca.vertcat(*geo_rows))
+            lbg.append(np.array(geo_lo))
+            ubg.append(np.array(geo_hi))
+            all_kinds += geo_kinds
         self.n_inequalities = len(all_kinds)
         for label, acc, s in (("start_acceleration", task.start_acceleration, 0.0),
                               ("end_acceleration", task.end_acceleration, 1.0)):

@@ -398,9 +398,15 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     scene, task = problem.options.scene, problem.task
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
     via = _via_posture(problem, rng) if index > 0 else None
-    ends = [task.start_position, task.end_position]
+    ends = [task.start_position, *(v.position for v in task.via), task.end_position]
     if via is not None:
-        ends.insert(1, via)
+        ends.insert(1 + len(task.via) // 2, via)
+    if task.retreat is not None or task.approach is not None:
+        from ..model.posetask import line_postures  # the lines' far ends
+
+        up, down = line_postures(problem.robot, task, problem.limits)
+        ends = [ends[0], *([up] if up is not None else []), *ends[1:-1],
+                *([down] if down is not None else []), ends[-1]]
     waypoints, spent, direct = [], 0.0, True
     for a, b in zip(ends[:-1], ends[1:], strict=True):
         path = plan_path(problem.robot, scene, a, b, problem.limits,

@@ -7,9 +7,11 @@ A solver's "converged" is not success. :func:`verify` checks
    knot times), with every local maximum within 1e-3 of its limit then located by a
    batched search between its grid neighbours -- so limits hold everywhere, not only at
    samples;
-3. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
+3. the task's poses, straight lines and via points with Pinocchio's forward kinematics
+   (:mod:`strongarm.planning.geometric`), when it has any;
+4. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
    robots with a Pinocchio model) on the dense grid;
-4. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
+5. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
    the built-in and URDF arms, i.e. not the planner's own equations) under the planned
    torques, by *windows*: each window starts from the planned state and its end-state
    defect must stay below ``defect_rate`` x its length. The windows are the knot
@@ -452,6 +454,7 @@ class VerificationReport:
     open_loop_horizon_s: float = float("nan")
     rule: int = RULE
     clearance: dict | None = None  # strongarm.planning.clearance.ClearanceCheck, with a scene
+    geometry: dict | None = None  # strongarm.planning.geometric.GeometricCheck: poses, lines
 
     def to_dict(self) -> dict:
         """JSON-ready form of the verification report.
@@ -545,6 +548,13 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         clearance = cc.to_dict()
         if not cc.passed:
             reasons.append(cc.reason)
+    geometry = None
+    if getattr(problem.task, "geometric", False):  # poses, lines, vias: Pinocchio's FK
+        from .geometric import check_geometry
+
+        gc = check_geometry(problem.robot, problem.task, traj)
+        geometry = gc.to_dict()
+        reasons += gc.reasons
     sim = None
     robot = problem.robot_at(x)
     id_err = inverse_dynamics_error(robot, traj)
@@ -573,4 +583,5 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     return VerificationReport(not reasons, be, lc.max_violation, lc.by_kind,
                               lc.max_torque_violation_nm, lc.worst_time, fse, track,
                               lc.n_points, reasons, tol, clearance=clearance,
+                              geometry=geometry,
                               inverse_dynamics_error_nm=id_err, **extra)

@@ -1,0 +1,339 @@
+"""Tool poses, straight lines of the tool and via points: a task as a shop floor states it.
+
+* :class:`Pose`: where a frame of the arm (``tool0``, ``panda_hand_tcp``) must be, in the
+  base frame (m); its orientation as roll, pitch, yaw (rad, the URDF convention
+  ``R = Rz(y) Ry(p) Rx(r)``, as the scene's) or as a unit quaternion ``[x, y, z, w]``.
+* :class:`Line`: a straight move of the tool at the start (a *retreat*: it leaves the
+  fixture) or at the end (an *approach*: it is set down), ``distance`` metres along
+  ``direction`` (the way the tool travels, base frame), within ``tolerance`` m of the
+  line and ``angle_tolerance`` rad of the pose's orientation.
+* :class:`Via`: a posture (rad) or a pose the motion must pass through.
+
+These are plain values; :mod:`strongarm.model.posetask` turns poses into postures,
+:mod:`strongarm.nlp.geometric` holds the NLP to lines and vias and
+:mod:`strongarm.planning.geometric` checks them with Pinocchio's forward kinematics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .scene.primitives import rpy_matrix
+
+DIRECTION_TOL = 1e-6  # how far from 1 a line's direction's norm may be
+QUATERNION_TOL = 1e-3  # how far from 1 a quaternion's norm may be (it is then normalised)
+
+
+def _vector3(value, label: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{label} must be 3 numbers, got {value!r}") from None
+    if isinstance(value, str | bool) or arr.shape != (3,):
+        raise ValueError(f"{label} must be 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{label} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def quaternion_matrix(quaternion) -> np.ndarray:
+    """Rotation matrix of a unit quaternion ``[x, y, z, w]`` (normalised first).
+
+    Parameters
+    ----------
+    quaternion : sequence of 4 float
+        ``[x, y, z, w]``, norm within :data:`QUATERNION_TOL` of 1.
+
+    Returns
+    -------
+    ndarray (3, 3)
+    """
+    x, y, z, w = np.asarray(quaternion, float) / np.linalg.norm(quaternion)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """The angle (rad) of the rotation taking ``Ra`` to ``Rb``, accurate near 0 (from the
+    skew part, not the trace's arccos, whose slope is infinite there)."""
+    D = np.asarray(Ra).T @ np.asarray(Rb)
+    s = 0.5 * np.linalg.norm([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    c = 0.5 * (np.trace(D) - 1.0)
+    return float(np.arctan2(s, c))
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A pose of one frame of the arm in its base frame.
+
+    Parameters
+    ----------
+    frame : str
+        A frame of the robot's URDF (a link or joint name), e.g. ``"tool0"``.
+    position : sequence of 3 float
+        Origin of the frame (m, base frame).
+    rpy : sequence of 3 float, optional
+        Roll, pitch, yaw (rad): ``R = Rz(y) Ry(p) Rx(r)``, the URDF convention.
+    quaternion : sequence of 4 float, optional
+        ``[x, y, z, w]`` instead of ``rpy`` (normalised; its norm must be within 1e-3
+        of 1).
+
+    Attributes
+    ----------
+    rotation : ndarray (3, 3)
+        The frame's axes in the base frame.
+    """
+
+    frame: str
+    position: np.ndarray
+    rpy: np.ndarray | None = None
+    quaternion: np.ndarray | None = None
+    rotation: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        if not isinstance(self.frame, str) or not self.frame:
+            raise ValueError(f"pose frame must be a frame name (str), got {self.frame!r}")
+        set_(self, "position", _vector3(self.position, f"pose of {self.frame!r}: position"))
+        if (self.rpy is None) == (self.quaternion is None):
+            raise ValueError(f"pose of {self.frame!r}: give its orientation as rpy (rad) or "
+                             "as quaternion [x, y, z, w], exactly one of the two")
+        if self.rpy is not None:
+            rpy = _vector3(self.rpy, f"pose of {self.frame!r}: rpy")
+            set_(self, "rpy", rpy)
+            set_(self, "rotation", rpy_matrix(rpy))
+        else:
+            try:
+                qn = np.asarray(self.quaternion, dtype=float)
+            except (TypeError, ValueError):
+                qn = np.zeros(0)
+            if qn.shape != (4,) or not np.all(np.isfinite(qn)):
+                raise ValueError(f"pose of {self.frame!r}: quaternion must be 4 finite numbers "
+                                 f"[x, y, z, w], got {self.quaternion!r}")
+            if abs(np.linalg.norm(qn) - 1.0) > QUATERNION_TOL:
+                raise ValueError(f"pose of {self.frame!r}: quaternion must have norm 1 (within "
+                                 f"{QUATERNION_TOL:g}), got norm {np.linalg.norm(qn):.6g}")
+            set_(self, "quaternion", qn / np.linalg.norm(qn))
+            set_(self, "rotation", quaternion_matrix(qn))
+
+    @classmethod
+    def from_dict(cls, d, where: str = "pose") -> Pose:
+        """A pose from ``{frame, position, rpy}`` or ``{frame, position, quaternion}``.
+
+        Parameters
+        ----------
+        d : dict
+            The table (a spec's ``start_pose``, say).
+        where : str
+            Its name in error messages.
+
+        Returns
+        -------
+        Pose
+        """
+        if isinstance(d, Pose):
+            return d
+        if not isinstance(d, dict):
+            raise ValueError(f"{where} must be a table {{ frame, position, rpy or quaternion "
+                             f"}}, got {d!r}")
+        unknown = set(d) - {"frame", "position", "rpy", "quaternion"}
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: frame, "
+                             "position (m), rpy (rad) or quaternion [x, y, z, w]")
+        for key in ("frame", "position"):
+            if key not in d:
+                raise ValueError(f"{where}: {key} is required")
+        try:
+            return cls(d["frame"], d["position"], d.get("rpy"), d.get("quaternion"))
+        except ValueError as err:
+            raise ValueError(f"{where}: {err}") from None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (as given: rpy or quaternion).
+
+        Returns
+        -------
+        dict
+        """
+        d = {"frame": self.frame, "position": self.position.tolist()}
+        if self.rpy is not None:
+            d["rpy"] = self.rpy.tolist()
+        else:
+            d["quaternion"] = self.quaternion.tolist()
+        return d
+
+    def error(self, rotation: np.ndarray, position: np.ndarray) -> tuple[float, float]:
+        """How far a placement of the frame is from this pose: (m, rad).
+
+        Parameters
+        ----------
+        rotation : ndarray (3, 3)
+            The frame's axes in the base frame.
+        position : ndarray (3,)
+            Its origin (m).
+
+        Returns
+        -------
+        float, float
+            Distance of the origins (m) and angle of the relative rotation (rad).
+        """
+        return (float(np.linalg.norm(np.asarray(position) - self.position)),
+                rotation_angle(self.rotation, rotation))
+
+    def label(self) -> str:
+        """A short text naming the pose in messages."""
+        p = ", ".join(f"{v:.4g}" for v in self.position)
+        return f"{self.frame} at [{p}] m"
+
+
+@dataclass(frozen=True)
+class Line:
+    """A straight move of the tool frame: a retreat after the start, an approach before
+    the end.
+
+    Parameters
+    ----------
+    direction : sequence of 3 float
+        The way the tool travels, base frame: a unit vector (its norm within 1e-6 of 1).
+    distance : float
+        How far it travels along the line (m), > 0.
+    tolerance : float
+        How far (m, > 0) the frame's origin may leave the line; default 1 mm.
+    angle_tolerance : float
+        How far (rad, > 0) its orientation may turn from the end pose's; default 0.0175.
+    """
+
+    direction: np.ndarray
+    distance: float
+    tolerance: float = 1e-3
+    angle_tolerance: float = 0.0175
+
+    def __post_init__(self):
+        d = _vector3(self.direction, "line direction")
+        if abs(np.linalg.norm(d) - 1.0) > DIRECTION_TOL:
+            raise ValueError(f"line direction must be a unit vector (norm 1 within "
+                             f"{DIRECTION_TOL:g}), got {d.tolist()} of norm "
+                             f"{np.linalg.norm(d):.6g}")
+        object.__setattr__(self, "direction", d / np.linalg.norm(d))
+        for label, unit in (("distance", "m"), ("tolerance", "m"), ("angle_tolerance", "rad")):
+            v = getattr(self, label)
+            if isinstance(v, bool) or not isinstance(v, int | float | np.floating) \
+                    or not np.isfinite(v) or v <= 0:
+                raise ValueError(f"line {label} must be a finite number > 0 {unit}, got {v!r}")
+            object.__setattr__(self, label, float(v))
+
+    @classmethod
+    def from_dict(cls, d, where: str = "line") -> Line:
+        """A line from ``{direction, distance, tolerance?, angle_tolerance?}``.
+
+        Parameters
+        ----------
+        d : dict
+            The table (a spec's ``retreat`` or ``approach``).
+        where : str
+            Its name in error messages.
+
+        Returns
+        -------
+        Line
+        """
+        if isinstance(d, Line):
+            return d
+        if not isinstance(d, dict):
+            raise ValueError(f"{where} must be a table {{ direction, distance }}, got {d!r}")
+        allowed = {"direction", "distance", "tolerance", "angle_tolerance"}
+        unknown = set(d) - allowed
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: direction "
+                             "(unit, base frame), distance (m), tolerance (m), "
+                             "angle_tolerance (rad)")
+        for key in ("direction", "distance"):
+            if key not in d:
+                raise ValueError(f"{where}: {key} is required")
+        try:
+            return cls(**d)
+        except (ValueError, TypeError) as err:
+            raise ValueError(f"{where}: {err}") from None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+        """
+        return {"direction": self.direction.tolist(), "distance": self.distance,
+                "tolerance": self.tolerance, "angle_tolerance": self.angle_tolerance}
+
+
+@dataclass(frozen=True)
+class Via:
+    """A point the motion passes through, at a time the optimiser chooses: a posture or
+    a pose.
+
+    Parameters
+    ----------
+    position : sequence of float, optional
+        Joint positions (rad), one per joint.
+    pose : Pose, optional
+        A pose instead, turned into a posture by inverse kinematics before the solve
+        (:mod:`strongarm.model.posetask`); with both, ``position`` is that posture and the
+        pose is what the verification checks.
+    """
+
+    position: np.ndarray | None = None
+    pose: Pose | None = None
+
+    def __post_init__(self):
+        if self.position is None and self.pose is None:
+            raise ValueError("a via point needs a posture (position, rad) or a pose")
+        if self.position is not None:
+            from .task import as_vector
+
+            object.__setattr__(self, "position", as_vector(self.position, None, "via position"))
+        if self.pose is not None:
+            object.__setattr__(self, "pose", Pose.from_dict(self.pose, "via pose"))
+
+    @classmethod
+    def from_dict(cls, d, where: str = "via") -> Via:
+        """A via point from ``{position = [...]}`` or ``{pose = {...}}`` (or a pose's keys).
+
+        Parameters
+        ----------
+        d : dict
+            The table (one ``[[task.via]]``).
+        where : str
+            Its name in error messages.
+
+        Returns
+        -------
+        Via
+        """
+        if isinstance(d, Via):
+            return d
+        if not isinstance(d, dict):
+            raise ValueError(f"{where} must be a table (position = [...] rad, or pose = "
+                             f"{{...}}), got {d!r}")
+        unknown = set(d) - {"position", "pose"}
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: position "
+                             "(rad, one per joint) or pose { frame, position, rpy }")
+        try:
+            pose = None if d.get("pose") is None else Pose.from_dict(d["pose"], f"{where} pose")
+            return cls(d.get("position"), pose)
+        except ValueError as err:
+            msg = str(err)
+            raise ValueError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+        """
+        d = {} if self.position is None else {"position": self.position.tolist()}
+        return d | ({} if self.pose is None else {"pose": self.pose.to_dict()})
