@@ -255,6 +255,65 @@ def add_moveit_args(p: argparse.ArgumentParser) -> None:
                         "joints lock the URDF's (e.g. the fingers, m), clamped to its limits")
 
 
+def add_pose_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("tool poses (with a spec file giving a URDF robot; m and rad, "
+                             "base frame); each replaces the spec's [task] entry")
+    g.add_argument("--start-pose", metavar="FRAME:X,Y,Z:R,P,Y",
+                   help="the start as a pose of a URDF frame: its origin (m) and roll, "
+                        "pitch, yaw (rad, R = Rz(y) Ry(p) Rx(r)) or a quaternion X,Y,Z,W; "
+                        "the posture is found by inverse kinematics (exit 2 if no branch "
+                        "reaches it or every branch is in collision)")
+    g.add_argument("--end-pose", metavar="FRAME:X,Y,Z:R,P,Y", help="the end as a pose, as "
+                                                                  "--start-pose")
+    g.add_argument("--retreat", metavar="DX,DY,DZ,DIST",
+                   help="after the start, the tool moves DIST m straight along the unit "
+                        "direction DX,DY,DZ (base frame) within 1 mm and 0.0175 rad")
+    g.add_argument("--approach", metavar="DX,DY,DZ,DIST",
+                   help="before the end, the tool moves DIST m straight along DX,DY,DZ "
+                        "onto the end pose")
+
+
+def parse_pose(text: str, flag: str) -> dict:
+    """``FRAME:X,Y,Z:R,P,Y`` (or ``...:QX,QY,QZ,QW``) as a spec's pose table."""
+    parts = text.split(":")
+    if len(parts) != 3 or not parts[0]:
+        raise InputError(f"{flag} must be FRAME:X,Y,Z:R,P,Y (m, rad) or FRAME:X,Y,Z:QX,QY,QZ,QW,"
+                         f" got {text!r}")
+    position = floats(parts[1], flag)
+    angles = floats(parts[2], flag)
+    if len(position) != 3 or len(angles) not in (3, 4):
+        raise InputError(f"{flag}: 3 position values (m) and 3 rpy angles (rad) or 4 "
+                         f"quaternion values, got {len(position)} and {len(angles)}")
+    key = "rpy" if len(angles) == 3 else "quaternion"
+    return {"frame": parts[0], "position": position, key: angles}
+
+
+def parse_line(text: str, flag: str) -> dict:
+    """``DX,DY,DZ,DIST`` as a spec's line table."""
+    v = floats(text, flag)
+    if len(v) != 4:
+        raise InputError(f"{flag} must be DX,DY,DZ,DIST (a unit direction and metres), got "
+                         f"{text!r}")
+    return {"direction": v[:3], "distance": v[3]}
+
+
+def pose_overrides(args) -> dict:
+    """The ``[task]`` entries the pose options replace (none given: empty)."""
+    out = {}
+    for flag, key, parse in (("--start-pose", "start_pose", parse_pose),
+                             ("--end-pose", "end_pose", parse_pose),
+                             ("--retreat", "retreat", parse_line),
+                             ("--approach", "approach", parse_line)):
+        value = getattr(args, key, None)
+        if value is not None:
+            out[key] = parse(value, flag)
+    if out and not getattr(args, "spec", None):
+        raise InputError(f"{', '.join('--' + k.replace('_', '-') for k in out)} need a spec "
+                         "file giving a URDF robot ([robot] urdf = ...): the command line's "
+                         "own arm is the built-in planar one")
+    return out
+
+
 def check_moveit_args(args) -> None:
     """``--moveit-scene`` / ``--moveit-request`` need a spec (a URDF robot) and files."""
     given = [f for f, k in (("--moveit-scene", "moveit_scene"),
@@ -377,7 +436,8 @@ def spec_inputs(args, option_defaults: dict | None = None):
 
     refuse_with_spec(args)
     spec = load_spec(args.spec, moveit_scene=getattr(args, "moveit_scene", None),
-                     moveit_request=getattr(args, "moveit_request", None))
+                     moveit_request=getattr(args, "moveit_request", None),
+                     task_overrides=pose_overrides(args))
     given = SOLVE_DEFAULTS if option_defaults is None else option_defaults
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
         if key in given and getattr(args, key, None) == given[key]:

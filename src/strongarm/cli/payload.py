@@ -28,6 +28,9 @@ def register(sub) -> None:
     p.add_argument("spec", nargs="?", help="optional TOML spec file (robot with payload "
                                            "frame, limits, task, [solve] settings)")
     add_problem_args(p, None)
+    from ._args import add_pose_args
+
+    add_pose_args(p)
     p.add_argument("--payload-frame", help="frame carrying the payload: the built-in arm "
                                            "carries it at the tip; URDF arms say it in a spec")
     p.add_argument("--method", choices=("nlp", "bisect"), default="nlp",
@@ -100,6 +103,9 @@ def cmd_payload(args: argparse.Namespace) -> int:
         spec = spec_inputs(args, SPEC_OPTIONS)
         robot, task, limits = spec.robot, spec.task, spec.limits
     else:
+        from ._args import pose_overrides
+
+        pose_overrides(args)  # the pose options need a spec's URDF robot: says so
         if args.payload_frame not in (None, "tip"):
             raise InputError(f"--payload-frame: unknown frame {args.payload_frame!r}; the "
                              "built-in arm carries its payload at the tip")

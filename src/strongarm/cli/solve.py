@@ -8,6 +8,7 @@ from ._args import (
     EXIT_NOT_FOUND,
     InputError,
     add_moveit_args,
+    add_pose_args,
     add_problem_args,
     add_scene_args,
     add_solver_args,
@@ -41,6 +42,7 @@ def register(sub) -> None:
                         "the spec's mass, keeping its frame, offset and inertia shape)")
     add_scene_args(p)
     add_moveit_args(p)
+    add_pose_args(p)
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -280,6 +282,10 @@ def cmd_solve(args) -> int:
     given_range = args.payload_range
     args.payload_range = payload_range(given_range)
     check_moveit_args(args)
+    if not args.spec:
+        from ._args import pose_overrides
+
+        pose_overrides(args)  # the pose options need a spec's URDF robot: says so
     if args.spec:
         from ._args import spec_inputs
 

@@ -227,7 +227,8 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
 
 
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
-              moveit_request: str | Path | None = None) -> Spec:
+              moveit_request: str | Path | None = None,
+              task_overrides: dict | None = None) -> Spec:
     """Parse and validate a spec file; errors name the section and key.
 
     Parameters
@@ -239,6 +240,9 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         objects join the ``[scene]`` table's, which gives margin, floor and self-collision).
     moveit_request : str or Path, optional
         A MoveIt MotionPlanRequest (YAML) that replaces the spec's ``[task]`` section.
+    task_overrides : dict, optional
+        ``[task]`` entries that replace the file's (``start_pose`` replaces
+        ``start_position`` too, ``end_pose`` ``end_position``): the command line's poses.
 
     Returns
     -------
@@ -254,6 +258,12 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     if moveit_request is not None:  # the request replaces the [task] section
         data["task"] = {"moveit": Path(moveit_request).resolve()}
+    if task_overrides:
+        table = dict(data.get("task", {})) if isinstance(data.get("task", {}), dict) else {}
+        for end in ("start", "end"):
+            if f"{end}_pose" in task_overrides:
+                table.pop(f"{end}_position", None)
+        data["task"] = table | task_overrides
     for section in ("robot", "task"):
         if section not in data:
             raise ValueError(f"spec file {str(p)!r}: section [{section}] is missing")

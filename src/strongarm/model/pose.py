@@ -65,7 +65,7 @@ def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
     return float(np.arctan2(s, c))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays inside: compared by to_dict()
 class Pose:
     """A pose of one frame of the arm in its base frame.
 
@@ -189,7 +189,7 @@ class Pose:
         return f"{self.frame} at [{p}] m"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays inside: compared by to_dict()
 class Line:
     """A straight move of the tool frame: a retreat after the start, an approach before
     the end.
@@ -269,7 +269,7 @@ class Line:
                 "tolerance": self.tolerance, "angle_tolerance": self.angle_tolerance}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays inside: compared by to_dict()
 class Via:
     """A point the motion passes through, at a time the optimiser chooses: a posture or
     a pose.

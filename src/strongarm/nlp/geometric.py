@@ -10,11 +10,13 @@ optimiser's, so the time of the lift is too.
 Rows (CasADi, exact derivatives, among the NLP's rows after the points'), at
 :data:`LINE_POINTS` times evenly spread over the line's piece (t = 0 itself is the pose):
 
-* ``line``: the squared distance of the frame's origin from the line over
-  ``(LINE_ROOM * tolerance)^2`` <= 1;
-* ``line_angle``: ``(1 - cos theta) / (1 - cos(LINE_ROOM * angle_tolerance))`` <= 1,
-  theta the angle between the frame's orientation and the pose's
-  (``1 - cos theta = (3 - trace(R0^T R)) / 2``, smooth where theta is 0);
+* ``line``: the distance of the frame's origin from the line over
+  ``LINE_ROOM * tolerance`` <= 1 (in metres, not squared: a seed far off the line weighs
+  in proportion; the norm smoothed as ``sqrt(|d|^2 + eps^2)``, never below it);
+* ``line_angle``: ``sin theta / sin(LINE_ROOM * angle_tolerance)`` <= 1 (``sin theta``
+  the norm of the skew part of ``R0^T R``, smoothed alike), theta the angle between the
+  frame's orientation and the pose's, with ``cos theta >= 0`` so that the sine speaks for
+  the angle;
 * ``line_progress``: at the piece's end the frame has travelled at least ``distance``
   along the line (over ``distance``, >= 1).
 
@@ -32,8 +34,9 @@ import casadi as ca
 import numpy as np
 
 LINE_SHARE = 0.15  # normalised time of the retreat's (and the approach's) piece
-LINE_POINTS = 16  # rows of each kind per line
+LINE_POINTS = 6  # rows of each kind per line
 LINE_ROOM = 0.5  # of each tolerance, what the NLP's rows may use
+SMOOTH = 0.2  # the rows' norms are sqrt(|.|^2 + (SMOOTH * bound)^2): smooth at 0
 
 
 def line_breaks(task, n_splines: int) -> tuple[float, ...] | None:
@@ -78,7 +81,7 @@ def _line_rows(problem, fk_fn, q_at, pose, line, end: str):
     p0, R0 = pose.position, pose.rotation
     perp = np.eye(3) - np.outer(d, d)  # onto the plane normal to the line
     tol = LINE_ROOM * line.tolerance
-    ang = 1.0 - np.cos(LINE_ROOM * line.angle_tolerance)
+    ang = LINE_ROOM * line.angle_tolerance
     if end == "start":
         s = LINE_SHARE * np.arange(1, LINE_POINTS + 1) / LINE_POINTS
         s_end, sign = s[-1], 1.0
@@ -87,17 +90,24 @@ def _line_rows(problem, fk_fn, q_at, pose, line, end: str):
         s_end, sign = s[-1], -1.0  # the approach arrives along d: before it, behind p0
     rows, lo, hi, kinds = [], [], [], []
     label = "retreat" if end == "start" else "approach"
+    eps_p, eps_a = SMOOTH * tol, SMOOTH * ang  # smoothing: never below the true value
     for k, sk in enumerate(s):
         R, p = fk_fn(q_at(sk))
         off = ca.mtimes(ca.DM(perp), p - ca.DM(p0))
-        rows.append(ca.dot(off, off) / tol**2)
+        rows.append(ca.sqrt(ca.dot(off, off) + eps_p**2) / tol)
         lo.append(-np.inf)
         hi.append(1.0)
         kinds.append(("line", f"{label} {k}"))
-        rows.append((3.0 - ca.trace(ca.mtimes(ca.DM(R0.T), R))) / 2.0 / ang)
+        D = ca.mtimes(ca.DM(R0.T), R)
+        w = ca.vertcat(D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]) / 2
+        rows.append(ca.sqrt(ca.dot(w, w) + eps_a**2) / np.sin(ang))  # sin(theta)
         lo.append(-np.inf)
         hi.append(1.0)
         kinds.append(("line_angle", f"{label} {k}"))
+        rows.append((ca.trace(D) - 1.0) / 2.0)  # cos(theta) >= 0: sin is the angle's
+        lo.append(0.0)
+        hi.append(np.inf)
+        kinds.append(("line_angle", f"{label} {k} side"))
         if sk == s_end:
             rows.append(sign * ca.dot(ca.DM(d), p - ca.DM(p0)) / line.distance)
             lo.append(1.0)

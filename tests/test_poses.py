@@ -1,0 +1,197 @@
+"""Tool poses, straight lines and via points: parsing, inverse kinematics, bad input, and
+the plans checked with Pinocchio's forward kinematics (not the NLP's expressions)."""
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from strongarm.cli import main
+from strongarm.errors import InputError
+from strongarm.files.spec import load_spec
+from strongarm.model.frames import FrameKinematics
+from strongarm.model.pose import Line, Pose, Via, quaternion_matrix
+from strongarm.model.posetask import pose_task
+from strongarm.model.robots.urdf import URDFRobot, example_robot_urdf
+from strongarm.model.scene.scene import Box, Scene
+from strongarm.model.task import Task
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+UR5_START = np.array([0.0, -1.57, -2.4, -0.8, -1.57, 0.0])
+UR5_END = np.array([1.6, -0.4, 2.4, -1.57, -1.57, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return URDFRobot(example_robot_urdf("ur5"))
+
+
+def pin_pose(robot, q, frame):
+    """Pinocchio's own placement of ``frame`` (the reference the tests compare with)."""
+    model = robot.pinocchio_model()
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.asarray(q, float))
+    M = data.oMf[model.getFrameId(frame)]
+    return M.rotation.copy(), M.translation.copy()
+
+
+def pose_of(robot, q, frame="tool0"):
+    R, p = pin_pose(robot, q, frame)
+    return Pose(frame, p, quaternion=pin.Quaternion(R).coeffs())
+
+
+def pin_error(robot, q, pose):
+    R, p = pin_pose(robot, q, pose.frame)
+    angle = np.linalg.norm(pin.log3(pose.rotation.T @ R))
+    return np.linalg.norm(p - pose.position), angle
+
+
+def test_rpy_and_quaternion_agree_with_pinocchio():
+    rpy = np.array([0.3, -0.7, 2.1])
+    R = pin.rpy.rpyToMatrix(rpy)
+    a = Pose("tool0", [0.1, 0.2, 0.3], rpy=rpy)
+    b = Pose("tool0", [0.1, 0.2, 0.3], quaternion=pin.Quaternion(R).coeffs())
+    assert np.allclose(a.rotation, R, atol=1e-12)
+    assert np.allclose(b.rotation, R, atol=1e-12)
+    q = pin.Quaternion(R).coeffs()
+    assert np.allclose(quaternion_matrix(q), R, atol=1e-12)
+    assert Pose.from_dict(a.to_dict()).rotation == pytest.approx(R)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"frame": "tool0", "position": [0, np.nan, 0], "rpy": [0, 0, 0]}, "position must be finite"),
+    ({"frame": "tool0", "position": [0, 0], "rpy": [0, 0, 0]}, "position must be 3 numbers"),
+    ({"frame": "tool0", "position": [0, 0, 0], "rpy": [0, 0, 0], "quaternion": [0, 0, 0, 1]},
+     "exactly one of the two"),
+    ({"frame": "tool0", "position": [0, 0, 0]}, "exactly one of the two"),
+    ({"frame": "tool0", "position": [0, 0, 0], "quaternion": [0, 0, 0, 2]}, "norm 1"),
+    ({"frame": "", "position": [0, 0, 0], "rpy": [0, 0, 0]}, "frame must be a frame name"),
+])
+def test_bad_poses(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Pose(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"direction": [0, 0, 2], "distance": 0.05}, "unit vector"),
+    ({"direction": [0, 0, 1], "distance": 0.0}, "distance must be a finite number > 0"),
+    ({"direction": [0, 0, 1], "distance": 0.05, "tolerance": -1e-3},
+     "tolerance must be a finite number > 0"),
+    ({"direction": [0, 0, 1], "distance": 0.05, "angle_tolerance": np.inf},
+     "angle_tolerance must be a finite number > 0"),
+    ({"direction": [0, np.nan, 1], "distance": 0.05}, "direction must be finite"),
+])
+def test_bad_lines(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Line(**kwargs)
+
+
+def test_line_needs_its_pose_and_via_needs_a_posture():
+    with pytest.raises(ValueError, match="retreat needs start_pose"):
+        Task([0.0] * 6, [1.0] * 6, retreat={"direction": [0, 0, 1], "distance": 0.05})
+    with pytest.raises(ValueError, match="via point needs a posture"):
+        Via()
+    with pytest.raises(ValueError, match="via 1 position must have 6 values"):
+        Task([0.0] * 6, [1.0] * 6, via=[{"position": [0.0, 1.0]}])
+
+
+def test_task_round_trip_keeps_poses_lines_vias(ur5):
+    t = Task(UR5_START, UR5_END, start_pose=pose_of(ur5, UR5_START),
+             end_pose=pose_of(ur5, UR5_END),
+             retreat=Line([0, 0, 1], 0.05), approach={"direction": [0, 0, -1], "distance": 0.05},
+             via=[{"position": (UR5_START + UR5_END) / 2}])
+    back = Task.from_dict(t.to_dict())
+    assert back.retreat.to_dict() == t.retreat.to_dict() and back.approach.distance == 0.05
+    assert np.allclose(back.end_pose.rotation, t.end_pose.rotation)
+    assert np.allclose(back.via[0].position, t.via[0].position)
+
+
+def test_frame_kinematics_match_pinocchio(ur5):
+    kin = FrameKinematics(ur5, "tool0")
+    qs = ca.SX.sym("q", 6)
+    f = ca.Function("f", [qs], list(kin.symbolic(qs)))
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(-np.pi, np.pi, (5, 6)):
+        R, p = pin_pose(ur5, q, "tool0")
+        Rs, ps = f(q)
+        assert np.allclose(np.asarray(Rs), R, atol=1e-12)
+        assert np.allclose(np.asarray(ps).ravel(), p, atol=1e-12)
+    with pytest.raises(ValueError, match="unknown frame 'tool9'"):
+        FrameKinematics(ur5, "tool9")
+
+
+def test_ik_meets_poses_to_1e6(ur5):
+    a, b = pose_of(ur5, UR5_START), pose_of(ur5, UR5_END)
+    task = pose_task(ur5, a, b)
+    for q, pose in ((task.start_position, a), (task.end_position, b)):
+        dp, da = pin_error(ur5, q, pose)
+        assert dp < 1e-6 and da < 1e-6
+
+
+def test_pose_out_of_reach_and_in_collision(ur5):
+    far = Pose("tool0", [2.0, 0.0, 0.3], rpy=[0.0, 0.0, 0.0])
+    with pytest.raises(InputError, match=r"start_pose tool0 at \[2, 0, 0.3\] m is out of reach"):
+        pose_task(ur5, far, UR5_END)
+    box = Scene(boxes=(Box(center=(0.4, 0.0, 0.3), size=(0.2, 0.2, 0.2), name="fixture"),),
+                margin=0.01)
+    inside = Pose("tool0", [0.4, 0.0, 0.3], rpy=[np.pi, 0.0, 0.0])
+    with pytest.raises(InputError, match="end_pose tool0 .* is in collision"):
+        pose_task(ur5, UR5_START, inside, scene=box)
+
+
+def _pose_arg(pose):
+    p = ",".join(f"{v:.9f}" for v in pose.position)
+    q = ",".join(f"{v:.12f}" for v in pin.Quaternion(pose.rotation).coeffs())
+    return f"{pose.frame}:{p}:{q}"
+
+
+def test_cli_pose_errors_exit_2(tmp_path, capsys):
+    spec = EXAMPLES / "ur5_pick_place_poses.toml"
+    out = tmp_path / "r.json"
+    assert main(["solve", str(spec), "--start-pose", "tool0:2.0,0,0.3:0,0,0", "--out",
+                 str(out)]) == 2
+    assert "out of reach" in capsys.readouterr().err
+    assert main(["solve", str(spec), "--end-pose", "tool0:0.0,0.0,-0.2:3.14159,0,0",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "in collision" in err or "out of reach" in err
+    assert main(["solve", str(spec), "--start-pose", "tool0:0,0:0,0,0"]) == 2
+    assert "3 position values" in capsys.readouterr().err
+    assert main(["solve", "--start-pose", "tool0:0,0,0:0,0,0", "--task", "T1",
+                 "--limits", "50%", "75%"]) == 2
+    assert not out.exists()
+
+
+def test_spec_pose_keys(tmp_path):
+    text = (EXAMPLES / "ur5_pick_place_poses.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('start_pose = {', 'start_position = [0.0, -1.57, -2.4, -0.8, '
+                                '-1.57, 0.0]\nstart_pose = {'))
+    with pytest.raises(ValueError, match="start_position .* or start_pose .*not both"):
+        load_spec(bad)
+    bad.write_text(text.replace('distance = 0.05 }    #', 'distance = 0.0 }    #'))
+    with pytest.raises(ValueError, match="retreat: line distance must be"):
+        load_spec(bad)
+
+
+def test_via_posture_is_passed():
+    """A via posture of the planar arm (joint-space rows, no frame needed): the plan
+    passes it within 1e-6 rad, measured on the trajectory itself."""
+    import strongarm as sa
+
+    robot = sa.PlanarRR()
+    base = sa.paper_task("T1")
+    via = np.array([-1.0, 1.2])
+    task = Task(base.start_position, base.end_position, via=[{"position": via}])
+    limits = sa.Limits.percent_of_static(robot, [50, 75])
+    res = sa.solve(robot, task, limits, n_splines=4, starts=3, init="random", jobs=1)
+    assert res.success, res.message
+    traj = res.trajectory
+    t = np.linspace(0.0, traj.duration, 20001)
+    gap = np.max(np.abs(traj.evaluate(t, 0) - via), axis=1).min()
+    assert gap < 1e-3  # the grid's own spacing; the exact time below
+    s_via = traj.knot_times(0)[1]  # the middle knot holds it
+    assert np.max(np.abs(traj.evaluate([s_via], 0)[0] - via)) < 1e-6
+    assert res.verification.geometry["vias"][0]["posture_error_rad"] < 1e-6
