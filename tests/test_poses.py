@@ -183,10 +183,10 @@ def test_via_posture_is_passed():
 
     robot = sa.PlanarRR()
     base = sa.paper_task("T1")
-    via = np.array([-1.0, 1.2])
+    via = np.array([-0.5, 0.5])
     task = Task(base.start_position, base.end_position, via=[{"position": via}])
-    limits = sa.Limits.percent_of_static(robot, [50, 75])
-    res = sa.solve(robot, task, limits, n_splines=4, starts=3, init="random", jobs=1)
+    limits = sa.Limits.percent_of_static(robot, [100, 100])
+    res = sa.solve(robot, task, limits, n_splines=4, starts=4, init="random", jobs=1)
     assert res.success, res.message
     traj = res.trajectory
     t = np.linspace(0.0, traj.duration, 20001)

@@ -44,6 +44,10 @@ _API: dict[str, tuple[str, str]] = {
     "URDFRobot": ("model.robots.urdf", "URDFRobot"),
     "example_robot": ("model.robots.urdf", "example_robot"),
     "Task": ("model.task", "Task"),
+    "Pose": ("model.pose", "Pose"),
+    "Line": ("model.pose", "Line"),
+    "Via": ("model.pose", "Via"),
+    "pose_task": ("model.posetask", "pose_task"),
     "paper_task": ("model.task", "get_task"),
     "Limits": ("model.limits", "Limits"),
     # the world around the arm
@@ -111,6 +115,7 @@ __all__ = [
     "InputError",
     "LevelWalk",
     "Limits",
+    "Line",
     "MoveItRequest",
     "MoveItScene",
     "Payload",
@@ -120,6 +125,7 @@ __all__ = [
     "PlanarArm",
     "PlanarLink",
     "PlanarRR",
+    "Pose",
     "ProblemOptions",
     "RobotModel",
     "SavedResult",
@@ -134,6 +140,7 @@ __all__ = [
     "TrajectoryResult",
     "URDFRobot",
     "VerificationReport",
+    "Via",
     "WorkerError",
     "animate",
     "example_robot",
@@ -144,6 +151,7 @@ __all__ = [
     "paper_task",
     "payload_curve",
     "plan_path",
+    "pose_task",
     "JointPath",
     "TimedPath",
     "PathNotFound",
@@ -182,6 +190,8 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
     from .model.robots.urdf import URDFRobot, example_robot
     from .model.scene.scene import Box, Cylinder, Scene, Sphere
+    from .model.pose import Line, Pose, Via
+    from .model.posetask import pose_task
     from .model.task import Task
     from .model.task import get_task as paper_task
     from .nlp.problem import ProblemOptions, TrajectoryProblem

@@ -290,10 +290,16 @@ class Via:
     def __post_init__(self):
         if self.position is None and self.pose is None:
             raise ValueError("a via point needs a posture (position, rad) or a pose")
-        if self.position is not None:
-            from .task import as_vector
-
-            object.__setattr__(self, "position", as_vector(self.position, None, "via position"))
+        if self.position is not None:  # its length is checked by the task (one per joint)
+            try:
+                q = np.atleast_1d(np.asarray(self.position, dtype=float))
+            except (TypeError, ValueError):
+                raise ValueError(f"via position must be numbers (rad, one per joint), got "
+                                 f"{self.position!r}") from None
+            if q.ndim != 1 or not np.all(np.isfinite(q)):
+                raise ValueError(f"via position must be a finite vector (rad, one per joint), "
+                                 f"got {self.position!r}")
+            object.__setattr__(self, "position", q)
         if self.pose is not None:
             object.__setattr__(self, "pose", Pose.from_dict(self.pose, "via pose"))
 
