@@ -186,12 +186,12 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .files.results import SavedResult, load_result
     from .files.spec import load_spec
     from .model.limits import Limits
+    from .model.pose import Line, Pose, Via
+    from .model.posetask import pose_task
     from .model.robots.base import RobotModel
     from .model.robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
     from .model.robots.urdf import URDFRobot, example_robot
     from .model.scene.scene import Box, Cylinder, Scene, Sphere
-    from .model.pose import Line, Pose, Via
-    from .model.posetask import pose_task
     from .model.task import Task
     from .model.task import get_task as paper_task
     from .nlp.problem import ProblemOptions, TrajectoryProblem
