@@ -153,10 +153,12 @@ def test_cli_pose_errors_exit_2(tmp_path, capsys):
     assert main(["solve", str(spec), "--start-pose", "tool0:2.0,0,0.3:0,0,0", "--out",
                  str(out)]) == 2
     assert "out of reach" in capsys.readouterr().err
-    assert main(["solve", str(spec), "--end-pose", "tool0:0.0,0.0,-0.2:3.14159,0,0",
+    boxed = tmp_path / "boxed.toml"  # a fixture box round a reachable pose
+    boxed.write_text(spec.read_text() + '\n[[scene.boxes]]\nname = "fixture"\n'
+                     'center = [0.4, 0.0, 0.3]\nsize = [0.2, 0.2, 0.2]\n')
+    assert main(["solve", str(boxed), "--end-pose", "tool0:0.4,0.0,0.3:3.14159265,0,0",
                  "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "in collision" in err or "out of reach" in err
+    assert "end_pose tool0 at [0.4, 0, 0.3] m is in collision" in capsys.readouterr().err
     assert main(["solve", str(spec), "--start-pose", "tool0:0,0:0,0,0"]) == 2
     assert "3 position values" in capsys.readouterr().err
     assert main(["solve", "--start-pose", "tool0:0,0,0:0,0,0", "--task", "T1",
@@ -195,3 +197,49 @@ def test_via_posture_is_passed():
     s_via = traj.knot_times(0)[1]  # the middle knot holds it
     assert np.max(np.abs(traj.evaluate([s_via], 0)[0] - via)) < 1e-6
     assert res.verification.geometry["vias"][0]["posture_error_rad"] < 1e-6
+
+
+def _line_excess(robot, traj, pose, direction, distance, forward, samples=20001):
+    """Pinocchio FK on a dense grid: the largest distance (m) from the line and angle
+    (rad) from the pose while the frame has not yet travelled ``distance`` along it."""
+    t = np.linspace(0.0, traj.duration, samples)
+    Q = traj.evaluate(t, 0)
+    worst_d = worst_a = 0.0
+    travelled = False
+    order = range(samples) if forward else range(samples - 1, -1, -1)
+    sign = 1.0 if forward else -1.0
+    for k in order:
+        R, p = pin_pose(robot, Q[k], pose.frame)
+        off = p - pose.position
+        along = sign * off @ direction
+        worst_d = max(worst_d, np.linalg.norm(off - (off @ direction) * direction))
+        worst_a = max(worst_a, np.linalg.norm(pin.log3(pose.rotation.T @ R)))
+        if along >= distance:
+            travelled = True
+            break
+    return travelled, worst_d, worst_a
+
+
+@pytest.mark.slow
+def test_ur5_pick_place_poses_certified():
+    """Done-when 1: the UR5 example stated as tool0 poses, retreat up and approach down
+    5 cm, with the 8 kg part on its pedestal, certifies; the poses (1e-6 m, 1e-6 rad) and
+    the 1 mm line are checked here with Pinocchio's forward kinematics on a dense grid."""
+    import strongarm as sa
+
+    spec = load_spec(EXAMPLES / "ur5_pick_place_poses.toml")
+    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60, starts=1,
+                   scene=spec.scene, max_duration=10.0, jobs=1)
+    assert res.success, res.message
+    traj, task = res.trajectory, spec.task
+    for t, pose in ((0.0, task.start_pose), (traj.duration, task.end_pose)):
+        dp, da = pin_error(spec.robot, traj.evaluate([t], 0)[0], pose)
+        assert dp < 1e-6 and da < 1e-6
+    for line, pose, forward in ((task.retreat, task.start_pose, True),
+                                (task.approach, task.end_pose, False)):
+        travelled, d, a = _line_excess(spec.robot, traj, pose, line.direction, line.distance,
+                                       forward)
+        assert travelled
+        assert d <= 1e-3 and a <= 0.0175
+    geo = res.verification.geometry
+    assert geo["passed"] and geo["lines"]["retreat"]["distance_bound_m"] <= 1e-3

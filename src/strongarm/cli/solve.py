@@ -213,6 +213,7 @@ def summary(res, data: dict) -> str:
         if ver.get("inverse_dynamics_error_nm") is not None:
             lines.append(f"  inverse dynamics     within {ver['inverse_dynamics_error_nm']:.3g} "
                          f"N*m of pinocchio.rnea")
+        lines += _geometry_lines(ver.get("geometry"))
         lines += payload_interval_lines(data.get("payload_interval"))
         lines += robustness_lines(data)
     lines += _clearance_lines(data)
@@ -231,6 +232,27 @@ def summary(res, data: dict) -> str:
     lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
+
+
+def _geometry_lines(geo: dict | None) -> list[str]:
+    """The poses, lines and via points as Pinocchio's forward kinematics found them."""
+    if not geo:
+        return []
+    out = []
+    for label, (dp, da) in (geo.get("pose_errors") or {}).items():
+        out.append(f"  {label:<20} met within {dp:.2g} m and {da:.2g} rad (Pinocchio FK)")
+    for label, c in (geo.get("lines") or {}).items():
+        if c.get("interval_s") is None:
+            continue
+        t0, t1 = c["interval_s"]
+        out.append(f"  {label:<20} {1000 * c['distance_bound_m']:.3g} mm from the line and "
+                   f"{c['angle_bound_rad']:.3g} rad from the pose, certified between samples "
+                   f"over [{t0:.4g}, {t1:.4g}] s (tolerances {1000 * c['tolerance_m']:g} mm, "
+                   f"{c['angle_tolerance_rad']:g} rad)")
+    for i, v in enumerate(geo.get("vias") or []):
+        out.append(f"  {'via ' + str(i + 1):<20} passed within {v['posture_error_rad']:.2g} "
+                   f"rad at t = {v['time_s']:.4g} s")
+    return out
 
 
 def _clearance_lines(data: dict) -> list[str]:

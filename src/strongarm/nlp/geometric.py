@@ -10,13 +10,13 @@ optimiser's, so the time of the lift is too.
 Rows (CasADi, exact derivatives, among the NLP's rows after the points'), at
 :data:`LINE_POINTS` times evenly spread over the line's piece (t = 0 itself is the pose):
 
-* ``line``: the distance of the frame's origin from the line over
-  ``LINE_ROOM * tolerance`` <= 1 (in metres, not squared: a seed far off the line weighs
-  in proportion; the norm smoothed as ``sqrt(|d|^2 + eps^2)``, never below it);
-* ``line_angle``: ``sin theta / sin(LINE_ROOM * angle_tolerance)`` <= 1 (``sin theta``
-  the norm of the skew part of ``R0^T R``, smoothed alike), theta the angle between the
-  frame's orientation and the pose's, with ``cos theta >= 0`` so that the sine speaks for
-  the angle;
+* ``line``: the two components of the frame origin's offset normal to the line, each
+  within ``LINE_ROOM * tolerance / sqrt(2)`` (the square inside the round tube: smooth
+  rows, where a norm's kink at 0 defeats a linearised step);
+* ``line_angle``: the three components of the skew part of ``R0^T R`` (a vector of
+  length ``sin theta``, theta the angle between the frame's orientation and the pose's),
+  each within ``sin(LINE_ROOM * angle_tolerance) / sqrt(3)``, and ``cos theta >= 0`` so
+  that the sine speaks for the angle;
 * ``line_progress``: at the piece's end the frame has travelled at least ``distance``
   along the line (over ``distance``, >= 1).
 
@@ -36,7 +36,6 @@ import numpy as np
 LINE_SHARE = 0.15  # normalised time of the retreat's (and the approach's) piece
 LINE_POINTS = 6  # rows of each kind per line
 LINE_ROOM = 0.5  # of each tolerance, what the NLP's rows may use
-SMOOTH = 0.2  # the rows' norms are sqrt(|.|^2 + (SMOOTH * bound)^2): smooth at 0
 
 
 def line_breaks(task, n_splines: int) -> tuple[float, ...] | None:
@@ -75,11 +74,18 @@ def via_knots(task, knot_s: np.ndarray) -> list[int]:
             else free[i] for i in range(m)]
 
 
+def _normals(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors normal to ``d`` and to each other."""
+    a = np.eye(3)[int(np.argmin(np.abs(d)))]
+    e1 = np.cross(d, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(d, e1)
+
+
 def _line_rows(problem, fk_fn, q_at, pose, line, end: str):
     """Rows, bounds and kinds of one line (see the module notes)."""
     d = line.direction
     p0, R0 = pose.position, pose.rotation
-    perp = np.eye(3) - np.outer(d, d)  # onto the plane normal to the line
     tol = LINE_ROOM * line.tolerance
     ang = LINE_ROOM * line.angle_tolerance
     if end == "start":
@@ -90,20 +96,27 @@ def _line_rows(problem, fk_fn, q_at, pose, line, end: str):
         s_end, sign = s[-1], -1.0  # the approach arrives along d: before it, behind p0
     rows, lo, hi, kinds = [], [], [], []
     label = "retreat" if end == "start" else "approach"
-    eps_p, eps_a = SMOOTH * tol, SMOOTH * ang  # smoothing: never below the true value
+    # the offset's components along two axes normal to the line, and the rotation's
+    # skew vector: smooth rows (a norm has a kink at 0 that a linearised step cannot
+    # follow), each held to the box inscribed in the round bound
+    e1, e2 = _normals(d)
+    box_p = tol / np.sqrt(2.0)
+    box_a = np.sin(ang) / np.sqrt(3.0)
     for k, sk in enumerate(s):
         R, p = fk_fn(q_at(sk))
-        off = ca.mtimes(ca.DM(perp), p - ca.DM(p0))
-        rows.append(ca.sqrt(ca.dot(off, off) + eps_p**2) / tol)
-        lo.append(-np.inf)
-        hi.append(1.0)
-        kinds.append(("line", f"{label} {k}"))
+        off = p - ca.DM(p0)
+        for axis in (e1, e2):
+            rows.append(ca.dot(ca.DM(axis), off) / box_p)
+            lo.append(-1.0)
+            hi.append(1.0)
+            kinds.append(("line", f"{label} {k}"))
         D = ca.mtimes(ca.DM(R0.T), R)
         w = ca.vertcat(D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]) / 2
-        rows.append(ca.sqrt(ca.dot(w, w) + eps_a**2) / np.sin(ang))  # sin(theta)
-        lo.append(-np.inf)
-        hi.append(1.0)
-        kinds.append(("line_angle", f"{label} {k}"))
+        for i in range(3):  # |w| = sin(theta)
+            rows.append(w[i] / box_a)
+            lo.append(-1.0)
+            hi.append(1.0)
+            kinds.append(("line_angle", f"{label} {k}"))
         rows.append((ca.trace(D) - 1.0) / 2.0)  # cos(theta) >= 0: sin is the angle's
         lo.append(0.0)
         hi.append(np.inf)

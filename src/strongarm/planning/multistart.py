@@ -95,12 +95,7 @@ def run_one(spec: StartSpec, index: int, x0: np.ndarray | None = None,
                                 f"no collision-free path: {exc}", nan, 0, family="path")
     elif x0 is None:
         x0 = initial_guess(problem, spec.seed, index)
-    # a path start of a task with lines or via points is far from their rows (the path
-    # knows nothing of them): solved first at looser torque limits, as a random start is
-    task = problem.task
-    lines = task.retreat is not None or task.approach is not None or bool(task.via)
-    cont = CONTINUATION_FACTORS if spec.init == "continuation" or (
-        spec.init == "path" and lines) else ()
+    cont = CONTINUATION_FACTORS if spec.init == "continuation" else ()
     out = optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
                          torque_scale=spec.torque_scale)
     if note:
