@@ -243,3 +243,32 @@ def test_ur5_pick_place_poses_certified():
         assert d <= 1e-3 and a <= 0.0175
     geo = res.verification.geometry
     assert geo["passed"] and geo["lines"]["retreat"]["distance_bound_m"] <= 1e-3
+
+
+def test_via_pose_and_spec_via(ur5, tmp_path):
+    mid = np.array([0.8, -1.2, -1.0, -1.2, -1.57, 0.0])
+    task = pose_task(ur5, UR5_START, UR5_END, via=[{"pose": pose_of(ur5, mid).to_dict()},
+                                                    {"position": mid}])
+    dp, da = pin_error(ur5, task.via[0].position, task.via[0].pose)
+    assert dp < 1e-6 and da < 1e-6
+    assert np.allclose(task.via[1].position, mid)
+    text = (EXAMPLES / "ur5_pick_place_poses.toml").read_text().replace(
+        "[scene]", "[[task.via]]\nposition = [0.8, -1.2, -1.0, -1.2, -1.57, 0.0]\n\n[scene]")
+    f = tmp_path / "via.toml"
+    f.write_text(text)
+    spec = load_spec(f)
+    assert np.allclose(spec.task.via[0].position, mid)
+    f.write_text(text.replace("position = [0.8, -1.2, -1.0, -1.2, -1.57, 0.0]",
+                              "position = [0.8, -1.2]"))
+    with pytest.raises(ValueError, match="via 1 position must have 6 values"):
+        load_spec(f)
+
+
+def test_via_posture_in_collision_is_refused(ur5):
+    import strongarm as sa
+
+    scene = Scene(floor=-0.35, margin=0.01)
+    down = np.array([0.0, 0.5, 0.5, 0.0, 0.0, 0.0])  # the arm folded into the floor
+    task = Task(UR5_START, UR5_END, via=[{"position": down}])
+    with pytest.raises(InputError, match="via 1 posture"):
+        sa.solve(ur5, task, n_splines=4, starts=0, scene=scene, jobs=1)

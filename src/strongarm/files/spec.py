@@ -458,8 +458,9 @@ def _solve_value(key: str, v):
 
 def _check_reachable(task: Task, limits: Limits) -> None:
     """Boundary states outside the position/velocity limits are unreachable requests."""
+    vias = [(f"via {i + 1} position", v.position) for i, v in enumerate(task.via)]
     for label, q in (("start_position", task.start_position),
-                     ("end_position", task.end_position)):
+                     ("end_position", task.end_position), *vias):
         bad = (q < limits.position_lower) | (q > limits.position_upper)
         if np.any(bad):
             raise ValueError(f"task {label} {q[bad].tolist()} rad lies outside the joint "

@@ -129,7 +129,7 @@ class ClearanceConstraint:
         InputError
             Naming the posture, the pair and its distance.
         """
-        for label, q in (("start", task.start_position), ("end", task.end_position)):
+        for label, q in task_postures(task):
             d = self.distances(q)[0]
             if d.size and d.min() < self.lower:
                 k = int(np.argmin(d))
@@ -258,7 +258,7 @@ class MeshClearance:
             Naming the posture, the pair and its distance.
         """
         margin = self.geometry.margin
-        for label, q in (("start", task.start_position), ("end", task.end_position)):
+        for label, q in task_postures(task):
             d = self.distances(q)[0]
             if d.size and d.min() < margin:
                 k = int(np.argmin(d))
@@ -288,3 +288,9 @@ def point_constraints(problem) -> list:
     if not c.n_rows:
         return []
     return [c]
+
+
+def task_postures(task) -> list[tuple[str, np.ndarray]]:
+    """The task's postures that must be clear: start, end and every via posture."""
+    vias = [(f"via {i + 1}", v.position) for i, v in enumerate(getattr(task, "via", ()))]
+    return [("start", task.start_position), ("end", task.end_position), *vias]

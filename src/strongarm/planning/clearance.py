@@ -38,6 +38,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.scene.arm import ArmGeometry, arm_geometry
 from ..model.spline import SplineTrajectory
+from ..nlp.clearance import task_postures
 
 ACCURACY = 1e-4  # m: the certified bound is refined to within this of the sampled minimum
 MAX_DEPTH = 16  # halvings of a grid interval
@@ -562,7 +563,7 @@ def check_postures(robot, scene, task) -> None:
     """
     geo = arm_geometry(robot, scene)
     cert = _certifier(geo)
-    for label, q in (("start", task.start_position), ("end", task.end_position)):
+    for label, q in task_postures(task):
         M = cert.place(q)
         for k, a, b in cert.object_pairs():
             d = cert.exact(a, b, M)
@@ -576,3 +577,4 @@ def check_postures(robot, scene, task) -> None:
                 raise InputError(f"the {label} posture is in collision: {na} and {nb}: one "
                                  "lies inside the other's mesh (exact meshes); move the "
                                  "posture, change the scene or allow the pair")
+
