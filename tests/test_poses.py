@@ -272,3 +272,41 @@ def test_via_posture_in_collision_is_refused(ur5):
     task = Task(UR5_START, UR5_END, via=[{"position": down}])
     with pytest.raises(InputError, match="via 1 posture"):
         sa.solve(ur5, task, n_splines=4, starts=0, scene=scene, jobs=1)
+
+
+@pytest.mark.slow
+def test_panda_reaches_hand_pose():
+    """Done-when 2 (in part): the Panda's panda_hand_tcp at [0.5, 0.2, 0.4] m pointing
+    down, set down straight; the pose checked with Pinocchio's forward kinematics. The
+    redundant joint is chosen by the inverse kinematics' rule before the solve, not by
+    the optimiser."""
+    import strongarm as sa
+
+    spec = load_spec(EXAMPLES / "panda_hand_pose.toml")
+    pose = spec.task.end_pose
+    assert np.allclose(pose.rotation[:, 2], [0.0, 0.0, -1.0])  # pointing down
+    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60, starts=1,
+                   scene=spec.scene, max_duration=10.0, jobs=1)
+    assert res.success, res.message
+    dp, da = pin_error(spec.robot, res.trajectory.evaluate([res.trajectory.duration], 0)[0],
+                       pose)
+    assert dp < 1e-6 and da < 1e-6
+    assert res.verification.geometry["passed"]
+
+
+def test_frame_speed_bound_holds(ur5):
+    """The between-samples bound of the line check: the frame's speed from Pinocchio
+    (getFrameVelocity) never exceeds the bound from the joint speeds."""
+    kin = FrameKinematics(ur5, "tool0")
+    model = ur5.pinocchio_model()
+    data = model.createData()
+    fid = model.getFrameId("tool0")
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        q, v = rng.uniform(-3, 3, 6), rng.uniform(-2, 2, 6)
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        vel = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        lin, ang = kin.speed_bound(np.abs(v))
+        assert np.linalg.norm(vel.linear) <= lin * (1 + 1e-12)
+        assert np.linalg.norm(vel.angular) <= ang * (1 + 1e-12)

@@ -45,6 +45,14 @@ Example (see ``examples/``)::
     [task]
     name = "pick"
     start_position = [...]        # rad; end_position; start_velocity, end_velocity rad/s
+    # or, for a URDF arm, tool poses in place of either posture (m, rad, base frame;
+    # strongarm.model.posetask finds the postures by inverse kinematics):
+    # start_pose = { frame = "tool0", position = [x, y, z], rpy = [r, p, y] }
+    #              (or quaternion = [x, y, z, w]); end_pose likewise
+    # retreat = { direction = [0, 0, 1], distance = 0.05 }    # m, after the start
+    # approach = { direction = [0, 0, -1], distance = 0.05 }  # m, before the end
+    #              (optional tolerance = 0.001 m, angle_tolerance = 0.0175 rad)
+    # [[task.via]] position = [...] (rad) or pose = { ... }: passed through, in order
     # or: moveit = "request0001.yaml", a MoveIt MotionPlanRequest (path relative to this
     # file) instead of start_position/end_position: its start state's other joints lock
     # the URDF's joints (replacing [robot] fixed; clamped to the URDF's limits, with a note)

@@ -94,24 +94,29 @@ class FrameKinematics:
             out[m.joints[j].idx_q] = length if k == j else 0.0
         return out
 
-    def speed_bound(self, qd_max: np.ndarray) -> tuple[float, float]:
-        """Bounds on the frame's linear (m/s) and angular (rad/s) speed when every joint
-        j moves at most ``qd_max[j]`` (rad/s, m/s): over the joints that carry the frame,
-        ``sum reach_j qd_max_j`` (a revolute joint moves the origin at most at its reach
-        times its speed; a prismatic one at its speed) and ``sum qd_max_j`` over the
-        revolute ones."""
+    def speed_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per joint, the factors on its speed in bounds on the frame's linear (m per rad,
+        or 1 for a prismatic joint) and angular speed (1 for a revolute joint): zero for
+        the joints that do not carry the frame. A revolute joint moves the origin at most
+        at its :meth:`reach` times its speed."""
         m, k = self.model, int(self.model.frames[self.fid].parentJoint)
-        r, qd = self.reach(), np.abs(np.asarray(qd_max, float))
-        linear = angular = 0.0
+        r = self.reach()
+        lin, ang = np.zeros(self.dof), np.zeros(self.dof)
         while k > 0:
             i = m.joints[k].idx_q
             if m.joints[k].shortname().startswith("JointModelP"):
-                linear += qd[i]
+                lin[i] = 1.0
             else:
-                linear += r[i] * qd[i]
-                angular += qd[i]
+                lin[i], ang[i] = r[i], 1.0
             k = int(m.parents[k])
-        return float(linear), float(angular)
+        return lin, ang
+
+    def speed_bound(self, qd_max: np.ndarray) -> tuple[float, float]:
+        """Bounds on the frame's linear (m/s) and angular (rad/s) speed when every joint
+        j moves at most ``qd_max[j]`` (rad/s, m/s); for (K, dof) speeds, (K,) bounds."""
+        lin, ang = self.speed_coefficients()
+        qd = np.abs(np.asarray(qd_max, float))
+        return qd @ lin, qd @ ang
 
     def solve(self, rotation: np.ndarray, position: np.ndarray, seed: np.ndarray,
               lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, float]:

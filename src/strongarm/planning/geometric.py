@@ -99,10 +99,7 @@ def _certify_line(kin, traj, pose, line, t0: float, t1: float, sign: float) -> d
     # jerk term, bounded the same way from the piece's constant jerk)
     jerk = np.max([np.max(np.abs(j)) for j in traj.segment_jerk()])
     qd_max = np.maximum(qd[:-1], qd[1:]) + (np.maximum(qdd[:-1], qdd[1:]) + jerk * h) * h / 2
-    v_lin = np.empty(t.size - 1)
-    v_ang = np.empty(t.size - 1)
-    for k in range(t.size - 1):
-        v_lin[k], v_ang[k] = kin.speed_bound(qd_max[k])
+    v_lin, v_ang = kin.speed_bound(qd_max)
     perp_bound = float(np.max((perp[:-1] + perp[1:] + v_lin * h) / 2)) if t.size > 1 \
         else float(perp[0])
     ang_bound = float(np.max((ang[:-1] + ang[1:] + v_ang * h) / 2)) if t.size > 1 \
