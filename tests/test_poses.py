@@ -276,10 +276,9 @@ def test_via_posture_in_collision_is_refused(ur5):
 
 @pytest.mark.slow
 def test_panda_reaches_hand_pose():
-    """Done-when 2 (in part): the Panda's panda_hand_tcp at [0.5, 0.2, 0.4] m pointing
-    down, set down straight; the pose checked with Pinocchio's forward kinematics. The
-    redundant joint is chosen by the inverse kinematics' rule before the solve, not by
-    the optimiser."""
+    """Done-when 2: the Panda's panda_hand_tcp at [0.5, 0.2, 0.4] m pointing down, set
+    down straight, its end posture the NLP's variables held to the pose (the null space
+    the optimiser's); the pose checked with Pinocchio's forward kinematics."""
     import strongarm as sa
 
     spec = load_spec(EXAMPLES / "panda_hand_pose.toml")
@@ -288,10 +287,13 @@ def test_panda_reaches_hand_pose():
     res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60, starts=1,
                    scene=spec.scene, max_duration=10.0, jobs=1)
     assert res.success, res.message
-    dp, da = pin_error(spec.robot, res.trajectory.evaluate([res.trajectory.duration], 0)[0],
-                       pose)
+    assert res.problem.free_end  # 7 joints, an end pose: the end posture is variable
+    q_end = res.trajectory.evaluate([res.trajectory.duration], 0)[0]
+    dp, da = pin_error(spec.robot, q_end, pose)
     assert dp < 1e-6 and da < 1e-6
     assert res.verification.geometry["passed"]
+    saved = res.to_dict()["task"]["end_position"]  # the result says the posture it reached
+    assert np.allclose(saved, q_end, atol=1e-12)
 
 
 def test_frame_speed_bound_holds(ur5):

@@ -23,6 +23,11 @@ Rows (CasADi, exact derivatives, among the NLP's rows after the points'), at
 The remaining ``1 - LINE_ROOM`` of each tolerance is the verification's room between its
 samples (:mod:`strongarm.planning.geometric`).
 
+With ``free_end`` (a redundant arm's end pose: :class:`~strongarm.nlp.problem.ProblemOptions`),
+the end posture is a variable and ``end_pose`` rows (equalities, in mm and mrad) hold the
+frame at the pose: position and the skew part of ``R*^T R``, with ``cos theta >= 0``.
+The pose's null space is then the optimiser's.
+
 A via posture holds one interior knot of every joint to it (``via``: linear equalities,
 rad): the i-th of m vias takes the knot at about ``(i + 1) / (m + 1)`` of the knots left
 between the lines (:func:`via_knots`), so its time is ``s_k T``, T the optimiser's.
@@ -36,6 +41,7 @@ import numpy as np
 LINE_SHARE = 0.15  # normalised time of the retreat's (and the approach's) piece
 LINE_POINTS = 6  # rows of each kind per line
 LINE_ROOM = 0.5  # of each tolerance, what the NLP's rows may use
+POSE_UNIT = 1e-3  # m and rad: the end pose's rows with a free end posture, in mm and mrad
 
 
 def line_breaks(task, n_splines: int) -> tuple[float, ...] | None:
@@ -148,7 +154,8 @@ def geometric_rows(problem, vx, T) -> tuple[list, list, list, list]:
     """
     task = problem.task
     rows, lo, hi, kinds = [], [], [], []
-    if task.retreat is None and task.approach is None and not task.via:
+    free_end = getattr(problem, "free_end", False)
+    if task.retreat is None and task.approach is None and not task.via and not free_end:
         return rows, lo, hi, kinds
 
     def q_at(s: float):
@@ -169,6 +176,27 @@ def geometric_rows(problem, vx, T) -> tuple[list, list, list, list]:
         lo += lo_
         hi += hi_
         kinds += k_
+    if free_end:  # the end posture's variables held to the end pose
+        pose = task.end_pose
+        kin = FrameKinematics(problem.robot, pose.frame)
+        qs = ca.SX.sym("q", problem.robot.dof)
+        R, p = (ca.Function("frame_pose", [qs], list(kin.symbolic(qs)))(q_at(1.0)))
+        for i in range(3):
+            rows.append((p[i] - float(pose.position[i])) / POSE_UNIT)
+            lo.append(0.0)
+            hi.append(0.0)
+            kinds.append(("end_pose", f"position {'xyz'[i]}"))
+        D = ca.mtimes(ca.DM(pose.rotation.T), R)
+        w = ca.vertcat(D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]) / 2
+        for i in range(3):
+            rows.append(w[i] / POSE_UNIT)
+            lo.append(0.0)
+            hi.append(0.0)
+            kinds.append(("end_pose", f"rotation {'xyz'[i]}"))
+        rows.append((ca.trace(D) - 1.0) / 2.0)  # the branch with theta = 0, not pi
+        lo.append(0.0)
+        hi.append(np.inf)
+        kinds.append(("end_pose", "side"))
     if task.via:
         common = problem.knot_s()
         for i, k in enumerate(via_knots(task, common)):

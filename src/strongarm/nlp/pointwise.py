@@ -155,7 +155,11 @@ class PointwiseNLP:
             A[:, j, col:col + nk] = r0[1:nk + 1].T
             A[:, j, pb.t_index] = (r0[nk + 2] * task.start_velocity[j]
                                    + r0[nk + 3] * task.end_velocity[j])
-            b[:, j] = r0[0] * task.start_position[j] + r0[nk + 1] * task.end_position[j]
+            b[:, j] = r0[0] * task.start_position[j]
+            if getattr(pb, "free_end", False):  # the end posture is variable j after the knots
+                A[:, j, pb.end_index + j] = r0[nk + 1]
+            else:
+                b[:, j] += r0[nk + 1] * task.end_position[j]
             i += 3 * m
             col += nk
         return A, b, np.abs(A).reshape(count, -1).max(axis=1) > 1e-12

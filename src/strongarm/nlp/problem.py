@@ -75,6 +75,9 @@ class ProblemOptions:
     # between (the torques are affine in it); the robot then carries the midpoint
     payload_range: tuple[float, float] | None = None
     scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.clearance)
+    # the end posture as variables held to the task's end pose (its null space the
+    # optimiser's); None: when the task has an end pose and the arm more than 6 joints
+    free_end: bool | None = None
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -196,7 +199,15 @@ class TrajectoryProblem:
         self.bases = [spline_basis(n, b) for n, b in zip(self.n_splines, self._breaks(),
                                                            strict=True)]
         self.n_knots = [b.n_knots for b in self.bases]
-        self.t_index = sum(self.n_knots)
+        # a redundant arm's end posture: variables after the knots, held to the end pose
+        free_end = self.options.free_end
+        if free_end is None:
+            free_end = task.end_pose is not None and robot.dof > 6
+        if free_end and task.end_pose is None:
+            raise ValueError("free_end needs a task with an end_pose")
+        self.free_end = bool(free_end)
+        self.end_index = sum(self.n_knots)
+        self.t_index = self.end_index + (robot.dof if self.free_end else 0)
         self.effort = self.options.objective == "effort"
         self.payload = self.options.objective == "payload"
         if self.payload:
@@ -279,6 +290,31 @@ class TrajectoryProblem:
             i += nk
         return out, float(x[self.t_index])
 
+    def end_of(self, x: np.ndarray) -> np.ndarray:
+        """The end posture (rad) of a decision vector: its variables with ``free_end``,
+        else the task's.
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector.
+        """
+        if not self.free_end:
+            return self.task.end_position
+        return np.asarray(x, dtype=float).ravel()[self.end_index:self.t_index].copy()
+
+    def task_at(self, x: np.ndarray):
+        """The task with the end posture of ``x`` (the task itself without ``free_end``).
+
+        Parameters
+        ----------
+        x : ndarray
+            Decision vector.
+        """
+        if not self.free_end:
+            return self.task
+        return replace(self.task, end_position=self.end_of(x))
+
     def duration_of(self, x: np.ndarray) -> float:
         """T (s) of a decision vector.
 
@@ -332,7 +368,7 @@ class TrajectoryProblem:
         return with_payload_mass(self.robot, max(self.payload_of(x), 0.0))
 
     def join(self, knots: Sequence[Sequence[float]], duration: float,
-             limit_scale: float = 1.0, payload: float = 0.0) -> np.ndarray:
+             limit_scale: float = 1.0, payload: float = 0.0, end=None) -> np.ndarray:
         """Decision vector from knot positions per joint, T and (effort objective only)
         the limit scale.
 
@@ -346,6 +382,9 @@ class TrajectoryProblem:
             The effort objective's limit scale (ignored otherwise).
         payload : float
             The payload objective's mass (kg; ignored otherwise).
+        end : array_like, optional
+            The end posture (rad) with ``free_end`` (default the task's; ignored
+            otherwise).
         """
         parts = [np.asarray(k, dtype=float).ravel() for k in knots]
         if len(parts) != len(self.n_knots):
@@ -356,6 +395,9 @@ class TrajectoryProblem:
                 raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
         tail = ([duration, limit_scale] if self.effort else
                 [duration, payload / self.options.payload_scale] if self.payload else [duration])
+        if self.free_end:
+            parts.append(np.asarray(self.task.end_position if end is None else end,
+                                    dtype=float).ravel())
         return np.concatenate([*parts, tail])
 
     def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
@@ -375,7 +417,8 @@ class TrajectoryProblem:
         knots, duration = other.split(x)
         if limit_scale is None:
             limit_scale = other.limit_scale_of(x)
-        return self.join(knots, duration, limit_scale, other.payload_of(x))
+        return self.join(knots, duration, limit_scale, other.payload_of(x),
+                         other.end_of(x))
 
     def trajectory(self, x: np.ndarray) -> SplineTrajectory:
         """The spline trajectory a decision vector describes.
@@ -388,7 +431,7 @@ class TrajectoryProblem:
         """
         knots, duration = self.split(x)
         t = self.task
-        return SplineTrajectory(t.start_position, t.start_velocity, t.end_position,
+        return SplineTrajectory(t.start_position, t.start_velocity, self.end_of(x),
                                 t.end_velocity, knots, duration, self._breaks())
 
     @property
@@ -606,11 +649,16 @@ class TrajectoryProblem:
         self.g_sym = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.constraint_kinds = all_kinds
-        free = np.full(self.t_index, np.inf)
-        self.lbx = np.concatenate([-free, [opt.min_duration]]
+        free = np.full(self.end_index, np.inf)
+        if self.free_end:  # the end posture within the joint limits
+            free_lo = np.concatenate([-free, lim.position_lower])
+            free_hi = np.concatenate([free, lim.position_upper])
+        else:
+            free_lo, free_hi = -free, free
+        self.lbx = np.concatenate([free_lo, [opt.min_duration]]
                                   + ([[MIN_LIMIT_SCALE]] if self.effort else [])
                                   + ([[0.0]] if self.payload else []))
-        self.ubx = np.concatenate([free, [opt.max_duration]]
+        self.ubx = np.concatenate([free_hi, [opt.max_duration]]
                                   + ([[MAX_LIMIT_SCALE]] if self.effort else [])
                                   + ([[opt.max_payload / opt.payload_scale]] if self.payload
                                      else []))
@@ -639,7 +687,8 @@ class TrajectoryProblem:
         task, T = self.task, x[self.t_index]
         out, i = [], 0
         for j, nk in enumerate(self.n_knots):
-            out.append(ca.vertcat(task.start_position[j], x[i:i + nk], task.end_position[j],
+            end = x[self.end_index + j] if self.free_end else task.end_position[j]
+            out.append(ca.vertcat(task.start_position[j], x[i:i + nk], end,
                                   T * task.start_velocity[j], T * task.end_velocity[j]))
             i += nk
         return out
@@ -740,6 +789,8 @@ class TrajectoryProblem:
             t0 = rng.uniform(*duration)
         else:
             t0 = float(duration)
+        if self.free_end:  # the end posture starts at the task's (its IK branch)
+            z[self.end_index:] = self.task.end_position
         return np.concatenate([z, [t0], [1.0] if self.effort else [],
                                [0.0] if self.payload else []])
 

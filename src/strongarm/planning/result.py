@@ -221,7 +221,7 @@ class TrajectoryResult(OptimizeResult):
             "success": bool(self.success), "status": int(self.status),
             "message": str(self.message),
             "robot": (pb.robot if self.x is None else pb.robot_at(self.x)).describe(),
-            "task": pb.task.to_dict(),
+            "task": (pb.task if self.x is None else pb.task_at(self.x)).to_dict(),
             "limits": pb.limits.to_dict(), "objective": pb.options.objective,
             "n_splines": pb.n_splines, "n_points": pb.options.n_points,
             "solver": self.get("solver", "ipopt"),
@@ -352,7 +352,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
             if simulate:  # the winner's open-loop drift: information for the controller
                 (report.final_state_error, report.max_tracking_error,
                  report.open_loop_horizon_s) = open_loop_drift(
-                    problem.robot_at(x), problem.task, problem.trajectory(x))
+                    problem.robot_at(x), problem.task_at(x), problem.trajectory(x))
             best = (f"best limit scale = {problem.limit_scale_of(x):.6g} (T = "
                     f"{problem.duration_of(x):.6g} s)" if problem.effort
                     else f"heaviest payload = {problem.payload_of(x):.6g} kg (T = "

@@ -125,7 +125,7 @@ def embed(source: TrajectoryProblem, x: np.ndarray, target: TrajectoryProblem,
         times = traj.duration * b.knot_s
         knots.append(traj.evaluate(times, 0)[:, j] if times.size else np.zeros(0))
     scale = source.limit_scale_of(x) if limit_scale is None else limit_scale
-    return target.join(knots, traj.duration, scale)
+    return target.join(knots, traj.duration, scale, end=source.end_of(x))
 
 
 def nests(n_from: Sequence[int], n_to: Sequence[int]) -> bool:

@@ -497,6 +497,11 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
     if not isinstance(traj, SplineTrajectory):
         raise TypeError("trajectory must be a SplineTrajectory or a result with one, got "
                         f"{type(trajectory).__name__}")
+    if getattr(task, "end_pose", None) is not None and not np.allclose(
+            traj.end_position, task.end_position, rtol=0.0, atol=0.0):
+        from dataclasses import replace  # a free end posture: the trajectory's is checked
+
+        task = replace(task, end_position=traj.end_position)
     breaks = tuple(tuple(b.knot_s) for b in traj.bases)
     uniform = all(b.uniform for b in traj.bases)
     problem = TrajectoryProblem(robot, task, limits, traj.n_splines, ProblemOptions(
@@ -531,7 +536,8 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     tol = tolerances or Tolerances()
     traj = problem.trajectory(x)
     reasons = []
-    be = boundary_error(problem.task, traj)
+    task_x = problem.task_at(x)  # a free end posture (a redundant arm's pose): its own
+    be = boundary_error(task_x, traj)
     if not be <= tol.boundary:
         reasons.append(f"boundary conditions off by {be:.3g} (tolerance {tol.boundary:g})")
     lc = check_limits(problem, x, tol, torque_scale)
@@ -564,7 +570,7 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
             reasons.append(f"planned torques differ from pinocchio.rnea by {id_err:.3g} N*m "
                            f"(tolerance {allowed:.3g})")
     if simulate_dynamics:
-        sim = simulate(robot, problem.task, traj, open_loop=open_loop)
+        sim = simulate(robot, task_x, traj, open_loop=open_loop)
         if not sim.success:
             reasons.append(sim.message)
         elif not sim.max_defect_rate <= tol.defect_rate:
