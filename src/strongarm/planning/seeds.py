@@ -263,6 +263,10 @@ def seeds_for(problem: TrajectoryProblem, solve_seeded: Callable[[TrajectoryProb
         info |= extra
     elif tx:
         info["time_optimal_deferred"] = True  # planner: only if no other start is feasible
+    if not problem.external_constraints and _has_waypoints(task):
+        # lines or via points: random knots know nothing of them; this seed goes through
+        # the lines' far ends and the vias (with a scene, every path start already does)
+        seeds.append(Seed("path", waypoint_guess(problem)))
     ns = set(problem.n_splines)
     if len(ns) == 1 and problem.n_splines[0] >= REFINED_FROM:
         chain = refinement_chain(problem.n_splines[0])
@@ -338,6 +342,36 @@ def effort_seeds(problem: TrajectoryProblem,
     return seeds, info
 
 
+def _has_waypoints(task) -> bool:
+    return task.retreat is not None or task.approach is not None or bool(task.via)
+
+
+def task_waypoints(problem: TrajectoryProblem) -> list[np.ndarray]:
+    """The postures a task's motion goes through in order: the start, where its retreat
+    ends, its via postures, where its approach begins, the end (the lines' far ends by
+    inverse kinematics from the task's own postures: :func:`line_postures`)."""
+    from ..model.posetask import line_postures
+
+    task = problem.task
+    up, down = line_postures(problem.robot, task, problem.limits) if (
+        task.retreat is not None or task.approach is not None) else (None, None)
+    return [task.start_position, *([up] if up is not None else []),
+            *(v.position for v in task.via), *([down] if down is not None else []),
+            task.end_position]
+
+
+def waypoint_guess(problem: TrajectoryProblem) -> np.ndarray:
+    """Knots fitted to the straight joint-space legs through :func:`task_waypoints`,
+    timed under the velocity and acceleration limits (TOPP-RA,
+    :func:`strongarm.planning.path.time_path`): a start near a task's lines and vias."""
+    from .path import time_path
+
+    W = np.vstack(task_waypoints(problem))
+    timed = time_path(problem.robot, W, problem.limits, torque=False)
+    T = min(timed.duration, problem.options.max_duration)
+    return fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
+
+
 VIA_DRAWS = 200  # random postures tried for a start's via posture
 VIA_PADDING = 0.02  # m beyond the margin that a via posture keeps
 
@@ -395,18 +429,12 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     """
     from .path import plan_path, time_path
 
-    scene, task = problem.options.scene, problem.task
+    scene = problem.options.scene
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
     via = _via_posture(problem, rng) if index > 0 else None
-    ends = [task.start_position, *(v.position for v in task.via), task.end_position]
+    ends = task_waypoints(problem)  # start, the lines' far ends and the vias, end
     if via is not None:
-        ends.insert(1 + len(task.via) // 2, via)
-    if task.retreat is not None or task.approach is not None:
-        from ..model.posetask import line_postures  # the lines' far ends
-
-        up, down = line_postures(problem.robot, task, problem.limits)
-        ends = [ends[0], *([up] if up is not None else []), *ends[1:-1],
-                *([down] if down is not None else []), ends[-1]]
+        ends.insert(len(ends) // 2, via)
     waypoints, spent, direct = [], 0.0, True
     for a, b in zip(ends[:-1], ends[1:], strict=True):
         path = plan_path(problem.robot, scene, a, b, problem.limits,
