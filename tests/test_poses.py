@@ -312,3 +312,37 @@ def test_frame_speed_bound_holds(ur5):
         lin, ang = kin.speed_bound(np.abs(v))
         assert np.linalg.norm(vel.linear) <= lin * (1 + 1e-12)
         assert np.linalg.norm(vel.angular) <= ang * (1 + 1e-12)
+
+
+def test_free_end_affine_positions_match_casadi():
+    """With a free end posture (a redundant arm's end pose) q = A x + b, read off the
+    spline rows for the mesh rows, still equals CasADi's Jacobian of the problem's q, and
+    the end pose rows hold at the IK branch the guess starts from."""
+    from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+
+    sp = load_spec(EXAMPLES / "panda_crate.toml")
+    end = pose_of(sp.robot, sp.task.end_position, "panda_hand_tcp")
+    task = Task(sp.task.start_position, sp.task.end_position, end_pose=end,
+                approach=Line([0, 0, -1], 0.05))
+    pb = TrajectoryProblem(sp.robot, task, sp.limits, [4, 5, 3, 4, 6, 4, 4],
+                           ProblemOptions(scene=sp.scene, n_points=30))
+    assert pb.free_end and pb.n_x == sum(pb.n_knots) + 7 + 1
+    pw = pb.pointwise()
+    rows = pb._point_rows(np.linspace(0.0, 1.0, 17)).T
+    A, b, moves = pw._affine(rows)
+    assert moves[-1]  # the end posture moves with x now
+    xs, rs = ca.SX.sym("x", pb.n_x), ca.SX.sym("rows", rows.shape[0])
+    q = pb._q_point(xs, rs)
+    affine = ca.Function("q_affine", [rs], [ca.densify(ca.jacobian(q, xs)),
+                                             ca.substitute(q, xs, 0 * xs)])
+    A2, b2 = affine.map(rows.shape[1])(rows)
+    A2 = np.asarray(A2).reshape(-1, rows.shape[1], pw.n).transpose(1, 0, 2)
+    np.testing.assert_allclose(A, A2, atol=1e-12)
+    np.testing.assert_allclose(b, np.asarray(b2).T, atol=1e-12)
+    x = pb.straight_line_guess(2.0)
+    assert np.allclose(pb.end_of(x), task.end_position)
+    assert np.allclose(pb.trajectory(x).evaluate([2.0], 0)[0], task.end_position)
+    g = pw.values(x, pb.parameters())[1]
+    rows_end = [i for i, k in enumerate(pb.constraint_kinds) if k[0] == "end_pose"]
+    assert len(rows_end) == 7
+    assert np.all(g[rows_end[:6]] == pytest.approx(0.0, abs=1e-9))
