@@ -8,6 +8,7 @@ from ._args import (
     EXIT_NOT_FOUND,
     InputError,
     add_moveit_args,
+    add_pose_args,
     add_problem_args,
     add_scene_args,
     add_solver_args,
@@ -41,6 +42,7 @@ def register(sub) -> None:
                         "the spec's mass, keeping its frame, offset and inertia shape)")
     add_scene_args(p)
     add_moveit_args(p)
+    add_pose_args(p)
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -214,6 +216,7 @@ def summary(res, data: dict) -> str:
         if ver.get("inverse_dynamics_error_nm") is not None:
             lines.append(f"  inverse dynamics     within {ver['inverse_dynamics_error_nm']:.3g} "
                          f"N*m of pinocchio.rnea")
+        lines += _geometry_lines(ver.get("geometry"))
         lines += payload_interval_lines(data.get("payload_interval"))
         lines += robustness_lines(data)
     lines += _clearance_lines(data)
@@ -257,6 +260,27 @@ def scene_lines(data: dict) -> list[str]:
     lines = _clearance_lines({"scene": data.get("scene"),
                               "verification": plan.get("verification")})
     return [f"{line[2:23].strip():<19}{line[23:]}" for line in lines]
+
+
+def _geometry_lines(geo: dict | None) -> list[str]:
+    """The poses, lines and via points as Pinocchio's forward kinematics found them."""
+    if not geo:
+        return []
+    out = []
+    for label, (dp, da) in (geo.get("pose_errors") or {}).items():
+        out.append(f"  {label:<20} met within {dp:.2g} m and {da:.2g} rad (Pinocchio FK)")
+    for label, c in (geo.get("lines") or {}).items():
+        if c.get("interval_s") is None:
+            continue
+        t0, t1 = c["interval_s"]
+        out.append(f"  {label:<20} {1000 * c['distance_bound_m']:.3g} mm from the line and "
+                   f"{c['angle_bound_rad']:.3g} rad from the pose, certified between samples "
+                   f"over [{t0:.4g}, {t1:.4g}] s (tolerances {1000 * c['tolerance_m']:g} mm, "
+                   f"{c['angle_tolerance_rad']:g} rad)")
+    for i, v in enumerate(geo.get("vias") or []):
+        out.append(f"  {'via ' + str(i + 1):<20} passed within {v['posture_error_rad']:.2g} "
+                   f"rad at t = {v['time_s']:.4g} s")
+    return out
 
 
 def _clearance_lines(data: dict) -> list[str]:
@@ -308,6 +332,10 @@ def cmd_solve(args) -> int:
     given_range = args.payload_range
     args.payload_range = payload_range(given_range)
     check_moveit_args(args)
+    if not args.spec:
+        from ._args import pose_overrides
+
+        pose_overrides(args)  # the pose options need a spec's URDF robot: says so
     if args.spec:
         from ._args import spec_inputs
 

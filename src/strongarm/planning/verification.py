@@ -7,9 +7,11 @@ A solver's "converged" is not success. :func:`verify` checks
    knot times), with every local maximum within 1e-3 of its limit then located by a
    batched search between its grid neighbours -- so limits hold everywhere, not only at
    samples;
-3. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
+3. the task's poses, straight lines and via points with Pinocchio's forward kinematics
+   (:mod:`strongarm.planning.geometric`), when it has any;
+4. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
    robots with a Pinocchio model) on the dense grid;
-4. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
+5. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
    the built-in and URDF arms, i.e. not the planner's own equations) under the planned
    torques, by *windows*: each window starts from the planned state and its end-state
    defect must stay below ``defect_rate`` x its length. The windows are the knot
@@ -454,6 +456,7 @@ class VerificationReport:
     open_loop_horizon_s: float = float("nan")
     rule: int = RULE
     clearance: dict | None = None  # strongarm.planning.clearance.ClearanceCheck, with a scene
+    geometry: dict | None = None  # strongarm.planning.geometric.GeometricCheck: poses, lines
 
     def to_dict(self) -> dict:
         """JSON-ready form of the verification report.
@@ -497,6 +500,11 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
     if not isinstance(traj, SplineTrajectory):
         raise TypeError("trajectory must be a SplineTrajectory or a result with one, got "
                         f"{type(trajectory).__name__}")
+    if getattr(task, "end_pose", None) is not None and not np.allclose(
+            traj.end_position, task.end_position, rtol=0.0, atol=0.0):
+        from dataclasses import replace  # a free end posture: the trajectory's is checked
+
+        task = replace(task, end_position=traj.end_position)
     breaks = tuple(tuple(b.knot_s) for b in traj.bases)
     uniform = all(b.uniform for b in traj.bases)
     problem = TrajectoryProblem(robot, task, limits, traj.n_splines, ProblemOptions(
@@ -532,7 +540,8 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     tol = tolerances or Tolerances()
     traj = problem.trajectory(x)
     reasons = []
-    be = boundary_error(problem.task, traj)
+    task_x = problem.task_at(x)  # a free end posture (a redundant arm's pose): its own
+    be = boundary_error(task_x, traj)
     if not be <= tol.boundary:
         reasons.append(f"boundary conditions off by {be:.3g} (tolerance {tol.boundary:g})")
     lc = check_limits(problem, x, tol, torque_scale)
@@ -549,6 +558,13 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         clearance = cc.to_dict()
         if not cc.passed:
             reasons.append(cc.reason)
+    geometry = None
+    if getattr(problem.task, "geometric", False):  # poses, lines, vias: Pinocchio's FK
+        from .geometric import check_geometry
+
+        gc = check_geometry(problem.robot, problem.task, traj)
+        geometry = gc.to_dict()
+        reasons += gc.reasons
     sim = None
     robot = problem.robot_at(x)
     id_err = inverse_dynamics_error(robot, traj)
@@ -558,7 +574,7 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
             reasons.append(f"planned torques differ from pinocchio.rnea by {id_err:.3g} N*m "
                            f"(tolerance {allowed:.3g})")
     if simulate_dynamics:
-        sim = simulate(robot, problem.task, traj, open_loop=open_loop)
+        sim = simulate(robot, task_x, traj, open_loop=open_loop)
         if not sim.success:
             reasons.append(sim.message)
         elif not sim.max_defect_rate <= tol.defect_rate:
@@ -577,4 +593,5 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     return VerificationReport(not reasons, be, lc.max_violation, lc.by_kind,
                               lc.max_torque_violation_nm, lc.worst_time, fse, track,
                               lc.n_points, reasons, tol, clearance=clearance,
+                              geometry=geometry,
                               inverse_dynamics_error_nm=id_err, **extra)
