@@ -286,3 +286,47 @@ def test_other_limits_need_another_directory(first_dir):
                       limits_pct=(40.0, 60.0))
     with pytest.raises(ValueError, match="--limits: .* already holds first-analysis rows"):
         run_first(first_dir, cfg, jobs=1, progress=False, reference_durations_s=REF)
+
+
+def test_bounds_on_demand_computes_a_wanted_bound_once(tmp_path, monkeypatch):
+    # The first analysis's seed units read the effort bound through bounds_on_demand:
+    # a miss on a wanted bound computes it (once; then cached, for every limit of its
+    # shape), any other bound stays cached-only. The solver is a stand-in here.
+    import numpy as np
+
+    from strongarm.baselines import cache, effortbound
+    from strongarm.model.limits import Limits
+    from strongarm.model.robots import PlanarRR
+    from strongarm.model.task import get_task
+
+    monkeypatch.setenv("STRONGARM_CACHE", str(tmp_path))
+    calls = []
+
+    class Fake:
+        def to_dict(self, samples):
+            t = np.linspace(0.0, 1.0, samples)
+            return {"success": True, "limit_scale": 0.5, "duration": 1.0, "t": t.tolist(),
+                    "q": np.zeros((samples, 2)).tolist(), "guesses": [{}] * 3,
+                    "candidates": []}
+
+    def fake(robot, task, limits, **kw):
+        calls.append((task.name, kw["guesses"], kw["jobs"]))
+        return Fake()
+
+    monkeypatch.setattr(effortbound, "solve_effort_bound", fake)
+    robot = PlanarRR()
+    half = Limits.percent_of_static(robot, (50, 75))
+    full = Limits.percent_of_static(robot, (100, 150))
+    t1, t2 = get_task("T1"), get_task("T2")
+    assert cache.cached_effort_bound(robot, t1, half, 5.0) is None
+    with cache.bounds_on_demand([(robot, t1, half, 5.0)], guesses=3):
+        assert cache.cached_effort_bound(robot, t2, half, 5.0) is None  # not wanted
+        assert cache.cached_effort_bound(robot, t1, half, 4.0) is None  # other horizon
+        a = cache.cached_effort_bound(robot, t1, half, 5.0)
+        b = cache.cached_effort_bound(robot, t1, full, 5.0)  # same shape: same bound
+    assert calls == [("T1", 3, 1)]
+    assert a["limit_scale"] == pytest.approx(2 * b["limit_scale"])
+    assert cache.cached_effort_bound(robot, t1, half, 5.0)["limit_scale"] == a["limit_scale"]
+    with cache.bounds_on_demand([(robot, t2, half, 5.0)], guesses=3):
+        pass
+    assert cache.cached_effort_bound(robot, t2, half, 5.0) is None  # the block is over

@@ -100,13 +100,14 @@ class FirstConfig:
 
 
 def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
-                           fallback: Mapping[str, float] | None = None) -> tuple[float | None,
-                                                                               str]:
+                           fallback: Mapping[str, float] | None = None,
+                           jobs: int | None = None) -> tuple[float | None, str]:
     """Time-optimal T (s) of a task at ``limits_pct``, and where it came from.
 
     Uses the cached baseline of :func:`strongarm.baselines.cache.time_optimal` (computed by
-    :func:`strongarm.baselines.timeoptimal.solve_time_optimal` when absent); if the solve does not
-    succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
+    :func:`strongarm.baselines.timeoptimal.solve_time_optimal` when absent, its guesses
+    in ``jobs`` processes: default the cores this process may use); if the solve does
+    not succeed, ``fallback[task]`` is used when the limits are the paper's (default: the
     paper's values).
     """
     fallback = PAPER_BANGBANG_DURATIONS if fallback is None else fallback
@@ -117,7 +118,7 @@ def time_optimal_reference(task_name: str, limits_pct: Sequence[float],
     robot = PlanarRR()
     try:
         data = time_optimal(robot, get_task(task_name),
-                            Limits.percent_of_static(robot, limits_pct))
+                            Limits.percent_of_static(robot, limits_pct), jobs=jobs)
     except Exception as err:  # noqa: BLE001 - fall back to the paper's figures below
         why = f"time-optimal solve raised {type(err).__name__}"
     else:
@@ -138,6 +139,10 @@ def reference_durations(store: Store, config: FirstConfig, pool: Pool,
     """
     have = store.references()
     l1, l2 = config.limits_pct
+    # one task per worker, each solving its guesses itself: a pool of its own in every
+    # worker would put two processes on each core, each importing the package first
+    # (the guesses' answers do not depend on the processes they run in)
+    inner = None if pool.kind == "inline" else 1
     todo = []
     for t in config.tasks:
         if given is not None and t in given:
@@ -149,7 +154,7 @@ def reference_durations(store: Store, config: FirstConfig, pool: Pool,
                                 "paper §3.3")
         else:
             todo.append((t, pool.submit_call(time_optimal_reference, t,
-                                             list(config.limits_pct))))
+                                             list(config.limits_pct), None, inner)))
     return todo
 
 
@@ -178,16 +183,25 @@ def _check_existing_limits(store: Store, config: FirstConfig) -> None:
 
 
 def _seed_transcriptions(config: FirstConfig, pool: Pool) -> None:
-    """Compute (or find cached) the direct transcriptions every seed unit reads."""
+    """Compute (or find cached) the time-optimal transcription every seed unit reads
+    (its 64 guesses, the reference's: the seeds of 8 splines and more start from it).
+
+    The minimum-effort bounds are not computed here: a seed unit computes its task's
+    only if one of its starts needs it (:func:`seed_outcomes`), and every other unit of
+    the task (every level of its shape) then reads that one."""
     from ..baselines import cache
-    from ..baselines.effortbound import DEFAULT_HORIZON
 
     jobs = pool.jobs if pool.kind != "dask" else 1
     for t in config.tasks:
         pb = _problem(config, t, 2)
         cache.time_optimal(pb.robot, pb.task, pb.limits, jobs=jobs)
-        cache.effort_bound(pb.robot, pb.task, pb.limits,
-                           min(DEFAULT_HORIZON, pb.options.max_duration), jobs=jobs)
+
+
+def _bound_horizon(problem: TrajectoryProblem) -> float:
+    """The horizon (s) of the minimum-effort bound the seeds of ``problem`` read."""
+    from ..baselines.effortbound import DEFAULT_HORIZON
+
+    return min(DEFAULT_HORIZON, problem.options.max_duration)
 
 
 def _run_seed_units(config: FirstConfig, store: Store, pool: Pool, write,
@@ -199,7 +213,9 @@ def _run_seed_units(config: FirstConfig, store: Store, pool: Pool, write,
     have = {(r["task"], r["n_splines"]) for r in store.rows("first", {
         "seed": config.seed, "init": config.init, "solver": config.solver})
         if r["start_index"] < 0}
-    todo = [(t, n) for t in config.tasks for n in sorted(config.splines)
+    # tasks interleaved: a unit that computes its task's effort bound (a minute of one
+    # core) then rarely has a unit of the same task waiting for it on the other worker
+    todo = [(t, n) for n in sorted(config.splines) for t in config.tasks
             if (t, n) not in have]
     pending = {}
     with progress_bar(len(todo), "first analysis (seeded starts)", progress) as bar:
@@ -253,10 +269,16 @@ def first_units(config: FirstConfig, done: set[tuple]) -> tuple[list[Unit], int]
 def seed_outcomes(t: str, n: int, config: FirstConfig) -> list:
     """The seeded starts of (task, n) (run in a worker): their outcomes, each status
     prefixed with its seed family."""
+    from ..baselines.cache import bounds_on_demand
     from ..planning.planner import solve
 
-    res = solve(_problem(config, t, n), starts=0, jobs=1, init="seeded",
-                solver=SolverOptions(method=config.solver))
+    problem = _problem(config, t, n)
+    # the effort bound the seeds read, computed here if no unit has yet (full guesses,
+    # as strongarm bangbang computes it): the same rows as with every bound cached first
+    wanted = [(problem.robot, problem.task, problem.limits, _bound_horizon(problem))]
+    with bounds_on_demand(wanted):
+        res = solve(problem, starts=0, jobs=1, init="seeded",
+                    solver=SolverOptions(method=config.solver))
     for o in res.starts:
         o.status = f"[{o.family}] {o.status}"
         o.x0 = []
@@ -316,7 +338,8 @@ def run_first(directory: str, config: FirstConfig | None = None, jobs: int = 1,
                 write(*unit.tag, res.outcome, res.started, res.finished)
 
             if config.init == "seeded":
-                # the seeds' transcriptions are computed once here (cached on disk)
+                # the seeds' time-optimal transcriptions are computed once here (cached
+                # on disk); the effort bounds by the seed units that need them
                 collect_references(store, config, todo)
                 todo = []
                 _seed_transcriptions(config, pool)

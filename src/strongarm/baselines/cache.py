@@ -23,6 +23,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from collections.abc import Iterable
+from contextlib import contextmanager
 from pathlib import Path
 
 from .. import defaults
@@ -186,18 +188,74 @@ def unit_limits(limits):
                       stall_torque=r(unit.stall_torque), description="normalised")
 
 
+def _effort_settings(max_duration: float, seed: int, intervals: int, scene) -> dict:
+    """The key settings of an effort bound (beside robot, task and the unit limits)."""
+    return {"max_duration": float(max_duration), "seed": int(seed),
+            "intervals": int(intervals)} | scene_key(scene)
+
+
+# effort-bound key -> guesses: bounds that a cache miss computes (see bounds_on_demand)
+_ON_DEMAND: dict[str, int] = {}
+
+
+@contextmanager
+def bounds_on_demand(wanted: Iterable[tuple], guesses: int = BOUND_GUESSES):
+    """Within this block, a cache miss on one of the ``wanted`` minimum-effort bounds
+    computes it (in this process, one job) instead of returning None.
+
+    For a caller that would otherwise compute every bound up front so that every
+    reader finds it cached (the first analysis: most of its rows never read one): the
+    readers get the same bound, computed only when one of them needs it, and once per
+    cache even when several processes need it at the same time (see
+    :func:`effort_bound`). Other bounds (other horizons, limit shapes) stay cached-only.
+
+    Parameters
+    ----------
+    wanted : iterable of tuple
+        ``(robot, task, limits, max_duration)`` of each bound (seed 0, 100 intervals,
+        no scene: the defaults of :func:`effort_bound`); limits of the same shape share
+        one bound.
+    guesses : int
+        Guesses of a bound computed here (a reader asking for more gets more).
+    """
+    keys = []
+    for robot, task, limits, horizon in wanted:
+        keys.append(key(robot, task, unit_limits(limits)[1],
+                        **_effort_settings(horizon, 0, 100, None)))
+    before = dict(_ON_DEMAND)
+    _ON_DEMAND.update(dict.fromkeys(keys, int(guesses)))
+    try:
+        yield
+    finally:
+        _ON_DEMAND.clear()
+        _ON_DEMAND.update(before)
+
+
 def cached_effort_bound(robot, task, limits, max_duration: float, guesses: int = 0,
                         seed: int = 0, intervals: int = 100, samples: int = 201,
                         scene=None) -> dict | None:
     """The cached minimum-effort bound (see :func:`effort_bound`) from at least
-    ``guesses`` guesses, or None: never computed here."""
+    ``guesses`` guesses, or None: never computed here, except inside
+    :func:`bounds_on_demand` for the bounds it names."""
     m, unit = unit_limits(limits)
-    hit = load(robot, task, unit, "effort", verified=False, guesses=guesses,
-               max_duration=float(max_duration), seed=int(seed), intervals=int(intervals),
-               **scene_key(scene))
+    settings = _effort_settings(max_duration, seed, intervals, scene)
+    hit = _cached_unit_bound(robot, task, unit, guesses, samples, settings)
+    if hit is not None:
+        return _relative(hit, limits, m)
+    more = _ON_DEMAND.get(key(robot, task, unit, **settings))
+    if more is None:
+        return None
+    return effort_bound(robot, task, limits, max_duration, max(int(guesses), more), seed,
+                        intervals, samples, jobs=1, scene=scene)
+
+
+def _cached_unit_bound(robot, task, unit, guesses: int, samples: int,
+                       settings: dict) -> dict | None:
+    """The cached bound of the unit limits ``unit`` (as stored), or None."""
+    hit = load(robot, task, unit, "effort", verified=False, guesses=guesses, **settings)
     if hit is None or len(hit.get("t", [])) < samples:
         return None
-    return _relative(hit, limits, m)
+    return hit
 
 
 def _relative(data: dict, limits, m: float) -> dict:
@@ -206,6 +264,30 @@ def _relative(data: dict, limits, m: float) -> dict:
     out["candidates"] = [dict(c, limit_scale=c["limit_scale"] / m)
                          for c in data.get("candidates") or []]
     return out
+
+
+@contextmanager
+def _exclusive(path: Path):
+    """Hold an exclusive lock on ``path`` (created) for the block: processes computing
+    the same baseline take turns, the later ones then find it cached. Without a lock
+    (no ``fcntl``, an unwritable cache) the block just runs: a duplicate computation
+    only costs time."""
+    try:
+        import fcntl
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        f = open(path, "a")  # noqa: SIM115 - closed below, after the lock is released
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        f.close()  # releases the lock
 
 
 def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_GUESSES,
@@ -221,20 +303,26 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
     same shape -- 50 %/75 % and 100 %/150 % of static effort, every level of the second
     analysis -- share one computation and one answer. ``limit_scale`` values returned
     are relative to ``limits``. ``scene``: a planar arm's scene, kept clear by the
-    margin (part of the key).
+    margin (part of the key). Processes that need the same missing bound at the same
+    time compute it once: the others wait for it (a lock file beside the entry).
     """
     from .effortbound import solve_effort_bound
 
-    if use_cache:
-        hit = cached_effort_bound(robot, task, limits, max_duration, guesses, seed,
-                                  intervals, samples, scene)
-        if hit is not None:
-            return hit
     m, unit = unit_limits(limits)
-    res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
-                             n_intervals=intervals, guesses=guesses, seed=seed,
-                             jobs=jobs, progress=progress, scene=scene)
-    data = res.to_dict(samples)
-    store(robot, task, unit, data, "effort", max_duration=float(max_duration),
-          seed=int(seed), intervals=int(intervals), **scene_key(scene))
+    settings = _effort_settings(max_duration, seed, intervals, scene)
+    if use_cache:
+        hit = _cached_unit_bound(robot, task, unit, guesses, samples, settings)
+        if hit is not None:
+            return _relative(hit, limits, m)
+    name = key(robot, task, unit, **settings)
+    with _exclusive(cache_dir("effort") / f"{name}.lock"):
+        if use_cache:  # computed by another process while this one waited
+            hit = _cached_unit_bound(robot, task, unit, guesses, samples, settings)
+            if hit is not None:
+                return _relative(hit, limits, m)
+        res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
+                                 n_intervals=intervals, guesses=guesses, seed=seed,
+                                 jobs=jobs, progress=progress, scene=scene)
+        data = res.to_dict(samples)
+        store(robot, task, unit, data, "effort", **settings)
     return _relative(data, limits, m)
