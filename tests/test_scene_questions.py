@@ -94,7 +94,9 @@ def test_effort_objective_keeps_post_margin():
 
 def test_effort_bound_keeps_post_margin():
     spec = load_spec(POST_SPEC)
-    data = cache.effort_bound(spec.robot, spec.task, spec.limits, 5.0, guesses=4, jobs=2,
+    # 8 guesses: with 4, none of the direct solves converged on one machine (the bound is
+    # the best of its guesses, and which guesses converge differs with the floating point)
+    data = cache.effort_bound(spec.robot, spec.task, spec.limits, 5.0, guesses=8, jobs=2,
                               use_cache=False, scene=spec.scene, samples=801)
     assert data["success"], data["message"]
     centre, radius, width, margin = _post(spec)
