@@ -5,6 +5,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from affine_reference import casadi_affine
 
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
@@ -226,11 +227,6 @@ def test_affine_positions_of_external_rows_match_casadi():
     pw = pb.pointwise()
     rows = pb._point_rows(np.linspace(0.0, 1.0, 17)).T
     A, b, _ = pw._affine(rows)
-    xs, rs = ca.SX.sym("x", pb.n_x), ca.SX.sym("rows", rows.shape[0])
-    q = pb._q_point(xs, rs)
-    affine = ca.Function("q_affine", [rs], [ca.densify(ca.jacobian(q, xs)),
-                                             ca.substitute(q, xs, 0 * xs)])
-    A2, b2 = affine.map(rows.shape[1])(rows)
-    A2 = np.asarray(A2).reshape(-1, rows.shape[1], pw.n).transpose(1, 0, 2)
+    A2, b2 = casadi_affine(pb, rows)
     np.testing.assert_allclose(A, A2, atol=1e-12)
-    np.testing.assert_allclose(b, np.asarray(b2).T, atol=1e-12)
+    np.testing.assert_allclose(b, b2, atol=1e-12)

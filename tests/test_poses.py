@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
+from affine_reference import casadi_affine
 
 from strongarm.cli import main
 from strongarm.errors import InputError
@@ -331,14 +332,9 @@ def test_free_end_affine_positions_match_casadi():
     rows = pb._point_rows(np.linspace(0.0, 1.0, 17)).T
     A, b, moves = pw._affine(rows)
     assert moves[-1]  # the end posture moves with x now
-    xs, rs = ca.SX.sym("x", pb.n_x), ca.SX.sym("rows", rows.shape[0])
-    q = pb._q_point(xs, rs)
-    affine = ca.Function("q_affine", [rs], [ca.densify(ca.jacobian(q, xs)),
-                                             ca.substitute(q, xs, 0 * xs)])
-    A2, b2 = affine.map(rows.shape[1])(rows)
-    A2 = np.asarray(A2).reshape(-1, rows.shape[1], pw.n).transpose(1, 0, 2)
+    A2, b2 = casadi_affine(pb, rows)
     np.testing.assert_allclose(A, A2, atol=1e-12)
-    np.testing.assert_allclose(b, np.asarray(b2).T, atol=1e-12)
+    np.testing.assert_allclose(b, b2, atol=1e-12)
     x = pb.straight_line_guess(2.0)
     assert np.allclose(pb.end_of(x), task.end_position)
     assert np.allclose(pb.trajectory(x).evaluate([2.0], 0)[0], task.end_position)
