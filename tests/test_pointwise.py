@@ -230,3 +230,35 @@ def test_affine_positions_of_external_rows_match_casadi():
     A2, b2 = casadi_affine(pb, rows)
     np.testing.assert_allclose(A, A2, atol=1e-12)
     np.testing.assert_allclose(b, b2, atol=1e-12)
+
+
+def test_tasks_share_one_library_and_keep_their_boundary_values(monkeypatch, tmp_path):
+    # The task's boundary values are inputs of the compiled point functions (the rows'
+    # tail), so another task of the same robot, limits and splines loads T1's library.
+    # Reference for the values: the spline trajectory built from the task's own numbers
+    # (strongarm.model.spline), not from the rows.
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("STRONGARM_CACHE", str(tmp_path))
+    t1 = get_task("T1")
+    moving = Task(t1.start_position, t1.end_position, start_velocity=[0.3, -0.2],
+                  end_velocity=[-0.1, 0.4])
+    robot = PlanarRR()
+    limits = Limits.percent_of_static(robot, [50, 75])
+    pbs = [TrajectoryProblem(robot, task, limits, 5) for task in (t1, moving)]
+    assert all(pb.pointwise().compiled for pb in pbs)
+    assert len(list((tmp_path / "kernels").glob("*.so"))) == 1
+    pb = pbs[1]
+    x = np.r_[np.random.default_rng(3).uniform(-2, 2, pb.n_x - 1), 1.3]
+    s = np.array([0.0, 0.17, 0.5, 0.83, 1.0])
+    traj = pb.trajectory(x)
+    for k, row in enumerate(pb._point_rows(s)):
+        _, _, q, qd, qdd = pb.point_function(x, row, 1.0, 1.0)
+        for order, got in enumerate((q, qd, qdd)):
+            want = traj.evaluate([s[k] * 1.3], order)[0]
+            np.testing.assert_allclose(np.asarray(got).ravel(), want, rtol=1e-10, atol=1e-10)
+    c = pb.pointwise().values_at(x, pb._point_rows(s).T)
+    np.testing.assert_allclose(c, pb.constraint_values(x, s), rtol=1e-12, atol=1e-12)
+    # the compiled rows at the ends carry the task's velocities: not T1's
+    c1 = pbs[0].pointwise().values_at(x, pbs[0]._point_rows(s).T)
+    assert np.max(np.abs(c - c1)) > 1e-3

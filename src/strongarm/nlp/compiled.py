@@ -6,7 +6,9 @@ the same functions written out as C by CasADi's code generator and compiled by t
 system C compiler run 2-10x faster (``benchmarks/bench_kernels.py``). One problem's
 functions compile in about 0.3-1 s for the planar RR arm (1.5 s for a UR5); the shared
 library is cached under :func:`cache_dir`, named by a hash of its C source, so an
-identical problem later (another process, another run) only loads it.
+identical problem later (another process, another run) only loads it. The task's
+boundary values are inputs of the point functions, not constants in their code: the
+problems of one robot, limits and spline counts share a library whatever their task.
 
 Environment:
 

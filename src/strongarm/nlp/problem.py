@@ -436,7 +436,8 @@ class TrajectoryProblem:
 
     @property
     def n_params_per_slot(self) -> int:
-        return 3 * sum(n + 3 for n in self.n_splines)
+        """Entries of a point's rows: the spline rows, then the task's boundary values."""
+        return 3 * sum(n + 3 for n in self.n_splines) + 4 * self.robot.dof
 
     def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0,
                    shrink: float = 1.0) -> np.ndarray:
@@ -474,9 +475,17 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ build
     def _point_rows(self, s: np.ndarray) -> np.ndarray:
-        """Spline rows of every joint and order at normalised times ``s``: (R, 3 sum(n+3))."""
+        """Rows of the points at normalised times ``s``: (R, 3 sum(n+3) + 4 dof), the
+        spline rows of every joint and order, then the task's start and end positions
+        and velocities. The boundary values are inputs of the compiled point functions,
+        not constants in them, so that every task of a robot, its limits and spline
+        counts shares one compiled library."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return np.concatenate([b.rows_012(s) for b in self.bases], axis=1)
+        t = self.task
+        tail = np.concatenate([t.start_position, t.end_position, t.start_velocity,
+                               t.end_velocity])
+        return np.concatenate([b.rows_012(s) for b in self.bases]
+                              + [np.tile(tail, (s.size, 1))], axis=1)
 
     def _build(self) -> None:
         robot, task, lim, opt = self.robot, self.task, self.limits, self.options
@@ -488,7 +497,8 @@ class TrajectoryProblem:
         rs = ca.SX.sym("rows", self.n_params_per_slot)
         ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
-        vs = self._v_expr(xs)
+        dof4 = 4 * dof
+        vs = self._v_expr(xs, rs[self.n_params_per_slot - dof4:])
         T = xs[self.t_index]
         if self.effort:
             ks = ks * xs[-1]  # the limit scale is a decision variable
@@ -682,14 +692,21 @@ class TrajectoryProblem:
             self._pointwise = PointwiseNLP(self)
         return self._pointwise
 
-    def _v_expr(self, x):
-        """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x."""
-        task, T = self.task, x[self.t_index]
+    def _v_expr(self, x, boundary=None):
+        """Per-joint v = [q0, z.., qT, T qd0, T qdT] as CasADi expressions of x.
+
+        ``boundary``: the task's [q0, qT, qd0, qdT] as symbols (a point's rows' tail,
+        see :meth:`_point_rows`); default the task's numbers."""
+        task, T, dof = self.task, x[self.t_index], self.robot.dof
+        if boundary is None:
+            boundary = np.concatenate([task.start_position, task.end_position,
+                                       task.start_velocity, task.end_velocity])
+        q0, qT = boundary[:dof], boundary[dof:2 * dof]
+        qd0, qdT = boundary[2 * dof:3 * dof], boundary[3 * dof:]
         out, i = [], 0
         for j, nk in enumerate(self.n_knots):
-            end = x[self.end_index + j] if self.free_end else task.end_position[j]
-            out.append(ca.vertcat(task.start_position[j], x[i:i + nk], end,
-                                  T * task.start_velocity[j], T * task.end_velocity[j]))
+            end = x[self.end_index + j] if self.free_end else qT[j]
+            out.append(ca.vertcat(q0[j], x[i:i + nk], end, T * qd0[j], T * qdT[j]))
             i += nk
         return out
 
