@@ -57,3 +57,11 @@ def test_help_states_units(capsys):
 def test_argparse_errors_exit_2(capsys):
     assert main(["solve", "--limits"]) == 2
     assert "expected at least one argument" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("token", ["--payload=--", "--limits=--"])
+def test_option_given_dashdash_as_its_value_exits_2(token, capsys):
+    # argparse reads "--payload=--" as --payload with no value ([]), which the payload's
+    # default then hid: bangbang ran with 0 kg (found by tests/test_fuzz.py)
+    assert main(["bangbang", "--task", "T1", "--limits", "50%", "75%", token]) == 2
+    assert f"argument {token[:-3]}: expected a value, got '--'" in capsys.readouterr().err

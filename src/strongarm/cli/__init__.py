@@ -80,6 +80,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    for token in argv:
+        if token == "--":  # what follows is positional
+            break
+        # argparse reads "--option=--" as the option with no value at all ([]), which a
+        # default could then hide: refuse it like any other missing value
+        if token.startswith("--") and token.endswith("=--"):
+            print(f"strongarm: error: argument {token[:-3]}: expected a value, got '--'",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2): return, don't exit
