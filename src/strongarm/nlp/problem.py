@@ -481,11 +481,14 @@ class TrajectoryProblem:
         not constants in them, so that every task of a robot, its limits and spline
         counts shares one compiled library."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        t = self.task
-        tail = np.concatenate([t.start_position, t.end_position, t.start_velocity,
-                               t.end_velocity])
         return np.concatenate([b.rows_012(s) for b in self.bases]
-                              + [np.tile(tail, (s.size, 1))], axis=1)
+                              + [np.tile(self._boundary(), (s.size, 1))], axis=1)
+
+    def _boundary(self) -> np.ndarray:
+        """The task's [q0, qT, qd0, qdT] (rad, rad/s): the tail of every point's rows."""
+        t = self.task
+        return np.concatenate([t.start_position, t.end_position, t.start_velocity,
+                               t.end_velocity])
 
     def _build(self) -> None:
         robot, task, lim, opt = self.robot, self.task, self.limits, self.options
@@ -497,8 +500,7 @@ class TrajectoryProblem:
         rs = ca.SX.sym("rows", self.n_params_per_slot)
         ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
-        dof4 = 4 * dof
-        vs = self._v_expr(xs, rs[self.n_params_per_slot - dof4:])
+        vs = self._v_expr(xs, rs[self.n_params_per_slot - 4 * dof:])  # the rows' tail
         T = xs[self.t_index]
         if self.effort:
             ks = ks * xs[-1]  # the limit scale is a decision variable
@@ -697,10 +699,9 @@ class TrajectoryProblem:
 
         ``boundary``: the task's [q0, qT, qd0, qdT] as symbols (a point's rows' tail,
         see :meth:`_point_rows`); default the task's numbers."""
-        task, T, dof = self.task, x[self.t_index], self.robot.dof
+        T, dof = x[self.t_index], self.robot.dof
         if boundary is None:
-            boundary = np.concatenate([task.start_position, task.end_position,
-                                       task.start_velocity, task.end_velocity])
+            boundary = self._boundary()
         q0, qT = boundary[:dof], boundary[dof:2 * dof]
         qd0, qdT = boundary[2 * dof:3 * dof], boundary[3 * dof:]
         out, i = [], 0
