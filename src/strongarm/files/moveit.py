@@ -71,17 +71,18 @@ def quaternion_matrix(q: Sequence[float], label: str = "orientation") -> np.ndar
     InputError
         For a zero or non-finite quaternion.
     """
+    from ..model.pose import quaternion_matrix as unit_quaternion_matrix
+
     x, y, z, w = (float(a) for a in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
     if not all(math.isfinite(a) for a in (x, y, z, w)):
         raise InputError(f"{label}: quaternion must be finite, got {[x, y, z, w]}")
-    if not n > 1e-12:
+    # hypot scales before squaring: [1e200, 0, 0, 1e200] is 90 degrees about x, not an
+    # overflow to no rotation at all; below 1e-12 (or subnormal) there is no direction
+    big = max(abs(x), abs(y), abs(z), abs(w))
+    if not (big > 0 and big * math.hypot(x / big, y / big, z / big, w / big) > 1e-12):
         raise InputError(f"{label}: quaternion [x, y, z, w] = {[x, y, z, w]} has zero length "
                          "and is no rotation")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return unit_quaternion_matrix([x, y, z, w])
 
 
 def rpy_of_matrix(R) -> tuple[float, float, float]:

@@ -12,6 +12,7 @@ document's description and checked against the document's own samples. Export
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -214,8 +215,11 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
     if not isinstance(d, dict):
         raise InputError(f"{where}: field 'robot' is missing (the robot cannot be rebuilt)")
     pay = d.get("payload") or None
-    gravity = np.asarray(d.get("gravity_m_s2", [0.0, 0.0, -9.81]), dtype=float)
+    _finite_numbers(d, f"{where}: field 'robot'")
     try:
+        gravity = np.asarray(d.get("gravity_m_s2", [0.0, 0.0, -9.81]), dtype=float)
+        if gravity.shape != (3,):
+            raise ValueError(f"'gravity_m_s2' must be 3 numbers (m/s^2), got {gravity.tolist()}")
         if d.get("links"):
             links = [PlanarLink(float(k["length"]), float(k["mass"]), float(k["com"]),
                                 float(k["inertia"])) for k in d["links"]]
@@ -247,6 +251,23 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
         raise InputError(f"{where}: field 'robot' does not describe a robot ({err})") from None
 
 
+def _finite_numbers(v, where: str, key: str = "") -> None:
+    """Every number inside ``v`` (nested lists and objects) finite: a NaN in a robot's
+    gravity or a link's mass would make every torque of the export NaN."""
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return
+    if isinstance(v, int | float):
+        if not math.isfinite(float(v)):
+            raise InputError(f"{where}: {key or 'a number'} must be finite, got {v!r}")
+        return
+    if isinstance(v, dict):
+        for k, e in v.items():
+            _finite_numbers(e, where, f"{key}.{k}" if key else str(k))
+    elif isinstance(v, list | tuple):
+        for k, e in enumerate(v):
+            _finite_numbers(e, where, f"{key}[{k}]")
+
+
 def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, where: str) -> None:
     """The rebuilt robot and spline must give the document's own samples: else the export
     would not be the plan that was certified."""
@@ -259,13 +280,13 @@ def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, wher
     q, qd, qdd = traj.states(np.clip(t, 0.0, traj.duration))
     if "q" in arrays and arrays["q"].shape == q.shape:
         dq = float(np.max(np.abs(q - arrays["q"])))
-        if dq > 1e-9 * max(1.0, float(np.max(np.abs(q)))):
+        if not dq <= 1e-9 * max(1.0, float(np.max(np.abs(q)))):  # NaN fails too
             raise InputError(f"{where}: the knots do not reproduce the stored positions "
                              f"'q' (off by {dq:.3g} rad)")
     if "tau" in arrays and arrays["tau"].shape == q.shape:
         tau = robot.inverse_dynamics(q, qd, qdd)
         scale = max(1.0, float(np.max(np.abs(arrays["tau"]))))
         dt = float(np.max(np.abs(tau - arrays["tau"])))
-        if dt > REBUILD_REL * scale:
+        if not dt <= REBUILD_REL * scale:  # NaN fails too
             raise InputError(f"{where}: the robot rebuilt from field 'robot' does not "
                              f"reproduce the stored torques 'tau' (off by {dt:.3g} N*m)")

@@ -45,6 +45,9 @@ class FrameKinematics:
         if get is None:
             raise ValueError(f"a pose of frame {frame!r} needs a URDF robot ([robot] urdf); "
                              f"{getattr(robot, 'name', robot)!r} has no frames")
+        if getattr(robot, "urdf_path", None) is None:
+            raise ValueError(f"a pose of frame {frame!r} needs a URDF robot ([robot] urdf); "
+                             f"the built-in {getattr(robot, 'name', 'arm')!r} has no frames")
         self.model = get()
         if not isinstance(frame, str) or not self.model.existFrame(frame):
             names = [f.name for f in self.model.frames]
@@ -52,6 +55,12 @@ class FrameKinematics:
                              f"are {names}")
         self.frame = frame
         self.fid = self.model.getFrameId(frame)
+        if int(self.model.frames[self.fid].parentJoint) == 0:
+            # every posture would meet a pose of it: the plan would start or end anywhere
+            moved = [f.name for f in self.model.frames if int(f.parentJoint) > 0]
+            raise ValueError(f"frame {frame!r} of robot {robot.name!r} is not moved by any of "
+                             f"its joints, so a pose of it fixes no posture; give a frame "
+                             f"the arm moves (e.g. {moved[-1]!r})")
         self.data = self.model.createData()
         self.dof = self.model.nq
 

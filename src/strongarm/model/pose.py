@@ -16,6 +16,7 @@ These are plain values; :mod:`strongarm.model.posetask` turns poses into posture
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,7 +51,15 @@ def quaternion_matrix(quaternion) -> np.ndarray:
     -------
     ndarray (3, 3)
     """
-    x, y, z, w = np.asarray(quaternion, float) / np.linalg.norm(quaternion)
+    q = np.asarray(quaternion, float).ravel()
+    big = float(np.max(np.abs(q))) if q.size else 0.0
+    if q.size != 4 or not (math.isfinite(big) and big > 0):
+        raise ValueError(f"quaternion [x, y, z, w] must be 4 finite numbers, not all zero, "
+                         f"got {q.tolist()}")
+    # divided by its largest component before squaring: components of 1e200 normalise
+    # instead of overflowing to inf (which turned the rotation silently into none)
+    q = q / big
+    x, y, z, w = q / math.hypot(*q)
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
