@@ -37,11 +37,17 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.scene.arm import ArmGeometry, arm_geometry
+from ..model.scene.batch import cheap_lower_bounds
 from ..model.spline import SplineTrajectory
 from ..nlp.clearance import task_postures
 
 ACCURACY = 1e-4  # m: the certified bound is refined to within this of the sampled minimum
-MAX_DEPTH = 16  # halvings of a grid interval
+# The check starts on the N points and the knots (DENSE_FACTOR x N) and halves intervals
+# where the bound needs it: adaptive refinement measures a pair where it comes near, and
+# only there (a 20x grid measured every close pair at 2,000 samples: 5-10x the work for the
+# same certified values on MotionBenchMaker's Panda problems)
+DENSE_FACTOR = 1
+MAX_DEPTH = 21  # halvings of a grid interval: 1/20 of an interval of the 20x grid, 16 times
 TIGHT = 0.02  # m: clearances beyond margin + TIGHT are certified, not refined further
 EXACT = "coal distances on the URDF's collision meshes and primitives"
 
@@ -292,9 +298,243 @@ def _speed_max(qd_a, qd_b, qdd_a, qdd_b, h) -> np.ndarray:
     return out * (1.0 + 1e-9) + 1e-12
 
 
+# ---------------------------------------------------------------------- motions
+class SplineMotion:
+    """A spline trajectory as the certified check sees it: postures at times, and the
+    largest joint speed on an interval that lies within one piece (qdd is linear there)."""
+
+    def __init__(self, traj: SplineTrajectory):
+        self.traj = traj
+
+    def states(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q, qd, qdd = self.traj.states(t)
+        return q, np.hstack([qd, qdd])
+
+    def speed(self, ta, tb, aux_a, aux_b) -> np.ndarray:
+        dof = aux_a.shape[1] // 2
+        return _speed_max(aux_a[:, :dof], aux_b[:, :dof], aux_a[:, dof:], aux_b[:, dof:],
+                          np.asarray(tb) - np.asarray(ta))
+
+
+class PolylineMotion:
+    """A joint-space polyline parametrised by s in [0, K-1] (waypoint k at s = k): the
+    speed in s on segment k is ``|q_{k+1} - q_k|``, per joint."""
+
+    def __init__(self, Q: np.ndarray):
+        self.Q = np.atleast_2d(np.asarray(Q, float))
+        self.dq = np.abs(np.diff(self.Q, axis=0))
+
+    def segment(self, s: np.ndarray) -> np.ndarray:
+        return np.clip(np.floor(s).astype(int), 0, len(self.Q) - 2)
+
+    def states(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = np.asarray(s, float)
+        k = self.segment(s)
+        u = (s - k)[:, None]
+        return self.Q[k] + u * (self.Q[k + 1] - self.Q[k]), s[:, None]
+
+    def speed(self, ta, tb, aux_a, aux_b) -> np.ndarray:
+        return self.dq[self.segment(0.5 * (np.asarray(ta) + np.asarray(tb)))]
+
+
+@dataclass
+class MotionClearance:
+    """What :func:`certify_motion` found (m; times in the motion's own parameter)."""
+
+    clearance: float  # certified lower bound over the whole motion
+    best: float  # smallest exact distance at a sample
+    best_time: float
+    best_pair: int  # object pair (index into the batch's pairs) of ``best``
+    worst_pair: int  # object pair of ``clearance``
+    worst_time: float
+    exact: int  # exact (final-level) distance evaluations
+    extra: int  # samples added between the given ones
+    uncertified: bool  # some interval reached max_depth without closing
+
+
+def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float,
+                   accuracy: float = ACCURACY, tight: float = TIGHT,
+                   max_depth: int = MAX_DEPTH, stop_below: float | None = None
+                   ) -> MotionClearance:
+    """Certified clearance of a continuous motion, every object pair at once.
+
+    Between two samples every point of a pair's bodies moves relative to the other body
+    no faster than ``V = coef . speed`` (``coef`` (pairs, dof): m per unit joint speed), so
+    the distance stays above ``(da + db - V h) / 2`` on the interval. Each sample starts with
+    a cheap bound (bounding spheres, world boxes), then gets the hull layer's distance and
+    then the exact one where the interval's bound falls short of the goal -- within
+    ``accuracy`` of the smallest exact distance seen, or above ``margin + tight`` -- and
+    intervals whose ends are both exact and still fall short are halved (``max_depth``
+    times at most). Every round is one batched query of the compiled geometry
+    (:class:`~strongarm.model.scene.batch.GeometryBatch`).
+
+    Parameters
+    ----------
+    batch : GeometryBatch
+    coef : ndarray (pairs, dof)
+        Speed coefficients of every object pair of the batch.
+    t : ndarray (S,)
+        Sample times, increasing; every piece boundary of the motion among them.
+    motion : SplineMotion or PolylineMotion
+    margin : float
+        Clearance to certify (m).
+    accuracy, tight : float
+        The goal above (m).
+    max_depth : int
+        Halvings of an interval.
+    stop_below : float, optional
+        Stop as soon as an exact distance below this is seen (the motion fails anyway).
+
+    Returns
+    -------
+    MotionClearance
+    """
+    t = np.asarray(t, float)
+    Q, aux = motion.states(t)
+    P = batch.place(Q)
+    a, b = batch.pair_a, batch.pair_b
+    n_pairs = a.size
+    ell = cheap_lower_bounds(batch, P, a, b)  # (S, pairs)
+    lvl = np.zeros(ell.shape, np.int8)  # 0 cheap, 1 hull, 2 exact
+    # primitives, and meshes whose hull lies within CONVEX_TOL of them (the Panda's): the
+    # hull layer's distance stands for the exact one, except where it would decide the
+    # margin (there the mesh is measured); a non-convex mesh always gets its own distance
+    final_at_hull = batch.convex
+    h = np.diff(t)
+    V = motion.speed(t[:-1], t[1:], aux[:-1], aux[1:]) @ coef.T  # (S-1, pairs)
+    state = {"best": (math.inf, 0.0, 0), "exact": 0}
+
+    def note(d, tt, pr) -> None:
+        if d.size:
+            i = int(np.argmin(d))
+            if d[i] < state["best"][0]:
+                state["best"] = (float(d[i]), float(tt[i]), int(pr[i]))
+
+    def upgrade(si: np.ndarray, pj: np.ndarray) -> None:
+        """One level up for grid samples si of pairs pj."""
+        zero = lvl[si, pj] == 0
+        if zero.any():
+            s0, p0 = si[zero], pj[zero]
+            d, _ = batch.distances(P, s0, a[p0], b[p0], "hull")
+            d = _mesh_where_it_decides(batch, P, s0, p0, d, margin)
+            ell[s0, p0] = np.maximum(ell[s0, p0], d)
+            fin = final_at_hull[p0]
+            ell[s0[fin], p0[fin]] = d[fin]
+            lvl[s0, p0] = np.where(fin, 2, 1)
+            state["exact"] += int(fin.sum())
+            note(d[fin], t[s0[fin]], p0[fin])
+        one = ~zero
+        if one.any():
+            s1, p1 = si[one], pj[one]
+            d, _ = batch.distances(P, s1, a[p1], b[p1], "exact")
+            ell[s1, p1], lvl[s1, p1] = d, 2
+            state["exact"] += d.size
+            note(d, t[s1], p1)
+
+    def goal() -> float:
+        return min(state["best"][0] - accuracy, margin + tight)
+
+    def stopped() -> bool:
+        return stop_below is not None and state["best"][0] < stop_below
+
+    # a first exact distance per pair where its cheap bound is smallest: "best" early
+    first = np.argmin(ell, axis=0)
+    pairs = np.arange(n_pairs)
+    near = ell[first, pairs] < margin + tight
+    for _ in range(2):
+        upgrade(first[near], pairs[near])
+    delegated = np.zeros(V.shape, bool)
+    while not stopped():
+        B = 0.5 * (ell[:-1] + ell[1:] - V * h[:, None])
+        bad = (B < goal()) & ~delegated
+        if not bad.any():
+            break
+        i, j = np.nonzero(bad)
+        ends_s = np.concatenate([i, i + 1])
+        ends_p = np.concatenate([j, j])
+        todo = lvl[ends_s, ends_p] < 2
+        if not todo.any():  # both ends exact: halve those intervals
+            delegated[i, j] = True
+            continue
+        key = np.unique(ends_s[todo] * n_pairs + ends_p[todo])
+        upgrade(key // n_pairs, key % n_pairs)
+    # intervals whose ends are exact and still short of the goal: halved, all at once
+    i, j = np.nonzero(delegated)
+    B = 0.5 * (ell[:-1] + ell[1:] - V * h[:, None])
+    # B bounds the distance on its whole interval, ends included (d(ta) >= ea and
+    # d(ta) >= eb - V h, so d(ta) >= their mean >= B): the certified clearance is its minimum
+    done = np.where(delegated, np.inf, B)
+    worst_grid = np.unravel_index(int(np.argmin(done)), done.shape) if done.size else (0, 0)
+    worst = (float(done[worst_grid]) if done.size else math.inf, int(worst_grid[1]),
+             float(t[worst_grid[0]]) if done.size else 0.0)
+    ta, tb = t[i], t[i + 1]
+    ea, eb = ell[i, j], ell[i + 1, j]
+    xa, xb = aux[i], aux[i + 1]
+    pj = j
+    depth = np.zeros(i.size, int)
+    extra = 0
+    uncertified = False
+    while pj.size and not stopped():
+        Vi = np.einsum("md,md->m", motion.speed(ta, tb, xa, xb), coef[pj])
+        Bi = 0.5 * (ea + eb - Vi * (tb - ta))
+        split = (Bi < goal()) & (depth < max_depth)
+        closed = ~split
+        if closed.any():
+            v = Bi[closed]
+            k = int(np.argmin(v))
+            if v[k] < worst[0]:
+                worst = (float(v[k]), int(pj[closed][k]), float(ta[closed][k]))
+            uncertified |= bool(np.any((depth[closed] >= max_depth) & (Bi[closed] < margin)))
+        if not split.any():
+            break
+        ta, tb, ea, eb, xa, xb, pj, depth = (x[split] for x in (ta, tb, ea, eb, xa, xb, pj,
+                                                                depth))
+        tm = 0.5 * (ta + tb)
+        Qm, xm = motion.states(tm)
+        Pm = batch.place(Qm)
+        rows = np.arange(tm.size)
+        dm = np.empty(tm.size)
+        for layer, sel in (("hull", final_at_hull[pj]), ("exact", ~final_at_hull[pj])):
+            if sel.any():
+                dm[sel], _ = batch.distances(Pm, rows[sel], a[pj[sel]], b[pj[sel]], layer)
+        dm = _mesh_where_it_decides(batch, Pm, rows, pj, dm, margin)
+        state["exact"] += dm.size
+        extra += dm.size
+        note(dm, tm, pj)
+        ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
+        ea, eb = np.concatenate([ea, dm]), np.concatenate([dm, eb])
+        xa, xb = np.concatenate([xa, xm]), np.concatenate([xm, xb])
+        pj, depth = np.concatenate([pj, pj]), np.concatenate([depth, depth]) + 1
+    if stopped():
+        worst = (min(worst[0], state["best"][0]), state["best"][2], state["best"][1])
+    d, tt, pr = state["best"]
+    return MotionClearance(float(min(worst[0], d)), d, tt, pr, worst[1], worst[2],
+                           state["exact"], extra, uncertified)
+
+
+def _mesh_where_it_decides(batch, P, rows, pairs, d, margin) -> np.ndarray:
+    """Hull distances ``d`` of convex mesh pairs replaced by the meshes' own where they fall
+    below the margin (the hull may touch where the mesh does not)."""
+    sel = batch.meshed[pairs] & batch.convex[pairs] & (d < margin)
+    if sel.any():
+        d = d.copy()
+        d[sel], _ = batch.distances(P, rows[sel], batch.pair_a[pairs[sel]],
+                                    batch.pair_b[pairs[sel]], "exact")
+    return d
+
+
 # ---------------------------------------------------------------------- the check
+def pair_coefficients(geo: ArmGeometry, batch, q_max: np.ndarray) -> np.ndarray:
+    """Speed coefficients (pairs, dof) of every object pair of ``batch`` for joint
+    positions up to ``q_max`` in magnitude (prismatic link lengths)."""
+    cert = _certifier(geo)
+    return np.array([cert.coefficients(int(x), int(y), q_max)
+                     for x, y in zip(batch.pair_a, batch.pair_b, strict=True)]
+                    ).reshape(batch.n_pairs, -1)
+
+
 def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
-                    dense_factor: int = 20, accuracy: float = ACCURACY,
+                    dense_factor: int = DENSE_FACTOR, accuracy: float = ACCURACY,
                     max_depth: int = MAX_DEPTH, times: np.ndarray | None = None
                     ) -> ClearanceCheck:
     """Certify the clearance of a trajectory in a scene (see the module docstring).
@@ -310,7 +550,7 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     x : ndarray, optional
         The problem's decision vector.
     dense_factor : int
-        Grid density (x the problem's N points), as the verification's.
+        Initial grid density (x the problem's N points); the bisection refines it.
     accuracy : float
         The certified bound is refined to within this of the smallest sampled distance
         (m).
@@ -323,6 +563,8 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     -------
     ClearanceCheck
     """
+    from ..model.scene.batch import geometry_batch
+
     problem = problem_or_robot if hasattr(problem_or_robot, "grid") else None
     robot = problem.robot if problem is not None else problem_or_robot
     if scene is None:
@@ -337,157 +579,59 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     if not isinstance(traj, SplineTrajectory):
         raise TypeError(f"trajectory must be a SplineTrajectory, got {type(traj).__name__}")
     geo = arm_geometry(robot, scene)
-    cert = _certifier(geo)
     T = traj.duration
     if times is None:
         if problem is not None:
             t = problem.grid(dense_factor)[0] * T
         else:
-            n = 100 * dense_factor + 1
-            knots = np.concatenate([traj.knot_times(j) for j in range(traj.dof)])
-            t = np.unique(np.concatenate([np.linspace(0.0, T, n), knots]))
+            t = default_times(traj, dense_factor)
     else:
         t = np.unique(np.asarray(times, float))
-    q, qd, qdd = traj.states(t)
-    pairs = cert.object_pairs()
-    if not pairs:
+    batch = geometry_batch(geo)
+    if not batch.n_pairs:
         return ClearanceCheck(True, math.inf, [], 0.0, math.inf, geo.margin, int(t.size), 0,
                               0, 0, scene.self_collision, notes=list(geo.notes))
+    q, qd, qdd = traj.states(t)
     # joint range (prismatic link lengths), rigorous: grid values plus what speed adds
     h_grid = np.diff(t)
     vmax_grid = _speed_max(qd[:-1], qd[1:], qdd[:-1], qdd[1:], h_grid)
     q_max = np.abs(q).max(axis=0) + (vmax_grid * h_grid[:, None]).max(axis=0)
-    coefs = {(a, b): cert.coefficients(a, b, q_max) for _, a, b in pairs}
-    placements: dict[float, list] = {}
+    coef = pair_coefficients(geo, batch, q_max)
+    mc = certify_motion(batch, coef, t, SplineMotion(traj), geo.margin, accuracy, TIGHT,
+                        max_depth)
+    return _report(geo, batch, mc, int(t.size), scene)
 
-    grid_q = {float(tt): qk for tt, qk in zip(t, q, strict=True)}
 
-    def placed(tt: float) -> list:
-        if tt not in placements:
-            if len(placements) > 50_000:
-                placements.clear()
-            qq = grid_q[tt] if tt in grid_q else traj.states([tt])[0][0]
-            placements[tt] = cert.place(qq)
-        return placements[tt]
+def default_times(traj: SplineTrajectory, dense_factor: int = DENSE_FACTOR) -> np.ndarray:
+    """The check's grid without a problem: 100 x ``dense_factor`` + 1 even times and every
+    knot time (s)."""
+    n = 100 * dense_factor + 1
+    knots = np.concatenate([traj.knot_times(j) for j in range(traj.dof)])
+    return np.unique(np.concatenate([np.linspace(0.0, traj.duration, n), knots]))
 
-    centres = cert.centres(q)  # the cheap bounds of every pair at every grid sample
-    n_exact = 0
-    extra = 0
 
-    def exact_at(a, b, tt):
-        nonlocal n_exact
-        n_exact += 1
-        return cert.exact(a, b, placed(tt))
-
-    # per object pair: sample times, lower bounds, levels (0 sphere, 1 hull, 2 exact)
-    state = []
-    best = (math.inf, 0.0, pairs[0])  # smallest exact distance: (d, t, pair)
-    for pr in pairs:
-        _, a, b = pr
-        ell = cert.sphere_bounds(a, b, centres)
-        state.append({"t": t.copy(), "ell": ell, "lvl": np.zeros(t.size, int),
-                      "depth": np.zeros(t.size - 1, int), "qd": qd.copy(), "qdd": qdd.copy()})
-
-    def upgrade(st, idx, pr) -> None:
-        nonlocal best
-        _, a, b = pr
-        for i in idx:
-            lvl = st["lvl"][i]
-            if lvl >= 2:
-                continue
-            tt = float(st["t"][i])
-            M = placed(tt)
-            if lvl == 0 and (cert.hull[a] is not None or cert.hull[b] is not None):
-                st["ell"][i] = max(st["ell"][i], cert.hull_bound(a, b, M))
-                st["lvl"][i] = 1
-            else:
-                d = exact_at(a, b, tt)
-                st["ell"][i], st["lvl"][i] = d, 2
-                if d < best[0]:
-                    best = (d, tt, pr)
-
-    def bounds(st, pr) -> np.ndarray:
-        _, a, b = pr
-        h = np.diff(st["t"])
-        qda, qdda = st["qd"], st["qdd"]
-        vm = _speed_max(qda[:-1], qda[1:], qdda[:-1], qdda[1:], h)
-        V = vm @ coefs[(a, b)]
-        e = st["ell"]
-        return 0.5 * (e[:-1] + e[1:] - V * h)
-
-    # a first exact distance per pair, where its cheap bound is smallest
-    for st, pr in zip(state, pairs, strict=True):
-        i = int(np.argmin(st["ell"]))
-        upgrade(st, [i], pr)
-        upgrade(st, [i], pr)
-    rounds = 0
-    while True:
-        rounds += 1
-        # tight to `accuracy` near the smallest distance; far above the margin, only
-        # certified above margin + TIGHT
-        goal = min(best[0] - accuracy, geo.margin + TIGHT)
-        worked = False
-        for st, pr in zip(state, pairs, strict=True):
-            B = bounds(st, pr)
-            bad = np.flatnonzero((B < goal) & (st["depth"] < max_depth))
-            if bad.size == 0:
-                continue
-            worked = True
-            ends = np.unique(np.concatenate([bad, bad + 1]))
-            todo = ends[st["lvl"][ends] < 2]
-            if todo.size:
-                upgrade(st, todo, pr)
-                continue
-            # both ends exact and still not closed: halve those intervals
-            mids = 0.5 * (st["t"][bad] + st["t"][bad + 1])
-            depth = st["depth"][bad] + 1
-            _, a, b = pr
-            vals = np.array([exact_at(a, b, float(m)) for m in mids])
-            extra += mids.size
-            for m, v in zip(mids, vals, strict=True):
-                if v < best[0]:
-                    best = (float(v), float(m), pr)
-            pos = bad + 1
-            st["t"] = np.insert(st["t"], pos, mids)
-            st["ell"] = np.insert(st["ell"], pos, vals)
-            st["lvl"] = np.insert(st["lvl"], pos, 2)
-            _, qd_m, qdd_m = traj.states(mids)
-            st["qd"] = np.insert(st["qd"], pos, qd_m, axis=0)
-            st["qdd"] = np.insert(st["qdd"], pos, qdd_m, axis=0)
-            dep = st["depth"].copy()
-            dep[bad] = depth
-            st["depth"] = np.insert(dep, pos, depth)
-        if not worked or rounds > 10_000:
-            break
-    # the certified bound and where it is smallest
-    worst = (math.inf, pairs[0])
-    for st, pr in zip(state, pairs, strict=True):
-        B = bounds(st, pr)
-        v = float(min(B.min(), st["ell"].min()))
-        if v < worst[0]:
-            worst = (v, pr)
-    clearance = worst[0]
-    names = list(geo.pair_names(best[2][0]))  # where the closest sample is
-    time = best[1]
-    passed = bool(clearance >= geo.margin)
+def _report(geo: ArmGeometry, batch, mc: MotionClearance, samples: int, scene
+            ) -> ClearanceCheck:
+    body = batch.pair_row
+    names = list(geo.pair_names(int(body[mc.best_pair])))  # where the closest sample is
+    margin = geo.margin
+    passed = bool(mc.clearance >= margin)
     reason = ""
     if not passed:
-        if best[0] < 0:
-            bn = list(geo.pair_names(best[2][0]))
-            reason = (f"collision: {bn[0]} and {bn[1]} penetrate by {1000 * -best[0]:.3g} mm "
-                      f"at t = {best[1]:.6g} s (exact meshes)")
-        elif best[0] < geo.margin:
-            bn = list(geo.pair_names(best[2][0]))
-            reason = (f"clearance {1000 * best[0]:.3g} mm between {bn[0]} and {bn[1]} at "
-                      f"t = {best[1]:.6g} s, below the margin {1000 * geo.margin:g} mm "
+        if mc.best < 0:
+            reason = (f"collision: {names[0]} and {names[1]} penetrate by "
+                      f"{1000 * -mc.best:.3g} mm at t = {mc.best_time:.6g} s (exact meshes)")
+        elif mc.best < margin:
+            reason = (f"clearance {1000 * mc.best:.3g} mm between {names[0]} and {names[1]} "
+                      f"at t = {mc.best_time:.6g} s, below the margin {1000 * margin:g} mm "
                       "(exact meshes)")
         else:
-            wn = list(geo.pair_names(worst[1][0]))
+            wn = list(geo.pair_names(int(body[mc.worst_pair])))
             reason = (f"clearance not certified: between samples {wn[0]} and {wn[1]} "
-                      f"may come within {1000 * clearance:.3g} mm (margin "
-                      f"{1000 * geo.margin:g} mm)")
-    return ClearanceCheck(passed, float(clearance), names, time, float(best[0]), geo.margin,
-                          int(t.size), int(extra), len(geo.pairs), int(n_exact),
+                      f"may come within {1000 * mc.clearance:.3g} mm (margin "
+                      f"{1000 * margin:g} mm)")
+    return ClearanceCheck(passed, float(mc.clearance), names, mc.best_time, float(mc.best),
+                          margin, samples, int(mc.extra), len(geo.pairs), int(mc.exact),
                           scene.self_collision, reason=reason, notes=list(geo.notes))
 
 

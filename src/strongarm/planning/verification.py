@@ -554,7 +554,7 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     if getattr(problem.options, "scene", None) is not None:  # exact meshes, between samples
         from .clearance import check_clearance
 
-        cc = check_clearance(problem, x=x, dense_factor=tol.dense_factor)
+        cc = check_clearance(problem, x=x)
         clearance = cc.to_dict()
         if not cc.passed:
             reasons.append(cc.reason)

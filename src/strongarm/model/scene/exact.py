@@ -69,6 +69,7 @@ class ObjectShape:
     radius: float
     excess: float = 0.0
     triangles: np.ndarray | None = None  # (m, 3, 3) in the object's frame, non-convex meshes
+    bvh: bool = False  # a mesh (its hull is then a lower bound only, the mesh exact)
 
     def contains(self, p: np.ndarray) -> bool:
         """Whether the point p (object frame) lies inside the (closed) mesh: its generalised
@@ -139,7 +140,8 @@ def object_shapes(geometry) -> list[ObjectShape]:
             tris = None if convex else V[np.array(
                 [[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
                 int)]
-            out.append(ObjectShape(hull, None if convex else g, joint, c, r, excess, tris))
+            out.append(ObjectShape(hull, None if convex else g, joint, c, r, excess, tris,
+                                   bvh=True))
             continue
         if isinstance(g, coal.Box):
             r = float(np.linalg.norm(g.halfSide))
