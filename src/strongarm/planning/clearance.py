@@ -350,12 +350,13 @@ class MotionClearance:
     exact: int  # exact (final-level) distance evaluations
     extra: int  # samples added between the given ones
     uncertified: bool  # some interval reached max_depth without closing
+    failures: list = field(default_factory=list)  # (time, pair, distance or inf), if asked
 
 
 def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float,
                    accuracy: float = ACCURACY, tight: float = TIGHT,
-                   max_depth: int = MAX_DEPTH, stop_below: float | None = None
-                   ) -> MotionClearance:
+                   max_depth: int = MAX_DEPTH, stop_below: float | None = None,
+                   failures: bool = False) -> MotionClearance:
     """Certified clearance of a continuous motion, every object pair at once.
 
     Between two samples every point of a pair's bodies moves relative to the other body
@@ -384,6 +385,10 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
         Halvings of an interval.
     stop_below : float, optional
         Stop as soon as an exact distance below this is seen (the motion fails anyway).
+    failures : bool
+        Keep where the margin is not certified (:attr:`MotionClearance.failures`: a sample
+        closer than the margin, with its distance, or an interval that did not close at
+        ``max_depth``, with inf).
 
     Returns
     -------
@@ -403,8 +408,13 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
     h = np.diff(t)
     V = motion.speed(t[:-1], t[1:], aux[:-1], aux[1:]) @ coef.T  # (S-1, pairs)
     state = {"best": (math.inf, 0.0, 0), "exact": 0}
+    failed: list = []
 
     def note(d, tt, pr) -> None:
+        if failures and d.size and len(failed) < 10_000:
+            low = np.flatnonzero(d < margin)
+            failed.extend(zip(tt[low].tolist(), pr[low].tolist(), d[low].tolist(),
+                              strict=True))
         if d.size:
             i = int(np.argmin(d))
             if d[i] < state["best"][0]:
@@ -477,14 +487,21 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
     while pj.size and not stopped():
         Vi = np.einsum("md,md->m", motion.speed(ta, tb, xa, xb), coef[pj])
         Bi = 0.5 * (ea + eb - Vi * (tb - ta))
-        split = (Bi < goal()) & (depth < max_depth)
+        g = goal()
+        # an end below the goal can never close its interval (B tends to the ends' mean):
+        # it is a failure already noted, not a reason to halve it 2^max_depth times
+        split = (Bi < g) & (depth < max_depth) & (np.minimum(ea, eb) >= g)
         closed = ~split
         if closed.any():
             v = Bi[closed]
             k = int(np.argmin(v))
             if v[k] < worst[0]:
                 worst = (float(v[k]), int(pj[closed][k]), float(ta[closed][k]))
-            uncertified |= bool(np.any((depth[closed] >= max_depth) & (Bi[closed] < margin)))
+            open_ = (depth[closed] >= max_depth) & (Bi[closed] < margin)
+            uncertified |= bool(open_.any())
+            if failures and open_.any():
+                failed.extend((float(x), int(y), math.inf) for x, y in
+                              zip(ta[closed][open_], pj[closed][open_], strict=True))
         if not split.any():
             break
         ta, tb, ea, eb, xa, xb, pj, depth = (x[split] for x in (ta, tb, ea, eb, xa, xb, pj,
@@ -509,7 +526,7 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
         worst = (min(worst[0], state["best"][0]), state["best"][2], state["best"][1])
     d, tt, pr = state["best"]
     return MotionClearance(float(min(worst[0], d)), d, tt, pr, worst[1], worst[2],
-                           state["exact"], extra, uncertified)
+                           state["exact"], extra, uncertified, sorted(failed))
 
 
 def _mesh_where_it_decides(batch, P, rows, pairs, d, margin) -> np.ndarray:

@@ -44,7 +44,6 @@ import numpy as np
 from .._interrupt import interrupted, interruptible
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
-from .clearance import _certifier
 
 TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their own)
 # rad, joint-space (L2) distance between the postures checked on a motion: about MoveIt's
@@ -321,108 +320,32 @@ def _bounds(robot, limits, start, goal) -> tuple[np.ndarray, np.ndarray, list[st
 # ---------------------------------------------------------------------- checking
 class _Checker:
     """Validity of postures and certified clearance of straight joint-space segments, on
-    the certificate's geometry and pairs (its :class:`_Certifier`'s shapes and bounds).
+    the certificate's geometry and pairs, through the compiled batch
+    (:class:`~strongarm.model.scene.batch.GeometryBatch`).
 
-    A posture's broad phase bounds every pair at once: the arm object's bounding sphere
-    against an obstacle box (a cylinder's box, a sphere, a half-space) or another bounding
-    sphere. Pairs it cannot clear go to the convex hulls and then the exact meshes, as
-    coal collision tests with the threshold as security margin (in C++, through Pinocchio
-    geometry models holding the pairs).
+    A posture is valid when no checked pair is closer than the threshold: the objects'
+    world boxes first, then coal's collision test with that security margin on the convex
+    hulls and, where a hull is hit, on the meshes themselves. A segment is certified by
+    :func:`~strongarm.planning.clearance.certify_motion` (bound on the approach between
+    two postures from the speed coefficients, halving where it falls short).
     """
 
     def __init__(self, robot, scene, margin: float | None, padding: float,
                  ends: tuple[np.ndarray, ...] = (), taper: float = TAPER):
-        import coal
-        import pinocchio as pin
+        from ..model.scene.batch import geometry_batch
 
         self.geo = geo = arm_geometry(robot, scene)
-        self.cert = cert = _certifier(geo)
+        self.batch = geometry_batch(geo)
         self.margin = geo.margin if margin is None else float(margin)
         if not (math.isfinite(self.margin) and self.margin >= 0):
             raise InputError(f"margin must be finite and >= 0 m, got {margin!r}")
         self.padding = float(padding)
         self.ends = [np.asarray(e, float) for e in ends]
         self.taper = float(taper)
-        self.pairs = cert.object_pairs()
-        n = len(self.pairs)
-        self.model, self.data = geo.model, geo.model.createData()
-        objs = list(geo.geometry.geometryObjects)
-        # bounding spheres in their joint's frame
-        self.joint = np.array(cert.joint, int)
-        self.local = np.array([o.placement.act(c) for o, c in zip(objs, cert.centre,
-                                                                  strict=True)])
-        radius = np.where(np.isfinite(cert.radius), cert.radius, 0.0)
-        self.pa = np.array([a for _, a, _ in self.pairs], int)
-        self.pb = np.array([b for _, _, b in self.pairs], int)
-        self.ra = radius[self.pa]
-        self.rsum = radius[self.pa] + radius[self.pb]
-        # obstacles (fixed, the second of a pair) as boxes or half-spaces where they are
-        box_of = {}
-        for k, (o, g) in enumerate(zip(objs, cert.shapes, strict=True)):
-            if o.parentJoint != 0:
-                continue
-            if isinstance(g, coal.Box):
-                half = np.asarray(g.halfSide, float)
-            elif isinstance(g, coal.Cylinder):
-                half = np.array([g.radius, g.radius, g.halfLength])
-            else:
-                continue
-            box_of[k] = (o.placement.rotation.copy(), o.placement.translation.copy(), half)
-        self.boxed = np.array([i for i in range(n) if int(self.pb[i]) in box_of], int)
-        self.box_R = np.array([box_of[int(self.pb[i])][0] for i in self.boxed]).reshape(-1, 3, 3)
-        self.box_p = np.array([box_of[int(self.pb[i])][1] for i in self.boxed]).reshape(-1, 3)
-        self.box_h = np.array([box_of[int(self.pb[i])][2] for i in self.boxed]).reshape(-1, 3)
-        self.planes = [(i, cert.plane[int(self.pb[i])]) for i in range(n)
-                       if cert.plane[int(self.pb[i])] is not None]
-        rest = np.ones(n, bool)
-        rest[self.boxed] = False
-        rest[[i for i, _ in self.planes]] = False
-        self.spherical = np.flatnonzero(rest)
-        if any(cert.plane[int(a)] is not None for a in self.pa):
-            raise InputError("a half-space moving with the arm is not supported")
-        self.hulled = np.array([cert.hull[a] is not None or cert.hull[b] is not None
-                                for _, a, b in self.pairs], bool)
-        # the pairs as Pinocchio geometry models: exact shapes, and convex hulls
-        self.exact_gm = pin.GeometryModel(geo.geometry)
-        self.hull_gm = pin.GeometryModel()
-        for k, o in enumerate(objs):
-            h = cert.hull[k]
-            self.hull_gm.addGeometryObject(o if h is None else pin.GeometryObject(
-                o.name, o.parentJoint, o.parentFrame, o.placement, h))
-        for gm in (self.exact_gm, self.hull_gm):
-            for _, a, b in self.pairs:
-                gm.addCollisionPair(pin.CollisionPair(int(a), int(b)))
-        self.exact_gd = pin.GeometryData(self.exact_gm)
-        self.hull_gd = pin.GeometryData(self.hull_gm)
         self.states = 0
         self.exact = 0
-        self.coef = np.zeros((n, geo.model.njoints - 1))
+        self.coef = np.zeros((self.batch.n_pairs, geo.model.njoints - 1))
         self._q_max = None
-
-    # one posture
-    def centres(self, q: np.ndarray) -> np.ndarray:
-        """World centres of every object's bounding sphere at q (kinematics updated)."""
-        import pinocchio as pin
-
-        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
-        oMi = self.data.oMi
-        H = np.array([oMi[j].homogeneous for j in range(self.model.njoints)])[self.joint]
-        return np.einsum("kij,kj->ki", H[:, :3, :3], self.local) + H[:, :3, 3]
-
-    def bounds(self, C: np.ndarray) -> np.ndarray:
-        """Lower bounds of every pair's distance (a sphere against a box, a half-space or
-        another sphere)."""
-        lb = np.empty(len(self.pairs))
-        s = self.spherical
-        lb[s] = np.linalg.norm(C[self.pa[s]] - C[self.pb[s]], axis=1) - self.rsum[s]
-        if self.boxed.size:
-            c = C[self.pa[self.boxed]] - self.box_p
-            local = np.einsum("kji,kj->ki", self.box_R, c)  # R^T (c - p)
-            out = np.maximum(np.abs(local) - self.box_h, 0.0)
-            lb[self.boxed] = np.sqrt(np.einsum("ki,ki->k", out, out)) - self.ra[self.boxed]
-        for i, (nrm, d) in self.planes:
-            lb[i] = float(nrm @ C[self.pa[i]] - d) - self.ra[i]
-        return lb
 
     def threshold(self, q: np.ndarray) -> float:
         if not self.padding:
@@ -431,117 +354,73 @@ class _Checker:
         return self.margin + self.padding * min(1.0, near / self.taper)
 
     def valid(self, q: np.ndarray) -> bool:
-        """No pair closer than :meth:`threshold` at q (coal's collision test with that
-        security margin)."""
-        import pinocchio as pin
-
+        """No pair closer than :meth:`threshold` at q."""
         self.states += 1
-        thr = self.threshold(q)
-        lb = self.bounds(self.centres(q))
-        near = np.flatnonzero(lb <= thr)
-        if near.size == 0:
-            return True
-        pin.updateGeometryPlacements(self.model, self.data, self.hull_gm, self.hull_gd)
-        placed = False
-        for i in near[np.argsort(lb[near])]:
-            i = int(i)
-            if self.hulled[i]:
-                self.hull_gd.collisionRequests[i].security_margin = thr
-                if not pin.computeCollision(self.hull_gm, self.hull_gd, i):
-                    continue
-            if not placed:
-                pin.updateGeometryPlacements(self.model, self.data, self.exact_gm,
-                                             self.exact_gd)
-                placed = True
-            self.exact += 1
-            self.exact_gd.collisionRequests[i].security_margin = thr
-            if pin.computeCollision(self.exact_gm, self.exact_gd, i):
-                return False
-        return True
+        q = np.asarray(q, float)
+        return bool(self.batch.first_collision(q[None], self.threshold(q))[0] < 0)
+
+    def valid_many(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`valid` at every row of Q, in one call."""
+        Q = np.atleast_2d(np.asarray(Q, float))
+        self.states += len(Q)
+        thr = np.array([self.threshold(q) for q in Q]) if self.padding else self.margin
+        return self.batch.first_collision(Q, thr) < 0
 
     def closest(self, q: np.ndarray) -> tuple[float, int]:
         """Smallest exact distance at q (negative: penetration depth) and its pair (index
         into ``geo.pairs``)."""
-        Ms = self.cert.place(q)
-        best = (math.inf, -1)
-        for k, a, b in self.pairs:
-            d = self.cert.exact(a, b, Ms)
-            if d <= 0:
-                d = min(d, -self.cert.depth(a, b, Ms))
-            if d < best[0]:
-                best = (d, k)
-        return best
+        b = self.batch
+        if not b.n_pairs:
+            return math.inf, -1
+        P = b.place(np.asarray(q, float)[None])
+        rows = np.zeros(b.n_pairs, int)
+        d, _ = b.distances(P, rows, b.pair_a, b.pair_b, "exact")
+        # a mesh touching its neighbour reads 0: the hull's depth says how far
+        hull, _ = b.distances(P, rows, b.pair_a, b.pair_b, "hull")
+        d = np.where((d <= 0) & b.meshed, np.minimum(d, hull), d)
+        self.exact += 2 * b.n_pairs
+        i = int(np.argmin(d))
+        return float(d[i]), int(b.pair_row[i])
 
     # straight segments
     def prepare(self, Q: np.ndarray) -> None:
         """Speed coefficients for segments within the range of the postures Q."""
+        from .clearance import pair_coefficients
+
         q_max = np.abs(np.asarray(Q, float)).max(axis=0)
         if self._q_max is not None and np.all(q_max <= self._q_max):
             return
         self._q_max = q_max if self._q_max is None else np.maximum(q_max, self._q_max)
-        for i, (_, a, b) in enumerate(self.pairs):
-            self.coef[i] = self.cert.coefficients(a, b, self._q_max)
-
-    def segment(self, qa: np.ndarray, qb: np.ndarray,
-                max_depth: int = MAX_DEPTH) -> tuple[bool, float, str]:
-        """Whether the straight segment qa -> qb keeps every pair at least the margin
-        apart (certified), else (False, where on it in [0, 1], why)."""
-        self.prepare(np.vstack([qa, qb]))
-        L = self.coef @ np.abs(qb - qa)  # bound on each pair's approach over the segment
-        points: dict[float, list] = {}  # s -> [q, transforms, lower bounds, levels]
-
-        def point(s: float) -> list:
-            if s not in points:
-                q = qa + s * (qb - qa)
-                points[s] = [q, None, self.bounds(self.centres(q)),
-                             np.zeros(len(self.pairs), int)]
-            return points[s]
-
-        def upgrade(p: list, i: int) -> None:
-            if p[1] is None:
-                p[1] = self.cert.place(p[0])
-            _, a, b = self.pairs[i]
-            if p[3][i] == 0 and self.hulled[i]:
-                p[2][i] = max(p[2][i], self.cert.hull_bound(a, b, p[1]))
-                p[3][i] = 1
-            else:
-                self.exact += 1
-                p[2][i], p[3][i] = self.cert.exact(a, b, p[1]), 2
-
-        m = self.margin
-        p0, p1 = point(0.0), point(1.0)
-        todo = np.flatnonzero(0.5 * (p0[2] + p1[2] - L) < m)
-        for i in todo:
-            stack = [(0.0, 1.0, 0)]
-            while stack:
-                s0, s1, depth = stack.pop()
-                p0, p1 = point(s0), point(s1)
-                while 0.5 * (p0[2][i] + p1[2][i] - (s1 - s0) * L[i]) < m:
-                    if p0[3][i] < 2 or p1[3][i] < 2:
-                        upgrade(p0 if p0[3][i] <= p1[3][i] else p1, i)
-                        continue
-                    na, nb = self.geo.pair_names(self.pairs[i][0])
-                    for s, p in ((s0, p0), (s1, p1)):
-                        if p[2][i] < m:
-                            return False, s, (f"{na} and {nb} {1000 * p[2][i]:.3g} mm apart "
-                                              "(exact meshes)")
-                    if depth >= max_depth:
-                        return False, 0.5 * (s0 + s1), (f"{na} and {nb}: clearance not "
-                                                        "certified between samples")
-                    mid = 0.5 * (s0 + s1)
-                    stack += [(s0, mid, depth + 1), (mid, s1, depth + 1)]
-                    break
-        return True, 1.0, ""
+        self.coef = pair_coefficients(self.geo, self.batch, self._q_max)
 
     def polyline(self, Q: np.ndarray) -> list[tuple[int, float, str]]:
-        """Segments of Q not certified clear: (index, where, why)."""
+        """Segments of Q not certified clear at the margin: (index, where in [0, 1], why)."""
+        from .clearance import PolylineMotion, certify_motion
+
+        Q = np.atleast_2d(np.asarray(Q, float))
+        if len(Q) < 2 or not self.batch.n_pairs:
+            return []
         self.prepare(Q)
-        bad = []
-        for k in range(len(Q) - 1):
-            ok, s, why = self.segment(Q[k], Q[k + 1])
-            if not ok:
-                bad.append((k, s, why))
-        return bad
+        mc = certify_motion(self.batch, self.coef, np.arange(len(Q), dtype=float),
+                            PolylineMotion(Q), self.margin, accuracy=-math.inf, tight=0.0,
+                            max_depth=MAX_DEPTH, failures=True)
+        self.exact += mc.exact
+        bad = {}
+        for s_fail, pair, value in mc.failures:
+            k = min(int(s_fail), len(Q) - 2)
+            if k not in bad:
+                na, nb = self.geo.pair_names(int(self.batch.pair_row[pair]))
+                why = (f"{na} and {nb} {1000 * value:.3g} mm apart (exact meshes)"
+                       if math.isfinite(value) else
+                       f"{na} and {nb}: clearance not certified between samples")
+                bad[k] = (k, float(s_fail - k), why)
+        return [bad[k] for k in sorted(bad)]
+
+    def segment(self, qa: np.ndarray, qb: np.ndarray) -> tuple[bool, float, str]:
+        """Whether the straight segment qa -> qb keeps every pair at least the margin
+        apart (certified), else (False, where on it in [0, 1], why)."""
+        bad = self.polyline(np.vstack([qa, qb]))
+        return (True, 1.0, "") if not bad else (False, bad[0][1], bad[0][2])
 
 
 # ---------------------------------------------------------------------- OMPL
@@ -996,8 +875,10 @@ def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
         s = np.linspace(0.0, s_end, max(2, math.ceil(s_end / SPLINE_STEP) + 1))
         Qs = spline(s)
         out = np.any((Qs < lo) | (Qs > hi), axis=1)
-        bad = [k for k in range(len(Qs) - 1) if out[k] or out[k + 1] or (
-            checker is not None and not checker.segment(Qs[k], Qs[k + 1])[0])]
+        bad = set(np.flatnonzero(out[:-1] | out[1:]).tolist())
+        if checker is not None:  # every chord at once
+            bad |= {k for k, _, _ in checker.polyline(Qs)}
+        bad = sorted(bad)
         if not bad:
             return P, None if checker is None else True
         # the polyline's points about each offending place (by fraction of the way)

@@ -247,6 +247,7 @@ class GeometryBatch:
             if body.obstacle:
                 self.obstacle[body.objects] = True
         self.queries = 0
+        self._pairs32 = None
 
     @property
     def n_obj(self) -> int:
@@ -330,15 +331,15 @@ class GeometryBatch:
     def first_collision(self, Q, threshold) -> np.ndarray:
         """Per posture, the first checked object pair (index into :attr:`pair_a`) closer
         than ``threshold`` (m; one value, or one per posture), or -1: world boxes first,
-        then the hull layer, then the mesh for pairs that are not :attr:`convex`."""
+        then the hull layer, then, where a hull is hit, the mesh itself (:attr:`meshed`)."""
         Qf = self._Q(Q)
         thr = np.ascontiguousarray(np.broadcast_to(np.asarray(threshold, float), Qf.shape[1]))
         if not np.all(np.isfinite(thr)):
             raise ValueError("threshold must be finite")
         self.queries += Qf.shape[1]
-        return np.asarray(self._impl.first_collision(
-            Qf, _as_int(self.pair_a), _as_int(self.pair_b), _as_int(~self.convex), thr),
-            int).ravel()
+        if self._pairs32 is None:
+            self._pairs32 = (_as_int(self.pair_a), _as_int(self.pair_b), _as_int(self.meshed))
+        return np.asarray(self._impl.first_collision(Qf, *self._pairs32, thr), int).ravel()
 
 
 def geometry_batch(geo) -> GeometryBatch:
