@@ -5,7 +5,7 @@ object placements, joint Jacobians, coal distances and collision tests for many 
 object pairs in one call (:class:`strongarm.model.scene.batch.GeometryBatch` uses it). It is
 compiled with the system C++ compiler against the headers and libraries that the installed
 ``pin``, ``coal``, ``eigenpy`` and ``cmeel-eigen`` wheels ship (about 20 s, once), into
-``$STRONGARM_CACHE/native`` (default ``~/.cache/strongarm/native``), named by a hash of the
+``~/.cache/strongarm/native`` (``STRONGARM_NATIVE_CACHE`` moves it), named by a hash of the
 source, the flags and the library versions; a second process waits on a lock file instead of
 compiling it again. ``make setup`` builds it (``python -m strongarm._native``).
 
@@ -46,9 +46,11 @@ _state: dict = {"module": None, "tried": False}
 
 
 def cache_dir() -> Path:
-    """Folder of the built extension: ``$STRONGARM_CACHE/native``."""
-    root = Path(os.environ.get("STRONGARM_CACHE", Path.home() / ".cache" / "strongarm"))
-    return root / "native"
+    """Folder of the built extension: ``$STRONGARM_NATIVE_CACHE``, default
+    ``~/.cache/strongarm/native`` (not under ``$STRONGARM_CACHE``, which tests and
+    benchmarks point at fresh folders: the build depends on nothing they change)."""
+    default = Path.home() / ".cache" / "strongarm" / "native"
+    return Path(os.environ.get("STRONGARM_NATIVE_CACHE", default))
 
 
 def _enabled() -> bool:

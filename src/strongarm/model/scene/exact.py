@@ -161,16 +161,16 @@ def object_shapes(geometry) -> list[ObjectShape]:
 
 class PairDistances:
     """Signed distance (m) of every checked body pair of an :class:`ArmGeometry`, and its
-    gradient in q (see the module docstring).
+    gradient in q (see the module docstring), batched through
+    :class:`~strongarm.model.scene.batch.GeometryBatch` (compiled).
 
     Parameters
     ----------
     geo : ArmGeometry
         Bodies, pairs and the geometry objects.
     cutoff : float
-        Object pairs whose cheap lower bound exceeds this (m) are not measured; the bound
-        stands in (an arm object's bounding sphere against an obstacle's exact shape, or
-        two bounding spheres).
+        Object pairs whose cheap lower bound exceeds this (m) are not measured; the value
+        is capped there (bounding spheres, world boxes).
 
     Attributes
     ----------
@@ -182,163 +182,74 @@ class PairDistances:
     """
 
     def __init__(self, geo, cutoff: float = CUTOFF):
-        import coal
-        import pinocchio as pin
+        from .batch import geometry_batch
 
         self.geo = geo
         self.cutoff = float(cutoff)
+        self.batch = batch = geometry_batch(geo)
+        self.shapes = batch.shapes
         self.model = geo.model
-        self.data = geo.model.createData()
-        self.gm = geo.geometry
-        self.gdata = pin.GeometryData(self.gm)
-        self.shapes = object_shapes(self.gm)
         self.dof = self.model.nv
-        static = np.zeros(len(self.shapes), bool)
-        for body in geo.bodies:
-            if body.obstacle:
-                static[body.objects] = True
-        rows, a_, b_ = [], [], []
-        for k, (i, j) in enumerate(geo.pairs):
-            for a in geo.bodies[i].objects:
-                for b in geo.bodies[j].objects:
-                    rows.append(k)
-                    a_.append(a)
-                    b_.append(b)
         self.n_rows = len(geo.pairs)
-        self.row, self.a, self.b = np.array(rows, int), np.array(a_, int), np.array(b_, int)
-        objs = list(self.gm.geometryObjects)
-        # bounding-sphere centres in their joint's frame, and their joints
-        self.joint = np.array([s.joint for s in self.shapes], int)
-        self.local_centre = np.array([o.placement.act(s.centre) for o, s in
-                                      zip(objs, self.shapes, strict=True)]).reshape(-1, 3)
-        self.radius = np.array([s.radius for s in self.shapes])
-        # pairs with an obstacle: the arm object's sphere against the obstacle's own shape
-        self._static_pairs = {}
-        st = static[self.b] & ~static[self.a]
-        for kind, cls in (("box", coal.Box), ("sphere", coal.Sphere),
-                          ("cylinder", coal.Cylinder), ("plane", coal.Halfspace)):
-            sel = np.flatnonzero(st & np.array([isinstance(self.shapes[b].shape, cls)
-                                                for b in self.b], bool))
-            if sel.size:
-                self._static_pairs[kind] = (sel, self._static_data(kind, objs, self.b[sel]))
-        done = np.concatenate([v[0] for v in self._static_pairs.values()]) \
-            if self._static_pairs else np.zeros(0, int)
-        self._sphere_pairs = np.setdiff1d(np.arange(self.row.size), done)
-        self._fn = {}
-        self._req = coal.DistanceRequest()
-        self._req.gjk_tolerance = 1e-9  # curved shapes: witness points (the gradient) to ~1e-9 m
-        self._res = coal.DistanceResult()
+        self.row, self.a, self.b = batch.pair_row, batch.pair_a, batch.pair_b
+        self.joint = batch.joint
+        # pairs with a non-convex mesh: measured on the mesh itself near contact
+        self.nonconvex = ~batch.convex
         self.exact_calls = 0
 
-    def _static_data(self, kind: str, objs, b: np.ndarray) -> dict:
-        """World placement and dimensions of obstacle objects ``b`` of one kind."""
-        R = np.array([objs[i].placement.rotation for i in b])
-        t = np.array([objs[i].placement.translation for i in b])
-        g = [self.shapes[i].shape for i in b]
-        if kind == "box":
-            return {"R": R, "t": t, "half": np.array([np.asarray(x.halfSide) for x in g])}
-        if kind == "sphere":
-            return {"t": t, "r": np.array([x.radius for x in g])}
-        if kind == "cylinder":
-            return {"R": R, "t": t, "r": np.array([x.radius for x in g]),
-                    "h": np.array([x.halfLength for x in g])}
-        n = np.array([np.asarray(x.n, float) for x in g])  # half-space n.x <= d
-        n_w = np.einsum("kij,kj->ki", R, n)
-        return {"n": n_w, "d": np.array([x.d for x in g]) + np.einsum("ki,ki->k", n_w, t)}
+    def _measure(self, P, k, e, witness: bool):
+        """Distances (and witnesses (M, 3, 3)) of object pairs ``e`` at rows ``k`` of P:
+        the hull layer, and for a non-convex mesh within the cutoff the mesh itself while
+        apart (the hull when both touch, or one lies wholly inside the other)."""
+        b = self.batch
+        d, W = b.distances(P, k, self.a[e], self.b[e], "hull", witness)
+        self.exact_calls += d.size
+        sel = np.flatnonzero(self.nonconvex[e] & (d <= self.cutoff))
+        if sel.size:
+            # the mesh's witness points always: the inside test needs them
+            dm, Wm = b.distances(P, k[sel], self.a[e[sel]], self.b[e[sel]], "exact", True)
+            self.exact_calls += sel.size
+            for n, i in enumerate(sel.tolist()):
+                if d[i] <= 0 < dm[n] and self._inside(int(self.a[e[i]]), int(self.b[e[i]]),
+                                                      P[k[i]], Wm[n]):
+                    dm[n] = d[i]  # wholly inside: no surface touches, the hull says how deep
+                    if witness:
+                        Wm[n] = W[i]
+            use = (dm > 0) | (d[sel] > 0)  # the mesh while apart; the hull in contact
+            d[sel[use]] = dm[use]
+            if witness:
+                W[sel[use]] = Wm[use]
+        if witness:
+            W = self._normalised(W)
+        return d, W
 
-    @staticmethod
-    def _to_static(kind: str, data: dict, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Signed distance from points p (k, 3) to obstacle shapes, and their closest
-        points (k, 3; meaningful when outside)."""
-        if kind == "sphere":
-            u = p - data["t"]
-            r = np.linalg.norm(u, axis=1)
-            close = data["t"] + u * (data["r"] / np.maximum(r, 1e-12))[:, None]
-            return r - data["r"], close
-        if kind == "plane":
-            h = np.einsum("ki,ki->k", data["n"], p) - data["d"]
-            return h, p - h[:, None] * data["n"]
-        local = np.einsum("kji,kj->ki", data["R"], p - data["t"])  # R^T (p - t)
-        if kind == "box":
-            half = data["half"]
-            c = np.clip(local, -half, half)
-            inside = np.max(np.abs(local) - half, axis=1)
-        else:  # cylinder along its z
-            rho = np.hypot(local[:, 0], local[:, 1])
-            scale = np.minimum(1.0, data["r"] / np.maximum(rho, 1e-12))
-            c = np.column_stack([local[:, 0] * scale, local[:, 1] * scale,
-                                 np.clip(local[:, 2], -data["h"], data["h"])])
-            inside = np.maximum(rho - data["r"], np.abs(local[:, 2]) - data["h"])
-        out = np.linalg.norm(local - c, axis=1)
-        d = np.where(inside < 0, inside, out)
-        return d, np.einsum("kij,kj->ki", data["R"], c) + data["t"]
-
-    # ------------------------------------------------------------------ pieces
-    def _functor(self, x, y, which: str):
-        import coal
-
-        key = (x, y, which)
-        fn = self._fn.get(key)
-        if fn is None:
-            sx = self.shapes[x].mesh if which[0] == "m" else self.shapes[x].shape
-            sy = self.shapes[y].mesh if which[1] == "m" else self.shapes[y].shape
-            fn = self._fn[key] = coal.ComputeDistance(sx, sy)
-        return fn
-
-    def _measure(self, x: int, y: int, Tx, Ty, witness: bool):
-        """distance, and with ``witness`` (point on x, point on y, normal x -> y) in the
-        world frame."""
-        sx, sy = self.shapes[x], self.shapes[y]
-        res = self._res
-        res.clear()
-        d = self._functor(x, y, "hh")(Tx, Ty, self._req, res)
-        self.exact_calls += 1
-        # the mesh itself near contact (beyond the cutoff the hull's distance, a lower
-        # bound, stands in as the far pairs' bounds do); where the mesh is apart its own
-        # distance holds even if the hull penetrates (no jump while apart), where it
-        # touches the hull's signed distance says how deep
-        if d <= self.cutoff and (sx.mesh is not None or sy.mesh is not None):
-            hull = (d, np.array([res.getNearestPoint1(), res.getNearestPoint2(),
-                                 res.normal])) if witness and d <= 0 else None
-            res.clear()
-            dm = self._functor(x, y, ("m" if sx.mesh is not None else "h")
-                               + ("m" if sy.mesh is not None else "h"))(Tx, Ty, self._req, res)
-            self.exact_calls += 1
-            if d <= 0 < dm and self._inside(x, y, Tx, Ty, res):
-                dm = d  # one wholly inside the other: no surface touches, the hull says how deep
-            if dm > 0 or d > 0:
-                d = dm
-            elif hull is not None:
-                return self._witness(*hull)
-            else:
-                return float(d), None
-        if not witness:
-            return float(d), None
-        return self._witness(d, np.array([res.getNearestPoint1(), res.getNearestPoint2(),
-                                          res.normal]))
-
-    def _inside(self, x: int, y: int, Tx, Ty, res) -> bool:
+    def _inside(self, x: int, y: int, placed: np.ndarray, w: np.ndarray) -> bool:
         """Whether one object lies wholly inside the other's non-convex mesh, given that
-        their surfaces are apart (``res``: the mesh distance's witness points)."""
-        for mesh, T, point in ((x, Tx, res.getNearestPoint2()), (y, Ty, res.getNearestPoint1())):
+        their surfaces are apart (``w``: the mesh distance's witness points)."""
+        from .batch import GeometryBatch
+
+        R, t = GeometryBatch.rotations(placed[None])
+        for mesh, point in ((x, w[1]), (y, w[0])):
             shape = self.shapes[mesh]
             if shape.triangles is not None:
-                R, t = np.asarray(T.getRotation()), np.asarray(T.getTranslation())
-                if shape.contains(R.T @ (np.asarray(point, float) - t)):
+                Rm, tm = R[0, mesh], t[0, mesh]
+                if shape.contains(Rm.T @ (np.asarray(point, float) - tm)):
                     return True
         return False
 
     @staticmethod
-    def _witness(d: float, w: np.ndarray):
-        """(d, [point on x, point on y, unit normal x -> y])."""
-        nn = np.linalg.norm(w[2])
-        if not nn > 0:  # coincident witness points: any unit direction between them
-            u = w[1] - w[0]
-            nn = np.linalg.norm(u)
-            w[2] = u / nn if nn > 0 else (0.0, 0.0, 1.0)
-        else:
-            w[2] /= nn
-        return float(d), w
+    def _normalised(W: np.ndarray) -> np.ndarray:
+        """Unit normals from a to b; coincident witness points: any unit direction."""
+        n = np.linalg.norm(W[:, 2], axis=1)
+        bad = ~(n > 0)
+        if bad.any():
+            u = W[bad, 1] - W[bad, 0]
+            nu = np.linalg.norm(u, axis=1)
+            W[bad, 2] = np.where(nu[:, None] > 0, u / np.maximum(nu, 1e-300)[:, None],
+                                 [0.0, 0.0, 1.0])
+            n[bad] = 1.0
+        W[:, 2] /= n[:, None]
+        return W
 
     @staticmethod
     def _gradients(J, origin, px, py, n) -> np.ndarray:
@@ -350,46 +261,6 @@ class PairDistances:
             return np.einsum("ri,rij->rj", n, Jj[:, :3]) + np.einsum("ri,rij->rj", rn, Jj[:, 3:])
 
         return term(J[1], origin[1], py) - term(J[0], origin[0], px)
-
-    def _kinematics(self, Q: np.ndarray, gradient: bool):
-        """Joint placements (K, nj, 3, 3), (K, nj, 3) and, with ``gradient``, the joints'
-        world-aligned Jacobians (K, nj, 6, dof) at every posture."""
-        import pinocchio as pin
-
-        K, nj = Q.shape[0], self.model.njoints
-        R = np.empty((K, nj, 3, 3))
-        t = np.empty((K, nj, 3))
-        J = np.zeros((K, nj, 6, self.dof)) if gradient else None
-        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for k in range(K):
-            if gradient:
-                pin.computeJointJacobians(self.model, self.data, Q[k])
-                for j in range(1, nj):
-                    J[k, j] = pin.getJointJacobian(self.model, self.data, j, frame)
-            else:
-                pin.forwardKinematics(self.model, self.data, Q[k])
-            for j, M in enumerate(self.data.oMi):
-                R[k, j] = M.rotation
-                t[k, j] = M.translation
-        return R, t, J
-
-    def _bounds(self, cw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cheap lower bounds (K, P) of every object pair's distance from the objects'
-        world sphere centres ``cw`` (K, n_obj, 3), with the two points whose separation
-        gives them (for their gradient), (K, P, 3) each."""
-        K = cw.shape[0]
-        lb = np.empty((K, self.row.size))
-        pa, pb = cw[:, self.a], cw[:, self.b].copy()
-        e = self._sphere_pairs
-        lb[:, e] = (np.linalg.norm(pa[:, e] - pb[:, e], axis=2) - self.radius[self.a[e]]
-                    - self.radius[self.b[e]])
-        for kind, (sel, data) in self._static_pairs.items():
-            tiled = {k: np.broadcast_to(v, (K, *v.shape)).reshape(-1, *v.shape[1:])
-                     for k, v in data.items()}
-            d, close = self._to_static(kind, tiled, pa[:, sel].reshape(-1, 3))
-            lb[:, sel] = d.reshape(K, sel.size) - self.radius[self.a[sel]]
-            pb[:, sel] = close.reshape(K, sel.size, 3)
-        return lb, pa, pb
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, Q: np.ndarray, gradient: bool = False):
@@ -403,44 +274,24 @@ class PairDistances:
         gradient : bool
             Also return d(row)/dq.
         """
-        import coal
-
         Q = np.atleast_2d(np.asarray(Q, float))
-        K, m, P = Q.shape[0], self.n_rows, self.row.size
+        K, m, Pn = Q.shape[0], self.n_rows, self.row.size
         D = np.full((K, m), math.inf)
         G = np.zeros((K, m, self.dof)) if gradient else None
         if not m or not K:
             return (D, G) if gradient else D
-        Rj, tj, Jj = self._kinematics(Q, gradient)
-        jo = self.joint
-        cw = np.einsum("kaij,aj->kai", Rj[:, jo], self.local_centre) + tj[:, jo]
-        lb, pa, pb = self._bounds(cw)
-        # every object pair's value: its bound, replaced by coal's distance near contact
-        val = lb.copy()
-        near_k, near_e = np.nonzero(lb <= self.cutoff)
-        wit = np.empty((near_k.size, 3, 3)) if gradient else None
+        b = self.batch
+        P = b.place(Q)
+        val = b.cheap_bounds(P, self.a, self.b)  # (K, object pairs)
+        near_k, near_e = np.nonzero(val <= self.cutoff)
+        wit = None
         if near_k.size:
-            objs = np.unique(np.concatenate([self.a[near_e], self.b[near_e]]))
-            Rp = np.array([o.placement.rotation for o in self.gm.geometryObjects])[objs]
-            tp = np.array([o.placement.translation for o in self.gm.geometryObjects])[objs]
-            slot = np.full(len(self.shapes), -1)
-            slot[objs] = np.arange(objs.size)
-            Rg = np.einsum("koij,ojl->koil", Rj[:, jo[objs]], Rp)
-            tg = np.einsum("koij,oj->koi", Rj[:, jo[objs]], tp) + tj[:, jo[objs]]
-            Ts: dict = {}
-            for i, (k, e) in enumerate(zip(near_k.tolist(), near_e.tolist(), strict=True)):
-                x, y = int(self.a[e]), int(self.b[e])
-                for o in (x, y):
-                    if (k, o) not in Ts:
-                        Ts[k, o] = coal.Transform3s(Rg[k, slot[o]], tg[k, slot[o]])
-                d, w = self._measure(x, y, Ts[k, x], Ts[k, y], gradient)
-                val[k, e] = d
-                if gradient:
-                    wit[i] = w
+            d, wit = self._measure(P, near_k, near_e, gradient)
+            val[near_k, near_e] = d
         # each row: its smallest object pair
-        order = np.lexsort((val, np.broadcast_to(self.row, (K, P))), axis=1)
+        order = np.lexsort((val, np.broadcast_to(self.row, (K, Pn))), axis=1)
         rows_sorted = self.row[order]
-        first = np.ones((K, P), bool)
+        first = np.ones((K, Pn), bool)
         first[:, 1:] = rows_sorted[:, 1:] != rows_sorted[:, :-1]
         kk, pos = np.nonzero(first)
         src = order[kk, pos]  # object pair giving row rows_sorted[kk, pos] at posture kk
@@ -452,18 +303,18 @@ class PairDistances:
         D[kk, rr] = np.minimum(val[kk, src], self.cutoff)
         if not gradient:
             return D
-        px, py = pa[kk, src], pb[kk, src]
-        u = py - px
-        n = u / np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
-        if near_k.size:  # where coal measured it: its witness points and normal
-            at = np.full((K, P), -1)
+        at = np.full((K, Pn), -1)
+        if near_k.size:
             at[near_k, near_e] = np.arange(near_k.size)
-            hit = at[kk, src]
-            got = hit >= 0
-            px[got], py[got], n[got] = wit[hit[got], 0], wit[hit[got], 1], wit[hit[got], 2]
-        ja, jb = jo[self.a[src]], jo[self.b[src]]
-        G[kk, rr] = self._gradients((Jj[kk, ja], Jj[kk, jb]), (tj[kk, ja], tj[kk, jb]),
-                                    px, py, n) * ~far[:, None]
+        hit = at[kk, src]
+        use = (hit >= 0) & ~far  # measured by coal: its witness points and normal
+        if use.any():
+            _, tj, Jj = b.joints(Q, True)
+            w = wit[hit[use]]
+            k_, s_ = kk[use], src[use]
+            ja, jb = self.joint[self.a[s_]], self.joint[self.b[s_]]
+            G[k_, rr[use]] = self._gradients((Jj[k_, ja], Jj[k_, jb]), (tj[k_, ja], tj[k_, jb]),
+                                             w[:, 0], w[:, 1], w[:, 2])
         return D, G
 
     def excess_by_body(self) -> dict[str, float]:
