@@ -242,6 +242,23 @@ class SplineTrajectory:
         """A fast ``t -> (q, qd, qdd)`` for one time t in [0, T] (s; clipped to it)."""
         pieces = [self.polynomials(j) for j in range(self.dof)]
         dof, T = self.dof, self.duration
+        if all(b.uniform for b in self.bases) and len(set(self.n_splines)) == 1:
+            # every joint on the same pieces: one lookup, the joints at once (an ODE's
+            # right-hand side calls this thousands of times)
+            n = self.n_splines[0]
+            C = np.stack([c for _, c in pieces], axis=1)  # (n, dof, 4)
+            starts = pieces[0][0]
+            h = T / n
+
+            def at_all(t: float):
+                t = min(max(float(t), 0.0), T)
+                k = min(int(t / h), n - 1)
+                u = t - starts[k]
+                c0, c1, c2, c3 = C[k].T
+                return (c0 + u * (c1 + u * (c2 + u * c3)), c1 + u * (2.0 * c2 + 3.0 * u * c3),
+                        2.0 * c2 + 6.0 * u * c3)
+
+            return at_all
 
         def at(t: float):
             t = min(max(float(t), 0.0), T)
@@ -262,3 +279,70 @@ class SplineTrajectory:
         """Constant jerk (rad/s^3) on each piece, per joint."""
         return [b.jerk_rows() @ v / self.duration**3 for b, v in zip(self.bases, self._v,
                                                                       strict=True)]
+
+
+def fit_spline(task, t: np.ndarray, q: np.ndarray, n_splines: int,
+               qd: np.ndarray | None = None, duration: float | None = None,
+               velocity_weight: float = 0.3) -> SplineTrajectory:
+    """The spline trajectory of ``n_splines`` equal pieces per joint that follows samples
+    ``(t, q, qd)`` best (least squares on positions and, weighted, velocities), with the
+    task's boundary positions and velocities exactly.
+
+    Parameters
+    ----------
+    task : Task
+        Start and end positions (rad) and velocities (rad/s).
+    t : ndarray (K,)
+        Sample times (s), from 0, increasing.
+    q, qd : ndarray (K, dof)
+        Positions (rad), velocities (rad/s; optional).
+    n_splines : int
+        Pieces per joint.
+    duration : float, optional
+        T of the result (s); default ``t[-1]`` (samples stretched in time otherwise).
+    velocity_weight : float
+        Weight of the velocity residuals (times T, so in rad like the positions).
+
+    Returns
+    -------
+    SplineTrajectory
+    """
+    knots, T = fit_knots_to(spline_basis(int(n_splines)), task, t, q, qd, duration,
+                            velocity_weight)
+    return SplineTrajectory(task.start_position, task.start_velocity, task.end_position,
+                            task.end_velocity, knots, T)
+
+
+def fit_knots_to(bases, task, t: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None,
+                 duration: float | None = None, velocity_weight: float = 0.3
+                 ) -> tuple[list[np.ndarray], float]:
+    """Interior knots per joint (and T) of :func:`fit_spline` on given bases (one
+    :class:`SplineBasis`, or one per joint)."""
+    t = np.asarray(t, float).ravel()
+    q = np.atleast_2d(np.asarray(q, float))
+    dof = q.shape[1]
+    if q.shape[0] != t.size:
+        raise ValueError(f"q must have one row per time ({t.size}), got {q.shape[0]}")
+    if t.size < 2 or not np.all(np.diff(t) > 0) or t[0] != 0.0:
+        raise ValueError("t must start at 0 s and increase strictly")
+    if isinstance(bases, SplineBasis):
+        bases = [bases] * dof
+    T_samples = float(t[-1])
+    T = T_samples if duration is None else float(duration)
+    s = t / T_samples
+    knots = []
+    for j, b in enumerate(bases):
+        n = b.n
+        fixed = np.zeros(n + 3)  # v = [q0, z_1..z_{n-1}, qT, T qd0, T qdT]
+        fixed[0], fixed[n] = task.start_position[j], task.end_position[j]
+        fixed[n + 1], fixed[n + 2] = T * task.start_velocity[j], T * task.end_velocity[j]
+        r0 = b.rows(s, 0)
+        blocks, rhs = [r0[:, 1:n]], [q[:, j] - r0 @ fixed]
+        if qd is not None and velocity_weight > 0:
+            qd_j = np.asarray(qd, float)[:, j] * T_samples / T  # stretched in time
+            r1 = b.rows(s, 1) * velocity_weight  # d/ds = T d/dt
+            blocks.append(r1[:, 1:n])
+            rhs.append(velocity_weight * T * qd_j - r1 @ fixed)
+        z, *_ = np.linalg.lstsq(np.vstack(blocks), np.concatenate(rhs), rcond=None)
+        knots.append(z)
+    return knots, T

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..baselines.effortbound import DEFAULT_HORIZON
+from ..model.spline import fit_knots_to
 from ..nlp.problem import TrajectoryProblem
 from ..progress import reporter
 from .budget import Budget
@@ -82,31 +83,10 @@ def fit_knots(problem: TrajectoryProblem, t: np.ndarray, q: np.ndarray,
     ndarray
         Knots of every joint, T (and s). The task's boundary conditions hold exactly.
     """
-    t = np.asarray(t, float).ravel()
     q = np.atleast_2d(np.asarray(q, float))
-    if q.shape != (t.size, problem.robot.dof):
-        raise ValueError(f"q must have shape ({t.size}, {problem.robot.dof}), got {q.shape}")
-    if t.size < 2 or not np.all(np.diff(t) > 0) or t[0] != 0.0:
-        raise ValueError("t must start at 0 s and increase strictly")
-    T_samples = float(t[-1])
-    T = T_samples if duration is None else float(duration)
-    s = t / T_samples
-    task = problem.task
-    knots = []
-    for j, b in enumerate(problem.bases):
-        n = b.n
-        fixed = np.zeros(n + 3)  # v = [q0, z_1..z_{n-1}, qT, T qd0, T qdT]
-        fixed[0], fixed[n] = task.start_position[j], task.end_position[j]
-        fixed[n + 1], fixed[n + 2] = T * task.start_velocity[j], T * task.end_velocity[j]
-        r0 = b.rows(s, 0)
-        blocks, rhs = [r0[:, 1:n]], [q[:, j] - r0 @ fixed]
-        if qd is not None and velocity_weight > 0:
-            qd_j = np.asarray(qd, float)[:, j] * T_samples / T  # stretched in time
-            r1 = b.rows(s, 1) * velocity_weight  # d/ds = T d/dt
-            blocks.append(r1[:, 1:n])
-            rhs.append(velocity_weight * T * qd_j - r1 @ fixed)
-        z, *_ = np.linalg.lstsq(np.vstack(blocks), np.concatenate(rhs), rcond=None)
-        knots.append(z)
+    if q.shape != (np.size(t), problem.robot.dof):
+        raise ValueError(f"q must have shape ({np.size(t)}, {problem.robot.dof}), got {q.shape}")
+    knots, T = fit_knots_to(problem.bases, problem.task, t, q, qd, duration, velocity_weight)
     return problem.join(knots, T, limit_scale)
 
 

@@ -189,6 +189,124 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
 
 
+def _limit_values(robot, limits, traj: SplineTrajectory, t: np.ndarray):
+    """Every limit's value at times ``t``, as the NLP's rows normalise them: columns, their
+    bounds and kinds (torque / torque range, (torque + k qd) / stall, position, velocity,
+    acceleration; finite bounds only)."""
+    q, qd, qdd = traj.states(t)
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    cols, lo, hi, kinds = [], [], [], []
+
+    def add(values, lower, upper, kind):
+        for j in range(robot.dof):
+            if np.isfinite(lower[j]) or np.isfinite(upper[j]):
+                cols.append(values[:, j])
+                lo.append(lower[j])
+                hi.append(upper[j])
+                kinds.append((kind, j))
+
+    scale = limits.torque_range()
+    add(tau / scale, limits.torque_lower / scale, limits.torque_upper / scale, "torque")
+    if limits.has_torque_speed:
+        st, w0 = limits.stall_torque, limits.no_load_speed
+        fin = np.isfinite(st)
+        st_f = np.where(fin, st, 1.0)
+        k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
+        add((tau + k * qd) / st_f, np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
+            "torque_speed")
+    if limits.has_position:
+        add(q, limits.position_lower, limits.position_upper, "position")
+    if limits.has_velocity:
+        add(qd, -limits.max_velocity, limits.max_velocity, "velocity")
+    if limits.has_acceleration:
+        add(qdd, -limits.max_acceleration, limits.max_acceleration, "acceleration")
+    c = np.column_stack(cols) if cols else np.zeros((t.size, 0))
+    return c, np.array(lo, float), np.array(hi, float), kinds
+
+
+def trajectory_times(traj: SplineTrajectory, dense_factor: int = 20,
+                     points: int = 100) -> np.ndarray:
+    """The dense grid of a trajectory without a problem: ``points x dense_factor + 1`` even
+    times and every knot time (s)."""
+    knots = np.concatenate([traj.knot_times(j) for j in range(traj.dof)])
+    return np.unique(np.concatenate([np.linspace(0.0, traj.duration,
+                                                 points * dense_factor + 1), knots]))
+
+
+def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
+                            tolerances: Tolerances | None = None, rounds: int = 3,
+                            samples: int = 33) -> LimitCheck:
+    """Every limit of ``limits`` for a spline trajectory, between the samples: on the dense
+    grid (:func:`trajectory_times`), then every local maximum within 1e-3 of its limit
+    located between its grid neighbours (``rounds`` batched rounds of ``samples`` samples,
+    each narrowing the bracket 16x), as :func:`check_limits` does for a problem's rows --
+    without a problem: the robot's own inverse dynamics (the planned torques) and the
+    spline, nothing compiled for it.
+
+    Returns
+    -------
+    LimitCheck
+        Violations in the rows' units (negative: margins).
+    """
+    tol = tolerances or Tolerances()
+    traj = trajectory
+    T = traj.duration
+    t = trajectory_times(traj, tol.dense_factor)
+    c, lo, hi, kinds = _limit_values(robot, limits, traj, t)
+    viol = np.maximum(c - hi, lo - c)
+    by_kind: dict[str, float] = {}
+    for col, (kind, _j) in enumerate(kinds):
+        by_kind[kind] = max(by_kind.get(kind, -np.inf), float(viol[:, col].max()))
+    cand_t, cand_col, cand_v = [], [], []
+    for col in range(viol.shape[1]):
+        v = viol[:, col]
+        left = np.concatenate([[-np.inf], v[:-1]])
+        right = np.concatenate([v[1:], [-np.inf]])
+        idx = np.flatnonzero((v >= left) & (v >= right) & (v > -1e-3))
+        cand_t += t[idx].tolist()
+        cand_col += [col] * idx.size
+        cand_v += v[idx].tolist()
+    best_v, best_t = np.array(cand_v, float), np.array(cand_t, float)
+    if best_v.size:
+        col = np.array(cand_col, int)
+        i = np.searchsorted(t, best_t)
+        a, b = t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.size - 1)]
+        frac = np.linspace(0.0, 1.0, samples)
+        rows = np.arange(col.size)
+        for _ in range(rounds):
+            probe = a[:, None] + (b - a)[:, None] * frac
+            cp, _, _, _ = _limit_values(robot, limits, traj, np.clip(probe.ravel(), 0.0, T))
+            cp = cp[np.arange(probe.size), np.repeat(col, samples)].reshape(probe.shape)
+            f = np.maximum(cp - hi[col][:, None], lo[col][:, None] - cp)
+            j = np.argmax(f, axis=1)
+            better = f[rows, j] > best_v
+            best_v = np.where(better, f[rows, j], best_v)
+            best_t = np.where(better, probe[rows, j], best_t)
+            step = (b - a) / (samples - 1)
+            a, b = np.maximum(probe[rows, j] - step, a), np.minimum(probe[rows, j] + step, b)
+        for k in range(col.size):
+            kind = kinds[col[k]][0]
+            by_kind[kind] = max(by_kind[kind], float(best_v[k]))
+    if limits.has_jerk:
+        by_kind["jerk"] = max(float(np.max(np.abs(jk) / limits.max_jerk[j] - 1.0))
+                              for j, jk in enumerate(traj.segment_jerk()))
+    worst = max(by_kind.values()) if by_kind else -np.inf
+    scale = limits.torque_range()
+    torque_nm = 0.0
+    worst_t = 0.0
+    if best_v.size:
+        tq = [best_v[k] * scale[kinds[cand_col[k]][1]] for k in range(best_v.size)
+              if kinds[cand_col[k]][0] == "torque"]
+        torque_nm = max(tq) if tq else 0.0
+        worst_t = float(best_t[int(np.argmax(best_v))])
+    tq_dense = [float(viol[:, col].max()) * scale[kinds[col][1]]
+                for col in range(viol.shape[1]) if kinds[col][0] == "torque"]
+    torque_nm = max([torque_nm, *tq_dense]) if tq_dense else torque_nm
+    bad = np.flatnonzero(best_v > tol.limit_rel) if best_v.size else np.zeros(0, int)
+    worst_s = (best_t[bad[np.argsort(-best_v[bad])]] / T).tolist()
+    return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, worst_t, int(t.size))
+
+
 def boundary_error(task, trajectory: SplineTrajectory) -> float:
     """Largest deviation from the task's boundary conditions (rad, rad/s, rad/s^2)."""
     ends = np.array([0.0, trajectory.duration])
@@ -472,7 +590,8 @@ class VerificationReport:
 
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
 def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None,
-           simulate_dynamics: bool = True, scene=None) -> VerificationReport:
+           simulate_dynamics: bool = True, scene=None,
+           open_loop: bool = True) -> VerificationReport:
     """Re-check a spline trajectory against a task and limits (see module docstring).
 
     Parameters
@@ -488,14 +607,14 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
     scene : Scene, optional
         Also certify the clearance in this scene
         (:func:`strongarm.planning.clearance.check_clearance`).
+    open_loop : bool
+        Also measure the open-loop drift over the whole motion (information only).
 
     Returns
     -------
     VerificationReport
         ``passed`` is the only basis for ``success``.
     """
-    from ..nlp.problem import ProblemOptions, TrajectoryProblem
-
     traj = getattr(trajectory, "trajectory", trajectory)
     if not isinstance(traj, SplineTrajectory):
         raise TypeError("trajectory must be a SplineTrajectory or a result with one, got "
@@ -505,13 +624,9 @@ def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None
         from dataclasses import replace  # a free end posture: the trajectory's is checked
 
         task = replace(task, end_position=traj.end_position)
-    breaks = tuple(tuple(b.knot_s) for b in traj.bases)
-    uniform = all(b.uniform for b in traj.bases)
-    problem = TrajectoryProblem(robot, task, limits, traj.n_splines, ProblemOptions(
-        refine_slots=0, breaks=None if uniform else breaks,
-        max_duration=max(60.0, 2 * traj.duration), scene=scene))
-    return verify_x(problem, problem.join(traj.knots, traj.duration), tolerances,
-                    simulate_dynamics)
+    tol = tolerances or Tolerances()
+    lc = check_trajectory_limits(robot, limits, traj, tol)
+    return _report(robot, task, limits, traj, lc, tol, scene, simulate_dynamics, open_loop)
 
 
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
@@ -539,42 +654,53 @@ def verify_x(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     """
     tol = tolerances or Tolerances()
     traj = problem.trajectory(x)
-    reasons = []
     task_x = problem.task_at(x)  # a free end posture (a redundant arm's pose): its own
-    be = boundary_error(task_x, traj)
+    lc = check_limits(problem, x, tol, torque_scale)
+    return _report(problem.robot_at(x), task_x, problem.limits, traj, lc, tol,
+                   getattr(problem.options, "scene", None), simulate_dynamics, open_loop,
+                   clearance_of=(problem, x))
+
+
+def _report(robot, task, limits, traj: SplineTrajectory, lc: LimitCheck, tol: Tolerances,
+            scene, simulate_dynamics: bool, open_loop: bool = True,
+            clearance_of=None) -> VerificationReport:
+    """The verification report of a trajectory whose limits were checked (``lc``): boundary
+    conditions, clearance (``clearance_of``: the problem and x whose grid it starts from),
+    the task's poses and lines, the planned torques against Pinocchio, the simulation."""
+    reasons = []
+    be = boundary_error(task, traj)
     if not be <= tol.boundary:
         reasons.append(f"boundary conditions off by {be:.3g} (tolerance {tol.boundary:g})")
-    lc = check_limits(problem, x, tol, torque_scale)
     if not lc.max_violation <= tol.limit_rel:
         kind = max(lc.by_kind, key=lc.by_kind.get)
         excess = (f"{1000 * lc.max_violation:.3g} mm (planner's shapes)" if kind == "clearance"
                   else f"{100 * lc.max_violation:.3g}% of the limit")
         reasons.append(f"{kind} limit exceeded by {excess} at t = {lc.worst_time:.6g} s")
     clearance = None
-    if getattr(problem.options, "scene", None) is not None:  # exact meshes, between samples
+    if scene is not None:  # exact meshes, between samples
         from .clearance import check_clearance
 
-        cc = check_clearance(problem, x=x)
+        cc = (check_clearance(clearance_of[0], x=clearance_of[1]) if clearance_of is not None
+              else check_clearance(robot, scene, traj))
         clearance = cc.to_dict()
         if not cc.passed:
             reasons.append(cc.reason)
     geometry = None
-    if getattr(problem.task, "geometric", False):  # poses, lines, vias: Pinocchio's FK
+    if getattr(task, "geometric", False):  # poses, lines, vias: Pinocchio's FK
         from .geometric import check_geometry
 
-        gc = check_geometry(problem.robot, problem.task, traj)
+        gc = check_geometry(robot, task, traj)
         geometry = gc.to_dict()
         reasons += gc.reasons
     sim = None
-    robot = problem.robot_at(x)
     id_err = inverse_dynamics_error(robot, traj)
     if id_err is not None:
-        allowed = tol.dynamics_rel * max(1.0, float(np.max(problem.limits.torque_range())))
+        allowed = tol.dynamics_rel * max(1.0, float(np.max(limits.torque_range())))
         if not id_err <= allowed:
             reasons.append(f"planned torques differ from pinocchio.rnea by {id_err:.3g} N*m "
                            f"(tolerance {allowed:.3g})")
     if simulate_dynamics:
-        sim = simulate(robot, task_x, traj, open_loop=open_loop)
+        sim = simulate(robot, task, traj, open_loop=open_loop)
         if not sim.success:
             reasons.append(sim.message)
         elif not sim.max_defect_rate <= tol.defect_rate:
