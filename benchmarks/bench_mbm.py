@@ -1,24 +1,33 @@
-"""MotionBenchMaker through ``strongarm solve``: success and wall time per problem.
+"""MotionBenchMaker: success and wall time per problem, cold (a process each) and warm.
 
 Each problem of ``--problems DIR`` (``DIR/<scenario>_panda/requestNNNN.yaml`` +
 ``sceneNNNN.yaml``, as the archive in ``shared/benchmarks/motionbenchmaker`` unpacks) is
 posed as a user would: a spec file that names the two MoveIt files (``[task] moveit``,
 ``[scene] moveit``), the example-robot-data Panda with its fingers locked (the request's
-0.065 m clamped to the URDF's 0.04 m), a 3 kg payload at ``panda_hand_tcp``, the URDF's
-limits, margin 0 (the benchmark's own meaning of collision-free; the SRDF's and the
-scene's allowed pairs excepted) and **default settings otherwise** -- one set for every
-scenario and problem. Each is run as ``strongarm solve SPEC --out R.json`` in its own
-process and timed from outside.
+0.065 m clamped to the URDF's 0.04 m), a payload of ``--mass`` kg (3 kg, the Panda's rating,
+by default) at ``panda_hand_tcp``, the URDF's limits, margin 0 (the benchmark's own meaning
+of collision-free; the SRDF's and the scene's allowed pairs excepted) and **default settings
+otherwise** -- one set for every scenario and problem. Two modes:
+
+* ``cold``: ``strongarm solve SPEC --out R.json`` in its own process, timed from outside
+  (process start, imports and the result file included);
+* ``warm``: one Python process; one problem of warm-up (not counted), then every problem
+  through the Python API (``sa.load_spec`` + ``sa.solve``), timed around those two calls.
 
 A problem is *invalid* when its start or goal posture penetrates (exact mesh distance < 0)
-for a checked pair: counted apart, never as solved. Outcomes: ``certified`` (exit 0: limits,
-forward simulation and clearance between samples on the exact meshes), ``failed`` (exit 1,
-or exit 2 on a valid problem, or the per-problem time limit), ``invalid``.
+for a checked pair or lies outside the model's joint limits, and *unholdable* when its start
+or goal posture cannot hold the payload at rest within the torque limits (gravity alone
+needs more than a joint's limit there): both counted apart, never as solved (an
+unholdable problem is still run, and its outcome shown).
+Outcomes: ``certified`` (exit 0 / ``success``: limits, forward simulation and clearance
+between samples on the exact meshes), ``failed`` (exit 1, or exit 2 on a valid problem, or
+the per-problem time limit).
 
 Usage::
 
-    python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--only box,cage]
-        [--first 1 --last 20] [--timeout 300] [--csv docs/bench_mbm.csv] [--keep DIR]
+    python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--mode cold|warm|both]
+        [--mass 3] [--only box,cage] [--first 1 --last 20] [--timeout 300]
+        [--csv docs/bench_mbm.csv] [--keep DIR]
 
 With ``--csv``, finished problems are appended as they end and skipped on a rerun (a long
 run loses nothing and resumes).
@@ -29,7 +38,6 @@ from __future__ import annotations
 import argparse
 import csv
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -43,7 +51,7 @@ joints = {joints}
 fixed = {{ panda_finger_joint1 = 0.04, panda_finger_joint2 = 0.04 }}
 
 [robot.payload]
-mass = 3.0                 # kg
+mass = {mass}                 # kg
 frame = "panda_hand_tcp"
 offset = [0.0, 0.0, 0.0]   # m
 
@@ -54,7 +62,8 @@ moveit = "{request}"
 moveit = "{scene}"
 margin = 0.0               # m
 """
-FIELDS = ["scenario", "problem", "outcome", "wall_s", "duration_s", "exit", "detail"]
+FIELDS = ["mode", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
+          "duration_s", "plan", "exit", "detail"]
 
 
 def problems(root: Path, only: set[str] | None, first: int, last: int):
@@ -70,30 +79,57 @@ def problems(root: Path, only: set[str] | None, first: int, last: int):
                 yield scenario, num, req, scene
 
 
-def validity(request: Path, scene: Path) -> str:
-    """"" for a valid problem, else why its start or goal posture is in collision."""
+def _robot(mass: float):
+    import strongarm as sa
+    from strongarm.model.robots.planar import Payload
+
+    return sa.example_robot("panda", payload=Payload(mass, frame="panda_hand_tcp"),
+                            fixed_positions={"panda_finger_joint1": 0.04,
+                                             "panda_finger_joint2": 0.04})
+
+
+def validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
+    """("" for a valid problem, else why its start or goal posture is in collision), and
+    whether both postures can hold ``mass`` at rest within the torque limits."""
+    import numpy as np
+
     import strongarm as sa
     from strongarm.errors import InputError
-    from strongarm.model.robots.planar import Payload
     from strongarm.planning.clearance import check_postures
 
-    robot = sa.example_robot("panda", payload=Payload(3.0, frame="panda_hand_tcp"),
-                             fixed_positions={"panda_finger_joint1": 0.04,
-                                              "panda_finger_joint2": 0.04})
+    robot = _robot(mass)
     req = sa.read_moveit_request(request, robot)
     robot = req.apply(robot)
     sc = sa.read_moveit_scene(scene, robot).scene
+    lim = robot.default_limits()
+    for label, q in (("start", req.task.start_position), ("goal", req.task.end_position)):
+        out = np.flatnonzero((q < lim.position_lower - 1e-9) | (q > lim.position_upper + 1e-9))
+        if out.size:  # a posture this model cannot take: invalid for it, as a collision is
+            j = int(out[0])
+            return (f"the {label} posture is outside the joint limits: {robot.joint_names[j]} "
+                    f"= {q[j]:.4g} rad, limits [{lim.position_lower[j]:.4g}, "
+                    f"{lim.position_upper[j]:.4g}]"), True
+    holdable = True
+    for q in (req.task.start_position, req.task.end_position):
+        g = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
+        holdable &= bool(np.all((g <= lim.torque_upper) & (g >= lim.torque_lower)))
     try:
         check_postures(robot, sc, req.task)
     except InputError as err:
-        return str(err)
-    return ""
+        return str(err), holdable
+    return "", holdable
 
 
-def run_one(request: Path, scene: Path, timeout: float, work: Path,
-            keep: Path | None = None) -> dict:
+def _spec(work: Path, request: Path, scene: Path, mass: float) -> Path:
     spec = work / "spec.toml"
-    spec.write_text(SPEC.format(joints=ARM, request=request.resolve(), scene=scene.resolve()))
+    spec.write_text(SPEC.format(joints=ARM, request=request.resolve(), scene=scene.resolve(),
+                                mass=mass))
+    return spec
+
+
+def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float,
+             keep: Path | None = None) -> dict:
+    spec = _spec(work, request, scene, mass)
     out = work / "r.json"
     cmd = [str(Path(sys.executable).parent / "strongarm"), "solve", str(spec), "--out", str(out),
            "--no-progress"]
@@ -111,57 +147,98 @@ def run_one(request: Path, scene: Path, timeout: float, work: Path,
         (keep / f"{stem}.txt").write_text(text)
         if out.is_file():
             (keep / f"{stem}.json").write_text(out.read_text())
-    duration = ""
+    duration, plan = "", ""
     if code == 0 and out.is_file():
         import json
 
-        duration = f"{json.loads(out.read_text())['duration']:.6g}"
+        doc = json.loads(out.read_text())
+        duration, plan = f"{doc['duration']:.6g}", str(doc.get("plan_kind") or "")
     first = next((ln for ln in text.splitlines() if ln.startswith(("SUCCESS", "FAILED",
                                                                    "error", "strongarm"))),
                  text.strip().splitlines()[-1] if text.strip() else "")
-    return {"outcome": "certified" if code == 0 else "failed", "wall_s": f"{wall:.2f}",
-            "duration_s": duration, "exit": code, "detail": first[:200]}
+    return {"outcome": "certified" if code == 0 else "failed", "wall_s": f"{wall:.3f}",
+            "duration_s": duration, "plan": plan, "exit": code, "detail": first[:200]}
+
+
+def run_warm(request: Path, scene: Path, work: Path, mass: float) -> dict:
+    import strongarm as sa
+
+    spec_path = _spec(work, request, scene, mass)
+    t0 = time.perf_counter()
+    try:
+        spec = sa.load_spec(spec_path)
+        res = sa.solve(spec.robot, spec.task, spec.limits, scene=spec.scene)
+    except (ValueError, sa.InputError) as err:
+        return {"outcome": "failed", "wall_s": f"{time.perf_counter() - t0:.3f}",
+                "duration_s": "", "plan": "", "exit": 2, "detail": str(err)[:200]}
+    wall = time.perf_counter() - t0
+    return {"outcome": "certified" if res.success else "failed", "wall_s": f"{wall:.3f}",
+            "duration_s": f"{res.duration:.6g}" if res.success else "",
+            "plan": str(res.get("plan_kind") or ""), "exit": 0 if res.success else 1,
+            "detail": res.message[:200]}
+
+
+def _percentile(v: list[float], p: float) -> float:
+    if not v:
+        return float("nan")
+    v = sorted(v)
+    k = (len(v) - 1) * p / 100.0
+    lo = int(k)
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (k - lo)
 
 
 def summary(rows: list[dict]) -> None:
+    """Per mode and scenario: certified of the valid and holdable problems, median, 95th
+    percentile and slowest wall time (s) over them; invalid and unholdable counted apart."""
     def line(label, rs):
         valid = [r for r in rs if r["outcome"] != "invalid"]
-        ok = [r for r in valid if r["outcome"] == "certified"]
-        walls = [float(r["wall_s"]) for r in valid]
-        med = statistics.median(walls) if walls else float("nan")
-        worst = max(walls) if walls else float("nan")
-        pct = 100.0 * len(ok) / len(valid) if valid else float("nan")
-        print(f"{label:<18}{len(ok):>9}{len(valid) - len(ok):>8}{len(rs) - len(valid):>9}"
-              f"{pct:>9.1f}{med:>10.2f}{worst:>10.2f}")
+        held = [r for r in valid if r.get("holdable", "True") == "True"]
+        ok = [r for r in held if r["outcome"] == "certified"]
+        walls = [float(r["wall_s"]) for r in held]
+        pct = 100.0 * len(ok) / len(held) if held else float("nan")
+        other = [r for r in valid if r not in held]
+        other_ok = sum(r["outcome"] == "certified" for r in other)
+        print(f"{label:<22}{len(ok):>5}/{len(held):<5}{pct:>7.1f}{_percentile(walls, 50):>9.2f}"
+              f"{_percentile(walls, 95):>9.2f}{max(walls, default=float('nan')):>9.2f}"
+              f"{len(rs) - len(valid):>8}{len(other):>7} ({other_ok})")
 
-    print(f"\n{'scenario':<18}{'certified':>9}{'failed':>8}{'invalid':>9}{'% valid':>9}"
-          f"{'median s':>10}{'slowest s':>10}")
-    for sc in sorted({r["scenario"] for r in rows}):
-        line(sc, [r for r in rows if r["scenario"] == sc])
-    line("all", rows)
+    for mode in sorted({r["mode"] for r in rows}):
+        mr = [r for r in rows if r["mode"] == mode]
+        print(f"\n{mode} mode, {mr[0]['mass_kg']} kg: certified of the valid holdable problems; "
+              "wall s over them")
+        print(f"{'scenario':<22}{'certified':>11}{'%':>7}{'median':>9}{'p95':>9}{'slowest':>9}"
+              f"{'invalid':>8}{'unheld (certified)':>19}")
+        for sc in sorted({r["scenario"] for r in mr}):
+            line(sc, [r for r in mr if r["scenario"] == sc])
+        line("all", mr)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--problems", required=True, type=Path,
                     help="folder of <scenario>_panda/ folders (the unpacked archive's problems/)")
+    ap.add_argument("--mode", choices=("cold", "warm", "both"), default="both")
+    ap.add_argument("--mass", type=float, default=3.0, help="payload (kg) at panda_hand_tcp")
     ap.add_argument("--only", default="", help="comma-separated scenarios (default: all)")
     ap.add_argument("--first", type=int, default=1)
     ap.add_argument("--last", type=int, default=10**6)
-    ap.add_argument("--timeout", type=float, default=300.0, help="s per problem")
+    ap.add_argument("--timeout", type=float, default=300.0, help="s per problem (cold)")
     ap.add_argument("--csv", type=Path, default=None, help="append rows here; resume from it")
     ap.add_argument("--keep", type=Path, default=None,
-                    help="folder for each problem's result JSON and output")
+                    help="folder for each problem's result JSON and output (cold)")
     args = ap.parse_args()
     if not args.problems.is_dir():
         ap.error(f"--problems {args.problems}: not a folder")
     os.environ.setdefault("STRONGARM_CACHE", tempfile.mkdtemp(prefix="strongarm-bench-mbm-"))
-    done: dict[tuple[str, int], dict] = {}
+    done: dict[tuple, dict] = {}
     if args.csv and args.csv.is_file():
         with args.csv.open() as f:
             for r in csv.DictReader(f):
-                done[(r["scenario"], int(r["problem"]))] = r
+                done[(r["mode"], float(r["mass_kg"]), r["scenario"], int(r["problem"]))] = r
     only = {s for s in args.only.split(",") if s} or None
+    todo = list(problems(args.problems, only, args.first, args.last))
+    modes = ("cold", "warm") if args.mode == "both" else (args.mode,)
     rows = []
     writer = None
     if args.csv:
@@ -170,26 +247,39 @@ def main() -> None:
         writer = csv.DictWriter(fh, FIELDS)
         if new:
             writer.writeheader()
-    print(f"{'scenario':<18}{'#':>5}  {'outcome':<10}{'wall s':>8}{'T s':>10}  detail")
-    for scenario, num, req, scene in problems(args.problems, only, args.first, args.last):
-        if (scenario, num) in done:
-            rows.append(done[(scenario, num)])
-            continue
-        why = validity(req, scene)
-        if why:
-            row = {"outcome": "invalid", "wall_s": "0", "duration_s": "", "exit": "",
-                   "detail": why[:200]}
-        else:
-            with tempfile.TemporaryDirectory() as tmp:
-                row = run_one(req, scene, args.timeout, Path(tmp), args.keep)
-        row = {"scenario": scenario, "problem": num, **row}
-        rows.append(row)
-        print(f"{scenario:<18}{num:>5}  {row['outcome']:<10}{float(row['wall_s']):>8.2f}"
-              f"{row['duration_s']:>10}  {row['detail'][:90]}", flush=True)
-        if writer:
-            writer.writerow(row)
-            fh.flush()
-    summary(rows)
+    checked = {}
+    for mode in modes:
+        print(f"\n{mode} mode, {args.mass:g} kg\n{'scenario':<18}{'#':>5}  {'outcome':<10}"
+              f"{'wall s':>8}{'T s':>10}  {'plan':<11}detail")
+        warmed = mode != "warm"
+        for scenario, num, req, scene in todo:
+            key = (mode, args.mass, scenario, num)
+            if key in done:
+                rows.append(done[key])
+                continue
+            if (scenario, num) not in checked:
+                checked[(scenario, num)] = validity(req, scene, args.mass)
+            why, holdable = checked[(scenario, num)]
+            if why:
+                row = {"outcome": "invalid", "wall_s": "0", "duration_s": "", "plan": "",
+                       "exit": "", "detail": why[:200]}
+            else:
+                with tempfile.TemporaryDirectory() as tmp:
+                    if not warmed:  # one problem of warm-up, not counted
+                        run_warm(req, scene, Path(tmp), args.mass)
+                        warmed = True
+                    row = (run_cold(req, scene, args.timeout, Path(tmp), args.mass, args.keep)
+                           if mode == "cold" else run_warm(req, scene, Path(tmp), args.mass))
+            row = {"mode": mode, "mass_kg": args.mass, "scenario": scenario, "problem": num,
+                   "holdable": str(holdable), **row}
+            rows.append(row)
+            print(f"{scenario:<18}{num:>5}  {row['outcome']:<10}{float(row['wall_s']):>8.2f}"
+                  f"{row['duration_s']:>10}  {row['plan']:<11}"
+                  f"{'' if holdable else '(unheld) '}{row['detail'][:80]}", flush=True)
+            if writer:
+                writer.writerow(row)
+                fh.flush()
+    summary([{k: str(v) for k, v in r.items()} for r in rows])
 
 
 if __name__ == "__main__":

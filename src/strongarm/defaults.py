@@ -12,6 +12,11 @@ STARTS = 100  # random starts after the seeded ones
 # start, strongarm.planning.seeds.path_guess): random knots seldom clear clutter, and a
 # few paths that go round it differently are what the optimisation needs
 SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
+# a request in clutter is answered within this (s) unless it says otherwise: the first
+# certified plan (path-timed, strongarm.planning.anytime) usually comes within a second;
+# the NLP runs after it only with IMPROVE (or when no path gave a certified plan)
+SCENE_TIME_LIMIT = 10.0
+IMPROVE = False
 SEED = 0
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)
 SOLVER = "sqp"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from .. import defaults
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
@@ -43,6 +44,15 @@ def register(sub) -> None:
     add_scene_args(p)
     add_moveit_args(p)
     add_pose_args(p)
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="seconds the whole request may take (default: "
+                        f"{defaults.SCENE_TIME_LIMIT:g} s for a URDF arm in a scene, where the "
+                        "first certified plan comes from a collision-free path timed under "
+                        "the limits; none elsewhere)")
+    p.add_argument("--improve", action="store_true", default=defaults.IMPROVE,
+                   help="in a scene: after the first certified plan, spend the rest of "
+                        "--time-limit minimising T with the NLP; the lower certified T is "
+                        "returned")
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")
@@ -228,6 +238,7 @@ def summary(res, data: dict) -> str:
         lines.append(f"  limits               {given}"
                      + (f"; not given by the URDF: {', '.join(src['absent'])}"
                         if src.get("absent") else ""))
+    lines += _anytime_lines(data.get("anytime"), data.get("plan_kind"))
     lines.append(f"  starts               {st['tried']} tried, {st['converged']} converged, "
                  f"{st['succeeded']} feasible"
                  + (f"; best from a {st['winner_family']} start" if st.get("winner_family")
@@ -235,6 +246,25 @@ def summary(res, data: dict) -> str:
     lines.append(f"  wall time            {data['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
+
+
+def _anytime_lines(any_: dict | None, kind: str | None) -> list[str]:
+    """Which plan a request in clutter returned, and what T each phase reached."""
+    if not any_:
+        return []
+    pt, opt = any_.get("path_timed_duration_s"), any_.get("optimised_duration_s")
+    ph = any_.get("phases_s") or {}
+    what = {"path-timed": "path-timed (TOPP-RA along a collision-free path, slowed to the "
+                          "limits; not optimised)",
+            "optimised": "optimised by the NLP"}.get(kind or "", "none certified")
+    out = [f"  plan                 {what}"]
+    pt_s, opt_s = (f"{v:.4g} s" if v else "-" for v in (pt, opt))
+    out.append(f"  {'':<20} path-timed T {pt_s} (paths {ph.get('paths_s', 0):.2f} s, timing "
+               f"and certifying {ph.get('path_timed_s', 0):.2f} s); NLP T {opt_s}"
+               + (f" ({ph['nlp_s']:.2f} s)" if ph.get("nlp_s") else
+                  " (not run: --improve spends the rest of --time-limit on it)"
+                  if pt else ""))
+    return out
 
 
 def add_scene(data: dict, scene, robot, plan: dict | None = None) -> None:
@@ -361,10 +391,13 @@ def cmd_solve(args) -> int:
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_out(getattr(args, "report", None), "--report", (".html",))
     t0 = time.perf_counter()
+    if args.time_limit is not None and not (args.time_limit > 0 and args.time_limit < 1e9):
+        raise InputError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
     res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
                 progress=not args.no_progress,
-                transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")])
+                transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")],
+                time_limit=args.time_limit, improve=args.improve)
     res.wall_time_s = time.perf_counter() - t0
     attach_bounds(res)
     if not res.success:

@@ -50,6 +50,7 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf
 
 from .._blas import single_threaded
+from .._deadline import expired
 from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
@@ -349,6 +350,9 @@ class ElasticSQP:
         while it < self.max_iter:
             it += 1
             check_interrupt()  # one that CasADi or DAQP swallowed in the last iteration
+            if expired():  # the request's time limit (strongarm._deadline)
+                status = "time limit"
+                break
             H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
             step_box = self._step_box(x, lbx, ubx, delta, J)
             qp = self._subproblem(H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows, mu)

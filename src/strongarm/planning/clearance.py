@@ -552,8 +552,8 @@ def pair_coefficients(geo: ArmGeometry, batch, q_max: np.ndarray) -> np.ndarray:
 
 def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
                     dense_factor: int = DENSE_FACTOR, accuracy: float = ACCURACY,
-                    max_depth: int = MAX_DEPTH, times: np.ndarray | None = None
-                    ) -> ClearanceCheck:
+                    max_depth: int = MAX_DEPTH, times: np.ndarray | None = None,
+                    quick: bool = False) -> ClearanceCheck:
     """Certify the clearance of a trajectory in a scene (see the module docstring).
 
     Parameters
@@ -575,6 +575,9 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
         Halvings of a grid interval at most.
     times : ndarray, optional
         Grid times (s) instead of the problem's grid (must include every knot time).
+    quick : bool
+        Stop at the first sample closer than the margin (the check fails: its clearance
+        and closest sample are then only what was seen so far).
 
     Returns
     -------
@@ -615,7 +618,7 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     q_max = np.abs(q).max(axis=0) + (vmax_grid * h_grid[:, None]).max(axis=0)
     coef = pair_coefficients(geo, batch, q_max)
     mc = certify_motion(batch, coef, t, SplineMotion(traj), geo.margin, accuracy, TIGHT,
-                        max_depth)
+                        max_depth, stop_below=geo.margin if quick else None)
     return _report(geo, batch, mc, int(t.size), scene)
 
 

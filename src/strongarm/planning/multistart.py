@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _deadline
 from .._pool import pool_size, process_pool, usable_cores
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver, SolverOptions
@@ -44,6 +45,7 @@ class StartSpec:
     init: str = "random"
     seed: int = 0
     torque_scale: float = 1.0
+    deadline: float | None = None  # strongarm._deadline.now() value: starts stop there
 
     def __post_init__(self):
         if self.init not in START_KINDS:  # "seeded" runs its starts as one of these
@@ -51,7 +53,7 @@ class StartSpec:
 
     def key(self) -> str:
         """Identity of the problem + solver (what a worker caches on)."""
-        blob = pickle.dumps((self.problem, self.solver))
+        blob = pickle.dumps((self.problem, self.solver))  # not the deadline: same solver
         return hashlib.sha1(blob).hexdigest()
 
 
@@ -80,6 +82,11 @@ def run_one(spec: StartSpec, index: int, x0: np.ndarray | None = None,
     ``as_is``: when the optimised start is not feasible, the guess ``x0`` itself is
     returned if it satisfies every limit (a known feasible seed is never lost).
     """
+    with _deadline.until(spec.deadline):
+        return _run_one(spec, index, x0, as_is)
+
+
+def _run_one(spec: StartSpec, index: int, x0: np.ndarray | None, as_is: bool) -> StartOutcome:
     problem, solver = _built(spec)
     note = ""
     if x0 is None and spec.init == "path":

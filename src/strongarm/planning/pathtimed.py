@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.spline import SplineTrajectory, fit_spline
+from .clearance import check_clearance
 from .verification import Tolerances, VerificationReport, check_trajectory_limits, verify
 
 LADDER = (16, 32, 64)  # pieces per joint tried for the fit, in order
@@ -190,14 +191,20 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                              [{"n": 0, "outcome": "skipped",
                                "why": "the task does not start and end at rest"}],
                              time.perf_counter() - t0)
-    if timed is None:
-        timed = time_path(robot, path, limits, torque=True)
+    if timed is None:  # the spline through the waypoints kept clear of the scene
+        timed = time_path(robot, path, limits, torque=True,
+                          scene=None if hasattr(path, "_checker") else scene)
     attempts: list[dict] = []
     report = None
     for n in ladder:
         if deadline is not None and attempts and time.perf_counter() > deadline:
             break
         fit = fit_spline(task, timed.t, timed.q, n, timed.qd)
+        # the fit's clearance first (slowing keeps it): cheap, and it stops at a collision
+        cc = check_clearance(robot, scene, fit, quick=True)
+        if not cc.passed:
+            attempts.append({"n": n, "outcome": "not clear", "why": cc.reason})
+            continue
         grid = _grid(fit, tol)
         factor, why = slow_down_factor(robot, limits, fit, grid)
         if not math.isfinite(factor):

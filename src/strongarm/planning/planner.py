@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 
-from .. import defaults
+from .. import _deadline, defaults
 from .._interrupt import interruptible
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
@@ -24,7 +25,8 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
           solver: SolverOptions | None = None, init: str = defaults.INIT,
           tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
-          seeds: Sequence | None = None, budget=None, **options) -> TrajectoryResult:
+          seeds: Sequence | None = None, budget=None, time_limit: float | None = None,
+          improve: bool = defaults.IMPROVE, **options) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
 
     Parameters
@@ -76,6 +78,17 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         What the seeds, bounds and failure explanation may spend (guesses, not
         seconds); default ``Budget.for_request(starts)``: in proportion to the random
         starts. Kept in the result as ``result["budget"]``.
+    time_limit : float, optional
+        Seconds the whole request may take (> 0). For a URDF arm in a scene with
+        ``init="seeded"`` the default is :data:`strongarm.defaults.SCENE_TIME_LIMIT` (10 s),
+        and the request is anytime (:mod:`strongarm.planning.anytime`): the first
+        certified plan comes from a collision-free path timed under the limits, without
+        optimisation; elsewhere there is no limit unless one is given (the NLP's
+        iterations stop at it, keeping their best feasible point).
+    improve : bool
+        In a scene: after the first certified plan, spend the rest of ``time_limit``
+        minimising T with the NLP (the lower certified T is returned). Default
+        :data:`strongarm.defaults.IMPROVE`.
     **options
         :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
         ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
@@ -88,6 +101,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``success`` only if the returned trajectory passed verification;
         ``seed_family`` says which family of starts produced it.
     """
+    t0 = time.perf_counter()
     problem = _problem(robot, task, limits, n_splines, options)
     if starts is None:
         starts = defaults.SCENE_STARTS if _path_starts(problem, init) else defaults.STARTS
@@ -104,8 +118,20 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     from .budget import Budget
 
     budget = budget or Budget.for_request(starts)
-    return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
-                          guesses, transcription, seeds, budget=budget)
+    if time_limit is not None and not (isinstance(time_limit, int | float)
+                                       and math.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
+    if _path_starts(problem, init) and seeds is None and not guesses:
+        from .anytime import scene_time_limit, solve_in_clutter
+
+        return solve_in_clutter(problem, starts=int(starts), seed=seed, jobs=jobs,
+                                solver=solver or SolverOptions(), tolerances=tolerances,
+                                progress=progress, time_limit=scene_time_limit(time_limit),
+                                improve=bool(improve), t0=t0, budget=budget)
+    at = None if time_limit is None else _deadline.now() + time_limit
+    with _deadline.until(at):
+        return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
+                              guesses, transcription, seeds, budget=budget)
 
 
 def _path_starts(problem: TrajectoryProblem, init: str) -> bool:

@@ -265,7 +265,7 @@ class TrajectoryResult(OptimizeResult):
             d["payload_range_kg"] = list(pb.payload_range)
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
                     "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
-                    "why", "payload_interval", "walk", "bounds_note"):
+                    "why", "payload_interval", "walk", "bounds_note", "plan_kind", "anytime"):
             if key in self:
                 d[key] = self[key]
         return d

@@ -412,7 +412,30 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     strongarm.planning.path.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from .path import plan_path, time_path
+    from .path import time_path
+
+    W, how, spent = start_path(problem, seed, index, time_limit)
+    # timed along the spline through the waypoints as it is: the fit with the problem's
+    # few splines departs from it more than any polyline-following would correct, and the
+    # NLP's clearance rows take the motion out of whatever it then touches
+    timed = time_path(problem.robot, W, problem.limits, torque=False)
+    T = min(timed.duration, problem.options.max_duration)
+    x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
+    return x0, (f"from a collision-free path ({how}, {spent:.2f} s; timed "
+                f"T = {timed.duration:.3g} s)")
+
+
+def start_path(problem: TrajectoryProblem, seed: int, index: int,
+               time_limit: float = PATH_TIME_LIMIT) -> tuple[np.ndarray, str, float]:
+    """The collision-free path of start ``index`` (see :func:`path_guess`): its waypoints
+    (K, dof), what it is (for the output) and the planner's wall time (s).
+
+    Raises
+    ------
+    strongarm.planning.path.PathNotFound
+        When no collision-free path was found in ``time_limit`` s.
+    """
+    from .path import plan_path
 
     scene = problem.options.scene
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
@@ -429,13 +452,6 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
         spent += path.total_s
         direct &= path.direct
     W = np.vstack(waypoints)
-    # timed along the spline through the waypoints as it is: the fit with the problem's
-    # few splines departs from it more than any polyline-following would correct, and the
-    # NLP's clearance rows take the motion out of whatever it then touches
-    timed = time_path(problem.robot, W, problem.limits, torque=False)
-    T = min(timed.duration, problem.options.max_duration)
-    x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
     how = ("straight line" if direct else f"{len(W)} waypoints") + \
         (" through a random via posture" if via is not None else "")
-    return x0, (f"from a collision-free path ({how}, {spent:.2f} s; timed "
-                f"T = {timed.duration:.3g} s)")
+    return W, how, spent

@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .._deadline import expired
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver
 from .verification import Tolerances, check_limits
@@ -103,6 +104,8 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         stage_note += "; fell back to the original guess"
     viol = float("nan")
     while raw.converged:
+        if expired():  # the request's time limit: what is converged is kept and checked
+            break
         check = check_limits(problem, raw.x, tol, torque_scale, quick=True)
         viol = check.max_violation
         if viol <= tol.limit_rel or refinements >= max_refinements:

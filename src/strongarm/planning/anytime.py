@@ -1,0 +1,227 @@
+"""Planning in clutter as an anytime request: a certified plan first, a better one next.
+
+For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
+
+1. plans collision-free paths (:func:`strongarm.planning.seeds.start_path`: path 0 the shortest
+   the planner finds, path i > 0 through a random clear via posture of its own) and turns
+   each into a certified plan without optimisation (:func:`strongarm.planning.pathtimed.
+   path_timed`: TOPP-RA with the payload's torques, the fitted spline slowed to its limits,
+   certified) -- the first that certifies is the answer so far; a path that gives none is
+   followed by another, until ``time_limit``;
+2. with ``improve`` (or when no path gave a certified plan), spends what is left of the time
+   limit on the paper's NLP (:func:`strongarm.planning.multistart.run_starts`): starts from
+   the path-timed plan fitted with the problem's splines and from further paths, every one
+   stopped at the deadline with its best feasible iterate; whatever it certifies replaces the
+   answer when its T is lower.
+
+The result says which plan was returned (``plan_kind``: ``"path-timed"`` or ``"optimised"``),
+the T each reached and the phases' times (``anytime``). A result is only ever a certified
+plan or an honest failure whose reason names what the last attempt ran out of.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import _deadline, defaults
+from ..progress import reporter
+from .pathtimed import PathTimedPlan, path_timed
+from .result import TrajectoryResult, finish
+from .start import StartOutcome
+from .verification import Tolerances
+
+MAX_PATHS = 8  # paths tried for a path-timed plan before the NLP alone is left
+PATH_SHARE = 0.5  # of the time left, what one path's planning may take at most
+
+
+def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tolerances,
+                     progress, time_limit: float, improve: bool, t0: float,
+                     budget=None) -> TrajectoryResult:
+    """Plan ``problem`` (a URDF arm in a scene) within ``time_limit`` s (see the module).
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    starts : int
+        NLP starts from further paths in the improvement phase.
+    seed : int
+        Seeds the paths (path i uses ``(seed, i)``).
+    jobs : int
+        Worker processes of the NLP starts.
+    solver : SolverOptions
+    tolerances : Tolerances
+    progress : bool or callable
+        Where the phases are said.
+    time_limit : float
+        Seconds for the whole request (from ``t0``).
+    improve : bool
+        Spend the time left after the first certified plan on the NLP.
+    t0 : float
+        ``time.perf_counter()`` at the request's start.
+    budget : Budget, optional
+
+    Returns
+    -------
+    TrajectoryResult
+    """
+    from .multistart import StartSpec, run_starts
+    from .path import PathNotFound
+    from .seeds import fit_knots, start_path
+
+    say = reporter(progress)
+    tol = tolerances or Tolerances()
+    deadline = _deadline.now() + max(0.0, time_limit - (time.perf_counter() - t0))
+    robot, task, limits = problem.robot, problem.task, problem.limits
+    scene = problem.options.scene
+    plans: list[tuple[int, str, PathTimedPlan | None, str]] = []  # index, path, plan, why
+    best: tuple[int, PathTimedPlan] | None = None
+    phases = {"paths_s": 0.0, "path_timed_s": 0.0, "nlp_s": 0.0}
+    held = _hold_note(robot, task, limits)
+    if held:
+        say(held)
+    with _deadline.until(deadline):
+        for i in range(MAX_PATHS):
+            left = _deadline.remaining()
+            if left <= 0:
+                break
+            t1 = time.perf_counter()
+            try:
+                W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, PATH_SHARE * left))
+            except PathNotFound as err:
+                phases["paths_s"] += time.perf_counter() - t1
+                plans.append((i, "", None, f"no collision-free path ({err})"))
+                say(f"path {i}: no collision-free path ({err})")
+                continue
+            phases["paths_s"] += time.perf_counter() - t1
+            say(f"path {i}: {how}, found in {time.perf_counter() - t1:.2f} s; timing it "
+                "along the path with the torque limits, fitting, certifying")
+            t2 = time.perf_counter()
+            pt = path_timed(robot, task, limits, scene, W, tolerances=tol,
+                            max_duration=problem.options.max_duration,
+                            deadline=time.perf_counter() + max(0.0, _deadline.remaining()))
+            phases["path_timed_s"] += time.perf_counter() - t2
+            plans.append((i, how, pt, pt.summary()))
+            say(f"path {i}: {pt.summary()}")
+            if pt.certified:
+                best = (i, pt)
+                break
+        nlp = None
+        if (improve or best is None) and _deadline.remaining() > 0 and (starts or best):
+            t3 = time.perf_counter()
+            say(f"optimising with the NLP ({max(problem.n_splines)} splines) for the "
+                f"{_deadline.remaining():.1f} s left" + (f" (T = {best[1].duration:.4g} s to "
+                                                          "beat)" if best else ""))
+            spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",
+                             seed=seed, deadline=deadline)
+            guesses = []
+            if best is not None:  # the path-timed plan's shape with the problem's splines
+                traj = best[1].trajectory
+                t = np.linspace(0.0, traj.duration, 201)
+                q, qd, _ = traj.states(t)
+                guesses.append(fit_knots(problem, t, q, qd))
+            outcomes = run_starts(spec, range(int(starts)), jobs=jobs, guesses=guesses)
+            for o in outcomes:
+                if o.index < 0:
+                    o.family = "path-timed"
+            nlp = finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
+                         seed=seed, init="seeded")
+            phases["nlp_s"] = time.perf_counter() - t3
+            say(f"NLP: {nlp.message}")
+    wall = time.perf_counter() - t0
+    res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held)
+    res["anytime"] = {"time_limit_s": float(time_limit), "improve": bool(improve),
+                      "paths": [{"index": i, "path": how, "why": why,
+                                 "certified": bool(pt is not None and pt.certified),
+                                 "duration_s": (pt.duration if pt is not None and pt.certified
+                                                else None),
+                                 "attempts": [] if pt is None else pt.attempts}
+                                for i, how, pt, why in plans],
+                      "path_timed_duration_s": best[1].duration if best else None,
+                      "optimised_duration_s": (nlp.duration if nlp is not None and nlp.success
+                                               else None),
+                      "phases_s": phases}
+    return res
+
+
+def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held) -> TrajectoryResult:
+    """The lower certified T of the path-timed plan and the NLP's result."""
+    if nlp is not None and nlp.success and (best is None or nlp.duration < best[1].duration):
+        nlp["plan_kind"] = "optimised"
+        nlp.message += (f"; optimised by the NLP from T = {best[1].duration:.6g} s (path-timed)"
+                        if best else "; optimised by the NLP")
+        nlp.wall_time_s = wall
+        return nlp
+    if best is not None:
+        res = result_of_plan(problem, best[1], wall, solver=solver.method, seed=seed,
+                             init="seeded")
+        res["plan_kind"] = "path-timed"
+        res.starts = _plan_outcomes(plans) + (list(nlp.starts) if nlp is not None else [])
+        if nlp is not None and nlp.success:
+            res.message += f"; the NLP reached T = {nlp.duration:.6g} s, no better"
+        elif nlp is not None:
+            res.message += "; the NLP found nothing better in the time left"
+        return res
+    # nothing certified: say what the last attempts ran out of
+    out = nlp if nlp is not None else finish(problem, [], tol, wall, solver=solver.method,
+                                            seed=seed, init="seeded")
+    why = [why for _, _, _, why in plans][-3:]
+    if _deadline.expired():
+        why.append("the time limit ran out")
+    if held:
+        why.insert(0, held)
+    out["plan_kind"] = None
+    out.message = ("no certified plan: " + "; ".join(why)) if why else out.message
+    out.starts = _plan_outcomes(plans) + list(out.starts)
+    out.wall_time_s = wall
+    return out
+
+
+def _plan_outcomes(plans) -> list[StartOutcome]:
+    """The path-timed attempts as start outcomes (for the result's ``starts``)."""
+    out = []
+    for i, how, pt, why in plans:
+        ok = pt is not None and pt.certified
+        T = pt.duration if ok else math.nan
+        out.append(StartOutcome(-(i + 1), ok, ok, T, T, 0, 0.0 if pt is None else pt.time_s,
+                                why if not how else f"{why} ({how})", math.nan, 0,
+                                family="path-timed"))
+    return out
+
+
+def result_of_plan(problem, plan: PathTimedPlan, wall: float, **extra) -> TrajectoryResult:
+    """A :class:`TrajectoryResult` holding a certified path-timed plan (its own spline
+    count: the problem's variant on ``plan.n_splines`` pieces)."""
+    traj = plan.trajectory
+    pb = problem.variant(n_splines=plan.n_splines)
+    x = pb.join(traj.knots, traj.duration)
+    return TrajectoryResult(
+        success=True, status=0, x=x, nit=0, trajectory=traj, duration=traj.duration,
+        verification=plan.report, starts=[], seed_family="path-timed", limit_scale=1.0,
+        payload_kg=pb.payload_of(x), fun=traj.duration, problem=pb, wall_time_s=wall,
+        message=f"verified: path-timed plan, T = {traj.duration:.6g} s on {plan.n_splines} "
+                f"splines (TOPP-RA along the collision-free path, slowed "
+                f"x{plan.slow_down:.4g} to the limits)", **extra)
+
+
+def _hold_note(robot, task, limits) -> str:
+    """Where the start or end posture cannot be held at rest within the torque limits
+    (the joint and the ratio), else ""."""
+    out = []
+    for label, q in (("start", task.start_position), ("end", task.end_position)):
+        g = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
+        lim = np.where(g > 0, limits.torque_upper, -limits.torque_lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(lim > 0, np.abs(g) / lim, np.where(g == 0, 0.0, np.inf))
+        j = int(np.argmax(ratio))
+        if ratio[j] > 1.0:
+            out.append(f"the {label} posture cannot be held at rest: {robot.joint_names[j]} "
+                       f"needs {ratio[j]:.3g}x its torque limit against gravity")
+    return "; ".join(out)
+
+
+def scene_time_limit(time_limit: float | None) -> float:
+    """The time limit of a request in clutter (s): the given one, else the default."""
+    return defaults.SCENE_TIME_LIMIT if time_limit is None else float(time_limit)
