@@ -25,3 +25,16 @@ SAMPLES = 201  # samples of a trajectory in its JSON form
 # STARTS random starts or more also gets for its seeds (strongarm.planning.budget)
 TIME_OPTIMAL_GUESSES = 64  # 8 miss the best minima of T2 and T4
 BOUND_GUESSES = 32  # the minimum-effort bound's
+
+# What a reader refuses before any work (issue 36; strongarm.files.validate applies them),
+# so that no input file can hang the machine or exhaust its memory:
+MAX_INPUT_BYTES = 20_000_000  # a spec (TOML) or MoveIt (YAML) file: 20 MB
+# a result file (JSON): what strongarm solve itself writes at its largest (--samples
+# 100,001 of a 7-joint arm is about 70 MB) with room to spare
+MAX_RESULT_BYTES = 200_000_000
+MAX_DOCUMENT_NODES = 1_000_000  # values (numbers, strings, lists, tables) in a spec or MoveIt
+# file; a scene of MAX_SCENE_OBJECTS boxes has about 400,000
+MAX_DOCUMENT_DEPTH = 64  # nesting of lists and tables in any input document
+MAX_SCENE_OBJECTS = 10_000  # obstacles of one scene (a MoveIt scene's primitives included)
+MAX_LENGTH_M = 1e6  # m: a coordinate, size or distance of a scene, a pose or a line
+MAX_PAYLOAD_KG = 1e4  # kg: beyond the heaviest industrial arm's rating (2.3 t), times four

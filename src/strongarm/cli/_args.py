@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import defaults
 from ..errors import InputError
+from ..files.atomic import check_name
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
@@ -133,6 +134,7 @@ def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
         raise InputError(f"{label}: {path!r} is a directory; give a file name")
     if not os.access(d, os.W_OK | os.X_OK):
         raise InputError(f"{label}: directory {d!r} is not writable")
+    check_name(path, label)
     if os.path.exists(path) and not os.access(path, os.W_OK):
         raise InputError(f"{label}: file {path!r} exists and is not writable")
     if suffixes and not path.lower().endswith(tuple(suffixes)):

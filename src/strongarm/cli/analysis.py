@@ -94,6 +94,9 @@ def _check_out(path: str) -> str:
     parent = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(parent):
         raise ValueError(f"--out: parent directory {parent!r} does not exist")
+    from ..files.atomic import check_name
+
+    check_name(path, "--out")
     return path
 
 

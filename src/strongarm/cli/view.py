@@ -41,7 +41,8 @@ def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
     if data.get("format") == PAYLOAD_FORMAT and not payload_ok:
         raise ValueError(f"{label}: a payload answer ({PAYLOAD_FORMAT}), not a trajectory "
                          "result; strongarm report shows it")
-    check_document(data, label)  # a payload answer: its numbers, then its trajectory
+    # every number finite; a payload answer: its numbers, then its trajectory
+    check_document(data, label, all_finite=True)
     return data
 
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .atomic import write_text
+from .atomic import check_name, write_text
 from .plans import Plan, plan_of
 
 FORMATS = ("csv", "ros2", "mcap")
@@ -119,7 +119,7 @@ def check_rate(rate) -> float:
     """
     try:
         r = float(rate)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"rate must be a number of Hz, got {rate!r}") from None
     if isinstance(rate, bool) or not math.isfinite(r) or r <= 0 or r > MAX_RATE_HZ:
         raise ValueError(f"rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate!r}")
@@ -228,6 +228,8 @@ def check_output(path: str, fmt: str, label: str = "out") -> None:
         raise InputError(f"{label}: directory {d!r} does not exist")
     if not os.access(d, os.W_OK | os.X_OK):
         raise InputError(f"{label}: directory {d!r} is not writable")
+    # a bag directory NAME holds NAME.mcap
+    check_name(path, label, len(".mcap") if fmt == "mcap" else 0)
     if fmt == "mcap":
         if os.path.exists(path):
             raise InputError(f"{label}: {path!r} already exists; a bag is written as a new "

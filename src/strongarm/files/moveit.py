@@ -36,9 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import MAX_LENGTH_M, MAX_SCENE_OBJECTS
 from ..errors import InputError
 from ..model.scene.scene import Box, Cylinder, Scene, Sphere
 from ..model.task import Task
+from .validate import brief, check_numbers, load_yaml, number, yaml_entry
 
 __all__ = ["MoveItRequest", "MoveItScene", "quaternion_matrix", "read_moveit_request",
            "read_moveit_scene", "rpy_of_matrix"]
@@ -109,20 +111,13 @@ def rpy_of_matrix(R) -> tuple[float, float, float]:
 
 
 # ---------------------------------------------------------------------- values
-def _number(v, label: str) -> float:
+def _number(v, label: str, bound: float | None = None) -> float:
     """A finite number; PyYAML reads ``1e-05`` (no dot) as a string, so such strings count."""
-    if isinstance(v, bool) or not isinstance(v, int | float | str):
-        raise InputError(f"{label} must be a number, got {v!r}")
-    try:
-        x = float(v)
-    except ValueError:
-        raise InputError(f"{label} must be a number, got {v!r}") from None
-    if not math.isfinite(x):
-        raise InputError(f"{label} must be finite, got {v!r}")
-    return x
+    return number(v, label, strings=True, bound=bound, unit="m" if bound else "")
 
 
-def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw") -> list[float]:
+def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw",
+             bound: float | None = None) -> list[float]:
     """A list of numbers, or a ROS mapping ``{x: .., y: .., z: .., w: ..}`` of ``n`` keys."""
     if isinstance(v, Mapping) and n is not None:
         want = keys[:n]
@@ -130,10 +125,10 @@ def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw") -> list[fl
             raise InputError(f"{label} must have keys {list(want)}, got {sorted(v)}")
         v = [v[k] for k in want]
     if not isinstance(v, list | tuple):
-        raise InputError(f"{label} must be a list of numbers, got {v!r}")
+        raise InputError(f"{label} must be a list of numbers, got {brief(v)}")
     if n is not None and len(v) != n:
         raise InputError(f"{label} needs {n} numbers, got {len(v)}")
-    return [_number(a, f"{label}[{k}]") for k, a in enumerate(v)]
+    return [_number(a, f"{label}[{k}]", bound) for k, a in enumerate(v)]
 
 
 def _pose(d, label: str) -> tuple[np.ndarray, np.ndarray]:
@@ -141,12 +136,13 @@ def _pose(d, label: str) -> tuple[np.ndarray, np.ndarray]:
     if d is None:
         return np.eye(3), np.zeros(3)
     if not isinstance(d, Mapping):
-        raise InputError(f"{label} must be a mapping with position and orientation, got {d!r}")
+        raise InputError(f"{label} must be a mapping with position and orientation, got {brief(d)}")
     bad = set(d) - {"position", "orientation"}
     if bad:
         raise InputError(f"{label}: unknown key(s) {sorted(bad)}; a pose has position and "
                          "orientation")
-    p = np.array(_numbers(d.get("position", [0, 0, 0]), f"{label} position", 3))
+    p = np.array(_numbers(d.get("position", [0, 0, 0]), f"{label} position", 3,
+                          bound=MAX_LENGTH_M))
     q = _numbers(d.get("orientation", [0, 0, 0, 1]), f"{label} orientation", 4)
     return quaternion_matrix(q, f"{label} orientation"), p
 
@@ -156,8 +152,8 @@ def _transform_is_identity(d, label: str) -> None:
     if d is None:
         return
     if not isinstance(d, Mapping):
-        raise InputError(f"{label} must be a mapping with translation and rotation, got {d!r}")
-    t = _numbers(d.get("translation", [0, 0, 0]), f"{label} translation", 3)
+        raise InputError(f"{label} must be a mapping with translation and rotation, got {brief(d)}")
+    t = _numbers(d.get("translation", [0, 0, 0]), f"{label} translation", 3, bound=MAX_LENGTH_M)
     R = quaternion_matrix(_numbers(d.get("rotation", [0, 0, 0, 1]), f"{label} rotation", 4),
                           f"{label} rotation")
     if max(map(abs, t)) > _IDENTITY_TOL or np.abs(R - np.eye(3)).max() > _IDENTITY_TOL:
@@ -169,33 +165,33 @@ def _list(v, label: str) -> list:
     if v is None:
         return []
     if not isinstance(v, list):
-        raise InputError(f"{label} must be a list, got {v!r}")
+        raise InputError(f"{label} must be a list, got {brief(v)}")
     return v
 
 
 def _load(source, kind: str) -> tuple[Mapping, str]:
-    """The message (a mapping) and the label its errors start with."""
+    """The message (a mapping) and the label its errors start with; a file is read by
+    :func:`strongarm.files.validate.load_yaml` (bounded, no alias, one-line errors), and
+    every number of either must be representable as a float."""
     if isinstance(source, Mapping):
+        check_numbers(source, kind, yaml_entry, finite=False)
         return source, kind
     if not isinstance(source, str | Path):
         raise InputError(f"a {kind} must be a YAML file (path) or a mapping, got "
                          f"{type(source).__name__}")
-    import yaml
-
-    path = Path(source)
     label = str(source)
-    if not path.is_file():
-        raise InputError(f"{kind} file {label!r} does not exist")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise InputError(f"{label}: not valid YAML: {err}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{label}: cannot be read as text: {err}") from None
+    data = load_yaml(source, label, f"{kind} file")
     if not isinstance(data, Mapping):
         raise InputError(f"{label}: expected a {kind} (a YAML mapping), got "
                          f"{type(data).__name__}")
+    check_numbers(data, label, yaml_entry, finite=False)
     return data, label
+
+
+def _all_finite(msg: Mapping, where: str) -> None:
+    """After the reader's own checks (which name each quantity in its terms), the numbers
+    it does not use must be finite too: a NaN anywhere is a damaged file."""
+    check_numbers(msg, where, yaml_entry, max_nodes=None)
 
 
 # ---------------------------------------------------------------------- robots
@@ -276,7 +272,7 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
     world = msg.get("world") or {}
     if not isinstance(world, Mapping):
         raise InputError(f"{where}: world must be a mapping with collision_objects, got "
-                         f"{world!r}")
+                         f"{brief(world)}")
     frames = set(_WORLD_FRAMES)
     root = _root_link(robot)
     if root is not None:
@@ -285,7 +281,7 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
                                 f"{where}: fixed_frame_transforms")):
         label = f"{where}: fixed_frame_transforms[{i}]"
         if not isinstance(t, Mapping):
-            raise InputError(f"{label} must be a mapping, got {t!r}")
+            raise InputError(f"{label} must be a mapping, got {brief(t)}")
         _transform_is_identity(t.get("transform"), label)
         if t.get("child_frame_id"):
             frames.add(str(t["child_frame_id"]))
@@ -302,11 +298,17 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
     kinds: dict[str, list] = {"box": [], "cylinder": [], "sphere": []}
     by_id: dict[str, list[str]] = {}
     objects = _list(world.get("collision_objects"), f"{where}: world collision_objects")
+    prims = sum(len(o["primitives"]) for o in objects
+                if isinstance(o, Mapping) and isinstance(o.get("primitives"), list))
+    if max(len(objects), prims) > MAX_SCENE_OBJECTS:  # before any is built
+        raise InputError(f"{where}: world collision_objects: {len(objects):,} objects with "
+                         f"{prims:,} primitives; a scene may have at most "
+                         f"{MAX_SCENE_OBJECTS:,} obstacles (strongarm.defaults)")
     for i, obj in enumerate(objects):
         made = _collision_object(obj, f"{where}: collision_objects[{i}]", frames, notes)
         oid = obj["id"]
         if oid in by_id:
-            raise InputError(f"{where}: collision_objects[{i}]: id {oid!r} repeats an earlier "
+            raise InputError(f"{where}: collision_objects[{i}]: id {brief(oid)} repeats an earlier "
                              "object's")
         by_id[oid] = [o.name for o in made]
         for o in made:
@@ -318,26 +320,27 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
                       spheres=kinds["sphere"])
     except InputError as err:
         raise InputError(f"{where}: {err}") from None
+    _all_finite(msg, where)
     return MoveItScene(scene, tuple(notes), where)
 
 
 def _collision_object(obj, label: str, frames: set[str], notes: list[str]) -> list:
     """The obstacles of one ``moveit_msgs/CollisionObject``."""
     if not isinstance(obj, Mapping):
-        raise InputError(f"{label} must be a mapping (a CollisionObject), got {obj!r}")
+        raise InputError(f"{label} must be a mapping (a CollisionObject), got {brief(obj)}")
     oid = obj.get("id")
     if not isinstance(oid, str) or not oid:
-        raise InputError(f"{label}: id must be a non-empty string, got {oid!r}")
-    label = f"{label} {oid!r}"
+        raise InputError(f"{label}: id must be a non-empty string, got {brief(oid)}")
+    label = f"{label} {brief(oid)}"
     op = obj.get("operation", 0)
     if op not in (0, "0", "add", "ADD", b"\x00"):
-        raise InputError(f"{label}: operation {op!r}: only ADD (0) is supported in a scene")
+        raise InputError(f"{label}: operation {brief(op)}: only ADD (0) is supported in a scene")
     header = obj.get("header")
     if header is not None and not isinstance(header, Mapping):
-        raise InputError(f"{label}: header must be a mapping with frame_id, got {header!r}")
+        raise InputError(f"{label}: header must be a mapping with frame_id, got {brief(header)}")
     frame = (header or {}).get("frame_id") or ""
     if str(frame) not in frames:
-        raise InputError(f"{label}: header frame_id {frame!r} is unknown; strongarm places "
+        raise InputError(f"{label}: header frame_id {brief(frame)} is unknown; strongarm places "
                          f"objects in the robot's base frame, known frames: {sorted(frames)}")
     for key, what in (("meshes", "meshes"), ("mesh_poses", "meshes"), ("planes", "planes"),
                       ("plane_poses", "planes")):
@@ -366,16 +369,16 @@ def _collision_object(obj, label: str, frames: set[str], notes: list[str]) -> li
 def _primitive(prim, label: str, name: str, R: np.ndarray, p: np.ndarray):
     """One ``shape_msgs/SolidPrimitive`` at (R, p) in the base frame."""
     if not isinstance(prim, Mapping):
-        raise InputError(f"{label} must be a mapping with type and dimensions, got {prim!r}")
+        raise InputError(f"{label} must be a mapping with type and dimensions, got {brief(prim)}")
     t = prim.get("type")
     kind = _PRIMITIVE_TYPES.get(t) if isinstance(t, int) and not isinstance(t, bool) else \
         (t.lower() if isinstance(t, str) else None)
     if kind not in _DIMENSIONS:
-        what = "a cone is not supported" if kind == "cone" else f"unknown primitive type {t!r}"
+        what = "a cone is not supported" if kind == "cone" else f"unknown primitive type {brief(t)}"
         raise InputError(f"{label}: {what}; box, cylinder or sphere")
     dims = prim.get("dimensions")
     if not isinstance(dims, list | tuple):
-        raise InputError(f"{label}: dimensions must be a list of numbers, got {dims!r}")
+        raise InputError(f"{label}: dimensions must be a list of numbers, got {brief(dims)}")
     n, meaning = _DIMENSIONS[kind]
     if len(dims) != n:
         raise InputError(f"{label}: a {kind} needs {n} dimension{'s' if n > 1 else ''} "
@@ -405,7 +408,7 @@ def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str]
     values = _list(acm.get("entry_values"), f"{label} entry_values")
     for k, n in enumerate(names):
         if not isinstance(n, str) or not n:
-            raise InputError(f"{label} entry_names[{k}] must be a name, got {n!r}")
+            raise InputError(f"{label} entry_names[{k}] must be a name, got {brief(n)}")
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
         raise InputError(f"{label} entry_names: {dup} repeat")
@@ -423,7 +426,7 @@ def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str]
         for j, v in enumerate(row):
             if not isinstance(v, bool) and v not in (0, 1):
                 raise InputError(f"{label} entry_values[{i}][{j}] must be true or false, got "
-                                 f"{v!r}")
+                                 f"{brief(v)}")
         rows.append([bool(v) for v in row])
     defaults = _list(acm.get("default_entry_values"), f"{label} default_entry_values")
     if any(bool(v) for v in defaults):
@@ -571,9 +574,10 @@ def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest
         what = (f"is locked in the robot (not one of its joints {joints}) and its goal "
                 f"{value:g} differs from its start {start[j]:g}" if j in start and
                 j in urdf_joints else f"is not one of the robot's joints {joints}")
-        raise InputError(f"{where}: goal_constraints[0] joint {j!r} {what}")
+        raise InputError(f"{where}: goal_constraints[0] joint {brief(j)} {what}")
     task = Task(start_position=[start[j] for j in joints], end_position=[goal[j] for j in joints],
                 name=name)
+    _all_finite(msg, where)
     return MoveItRequest(task, fixed, tuple(notes), where)
 
 
@@ -592,7 +596,7 @@ def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
         raise InputError(f"{label}: {len(names)} names but {len(positions)} positions")
     for k, n in enumerate(names):
         if not isinstance(n, str) or not n:
-            raise InputError(f"{label} name[{k}] must be a joint name, got {n!r}")
+            raise InputError(f"{label} name[{k}] must be a joint name, got {brief(n)}")
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InputError(f"{label} name: {dup} repeat")
@@ -609,7 +613,7 @@ def _multi_dof_is_identity(m, label: str) -> None:
     if m is None:
         return
     if not isinstance(m, Mapping):
-        raise InputError(f"{label} must be a mapping, got {m!r}")
+        raise InputError(f"{label} must be a mapping, got {brief(m)}")
     names = _list(m.get("joint_names"), f"{label} joint_names")
     for k, t in enumerate(_list(m.get("transforms"), f"{label} transforms")):
         j = f" ({names[k]})" if k < len(names) else ""
@@ -626,7 +630,7 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
     g = goals[0]
     label = f"{label}[0]"
     if not isinstance(g, Mapping):
-        raise InputError(f"{label} must be a mapping (Constraints), got {g!r}")
+        raise InputError(f"{label} must be a mapping (Constraints), got {brief(g)}")
     for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
         if _list(g.get(key), f"{label} {key}"):
             raise InputError(f"{label}: {key} are not supported (joint goals only)")
@@ -637,12 +641,12 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
     for k, c in enumerate(cons):
         clabel = f"{label} joint_constraints[{k}]"
         if not isinstance(c, Mapping) or "joint_name" not in c or "position" not in c:
-            raise InputError(f"{clabel} needs joint_name and position, got {c!r}")
+            raise InputError(f"{clabel} needs joint_name and position, got {brief(c)}")
         j = c["joint_name"]
         if not isinstance(j, str) or not j:
-            raise InputError(f"{clabel} joint_name must be a name, got {j!r}")
+            raise InputError(f"{clabel} joint_name must be a name, got {brief(j)}")
         if j in out:
-            raise InputError(f"{clabel}: joint {j!r} has an earlier constraint")
+            raise InputError(f"{clabel}: joint {brief(j)} has an earlier constraint")
         out[j] = _number(c["position"], f"{clabel} ({j}) position")
     return out
 

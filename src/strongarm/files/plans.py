@@ -12,7 +12,6 @@ document's description and checked against the document's own samples. Export
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
@@ -24,6 +23,7 @@ from ..model.robots.base import RobotModel
 from ..model.robots.payload import payload_mass, with_payload_mass
 from ..model.spline import SplineTrajectory
 from ..model.task import Task
+from .validate import check_numbers, json_entry
 
 TRAJECTORY_FORMAT = "strongarm.trajectory/1"
 QUESTION_FORMATS = "strongarm.questions."  # payload, payload_interval: a "trajectory" inside
@@ -138,7 +138,7 @@ def _stored(data: dict, where: str) -> dict:
         if data.get(key):
             try:
                 a = np.asarray(data[key], dtype=float)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise InputError(f"{where}: field {key!r} must hold numbers only") from None
             if not np.all(np.isfinite(a)):
                 raise InputError(f"{where}: field {key!r} holds NaN or infinite values")
@@ -171,7 +171,7 @@ def _plan_of_document(data: dict, where: str) -> Plan:
     if isinstance(kt, list) and len(kt) == len(data["knots"]):
         try:
             s = [np.asarray(k, float) / duration for k in kt]
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise InputError(f"{where}: field 'knot_times' must hold numbers (s)") from None
         uniform = [np.allclose(si, np.arange(1, si.size + 1) / (si.size + 1), atol=1e-12)
                    for si in s]
@@ -180,7 +180,7 @@ def _plan_of_document(data: dict, where: str) -> Plan:
     try:
         traj = SplineTrajectory(task.start_position, task.start_velocity, task.end_position,
                                 task.end_velocity, data["knots"], duration, breaks)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise InputError(f"{where}: fields 'knots'/'duration' do not describe a trajectory "
                          f"of its task ({err})") from None
     robot = robot_from_description(data.get("robot"), where)
@@ -215,7 +215,8 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
     if not isinstance(d, dict):
         raise InputError(f"{where}: field 'robot' is missing (the robot cannot be rebuilt)")
     pay = d.get("payload") or None
-    _finite_numbers(d, f"{where}: field 'robot'")
+    # a NaN in its gravity or a link's mass would make every torque of an export NaN
+    check_numbers(d, where, lambda path: json_entry(("robot", *path)), max_nodes=None)
     try:
         gravity = np.asarray(d.get("gravity_m_s2", [0.0, 0.0, -9.81]), dtype=float)
         if gravity.shape != (3,):
@@ -249,23 +250,6 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
                          payload, gravity.tolist(), d.get("name"))
     except (KeyError, TypeError, ValueError, IndexError) as err:
         raise InputError(f"{where}: field 'robot' does not describe a robot ({err})") from None
-
-
-def _finite_numbers(v, where: str, key: str = "") -> None:
-    """Every number inside ``v`` (nested lists and objects) finite: a NaN in a robot's
-    gravity or a link's mass would make every torque of the export NaN."""
-    if isinstance(v, bool) or v is None or isinstance(v, str):
-        return
-    if isinstance(v, int | float):
-        if not math.isfinite(float(v)):
-            raise InputError(f"{where}: {key or 'a number'} must be finite, got {v!r}")
-        return
-    if isinstance(v, dict):
-        for k, e in v.items():
-            _finite_numbers(e, where, f"{key}.{k}" if key else str(k))
-    elif isinstance(v, list | tuple):
-        for k, e in enumerate(v):
-            _finite_numbers(e, where, f"{key}[{k}]")
 
 
 def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, where: str) -> None:

@@ -18,10 +18,13 @@ import os
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from ..defaults import MAX_RESULT_BYTES
 from ..errors import InputError
 from ..model.limits import Limits
 from ..model.spline import SplineTrajectory
 from ..model.task import Task
+from .plans import TRAJECTORY_FORMAT
+from .validate import FLOAT_MAX, check_numbers, json_entry, read_text
 
 SAMPLE_KEYS = ("t", "q", "qd", "qdd", "tau")
 PAYLOAD_FORMAT = "strongarm.questions.payload/1"
@@ -42,30 +45,34 @@ ARC_KINDS = ("upper", "lower", "interior")
 
 
 def read_document(path: str, label: str = "result") -> dict:
-    """The JSON object in ``path``; errors name ``label`` and the file.
+    """The JSON object in ``path``; errors name ``label`` and the file. Every number must
+    be representable as a float (a JSON integer of 400 digits is not); whether every one
+    is finite is :func:`check_document`'s ``all_finite``.
 
     Raises
     ------
     InputError
-        If the file is missing, not a file, not valid JSON, or not an object.
+        If the file is missing, not a file, larger than
+        :data:`~strongarm.defaults.MAX_RESULT_BYTES`, not valid JSON, or not an object.
     """
     if not os.path.exists(path):
         raise InputError(f"{label}: file {path!r} does not exist")
     if not os.path.isfile(path):
         raise InputError(f"{label}: {path!r} is not a file")
+    text = read_text(path, f"{label}: {path!r}", "result file", MAX_RESULT_BYTES)
     try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
+        data = json.loads(text)
     except json.JSONDecodeError as err:
         raise InputError(f"{label}: {path!r} is not valid JSON ({err})") from None
-    except (UnicodeDecodeError, OSError) as err:
-        raise InputError(f"{label}: {path!r} cannot be read as a JSON text file "
-                         f"({type(err).__name__})") from None
+    except ValueError as err:  # an integer of more than 4300 digits
+        raise InputError(f"{label}: {path!r} is not valid JSON "
+                         f"({str(err).splitlines()[0][:120]})") from None
     except RecursionError:
         raise InputError(f"{label}: {path!r} is nested too deeply to be a result") from None
     if not isinstance(data, dict):
         raise InputError(f"{label}: {path!r} does not hold a JSON object (a strongarm "
                          f"result)")
+    check_numbers(data, f"{label}: {path!r}", json_entry, finite=False, max_nodes=None)
     return data
 
 
@@ -77,7 +84,7 @@ def _array(data: dict, key: str, where: str, ndim: int) -> np.ndarray:
                          + f", got {type(v).__name__}")
     try:
         a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{where}: field {key!r} must hold numbers only"
                          + (" in rows of equal length" if ndim == 2 else "")) from None
     if v and a.ndim != ndim:
@@ -92,10 +99,15 @@ def _number(v, where: str, key: str, null: bool = True) -> float | None:
     """``v`` as a finite number (None if null and allowed)."""
     if v is None and null:
         return None
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v):
         raise InputError(f"{where}: field {key!r} must be a finite number"
                          + (" or null" if null else "") + f", got {v!r}")
     return float(v)
+
+
+def _finite(v: int | float) -> bool:
+    """Finite as a float (an integer too large for one is not)."""
+    return abs(v) <= FLOAT_MAX and math.isfinite(v)
 
 
 def _numbers(v, where: str, key: str) -> list[float]:
@@ -122,7 +134,8 @@ def _check_numbers(data: dict, where: str) -> None:
         if key in data:
             _number(data[key], where, key)
     dur = data.get("duration")
-    top = dur * (1 + 1e-9) + 1e-12 if isinstance(dur, int | float) else math.inf
+    top = dur * (1 + 1e-9) + 1e-12 if isinstance(dur, int | float) and _finite(dur) \
+        else math.inf
     for key in ("knots", "knot_times"):
         _rows(data.get(key), where, key)
     if data.get("x") is not None:
@@ -190,10 +203,28 @@ def _check_payload(data: dict, where: str) -> None:
                     _number(row[key], where, f"curve[{k}].{key}")
 
 
-def check_document(data: dict, where: str = "result", need_samples: bool = True) -> dict:
+def check_document(data: dict, where: str = "result", need_samples: bool = True,
+                   all_finite: bool = False) -> dict:
     """Check a result document's fields (see the README, "JSON result"); returns the
     sample arrays ``{t, q, qd, qdd, tau}`` (those present; ``t`` and ``q`` required when
     ``need_samples``). A payload answer's own numbers are checked, then its trajectory.
+
+    Parameters
+    ----------
+    data : dict
+        The document.
+    where : str
+        Names it in error messages.
+    need_samples : bool
+        Require ``t`` and ``q``.
+    all_finite : bool
+        Then every number anywhere in it must be finite (a document read from a file,
+        where the writer stores null for what has no value; a fresh result's own dict
+        may hold an infinity).
+
+    Returns
+    -------
+    dict
 
     Raises
     ------
@@ -201,7 +232,8 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
         Naming the first field that is missing, of the wrong type or shape, non-finite,
         or inconsistent (``t`` from 0 to ``duration``, strictly increasing; each other
         sample field one row per time and one column per joint; switching times and
-        arcs within [0, ``duration``]).
+        arcs within [0, ``duration``]; one joint count across samples, task, limits,
+        knots and robot).
     """
     if not isinstance(data, dict):
         raise InputError(f"{where}: must be a JSON object (a strongarm result)")
@@ -210,7 +242,11 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
         if not isinstance(data.get("trajectory"), dict):
             raise InputError(f"{where}: the payload result has no trajectory (no payload was "
                              "found)")
-        return check_document(data["trajectory"], f"{where} (trajectory)", need_samples)
+        out = check_document(data["trajectory"], f"{where} (trajectory)", need_samples,
+                             all_finite)
+        if all_finite:
+            check_numbers(data, where, json_entry, max_nodes=None)
+        return out
     if "success" in data and not isinstance(data["success"], bool):
         raise InputError(f"{where}: field 'success' must be true or false")
     out = {}
@@ -226,7 +262,7 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
                                  "strictly")
             dur = data.get("duration")
             if dur is not None:
-                if not isinstance(dur, int | float) or not math.isfinite(dur) or dur <= 0:
+                if not isinstance(dur, int | float) or not _finite(dur) or dur <= 0:
                     raise InputError(f"{where}: field 'duration' must be a time > 0 s, got "
                                      f"{dur!r}")
                 if abs(t[-1] - dur) > 1e-9 * max(1.0, dur):
@@ -259,7 +295,38 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True)
         raise InputError(f"{where}: field 'robot.links' must be a list of objects with "
                          f"numeric 'length' (m) and 'mass' (kg)")
     _check_numbers(data, where)
+    _check_dimensions(data, where, dof)
+    if all_finite:  # after the checks above, which name their fields in their own terms
+        check_numbers(data, where, json_entry, max_nodes=None)
     return out
+
+
+def _check_dimensions(data: dict, where: str, dof: int | None) -> None:
+    """One joint count across the document: the samples' columns, the task's vectors,
+    the limits', the knots' rows and the robot's joints (a hand-edited file that mixes
+    arms would export or be viewed as neither)."""
+    counts: list[tuple[str, int]] = [] if dof is None else [("the samples 'q'", dof)]
+
+    def add(label: str, v) -> None:
+        if isinstance(v, list) and v:
+            counts.append((label, len(v)))
+
+    for part, keys in (("task", ("start_position", "end_position", "start_velocity",
+                                 "end_velocity", "start_acceleration", "end_acceleration")),
+                       ("limits", ("torque_lower", "torque_upper", "stall_torque",
+                                   "no_load_speed", "position_lower", "position_upper",
+                                   "max_velocity", "max_acceleration", "max_jerk")),
+                       ("robot", ("joint_names", "links"))):
+        d = data.get(part)
+        for k in keys if isinstance(d, dict) else ():
+            add(f"field '{part}': {k}", d.get(k))
+    if data.get("format") == TRAJECTORY_FORMAT:  # a baseline's rows are other things
+        for k in ("knots", "knot_times", "n_splines"):
+            add(f"field {k!r}", data.get(k))
+    for label, n in counts[1:]:
+        if n != counts[0][1]:
+            raise InputError(f"{where}: {label} gives {n} joints, {counts[0][0]} "
+                             f"{counts[0][1]}: the document does not describe one arm")
 
 
 def scene_of(data: dict, where: str = "result"):
@@ -480,14 +547,14 @@ def load_result(path: str) -> SavedResult:
     """
     data = read_document(path)
     where = f"result file {path!r}"
-    arrays = check_document(data, where, need_samples=False)
+    arrays = check_document(data, where, need_samples=False, all_finite=True)
     task = limits = traj = None
     try:
         if isinstance(data.get("task"), dict):
             task = Task.from_dict(data["task"])
         if isinstance(data.get("limits"), dict):
             limits = Limits.from_dict(data["limits"])
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise InputError(f"{where}: {err}") from None
     knots = data.get("knots")
     if task is not None and isinstance(knots, list) and data.get("duration"):
@@ -495,7 +562,7 @@ def load_result(path: str) -> SavedResult:
             traj = SplineTrajectory(task.start_position, task.start_velocity,
                                     task.end_position, task.end_velocity, knots,
                                     float(data["duration"]))
-        except (TypeError, ValueError) as err:
+        except (TypeError, ValueError, OverflowError) as err:
             raise InputError(f"{where}: fields 'knots'/'duration' do not describe a "
                              f"trajectory of its task ({err})") from None
     return SavedResult(

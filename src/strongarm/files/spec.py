@@ -75,12 +75,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import MAX_LENGTH_M, MAX_PAYLOAD_KG
 from ..errors import InputError
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
+from .validate import check_numbers, number, read_text, toml_entry
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
@@ -127,8 +129,9 @@ def _payload(d: dict | None) -> Payload | None:
         raise ValueError("[robot.payload]: mass (kg) is required")
     rng = _payload_range(d)
     mass = 0.5 * (rng[0] + rng[1]) if rng else float(d["mass"])
-    if not np.isfinite(mass) or mass < 0:
-        raise ValueError(f"[robot.payload]: mass must be >= 0 kg, got {d['mass']}")
+    if not np.isfinite(mass) or not 0 <= mass <= MAX_PAYLOAD_KG:
+        raise ValueError(f"[robot.payload]: mass must be >= 0 kg and at most "
+                         f"{MAX_PAYLOAD_KG:g} kg, got {d['mass']}")
     offset = tuple(float(v) for v in d.get("offset", (0.0, 0.0, 0.0)))
     if len(offset) != 3:
         raise ValueError(f"[robot.payload]: offset needs 3 values (m), got {len(offset)}")
@@ -144,12 +147,12 @@ def _payload_range(d: dict | None) -> tuple[float, float] | None:
         return None
     try:
         lo, hi = (float(v) for v in m)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"[robot.payload]: mass must be a number (kg) or an interval "
                          f"[lower, upper] of two, got {m!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi <= MAX_PAYLOAD_KG):
         raise ValueError(f"[robot.payload]: mass interval must satisfy 0 <= lower <= upper "
-                         f"(kg), got {m!r}")
+                         f"<= {MAX_PAYLOAD_KG:g} (kg), got {m!r}")
     return lo, hi
 
 
@@ -162,8 +165,9 @@ def _robot(d: dict, base: Path) -> RobotModel:
         if payload is not None and payload.frame not in (None, "tip"):
             raise ValueError(f"[robot.payload]: unknown frame {payload.frame!r}; the built-in "
                              "arm carries its payload at the tip")
-        return PlanarRR(payload.mass if payload else 0.0,
-                        float(d.get("link2_length", 0.286)))
+        length = number(d.get("link2_length", 0.286), "[robot] link2_length", bound=MAX_LENGTH_M,
+                        unit="m")
+        return PlanarRR(payload.mass if payload else 0.0, length)
     if "urdf" not in d:
         raise ValueError("[robot]: give urdf = \"path\" (or example:<name>) or builtin = "
                          "\"planar_rr\"")
@@ -257,15 +261,21 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     Spec
     """
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"spec file {str(p)!r} does not exist")
+    text = read_text(p, str(p), "spec file")
     try:
-        data = tomllib.loads(p.read_text())
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
+    except (ValueError, RecursionError) as err:  # a 5000-digit integer, arrays 1000 deep
+        raise ValueError(f"spec file {str(p)!r} is not valid TOML: "
+                         f"{str(err).splitlines()[0][:200] or type(err).__name__}") from None
+    # every number a finite float before any is used (10**400 is a TOML integer)
+    check_numbers(data, f"spec file {str(p)!r}", toml_entry)
     _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     if moveit_request is not None:  # the request replaces the [task] section
         data["task"] = {"moveit": Path(moveit_request).resolve()}
+    if isinstance(data.get("task"), dict) and "moveit" in data["task"]:
+        _request_and_poses(data["task"], task_overrides or {})
     if task_overrides:
         table = dict(data.get("task", {})) if isinstance(data.get("task", {}), dict) else {}
         for end in ("start", "end"):
@@ -315,6 +325,19 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     _check_reachable(task, limits)
     return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")),
                 scene, tuple(notes), files)
+
+
+def _request_and_poses(task: dict, overrides: dict) -> None:
+    """A MoveIt request gives both postures (its start state, its goal): a start or end
+    pose beside it, from the command line or the ``[task]`` table, contradicts it."""
+    name = Path(str(task["moveit"])).name
+    for end, state in (("start", "start state"), ("end", "goal")):
+        key = f"{end}_pose"
+        given = f"--{end}-pose" if key in overrides else f"[task] {key}" if key in task \
+            else None
+        if given:
+            raise ValueError(f"{given} and the {state} of the MoveIt request {name!r} both "
+                             f"give the {end} of the motion; give one of them")
 
 
 def _task(table: dict, robot: RobotModel, limits: Limits, scene: Scene | None) -> Task:

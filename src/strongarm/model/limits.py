@@ -24,7 +24,11 @@ from .task import as_vector
 def _optional(value, dof: int, label: str, positive: bool = True) -> np.ndarray:
     if value is None:
         return np.full(dof, np.inf)
-    arr = np.asarray(value, dtype=float).reshape(-1)
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer like 10**400
+        raise ValueError(f"{label} must be numbers (one per joint; inf for no limit)") \
+            from None
     if arr.size == 1 and dof > 1:
         arr = np.full(dof, arr[0])
     if arr.size != dof:

@@ -17,26 +17,42 @@ These are plain values; :mod:`strongarm.model.posetask` turns poses into posture
 from __future__ import annotations
 
 import math
+import reprlib
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import MAX_LENGTH_M
 from .scene.primitives import rpy_matrix
+
+FLOAT_MAX = sys.float_info.max
 
 DIRECTION_TOL = 1e-6  # how far from 1 a line's direction's norm may be
 QUATERNION_TOL = 1e-3  # how far from 1 a quaternion's norm may be (it is then normalised)
 
 
-def _vector3(value, label: str) -> np.ndarray:
+def _vector3(value, label: str, bound: float | None = None) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{label} must be 3 numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer like 10**400
+        raise ValueError(f"{label} must be 3 numbers, got {_show(value)}") from None
     if isinstance(value, str | bool) or arr.shape != (3,):
-        raise ValueError(f"{label} must be 3 numbers, got {value!r}")
+        raise ValueError(f"{label} must be 3 numbers, got {_show(value)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{label} must be finite, got {arr.tolist()}")
+    if bound is not None and np.max(np.abs(arr)) > bound:
+        raise ValueError(f"{label} {arr.tolist()} m is beyond the {bound:g} m an input may "
+                         "have (strongarm.defaults.MAX_LENGTH_M)")
     return arr
+
+
+def _show(v) -> str:
+    """A value for a message, shortened."""
+    try:
+        return reprlib.repr(v)
+    except ValueError:  # an integer of more than 4300 digits
+        return f"a {type(v).__name__}"
 
 
 def quaternion_matrix(quaternion) -> np.ndarray:
@@ -106,7 +122,8 @@ class Pose:
         set_ = object.__setattr__
         if not isinstance(self.frame, str) or not self.frame:
             raise ValueError(f"pose frame must be a frame name (str), got {self.frame!r}")
-        set_(self, "position", _vector3(self.position, f"pose of {self.frame!r}: position"))
+        set_(self, "position", _vector3(self.position, f"pose of {self.frame!r}: position",
+                                        MAX_LENGTH_M))
         if (self.rpy is None) == (self.quaternion is None):
             raise ValueError(f"pose of {self.frame!r}: give its orientation as rpy (rad) or "
                              "as quaternion [x, y, z, w], exactly one of the two")
@@ -117,7 +134,7 @@ class Pose:
         else:
             try:
                 qn = np.asarray(self.quaternion, dtype=float)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 qn = np.zeros(0)
             if qn.shape != (4,) or not np.all(np.isfinite(qn)):
                 raise ValueError(f"pose of {self.frame!r}: quaternion must be 4 finite numbers "
@@ -230,8 +247,12 @@ class Line:
         for label, unit in (("distance", "m"), ("tolerance", "m"), ("angle_tolerance", "rad")):
             v = getattr(self, label)
             if isinstance(v, bool) or not isinstance(v, int | float | np.floating) \
-                    or not np.isfinite(v) or v <= 0:
-                raise ValueError(f"line {label} must be a finite number > 0 {unit}, got {v!r}")
+                    or not abs(v) <= FLOAT_MAX or not np.isfinite(v) or v <= 0:
+                raise ValueError(f"line {label} must be a finite number > 0 {unit}, got "
+                                 f"{_show(v)}")
+            if unit == "m" and v > MAX_LENGTH_M:
+                raise ValueError(f"line {label} {v:g} m is beyond the {MAX_LENGTH_M:g} m an "
+                                 "input may have (strongarm.defaults.MAX_LENGTH_M)")
             object.__setattr__(self, label, float(v))
 
     @classmethod
@@ -302,7 +323,7 @@ class Via:
         if self.position is not None:  # its length is checked by the task (one per joint)
             try:
                 q = np.atleast_1d(np.asarray(self.position, dtype=float))
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise ValueError(f"via position must be numbers (rad, one per joint), got "
                                  f"{self.position!r}") from None
             if q.ndim != 1 or not np.all(np.isfinite(q)):

@@ -21,7 +21,7 @@ def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> n
         raise ValueError(f"{label} must be numbers (one per joint), got {value!r}")
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"{label} must be numbers (one per joint), got {value!r}") from None
     if arr.ndim == 0:
         arr = arr.reshape(1)

@@ -14,9 +14,11 @@ gravity at height ``floor`` along -gravity; a planar arm's scene lives in its pl
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from ...defaults import MAX_LENGTH_M, MAX_SCENE_OBJECTS
 from ...errors import InputError
 
 DEFAULT_MARGIN = 0.01  # m, clearance every checked body keeps
@@ -26,26 +28,46 @@ DEFAULT_WIDTH = 0.04  # m, capsule diameter of a link without collision geometry
 def _vector(v, label: str, lengths: Sequence[int] = (2, 3)) -> tuple[float, ...]:
     if isinstance(v, str | bytes) or not isinstance(v, Iterable):
         raise InputError(f"{label} must be a list of {' or '.join(map(str, lengths))} numbers "
-                         f"(m), got {v!r}")
+                         f"(m), got {_show(v)}")
     try:
         out = tuple(float(a) for a in v)
-    except (TypeError, ValueError):
-        raise InputError(f"{label} must be numbers, got {v!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{label} must be numbers, got {_show(v)}") from None
     if len(out) not in lengths:
         raise InputError(f"{label} needs {' or '.join(map(str, lengths))} values, got "
                          f"{len(out)}")
     if not all(math.isfinite(a) for a in out):
         raise InputError(f"{label} must be finite, got {list(out)}")
+    _bounded(out, label)
     return out
+
+
+def _show(v) -> str:
+    """A value for a message, shortened (a list of a million numbers is not printed)."""
+    try:
+        return reprlib.repr(v)
+    except ValueError:  # an integer of more than 4300 digits
+        return f"a {type(v).__name__}"
+
+
+def _bounded(values: Sequence[float], label: str) -> None:
+    """Lengths beyond MAX_LENGTH_M are typing errors, and their squares overflow in the
+    distance computations (a 1e300 m box "penetrated by inf mm")."""
+    for k, a in enumerate(values):
+        if abs(a) > MAX_LENGTH_M:
+            which = f"{label}[{k}]" if len(values) > 1 else label
+            raise InputError(f"{which} = {a:.3g} m is beyond the {MAX_LENGTH_M:g} m a scene "
+                             "may have (strongarm.defaults.MAX_LENGTH_M)")
 
 
 def _positive(v, label: str) -> float:
     try:
         x = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{label} must be a number (m), got {v!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{label} must be a number (m), got {_show(v)}") from None
     if isinstance(v, bool) or not (math.isfinite(x) and x > 0):
-        raise InputError(f"{label} must be finite and > 0 m, got {v!r}")
+        raise InputError(f"{label} must be finite and > 0 m, got {_show(v)}")
+    _bounded((x,), label)
     return x
 
 
@@ -229,31 +251,40 @@ class Scene:
         if self.floor is not None:
             try:
                 f = float(self.floor)
-            except (TypeError, ValueError):
-                raise InputError(f"scene floor must be a height in m, got {self.floor!r}") \
-                    from None
+            except (TypeError, ValueError, OverflowError):
+                raise InputError(f"scene floor must be a height in m, got "
+                                 f"{_show(self.floor)}") from None
             if isinstance(self.floor, bool) or not math.isfinite(f):
-                raise InputError(f"scene floor must be a finite height (m), got {self.floor!r}")
+                raise InputError(f"scene floor must be a finite height (m), got "
+                                 f"{_show(self.floor)}")
+            _bounded((f,), "scene floor")
             object.__setattr__(self, "floor", f)
         try:
             margin = float(self.margin)
-        except (TypeError, ValueError):
-            raise InputError(f"scene margin must be a distance in m, got {self.margin!r}") \
-                from None
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"scene margin must be a distance in m, got "
+                             f"{_show(self.margin)}") from None
         if isinstance(self.margin, bool) or not (math.isfinite(margin) and margin >= 0):
-            raise InputError(f"scene margin must be finite and >= 0 m, got {self.margin!r}")
+            raise InputError(f"scene margin must be finite and >= 0 m, got "
+                             f"{_show(self.margin)}")
+        _bounded((margin,), "scene margin")
         object.__setattr__(self, "margin", margin)
         if self.mount is not None:
             if isinstance(self.mount, str):
                 raise InputError(f"scene mount must be a list of link names, got "
-                                 f"{self.mount!r}")
+                                 f"{_show(self.mount)}")
             object.__setattr__(self, "mount", tuple(str(m) for m in self.mount))
         pairs = []
         for i, p in enumerate(self.allow or (), start=1):
             if isinstance(p, str) or len(tuple(p)) != 2:
-                raise InputError(f"scene allow[{i}] must be a pair of names, got {p!r}")
+                raise InputError(f"scene allow[{i}] must be a pair of names, got {_show(p)}")
             pairs.append(tuple(str(a) for a in p))
         object.__setattr__(self, "allow", tuple(pairs))
+        count = sum(len(tuple(k or ())) for k in (self.boxes, self.spheres, self.cylinders))
+        if count > MAX_SCENE_OBJECTS:  # the clearance check's pairs grow with it
+            raise InputError(f"scene has {count:,} obstacles, more than the "
+                             f"{MAX_SCENE_OBJECTS:,} a scene may have "
+                             "(strongarm.defaults.MAX_SCENE_OBJECTS)")
         object.__setattr__(self, "boxes", _named(self.boxes, "box", Box))
         object.__setattr__(self, "spheres", _named(self.spheres, "sphere", Sphere))
         object.__setattr__(self, "cylinders", _named(self.cylinders, "cylinder", Cylinder))
@@ -272,7 +303,7 @@ class Scene:
                              f"{type(self.payload).__name__}")
         if not isinstance(self.self_collision, bool):
             raise InputError(f"scene self_collision must be true or false, got "
-                             f"{self.self_collision!r}")
+                             f"{_show(self.self_collision)}")
         object.__setattr__(self, "width", _positive(self.width, "scene width"))
         widths = self.widths.items() if isinstance(self.widths, Mapping) else self.widths
         object.__setattr__(self, "widths", tuple(sorted(
@@ -336,7 +367,7 @@ class Scene:
         Scene
         """
         if not isinstance(d, Mapping):
-            raise InputError(f"{where} must be a table, got {d!r}")
+            raise InputError(f"{where} must be a table, got {_show(d)}")
         keys = {"floor", "margin", "mount", "allow", "boxes", "spheres", "cylinders",
                 "self_collision", "width", "widths"}
         unknown = set(d) - keys
@@ -355,7 +386,7 @@ class Scene:
             for i, item in enumerate(items, start=1):
                 label = f"{where} {key}[{i}]"
                 if not isinstance(item, Mapping):
-                    raise InputError(f"{label} must be a table, got {item!r}")
+                    raise InputError(f"{label} must be a table, got {_show(item)}")
                 bad = set(item) - allowed
                 if bad:
                     raise InputError(f"{label}: unknown key(s) {sorted(bad)}; allowed: "
@@ -394,7 +425,7 @@ def payload_shape(d, where: str = "[robot.payload] shape") -> Box | Sphere:
     """
     if not isinstance(d, Mapping):
         raise InputError(f"{where} must be a table: {{ box = [sx, sy, sz] }} or "
-                         f"{{ sphere = r }} (m), got {d!r}")
+                         f"{{ sphere = r }} (m), got {_show(d)}")
     kinds = [k for k in ("box", "sphere") if k in d]
     bad = set(d) - {"box", "sphere", "center", "rpy"}
     if bad or len(kinds) != 1:
