@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import reprlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -38,11 +39,14 @@ def floats(text: str, label: str) -> list[float]:
     try:
         vals = [float(v) for v in text.replace(",", " ").split()]
     except ValueError:
-        raise InputError(f"{label}: expected numbers separated by commas, got {text!r}") from None
+        raise InputError(f"{label}: expected numbers separated by commas, got "
+                         f"{reprlib.repr(text)}") from None
     if not vals:
         raise InputError(f"{label}: no values given")
-    if not all(np.isfinite(vals)):
-        raise InputError(f"{label} must be finite, got {text!r}")
+    if not all(np.isfinite(vals)):  # "1e400" and a 400-digit integer are inf as floats
+        bad = next(k for k, v in enumerate(vals) if not np.isfinite(v))
+        raise InputError(f"{label} must be finite, got {reprlib.repr(text)} (value {bad + 1} "
+                         f"is {vals[bad]} as a float)")
     return vals
 
 
@@ -72,9 +76,14 @@ def build_robot(args):
     from ..model.robots import PlanarRR
 
     payload = getattr(args, "payload", None) or 0.0
-    if not np.isfinite(payload) or payload < 0:
-        raise InputError(f"--payload must be >= 0 kg, got {payload}")
-    return PlanarRR(payload_mass=payload, link2_length=args.link2_length)
+    if not np.isfinite(payload) or not 0 <= payload <= defaults.MAX_PAYLOAD_KG:
+        raise InputError(f"--payload must be >= 0 kg and at most {defaults.MAX_PAYLOAD_KG:g} "
+                         f"kg, got {payload}")
+    length = args.link2_length
+    if not (np.isfinite(length) and 0 < length <= defaults.MAX_LENGTH_M):
+        raise InputError(f"--link2-length must be > 0 m and at most "
+                         f"{defaults.MAX_LENGTH_M:g} m, got {length}")
+    return PlanarRR(payload_mass=payload, link2_length=length)
 
 
 def build_task(args, robot):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from ..defaults import MAX_PAYLOAD_KG
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
@@ -317,8 +318,9 @@ def payload_range(text: str | None) -> tuple[float, float] | None:
     if text is None:
         return None
     vals = floats(text, "--payload-range")
-    if len(vals) != 2 or not 0 <= vals[0] <= vals[1]:
-        raise InputError(f"--payload-range needs two masses 0 <= LO <= HI (kg), got {text!r}")
+    if len(vals) != 2 or not 0 <= vals[0] <= vals[1] <= MAX_PAYLOAD_KG:
+        raise InputError(f"--payload-range needs two masses 0 <= LO <= HI <= "
+                         f"{MAX_PAYLOAD_KG:g} (kg), got {text!r}")
     return vals[0], vals[1]
 
 

@@ -103,6 +103,19 @@ class FrameKinematics:
             out[m.joints[j].idx_q] = length if k == j else 0.0
         return out
 
+    def workspace(self) -> tuple[np.ndarray, float, str]:
+        """A ball that holds the frame's origin at every posture: the origin of the
+        root-most joint that moves the frame (fixed in the base frame, m), the
+        :meth:`reach` from it (m; ``inf`` with a prismatic joint in the chain) and that
+        joint's name. A point outside the ball is out of reach whatever the posture."""
+        m, k = self.model, int(self.model.frames[self.fid].parentJoint)
+        while int(m.parents[k]) > 0:
+            k = int(m.parents[k])
+        radius = float(self.reach()[m.joints[k].idx_q])
+        if m.joints[k].shortname().startswith("JointModelP"):
+            radius = np.inf  # its origin slides
+        return m.jointPlacements[k].translation.copy(), radius, str(m.names[k])
+
     def speed_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
         """Per joint, the factors on its speed in bounds on the frame's linear (m per rad,
         or 1 for a prismatic joint) and angular speed (1 for a revolute joint): zero for

@@ -24,10 +24,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..defaults import MAX_LENGTH_M
+from ..errors import InputError
 from .scene.primitives import rpy_matrix
 
 FLOAT_MAX = sys.float_info.max
 
+POSE_TOL = 1e-6  # m and rad: what "the pose is met" means
 DIRECTION_TOL = 1e-6  # how far from 1 a line's direction's norm may be
 QUATERNION_TOL = 1e-3  # how far from 1 a quaternion's norm may be (it is then normalised)
 
@@ -373,3 +375,92 @@ class Via:
         """
         d = {} if self.position is None else {"position": self.position.tolist()}
         return d | ({} if self.pose is None else {"pose": self.pose.to_dict()})
+
+
+# ---------------------------------------------------------------------- against a robot
+def check_reach(kin, position, what: str, robot: str = "the arm") -> None:
+    """``InputError`` naming ``what`` when ``position`` (m, base frame) lies outside the
+    ball the frame's origin never leaves (:meth:`FrameKinematics.workspace`): a cheap
+    proof that no posture reaches it.
+
+    Parameters
+    ----------
+    kin : FrameKinematics
+        The frame.
+    position : sequence of 3 float
+        The point (m).
+    what : str
+        Names the point in the message.
+    robot : str
+        Names the robot in the message.
+    """
+    centre, radius, joint = kin.workspace()
+    position = np.asarray(position, float)
+    dist = float(np.linalg.norm(position - centre))
+    if dist > radius * (1 + 1e-9):
+        p = ", ".join(f"{v:.4g}" for v in position)
+        c = ", ".join(f"{v:.4g}" for v in centre)
+        raise InputError(f"{what} at [{p}] m is out of reach of {robot!r}: it lies {dist:.4g} m "
+                         f"from {joint} (at [{c}] m), and the links take {kin.frame} at most "
+                         f"{radius:.4g} m from there")
+
+
+def check_via(kin, via: Via, label: str) -> None:
+    """``InputError`` when a via's posture does not put its frame at its own pose (within
+    :data:`POSE_TOL`): the verification would fail it after the whole solve.
+
+    Parameters
+    ----------
+    kin : FrameKinematics
+        The via pose's frame.
+    via : Via
+        With both ``position`` and ``pose``.
+    label : str
+        Names the via in the message.
+    """
+    dp, da = via.pose.error(*kin.placement(via.position))
+    if max(dp, da) > POSE_TOL:
+        raise InputError(f"{label}: its posture does not meet its own pose "
+                         f"{via.pose.label()}: forward kinematics puts {via.pose.frame} "
+                         f"{dp:.3g} m and {da:.3g} rad from it (at most {POSE_TOL:g}); give "
+                         "the posture or the pose alone, or a posture that meets the pose")
+
+
+def check_task_geometry(robot, task) -> None:
+    """What a task's poses, lines and vias contradict, found before any optimisation
+    (``InputError`` naming it): a posture that does not meet its own pose (the start's,
+    the end's, a via's), a pose or a line's far end outside the ball its frame never
+    leaves. Forward kinematics only, so cheap: :meth:`Task.check_robot` calls it for
+    every problem; :func:`strongarm.model.posetask.pose_task` also tries the far ends
+    by inverse kinematics.
+
+    Parameters
+    ----------
+    robot : URDFRobot
+    task : Task
+    """
+    from .frames import FrameKinematics
+
+    kins: dict[str, FrameKinematics] = {}
+
+    def kin(frame: str) -> FrameKinematics:
+        if frame not in kins:
+            kins[frame] = FrameKinematics(robot, frame)
+        return kins[frame]
+
+    for label, pose, q in (("start_position", task.start_pose, task.start_position),
+                           ("end_position", task.end_pose, task.end_position)):
+        if pose is not None:
+            dp, da = pose.error(*kin(pose.frame).placement(q))
+            if max(dp, da) > POSE_TOL:
+                raise InputError(f"task {label} does not meet its pose {pose.label()}: forward "
+                                 f"kinematics puts {pose.frame} {dp:.3g} m and {da:.3g} rad "
+                                 f"from it (at most {POSE_TOL:g})")
+    for i, v in enumerate(task.via):
+        if v.pose is not None:
+            check_via(kin(v.pose.frame), v, f"via {i + 1}")
+    for label, line, pose, sign in (("retreat", task.retreat, task.start_pose, 1.0),
+                                    ("approach", task.approach, task.end_pose, -1.0)):
+        if line is not None:
+            check_reach(kin(pose.frame), pose.position + sign * line.distance * line.direction,
+                        f"the {label}'s far end", robot.name)

@@ -5,9 +5,13 @@ A pose is solved from :data:`SEEDS` seeds (fixed random postures within the join
 plus the task's other postures) by damped Newton (:meth:`FrameKinematics.solve`); a
 solution is a *branch* when its residual is below :data:`POSE_TOL` and it lies within
 the joint limits. Branches that the scene's bodies come closer to than its margin (coal,
-on the URDF's collision geometry, as the planner measures it) or whose static torques
-with the payload exceed the torque limits are dropped: no trajectory can start or end
-there. Among the rest, the pair of start and end branches nearest each other in joint
+on the URDF's collision geometry, as the planner measures it) are dropped: no trajectory
+can start or end there. So are those whose static torques with the payload exceed the
+torque limits, when another branch can hold the arm (a plan may still arrive at a
+posture it cannot hold, accelerating, so with none they are kept). A line's far end
+outside the ball its frame never leaves (:meth:`FrameKinematics.workspace`) is refused
+before any inverse kinematics, one no branch comes near after it.
+Among the rest, the pair of start and end branches nearest each other in joint
 space is taken (each revolute joint's multiple of 2 pi too): the swing the optimiser
 starts from is the shortest. A redundant arm's pose has a continuum of solutions; the
 seeds sample it and the same rule picks one.
@@ -21,10 +25,9 @@ import numpy as np
 
 from ..errors import InputError
 from .frames import BRANCH_TOL, FrameKinematics
-from .pose import Line, Pose, Via
+from .pose import POSE_TOL, Line, Pose, Via, check_reach, check_via
 from .task import Task, as_vector
 
-POSE_TOL = 1e-6  # m and rad: what "the pose is met" means
 SEEDS = 48  # random IK seeds per pose
 
 
@@ -57,9 +60,10 @@ class _Branches:
         return np.vstack([*(np.asarray(e, float) for e in extra),
                           rng.uniform(lo, hi, size=(SEEDS, self.robot.dof))])
 
-    def solve(self, pose: Pose, extra: Sequence[np.ndarray] = ()) -> tuple[list, float]:
+    def solve(self, pose: Pose, extra: Sequence[np.ndarray] = (), first: bool = False
+              ) -> tuple[list, float]:
         """Distinct branches of ``pose`` within the joint limits, and the smallest
-        residual seen (m and rad)."""
+        residual seen (m and rad); with ``first``, stop at the first branch."""
         kin = self.kinematics(pose.frame)
         found: list[np.ndarray] = []
         best = np.inf
@@ -73,7 +77,14 @@ class _Branches:
             if err < POSE_TOL and inside and not any(
                     np.max(np.abs(q - f)) < BRANCH_TOL for f in found):
                 found.append(q)
+                if first:
+                    break
         return found, best
+
+    def within_reach(self, frame: str, position: np.ndarray, what: str) -> None:
+        """``InputError`` naming ``what`` when ``position`` is out of the frame's reach
+        (:func:`strongarm.model.pose.check_reach`)."""
+        check_reach(self.kinematics(frame), position, what, self.robot.name)
 
     def clear(self, Q: list[np.ndarray]) -> tuple[list[bool], str]:
         """Which postures keep every checked pair at least the margin apart, and the
@@ -125,12 +136,29 @@ class _Branches:
                 f"({closest}); move the pose or change the scene")
         found = [q for q, k in zip(found, ok, strict=True) if k]
         held = self.holdable(found)
-        if not any(held):
-            raise InputError(
-                f"{where} cannot be held at rest: each of its {len(found)} collision-free "
-                "inverse-kinematics branches needs more than the torque limits to carry the "
-                "arm (and its payload) there")
+        if not any(held):  # not refused: a plan may arrive there still accelerating (the
+            return found  # paper's low torque levels do); the CLI says it up front
         return [q for q, k in zip(found, held, strict=True) if k]
+
+    def check_line(self, line: Line, pose: Pose, q: np.ndarray, label: str) -> None:
+        """``InputError`` naming the line when its far end (the pose moved ``distance``
+        along it, or back for an approach) is out of reach: outside the frame's ball, or
+        with no inverse-kinematics branch within the line's tolerances of it (from the
+        end's own posture ``q`` and the seeds)."""
+        sign = 1.0 if label == "retreat" else -1.0
+        target = pose.position + sign * line.distance * line.direction
+        what = (f"the {label}'s far end ({pose.frame} moved {line.distance:g} m "
+                f"{'along' if sign > 0 else 'back against'} {line.direction.tolist()} "
+                f"from its {'start' if sign > 0 else 'end'} pose)")
+        self.within_reach(pose.frame, target, what)
+        far = Pose(pose.frame, target, quaternion=_quaternion(pose.rotation))
+        found, best = self.solve(far, [q], first=True)
+        if not found and best > max(line.tolerance, line.angle_tolerance):
+            raise InputError(
+                f"{what} is out of reach with the pose's orientation: inverse kinematics "
+                f"from {SEEDS + 1} seeds within the joint limits comes no nearer than "
+                f"{best:.3g} (m, rad), more than the line's tolerances ({line.tolerance:g} m, "
+                f"{line.angle_tolerance:g} rad); shorten the line or move the pose")
 
     def nearest(self, q: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """``q`` with each angle shifted by the multiple of 2 pi (within the limits) that
@@ -139,6 +167,13 @@ class _Branches:
         k = np.round((ref - q) / two_pi)
         out = q + k * two_pi
         return np.where((out >= self.lower) & (out <= self.upper), out, q)
+
+
+def _quaternion(R: np.ndarray) -> np.ndarray:
+    """``[x, y, z, w]`` of a rotation matrix (Pinocchio's conversion)."""
+    import pinocchio as pin
+
+    return np.asarray(pin.Quaternion(np.asarray(R, float)).coeffs(), float)
 
 
 def _ends(value, label: str, dof: int) -> Pose | np.ndarray:
@@ -181,8 +216,11 @@ def pose_task(robot, start, end, *, limits=None, scene=None, retreat: Line | dic
     ------
     InputError
         A pose no branch reaches (the residual stays above 1e-6 from every seed), one
-        whose every branch is in collision with the scene, or one no branch of which the
-        arm can hold at rest within the torque limits; the message names the pose.
+        whose every branch is in
+        collision with the scene, a line whose far end is out of reach, a via whose
+        posture does not meet its own pose; the message names the pose, line or via. A
+        pose no branch of which the arm can hold at rest within the torque limits is not
+        refused (a plan may arrive there still accelerating): its branches are kept.
     """
     dof = robot.dof
     s, e = _ends(start, "start_pose", dof), _ends(end, "end_pose", dof)
@@ -201,6 +239,9 @@ def pose_task(robot, start, end, *, limits=None, scene=None, retreat: Line | dic
         v = v if isinstance(v, Via) else Via.from_dict(
             v if isinstance(v, dict) else {"position": v}, f"via {i + 1}")
         if v.position is not None:
+            if v.pose is not None:  # both: the posture must be that pose's
+                as_vector(v.position, dof, f"via {i + 1} position")
+                check_via(br.kinematics(v.pose.frame), v, f"via {i + 1}")
             vias.append(v)
             continue
         prev = vias[-1].position if vias else q0
@@ -208,10 +249,16 @@ def pose_task(robot, start, end, *, limits=None, scene=None, retreat: Line | dic
         cands = br.admissible(v.pose, f"via {i + 1} pose", [prev, qT, mid])
         pick = min(cands, key=lambda q: np.linalg.norm(br.nearest(q, mid) - mid))
         vias.append(Via(br.nearest(pick, mid), v.pose))
-    return Task(q0, qT, start_velocity, end_velocity, name=name,
+    task = Task(q0, qT, start_velocity, end_velocity, name=name,
                 start_pose=None if isinstance(s, np.ndarray) else s,
                 end_pose=None if isinstance(e, np.ndarray) else e,
                 retreat=retreat, approach=approach, via=tuple(vias))
+    for label, line, pose, q in (("retreat", task.retreat, task.start_pose, q0),
+                                 ("approach", task.approach, task.end_pose, qT)):
+        if line is not None:
+            br.check_line(line, pose, q, label)
+    return task
+
 
 
 def line_postures(robot, task: Task, limits=None) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -233,3 +280,4 @@ def line_postures(robot, task: Task, limits=None) -> tuple[np.ndarray | None, np
         qe, err = kin.solve(pose.rotation, target, q, br.lower, br.upper)
         out.append(qe if err < POSE_TOL else None)
     return out[0], out[1]
+

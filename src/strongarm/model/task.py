@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .pose import Line, Pose, Via
+from .pose import Line, Pose, Via, check_task_geometry
 
 
 def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> np.ndarray | None:
@@ -123,7 +123,9 @@ class Task:
         return self.start_position.size
 
     def check_robot(self, robot) -> None:
-        """Raise ``ValueError`` if the task does not fit ``robot``'s joint count.
+        """Raise ``ValueError`` if the task does not fit ``robot``: its joint count, and
+        for poses, lines and vias what they contradict
+        (:func:`strongarm.model.posetask.check_task_geometry`).
 
         Parameters
         ----------
@@ -133,6 +135,9 @@ class Task:
         if robot.dof != self.dof:
             raise ValueError(f"task {self.name!r} has {self.dof} joints, robot "
                              f"{robot.name!r} has {robot.dof} ({list(robot.joint_names)})")
+        if self.start_pose is not None or self.end_pose is not None \
+                or any(v.pose is not None for v in self.via):
+            check_task_geometry(robot, self)
 
     def to_dict(self) -> dict:
         """JSON-ready form (lists of floats, ``None`` for absent accelerations).
