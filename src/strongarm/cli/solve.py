@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 from ..defaults import MAX_PAYLOAD_KG
@@ -362,6 +363,12 @@ def cmd_solve(args) -> int:
     check_out(args.out, "--out", (".json",))
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_out(getattr(args, "report", None), "--report", (".html",))
+    from ..model.limits import unheld_notes
+
+    unheld = unheld_notes(robot, task, limits)  # said up front, not refused (README)
+    for note in unheld:
+        print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
+              file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
@@ -378,6 +385,8 @@ def cmd_solve(args) -> int:
             data["input_notes"] = list(spec.notes)
         if spec.moveit:
             data["moveit"] = dict(spec.moveit)
+    if unheld:
+        data["input_notes"] = [*data.get("input_notes", ()), *unheld]
     add_scene(data, scene, robot)
     add_robustness(data, res, "--no-robustness" if args.no_robustness else None,
                    spec=spec is not None)

@@ -328,3 +328,69 @@ class Limits:
             if kw.get(k) is not None:
                 kw[k] = [-np.inf if not np.isfinite(x) else x for x in kw[k]]
         return cls(**kw)
+
+
+def holding_ratios(robot, limits: Limits, q) -> np.ndarray:
+    """Per joint, the torque that holds the arm (with its payload) at rest at posture
+    ``q`` -- its inverse dynamics at zero velocity and acceleration, gravity alone -- as a
+    multiple of the limit on that side (the constant limit, and the stall torque of a
+    torque-speed line, which binds at zero speed): above 1 the posture cannot be held.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    limits : Limits
+    q : sequence of float
+        The posture (rad).
+
+    Returns
+    -------
+    ndarray (dof,)
+        ``inf`` where the torque is beyond a limit of its own sign (a limit that excludes
+        zero).
+    """
+    q = np.atleast_2d(np.asarray(q, float))
+    z = np.zeros_like(q)
+    tau = np.asarray(robot.inverse_dynamics(q, z, z), float).reshape(-1)
+    upper = np.minimum(limits.torque_upper, limits.stall_torque)
+    lower = np.maximum(limits.torque_lower, -limits.stall_torque)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(tau >= 0, tau / upper, tau / lower)
+    # a limit on the wrong side of zero: the holding torque is outside it whatever it is
+    return np.where((tau > upper) & (upper <= 0) | (tau < lower) & (lower >= 0), np.inf,
+                    np.where(np.isfinite(ratio), np.maximum(ratio, 0.0), 0.0))
+
+
+def unheld_notes(robot, task, limits: Limits) -> list[str]:
+    """The ends of ``task`` at rest that the arm cannot hold within ``limits``, in words:
+    ``"panda_joint2 needs 1.12x its torque limit to hold the end posture at rest"``
+    (:func:`holding_ratios`). Such a task is not refused: a plan may arrive there still
+    accelerating (the paper's low torque levels do), but the arm cannot stay, and a
+    search that fails has that reason first.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    limits : Limits
+
+    Returns
+    -------
+    list of str
+        One per end (start, end) that cannot be held; empty when both can, or when an
+        end is not at rest.
+    """
+    out = []
+    names = list(robot.joint_names)
+    for end, q, v in (("start", task.start_position, task.start_velocity),
+                      ("end", task.end_position, task.end_velocity)):
+        if np.any(v):
+            continue  # moving there: holding it is not asked
+        r = holding_ratios(robot, limits, q)
+        bad = [j for j in np.argsort(-r) if r[j] > 1.0]
+        if bad:
+            who = " and ".join(f"{names[j]} {r[j]:.3g}x" if k else
+                               f"{names[j]} needs {r[j]:.3g}x" for k, j in enumerate(bad))
+            what = "its torque limit" if len(bad) == 1 else "their torque limits"
+            out.append(f"{who} {what} to hold the {end} posture at rest")
+    return out

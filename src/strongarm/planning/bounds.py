@@ -15,6 +15,7 @@ from __future__ import annotations
 from ..baselines import cache
 from ..baselines.effortbound import DEFAULT_HORIZON
 from ..defaults import BOUND_GUESSES  # noqa: F401 - the CLI's default --guesses
+from ..model.limits import unheld_notes
 from .budget import Budget
 from .seeds import bound_hint
 
@@ -110,8 +111,10 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
                     budget: Budget | None = None) -> str:
     """Why ``res`` has no verified trajectory, in words (empty for a success).
 
-    Cheap answers first: a time-optimal duration beyond ``max_duration`` (found by the
-    seeds), a cached minimum-effort bound within ``min(max_duration, 5 s)``. With
+    Cheap answers first: an end at rest the arm cannot hold within the torque limits
+    (:func:`strongarm.model.limits.unheld_notes`; then the scene is not blamed), a
+    time-optimal duration beyond ``max_duration`` (found by the seeds), a cached
+    minimum-effort bound within ``min(max_duration, 5 s)``. With
     ``compute`` that bound is computed if it is not cached, for arms of up to 3 joints,
     as far as ``budget`` affords (default: the one ``res`` was solved with); what is
     skipped is said, with how to get it.
@@ -136,10 +139,16 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
     scene, left_out = problem_scene(pb)
     kept = (f", keeping the scene's {1000 * scene.margin:g} mm" if scene is not None
             else "")
+    unheld = unheld_notes(pb.robot, pb.task, pb.limits)
+    if unheld:  # a likelier reason than the scene: gravity alone exceeds a limit there
+        parts.append("; ".join(unheld) + ": a plan must arrive there still accelerating, "
+                     "and the arm cannot stay")
     if left_out:
-        parts.append(left_out + f", and the scene, which keeps {1000 * pb.options.scene.margin:g}"
-                     " mm between every checked pair, may be what blocks this task (solve "
-                     "without it, or with --no-self-collision, to tell)")
+        parts.append(left_out + ("" if unheld else
+                                 f", and the scene, which keeps "
+                                 f"{1000 * pb.options.scene.margin:g} mm between every checked "
+                                 "pair, may be what blocks this task (solve without it, or "
+                                 "with --no-self-collision, to tell)"))
     if pb.effort:
         if skipped:
             parts.append(budget.over(skipped, bound_hint(pb.options.max_duration, pb.robot)))
