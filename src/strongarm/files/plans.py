@@ -12,6 +12,7 @@ document's description and checked against the document's own samples. Export
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -184,10 +185,26 @@ def _plan_of_document(data: dict, where: str) -> Plan:
         raise InputError(f"{where}: fields 'knots'/'duration' do not describe a trajectory "
                          f"of its task ({err})") from None
     robot = robot_from_description(data.get("robot"), where)
+    try:  # its joints, and its poses, lines and vias against the arm's frames
+        task.check_robot(robot)
+    except ValueError as err:
+        raise InputError(f"{where}: field 'task' does not fit field 'robot': {err}") from None
     _check_rebuilt(robot, traj, arrays, where)
+    return Plan(traj, robot, task, limits, passed, _payload_range(data, where), where)
+
+
+def _payload_range(data: dict, where: str) -> tuple[float, float] | None:
+    """The document's ``payload_range_kg``: two masses 0 <= lower <= upper (kg), or None."""
     rng = data.get("payload_range_kg")
-    rng = None if rng is None else (float(rng[0]), float(rng[1]))
-    return Plan(traj, robot, task, limits, passed, rng, where)
+    if rng is None:
+        return None
+    ok = isinstance(rng, list) and len(rng) == 2 and all(
+        isinstance(m, int | float) and not isinstance(m, bool) and math.isfinite(m)
+        for m in rng)
+    if not (ok and 0 <= rng[0] <= rng[1]):
+        raise InputError(f"{where}: field 'payload_range_kg' must be two masses [lower, upper] "
+                         f"with 0 <= lower <= upper (kg), got {rng!r}"[:300])
+    return float(rng[0]), float(rng[1])
 
 
 def robot_from_description(d, where: str = "result") -> RobotModel:
