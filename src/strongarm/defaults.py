@@ -38,3 +38,4 @@ MAX_DOCUMENT_DEPTH = 64  # nesting of lists and tables in any input document
 MAX_SCENE_OBJECTS = 10_000  # obstacles of one scene (a MoveIt scene's primitives included)
 MAX_LENGTH_M = 1e6  # m: a coordinate, size or distance of a scene, a pose or a line
 MAX_PAYLOAD_KG = 1e4  # kg: beyond the heaviest industrial arm's rating (2.3 t), times four
+MAX_JOINT_STATE = 1e6  # rad or m, per s, per s^2: a task's positions, velocities, accelerations

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..defaults import MAX_LENGTH_M, MAX_SCENE_OBJECTS
+from ..defaults import MAX_JOINT_STATE, MAX_LENGTH_M, MAX_SCENE_OBJECTS
 from ..errors import InputError
 from ..model.scene.scene import Box, Cylinder, Scene, Sphere
 from ..model.task import Task
@@ -111,9 +111,14 @@ def rpy_of_matrix(R) -> tuple[float, float, float]:
 
 
 # ---------------------------------------------------------------------- values
-def _number(v, label: str, bound: float | None = None) -> float:
+def _number(v, label: str, bound: float | None = None, unit: str = "m") -> float:
     """A finite number; PyYAML reads ``1e-05`` (no dot) as a string, so such strings count."""
-    return number(v, label, strings=True, bound=bound, unit="m" if bound else "")
+    return number(v, label, strings=True, bound=bound, unit=unit if bound else "")
+
+
+def _joint(v, label: str) -> float:
+    """A joint's position (rad or m), within what a task may have."""
+    return _number(v, label, MAX_JOINT_STATE, "rad or m")
 
 
 def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw",
@@ -600,7 +605,7 @@ def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InputError(f"{label} name: {dup} repeat")
-    out = {n: _number(v, f"{label} position[{k}] ({n})")
+    out = {n: _joint(v, f"{label} position[{k}] ({n})")
            for k, (n, v) in enumerate(zip(names, positions, strict=True))}
     vel = _list(js.get("velocity"), f"{label} velocity")
     if vel and any(_number(v, f"{label} velocity[{k}]") != 0 for k, v in enumerate(vel)):
@@ -647,7 +652,7 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
             raise InputError(f"{clabel} joint_name must be a name, got {brief(j)}")
         if j in out:
             raise InputError(f"{clabel}: joint {brief(j)} has an earlier constraint")
-        out[j] = _number(c["position"], f"{clabel} ({j}) position")
+        out[j] = _joint(c["position"], f"{clabel} ({j}) position")
     return out
 
 

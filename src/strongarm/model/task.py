@@ -7,11 +7,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import MAX_JOINT_STATE
 from .pose import Line, Pose, Via, check_task_geometry
 
 
-def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> np.ndarray | None:
-    """Validate a per-joint vector: finite, right length. Errors name ``label``."""
+def as_vector(value, dof: int | None, label: str, allow_none: bool = False,
+              bound: float | None = None) -> np.ndarray | None:
+    """Validate a per-joint vector: finite, right length, within ``bound`` in magnitude
+    if given. Errors name ``label``."""
     if value is None:
         if allow_none:
             return None
@@ -32,6 +35,9 @@ def as_vector(value, dof: int | None, label: str, allow_none: bool = False) -> n
         raise ValueError(f"{label} must have {dof} values (one per joint), got {arr.size}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{label} must be finite, got {arr.tolist()}")
+    if bound is not None and np.any(np.abs(arr) > bound):
+        raise ValueError(f"{label} {arr.tolist()} is beyond the {bound:g} (rad or m, per s, "
+                         "per s^2) a task may have (strongarm.defaults.MAX_JOINT_STATE)")
     return arr
 
 
@@ -79,16 +85,19 @@ class Task:
     via: tuple = ()
 
     def __post_init__(self):
-        sp = as_vector(self.start_position, None, "start_position")
+        top = MAX_JOINT_STATE  # 1e300 rad: no error, but an optimisation that never ends
+        sp = as_vector(self.start_position, None, "start_position", bound=top)
         dof = sp.size
         set_ = object.__setattr__
         set_(self, "start_position", sp)
-        set_(self, "end_position", as_vector(self.end_position, dof, "end_position"))
+        set_(self, "end_position", as_vector(self.end_position, dof, "end_position", bound=top))
         for label in ("start_velocity", "end_velocity"):
             v = getattr(self, label)
-            set_(self, label, np.zeros(dof) if v is None else as_vector(v, dof, label))
+            set_(self, label, np.zeros(dof) if v is None else as_vector(v, dof, label,
+                                                                         bound=top))
         for label in ("start_acceleration", "end_acceleration"):
-            set_(self, label, as_vector(getattr(self, label), dof, label, allow_none=True))
+            set_(self, label, as_vector(getattr(self, label), dof, label, allow_none=True,
+                                        bound=top))
         for label in ("start_pose", "end_pose"):
             if getattr(self, label) is not None:
                 set_(self, label, Pose.from_dict(getattr(self, label), label))
@@ -108,7 +117,7 @@ class Task:
             if v.position is None:
                 raise ValueError(f"via {i + 1}: a via pose must be turned into a posture "
                                  "first (strongarm.pose_task)")
-            as_vector(v.position, dof, f"via {i + 1} position")
+            as_vector(v.position, dof, f"via {i + 1} position", bound=top)
         set_(self, "via", vias)
 
     @property
