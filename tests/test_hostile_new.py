@@ -398,16 +398,18 @@ def test_an_integer_too_large_for_a_float_exits_2_naming_the_entry(tmp_path, cap
                                    r"\(panda_joint2\) position is an integer of 401 digits",
                                    err), err
     for table, entry in (("[[scene.boxes]]\ncenter = [0.5, 0.5, 0.5]\nsize = [BIG, 0.1, "
-                          "0.1]\n", r"\[scene\] boxes\[0\].size\[0\]"),
+                          "0.1]\n", r"\[scene\] boxes\[0\].size is an integer of 401 "
+                                     r"digits at \[0\]"),
                          ('[task.start_pose]\nframe = "tool0"\nposition = [0.3, BIG, 0.3]\n'
-                          "rpy = [0.0, 0.0, 0.0]\n", r"\[task\] start_pose.position\[1\]")):
+                          "rpy = [0.0, 0.0, 0.0]\n", r"\[task\] start_pose.position is an "
+                                                      r"integer of 401 digits at \[1\]")):
         ur5 = tmp_path / "ur5.toml"
         ur5.write_text('[robot]\nurdf = "example:ur5"\n[task]\n'
                        "end_position = [0.0, -1.2, 1.0, -1.4, -1.57, 0.0]\n"
                        + table.replace("BIG", str(BIG)))
         code, _, err = _cli(["solve", ur5], capsys, tmp_path)
-        assert code == 2 and re.search(f"spec file '.*ur5.toml': {entry} is an integer of 401 "
-                                       "digits", err), err
+        assert code == 2 and re.search(f"spec file '.*ur5.toml': {entry}, too large for a "
+                                       "float", err), err
     t1 = json.loads(DATA.read_text())
     result = tmp_path / "big.json"
     result.write_text(json.dumps(t1 | {"duration": 0.5}).replace('"duration": 0.5',

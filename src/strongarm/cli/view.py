@@ -87,6 +87,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         from ..files.results import read_document
 
         tracking = read_document(args.tracking, "--tracking")
+        from ..files.validate import check_numbers
+
+        check_numbers(tracking, f"--tracking: {args.tracking!r}", max_nodes=None)
         if tracking.get("format") != "strongarm.tracking/1":
             raise ValueError(f"--tracking: {args.tracking!r} is not a tracking result "
                              "(strongarm track --out)")

@@ -270,7 +270,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: "
                          f"{str(err).splitlines()[0][:200] or type(err).__name__}") from None
     # every number a finite float before any is used (10**400 is a TOML integer)
-    check_numbers(data, f"spec file {str(p)!r}", toml_entry)
+    check_numbers(data, f"spec file {str(p)!r}", toml_entry, index_after=True)
     _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     if moveit_request is not None:  # the request replaces the [task] section
         data["task"] = {"moveit": Path(moveit_request).resolve()}

@@ -229,7 +229,17 @@ def number(v, label: str, *, strings: bool = False, bound: float | None = None,
 
 
 def toml_entry(path: tuple) -> str:
-    """A spec entry as its section and key: ``[task] start_pose.position[0]``."""
+    """A spec entry as its section and key: ``[task] start_pose.position[0]``.
+
+    Parameters
+    ----------
+    path : tuple
+        Keys and ``"[i]"`` tokens from the document's top.
+
+    Returns
+    -------
+    str
+    """
     if not path:
         return "the file"
     head, rest = path[0], path[1:]
@@ -238,7 +248,17 @@ def toml_entry(path: tuple) -> str:
 
 def yaml_entry(path: tuple) -> str:
     """A MoveIt entry as the reader names it: ``world collision_objects[3] 'side_front'
-    primitives[0] dimensions[1]`` (a list item by its ``id`` or ``joint_name``)."""
+    primitives[0] dimensions[1]`` (a list item by its ``id`` or ``joint_name``).
+
+    Parameters
+    ----------
+    path : tuple
+        Keys and ``"[i]"`` tokens from the document's top.
+
+    Returns
+    -------
+    str
+    """
     out = ""
     for k in path:
         out += k if _is_index(k) else (f" {k}" if out else str(k))
@@ -246,7 +266,17 @@ def yaml_entry(path: tuple) -> str:
 
 
 def json_entry(path: tuple) -> str:
-    """A result's entry as its field: ``field 'robot': gravity_m_s2[1]``."""
+    """A result's entry as its field: ``field 'robot': gravity_m_s2[1]``.
+
+    Parameters
+    ----------
+    path : tuple
+        Keys and ``"[i]"`` tokens from the document's top.
+
+    Returns
+    -------
+    str
+    """
     if not path:
         return "the document"
     rest = _dotted(path[1:])
@@ -266,7 +296,8 @@ def _is_index(k) -> bool:
 
 def check_numbers(doc, where: str, entry: Callable[[tuple], str] = json_entry, *,
                   finite: bool = True, max_nodes: int | None = defaults.MAX_DOCUMENT_NODES,
-                  max_depth: int = defaults.MAX_DOCUMENT_DEPTH) -> None:
+                  max_depth: int = defaults.MAX_DOCUMENT_DEPTH,
+                  index_after: bool = False) -> None:
     """Walk a parsed document: every number representable as a float (and finite with
     ``finite``), at most ``max_nodes`` values nested at most ``max_depth`` deep.
 
@@ -286,6 +317,9 @@ def check_numbers(doc, where: str, entry: Callable[[tuple], str] = json_entry, *
         shared parts cannot expand unseen); None: no bound.
     max_depth : int
         Nesting of lists and mappings at most.
+    index_after : bool
+        Name a vector's item after the quantity: ``[task] end_position must be finite,
+        got nan at [1]`` (as the spec's own messages name the key).
 
     Raises
     ------
@@ -305,12 +339,14 @@ def check_numbers(doc, where: str, entry: Callable[[tuple], str] = json_entry, *
             continue
         if isinstance(v, int):
             if abs(v) > FLOAT_MAX:
-                raise InputError(f"{where}: {entry(path)} is {brief(v)}, too large for a "
-                                 f"float (at most {FLOAT_MAX:.3g})")
+                name, at = _split(path, entry, index_after)
+                raise InputError(f"{where}: {name} is {brief(v)}{at}, too large for a float "
+                                 f"(at most {FLOAT_MAX:.3g})")
             continue
         if isinstance(v, float):
             if finite and not math.isfinite(v):
-                raise InputError(f"{where}: {entry(path)} must be finite, got {v!r}")
+                name, at = _split(path, entry, index_after)
+                raise InputError(f"{where}: {name} must be finite, got {v!r}{at}")
             continue
         if isinstance(v, Mapping | list | tuple):
             if depth >= max_depth:
@@ -323,6 +359,16 @@ def check_numbers(doc, where: str, entry: Callable[[tuple], str] = json_entry, *
             a = np.asarray(v)
             if finite and a.dtype.kind in "fc" and not np.all(np.isfinite(a)):
                 raise InputError(f"{where}: {entry(path)} must be finite, got {brief(v)}")
+
+
+def _split(path: tuple, entry: Callable[[tuple], str], index_after: bool) -> tuple[str, str]:
+    """The entry's name and, with ``index_after``, its trailing indices (`` at [1]``)."""
+    if not index_after:
+        return entry(path), ""
+    k = len(path)
+    while k > 1 and _is_index(path[k - 1]):
+        k -= 1
+    return entry(path[:k]), (" at " + "".join(path[k:]) if k < len(path) else "")
 
 
 def _index(k: int, item) -> str:

@@ -104,10 +104,16 @@ class FrameKinematics:
         return out
 
     def workspace(self) -> tuple[np.ndarray, float, str]:
-        """A ball that holds the frame's origin at every posture: the origin of the
-        root-most joint that moves the frame (fixed in the base frame, m), the
-        :meth:`reach` from it (m; ``inf`` with a prismatic joint in the chain) and that
-        joint's name. A point outside the ball is out of reach whatever the posture."""
+        """A ball that holds the frame's origin at every posture: a point outside it is
+        out of reach whatever the posture.
+
+        Returns
+        -------
+        ndarray (3,), float, str
+            The origin of the root-most joint that moves the frame (fixed in the base
+            frame, m), the :meth:`reach` from it (m; ``inf`` with a prismatic joint in
+            the chain) and that joint's name.
+        """
         m, k = self.model, int(self.model.frames[self.fid].parentJoint)
         while int(m.parents[k]) > 0:
             k = int(m.parents[k])
