@@ -16,6 +16,7 @@ import copy
 import json
 import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -64,12 +65,14 @@ def maybe(strategy, value):
 def _timed(fn, *args, limit: float = SECOND):
     """``fn(*args)``, or the InputError/ValueError it raises; never anything else, and
     within ``limit`` seconds (timed twice when the first exceeds it: a pause of a shared
-    machine is not the reader's)."""
+    machine is not the reader's), with no RuntimeWarning (numpy's overflow) on the way."""
     took = math.inf
     for _ in range(2):
         t0 = time.perf_counter()
         try:
-            out, err = fn(*args), None
+            with warnings.catch_warnings():  # no overflow on the way to an answer either
+                warnings.simplefilter("error", RuntimeWarning)
+                out, err = fn(*args), None
         except ValueError as e:  # InputError is one; the API documents ValueError
             out, err = None, e
             msg = str(e)

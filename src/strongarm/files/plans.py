@@ -133,9 +133,10 @@ def _plan_of_result(result, where: str) -> Plan:
 
 
 def _stored(data: dict, where: str) -> dict:
-    """The document's own samples ``t``, ``q``, ``tau`` (those present), as arrays."""
+    """The document's own samples ``t``, ``q``, ``qd``, ``qdd``, ``tau`` (those present), as
+    arrays."""
     out = {}
-    for key in ("t", "q", "tau"):
+    for key in ("t", "q", "qd", "qdd", "tau"):
         if data.get(key):
             try:
                 a = np.asarray(data[key], dtype=float)
@@ -279,11 +280,14 @@ def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, wher
         raise InputError(f"{where}: the robot has {robot.dof} joints, the trajectory "
                          f"{traj.dof}")
     q, qd, qdd = traj.states(np.clip(t, 0.0, traj.duration))
-    if "q" in arrays and arrays["q"].shape == q.shape:
-        dq = float(np.max(np.abs(q - arrays["q"])))
-        if not dq <= 1e-9 * max(1.0, float(np.max(np.abs(q)))):  # NaN fails too
-            raise InputError(f"{where}: the knots do not reproduce the stored positions "
-                             f"'q' (off by {dq:.3g} rad)")
+    for key, mine, what, unit in (("q", q, "positions", "rad"), ("qd", qd, "velocities",
+                                                                  "rad/s"),
+                                  ("qdd", qdd, "accelerations", "rad/s^2")):
+        if key in arrays and arrays[key].shape == mine.shape:
+            d = float(np.max(np.abs(mine - arrays[key])))
+            if not d <= 1e-9 * max(1.0, float(np.max(np.abs(mine)))):  # NaN fails too
+                raise InputError(f"{where}: the knots do not reproduce the stored {what} "
+                                 f"{key!r} (off by {d:.3g} {unit})")
     if "tau" in arrays and arrays["tau"].shape == q.shape:
         tau = robot.inverse_dynamics(q, qd, qdd)
         scale = max(1.0, float(np.max(np.abs(arrays["tau"]))))

@@ -82,7 +82,7 @@ from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
-from .validate import check_numbers, number, read_text, toml_entry
+from .validate import brief, check_numbers, number, read_text, toml_entry
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
@@ -115,7 +115,8 @@ class Spec:
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
     unknown = set(section) - allowed
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        raise ValueError(f"{where}: unknown key(s) {brief(sorted(map(str, unknown)))}; allowed: "
+                         f"{sorted(allowed)}")
 
 
 def _payload(d: dict | None) -> Payload | None:
@@ -123,7 +124,7 @@ def _payload(d: dict | None) -> Payload | None:
         return None
     if not isinstance(d, dict):
         raise ValueError(f"[robot.payload] must be a table (mass, frame, offset, inertia), got "
-                         f"{d!r}")
+                         f"{brief(d)}")
     _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
     if "mass" not in d:
         raise ValueError("[robot.payload]: mass (kg) is required")
@@ -149,10 +150,10 @@ def _payload_range(d: dict | None) -> tuple[float, float] | None:
         lo, hi = (float(v) for v in m)
     except (TypeError, ValueError, OverflowError):
         raise ValueError(f"[robot.payload]: mass must be a number (kg) or an interval "
-                         f"[lower, upper] of two, got {m!r}") from None
+                         f"[lower, upper] of two, got {brief(m)}") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi <= MAX_PAYLOAD_KG):
         raise ValueError(f"[robot.payload]: mass interval must satisfy 0 <= lower <= upper "
-                         f"<= {MAX_PAYLOAD_KG:g} (kg), got {m!r}")
+                         f"<= {MAX_PAYLOAD_KG:g} (kg), got {brief(m)}")
     return lo, hi
 
 
@@ -161,7 +162,8 @@ def _robot(d: dict, base: Path) -> RobotModel:
     payload = _payload(d.get("payload"))
     if "builtin" in d:
         if d["builtin"] != "planar_rr":
-            raise ValueError(f"[robot]: unknown builtin {d['builtin']!r}; available: planar_rr")
+            raise ValueError(f"[robot]: unknown builtin {brief(d['builtin'])}; available: "
+                             "planar_rr")
         if payload is not None and payload.frame not in (None, "tip"):
             raise ValueError(f"[robot.payload]: unknown frame {payload.frame!r}; the built-in "
                              "arm carries its payload at the tip")
@@ -289,7 +291,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         if section in data and not isinstance(data[section], dict):
             raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
                              f"with keys), got {type(data[section]).__name__} "
-                             f"{data[section]!r}")
+                             f"{brief(data[section])}")
     try:
         robot = _robot(data["robot"], p.parent)
     except (TypeError, AttributeError, OverflowError) as err:  # a value of the wrong type
@@ -353,11 +355,11 @@ def _task(table: dict, robot: RobotModel, limits: Limits, scene: Scene | None) -
     via = table.get("via", [])
     if not isinstance(via, list):
         raise ValueError("[task] via must be an array of tables ([[task.via]]), each with "
-                         f"position (rad) or pose, got {via!r}")
+                         f"position (rad) or pose, got {brief(via)}")
     for i, v in enumerate(via):
         if not isinstance(v, dict):
             raise ValueError(f"[[task.via]] {i + 1} must be a table (position = [...] rad or "
-                             f"pose = {{...}}), got {v!r}")
+                             f"pose = {{...}}), got {brief(v)}")
     poses = "start_pose" in table or "end_pose" in table or any("pose" in v for v in via)
     if not poses:
         return Task.from_dict(table)
@@ -385,7 +387,7 @@ def _moveit_path(value, base: Path, where: str) -> Path:
         return value
     if not isinstance(value, str) or not value:
         raise ValueError(f"{where} must be the path of a YAML file (relative to the spec), "
-                         f"got {value!r}")
+                         f"got {brief(value)}")
     return (base / value).resolve()
 
 
@@ -462,18 +464,18 @@ def _solve_value(key: str, v):
     where = f"[solve] {key}"
     if key in _CHOICES:
         if not isinstance(v, str) or v not in _CHOICES[key]:
-            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {v!r}")
+            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {brief(v)}")
         return v
     if key in _INT_MIN:
         if isinstance(v, bool) or not isinstance(v, int) or v < _INT_MIN[key]:
-            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {v!r}")
+            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {brief(v)}")
         return v
     if key == "splines":
         items = v if isinstance(v, list) else [v]
         if not items or any(isinstance(n, bool) or not isinstance(n, int) or n < 1
                             for n in items):
             raise ValueError(f"{where} must be an integer >= 1 or a list of them (one per "
-                             f"joint), got {v!r}")
+                             f"joint), got {brief(v)}")
         return ",".join(str(n) for n in items)
     # max_duration (s), time_weight, energy_weight: numbers
     try:
@@ -483,7 +485,7 @@ def _solve_value(key: str, v):
     if not finite or not isinstance(v, int | float) or v < 0 \
             or (key == "max_duration" and v <= 0):
         need = "> 0 s" if key == "max_duration" else ">= 0"
-        raise ValueError(f"{where} must be a finite number {need}, got {v!r}")
+        raise ValueError(f"{where} must be a finite number {need}, got {brief(v)}")
     return float(v)
 
 

@@ -49,6 +49,12 @@ def _vector3(value, label: str, bound: float | None = None) -> np.ndarray:
     return arr
 
 
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm, scaled first: components of 1e300 give 1.4e300, not an overflow."""
+    big = float(np.max(np.abs(v))) if v.size else 0.0
+    return big * math.hypot(*(v / big)) if big > 0 else 0.0
+
+
 def _show(v) -> str:
     """A value for a message, shortened."""
     try:
@@ -141,10 +147,11 @@ class Pose:
             if qn.shape != (4,) or not np.all(np.isfinite(qn)):
                 raise ValueError(f"pose of {self.frame!r}: quaternion must be 4 finite numbers "
                                  f"[x, y, z, w], got {self.quaternion!r}")
-            if abs(np.linalg.norm(qn) - 1.0) > QUATERNION_TOL:
+            norm = _norm(qn)
+            if abs(norm - 1.0) > QUATERNION_TOL:
                 raise ValueError(f"pose of {self.frame!r}: quaternion must have norm 1 (within "
-                                 f"{QUATERNION_TOL:g}), got norm {np.linalg.norm(qn):.6g}")
-            set_(self, "quaternion", qn / np.linalg.norm(qn))
+                                 f"{QUATERNION_TOL:g}), got norm {norm:.6g}")
+            set_(self, "quaternion", qn / norm)
             set_(self, "rotation", quaternion_matrix(qn))
 
     @classmethod
@@ -241,11 +248,11 @@ class Line:
 
     def __post_init__(self):
         d = _vector3(self.direction, "line direction")
-        if abs(np.linalg.norm(d) - 1.0) > DIRECTION_TOL:
+        norm = _norm(d)
+        if abs(norm - 1.0) > DIRECTION_TOL:
             raise ValueError(f"line direction must be a unit vector (norm 1 within "
-                             f"{DIRECTION_TOL:g}), got {d.tolist()} of norm "
-                             f"{np.linalg.norm(d):.6g}")
-        object.__setattr__(self, "direction", d / np.linalg.norm(d))
+                             f"{DIRECTION_TOL:g}), got {d.tolist()} of norm {norm:.6g}")
+        object.__setattr__(self, "direction", d / norm)
         for label, unit in (("distance", "m"), ("tolerance", "m"), ("angle_tolerance", "rad")):
             v = getattr(self, label)
             if isinstance(v, bool) or not isinstance(v, int | float | np.floating) \
@@ -429,10 +436,12 @@ def check_via(kin, via: Via, label: str) -> None:
 def check_task_geometry(robot, task) -> None:
     """What a task's poses, lines and vias contradict, found before any optimisation
     (``InputError`` naming it): a posture that does not meet its own pose (the start's,
-    the end's, a via's), a pose or a line's far end outside the ball its frame never
-    leaves. Forward kinematics only, so cheap: :meth:`Task.check_robot` calls it for
-    every problem; :func:`strongarm.model.posetask.pose_task` also tries the far ends
-    by inverse kinematics.
+    a via's) and a line's far end outside the ball its frame never leaves. Forward
+    kinematics only, so cheap: :meth:`Task.check_robot` calls it for every problem;
+    :func:`strongarm.model.posetask.pose_task` also tries the far ends by inverse
+    kinematics. The end posture is not compared with the end pose: a redundant arm's
+    is the optimiser's (``ProblemOptions.free_end``), and the verification, which builds
+    a problem of the posture a plan reached, reports a miss rather than raising.
 
     Parameters
     ----------
@@ -448,14 +457,15 @@ def check_task_geometry(robot, task) -> None:
             kins[frame] = FrameKinematics(robot, frame)
         return kins[frame]
 
-    for label, pose, q in (("start_position", task.start_pose, task.start_position),
-                           ("end_position", task.end_pose, task.end_position)):
-        if pose is not None:
-            dp, da = pose.error(*kin(pose.frame).placement(q))
-            if max(dp, da) > POSE_TOL:
-                raise InputError(f"task {label} does not meet its pose {pose.label()}: forward "
-                                 f"kinematics puts {pose.frame} {dp:.3g} m and {da:.3g} rad "
-                                 f"from it (at most {POSE_TOL:g})")
+    pose = task.start_pose
+    if pose is not None:
+        dp, da = pose.error(*kin(pose.frame).placement(task.start_position))
+        if max(dp, da) > POSE_TOL:
+            raise InputError(f"task start_position does not meet its pose {pose.label()}: "
+                             f"forward kinematics puts {pose.frame} {dp:.3g} m and {da:.3g} "
+                             f"rad from it (at most {POSE_TOL:g})")
+    if task.end_pose is not None:  # its frame must exist, and the approach is checked
+        kin(task.end_pose.frame)
     for i, v in enumerate(task.via):
         if v.pose is not None:
             check_via(kin(v.pose.frame), v, f"via {i + 1}")
