@@ -69,6 +69,7 @@ Example (see ``examples/``)::
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -243,7 +244,7 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
               moveit_request: str | Path | None = None,
               task_overrides: dict | None = None) -> Spec:
-    """Parse and validate a spec file; errors name the section and key.
+    """Parse and validate a spec file; errors name the file, the section and the key.
 
     Parameters
     ----------
@@ -263,6 +264,18 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     Spec
     """
     p = Path(path)
+    try:
+        return _load_spec(p, moveit_scene, moveit_request, task_overrides)
+    except ValueError as err:  # InputError too: every message names the file
+        msg = str(err)
+        first = msg.split(":", 1)[0]
+        if msg.startswith(("spec file", "PlanningScene file", "MotionPlanRequest file")) \
+                or os.path.isfile(first):  # a MoveIt file's own message names it
+            raise
+        raise type(err)(f"spec file {str(p)!r}: {msg}") from None
+
+
+def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
     text = read_text(p, str(p), "spec file")
     try:
         data = tomllib.loads(text)
