@@ -7,7 +7,9 @@ kinematics for up to three poses, within two), never another exception.
 
 Inputs are valid messages with hostile parts: NaN, infinities, 10**400 (an integer no
 float holds), 1e300 m, strings, booleans, wrong lengths, missing and unknown keys,
-aliases, nesting, truncated text.
+aliases, nesting, truncated text. Through the command line (``solve --moveit-scene``,
+``export``, ``view``, ``track``; the planner stubbed), the same inputs exit 0, 1 or 2 with
+one line and leave no file on exit 2, never 3.
 """
 
 from __future__ import annotations
@@ -411,3 +413,63 @@ def test_a_result_file_that_is_no_json_object_is_refused(text, tmp_path):
     path.write_text(text)
     _, err = _timed(sa.load_result, str(path))
     assert isinstance(err, InputError), repr(err)
+
+
+# ---------------------------------------------------------------------- the same through the CLI
+class _Reached(BaseException):
+    """Raised by the stubbed planner: the input was valid (not caught by ``main``)."""
+
+
+def _main(argv, capsys) -> tuple[int | None, str]:
+    """Exit code of ``main(argv)`` (None: it reached the planner) and stderr; never 3."""
+    from unittest import mock
+
+    from strongarm.cli import main
+
+    def stub(*args, **kwargs):
+        raise _Reached
+
+    with mock.patch("strongarm.planning.planner.solve", stub), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            code = main([str(a) for a in argv])
+        except _Reached:
+            code = None
+    err = capsys.readouterr().err
+    assert code in (None, 0, 1, 2), f"exit {code}: {err}"
+    assert "Traceback" not in err and "internal error" not in err, err
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1, err
+    return code, err
+
+
+@fuzz(20)
+@given(text=yaml_texts(scene_messages()))
+def test_fuzz_cli_moveit_scene(text, tmp_path_factory, capsys):
+    folder = tmp_path_factory.mktemp("cli")
+    (folder / "scene.yaml").write_text(text)
+    spec = folder / "panda.toml"
+    spec.write_text('[robot]\nurdf = "example:panda"\njoints = ['
+                    + ", ".join(f'"panda_joint{k}"' for k in range(1, 8)) + "]\n[task]\n"
+                    "start_position = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n"
+                    "end_position = [0.5, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n")
+    before = sorted(p.name for p in folder.iterdir())
+    code, _ = _main(["solve", spec, "--moveit-scene", folder / "scene.yaml", "--out",
+                     folder / "r.json"], capsys)
+    assert code in (None, 2)
+    assert sorted(p.name for p in folder.iterdir()) == before
+
+
+@fuzz(30)
+@given(doc=result_documents(), command=st.sampled_from(["export", "view", "track"]))
+def test_fuzz_cli_saved_result(doc, command, tmp_path_factory, capsys):
+    folder = tmp_path_factory.mktemp("cli")
+    src = folder / "in.json"
+    src.write_text(json.dumps(doc))
+    argv = {"export": ["export", src, "--rate", "500", "--out", folder / "o.csv"],
+            "view": ["view", src, "--out", folder / "o.html", "--no-clearance"],
+            "track": ["track", src, "--out", folder / "o.json"]}[command]
+    code, _ = _main(argv, capsys)
+    assert code in (0, 1, 2)
+    if code == 2:
+        assert sorted(p.name for p in folder.iterdir()) == ["in.json"]
