@@ -16,6 +16,10 @@ Both take a file or the message already loaded as a mapping. Every error is an
 ``scene0001.yaml: collision_objects[3] 'side_cap' primitives[1]: a box needs 3 dimensions,
 got 2`` (indices count from 0, as in the YAML lists). What the reader changed or left out
 (ACM pairs naming links the robot does not have, a clamped finger) is said in ``notes``.
+A file is read by :func:`strongarm.files.validate.load_yaml` (at most 20 MB, no YAML
+alias, a malformed file one line with its line and column); every number must be a
+finite float, lengths at most 1e6 m, joint positions at most 1e6 rad or m, a scene at
+most 10,000 obstacles (:mod:`strongarm.defaults`).
 
 These are functions of the files layer rather than ``Scene.from_moveit`` /
 ``Task.from_moveit`` class methods: ``Scene`` and ``Task`` live in ``model/``, which parses no

@@ -24,7 +24,7 @@ from ..model.robots.base import RobotModel
 from ..model.robots.payload import payload_mass, with_payload_mass
 from ..model.spline import SplineTrajectory
 from ..model.task import Task
-from .validate import check_numbers, json_entry
+from .validate import brief, check_numbers, json_entry, number
 
 TRAJECTORY_FORMAT = "strongarm.trajectory/1"
 QUESTION_FORMATS = "strongarm.questions."  # payload, payload_interval: a "trajectory" inside
@@ -167,7 +167,7 @@ def _plan_of_document(data: dict, where: str) -> Plan:
             else None
     except (KeyError, TypeError, ValueError) as err:
         raise InputError(f"{where}: fields 'task'/'limits': {err}") from None
-    duration = float(data["duration"])
+    duration = number(data["duration"], f"{where}: field 'duration'", unit="s")
     breaks = None
     kt = data.get("knot_times")
     if isinstance(kt, list) and len(kt) == len(data["knots"]):
@@ -204,7 +204,7 @@ def _payload_range(data: dict, where: str) -> tuple[float, float] | None:
         for m in rng)
     if not (ok and 0 <= rng[0] <= rng[1]):
         raise InputError(f"{where}: field 'payload_range_kg' must be two masses [lower, upper] "
-                         f"with 0 <= lower <= upper (kg), got {rng!r}"[:300])
+                         f"with 0 <= lower <= upper (kg), got {brief(rng)}")
     return float(rng[0]), float(rng[1])
 
 
