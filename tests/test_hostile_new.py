@@ -333,13 +333,22 @@ def test_a_50_mb_scene_is_refused_at_once(tmp_path, capsys):
 def test_more_than_10000_objects_are_refused_before_they_are_built(tmp_path):
     obj = ("  - {{id: b{k}, primitives: [{{type: 1, dimensions: [1, 1, 1]}}], "
            "primitive_poses: [{{}}]}}\n")
+    import time
+
+    import yaml
+
     path = tmp_path / "many.yaml"
     path.write_text("world:\n  collision_objects:\n"
                     + "".join(obj.format(k=k) for k in range(10_001)))
-    with pytest.raises(InputError, match=r"many.yaml: world collision_objects: 10,001 objects "
-                                         r"with 10,001 primitives; a scene may have at most "
-                                         r"10,000 obstacles"):
+    t0 = time.perf_counter()  # counted on the parser's events: PyYAML would take seconds
+    with pytest.raises(InputError, match=r"many.yaml: world collision_objects: more than "
+                                         r"10,000 objects at line 10003, column 5"):
         sa.read_moveit_scene(path)
+    assert time.perf_counter() - t0 < 2.0
+    with pytest.raises(InputError, match=r"PlanningScene: world collision_objects: 10,001 "
+                                         r"objects with 10,001 primitives; a scene may have at "
+                                         r"most 10,000 obstacles"):
+        sa.read_moveit_scene(yaml.safe_load(path.read_text()))  # a mapping: counted too
     boxes = [sa.Box((0.0, 0.0, float(k)), (0.1, 0.1, 0.1)) for k in range(10_001)]
     with pytest.raises(InputError, match="scene has 10,001 obstacles, more than the 10,000"):
         sa.Scene(boxes=boxes)

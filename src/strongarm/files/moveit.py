@@ -34,6 +34,7 @@ that is not the identity is refused rather than guessed.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -189,7 +190,9 @@ def _load(source, kind: str) -> tuple[Mapping, str]:
         raise InputError(f"a {kind} must be a YAML file (path) or a mapping, got "
                          f"{type(source).__name__}")
     label = str(source)
-    data = load_yaml(source, label, f"{kind} file")
+    objects = ((("world", "collision_objects"), MAX_SCENE_OBJECTS, "objects")
+               if kind == "PlanningScene" else None)
+    data = load_yaml(source, label, f"{kind} file", objects)
     if not isinstance(data, Mapping):
         raise InputError(f"{label}: expected a {kind} (a YAML mapping), got "
                          f"{type(data).__name__}")
@@ -419,8 +422,8 @@ def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str]
         if not isinstance(n, str) or not n:
             raise InputError(f"{label} entry_names[{k}] must be a name, got {brief(n)}")
     if len(set(names)) != len(names):
-        dup = sorted({n for n in names if names.count(n) > 1})
-        raise InputError(f"{label} entry_names: {dup} repeat")
+        dup = sorted(n for n, c in Counter(names).items() if c > 1)
+        raise InputError(f"{label} entry_names: {brief(dup)} repeat")
     if len(values) != len(names):
         raise InputError(f"{label}: {len(names)} entry_names but {len(values)} rows of "
                          "entry_values")
@@ -606,9 +609,9 @@ def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
     for k, n in enumerate(names):
         if not isinstance(n, str) or not n:
             raise InputError(f"{label} name[{k}] must be a joint name, got {brief(n)}")
-    dup = sorted({n for n in names if names.count(n) > 1})
+    dup = sorted(n for n, c in Counter(names).items() if c > 1)  # linear: a long list
     if dup:
-        raise InputError(f"{label} name: {dup} repeat")
+        raise InputError(f"{label} name: {brief(dup)} repeat")
     out = {n: _joint(v, f"{label} position[{k}] ({n})")
            for k, (n, v) in enumerate(zip(names, positions, strict=True))}
     vel = _list(js.get("velocity"), f"{label} velocity")

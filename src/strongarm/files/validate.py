@@ -105,7 +105,8 @@ def read_text(path, label: str, kind: str = "file",
             from None
 
 
-def load_yaml(path, label: str, kind: str = "YAML file"):
+def load_yaml(path, label: str, kind: str = "YAML file",
+              items: tuple[tuple[str, ...], int, str] | None = None):
     """The document of a YAML file, checked on the parser's events before it is built:
     no alias, at most ``MAX_DOCUMENT_NODES`` values, at most ``MAX_DOCUMENT_DEPTH``
     deep (see the module docstring).
@@ -117,6 +118,10 @@ def load_yaml(path, label: str, kind: str = "YAML file"):
         Names the file in messages.
     kind : str
         What the file should be, for messages.
+    items : (keys, int, str), optional
+        The list at that path of mapping keys may have at most that many items (the
+        third part names them in the message): counted on the events too, since building
+        a document of 20 MB takes PyYAML seconds.
 
     Returns
     -------
@@ -132,28 +137,48 @@ def load_yaml(path, label: str, kind: str = "YAML file"):
 
     text = read_text(path, label, kind)
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml: ten times faster
-    nodes = depth = 0
-    opening = (yaml.MappingStartEvent, yaml.SequenceStartEvent)
+    nodes = 0
+    # per open mapping or list: [is a mapping, a key comes next, the last key, its path,
+    # items so far]
+    open_: list[list] = []
+    node = (yaml.MappingStartEvent, yaml.SequenceStartEvent, yaml.ScalarEvent)
     try:
         for event in yaml.parse(text, Loader=loader):
             if isinstance(event, yaml.AliasEvent):
                 raise InputError(f"{label}: YAML alias *{event.anchor}{_at(event.start_mark)} "
                                  "repeats an anchored value: aliases are refused (a file of a "
                                  "kilobyte can expand to gigabytes); write the values out")
-            if isinstance(event, opening + (yaml.ScalarEvent,)):
-                nodes += 1
-                if nodes > defaults.MAX_DOCUMENT_NODES:
-                    raise InputError(f"{label}: more than {defaults.MAX_DOCUMENT_NODES:,} "
-                                     f"values ({_at(event.start_mark).strip()}); a {kind} is far "
-                                     "smaller (strongarm.defaults.MAX_DOCUMENT_NODES)")
-            if isinstance(event, opening):
-                depth += 1
-                if depth > defaults.MAX_DOCUMENT_DEPTH:
+            if isinstance(event, yaml.MappingEndEvent | yaml.SequenceEndEvent):
+                open_.pop()
+                continue
+            if not isinstance(event, node):
+                continue
+            nodes += 1
+            if nodes > defaults.MAX_DOCUMENT_NODES:
+                raise InputError(f"{label}: more than {defaults.MAX_DOCUMENT_NODES:,} "
+                                 f"values ({_at(event.start_mark).strip()}); a {kind} is far "
+                                 "smaller (strongarm.defaults.MAX_DOCUMENT_NODES)")
+            where = ()
+            if open_:
+                top = open_[-1]
+                if top[0] and top[1]:  # a key
+                    top[1], top[2] = False, getattr(event, "value", None)
+                elif top[0]:  # a value
+                    top[1], where = True, (*top[3], top[2])
+                else:  # an item
+                    top[4] += 1
+                    where = (*top[3], None)
+                    if items is not None and top[3] == items[0] and top[4] > items[1]:
+                        raise InputError(f"{label}: {' '.join(items[0])}: more than "
+                                         f"{items[1]:,} {items[2]}{_at(event.start_mark)} "
+                                         "(strongarm.defaults)")
+            if not isinstance(event, yaml.ScalarEvent):
+                if len(open_) >= defaults.MAX_DOCUMENT_DEPTH:
                     raise InputError(f"{label}: lists and mappings nested more than "
                                      f"{defaults.MAX_DOCUMENT_DEPTH} deep"
                                      f"{_at(event.start_mark)}")
-            elif isinstance(event, yaml.MappingEndEvent | yaml.SequenceEndEvent):
-                depth -= 1
+                open_.append([isinstance(event, yaml.MappingStartEvent), True, None, where,
+                              0])
         return yaml.load(text, Loader=loader)  # noqa: S506 - a safe loader
     except InputError:
         raise
@@ -326,39 +351,63 @@ def check_numbers(doc, where: str, entry: Callable[[tuple], str] = json_entry, *
     InputError
         ``"{where}: {entry} must be finite, got nan"`` and the like.
     """
-    count = 0
-    stack = [(doc, (), 0)]
-    while stack:  # depth first, in document order, without recursion
-        v, path, depth = stack.pop()
-        count += 1
+    def fail(node, problem: str, value=None, named: bool = True) -> InputError:
+        path = _path(node)
+        if not named:
+            return InputError(f"{where}: {entry(path)} {problem}")
+        name, at = _split(path, entry, index_after)
+        return InputError(f"{where}: {name} {problem.format(v=brief(value), at=at)}")
+
+    def scalar(e, node) -> bool:
+        """Check a scalar in place (True), or say it is a container to visit (False)."""
+        t = type(e)
+        if t is float or isinstance(e, float):
+            if finite and not math.isfinite(e):
+                raise fail(node, "must be finite, got {v}{at}", e)
+            return True
+        if t is int or (isinstance(e, int) and not isinstance(e, bool)):
+            if abs(e) > FLOAT_MAX:
+                raise fail(node, f"is {{v}}{{at}}, too large for a float (at most "
+                                 f"{FLOAT_MAX:.3g})", e)
+            return True
+        if isinstance(e, Mapping | list | tuple):
+            return False
+        if isinstance(e, np.ndarray | np.generic):  # a mapping handed in from Python
+            a = np.asarray(e)
+            if finite and a.dtype.kind in "fc" and not np.all(np.isfinite(a)):
+                raise fail(node, "must be finite, got {v}{at}", e)
+        return True  # str, bytes, bool, None, dates: no number
+
+    if scalar(doc, None):
+        return
+    count = 1
+    stack = [(doc, None, 0)]  # a node: (parent node, key, value, key is a list index)
+    while stack:  # depth first, without recursion; scalars checked where they stand
+        v, node, depth = stack.pop()
+        if depth >= max_depth:
+            raise fail(node, f"nests lists and mappings more than {max_depth} deep",
+                       named=False)
+        index = not isinstance(v, Mapping)
+        children = []
+        for k, e in (enumerate(v) if index else v.items()):
+            child = (node, k, e, index)
+            if not scalar(e, child):
+                children.append((e, child, depth + 1))
+        count += len(v)
         if max_nodes is not None and count > max_nodes:
             raise InputError(f"{where}: more than {max_nodes:,} values (lists, mappings, "
                              "numbers and strings together); refused as too large "
                              "(strongarm.defaults.MAX_DOCUMENT_NODES)")
-        if isinstance(v, bool) or v is None or isinstance(v, str | bytes):
-            continue
-        if isinstance(v, int):
-            if abs(v) > FLOAT_MAX:
-                name, at = _split(path, entry, index_after)
-                raise InputError(f"{where}: {name} is {brief(v)}{at}, too large for a float "
-                                 f"(at most {FLOAT_MAX:.3g})")
-            continue
-        if isinstance(v, float):
-            if finite and not math.isfinite(v):
-                name, at = _split(path, entry, index_after)
-                raise InputError(f"{where}: {name} must be finite, got {v!r}{at}")
-            continue
-        if isinstance(v, Mapping | list | tuple):
-            if depth >= max_depth:
-                raise InputError(f"{where}: {entry(path)} nests lists and mappings more "
-                                 f"than {max_depth} deep")
-            items = (list(v.items()) if isinstance(v, Mapping) else
-                     [(_index(k, e), e) for k, e in enumerate(v)])
-            stack.extend((e, (*path, k), depth + 1) for k, e in reversed(items))
-        elif isinstance(v, np.ndarray | np.generic):  # a mapping handed in from Python
-            a = np.asarray(v)
-            if finite and a.dtype.kind in "fc" and not np.all(np.isfinite(a)):
-                raise InputError(f"{where}: {entry(path)} must be finite, got {brief(v)}")
+        stack.extend(reversed(children))
+
+
+def _path(node) -> tuple:
+    """The keys and ``"[i]"`` tokens (a list item with its own name) from the top."""
+    out = []
+    while node is not None:
+        node, key, value, index = node
+        out.append(_index(key, value) if index else key)
+    return tuple(reversed(out))
 
 
 def _split(path: tuple, entry: Callable[[tuple], str], index_after: bool) -> tuple[str, str]:

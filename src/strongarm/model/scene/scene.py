@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import reprlib
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -289,7 +290,7 @@ class Scene:
         object.__setattr__(self, "spheres", _named(self.spheres, "sphere", Sphere))
         object.__setattr__(self, "cylinders", _named(self.cylinders, "cylinder", Cylinder))
         names = [o.name for o in self.obstacles]
-        dup = sorted({n for n in names if names.count(n) > 1})
+        dup = sorted(n for n, c in Counter(names).items() if c > 1)  # linear: 10,000 boxes
         if dup:
             raise InputError(f"scene obstacle names must be unique, {dup} repeat")
         if "floor" in names or "payload" in names:
