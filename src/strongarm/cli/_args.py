@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import reprlib
 from collections.abc import Sequence
 
 import numpy as np
 
 from .. import defaults
 from ..errors import InputError
+from ..files.atomic import check_name
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
@@ -37,11 +39,14 @@ def floats(text: str, label: str) -> list[float]:
     try:
         vals = [float(v) for v in text.replace(",", " ").split()]
     except ValueError:
-        raise InputError(f"{label}: expected numbers separated by commas, got {text!r}") from None
+        raise InputError(f"{label}: expected numbers separated by commas, got "
+                         f"{reprlib.repr(text)}") from None
     if not vals:
         raise InputError(f"{label}: no values given")
-    if not all(np.isfinite(vals)):
-        raise InputError(f"{label} must be finite, got {text!r}")
+    if not all(np.isfinite(vals)):  # "1e400" and a 400-digit integer are inf as floats
+        bad = next(k for k, v in enumerate(vals) if not np.isfinite(v))
+        raise InputError(f"{label} must be finite, got {reprlib.repr(text)} (value {bad + 1} "
+                         f"is {vals[bad]} as a float)")
     return vals
 
 
@@ -71,9 +76,14 @@ def build_robot(args):
     from ..model.robots import PlanarRR
 
     payload = getattr(args, "payload", None) or 0.0
-    if not np.isfinite(payload) or payload < 0:
-        raise InputError(f"--payload must be >= 0 kg, got {payload}")
-    return PlanarRR(payload_mass=payload, link2_length=args.link2_length)
+    if not np.isfinite(payload) or not 0 <= payload <= defaults.MAX_PAYLOAD_KG:
+        raise InputError(f"--payload must be >= 0 kg and at most {defaults.MAX_PAYLOAD_KG:g} "
+                         f"kg, got {payload}")
+    length = args.link2_length
+    if not (np.isfinite(length) and 0 < length <= defaults.MAX_LENGTH_M):
+        raise InputError(f"--link2-length must be > 0 m and at most "
+                         f"{defaults.MAX_LENGTH_M:g} m, got {length}")
+    return PlanarRR(payload_mass=payload, link2_length=length)
 
 
 def build_task(args, robot):
@@ -133,6 +143,7 @@ def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
         raise InputError(f"{label}: {path!r} is a directory; give a file name")
     if not os.access(d, os.W_OK | os.X_OK):
         raise InputError(f"{label}: directory {d!r} is not writable")
+    check_name(path, label)
     if os.path.exists(path) and not os.access(path, os.W_OK):
         raise InputError(f"{label}: file {path!r} exists and is not writable")
     if suffixes and not path.lower().endswith(tuple(suffixes)):

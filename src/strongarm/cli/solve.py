@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 from .. import defaults
+from ..defaults import MAX_PAYLOAD_KG
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
@@ -347,8 +349,9 @@ def payload_range(text: str | None) -> tuple[float, float] | None:
     if text is None:
         return None
     vals = floats(text, "--payload-range")
-    if len(vals) != 2 or not 0 <= vals[0] <= vals[1]:
-        raise InputError(f"--payload-range needs two masses 0 <= LO <= HI (kg), got {text!r}")
+    if len(vals) != 2 or not 0 <= vals[0] <= vals[1] <= MAX_PAYLOAD_KG:
+        raise InputError(f"--payload-range needs two masses 0 <= LO <= HI <= "
+                         f"{MAX_PAYLOAD_KG:g} (kg), got {text!r}")
     return vals[0], vals[1]
 
 
@@ -390,6 +393,12 @@ def cmd_solve(args) -> int:
     check_out(args.out, "--out", (".json",))
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_out(getattr(args, "report", None), "--report", (".html",))
+    from ..model.limits import unheld_notes
+
+    unheld = unheld_notes(robot, task, limits)  # said up front, not refused (README)
+    for note in unheld:
+        print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
+              file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     if args.time_limit is not None and not (args.time_limit > 0 and args.time_limit < 1e9):
         raise InputError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
@@ -409,6 +418,8 @@ def cmd_solve(args) -> int:
             data["input_notes"] = list(spec.notes)
         if spec.moveit:
             data["moveit"] = dict(spec.moveit)
+    if unheld:
+        data["input_notes"] = [*data.get("input_notes", ()), *unheld]
     add_scene(data, scene, robot)
     add_robustness(data, res, "--no-robustness" if args.no_robustness else None,
                    spec=spec is not None)

@@ -41,7 +41,8 @@ def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
     if data.get("format") == PAYLOAD_FORMAT and not payload_ok:
         raise ValueError(f"{label}: a payload answer ({PAYLOAD_FORMAT}), not a trajectory "
                          "result; strongarm report shows it")
-    check_document(data, label)  # a payload answer: its numbers, then its trajectory
+    # every number finite; a payload answer: its numbers, then its trajectory
+    check_document(data, label, all_finite=True)
     return data
 
 
@@ -86,6 +87,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         from ..files.results import read_document
 
         tracking = read_document(args.tracking, "--tracking")
+        from ..files.validate import check_numbers
+
+        check_numbers(tracking, f"--tracking: {args.tracking!r}", max_nodes=None)
         if tracking.get("format") != "strongarm.tracking/1":
             raise ValueError(f"--tracking: {args.tracking!r} is not a tracking result "
                              "(strongarm track --out)")

@@ -24,6 +24,7 @@ from ..model.robots.base import RobotModel
 from ..model.robots.payload import payload_mass, with_payload_mass
 from ..model.spline import SplineTrajectory
 from ..model.task import Task
+from .validate import brief, check_numbers, json_entry, number
 
 TRAJECTORY_FORMAT = "strongarm.trajectory/1"
 QUESTION_FORMATS = "strongarm.questions."  # payload, payload_interval: a "trajectory" inside
@@ -132,13 +133,14 @@ def _plan_of_result(result, where: str) -> Plan:
 
 
 def _stored(data: dict, where: str) -> dict:
-    """The document's own samples ``t``, ``q``, ``tau`` (those present), as arrays."""
+    """The document's own samples ``t``, ``q``, ``qd``, ``qdd``, ``tau`` (those present), as
+    arrays."""
     out = {}
-    for key in ("t", "q", "tau"):
+    for key in ("t", "q", "qd", "qdd", "tau"):
         if data.get(key):
             try:
                 a = np.asarray(data[key], dtype=float)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise InputError(f"{where}: field {key!r} must hold numbers only") from None
             if not np.all(np.isfinite(a)):
                 raise InputError(f"{where}: field {key!r} holds NaN or infinite values")
@@ -165,13 +167,13 @@ def _plan_of_document(data: dict, where: str) -> Plan:
             else None
     except (KeyError, TypeError, ValueError) as err:
         raise InputError(f"{where}: fields 'task'/'limits': {err}") from None
-    duration = float(data["duration"])
+    duration = number(data["duration"], f"{where}: field 'duration'", unit="s")
     breaks = None
     kt = data.get("knot_times")
     if isinstance(kt, list) and len(kt) == len(data["knots"]):
         try:
             s = [np.asarray(k, float) / duration for k in kt]
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise InputError(f"{where}: field 'knot_times' must hold numbers (s)") from None
         uniform = [np.allclose(si, np.arange(1, si.size + 1) / (si.size + 1), atol=1e-12)
                    for si in s]
@@ -180,14 +182,30 @@ def _plan_of_document(data: dict, where: str) -> Plan:
     try:
         traj = SplineTrajectory(task.start_position, task.start_velocity, task.end_position,
                                 task.end_velocity, data["knots"], duration, breaks)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise InputError(f"{where}: fields 'knots'/'duration' do not describe a trajectory "
                          f"of its task ({err})") from None
     robot = robot_from_description(data.get("robot"), where)
+    try:  # its joints, and its poses, lines and vias against the arm's frames
+        task.check_robot(robot)
+    except ValueError as err:
+        raise InputError(f"{where}: field 'task' does not fit field 'robot': {err}") from None
     _check_rebuilt(robot, traj, arrays, where)
+    return Plan(traj, robot, task, limits, passed, _payload_range(data, where), where)
+
+
+def _payload_range(data: dict, where: str) -> tuple[float, float] | None:
+    """The document's ``payload_range_kg``: two masses 0 <= lower <= upper (kg), or None."""
     rng = data.get("payload_range_kg")
-    rng = None if rng is None else (float(rng[0]), float(rng[1]))
-    return Plan(traj, robot, task, limits, passed, rng, where)
+    if rng is None:
+        return None
+    ok = isinstance(rng, list) and len(rng) == 2 and all(
+        isinstance(m, int | float) and not isinstance(m, bool) and math.isfinite(m)
+        for m in rng)
+    if not (ok and 0 <= rng[0] <= rng[1]):
+        raise InputError(f"{where}: field 'payload_range_kg' must be two masses [lower, upper] "
+                         f"with 0 <= lower <= upper (kg), got {brief(rng)}")
+    return float(rng[0]), float(rng[1])
 
 
 def robot_from_description(d, where: str = "result") -> RobotModel:
@@ -215,7 +233,8 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
     if not isinstance(d, dict):
         raise InputError(f"{where}: field 'robot' is missing (the robot cannot be rebuilt)")
     pay = d.get("payload") or None
-    _finite_numbers(d, f"{where}: field 'robot'")
+    # a NaN in its gravity or a link's mass would make every torque of an export NaN
+    check_numbers(d, where, lambda path: json_entry(("robot", *path)), max_nodes=None)
     try:
         gravity = np.asarray(d.get("gravity_m_s2", [0.0, 0.0, -9.81]), dtype=float)
         if gravity.shape != (3,):
@@ -251,23 +270,6 @@ def robot_from_description(d, where: str = "result") -> RobotModel:
         raise InputError(f"{where}: field 'robot' does not describe a robot ({err})") from None
 
 
-def _finite_numbers(v, where: str, key: str = "") -> None:
-    """Every number inside ``v`` (nested lists and objects) finite: a NaN in a robot's
-    gravity or a link's mass would make every torque of the export NaN."""
-    if isinstance(v, bool) or v is None or isinstance(v, str):
-        return
-    if isinstance(v, int | float):
-        if not math.isfinite(float(v)):
-            raise InputError(f"{where}: {key or 'a number'} must be finite, got {v!r}")
-        return
-    if isinstance(v, dict):
-        for k, e in v.items():
-            _finite_numbers(e, where, f"{key}.{k}" if key else str(k))
-    elif isinstance(v, list | tuple):
-        for k, e in enumerate(v):
-            _finite_numbers(e, where, f"{key}[{k}]")
-
-
 def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, where: str) -> None:
     """The rebuilt robot and spline must give the document's own samples: else the export
     would not be the plan that was certified."""
@@ -278,11 +280,14 @@ def _check_rebuilt(robot: RobotModel, traj: SplineTrajectory, arrays: dict, wher
         raise InputError(f"{where}: the robot has {robot.dof} joints, the trajectory "
                          f"{traj.dof}")
     q, qd, qdd = traj.states(np.clip(t, 0.0, traj.duration))
-    if "q" in arrays and arrays["q"].shape == q.shape:
-        dq = float(np.max(np.abs(q - arrays["q"])))
-        if not dq <= 1e-9 * max(1.0, float(np.max(np.abs(q)))):  # NaN fails too
-            raise InputError(f"{where}: the knots do not reproduce the stored positions "
-                             f"'q' (off by {dq:.3g} rad)")
+    for key, mine, what, unit in (("q", q, "positions", "rad"), ("qd", qd, "velocities",
+                                                                  "rad/s"),
+                                  ("qdd", qdd, "accelerations", "rad/s^2")):
+        if key in arrays and arrays[key].shape == mine.shape:
+            d = float(np.max(np.abs(mine - arrays[key])))
+            if not d <= 1e-9 * max(1.0, float(np.max(np.abs(mine)))):  # NaN fails too
+                raise InputError(f"{where}: the knots do not reproduce the stored {what} "
+                                 f"{key!r} (off by {d:.3g} {unit})")
     if "tau" in arrays and arrays["tau"].shape == q.shape:
         tau = robot.inverse_dynamics(q, qd, qdd)
         scale = max(1.0, float(np.max(np.abs(arrays["tau"]))))

@@ -69,18 +69,21 @@ Example (see ``examples/``)::
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from ..defaults import MAX_LENGTH_M, MAX_PAYLOAD_KG
 from ..errors import InputError
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
+from .validate import brief, check_numbers, number, read_text, toml_entry
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
@@ -113,7 +116,8 @@ class Spec:
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
     unknown = set(section) - allowed
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        raise ValueError(f"{where}: unknown key(s) {brief(sorted(map(str, unknown)))}; allowed: "
+                         f"{sorted(allowed)}")
 
 
 def _payload(d: dict | None) -> Payload | None:
@@ -121,14 +125,15 @@ def _payload(d: dict | None) -> Payload | None:
         return None
     if not isinstance(d, dict):
         raise ValueError(f"[robot.payload] must be a table (mass, frame, offset, inertia), got "
-                         f"{d!r}")
+                         f"{brief(d)}")
     _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
     if "mass" not in d:
         raise ValueError("[robot.payload]: mass (kg) is required")
     rng = _payload_range(d)
     mass = 0.5 * (rng[0] + rng[1]) if rng else float(d["mass"])
-    if not np.isfinite(mass) or mass < 0:
-        raise ValueError(f"[robot.payload]: mass must be >= 0 kg, got {d['mass']}")
+    if not np.isfinite(mass) or not 0 <= mass <= MAX_PAYLOAD_KG:
+        raise ValueError(f"[robot.payload]: mass must be >= 0 kg and at most "
+                         f"{MAX_PAYLOAD_KG:g} kg, got {d['mass']}")
     offset = tuple(float(v) for v in d.get("offset", (0.0, 0.0, 0.0)))
     if len(offset) != 3:
         raise ValueError(f"[robot.payload]: offset needs 3 values (m), got {len(offset)}")
@@ -144,12 +149,12 @@ def _payload_range(d: dict | None) -> tuple[float, float] | None:
         return None
     try:
         lo, hi = (float(v) for v in m)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"[robot.payload]: mass must be a number (kg) or an interval "
-                         f"[lower, upper] of two, got {m!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
+                         f"[lower, upper] of two, got {brief(m)}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi <= MAX_PAYLOAD_KG):
         raise ValueError(f"[robot.payload]: mass interval must satisfy 0 <= lower <= upper "
-                         f"(kg), got {m!r}")
+                         f"<= {MAX_PAYLOAD_KG:g} (kg), got {brief(m)}")
     return lo, hi
 
 
@@ -158,12 +163,14 @@ def _robot(d: dict, base: Path) -> RobotModel:
     payload = _payload(d.get("payload"))
     if "builtin" in d:
         if d["builtin"] != "planar_rr":
-            raise ValueError(f"[robot]: unknown builtin {d['builtin']!r}; available: planar_rr")
+            raise ValueError(f"[robot]: unknown builtin {brief(d['builtin'])}; available: "
+                             "planar_rr")
         if payload is not None and payload.frame not in (None, "tip"):
             raise ValueError(f"[robot.payload]: unknown frame {payload.frame!r}; the built-in "
                              "arm carries its payload at the tip")
-        return PlanarRR(payload.mass if payload else 0.0,
-                        float(d.get("link2_length", 0.286)))
+        length = number(d.get("link2_length", 0.286), "[robot] link2_length", bound=MAX_LENGTH_M,
+                        unit="m")
+        return PlanarRR(payload.mass if payload else 0.0, length)
     if "urdf" not in d:
         raise ValueError("[robot]: give urdf = \"path\" (or example:<name>) or builtin = "
                          "\"planar_rr\"")
@@ -237,7 +244,7 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
               moveit_request: str | Path | None = None,
               task_overrides: dict | None = None) -> Spec:
-    """Parse and validate a spec file; errors name the section and key.
+    """Parse and validate a spec file; errors name the file, the section and the key.
 
     Parameters
     ----------
@@ -257,15 +264,33 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     Spec
     """
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"spec file {str(p)!r} does not exist")
     try:
-        data = tomllib.loads(p.read_text())
+        return _load_spec(p, moveit_scene, moveit_request, task_overrides)
+    except ValueError as err:  # InputError too: every message names the file
+        msg = str(err)
+        first = msg.split(":", 1)[0]
+        if msg.startswith(("spec file", "PlanningScene file", "MotionPlanRequest file")) \
+                or os.path.isfile(first):  # a MoveIt file's own message names it
+            raise
+        raise type(err)(f"spec file {str(p)!r}: {msg}") from None
+
+
+def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
+    text = read_text(p, str(p), "spec file")
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"spec file {str(p)!r} is not valid TOML: {err}") from None
+    except (ValueError, RecursionError) as err:  # a 5000-digit integer, arrays 1000 deep
+        raise ValueError(f"spec file {str(p)!r} is not valid TOML: "
+                         f"{str(err).splitlines()[0][:200] or type(err).__name__}") from None
+    # every number a finite float before any is used (10**400 is a TOML integer)
+    check_numbers(data, f"spec file {str(p)!r}", toml_entry, index_after=True)
     _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     if moveit_request is not None:  # the request replaces the [task] section
         data["task"] = {"moveit": Path(moveit_request).resolve()}
+    if isinstance(data.get("task"), dict) and "moveit" in data["task"]:
+        _request_and_poses(data["task"], task_overrides or {})
     if task_overrides:
         table = dict(data.get("task", {})) if isinstance(data.get("task", {}), dict) else {}
         for end in ("start", "end"):
@@ -279,7 +304,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         if section in data and not isinstance(data[section], dict):
             raise ValueError(f"spec file {str(p)!r}: [{section}] must be a table (a section "
                              f"with keys), got {type(data[section]).__name__} "
-                             f"{data[section]!r}")
+                             f"{brief(data[section])}")
     try:
         robot = _robot(data["robot"], p.parent)
     except (TypeError, AttributeError, OverflowError) as err:  # a value of the wrong type
@@ -317,6 +342,19 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
                 scene, tuple(notes), files)
 
 
+def _request_and_poses(task: dict, overrides: dict) -> None:
+    """A MoveIt request gives both postures (its start state, its goal): a start or end
+    pose beside it, from the command line or the ``[task]`` table, contradicts it."""
+    name = Path(str(task["moveit"])).name
+    for end, state in (("start", "start state"), ("end", "goal")):
+        key = f"{end}_pose"
+        given = f"--{end}-pose" if key in overrides else f"[task] {key}" if key in task \
+            else None
+        if given:
+            raise ValueError(f"{given} and the {state} of the MoveIt request {name!r} both "
+                             f"give the {end} of the motion; give one of them")
+
+
 def _task(table: dict, robot: RobotModel, limits: Limits, scene: Scene | None) -> Task:
     """The ``[task]`` table: postures as given, poses turned into postures by inverse
     kinematics among the branches the limits and the scene allow
@@ -330,11 +368,11 @@ def _task(table: dict, robot: RobotModel, limits: Limits, scene: Scene | None) -
     via = table.get("via", [])
     if not isinstance(via, list):
         raise ValueError("[task] via must be an array of tables ([[task.via]]), each with "
-                         f"position (rad) or pose, got {via!r}")
+                         f"position (rad) or pose, got {brief(via)}")
     for i, v in enumerate(via):
         if not isinstance(v, dict):
             raise ValueError(f"[[task.via]] {i + 1} must be a table (position = [...] rad or "
-                             f"pose = {{...}}), got {v!r}")
+                             f"pose = {{...}}), got {brief(v)}")
     poses = "start_pose" in table or "end_pose" in table or any("pose" in v for v in via)
     if not poses:
         return Task.from_dict(table)
@@ -362,7 +400,7 @@ def _moveit_path(value, base: Path, where: str) -> Path:
         return value
     if not isinstance(value, str) or not value:
         raise ValueError(f"{where} must be the path of a YAML file (relative to the spec), "
-                         f"got {value!r}")
+                         f"got {brief(value)}")
     return (base / value).resolve()
 
 
@@ -439,18 +477,18 @@ def _solve_value(key: str, v):
     where = f"[solve] {key}"
     if key in _CHOICES:
         if not isinstance(v, str) or v not in _CHOICES[key]:
-            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {v!r}")
+            raise ValueError(f"{where} must be one of {list(_CHOICES[key])}, got {brief(v)}")
         return v
     if key in _INT_MIN:
         if isinstance(v, bool) or not isinstance(v, int) or v < _INT_MIN[key]:
-            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {v!r}")
+            raise ValueError(f"{where} must be an integer >= {_INT_MIN[key]}, got {brief(v)}")
         return v
     if key == "splines":
         items = v if isinstance(v, list) else [v]
         if not items or any(isinstance(n, bool) or not isinstance(n, int) or n < 1
                             for n in items):
             raise ValueError(f"{where} must be an integer >= 1 or a list of them (one per "
-                             f"joint), got {v!r}")
+                             f"joint), got {brief(v)}")
         return ",".join(str(n) for n in items)
     # max_duration (s), time_weight, energy_weight: numbers
     try:
@@ -460,7 +498,7 @@ def _solve_value(key: str, v):
     if not finite or not isinstance(v, int | float) or v < 0 \
             or (key == "max_duration" and v <= 0):
         need = "> 0 s" if key == "max_duration" else ">= 0"
-        raise ValueError(f"{where} must be a finite number {need}, got {v!r}")
+        raise ValueError(f"{where} must be a finite number {need}, got {brief(v)}")
     return float(v)
 
 

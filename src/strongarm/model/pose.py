@@ -17,26 +17,50 @@ These are plain values; :mod:`strongarm.model.posetask` turns poses into posture
 from __future__ import annotations
 
 import math
+import reprlib
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import MAX_LENGTH_M
+from ..errors import InputError
 from .scene.primitives import rpy_matrix
 
+FLOAT_MAX = sys.float_info.max
+
+POSE_TOL = 1e-6  # m and rad: what "the pose is met" means
 DIRECTION_TOL = 1e-6  # how far from 1 a line's direction's norm may be
 QUATERNION_TOL = 1e-3  # how far from 1 a quaternion's norm may be (it is then normalised)
 
 
-def _vector3(value, label: str) -> np.ndarray:
+def _vector3(value, label: str, bound: float | None = None) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{label} must be 3 numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer like 10**400
+        raise ValueError(f"{label} must be 3 numbers, got {_show(value)}") from None
     if isinstance(value, str | bool) or arr.shape != (3,):
-        raise ValueError(f"{label} must be 3 numbers, got {value!r}")
+        raise ValueError(f"{label} must be 3 numbers, got {_show(value)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{label} must be finite, got {arr.tolist()}")
+    if bound is not None and np.max(np.abs(arr)) > bound:
+        raise ValueError(f"{label} {arr.tolist()} m is beyond the {bound:g} m an input may "
+                         "have (strongarm.defaults.MAX_LENGTH_M)")
     return arr
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm, scaled first: components of 1e300 give 1.4e300, not an overflow."""
+    big = float(np.max(np.abs(v))) if v.size else 0.0
+    return big * math.hypot(*(v / big)) if big > 0 else 0.0
+
+
+def _show(v) -> str:
+    """A value for a message, shortened."""
+    try:
+        return reprlib.repr(v)
+    except ValueError:  # an integer of more than 4300 digits
+        return f"a {type(v).__name__}"
 
 
 def quaternion_matrix(quaternion) -> np.ndarray:
@@ -106,7 +130,8 @@ class Pose:
         set_ = object.__setattr__
         if not isinstance(self.frame, str) or not self.frame:
             raise ValueError(f"pose frame must be a frame name (str), got {self.frame!r}")
-        set_(self, "position", _vector3(self.position, f"pose of {self.frame!r}: position"))
+        set_(self, "position", _vector3(self.position, f"pose of {self.frame!r}: position",
+                                        MAX_LENGTH_M))
         if (self.rpy is None) == (self.quaternion is None):
             raise ValueError(f"pose of {self.frame!r}: give its orientation as rpy (rad) or "
                              "as quaternion [x, y, z, w], exactly one of the two")
@@ -117,15 +142,16 @@ class Pose:
         else:
             try:
                 qn = np.asarray(self.quaternion, dtype=float)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 qn = np.zeros(0)
             if qn.shape != (4,) or not np.all(np.isfinite(qn)):
                 raise ValueError(f"pose of {self.frame!r}: quaternion must be 4 finite numbers "
                                  f"[x, y, z, w], got {self.quaternion!r}")
-            if abs(np.linalg.norm(qn) - 1.0) > QUATERNION_TOL:
+            norm = _norm(qn)
+            if abs(norm - 1.0) > QUATERNION_TOL:
                 raise ValueError(f"pose of {self.frame!r}: quaternion must have norm 1 (within "
-                                 f"{QUATERNION_TOL:g}), got norm {np.linalg.norm(qn):.6g}")
-            set_(self, "quaternion", qn / np.linalg.norm(qn))
+                                 f"{QUATERNION_TOL:g}), got norm {norm:.6g}")
+            set_(self, "quaternion", qn / norm)
             set_(self, "rotation", quaternion_matrix(qn))
 
     @classmethod
@@ -222,16 +248,20 @@ class Line:
 
     def __post_init__(self):
         d = _vector3(self.direction, "line direction")
-        if abs(np.linalg.norm(d) - 1.0) > DIRECTION_TOL:
+        norm = _norm(d)
+        if abs(norm - 1.0) > DIRECTION_TOL:
             raise ValueError(f"line direction must be a unit vector (norm 1 within "
-                             f"{DIRECTION_TOL:g}), got {d.tolist()} of norm "
-                             f"{np.linalg.norm(d):.6g}")
-        object.__setattr__(self, "direction", d / np.linalg.norm(d))
+                             f"{DIRECTION_TOL:g}), got {d.tolist()} of norm {norm:.6g}")
+        object.__setattr__(self, "direction", d / norm)
         for label, unit in (("distance", "m"), ("tolerance", "m"), ("angle_tolerance", "rad")):
             v = getattr(self, label)
             if isinstance(v, bool) or not isinstance(v, int | float | np.floating) \
-                    or not np.isfinite(v) or v <= 0:
-                raise ValueError(f"line {label} must be a finite number > 0 {unit}, got {v!r}")
+                    or not abs(v) <= FLOAT_MAX or not np.isfinite(v) or v <= 0:
+                raise ValueError(f"line {label} must be a finite number > 0 {unit}, got "
+                                 f"{_show(v)}")
+            if unit == "m" and v > MAX_LENGTH_M:
+                raise ValueError(f"line {label} {v:g} m is beyond the {MAX_LENGTH_M:g} m an "
+                                 "input may have (strongarm.defaults.MAX_LENGTH_M)")
             object.__setattr__(self, label, float(v))
 
     @classmethod
@@ -302,7 +332,7 @@ class Via:
         if self.position is not None:  # its length is checked by the task (one per joint)
             try:
                 q = np.atleast_1d(np.asarray(self.position, dtype=float))
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise ValueError(f"via position must be numbers (rad, one per joint), got "
                                  f"{self.position!r}") from None
             if q.ndim != 1 or not np.all(np.isfinite(q)):
@@ -352,3 +382,95 @@ class Via:
         """
         d = {} if self.position is None else {"position": self.position.tolist()}
         return d | ({} if self.pose is None else {"pose": self.pose.to_dict()})
+
+
+# ---------------------------------------------------------------------- against a robot
+def check_reach(kin, position, what: str, robot: str = "the arm") -> None:
+    """``InputError`` naming ``what`` when ``position`` (m, base frame) lies outside the
+    ball the frame's origin never leaves (:meth:`FrameKinematics.workspace`): a cheap
+    proof that no posture reaches it.
+
+    Parameters
+    ----------
+    kin : FrameKinematics
+        The frame.
+    position : sequence of 3 float
+        The point (m).
+    what : str
+        Names the point in the message.
+    robot : str
+        Names the robot in the message.
+    """
+    centre, radius, joint = kin.workspace()
+    position = np.asarray(position, float)
+    dist = float(np.linalg.norm(position - centre))
+    if dist > radius * (1 + 1e-9):
+        p = ", ".join(f"{v:.4g}" for v in position)
+        c = ", ".join(f"{v:.4g}" for v in centre)
+        raise InputError(f"{what} at [{p}] m is out of reach of {robot!r}: it lies {dist:.4g} m "
+                         f"from {joint} (at [{c}] m), and the links take {kin.frame} at most "
+                         f"{radius:.4g} m from there")
+
+
+def check_via(kin, via: Via, label: str) -> None:
+    """``InputError`` when a via's posture does not put its frame at its own pose (within
+    :data:`POSE_TOL`): the verification would fail it after the whole solve.
+
+    Parameters
+    ----------
+    kin : FrameKinematics
+        The via pose's frame.
+    via : Via
+        With both ``position`` and ``pose``.
+    label : str
+        Names the via in the message.
+    """
+    dp, da = via.pose.error(*kin.placement(via.position))
+    if max(dp, da) > POSE_TOL:
+        raise InputError(f"{label}: its posture does not meet its own pose "
+                         f"{via.pose.label()}: forward kinematics puts {via.pose.frame} "
+                         f"{dp:.3g} m and {da:.3g} rad from it (at most {POSE_TOL:g}); give "
+                         "the posture or the pose alone, or a posture that meets the pose")
+
+
+def check_task_geometry(robot, task) -> None:
+    """What a task's poses, lines and vias contradict, found before any optimisation
+    (``InputError`` naming it): a posture that does not meet its own pose (the start's,
+    a via's) and a line's far end outside the ball its frame never leaves. Forward
+    kinematics only, so cheap: :meth:`Task.check_robot` calls it for every problem;
+    :func:`strongarm.model.posetask.pose_task` also tries the far ends by inverse
+    kinematics. The end posture is not compared with the end pose: a redundant arm's
+    is the optimiser's (``ProblemOptions.free_end``), and the verification, which builds
+    a problem of the posture a plan reached, reports a miss rather than raising.
+
+    Parameters
+    ----------
+    robot : URDFRobot
+    task : Task
+    """
+    from .frames import FrameKinematics
+
+    kins: dict[str, FrameKinematics] = {}
+
+    def kin(frame: str) -> FrameKinematics:
+        if frame not in kins:
+            kins[frame] = FrameKinematics(robot, frame)
+        return kins[frame]
+
+    pose = task.start_pose
+    if pose is not None:
+        dp, da = pose.error(*kin(pose.frame).placement(task.start_position))
+        if max(dp, da) > POSE_TOL:
+            raise InputError(f"task start_position does not meet its pose {pose.label()}: "
+                             f"forward kinematics puts {pose.frame} {dp:.3g} m and {da:.3g} "
+                             f"rad from it (at most {POSE_TOL:g})")
+    if task.end_pose is not None:  # its frame must exist, and the approach is checked
+        kin(task.end_pose.frame)
+    for i, v in enumerate(task.via):
+        if v.pose is not None:
+            check_via(kin(v.pose.frame), v, f"via {i + 1}")
+    for label, line, pose, sign in (("retreat", task.retreat, task.start_pose, 1.0),
+                                    ("approach", task.approach, task.end_pose, -1.0)):
+        if line is not None:
+            check_reach(kin(pose.frame), pose.position + sign * line.distance * line.direction,
+                        f"the {label}'s far end", robot.name)
