@@ -361,6 +361,8 @@ def cmd_solve(args) -> int:
     from ..planning.multistart import default_jobs
     from ..planning.planner import solve
 
+    if args.time_limit is not None and not (args.time_limit > 0 and args.time_limit < 1e9):
+        raise InputError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
     spec = None
     given_range = args.payload_range
     args.payload_range = payload_range(given_range)
@@ -400,8 +402,6 @@ def cmd_solve(args) -> int:
         print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
               file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    if args.time_limit is not None and not (args.time_limit > 0 and args.time_limit < 1e9):
-        raise InputError(f"--time-limit must be a number of seconds > 0, got {args.time_limit}")
     res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
                 progress=not args.no_progress,

@@ -56,6 +56,11 @@ struct Batch {
   std::vector<GeometryModel> layers;
   Index n_obj = 0;
   std::vector<std::vector<coal::AABB>> local_box;  // per layer, per object (object frame)
+  // per object: bounding sphere (object frame; radius inf: none), and a box's half sides
+  // (zero where the object is no box): cheaper cuts than the world boxes in first_collision
+  std::vector<coal::Vec3s> sphere_c;
+  std::vector<double> sphere_r;
+  std::vector<coal::Vec3s> box_half;
 
   Batch(const Model& m, bp::list geometry_models) : model(m), data(m) {
     const auto n = bp::len(geometry_models);
@@ -72,6 +77,24 @@ struct Batch {
       }
       local_box.push_back(boxes);
       layers.push_back(gm);
+    }
+    const auto n_o = static_cast<std::size_t>(n_obj);
+    sphere_c.assign(n_o, coal::Vec3s::Zero());
+    sphere_r.assign(n_o, std::numeric_limits<double>::infinity());
+    box_half.assign(n_o, coal::Vec3s::Zero());
+    for (std::size_t o = 0; o < n_o; ++o) {
+      const auto* bx = dynamic_cast<const coal::Box*>(layers[0].geometryObjects[o].geometry.get());
+      if (bx != nullptr) box_half[o] = bx->halfSide;
+    }
+  }
+
+  // the objects' bounding spheres (object frame), from Python (strongarm's ObjectShape)
+  void set_spheres(const RowRef& centres, const VectorXd& radii) {
+    if (centres.rows() != n_obj || centres.cols() != 3 || radii.size() != n_obj)
+      throw std::invalid_argument("Batch.set_spheres: one centre and radius per object");
+    for (Index o = 0; o < n_obj; ++o) {
+      sphere_c[static_cast<std::size_t>(o)] = centres.row(o).transpose();
+      sphere_r[static_cast<std::size_t>(o)] = radii[o];
     }
   }
 
@@ -247,6 +270,7 @@ struct Batch {
     VectorXi out(K);
     std::vector<coal::Transform3s> tf(static_cast<std::size_t>(n_obj));
     std::vector<coal::Vec3s> centre(static_cast<std::size_t>(n_obj)), half(static_cast<std::size_t>(n_obj));
+    std::vector<coal::Vec3s> ball(static_cast<std::size_t>(n_obj));
     coal::CollisionRequest req;
     coal::CollisionResult res;
     Index count = 0;
@@ -261,6 +285,7 @@ struct Batch {
         const coal::Vec3s c = 0.5 * (box.min_ + box.max_), e = 0.5 * (box.max_ - box.min_);
         centre[so] = Mo.rotation() * c + Mo.translation();
         half[so] = Mo.rotation().cwiseAbs() * e;
+        ball[so] = Mo.rotation() * sphere_c[so] + Mo.translation();
       }
       out[k] = -1;
       for (Index i = 0; i < M; ++i) {
@@ -268,6 +293,21 @@ struct Batch {
         const auto sa = static_cast<std::size_t>(a[i]), sb = static_cast<std::size_t>(b[i]);
         const coal::Vec3s gap = (centre[sa] - centre[sb]).cwiseAbs() - half[sa] - half[sb];
         if (std::isfinite(gap.maxCoeff()) && gap.maxCoeff() > thr[k]) continue;
+        const double ra = sphere_r[sa], rb = sphere_r[sb];
+        if (std::isfinite(ra) && std::isfinite(rb) &&
+            (ball[sa] - ball[sb]).norm() - ra - rb > thr[k])
+          continue;
+        // a sphere against a box: the exact distance of its centre to the box, less r
+        bool apart = false;
+        for (int side = 0; side < 2 && !apart; ++side) {
+          const auto sphere = side == 0 ? sa : sb, box = side == 0 ? sb : sa;
+          if (box_half[box].isZero() || !std::isfinite(sphere_r[sphere])) continue;
+          const coal::Vec3s local = tf[box].getRotation().transpose() *
+                                    (ball[sphere] - tf[box].getTranslation());
+          const coal::Vec3s out = (local.cwiseAbs() - box_half[box]).cwiseMax(0.0);
+          apart = out.norm() - sphere_r[sphere] > thr[k];
+        }
+        if (apart) continue;
         req.security_margin = thr[k];
         res.clear();
         if (!coal::collide(g0.geometryObjects[sa].geometry.get(), tf[sa],
@@ -299,5 +339,6 @@ BOOST_PYTHON_MODULE(strongarm_geometry) {
       .def("collide", &Batch::collide)
       .def("first_collision", &Batch::first_collision)
       .def("cheap_bounds", &Batch::cheap_bounds)
+      .def("set_spheres", &Batch::set_spheres)
       .def_readonly("n_obj", &Batch::n_obj);
 }

@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from .. import _deadline, defaults
+from ..model.limits import unheld_notes
 from ..progress import reporter
 from .pathtimed import PathTimedPlan, path_timed
 from .result import TrajectoryResult, finish
@@ -34,7 +35,10 @@ from .start import StartOutcome
 from .verification import Tolerances
 
 MAX_PATHS = 8  # paths tried for a path-timed plan before the NLP alone is left
-PATH_SHARE = 0.5  # of the time left, what one path's planning may take at most
+# of the time left, what one path's planning may take at most: a first path that is not found
+# in that time seldom is by another seed in the rest, one that is found usually certifies
+PATH_SHARE = 0.8
+HOLD = 0.98  # the paths' postures are held at rest within this share of the torque limits
 
 
 def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tolerances,
@@ -79,7 +83,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     plans: list[tuple[int, str, PathTimedPlan | None, str]] = []  # index, path, plan, why
     best: tuple[int, PathTimedPlan] | None = None
     phases = {"paths_s": 0.0, "path_timed_s": 0.0, "nlp_s": 0.0}
-    held = _hold_note(robot, task, limits)
+    held = "; ".join(unheld_notes(robot, task, limits))
     if held:
         say(held)
     with _deadline.until(deadline):
@@ -89,7 +93,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                 break
             t1 = time.perf_counter()
             try:
-                W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, PATH_SHARE * left))
+                W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, PATH_SHARE * left),
+                                       hold=HOLD)
             except PathNotFound as err:
                 phases["paths_s"] += time.perf_counter() - t1
                 plans.append((i, "", None, f"no collision-free path ({err})"))
@@ -204,22 +209,6 @@ def result_of_plan(problem, plan: PathTimedPlan, wall: float, **extra) -> Trajec
         message=f"verified: path-timed plan, T = {traj.duration:.6g} s on {plan.n_splines} "
                 f"splines (TOPP-RA along the collision-free path, slowed "
                 f"x{plan.slow_down:.4g} to the limits)", **extra)
-
-
-def _hold_note(robot, task, limits) -> str:
-    """Where the start or end posture cannot be held at rest within the torque limits
-    (the joint and the ratio), else ""."""
-    out = []
-    for label, q in (("start", task.start_position), ("end", task.end_position)):
-        g = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
-        lim = np.where(g > 0, limits.torque_upper, -limits.torque_lower)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(lim > 0, np.abs(g) / lim, np.where(g == 0, 0.0, np.inf))
-        j = int(np.argmax(ratio))
-        if ratio[j] > 1.0:
-            out.append(f"the {label} posture cannot be held at rest: {robot.joint_names[j]} "
-                       f"needs {ratio[j]:.3g}x its torque limit against gravity")
-    return "; ".join(out)
 
 
 def scene_time_limit(time_limit: float | None) -> float:

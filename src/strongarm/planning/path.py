@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .._deadline import expired
 from .._interrupt import interrupted, interruptible
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
@@ -346,6 +347,14 @@ class _Checker:
         self.exact = 0
         self.coef = np.zeros((self.batch.n_pairs, geo.model.njoints - 1))
         self._q_max = None
+        self.hold = None  # (model, data, lower, upper): torques that hold a posture at rest
+
+    def hold_within(self, robot, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Accept only postures the arm (with its payload) holds at rest with torques in
+        [lower, upper] (N*m)."""
+        model = robot.pinocchio_model()
+        self.hold = (model, model.createData(), np.asarray(lower, float),
+                     np.asarray(upper, float))
 
     def threshold(self, q: np.ndarray) -> float:
         if not self.padding:
@@ -354,17 +363,35 @@ class _Checker:
         return self.margin + self.padding * min(1.0, near / self.taper)
 
     def valid(self, q: np.ndarray) -> bool:
-        """No pair closer than :meth:`threshold` at q."""
+        """No pair closer than :meth:`threshold` at q (and, with a hold, the posture held
+        at rest)."""
         self.states += 1
         q = np.asarray(q, float)
-        return bool(self.batch.first_collision(q[None], self.threshold(q))[0] < 0)
+        if self.batch.first_collision(q[None], self.threshold(q))[0] >= 0:
+            return False
+        return self.hold is None or self._held(q)
 
     def valid_many(self, Q: np.ndarray) -> np.ndarray:
         """:meth:`valid` at every row of Q, in one call."""
         Q = np.atleast_2d(np.asarray(Q, float))
         self.states += len(Q)
-        thr = np.array([self.threshold(q) for q in Q]) if self.padding else self.margin
-        return self.batch.first_collision(Q, thr) < 0
+        thr = self.margin
+        if self.padding:
+            near = np.min([np.linalg.norm(Q - e, axis=1) for e in self.ends], axis=0) \
+                if self.ends else np.full(len(Q), np.inf)
+            thr = self.margin + self.padding * np.minimum(1.0, near / self.taper)
+        ok = self.batch.first_collision(Q, thr) < 0
+        if self.hold is not None:
+            ok &= np.array([self._held(q) for q in Q])
+        return ok
+
+    def _held(self, q: np.ndarray) -> bool:
+        """The arm with its payload can be held at rest at q within the hold limits."""
+        import pinocchio as pin
+
+        model, data, lower, upper = self.hold
+        g = pin.computeGeneralizedGravity(model, data, q)
+        return bool(np.all((g <= upper) & (g >= lower)))
 
     def closest(self, q: np.ndarray) -> tuple[float, int]:
         """Smallest exact distance at q (negative: penetration depth) and its pair (index
@@ -443,10 +470,22 @@ class _Ompl:
         def valid(state) -> bool:
             return checker.valid(np.array(state[0:dof]))
 
+        class Motions(ob.MotionValidator):
+            """A motion's postures every ``resolution`` rad, checked in one compiled call
+            (OMPL's discrete validator calls back into Python once per posture)."""
+
+            def checkMotion(self, s1, s2, *last) -> bool:
+                a, b = np.array(s1[0:dof]), np.array(s2[0:dof])
+                n = max(1, math.ceil(float(np.linalg.norm(b - a)) / resolution))
+                return bool(checker.valid_many(a + (np.arange(1, n + 1) / n)[:, None]
+                                               * (b - a)).all())
+
         self.si.setStateValidityChecker(valid)
         # OMPL's resolution is a fraction of the space's extent (largest distance in it)
         self.si.setStateValidityCheckingResolution(
             min(1.0, resolution / self.space.getMaximumExtent()))
+        self._motions = Motions(self.si)  # kept: OMPL holds it by reference
+        self.si.setMotionValidator(self._motions)
         self.si.setup()
 
     def state(self, q: np.ndarray):
@@ -460,7 +499,7 @@ class _Ompl:
 
     def ptc(self, deadline: float):
         return self.ob.PlannerTerminationCondition(
-            lambda: time.perf_counter() > deadline or interrupted())
+            lambda: time.perf_counter() > deadline or interrupted() or expired())
 
     def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: float):
         """An OMPL path qa -> qb, or None (no exact solution by the deadline)."""
@@ -504,7 +543,8 @@ class _Ompl:
 @interruptible
 def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIME_LIMIT,
               seed: int = 0, margin: float | None = None, resolution: float = RESOLUTION,
-              padding: float = PADDING, simplify: bool = True) -> JointPath:
+              padding: float = PADDING, simplify: bool = True,
+              hold: float | None = None) -> JointPath:
     """A collision-free joint path from ``start`` to ``goal`` (see the module docstring).
 
     Parameters
@@ -534,6 +574,11 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         :data:`PADDED_SHARE` of the time limit, then without (``notes`` say so).
     simplify : bool
         Shorten the planner's path (OMPL's shortcutting).
+    hold : float, optional
+        Accept only postures that the arm, with its payload, holds at rest within this
+        share of ``limits``' torque limits (gravity alone; e.g. 0.98): a path along which
+        slowing down always meets the torque limits (:mod:`strongarm.planning.pathtimed`).
+        Ignored where the start or goal itself cannot be held so.
 
     Returns
     -------
@@ -564,6 +609,11 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
     with _phase(phases, "setup") as ph:
         checker = ph.checker = _Checker(robot, scene, margin, padding, ends=(q0, q1))
         checker.prepare(np.vstack([lo, hi]))
+        if hold is not None and limits is not None:
+            lower, upper = hold * limits.torque_lower, hold * limits.torque_upper
+            checker.hold_within(robot, lower, upper)
+            if not (checker._held(q0) and checker._held(q1)):
+                checker.hold = None  # the ends themselves need more: no hold asked
         for label, q in (("start", q0), ("goal", q1)):
             d, k = checker.closest(q)
             if d < checker.margin:
@@ -661,7 +711,7 @@ def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
             bad = checker.polyline(Q)
             if not bad:
                 return Q, repairs
-            if round_ == REPAIRS or time.perf_counter() > deadline:
+            if round_ == REPAIRS or time.perf_counter() > deadline or expired():
                 break
             step = resolution / 2 ** (round_ + 2)
             fine = _Ompl(checker, lo, hi, step)

@@ -248,6 +248,9 @@ class GeometryBatch:
                 self.obstacle[body.objects] = True
         self.queries = 0
         self._pairs32 = None
+        if self.compiled:
+            self._impl.set_spheres(np.ascontiguousarray(self.centre),
+                                   np.ascontiguousarray(self.radius))
 
     @property
     def n_obj(self) -> int:
@@ -333,8 +336,9 @@ class GeometryBatch:
         than ``threshold`` (m; one value, or one per posture), or -1: world boxes first,
         then the hull layer, then, where a hull is hit, the mesh itself (:attr:`meshed`)."""
         Qf = self._Q(Q)
-        thr = np.ascontiguousarray(np.broadcast_to(np.asarray(threshold, float), Qf.shape[1]))
-        if not np.all(np.isfinite(thr)):
+        thr = np.full(Qf.shape[1], threshold, float) if np.ndim(threshold) == 0 else \
+            np.ascontiguousarray(threshold, float)
+        if not np.isfinite(thr).all():
             raise ValueError("threshold must be finite")
         self.queries += Qf.shape[1]
         if self._pairs32 is None:
