@@ -118,10 +118,14 @@ def test_plan_without_payload_or_unverified_is_refused(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_ur5_example_tracking(tmp_path, capsys):
-    """The UR5 plan (solved once, two starts) at 0, 5, 10, 20 % extra payload."""
+    """The UR5 plan (optimised: two NLP starts after the path-timed plan) at 0, 5, 10,
+    20 % extra payload. (The path-timed plan alone holds the part at 98 % of a limit along
+    its path: 5 % more and the arm falls whatever the mass error beyond, so the errors stop
+    growing.)"""
     result = tmp_path / "ur5.json"
     assert main(["solve", str(EXAMPLES / "ur5_payload.toml"), "--starts", "2", "--jobs", "1",
-                 "--no-progress", "--out", str(result)]) == 0
+                 "--improve", "--time-limit", "300", "--no-progress", "--out",
+                 str(result)]) == 0
     errs = []
     for e in ERRORS:
         out = tmp_path / f"tr{e:g}.json"

@@ -35,10 +35,13 @@ def register(sub) -> None:
     add_pose_args(p)
     p.add_argument("--payload-frame", help="frame carrying the payload: the built-in arm "
                                            "carries it at the tip; URDF arms say it in a spec")
-    p.add_argument("--method", choices=("nlp", "bisect"), default="nlp",
-                   help="nlp (default): maximise the mass over knots, T and mass in one "
-                        "optimisation per start; bisect: bisection on the mass, one "
-                        "feasibility search per probe")
+    p.add_argument("--method", choices=("nlp", "bisect", "path"), default=None,
+                   help="nlp (default without a scene): maximise the mass over knots, T and "
+                        "mass in one optimisation per start; bisect: bisection on the mass, "
+                        "one feasibility search per probe; path (default for a URDF arm in "
+                        "a scene): bisection on the mass, each probe a request in the scene "
+                        "at that mass (collision-free paths the part can be held along, "
+                        "timed, slowed and certified)")
     p.add_argument("--durations", metavar="LIST",
                    help="trade-off curve: upper bounds on T, comma separated, in s or as "
                         "multiples of the unloaded time-optimal T with an x suffix "
@@ -142,6 +145,11 @@ def cmd_payload(args: argparse.Namespace) -> int:
     if not (np.isfinite(max_duration) and max_duration > 0.02):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
     durations = None
+    if args.method is None:  # a URDF arm in a scene: the path-timed bisection
+        in_clutter = getattr(robot, "urdf_path", None) is not None and (
+            spec is not None and spec.scene is not None or _scene_asked(args))
+        args.method = "path" if in_clutter and args.durations is None \
+            and args.around is None else "nlp"
     if args.durations is not None:
         if args.method != "nlp":
             raise InputError("--durations needs --method nlp")
@@ -181,6 +189,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
             data["curve_time_optimal_note"] = curve.time_optimal_note
     ratio = "null (static capacity is 0)" if res.ratio is None else f"{res.ratio:.3f}"
     how = ("payload mass as a decision variable" if args.method == "nlp"
+           else f"bisection on path-timed plans in the scene, resolution "
+                f"{100 * res.resolution:g} %" if args.method == "path"
            else f"bisection, resolution {100 * res.resolution:g} %")
     print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)")
     print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}"
@@ -259,3 +269,8 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
         write_json(args.out, data)
         print(f"{'result':<18} {args.out}")
     return 0 if data["success"] else EXIT_NOT_FOUND
+
+
+def _scene_asked(args) -> bool:
+    """Whether the command line itself gives a scene (floor, boxes, spheres, MoveIt)."""
+    return any(getattr(args, k, None) for k in ("floor", "box", "sphere", "moveit_scene"))

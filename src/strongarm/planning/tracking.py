@@ -273,11 +273,17 @@ def _inverse_dynamics(robot: RobotModel):
 
 def _pieces(traj, breaks: np.ndarray) -> list[np.ndarray]:
     """Per interval between ``breaks`` (which include every knot), the plan as a cubic in
-    the local time ``tau = t - a``: rows q(a), qd(a), qdd(a), jerk (constant there)."""
+    the local time ``tau = t - a``: (4, 3 dof), the coefficients of tau^0..3 in q, qd and
+    qdd side by side (the jerk is constant there)."""
     a, b = breaks[:-1], breaks[1:]
     q, qd, qdd = traj.states(a)
     jerk = traj.evaluate(0.5 * (a + b), 3)
-    return [np.stack([q[i], qd[i], qdd[i], jerk[i]]) for i in range(a.size)]
+    z = np.zeros_like(q[0])
+    # rows: powers 0..3 of tau; columns: q, qd, qdd
+    return [np.array([np.concatenate([q[i], qd[i], qdd[i]]),
+                      np.concatenate([qd[i], qdd[i], jerk[i]]),
+                      np.concatenate([0.5 * qdd[i], 0.5 * jerk[i], z]),
+                      np.concatenate([jerk[i] / 6.0, z, z])]) for i in range(a.size)]
 
 
 def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -> dict:
@@ -288,9 +294,10 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     sat = _saturation(plan.limits)
 
     def desired(c, tau):
-        q = c[0] + tau * (c[1] + tau * (0.5 * c[2] + tau * c[3] / 6.0))
-        qd = c[1] + tau * (c[2] + 0.5 * tau * c[3])
-        return q, qd, c[2] + tau * c[3]
+        # c: (4, 3 dof), the powers of tau to q, qd, qdd at once (one small product: the
+        # right-hand side runs some 10,000 times)
+        out = np.array([1.0, tau, tau * tau, tau * tau * tau]) @ c
+        return out[:dof], out[dof:2 * dof], out[2 * dof:]
 
     def command(c, tau, q, qd):
         qa, qda, qdda = desired(c, tau)

@@ -106,8 +106,11 @@ class PayloadResult:
         }
 
 
-METHODS = ("nlp", "bisect")
+METHODS = ("nlp", "bisect", "path")
 POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they ended
+# s per probe of the "path" method: a mass the paths can carry is certified in a second or
+# two, one they cannot is given up after this (a few paths tried)
+PROBE_TIME_LIMIT = 4.0
 
 
 def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
@@ -149,11 +152,15 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
     progress : bool or callable
         Report each stage or probe (``True``: on stderr; a callable receives the
         messages; :mod:`strongarm.progress`).
-    method : {"nlp", "bisect"}
+    method : {"nlp", "bisect", "path"}
         ``"nlp"``: the payload mass joins the knots and T as a decision variable and is
         maximised (one optimisation per start, warm-started from feasible unloaded
         trajectories). ``"bisect"``: bracketing then bisection on the mass, one
-        feasibility search per probe.
+        feasibility search per probe. ``"path"`` (a URDF arm in a scene): bisection on
+        the mass up to what the end postures can hold at rest, each probe a request in
+        clutter at that mass (:func:`strongarm.planning.anytime.solve_in_clutter`:
+        paths whose postures hold the part at rest, timed under the torque limits with
+        it, slowed and certified) -- fast, and every probe's answer is certified.
     init : {"seeded", "random", "continuation"}
         Initialisation of the unloaded time problem (``"nlp"``).
     scene : Scene, optional
@@ -175,6 +182,9 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     if not (np.isfinite(max_mass) and max_mass > 0):
         raise ValueError(f"max_mass must be finite and > 0 kg, got {max_mass}")
+    if method == "path":
+        return _max_payload_paths(robot, task, limits, n_splines, options, solver, seed,
+                                  jobs, resolution, max_mass, progress)
     if method == "nlp":
         return _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
                                 jobs, resolution, max_mass, progress, init)
@@ -280,6 +290,69 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
                 "straight path), so the ratio is null")
     return PayloadResult(m, float(cap), _ratio(m, cap), why, resolution, res, probes,
                          time.perf_counter() - t0, msg)
+
+
+def end_capacity(robot: RobotModel, task: Task, limits: Limits) -> tuple[float, str]:
+    """The heaviest payload (kg) both end postures can hold at rest (gravity alone within
+    the torque limits), and which end and joint bind it."""
+    from ..model.limits import holding_ratios
+
+    best, why = np.inf, "no joint is loaded by the payload at the end postures"
+    for label, q in (("start", task.start_position), ("end", task.end_position)):
+        g0 = with_payload_mass(robot, 0.0).gravity_torque(q)
+        g1 = with_payload_mass(robot, 1.0).gravity_torque(q) - g0  # N*m per kg
+        if np.any(holding_ratios(with_payload_mass(robot, 0.0), limits, q) > 1.0):
+            return 0.0, f"the unloaded arm cannot hold the {label} posture at rest"
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m = np.minimum(np.where(g1 > 1e-12, (limits.torque_upper - g0) / g1, np.inf),
+                           np.where(g1 < -1e-12, (limits.torque_lower - g0) / g1, np.inf))
+        j = int(np.argmin(m))
+        if m[j] < best:
+            best = float(m[j])
+            why = f"{robot.joint_names[j]} holds at most {best:.4g} kg at the {label} posture"
+    return best, why
+
+
+def _max_payload_paths(robot, task, limits, n_splines, options, solver, seed, jobs,
+                       resolution, max_mass, progress) -> PayloadResult:
+    """Bisection on the mass, each probe a request in clutter (see :func:`max_payload`)."""
+    t0 = time.perf_counter()
+    cap, why = static_capacity(robot, task, limits)
+    ends, ends_why = end_capacity(robot, task, limits)
+    top = min(ends, max_mass)
+    probes: list[dict] = []
+    best: dict = {}
+    say = reporter(progress)
+
+    def feasible(m: float) -> bool:
+        pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
+        res = solve(pb, jobs=jobs, solver=solver, seed=seed, time_limit=PROBE_TIME_LIMIT)
+        probes.append({"mass_kg": m, "success": bool(res.success),
+                       "duration": res.duration if res.success else None,
+                       "plan": res.get("plan_kind"), "wall_time_s": res.wall_time_s})
+        say(f"payload {m:.6g} kg: " + (f"certified, T = {res.duration:.4f} s" if res.success
+                                        else "no certified plan"))
+        if res.success and m >= best.get("m", -1.0):
+            best["m"], best["res"] = m, res
+        return bool(res.success)
+
+    lo, hi = 0.0, top
+    if not feasible(0.0):
+        return PayloadResult(0.0, cap, _ratio(0.0, cap), why, resolution, None, probes,
+                             time.perf_counter() - t0,
+                             "no verified trajectory even without payload")
+    if np.isfinite(top) and top > 0 and feasible(top * (1.0 - 1e-6)):
+        lo = hi = top * (1.0 - 1e-6)
+    while np.isfinite(hi) and hi - lo > resolution * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    m = best["m"]
+    msg = (f"largest verified payload {m:.4g} kg (bisection on the mass, each probe a "
+           f"path-timed request in the scene; {ends_why})")
+    if m < hi:
+        msg += f"; {hi:.4g} kg found no certified plan"
+    return PayloadResult(float(m), float(cap), _ratio(m, cap), why, resolution, best["res"],
+                         probes, time.perf_counter() - t0, msg)
 
 
 def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed, jobs,

@@ -18,6 +18,11 @@ import numpy as np
 Array = np.ndarray
 
 
+# the dynamics' CasADi functions per robot description (a URDF arm read again, as every
+# spec of a warm process's requests does, or with another payload mass and back)
+_DYNAMICS: dict = {}
+
+
 class RobotModel(ABC):
     """A serial robot arm described by its inverse dynamics.
 
@@ -32,19 +37,35 @@ class RobotModel(ABC):
         if len(set(self.joint_names)) != len(self.joint_names):
             raise ValueError(f"joint names must be unique, got {self.joint_names}")
         self.gravity = np.asarray(gravity, dtype=float).reshape(3)
+        key = self._dynamics_key()
+        built = _DYNAMICS.get(key) if key is not None else None
+        if built is None:
+            built = self._dynamics_functions()
+            if key is not None:
+                if len(_DYNAMICS) > 256:
+                    _DYNAMICS.clear()
+                _DYNAMICS[key] = built
+        self._id, self._mass, self._bias, self._fd = built
+        self._maps: dict[int, ca.Function] = {}
+
+    def _dynamics_key(self):
+        """What the dynamics depend on, for robots built again with the same description
+        (the functions are shared then); None: not shared."""
+        return None
+
+    def _dynamics_functions(self) -> tuple[ca.Function, ...]:
+        """Inverse dynamics, mass matrix, bias and forward dynamics as CasADi functions."""
         n = self.dof
         q, qd, qdd = (ca.SX.sym(s, n) for s in ("q", "qd", "qdd"))
         tau = self._inverse_dynamics_expr(q, qd, qdd)
-        self._id = ca.Function("inverse_dynamics", [q, qd, qdd], [tau],
-                               ["q", "qd", "qdd"], ["tau"])
+        id_ = ca.Function("inverse_dynamics", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"])
         mass = ca.jacobian(tau, qdd)  # exact: tau is affine in qdd
         bias = ca.substitute(tau, qdd, ca.DM.zeros(n))
-        self._mass = ca.Function("mass_matrix", [q], [ca.substitute(mass, qd, ca.DM.zeros(n))])
-        self._bias = ca.Function("bias", [q, qd], [bias])
+        mass_f = ca.Function("mass_matrix", [q], [ca.substitute(mass, qd, ca.DM.zeros(n))])
+        bias_f = ca.Function("bias", [q, qd], [bias])
         tau_in = ca.SX.sym("tau", n)
         qdd_fd = ca.solve(ca.substitute(mass, qd, ca.DM.zeros(n)), tau_in - bias)
-        self._fd = ca.Function("forward_dynamics", [q, qd, tau_in], [qdd_fd])
-        self._maps: dict[int, ca.Function] = {}
+        return id_, mass_f, bias_f, ca.Function("forward_dynamics", [q, qd, tau_in], [qdd_fd])
 
     # ------------------------------------------------------------------ interface
     @property

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import math
+import os
 import site
 import sys
 from collections.abc import Callable, Mapping, Sequence
@@ -411,6 +412,15 @@ class URDFRobot(RobotModel):
         return pin.Model(self._model if with_payload else self._model_bare)
 
     # ------------------------------------------------------------------ dynamics
+    def _dynamics_key(self):
+        """The URDF file (and when it last changed), joints, locked positions, payload,
+        gravity: all the dynamics depend on."""
+        try:
+            stamp = os.stat(self.urdf_path).st_mtime_ns
+        except OSError:
+            return None
+        return (repr(self._init_args), stamp, tuple(self.gravity.tolist()))
+
     def _inverse_dynamics_expr(self, q, qd, qdd):
         """Recursive Newton-Euler algorithm (Featherstone), joint-frame spatial algebra."""
         joints = self._joints
@@ -478,6 +488,8 @@ class URDFRobot(RobotModel):
         data = model.createData()
 
         def aba(q, qd, tau):
+            if isinstance(q, np.ndarray) and q.ndim == 1:  # the ODE's hot path: no copies in
+                return pin.aba(model, data, q, qd, np.asarray(tau, dtype=float)).copy()
             q, qd, tau = (np.asarray(a, dtype=float) for a in (q, qd, tau))
             if q.ndim == 1:
                 return pin.aba(model, data, q, qd, tau).copy()

@@ -31,6 +31,7 @@ constant. The cost therefore grows with the pairs that come near, not with the c
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -108,6 +109,11 @@ def _hull_excess(mesh, hull) -> float:
     return float(worst)
 
 
+# per mesh (its vertices and triangle count): hull, sphere, excess, triangles -- the same
+# meshes come back with every scene a process plans in (a warm world's robot)
+_MESHES: dict[str, tuple] = {}
+
+
 def object_shapes(geometry) -> list[ObjectShape]:
     """The measured shape of every object of a Pinocchio ``GeometryModel``.
 
@@ -131,17 +137,21 @@ def object_shapes(geometry) -> list[ObjectShape]:
             continue
         if isinstance(g, coal.BVHModelBase):
             V = np.asarray(g.vertices(), float)
-            c = 0.5 * (V.min(axis=0) + V.max(axis=0))
-            r = float(np.max(np.linalg.norm(V - c, axis=1)))
-            g.buildConvexHull(True, "Qt")
-            hull = g.convex
-            excess = _hull_excess(g, hull)
-            convex = excess <= CONVEX_TOL
-            tris = None if convex else V[np.array(
-                [[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
-                int)]
-            out.append(ObjectShape(hull, None if convex else g, joint, c, r, excess, tris,
-                                   bvh=True))
+            key = hashlib.sha1(V.tobytes() + np.int64(g.num_tris).tobytes()).hexdigest()
+            known = _MESHES.get(key)
+            if known is None:  # the hull, its excess, the triangles: once per mesh
+                c = 0.5 * (V.min(axis=0) + V.max(axis=0))
+                r = float(np.max(np.linalg.norm(V - c, axis=1)))
+                g.buildConvexHull(True, "Qt")
+                hull = g.convex
+                excess = _hull_excess(g, hull)
+                tris = None if excess <= CONVEX_TOL else V[np.array(
+                    [[t[0], t[1], t[2]] for t in (g.tri_indices(i) for i in range(g.num_tris))],
+                    int)]
+                known = _MESHES[key] = (hull, c, r, excess, tris)
+            hull, c, r, excess, tris = known
+            out.append(ObjectShape(hull, None if excess <= CONVEX_TOL else g, joint, c, r,
+                                   excess, tris, bvh=True))
             continue
         if isinstance(g, coal.Box):
             r = float(np.linalg.norm(g.halfSide))
