@@ -14,7 +14,8 @@ ROOT = Path(strongarm.__file__).parent
 # src/strongarm/ is one layer (../shared/design/layout.md); baselines/ and display/ are
 # siblings and may not import each other.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("shared", ("errors", "defaults", "progress", "_pool", "_interrupt", "_blas")),
+    ("shared", ("errors", "defaults", "progress", "_pool", "_interrupt", "_blas", "_native",
+                "_deadline")),
     ("model", ("model",)),
     ("nlp", ("nlp",)),
     ("files", ("files",)),
@@ -27,7 +28,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
 ]
 SIBLINGS = {frozenset({"baselines", "display"})}
 SHARED_TOP = {"__init__.py", "py.typed", "errors.py", "defaults.py", "progress.py", "_pool.py",
-              "_interrupt.py", "_blas.py"}
+              "_interrupt.py", "_blas.py", "_native.py", "_deadline.py"}
 
 
 def _modules() -> dict[str, Path]:

@@ -181,13 +181,13 @@ class GeometryBatch:
 
     Attributes
     ----------
-    shapes : list of strongarm.model.scene.exact.ObjectShape
+    shapes : list of strongarm.model.scene.shapes.ObjectShape
         Per object: its hull or primitive, its mesh if not convex, its bounding sphere.
     pair_row, pair_a, pair_b : ndarray of int
         Every checked object pair: its body pair (index into ``geo.pairs``) and objects.
     convex : ndarray of bool
         Per object pair: both objects are measured exactly by the hull layer (primitives, or
-        meshes whose hull lies within :data:`~strongarm.model.scene.exact.CONVEX_TOL`).
+        meshes whose hull lies within :data:`~strongarm.model.scene.shapes.CONVEX_TOL`).
     meshed : ndarray of bool
         Per object pair: one of them is a mesh (the hull layer gives a lower bound, the
         exact layer the distance).
@@ -200,7 +200,7 @@ class GeometryBatch:
     def __init__(self, geo, native: bool | None = None):
         import pinocchio as pin
 
-        from .exact import object_shapes
+        from .shapes import object_shapes
 
         self.geo = geo
         self.model = geo.model
