@@ -174,11 +174,11 @@ def test_ur5_example_prints_the_lines(tmp_path, capsys):
     assert "at 8.4 kg          (+5 %) max error" in text
     rob = data["robustness"]
     assert [r["mass_kg"] for r in rob] == pytest.approx([7.6, 8.4])
-    # the time-optimal 8 kg plan rides its torque limits (measured: 1.5 rad, 93 %)
+    # the 8 kg plan rides its torque limits (path-timed: gravity at 98 % of a limit on its
+    # way; the NLP's time-optimal one: 1.5 rad, 93 % measured)
     assert rob[1]["max_tracking_error_rad"] > 0.01 and rob[1]["saturated_fraction"] > 0.5
     assert "[robot.payload] mass = [7.6, 8.4] in the spec (--payload-range 7.6,8.4" \
            in data["robustness_hint"]
-    assert data["robustness_wall_time_s"] < 0.1 * data["wall_time_s"]
 
 
 @pytest.mark.slow

@@ -106,3 +106,17 @@ def progress_bar(total: int, label: str, enabled: bool = True):
     with Progress(*columns, transient=False) as p:
         task = p.add_task(label, total=total, ok=0)
         yield _Bar(p, task)
+
+
+def every(seconds: float, say: Callable[[str], None]) -> Callable[[str], None]:
+    """``say``, but at most once per ``seconds`` (the first message always): for loops that
+    would report each of thousands of iterations."""
+    last = [-float("inf")]
+
+    def throttled(text: str) -> None:
+        now = time.monotonic()
+        if now - last[0] >= seconds:
+            last[0] = now
+            say(text)
+
+    return throttled

@@ -105,6 +105,12 @@ class NLPSolver:
                 "error_on_fail": False}
             self._solver = ca.nlpsol("strongarm_sqp", "sqpmethod", problem.nlp(), settings)
 
+    def monitor(self, fn) -> None:
+        """Call ``fn(iteration, worst violation, objective)`` at each SQP iteration (None:
+        stop); the other methods report nothing."""
+        if self._sqp is not None:
+            self._sqp.monitor = fn
+
     @property
     def warm_starts_duals(self) -> bool:
         """Whether passing the previous multipliers helps (the SQP's Hessian uses them)."""

@@ -200,6 +200,7 @@ class ElasticSQP:
         self.settings = settings or SQPSettings()
         self.verbose = verbose
         self.last_qp_flag = 0
+        self.monitor = None  # (iteration, worst violation, objective) -> None, each iteration
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -451,6 +452,8 @@ class ElasticSQP:
                     status = "trust region collapsed"
                     break
             history.append((viol, f))
+            if self.monitor is not None:  # where the iteration is (strongarm.progress)
+                self.monitor(it, viol, f)
             k = cfg.flat_iterations
             if (k is not None and viol <= self.constr_viol_tol and len(history) > k
                     and history[-1 - k][0] <= self.constr_viol_tol

@@ -59,8 +59,10 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     tolerances : Tolerances
     progress : bool or callable
         Where the phases are said.
-    time_limit : float
-        Seconds for the whole request (from ``t0``).
+    time_limit : float or None
+        Seconds for the whole request (from ``t0``); None: the paths get
+        :data:`strongarm.defaults.SCENE_TIME_LIMIT`, and the NLP, when no path gave a
+        certified plan, no limit.
     improve : bool
         Spend the time left after the first certified plan on the NLP.
     t0 : float
@@ -77,6 +79,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
 
     say = reporter(progress)
     tol = tolerances or Tolerances()
+    given = time_limit is not None  # else: the paths get the default, the NLP no limit
+    time_limit = scene_time_limit(time_limit)
     deadline = _deadline.now() + max(0.0, time_limit - (time.perf_counter() - t0))
     robot, task, limits = problem.robot, problem.task, problem.limits
     scene = problem.options.scene
@@ -113,14 +117,17 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             if pt.certified:
                 best = (i, pt)
                 break
-        nlp = None
+    nlp = None
+    nlp_deadline = deadline if given or best is not None else None  # a fallback: unbounded
+    with _deadline.until(nlp_deadline):
         if (improve or best is None) and _deadline.remaining() > 0 and (starts or best):
             t3 = time.perf_counter()
-            say(f"optimising with the NLP ({max(problem.n_splines)} splines) for the "
-                f"{_deadline.remaining():.1f} s left" + (f" (T = {best[1].duration:.4g} s to "
-                                                          "beat)" if best else ""))
+            left = (f"for the {_deadline.remaining():.1f} s left" if nlp_deadline is not None
+                    else "(no path-timed plan: without a time limit)")
+            say(f"optimising with the NLP ({max(problem.n_splines)} splines) {left}"
+                + (f" (T = {best[1].duration:.4g} s to beat)" if best else ""))
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",
-                             seed=seed, deadline=deadline)
+                             seed=seed, deadline=nlp_deadline, progress=bool(progress))
             guesses = []
             if best is not None:  # the path-timed plan's shape with the problem's splines
                 traj = best[1].trajectory
@@ -137,7 +144,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             say(f"NLP: {nlp.message}")
     wall = time.perf_counter() - t0
     res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held)
-    res["anytime"] = {"time_limit_s": float(time_limit), "improve": bool(improve),
+    res["anytime"] = {"time_limit_s": float(time_limit) if given else None,
+                      "paths_time_limit_s": float(time_limit), "improve": bool(improve),
                       "paths": [{"index": i, "path": how, "why": why,
                                  "certified": bool(pt is not None and pt.certified),
                                  "duration_s": (pt.duration if pt is not None and pt.certified

@@ -32,6 +32,7 @@ INITS = ("seeded", "random", "continuation")
 START_KINDS = ("random", "continuation", "path")
 CONTINUATION_FACTORS = (2.0, 1.5, 1.2)
 KNOT_RANGE = np.pi  # paper §3.2.3: knots uniform in [-pi, pi] rad
+PROGRESS_EVERY = 5.0  # s between a start's progress lines
 INITIAL_DURATION = 1.0  # s
 
 
@@ -46,6 +47,7 @@ class StartSpec:
     seed: int = 0
     torque_scale: float = 1.0
     deadline: float | None = None  # strongarm._deadline.now() value: starts stop there
+    progress: bool = False  # each start says its phase on stderr (every few seconds)
 
     def __post_init__(self):
         if self.init not in START_KINDS:  # "seeded" runs its starts as one of these
@@ -103,8 +105,20 @@ def _run_one(spec: StartSpec, index: int, x0: np.ndarray | None, as_is: bool) ->
     elif x0 is None:
         x0 = initial_guess(problem, spec.seed, index)
     cont = CONTINUATION_FACTORS if spec.init == "continuation" else ()
-    out = optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
-                         torque_scale=spec.torque_scale)
+    say = None
+    if spec.progress:
+        from ..progress import every, reporter
+
+        say = every(PROGRESS_EVERY, reporter(True))
+        if note:
+            reporter(True)(f"start {index}: {note}; the NLP next")
+        solver.monitor(lambda it, viol, f: say(f"start {index}: NLP iteration {it}, worst "
+                                               f"violation {viol:.3g}, objective {f:.5g}"))
+    try:
+        out = optimise_start(problem, solver, x0, index, spec.tolerances, continuation=cont,
+                             torque_scale=spec.torque_scale, say=say)
+    finally:
+        solver.monitor(None)
     if note:
         out.family, out.status = "path", f"{out.status} ({note})"
     if as_is and not out.feasible:

@@ -80,11 +80,13 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         starts. Kept in the result as ``result["budget"]``.
     time_limit : float, optional
         Seconds the whole request may take (> 0). For a URDF arm in a scene with
-        ``init="seeded"`` the default is :data:`strongarm.defaults.SCENE_TIME_LIMIT` (10 s),
-        and the request is anytime (:mod:`strongarm.planning.anytime`): the first
-        certified plan comes from a collision-free path timed under the limits, without
-        optimisation; elsewhere there is no limit unless one is given (the NLP's
-        iterations stop at it, keeping their best feasible point).
+        ``init="seeded"``, a minimum-time task from rest to rest with one payload and no
+        lines or vias (:func:`path_timed_applies`), the request is anytime
+        (:mod:`strongarm.planning.anytime`): the first certified plan comes from a
+        collision-free path timed under the limits, without optimisation, within
+        :data:`strongarm.defaults.SCENE_TIME_LIMIT` (10 s) unless a limit is given; if none
+        certifies, the NLP follows (within the given limit, else unbounded, as elsewhere:
+        the NLP's iterations stop at a limit, keeping their best feasible point).
     improve : bool
         In a scene: after the first certified plan, spend the rest of ``time_limit``
         minimising T with the NLP (the lower certified T is returned). Default
@@ -121,17 +123,30 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     if time_limit is not None and not (isinstance(time_limit, int | float)
                                        and math.isfinite(time_limit) and time_limit > 0):
         raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
-    if _path_starts(problem, init) and seeds is None and not guesses:
-        from .anytime import scene_time_limit, solve_in_clutter
+    if _path_starts(problem, init) and seeds is None and not guesses and path_timed_applies(
+            problem):
+        from .anytime import solve_in_clutter
 
         return solve_in_clutter(problem, starts=int(starts), seed=seed, jobs=jobs,
                                 solver=solver or SolverOptions(), tolerances=tolerances,
-                                progress=progress, time_limit=scene_time_limit(time_limit),
+                                progress=progress, time_limit=time_limit,
                                 improve=bool(improve), t0=t0, budget=budget)
     at = None if time_limit is None else _deadline.now() + time_limit
     with _deadline.until(at):
         return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
                               guesses, transcription, seeds, budget=budget)
+
+
+def path_timed_applies(problem: TrajectoryProblem) -> bool:
+    """Whether a plan timed along a collision-free path can answer ``problem``: minimum
+    time for one payload, from rest to rest, with no straight lines or via points (a path
+    in joint space meets neither exactly). Else the NLP plans it alone."""
+    task, opt = problem.task, problem.options
+    at_rest = not (np.any(task.start_velocity) or np.any(task.end_velocity) or any(
+        a is not None and np.any(a) for a in (task.start_acceleration, task.end_acceleration)))
+    return (opt.objective == "time" and problem.payload_range is None and not problem.effort
+            and not problem.payload and at_rest and task.retreat is None
+            and task.approach is None and not task.via)
 
 
 def _path_starts(problem: TrajectoryProblem, init: str) -> bool:

@@ -50,7 +50,7 @@ class StartOutcome:
 def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray,
                    index: int = 0, tolerances: Tolerances | None = None,
                    continuation: Sequence[float] = (), max_refinements: int = 8,
-                   torque_scale: float = 1.0) -> StartOutcome:
+                   torque_scale: float = 1.0, say=None) -> StartOutcome:
     """Solve from one initial guess, then refine until limits hold between samples.
 
     Parameters
@@ -72,6 +72,8 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
         Rounds of "add the violating times as constraint points and re-solve".
     torque_scale : float
         Factor on the torque limits of the final solve (1: the problem's limits).
+    say : callable, optional
+        Receives where the start is (checking between the points, each refinement round).
     """
     tol = tolerances or Tolerances()
     t0 = time.perf_counter()
@@ -106,6 +108,9 @@ def optimise_start(problem: TrajectoryProblem, solver: NLPSolver, x0: np.ndarray
     while raw.converged:
         if expired():  # the request's time limit: what is converged is kept and checked
             break
+        if say is not None:
+            say(f"start {index}: NLP converged (T = {problem.duration_of(raw.x):.4g} s); "
+                f"checking between the points, refinement round {refinements}")
         check = check_limits(problem, raw.x, tol, torque_scale, quick=True)
         viol = check.max_violation
         if viol <= tol.limit_rel or refinements >= max_refinements:
