@@ -25,5 +25,5 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_solvers.py
 
-docs: $(STAMP)  # the API reference, from the numpydoc docstrings, in docs/api/
-	$(PY) -m pdoc --docformat numpy -o docs/api strongarm
+docs: $(STAMP)  # the manual (MkDocs, no network needed) in site/: open site/index.html
+	$(PY) -m mkdocs build --strict
