@@ -17,7 +17,7 @@ demo: $(STAMP)
 		--samples 2001 --out t1.json --plot t1.png
 
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist loadfile
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
