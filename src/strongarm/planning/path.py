@@ -757,8 +757,37 @@ def _defaults(robot, value, kind: str) -> tuple[np.ndarray, bool]:
     return np.where(free, base, v), bool(free.any())
 
 
+def _toppra():
+    """toppra, imported without matplotlib.pyplot: two of its modules import pyplot at
+    module level for plotting helpers strongarm never calls (0.4 s of a cold request).
+    While toppra loads, ``matplotlib.pyplot`` is a stand-in that imports the real module on
+    first use; it is gone from ``sys.modules`` afterwards, so ``import matplotlib.pyplot``
+    elsewhere gets the real one."""
+    import importlib
+    import sys
+    import types
+
+    if "toppra" in sys.modules or "matplotlib.pyplot" in sys.modules:
+        import toppra
+
+        return toppra
+
+    class _LazyPyplot(types.ModuleType):
+        def __getattr__(self, name):
+            return getattr(importlib.import_module("matplotlib.pyplot"), name)
+
+    sys.modules["matplotlib.pyplot"] = _LazyPyplot("matplotlib.pyplot")
+    try:
+        import toppra
+        import toppra.algorithm  # noqa: F401 - the other module that imports pyplot
+    finally:
+        if isinstance(sys.modules.get("matplotlib.pyplot"), _LazyPyplot):
+            del sys.modules["matplotlib.pyplot"]
+    return toppra
+
+
 def _spline(W: np.ndarray):
-    import toppra
+    toppra = _toppra()
 
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
     return toppra.SplineInterpolator(s, W, bc_type="natural" if len(W) > 2 else "not-a-knot")
@@ -810,8 +839,8 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     ValueError
         If the path has zero length or TOP-RA finds no parametrisation.
     """
-    import toppra.algorithm as algo
-    import toppra.constraint as constraint
+    toppra = _toppra()
+    algo, constraint = toppra.algorithm, toppra.constraint
 
     t_start = time.perf_counter()
     W = np.atleast_2d(np.asarray(getattr(path, "waypoints", path), float))
