@@ -278,3 +278,30 @@ def test_spline_time_scaling_is_exact():
     np.testing.assert_allclose(qs, q, atol=1e-12)
     np.testing.assert_allclose(qds, qd / a, atol=1e-12)
     np.testing.assert_allclose(qdds, qdd / a**2, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_heaviest_payload_in_the_cell_is_certified_on_the_meshes(box):
+    """The payload question in clutter (method "path"): the answer's plan carries that mass
+    within the torque limits (pinocchio.rnea with the mass attached, 4001 samples) and clear
+    of the meshes (tests/mesh_reference.py), and the answer is more than the Panda's rated
+    3 kg (the end postures hold up to about 6.3 kg)."""
+    from mesh_reference import MeshReference, scene_obstacles
+
+    from strongarm.model.robots.payload import with_payload_mass
+
+    robot, task, lim, scene = box
+    ans = sa.max_payload(robot, task, lim, scene=scene, method="path", resolution=0.05,
+                         jobs=1)
+    assert ans.trajectory is not None and ans.trajectory.success, ans.message
+    m = ans.max_payload_kg
+    assert m > 3.0
+    heavy = with_payload_mass(robot, m)
+    traj = ans.trajectory.trajectory
+    t = np.linspace(0.0, traj.duration, 4001)
+    assert _grid_violation(heavy, lim, traj, t) <= 1e-6 * lim.torque_range().max()
+    ref = MeshReference(robot.urdf_path, robot.joint_names, robot.fixed_positions,
+                        scene_obstacles(scene), width=scene.width)
+    geo = arm_geometry(robot, scene)
+    ref.set_pairs([geo.pair_names(k) for k in range(len(geo.pairs))])
+    assert ref.distances(traj.states(t)[0], within=0.05).min() >= -1e-9

@@ -35,6 +35,8 @@ from .start import StartOutcome
 from .verification import Tolerances
 
 MAX_PATHS = 8  # paths tried for a path-timed plan before the NLP alone is left
+PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other planner next
+FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
 # of the time left, what one path's planning may take at most: a first path that is not found
 # in that time seldom is by another seed in the rest, one that is found usually certifies
 PATH_SHARE = 0.8
@@ -60,9 +62,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     progress : bool or callable
         Where the phases are said.
     time_limit : float or None
-        Seconds for the whole request (from ``t0``); None: the paths get
-        :data:`strongarm.defaults.SCENE_TIME_LIMIT`, and the NLP, when no path gave a
-        certified plan, no limit.
+        Seconds for the whole request (from ``t0``); None:
+        :data:`strongarm.defaults.SCENE_TIME_LIMIT`.
     improve : bool
         Spend the time left after the first certified plan on the NLP.
     t0 : float
@@ -79,7 +80,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
 
     say = reporter(progress)
     tol = tolerances or Tolerances()
-    given = time_limit is not None  # else: the paths get the default, the NLP no limit
+    given = time_limit is not None
     time_limit = scene_time_limit(time_limit)
     deadline = _deadline.now() + max(0.0, time_limit - (time.perf_counter() - t0))
     robot, task, limits = problem.robot, problem.task, problem.limits
@@ -90,40 +91,49 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     held = "; ".join(unheld_notes(robot, task, limits))
     if held:
         say(held)
+    found_any = False
     with _deadline.until(deadline):
-        for i in range(MAX_PATHS):
+        i, k = 0, 0  # the path (0: direct, i > 0 through a via posture), planner attempts
+        for _ in range(MAX_PATHS):
             left = _deadline.remaining()
             if left <= 0:
                 break
+            planner = PLANNER_ORDER[k % len(PLANNER_ORDER)]
+            share = FIRST_PLANNER_S if k == 0 else PATH_SHARE * left
             t1 = time.perf_counter()
             try:
-                W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, PATH_SHARE * left),
-                                       hold=HOLD)
+                W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, min(
+                    share, PATH_SHARE * left)), hold=HOLD, planner=planner)
             except PathNotFound as err:
                 phases["paths_s"] += time.perf_counter() - t1
                 plans.append((i, "", None, f"no collision-free path ({err})"))
-                say(f"path {i}: no collision-free path ({err})")
+                say(f"path {i}: no collision-free path with {planner} ({err}); "
+                    + ("another planner next" if len(PLANNER_ORDER) > 1 else "again"))
+                k += 1  # the same path asked of the other planner
                 continue
+            found_any = True
+            i += 1
             phases["paths_s"] += time.perf_counter() - t1
-            say(f"path {i}: {how}, found in {time.perf_counter() - t1:.2f} s; timing it "
-                "along the path with the torque limits, fitting, certifying")
+            say(f"path {i - 1}: {how}, found in {time.perf_counter() - t1:.2f} s by {planner}; "
+                "timing it along the path with the torque limits, fitting, certifying")
             t2 = time.perf_counter()
             pt = path_timed(robot, task, limits, scene, W, tolerances=tol,
                             max_duration=problem.options.max_duration,
                             deadline=time.perf_counter() + max(0.0, _deadline.remaining()))
             phases["path_timed_s"] += time.perf_counter() - t2
-            plans.append((i, how, pt, pt.summary()))
-            say(f"path {i}: {pt.summary()}")
+            plans.append((i - 1, how, pt, pt.summary()))
+            say(f"path {i - 1}: {pt.summary()}")
             if pt.certified:
-                best = (i, pt)
+                best = (i - 1, pt)
                 break
     nlp = None
-    nlp_deadline = deadline if given or best is not None else None  # a fallback: unbounded
+    nlp_deadline = deadline
     with _deadline.until(nlp_deadline):
-        if (improve or best is None) and _deadline.remaining() > 0 and (starts or best):
+        # the NLP starts from collision-free paths too: none found, none to start from
+        if (improve or best is None) and _deadline.remaining() > 0 and (starts or best) \
+                and found_any:
             t3 = time.perf_counter()
-            left = (f"for the {_deadline.remaining():.1f} s left" if nlp_deadline is not None
-                    else "(no path-timed plan: without a time limit)")
+            left = f"for the {_deadline.remaining():.1f} s left"
             say(f"optimising with the NLP ({max(problem.n_splines)} splines) {left}"
                 + (f" (T = {best[1].duration:.4g} s to beat)" if best else ""))
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",

@@ -68,6 +68,10 @@ LIMIT_SHARE = 0.98  # TOPP-RA enforces limits at grid points only: aim a little 
 SPLINE_STEP = 0.01  # rad, spacing of the spline's checked postures in time_path
 SPLINE_ROUNDS = 4  # then the polyline itself, at rest at each waypoint
 PLANNER = "RRT-Connect (OMPL)"
+# OMPL planners plan_path may use: RRT-Connect first (fastest on most MotionBenchMaker
+# problems); KPIECE's lazy bidirectional variant where RRT-Connect finds no path (under the
+# tables of table_under_pick 0013 it needs 0.3-0.7 s, RRT-Connect 0.9-4.3 s, same checker)
+PLANNERS = {"RRT-Connect": "RRTConnect", "LBKPIECE": "LBKPIECE1"}
 
 
 class PathNotFound(RuntimeError):
@@ -501,14 +505,17 @@ class _Ompl:
         return self.ob.PlannerTerminationCondition(
             lambda: time.perf_counter() > deadline or interrupted() or expired())
 
-    def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: float):
+    def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: float,
+              planner: str = "RRT-Connect"):
         """An OMPL path qa -> qb, or None (no exact solution by the deadline)."""
         from ompl import geometric as og
 
         pdef = self.ob.ProblemDefinition(self.si)
         pdef.setStartAndGoalStates(self.state(qa), self.state(qb))
-        planner = og.RRTConnect(self.si)
-        planner.setRange(RANGE)
+        name = planner
+        planner = getattr(og, PLANNERS[name])(self.si)
+        if name == "RRT-Connect":
+            planner.setRange(RANGE)
         planner.setProblemDefinition(pdef)
         planner.setup()
         status = planner.solve(self.ptc(deadline))
@@ -544,7 +551,7 @@ class _Ompl:
 def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIME_LIMIT,
               seed: int = 0, margin: float | None = None, resolution: float = RESOLUTION,
               padding: float = PADDING, simplify: bool = True,
-              hold: float | None = None) -> JointPath:
+              hold: float | None = None, planner: str = "RRT-Connect") -> JointPath:
     """A collision-free joint path from ``start`` to ``goal`` (see the module docstring).
 
     Parameters
@@ -579,6 +586,9 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         share of ``limits``' torque limits (gravity alone; e.g. 0.98): a path along which
         slowing down always meets the torque limits (:mod:`strongarm.planning.pathtimed`).
         Ignored where the start or goal itself cannot be held so.
+    planner : {"RRT-Connect", "LBKPIECE"}
+        OMPL's planner (:data:`PLANNERS`): RRT-Connect, or the lazy bidirectional KPIECE,
+        which finds passages RRT-Connect is slow in.
 
     Returns
     -------
@@ -604,6 +614,8 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         raise InputError(f"padding must be finite and >= 0 m, got {padding!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"seed must be an integer >= 0, got {seed!r}")
+    if planner not in PLANNERS:
+        raise InputError(f"planner must be one of {sorted(PLANNERS)}, got {planner!r}")
     lo, hi, notes = _bounds(robot, limits, q0, q1)
     phases: dict[str, dict] = {}
     with _phase(phases, "setup") as ph:
@@ -625,7 +637,8 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
                                  "meshes); move the posture, change the scene or allow the "
                                  "pair")
     common = dict(margin_m=checker.margin, padding_m=float(padding),
-                  resolution_rad=float(resolution), seed=int(seed), planner=PLANNER,
+                  resolution_rad=float(resolution), seed=int(seed),
+                  planner=f"{planner} (OMPL)",
                   phases=phases, notes=notes + list(checker.geo.notes), _checker=checker)
     line = np.vstack([q0, q1])
     with _phase(phases, "direct", checker):
@@ -646,20 +659,21 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
             end = time.perf_counter() + time_limit
             path = None
             if padding > 0:
-                path = ompl.solve(q0, q1, time.perf_counter() + PADDED_SHARE * time_limit)
+                path = ompl.solve(q0, q1, time.perf_counter() + PADDED_SHARE * time_limit,
+                                  planner)
                 if path is None:
                     common["notes"].append(
                         f"no path with {1000 * padding:g} mm padding in "
                         f"{PADDED_SHARE * time_limit:.3g} s: planned without it")
                     common["padding_m"] = checker.padding = 0.0
             if path is None:
-                path = ompl.solve(q0, q1, end)
+                path = ompl.solve(q0, q1, end, planner)
         stats = {"time_limit_s": float(time_limit), "plan_s": phases["plan"]["s"],
                  "states_checked": phases["plan"]["states"],
                  "exact_distances": phases["plan"]["exact"]}
         if path is None:
             raise PathNotFound(f"no collision-free path found in {time_limit:g} s "
-                               f"({PLANNER}, {checker.states} postures checked, margin "
+                               f"({planner} (OMPL), {checker.states} postures checked, margin "
                                f"{1000 * checker.margin:g} mm)", stats)
         planned = ompl.array(path)
         with _phase(phases, "simplify", checker):

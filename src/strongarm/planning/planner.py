@@ -83,10 +83,11 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``init="seeded"``, a minimum-time task from rest to rest with one payload and no
         lines or vias (:func:`path_timed_applies`), the request is anytime
         (:mod:`strongarm.planning.anytime`): the first certified plan comes from a
-        collision-free path timed under the limits, without optimisation, within
-        :data:`strongarm.defaults.SCENE_TIME_LIMIT` (10 s) unless a limit is given; if none
-        certifies, the NLP follows (within the given limit, else unbounded, as elsewhere:
-        the NLP's iterations stop at a limit, keeping their best feasible point).
+        collision-free path timed under the limits, without optimisation, and the whole
+        request keeps within :data:`strongarm.defaults.SCENE_TIME_LIMIT` (10 s) unless a
+        limit is given; if no path certifies, the NLP follows in the time left. Elsewhere
+        there is no limit unless one is given (the NLP's iterations stop at it, keeping
+        their best feasible point).
     improve : bool
         In a scene: after the first certified plan, spend the rest of ``time_limit``
         minimising T with the NLP (the lower certified T is returned). Default

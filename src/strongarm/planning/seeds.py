@@ -426,12 +426,12 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
 
 
 def start_path(problem: TrajectoryProblem, seed: int, index: int,
-               time_limit: float = PATH_TIME_LIMIT, hold: float | None = None
-               ) -> tuple[np.ndarray, str, float]:
+               time_limit: float = PATH_TIME_LIMIT, hold: float | None = None,
+               planner: str = "RRT-Connect") -> tuple[np.ndarray, str, float]:
     """The collision-free path of start ``index`` (see :func:`path_guess`): its waypoints
     (K, dof), what it is (for the output) and the planner's wall time (s). ``hold``: its
-    postures held at rest within that share of the torque limits (:func:`~strongarm.
-    planning.path.plan_path`).
+    postures held at rest within that share of the torque limits; ``planner``: OMPL's
+    (:func:`~strongarm.planning.path.plan_path`).
 
     Raises
     ------
@@ -450,7 +450,7 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
     for a, b in zip(ends[:-1], ends[1:], strict=True):
         path = plan_path(problem.robot, scene, a, b, problem.limits,
                          time_limit=time_limit / (len(ends) - 1),
-                         seed=int(rng.integers(0, 2**31 - 1)), hold=hold)
+                         seed=int(rng.integers(0, 2**31 - 1)), hold=hold, planner=planner)
         waypoints.append(path.waypoints if not waypoints else path.waypoints[1:])
         spent += path.total_s
         direct &= path.direct
