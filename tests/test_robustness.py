@@ -82,9 +82,11 @@ def test_suggestion_when_the_threshold_is_passed(tmp_path, capsys, monkeypatch):
                              str(tmp_path / "r.html"))
     hint = data["robustness_hint"]
     assert "more than 0.0001 rad" in hint
-    # no spec: the spec key in words and the option
-    assert "[robot.payload] mass = [0.0475, 0.0525] in a spec, or --payload-range " \
-           "0.0475,0.0525" in hint
+    # the document names the spec key (no flag: the library writes it); the summary adds
+    # the option
+    assert "[robot.payload] mass = [0.0475, 0.0525] in a spec" in hint
+    assert data["robustness_interval_kg"] == [0.0475, 0.0525]
+    assert "(--payload-range 0.0475,0.0525 on the command line)" in text
     assert re.search(r"^  robustness +\+5 % of the payload puts the plan", text, re.M)
     page = (tmp_path / "r.html").read_text()
     assert "<b>Suggestion:</b>" in page and "mass = [0.0475, 0.0525]" in page
@@ -152,7 +154,8 @@ def test_payload_prints_the_lines_and_suggests_a_range_below(tmp_path, capsys, m
     assert re.search(r"^  at .* kg +\(\+5 %\) max error", text, re.M)
     hint = data["robustness_hint"]
     assert f"mass = [{m * 0.95 / 1.05:.4g}, {m:.4g}] in a spec for strongarm solve" in hint
-    assert "strongarm payload --around KG" in hint
+    assert "strongarm payload around it" in hint
+    assert f"(--payload-range {m * 0.95 / 1.05:.4g},{m:.4g} on the command line)" in text
     page = tmp_path / "p.html"
     assert main(["report", str(out), "--out", str(page)]) == 0
     assert '<section id="robustness">' in page.read_text()
@@ -177,8 +180,8 @@ def test_ur5_example_prints_the_lines(tmp_path, capsys):
     # the 8 kg plan rides its torque limits (path-timed: gravity at 98 % of a limit on its
     # way; the NLP's time-optimal one: 1.5 rad, 93 % measured)
     assert rob[1]["max_tracking_error_rad"] > 0.01 and rob[1]["saturated_fraction"] > 0.5
-    assert "[robot.payload] mass = [7.6, 8.4] in the spec (--payload-range 7.6,8.4" \
-           in data["robustness_hint"]
+    assert "[robot.payload] mass = [7.6, 8.4] in a spec" in data["robustness_hint"]
+    assert "(--payload-range 7.6,8.4 on the command line)" in text
 
 
 @pytest.mark.slow

@@ -383,3 +383,55 @@ def test_report_embeds_the_3d_view_on_the_plots_clock(browser, ur5_result, tmp_p
     # --no-3d leaves it out
     assert cli.main(["report", str(ur5_result), "--out", str(out), "--no-3d"]) == 0
     assert 'id="view3d"' not in out.read_text(encoding="utf-8")
+
+
+# ------------------------------------------------------------------ one document (issue 34)
+_TIMING = re.compile(r"\d+(\.\d+)? s\b")
+
+
+def _without_times(v):
+    """A result document with its wall times and timings in words left out."""
+    if isinstance(v, dict):
+        return {k: _without_times(x) for k, x in v.items()
+                if not (k.endswith("wall_time_s") or k in ("phases_s", "time_s", "plan_s"))}
+    if isinstance(v, list):
+        return [_without_times(x) for x in v]
+    if isinstance(v, str):
+        return _TIMING.sub("<t> s", v)
+    return v
+
+
+@pytest.fixture(scope="session")
+def ur5_library_result(tmp_path_factory) -> Path:
+    """The same UR5 request as ``ur5_result``, from Python: the spec's problem, saved."""
+    out = tmp_path_factory.mktemp("ur5lib") / "ur5.json"
+    spec = sa.load_spec(EXAMPLES / "ur5_payload.toml")
+    sa.solve(spec.problem(), starts=2, jobs=1).save(str(out))
+    return out
+
+
+@pytest.mark.slow  # the UR5 solve of the session, and its twin from Python
+def test_library_save_writes_the_command_lines_document(ur5_result, ur5_library_result):
+    cli_doc = json.loads(ur5_result.read_text())
+    lib_doc = json.loads(ur5_library_result.read_text())
+    for key in ("scene", "clearance_m", "robustness", "spec", "anytime", "verification"):
+        assert key in lib_doc, key
+    a, b = _without_times(cli_doc), _without_times(lib_doc)
+    assert sorted(a) == sorted(b)
+    for key in a:
+        assert a[key] == b[key], key
+
+
+@pytest.mark.slow
+def test_view_of_a_library_saved_result_shows_its_obstacles(browser, ur5_library_result,
+                                                             tmp_path):
+    out = tmp_path / "view.html"
+    assert cli.main(["view", str(ur5_library_result), "--out", str(out)]) == 0
+    parts = {(p["name"], p["role"]) for p in _page_data(out)["parts"]}
+    assert ("pedestal", "obstacle") in parts
+    page, log = _open(browser, out)
+    try:
+        _check_pictures(page, page.evaluate("window.strongarmView3d.duration"), 0.01)
+        assert log["errors"] == []
+    finally:
+        page.close()

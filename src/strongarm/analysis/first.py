@@ -278,7 +278,7 @@ def seed_outcomes(t: str, n: int, config: FirstConfig) -> list:
     wanted = [(problem.robot, problem.task, problem.limits, _bound_horizon(problem))]
     with bounds_on_demand(wanted):
         res = solve(problem, starts=0, jobs=1, init="seeded",
-                    solver=SolverOptions(method=config.solver))
+                    solver=SolverOptions(method=config.solver), explain=False)
     for o in res.starts:
         o.status = f"[{o.family}] {o.status}"
         o.x0 = []

@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 
 from .. import defaults
-from .solve import add_robustness, add_scene, robustness_lines, scene_lines
+from .solve import robustness_lines, scene_lines
 
 
 def register(sub) -> None:
@@ -173,11 +173,10 @@ def cmd_payload(args: argparse.Namespace) -> int:
     res = max_payload(robot, task, limits, splines, opts, starts=args.starts, seed=args.seed,
                       jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
                       progress=progress, method=args.method, init=init)
+    if args.no_robustness and res.trajectory is not None:
+        res.trajectory.skip_robustness("--no-robustness")
     data = res.to_dict(args.samples)
     data["method"] = args.method
-    add_scene(data, scene, robot, data.get("trajectory") or {})
-    add_robustness(data, res.trajectory, "--no-robustness" if args.no_robustness else None,
-                   spec=bool(args.spec), heaviest=True)
     curve = None
     if durations is not None:
         curve = payload_curve(robot, task, limits, durations, splines, opts,
@@ -252,10 +251,9 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
     res = max_payload_interval(robot, task, limits, args.around, splines, opts,
                                starts=args.starts, seed=args.seed, jobs=jobs,
                                resolution=args.resolution, progress=progress, init=init)
+    if args.no_robustness and res.trajectory is not None:
+        res.trajectory.skip_robustness("--no-robustness")
     data = res.to_dict(args.samples)
-    add_scene(data, opts.scene, robot, data.get("trajectory") or {})
-    add_robustness(data, res.trajectory, "--no-robustness" if args.no_robustness else None,
-                   spec=bool(args.spec))
     print(f"payload interval   {res.message}")
     if res.trajectory is not None:
         print(f"trajectory         T = {res.trajectory.duration:.4f} s, verified "

@@ -76,75 +76,6 @@ ROBUSTNESS_HELP = (
     "suggested.")
 
 
-def add_robustness(data: dict, res, skip: str | None = None, spec: bool = True,
-                   heaviest: bool = False) -> None:
-    """Add the ``robustness`` fields of plan ``res`` to its result JSON ``data`` (``solve``
-    and ``payload``).
-
-    ``robustness``: the entries of :func:`strongarm.planning.tracking.robustness`, or None
-    (``robustness_skipped`` says why); ``robustness_hint``: the words suggesting a payload
-    interval when the +5 % error is beyond the threshold. ``spec``: name the spec key
-    first; ``heaviest``: the plan carries the heaviest payload (``strongarm payload``).
-    """
-    from ..errors import InputError as LibInputError
-    from ..planning import tracking
-
-    if skip is None and (res is None or not res.success):
-        skip = "no verified plan"
-    rob = None
-    t0 = time.perf_counter()
-    if skip is None:
-        try:
-            rob = tracking.robustness(res)
-        except (ValueError, LibInputError, RuntimeError) as err:  # never fails a solve
-            skip = f"the tracking check failed: {err}"
-        if rob is None and skip is None:
-            skip = "the plan carries no payload"
-    data["robustness"] = rob
-    data["robustness_wall_time_s"] = time.perf_counter() - t0
-    if skip:
-        data["robustness_skipped"] = skip
-    if rob:
-        data.setdefault("units", {})["robustness"] = (
-            "mass_error: fraction of the feed-forward mass; mass_kg, feed_forward_mass_kg: "
-            "kg; max_tracking_error_rad: rad; saturated_fraction: fraction of the samples; "
-            "peak_torque_use: fraction of the limit; bandwidth_hz: Hz")
-        hint = _robustness_hint(rob, tracking.ROBUSTNESS_LIMIT_RAD, spec, heaviest)
-        if hint:
-            data["robustness_hint"] = hint
-
-
-def _robustness_hint(rob: list[dict], limit: float, spec: bool, heaviest: bool) -> str | None:
-    heavy = rob[-1]
-    err = heavy["max_tracking_error_rad"]
-    if heavy["success"] and err <= limit:
-        return None
-    if heavy["end"] is not None:  # already an interval: its upper end is within the limits
-        return (f"the error at the interval's upper end ({heavy['mass_kg']:.4g} kg) exceeds "
-                f"{limit:g} rad although the torque limits hold there: the default 5 Hz "
-                "feedback is too soft for this plan (strongarm track --bandwidth, --kp, --kd "
-                "try others)")
-    m = heavy["feed_forward_mass_kg"]
-    e = heavy["mass_error"]
-    beyond = (f"{100 * e:+.3g} % of the payload puts the plan {err:.3g} rad off its path "
-              f"(more than {limit:g} rad): it rides its torque limits. ")
-    if heaviest:  # nothing heavier is feasible: a range below the heaviest payload
-        lo, hi = m * (1 - e) / (1 + e), m
-        how = (f"For a part whose mass is uncertain, plan for a range below the heaviest: "
-               f"[robot.payload] mass = [{lo:.4g}, {hi:.4g}] in a spec for strongarm solve "
-               f"(nominal {m / (1 + e):.4g} kg {100 * e:.3g} % either way; "
-               f"--payload-range {lo:.4g},{hi:.4g}), or strongarm payload --around KG for "
-               "the widest range one plan holds around a nominal mass")
-    else:
-        lo, hi = m * (1 - e), m * (1 + e)
-        flag = f"--payload-range {lo:.4g},{hi:.4g}"
-        how = (f"Plan for a payload interval instead: [robot.payload] mass = [{lo:.4g}, "
-               f"{hi:.4g}] " + (f"in the spec ({flag} on the command line)" if spec
-                               else f"in a spec, or {flag}")
-               + " certifies one plan for every mass between")
-    return beyond + how
-
-
 def robustness_lines(data: dict, indent: str = "  ", width: int = 20) -> list[str]:
     """The summary's lines of the tracking check at the mass errors (none when skipped
     for want of a payload or of a plan)."""
@@ -169,7 +100,11 @@ def robustness_lines(data: dict, indent: str = "  ", width: int = 20) -> list[st
         out.append(f"{indent}{'  at ' + format(r['mass_kg'], '.4g') + ' kg':<{width}} "
                    f"({which}) {state}")
     if data.get("robustness_hint"):
-        out.append(f"{indent}{'robustness':<{width}} {data['robustness_hint']}")
+        hint = data["robustness_hint"]
+        if data.get("robustness_interval_kg"):  # the command line's way to ask for it
+            lo, hi = data["robustness_interval_kg"]
+            hint += f" (--payload-range {lo:.4g},{hi:.4g} on the command line)"
+        out.append(f"{indent}{'robustness':<{width}} {hint}")
     return out
 
 
@@ -269,22 +204,6 @@ def _anytime_lines(any_: dict | None, kind: str | None) -> list[str]:
     return out
 
 
-def add_scene(data: dict, scene, robot, plan: dict | None = None) -> None:
-    """Add the scene (its description and the arm's geometry) and the certified
-    clearance of ``plan`` (default ``data`` itself: its ``verification``) to a result's
-    JSON ``data``; nothing without a scene."""
-    if scene is None:
-        return
-    from ..model.scene.arm import arm_geometry
-
-    data["scene"] = scene.to_dict() | {"geometry": arm_geometry(robot, scene).describe()}
-    cc = ((data if plan is None else plan).get("verification") or {}).get("clearance") or {}
-    data["clearance_m"] = cc.get("clearance_m")
-    data["clearance_pair"] = cc.get("pair")
-    data["clearance_time_s"] = cc.get("time_s")
-    data.setdefault("units", {})["clearance_m"] = "m"
-
-
 def scene_lines(data: dict) -> list[str]:
     """The scene's lines of ``strongarm payload``'s summary (its plan under
     ``trajectory``), in its 19-column layout."""
@@ -357,7 +276,6 @@ def payload_range(text: str | None) -> tuple[float, float] | None:
 
 def cmd_solve(args) -> int:
     from ..nlp.solvers import SolverOptions
-    from ..planning.bounds import attach_bounds, explain_failure
     from ..planning.multistart import default_jobs
     from ..planning.planner import solve
 
@@ -387,6 +305,8 @@ def cmd_solve(args) -> int:
         robot, task, limits = problem_inputs(args)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
     problem = make_problem(args, robot, task, limits, scene)
+    if spec is not None:
+        problem.inputs = spec.inputs()
     if args.starts is not None:
         positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
@@ -408,21 +328,9 @@ def cmd_solve(args) -> int:
                 transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")],
                 time_limit=args.time_limit, improve=args.improve)
     res.wall_time_s = time.perf_counter() - t0
-    attach_bounds(res)
-    if not res.success:
-        res["why"] = explain_failure(res, jobs=jobs)
-    data = res.to_dict(samples=args.samples)
-    if spec is not None:
-        data["spec"] = str(spec.path)
-        if spec.notes:
-            data["input_notes"] = list(spec.notes)
-        if spec.moveit:
-            data["moveit"] = dict(spec.moveit)
-    if unheld:
-        data["input_notes"] = [*data.get("input_notes", ()), *unheld]
-    add_scene(data, scene, robot)
-    add_robustness(data, res, "--no-robustness" if args.no_robustness else None,
-                   spec=spec is not None)
+    if args.no_robustness:
+        res.skip_robustness("--no-robustness")
+    data = res.to_dict(samples=args.samples)  # the library's document, as result.save writes
     return emit(res, data, args)
 
 

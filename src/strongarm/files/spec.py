@@ -112,6 +112,44 @@ class Spec:
     notes: tuple[str, ...] = ()  # what reading the MoveIt files changed or left out
     moveit: dict = field(default_factory=dict)  # the MoveIt files read: scene, request
 
+    def inputs(self) -> dict:
+        """What a result says it was read from: this file, the MoveIt files, the notes
+        (:attr:`strongarm.nlp.problem.TrajectoryProblem.inputs`)."""
+        return {"spec": str(self.path), "notes": list(self.notes),
+                "moveit": dict(self.moveit)}
+
+    def problem(self, **options):
+        """The problem this spec states: robot, task, limits, scene, payload interval and
+        its ``[solve]`` section's splines, points, objective and max_duration, with
+        ``options`` (:class:`~strongarm.nlp.problem.ProblemOptions` fields, or
+        ``n_splines``) in their place; it carries :meth:`inputs`, so its results write the
+        document ``strongarm solve SPEC --out`` writes.
+
+        Returns
+        -------
+        TrajectoryProblem
+        """
+        from .. import defaults
+        from ..baselines.effortbound import DEFAULT_HORIZON
+        from ..nlp.problem import ProblemOptions, TrajectoryProblem
+
+        s = self.solve
+        n = options.pop("n_splines", None)
+        if n is None:
+            vals = [int(v) for v in str(s.get("splines", defaults.N_SPLINES)).split(",")]
+            n = vals[0] if len(vals) == 1 else vals
+        objective = options.get("objective", s.get("objective", defaults.OBJECTIVE))
+        fields = {"n_points": s.get("points"), "objective": objective,
+                  "time_weight": s.get("time_weight", defaults.TIME_WEIGHT),
+                  "energy_weight": s.get("energy_weight", defaults.ENERGY_WEIGHT),
+                  "max_duration": s.get("max_duration", DEFAULT_HORIZON if objective ==
+                                        "effort" else defaults.MAX_DURATION),
+                  "payload_range": self.payload_range, "scene": self.scene} | options
+        problem = TrajectoryProblem(self.robot, self.task, self.limits, n,
+                                    ProblemOptions(**fields))
+        problem.inputs = self.inputs()
+        return problem
+
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
     unknown = set(section) - allowed

@@ -170,6 +170,8 @@ class TrajectoryProblem:
         limits.check_robot(robot)
         self.robot, self.task, self.limits = robot, task, limits
         self.options = options or ProblemOptions()
+        # what the problem was read from (spec file, MoveIt files, notes): results write it
+        self.inputs: dict = {}
         ns = np.atleast_1d(np.asarray(n_splines))
         if ns.size == 1:
             ns = np.full(robot.dof, ns[0])
@@ -248,9 +250,11 @@ class TrajectoryProblem:
         if n_splines is not None and (self.task.retreat is not None
                                       or self.task.approach is not None):
             options.setdefault("breaks", None)  # the lines' knots for the new count
-        return TrajectoryProblem(self.robot, self.task, limits or self.limits,
-                                 self.n_splines if n_splines is None else n_splines,
-                                 replace(self.options, **options))
+        out = TrajectoryProblem(self.robot, self.task, limits or self.limits,
+                                self.n_splines if n_splines is None else n_splines,
+                                replace(self.options, **options))
+        out.inputs = dict(self.inputs)
+        return out
 
     def _breaks(self) -> list[tuple[float, ...] | None]:
         """Per joint, the normalised knot times (None: equal-length pieces)."""

@@ -26,7 +26,8 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
           tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
           seeds: Sequence | None = None, budget=None, time_limit: float | None = None,
-          improve: bool = defaults.IMPROVE, **options) -> TrajectoryResult:
+          improve: bool = defaults.IMPROVE, explain: bool = True,
+          **options) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
 
     Parameters
@@ -91,6 +92,13 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         In a scene: after the first certified plan, spend the rest of ``time_limit``
         minimising T with the NLP (the lower certified T is returned). Default
         :data:`strongarm.defaults.IMPROVE`.
+    explain : bool
+        Add the cached baseline of the question (``time_optimal_duration``, ...:
+        :func:`strongarm.planning.bounds.attach_bounds`) and, without a verified plan, why
+        (``why``: :func:`~strongarm.planning.bounds.explain_failure`, which may compute a
+        minimum-effort bound for an arm of up to 3 joints within the budget); the result
+        document then says what ``strongarm solve`` says. False for a search inside
+        another question.
     **options
         :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
         ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
@@ -127,14 +135,23 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
             problem):
         from .anytime import solve_in_clutter
 
-        return solve_in_clutter(problem, starts=int(starts), seed=seed, jobs=jobs,
-                                solver=solver or SolverOptions(), tolerances=tolerances,
-                                progress=progress, time_limit=time_limit,
-                                improve=bool(improve), t0=t0, budget=budget)
-    at = None if time_limit is None else _deadline.now() + time_limit
-    with _deadline.until(at):
-        return _solve_problem(problem, starts, seed, jobs, solver, init, tolerances, progress,
-                              guesses, transcription, seeds, budget=budget)
+        res = solve_in_clutter(problem, starts=int(starts), seed=seed, jobs=jobs,
+                               solver=solver or SolverOptions(), tolerances=tolerances,
+                               progress=progress, time_limit=time_limit,
+                               improve=bool(improve), t0=t0, budget=budget)
+    else:
+        at = None if time_limit is None else _deadline.now() + time_limit
+        with _deadline.until(at):
+            res = _solve_problem(problem, starts, seed, jobs, solver, init, tolerances,
+                                 progress, guesses, transcription, seeds, budget=budget)
+    if explain:
+        from .bounds import attach_bounds, explain_failure
+
+        attach_bounds(res)
+        if not res.success:
+            res["why"] = explain_failure(res, jobs=jobs)
+    res.wall_time_s = time.perf_counter() - t0
+    return res
 
 
 def path_timed_applies(problem: TrajectoryProblem) -> bool:

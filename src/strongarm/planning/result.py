@@ -12,6 +12,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from ..nlp.problem import TrajectoryProblem
+from .document import ROBUSTNESS_UNITS, input_fields, robustness_fields, scene_fields
 from .start import StartOutcome
 from .verification import (
     Tolerances,
@@ -203,6 +204,22 @@ class TrajectoryResult(OptimizeResult):
 
         return export(self, path, rate, format, retime, verify, topic or TOPIC)
 
+    def skip_robustness(self, reason: str) -> None:
+        """Leave the tracking check out of the document (``reason``: why, said in it)."""
+        self["robustness_skip"] = str(reason)
+        self.__dict__.pop("_robustness", None)
+
+    def robustness_fields(self) -> dict:
+        """The tracking check of the plan with its payload 5 % off either way
+        (:func:`strongarm.planning.document.robustness_fields`): run once, on first use
+        (the document's ``robustness``)."""
+        cached = self.__dict__.get("_robustness")
+        if cached is None:
+            cached = robustness_fields(self, self.get("robustness_skip"),
+                                       bool(self.get("robustness_heaviest")))
+            self.__dict__["_robustness"] = cached
+        return cached
+
     def to_dict(self, samples: int = 201) -> dict:
         """JSON-ready result (see README, "JSON result").
 
@@ -263,6 +280,14 @@ class TrajectoryResult(OptimizeResult):
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
         if pb.payload_range is not None:
             d["payload_range_kg"] = list(pb.payload_range)
+        d |= input_fields(pb)
+        scene = pb.options.scene
+        if scene is not None:
+            d |= scene_fields(pb.robot, scene, d["verification"])
+            d["units"]["clearance_m"] = "m"
+        d |= self.robustness_fields()
+        if d.get("robustness"):
+            d["units"]["robustness"] = ROBUSTNESS_UNITS
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
                     "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
                     "why", "payload_interval", "walk", "bounds_note", "plan_kind", "anytime"):

@@ -81,6 +81,10 @@ class PayloadResult:
     wall_time_s: float = 0.0
     message: str = ""
 
+    def __post_init__(self):
+        if self.trajectory is not None:  # nothing heavier: its tracking check says so
+            self.trajectory["robustness_heaviest"] = True
+
     def to_dict(self, samples: int = 201) -> dict:
         """JSON-ready form: the answer, its probes and its trajectory.
 
@@ -103,7 +107,19 @@ class PayloadResult:
             "wall_time_s": self.wall_time_s,
             "trajectory": None if self.trajectory is None
             else self.trajectory.to_dict(samples),
-        }
+        } | _lifted(self.trajectory)
+
+
+def _lifted(trajectory) -> dict:
+    """A question's plan's scene, clearance and tracking check at the answer's top level
+    (where ``strongarm view`` and the summaries read them)."""
+    if trajectory is None:
+        return {"robustness": None, "robustness_skipped": "no verified plan"}
+    plan = trajectory.to_dict(2)  # the fields below only (cached tracking check)
+    keys = ("scene", "clearance_m", "clearance_pair", "clearance_time_s", "robustness",
+            "robustness_wall_time_s", "robustness_skipped", "robustness_hint",
+            "robustness_interval_kg", "input_notes", "spec", "moveit")
+    return {k: plan[k] for k in keys if k in plan}
 
 
 METHODS = ("nlp", "bisect", "path")
@@ -232,7 +248,7 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
                     and init == "seeded" else f"random starts ({init})")
             reporter(progress)(f"unloaded time problem: {starts} {kind}")
         r0 = solve(bare, starts=starts, seed=seed, jobs=jobs, solver=solver, init=init,
-                   progress=False)
+                   progress=False, explain=False)
         probes.append({"stage": "unloaded", "mass_kg": 0.0, "success": bool(r0.success),
                        "duration": r0.duration if r0.success else None,
                        "wall_time_s": r0.wall_time_s})
@@ -256,14 +272,15 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
         reporter(progress)(f"payload NLP: {len(starts_x)} warm starts + {own} random "
                            f"starts")
     res = solve(pp, starts=own, seed=seed, jobs=jobs, solver=solver, init="random",
-                guesses=starts_x, progress=False)
+                guesses=starts_x, progress=False, explain=False)
     # polish: the best few re-solved from where they ended (the refinement's extra points
     # and margins of their first solve are dropped), while that still gains
     pool = [o for o in res.starts if o.feasible]
     for _ in range(POLISH_ROUNDS if res.success else 0):
         best = sorted(pool, key=lambda o: o.objective)[:3]
         again = solve(pp, starts=0, seed=seed, jobs=min(jobs, len(best)), solver=solver,
-                      init="random", guesses=[np.asarray(o.x) for o in best], progress=False)
+                      init="random", guesses=[np.asarray(o.x) for o in best], progress=False,
+                      explain=False)
         pool = [o for o in again.starts if o.feasible]
         if not (again.success and again.payload_kg > res.payload_kg * (1 + 1e-4)):
             break
@@ -326,7 +343,8 @@ def _max_payload_paths(robot, task, limits, n_splines, options, solver, seed, jo
 
     def feasible(m: float) -> bool:
         pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
-        res = solve(pb, jobs=jobs, solver=solver, seed=seed, time_limit=PROBE_TIME_LIMIT)
+        res = solve(pb, jobs=jobs, solver=solver, seed=seed, time_limit=PROBE_TIME_LIMIT,
+                    explain=False)
         probes.append({"mass_kg": m, "success": bool(res.success),
                        "duration": res.duration if res.success else None,
                        "plan": res.get("plan_kind"), "wall_time_s": res.wall_time_s})
@@ -368,7 +386,7 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
         # a mesh scene's starts are collision-free paths (init "seeded")
         init = "seeded" if pb.external_constraints else "continuation"
         res = solve(pb, starts=starts, seed=seed, jobs=jobs, solver=solver,
-                    init=init, guesses=guesses, progress=False)
+                    init=init, guesses=guesses, progress=False, explain=False)
         probes.append({"mass_kg": m, "success": bool(res.success),
                        "duration": res.duration if res.success else None,
                        "wall_time_s": res.wall_time_s})
@@ -446,7 +464,7 @@ class PayloadIntervalResult:
             "probes": self.probes, "wall_time_s": self.wall_time_s,
             "trajectory": None if self.trajectory is None
             else self.trajectory.to_dict(samples),
-        }
+        } | _lifted(self.trajectory)
 
 
 def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal: float,
@@ -517,7 +535,7 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
         guesses = [] if not best else [pb.with_x_of(best["res"].problem, best["res"].x)]
         res = solve(pb, starts=starts, seed=seed, jobs=jobs, solver=solver,
                     init="random" if guesses else init, guesses=guesses,
-                    progress=False)
+                    progress=False, explain=False)
         probes.append({"half_width_kg": w, "interval_kg": list(rng),
                        "success": bool(res.success),
                        "duration": res.duration if res.success else None,
