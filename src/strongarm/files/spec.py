@@ -130,7 +130,6 @@ class Spec:
         TrajectoryProblem
         """
         from .. import defaults
-        from ..baselines.effortbound import DEFAULT_HORIZON
         from ..nlp.problem import ProblemOptions, TrajectoryProblem
 
         s = self.solve
@@ -142,8 +141,8 @@ class Spec:
         fields = {"n_points": s.get("points"), "objective": objective,
                   "time_weight": s.get("time_weight", defaults.TIME_WEIGHT),
                   "energy_weight": s.get("energy_weight", defaults.ENERGY_WEIGHT),
-                  "max_duration": s.get("max_duration", DEFAULT_HORIZON if objective ==
-                                        "effort" else defaults.MAX_DURATION),
+                  "max_duration": s.get("max_duration", defaults.EFFORT_HORIZON if objective
+                                        == "effort" else defaults.MAX_DURATION),
                   "payload_range": self.payload_range, "scene": self.scene} | options
         problem = TrajectoryProblem(self.robot, self.task, self.limits, n,
                                     ProblemOptions(**fields))

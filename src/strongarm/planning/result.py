@@ -205,7 +205,13 @@ class TrajectoryResult(OptimizeResult):
         return export(self, path, rate, format, retime, verify, topic or TOPIC)
 
     def skip_robustness(self, reason: str) -> None:
-        """Leave the tracking check out of the document (``reason``: why, said in it)."""
+        """Leave the tracking check out of the document.
+
+        Parameters
+        ----------
+        reason : str
+            Why, as the document says it (``robustness_skipped``).
+        """
         self["robustness_skip"] = str(reason)
         self.__dict__.pop("_robustness", None)
 
