@@ -131,3 +131,43 @@ def test_active_point_hessian_is_the_full_hessian(extra):
         mu[idx] = rng.normal(size=idx.size)
         ref = np.asarray(full(x, p, mu))
         np.testing.assert_allclose(fast(x, p, mu), ref, atol=1e-9 * np.abs(ref).max())
+
+
+def _bad_daqp(real):
+    """DAQP as it once behaved on a hard subproblem: "solved" (flag 4) at a point 0.19
+    outside its own box."""
+    def solve(H, f, A, bu, bl, **kw):
+        z, fval, flag, info = real(H, f, A, bu, bl, **kw)
+        return np.asarray(z) + 0.19, fval, 4, info
+    return solve
+
+
+def test_a_qp_answer_outside_its_bounds_is_never_stepped_on(monkeypatch):
+    """DAQP's answers are all moved outside the QP's box: each is refused and ProxQP solves
+    the subproblem instead -- the SQP still reaches HS71's optimum, every step from a
+    checked answer."""
+    import strongarm.nlp.sqp as sqp
+
+    monkeypatch.setattr(sqp.daqp, "solve", _bad_daqp(sqp.daqp.solve))
+    case = HS71
+    nlp = case.nlp()
+    solver = ElasticSQP(nlp)
+    r = solver.solve(case.x0, [], case.lbx, case.ubx, case.lbg, case.ubg)
+    f = float(ca.Function("f", [nlp["x"]], [nlp["f"]])(r.x))
+    assert r.success and f == pytest.approx(case.f_opt, abs=1e-6)
+    assert solver.qp_fallbacks >= r.iterations - 1  # every subproblem went to ProxQP
+
+
+def test_no_step_when_no_qp_solver_gives_an_answer_within_its_bounds(monkeypatch):
+    """Both solvers' answers refused: the SQP stops with a QP failure where it stands (the
+    start, clipped to its bounds), taking no step."""
+    import strongarm.nlp.sqp as sqp
+
+    monkeypatch.setattr(sqp.daqp, "solve", _bad_daqp(sqp.daqp.solve))
+    monkeypatch.setattr(sqp, "_proxqp", lambda *a: (None, None))
+    case = HS71
+    solver = ElasticSQP(case.nlp())
+    r = solver.solve(case.x0, [], case.lbx, case.ubx, case.lbg, case.ubg)
+    assert not r.success and r.status.startswith("QP failure")
+    np.testing.assert_array_equal(r.x, np.clip(case.x0, case.lbx, case.ubx))
+    assert solver.qp_rejected == 1

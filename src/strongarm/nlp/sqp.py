@@ -55,6 +55,26 @@ from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
 _BIG = 1e30  # DAQP's "no bound"
+QP_CHECK_TOL = 1e-7  # a QP answer beyond its bounds by more (relative to 1 + |bound|): refused
+
+
+def _proxqp(H, f, A, bl, bu, nb):
+    """The QP min 1/2 z'Hz + f'z, bl[:nb] <= z <= bu[:nb], bl[nb:] <= A z <= bu[nb:] by
+    ProxQP (proxsuite, dense, box constraints): (z, row multipliers in DAQP's signs), or
+    (None, None) if it does not solve it."""
+    import proxsuite
+
+    big = np.where(np.abs(bl) >= _BIG, -np.inf, bl), np.where(np.abs(bu) >= _BIG, np.inf, bu)
+    qp = proxsuite.proxqp.dense.QP(nb, 0, A.shape[0], True)
+    qp.settings.eps_abs = 1e-10
+    qp.settings.eps_rel = 0.0
+    qp.settings.max_iter = 10_000
+    qp.init(H, f, None, None, A, big[0][nb:], big[1][nb:], big[0][:nb], big[1][:nb])
+    qp.solve()
+    r = qp.results
+    if r.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        return None, None
+    return np.asarray(r.x, float), np.asarray(r.z, float)[:A.shape[0]]
 _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
 
 
@@ -201,6 +221,8 @@ class ElasticSQP:
         self.verbose = verbose
         self.last_qp_flag = 0
         self.monitor = None  # (iteration, worst violation, objective) -> None, each iteration
+        self.qp_fallbacks = 0  # subproblems DAQP did not solve within their bounds
+        self.qp_rejected = 0  # ... nor ProxQP: no step taken
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -300,19 +322,36 @@ class ElasticSQP:
             if np.any(ds):
                 warm["dual_start"] = ds
 
+        def feasible(z) -> bool:
+            """z within the QP's own bounds and rows (a solver's "solved" is not enough:
+            DAQP has returned points 0.19 outside its box with flag 4)."""
+            z = np.asarray(z, float)
+            if z.shape != (n + 1,) or not np.all(np.isfinite(z)):
+                return False
+            tol = QP_CHECK_TOL * (1.0 + np.minimum(np.abs(bl), np.abs(bu)))
+            rows = A @ z
+            return bool(np.all(z >= bl[:n + 1] - tol[:n + 1])
+                        and np.all(z <= bu[:n + 1] + tol[:n + 1])
+                        and np.all(rows >= bl[n + 1:] - tol[n + 1:])
+                        and np.all(rows <= bu[n + 1:] + tol[n + 1:]))
+
         def solve(rho):
             fq = np.append(grad, rho)
             z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol,
                                           **warm)
-            if flag < 1:  # cycling on a degenerate active set: retry, proximal iterations
-                z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,
+            if flag < 1 or not feasible(z):  # cycling, or an answer outside its own box:
+                z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,  # proximal iterations
                                               primal_tol=cfg.qp_primal_tol,
                                               eps_prox=1e-8, cycle_tol=50)
-            if flag < 1:
-                self.last_qp_flag = flag
-                return None
+            lam = np.asarray(info["lam"])[n + 1:] if flag >= 1 else None
+            if flag < 1 or not feasible(z):  # ProxQP, made for ill-conditioned QPs
+                self.qp_fallbacks += 1
+                self.last_qp_flag = flag if flag < 1 else "outside its bounds"
+                z, lam = _proxqp(Hq, fq, A, bl, bu, n + 1)
+                if z is None or not feasible(z):
+                    self.qp_rejected += 1
+                    return None  # never a step on a point the QP itself does not allow
             z = np.asarray(z)
-            lam = np.asarray(info["lam"])[n + 1:]
             mu = np.zeros(self.m)
             mu[lo_rows] += lam[:nl]  # rows are unique within each set
             mu[up_rows] += lam[nl:]
