@@ -40,7 +40,9 @@ FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
 # of the time left, what one path's planning may take at most: a first path that is not found
 # in that time seldom is by another seed in the rest, one that is found usually certifies
 PATH_SHARE = 0.8
-HOLD = 0.98  # the paths' postures are held at rest within this share of the torque limits
+# the paths' postures are held at rest within this share of the torque limits; a path whose
+# fit could not be held (it strays from the path a little) makes the next one stricter
+HOLD_SHARES = (0.98, 0.95, 0.9)
 
 
 def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tolerances,
@@ -94,6 +96,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     found_any = False
     with _deadline.until(deadline):
         i, k = 0, 0  # the path (0: direct, i > 0 through a via posture), planner attempts
+        unheld = 0  # paths whose fit could not be held at rest
         for _ in range(MAX_PATHS):
             left = _deadline.remaining()
             if left <= 0:
@@ -103,7 +106,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             t1 = time.perf_counter()
             try:
                 W, how, _ = start_path(problem, seed, i, time_limit=max(0.05, min(
-                    share, PATH_SHARE * left)), hold=HOLD, planner=planner)
+                    share, PATH_SHARE * left)), hold=HOLD_SHARES[min(unheld, 2)],
+                    planner=planner)
             except PathNotFound as err:
                 phases["paths_s"] += time.perf_counter() - t1
                 plans.append((i, "", None, f"no collision-free path ({err})"))
@@ -122,6 +126,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                             deadline=time.perf_counter() + max(0.0, _deadline.remaining()))
             phases["path_timed_s"] += time.perf_counter() - t2
             plans.append((i - 1, how, pt, pt.summary()))
+            unheld += any(a["outcome"] == "not held" for a in pt.attempts)
             say(f"path {i - 1}: {pt.summary()}")
             if pt.certified:
                 best = (i - 1, pt)
