@@ -37,6 +37,8 @@ from .verification import Tolerances
 MAX_PATHS = 8  # paths tried for a path-timed plan before the NLP alone is left
 PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other planner next
 FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
+NLP_RESERVE = 0.15  # of the time limit, kept for verifying what the NLP returns
+NLP_LEAST_S = 2.0  # s: with less left the NLP is not started (it would return nothing)
 # of the time left, what one path's planning may take at most: a first path that is not found
 # in that time seldom is by another seed in the rest, one that is found usually certifies
 PATH_SHARE = 0.8
@@ -132,11 +134,12 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                 best = (i - 1, pt)
                 break
     nlp = None
-    nlp_deadline = deadline
+    # its result is verified after its deadline: that time kept back from the request's
+    nlp_deadline = deadline - NLP_RESERVE * time_limit
     with _deadline.until(nlp_deadline):
         # the NLP starts from collision-free paths too: none found, none to start from
-        if (improve or best is None) and _deadline.remaining() > 0 and (starts or best) \
-                and found_any:
+        if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
+                and (starts or best) and found_any:
             t3 = time.perf_counter()
             left = f"for the {_deadline.remaining():.1f} s left"
             say(f"optimising with the NLP ({max(problem.n_splines)} splines) {left}"

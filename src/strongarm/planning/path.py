@@ -52,6 +52,7 @@ TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their o
 # between them the certified check of the result catches
 RESOLUTION = 0.05
 PADDING = 0.005  # m, extra clearance asked of checked postures away from the ends
+HOLD_TAPER = 0.5  # rad: near an end that needs more of the limits to hold, it is allowed
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
@@ -353,12 +354,19 @@ class _Checker:
         self._q_max = None
         self.hold = None  # (model, data, lower, upper): torques that hold a posture at rest
 
-    def hold_within(self, robot, lower: np.ndarray, upper: np.ndarray) -> None:
-        """Accept only postures the arm (with its payload) holds at rest with torques in
-        [lower, upper] (N*m)."""
+    def hold_within(self, robot, limits, share: float) -> bool:
+        """Accept only postures the arm (with its payload) holds at rest within ``share``
+        of the torque limits, the ends within what they need themselves (tapered over
+        :data:`HOLD_TAPER` rad); False (and no hold) where an end cannot be held at all."""
         model = robot.pinocchio_model()
-        self.hold = (model, model.createData(), np.asarray(lower, float),
-                     np.asarray(upper, float))
+        self.hold = (model, model.createData(), np.asarray(limits.torque_lower, float),
+                     np.asarray(limits.torque_upper, float), (float(share), []))
+        ends = [(e, self.hold_ratio(e)) for e in self.ends]
+        if any(r > 1.0 for _, r in ends):
+            self.hold = None
+            return False
+        self.hold = self.hold[:4] + ((float(share), [(e, r) for e, r in ends if r > share]),)
+        return True
 
     def threshold(self, q: np.ndarray) -> float:
         if not self.padding:
@@ -389,13 +397,24 @@ class _Checker:
             ok &= np.array([self._held(q) for q in Q])
         return ok
 
-    def _held(self, q: np.ndarray) -> bool:
-        """The arm with its payload can be held at rest at q within the hold limits."""
+    def hold_ratio(self, q: np.ndarray) -> float:
+        """The largest share of a torque limit that holds the arm at rest at q."""
         import pinocchio as pin
 
-        model, data, lower, upper = self.hold
-        g = pin.computeGeneralizedGravity(model, data, q)
-        return bool(np.all((g <= upper) & (g >= lower)))
+        model, data, lower, upper, _ = self.hold
+        g = pin.computeGeneralizedGravity(model, data, np.asarray(q, float))
+        return float(np.max(np.where(g >= 0, g / upper, g / lower)))
+
+    def _held(self, q: np.ndarray) -> bool:
+        """The arm with its payload can be held at rest at q within the hold share -- or,
+        within :data:`HOLD_TAPER` rad of an end that needs more, what that end needs."""
+        share, ends = self.hold[4]
+        allowed = share
+        for e, r in ends:
+            w = 1.0 - float(np.linalg.norm(q - e)) / HOLD_TAPER
+            if w > 0:
+                allowed = max(allowed, share + (r - share) * w)
+        return self.hold_ratio(q) <= allowed
 
     def closest(self, q: np.ndarray) -> tuple[float, int]:
         """Smallest exact distance at q (negative: penetration depth) and its pair (index
@@ -622,10 +641,7 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         checker = ph.checker = _Checker(robot, scene, margin, padding, ends=(q0, q1))
         checker.prepare(np.vstack([lo, hi]))
         if hold is not None and limits is not None:
-            lower, upper = hold * limits.torque_lower, hold * limits.torque_upper
-            checker.hold_within(robot, lower, upper)
-            if not (checker._held(q0) and checker._held(q1)):
-                checker.hold = None  # the ends themselves need more: no hold asked
+            checker.hold_within(robot, limits, hold)  # none where an end cannot be held
         for label, q in (("start", q0), ("goal", q1)):
             d, k = checker.closest(q)
             if d < checker.margin:
