@@ -55,7 +55,12 @@ from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
 _BIG = 1e30  # DAQP's "no bound"
-QP_CHECK_TOL = 1e-7  # a QP answer beyond its bounds by more (relative to 1 + |bound|): refused
+QP_CHECK_TOL = 1e-7  # a QP answer beyond its box by more (relative to 1 + |bound|): refused
+# ... or beyond a row by more, relative to the row's own scale (1 + |bound| + |A||z|): DAQP's
+# "optimal" answers on the 40-spline elastic subproblems miss rows by up to 1.5e-4 of it, and
+# the merit line search takes such a step well (issue 29's T4 at 12 %/18 % certifies on them);
+# a box miss is refused tightly, as it would evaluate the model outside its variable bounds
+QP_ROW_TOL = 1e-3
 
 
 def _proxqp(H, f, A, bl, bu, nb):
@@ -328,12 +333,13 @@ class ElasticSQP:
             z = np.asarray(z, float)
             if z.shape != (n + 1,) or not np.all(np.isfinite(z)):
                 return False
-            tol = QP_CHECK_TOL * (1.0 + np.minimum(np.abs(bl), np.abs(bu)))
+            near = np.minimum(np.abs(bl), np.abs(bu))
+            tol = QP_CHECK_TOL * (1.0 + near[:n + 1])
             rows = A @ z
-            return bool(np.all(z >= bl[:n + 1] - tol[:n + 1])
-                        and np.all(z <= bu[:n + 1] + tol[:n + 1])
-                        and np.all(rows >= bl[n + 1:] - tol[n + 1:])
-                        and np.all(rows <= bu[n + 1:] + tol[n + 1:]))
+            row_tol = QP_ROW_TOL * (1.0 + near[n + 1:] + np.abs(A) @ np.abs(z))
+            return bool(np.all(z >= bl[:n + 1] - tol) and np.all(z <= bu[:n + 1] + tol)
+                        and np.all(rows >= bl[n + 1:] - row_tol)
+                        and np.all(rows <= bu[n + 1:] + row_tol))
 
         def solve(rho):
             fq = np.append(grad, rho)
