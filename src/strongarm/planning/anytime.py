@@ -225,9 +225,14 @@ def _plan_outcomes(plans) -> list[StartOutcome]:
 def result_of_plan(problem, plan: PathTimedPlan, wall: float, **extra) -> TrajectoryResult:
     """A :class:`TrajectoryResult` holding a certified path-timed plan (its own spline
     count: the problem's variant on ``plan.n_splines`` pieces)."""
+    from .verification import open_loop_drift
+
     traj = plan.trajectory
     pb = problem.variant(n_splines=plan.n_splines)
     x = pb.join(traj.knots, traj.duration)
+    report = plan.report  # the winner's open-loop drift: information, as finish() adds it
+    report.final_state_error, report.max_tracking_error, report.open_loop_horizon_s = \
+        open_loop_drift(problem.robot, problem.task, traj)
     return TrajectoryResult(
         success=True, status=0, x=x, nit=0, trajectory=traj, duration=traj.duration,
         verification=plan.report, starts=[], seed_family="path-timed", limit_scale=1.0,
