@@ -92,28 +92,39 @@ def _refine_maxima(problem, x, s, candidates, torque_scale, rounds: int = 3,
     """
     if not candidates:
         return []
-    lo, hi = problem.point_lower, problem.point_upper
     v0 = np.array([c[0] for c in candidates])
     s0 = np.array([c[1] for c in candidates])
     col = np.array([c[2] for c in candidates])
-    i = np.searchsorted(s, s0)
-    a = s[np.maximum(i - 1, 0)]
-    b = s[np.minimum(i + 1, s.size - 1)]
+    best_f, best_s = _bracket_search(
+        lambda t: problem.constraint_values(x, t, torque_scale), s, v0, s0, col,
+        problem.point_lower, problem.point_upper, rounds, samples)
+    return [(float(best_f[k]), float(best_s[k]), int(col[k])) for k in range(col.size)]
+
+
+def _bracket_search(values_at, grid: np.ndarray, v0: np.ndarray, t0: np.ndarray,
+                    col: np.ndarray, lo: np.ndarray, hi: np.ndarray, rounds: int,
+                    samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """The largest excess of column ``col[k]`` between the grid neighbours of its local
+    maximum ``(t0[k], v0[k])``: ``rounds`` rounds, each sampling every bracket at
+    ``samples`` times in one batched ``values_at(times)`` (rows: times, columns: limits)
+    and narrowing it to the best sample's neighbours. Returns (excess, where)."""
+    i = np.searchsorted(grid, t0)
+    a, b = grid[np.maximum(i - 1, 0)], grid[np.minimum(i + 1, grid.size - 1)]
     frac = np.linspace(0.0, 1.0, samples)
-    best_f, best_s = v0.copy(), s0.copy()
+    best_f, best_t = v0.copy(), t0.copy()
     rows = np.arange(col.size)
     for _ in range(rounds):
         probe = a[:, None] + (b - a)[:, None] * frac  # (candidates, samples)
-        c = problem.constraint_values(x, probe.ravel(), torque_scale)
+        c = values_at(probe.ravel())
         c = c[np.arange(probe.size), np.repeat(col, samples)].reshape(probe.shape)
         f = np.maximum(c - hi[col][:, None], lo[col][:, None] - c)
         j = np.argmax(f, axis=1)
         better = f[rows, j] > best_f
         best_f = np.where(better, f[rows, j], best_f)
-        best_s = np.where(better, probe[rows, j], best_s)
+        best_t = np.where(better, probe[rows, j], best_t)
         step = (b - a) / (samples - 1)
         a, b = np.maximum(probe[rows, j] - step, a), np.minimum(probe[rows, j] + step, b)
-    return [(float(best_f[k]), float(best_s[k]), int(col[k])) for k in range(col.size)]
+    return best_f, best_t
 
 
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
@@ -269,21 +280,9 @@ def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
     best_v, best_t = np.array(cand_v, float), np.array(cand_t, float)
     if best_v.size:
         col = np.array(cand_col, int)
-        i = np.searchsorted(t, best_t)
-        a, b = t[np.maximum(i - 1, 0)], t[np.minimum(i + 1, t.size - 1)]
-        frac = np.linspace(0.0, 1.0, samples)
-        rows = np.arange(col.size)
-        for _ in range(rounds):
-            probe = a[:, None] + (b - a)[:, None] * frac
-            cp, _, _, _ = _limit_values(robot, limits, traj, np.clip(probe.ravel(), 0.0, T))
-            cp = cp[np.arange(probe.size), np.repeat(col, samples)].reshape(probe.shape)
-            f = np.maximum(cp - hi[col][:, None], lo[col][:, None] - cp)
-            j = np.argmax(f, axis=1)
-            better = f[rows, j] > best_v
-            best_v = np.where(better, f[rows, j], best_v)
-            best_t = np.where(better, probe[rows, j], best_t)
-            step = (b - a) / (samples - 1)
-            a, b = np.maximum(probe[rows, j] - step, a), np.minimum(probe[rows, j] + step, b)
+        best_v, best_t = _bracket_search(
+            lambda tt: _limit_values(robot, limits, traj, np.clip(tt, 0.0, T))[0], t, best_v,
+            best_t, col, lo, hi, rounds, samples)
         for k in range(col.size):
             kind = kinds[col[k]][0]
             by_kind[kind] = max(by_kind[kind], float(best_v[k]))
