@@ -246,6 +246,26 @@ def test_ur5_pick_place_poses_certified():
     assert geo["passed"] and geo["lines"]["retreat"]["distance_bound_m"] <= 1e-3
 
 
+
+@pytest.mark.slow
+def test_lines_on_too_few_splines_go_up_the_ladder():
+    """Issue 35: the same task on 4 splines (no start certifies there: 0 of 4 converged in
+    the issue's run) is solved again on 8 from the best iterates; the result says so and the
+    lift stays on its line (Pinocchio FK on a dense grid, as above)."""
+    import strongarm as sa
+
+    spec = load_spec(EXAMPLES / "ur5_pick_place_poses.toml")
+    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=4, n_points=60, starts=2,
+                   scene=spec.scene, max_duration=10.0, jobs=1)
+    assert res.success, res.message
+    lad = res["ladder"]
+    assert [s["n_splines"] for s in lad["tried"]] == [4] and lad["certified_n_splines"] == 8
+    assert max(res.problem.n_splines) == 8 and "on 8 splines" in res.message
+    travelled, d, a = _line_excess(spec.robot, res.trajectory, spec.task.start_pose,
+                                   spec.task.retreat.direction, spec.task.retreat.distance,
+                                   True)
+    assert travelled and d <= 1e-3 and a <= 0.0175
+
 def test_via_pose_and_spec_via(ur5, tmp_path):
     mid = np.array([0.8, -1.2, -1.0, -1.2, -1.57, 0.0])
     task = pose_task(ur5, UR5_START, UR5_END, via=[{"pose": pose_of(ur5, mid).to_dict()},

@@ -145,6 +145,9 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         with _deadline.until(at):
             res = _solve_problem(problem, starts, seed, jobs, solver, init, tolerances,
                                  progress, guesses, transcription, seeds, budget=budget)
+    if not res.success and seeds is None and _ladder_applies(res.problem):
+        res = _up_the_ladder(res, starts, seed, jobs, solver, init, tolerances, progress,
+                             transcription, budget, time_limit, t0)
     if explain:
         from .bounds import attach_bounds, explain_failure
 
@@ -152,6 +155,53 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         if not res.success:
             res["why"] = explain_failure(res, jobs=jobs)
     res.wall_time_s = time.perf_counter() - t0
+    return res
+
+
+# a task with straight lines or via points that finds no certified plan on its pieces is
+# solved again on twice as many (from the best iterates, embedded exactly), up to this
+LINE_LADDER_MAX = 24
+
+
+def _ladder_applies(problem: TrajectoryProblem) -> bool:
+    """Lines and vias need pieces enough to follow them: where they are few, more help."""
+    task = problem.task
+    return (task.retreat is not None or task.approach is not None or bool(task.via)) \
+        and 2 * max(problem.n_splines) <= LINE_LADDER_MAX
+
+
+def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tolerances,
+                   progress, transcription, budget, time_limit, t0) -> TrajectoryResult:
+    """``res`` failed on its pieces: the same request on twice as many, from its best
+    iterates (the n -> 2n embedding is exact), while it fails and the ladder allows; the
+    result's ``ladder`` says which counts were tried and why the fewer did not certify."""
+    from ..progress import reporter
+    from .seeds import embed
+
+    steps = []
+    while not res.success and _ladder_applies(res.problem):
+        pb = res.problem
+        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+            break
+        steps.append({"n_splines": max(pb.n_splines), "why": res.message})
+        bigger = pb.variant(n_splines=[2 * n for n in pb.n_splines])
+        best = sorted((o for o in res.starts if o.x), key=lambda o: (
+            not o.converged, o.max_violation if o.max_violation == o.max_violation else 1e9))
+        guesses = [embed(pb, np.asarray(o.x), bigger) for o in best[:2]]
+        reporter(progress)(f"no certified plan on {max(pb.n_splines)} splines: "
+                           f"{2 * max(pb.n_splines)} next, from the best iterates")
+        at = None if time_limit is None else _deadline.now() + time_limit - (
+            time.perf_counter() - t0)
+        with _deadline.until(at):
+            res = _solve_problem(bigger, starts, seed, jobs, solver, init, tolerances,
+                                 progress, guesses, transcription, None, budget=budget)
+    if steps:
+        res["ladder"] = {"tried": steps, "certified_n_splines": max(res.problem.n_splines)
+                         if res.success else None}
+        if res.success:
+            res.message += (f"; on {max(res.problem.n_splines)} splines (the ladder: "
+                            + ", ".join(str(s["n_splines"]) for s in steps)
+                            + " found no certified plan for the lines and vias)")
     return res
 
 

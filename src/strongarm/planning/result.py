@@ -296,7 +296,8 @@ class TrajectoryResult(OptimizeResult):
             d["units"]["robustness"] = ROBUSTNESS_UNITS
         for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
                     "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
-                    "why", "payload_interval", "walk", "bounds_note", "plan_kind", "anytime"):
+                    "why", "payload_interval", "walk", "bounds_note", "plan_kind", "anytime",
+                    "ladder"):
             if key in self:
                 d[key] = self[key]
         return d
