@@ -61,6 +61,7 @@ QP_CHECK_TOL = 1e-7  # a QP answer beyond its box by more (relative to 1 + |boun
 # the merit line search takes such a step well (issue 29's T4 at 12 %/18 % certifies on them);
 # a box miss is refused tightly, as it would evaluate the model outside its variable bounds
 QP_ROW_TOL = 1e-3
+PROXQP_MAX_ITER = 1000  # ~0.1-0.25 s on 80-spline subproblems; what it solves, it solves in < 50
 
 
 def _proxqp(H, f, A, bl, bu, nb):
@@ -73,7 +74,7 @@ def _proxqp(H, f, A, bl, bu, nb):
     qp = proxsuite.proxqp.dense.QP(nb, 0, A.shape[0], True)
     qp.settings.eps_abs = 1e-10
     qp.settings.eps_rel = 0.0
-    qp.settings.max_iter = 10_000
+    qp.settings.max_iter = PROXQP_MAX_ITER
     qp.init(H, f, None, None, A, big[0][nb:], big[1][nb:], big[0][:nb], big[1][:nb])
     qp.solve()
     r = qp.results
@@ -349,10 +350,13 @@ class ElasticSQP:
                 z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,  # proximal iterations
                                               primal_tol=cfg.qp_primal_tol,
                                               eps_prox=1e-8, cycle_tol=50)
-            lam = np.asarray(info["lam"])[n + 1:] if flag >= 1 else None
-            if flag < 1 or not feasible(z):  # ProxQP, made for ill-conditioned QPs
+            if flag < 1:  # an honest failure: the SQP's own handling (its region shrinks).
+                self.last_qp_flag = flag  # ProxQP solved none of these in the walk's runs
+                return None  # (huge elastic weights) and cost seconds each at 10k iterations
+            lam = np.asarray(info["lam"])[n + 1:]
+            if not feasible(z):  # "solved" outside its own bounds: ProxQP, for such QPs
                 self.qp_fallbacks += 1
-                self.last_qp_flag = flag if flag < 1 else "outside its bounds"
+                self.last_qp_flag = "outside its bounds"
                 z, lam = _proxqp(Hq, fq, A, bl, bu, n + 1)
                 if z is None or not feasible(z):
                     self.qp_rejected += 1
