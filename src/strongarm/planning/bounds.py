@@ -18,6 +18,7 @@ from ..defaults import BOUND_GUESSES  # noqa: F401 - the CLI's default --guesses
 from ..model.limits import unheld_notes
 from .budget import Budget
 from .seeds import bound_hint
+from .violations import stayed_violated
 
 
 def _budget(res, budget: Budget | None) -> Budget:
@@ -133,6 +134,9 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
     tried = ", ".join(f"{n} {f} ({c} converged)" for f, (n, c) in fams.items()) or "no start"
     n = "/".join(str(k) for k in sorted(set(pb.n_splines)))
     parts = [f"tried {tried}, with {n} splines"]
+    broke = stayed_violated(res)
+    if broke:
+        parts.append(broke)
     info = res.get("seed_info") or {}
     skipped = list(info.get("skipped") or [])
     horizon = min(pb.options.max_duration, DEFAULT_HORIZON)
@@ -144,7 +148,8 @@ def explain_failure(res, compute: bool = True, jobs: int | None = None,
         parts.append("; ".join(unheld) + ": a plan must arrive there still accelerating, "
                      "and the arm cannot stay")
     if left_out:
-        parts.append(left_out + ("" if unheld else
+        others = unheld or (broke and "clearance" not in broke)  # a likelier reason named
+        parts.append(left_out + ("" if others else
                                  f", and the scene, which keeps "
                                  f"{1000 * pb.options.scene.margin:g} mm between every checked "
                                  "pair, may be what blocks this task (solve without it, or "

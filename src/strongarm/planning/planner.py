@@ -177,13 +177,15 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
     result's ``ladder`` says which counts were tried and why the fewer did not certify."""
     from ..progress import reporter
     from .seeds import embed
+    from .violations import stayed_violated
 
     steps = []
     while not res.success and _ladder_applies(res.problem):
         pb = res.problem
         if time_limit is not None and time.perf_counter() - t0 >= time_limit:
             break
-        steps.append({"n_splines": max(pb.n_splines), "why": res.message})
+        steps.append({"n_splines": max(pb.n_splines),
+                      "why": stayed_violated(res) or res.message})
         bigger = pb.variant(n_splines=[2 * n for n in pb.n_splines])
         best = sorted((o for o in res.starts if o.x), key=lambda o: (
             not o.converged, o.max_violation if o.max_violation == o.max_violation else 1e9))
@@ -200,8 +202,8 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
                          if res.success else None}
         if res.success:
             res.message += (f"; on {max(res.problem.n_splines)} splines (the ladder: "
-                            + ", ".join(str(s["n_splines"]) for s in steps)
-                            + " found no certified plan for the lines and vias)")
+                            + "; ".join(f"on {s['n_splines']}, {s['why']}" for s in steps)
+                            + ")")
     return res
 
 
