@@ -109,14 +109,14 @@ def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):
     # T1 at 8 %/12 %: below the minimum-effort bound of T1 (8.67 %/13 % for any torque
     # history within 5 s: docs/second_seeded.csv, bound_pct), so no trajectory reaches
     # it; the walk (from the time-optimal seed at 8 x) certifies what it can and says so
+    # (the document's walk is the library result's own: res["walk"] = walk.to_dict())
     code, data, out = _cli(tmp_path, "T1", 8, 5, 10, capsys)
     assert code == 1 and not data["success"] and data["t"] == []
     assert "the requested 1 x was not reached" in out and "certified at" in out
     pb = _problem("T1", 8, 5)
-    res = sa.solve(pb, starts=10, jobs=1)
-    w = res["walk"]
-    assert not res.success and not w["reached"] and w["lowest"] is not None
-    assert f"certified at {w['lowest']:.3g} x the limits" in res.message
+    w = data["walk"]
+    assert not w["reached"] and w["lowest"] is not None
+    assert f"certified at {w['lowest']:.3g} x the limits" in data["message"]
     assert 1.0 < w["lowest"] < w["start"]
     # independent re-check of "certified at s x": the limits scaled by s
     rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),

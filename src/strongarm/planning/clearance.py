@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .. import _deadline
 from ..errors import InputError
 from ..model.scene.arm import ArmGeometry, arm_geometry
 from ..model.scene.batch import cheap_lower_bounds
@@ -356,7 +357,8 @@ class MotionClearance:
 def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float,
                    accuracy: float = ACCURACY, tight: float = TIGHT,
                    max_depth: int = MAX_DEPTH, stop_below: float | None = None,
-                   failures: bool = False) -> MotionClearance:
+                   failures: bool = False, budget: int | None = None,
+                   deadline: float | None = None) -> MotionClearance:
     """Certified clearance of a continuous motion, every object pair at once.
 
     Between two samples every point of a pair's bodies moves relative to the other body
@@ -389,6 +391,15 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
         Keep where the margin is not certified (:attr:`MotionClearance.failures`: a sample
         closer than the margin, with its distance, or an interval that did not close at
         ``max_depth``, with inf).
+    budget : int, optional
+        Distances the halving may evaluate at most: the intervals still open then are not
+        certified (failures, with inf). A path that grazes an object (a planner's states
+        checked at a margin of 0 may lie microns from it) would otherwise need ~V L / eps
+        halvings along its whole grazing stretch; a certificate sets none. Counted over
+        every distance beyond the first cheap bounds.
+    deadline : float, optional
+        A :func:`strongarm._deadline.now` time after which what is still open is not
+        certified, as for ``budget`` (a planner's check; a certificate sets none).
 
     Returns
     -------
@@ -454,10 +465,20 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
     for _ in range(2):
         upgrade(first[near], pairs[near])
     delegated = np.zeros(V.shape, bool)
+
+    def over(more: int) -> bool:  # a planner's check out of budget or time: rest uncertified
+        return (budget is not None and state["exact"] + more > budget) or (
+            deadline is not None and _deadline.now() >= deadline)
+
+    cut = False
     while not stopped():
         B = 0.5 * (ell[:-1] + ell[1:] - V * h[:, None])
         bad = (B < goal()) & ~delegated
         if not bad.any():
+            break
+        if over(2 * int(bad.sum())):
+            cut = True
+            delegated |= bad
             break
         i, j = np.nonzero(bad)
         ends_s = np.concatenate([i, i + 1])
@@ -503,6 +524,12 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
                 failed.extend((float(x), int(y), math.inf) for x, y in
                               zip(ta[closed][open_], pj[closed][open_], strict=True))
         if not split.any():
+            break
+        if cut or over(int(split.sum())):  # the rest: not certified
+            uncertified = True
+            if failures:
+                failed.extend((float(x), int(y), math.inf) for x, y in
+                              zip(ta[split], pj[split], strict=True))
             break
         ta, tb, ea, eb, xa, xb, pj, depth = (x[split] for x in (ta, tb, ea, eb, xa, xb, pj,
                                                                 depth))

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .._deadline import expired
+from .._deadline import deadline, expired
 from .._interrupt import interrupted, interruptible
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
@@ -68,6 +68,11 @@ DEFAULT_ACCELERATION = (10.0, 5.0)  # rad/s^2, m/s^2
 LIMIT_SHARE = 0.98  # TOPP-RA enforces limits at grid points only: aim a little below
 SPLINE_STEP = 0.01  # rad, spacing of the spline's checked postures in time_path
 SPLINE_ROUNDS = 4  # then the polyline itself, at rest at each waypoint
+# distances one polyline check may evaluate: beyond, its open chords are not certified. On
+# MBM problems 0001-0003 of each scenario a check needs 1,900-5,100 (<= 0.04 s); a path that
+# grazes an object (states checked at a margin of 0, microns from it: table_under_pick 0018
+# at 5 kg, an LBKPIECE path) needed 200,000 mesh distances and more (minutes; ~40 us each)
+POLYLINE_BUDGET = 25_000
 PLANNER = "RRT-Connect (OMPL)"
 # OMPL planners plan_path may use: RRT-Connect first (fastest on most MotionBenchMaker
 # problems); KPIECE's lazy bidirectional variant where RRT-Connect finds no path (under the
@@ -453,7 +458,8 @@ class _Checker:
         self.prepare(Q)
         mc = certify_motion(self.batch, self.coef, np.arange(len(Q), dtype=float),
                             PolylineMotion(Q), self.margin, accuracy=-math.inf, tight=0.0,
-                            max_depth=MAX_DEPTH, failures=True)
+                            max_depth=MAX_DEPTH, failures=True, budget=POLYLINE_BUDGET,
+                            deadline=deadline() if math.isfinite(deadline()) else None)
         self.exact += mc.exact
         bad = {}
         for s_fail, pair, value in mc.failures:
@@ -978,6 +984,8 @@ def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
     chosen = {int(np.argmin(np.linalg.norm(dense - w, axis=1))) for w in W}
     chosen |= {0, len(dense) - 1}
     for _ in range(SPLINE_ROUNDS + 1):
+        if expired():  # the request's time is up: the certified polyline, at rest
+            break
         P = dense[sorted(chosen)]
         spline = _spline(P)
         s_end = float(spline.path_interval[1])

@@ -197,7 +197,9 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     attempts: list[dict] = []
     report = None
     for n in ladder:
-        if deadline is not None and attempts and time.perf_counter() > deadline:
+        if deadline is not None and time.perf_counter() > deadline:
+            attempts.append({"n": n, "outcome": "time limit",
+                             "why": "the request's time limit ran out first"})
             break
         fit = fit_spline(task, timed.t, timed.q, n, timed.qd)
         # the fit's clearance first (slowing keeps it): cheap, and it stops at a collision
