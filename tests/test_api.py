@@ -209,3 +209,29 @@ def test_ur5_spec_without_limits_plans_within_the_urdf_limits(tmp_path, capsys):
     assert np.all(np.abs(tau) <= lim.torque_upper * (1 + 1e-6))
     assert np.all((q >= lim.position_lower - 1e-9) & (q <= lim.position_upper + 1e-9))
     assert d["limits"]["sources"]["position"] == "URDF lower/upper"
+
+
+# The world of a question (robot, task, limits; a trajectory or a scene where the question
+# is about one) and the question's own quantity are positional; every option is keyword-only
+# (issue 34 item 2: one calling convention), with the command line's defaults.
+QUESTIONS = {
+    "solve": ("robot", "task", "limits"),
+    "max_payload": ("robot", "task", "limits"),
+    "max_payload_interval": ("robot", "task", "limits", "nominal"),
+    "payload_curve": ("robot", "task", "limits", "durations"),
+    "solve_time_optimal": ("robot", "task", "limits"),
+    "solve_effort_bound": ("robot", "task", "limits"),
+    "verify": ("robot", "task", "limits", "trajectory"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(QUESTIONS))
+def test_questions_take_the_world_then_keyword_only_options(name):
+    import inspect
+
+    params = inspect.signature(getattr(sa, name)).parameters.values()
+    positional = tuple(p.name for p in params
+                       if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD))
+    assert positional == QUESTIONS[name]
+    with pytest.raises(TypeError, match="positional argument"):
+        getattr(sa, name)(*range(len(positional) + 1))

@@ -73,7 +73,7 @@ def test_inertia_scales_with_the_mass():
 @pytest.mark.slow
 def test_nlp_payload_is_certified_and_at_least_the_bisection():
     robot, task, lim = PlanarRR(), get_task("T1"), Limits.symmetric(T1_LIMITS)
-    nlp = max_payload(robot, task, lim, 6, starts=16, seed=0, jobs=2)
+    nlp = max_payload(robot, task, lim, n_splines=6, starts=16, seed=0, jobs=2)
     assert nlp.trajectory.success and nlp.trajectory.verification.passed
     m = nlp.max_payload_kg
     assert m > 0 and nlp.static_capacity_kg == 0 and nlp.ratio is None
@@ -85,7 +85,7 @@ def test_nlp_payload_is_certified_and_at_least_the_bisection():
     ref = PlanarRR(payload_mass=m).inverse_dynamics(t.q, t.qd, t.qdd)
     assert t.tau == pytest.approx(ref, abs=1e-10)
     assert np.all(np.abs(t.tau) <= np.array(T1_LIMITS) * (1 + 1e-6))
-    bis = max_payload(robot, task, lim, 6, starts=4, seed=0, jobs=2, method="bisect",
+    bis = max_payload(robot, task, lim, n_splines=6, starts=4, seed=0, jobs=2, method="bisect",
                       resolution=0.02)
     assert m >= bis.max_payload_kg * (1 - 0.02)
 
@@ -93,7 +93,7 @@ def test_nlp_payload_is_certified_and_at_least_the_bisection():
 @pytest.mark.slow
 def test_trade_off_curve_never_falls():
     robot, task, lim = PlanarRR(), get_task("T1"), Limits.symmetric(T1_LIMITS)
-    curve = payload_curve(robot, task, lim, [3.0, 1.0, 1.5], 6, starts=8, seed=0, jobs=2)
+    curve = payload_curve(robot, task, lim, [3.0, 1.0, 1.5], n_splines=6, starts=8, seed=0, jobs=2)
     bounds = [p["max_duration_s"] for p in curve.points]
     assert bounds == [1.0, 1.5, 3.0]  # sorted
     masses = [p["max_payload_kg"] or 0.0 for p in curve.points]

@@ -170,8 +170,8 @@ def cmd_payload(args: argparse.Namespace) -> int:
     progress = not args.no_progress
     if args.around is not None:
         return _interval(args, robot, task, limits, splines, opts, jobs, init, progress)
-    res = max_payload(robot, task, limits, splines, opts, starts=args.starts, seed=args.seed,
-                      jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
+    res = max_payload(robot, task, limits, n_splines=splines, options=opts, starts=args.starts,
+                      seed=args.seed, jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
                       progress=progress, method=args.method, init=init)
     if args.no_robustness and res.trajectory is not None:
         res.trajectory.skip_robustness("--no-robustness")
@@ -179,7 +179,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
     data["method"] = args.method
     curve = None
     if durations is not None:
-        curve = payload_curve(robot, task, limits, durations, splines, opts,
+        curve = payload_curve(robot, task, limits, durations, n_splines=splines, options=opts,
                               starts=args.starts, seed=args.seed, jobs=jobs,
                               max_mass=args.max_mass, progress=progress, init=init)
         data["curve"] = curve.to_list()
@@ -248,7 +248,8 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
     if args.durations is not None or args.method != "nlp":
         raise InputError("--around answers its own question: give neither --durations nor "
                          "--method")
-    res = max_payload_interval(robot, task, limits, args.around, splines, opts,
+    res = max_payload_interval(robot, task, limits, args.around, n_splines=splines,
+                               options=opts,
                                starts=args.starts, seed=args.seed, jobs=jobs,
                                resolution=args.resolution, progress=progress, init=init)
     if args.no_robustness and res.trajectory is not None:

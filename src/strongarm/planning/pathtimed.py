@@ -226,7 +226,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                 factor *= 1.0 + 2.0 * excess + SAFETY
                 continue
             break
-        report = verify(robot, task, limits, traj, tol, scene=scene, open_loop=False)
+        report = verify(robot, task, limits, traj, tolerances=tol, scene=scene, open_loop=False)
         if report.passed:
             attempts.append({"n": n, "outcome": "certified", "why": ""})
             return PathTimedPlan(traj, report, n, traj.duration, timed.duration,

@@ -588,7 +588,7 @@ class VerificationReport:
 
 
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
-def verify(robot, task, limits, trajectory, tolerances: Tolerances | None = None,
+def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = None,
            simulate_dynamics: bool = True, scene=None,
            open_loop: bool = True) -> VerificationReport:
     """Re-check a spline trajectory against a task and limits (see module docstring).

@@ -129,7 +129,7 @@ POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they 
 PROBE_TIME_LIMIT = 4.0
 
 
-def max_payload(robot: RobotModel, task: Task, limits: Limits, n_splines=6,
+def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
                 options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                 starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
                 max_mass: float = 1e3, progress=False, method: str = "nlp",
@@ -467,7 +467,7 @@ class PayloadIntervalResult:
         } | _lifted(self.trajectory)
 
 
-def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal: float,
+def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal: float, *,
                          n_splines=6, options: ProblemOptions | None = None,
                          solver: SolverOptions | None = None, starts: int = 4, seed: int = 0,
                          jobs: int = 1, resolution: float = 0.01, progress=False,
@@ -633,7 +633,7 @@ def parse_durations(text: str) -> list[tuple[float, bool]]:
 
 
 def payload_curve(robot: RobotModel, task: Task, limits: Limits,
-                  durations: Sequence[float | tuple[float, bool]], n_splines=6,
+                  durations: Sequence[float | tuple[float, bool]], *, n_splines=6,
                   options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                   starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
                   progress=False, init: str = "seeded", scene=None) -> PayloadCurve:
