@@ -314,6 +314,9 @@ def test_report_in_chromium_draws_plots_and_animates(browser, t1, tmp_path):
         assert "t = " in readout and "joint1" in readout and "N·m" in readout
         # the animation advances by itself
         anim = page.locator("#anim")
+        # from t = 0: at T the animation holds for 0.8 s before it loops, so two looks
+        # 0.4 s apart there (a slow page load) would both see T (a CI run did)
+        page.evaluate("window.strongarmAnimation.t = 0")
         a0 = page.evaluate("window.strongarmAnimation")
         shot0 = anim.screenshot()
         page.wait_for_timeout(400)
