@@ -24,16 +24,20 @@ ever changes speed. The cache keeps the ``MAX_LIBRARIES`` most recently used lib
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shlex
 import shutil
 import signal
 import subprocess
 import tempfile
+import threading
 import warnings
 from pathlib import Path
 
 import casadi as ca
+
+from .. import _deadline
 
 _FLAGS = ("-shared", "-fPIC")
 # gcc's -O1 makes these functions about 2x faster than -O0 but takes 4-5x longer to
@@ -79,6 +83,14 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
     if len(set(names)) != len(names):
         raise ValueError(f"function names must be unique, got {names}")
     cc = compiler()
+    if cc is not None and math.isfinite(_deadline.remaining()):
+        source = _source(functions, label)
+        if not _library_path(source, label, cc).exists():
+            # a request with a time limit does not wait for the compiler (a 7-joint arm's
+            # kernels take 10-30 s): the VM now, the library built meanwhile for the next
+            threading.Thread(target=_build_quietly, args=(source, label, cc),
+                             daemon=True).start()
+            return vm_functions(functions), False
     if cc is not None:
         try:
             for attempt in range(2):
@@ -145,22 +157,46 @@ def compile_nlpsol(name: str, nlp: dict, options: dict, label: str
     return None, False
 
 
-def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
+def _source(functions: list[ca.Function], label: str) -> str:
+    """The C source of ``functions`` (CasADi's code generator)."""
     gen = ca.CodeGenerator(f"{label}.c", {"with_header": False})
     for f in functions:
         gen.add(f)
-    return _library_from_source(gen.dump(), label, cc)
+    return gen.dump()
+
+
+def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
+    return _library_from_source(_source(functions, label), label, cc)
+
+
+def _build_quietly(source: str, label: str, cc: list[str]) -> None:
+    """Build the library of ``source`` for a later request; a failure only means the VM."""
+    try:
+        _library_from_source(source, label, cc)
+    except Exception:  # noqa: BLE001 - compiling only ever changes speed
+        pass
+
+
+def _flags(source: str, optimisation: str | None) -> tuple[str, ...]:
+    if optimisation is None:
+        optimisation = "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0"
+    return (*_FLAGS, optimisation)
+
+
+def _library_path(source: str, label: str, cc: list[str],
+                  optimisation: str | None = None) -> Path:
+    """Where the library of ``source`` is cached (whether or not it is built)."""
+    flags = _flags(source, optimisation)
+    key = hashlib.sha256("\0".join([source, *cc, *flags, ca.__version__]).encode())
+    return cache_dir() / f"{label}_{key.hexdigest()[:24]}.so"
 
 
 def _library_from_source(source: str, label: str, cc: list[str],
                          optimisation: str | None = None) -> Path:
     """The cached shared library compiled from C ``source`` (built if missing)."""
-    if optimisation is None:
-        optimisation = "-O1" if source.count("\n") <= _O1_MAX_LINES else "-O0"
-    flags = (*_FLAGS, optimisation)
-    key = hashlib.sha256("\0".join([source, *cc, *flags, ca.__version__]).encode())
-    folder = cache_dir()
-    path = folder / f"{label}_{key.hexdigest()[:24]}.so"
+    flags = _flags(source, optimisation)
+    path = _library_path(source, label, cc, optimisation)
+    folder = path.parent
     if path.exists():
         try:
             os.utime(path)  # last use, for pruning
