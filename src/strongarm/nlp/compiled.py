@@ -83,18 +83,18 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
     if len(set(names)) != len(names):
         raise ValueError(f"function names must be unique, got {names}")
     cc = compiler()
-    if cc is not None and math.isfinite(_deadline.remaining()):
+    if cc is not None:
         source = _source(functions, label)
-        if not _library_path(source, label, cc).exists():
+        if math.isfinite(_deadline.remaining()) and not _library_path(source, label,
+                                                                      cc).exists():
             # a request with a time limit does not wait for the compiler (a 7-joint arm's
             # kernels take 10-30 s): the VM now, the library built meanwhile for the next
             threading.Thread(target=_build_quietly, args=(source, label, cc),
                              daemon=True).start()
             return vm_functions(functions), False
-    if cc is not None:
         try:
             for attempt in range(2):
-                path = _library(functions, label, cc)
+                path = _library_from_source(source, label, cc)
                 try:
                     return {n: ca.external(n, str(path)) for n in names}, True
                 except RuntimeError:
@@ -163,10 +163,6 @@ def _source(functions: list[ca.Function], label: str) -> str:
     for f in functions:
         gen.add(f)
     return gen.dump()
-
-
-def _library(functions: list[ca.Function], label: str, cc: list[str]) -> Path:
-    return _library_from_source(_source(functions, label), label, cc)
 
 
 def _build_quietly(source: str, label: str, cc: list[str]) -> None:

@@ -132,6 +132,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     if time_limit is not None and not (isinstance(time_limit, int | float)
                                        and math.isfinite(time_limit) and time_limit > 0):
         raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
+    at = None if time_limit is None else _deadline.now() + time_limit
     if _path_starts(problem, init) and seeds is None and not guesses and path_timed_applies(
             problem):
         from .anytime import solve_in_clutter
@@ -141,13 +142,12 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
                                progress=progress, time_limit=time_limit,
                                improve=bool(improve), t0=t0, budget=budget)
     else:
-        at = None if time_limit is None else _deadline.now() + time_limit
         with _deadline.until(at):
             res = _solve_problem(problem, starts, seed, jobs, solver, init, tolerances,
                                  progress, guesses, transcription, seeds, budget=budget)
     if not res.success and seeds is None and _ladder_applies(res.problem):
         res = _up_the_ladder(res, starts, seed, jobs, solver, init, tolerances, progress,
-                             transcription, budget, time_limit, t0)
+                             transcription, budget, at)
     if explain:
         from .bounds import attach_bounds, explain_failure
 
@@ -171,10 +171,12 @@ def _ladder_applies(problem: TrajectoryProblem) -> bool:
 
 
 def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tolerances,
-                   progress, transcription, budget, time_limit, t0) -> TrajectoryResult:
+                   progress, transcription, budget, at) -> TrajectoryResult:
     """``res`` failed on its pieces: the same request on twice as many, from its best
-    iterates (the n -> 2n embedding is exact), while it fails and the ladder allows; the
-    result's ``ladder`` says which counts were tried and why the fewer did not certify."""
+    iterates (the n -> 2n embedding is exact), while it fails, the ladder allows and the
+    request's deadline ``at`` (a :func:`strongarm._deadline.now` time, or None) has not
+    passed; the result's ``ladder`` says which counts were tried and why the fewer did not
+    certify."""
     from ..progress import reporter
     from .seeds import embed
     from .violations import stayed_violated
@@ -182,7 +184,7 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
     steps = []
     while not res.success and _ladder_applies(res.problem):
         pb = res.problem
-        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
+        if at is not None and _deadline.now() >= at:
             break
         steps.append({"n_splines": max(pb.n_splines),
                       "why": stayed_violated(res) or res.message})
@@ -192,8 +194,6 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
         guesses = [embed(pb, np.asarray(o.x), bigger) for o in best[:2]]
         reporter(progress)(f"no certified plan on {max(pb.n_splines)} splines: "
                            f"{2 * max(pb.n_splines)} next, from the best iterates")
-        at = None if time_limit is None else _deadline.now() + time_limit - (
-            time.perf_counter() - t0)
         with _deadline.until(at):
             res = _solve_problem(bigger, starts, seed, jobs, solver, init, tolerances,
                                  progress, guesses, transcription, None, budget=budget)
