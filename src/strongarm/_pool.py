@@ -150,6 +150,7 @@ def new_pool(workers: int, work=None, initializer: Callable[[], None] | None = N
 def abort_pool(pool: ProcessPoolExecutor) -> None:
     """Cancel pending work and end ``pool``'s workers now (terminate; kill what stays)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)  # shutdown forgets it
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
@@ -159,6 +160,11 @@ def abort_pool(pool: ProcessPoolExecutor) -> None:
         if p.is_alive():
             p.kill()
             p.join(1.0)
+    # The executor's manager thread closes its wakeup pipe when it sees the workers go;
+    # Python 3.11's exit hook writes to that pipe unlocked, and a close racing with it
+    # prints "Bad file descriptor" at exit: let the thread finish first.
+    if manager is not None and manager is not threading.current_thread():
+        manager.join(2.0)
 
 
 BROKEN = ("strongarm's worker processes stopped abruptly (killed, out of memory, or "
