@@ -163,6 +163,27 @@ def test_a_broken_pool_is_a_clear_error(tmp_path):
     assert 'if __name__ == "__main__":' in proc.stdout and "jobs=1" in proc.stdout
 
 
+def _sleep(seconds: float) -> float:
+    import time
+
+    time.sleep(seconds)
+    return seconds
+
+
+def test_an_aborted_pool_leaves_no_manager_thread_for_the_exit_hook():
+    # Python 3.11's exit hook writes to the manager thread's wakeup pipe without a lock;
+    # a thread still closing it then printed "Bad file descriptor" and a traceback after
+    # SIGTERM (CI, test_hostile's SIGTERM case). abort_pool waits for the thread.
+    from strongarm._pool import abort_pool, new_pool
+
+    pool = new_pool(2)
+    futures = [pool.submit(_sleep, 30.0) for _ in range(4)]
+    manager = pool._executor_manager_thread
+    abort_pool(pool)
+    assert not manager.is_alive()
+    assert all(f.cancelled() or f.done() for f in futures[2:])
+
+
 def test_budgets_scale_with_the_starts_and_are_full_from_the_default_on():
     def work(b):
         return b.time_optimal_guesses, b.bound_guesses
