@@ -26,8 +26,17 @@ the per-problem time limit).
 Usage::
 
     python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--mode cold|warm|both]
-        [--mass 3] [--only box,cage] [--first 1 --last 20] [--timeout 300]
+        [--robot panda|ur5] [--mass 3] [--only box,cage] [--first 1 --last 20] [--timeout 300]
         [--csv docs/bench_mbm.csv] [--keep DIR]
+
+``--robot ur5`` poses the same scenes for a second arm: the example-robot-data UR5 (no
+gripper model; the payload, ``--mass`` kg, 0.15 m beyond ``tool0``, where a Robotiq 2F-85
+holds a part), its task the two tool poses of the Panda problem (the Panda's
+``panda_hand_tcp`` placements at its start and goal postures, ``tool0`` 0.15 m behind
+them) given as ``start_pose`` / ``end_pose`` and turned into postures by strongarm's own
+inverse kinematics. These are not the benchmark's UR5 problems (its UR5 + Robotiq model
+and scenes are not in the shared set): a pose no UR5 branch reaches clear of the scene
+(most cage problems: the UR5's wrist does not fit inside the cage) is counted invalid.
 
 With ``--csv``, finished problems are appended as they end and skipped on a rerun (a long
 run loses nothing and resumes).
@@ -62,7 +71,24 @@ moveit = "{request}"
 moveit = "{scene}"
 margin = 0.0               # m
 """
-FIELDS = ["mode", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
+SPEC_UR5 = """[robot]
+urdf = "example:ur5"
+
+[robot.payload]
+mass = {mass}                 # kg
+frame = "tool0"
+offset = [0.0, 0.0, {grip}]   # m: a gripper's length beyond the flange
+
+[task]
+start_pose = {{ frame = "tool0", position = {p0}, quaternion = {q0} }}   # m, [x y z w]
+end_pose = {{ frame = "tool0", position = {p1}, quaternion = {q1} }}
+
+[scene]
+moveit = "{scene}"
+margin = 0.0               # m
+"""
+UR5_GRIP = 0.15  # m, tool0 to the part (a Robotiq 2F-85's fingertips)
+FIELDS = ["mode", "robot", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
           "duration_s", "plan", "exit", "detail"]
 
 
@@ -88,7 +114,8 @@ def _robot(mass: float):
                                              "panda_finger_joint2": 0.04})
 
 
-def validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
+def validity(request: Path, scene: Path, mass: float, robot: str = "panda"
+             ) -> tuple[str, bool]:
     """("" for a valid problem, else why its start or goal posture is in collision), and
     whether both postures can hold ``mass`` at rest within the torque limits."""
     import numpy as np
@@ -97,6 +124,8 @@ def validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
     from strongarm.errors import InputError
     from strongarm.planning.clearance import check_postures
 
+    if robot == "ur5":
+        return _ur5_validity(request, scene, mass)
     robot = _robot(mass)
     req = sa.read_moveit_request(request, robot)
     robot = req.apply(robot)
@@ -120,16 +149,38 @@ def validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
     return "", holdable
 
 
-def _spec(work: Path, request: Path, scene: Path, mass: float) -> Path:
+def _ur5_poses(request: Path) -> list[tuple[list[float], list[float]]]:
+    """(position m, quaternion [x y z w]) of ``tool0`` at the Panda problem's two ends."""
+    import strongarm as sa
+    from strongarm.model.frames import FrameKinematics
+    from strongarm.model.posetask import _quaternion
+
+    panda = _robot(0.0)
+    tcp = FrameKinematics(panda, "panda_hand_tcp")
+    req = sa.read_moveit_request(request, panda)
+    out = []
+    for q in (req.task.start_position, req.task.end_position):
+        R, p = tcp.placement(q)
+        out.append(([float(x) for x in p - R[:, 2] * UR5_GRIP],
+                    [float(x) for x in _quaternion(R)]))
+    return out
+
+
+def _spec(work: Path, request: Path, scene: Path, mass: float, robot: str = "panda") -> Path:
     spec = work / "spec.toml"
-    spec.write_text(SPEC.format(joints=ARM, request=request.resolve(), scene=scene.resolve(),
-                                mass=mass))
+    if robot == "ur5":
+        (p0, q0), (p1, q1) = _ur5_poses(request)
+        spec.write_text(SPEC_UR5.format(mass=mass, grip=UR5_GRIP, p0=p0, q0=q0, p1=p1, q1=q1,
+                                        scene=scene.resolve()))
+    else:
+        spec.write_text(SPEC.format(joints=ARM, request=request.resolve(),
+                                    scene=scene.resolve(), mass=mass))
     return spec
 
 
 def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float,
-             keep: Path | None = None) -> dict:
-    spec = _spec(work, request, scene, mass)
+             keep: Path | None = None, robot: str = "panda") -> dict:
+    spec = _spec(work, request, scene, mass, robot)
     out = work / "r.json"
     cmd = [str(Path(sys.executable).parent / "strongarm"), "solve", str(spec), "--out", str(out),
            "--no-progress"]
@@ -160,10 +211,11 @@ def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float
             "duration_s": duration, "plan": plan, "exit": code, "detail": first[:200]}
 
 
-def run_warm(request: Path, scene: Path, work: Path, mass: float) -> dict:
+def run_warm(request: Path, scene: Path, work: Path, mass: float,
+             robot: str = "panda") -> dict:
     import strongarm as sa
 
-    spec_path = _spec(work, request, scene, mass)
+    spec_path = _spec(work, request, scene, mass, robot)
     t0 = time.perf_counter()
     try:
         spec = sa.load_spec(spec_path)
@@ -176,6 +228,29 @@ def run_warm(request: Path, scene: Path, work: Path, mass: float) -> dict:
             "duration_s": f"{res.duration:.6g}" if res.success else "",
             "plan": str(res.get("plan_kind") or ""), "exit": 0 if res.success else 1,
             "detail": res.message[:200]}
+
+
+def _ur5_validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
+    """As :func:`validity` for the UR5 posing: invalid when a tool pose has no branch clear
+    of the scene; unholdable when the branches strongarm keeps cannot hold ``mass``."""
+    import tempfile
+
+    import numpy as np
+
+    import strongarm as sa
+    from strongarm.errors import InputError
+
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            spec = sa.load_spec(_spec(Path(tmp), request, scene, mass, "ur5"))
+        except (InputError, ValueError) as err:
+            return str(err), True
+    lim, robot = spec.limits, spec.robot
+    holdable = True
+    for q in (spec.task.start_position, spec.task.end_position):
+        g = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
+        holdable &= bool(np.all((g <= lim.torque_upper) & (g >= lim.torque_lower)))
+    return "", holdable
 
 
 def _percentile(v: list[float], p: float) -> float:
@@ -205,8 +280,9 @@ def summary(rows: list[dict]) -> None:
 
     for mode in sorted({r["mode"] for r in rows}):
         mr = [r for r in rows if r["mode"] == mode]
-        print(f"\n{mode} mode, {mr[0]['mass_kg']} kg: certified of the valid holdable problems; "
-              "wall s over them")
+        arm = mr[0].get("robot") or "panda"
+        print(f"\n{mode} mode, {arm}, {mr[0]['mass_kg']} kg: certified of the valid holdable "
+              "problems; wall s over them")
         print(f"{'scenario':<22}{'certified':>11}{'%':>7}{'median':>9}{'p95':>9}{'slowest':>9}"
               f"{'invalid':>8}{'unheld (certified)':>19}")
         for sc in sorted({r["scenario"] for r in mr}):
@@ -219,7 +295,10 @@ def main() -> None:
     ap.add_argument("--problems", required=True, type=Path,
                     help="folder of <scenario>_panda/ folders (the unpacked archive's problems/)")
     ap.add_argument("--mode", choices=("cold", "warm", "both"), default="both")
-    ap.add_argument("--mass", type=float, default=3.0, help="payload (kg) at panda_hand_tcp")
+    ap.add_argument("--robot", choices=("panda", "ur5"), default="panda",
+                    help="the benchmark's Panda, or a UR5 given the Panda problems' tool poses")
+    ap.add_argument("--mass", type=float, default=3.0,
+                    help="payload (kg) at panda_hand_tcp (ur5: 0.15 m beyond tool0)")
     ap.add_argument("--only", default="", help="comma-separated scenarios (default: all)")
     ap.add_argument("--first", type=int, default=1)
     ap.add_argument("--last", type=int, default=10**6)
@@ -235,7 +314,8 @@ def main() -> None:
     if args.csv and args.csv.is_file():
         with args.csv.open() as f:
             for r in csv.DictReader(f):
-                done[(r["mode"], float(r["mass_kg"]), r["scenario"], int(r["problem"]))] = r
+                done[(r["mode"], r.get("robot") or "panda", float(r["mass_kg"]), r["scenario"],
+                      int(r["problem"]))] = r
     only = {s for s in args.only.split(",") if s} or None
     todo = list(problems(args.problems, only, args.first, args.last))
     modes = ("cold", "warm") if args.mode == "both" else (args.mode,)
@@ -243,22 +323,26 @@ def main() -> None:
     writer = None
     if args.csv:
         new = not args.csv.is_file()
+        fields = FIELDS
+        if not new:  # a file of an earlier version keeps its own columns
+            with args.csv.open() as f:
+                fields = next(csv.reader(f), FIELDS)
         fh = args.csv.open("a", newline="")
-        writer = csv.DictWriter(fh, FIELDS)
+        writer = csv.DictWriter(fh, fields, extrasaction="ignore")
         if new:
             writer.writeheader()
     checked = {}
     for mode in modes:
-        print(f"\n{mode} mode, {args.mass:g} kg\n{'scenario':<18}{'#':>5}  {'outcome':<10}"
-              f"{'wall s':>8}{'T s':>10}  {'plan':<11}detail")
+        print(f"\n{mode} mode, {args.robot}, {args.mass:g} kg\n{'scenario':<18}{'#':>5}  "
+              f"{'outcome':<10}{'wall s':>8}{'T s':>10}  {'plan':<11}detail")
         warmed = mode != "warm"
         for scenario, num, req, scene in todo:
-            key = (mode, args.mass, scenario, num)
+            key = (mode, args.robot, args.mass, scenario, num)
             if key in done:
                 rows.append(done[key])
                 continue
             if (scenario, num) not in checked:
-                checked[(scenario, num)] = validity(req, scene, args.mass)
+                checked[(scenario, num)] = validity(req, scene, args.mass, args.robot)
             why, holdable = checked[(scenario, num)]
             if why:
                 row = {"outcome": "invalid", "wall_s": "0", "duration_s": "", "plan": "",
@@ -266,12 +350,14 @@ def main() -> None:
             else:
                 with tempfile.TemporaryDirectory() as tmp:
                     if not warmed:  # one problem of warm-up, not counted
-                        run_warm(req, scene, Path(tmp), args.mass)
+                        run_warm(req, scene, Path(tmp), args.mass, args.robot)
                         warmed = True
-                    row = (run_cold(req, scene, args.timeout, Path(tmp), args.mass, args.keep)
-                           if mode == "cold" else run_warm(req, scene, Path(tmp), args.mass))
-            row = {"mode": mode, "mass_kg": args.mass, "scenario": scenario, "problem": num,
-                   "holdable": str(holdable), **row}
+                    row = (run_cold(req, scene, args.timeout, Path(tmp), args.mass, args.keep,
+                                    args.robot)
+                           if mode == "cold" else
+                           run_warm(req, scene, Path(tmp), args.mass, args.robot))
+            row = {"mode": mode, "robot": args.robot, "mass_kg": args.mass,
+                   "scenario": scenario, "problem": num, "holdable": str(holdable), **row}
             rows.append(row)
             print(f"{scenario:<18}{num:>5}  {row['outcome']:<10}{float(row['wall_s']):>8.2f}"
                   f"{row['duration_s']:>10}  {row['plan']:<11}"

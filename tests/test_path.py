@@ -189,3 +189,29 @@ def test_timing_along_the_polyline_when_the_spline_strays(robot, path, monkeypat
                              * (b - a)) for a, b in zip(W[:-1], W[1:], strict=True))
           for q in tp.q]
     assert max(on) < 1e-9
+
+
+def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_first():
+    # A UR5 (joints +-2 pi) in MotionBenchMaker's box scene 0001, its ends the Panda
+    # problem's tool poses at tool0 (as benchmarks/bench_mbm.py --robot ur5 poses them,
+    # rounded to 1 mrad). Searched in the whole box, RRT-Connect's simplified paths wound
+    # the wrists through 10-16 rad (range -5.4..1.0 rad on wrist 1); within pi of each
+    # joint's start-goal span they take 1-2 rad.
+    from strongarm.planning.path import _narrowed
+
+    lo, hi = np.full(3, -2 * np.pi), np.full(3, 2 * np.pi)
+    lo[0], hi[0] = -2.9, 2.9  # a Panda-like joint keeps its box
+    nlo, nhi = _narrowed(lo, hi, np.array([0.0, -4.0, 1.0]), np.array([1.0, -5.0, 1.0]))
+    np.testing.assert_allclose(nlo, [-2.9, -2 * np.pi, 1.0 - np.pi])  # within the box
+    np.testing.assert_allclose(nhi, [2.9, -4.0 + np.pi, 1.0 + np.pi])
+    ur5 = sa.example_robot("ur5")
+    data = os.path.join(os.path.dirname(__file__), "data", "mbm", "box_panda", "scene0001.yaml")
+    scene = sa.read_moveit_scene(data, ur5).scene
+    q0 = np.array([-0.363, -1.455, 0.897, -4.154, -4.712, -5.076])
+    q1 = np.array([0.419, -0.175, 0.824, -5.366, -4.713, -6.014])
+    path = plan_path(ur5, scene, q0, q1, seed=0)
+    assert not path.direct  # the box's wall is between them
+    W = path.waypoints
+    assert np.all(W >= np.minimum(q0, q1) - np.pi - 1e-9)
+    assert np.all(W <= np.maximum(q0, q1) + np.pi + 1e-9)
+    assert path.length < 2.5 * np.linalg.norm(q1 - q0)

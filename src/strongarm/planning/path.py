@@ -58,6 +58,12 @@ MAX_DEPTH = 24  # halvings of a segment in the certified check
 REPAIRS = 3  # rounds of re-planning uncertified segments
 PADDED_SHARE = 0.1  # of the time limit, searched with the padding before without it
 SIMPLIFY_ROUNDS = 5
+# A joint that may turn more than a full turn (a UR arm's +-2 pi) first searched within pi
+# of its start-goal span: in the whole box RRT-Connect's path winds the wrists through
+# 10-16 rad where 1-2 suffice (MotionBenchMaker box scenes with a UR5), and TOPP-RA then
+# times 7 s where the NLP finds 0.75 s. The whole box is searched after NARROW_SHARE.
+TURN = 2 * math.pi
+NARROW_SHARE = 0.5
 # rad, RRT-Connect's longest step. OMPL's default (a fifth of the box's diagonal, 2.5 rad
 # for the Panda) fails most extensions out of a grasp posture millimetres from its object:
 # on MotionBenchMaker's Panda problems 0.3 rad found paths 3-30x sooner, and in cages and
@@ -326,6 +332,17 @@ def _bounds(robot, limits, start, goal) -> tuple[np.ndarray, np.ndarray, list[st
     # a posture on a limit to rounding is inside OMPL's box (else "invalid start")
     ends = np.vstack([start, goal])
     return np.minimum(lo, ends.min(axis=0)), np.maximum(hi, ends.max(axis=0)), notes
+
+
+def _narrowed(lo: np.ndarray, hi: np.ndarray, start: np.ndarray, goal: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The first box searched: joints whose range exceeds a full turn kept within pi of
+    their start-goal span (see :data:`TURN`); the others as they are."""
+    wide = (hi - lo) > TURN
+    nlo, nhi = lo.copy(), hi.copy()
+    nlo[wide] = np.maximum(lo, np.minimum(start, goal) - math.pi)[wide]
+    nhi[wide] = np.minimum(hi, np.maximum(start, goal) + math.pi)[wide]
+    return nlo, nhi
 
 
 # ---------------------------------------------------------------------- checking
@@ -677,7 +694,9 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         # OMPL seeds every generator made after this from this seed (0 means "none")
         ou.RNG.setSeed(int(seed) % (2**32 - 1) + 1)
         with _phase(phases, "plan", checker):
-            ompl = _Ompl(checker, lo, hi, resolution)
+            nlo, nhi = _narrowed(lo, hi, q0, q1)
+            narrowed = bool(np.any(nlo > lo) or np.any(nhi < hi))
+            ompl = _Ompl(checker, nlo, nhi, resolution)
             end = time.perf_counter() + time_limit
             path = None
             if padding > 0:
@@ -689,6 +708,14 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
                         f"{PADDED_SHARE * time_limit:.3g} s: planned without it")
                     common["padding_m"] = checker.padding = 0.0
             if path is None:
+                path = ompl.solve(q0, q1, (time.perf_counter() + NARROW_SHARE * time_limit
+                                           if narrowed else end), planner)
+            if path is None and narrowed:
+                common["notes"].append(
+                    f"no path within pi of the start-goal span of the joints that turn more "
+                    f"than a full turn in {NARROW_SHARE * time_limit:.3g} s: searched their "
+                    "whole range")
+                ompl = _Ompl(checker, lo, hi, resolution)
                 path = ompl.solve(q0, q1, end, planner)
         stats = {"time_limit_s": float(time_limit), "plan_s": phases["plan"]["s"],
                  "states_checked": phases["plan"]["states"],
