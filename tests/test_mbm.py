@@ -10,8 +10,9 @@ What is compared with what: the planned trajectory (``result.trajectory.states``
 dense grid, against ``tests/mesh_reference.py`` -- the Panda's collision geometry built
 here with Pinocchio (``buildGeomFromUrdf``, ``buildReducedModel`` with the fingers at
 0.04 m), the scene's boxes and cylinders as coal shapes built here, coal's distance on the
-meshes (BVH) and coal's collision test. The pairs: every link but the mount (the root
-link and the first moving one) against every obstacle, derived here and required to be
+meshes (BVH) and coal's collision test. The pairs: every moving link against every
+obstacle but, for the first moving link, what the base stands on and what it cannot
+reach; derived here and required to be
 the planner's; the self pairs as ``ArmGeometry`` lists them (the SRDF's and the scene's
 allowed pairs left out). Not used: ``strongarm.planning.clearance`` (the certificate) and
 ``strongarm.model.scene.exact`` (the planner's distances).
@@ -74,15 +75,55 @@ def _reference(robot, scene):
     obstacles = [o.name for o in scene.obstacles] + (["floor"] if scene.floor is not None
                                                        else [])
     model = ref.model
-    links = []
+    links, firsts, roots = [], set(), []
     for i, o in enumerate(ref.gm.geometryObjects):
-        if ref.body[i] in obstacles or ref.body[i] in links:
+        if ref.body[i] in obstacles:
             continue
         j = int(o.parentJoint)
-        if j != 0 and int(model.parents[j]) != 0:  # not the mount
+        if j == 0:
+            roots.append(i)
+        elif ref.body[i] not in links:
             links.append(ref.body[i])
+            if int(model.parents[j]) == 0:
+                firsts.add(ref.body[i])
+    # the first moving links skip what the base stands on: the floor and the obstacles
+    # within the margin + 1 cm of a fixed body (coal's distance at any posture, here)
+    near = {"floor"}
+    for i in roots:
+        for k, name in enumerate(ref.body):
+            if name in obstacles:
+                a, b = ref.gm.geometryObjects[i], ref.gm.geometryObjects[k]
+                r = coal.DistanceResult()
+                d = coal.distance(
+                    a.geometry, coal.Transform3s(a.placement.rotation, a.placement.translation),
+                    b.geometry, coal.Transform3s(b.placement.rotation, b.placement.translation),
+                    coal.DistanceRequest(), r)
+                if d <= scene.margin + 0.01:
+                    near.add(name)
+    # and the obstacles a first link cannot reach: farther from its (fixed) joint origin
+    # than its shapes' bounding-box radius about it + the margin + 5 cm
+    far = set()
+    for i, o in enumerate(ref.gm.geometryObjects):
+        if ref.body[i] not in firsts:
+            continue
+        o.geometry.computeLocalAABB()
+        lo, hi = np.asarray(o.geometry.aabb_local.min_), np.asarray(o.geometry.aabb_local.max_)
+        C = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                      for z in (lo[2], hi[2])])
+        reach = np.linalg.norm(C @ o.placement.rotation.T + o.placement.translation, axis=1)
+        origin = model.jointPlacements[int(o.parentJoint)].translation
+        for k, name in enumerate(ref.body):
+            if name in obstacles:
+                b = ref.gm.geometryObjects[k]
+                d = coal.distance(
+                    coal.Sphere(1e-9), coal.Transform3s(np.eye(3), origin),
+                    b.geometry, coal.Transform3s(b.placement.rotation, b.placement.translation),
+                    coal.DistanceRequest(), coal.DistanceResult())
+                far.add((ref.body[i], name, bool(d > reach.max() + scene.margin + 0.05)))
+    unreached = {(a, b) for a, b, f in far if f} - {(a, b) for a, b, f in far if not f}
     allow = {tuple(p) for p in scene.allow} | {tuple(reversed(p)) for p in scene.allow}
-    mine = [(a, b) for a in links for b in obstacles if (a, b) not in allow]
+    mine = [(a, b) for a in links for b in obstacles
+            if (a, b) not in allow and not (a in firsts and (b in near or (a, b) in unreached))]
     geo = arm_geometry(robot, scene)
     names = [geo.pair_names(k) for k in range(len(geo.pairs))]
     theirs = [p for p in names if p[1] in obstacles]

@@ -153,4 +153,6 @@ def test_cli_start_in_collision_exits_2():
     r = _cli("solve", "--task", "T1", "--limits", "50%", "75%", "--sphere=-0.12,-0.21,0.05",
              "--starts", "1", "--init", "random", "--no-progress")
     assert r.returncode == 2, r.stdout + r.stderr
-    assert "start posture is in collision: link2 and sphere1 penetrate by" in r.stderr
+    # link 1 is checked too (not part of the mount: the sphere is 0.24 m from the base);
+    # the deepest pair is named
+    assert "start posture is in collision: link1 and sphere1 penetrate by" in r.stderr

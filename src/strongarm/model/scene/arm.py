@@ -11,7 +11,10 @@ returns an :class:`ArmGeometry`:
   are) and the *certificate's* geometry objects (the exact meshes, for coal). Links
   without collision geometry (and the built-in planar arms' links) get a capsule along
   the link, from its origin to each child link's origin, ``width`` wide.
-* **pairs**: each body that is not part of the mount against each obstacle; and, with
+* **pairs**: each body that is not part of the mount against each obstacle (by default
+  the mount is the fixed base, and the first moving links skip only the floor and the
+  obstacles within :data:`MOUNT_GAP` of the margin from the base: what the arm stands
+  on); and, with
   ``self_collision``, the arm's bodies two or more (moving) joints apart, minus the pairs
   the robot's SRDF disables (found beside the URDF) and the scene's ``allow``.
 """
@@ -130,6 +133,10 @@ class ArmGeometry:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+MOUNT_GAP = 0.01  # m beyond the margin: an obstacle this close to the fixed base holds it
+REACH_GAP = 0.05  # m beyond the margin: pairs a first link can never come closer than this
+
+
 def arm_geometry(robot, scene: Scene) -> ArmGeometry:
     """The bodies and pairs of ``robot`` in ``scene`` (cached per robot and scene).
 
@@ -206,9 +213,22 @@ def _build(robot, scene: Scene) -> ArmGeometry:
     obstacles = _obstacles(scene, up, planar, geom)
     arm = [b for b in bodies]
     names = {b.name for b in arm} | set(links) | {b.name for b in obstacles}
+    # what the first moving links are not checked against (default mount only): the
+    # floor and what the arm stands on; every other obstacle is checked
+    stands_on: set[str] = set()
+    beyond: set[tuple[str, str]] = set()
     if scene.mount is None:
         first = {int(i) for i in range(1, model.njoints) if int(model.parents[i]) == 0}
-        mount = {name for name, j in links.items() if j == 0 or j in first}
+        mount = {name for name, j in links.items() if j == 0}
+        firsts = {name for name, j in links.items() if j in first}
+        stands_on = _supports(geom, [b for b in bodies if b.joint == 0], obstacles,
+                              scene.margin + MOUNT_GAP, planar,
+                              [b for b in bodies if b.name in firsts])
+        beyond = _beyond_reach(model, geom, [b for b in bodies if b.name in firsts],
+                               obstacles, scene.margin + REACH_GAP)
+        if firsts and stands_on:
+            notes.append(f"{', '.join(sorted(firsts))} not checked against "
+                         f"{', '.join(sorted(stands_on))} (what the arm stands on)")
     else:
         for m in scene.mount:
             if m not in links:
@@ -229,6 +249,9 @@ def _build(robot, scene: Scene) -> ArmGeometry:
         if body.name in mount and body.name != "payload":
             continue
         for j, obs in enumerate(obstacles, start=len(arm)):
+            if scene.mount is None and body.name in firsts and (
+                    obs.name in stands_on or (body.name, obs.name) in beyond):
+                continue
             if (body.name, obs.name) not in allow:
                 pairs.append((i, j))
     left_srdf = 0
@@ -251,6 +274,79 @@ def _build(robot, scene: Scene) -> ArmGeometry:
         notes.append(f"{left_srdf} pairs disabled by {Path(srdf).name}")
     return ArmGeometry(model, geom, all_bodies, pairs, scene.margin, up, planar, scene,
                        notes, srdf)
+
+
+def _supports(geom, roots: list[Body], obstacles: list[Body], gap: float, planar: bool,
+              firsts: list[Body]) -> set[str]:
+    """Names of the obstacles the arm stands on: the floor, and those within ``gap`` (m)
+    of a fixed body (of the base point, for a planar arm: within ``gap`` plus the first
+    links' half width)."""
+    import coal
+
+    def tf(go):
+        M = go.placement
+        return coal.Transform3s(np.asarray(M.rotation), np.asarray(M.translation))
+
+    out = {o.name for o in obstacles if o.name == "floor"}
+    if planar:
+        half = max((max(p.dims[0] for p in b.prims) for b in firsts), default=0.0)
+        point = coal.Sphere(max(half, 1e-6))
+        refs = [(point, coal.Transform3s())]
+    else:
+        refs = [(geom.geometryObjects[k].geometry, tf(geom.geometryObjects[k]))
+                for b in roots for k in b.objects]
+    for o in obstacles:
+        if o.name in out:
+            continue
+        for k in o.objects:
+            go = geom.geometryObjects[k]
+            for g, M in refs:
+                req, res = coal.DistanceRequest(), coal.DistanceResult()
+                if coal.distance(g, M, go.geometry, tf(go), req, res) <= gap:
+                    out.add(o.name)
+                    break
+            if o.name in out:
+                break
+    return out
+
+
+def _beyond_reach(model, geom, firsts: list[Body], obstacles: list[Body], gap: float
+                  ) -> set[tuple[str, str]]:
+    """(link, obstacle) pairs a first moving link can never bring within ``gap`` (m): the
+    link turns about a fixed joint, so its points stay within the radius of its shapes'
+    bounding boxes about that joint's origin; an obstacle farther than that radius plus
+    ``gap`` from the origin is out of its reach at every posture."""
+    import coal
+
+    out = set()
+    for b in firsts:
+        M = model.jointPlacements[b.joint]  # its parent is the base: fixed in the world
+        radius = 0.0
+        for k in b.objects:
+            go = geom.geometryObjects[k]
+            go.geometry.computeLocalAABB()
+            box = go.geometry.aabb_local
+            lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                for z in (lo[2], hi[2])])
+            P = corners @ np.asarray(go.placement.rotation).T + go.placement.translation
+            radius = max(radius, float(np.linalg.norm(P, axis=1).max()))
+        if not b.objects:
+            continue
+        point = coal.Sphere(1e-9)
+        at = coal.Transform3s(np.eye(3), np.asarray(M.translation, float))
+        for o in obstacles:
+            far = True
+            for k in o.objects:
+                go = geom.geometryObjects[k]
+                tf = coal.Transform3s(np.asarray(go.placement.rotation),
+                                      np.asarray(go.placement.translation))
+                d = coal.distance(point, at, go.geometry, tf, coal.DistanceRequest(),
+                                  coal.DistanceResult())
+                far &= d > radius + gap
+            if far:
+                out.add((b.name, o.name))
+    return out
 
 
 def has_collision_geometry(robot) -> bool:

@@ -207,8 +207,10 @@ class Scene:
         Clearance (m, >= 0) every checked body keeps from the scene and from the arm's
         other bodies; default 0.01.
     mount : sequence of str, optional
-        Links that stand on the scene and are not checked against it (default: the root
-        link and the first moving link).
+        Links that stand on the scene and are not checked against it. Default: the
+        fixed root link; the first moving links are then checked against every obstacle
+        but the floor and those within 1 cm of the margin from the root (what the arm
+        stands on, e.g. a pedestal).
     allow : sequence of (str, str)
         Pairs never checked (links, ``"payload"``, obstacle names or ``"floor"``).
     boxes, spheres, cylinders : sequence of Box, Sphere, Cylinder
