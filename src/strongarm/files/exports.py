@@ -478,6 +478,17 @@ def retime(plan: Plan, rate: float, verify: Verifier) -> Plan:
     return new
 
 
+def _recheck(plan: Plan, verify: Verifier) -> None:
+    """``InputError`` when a saved plan breaks its own file's limits (a file edited by
+    hand says "verified" of a plan that is not): boundary conditions, the limits on the
+    verifier's dense grid and the forward simulation, as after a solve."""
+    for robot in [plan.robot, *(plan.robots_at_ends() or ())]:
+        report = verify(robot, plan.task, plan.limits, plan.trajectory)
+        if not report.passed:
+            raise InputError(f"{plan.where}: the saved plan does not meet its own task and "
+                             "limits (" + "; ".join(report.reasons) + "); not exported")
+
+
 def sample(result, rate: float, retimed: bool = False,
            verify: Verifier | None = None) -> ControllerSamples:
     """A verified result's plan at ``rate`` Hz (optionally retimed to whole periods).
@@ -509,6 +520,8 @@ def sample(result, rate: float, retimed: bool = False,
     if not plan.verified:
         raise InputError(f"{plan.where}: did not pass verification; only a verified plan "
                          "is exported")
+    if verify is not None and plan.limits is not None:
+        _recheck(plan, verify)
     if retimed:
         if verify is None:
             raise ValueError("retime re-verifies the stretched plan: pass verify="

@@ -205,6 +205,19 @@ def _robot(d: dict, base: Path) -> RobotModel:
         if payload is not None and payload.frame not in (None, "tip"):
             raise ValueError(f"[robot.payload]: unknown frame {payload.frame!r}; the built-in "
                              "arm carries its payload at the tip")
+        # the paper's arm is fixed: what it cannot take is refused, never ignored
+        for key, what in (("gravity", "its gravity is the paper's, -9.81 m/s^2 in its plane"),
+                          ("joints", "its joints are its two"),
+                          ("fixed", "it has no joints to lock")):
+            if key in d:
+                raise ValueError(f"[robot] {key}: not for the built-in arm ({what}); use a "
+                                 "URDF arm for this")
+        pd = d.get("payload") if isinstance(d.get("payload"), dict) else {}
+        for key in ("offset", "inertia"):
+            if key in pd and np.any(np.asarray(pd[key], dtype=float) != 0):
+                raise ValueError(f"[robot.payload] {key}: the built-in arm carries a point "
+                                 "mass at its tip (no offset, no inertia of its own); use a "
+                                 "URDF arm for this")
         length = number(d.get("link2_length", 0.286), "[robot] link2_length", bound=MAX_LENGTH_M,
                         unit="m")
         return PlanarRR(payload.mass if payload else 0.0, length)
@@ -239,6 +252,9 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
     extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
                                "max_acceleration", "max_jerk", "position_lower",
                                "position_upper") if k in d}
+    if "torque_upper" in d and "torque_lower" not in d:  # else dropped for a URDF's efforts
+        raise ValueError("[limits]: torque_upper needs torque_lower (N*m); for symmetric "
+                         "limits give torque")
     given = [k for k in ("torque", "percent_of_static", "torque_lower") if k in d]
     if len(given) > 1 or (not given and not urdf):
         raise ValueError("[limits]: give exactly one of torque (symmetric, N*m), "
@@ -255,6 +271,11 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
             extra["position_lower"], extra["position_upper"] = (u["position_lower"],
                                                                 u["position_upper"])
             sources["position"] = "URDF lower/upper"
+        else:  # one side given: the other stays the URDF's (not "none")
+            for side in ("position_lower", "position_upper"):
+                if side not in extra:
+                    extra[side] = u[side]
+                    sources[side] = f"URDF {side.removeprefix('position_')}"
         if not given:
             base = Limits.from_urdf(robot, velocity=False, position=False)
             sources["torque"] = "URDF effort"

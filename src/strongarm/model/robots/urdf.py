@@ -284,6 +284,12 @@ class URDFRobot(RobotModel):
             if jm.nq == 2:  # continuous: (cos, sin)
                 q_ref[jm.idx_q:jm.idx_q + 2] = (np.cos(value), np.sin(value))
             else:
+                lo = float(full.lowerPositionLimit[jm.idx_q])
+                hi = float(full.upperPositionLimit[jm.idx_q])
+                if lo <= hi and not (lo - 1e-9 <= value <= hi + 1e-9):  # a posture the
+                    raise ValueError(  # arm cannot take; MoveIt requests clamp with a note
+                        f"fixed_positions[{j!r}] = {value:.6g} is outside the joint's URDF "
+                        f"limits [{lo:.6g}, {hi:.6g}] (rad or m)")
                 q_ref[jm.idx_q] = value
         self.fixed_positions = fixed
         lock = [i for i in range(1, full.njoints) if i not in ids]

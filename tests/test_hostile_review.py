@@ -1,0 +1,99 @@
+"""Wrong answers found by a hostile review of the spec reader, the scene pairs and export
+(2026-12-24): each was accepted (exit 0) and is now refused, or checked, as it should be."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import strongarm as sa
+from strongarm.cli import main
+from strongarm.model.scene.arm import arm_geometry
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+DATA = Path(__file__).parent / "data" / "t1_result.json"  # a verified planar RR plan (T1)
+PLANAR3 = (EXAMPLES / "planar3.urdf").resolve()
+TASK3 = ("[task]\nstart_position = [-1.5708, 0.0, 0.0]\nend_position = [1.5708, 0.0, 0.0]\n")
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "spec.toml"
+    p.write_text(text)
+    return p
+
+
+def _refused(path: Path, capsys, match: str) -> None:
+    out = path.parent / "r.json"
+    code = main(["solve", str(path), "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert match in err and not out.exists(), err
+
+
+def test_torque_upper_alone_is_refused_not_replaced_by_the_urdf_efforts(tmp_path, capsys):
+    # it was dropped: the URDF's efforts [20, 10, 5] N*m planned a 1 N*m request
+    spec = _write(tmp_path, f'[robot]\nurdf = "{PLANAR3}"\ngravity = [0.0, -9.81, 0.0]\n'
+                            "[limits]\ntorque_upper = [1.0, 1.0, 1.0]\n" + TASK3)
+    _refused(spec, capsys, "torque_upper needs torque_lower")
+
+
+def test_one_position_side_keeps_the_urdf_other_side(tmp_path):
+    spec = _write(tmp_path, f'[robot]\nurdf = "{PLANAR3}"\ngravity = [0.0, -9.81, 0.0]\n'
+                            "[limits]\ntorque = [4.0, 2.0, 0.8]\n"
+                            "position_lower = [-3.0, -3.0, -3.0]\n" + TASK3)
+    lim = sa.load_spec(spec).limits
+    np.testing.assert_allclose(lim.position_lower, -3.0)
+    # planar3.urdf's upper limits (it was None: no upper limit at all)
+    np.testing.assert_allclose(lim.position_upper, 3.14159)
+
+
+@pytest.mark.parametrize("entry, match", [
+    ("[robot]\nbuiltin = \"planar_rr\"\ngravity = [0.0, -1.62, 0.0]\n", "[robot] gravity"),
+    ("[robot]\nbuiltin = \"planar_rr\"\njoints = [\"shoulder\", \"elbow\"]\n", "[robot] joints"),
+    ("[robot]\nbuiltin = \"planar_rr\"\n[robot.payload]\nmass = 1.0\noffset = [0.0, 0.0, 0.05]\n",
+     "[robot.payload] offset"),
+])
+def test_what_the_built_in_arm_cannot_take_is_refused(tmp_path, capsys, entry, match):
+    # each was accepted and ignored: T identical to the default run
+    spec = _write(tmp_path, entry + "[limits]\npercent_of_static = [50, 75]\n[task]\n"
+                  "start_position = [-2.09, 0.0]\nend_position = [1.01, 0.26]\n")
+    _refused(spec, capsys, match)
+
+
+def test_a_locked_joint_outside_its_urdf_limits_is_refused(tmp_path, capsys):
+    spec = _write(tmp_path, '[robot]\nurdf = "example:panda"\njoints = ["panda_joint1", '
+                  '"panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5", '
+                  '"panda_joint6", "panda_joint7"]\nfixed = { panda_finger_joint1 = 0.5, '
+                  "panda_finger_joint2 = 0.04 }\n[task]\n"
+                  "start_position = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]\n"
+                  "end_position = [0.5, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]\n")
+    _refused(spec, capsys, "fixed_positions['panda_finger_joint1'] = 0.5 is outside")
+
+
+def test_the_built_in_arms_first_link_is_checked_against_a_post_it_reaches():
+    # with the old default mount (root and first moving link) link1 was never checked: a
+    # plan through this post by 48.7 mm was certified. A post beyond link 1's reach (the
+    # example's, 0.54 m from the base) is left to link 2 alone.
+    robot = sa.PlanarRR()
+    near = sa.Scene(spheres=[sa.Sphere((0.124, -0.085), 0.03, name="post")])
+    geo = arm_geometry(robot, near)
+    assert ("link1", "post") in [geo.pair_names(k) for k in range(len(geo.pairs))]
+    far = sa.load_spec(EXAMPLES / "planar_obstacle.toml").scene
+    geo = arm_geometry(robot, far)
+    assert [geo.pair_names(k) for k in range(len(geo.pairs))] == [("link2", "post")]
+
+
+def test_export_refuses_a_saved_plan_that_breaks_its_own_limits(tmp_path, capsys):
+    doc = json.loads(DATA.read_text())
+    doc["limits"]["torque_upper"] = [0.1 * abs(v) for v in doc["limits"]["torque_upper"]]
+    doc["limits"]["torque_lower"] = [-0.1 * abs(v) for v in doc["limits"]["torque_lower"]]
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(doc))
+    out = tmp_path / "x.csv"
+    code = main(["export", str(path), "--rate", "125", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "does not meet its own task and limits" in err, err
+    assert "torque limit exceeded" in err and not out.exists()
