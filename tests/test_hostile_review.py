@@ -97,3 +97,16 @@ def test_export_refuses_a_saved_plan_that_breaks_its_own_limits(tmp_path, capsys
     err = capsys.readouterr().err
     assert code == 2 and "does not meet its own task and limits" in err, err
     assert "torque limit exceeded" in err and not out.exists()
+
+
+def test_a_moveit_requests_velocity_scaling_is_said_not_silently_ignored():
+    import yaml
+
+    path = Path(__file__).parent / "data" / "mbm" / "box_panda" / "request0001.yaml"
+    msg = yaml.safe_load(path.read_text())
+    robot = sa.example_robot("panda", fixed_positions={"panda_finger_joint1": 0.04,
+                                                       "panda_finger_joint2": 0.04})
+    assert not any("scaling" in n for n in sa.read_moveit_request(msg, robot).notes)  # 0: 1
+    msg["max_velocity_scaling_factor"] = 0.1
+    notes = sa.read_moveit_request(msg, robot).notes
+    assert any("max_velocity_scaling_factor 0.1 not applied" in n for n in notes), notes

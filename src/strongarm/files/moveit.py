@@ -590,6 +590,13 @@ def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest
     task = Task(start_position=[start[j] for j in joints], end_position=[goal[j] for j in joints],
                 name=name)
     _all_finite(msg, where)
+    for key, kind in (("max_velocity_scaling_factor", "max_velocity"),
+                      ("max_acceleration_scaling_factor", "max_acceleration")):
+        f = msg.get(key)
+        # MoveIt reads 0 (or anything outside (0, 1)) as 1: only a real scaling is said
+        if isinstance(f, int | float) and 0 < f < 1:
+            notes.append(f"{where}: {key} {f:g} not applied: strongarm plans to the spec's "
+                         f"limits (scale [limits] {kind} to slow the plan)")
     return MoveItRequest(task, fixed, tuple(notes), where)
 
 
