@@ -110,3 +110,16 @@ def test_a_moveit_requests_velocity_scaling_is_said_not_silently_ignored():
     msg["max_velocity_scaling_factor"] = 0.1
     notes = sa.read_moveit_request(msg, robot).notes
     assert any("max_velocity_scaling_factor 0.1 not applied" in n for n in notes), notes
+
+
+def test_the_python_api_names_a_wrong_limits_task_or_inertia():
+    robot, task = sa.PlanarRR(), sa.get_task("T1")
+    with pytest.raises(ValueError, match="limits must be a strongarm.Limits"):
+        sa.solve(robot, task, [1.0, 1.0])  # was an AttributeError deep inside
+    with pytest.raises(ValueError, match="task must be a strongarm.Task"):
+        sa.solve(robot, {"start_position": [0, 0]}, sa.Limits.symmetric([1.0, 1.0]))
+    traj = sa.load_result(DATA).trajectory
+    with pytest.raises(sa.InputError, match="limits has 3 joints, robot 'planar_rr' has 2"):
+        sa.verify(robot, task, sa.Limits.symmetric([1.0, 1.0, 1.0]), traj)  # numpy broadcast
+    with pytest.raises(ValueError, match="payload inertia must be finite"):
+        sa.Payload(1.0, inertia=float("nan"))  # was Pinocchio's "should be symmetric"

@@ -240,6 +240,15 @@ def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem
             raise ValueError("solve(robot, task, limits): limits are needed (this robot has "
                              "no limits of its own)")
         limits = robot.default_limits()
+    from ..model.limits import Limits
+    from ..model.task import Task
+
+    if not isinstance(limits, Limits):
+        raise ValueError(f"solve(robot, task, limits): limits must be a strongarm.Limits "
+                         f"(e.g. Limits.symmetric(torques N*m)), got {type(limits).__name__}")
+    if not isinstance(task, Task):
+        raise ValueError(f"solve(robot, task, limits): task must be a strongarm.Task (or "
+                         f"sa.pose_task(...)), got {type(task).__name__}")
     if options.get("objective") == "effort":
         options.setdefault("max_duration", defaults.EFFORT_HORIZON)
     try:

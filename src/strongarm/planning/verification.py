@@ -36,6 +36,7 @@ from scipy.integrate import solve_ivp
 
 from .._blas import single_threaded
 from .._interrupt import check as check_interrupt
+from ..errors import InputError
 from ..model.spline import SplineTrajectory
 
 # Which rule certified a result, written into every report: 1 was the open-loop
@@ -623,6 +624,14 @@ def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = N
         from dataclasses import replace  # a free end posture: the trajectory's is checked
 
         task = replace(task, end_position=traj.end_position)
+    from ..model.limits import Limits
+
+    if not isinstance(limits, Limits):
+        raise InputError(f"limits must be a strongarm.Limits, got {type(limits).__name__}")
+    for what, n in (("limits", limits.dof), ("trajectory", traj.dof),
+                    ("task", len(task.start_position))):
+        if n != robot.dof:
+            raise InputError(f"{what} has {n} joints, robot {robot.name!r} has {robot.dof}")
     tol = tolerances or Tolerances()
     lc = check_trajectory_limits(robot, limits, traj, tol)
     return _report(robot, task, limits, traj, lc, tol, scene, simulate_dynamics, open_loop)

@@ -75,6 +75,8 @@ class Payload:
             raise ValueError(f"payload mass must be finite and >= 0 kg, got {self.mass}")
         if not np.all(np.isfinite(np.asarray(self.offset, dtype=float))):
             raise ValueError(f"payload offset must be finite, got {self.offset}")
+        if not np.all(np.isfinite(np.asarray(self.inertia, dtype=float))):
+            raise ValueError(f"payload inertia must be finite (kg*m^2), got {self.inertia}")
         if np.any(np.linalg.eigvalsh(np.atleast_2d(np.asarray(self.inertia, float))) < -1e-12):
             raise ValueError("payload inertia must be positive semi-definite")
 
