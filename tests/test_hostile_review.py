@@ -113,7 +113,7 @@ def test_a_moveit_requests_velocity_scaling_is_said_not_silently_ignored():
 
 
 def test_the_python_api_names_a_wrong_limits_task_or_inertia():
-    robot, task = sa.PlanarRR(), sa.get_task("T1")
+    robot, task = sa.PlanarRR(), sa.paper_task("T1")
     with pytest.raises(ValueError, match="limits must be a strongarm.Limits"):
         sa.solve(robot, task, [1.0, 1.0])  # was an AttributeError deep inside
     with pytest.raises(ValueError, match="task must be a strongarm.Task"):
