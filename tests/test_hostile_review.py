@@ -123,3 +123,32 @@ def test_the_python_api_names_a_wrong_limits_task_or_inertia():
         sa.verify(robot, task, sa.Limits.symmetric([1.0, 1.0, 1.0]), traj)  # numpy broadcast
     with pytest.raises(ValueError, match="payload inertia must be finite"):
         sa.Payload(1.0, inertia=float("nan"))  # was Pinocchio's "should be symmetric"
+
+
+def test_a_line_shorter_than_its_tolerance_is_refused_and_numpy_numbers_are_numbers():
+    # 1e-12 m: every posture meets it; it was answered "no plan" after 23 s
+    with pytest.raises(ValueError, match="line distance 1e-12 m is shorter than its tolerance"):
+        sa.Line([0.0, 0.0, 1.0], 1e-12)
+    assert sa.Line([0.0, 0.0, 1.0], np.int64(1)).distance == 1.0
+
+
+def test_what_no_plan_can_do_is_refused_before_solving():
+    robot, task = sa.PlanarRR(), sa.paper_task("T1")
+    slow = sa.Limits.percent_of_static(robot, [100, 100], max_velocity=[0.01, 0.01])
+    # joint 1 moves 3.1 rad at 0.01 rad/s: at least 310 s, beyond max_duration
+    with pytest.raises(ValueError, match=r"joint1 moves 3\.1 rad .* at least 310 s"):
+        sa.solve(robot, task, slow, max_duration=10.0)
+    tight = sa.Limits.percent_of_static(robot, [100, 100], position_lower=[-2.0, -3.0],
+                                        position_upper=[3.0, 3.0])
+    with pytest.raises(ValueError, match="task start_position: joint1 = -2.09 is outside"):
+        sa.solve(robot, task, tight)
+
+
+def test_a_start_pose_is_turned_towards_a_given_end_posture(tmp_path):
+    # UR5 wrist 3 may take +-2 pi: the start branch at -2 pi (a needless full turn to the
+    # end's 0) is the same posture at 0
+    spec = _write(tmp_path, '[robot]\nurdf = "example:ur5"\n[task]\nstart_pose = { frame = '
+                  '"tool0", position = [-0.364074, 0.109216, 0.301841], rpy = [0.057611, '
+                  "-0.000795, -1.570842] }\nend_position = [1.6, -1.57, -2.4, -0.8, -1.57, 0.0]\n")
+    task = sa.load_spec(spec).task
+    assert np.all(np.abs(task.start_position - task.end_position) <= np.pi + 1e-9)

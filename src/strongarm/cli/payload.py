@@ -191,7 +191,10 @@ def cmd_payload(args: argparse.Namespace) -> int:
            else f"bisection on path-timed plans in the scene, resolution "
                 f"{100 * res.resolution:g} %" if args.method == "path"
            else f"bisection, resolution {100 * res.resolution:g} %")
-    print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)")
+    capped = "search cap" in (res.message or "")  # heavier was never tried
+    print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)"
+          + (f"; at the search cap --max-mass {args.max_mass:g} kg: heavier was not tried"
+             if capped else ""))
     print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}"
           + (" (at rest along the straight joint-space path, which the scene does not "
              "constrain)" if scene is not None else ""))

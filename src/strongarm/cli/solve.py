@@ -244,11 +244,21 @@ def _clearance_lines(data: dict) -> list[str]:
     out = []
     if cc is not None and cc.get("clearance_m") is not None:
         state = "certified" if cc["passed"] else "NOT certified"
-        out.append(f"  clearance            >= {1000 * cc['clearance_m']:.3g} mm {state} over "
-                   f"the whole motion (margin {1000 * cc['margin_m']:g} mm); closest sample "
-                   f"{1000 * cc['sampled_min_m']:.3g} mm, {' / '.join(cc['pair'])} at t = "
-                   f"{cc['time_s']:.4g} s ({cc['samples'] + cc['extra_samples']} samples, "
-                   "exact meshes)")
+        count = f"({cc['samples'] + cc['extra_samples']} samples, exact meshes)"
+        import math
+
+        from ..model.scene.exact import CUTOFF
+
+        low = cc.get("sampled_min_m")
+        if low is None or not math.isfinite(low):  # no pair ever within the cutoff
+            out.append(f"  clearance            > {1000 * CUTOFF:g} mm {state} over the whole "
+                       f"motion (margin {1000 * cc['margin_m']:g} mm): no checked pair comes "
+                       f"within {1000 * CUTOFF:g} mm at any sample {count}")
+        else:
+            out.append(f"  clearance            >= {1000 * cc['clearance_m']:.3g} mm {state} "
+                       f"over the whole motion (margin {1000 * cc['margin_m']:g} mm); closest "
+                       f"sample {1000 * cc['sampled_min_m']:.3g} mm, {' / '.join(cc['pair'])} "
+                       f"at t = {cc['time_s']:.4g} s {count}")
     geo = sc.get("geometry") or {}
     checks = "self-collision checked" if sc.get("self_collision") else \
         "self-collision UNCHECKED (--no-self-collision)"

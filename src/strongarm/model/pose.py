@@ -255,7 +255,8 @@ class Line:
         object.__setattr__(self, "direction", d / norm)
         for label, unit in (("distance", "m"), ("tolerance", "m"), ("angle_tolerance", "rad")):
             v = getattr(self, label)
-            if isinstance(v, bool) or not isinstance(v, int | float | np.floating) \
+            if isinstance(v, bool) or not isinstance(v, int | float | np.floating
+                                                     | np.integer) \
                     or not abs(v) <= FLOAT_MAX or not np.isfinite(v) or v <= 0:
                 raise ValueError(f"line {label} must be a finite number > 0 {unit}, got "
                                  f"{_show(v)}")
@@ -263,6 +264,10 @@ class Line:
                 raise ValueError(f"line {label} {v:g} m is beyond the {MAX_LENGTH_M:g} m an "
                                  "input may have (strongarm.defaults.MAX_LENGTH_M)")
             object.__setattr__(self, label, float(v))
+        if self.distance < self.tolerance:  # every posture meets it: neither a line nor met
+            raise ValueError(f"line distance {self.distance:g} m is shorter than its "
+                             f"tolerance {self.tolerance:g} m: leave the line out, or make it "
+                             "longer")
 
     @classmethod
     def from_dict(cls, d, where: str = "line") -> Line:

@@ -231,8 +231,11 @@ def pose_task(robot, start, end, *, limits=None, scene=None, retreat: Line | dic
     # the pair nearest each other, each end's angles shifted towards the other's
     best = min(((np.linalg.norm(br.nearest(b, a) - a), i, j) for i, a in enumerate(qs)
                 for j, b in enumerate(qe)))
-    q0 = qs[best[1]]
-    qT = br.nearest(qe[best[2]], q0) if not isinstance(e, np.ndarray) else qe[best[2]]
+    q0, qT = qs[best[1]], qe[best[2]]
+    if not isinstance(e, np.ndarray):  # the end's branch turned towards the start
+        qT = br.nearest(qT, q0)
+    elif not isinstance(s, np.ndarray):  # a start pose towards a given end posture
+        q0 = br.nearest(q0, qT)
     vias = []
     items = via if isinstance(via, list | tuple) else [via]
     for i, v in enumerate(items):

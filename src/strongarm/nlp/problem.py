@@ -144,6 +144,31 @@ SLOTS = 24  # refinement points (NLP parameters)
 SCENE_SLOTS = 60  # for a URDF arm in a scene
 
 
+def _reachable(robot, task, limits, max_duration: float) -> None:
+    """``ValueError`` for what no plan can do, said before any solving: an end posture
+    outside the position limits, a move no joint can make within ``max_duration`` at its
+    velocity limit (|dq| / max_velocity is a lower bound on T)."""
+    names = robot.joint_names
+    for label, q in (("start_position", task.start_position),
+                     ("end_position", task.end_position)):
+        q = np.asarray(q, float)
+        bad = np.flatnonzero((q < limits.position_lower - 1e-9)
+                             | (q > limits.position_upper + 1e-9))
+        if bad.size:
+            j = int(bad[0])
+            raise ValueError(f"task {label}: {names[j]} = {q[j]:.6g} is outside the position "
+                             f"limits [{limits.position_lower[j]:.6g}, "
+                             f"{limits.position_upper[j]:.6g}] (rad or m)")
+    dq = np.abs(np.asarray(task.end_position, float) - np.asarray(task.start_position, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_min = np.where(dq > 0, dq / limits.max_velocity, 0.0)
+    j = int(np.argmax(t_min))
+    if t_min[j] > max_duration:
+        raise ValueError(f"{names[j]} moves {dq[j]:.6g} rad (or m) at most "
+                         f"{limits.max_velocity[j]:.6g} per s: at least {t_min[j]:.6g} s, "
+                         f"beyond max_duration {max_duration:g} s")
+
+
 class TrajectoryProblem:
     """Paper eq. (4) for one robot, task and set of limits.
 
@@ -170,6 +195,7 @@ class TrajectoryProblem:
         limits.check_robot(robot)
         self.robot, self.task, self.limits = robot, task, limits
         self.options = options or ProblemOptions()
+        _reachable(robot, task, limits, self.options.max_duration)
         # what the problem was read from (spec file, MoveIt files, notes): results write it
         self.inputs: dict = {}
         ns = np.atleast_1d(np.asarray(n_splines))

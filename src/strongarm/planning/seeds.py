@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..baselines.effortbound import DEFAULT_HORIZON
+from ..errors import InputError
 from ..model.spline import fit_knots_to
 from ..nlp.problem import TrajectoryProblem
 from ..progress import reporter
@@ -335,14 +336,21 @@ def task_waypoints(problem: TrajectoryProblem) -> list[np.ndarray]:
     """The postures a task's motion goes through in order: the start, where its retreat
     ends, its via postures, where its approach begins, the end (the lines' far ends by
     inverse kinematics from the task's own postures: :func:`line_postures`)."""
+    return [q for q, _ in labelled_waypoints(problem)]
+
+
+def labelled_waypoints(problem: TrajectoryProblem) -> list[tuple[np.ndarray, str]]:
+    """:func:`task_waypoints` with what each one is, for messages."""
     from ..model.posetask import line_postures
 
     task = problem.task
     up, down = line_postures(problem.robot, task, problem.limits) if (
         task.retreat is not None or task.approach is not None) else (None, None)
-    return [task.start_position, *([up] if up is not None else []),
-            *(v.position for v in task.via), *([down] if down is not None else []),
-            task.end_position]
+    return [(task.start_position, "the start posture"),
+            *([(up, "the posture where the retreat ends")] if up is not None else []),
+            *((v.position, f"via {i + 1}'s posture") for i, v in enumerate(task.via)),
+            *([(down, "the posture where the approach begins")] if down is not None else []),
+            (task.end_position, "the goal posture")]
 
 
 def waypoint_guess(problem: TrajectoryProblem) -> np.ndarray:
@@ -443,14 +451,26 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
     scene = problem.options.scene
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
     via = _via_posture(problem, rng) if index > 0 else None
-    ends = task_waypoints(problem)  # start, the lines' far ends and the vias, end
+    named = labelled_waypoints(problem)  # start, the lines' far ends and the vias, end
     if via is not None:
-        ends.insert(len(ends) // 2, via)
+        named.insert(len(named) // 2, (via, "a random via posture"))
+    ends = [q for q, _ in named]
     waypoints, spent, direct = [], 0.0, True
-    for a, b in zip(ends[:-1], ends[1:], strict=True):
-        path = plan_path(problem.robot, scene, a, b, problem.limits,
-                         time_limit=time_limit / (len(ends) - 1),
-                         seed=int(rng.integers(0, 2**31 - 1)), hold=hold, planner=planner)
+    for k, (a, b) in enumerate(zip(ends[:-1], ends[1:], strict=True)):
+        try:
+            path = plan_path(problem.robot, scene, a, b, problem.limits,
+                             time_limit=time_limit / (len(ends) - 1),
+                             seed=int(rng.integers(0, 2**31 - 1)), hold=hold, planner=planner)
+        except InputError as err:  # name the posture the leg really starts or ends at
+            msg = str(err)
+            for word, label in (("the start posture", named[k][1]),
+                                ("the goal posture", named[k + 1][1])):
+                if msg.startswith(word) and label != word:
+                    line = next((w for w in ("retreat", "approach") if w in label), None)
+                    if line is not None:
+                        msg = msg.replace("move the posture", f"shorten or turn the {line}")
+                    raise InputError(label + msg[len(word):]) from None
+            raise
         waypoints.append(path.waypoints if not waypoints else path.waypoints[1:])
         spent += path.total_s
         direct &= path.direct
