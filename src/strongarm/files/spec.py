@@ -25,7 +25,8 @@ Example (see ``examples/``)::
     floor = -0.35                 # height of the plane under the arm, along -gravity
     margin = 0.01                 # clearance every checked body keeps (default 0.01)
     mount = ["base_link", "shoulder_link"]  # not checked against the scene (default:
-                                  # the root link and the first moving link)
+                                  # the root link; the first moving link skips only the
+                                  # floor, what the base stands on and what it cannot reach)
     allow = [["link_a", "link_b"]]   # pairs never checked
     self_collision = true         # links two or more joints apart (default true)
     [[scene.boxes]]               # also [[scene.spheres]] (center, radius) and
