@@ -12,7 +12,9 @@ Example (see ``examples/``)::
     [robot.payload]               # optional
     mass = 8.0                    # kg; or [7.5, 8.5]: a plan certified for every mass
                                   # between (it carries the midpoint; inertia is its)
-    frame = "tool0"               # frame name (URDF); the tip for built-in arms
+    frame = "tool0"               # frame name (URDF; default: the last moving joint's
+                                  # link, e.g. the UR5's wrist_3_link, not tool0); the tip
+                                  # for built-in arms
     offset = [0.0, 0.0, 0.05]     # m, in that frame
     inertia = 0.0                 # kg*m^2: scalar (isotropic) or 3x3
     shape = { box = [0.1, 0.1, 0.1] }   # optional, m (or { sphere = 0.05 }): checked
