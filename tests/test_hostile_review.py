@@ -152,3 +152,10 @@ def test_a_start_pose_is_turned_towards_a_given_end_posture(tmp_path):
                   "-0.000795, -1.570842] }\nend_position = [1.6, -1.57, -2.4, -0.8, -1.57, 0.0]\n")
     task = sa.load_spec(spec).task
     assert np.all(np.abs(task.start_position - task.end_position) <= np.pi + 1e-9)
+
+
+def test_a_via_posture_outside_the_position_limits_is_refused_before_solving():
+    robot = sa.PlanarRR()
+    lim = sa.Limits.symmetric([1.0, 1.0], position_lower=[-3, -3], position_upper=[3, 3])
+    with pytest.raises(ValueError, match="via 1 position: joint1 = 3.5 is outside"):
+        sa.solve(robot, sa.Task([-2, 0], [1, 0], via=[sa.Via([3.5, 0])]), lim)

@@ -149,8 +149,10 @@ def _reachable(robot, task, limits, max_duration: float) -> None:
     outside the position limits, a move no joint can make within ``max_duration`` at its
     velocity limit (|dq| / max_velocity is a lower bound on T)."""
     names = robot.joint_names
+    vias = [(f"via {i + 1} position", v.position) for i, v in enumerate(task.via or ())
+            if getattr(v, "position", None) is not None]
     for label, q in (("start_position", task.start_position),
-                     ("end_position", task.end_position)):
+                     ("end_position", task.end_position), *vias):
         q = np.asarray(q, float)
         bad = np.flatnonzero((q < limits.position_lower - 1e-9)
                              | (q > limits.position_upper + 1e-9))
