@@ -109,14 +109,14 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
 
 
 def vm_functions(functions: list[ca.Function]) -> dict[str, ca.Function]:
-    """``functions`` by name as they run in CasADi's VM: expanded to SX where possible."""
-    out = {}
-    for f in functions:
-        try:
-            out[f.name()] = f.expand()
-        except RuntimeError:  # already SX, or not expandable: use as is
-            out[f.name()] = f
-    return out
+    """``functions`` by name as they run in CasADi's VM, as they are.
+
+    Not expanded to SX: they are maps of SX point functions, which the VM runs point by
+    point as fast; expanding copies each point's graph once per point (MotionBenchMaker
+    table_pick 0012, 7 joints: 5.8 s to expand in every worker, 0.1 s not to, the same
+    evaluation time, measured side by side).
+    """
+    return {f.name(): f for f in functions}
 
 
 def compile_nlpsol(name: str, nlp: dict, options: dict, label: str

@@ -28,7 +28,15 @@ def _excess(problem, x: np.ndarray) -> np.ndarray | None:
     if x.size != problem.n_x:
         return None
     try:
-        _, g = problem.pointwise().values(x, problem.parameters())
+        # one evaluation: the VM's functions (0.1 s to build for a 7-joint arm in a scene)
+        # unless this process built the compiled ones already (generating their C source
+        # alone took 2-6 s after a failed request)
+        built = getattr(problem, "_pointwise", None)
+        if built is None:
+            from ..nlp.pointwise import PointwiseNLP
+
+            built = PointwiseNLP(problem, compile=False)
+        _, g = built.values(x, problem.parameters())
     except Exception:  # noqa: BLE001 - an explanation never turns a failure into a crash
         return None
     if len(problem.constraint_kinds) != g.size:
