@@ -50,7 +50,7 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf
 
 from .._blas import single_threaded
-from .._deadline import expired
+from .._deadline import expired, remaining
 from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
@@ -62,6 +62,10 @@ QP_CHECK_TOL = 1e-7  # a QP answer beyond its box by more (relative to 1 + |boun
 # a box miss is refused tightly, as it would evaluate the model outside its variable bounds
 QP_ROW_TOL = 1e-3
 PROXQP_MAX_ITER = 1000  # ~0.1-0.25 s on 80-spline subproblems; what it solves, it solves in < 50
+# s: under a time limit ProxQP is not started with less left. On a 7-joint arm's scene
+# subproblems (thousands of dense rows) its calls ran the NLP 27 s past a 5 s deadline
+# (MotionBenchMaker table_pick 0012 at 5 kg with cached kernels)
+PROXQP_LEAST_S = 3.0
 
 
 def _proxqp(H, f, A, bl, bu, nb):
@@ -357,6 +361,9 @@ class ElasticSQP:
             if not feasible(z):  # "solved" outside its own bounds: ProxQP, for such QPs
                 self.qp_fallbacks += 1
                 self.last_qp_flag = "outside its bounds"
+                if remaining() < PROXQP_LEAST_S:  # it cannot be stopped once started
+                    self.qp_rejected += 1
+                    return None
                 z, lam = _proxqp(Hq, fq, A, bl, bu, n + 1)
                 if z is None or not feasible(z):
                     self.qp_rejected += 1
