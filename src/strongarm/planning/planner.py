@@ -258,7 +258,6 @@ def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem
     return TrajectoryProblem(robot, task, limits, n_splines, opts)
 
 
-
 def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,
                    solver: SolverOptions | None, init: str, tolerances: Tolerances | None,
                    progress: bool, guesses, transcription: bool | None,

@@ -215,8 +215,7 @@ def _build(robot, scene: Scene) -> ArmGeometry:
     names = {b.name for b in arm} | set(links) | {b.name for b in obstacles}
     # what the first moving links are not checked against (default mount only): the
     # floor and what the arm stands on; every other obstacle is checked
-    stands_on: set[str] = set()
-    beyond: set[tuple[str, str]] = set()
+    skipped: set[tuple[str, str]] = set()  # (first moving link, obstacle)
     if scene.mount is None:
         first = {int(i) for i in range(1, model.njoints) if int(model.parents[i]) == 0}
         mount = {name for name, j in links.items() if j == 0}
@@ -224,8 +223,9 @@ def _build(robot, scene: Scene) -> ArmGeometry:
         stands_on = _supports(geom, [b for b in bodies if b.joint == 0], obstacles,
                               scene.margin + MOUNT_GAP, planar,
                               [b for b in bodies if b.name in firsts])
-        beyond = _beyond_reach(model, geom, [b for b in bodies if b.name in firsts],
-                               obstacles, scene.margin + REACH_GAP)
+        skipped = {(f, o) for f in firsts for o in stands_on} | _beyond_reach(
+            model, geom, [b for b in bodies if b.name in firsts], obstacles,
+            scene.margin + REACH_GAP)
         if firsts and stands_on:
             notes.append(f"{', '.join(sorted(firsts))} not checked against "
                          f"{', '.join(sorted(stands_on))} (what the arm stands on)")
@@ -244,15 +244,13 @@ def _build(robot, scene: Scene) -> ArmGeometry:
         allow |= {(a, b), (b, a)}
     srdf_pairs = _srdf_pairs(srdf) if srdf else set()
     all_bodies = arm + obstacles
+    unchecked = allow | skipped
     pairs = []
     for i, body in enumerate(arm):
         if body.name in mount and body.name != "payload":
             continue
         for j, obs in enumerate(obstacles, start=len(arm)):
-            if scene.mount is None and body.name in firsts and (
-                    obs.name in stands_on or (body.name, obs.name) in beyond):
-                continue
-            if (body.name, obs.name) not in allow:
+            if (body.name, obs.name) not in unchecked:
                 pairs.append((i, j))
     left_srdf = 0
     if scene.self_collision:
@@ -276,6 +274,14 @@ def _build(robot, scene: Scene) -> ArmGeometry:
                        notes, srdf)
 
 
+def _coal_placement(go):
+    """A geometry object's placement (in its joint's frame) as coal's transform."""
+    import coal
+
+    M = go.placement
+    return coal.Transform3s(np.asarray(M.rotation), np.asarray(M.translation))
+
+
 def _supports(geom, roots: list[Body], obstacles: list[Body], gap: float, planar: bool,
               firsts: list[Body]) -> set[str]:
     """Names of the obstacles the arm stands on: the floor, and those within ``gap`` (m)
@@ -283,10 +289,7 @@ def _supports(geom, roots: list[Body], obstacles: list[Body], gap: float, planar
     links' half width)."""
     import coal
 
-    def tf(go):
-        M = go.placement
-        return coal.Transform3s(np.asarray(M.rotation), np.asarray(M.translation))
-
+    tf = _coal_placement
     out = {o.name for o in obstacles if o.name == "floor"}
     if planar:
         half = max((max(p.dims[0] for p in b.prims) for b in firsts), default=0.0)
@@ -339,10 +342,8 @@ def _beyond_reach(model, geom, firsts: list[Body], obstacles: list[Body], gap: f
             far = True
             for k in o.objects:
                 go = geom.geometryObjects[k]
-                tf = coal.Transform3s(np.asarray(go.placement.rotation),
-                                      np.asarray(go.placement.translation))
-                d = coal.distance(point, at, go.geometry, tf, coal.DistanceRequest(),
-                                  coal.DistanceResult())
+                d = coal.distance(point, at, go.geometry, _coal_placement(go),
+                                  coal.DistanceRequest(), coal.DistanceResult())
                 far &= d > radius + gap
             if far:
                 out.add((b.name, o.name))
