@@ -121,8 +121,8 @@ def validity(request: Path, scene: Path, mass: float, robot: str = "panda"
     import numpy as np
 
     import strongarm as sa
+    from strongarm.certify.clearance import check_postures
     from strongarm.errors import InputError
-    from strongarm.planning.clearance import check_postures
 
     if robot == "ur5":
         return _ur5_validity(request, scene, mass)

@@ -37,8 +37,8 @@ def main() -> None:
     args = ap.parse_args()
     os.environ.setdefault("STRONGARM_CACHE", tempfile.mkdtemp(prefix="strongarm-bench-scene-"))
     import strongarm as sa
+    from strongarm.certify.clearance import check_clearance
     from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
-    from strongarm.planning.clearance import check_clearance
 
     spec = sa.load_spec(ROOT / "examples" / "ur5_payload.toml")
     opts = ProblemOptions(n_points=spec.solve.get("points"),

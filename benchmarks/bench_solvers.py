@@ -42,6 +42,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 from scipy.optimize import minimize
 
+from strongarm.certify.verification import check_limits
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
@@ -49,7 +50,6 @@ from strongarm.nlp.problem import TrajectoryProblem
 from strongarm.nlp.solvers import NLPSolver, SolverOptions
 from strongarm.planning.multistart import CONTINUATION_FACTORS, initial_guess
 from strongarm.planning.start import optimise_start
-from strongarm.planning.verification import check_limits
 
 METHODS = ("sqp", "sqp+cont", "sqp@N", "ipopt", "ipopt+cont", "casadi-sqp", "naive-slsqp")
 

@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 # (label, file suffix, function name) of the cProfile entries whose cumulative time is shown
 GROUPS = (("DAQP (the QP closure)", "nlp/sqp.py", "solve", "tottime"),
           ("compiled point functions", "nlp/_casadi.py", "__call__", "tottime"),
-          ("dense-grid checks", "planning/verification.py", "check_limits", "cumtime"),
+          ("dense-grid checks", "certify/verification.py", "check_limits", "cumtime"),
           ("convexification", "nlp/sqp.py", "_convexify", "cumtime"),
           ("QP assembly", "nlp/sqp.py", "_subproblem", "tottime"))
 

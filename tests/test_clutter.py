@@ -20,19 +20,19 @@ pin = pytest.importorskip("pinocchio")
 
 import strongarm as sa  # noqa: E402
 from strongarm import _deadline  # noqa: E402
-from strongarm.cli import main  # noqa: E402
-from strongarm.model.robots.planar import Payload  # noqa: E402
-from strongarm.model.scene.arm import arm_geometry  # noqa: E402
-from strongarm.model.scene.batch import GeometryBatch  # noqa: E402
-from strongarm.model.spline import SplineTrajectory, fit_spline  # noqa: E402
-from strongarm.planning.clearance import check_clearance  # noqa: E402
-from strongarm.planning.pathtimed import path_timed, slow_down_factor, slowed  # noqa: E402
-from strongarm.planning.verification import (  # noqa: E402
+from strongarm.certify.clearance import check_clearance  # noqa: E402
+from strongarm.certify.verification import (  # noqa: E402
     Tolerances,
     check_limits,
     check_trajectory_limits,
     trajectory_times,
 )
+from strongarm.cli import main  # noqa: E402
+from strongarm.model.robots.planar import Payload  # noqa: E402
+from strongarm.model.scene.arm import arm_geometry  # noqa: E402
+from strongarm.model.scene.batch import GeometryBatch  # noqa: E402
+from strongarm.model.spline import SplineTrajectory, fit_spline  # noqa: E402
+from strongarm.paths.pathtimed import path_timed, slow_down_factor, slowed  # noqa: E402
 
 MBM = Path(__file__).parent / "data" / "mbm"
 FINGERS = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}

@@ -7,13 +7,13 @@ import pytest
 
 from strongarm.baselines import cache
 from strongarm.baselines.effortbound import exact_scale, solve_effort_bound
+from strongarm.certify.verification import check_limits
 from strongarm.model.limits import Limits
 from strongarm.model.robots.planar import PlanarArm, PlanarLink, PlanarRR
 from strongarm.model.task import Task, get_task
 from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
 from strongarm.nlp.sqp import CasadiFunctions
 from strongarm.planning.planner import solve
-from strongarm.planning.verification import check_limits
 
 INERTIA, TAU_MAX, DQ, HORIZON = 0.02, 0.5, 1.2, 1.0  # kg m^2, N m, rad, s
 

@@ -38,10 +38,10 @@ pin = pytest.importorskip("pinocchio")
 from mesh_reference import MeshReference, scene_obstacles  # noqa: E402
 
 import strongarm as sa  # noqa: E402
+from strongarm.certify.clearance import check_postures  # noqa: E402
 from strongarm.errors import InputError  # noqa: E402
 from strongarm.model.robots.urdf import URDFRobot, example_robot_urdf  # noqa: E402
 from strongarm.nlp.clearance import MeshClearance  # noqa: E402
-from strongarm.planning.clearance import check_postures  # noqa: E402
 
 NEAR = 0.05  # m: the pairs the property is about: coal puts them 0 to 50 mm apart
 CLOSE = 0.003  # m: the planner's value within this of coal's there

@@ -19,8 +19,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("model", ("model",)),
     ("nlp", ("nlp",)),
     ("files", ("files",)),
+    ("certify", ("certify",)),
     ("baselines", ("baselines",)),
     ("display", ("display",)),
+    ("paths", ("paths",)),
     ("planning", ("planning",)),
     ("questions", ("questions",)),
     ("analysis", ("analysis",)),
@@ -130,3 +132,35 @@ def test_no_import_cycle():
 def test_the_layer_test_sees_lazy_imports():
     # planner imports multistart inside a function: the graph must contain it
     assert "strongarm.planning.multistart" in _graph()["strongarm.planning.planner"]
+
+
+def test_certify_and_paths_are_rooms_of_their_own():
+    # the independent checks sit below everything that produces a plan (issue 39)
+    order = [name for name, _ in LAYERS]
+    assert order.index("certify") < order.index("baselines") < order.index("paths")
+    assert order.index("files") < order.index("certify")
+    assert order.index("paths") < order.index("planning")
+
+
+def _public_api() -> dict[str, tuple[str, str]]:
+    return dict(strongarm._API)
+
+
+def test_cli_defines_nothing_the_package_exports():
+    # the command line only parses, formats and calls: every public name lives below it
+    bad = [f"{name} from {mod}" for name, (mod, _) in _public_api().items()
+           if mod.split(".")[0] == "cli"]
+    assert not bad, ", ".join(bad)
+
+
+def test_cli_imports_no_private_name():
+    bad = []
+    for path in (ROOT / "cli").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level >= 2 or (
+                    isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                        "strongarm.") and not (node.module or "").startswith("strongarm.cli")):
+                for a in node.names:
+                    if a.name.startswith("_"):
+                        bad.append(f"{path.name}: {node.module}.{a.name}")
+    assert not bad, "\n".join(bad)

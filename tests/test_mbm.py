@@ -14,7 +14,7 @@ meshes (BVH) and coal's collision test. The pairs: every moving link against eve
 obstacle but, for the first moving link, what the base stands on and what it cannot
 reach; derived here and required to be
 the planner's; the self pairs as ``ArmGeometry`` lists them (the SRDF's and the scene's
-allowed pairs left out). Not used: ``strongarm.planning.clearance`` (the certificate) and
+allowed pairs left out). Not used: ``strongarm.certify.clearance`` (the certificate) and
 ``strongarm.model.scene.exact`` (the planner's distances).
 """
 
@@ -34,10 +34,10 @@ pin = pytest.importorskip("pinocchio")
 from mesh_reference import MeshReference, scene_obstacles  # noqa: E402
 
 import strongarm as sa  # noqa: E402
+from strongarm.certify.clearance import check_postures  # noqa: E402
 from strongarm.errors import InputError  # noqa: E402
 from strongarm.model.robots.planar import Payload  # noqa: E402
 from strongarm.model.scene.arm import arm_geometry  # noqa: E402
-from strongarm.planning.clearance import check_postures  # noqa: E402
 
 MBM = Path(__file__).parent / "data" / "mbm"
 FINGERS = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}

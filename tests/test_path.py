@@ -1,4 +1,4 @@
-"""Collision-free seed paths (planning/path.py): the Panda around a wall, checked on the
+"""Collision-free seed paths (paths/path.py): the Panda around a wall, checked on the
 exact meshes with Pinocchio's own distance loop, not the planner's checker."""
 
 import dataclasses
@@ -16,7 +16,7 @@ import strongarm as sa
 from strongarm.errors import InputError
 from strongarm.model.scene.arm import arm_geometry
 from strongarm.model.scene.scene import Box, Scene
-from strongarm.planning.path import PathNotFound, plan_path, time_path
+from strongarm.paths.path import PathNotFound, plan_path, time_path
 
 MARGIN = 0.01
 # the hand 0.49 m to the left of the base, then to the right; the wall stands between
@@ -171,7 +171,7 @@ def test_postures_in_collision_and_a_clear_line(robot, scene):
 
 
 def test_timing_along_the_polyline_when_the_spline_strays(robot, path, monkeypatch):
-    import strongarm.planning.path as module
+    import strongarm.paths.path as module
 
     monkeypatch.setattr(module, "_follow", lambda checker, W, lo, hi: (W, False))
     lim = robot.default_limits()
@@ -197,7 +197,7 @@ def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_fir
     # rounded to 1 mrad). Searched in the whole box, RRT-Connect's simplified paths wound
     # the wrists through 10-16 rad (range -5.4..1.0 rad on wrist 1); within pi of each
     # joint's start-goal span they take 1-2 rad.
-    from strongarm.planning.path import _narrowed
+    from strongarm.paths.path import _narrowed
 
     lo, hi = np.full(3, -2 * np.pi), np.full(3, 2 * np.pi)
     lo[0], hi[0] = -2.9, 2.9  # a Panda-like joint keeps its box

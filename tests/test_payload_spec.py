@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from strongarm.certify.verification import check_limits, verify_x
 from strongarm.cli import main
 from strongarm.files.spec import load_spec
 from strongarm.model.limits import Limits
@@ -13,7 +14,6 @@ from strongarm.model.robots import PlanarArm, PlanarLink, PlanarRR
 from strongarm.model.task import Task, get_task
 from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
 from strongarm.planning.planner import solve
-from strongarm.planning.verification import check_limits, verify_x
 from strongarm.questions.payload import static_capacity, with_payload_mass
 
 

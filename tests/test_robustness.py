@@ -14,7 +14,7 @@ import pytest
 
 import strongarm as sa
 from strongarm.cli import main
-from strongarm.planning import tracking
+from strongarm.certify import tracking
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 RR = ["solve", "--task", "T1", "--splines", "6", "--limits", "50%", "75%", "--starts", "4",

@@ -1,4 +1,4 @@
-"""The clearance certificate (strongarm.planning.clearance): plans that collide are
+"""The clearance certificate (strongarm.certify.clearance): plans that collide are
 rejected, the bound between samples catches what the samples miss, postures in
 collision are bad input."""
 
@@ -13,9 +13,9 @@ import pytest
 pytest.importorskip("coal")
 
 import strongarm as sa  # noqa: E402
+from strongarm.certify.clearance import check_clearance, check_postures  # noqa: E402
 from strongarm.model.robots import PlanarArm, PlanarLink  # noqa: E402
 from strongarm.model.spline import SplineTrajectory  # noqa: E402
-from strongarm.planning.clearance import check_clearance, check_postures  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 

@@ -5,12 +5,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from strongarm.certify.verification import boundary_error
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import Task, get_task
 from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
 from strongarm.planning.seeds import embed, fit_knots, nests, refinement_chain
-from strongarm.planning.verification import boundary_error
 
 ROBOT = PlanarRR()
 LIMITS = Limits.percent_of_static(ROBOT, [50, 75])

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from paper_cases import T1At50_75
 
+from strongarm.certify.verification import Tolerances, check_limits, simulate, verify_x
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
 from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
 from strongarm.nlp.solvers import NLPSolver, SolverOptions
-from strongarm.planning.verification import Tolerances, check_limits, simulate, verify_x
 
 
 @pytest.fixture(scope="module")

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 import strongarm as sa
+from strongarm.certify.violations import stayed_violated
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
 from strongarm.planning.start import StartOutcome
-from strongarm.planning.violations import stayed_violated
 
 
 def _failed(x, pct=50):

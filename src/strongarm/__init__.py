@@ -59,25 +59,25 @@ _API: dict[str, tuple[str, str]] = {
     "TrajectoryProblem": ("nlp.problem", "TrajectoryProblem"),
     "ProblemOptions": ("nlp.problem", "ProblemOptions"),
     "SolverOptions": ("nlp.solvers", "SolverOptions"),
-    "Tolerances": ("planning.verification", "Tolerances"),
+    "Tolerances": ("certify.verification", "Tolerances"),
     "Budget": ("planning.budget", "Budget"),
     # planning and its results
     "solve": ("planning.planner", "solve"),
     "TrajectoryResult": ("planning.result", "TrajectoryResult"),
-    "verify": ("planning.verification", "verify"),
-    "VerificationReport": ("planning.verification", "VerificationReport"),
+    "verify": ("certify.verification", "verify"),
+    "VerificationReport": ("certify.verification", "VerificationReport"),
     "LevelWalk": ("planning.walk", "LevelWalk"),
     "load_result": ("files.results", "load_result"),
     "SavedResult": ("files.results", "SavedResult"),
     "ControllerSamples": ("files.exports", "ControllerSamples"),
-    "track": ("planning.tracking", "track"),
-    "TrackingResult": ("planning.tracking", "TrackingResult"),
-    "robustness": ("planning.tracking", "robustness"),
-    "plan_path": ("planning.path", "plan_path"),
-    "time_path": ("planning.path", "time_path"),
-    "JointPath": ("planning.path", "JointPath"),
-    "TimedPath": ("planning.path", "TimedPath"),
-    "PathNotFound": ("planning.path", "PathNotFound"),
+    "track": ("certify.tracking", "track"),
+    "TrackingResult": ("certify.tracking", "TrackingResult"),
+    "robustness": ("certify.tracking", "robustness"),
+    "plan_path": ("paths.path", "plan_path"),
+    "time_path": ("paths.path", "time_path"),
+    "JointPath": ("paths.path", "JointPath"),
+    "TimedPath": ("paths.path", "TimedPath"),
+    "PathNotFound": ("paths.path", "PathNotFound"),
     "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
@@ -100,7 +100,7 @@ _API: dict[str, tuple[str, str]] = {
     "plot": ("display.plotting", "plot"),
     "animate": ("display.animation", "animate"),
     "write_report": ("display.report", "write_report"),
-    "view": ("cli.view", "view"),  # needs the certificate (planning/) and the display
+    "view": ("display.viewer", "view"),
     # errors
     "InputError": ("errors", "InputError"),
     "WorkerError": ("_pool", "WorkerError"),
@@ -175,11 +175,13 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from ._pool import WorkerError
     from .baselines.effortbound import EffortBoundResult, solve_effort_bound
     from .baselines.timeoptimal import TimeOptimalResult, solve_time_optimal
-    from .cli.view import view
+    from .certify.tracking import TrackingResult, robustness, track
+    from .certify.verification import Tolerances, VerificationReport, verify
     from .display.animation import animate
     from .display.plotting import plot, plot_payload_curve
     from .display.report import write_report
     from .display.tracking import plot_tracking
+    from .display.viewer import view
     from .errors import InputError
     from .files.exports import ControllerSamples
     from .files.moveit import MoveItRequest, MoveItScene, read_moveit_request, read_moveit_scene
@@ -196,12 +198,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.task import get_task as paper_task
     from .nlp.problem import ProblemOptions, TrajectoryProblem
     from .nlp.solvers import SolverOptions
+    from .paths.path import JointPath, PathNotFound, TimedPath, plan_path, time_path
     from .planning.budget import Budget
-    from .planning.path import JointPath, PathNotFound, TimedPath, plan_path, time_path
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
-    from .planning.tracking import TrackingResult, robustness, track
-    from .planning.verification import Tolerances, VerificationReport, verify
     from .planning.walk import LevelWalk
     from .questions.payload import (
         PayloadCurve,

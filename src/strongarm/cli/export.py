@@ -39,10 +39,10 @@ def register(sub) -> None:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    from ..certify.verification import verify
     from ..errors import InputError
     from ..files.exports import RetimeError, check_output, check_rate, format_of, sample, write
     from ..files.results import load_result
-    from ..planning.verification import verify
 
     try:
         rate = check_rate(args.rate)

@@ -10,7 +10,7 @@ from ._args import EXIT_NOT_FOUND, InputError, check_out, floats
 
 
 def register(sub) -> None:
-    from ..planning.tracking import DEFAULT_BANDWIDTH_HZ
+    from ..certify.tracking import DEFAULT_BANDWIDTH_HZ
 
     p = sub.add_parser(
         "track", help="simulate a plan under feed-forward + PD control with a payload of "
@@ -68,9 +68,9 @@ def _gains(text: str | None, label: str):
 
 
 def cmd_track(args: argparse.Namespace) -> int:
+    from ..certify.tracking import track
     from ..files.atomic import write_json
     from ..files.results import load_result
-    from ..planning.tracking import track
 
     e = mass_error(args.mass_error)
     kp, kd = _gains(args.kp, "--kp"), _gains(args.kd, "--kd")

@@ -7,7 +7,7 @@ returns a :class:`Plan`: the spline itself (evaluated exactly at any time, not
 interpolated from stored samples) and the robot that realises it, rebuilt from the
 document's description and checked against the document's own samples. Export
 (:mod:`strongarm.files.exports`) and the tracking check
-(:mod:`strongarm.planning.tracking`) both start here.
+(:mod:`strongarm.certify.tracking`) both start here.
 """
 
 from __future__ import annotations

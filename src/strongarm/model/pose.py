@@ -11,7 +11,7 @@
 
 These are plain values; :mod:`strongarm.model.posetask` turns poses into postures,
 :mod:`strongarm.nlp.geometric` holds the NLP to lines and vias and
-:mod:`strongarm.planning.geometric` checks them with Pinocchio's forward kinematics.
+:mod:`strongarm.certify.geometric` checks them with Pinocchio's forward kinematics.
 """
 
 from __future__ import annotations

@@ -6,10 +6,10 @@ of the signed distances between the two bodies' primitives, exact for spheres, c
 and the floor and a conservative bound for boxes and cylinders
 (:mod:`strongarm.model.scene.distance`), in metres, bounded below by ``margin +
 ALLOWANCE``. The allowance leaves the exact-mesh certificate
-(:mod:`strongarm.planning.clearance`) room to close its bound between samples.
+(:mod:`strongarm.certify.clearance`) room to close its bound between samples.
 
 Rows go through the same machinery as the torque rows: the dense check
-(:func:`strongarm.planning.verification.check_limits`) finds where a pair comes closer
+(:func:`strongarm.certify.verification.check_limits`) finds where a pair comes closer
 than the bound between constraint points and refinement adds those times. The
 ``shrink`` safety factor tightens the bound by ``(1 - shrink)`` metres.
 """

@@ -21,7 +21,7 @@ Rows (CasADi, exact derivatives, among the NLP's rows after the points'), at
   along the line (over ``distance``, >= 1).
 
 The remaining ``1 - LINE_ROOM`` of each tolerance is the verification's room between its
-samples (:mod:`strongarm.planning.geometric`).
+samples (:mod:`strongarm.certify.geometric`).
 
 With ``free_end`` (a redundant arm's end pose: :class:`~strongarm.nlp.problem.ProblemOptions`),
 the end posture is a variable and ``end_pose`` rows (equalities, in mm and mrad) hold the

@@ -15,7 +15,7 @@ against CasADi's own functions of it), only cheaper to evaluate:
 * the Hessian of the Lagrangian sums point Hessians over the points that carry a
   multiplier only (at an SQP iterate, about as many as there are variables);
 * :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
-  compiled chunks (the checks between points, :mod:`strongarm.planning.verification`);
+  compiled chunks (the checks between points, :mod:`strongarm.certify.verification`);
 * rows measured outside CasADi (a URDF arm's clearance: exact mesh distances,
   :class:`strongarm.nlp.clearance.MeshClearance`) follow each point's compiled rows; they
   depend on x through q only, and q is affine in x at a point (``q = A x + b``, A and b

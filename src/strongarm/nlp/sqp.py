@@ -30,7 +30,7 @@ Success means: the violation of every row is at most ``constr_viol_tol`` and the
 (or the predicted decrease) is negligible -- or, when the method stops otherwise (stall,
 iteration cap, ...), that it passed a feasible iterate, which is then returned (the
 best such one). It is a solver's claim only; strongarm re-checks every trajectory
-(:mod:`strongarm.planning.verification`).
+(:mod:`strongarm.certify.verification`).
 
 References: R. Fletcher, *Practical Methods of Optimization*, 2nd ed., Wiley 1987, §14.5
 (the Sl1QP method; here with the l-infinity norm, so one elastic variable suffices);

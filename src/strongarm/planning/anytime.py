@@ -4,7 +4,7 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
 
 1. plans collision-free paths (:func:`strongarm.planning.seeds.start_path`: path 0 the shortest
    the planner finds, path i > 0 through a random clear via posture of its own) and turns
-   each into a certified plan without optimisation (:func:`strongarm.planning.pathtimed.
+   each into a certified plan without optimisation (:func:`strongarm.paths.pathtimed.
    path_timed`: TOPP-RA with the payload's torques, the fitted spline slowed to its limits,
    certified) -- the first that certifies is the answer so far; a path that gives none is
    followed by another, until ``time_limit``;
@@ -27,12 +27,12 @@ import time
 import numpy as np
 
 from .. import _deadline, defaults
+from ..certify.verification import Tolerances
 from ..model.limits import unheld_notes
+from ..paths.pathtimed import PathTimedPlan, path_timed
 from ..progress import reporter
-from .pathtimed import PathTimedPlan, path_timed
 from .result import TrajectoryResult, finish
 from .start import StartOutcome
-from .verification import Tolerances
 
 MAX_PATHS = 8  # paths tried for a path-timed plan before the NLP alone is left
 PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other planner next
@@ -78,8 +78,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     -------
     TrajectoryResult
     """
+    from ..paths.path import PathNotFound
     from .multistart import StartSpec, run_starts
-    from .path import PathNotFound
     from .seeds import fit_knots, start_path
 
     say = reporter(progress)
@@ -225,7 +225,7 @@ def _plan_outcomes(plans) -> list[StartOutcome]:
 def result_of_plan(problem, plan: PathTimedPlan, wall: float, **extra) -> TrajectoryResult:
     """A :class:`TrajectoryResult` holding a certified path-timed plan (its own spline
     count: the problem's variant on ``plan.n_splines`` pieces)."""
-    from .verification import open_loop_drift
+    from ..certify.verification import open_loop_drift
 
     traj = plan.trajectory
     pb = problem.variant(n_splines=plan.n_splines)

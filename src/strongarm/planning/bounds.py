@@ -14,11 +14,11 @@ from __future__ import annotations
 
 from ..baselines import cache
 from ..baselines.effortbound import DEFAULT_HORIZON
+from ..certify.violations import stayed_violated
 from ..defaults import BOUND_GUESSES  # noqa: F401 - the CLI's default --guesses
 from ..model.limits import unheld_notes
 from .budget import Budget
 from .seeds import bound_hint
-from .violations import stayed_violated
 
 
 def _budget(res, budget: Budget | None) -> Budget:

@@ -10,9 +10,9 @@ certificate:
   clearance with its closest pair and time -- :func:`scene_fields`, so that ``strongarm view``
   of any saved result shows the obstacles;
 * the **robustness** of a plan with a payload: the default tracking check with the payload
-  5 % lighter and 5 % heavier (:func:`strongarm.planning.tracking.robustness`), and, where
+  5 % lighter and 5 % heavier (:func:`strongarm.certify.tracking.robustness`), and, where
   the heavier one leaves the path by more than
-  :data:`~strongarm.planning.tracking.ROBUSTNESS_LIMIT_RAD`, the payload interval that would
+  :data:`~strongarm.certify.tracking.ROBUSTNESS_LIMIT_RAD`, the payload interval that would
   certify one plan for both -- :func:`robustness_fields`.
 
 No flag names here: the command line adds its own words when it prints these fields.
@@ -74,8 +74,8 @@ def robustness_fields(result, skip: str | None = None, heaviest: bool = False) -
         The plan carries the heaviest payload found (the interval is then suggested below
         it).
     """
+    from ..certify import tracking
     from ..errors import InputError
-    from . import tracking
 
     if skip is None and (result is None or not result.success):
         skip = "no verified plan"

@@ -20,11 +20,11 @@ import numpy as np
 
 from .. import _deadline
 from .._pool import pool_size, process_pool, usable_cores
+from ..certify.verification import Tolerances
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver, SolverOptions
 from ..progress import progress_bar
 from .start import StartOutcome, evaluate_as_is, optimise_start
-from .verification import Tolerances
 
 INITS = ("seeded", "random", "continuation")
 # how a start draws its guess: the paper's random knots (optionally with continuation), or
@@ -92,7 +92,7 @@ def _run_one(spec: StartSpec, index: int, x0: np.ndarray | None, as_is: bool) ->
     problem, solver = _built(spec)
     note = ""
     if x0 is None and spec.init == "path":
-        from .path import PathNotFound
+        from ..paths.path import PathNotFound
         from .seeds import path_guess
 
         t0 = time.perf_counter()

@@ -11,12 +11,12 @@ import numpy as np
 
 from .. import _deadline, defaults
 from .._interrupt import interruptible
+from ..certify.verification import Tolerances
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..progress import shows_bar
 from .result import TrajectoryResult, finish
 from .start import evaluate_as_is
-from .verification import Tolerances
 
 
 @interruptible
@@ -117,7 +117,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     if starts is None:
         starts = defaults.SCENE_STARTS if _path_starts(problem, init) else defaults.STARTS
     if problem.options.scene is not None:  # a posture in collision is bad input
-        from .clearance import check_postures
+        from ..certify.clearance import check_postures
 
         check_postures(problem.robot, problem.options.scene, problem.task)
         for extra in problem.extra_constraints:
@@ -177,9 +177,9 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
     request's deadline ``at`` (a :func:`strongarm._deadline.now` time, or None) has not
     passed; the result's ``ladder`` says which counts were tried and why the fewer did not
     certify."""
+    from ..certify.violations import stayed_violated
     from ..progress import reporter
     from .seeds import embed
-    from .violations import stayed_violated
 
     steps = []
     while not res.success and _ladder_applies(res.problem):

@@ -1,7 +1,7 @@
 """The result of planning: :class:`TrajectoryResult`, and how the winner is picked.
 
 :func:`finish` sorts the feasible starts by objective and returns the first that passes
-:func:`strongarm.planning.verification.verify` -- success is never the solver's word.
+:func:`strongarm.certify.verification.verify` -- success is never the solver's word.
 """
 
 from __future__ import annotations
@@ -11,10 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from ..nlp.problem import TrajectoryProblem
-from .document import ROBUSTNESS_UNITS, input_fields, robustness_fields, scene_fields
-from .start import StartOutcome
-from .verification import (
+from ..certify.verification import (
     Tolerances,
     VerificationReport,
     check_limits,
@@ -22,6 +19,9 @@ from .verification import (
     verify,
     verify_x,
 )
+from ..nlp.problem import TrajectoryProblem
+from .document import ROBUSTNESS_UNITS, input_fields, robustness_fields, scene_fields
+from .start import StartOutcome
 
 
 def _family_counts(starts: Sequence[StartOutcome]) -> dict:
@@ -39,7 +39,7 @@ class TrajectoryResult(OptimizeResult):
     Attributes
     ----------
     success : bool
-        True only if the returned trajectory passed :func:`strongarm.planning.verification.verify`.
+        True only if the returned trajectory passed :func:`strongarm.certify.verification.verify`.
     status : int
         0 verified; 1 no start converged to a feasible point; 2 candidates found but
         none passed verification.
@@ -66,7 +66,7 @@ class TrajectoryResult(OptimizeResult):
         Only for a plan certified for a payload interval (``payload_range``): both ends'
         verification, the masses for which the torque limits hold on the dense grid and
         the torque margin at masses beyond the interval
-        (:mod:`strongarm.planning.payloadrange`).
+        (:mod:`strongarm.certify.payloadrange`).
     seed_family : str or None
         Which family of starts gave the returned trajectory
         (:data:`strongarm.planning.seeds.FAMILIES`).
@@ -375,7 +375,7 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
         if report.passed and problem.payload:
             x, report = _heaviest_payload(problem, x, report, tol)
         if report.passed and simulate and problem.payload_range is not None:
-            from .payloadrange import payload_margins, verify_ends
+            from ..certify.payloadrange import payload_margins, verify_ends
 
             report, ends = verify_ends(problem, x, tol, report)
             if report.passed:

@@ -356,8 +356,8 @@ def labelled_waypoints(problem: TrajectoryProblem) -> list[tuple[np.ndarray, str
 def waypoint_guess(problem: TrajectoryProblem) -> np.ndarray:
     """Knots fitted to the straight joint-space legs through :func:`task_waypoints`,
     timed under the velocity and acceleration limits (TOPP-RA,
-    :func:`strongarm.planning.path.time_path`): a start near a task's lines and vias."""
-    from .path import time_path
+    :func:`strongarm.paths.path.time_path`): a start near a task's lines and vias."""
+    from ..paths.path import time_path
 
     W = np.vstack(task_waypoints(problem))
     timed = time_path(problem.robot, W, problem.limits, torque=False)
@@ -395,9 +395,9 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     index)``) among the postures clear of the scene -- the paper's random guesses, made
     collision-free, so that the starts explore different ways round the clutter and the
     swings (folding the arm, going over or under) that torque limits may need. Each leg
-    is planned on the exact geometry (:func:`strongarm.planning.path.plan_path`), the
+    is planned on the exact geometry (:func:`strongarm.paths.path.plan_path`), the
     path is timed along its waypoints under the velocity and acceleration limits
-    (:func:`~strongarm.planning.path.time_path`; the torque limits are the NLP's) and
+    (:func:`~strongarm.paths.path.time_path`; the torque limits are the NLP's) and
     fitted with the problem's splines (:func:`fit_knots`). The path itself is never the
     plan.
 
@@ -417,10 +417,10 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
 
     Raises
     ------
-    strongarm.planning.path.PathNotFound
+    strongarm.paths.path.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from .path import time_path
+    from ..paths.path import time_path
 
     W, how, spent = start_path(problem, seed, index, time_limit)
     # timed along the spline through the waypoints as it is: the fit with the problem's
@@ -439,14 +439,14 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
     """The collision-free path of start ``index`` (see :func:`path_guess`): its waypoints
     (K, dof), what it is (for the output) and the planner's wall time (s). ``hold``: its
     postures held at rest within that share of the torque limits; ``planner``: OMPL's
-    (:func:`~strongarm.planning.path.plan_path`).
+    (:func:`~strongarm.paths.path.plan_path`).
 
     Raises
     ------
-    strongarm.planning.path.PathNotFound
+    strongarm.paths.path.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from .path import plan_path
+    from ..paths.path import plan_path
 
     scene = problem.options.scene
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])

@@ -16,9 +16,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .._deadline import expired
+from ..certify.verification import Tolerances, check_limits
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver
-from .verification import Tolerances, check_limits
 
 
 @dataclass

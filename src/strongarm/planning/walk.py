@@ -31,9 +31,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..certify.verification import verify_x
 from .multistart import StartSpec, run_one
 from .start import StartOutcome
-from .verification import verify_x
 
 WALK_SOLVES_PER_START = 2  # a warm-started step costs a fraction of a random start
 FIRST_STEP = math.log(1.25)  # the first step down: scale / 1.25

@@ -516,7 +516,7 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
         ``half_width_kg`` 0 and a plan for the nominal mass alone when no wider interval
         is found; no plan at all when even the nominal mass has none.
     """
-    from ..planning.payloadrange import payload_margins
+    from ..certify.payloadrange import payload_margins
 
     m0 = float(nominal)
     if not (np.isfinite(m0) and m0 > 0):

@@ -218,7 +218,7 @@ class RobotModel(ABC):
         """An independent forward-dynamics callable ``(q, qd, tau) -> qdd`` for verification.
 
         Robots that have a Pinocchio model return its ABA here, so the forward simulation
-        in :mod:`strongarm.planning.verification` does not reuse the planner's own
+        in :mod:`strongarm.certify.verification` does not reuse the planner's own
         equations. The default falls back to :meth:`forward_dynamics`.
         """
         return self.forward_dynamics

@@ -278,7 +278,9 @@ class _Certifier:
         return out
 
 
-def _certifier(geo: ArmGeometry) -> _Certifier:
+def certifier(geo: ArmGeometry) -> _Certifier:
+    """The exact-distance certifier of an arm's geometry (built once, kept on ``geo``):
+    what :func:`check_clearance` measures with, for a display that plots the same distances."""
     cert = getattr(geo, "_certifier", None)
     if cert is None:
         cert = _Certifier(geo)
@@ -571,7 +573,7 @@ def _mesh_where_it_decides(batch, P, rows, pairs, d, margin) -> np.ndarray:
 def pair_coefficients(geo: ArmGeometry, batch, q_max: np.ndarray) -> np.ndarray:
     """Speed coefficients (pairs, dof) of every object pair of ``batch`` for joint
     positions up to ``q_max`` in magnitude (prismatic link lengths)."""
-    cert = _certifier(geo)
+    cert = certifier(geo)
     return np.array([cert.coefficients(int(x), int(y), q_max)
                      for x, y in zip(batch.pair_a, batch.pair_b, strict=True)]
                     ).reshape(batch.n_pairs, -1)
@@ -753,7 +755,7 @@ def check_postures(robot, scene, task) -> None:
         Naming the posture, the pair and the penetration depth.
     """
     geo = arm_geometry(robot, scene)
-    cert = _certifier(geo)
+    cert = certifier(geo)
     for label, q in task_postures(task):
         M = cert.place(q)
         for k, a, b in cert.object_pairs():

@@ -8,7 +8,7 @@ A solver's "converged" is not success. :func:`verify` checks
    batched search between its grid neighbours -- so limits hold everywhere, not only at
    samples;
 3. the task's poses, straight lines and via points with Pinocchio's forward kinematics
-   (:mod:`strongarm.planning.geometric`), when it has any;
+   (:mod:`strongarm.certify.geometric`), when it has any;
 4. the planned torques against an independent inverse dynamics (``pinocchio.rnea``, for
    robots with a Pinocchio model) on the dense grid;
 5. a forward simulation of the robot's *reference* forward dynamics (Pinocchio's ABA for
@@ -573,8 +573,8 @@ class VerificationReport:
     inverse_dynamics_error_nm: float | None = None
     open_loop_horizon_s: float = float("nan")
     rule: int = RULE
-    clearance: dict | None = None  # strongarm.planning.clearance.ClearanceCheck, with a scene
-    geometry: dict | None = None  # strongarm.planning.geometric.GeometricCheck: poses, lines
+    clearance: dict | None = None  # strongarm.certify.clearance.ClearanceCheck, with a scene
+    geometry: dict | None = None  # strongarm.certify.geometric.GeometricCheck: poses, lines
 
     def to_dict(self) -> dict:
         """JSON-ready form of the verification report.
@@ -606,7 +606,7 @@ def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = N
         Run the forward simulation (the slowest check).
     scene : Scene, optional
         Also certify the clearance in this scene
-        (:func:`strongarm.planning.clearance.check_clearance`).
+        (:func:`strongarm.certify.clearance.check_clearance`).
     open_loop : bool
         Also measure the open-loop drift over the whole motion (information only).
 

@@ -7,7 +7,7 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   the URDF's exact collision meshes, the obstacles) and its pairs (arm against scene,
   self-collision pairs minus the SRDF's and the scene's ``allow``). A posture is valid when
   every pair is at least ``margin + padding`` apart, decided cheaply first: the bounding
-  spheres of :class:`~strongarm.planning.clearance._Certifier` against each other or an
+  spheres of :class:`~strongarm.certify.clearance._Certifier` against each other or an
   obstacle's box, for every pair at once, then coal collision tests with that security
   margin on the certifier's convex hulls and then on the exact meshes, only for the pairs
   the bounds leave (in C++ through Pinocchio). The padding (5 mm) gives the path room
@@ -354,7 +354,7 @@ class _Checker:
     A posture is valid when no checked pair is closer than the threshold: the objects'
     world boxes first, then coal's collision test with that security margin on the convex
     hulls and, where a hull is hit, on the meshes themselves. A segment is certified by
-    :func:`~strongarm.planning.clearance.certify_motion` (bound on the approach between
+    :func:`~strongarm.certify.clearance.certify_motion` (bound on the approach between
     two postures from the speed coefficients, halving where it falls short).
     """
 
@@ -457,7 +457,7 @@ class _Checker:
     # straight segments
     def prepare(self, Q: np.ndarray) -> None:
         """Speed coefficients for segments within the range of the postures Q."""
-        from .clearance import pair_coefficients
+        from ..certify.clearance import pair_coefficients
 
         q_max = np.abs(np.asarray(Q, float)).max(axis=0)
         if self._q_max is not None and np.all(q_max <= self._q_max):
@@ -467,7 +467,7 @@ class _Checker:
 
     def polyline(self, Q: np.ndarray) -> list[tuple[int, float, str]]:
         """Segments of Q not certified clear at the margin: (index, where in [0, 1], why)."""
-        from .clearance import PolylineMotion, certify_motion
+        from ..certify.clearance import PolylineMotion, certify_motion
 
         Q = np.atleast_2d(np.asarray(Q, float))
         if len(Q) < 2 or not self.batch.n_pairs:
@@ -626,7 +626,7 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
     hold : float, optional
         Accept only postures that the arm, with its payload, holds at rest within this
         share of ``limits``' torque limits (gravity alone; e.g. 0.98): a path along which
-        slowing down always meets the torque limits (:mod:`strongarm.planning.pathtimed`).
+        slowing down always meets the torque limits (:mod:`strongarm.paths.pathtimed`).
         Ignored where the start or goal itself cannot be held so.
     planner : {"RRT-Connect", "LBKPIECE"}
         OMPL's planner (:data:`PLANNERS`): RRT-Connect, or the lazy bidirectional KPIECE,

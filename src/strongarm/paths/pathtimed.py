@@ -1,10 +1,10 @@
 """A certified plan straight from a collision-free path: timed, fitted, slowed, certified.
 
 The first answer of a request in clutter (:func:`strongarm.planning.planner.solve`) needs no
-optimisation: the collision-free path (:func:`strongarm.planning.path.plan_path`) is timed
+optimisation: the collision-free path (:func:`strongarm.paths.path.plan_path`) is timed
 along itself under the velocity, acceleration and torque limits *with the payload*
 (TOPP-RA's joint-torque constraint through the robot's inverse dynamics,
-:func:`~strongarm.planning.path.time_path`), the spline of ``n`` equal pieces that follows that
+:func:`~strongarm.paths.path.time_path`), the spline of ``n`` equal pieces that follows that
 timing best is fitted (:func:`~strongarm.model.spline.fit_spline`), and the fit is then slowed
 down uniformly by the least factor that brings it within every limit:
 
@@ -16,7 +16,7 @@ down uniformly by the least factor that brings it within every limit:
   torque-speed line by bisection), wherever the path can be held at rest (|g| within the
   torque limits all along it; where it cannot, no slowing helps: the swing the NLP finds is
   needed, or another path).
-* the slowed spline is then certified like every plan (:func:`strongarm.planning.verification.
+* the slowed spline is then certified like every plan (:func:`strongarm.certify.verification.
   verify`: limits between samples, clearance on the exact meshes, the planned torques against
   Pinocchio, the forward simulation), and where the check finds a limit still exceeded
   between grid points the factor grows by that excess and the check runs again.
@@ -34,9 +34,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..certify.clearance import check_clearance
+from ..certify.verification import Tolerances, VerificationReport, check_trajectory_limits, verify
 from ..model.spline import SplineTrajectory, fit_spline
-from .clearance import check_clearance
-from .verification import Tolerances, VerificationReport, check_trajectory_limits, verify
 
 LADDER = (16, 32, 64)  # pieces per joint tried for the fit, in order
 SAFETY = 1e-3  # relative: the factor's margin over the dense grid's requirement
@@ -165,7 +165,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     limits : Limits
     scene : Scene
     path : JointPath or ndarray (K, dof)
-        The collision-free path (:func:`~strongarm.planning.path.plan_path`).
+        The collision-free path (:func:`~strongarm.paths.path.plan_path`).
     tolerances : Tolerances, optional
     ladder : tuple of int
         Pieces per joint to fit, in order.
@@ -238,6 +238,6 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
 
 
 def _grid(traj: SplineTrajectory, tol: Tolerances) -> np.ndarray:
-    from .verification import trajectory_times
+    from ..certify.verification import trajectory_times
 
     return trajectory_times(traj, tol.dense_factor)
