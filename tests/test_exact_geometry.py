@@ -2,7 +2,7 @@
 
 What is compared with what:
 
-* **planner**: ``MeshClearance(robot, scene).distances(q)`` (strongarm.nlp.clearance, on
+* **planner**: ``MeshClearance(robot, scene).distances(q)`` (strongarm.nlp.constraints.clearance, on
   strongarm.model.scene.exact.PairDistances: hulls of convex meshes, meshes of non-convex
   ones while apart, a broad phase), one value per body pair of
   ``ArmGeometry.pairs``;
@@ -40,7 +40,7 @@ from mesh_reference import MeshReference, scene_obstacles  # noqa: E402
 import strongarm as sa  # noqa: E402
 from strongarm.errors import InputError  # noqa: E402
 from strongarm.model.robots.urdf import URDFRobot, example_robot_urdf  # noqa: E402
-from strongarm.nlp.clearance import MeshClearance  # noqa: E402
+from strongarm.nlp.constraints.clearance import MeshClearance  # noqa: E402
 from strongarm.planning.clearance import check_postures  # noqa: E402
 
 NEAR = 0.05  # m: the pairs the property is about: coal puts them 0 to 50 mm apart

@@ -145,7 +145,7 @@ class ShootingNLP:
         IPOPT's iteration cap.
     scene : Scene, optional
         Keep every checked pair of the scene apart at the interior grid nodes (rows of
-        :class:`strongarm.nlp.clearance.ClearanceConstraint`: a planar arm's CasADi
+        :class:`strongarm.nlp.constraints.clearance.ClearanceConstraint`: a planar arm's CasADi
         shapes, m); each node's bound is given at :meth:`solve`.
     """
 
@@ -178,7 +178,7 @@ class ShootingNLP:
         self.n_eq = 2 * dof * (n + 2)  # continuity, start and end states
         self.clearance = None
         if scene is not None:
-            from ..nlp.clearance import ClearanceConstraint
+            from ..nlp.constraints.clearance import ClearanceConstraint
 
             clear = ClearanceConstraint(robot, scene)
             if clear.n_rows:
@@ -556,7 +556,7 @@ def scene_clearance(robot, scene, task):
     if scene is None:
         return None
     from ..model.robots.planar import PlanarArm
-    from ..nlp.clearance import ClearanceConstraint
+    from ..nlp.constraints.clearance import ClearanceConstraint
 
     if not isinstance(robot, PlanarArm):
         raise ValueError("the direct baselines take a planar arm's scene only: a URDF arm's "
@@ -709,7 +709,7 @@ CLEARANCE_ROUNDS = 6  # re-solves with raised node bounds at most
 def interval_clearance(nlp: ShootingNLP, sol: DirectSolution, step: ca.Function
                        ) -> np.ndarray:
     """Smallest smoothed pair distance (m; never above the true one, see
-    :mod:`strongarm.nlp.clearance`) on each interval of a direct solution: at its two
+    :mod:`strongarm.nlp.constraints.clearance`) on each interval of a direct solution: at its two
     nodes and at :data:`CLEARANCE_SAMPLES` - 1 times between, the state integrated from
     the interval's first node under its torque (``step``: the NLP's RK4 steps).
 

@@ -10,7 +10,7 @@
 * :class:`Via`: a posture (rad) or a pose the motion must pass through.
 
 These are plain values; :mod:`strongarm.model.posetask` turns poses into postures,
-:mod:`strongarm.nlp.geometric` holds the NLP to lines and vias and
+:mod:`strongarm.nlp.constraints.geometric` holds the NLP to lines and vias and
 :mod:`strongarm.planning.geometric` checks them with Pinocchio's forward kinematics.
 """
 

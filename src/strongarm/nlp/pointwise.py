@@ -17,11 +17,12 @@ against CasADi's own functions of it), only cheaper to evaluate:
 * :meth:`PointwiseNLP.values_at` evaluates the point constraints at any times, in
   compiled chunks (the checks between points, :mod:`strongarm.planning.verification`);
 * rows measured outside CasADi (a URDF arm's clearance: exact mesh distances,
-  :class:`strongarm.nlp.clearance.MeshClearance`) follow each point's compiled rows; they
-  depend on x through q only, and q is affine in x at a point (``q = A x + b``, A and b
-  from the point's spline rows), so their Jacobian is their q-gradient times A. A point
-  whose q does not depend on x (t = 0 and T) gets in-bounds constants there, as an unused
-  refinement slot does: the postures themselves are checked before any solve.
+  :class:`strongarm.nlp.constraints.clearance.MeshClearance`) follow each point's
+  compiled rows; they depend on x through q only, and q is affine in x at a point
+  (``q = A x + b``, A and b from the point's spline rows), so their Jacobian is their
+  q-gradient times A. A point whose q does not depend on x (t = 0 and T) gets in-bounds
+  constants there, as an unused refinement slot does: the postures themselves are
+  checked before any solve.
 
 Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
 the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
@@ -131,9 +132,9 @@ class PointwiseNLP:
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
         self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
         # index of x that is the (linear) objective: T, or the effort's limit scale
-        self.objective_index = {"time": pb.t_index, "effort": pb.n_x - 1,
-                                "payload": pb.n_x - 1}.get(pb.options.objective)
-        self.objective_sign = -1.0 if pb.options.objective == "payload" else 1.0
+        obj = pb.objective_part
+        self.objective_index = obj.index(pb) if obj.linear else None
+        self.objective_sign = obj.sign
         self._centre = pb._slot_centre
         self._affine_base = self._affine(pb._base_rows) if self.n_ext else None
 

@@ -42,10 +42,10 @@ from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.spline import SplineTrajectory, spline_basis
 from ..model.task import Task
+from . import objectives
+from .objectives import MAX_LIMIT_SCALE, MIN_LIMIT_SCALE  # noqa: F401 - their old home
 
-OBJECTIVES = ("time", "energy", "weighted", "effort", "payload")
-# bounds of the effort objective's limit scale s (fraction of the given limits)
-MIN_LIMIT_SCALE, MAX_LIMIT_SCALE = 1e-4, 1e3
+OBJECTIVES = tuple(objectives.OBJECTIVES)
 
 
 @dataclass(frozen=True)
@@ -74,10 +74,13 @@ class ProblemOptions:
     # (lower, upper) kg: torque limits imposed at both masses, so they hold for every mass
     # between (the torques are affine in it); the robot then carries the midpoint
     payload_range: tuple[float, float] | None = None
-    scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.clearance)
+    scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.constraints.clearance)
     # the end posture as variables held to the task's end pose (its null space the
     # optimiser's); None: when the task has an end pose and the arm more than 6 joints
     free_end: bool | None = None
+    # more constraint kinds (strongarm.nlp.constraints.Constraint parts): their rows join
+    # the problem's in their stage, the dense check and the failure explanation see them
+    constraints: tuple = ()
 
     def __post_init__(self):
         if self.n_points is not None and (int(self.n_points) != self.n_points
@@ -219,7 +222,7 @@ class TrajectoryProblem:
             self.options = replace(self.options, refine_slots=SCENE_SLOTS if meshes else SLOTS)
         if self.options.breaks is None and (task.retreat is not None
                                             or task.approach is not None):
-            from .geometric import line_breaks  # the lines' pieces (strongarm.nlp.geometric)
+            from .constraints.geometric import line_breaks  # the lines' pieces
 
             self.options = replace(self.options, breaks=tuple(
                 line_breaks(task, n) for n in self.n_splines))
@@ -240,12 +243,8 @@ class TrajectoryProblem:
         self.t_index = self.end_index + (robot.dof if self.free_end else 0)
         self.effort = self.options.objective == "effort"
         self.payload = self.options.objective == "payload"
-        if self.payload:
-            from ..model.robots.payload import with_payload_mass
-
-            # tau(m) = tau(0) + m (tau(1 kg) - tau(0)): exact, the inertia scales with m
-            self._bare = with_payload_mass(robot, 0.0)
-            self._unit = with_payload_mass(robot, 1.0)
+        # the objective's part: its variables after T, their bounds, f
+        self.objective_part = objectives.objective(self.options, robot)
         self.payload_range = self._ends = None
         if self.options.payload_range is not None:
             from ..model.robots.payload import with_payload_mass
@@ -254,7 +253,7 @@ class TrajectoryProblem:
             self.payload_range = (lo, hi)
             self.robot = robot = with_payload_mass(robot, 0.5 * (lo + hi))
             self._ends = (with_payload_mass(robot, lo), with_payload_mass(robot, hi))
-        self.n_x = self.t_index + 1 + int(self.effort or self.payload)
+        self.n_x = self.t_index + 1 + self.objective_part.n_variables
         self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
@@ -523,19 +522,31 @@ class TrajectoryProblem:
                                t.end_velocity])
 
     def _build(self) -> None:
-        robot, task, lim, opt = self.robot, self.task, self.limits, self.options
-        dof = robot.dof
-        # One sample point as a small SX function, mapped over all points as MX: the
-        # derivatives are then maps of small functions (cheap, compact) instead of one
-        # huge expanded expression graph.
+        """The NLP from the problem's parts (:attr:`constraints`, listed by
+        :func:`strongarm.nlp.constraints.problem_constraints` in the order of their rows):
+        every point part's rows at each fixed point and refinement slot, then every motion
+        part's rows, and the objective part's f."""
+        from .constraints import problem_constraints
+
+        self.constraints = problem_constraints(self, self.options.constraints)
+        self._build_point()
+        self._build_nlp()
+
+    def _build_point(self) -> None:
+        """The rows of one sample point as a small SX function of ``(x, rows, torque_scale,
+        shrink)``: mapped over all points as MX, the derivatives are then maps of small
+        functions (cheap, compact) instead of one huge expanded expression graph."""
+        from .constraints import EXTERNAL, PLAIN, Q_ONLY, Point, PointConstraint, Rows
+        from .constraints.torque import TorqueLimit
+
+        robot, task, dof = self.robot, self.task, self.robot.dof
         xs = ca.SX.sym("x", self.n_x)
         rs = ca.SX.sym("rows", self.n_params_per_slot)
         ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
         vs = self._v_expr(xs, rs[self.n_params_per_slot - 4 * dof:])  # the rows' tail
         T = xs[self.t_index]
-        if self.effort:
-            ks = ks * xs[-1]  # the limit scale is a decision variable
+        ks = self.objective_part.torque_scale(ks, xs)  # the effort's limit scale
         q, qd, qdd, i = [], [], [], 0
         for b, v in zip(self.bases, vs, strict=True):
             m = b.n + 3
@@ -544,81 +555,55 @@ class TrajectoryProblem:
             qdd.append(ca.dot(rs[i + 2 * m:i + 3 * m], v) / T**2)
             i += 3 * m
         q, qd, qdd = ca.vertcat(*q), ca.vertcat(*qd), ca.vertcat(*qdd)
-        if self.payload:
-            t0 = self._bare.inverse_dynamics_sym(q, qd, qdd)
-            tau = t0 + (opt.payload_scale * xs[-1]) * (
-                self._unit.inverse_dynamics_sym(q, qd, qdd) - t0)
-        else:
-            tau = robot.inverse_dynamics_sym(q, qd, qdd)
-        scale = lim.torque_range()
-        rows, lo, hi, kinds = [], [], [], []
-
-        def add(expr, lower, upper, kind):
-            for j in range(dof):
-                if np.isfinite(lower[j]) or np.isfinite(upper[j]):
-                    rows.append(expr[j])
-                    lo.append(lower[j])
-                    hi.append(upper[j])
-                    kinds.append((kind, j))
-
+        tau = self.objective_part.torque(robot, q, qd, qdd, xs)
         # a payload interval: the torque rows at both end masses (affine in the mass, so
         # they bound every mass between); the midpoint's tau stays for the energy
-        taus = [tau] if self._ends is None else [r.inverse_dynamics_sym(q, qd, qdd)
-                                                 for r in self._ends]
-        for tq in taus:
-            add(tq / (scale * ks * sh), lim.torque_lower / scale, lim.torque_upper / scale,
-                "torque")
-        if lim.has_torque_speed:
-            st, w0 = lim.stall_torque, lim.no_load_speed
-            fin = np.isfinite(st)
-            st_f = np.where(fin, st, 1.0)
-            k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-            for tq in taus:
-                add((tq + ks * k * qd) / (ks * sh * st_f), np.where(fin, -1.0, -np.inf),
-                    np.where(fin, 1.0, np.inf), "torque_speed")
-        if lim.has_position:
-            add(q, lim.position_lower, lim.position_upper, "position")
-        if lim.has_velocity:
-            add(qd / sh, -lim.max_velocity, lim.max_velocity, "velocity")
-        if lim.has_acceleration:
-            add(qdd / sh, -lim.max_acceleration, lim.max_acceleration, "acceleration")
-        from .clearance import point_constraints
-
-        self.extra_constraints = point_constraints(self)  # more kinds, each its own class
-        self.n_plain_rows = len(rows)  # the rows after these depend on x through q only
+        torque = next(c for c in self.constraints if isinstance(c, TorqueLimit))
+        point = Point(q, qd, qdd, tau, torque.torques(q, qd, qdd, tau), ks, sh)
+        parts = [c for c in self.constraints if isinstance(c, PointConstraint)]
+        rows = Rows.empty()
+        for c in parts:
+            if c.stage == PLAIN:
+                rows.extend(c.rows(point))
+        self.n_plain_rows = len(rows.rows)  # the rows after these depend on x through q only
         self._q_point = ca.Function("q_point", [xs, rs], [q])
         # symbolic kinds become expressions; external ones (exact mesh distances, measured
         # numerically by strongarm.nlp.pointwise) come last and have bounds only
-        external = [e for e in self.extra_constraints if getattr(e, "external", False)]
-        for extra in [e for e in self.extra_constraints if e not in external]:
-            e, lo_, hi_, k_ = extra.rows(q, sh)
-            rows += e
-            lo += lo_
-            hi += hi_
-            kinds += k_
-        self.n_symbolic_rows = len(rows)
-        self.external_constraints = external
+        for c in parts:
+            if c.stage == Q_ONLY:
+                rows.extend(c.rows(point))
+        self.n_symbolic_rows = len(rows.rows)
+        external = [c for c in parts if c.stage == EXTERNAL]
         for extra in external:
             lo_, hi_, k_ = extra.bounds(task)
-            lo += lo_
-            hi += hi_
-            kinds += k_
-        self.point_kinds = kinds
-        self.point_lower, self.point_upper = np.array(lo), np.array(hi)
-        self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows)])
+            rows.extend(Rows([], lo_, hi_, k_))
+        self.extra_constraints = [c for c in parts if c.stage in (Q_ONLY, EXTERNAL)]
+        self.external_constraints = external
+        self.point_kinds = rows.kinds
+        self.point_lower, self.point_upper = np.array(rows.lower), np.array(rows.upper)
+        self._c_point = ca.Function("c_point", [xs, rs, ks_in, sh], [ca.vertcat(*rows.rows)])
         self._grids: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._pointwise = None
-        self._slot_centre = np.zeros(len(kinds))
+        self._slot_centre = np.zeros(len(rows.kinds))
         self.point_function = ca.Function("point", [xs, rs, ks_in, sh],
-                                          [ca.vertcat(*rows), tau, q, qd, qdd],
+                                          [ca.vertcat(*rows.rows), tau, q, qd, qdd],
                                           ["x", "rows", "torque_scale", "shrink"],
                                           ["c", "tau", "q", "qd", "qdd"])
+        self._point_symbols = (xs, rs, ks_in, sh)
 
+    def _build_nlp(self) -> None:
+        """The NLP over x and p: the point rows at the fixed points and the refinement
+        slots, the motion parts' rows, the bounds of x (the objective part's variables
+        after T) and the objective."""
+        from .constraints import BOUNDARY, MotionConstraint
+
+        opt, lim = self.options, self.limits
         x = ca.MX.sym("x", self.n_x)
         p = ca.MX.sym("p", 2 + opt.refine_slots * (self.n_params_per_slot + 1))
         k_torque, shrink = p[0], p[1]
         base_rows = ca.DM(self._point_rows(self.sample_s).T)  # columns are points
         n_base = self.sample_s.size
+        kinds = self.point_kinds
         n_pc = len(kinds)
         cb, taub = self.point_function.map(n_base)(x, base_rows, k_torque, shrink)[:2]
         g = [ca.vec(cb)]
@@ -645,31 +630,20 @@ class TrajectoryProblem:
             all_kinds += kinds * opt.refine_slots
         vx = self._v_expr(x)
         Tx = x[self.t_index]
-        if lim.has_jerk:
-            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
-                if np.isfinite(lim.max_jerk[j]):
-                    g.append(ca.mtimes(ca.DM(b.jerk_rows()), v) / Tx**3 / lim.max_jerk[j])
-                    lbg.append(-np.ones(b.n))
-                    ubg.append(np.ones(b.n))
-                    all_kinds += [("jerk", j)] * b.n
-        from .geometric import geometric_rows
-
-        geo_rows, geo_lo, geo_hi, geo_kinds = geometric_rows(self, vx, Tx)
-        if geo_rows:  # lines (inequalities) and via postures (equalities)
-            g.append(ca.vertcat(*geo_rows))
-            lbg.append(np.array(geo_lo))
-            ubg.append(np.array(geo_hi))
-            all_kinds += geo_kinds
-        self.n_inequalities = len(all_kinds)
-        for label, acc, s in (("start_acceleration", task.start_acceleration, 0.0),
-                              ("end_acceleration", task.end_acceleration, 1.0)):
-            if acc is None:
+        self.n_inequalities = None
+        for c in self.constraints:  # the motion's rows (jerk, lines, vias), its equalities
+            if not isinstance(c, MotionConstraint):
                 continue
-            for j, (b, v) in enumerate(zip(self.bases, vx, strict=True)):
-                g.append(ca.mtimes(ca.DM(b.rows([s], 2)), v) - acc[j] * Tx**2)
-                lbg.append(np.zeros(1))
-                ubg.append(np.zeros(1))
-                all_kinds.append((label, j))
+            if c.stage == BOUNDARY and self.n_inequalities is None:
+                self.n_inequalities = len(all_kinds)
+            r = c.rows(self, vx, Tx)
+            if r.kinds:
+                g += r.rows
+                lbg.append(np.array(r.lower, dtype=float))
+                ubg.append(np.array(r.upper, dtype=float))
+                all_kinds += r.kinds
+        if self.n_inequalities is None:
+            self.n_inequalities = len(all_kinds)
         self.n_point_constraints = n_pc
 
         # trapezoidal weights on the (not necessarily even) sample times
@@ -678,16 +652,7 @@ class TrajectoryProblem:
         w[1:] += 0.5 * np.diff(ss)
         w[:-1] += 0.5 * np.diff(ss)
         energy = Tx * ca.mtimes(ca.sum1(taub**2), ca.DM(w))
-        if opt.objective == "time":
-            f = Tx
-        elif opt.objective == "effort":
-            f = x[-1]
-        elif opt.objective == "payload":
-            f = -x[-1]
-        elif opt.objective == "energy":
-            f = energy
-        else:
-            f = opt.time_weight * Tx + opt.energy_weight * energy
+        f = self.objective_part.value(x, Tx, energy)
 
         self.x_sym, self.p_sym, self.f_sym = x, p, f
         self.g_sym = ca.vertcat(*g)
@@ -699,19 +664,15 @@ class TrajectoryProblem:
             free_hi = np.concatenate([free, lim.position_upper])
         else:
             free_lo, free_hi = -free, free
-        self.lbx = np.concatenate([free_lo, [opt.min_duration]]
-                                  + ([[MIN_LIMIT_SCALE]] if self.effort else [])
-                                  + ([[0.0]] if self.payload else []))
-        self.ubx = np.concatenate([free_hi, [opt.max_duration]]
-                                  + ([[MAX_LIMIT_SCALE]] if self.effort else [])
-                                  + ([[opt.max_payload / opt.payload_scale]] if self.payload
-                                     else []))
+        obj = self.objective_part
+        self.lbx = np.concatenate([free_lo, [opt.min_duration], obj.lower])
+        self.ubx = np.concatenate([free_hi, [opt.max_duration], obj.upper])
         self._base_rows = np.asarray(base_rows)
-        # the rows after the base and slot points (jerk, boundary accelerations)
+        # the rows after the base and slot points (jerk, lines, boundary accelerations)
         rest_rows = g[1 + bool(opt.refine_slots):]
         rest = ca.vertcat(*rest_rows) if rest_rows else ca.MX(0, 1)
         # what strongarm.nlp.pointwise builds its functions from, on first use
-        self._point_symbols = (xs, rs, ks_in, sh, x, p, rest)
+        self._point_symbols = (*self._point_symbols, x, p, rest)
         self._energy = ca.Function("energy", [x, p], [energy])
         self._objective = ca.Function("f", [x, p], [f])
         self.constraint_function = ca.Function("g", [x, p], [self.g_sym])
@@ -841,8 +802,7 @@ class TrajectoryProblem:
             t0 = float(duration)
         if self.free_end:  # the end posture starts at the task's (its IK branch)
             z[self.end_index:] = self.task.end_position
-        return np.concatenate([z, [t0], [1.0] if self.effort else [],
-                               [0.0] if self.payload else []])
+        return np.concatenate([z, [t0], self.objective_part.start])
 
     def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
         """Knots on the straight joint-space line from start to end position.

@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..model.scene.arm import ArmGeometry, arm_geometry
 from ..model.scene.batch import cheap_lower_bounds
 from ..model.spline import SplineTrajectory
-from ..nlp.clearance import task_postures
+from ..nlp.constraints.clearance import task_postures
 
 ACCURACY = 1e-4  # m: the certified bound is refined to within this of the sampled minimum
 # The check starts on the N points and the knots (DENSE_FACTOR x N) and halves intervals

@@ -1,7 +1,8 @@
 """Signed distances on the arm's own geometry, with their gradients in the joint positions.
 
-The planner's clearance rows of a URDF arm (:class:`strongarm.nlp.clearance.MeshClearance`)
-are evaluated here, numerically, on the geometry objects of
+The planner's clearance rows of a URDF arm
+(:class:`strongarm.nlp.constraints.clearance.MeshClearance`) are evaluated here,
+numerically, on the geometry objects of
 :attr:`strongarm.model.scene.arm.ArmGeometry.geometry` -- the URDF's collision meshes and
 primitives, the payload's shape and the obstacles -- with coal, in the manner of TrajOpt
 (Schulman et al., "Motion planning with sequential convex optimization and convex

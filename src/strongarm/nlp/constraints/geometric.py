@@ -38,6 +38,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .base import MotionConstraint, Rows
+
 LINE_SHARE = 0.15  # normalised time of the retreat's (and the approach's) piece
 LINE_POINTS = 6  # rows of each kind per line
 LINE_ROOM = 0.5  # of each tolerance, what the NLP's rows may use
@@ -162,7 +164,7 @@ def geometric_rows(problem, vx, T) -> tuple[list, list, list, list]:
         return ca.vertcat(*[ca.mtimes(ca.DM(b.rows([s], 0)), v)
                             for b, v in zip(problem.bases, vx, strict=True)])
 
-    from ..model.frames import FrameKinematics
+    from ...model.frames import FrameKinematics
 
     for line, pose, end in ((task.retreat, task.start_pose, "start"),
                             (task.approach, task.end_pose, "end")):
@@ -208,6 +210,35 @@ def geometric_rows(problem, vx, T) -> tuple[list, list, list, list]:
                 hi.append(0.0)
                 kinds.append(("via", f"via {i + 1} joint {j}"))
     return rows, lo, hi, kinds
+
+
+class GeometricConstraint(MotionConstraint):
+    """The task's lines, via postures and (with ``free_end``) end pose as rows of the
+    decision vector (see the module notes). Their certificate is Pinocchio's forward
+    kinematics on a dense grid (:func:`strongarm.planning.geometric.check_geometry`), not
+    these rows: :meth:`excess` is empty."""
+
+    kinds = ("line", "line_angle", "line_progress", "via", "end_pose")
+
+    @staticmethod
+    def applies(problem) -> bool:
+        """Whether ``problem``'s task (or its free end posture) has any such rows."""
+        task = problem.task
+        return bool(task.retreat is not None or task.approach is not None or task.via
+                    or getattr(problem, "free_end", False))
+
+    def rows(self, problem, v, duration) -> Rows:
+        rows, lo, hi, kinds = geometric_rows(problem, v, duration)
+        # one block: the rows as the NLP has always stacked them
+        return Rows([ca.vertcat(*rows)] if rows else [], lo, hi, kinds)
+
+    def name(self, kind, label, robot) -> str:
+        if kind == "via":
+            return " ".join(str(label).split()[:2])
+        if kind == "end_pose":
+            return "the end pose"
+        which = str(label).split()[0]
+        return f"the {which} line" + (" (its orientation)" if kind == "line_angle" else "")
 
 
 def via_times(problem) -> list[float]:

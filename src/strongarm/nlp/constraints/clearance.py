@@ -8,6 +8,10 @@ and the floor and a conservative bound for boxes and cylinders
 ALLOWANCE``. The allowance leaves the exact-mesh certificate
 (:mod:`strongarm.planning.clearance`) room to close its bound between samples.
 
+Both classes are point parts (:class:`~strongarm.nlp.constraints.base.PointConstraint`):
+:class:`ClearanceConstraint` symbolic rows that depend on x through q only,
+:class:`MeshClearance` rows measured outside CasADi (bounds only, last of every point).
+
 Rows go through the same machinery as the torque rows: the dense check
 (:func:`strongarm.planning.verification.check_limits`) finds where a pair comes closer
 than the bound between constraint points and refinement adds those times. The
@@ -19,10 +23,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
-from ..model.scene.arm import ArmGeometry, arm_geometry
-from ..model.scene.distance import distance_terms, smooth_min
-from ..model.scene.kinematics import joint_poses
+from ...errors import InputError
+from ...model.scene.arm import ArmGeometry, arm_geometry
+from ...model.scene.distance import distance_terms, smooth_min
+from ...model.scene.kinematics import joint_poses
+from .base import EXTERNAL, Q_ONLY, Point, PointConstraint, Rows
 
 KIND = "clearance"
 ALLOWANCE = 5e-4  # m kept beyond the margin by the planner (room for the certificate)
@@ -33,7 +38,7 @@ ALLOWANCE = 5e-4  # m kept beyond the margin by the planner (room for the certif
 ROW_UNIT = 1e-2  # m
 
 
-class ClearanceConstraint:
+class ClearanceConstraint(PointConstraint):
     """The clearance rows of one robot in one scene.
 
     Parameters
@@ -51,6 +56,8 @@ class ClearanceConstraint:
     """
 
     kind = KIND
+    kinds = (KIND,)
+    stage = Q_ONLY  # its Jacobian in q, its curvature left out (strongarm.nlp.pointwise)
 
     def __init__(self, robot, scene):
         self.geometry: ArmGeometry = arm_geometry(robot, scene)
@@ -103,21 +110,30 @@ class ClearanceConstraint:
             rows.append(smooth_min(terms))
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
-    def rows(self, q, shrink) -> tuple[list, list[float], list[float], list[tuple[str, int]]]:
-        """Expressions, lower and upper bounds and kinds of the rows at one point.
+    def rows(self, point: Point) -> Rows:
+        """Expressions, lower and upper bounds and kinds of the rows at one point: the
+        pair distances (m) at ``point.q``, less ``1 - point.shrink`` m (the safety factor
+        refinement lowers).
 
         Parameters
         ----------
-        q : casadi.SX
-            Joint positions of the point.
-        shrink : casadi.SX
-            The safety factor (<= 1) refinement lowers: the rows' bound rises by
-            ``1 - shrink`` m.
+        point : Point
+            The point's symbolic positions and safety factor.
         """
-        d = self._distances(q)
+        d = self._distances(point.q)
         n = self.n_rows
-        return ([d[k] + shrink - 1.0 for k in range(n)], [self.lower] * n, [np.inf] * n,
-                [(KIND, k) for k in range(n)])
+        return Rows([d[k] + point.shrink - 1.0 for k in range(n)], [self.lower] * n,
+                    [np.inf] * n, [(KIND, k) for k in range(n)])
+
+    def values(self, point: Point) -> Rows:
+        """The numeric twin of :meth:`rows`: the smoothed pair distances (m) at the
+        postures ``point.q`` (K, dof), one column per pair."""
+        d = self.distances(point.q) + (point.shrink - 1.0)
+        n = self.n_rows
+        return Rows(list(d.T), [self.lower] * n, [np.inf] * n, [(KIND, k) for k in range(n)])
+
+    def name(self, kind, label, robot) -> str:
+        return f"clearance pair {label}"
 
     def q_function(self, q):
         """The rows' x-dependent part as an expression of symbolic positions ``q`` (the
@@ -166,7 +182,7 @@ class ClearanceConstraint:
                     "[scene] margin, allow the pair or move the posture")
 
 
-class MeshClearance:
+class MeshClearance(PointConstraint):
     """The clearance rows of a URDF arm in a scene, measured on its own geometry.
 
     One row per pair of bodies at every constraint point, like
@@ -193,10 +209,12 @@ class MeshClearance:
     """
 
     kind = KIND
+    kinds = (KIND,)
+    stage = EXTERNAL
     external = True  # measured outside CasADi: see TrajectoryProblem._build
 
     def __init__(self, robot, scene):
-        from ..model.scene.exact import CUTOFF, PairDistances
+        from ...model.scene.exact import CUTOFF, PairDistances
 
         self.geometry: ArmGeometry = arm_geometry(robot, scene)
         self.lower = self.geometry.margin + ALLOWANCE
@@ -273,7 +291,23 @@ class MeshClearance:
         """
         return self.pairs.evaluate(q)
 
+    def rows(self, point: Point) -> Rows:
+        """None symbolic: measured numerically (:meth:`evaluate`, :meth:`bounds`)."""
+        raise NotImplementedError("MeshClearance rows are measured outside CasADi "
+                                  "(evaluate, bounds)")
+
+    def values(self, point: Point) -> Rows:
+        """The numeric twin: the rows of :meth:`evaluate` (in :data:`ROW_UNIT`) at the
+        postures ``point.q`` (K, dof), with the bounds of :meth:`bounds` without a task."""
+        v = self.evaluate(np.atleast_2d(point.q), float(point.shrink))
+        n = self.n_rows
+        return Rows(list(v.T), [self.lower / ROW_UNIT] * n, [np.inf] * n,
+                    [(KIND, k) for k in range(n)])
+
     pair_label = ClearanceConstraint.pair_label
+
+    def name(self, kind, label, robot) -> str:
+        return f"clearance {self.pair_label(label)}"
 
     def check_postures(self, task) -> None:
         """Refuse a task whose start or end posture is closer than the margin on the exact
