@@ -173,13 +173,9 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     for vb, _sb, col in refined:
         kind = kinds[col][0]
         by_kind[kind] = max(by_kind[kind], vb)
-    # Jerk is constant on each piece: checked exactly.
+    # the motion's parts, measured exactly (jerk is constant on each piece)
+    by_kind.update(_motion_excess(problem.constraints, lambda: problem.trajectory(x)))
     lim = problem.limits
-    if lim.has_jerk:
-        traj = problem.trajectory(x)
-        jerks = traj.segment_jerk()
-        by_kind["jerk"] = max(float(np.max(np.abs(jk) / lim.max_jerk[j] - 1.0))
-                              for j, jk in enumerate(jerks))
     worst = max(by_kind.values()) if by_kind else -np.inf
     scale = lim.torque_range() * torque_scale * problem.limit_scale_of(x)
     tq = [vb * scale[kinds[col][1]] for vb, _s, col in refined if kinds[col][0] == "torque"]
@@ -201,39 +197,46 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
 
 
-def _limit_values(robot, limits, traj: SplineTrajectory, t: np.ndarray):
-    """Every limit's value at times ``t``, as the NLP's rows normalise them: columns, their
-    bounds and kinds (torque / torque range, (torque + k qd) / stall, position, velocity,
-    acceleration; finite bounds only)."""
+def _motion_excess(parts, trajectory) -> dict[str, float]:
+    """The motion parts' exact excess per kind (:meth:`MotionConstraint.excess`);
+    ``trajectory()`` builds the spline only when there is such a part."""
+    from ..nlp.constraints import MotionConstraint
+
+    motion = [c for c in parts if isinstance(c, MotionConstraint)]
+    out: dict[str, float] = {}
+    if motion:
+        traj = trajectory()
+        for c in motion:
+            for kind, v in c.excess(traj).items():
+                out[kind] = max(out.get(kind, -np.inf), v)
+    return out
+
+
+def _limit_values(robot, parts, traj: SplineTrajectory, t: np.ndarray):
+    """Every point part's numeric twin at times ``t`` (:meth:`PointConstraint.values`: the
+    rows as the NLP normalises them, torque / torque range, ...; finite bounds only):
+    columns, their bounds and kinds."""
+    from ..nlp.constraints import Point, PointConstraint, Rows
+
     q, qd, qdd = traj.states(t)
     tau = robot.inverse_dynamics(q, qd, qdd)
-    cols, lo, hi, kinds = [], [], [], []
-
-    def add(values, lower, upper, kind):
-        for j in range(robot.dof):
-            if np.isfinite(lower[j]) or np.isfinite(upper[j]):
-                cols.append(values[:, j])
-                lo.append(lower[j])
-                hi.append(upper[j])
-                kinds.append((kind, j))
-
-    scale = limits.torque_range()
-    add(tau / scale, limits.torque_lower / scale, limits.torque_upper / scale, "torque")
-    if limits.has_torque_speed:
-        st, w0 = limits.stall_torque, limits.no_load_speed
-        fin = np.isfinite(st)
-        st_f = np.where(fin, st, 1.0)
-        k = np.where(fin, st_f / np.where(fin, w0, 1.0), 0.0)
-        add((tau + k * qd) / st_f, np.where(fin, -1.0, -np.inf), np.where(fin, 1.0, np.inf),
-            "torque_speed")
-    if limits.has_position:
-        add(q, limits.position_lower, limits.position_upper, "position")
-    if limits.has_velocity:
-        add(qd, -limits.max_velocity, limits.max_velocity, "velocity")
-    if limits.has_acceleration:
-        add(qdd, -limits.max_acceleration, limits.max_acceleration, "acceleration")
+    point = Point(q, qd, qdd, tau, (tau,))
+    rows = Rows.empty()
+    for c in parts:
+        if isinstance(c, PointConstraint):
+            rows.extend(c.values(point))
+    cols, lo, hi, kinds = rows
     c = np.column_stack(cols) if cols else np.zeros((t.size, 0))
     return c, np.array(lo, float), np.array(hi, float), kinds
+
+
+def limit_parts(limits, constraints=()) -> list:
+    """The parts a trajectory's limit check iterates: those of ``limits``
+    (:func:`strongarm.nlp.constraints.limit_constraints`) and ``constraints``, in the order
+    of their rows."""
+    from ..nlp.constraints import limit_constraints, ordered
+
+    return ordered([*limit_constraints(limits), *constraints])
 
 
 def trajectory_times(traj: SplineTrajectory, dense_factor: int = 20,
@@ -247,13 +250,14 @@ def trajectory_times(traj: SplineTrajectory, dense_factor: int = 20,
 
 def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
                             tolerances: Tolerances | None = None, rounds: int = 3,
-                            samples: int = 33) -> LimitCheck:
+                            samples: int = 33, constraints=()) -> LimitCheck:
     """Every limit of ``limits`` for a spline trajectory, between the samples: on the dense
     grid (:func:`trajectory_times`), then every local maximum within 1e-3 of its limit
     located between its grid neighbours (``rounds`` batched rounds of ``samples`` samples,
     each narrowing the bracket 16x), as :func:`check_limits` does for a problem's rows --
     without a problem: the robot's own inverse dynamics (the planned torques) and the
-    spline, nothing compiled for it.
+    spline, nothing compiled for it. The limits' parts and ``constraints`` (more
+    :class:`~strongarm.nlp.constraints.Constraint` kinds) are checked by their numeric twins.
 
     Returns
     -------
@@ -264,7 +268,8 @@ def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
     traj = trajectory
     T = traj.duration
     t = trajectory_times(traj, tol.dense_factor)
-    c, lo, hi, kinds = _limit_values(robot, limits, traj, t)
+    parts = limit_parts(limits, constraints)
+    c, lo, hi, kinds = _limit_values(robot, parts, traj, t)
     viol = np.maximum(c - hi, lo - c)
     by_kind: dict[str, float] = {}
     for col, (kind, _j) in enumerate(kinds):
@@ -282,14 +287,12 @@ def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
     if best_v.size:
         col = np.array(cand_col, int)
         best_v, best_t = _bracket_search(
-            lambda tt: _limit_values(robot, limits, traj, np.clip(tt, 0.0, T))[0], t, best_v,
+            lambda tt: _limit_values(robot, parts, traj, np.clip(tt, 0.0, T))[0], t, best_v,
             best_t, col, lo, hi, rounds, samples)
         for k in range(col.size):
             kind = kinds[col[k]][0]
             by_kind[kind] = max(by_kind[kind], float(best_v[k]))
-    if limits.has_jerk:
-        by_kind["jerk"] = max(float(np.max(np.abs(jk) / limits.max_jerk[j] - 1.0))
-                              for j, jk in enumerate(traj.segment_jerk()))
+    by_kind.update(_motion_excess(parts, lambda: traj))
     worst = max(by_kind.values()) if by_kind else -np.inf
     scale = limits.torque_range()
     torque_nm = 0.0
@@ -591,7 +594,7 @@ class VerificationReport:
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
 def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = None,
            simulate_dynamics: bool = True, scene=None,
-           open_loop: bool = True) -> VerificationReport:
+           open_loop: bool = True, constraints=()) -> VerificationReport:
     """Re-check a spline trajectory against a task and limits (see module docstring).
 
     Parameters
@@ -609,6 +612,9 @@ def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = N
         (:func:`strongarm.planning.clearance.check_clearance`).
     open_loop : bool
         Also measure the open-loop drift over the whole motion (information only).
+    constraints : sequence of Constraint
+        More constraint kinds (:class:`strongarm.nlp.constraints.Constraint` parts, as
+        given to the problem), checked on the dense grid like the limits.
 
     Returns
     -------
@@ -633,7 +639,7 @@ def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = N
         if n != robot.dof:
             raise InputError(f"{what} has {n} joints, robot {robot.name!r} has {robot.dof}")
     tol = tolerances or Tolerances()
-    lc = check_trajectory_limits(robot, limits, traj, tol)
+    lc = check_trajectory_limits(robot, limits, traj, tol, constraints=constraints)
     return _report(robot, task, limits, traj, lc, tol, scene, simulate_dynamics, open_loop)
 
 

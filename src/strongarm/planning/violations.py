@@ -16,13 +16,6 @@ TOL = 1e-5
 MOST = 4  # kinds named at most, worst first
 CANDIDATES = 8  # starts' iterates compared at most
 
-_JOINT_KINDS = {"torque": "torque", "torque_speed": "torque-speed curve",
-                "position": "position limit", "velocity": "velocity limit",
-                "acceleration": "acceleration limit", "jerk": "jerk limit",
-                "start_acceleration": "start acceleration",
-                "end_acceleration": "end acceleration"}
-
-
 def _excess(problem, x: np.ndarray) -> np.ndarray | None:
     """How far each row of ``problem`` is outside its bounds at ``x`` (None: unknown)."""
     if x.size != problem.n_x:
@@ -46,24 +39,12 @@ def _excess(problem, x: np.ndarray) -> np.ndarray | None:
 
 
 def _name(problem, kind, label) -> str:
-    """A row kind in words: the joint's name, the line's label, the pair's bodies."""
-    if kind in _JOINT_KINDS:
-        names = getattr(problem.robot, "joint_names", None) or []
-        j = names[label] if isinstance(label, int) and label < len(names) else f"joint {label}"
-        return f"{_JOINT_KINDS[kind]} at {j}"
-    if kind in ("line", "line_angle", "line_progress"):
-        which = str(label).split()[0]
-        return f"the {which} line" + (" (its orientation)" if kind == "line_angle" else "")
-    if kind == "via":
-        return " ".join(str(label).split()[:2])
-    if kind == "end_pose":
-        return "the end pose"
-    if kind == "clearance":
-        for extra in getattr(problem, "external_constraints", []):
-            if getattr(extra, "kind", None) == kind and hasattr(extra, "geometry"):
-                a, b = extra.geometry.pair_names(label)
-                return f"clearance {a} / {b}"
-        return f"clearance pair {label}"
+    """A row kind in words, as the part that owns it says it
+    (:meth:`strongarm.nlp.constraints.Constraint.name`: the joint's name, the line's label,
+    the pair's bodies)."""
+    for part in getattr(problem, "constraints", ()):
+        if kind in part.kinds:
+            return part.name(kind, label, problem.robot)
     return f"{kind} {label}"
 
 
