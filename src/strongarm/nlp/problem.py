@@ -15,7 +15,11 @@ where a solution breaks a limit between samples without rebuilding the solver):
 * jerk limits per spline piece (jerk is constant on a piece, so these are exact),
 * optional start/end accelerations as linear equalities.
 
-Objectives (all exact, CasADi-differentiated):
+Each kind is a part (:mod:`strongarm.nlp.constraints`: its rows, bounds, numeric twin and
+name); :meth:`TrajectoryProblem._build` iterates the problem's list of them
+(:attr:`TrajectoryProblem.constraints`), and ``ProblemOptions(constraints=...)`` adds more.
+
+Objectives (all exact, CasADi-differentiated; parts in :mod:`strongarm.nlp.objectives`):
 
 * ``"time"``: T (s), the paper's objective;
 * ``"energy"``: E = integral over [0, T] of sum_j tau_j(t)^2 dt (N^2 m^2 s), the
@@ -104,6 +108,12 @@ class ProblemOptions:
         if self.refine_slots is not None and (int(self.refine_slots) != self.refine_slots
                                               or self.refine_slots < 0):
             raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
+        from .constraints.base import Constraint
+
+        if not (isinstance(self.constraints, tuple | list)
+                and all(isinstance(c, Constraint) for c in self.constraints)):
+            raise ValueError("constraints must be a tuple of strongarm.nlp.constraints."
+                             f"Constraint parts, got {self.constraints!r}")
         if self.payload_range is not None:
             check_payload_range(self.payload_range)
             if self.objective == "payload":

@@ -82,8 +82,4 @@ def problem_constraints(problem, extra=()) -> list[Constraint]:
     task = problem.task
     if task.start_acceleration is not None or task.end_acceleration is not None:
         parts.append(BoundaryAcceleration(task))
-    for c in extra:
-        if not isinstance(c, Constraint):
-            raise TypeError(f"constraints must be strongarm.nlp.constraints.Constraint "
-                            f"parts, got {type(c).__name__}")
     return ordered([*parts, *extra])
