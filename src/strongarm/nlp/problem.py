@@ -601,6 +601,24 @@ class TrajectoryProblem:
                                           ["c", "tau", "q", "qd", "qdd"])
         self._point_symbols = (xs, rs, ks_in, sh)
 
+    def _slot_rows(self, x, p, k_torque, shrink):
+        """The point rows at the refinement slots (their rows and on/off flags in p), one
+        column per slot, stacked."""
+        r_, n_sym = self.options.refine_slots, self.n_symbolic_rows
+        pr = ca.reshape(p[2:2 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
+        on = p[2 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
+        cr = self.point_function.map(r_)(x, pr, k_torque, shrink)[0]
+        # An unused slot must not duplicate a constraint (degenerate for the solver):
+        # it is replaced by a constant strictly inside the bounds.
+        lo_, hi_ = self.point_lower, self.point_upper
+        centre = np.where(np.isfinite(lo_) & np.isfinite(hi_), 0.5 * (lo_ + hi_),
+                          np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
+        centre = np.where(np.isfinite(centre), centre, 0.0)
+        self._slot_centre = centre
+        # the CasADi graph holds the symbolic rows of each point (n_sym)
+        cr = cr * ca.repmat(on, n_sym, 1) + ca.mtimes(ca.DM(centre[:n_sym]), 1 - on)
+        return ca.vec(cr)
+
     def _build_nlp(self) -> None:
         """The NLP over x and p: the point rows at the fixed points and the refinement
         slots, the motion parts' rows, the bounds of x (the objective part's variables
@@ -620,21 +638,8 @@ class TrajectoryProblem:
         lbg = [np.tile(self.point_lower, n_base)]
         ubg = [np.tile(self.point_upper, n_base)]
         all_kinds = kinds * n_base
-        n_sym = self.n_symbolic_rows  # the CasADi graph holds these rows of each point
         if opt.refine_slots:
-            r_ = opt.refine_slots
-            pr = ca.reshape(p[2:2 + r_ * self.n_params_per_slot], self.n_params_per_slot, r_)
-            on = p[2 + r_ * self.n_params_per_slot:].T  # 1 x R: slot in use
-            cr = self.point_function.map(r_)(x, pr, k_torque, shrink)[0]
-            # An unused slot must not duplicate a constraint (degenerate for the solver):
-            # it is replaced by a constant strictly inside the bounds.
-            lo_, hi_ = self.point_lower, self.point_upper
-            centre = np.where(np.isfinite(lo_) & np.isfinite(hi_), 0.5 * (lo_ + hi_),
-                              np.where(np.isfinite(lo_), lo_ + 1.0, hi_ - 1.0))
-            centre = np.where(np.isfinite(centre), centre, 0.0)
-            self._slot_centre = centre
-            cr = cr * ca.repmat(on, n_sym, 1) + ca.mtimes(ca.DM(centre[:n_sym]), 1 - on)
-            g.append(ca.vec(cr))
+            g.append(self._slot_rows(x, p, k_torque, shrink))
             lbg.append(np.tile(self.point_lower, opt.refine_slots))
             ubg.append(np.tile(self.point_upper, opt.refine_slots))
             all_kinds += kinds * opt.refine_slots

@@ -154,7 +154,15 @@ class Constraint:
 
 
 class PointConstraint(Constraint):
-    """A kind with rows at every constraint point (see the module notes)."""
+    """A kind with rows at every constraint point (see the module notes).
+
+    A part of stage :data:`Q_ONLY` also gives ``q_function(q)``: the x-dependent part of
+    its rows as an expression of the positions (what :mod:`strongarm.nlp.pointwise`
+    differentiates). One of stage :data:`EXTERNAL` (``external = True``) has no
+    expressions: it gives ``bounds(task)`` (lower, upper, kinds of a point's rows) and
+    ``evaluate(q, shrink, gradient)`` (the rows at postures, and their q-gradient), like
+    :class:`~strongarm.nlp.constraints.clearance.MeshClearance`.
+    """
 
     def rows(self, point: Point) -> Rows:
         """The symbolic rows at one point (CasADi SX) and their bounds.
