@@ -82,7 +82,8 @@ def verify_ends(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     ends, reasons = {}, []
     for label, m in zip(("lower", "upper"), problem.payload_range, strict=True):
         robot = with_payload_mass(problem.robot, m)
-        rep = verify(robot, problem.task, lim, traj, tolerances=tol)
+        rep = verify(robot, problem.task, lim, traj, tolerances=tol,
+                     constraints=problem.options.constraints)  # the added kinds too
         err = rnea_error(robot, t, traj)
         ok = rep.passed and not err > RNEA_REL * float(np.max(lim.torque_range()))
         ends[label] = {"mass_kg": m, "passed": bool(ok), "rnea_error_nm": err,
