@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 import strongarm as sa
+from strongarm.certify.verification import verify_x
+from strongarm.certify.violations import stayed_violated
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
@@ -22,8 +24,6 @@ from strongarm.nlp.constraints import (
     VelocityLimit,
 )
 from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
-from strongarm.planning.verification import verify_x
-from strongarm.planning.violations import stayed_violated
 
 
 class SpeedSum(PointConstraint):
