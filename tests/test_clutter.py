@@ -249,7 +249,7 @@ def test_sqp_stops_at_the_deadline():
 
     solver = NLPSolver(problem)
     x0 = problem.random_guess(np.random.default_rng(0), np.pi, 1.0)
-    with _deadline.until(_deadline.now() - 1.0):
+    with _deadline.until(_deadline.Deadline.after(-1.0)):
         raw = solver(x0, problem.parameters())
     assert "time limit" in raw.status and raw.iterations <= 1
 

@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from .. import _deadline, defaults
+from .._deadline import Deadline
 from ..model.limits import unheld_notes
 from ..progress import reporter
 from .pathtimed import PathTimedPlan, path_timed
@@ -48,9 +49,9 @@ HOLD_SHARES = (0.98, 0.95, 0.9)
 
 
 def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tolerances,
-                     progress, time_limit: float, improve: bool, t0: float,
-                     budget=None) -> TrajectoryResult:
-    """Plan ``problem`` (a URDF arm in a scene) within ``time_limit`` s (see the module).
+                     progress, time_limit: float | None, deadline: Deadline, improve: bool,
+                     t0: float, budget=None) -> TrajectoryResult:
+    """Plan ``problem`` (a URDF arm in a scene) by ``deadline`` (see the module).
 
     Parameters
     ----------
@@ -66,12 +67,15 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     progress : bool or callable
         Where the phases are said.
     time_limit : float or None
-        Seconds for the whole request (from ``t0``); None:
-        :data:`strongarm.defaults.SCENE_TIME_LIMIT`.
+        The request's time limit as given (s; None:
+        :data:`strongarm.defaults.SCENE_TIME_LIMIT`), for the record and for the share of
+        it kept back to verify the NLP's result.
+    deadline : Deadline
+        When the whole request ends (its time limit from its start).
     improve : bool
         Spend the time left after the first certified plan on the NLP.
     t0 : float
-        ``time.perf_counter()`` at the request's start.
+        ``time.perf_counter()`` at the request's start (for the wall times reported).
     budget : Budget, optional
 
     Returns
@@ -86,7 +90,6 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     tol = tolerances or Tolerances()
     given = time_limit is not None
     time_limit = scene_time_limit(time_limit)
-    deadline = _deadline.now() + max(0.0, time_limit - (time.perf_counter() - t0))
     robot, task, limits = problem.robot, problem.task, problem.limits
     scene = problem.options.scene
     plans: list[tuple[int, str, PathTimedPlan | None, str]] = []  # index, path, plan, why
@@ -125,7 +128,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             t2 = time.perf_counter()
             pt = path_timed(robot, task, limits, scene, W, tolerances=tol,
                             max_duration=problem.options.max_duration,
-                            deadline=time.perf_counter() + max(0.0, _deadline.remaining()))
+                            deadline=_deadline.current())
             phases["path_timed_s"] += time.perf_counter() - t2
             plans.append((i - 1, how, pt, pt.summary()))
             unheld += any(a["outcome"] == "not held" for a in pt.attempts)
@@ -135,7 +138,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                 break
     nlp = None
     # its result is verified after its deadline: that time kept back from the request's
-    nlp_deadline = deadline - NLP_RESERVE * time_limit
+    nlp_deadline = deadline.before(NLP_RESERVE * time_limit)
     with _deadline.until(nlp_deadline):
         # the NLP starts from collision-free paths too: none found, none to start from
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
@@ -161,7 +164,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             phases["nlp_s"] = time.perf_counter() - t3
             say(f"NLP: {nlp.message}")
     wall = time.perf_counter() - t0
-    res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held)
+    res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held, deadline)
     res["anytime"] = {"time_limit_s": float(time_limit) if given else None,
                       "paths_time_limit_s": float(time_limit), "improve": bool(improve),
                       "paths": [{"index": i, "path": how, "why": why,
@@ -177,7 +180,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     return res
 
 
-def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held) -> TrajectoryResult:
+def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held,
+            deadline: Deadline) -> TrajectoryResult:
     """The lower certified T of the path-timed plan and the NLP's result."""
     if nlp is not None and nlp.success and (best is None or nlp.duration < best[1].duration):
         nlp["plan_kind"] = "optimised"
@@ -199,7 +203,7 @@ def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held) -> Traject
     out = nlp if nlp is not None else finish(problem, [], tol, wall, solver=solver.method,
                                             seed=seed, init="seeded")
     why = [why for _, _, _, why in plans][-3:]
-    if _deadline.expired():
+    if deadline.expired():
         why.append("the time limit ran out")
     if held:
         why.insert(0, held)

@@ -35,7 +35,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .. import _deadline
+from .._deadline import Deadline
 from ..errors import InputError
 from ..model.scene.arm import ArmGeometry, arm_geometry
 from ..model.scene.batch import cheap_lower_bounds
@@ -358,7 +358,7 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
                    accuracy: float = ACCURACY, tight: float = TIGHT,
                    max_depth: int = MAX_DEPTH, stop_below: float | None = None,
                    failures: bool = False, budget: int | None = None,
-                   deadline: float | None = None) -> MotionClearance:
+                   deadline: Deadline | None = None) -> MotionClearance:
     """Certified clearance of a continuous motion, every object pair at once.
 
     Between two samples every point of a pair's bodies moves relative to the other body
@@ -397,9 +397,9 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
         checked at a margin of 0 may lie microns from it) would otherwise need ~V L / eps
         halvings along its whole grazing stretch; a certificate sets none. Counted over
         every distance beyond the first cheap bounds.
-    deadline : float, optional
-        A :func:`strongarm._deadline.now` time after which what is still open is not
-        certified, as for ``budget`` (a planner's check; a certificate sets none).
+    deadline : Deadline, optional
+        After it what is still open is not certified, as for ``budget`` (a planner's
+        check; a certificate sets none).
 
     Returns
     -------
@@ -468,7 +468,7 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
 
     def over(more: int) -> bool:  # a planner's check out of budget or time: rest uncertified
         return (budget is not None and state["exact"] + more > budget) or (
-            deadline is not None and _deadline.now() >= deadline)
+            deadline is not None and deadline.expired())
 
     cut = False
     while not stopped():

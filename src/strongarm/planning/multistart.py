@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _deadline
+from .._deadline import Deadline
 from .._pool import pool_size, process_pool, usable_cores
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver, SolverOptions
@@ -46,7 +47,7 @@ class StartSpec:
     init: str = "random"
     seed: int = 0
     torque_scale: float = 1.0
-    deadline: float | None = None  # strongarm._deadline.now() value: starts stop there
+    deadline: Deadline | None = None  # the request's: starts stop there (None: no limit)
     progress: bool = False  # each start says its phase on stderr (every few seconds)
 
     def __post_init__(self):

@@ -41,7 +41,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .._deadline import deadline, expired
+from .. import _deadline
+from .._deadline import Deadline, expired
 from .._interrupt import interrupted, interruptible
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
@@ -476,7 +477,7 @@ class _Checker:
         mc = certify_motion(self.batch, self.coef, np.arange(len(Q), dtype=float),
                             PolylineMotion(Q), self.margin, accuracy=-math.inf, tight=0.0,
                             max_depth=MAX_DEPTH, failures=True, budget=POLYLINE_BUDGET,
-                            deadline=deadline() if math.isfinite(deadline()) else None)
+                            deadline=_deadline.current())
         self.exact += mc.exact
         bad = {}
         for s_fail, pair, value in mc.failures:
@@ -543,11 +544,12 @@ class _Ompl:
     def array(self, path) -> np.ndarray:
         return np.array([s[0:self.dof] for s in path.getStates()], float)
 
-    def ptc(self, deadline: float):
+    def ptc(self, deadline: Deadline):
+        """Stop at ``deadline``, the request's (:mod:`strongarm._deadline`) or Ctrl-C."""
         return self.ob.PlannerTerminationCondition(
-            lambda: time.perf_counter() > deadline or interrupted() or expired())
+            lambda: deadline.expired() or interrupted() or expired())
 
-    def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: float,
+    def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: Deadline,
               planner: str = "RRT-Connect"):
         """An OMPL path qa -> qb, or None (no exact solution by the deadline)."""
         from ompl import geometric as og
@@ -568,7 +570,7 @@ class _Ompl:
             return None
         return og.PathGeometric(pdef.getSolutionPath())
 
-    def simplify(self, path, deadline: float) -> None:
+    def simplify(self, path, deadline: Deadline) -> None:
         """Shorten ``path`` in place: vertex reduction and partial shortcuts until neither
         helps (OMPL's simplify without its B-spline smoothing; deterministic when it ends
         before the deadline)."""
@@ -697,18 +699,17 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
             nlo, nhi = _narrowed(lo, hi, q0, q1)
             narrowed = bool(np.any(nlo > lo) or np.any(nhi < hi))
             ompl = _Ompl(checker, nlo, nhi, resolution)
-            end = time.perf_counter() + time_limit
+            end = Deadline.after(time_limit)  # the search's; the request's holds too
             path = None
             if padding > 0:
-                path = ompl.solve(q0, q1, time.perf_counter() + PADDED_SHARE * time_limit,
-                                  planner)
+                path = ompl.solve(q0, q1, Deadline.after(PADDED_SHARE * time_limit), planner)
                 if path is None:
                     common["notes"].append(
                         f"no path with {1000 * padding:g} mm padding in "
                         f"{PADDED_SHARE * time_limit:.3g} s: planned without it")
                     common["padding_m"] = checker.padding = 0.0
             if path is None:
-                path = ompl.solve(q0, q1, (time.perf_counter() + NARROW_SHARE * time_limit
+                path = ompl.solve(q0, q1, (Deadline.after(NARROW_SHARE * time_limit)
                                            if narrowed else end), planner)
             if path is None and narrowed:
                 common["notes"].append(
@@ -727,10 +728,10 @@ def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIM
         planned = ompl.array(path)
         with _phase(phases, "simplify", checker):
             if simplify:
-                ompl.simplify(path, time.perf_counter() + time_limit)
+                ompl.simplify(path, Deadline.after(time_limit))
         with _phase(phases, "certify", checker):
             Q, repairs = _certified(checker, ompl.array(path), lo, hi, resolution,
-                                    time.perf_counter() + time_limit, stats)
+                                    Deadline.after(time_limit), stats)
     finally:
         ou.setLogLevel(level)
     return JointPath(Q, planned, total_s=time.perf_counter() - t_start, repairs=repairs,
@@ -759,7 +760,7 @@ class _phase:
 
 
 def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
-               deadline: float, stats: dict) -> tuple[np.ndarray, int]:
+               deadline: Deadline, stats: dict) -> tuple[np.ndarray, int]:
     """Q with every segment certified clear; raises PathNotFound if some segment cannot be.
 
     A failing segment is planned again at a finer resolution (a quarter, an eighth, ...),
@@ -774,7 +775,7 @@ def _certified(checker: _Checker, Q: np.ndarray, lo, hi, resolution: float,
             bad = checker.polyline(Q)
             if not bad:
                 return Q, repairs
-            if round_ == REPAIRS or time.perf_counter() > deadline or expired():
+            if round_ == REPAIRS or deadline.expired() or expired():
                 break
             step = resolution / 2 ** (round_ + 2)
             fine = _Ompl(checker, lo, hi, step)
@@ -858,7 +859,8 @@ def _spline(W: np.ndarray):
 
 @interruptible
 def time_path(robot, path, limits=None, *, scene=None, margin: float | None = None,
-              torque: bool = True, samples: int = 201) -> TimedPath:
+              torque: bool = True, samples: int = 201,
+              time_limit: float | None = None) -> TimedPath:
     """Time a path with TOP-RA: a trajectory at rest at both ends that respects the
     velocity, acceleration and (with ``torque``) torque limits.
 
@@ -892,6 +894,10 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     samples : int
         Samples of the result (>= 2), evenly spaced in time (per straight piece, about
         as many in all, when the polyline is timed instead of the spline).
+    time_limit : float, optional
+        Seconds the spline's following of the polyline may take (> 0; default none but the
+        request's, :mod:`strongarm._deadline`): when they run out, the certified polyline
+        is timed instead, at rest at each waypoint, and a note says so.
 
     Returns
     -------
@@ -915,6 +921,10 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
         raise ValueError("the path has zero length: start and goal are the same posture")
     if not (isinstance(samples, int) and samples >= 2):
         raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
+    if time_limit is not None and not (isinstance(time_limit, int | float)
+                                       and math.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a finite number > 0, got {time_limit!r}")
+    deadline = None if time_limit is None else Deadline.after(time_limit)
     if limits is None:
         limits = robot.default_limits()
     notes = []
@@ -934,12 +944,16 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
                            getattr(path, "margin_m", None), 0.0)
     elif checker is not None and margin is not None and margin != checker.margin:
         checker = _Checker(robot, checker.geo.scene, margin, 0.0)
-    knots, clear = _follow(checker, W, limits.position_lower, limits.position_upper)
+    with _deadline.until(deadline):
+        knots, clear, stopped = _follow(checker, W, limits.position_lower,
+                                        limits.position_upper)
     pieces = [knots]
     if clear is False:  # the polyline itself, at rest at every waypoint
-        notes.append("the spline through the waypoints would not stay clear (or within the "
-                     "position limits): timed along the certified polyline, at rest at "
-                     "each waypoint")
+        notes.append(("the time limit ran out before the spline through the waypoints was "
+                      "certified clear (and within the position limits)" if stopped else
+                      "the spline through the waypoints would not stay clear (or within the "
+                      "position limits)")
+                     + ": timed along the certified polyline, at rest at each waypoint")
         pieces, knots = [W[k:k + 2] for k in range(len(W) - 1)], W
         clear = None if checker is None else True
 
@@ -1002,17 +1016,19 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
 
 
 def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
-            hi: np.ndarray) -> tuple[np.ndarray, bool | None]:
+            hi: np.ndarray) -> tuple[np.ndarray, bool | None, bool]:
     """Interpolation points whose spline stays clear and within the position limits, from
     the polyline W: where the spline of the current points is not, the polyline's points
-    near there join. Clear is None without a checker (and the spline within the limits)."""
+    near there join. Clear is None without a checker (and the spline within the limits);
+    the last value says whether the deadline (:mod:`strongarm._deadline`) stopped it."""
     dense = _densify(W, 4 * SPLINE_STEP)  # candidate points on the certified polyline
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     chosen = {int(np.argmin(np.linalg.norm(dense - w, axis=1))) for w in W}
     chosen |= {0, len(dense) - 1}
+    P = W
     for _ in range(SPLINE_ROUNDS + 1):
         if expired():  # the request's time is up: the certified polyline, at rest
-            break
+            return P, False, True
         P = dense[sorted(chosen)]
         spline = _spline(P)
         s_end = float(spline.path_interval[1])
@@ -1024,9 +1040,9 @@ def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
             bad |= {k for k, _, _ in checker.polyline(Qs)}
         bad = sorted(bad)
         if not bad:
-            return P, None if checker is None else True
+            return P, None if checker is None else True, False
         # the polyline's points about each offending place (by fraction of the way)
         for k in bad:
             j = int(np.searchsorted(along, s[k] / s_end * along[-1]))
             chosen.update(range(max(0, j - 2), min(len(dense), j + 3)))
-    return P, False
+    return P, False, False

@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _deadline
+from .._deadline import Deadline
 from ..model.spline import SplineTrajectory, fit_spline
 from .clearance import check_clearance
 from .verification import Tolerances, VerificationReport, check_trajectory_limits, verify
@@ -153,7 +155,7 @@ def slowed(traj: SplineTrajectory, factor: float) -> SplineTrajectory:
 
 def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | None = None,
                ladder: tuple[int, ...] = LADDER, max_duration: float = math.inf,
-               timed=None, deadline: float | None = None) -> PathTimedPlan:
+               timed=None, deadline: Deadline | None = None) -> PathTimedPlan:
     """A certified plan from a collision-free path (see the module docstring).
 
     Parameters
@@ -173,8 +175,9 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
         Longest T accepted (s).
     timed : TimedPath, optional
         The path's timing, if already computed.
-    deadline : float, optional
-        ``time.perf_counter()`` value after which no further spline count is tried.
+    deadline : Deadline, optional
+        After it no further spline count is tried (None: the ambient one of
+        :mod:`strongarm._deadline`, if any).
 
     Returns
     -------
@@ -197,7 +200,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     attempts: list[dict] = []
     report = None
     for n in ladder:
-        if deadline is not None and time.perf_counter() > deadline:
+        if _deadline.current().earlier(deadline).expired():
             attempts.append({"n": n, "outcome": "time limit",
                              "why": "the request's time limit ran out first"})
             break

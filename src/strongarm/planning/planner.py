@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import _deadline, defaults
+from .._deadline import Deadline
 from .._interrupt import interruptible
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
@@ -113,6 +114,12 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``seed_family`` says which family of starts produced it.
     """
     t0 = time.perf_counter()
+    if time_limit is not None and not (isinstance(time_limit, int | float)
+                                       and math.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
+    # the request's deadline, from its start; in clutter the default limit applies without one
+    given = None if time_limit is None else Deadline.after(time_limit)
+    in_clutter = Deadline.after(defaults.SCENE_TIME_LIMIT) if given is None else given
     problem = _problem(robot, task, limits, n_splines, options)
     if starts is None:
         starts = defaults.SCENE_STARTS if _path_starts(problem, init) else defaults.STARTS
@@ -129,10 +136,6 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
     from .budget import Budget
 
     budget = budget or Budget.for_request(starts)
-    if time_limit is not None and not (isinstance(time_limit, int | float)
-                                       and math.isfinite(time_limit) and time_limit > 0):
-        raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
-    at = None if time_limit is None else _deadline.now() + time_limit
     if _path_starts(problem, init) and seeds is None and not guesses and path_timed_applies(
             problem):
         from .anytime import solve_in_clutter
@@ -140,14 +143,15 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         res = solve_in_clutter(problem, starts=int(starts), seed=seed, jobs=jobs,
                                solver=solver or SolverOptions(), tolerances=tolerances,
                                progress=progress, time_limit=time_limit,
+                               deadline=in_clutter.earlier(_deadline.current()),
                                improve=bool(improve), t0=t0, budget=budget)
     else:
-        with _deadline.until(at):
+        with _deadline.until(given):
             res = _solve_problem(problem, starts, seed, jobs, solver, init, tolerances,
                                  progress, guesses, transcription, seeds, budget=budget)
     if not res.success and seeds is None and _ladder_applies(res.problem):
         res = _up_the_ladder(res, starts, seed, jobs, solver, init, tolerances, progress,
-                             transcription, budget, at)
+                             transcription, budget, given)
     if explain:
         from .bounds import attach_bounds, explain_failure
 
@@ -171,10 +175,11 @@ def _ladder_applies(problem: TrajectoryProblem) -> bool:
 
 
 def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tolerances,
-                   progress, transcription, budget, at) -> TrajectoryResult:
+                   progress, transcription, budget,
+                   deadline: Deadline | None) -> TrajectoryResult:
     """``res`` failed on its pieces: the same request on twice as many, from its best
     iterates (the n -> 2n embedding is exact), while it fails, the ladder allows and the
-    request's deadline ``at`` (a :func:`strongarm._deadline.now` time, or None) has not
+    request's ``deadline`` (or the ambient one of :mod:`strongarm._deadline`) has not
     passed; the result's ``ladder`` says which counts were tried and why the fewer did not
     certify."""
     from ..progress import reporter
@@ -184,7 +189,7 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
     steps = []
     while not res.success and _ladder_applies(res.problem):
         pb = res.problem
-        if at is not None and _deadline.now() >= at:
+        if _deadline.current().earlier(deadline).expired():
             break
         steps.append({"n_splines": max(pb.n_splines),
                       "why": stayed_violated(res) or res.message})
@@ -194,7 +199,7 @@ def _up_the_ladder(res: TrajectoryResult, starts, seed, jobs, solver, init, tole
         guesses = [embed(pb, np.asarray(o.x), bigger) for o in best[:2]]
         reporter(progress)(f"no certified plan on {max(pb.n_splines)} splines: "
                            f"{2 * max(pb.n_splines)} next, from the best iterates")
-        with _deadline.until(at):
+        with _deadline.until(deadline):
             res = _solve_problem(bigger, starts, seed, jobs, solver, init, tolerances,
                                  progress, guesses, transcription, None, budget=budget)
     if steps:
@@ -278,7 +283,7 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
     paths = _path_starts(problem, init)
     spec = StartSpec(problem=problem, solver=solver, tolerances=tol,
                      init="path" if paths else "continuation" if init == "seeded" else init,
-                     seed=seed)
+                     seed=seed, deadline=_deadline.current())  # workers keep the request's
     outcomes: list = []
 
     # seeds already satisfy the dynamics nearly: solved directly, without continuation

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import _deadline
+from .._deadline import Deadline
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
@@ -133,7 +135,8 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
                 options: ProblemOptions | None = None, solver: SolverOptions | None = None,
                 starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
                 max_mass: float = 1e3, progress=False, method: str = "nlp",
-                init: str = "seeded", scene=None) -> PayloadResult:
+                init: str = "seeded", scene=None,
+                time_limit: float | None = None) -> PayloadResult:
     """Largest verified payload mass (kg) for ``task`` under ``limits``.
 
     Parameters
@@ -184,6 +187,10 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
         ``options.scene``); the answer's plan is certified clear of it. The static
         capacity is along the straight joint-space path, which the scene does not
         constrain.
+    time_limit : float, optional
+        Seconds the whole question may take (> 0; default none). Every probe and
+        optimisation stops at it (:mod:`strongarm._deadline`); the answer is then the
+        largest mass certified by that time, and the message says the limit ran out.
 
     Returns
     -------
@@ -198,14 +205,25 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     if not (np.isfinite(max_mass) and max_mass > 0):
         raise ValueError(f"max_mass must be finite and > 0 kg, got {max_mass}")
-    if method == "path":
-        return _max_payload_paths(robot, task, limits, n_splines, options, solver, seed,
-                                  jobs, resolution, max_mass, progress)
-    if method == "nlp":
-        return _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, seed,
-                                jobs, resolution, max_mass, progress, init)
-    return _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts, seed,
-                               jobs, resolution, max_mass, progress)
+    if time_limit is not None and not (isinstance(time_limit, int | float)
+                                       and np.isfinite(time_limit) and time_limit > 0):
+        raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
+    deadline = None if time_limit is None else Deadline.after(time_limit)
+    with _deadline.until(deadline):
+        if method == "path":
+            res = _max_payload_paths(robot, task, limits, n_splines, options, solver, seed,
+                                     jobs, resolution, max_mass, progress)
+        elif method == "nlp":
+            res = _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts,
+                                   seed, jobs, resolution, max_mass, progress, init)
+        else:
+            res = _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
+                                      seed, jobs, resolution, max_mass, progress)
+    if deadline is not None and deadline.expired():
+        res.message += (f"; the time limit ({time_limit:g} s) ran out: "
+                        + ("the largest mass certified by then" if res.trajectory is not None
+                           else "nothing was certified by then"))
+    return res
 
 
 def _with_scene(options: ProblemOptions | None, scene) -> ProblemOptions | None:
@@ -277,6 +295,8 @@ def _max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, se
     # and margins of their first solve are dropped), while that still gains
     pool = [o for o in res.starts if o.feasible]
     for _ in range(POLISH_ROUNDS if res.success else 0):
+        if _deadline.expired():
+            break
         best = sorted(pool, key=lambda o: o.objective)[:3]
         again = solve(pp, starts=0, seed=seed, jobs=min(jobs, len(best)), solver=solver,
                       init="random", guesses=[np.asarray(o.x) for o in best], progress=False,
@@ -361,7 +381,7 @@ def _max_payload_paths(robot, task, limits, n_splines, options, solver, seed, jo
                              "no verified trajectory even without payload")
     if np.isfinite(top) and top > 0 and feasible(top * (1.0 - 1e-6)):
         lo = hi = top * (1.0 - 1e-6)
-    while np.isfinite(hi) and hi - lo > resolution * hi:
+    while np.isfinite(hi) and hi - lo > resolution * hi and not _deadline.expired():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
     m = best["m"]
@@ -406,6 +426,9 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
     lo, hi = 0.0, None
     m = max(cap if 0 < cap < np.inf else 0.0, 0.01 * max(1.0, _mass_scale(robot)))
     while hi is None:
+        if _deadline.expired():  # the time limit: nothing heavier was probed
+            hi = np.nan
+            break
         r = feasible(m, best["res"].x)
         if r.success:
             lo = m
@@ -415,7 +438,7 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
                 break
         else:
             hi = m
-    while np.isfinite(hi) and (hi - lo) > resolution * hi:
+    while np.isfinite(hi) and (hi - lo) > resolution * hi and not _deadline.expired():
         mid = 0.5 * (lo + hi)
         r = feasible(mid, best["res"].x)
         if r.success:
@@ -425,7 +448,8 @@ def _max_payload_bisect(robot, task, limits, n_splines, options, solver, starts,
     res = best["res"]
     ratio = _ratio(lo, cap)
     msg = (f"largest verified payload {lo:.4g} kg (next probe {hi:.4g} kg failed)"
-           if np.isfinite(hi) else f"feasible up to the search cap {max_mass} kg")
+           if np.isfinite(hi) else f"largest verified payload {lo:.4g} kg (none heavier "
+           "probed)" if np.isnan(hi) else f"feasible up to the search cap {max_mass} kg")
     if cap == 0:
         msg += "; static capacity is 0 (the arm cannot hold itself at some posture of the "\
                "straight path), so the ratio is null"
