@@ -15,7 +15,6 @@ import numpy as np
 
 from .. import defaults
 from ..errors import InputError
-from ..files.atomic import check_name
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_FOUND = 1  # valid request, but no verified trajectory was found
@@ -131,24 +130,6 @@ def parse_splines(text: str, dof: int) -> int | list[int]:
     if len(vals) not in (1, dof):
         raise InputError(f"--splines needs 1 or {dof} values, got {len(vals)}")
     return int(vals[0]) if len(vals) == 1 else [int(v) for v in vals]
-
-
-def check_out(path: str | None, label: str, suffixes: Sequence[str]) -> None:
-    if path is None:
-        return
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise InputError(f"{label}: directory {d!r} does not exist")
-    if os.path.isdir(path):
-        raise InputError(f"{label}: {path!r} is a directory; give a file name")
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise InputError(f"{label}: directory {d!r} is not writable")
-    check_name(path, label)
-    if os.path.exists(path) and not os.access(path, os.W_OK):
-        raise InputError(f"{label}: file {path!r} exists and is not writable")
-    if suffixes and not path.lower().endswith(tuple(suffixes)):
-        raise InputError(f"{label}: file name must end with {' or '.join(suffixes)}, "
-                         f"got {path!r}")
 
 
 def positive_int(label: str, value: int, minimum: int = 1) -> int:

@@ -87,16 +87,9 @@ def _sizes(args) -> None:
 
 
 def _check_out(path: str) -> str:
-    if not path:
-        raise ValueError("--out: an output directory is required")
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"--out: {path!r} exists and is not a directory")
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent):
-        raise ValueError(f"--out: parent directory {parent!r} does not exist")
-    from ..files.atomic import check_name
+    from ..files.outputs import check_output
 
-    check_name(path, "--out")
+    check_output(path, "--out", kind="directory", required=True)
     return path
 
 

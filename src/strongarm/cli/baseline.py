@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 
 from .. import defaults
+from ..files.outputs import check_output, writing
 
 
 def register(sub) -> None:
@@ -103,7 +104,7 @@ def _scene_line(data: dict, note: str | None) -> list[str]:
 def cmd_bangbang(args: argparse.Namespace) -> int:
     from ..baselines.cache import time_optimal
     from ..files.atomic import write_json
-    from ._args import EXIT_NOT_FOUND, InputError, check_out, positive_int
+    from ._args import EXIT_NOT_FOUND, InputError, positive_int
 
     robot, task, limits, scene, note = _bangbang_inputs(args)
     positive_int("--intervals", args.intervals, 4)
@@ -111,8 +112,8 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if args.guesses is not None:
         positive_int("--guesses", args.guesses)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else None
-    check_out(args.out, "--out", (".json",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_output(args.out, "--out", (".json",))
+    check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
     if args.objective == "effort":
         return _effort_bound(args, robot, task, limits, jobs, scene, note)
     if args.max_duration is not None:
@@ -123,12 +124,14 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if note:
         data["scene_note"] = note
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
     if args.plot and data.get("t"):
         from ..display.plotting import plot_trajectory
 
-        plot_trajectory(data, args.plot, title=f"{task.name}: Bang-bang, T = "
-                                              f"{data['duration']:.4f} s")
+        with writing(args.plot, "--plot"):
+            plot_trajectory(data, args.plot, title=f"{task.name}: Bang-bang, T = "
+                                                  f"{data['duration']:.4f} s")
     state = "SUCCESS" if data["success"] else "FAILED"
     print(f"{state}: {data.get('message', '')}")
     if data.get("duration"):
@@ -161,12 +164,14 @@ def _effort_bound(args, robot, task, limits, jobs, scene=None, note=None) -> int
     if note:
         data["scene_note"] = note
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
     if args.plot and data.get("t"):
         from ..display.plotting import plot_trajectory
 
-        plot_trajectory(data, args.plot, title=f"{task.name}: least effort, s = "
-                                              f"{data['limit_scale']:.4f}")
+        with writing(args.plot, "--plot"):
+            plot_trajectory(data, args.plot, title=f"{task.name}: least effort, s = "
+                                                  f"{data['limit_scale']:.4f}")
     print(f"{'SUCCESS' if data['success'] else 'FAILED'}: {data.get('message', '')}")
     print(f"  limit scale s        {data['limit_scale']:.6g} of the given torque limits, for "
           f"any torque history found (T = {data['duration']:.4f} s <= {horizon:g} s)")
@@ -185,11 +190,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..nlp.solvers import SolverOptions
     from ..planning.multistart import default_jobs
     from ..planning.planner import solve
-    from ._args import EXIT_NOT_FOUND, check_out, make_problem, positive_int
+    from ._args import EXIT_NOT_FOUND, make_problem, positive_int
 
     robot, task, limits = _setup(args)
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    check_out(args.out, "--out", (".json",))
+    check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_output(args.out, "--out", (".json",))
     problem = make_problem(args, robot, task, limits)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     bb = time_optimal(robot, task, limits, samples=args.samples)
@@ -206,9 +211,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print("FAILED: " + ("smooth: " + res.message if not res.success else "")
               + ("; Bang-bang: " + bb.get("message", "") if not bb.get("success") else ""))
         return EXIT_NOT_FOUND
-    plot_comparison(smooth, bb, args.plot)
+    with writing(args.plot, "--plot"):
+        plot_comparison(smooth, bb, args.plot)
     if args.out:
-        write_json(args.out, {"smooth": smooth, "bangbang": bb})
+        with writing(args.out, "--out"):
+            write_json(args.out, {"smooth": smooth, "bangbang": bb})
     print(f"smooth T = {res.duration:.6f} s, Bang-bang T = {bb['duration']:.6f} s, ratio "
           f"{res.duration / bb['duration']:.4f}")
     print(f"  figure               {args.plot}")

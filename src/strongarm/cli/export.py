@@ -41,6 +41,7 @@ def register(sub) -> None:
 def cmd_export(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..files.exports import RetimeError, check_output, check_rate, format_of, sample, write
+    from ..files.outputs import writing
     from ..files.results import load_result
     from ..planning.verification import verify
 
@@ -62,7 +63,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     except RetimeError as err:  # a valid request without a verified plan: exit 1
         print(f"strongarm export: {err}", file=sys.stderr)
         return EXIT_NOT_FOUND
-    write(s, args.out, fmt, args.topic)
+    with writing(args.out, "--out"):
+        write(s, args.out, fmt, args.topic)
     n = s.t.size
     grid = ("whole periods" if s.whole else
             f"a shorter last period of {s.t[-1] - s.t[-2]:.6g} s")

@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from .. import defaults
+from ..files.outputs import check_output, writing
 from .solve import robustness_lines, scene_lines
 
 
@@ -100,7 +101,6 @@ def cmd_payload(args: argparse.Namespace) -> int:
         build_scene,
         build_task,
         check_moveit_args,
-        check_out,
         parse_limits,
         parse_splines,
         positive_int,
@@ -159,9 +159,9 @@ def cmd_payload(args: argparse.Namespace) -> int:
             raise InputError(f"--durations: {err}") from None
     elif args.csv or args.plot:
         raise InputError("--csv and --plot draw the trade-off curve: give --durations too")
-    check_out(args.out, "--out", (".json",))
-    check_out(args.csv, "--csv", (".csv",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_output(args.out, "--out", (".json",))
+    check_output(args.csv, "--csv", (".csv",))
+    check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     splines = parse_splines(str(args.splines), robot.dof)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
@@ -220,19 +220,22 @@ def cmd_payload(args: argparse.Namespace) -> int:
                   f"{_num(pnt['duration_s']):>6}"
                   f"   {pnt['verified']}")
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
     if curve is not None and args.csv:
         cols = ["max_duration_s", "max_duration_x_time_optimal", "max_payload_kg",
                 "duration_s", "ratio_to_static", "verified"]
         lines = ["# strongarm payload trade-off; units: s, kg", ",".join(cols)]
         lines += [",".join("" if p[c] is None else str(p[c]) for c in cols)
                   for p in curve.points]
-        write_text(args.csv, "\n".join(lines) + "\n")
+        with writing(args.csv, "--csv"):
+            write_text(args.csv, "\n".join(lines) + "\n")
     if curve is not None and args.plot:
         from ..display.plotting import plot_payload_curve
 
-        plot_payload_curve(curve, path=args.plot,
-                           title=f"{robot.name} {task.name}: payload against time allowed")
+        with writing(args.plot, "--plot"):
+            plot_payload_curve(curve, path=args.plot,
+                               title=f"{robot.name} {task.name}: payload against time allowed")
     for label, path in (("result", args.out), ("curve CSV", args.csv),
                         ("curve plot", args.plot)):
         if path:
@@ -268,7 +271,8 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
     for line in robustness_lines(data, "", 18):
         print(line)
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
         print(f"{'result':<18} {args.out}")
     return 0 if data["success"] else EXIT_NOT_FOUND
 

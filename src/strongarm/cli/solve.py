@@ -7,6 +7,7 @@ import time
 
 from .. import defaults
 from ..defaults import MAX_PAYLOAD_KG
+from ..files.outputs import check_output, writing
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
@@ -17,7 +18,6 @@ from ._args import (
     add_solver_args,
     build_scene,
     check_moveit_args,
-    check_out,
     floats,
     make_problem,
     positive_int,
@@ -322,9 +322,9 @@ def cmd_solve(args) -> int:
     positive_int("--seed", args.seed, 0)
     positive_int("--samples", args.samples, 2)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
-    check_out(args.out, "--out", (".json",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    check_out(getattr(args, "report", None), "--report", (".html",))
+    check_output(args.out, "--out", (".json",))
+    check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_output(getattr(args, "report", None), "--report", (".html",))
     from ..model.limits import unheld_notes
 
     unheld = unheld_notes(robot, task, limits)  # said up front, not refused (README)
@@ -348,15 +348,18 @@ def emit(res, data: dict, args) -> int:
     from ..files.atomic import write_json
 
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
     if args.plot and data.get("t"):
         from ..display.plotting import plot_trajectory
 
-        plot_trajectory(data, args.plot)
+        with writing(args.plot, "--plot"):
+            plot_trajectory(data, args.plot)
     if getattr(args, "report", None) and data.get("t"):
         from ..display.report import write_report
 
-        write_report(data, args.report)
+        with writing(args.report, "--report"):
+            write_report(data, args.report)
     print(summary(res, data))
     for label, path in (("result", args.out), ("figure", args.plot),
                         ("report", getattr(args, "report", None))):

@@ -6,7 +6,8 @@ import argparse
 import math
 import sys
 
-from ._args import EXIT_NOT_FOUND, InputError, check_out, floats
+from ..files.outputs import check_output, writing
+from ._args import EXIT_NOT_FOUND, InputError, floats
 
 
 def register(sub) -> None:
@@ -76,8 +77,8 @@ def cmd_track(args: argparse.Namespace) -> int:
     kp, kd = _gains(args.kp, "--kp"), _gains(args.kd, "--kd")
     if not (math.isfinite(args.bandwidth) and 0 < args.bandwidth <= 1e3):
         raise InputError(f"--bandwidth must be in (0, 1000] Hz, got {args.bandwidth}")
-    check_out(args.out, "--out", (".json",))
-    check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    check_output(args.out, "--out", (".json",))
+    check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
     res = load_result(args.result)
     try:
         tr = track(res, e, kp, kd, bandwidth_hz=args.bandwidth)
@@ -104,11 +105,13 @@ def cmd_track(args: argparse.Namespace) -> int:
           f"saturated at {100 * tr.saturated_fraction:.3g} % of the samples")
     print(f"final state error  {tr.final_state_error:.4g} (rad, rad/s) at T")
     if args.out:
-        write_json(args.out, data)
+        with writing(args.out, "--out"):
+            write_json(args.out, data)
     if args.plot:
         from ..display.tracking import plot_tracking
 
-        plot_tracking(data, args.plot)
+        with writing(args.plot, "--plot"):
+            plot_tracking(data, args.plot)
     for label, path in (("result", args.out), ("figure", args.plot)):
         if path:
             print(f"{label:<18} {path}")

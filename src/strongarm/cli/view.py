@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
 from ..display.animation import FORMATS, PROJECTIONS
 from ..display.view3d import FPS as VIEW_FPS
+from ..files.outputs import check_output, writing
 
 REPORT_SUFFIXES = (".html",)
 VIEW_SUFFIXES = (".html",)
@@ -46,13 +46,6 @@ def load_result(path: str, label: str, payload_ok: bool = False) -> dict:
     return data
 
 
-def check_output(path: str, label: str, suffixes: Sequence[str]) -> None:
-    """Output file name: suffix, an existing writable directory, not a directory."""
-    from ._args import check_out
-
-    check_out(path, label, suffixes)
-
-
 def cmd_animate(args: argparse.Namespace) -> int:
     """Write the animation of a result (``strongarm animate``)."""
     from ..display.animation import animate
@@ -67,8 +60,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     if args.duration is None and data["t"][-1] > MAX_PLAYBACK_S:
         raise ValueError(f"RESULT: the trajectory lasts {data['t'][-1]:.4g} s, more than the "
                          f"{MAX_PLAYBACK_S:g} s an animation may play; give --duration (s)")
-    animate(data, args.out, fps=args.fps, duration_s=args.duration,
-            projection=args.projection)
+    with writing(args.out, "--out"):
+        animate(data, args.out, fps=args.fps, duration_s=args.duration,
+                projection=args.projection)
     print(f"animation  {args.out}")
     return 0
 
@@ -96,8 +90,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     view3d = not getattr(args, "no_3d", False)
     clearance = _report_clearance(data) if view3d else None
     try:
-        write_report(data, args.out, bangbang=bangbang, projection=args.projection,
-                     tracking=tracking, clearance=clearance, view3d=None if view3d else False)
+        with writing(args.out, "--out"):
+            write_report(data, args.out, bangbang=bangbang, projection=args.projection,
+                         tracking=tracking, clearance=clearance,
+                         view3d=None if view3d else False)
     except ValueError as err:
         msg = str(err)
         raise ValueError("--" + msg if msg.startswith(("bangbang:", "tracking:"))
@@ -274,7 +270,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     if not math.isfinite(args.fps) or not 0 < args.fps <= 1000:
         raise ValueError(f"--fps must be in (0, 1000] poses per second of plan time, got "
                          f"{args.fps}")
-    view(data, args.out, fps=args.fps, clearance=not args.no_clearance, where="RESULT")
+    with writing(args.out, "--out"):
+        view(data, args.out, fps=args.fps, clearance=not args.no_clearance, where="RESULT")
     print(f"view  {args.out}")
     return 0
 

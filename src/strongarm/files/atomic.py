@@ -26,37 +26,6 @@ def _clean(obj):
     return obj
 
 
-def check_name(path: str, label: str, extra: int = 0) -> None:
-    """Refuse an output name the file system would not take (``InputError`` naming
-    ``label``), before any work: a file name longer than the directory's ``NAME_MAX``
-    (255 bytes on most), or a path longer than its ``PATH_MAX``.
-
-    Parameters
-    ----------
-    path : str
-        The output path.
-    label : str
-        Names the option in the message.
-    extra : int
-        Bytes the writer adds to the name (a bag's ``NAME.mcap`` inside ``NAME/``).
-    """
-    from ..errors import InputError
-
-    d = os.path.dirname(os.path.abspath(path))
-    name = os.fsencode(os.path.basename(os.path.abspath(path)))
-    try:
-        name_max, path_max = os.pathconf(d, "PC_NAME_MAX"), os.pathconf(d, "PC_PATH_MAX")
-    except (OSError, ValueError):  # no such directory (said by the caller), or unknown
-        name_max, path_max = 255, 4096
-    if len(name) + extra > name_max:
-        raise InputError(f"{label}: the file name is {len(name)} bytes long"
-                         + (f" (plus {extra} the writer adds)" if extra else "")
-                         + f"; the file system takes at most {name_max}")
-    if len(os.fsencode(os.path.abspath(path))) + extra >= path_max:
-        raise InputError(f"{label}: the path is longer than the {path_max} bytes the file "
-                         "system takes")
-
-
 @contextlib.contextmanager
 def atomic_path(path: str, suffix: str | None = None, mode: int = 0o644) -> Iterator[str]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (``mode``),

@@ -37,7 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .atomic import check_name, write_text
+from .atomic import write_text
+from .outputs import check_output as check
 from .plans import Plan, plan_of
 
 FORMATS = ("csv", "ros2", "mcap")
@@ -217,31 +218,11 @@ def format_of(path: str, fmt: str | None) -> str:
 
 
 def check_output(path: str, fmt: str, label: str = "out") -> None:
-    """Refuse an output ``path`` that cannot be written (``InputError`` naming ``label``):
-    a missing or read-only directory, a wrong suffix, an existing directory for a file,
-    or, for a bag, a path that already exists (a bag is a new directory)."""
-    if not path:
-        raise InputError(f"{label}: no output path given")
-    path = str(path)
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise InputError(f"{label}: directory {d!r} does not exist")
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise InputError(f"{label}: directory {d!r} is not writable")
-    # a bag directory NAME holds NAME.mcap
-    check_name(path, label, len(".mcap") if fmt == "mcap" else 0)
-    if fmt == "mcap":
-        if os.path.exists(path):
-            raise InputError(f"{label}: {path!r} already exists; a bag is written as a new "
-                             "directory")
-        return
-    if os.path.isdir(path):
-        raise InputError(f"{label}: {path!r} is a directory; give a file name")
-    if os.path.exists(path) and not os.access(path, os.W_OK):
-        raise InputError(f"{label}: file {path!r} exists and is not writable")
-    if not path.lower().endswith(SUFFIXES[fmt]):
-        raise InputError(f"{label}: a {fmt} file name must end with "
-                         f"{' or '.join(SUFFIXES[fmt])}, got {path!r}")
+    """Refuse an output ``path`` that cannot be written in ``fmt`` (``InputError`` naming
+    ``label``; :func:`strongarm.files.outputs.check_output`): a bag is a new directory,
+    the other formats a file with their suffix."""
+    check(path, label, SUFFIXES[fmt], kind="bag" if fmt == "mcap" else "file",
+          required=True, noun=fmt)
 
 
 # ---------------------------------------------------------------- writers

@@ -945,8 +945,9 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
     elif checker is not None and margin is not None and margin != checker.margin:
         checker = _Checker(robot, checker.geo.scene, margin, 0.0)
     with _deadline.until(deadline):
-        knots, clear, stopped = _follow(checker, W, limits.position_lower,
-                                        limits.position_upper)
+        knots, clear = _follow(checker, W, limits.position_lower, limits.position_upper)
+    # the rounds stop at the deadline (or, a little past it, at their last one)
+    stopped = clear is False and _deadline.current().earlier(deadline).expired()
     pieces = [knots]
     if clear is False:  # the polyline itself, at rest at every waypoint
         notes.append(("the time limit ran out before the spline through the waypoints was "
@@ -1016,11 +1017,11 @@ def time_path(robot, path, limits=None, *, scene=None, margin: float | None = No
 
 
 def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
-            hi: np.ndarray) -> tuple[np.ndarray, bool | None, bool]:
+            hi: np.ndarray) -> tuple[np.ndarray, bool | None]:
     """Interpolation points whose spline stays clear and within the position limits, from
     the polyline W: where the spline of the current points is not, the polyline's points
     near there join. Clear is None without a checker (and the spline within the limits);
-    the last value says whether the deadline (:mod:`strongarm._deadline`) stopped it."""
+    False when the rounds ran out, or the deadline (:mod:`strongarm._deadline`) passed."""
     dense = _densify(W, 4 * SPLINE_STEP)  # candidate points on the certified polyline
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     chosen = {int(np.argmin(np.linalg.norm(dense - w, axis=1))) for w in W}
@@ -1028,7 +1029,7 @@ def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
     P = W
     for _ in range(SPLINE_ROUNDS + 1):
         if expired():  # the request's time is up: the certified polyline, at rest
-            return P, False, True
+            return P, False
         P = dense[sorted(chosen)]
         spline = _spline(P)
         s_end = float(spline.path_interval[1])
@@ -1040,9 +1041,9 @@ def _follow(checker: _Checker | None, W: np.ndarray, lo: np.ndarray,
             bad |= {k for k, _, _ in checker.polyline(Qs)}
         bad = sorted(bad)
         if not bad:
-            return P, None if checker is None else True, False
+            return P, None if checker is None else True
         # the polyline's points about each offending place (by fraction of the way)
         for k in bad:
             j = int(np.searchsorted(along, s[k] / s_end * along[-1]))
             chosen.update(range(max(0, j - 2), min(len(dense), j + 3)))
-    return P, False, False
+    return P, False
