@@ -4,8 +4,8 @@ The Panda between a wall and a joint box too narrow to pass it (``tests/test_pat
 scene): no collision-free path exists, so every question runs until its time limit and
 must say so. Prints each question's wall time against the limit (the modules imported
 before: the first ``sa.solve`` imports CasADi and the solvers, ~1 s that no limit covers);
-a limit holds when the wall time stays within 1.5 times the limit. ``time_path`` times a path that exists (the
-same wall without the narrow box), under the same limit.
+a limit holds when the wall time stays within 1.5 times the limit. ``time_path`` times a
+path that exists (the same wall without the narrow box), under the same limit.
 
     python benchmarks/bench_limits.py [--limit 1.0]
 """
