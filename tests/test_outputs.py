@@ -14,7 +14,7 @@ import pytest
 from strongarm.cli import main
 from strongarm.errors import InputError
 from strongarm.files import atomic
-from strongarm.files.outputs import check_output, writing
+from strongarm.files.outputs import check_output, make_directory, writing
 
 # as root, os.access says a directory of sysfs is writable; creating a file there is refused
 SYSFS = "/sys/kernel"
@@ -87,6 +87,15 @@ def test_writing_turns_the_file_systems_refusal_into_bad_input():
             raise KeyError("k")
 
 
+def test_make_directory_makes_it_once(tmp_path):
+    d = tmp_path / "runs"
+    make_directory(str(d), "--out")
+    make_directory(str(d), "--out")  # there already: kept
+    assert d.is_dir() and list(d.iterdir()) == []
+    with pytest.raises(InputError, match=r"^--out: cannot write .*/no/runs: No such file"):
+        make_directory(str(tmp_path / "no" / "runs"), "--out")
+
+
 # ---------------------------------------------------------------------- the commands
 def test_a_full_disk_on_the_write_is_exit_2_with_no_partial_file(result, tmp_path,
                                                                   monkeypatch, capsys):
@@ -113,6 +122,8 @@ def test_a_full_disk_on_the_write_is_exit_2_with_no_partial_file(result, tmp_pat
     (["export", "{r}", "--rate", "100", "--out", "{d}/bag", "--format", "mcap"], "bag"),
     (["solve", "--task", "T1", "--limits", "50%", "75%", "--starts", "1", "--jobs", "1",
       "--out", "{d}/s.json"], "s.json"),
+    (["analysis", "first", "--tasks", "T1", "--splines", "2", "--starts", "1", "--jobs", "1",
+      "--out", "{d}/a"], "a"),
 ])
 def test_root_writing_into_sysfs_is_exit_2_naming_the_option(result, argv, name, capsys):
     before = set(os.listdir(SYSFS))

@@ -93,6 +93,14 @@ def _check_out(path: str) -> str:
     return path
 
 
+def _made(path: str) -> str:
+    """The output directory, made now: one the file system refuses is bad input."""
+    from ..files.outputs import make_directory
+
+    make_directory(path, "--out")
+    return path
+
+
 def _scheduler(args) -> str | None:
     if args.scheduler is None:
         return None
@@ -121,7 +129,7 @@ def cmd_first(args) -> int:
                       n_points=args.points, solver=args.solver, init=args.init,
                       reference=args.reference)
     out, jobs, sched = _check_out(args.out), _jobs(args), _scheduler(args)
-    s = run_first(out, cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
+    s = run_first(_made(out), cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
     _report(s, out, ("analysis.sqlite", "first.csv", "fig4.png"))
     return 0
 
@@ -137,7 +145,7 @@ def cmd_second(args) -> int:
                        init=args.init, variant=args.variant,
                        **({} if args.horizon is None else {"horizon": args.horizon}))
     out, jobs, sched = _check_out(args.out), _jobs(args), _scheduler(args)
-    s = run_second(out, cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
+    s = run_second(_made(out), cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
     _report(s, out, ("analysis.sqlite", "second.csv", "fig6.png"))
     return 0
 

@@ -106,6 +106,14 @@ def check_output(path: str | None, label: str, suffixes: Sequence[str] = (), *,
                          f"{' or '.join(suffixes)}, got {path!r}")
 
 
+def make_directory(path: str, label: str) -> None:
+    """Create the output directory ``path`` (and no parent) if missing, before any work;
+    the file system's refusal is an ``InputError`` naming ``label`` (see :func:`writing`)."""
+    with writing(path, label):
+        if not os.path.isdir(path):
+            os.mkdir(path)
+
+
 @contextlib.contextmanager
 def writing(path: str, label: str) -> Iterator[None]:
     """Write ``path`` in this block: an ``OSError`` raised by the write (the file system
