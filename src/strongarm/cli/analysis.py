@@ -87,16 +87,17 @@ def _sizes(args) -> None:
 
 
 def _check_out(path: str) -> str:
-    if not path:
-        raise ValueError("--out: an output directory is required")
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise ValueError(f"--out: {path!r} exists and is not a directory")
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent):
-        raise ValueError(f"--out: parent directory {parent!r} does not exist")
-    from ..files.atomic import check_name
+    from ..files.outputs import check_output
 
-    check_name(path, "--out")
+    check_output(path, "--out", kind="directory", required=True)
+    return path
+
+
+def _made(path: str) -> str:
+    """The output directory, made now: one the file system refuses is bad input."""
+    from ..files.outputs import make_directory
+
+    make_directory(path, "--out")
     return path
 
 
@@ -128,7 +129,7 @@ def cmd_first(args) -> int:
                       n_points=args.points, solver=args.solver, init=args.init,
                       reference=args.reference)
     out, jobs, sched = _check_out(args.out), _jobs(args), _scheduler(args)
-    s = run_first(out, cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
+    s = run_first(_made(out), cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
     _report(s, out, ("analysis.sqlite", "first.csv", "fig4.png"))
     return 0
 
@@ -144,7 +145,7 @@ def cmd_second(args) -> int:
                        init=args.init, variant=args.variant,
                        **({} if args.horizon is None else {"horizon": args.horizon}))
     out, jobs, sched = _check_out(args.out), _jobs(args), _scheduler(args)
-    s = run_second(out, cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
+    s = run_second(_made(out), cfg, jobs=jobs, scheduler=sched, progress=not args.no_progress)
     _report(s, out, ("analysis.sqlite", "second.csv", "fig6.png"))
     return 0
 

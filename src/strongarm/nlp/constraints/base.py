@@ -6,11 +6,11 @@ A part states, for one kind of constraint (torque, velocity, clearance, a tool l
   1 is a violation of the whole limit (or 1 :data:`~strongarm.nlp.constraints.clearance.ROW_UNIT`
   for a distance);
 * its **numeric twin**: the same rows as numpy values of a trajectory at any times, what
-  the certificate's dense check (:mod:`strongarm.planning.verification`) measures;
+  the certificate's dense check (:mod:`strongarm.certify.verification`) measures;
 * how the dense check measures its **excess**: ``max(value - upper, lower - value)`` in the
   rows' own units for a point part, an exact value per kind for a motion part;
 * its **name in messages** (``"torque at joint 2"``), what a failed request's explanation
-  (:mod:`strongarm.planning.violations`) says.
+  (:mod:`strongarm.certify.violations`) says.
 
 Two families:
 

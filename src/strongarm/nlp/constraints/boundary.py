@@ -1,6 +1,6 @@
 """The task's start and end accelerations, as linear equalities: ``T^2 qdd(0) = a0``
 (and at s = 1), the last rows of the NLP. The certificate's boundary check
-(:func:`strongarm.planning.verification.boundary_error`) measures them."""
+(:func:`strongarm.certify.verification.boundary_error`) measures them."""
 
 from __future__ import annotations
 

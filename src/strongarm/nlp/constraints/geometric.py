@@ -215,7 +215,7 @@ def geometric_rows(problem, vx, T) -> tuple[list, list, list, list]:
 class GeometricConstraint(MotionConstraint):
     """The task's lines, via postures and (with ``free_end``) end pose as rows of the
     decision vector (see the module notes). Their certificate is Pinocchio's forward
-    kinematics on a dense grid (:func:`strongarm.planning.geometric.check_geometry`), not
+    kinematics on a dense grid (:func:`strongarm.certify.geometric.check_geometry`), not
     these rows: :meth:`excess` is empty."""
 
     kinds = ("line", "line_angle", "line_progress", "via", "end_pose")
