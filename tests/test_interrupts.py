@@ -30,7 +30,8 @@ def _python(code: str, cwd, timeout: float = 120.0, env=None) -> subprocess.Comp
 # minutes (max_iter is huge), a signal arrives after 1 s.
 SLOW_IPOPT = """
 import os, signal, sys, threading, time
-from strongarm.baselines.transcription import ShootingNLP, guess_specs, guess_trajectory
+from strongarm.baselines.guesses import guess_specs, guess_trajectory
+from strongarm.baselines.transcription import ShootingNLP
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 import strongarm as sa
-from strongarm.cli import main
 from strongarm.certify import tracking
+from strongarm.cli import main
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 RR = ["solve", "--task", "T1", "--splines", "6", "--limits", "50%", "75%", "--starts", "4",

@@ -23,7 +23,7 @@ import pytest
 
 import strongarm as sa
 from strongarm import cli
-from strongarm.display.view3d import cluster_decimate
+from strongarm.display.scene3d import cluster_decimate
 
 HERE = Path(__file__).resolve().parent
 EXAMPLES = HERE.parent / "examples"

@@ -137,7 +137,9 @@ def scene_key(scene) -> dict:
     -------
     dict
     """
-    return {} if scene is None else {"scene": scene.to_dict()}
+    # "clearance": entries in a scene whose clearance was checked with certify's check (an
+    # entry without it sampled the planner's shapes and is not read back)
+    return {} if scene is None else {"scene": scene.to_dict(), "clearance": "certified"}
 
 
 def time_optimal(robot, task, limits, intervals: int = 100,

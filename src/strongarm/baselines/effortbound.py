@@ -38,18 +38,20 @@ from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.task import Task
 from ..progress import reporter
+from .simulation import (
+    motion_clearance,
+    scene_clearance,
+    simulate_torques,
+)
 from .transcription import (
     MIN_DURATION,
     DirectSolution,
     default_jobs,
-    motion_clearance,
-    scene_clearance,
-    simulate_torques,
     solve_direct,
 )
 
 DEFAULT_HORIZON = defaults.EFFORT_HORIZON  # s: the effort objective's default max_duration
-CLEARANCE_CHECK_SAMPLES = 4001  # times at which a scene's clearance of the motion is checked
+CLEARANCE_CHECK_SAMPLES = 4001  # first grid of the motion's clearance check (then halved)
 CANDIDATES = 3  # distinct local minima kept as seeds for the spline NLP
 # Guesses swing back and forth up to this many times: the least effort often pumps
 # energy into the swing (T1 within 5 s: 0.15 from 16 single-swing guesses, 0.07 found)
@@ -225,7 +227,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
     scene : Scene, optional
         A planar arm's scene: every checked pair keeps its margin (rows at the nodes,
         raised where the motion dips between them), checked on the interval-by-interval
-        simulation at :data:`CLEARANCE_CHECK_SAMPLES` times. A URDF arm's scene is
+        simulation like a plan's (:mod:`strongarm.certify.clearance`, from
+        :data:`CLEARANCE_CHECK_SAMPLES` times, halved until they clear). A URDF arm's scene is
         refused (its meshes are not CasADi expressions).
 
     Returns

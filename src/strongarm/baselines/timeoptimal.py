@@ -45,16 +45,18 @@ from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: 
 from ..model.robots.base import RobotModel
 from ..model.task import Task
 from ..progress import reporter
+from .simulation import (
+    Simulation,
+    motion_clearance,
+    scene_clearance,
+    simulate_torques,
+)
 from .transcription import (
     CONVERGED,
     MIN_DURATION,
-    Simulation,
     default_jobs,
     ipopt_settings,
-    motion_clearance,
     rk4_function,
-    scene_clearance,
-    simulate_torques,
     solve_direct,
 )
 
@@ -62,7 +64,7 @@ MAX_DURATION = 20.0  # s, upper bound on T
 STATE_TOLERANCE = 1e-3  # rad and rad/s: allowed end-state error of the verified simulation
 TORQUE_TOLERANCE = 1e-9  # relative to the torque range: allowed limit excess
 MIN_ARC = 1e-7  # s: Bang-bang arcs that shrink below this are dropped
-CLEARANCE_CHECK_SAMPLES = 4001  # times at which a scene's clearance of the motion is checked
+CLEARANCE_CHECK_SAMPLES = 4001  # first grid of the motion's clearance check (then halved)
 # The direct solves converge in 30-300 iterations (0.1-2 s) when they converge; a guess
 # for limits that cannot do the task wanders until IPOPT's cap, so the cap is kept low.
 # It counts iterations, never seconds: which guesses converge must not depend on the
@@ -514,8 +516,9 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         A planar arm's scene: the trajectory keeps every checked pair its margin apart
         (rows at the grid nodes, raised where the motion dips between them; the Bang-bang
         form is kept only if its simulated motion keeps the margin too). The verified
-        motion is checked at :data:`CLEARANCE_CHECK_SAMPLES` times with the planner's
-        shapes (never farther than the true ones). A URDF arm's scene (exact meshes,
+        motion's clearance is checked like a plan's (:mod:`strongarm.certify.clearance`,
+        from :data:`CLEARANCE_CHECK_SAMPLES` times, halved between them until they clear).
+        A URDF arm's scene (exact meshes,
         not CasADi expressions) is refused: its time-optimal baseline ignores the scene.
 
     Returns
@@ -683,10 +686,10 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
     notes.append(f"T = {duration:.6f} s, verified end-state error {final_error:.2e}")
     if clearance is not None:
         notes.append(f"clearance {1000 * clearance['clearance_m']:.2f} mm >= margin "
-                     f"{1000 * clear.geometry.margin:g} mm at {CLEARANCE_CHECK_SAMPLES} "
-                     "times of the simulated motion (planner's shapes)" if ok else
-                     f"clearance {1000 * clearance['clearance_m']:.2f} mm at "
-                     f"{CLEARANCE_CHECK_SAMPLES} times")
+                     f"{1000 * clear.geometry.margin:g} mm over the simulated motion (exact "
+                     "shapes, between samples too)" if ok else
+                     f"clearance {1000 * clearance['clearance_m']:.2f} mm over the simulated "
+                     "motion")
     result = TimeOptimalResult(
         success=ok, status=status_code, message="; ".join(notes), x=x, nit=nit,
         fun=duration, duration=duration, method=method,

@@ -24,8 +24,9 @@ horizons; it triples IPOPT's cost per iteration here, so it is off by default.
 
 Initial guesses (:func:`guess_specs`): the straight joint-space line at an estimated T,
 then seeded scrambled-Sobol swings; several run in parallel (:func:`solve_guesses`).
-Results are checked by forward simulation (:func:`simulate_torques`, DOP853 with the
-robot's reference forward dynamics, arc by arc).
+Results are checked by forward simulation
+(:func:`strongarm.baselines.simulation.simulate_torques`, DOP853 with the robot's
+reference forward dynamics, arc by arc).
 
 All quantities are SI: s, rad, rad/s, rad/s^2, N*m.
 """
@@ -39,14 +40,13 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .._interrupt import check as check_interrupt
 from .._interrupt import watching
 from .._pool import pool_size, process_pool
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.task import Task
+from .guesses import duration_estimate, guess_specs, guess_trajectory
 
 OBJECTIVES = ("time", "effort")
 MIN_DURATION = 0.01  # s, lower bound on T
@@ -295,78 +295,6 @@ def default_substeps(n: int, horizon: float, max_step: float | None = None) -> i
     return steps
 
 
-# ============================================================================ guesses
-def _hermite(p0, p1, v0, v1, s):
-    """Cubic Hermite position/derivative (w.r.t. s in [0, 1]) per joint: (K, dof)."""
-    s = s[:, None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    d00, d10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
-    d01, d11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-    pos = h00 * p0 + h10 * v0 + h01 * p1 + h11 * v1
-    der = d00 * p0 + d10 * v0 + d01 * p1 + d11 * v1
-    return pos, der
-
-
-def duration_estimate(robot: RobotModel, task: Task, limits: Limits,
-                      max_duration: float = 20.0) -> float:
-    """A rough T (s): per joint, rest-to-rest double integrator with its own inertia."""
-    inertia = np.diag(robot.mass_matrix(task.start_position))
-    tau = np.minimum(np.abs(limits.torque_lower), np.abs(limits.torque_upper))
-    dq = np.abs(task.end_position - task.start_position) + 0.1
-    t = 2.0 * np.sqrt(dq * np.maximum(inertia, 1e-12) / np.maximum(tau, 1e-12))
-    return float(np.clip(np.max(t), 0.05, 0.5 * max_duration))
-
-
-def guess_specs(count: int, t_est: float, dof: int, seed: int,
-                t_factors: tuple[float, float] = (0.5, 2.5), harmonics: int = 1
-                ) -> list[dict]:
-    """The straight line at the estimated T, then seeded space-filling swings.
-
-    The swings are scrambled-Sobol points over per-joint amplitudes in [-2, 2] rad (a
-    half-sine bump added to the straight line, so the arm swings back or overshoots
-    first), a log-uniform factor of the estimated T in ``t_factors`` and, with
-    ``harmonics`` > 1, the number of half-swings k = 1..harmonics (``sin(k pi t/T)``:
-    an arm that pumps energy into a swing goes back and forth several times).
-    """
-    specs = [dict(kind="straight line", T=t_est, swing=np.zeros(dof), k=1)]
-    if count > 1:
-        from scipy.stats import qmc  # a second of imports: only when swings are asked for
-
-        sobol = qmc.Sobol(d=dof + 1 + (harmonics > 1), scramble=True, seed=seed)
-        m = max(1, math.ceil(math.log2(count - 1)))
-        pts = sobol.random_base2(m)[:count - 1]
-        lo, hi = np.log(t_factors[0]), np.log(t_factors[1])
-        for pt in pts:
-            k = 1 + min(int(pt[-1] * harmonics), harmonics - 1) if harmonics > 1 else 1
-            specs.append(dict(kind="swing" if k == 1 else f"swing x{k}",
-                              T=t_est * float(np.exp(lo + pt[dof] * (hi - lo))),
-                              swing=-2.0 + 4.0 * pt[:dof], k=k))
-    return specs
-
-
-def guess_trajectory(robot: RobotModel, task: Task, limits: Limits | None, n: int,
-                     spec: dict) -> tuple[np.ndarray, np.ndarray, float]:
-    """States (N+1, 2 dof), torques (N, dof) and T of one initial guess (torques clipped
-    to ``limits`` unless None)."""
-    T = spec["T"]
-    s = np.linspace(0.0, 1.0, n + 1)
-    q, dq = _hermite(task.start_position, task.end_position, task.start_velocity * T,
-                     task.end_velocity * T, s)
-    k = spec.get("k", 1)
-    bump = np.sin(k * np.pi * s)[:, None]
-    dbump = (k * np.pi * np.cos(k * np.pi * s))[:, None]
-    q = q + bump * spec["swing"]
-    dq = dq + dbump * spec["swing"]
-    qd = dq / T
-    qdd = np.gradient(qd, T / n, axis=0)
-    qm, qdm, qddm = (0.5 * (a[:-1] + a[1:]) for a in (q, qd, qdd))
-    tau = robot.inverse_dynamics(qm, qdm, qddm)
-    if limits is not None:
-        tau = np.clip(tau, limits.torque_lower, limits.torque_upper)
-    return np.hstack([q, qd]), tau, T
-
-
 def refine_grid(sol: DirectSolution, step: ca.Function) -> tuple[np.ndarray, np.ndarray]:
     """Warm start on a grid twice as fine: halve every interval, same torques."""
     h = sol.duration / sol.n
@@ -459,139 +387,6 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not on Linux
         return max(1, os.cpu_count() or 1)
-
-
-# ============================================================================ simulation
-@dataclass
-class Simulation:
-    """Verified forward simulation: constant torques on consecutive time segments."""
-
-    boundaries: np.ndarray  # (K + 1,) s
-    torques: np.ndarray  # (K, dof)
-    solutions: list  # scipy OdeSolution per segment (None for zero-length segments)
-    final_state: np.ndarray
-    defects: np.ndarray | None = None  # per arc, with restarts: end-state mismatch
-
-    def evaluate(self, t: np.ndarray, fd: Callable) -> tuple[np.ndarray, ...]:
-        t = np.atleast_1d(np.asarray(t, float))
-        k = self.torques.shape[0]
-        idx = np.clip(np.searchsorted(self.boundaries, t, side="right") - 1, 0, k - 1)
-        dof = self.torques.shape[1]
-        x = np.empty((t.size, 2 * dof))
-        for i in np.unique(idx):
-            sel = idx == i
-            sol = self.solutions[i]
-            x[sel] = sol(t[sel]).T if sol is not None else self._start(i)
-        tau = self.torques[idx]
-        qdd = np.array([fd(x[m, :dof], x[m, dof:], tau[m]) for m in range(t.size)])
-        return x[:, :dof], x[:, dof:], qdd.reshape(t.size, dof), tau
-
-    def _start(self, i: int) -> np.ndarray:
-        for s in self.solutions[i:]:
-            if s is not None:
-                return s(s.ts[0])
-        return self.final_state
-
-
-def simulate_torques(robot: RobotModel, x0: np.ndarray, boundaries: np.ndarray,
-                     torques: np.ndarray, restarts: np.ndarray | None = None) -> Simulation:
-    """DOP853 (rtol = atol = 1e-10) with the reference forward dynamics, arc by arc.
-
-    ``restarts`` (K + 1, 2 dof): start arc i from ``restarts[i]`` instead of where arc
-    i - 1 ended (an interval-by-interval check of a multiple-shooting solution);
-    ``Simulation.defects`` then holds each arc's end-state distance to ``restarts[i+1]``.
-    """
-    fd = robot.forward_dynamics_reference()
-    n = robot.dof
-    x = np.asarray(x0, float).copy()
-    sols = []
-    defects = []
-    for i in range(torques.shape[0]):
-        if restarts is not None:
-            x = np.asarray(restarts[i], float).copy()
-        a, b = float(boundaries[i]), float(boundaries[i + 1])
-        if b - a <= 0.0:
-            sols.append(None)
-            continue
-        tau = torques[i]
-
-        def rhs(_t, y, tau=tau):
-            return np.concatenate([y[n:], fd(y[:n], y[n:], tau)])
-
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-10,
-                        dense_output=True)
-        check_interrupt()  # the dynamics are C code: an interrupt they swallowed
-        if not sol.success:
-            raise RuntimeError(f"verification simulation failed on [{a}, {b}] s: "
-                               f"{sol.message}")
-        x = sol.y[:, -1].copy()
-        sols.append(sol.sol)
-        if restarts is not None:
-            defects.append(float(np.max(np.abs(x - restarts[i + 1]))))
-    return Simulation(boundaries=np.asarray(boundaries, float), torques=torques,
-                      solutions=sols, final_state=x, defects=np.asarray(defects))
-
-
-def scene_clearance(robot, scene, task):
-    """The clearance rows of a planar arm's scene, for the direct baselines.
-
-    Parameters
-    ----------
-    robot : RobotModel
-    scene : Scene or None
-    task : Task
-        Its end postures must keep the planner's bound.
-
-    Returns
-    -------
-    ClearanceConstraint or None
-        None without a scene or without a checked pair.
-
-    Raises
-    ------
-    ValueError
-        For a URDF arm's scene (its meshes are not CasADi expressions), or (InputError)
-        an end posture closer than the bound.
-    """
-    if scene is None:
-        return None
-    from ..model.robots.planar import PlanarArm
-    from ..nlp.clearance import ClearanceConstraint
-
-    if not isinstance(robot, PlanarArm):
-        raise ValueError("the direct baselines take a planar arm's scene only: a URDF arm's "
-                         "clearance is measured on its meshes, outside CasADi; solve this "
-                         "baseline without the scene (and say so)")
-    clear = ClearanceConstraint(robot, scene)
-    if not clear.n_rows:
-        return None
-    clear.check_postures(task)
-    return clear
-
-
-def motion_clearance(robot, clear, sim: Simulation, samples: int
-                     ) -> tuple[float, str, float]:
-    """Smallest smoothed pair distance of a simulated motion at equally spaced times.
-
-    Parameters
-    ----------
-    robot : RobotModel
-    clear : ClearanceConstraint
-    sim : Simulation
-    samples : int
-        Times from 0 to T inclusive.
-
-    Returns
-    -------
-    tuple
-        The distance (m; the planner's shapes, never above the true one), its pair
-        (``"a / b"``) and its time (s).
-    """
-    t = np.linspace(0.0, float(sim.boundaries[-1]), int(samples))
-    q = sim.evaluate(t, robot.forward_dynamics_reference())[0]
-    d = clear.distances(q)
-    i, k = np.unravel_index(int(np.argmin(d)), d.shape)
-    return float(d[i, k]), clear.pair_label(int(k)), float(t[i])
 
 
 # ============================================================================ the direct stage

@@ -31,6 +31,7 @@ clearance is at least the scene's margin.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -302,21 +303,33 @@ def _speed_max(qd_a, qd_b, qdd_a, qdd_b, h) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- motions
-class SplineMotion:
-    """A spline trajectory as the certified check sees it: postures at times, and the
-    largest joint speed on an interval that lies within one piece (qdd is linear there)."""
+class StateMotion:
+    """A motion given by its states at any times, as the certified check sees it: postures,
+    and the largest joint speed on an interval bounded as on a spline piece (qdd linear in
+    between). Exact for a spline (:class:`SplineMotion`); for a smooth motion (a simulated
+    torque history, the direct baselines') it holds to second order in the interval, so its
+    samples should break at every switch of the inputs."""
 
-    def __init__(self, traj: SplineTrajectory):
-        self.traj = traj
+    def __init__(self, states: Callable[[np.ndarray], tuple[np.ndarray, ...]]):
+        self._states = states
 
     def states(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q, qd, qdd = self.traj.states(t)
+        q, qd, qdd = self._states(np.asarray(t, float))[:3]
         return q, np.hstack([qd, qdd])
 
     def speed(self, ta, tb, aux_a, aux_b) -> np.ndarray:
         dof = aux_a.shape[1] // 2
         return _speed_max(aux_a[:, :dof], aux_b[:, :dof], aux_a[:, dof:], aux_b[:, dof:],
                           np.asarray(tb) - np.asarray(ta))
+
+
+class SplineMotion(StateMotion):
+    """A spline trajectory as the certified check sees it: postures at times, and the
+    largest joint speed on an interval that lies within one piece (qdd is linear there)."""
+
+    def __init__(self, traj: SplineTrajectory):
+        super().__init__(traj.states)
+        self.traj = traj
 
 
 class PolylineMotion:
@@ -612,8 +625,6 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
     -------
     ClearanceCheck
     """
-    from ..model.scene.batch import geometry_batch
-
     problem = problem_or_robot if hasattr(problem_or_robot, "grid") else None
     robot = problem.robot if problem is not None else problem_or_robot
     if scene is None:
@@ -636,19 +647,48 @@ def check_clearance(problem_or_robot, scene=None, trajectory=None, x=None,
             t = default_times(traj, dense_factor)
     else:
         t = np.unique(np.asarray(times, float))
+    return check_motion_clearance(geo, t, SplineMotion(traj), accuracy, max_depth, quick)
+
+
+def check_motion_clearance(geo: ArmGeometry, t: np.ndarray, motion: StateMotion,
+                           accuracy: float = ACCURACY, max_depth: int = MAX_DEPTH,
+                           quick: bool = False) -> ClearanceCheck:
+    """Certify the clearance of any motion of an arm in its scene (see
+    :func:`check_clearance`, which calls this for a spline).
+
+    Parameters
+    ----------
+    geo : ArmGeometry
+        The arm in its scene (:func:`strongarm.model.scene.arm.arm_geometry`).
+    t : ndarray
+        Sample times (s), increasing, with every piece boundary of the motion.
+    motion : StateMotion
+        The motion (:class:`SplineMotion` for a plan).
+    accuracy, max_depth, quick
+        As for :func:`check_clearance`.
+
+    Returns
+    -------
+    ClearanceCheck
+    """
+    from ..model.scene.batch import geometry_batch
+
+    t = np.asarray(t, float)
     batch = geometry_batch(geo)
     if not batch.n_pairs:
         return ClearanceCheck(True, math.inf, [], 0.0, math.inf, geo.margin, int(t.size), 0,
-                              0, 0, scene.self_collision, notes=list(geo.notes))
-    q, qd, qdd = traj.states(t)
+                              0, 0, geo.scene.self_collision, notes=list(geo.notes))
+    q, aux = motion.states(t)
+    dof = q.shape[1]
+    qd, qdd = aux[:, :dof], aux[:, dof:]
     # joint range (prismatic link lengths), rigorous: grid values plus what speed adds
     h_grid = np.diff(t)
     vmax_grid = _speed_max(qd[:-1], qd[1:], qdd[:-1], qdd[1:], h_grid)
     q_max = np.abs(q).max(axis=0) + (vmax_grid * h_grid[:, None]).max(axis=0)
     coef = pair_coefficients(geo, batch, q_max)
-    mc = certify_motion(batch, coef, t, SplineMotion(traj), geo.margin, accuracy, TIGHT,
+    mc = certify_motion(batch, coef, t, motion, geo.margin, accuracy, TIGHT,
                         max_depth, stop_below=geo.margin if quick else None)
-    return _report(geo, batch, mc, int(t.size), scene)
+    return _report(geo, batch, mc, int(t.size), geo.scene)
 
 
 def default_times(traj: SplineTrajectory, dense_factor: int = DENSE_FACTOR) -> np.ndarray:
