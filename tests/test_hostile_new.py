@@ -16,7 +16,7 @@ import pytest
 import strongarm as sa
 from strongarm.cli import main
 from strongarm.errors import InputError
-from strongarm.files.moveit import quaternion_matrix
+from strongarm.files.messages import quaternion_matrix
 from strongarm.model.frames import FrameKinematics
 from strongarm.model.scene.primitives import rpy_matrix
 

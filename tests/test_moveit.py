@@ -17,7 +17,7 @@ import yaml
 
 import strongarm as sa
 from strongarm.errors import InputError
-from strongarm.files.moveit import quaternion_matrix, rpy_of_matrix
+from strongarm.files.messages import quaternion_matrix, rpy_of_matrix
 from strongarm.model.scene.primitives import rpy_matrix
 
 MBM = Path(__file__).parent / "data" / "mbm"

@@ -35,204 +35,38 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..defaults import MAX_JOINT_STATE, MAX_LENGTH_M, MAX_SCENE_OBJECTS
+from ..defaults import MAX_SCENE_OBJECTS
 from ..errors import InputError
 from ..model.scene.scene import Box, Cylinder, Scene, Sphere
 from ..model.task import Task
-from .validate import brief, check_numbers, load_yaml, number, yaml_entry
+from .messages import (
+    WORLD_FRAMES,
+    all_finite,
+    as_list,
+    check_identity_transform,
+    field_number,
+    joint_value,
+    link_names,
+    load_message,
+    pose_of,
+    root_link,
+    rpy_of_matrix,
+    urdf_model,
+)
+from .validate import brief
 
-__all__ = ["MoveItRequest", "MoveItScene", "quaternion_matrix", "read_moveit_request",
-           "read_moveit_scene", "rpy_of_matrix"]
+__all__ = ["MoveItRequest", "MoveItScene", "read_moveit_request", "read_moveit_scene"]
 
 # moveit_msgs/SolidPrimitive type constants
 _PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
 _DIMENSIONS = {"box": (3, "[x, y, z] (full edges, m)"), "cylinder": (2, "[height, radius] (m)"),
                "sphere": (1, "[radius] (m)")}
-_WORLD_FRAMES = {"", "world", "/world"}
-_IDENTITY_TOL = 1e-9
-
-
-# ---------------------------------------------------------------------- rotations
-def quaternion_matrix(q: Sequence[float], label: str = "orientation") -> np.ndarray:
-    """The rotation matrix of a quaternion ``(x, y, z, w)`` (ROS order), normalised first.
-
-    Parameters
-    ----------
-    q : sequence of 4 float
-        ``x, y, z, w``; any non-zero length (it is normalised).
-    label : str
-        Names the quaternion in error messages.
-
-    Returns
-    -------
-    ndarray (3, 3)
-
-    Raises
-    ------
-    InputError
-        For a zero or non-finite quaternion.
-    """
-    from ..model.pose import quaternion_matrix as unit_quaternion_matrix
-
-    x, y, z, w = (float(a) for a in q)
-    if not all(math.isfinite(a) for a in (x, y, z, w)):
-        raise InputError(f"{label}: quaternion must be finite, got {[x, y, z, w]}")
-    # hypot scales before squaring: [1e200, 0, 0, 1e200] is 90 degrees about x, not an
-    # overflow to no rotation at all; below 1e-12 (or subnormal) there is no direction
-    big = max(abs(x), abs(y), abs(z), abs(w))
-    if not (big > 0 and big * math.hypot(x / big, y / big, z / big, w / big) > 1e-12):
-        raise InputError(f"{label}: quaternion [x, y, z, w] = {[x, y, z, w]} has zero length "
-                         "and is no rotation")
-    return unit_quaternion_matrix([x, y, z, w])
-
-
-def rpy_of_matrix(R) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad) of a rotation matrix, URDF convention ``R = Rz(y) Ry(p) Rx(r)``
-    (the inverse of :func:`strongarm.model.scene.primitives.rpy_matrix`).
-
-    Parameters
-    ----------
-    R : array_like (3, 3)
-        A rotation matrix.
-
-    Returns
-    -------
-    tuple of 3 float
-        ``(roll, pitch, yaw)``, pitch in [-pi/2, pi/2]; at pitch = +-pi/2 (gimbal lock) the
-        roll is 0 and the yaw carries the remaining turn.
-    """
-    R = np.asarray(R, float)
-    cp = math.hypot(R[0, 0], R[1, 0])
-    pitch = math.atan2(-R[2, 0], cp)
-    if cp > 1e-9:
-        return (math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0]))
-    return (0.0, pitch, math.atan2(-R[0, 1], R[1, 1]))
-
-
-# ---------------------------------------------------------------------- values
-def _number(v, label: str, bound: float | None = None, unit: str = "m") -> float:
-    """A finite number; PyYAML reads ``1e-05`` (no dot) as a string, so such strings count."""
-    return number(v, label, strings=True, bound=bound, unit=unit if bound else "")
-
-
-def _joint(v, label: str) -> float:
-    """A joint's position (rad or m), within what a task may have."""
-    return _number(v, label, MAX_JOINT_STATE, "rad or m")
-
-
-def _numbers(v, label: str, n: int | None = None, keys: str = "xyzw",
-             bound: float | None = None) -> list[float]:
-    """A list of numbers, or a ROS mapping ``{x: .., y: .., z: .., w: ..}`` of ``n`` keys."""
-    if isinstance(v, Mapping) and n is not None:
-        want = keys[:n]
-        if set(v) != set(want):
-            raise InputError(f"{label} must have keys {list(want)}, got {sorted(v)}")
-        v = [v[k] for k in want]
-    if not isinstance(v, list | tuple):
-        raise InputError(f"{label} must be a list of numbers, got {brief(v)}")
-    if n is not None and len(v) != n:
-        raise InputError(f"{label} needs {n} numbers, got {len(v)}")
-    return [_number(a, f"{label}[{k}]", bound) for k, a in enumerate(v)]
-
-
-def _pose(d, label: str) -> tuple[np.ndarray, np.ndarray]:
-    """``{position, orientation}`` -> (R, p); an absent pose (or part of one) is the identity."""
-    if d is None:
-        return np.eye(3), np.zeros(3)
-    if not isinstance(d, Mapping):
-        raise InputError(f"{label} must be a mapping with position and orientation, got {brief(d)}")
-    bad = set(d) - {"position", "orientation"}
-    if bad:
-        raise InputError(f"{label}: unknown key(s) {sorted(bad)}; a pose has position and "
-                         "orientation")
-    p = np.array(_numbers(d.get("position", [0, 0, 0]), f"{label} position", 3,
-                          bound=MAX_LENGTH_M))
-    q = _numbers(d.get("orientation", [0, 0, 0, 1]), f"{label} orientation", 4)
-    return quaternion_matrix(q, f"{label} orientation"), p
-
-
-def _transform_is_identity(d, label: str) -> None:
-    """A ``geometry_msgs/Transform`` that must be the identity."""
-    if d is None:
-        return
-    if not isinstance(d, Mapping):
-        raise InputError(f"{label} must be a mapping with translation and rotation, got {brief(d)}")
-    t = _numbers(d.get("translation", [0, 0, 0]), f"{label} translation", 3, bound=MAX_LENGTH_M)
-    R = quaternion_matrix(_numbers(d.get("rotation", [0, 0, 0, 1]), f"{label} rotation", 4),
-                          f"{label} rotation")
-    if max(map(abs, t)) > _IDENTITY_TOL or np.abs(R - np.eye(3)).max() > _IDENTITY_TOL:
-        raise InputError(f"{label}: only the identity is supported (strongarm places every "
-                         f"object in the robot's base frame), got translation {t} m")
-
-
-def _list(v, label: str) -> list:
-    if v is None:
-        return []
-    if not isinstance(v, list):
-        raise InputError(f"{label} must be a list, got {brief(v)}")
-    return v
-
-
-def _load(source, kind: str) -> tuple[Mapping, str]:
-    """The message (a mapping) and the label its errors start with; a file is read by
-    :func:`strongarm.files.validate.load_yaml` (bounded, no alias, one-line errors), and
-    every number of either must be representable as a float."""
-    if isinstance(source, Mapping):
-        check_numbers(source, kind, yaml_entry, finite=False)
-        return source, kind
-    if not isinstance(source, str | Path):
-        raise InputError(f"a {kind} must be a YAML file (path) or a mapping, got "
-                         f"{type(source).__name__}")
-    label = str(source)
-    objects = ((("world", "collision_objects"), MAX_SCENE_OBJECTS, "objects")
-               if kind == "PlanningScene" else None)
-    data = load_yaml(source, label, f"{kind} file", objects)
-    if not isinstance(data, Mapping):
-        raise InputError(f"{label}: expected a {kind} (a YAML mapping), got "
-                         f"{type(data).__name__}")
-    check_numbers(data, label, yaml_entry, finite=False)
-    return data, label
-
-
-def _all_finite(msg: Mapping, where: str) -> None:
-    """After the reader's own checks (which name each quantity in its terms), the numbers
-    it does not use must be finite too: a NaN anywhere is a damaged file."""
-    check_numbers(msg, where, yaml_entry, max_nodes=None)
-
-
-# ---------------------------------------------------------------------- robots
-def _urdf_model(robot):
-    """The full (unreduced) Pinocchio model of a URDF robot, or None."""
-    if robot is None or not hasattr(robot, "urdf_path"):
-        return None
-    import pinocchio as pin
-
-    return pin.buildModelFromUrdf(str(robot.urdf_path))
-
-
-def _link_names(robot) -> set[str] | None:
-    """The robot's link names (None: no robot to check against)."""
-    model = _urdf_model(robot)
-    if model is None:
-        return None
-    import pinocchio as pin
-
-    return {f.name for f in model.frames if f.type == pin.FrameType.BODY}
-
-
-def _root_link(robot) -> str | None:
-    model = _urdf_model(robot)
-    if model is None:
-        return None
-    import pinocchio as pin
-
-    return next((f.name for f in model.frames if f.type == pin.FrameType.BODY), None)
 
 
 # ---------------------------------------------------------------------- the scene
@@ -279,26 +113,26 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
         wrong number of dimensions, a zero or non-finite quaternion, lists of different
         lengths, NaN, an attached object, a frame transform that is not the identity.
     """
-    msg, where = _load(source, "PlanningScene")
+    msg, where = load_message(source, "PlanningScene")
     notes: list[str] = []
     world = msg.get("world") or {}
     if not isinstance(world, Mapping):
         raise InputError(f"{where}: world must be a mapping with collision_objects, got "
                          f"{brief(world)}")
-    frames = set(_WORLD_FRAMES)
-    root = _root_link(robot)
+    frames = set(WORLD_FRAMES)
+    root = root_link(robot)
     if root is not None:
         frames.add(root)
-    for i, t in enumerate(_list(msg.get("fixed_frame_transforms"),
+    for i, t in enumerate(as_list(msg.get("fixed_frame_transforms"),
                                 f"{where}: fixed_frame_transforms")):
         label = f"{where}: fixed_frame_transforms[{i}]"
         if not isinstance(t, Mapping):
             raise InputError(f"{label} must be a mapping, got {brief(t)}")
-        _transform_is_identity(t.get("transform"), label)
+        check_identity_transform(t.get("transform"), label)
         if t.get("child_frame_id"):
             frames.add(str(t["child_frame_id"]))
     state = msg.get("robot_state") or {}
-    if isinstance(state, Mapping) and _list(state.get("attached_collision_objects"),
+    if isinstance(state, Mapping) and as_list(state.get("attached_collision_objects"),
                                             f"{where}: robot_state attached_collision_objects"):
         raise InputError(f"{where}: robot_state attached_collision_objects: objects held by "
                          "the robot are not supported")
@@ -309,7 +143,7 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
                          "(box, cylinder and sphere primitives only)")
     kinds: dict[str, list] = {"box": [], "cylinder": [], "sphere": []}
     by_id: dict[str, list[str]] = {}
-    objects = _list(world.get("collision_objects"), f"{where}: world collision_objects")
+    objects = as_list(world.get("collision_objects"), f"{where}: world collision_objects")
     prims = sum(len(o["primitives"]) for o in objects
                 if isinstance(o, Mapping) and isinstance(o.get("primitives"), list))
     if max(len(objects), prims) > MAX_SCENE_OBJECTS:  # before any is built
@@ -326,13 +160,13 @@ def read_moveit_scene(source, robot=None) -> MoveItScene:
         for o in made:
             kinds[type(o).__name__.lower()].append(o)
     allow = _allowed_pairs(msg.get("allowed_collision_matrix"), where, by_id,
-                           _link_names(robot), notes)
+                           link_names(robot), notes)
     try:
         scene = Scene(allow=allow, boxes=kinds["box"], cylinders=kinds["cylinder"],
                       spheres=kinds["sphere"])
     except InputError as err:
         raise InputError(f"{where}: {err}") from None
-    _all_finite(msg, where)
+    all_finite(msg, where)
     return MoveItScene(scene, tuple(notes), where)
 
 
@@ -356,13 +190,13 @@ def _collision_object(obj, label: str, frames: set[str], notes: list[str]) -> li
                          f"objects in the robot's base frame, known frames: {sorted(frames)}")
     for key, what in (("meshes", "meshes"), ("mesh_poses", "meshes"), ("planes", "planes"),
                       ("plane_poses", "planes")):
-        if _list(obj.get(key), f"{label} {key}"):
+        if as_list(obj.get(key), f"{label} {key}"):
             hint = "; a horizontal floor is [scene] floor" if what == "planes" else ""
             raise InputError(f"{label}: {what} are not supported (box, cylinder and sphere "
                              f"primitives only){hint}")
-    R0, p0 = _pose(obj.get("pose"), f"{label} pose")
-    prims = _list(obj.get("primitives"), f"{label} primitives")
-    poses = _list(obj.get("primitive_poses"), f"{label} primitive_poses")
+    R0, p0 = pose_of(obj.get("pose"), f"{label} pose")
+    prims = as_list(obj.get("primitives"), f"{label} primitives")
+    poses = as_list(obj.get("primitive_poses"), f"{label} primitive_poses")
     if len(poses) != len(prims):
         raise InputError(f"{label}: {len(prims)} primitives but {len(poses)} primitive_poses "
                          "(one pose per primitive)")
@@ -372,7 +206,7 @@ def _collision_object(obj, label: str, frames: set[str], notes: list[str]) -> li
     for k, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
         plabel = f"{label} primitives[{k}]"
         name = oid if len(prims) == 1 else f"{oid}/{k + 1}"
-        R1, p1 = _pose(pose, f"{label} primitive_poses[{k}]")
+        R1, p1 = pose_of(pose, f"{label} primitive_poses[{k}]")
         R, p = R0 @ R1, p0 + R0 @ p1
         out.append(_primitive(prim, plabel, name, R, p))
     return out
@@ -395,7 +229,7 @@ def _primitive(prim, label: str, name: str, R: np.ndarray, p: np.ndarray):
     if len(dims) != n:
         raise InputError(f"{label}: a {kind} needs {n} dimension{'s' if n > 1 else ''} "
                          f"{meaning}, got {len(dims)}")
-    d = [_number(a, f"{label} dimensions[{j}]") for j, a in enumerate(dims)]
+    d = [field_number(a, f"{label} dimensions[{j}]") for j, a in enumerate(dims)]
     center = tuple(float(a) for a in p)
     rpy = rpy_of_matrix(R)
     try:
@@ -416,8 +250,8 @@ def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str]
     label = f"{where}: allowed_collision_matrix"
     if not isinstance(acm, Mapping):
         raise InputError(f"{label} must be a mapping with entry_names and entry_values")
-    names = _list(acm.get("entry_names"), f"{label} entry_names")
-    values = _list(acm.get("entry_values"), f"{label} entry_values")
+    names = as_list(acm.get("entry_names"), f"{label} entry_names")
+    values = as_list(acm.get("entry_values"), f"{label} entry_values")
     for k, n in enumerate(names):
         if not isinstance(n, str) or not n:
             raise InputError(f"{label} entry_names[{k}] must be a name, got {brief(n)}")
@@ -440,7 +274,7 @@ def _allowed_pairs(acm, where: str, by_id: dict[str, list[str]], links: set[str]
                 raise InputError(f"{label} entry_values[{i}][{j}] must be true or false, got "
                                  f"{brief(v)}")
         rows.append([bool(v) for v in row])
-    defaults = _list(acm.get("default_entry_values"), f"{label} default_entry_values")
+    defaults = as_list(acm.get("default_entry_values"), f"{label} default_entry_values")
     if any(bool(v) for v in defaults):
         notes.append(f"{label}: default_entry_values ignored (those bodies are checked "
                      "against everything)")
@@ -547,14 +381,14 @@ def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest
         the goal, a goal joint the robot does not actuate, lists of different lengths,
         repeated names, NaN, a goal with position or orientation constraints.
     """
-    msg, where = _load(source, "MotionPlanRequest")
+    msg, where = load_message(source, "MotionPlanRequest")
     if name is None:
         name = Path(where).stem if not isinstance(source, Mapping) else "moveit"
     notes: list[str] = []
     start = _joint_state(msg.get("start_state"), f"{where}: start_state", notes)
     goal = _goal(msg.get("goal_constraints"), f"{where}: goal_constraints", notes)
     joints = list(robot.joint_names)
-    model = _urdf_model(robot)
+    model = urdf_model(robot)
     urdf_joints = set(model.names[1:]) if model is not None else set()
     missing = [j for j in joints if j not in start]
     if missing:
@@ -589,7 +423,7 @@ def read_moveit_request(source, robot, name: str | None = None) -> MoveItRequest
         raise InputError(f"{where}: goal_constraints[0] joint {brief(j)} {what}")
     task = Task(start_position=[start[j] for j in joints], end_position=[goal[j] for j in joints],
                 name=name)
-    _all_finite(msg, where)
+    all_finite(msg, where)
     for key, kind in (("max_velocity_scaling_factor", "max_velocity"),
                       ("max_acceleration_scaling_factor", "max_acceleration")):
         f = msg.get(key)
@@ -609,8 +443,8 @@ def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
     if not isinstance(js, Mapping):
         raise InputError(f"{label} joint_state is missing (lists name and position)")
     label = f"{label} joint_state"
-    names = _list(js.get("name"), f"{label} name")
-    positions = _list(js.get("position"), f"{label} position")
+    names = as_list(js.get("name"), f"{label} name")
+    positions = as_list(js.get("position"), f"{label} position")
     if len(names) != len(positions):
         raise InputError(f"{label}: {len(names)} names but {len(positions)} positions")
     for k, n in enumerate(names):
@@ -619,10 +453,10 @@ def _joint_state(state, label: str, notes: list[str]) -> dict[str, float]:
     dup = sorted(n for n, c in Counter(names).items() if c > 1)  # linear: a long list
     if dup:
         raise InputError(f"{label} name: {brief(dup)} repeat")
-    out = {n: _joint(v, f"{label} position[{k}] ({n})")
+    out = {n: joint_value(v, f"{label} position[{k}] ({n})")
            for k, (n, v) in enumerate(zip(names, positions, strict=True))}
-    vel = _list(js.get("velocity"), f"{label} velocity")
-    if vel and any(_number(v, f"{label} velocity[{k}]") != 0 for k, v in enumerate(vel)):
+    vel = as_list(js.get("velocity"), f"{label} velocity")
+    if vel and any(field_number(v, f"{label} velocity[{k}]") != 0 for k, v in enumerate(vel)):
         notes.append(f"{label} velocity ignored: the task starts at rest")
     return out
 
@@ -633,15 +467,15 @@ def _multi_dof_is_identity(m, label: str) -> None:
         return
     if not isinstance(m, Mapping):
         raise InputError(f"{label} must be a mapping, got {brief(m)}")
-    names = _list(m.get("joint_names"), f"{label} joint_names")
-    for k, t in enumerate(_list(m.get("transforms"), f"{label} transforms")):
+    names = as_list(m.get("joint_names"), f"{label} joint_names")
+    for k, t in enumerate(as_list(m.get("transforms"), f"{label} transforms")):
         j = f" ({names[k]})" if k < len(names) else ""
-        _transform_is_identity(t, f"{label} transforms[{k}]{j}")
+        check_identity_transform(t, f"{label} transforms[{k}]{j}")
 
 
 def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
     """``goal_constraints[0].joint_constraints`` as {name: position}."""
-    goals = _list(goals, label)
+    goals = as_list(goals, label)
     if not goals:
         raise InputError(f"{label} is missing or empty (a goal of joint constraints)")
     if len(goals) > 1:
@@ -651,9 +485,9 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
     if not isinstance(g, Mapping):
         raise InputError(f"{label} must be a mapping (Constraints), got {brief(g)}")
     for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
-        if _list(g.get(key), f"{label} {key}"):
+        if as_list(g.get(key), f"{label} {key}"):
             raise InputError(f"{label}: {key} are not supported (joint goals only)")
-    cons = _list(g.get("joint_constraints"), f"{label} joint_constraints")
+    cons = as_list(g.get("joint_constraints"), f"{label} joint_constraints")
     if not cons:
         raise InputError(f"{label} has no joint_constraints (joint goals only)")
     out: dict[str, float] = {}
@@ -666,7 +500,7 @@ def _goal(goals, label: str, notes: list[str]) -> dict[str, float]:
             raise InputError(f"{clabel} joint_name must be a name, got {brief(j)}")
         if j in out:
             raise InputError(f"{clabel}: joint {brief(j)} has an earlier constraint")
-        out[j] = _joint(c["position"], f"{clabel} ({j}) position")
+        out[j] = joint_value(c["position"], f"{clabel} ({j}) position")
     return out
 
 
