@@ -36,122 +36,19 @@ Objectives (all exact, CasADi-differentiated; parts in :mod:`strongarm.nlp.objec
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
-from .. import defaults
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
-from ..model.spline import SplineTrajectory, spline_basis
+from ..model.spline import spline_basis
 from ..model.task import Task
 from . import objectives
+from .layout import DecisionVector, merge_times
 from .objectives import MAX_LIMIT_SCALE, MIN_LIMIT_SCALE  # noqa: F401 - their old home
-
-OBJECTIVES = tuple(objectives.OBJECTIVES)
-
-
-@dataclass(frozen=True)
-class ProblemOptions:
-    """Options of :class:`TrajectoryProblem` (SI units).
-
-    ``n_points`` is N, the evenly spaced constraint points (None: :func:`default_points`,
-    the paper's 100 up to 10 splines, 10 per spline beyond); ``knot_points`` adds every
-    joint's interior knot times to them (False: the paper's N points only);
-    ``refine_slots`` is the number of extra points refinement may add without a rebuild
-    (default 24; 60 for a URDF arm in a scene, whose clearance dips between the points
-    in clutter need more of them).
-    """
-
-    n_points: int | None = None
-    objective: str = defaults.OBJECTIVE
-    time_weight: float = defaults.TIME_WEIGHT
-    energy_weight: float = defaults.ENERGY_WEIGHT
-    min_duration: float = 0.01
-    max_duration: float = defaults.MAX_DURATION
-    refine_slots: int | None = None
-    knot_points: bool = True
-    breaks: tuple | None = None  # normalised knot times: one tuple for all joints, or one per joint
-    payload_scale: float = 1.0  # kg per unit of the payload objective's variable (conditioning)
-    max_payload: float = 1e3  # kg, upper bound of the payload objective's mass
-    # (lower, upper) kg: torque limits imposed at both masses, so they hold for every mass
-    # between (the torques are affine in it); the robot then carries the midpoint
-    payload_range: tuple[float, float] | None = None
-    scene: object = None  # strongarm.Scene: clearance rows (strongarm.nlp.constraints.clearance)
-    # the end posture as variables held to the task's end pose (its null space the
-    # optimiser's); None: when the task has an end pose and the arm more than 6 joints
-    free_end: bool | None = None
-    # more constraint kinds (strongarm.nlp.constraints.Constraint parts): their rows join
-    # the problem's in their stage, the dense check and the failure explanation see them
-    constraints: tuple = ()
-
-    def __post_init__(self):
-        if self.n_points is not None and (int(self.n_points) != self.n_points
-                                          or self.n_points < 2):
-            raise ValueError(f"n_points must be an integer >= 2, got {self.n_points}")
-        if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
-        if not (0 < self.min_duration < self.max_duration and np.isfinite(self.max_duration)):
-            raise ValueError("duration bounds must satisfy 0 < min_duration < max_duration < "
-                             f"inf (s), got {self.min_duration}, {self.max_duration}")
-        for label in ("time_weight", "energy_weight"):
-            v = getattr(self, label)
-            if not np.isfinite(v) or v < 0:
-                raise ValueError(f"{label} must be finite and >= 0, got {v}")
-        if self.objective == "weighted" and self.time_weight == 0 and self.energy_weight == 0:
-            raise ValueError("weighted objective needs time_weight or energy_weight > 0")
-        for label in ("payload_scale", "max_payload"):
-            v = getattr(self, label)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{label} must be finite and > 0 kg, got {v}")
-        if self.refine_slots is not None and (int(self.refine_slots) != self.refine_slots
-                                              or self.refine_slots < 0):
-            raise ValueError(f"refine_slots must be an integer >= 0, got {self.refine_slots}")
-        from .constraints.base import Constraint
-
-        if not (isinstance(self.constraints, tuple | list)
-                and all(isinstance(c, Constraint) for c in self.constraints)):
-            raise ValueError("constraints must be a tuple of strongarm.nlp.constraints."
-                             f"Constraint parts, got {self.constraints!r}")
-        if self.payload_range is not None:
-            check_payload_range(self.payload_range)
-            if self.objective == "payload":
-                raise ValueError("payload_range fixes the payload; the payload objective "
-                                 "varies it: give one or the other")
-
-
-def check_payload_range(rng) -> tuple[float, float]:
-    """``(lower, upper)`` payload masses (kg): finite, 0 <= lower <= upper; ``ValueError``
-    naming ``payload_range`` otherwise."""
-    try:
-        lo, hi = (float(v) for v in rng)
-    except (TypeError, ValueError):
-        raise ValueError(f"payload_range must be two masses (lower, upper) in kg, got "
-                         f"{rng!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
-        raise ValueError(f"payload_range must satisfy 0 <= lower <= upper (kg, finite), got "
-                         f"{rng!r}")
-    return lo, hi
-
-
-def default_points(n_splines: int | Sequence[int]) -> int:
-    """N when none is given: the paper's 100 (§3.3) up to 10 splines, then 10 per spline
-    of the joint with the most (so every piece keeps about as many points as at n = 10;
-    with 100 points a 40-spline trajectory broke its limits between them by up to 2.6 %,
-    with 400 by 0.1-1 %, refined from there)."""
-    return max(100, 10 * int(np.max(np.atleast_1d(n_splines))))
-
-
-def _merge_times(s: np.ndarray, extra, tol: float = 1e-12) -> np.ndarray:
-    """Sorted union of two sets of normalised times, merging points closer than ``tol``
-    (a knot 1e-16 from a grid point would otherwise make a degenerate pair)."""
-    allt = np.sort(np.concatenate([np.asarray(s, float), np.asarray(extra, float)]))
-    if allt.size == 0:
-        return allt
-    keep = np.r_[True, np.diff(allt) > tol]
-    return allt[keep]
-
+from .options import ProblemOptions, check_payload_range, default_points
 
 SLOTS = 24  # refinement points (NLP parameters)
 SCENE_SLOTS = 60  # for a URDF arm in a scene
@@ -184,7 +81,7 @@ def _reachable(robot, task, limits, max_duration: float) -> None:
                          f"beyond max_duration {max_duration:g} s")
 
 
-class TrajectoryProblem:
+class TrajectoryProblem(DecisionVector):
     """Paper eq. (4) for one robot, task and set of limits.
 
     The decision vector is ``[knots of joint 1, ..., knots of joint M, T]``, followed by
@@ -264,7 +161,7 @@ class TrajectoryProblem:
             self.robot = robot = with_payload_mass(robot, 0.5 * (lo + hi))
             self._ends = (with_payload_mass(robot, lo), with_payload_mass(robot, hi))
         self.n_x = self.t_index + 1 + self.objective_part.n_variables
-        self.sample_s = _merge_times(np.linspace(0.0, 1.0, self.options.n_points),
+        self.sample_s = merge_times(np.linspace(0.0, 1.0, self.options.n_points),
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
 
@@ -308,172 +205,6 @@ class TrajectoryProblem:
     def __reduce__(self):
         # Rebuilt from its definition: CasADi expressions are not sent between processes.
         return (type(self), (self.robot, self.task, self.limits, self.n_splines, self.options))
-
-    # ------------------------------------------------------------------ layout
-    def knot_s(self) -> np.ndarray:
-        """Normalised times (t/T) of every joint's interior knots, sorted, unique."""
-        ks = [b.knot_s for b in self.bases]
-        return _merge_times(np.zeros(0), np.concatenate(ks) if ks else [])
-
-    def split(self, x: np.ndarray) -> tuple[list[np.ndarray], float]:
-        """Knot positions per joint and T from a decision vector.
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector: knots of every joint, T (s) and, for the effort objective,
-            the limit scale.
-        """
-        x = np.asarray(x, dtype=float).ravel()
-        out, i = [], 0
-        for nk in self.n_knots:
-            out.append(x[i:i + nk])
-            i += nk
-        return out, float(x[self.t_index])
-
-    def end_of(self, x: np.ndarray) -> np.ndarray:
-        """The end posture (rad) of a decision vector: its variables with ``free_end``,
-        else the task's.
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector.
-        """
-        if not self.free_end:
-            return self.task.end_position
-        return np.asarray(x, dtype=float).ravel()[self.end_index:self.t_index].copy()
-
-    def task_at(self, x: np.ndarray):
-        """The task with the end posture of ``x`` (the task itself without ``free_end``).
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector.
-        """
-        if not self.free_end:
-            return self.task
-        return replace(self.task, end_position=self.end_of(x))
-
-    def duration_of(self, x: np.ndarray) -> float:
-        """T (s) of a decision vector.
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector: knots of every joint, T (s) and, for the effort objective,
-            the limit scale.
-        """
-        return float(np.asarray(x, dtype=float).ravel()[self.t_index])
-
-    def limit_scale_of(self, x: np.ndarray) -> float:
-        """The limit scale s of a decision vector (1 unless the objective is effort).
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector: knots of every joint, T (s) and, for the effort objective,
-            the limit scale.
-        """
-        return float(np.asarray(x, dtype=float).ravel()[-1]) if self.effort else 1.0
-
-    def payload_of(self, x: np.ndarray) -> float:
-        """The payload mass (kg) of a decision vector (the robot's own unless the
-        objective is payload).
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector: knots of every joint, T (s) and the objective's variable.
-        """
-        if self.payload:
-            return float(np.asarray(x, dtype=float).ravel()[-1]) * self.options.payload_scale
-        from ..model.robots.payload import payload_mass
-
-        return payload_mass(self.robot)
-
-    def robot_at(self, x: np.ndarray) -> RobotModel:
-        """The robot carrying the payload of ``x`` (``robot`` itself unless the objective
-        is payload): what verification simulates.
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector.
-        """
-        if not self.payload:
-            return self.robot
-        from ..model.robots.payload import with_payload_mass
-
-        return with_payload_mass(self.robot, max(self.payload_of(x), 0.0))
-
-    def join(self, knots: Sequence[Sequence[float]], duration: float,
-             limit_scale: float = 1.0, payload: float = 0.0, end=None) -> np.ndarray:
-        """Decision vector from knot positions per joint, T and (effort objective only)
-        the limit scale.
-
-        Parameters
-        ----------
-        knots : sequence of array_like
-            Interior knot positions per joint (rad).
-        duration : float
-            T (s).
-        limit_scale : float
-            The effort objective's limit scale (ignored otherwise).
-        payload : float
-            The payload objective's mass (kg; ignored otherwise).
-        end : array_like, optional
-            The end posture (rad) with ``free_end`` (default the task's; ignored
-            otherwise).
-        """
-        parts = [np.asarray(k, dtype=float).ravel() for k in knots]
-        if len(parts) != len(self.n_knots):
-            raise ValueError(f"knots given for {len(parts)} joints, problem has "
-                             f"{len(self.n_knots)}")
-        for j, (p, nk) in enumerate(zip(parts, self.n_knots, strict=True)):
-            if p.size != nk:
-                raise ValueError(f"joint {j} needs {nk} knots, got {p.size}")
-        tail = ([duration, limit_scale] if self.effort else
-                [duration, payload / self.options.payload_scale] if self.payload else [duration])
-        if self.free_end:
-            parts.append(np.asarray(self.task.end_position if end is None else end,
-                                    dtype=float).ravel())
-        return np.concatenate([*parts, tail])
-
-    def with_x_of(self, other: TrajectoryProblem, x: np.ndarray,
-                  limit_scale: float | None = None) -> np.ndarray:
-        """This problem's decision vector for ``other``'s vector ``x`` with the same
-        number of knots (adds or drops the limit scale).
-
-        Parameters
-        ----------
-        other : TrajectoryProblem
-            A problem with the same knots (e.g. another objective).
-        x : ndarray
-            Its decision vector.
-        limit_scale : float, optional
-            Limit scale of the result (default: ``other``'s).
-        """
-        knots, duration = other.split(x)
-        if limit_scale is None:
-            limit_scale = other.limit_scale_of(x)
-        return self.join(knots, duration, limit_scale, other.payload_of(x),
-                         other.end_of(x))
-
-    def trajectory(self, x: np.ndarray) -> SplineTrajectory:
-        """The spline trajectory a decision vector describes.
-
-        Parameters
-        ----------
-        x : ndarray
-            Decision vector: knots of every joint, T (s) and, for the effort objective,
-            the limit scale.
-        """
-        knots, duration = self.split(x)
-        t = self.task
-        return SplineTrajectory(t.start_position, t.start_velocity, self.end_of(x),
-                                t.end_velocity, knots, duration, self._breaks())
 
     @property
     def n_params_per_slot(self) -> int:
@@ -752,7 +483,7 @@ class TrajectoryProblem:
         """
         if factor not in self._grids:
             n = self.options.n_points
-            s = _merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
+            s = merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
             self._grids[factor] = (s, np.ascontiguousarray(self._point_rows(s).T))
         return self._grids[factor]
 
@@ -793,43 +524,4 @@ class TrajectoryProblem:
         """
         return float(self._objective(x, self.parameters()))
 
-    # ------------------------------------------------------------------ guesses
-    def random_guess(self, rng: np.random.Generator, knot_range: float = np.pi,
-                     duration: float | tuple[float, float] = 1.0) -> np.ndarray:
-        """Paper §3.2.3: knot positions uniform in [-knot_range, knot_range] rad.
 
-        ``duration`` is the initial T (s), or a (low, high) range to draw it from. The
-        effort objective's limit scale starts at 1 (the given limits).
-
-        Parameters
-        ----------
-        rng : numpy.random.Generator
-            Random numbers.
-        knot_range : float
-            Knot positions are drawn from [-knot_range, knot_range] rad.
-        duration : float or (float, float)
-            Initial T (s), or a range to draw it from.
-        """
-        z = rng.uniform(-knot_range, knot_range, self.t_index)
-        if np.ndim(duration):
-            t0 = rng.uniform(*duration)
-        else:
-            t0 = float(duration)
-        if self.free_end:  # the end posture starts at the task's (its IK branch)
-            z[self.end_index:] = self.task.end_position
-        return np.concatenate([z, [t0], self.objective_part.start])
-
-    def straight_line_guess(self, duration: float = 1.0) -> np.ndarray:
-        """Knots on the straight joint-space line from start to end position.
-
-        Parameters
-        ----------
-        duration : float
-            Initial T (s).
-        """
-        knots = []
-        for j, b in enumerate(self.bases):
-            s = b.knot_s
-            knots.append(self.task.start_position[j]
-                         + s * (self.task.end_position[j] - self.task.start_position[j]))
-        return self.join(knots, duration)
