@@ -135,6 +135,30 @@ def _build(robot, scene: Scene) -> ArmGeometry:
     else:
         raise InputError(f"robot {robot.name!r} ({type(robot).__name__}) has no geometry for "
                          "a scene: use a URDFRobot or a built-in planar arm")
+    _check_scene(scene, planar, links)
+    up = _up(robot, scene)
+    if scene.payload is not None:
+        bodies.append(payload_body(robot, scene.payload, model, planar, geom))
+    obstacles = obstacle_bodies(scene, up, planar, geom)
+    arm = list(bodies)
+    names = {b.name for b in arm} | set(links) | {b.name for b in obstacles}
+    mount, skipped = _mount(scene, model, geom, links, bodies, obstacles, planar, notes)
+    allow = _allowed(scene, names)
+    unchecked = allow | skipped
+    pairs = [(i, j) for i, body in enumerate(arm)
+             if not (body.name in mount and body.name != "payload")
+             for j, obs in enumerate(obstacles, start=len(arm))
+             if (body.name, obs.name) not in unchecked]
+    if scene.self_collision:
+        pairs += _self_pairs(model, arm, allow, srdf, notes)
+    else:
+        notes.append("self-collision not checked")
+    return ArmGeometry(model, geom, arm + obstacles, pairs, scene.margin, up, planar, scene,
+                       notes, srdf)
+
+
+def _check_scene(scene: Scene, planar: bool, links: dict) -> None:
+    """Refuse what the arm's kind of scene cannot hold, naming the object."""
     dim = 2 if planar else 3
     if scene.dim is not None and scene.dim != dim:
         what = "a built-in planar arm (x, y in its plane)" if planar else "a URDF arm (x, y, z)"
@@ -153,44 +177,50 @@ def _build(robot, scene: Scene) -> ArmGeometry:
     if planar and scene.cylinders:
         raise InputError(f"scene cylinder {scene.cylinders[0].name!r}: a planar arm's scene "
                          "has boxes (rectangles) and spheres (circles) only")
-    g = np.asarray(robot.gravity, float)
-    if not np.linalg.norm(g) > 0:
-        if scene.floor is not None:
-            raise InputError("scene floor: the robot has no gravity, so 'up' is undefined")
-        up = np.array([0.0, 0.0, 1.0])
-    else:
-        up = -g / np.linalg.norm(g)
     for name, _w in scene.widths:
         if name not in links:
             raise InputError(f"scene widths names unknown link {name!r}; links: "
                              f"{sorted(links)}")
-    if scene.payload is not None:
-        bodies.append(payload_body(robot, scene.payload, model, planar, geom))
-    obstacles = obstacle_bodies(scene, up, planar, geom)
-    arm = [b for b in bodies]
-    names = {b.name for b in arm} | set(links) | {b.name for b in obstacles}
-    # what the first moving links are not checked against (default mount only): the
-    # floor and what the arm stands on; every other obstacle is checked
-    skipped: set[tuple[str, str]] = set()  # (first moving link, obstacle)
-    if scene.mount is None:
-        first = {int(i) for i in range(1, model.njoints) if int(model.parents[i]) == 0}
-        mount = {name for name, j in links.items() if j == 0}
-        firsts = {name for name, j in links.items() if j in first}
-        stands_on = _supports(geom, [b for b in bodies if b.joint == 0], obstacles,
-                              scene.margin + MOUNT_GAP, planar,
-                              [b for b in bodies if b.name in firsts])
-        skipped = {(f, o) for f in firsts for o in stands_on} | _beyond_reach(
-            model, geom, [b for b in bodies if b.name in firsts], obstacles,
-            scene.margin + REACH_GAP)
-        if firsts and stands_on:
-            notes.append(f"{', '.join(sorted(firsts))} not checked against "
-                         f"{', '.join(sorted(stands_on))} (what the arm stands on)")
-    else:
+
+
+def _up(robot, scene: Scene) -> np.ndarray:
+    """The world's up: against gravity (a scene with a floor needs gravity)."""
+    g = np.asarray(robot.gravity, float)
+    if not np.linalg.norm(g) > 0:
+        if scene.floor is not None:
+            raise InputError("scene floor: the robot has no gravity, so 'up' is undefined")
+        return np.array([0.0, 0.0, 1.0])
+    return -g / np.linalg.norm(g)
+
+
+def _mount(scene: Scene, model, geom, links: dict, bodies: list[Body], obstacles: list[Body],
+           planar: bool, notes: list[str]) -> tuple[set[str], set[tuple[str, str]]]:
+    """The mount's links (never checked against obstacles) and the (first moving link,
+    obstacle) pairs left unchecked: with the default mount, the floor and what the arm
+    stands on, and what a first link can never reach; every other obstacle is checked."""
+    if scene.mount is not None:
         for m in scene.mount:
             if m not in links:
                 raise InputError(f"scene mount names unknown link {m!r}; links: "
                                  f"{sorted(links)}")
-        mount = set(scene.mount)
+        return set(scene.mount), set()
+    first = {int(i) for i in range(1, model.njoints) if int(model.parents[i]) == 0}
+    mount = {name for name, j in links.items() if j == 0}
+    firsts = {name for name, j in links.items() if j in first}
+    stands_on = _supports(geom, [b for b in bodies if b.joint == 0], obstacles,
+                          scene.margin + MOUNT_GAP, planar,
+                          [b for b in bodies if b.name in firsts])
+    skipped = {(f, o) for f in firsts for o in stands_on} | _beyond_reach(
+        model, geom, [b for b in bodies if b.name in firsts], obstacles,
+        scene.margin + REACH_GAP)
+    if firsts and stands_on:
+        notes.append(f"{', '.join(sorted(firsts))} not checked against "
+                     f"{', '.join(sorted(stands_on))} (what the arm stands on)")
+    return mount, skipped
+
+
+def _allowed(scene: Scene, names: set[str]) -> set[tuple[str, str]]:
+    """The scene's allowed pairs, both ways round; an unknown name is refused."""
     allow = set()
     for a, b in scene.allow:
         for n in (a, b):
@@ -198,36 +228,29 @@ def _build(robot, scene: Scene) -> ArmGeometry:
                 raise InputError(f"scene allow names unknown body {n!r}; known: "
                                  f"{sorted(names)}")
         allow |= {(a, b), (b, a)}
+    return allow
+
+
+def _self_pairs(model, arm: list[Body], allow: set, srdf, notes: list[str]
+                ) -> list[tuple[int, int]]:
+    """The arm's own pairs two or more joints apart, less the allowed and the SRDF's."""
     srdf_pairs = _srdf_pairs(srdf) if srdf else set()
-    all_bodies = arm + obstacles
-    unchecked = allow | skipped
-    pairs = []
-    for i, body in enumerate(arm):
-        if body.name in mount and body.name != "payload":
-            continue
-        for j, obs in enumerate(obstacles, start=len(arm)):
-            if (body.name, obs.name) not in unchecked:
-                pairs.append((i, j))
-    left_srdf = 0
-    if scene.self_collision:
-        depth = _depths(model)
-        for i, a in enumerate(arm):
-            for j in range(i + 1, len(arm)):
-                b = arm[j]
-                if _joint_distance(model, depth, a.joint, b.joint) < 2:
-                    continue
-                if (a.name, b.name) in allow:
-                    continue
-                if (a.name, b.name) in srdf_pairs:
-                    left_srdf += 1
-                    continue
-                pairs.append((i, j))
-    else:
-        notes.append("self-collision not checked")
+    depth = _depths(model)
+    pairs, left_srdf = [], 0
+    for i, a in enumerate(arm):
+        for j in range(i + 1, len(arm)):
+            b = arm[j]
+            if _joint_distance(model, depth, a.joint, b.joint) < 2:
+                continue
+            if (a.name, b.name) in allow:
+                continue
+            if (a.name, b.name) in srdf_pairs:
+                left_srdf += 1
+                continue
+            pairs.append((i, j))
     if left_srdf:
         notes.append(f"{left_srdf} pairs disabled by {Path(srdf).name}")
-    return ArmGeometry(model, geom, all_bodies, pairs, scene.margin, up, planar, scene,
-                       notes, srdf)
+    return pairs
 
 
 def _supports(geom, roots: list[Body], obstacles: list[Body], gap: float, planar: bool,
