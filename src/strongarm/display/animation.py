@@ -238,6 +238,59 @@ def _writer(out: str, fps: float):
                      f"{' or '.join(FORMATS)}")
 
 
+def _arm_axes(ax, geo, pts: np.ndarray, pay: np.ndarray | None) -> tuple:
+    """The stick figure's axes: the start and end postures, the base, and the artists a
+    frame moves (arm, tip path, tip, payload and its link to the tip; None without one)."""
+    x0, x1, y0, y1 = geo.bounds()
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.set_xlabel(f"{geo.axes[0]} (m)")
+    ax.set_ylabel(f"{geo.axes[1]} (m)")
+    ax.plot(pts[0, :, 0], pts[0, :, 1], "-", color="0.75", lw=2, zorder=1, label="start")
+    ax.plot(pts[-1, :, 0], pts[-1, :, 1], "--", color="0.75", lw=1.5, zorder=1, label="end")
+    ax.plot([0], [0], marker="s", color="k", ms=10, zorder=5)
+    (path_line,) = ax.plot([], [], "-", color="tab:orange", lw=1.5, zorder=2, label="tip path")
+    (arm_line,) = ax.plot([], [], "-o", color="tab:blue", lw=4, ms=7, mfc="white", mew=2,
+                          zorder=3)
+    (tip_mark,) = ax.plot([], [], marker="X", color="tab:red", ms=10, ls="", zorder=6,
+                          label="tip")
+    pay_mark = None
+    if pay is not None:
+        (pay_mark,) = ax.plot([], [], marker="o", color="tab:purple", ms=15, ls="", zorder=7,
+                              label="payload")
+    (link_line,) = ax.plot([], [], "-", color="tab:purple", lw=1, zorder=6)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=5, fontsize=7,
+              frameon=False, handlelength=1.5)
+
+    return arm_line, path_line, tip_mark, pay_mark, link_line
+
+
+def _torque_axes(axb, lower: np.ndarray, upper: np.ndarray, scale: np.ndarray,
+                 names: list[str]) -> tuple[list, list]:
+    """One bar per joint, in % of its limit, with the limits drawn: the bars and the
+    value labels a frame updates."""
+    dof = len(names)
+    xs = np.arange(dof)
+    bars = axb.bar(xs, np.zeros(dof), width=0.6, color="tab:green", edgecolor="k", zorder=2)
+    for j in range(dof):
+        for v in (lower[j], upper[j]):
+            if np.isfinite(v):
+                axb.plot([j - 0.4, j + 0.4], [100 * v / scale[j]] * 2, color="k", lw=2,
+                         zorder=3)
+    axb.axhline(0, color="0.4", lw=0.8)
+    many = dof > 3
+    axb.set_xticks(xs, names, fontsize=7 if many else 8, rotation=35 if many else 0,
+                   ha="right" if many else "center")
+    axb.set_ylim(-125, 125)
+    axb.set_ylabel("torque (% of limit)")
+    axb.grid(axis="y", alpha=0.3)
+    labels = [axb.text(j, 112, "", ha="center", fontsize=6 if many else 7)
+              for j in range(dof)]
+    return bars, labels
+
+
 def animate(data: dict, out: str, fps: float = 30, duration_s: float | None = None,
             projection: str = "xz", dpi: int = 80) -> str:
     """Write an animation of the arm following the trajectory of a result.
@@ -314,45 +367,9 @@ def animate(data: dict, out: str, fps: float = 30, duration_s: float | None = No
 
     fig, (ax, axb) = plt.subplots(1, 2, figsize=(8.4, 4.6),
                                   gridspec_kw={"width_ratios": [3, min(max(1.2, 0.5 * dof), 2.4)]})
-    x0, x1, y0, y1 = geo.bounds()
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.grid(alpha=0.3)
-    ax.set_xlabel(f"{geo.axes[0]} (m)")
-    ax.set_ylabel(f"{geo.axes[1]} (m)")
-    ax.plot(pts[0, :, 0], pts[0, :, 1], "-", color="0.75", lw=2, zorder=1, label="start")
-    ax.plot(pts[-1, :, 0], pts[-1, :, 1], "--", color="0.75", lw=1.5, zorder=1, label="end")
-    ax.plot([0], [0], marker="s", color="k", ms=10, zorder=5)
-    (path_line,) = ax.plot([], [], "-", color="tab:orange", lw=1.5, zorder=2, label="tip path")
-    (arm_line,) = ax.plot([], [], "-o", color="tab:blue", lw=4, ms=7, mfc="white", mew=2,
-                          zorder=3)
-    (tip_mark,) = ax.plot([], [], marker="X", color="tab:red", ms=10, ls="", zorder=6,
-                          label="tip")
-    pay_mark = None
-    if pay is not None:
-        (pay_mark,) = ax.plot([], [], marker="o", color="tab:purple", ms=15, ls="", zorder=7,
-                              label="payload")
-    (link_line,) = ax.plot([], [], "-", color="tab:purple", lw=1, zorder=6)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=5, fontsize=7,
-              frameon=False, handlelength=1.5)
-
-    xs = np.arange(dof)
-    bars = axb.bar(xs, np.zeros(dof), width=0.6, color="tab:green", edgecolor="k", zorder=2)
-    for j in range(dof):
-        for v in (lower[j], upper[j]):
-            if np.isfinite(v):
-                axb.plot([j - 0.4, j + 0.4], [100 * v / scale[j]] * 2, color="k", lw=2,
-                         zorder=3)
-    axb.axhline(0, color="0.4", lw=0.8)
+    arm_line, path_line, tip_mark, pay_mark, link_line = _arm_axes(ax, geo, pts, pay)
     many = dof > 3
-    axb.set_xticks(xs, names, fontsize=7 if many else 8, rotation=35 if many else 0,
-                   ha="right" if many else "center")
-    axb.set_ylim(-125, 125)
-    axb.set_ylabel("torque (% of limit)")
-    axb.grid(axis="y", alpha=0.3)
-    labels = [axb.text(j, 112, "", ha="center", fontsize=6 if many else 7)
-              for j in range(dof)]
+    bars, labels = _torque_axes(axb, lower, upper, scale, names)
     title = fig.suptitle("")
     fig.tight_layout()
 
