@@ -192,6 +192,70 @@ def _check_inertials(path: Path) -> None:
 
 
 # ---------------------------------------------------------------------- robot
+def _actuated(full: pin.Model, joints: Sequence[str] | None) -> tuple[list[str], list[int]]:
+    """The actuated joints (default: every 1-dof joint) and their ids in ``full``, refused
+    when unknown, repeated, continuous, multi-dof or out of kinematic-tree order."""
+    all_joints = list(full.names)[1:]
+    if joints is None:
+        joints = [full.names[i] for i in range(1, full.njoints) if full.joints[i].nv == 1]
+    joints = [str(j) for j in joints]
+    if not joints:
+        raise ValueError("a URDFRobot needs at least one actuated joint")
+    seen = set()
+    for j in joints:
+        if j in seen:
+            raise ValueError(f"joint {j!r} is listed more than once in joints={joints}")
+        seen.add(j)
+        if not full.existJointName(j):
+            raise KeyError(f"unknown joint {j!r}; the URDF has joints {all_joints}")
+    ids = [full.getJointId(j) for j in joints]
+    for j, jid in zip(joints, ids, strict=True):
+        jm = full.joints[jid]
+        if jm.shortname() in _CONTINUOUS:
+            raise ValueError(f"joint {j!r} is continuous (nq=2), which is not supported "
+                             "as an actuated joint; lock it with fixed_positions")
+        if jm.nv != 1 or jm.nq != 1:
+            raise ValueError(f"joint {j!r} ({jm.shortname()}) is not a 1-dof joint")
+    if ids != sorted(ids):
+        expected = [full.names[i] for i in sorted(ids)]
+        raise ValueError(f"joints must be listed in kinematic-tree order: got {joints}, "
+                         f"expected {expected}")
+    return joints, ids
+
+
+def _locked_posture(full: pin.Model, fixed: Mapping[str, float], actuated: set[str]
+                    ) -> np.ndarray:
+    """``full``'s neutral configuration with the locked joints at their given positions
+    (each checked: known, not actuated, finite, 1-dof, within its URDF limits)."""
+    all_joints = list(full.names)[1:]
+    q_ref = pin.neutral(full)
+    for j, value in fixed.items():
+        if not full.existJointName(j):
+            raise KeyError(f"fixed_positions names unknown joint {j!r}; the URDF has "
+                           f"joints {all_joints}")
+        if j in actuated:
+            raise ValueError(f"joint {j!r} is actuated and cannot also be in "
+                             "fixed_positions")
+        value = float(value)
+        if not np.isfinite(value):
+            raise ValueError(f"fixed_positions[{j!r}] must be finite, got {value}")
+        jm = full.joints[full.getJointId(j)]
+        if jm.nv != 1:
+            raise ValueError(f"fixed_positions[{j!r}]: joint {j!r} has {jm.nv} dof, only "
+                             "1-dof joints can be given a position")
+        if jm.nq == 2:  # continuous: (cos, sin)
+            q_ref[jm.idx_q:jm.idx_q + 2] = (np.cos(value), np.sin(value))
+        else:
+            lo = float(full.lowerPositionLimit[jm.idx_q])
+            hi = float(full.upperPositionLimit[jm.idx_q])
+            if lo <= hi and not (lo - 1e-9 <= value <= hi + 1e-9):  # a posture the
+                raise ValueError(  # arm cannot take; MoveIt requests clamp with a note
+                    f"fixed_positions[{j!r}] = {value:.6g} is outside the joint's URDF "
+                    f"limits [{lo:.6g}, {hi:.6g}] (rad or m)")
+            q_ref[jm.idx_q] = value
+    return q_ref
+
+
 class URDFRobot(RobotModel):
     """A fixed-base serial (or tree) arm read from a URDF file.
 
@@ -238,59 +302,9 @@ class URDFRobot(RobotModel):
                            name)
         self.name = name if name is not None else (full.name or path.stem)
 
-        all_joints = list(full.names)[1:]
-        if joints is None:
-            joints = [full.names[i] for i in range(1, full.njoints) if full.joints[i].nv == 1]
-        joints = [str(j) for j in joints]
-        if not joints:
-            raise ValueError("a URDFRobot needs at least one actuated joint")
-        seen = set()
-        for j in joints:
-            if j in seen:
-                raise ValueError(f"joint {j!r} is listed more than once in joints={joints}")
-            seen.add(j)
-            if not full.existJointName(j):
-                raise KeyError(f"unknown joint {j!r}; the URDF has joints {all_joints}")
-        ids = [full.getJointId(j) for j in joints]
-        for j, jid in zip(joints, ids, strict=True):
-            jm = full.joints[jid]
-            if jm.shortname() in _CONTINUOUS:
-                raise ValueError(f"joint {j!r} is continuous (nq=2), which is not supported "
-                                 "as an actuated joint; lock it with fixed_positions")
-            if jm.nv != 1 or jm.nq != 1:
-                raise ValueError(f"joint {j!r} ({jm.shortname()}) is not a 1-dof joint")
-        if ids != sorted(ids):
-            expected = [full.names[i] for i in sorted(ids)]
-            raise ValueError(f"joints must be listed in kinematic-tree order: got {joints}, "
-                             f"expected {expected}")
-
-        # lock every other joint
+        joints, ids = _actuated(full, joints)
         fixed = dict(fixed_positions or {})
-        q_ref = pin.neutral(full)
-        for j, value in fixed.items():
-            if not full.existJointName(j):
-                raise KeyError(f"fixed_positions names unknown joint {j!r}; the URDF has "
-                               f"joints {all_joints}")
-            if j in seen:
-                raise ValueError(f"joint {j!r} is actuated and cannot also be in "
-                                 "fixed_positions")
-            value = float(value)
-            if not np.isfinite(value):
-                raise ValueError(f"fixed_positions[{j!r}] must be finite, got {value}")
-            jm = full.joints[full.getJointId(j)]
-            if jm.nv != 1:
-                raise ValueError(f"fixed_positions[{j!r}]: joint {j!r} has {jm.nv} dof, only "
-                                 "1-dof joints can be given a position")
-            if jm.nq == 2:  # continuous: (cos, sin)
-                q_ref[jm.idx_q:jm.idx_q + 2] = (np.cos(value), np.sin(value))
-            else:
-                lo = float(full.lowerPositionLimit[jm.idx_q])
-                hi = float(full.upperPositionLimit[jm.idx_q])
-                if lo <= hi and not (lo - 1e-9 <= value <= hi + 1e-9):  # a posture the
-                    raise ValueError(  # arm cannot take; MoveIt requests clamp with a note
-                        f"fixed_positions[{j!r}] = {value:.6g} is outside the joint's URDF "
-                        f"limits [{lo:.6g}, {hi:.6g}] (rad or m)")
-                q_ref[jm.idx_q] = value
+        q_ref = _locked_posture(full, fixed, set(joints))
         self.fixed_positions = fixed
         lock = [i for i in range(1, full.njoints) if i not in ids]
         model = pin.buildReducedModel(full, lock, q_ref) if lock else pin.Model(full)
@@ -302,7 +316,14 @@ class URDFRobot(RobotModel):
         assert list(model.names)[1:] == joints, (list(model.names), joints)
         self._model_bare = pin.Model(model)
 
-        # payload
+        self._attach_payload(model, payload)
+        self._model = model
+        self._data = model.createData()
+        self._joints = self._extract_joints(model)
+        super().__init__(joints, model.gravity.linear.copy())
+
+    def _attach_payload(self, model: pin.Model, payload: Payload | None) -> None:
+        """The payload as a body on its frame's joint (and a frame at its centre), checked."""
         self.payload = payload
         last = model.njoints - 1
         self.tip_frame = next(f.name for f in reversed(model.frames) if f.parentJoint == last)
@@ -337,10 +358,6 @@ class URDFRobot(RobotModel):
             self._payload_mass = mass
             self._payload_offset = offset
             self._payload_inertia = ic
-        self._model = model
-        self._data = model.createData()
-        self._joints = self._extract_joints(model)
-        super().__init__(joints, model.gravity.linear.copy())
 
     # ------------------------------------------------------------------ limits
     def urdf_limits(self) -> dict[str, np.ndarray]:
