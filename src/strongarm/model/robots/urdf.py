@@ -27,16 +27,11 @@ import numpy as np
 import pinocchio as pin
 
 from .base import RobotModel
+from .joints import PRISMATIC_AXES, REVOLUTE_AXES, UNALIGNED, Array, Joint, snap, sx
 from .planar import Payload
 
-Array = np.ndarray
-
-_REVOLUTE_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
-_PRISMATIC_AXES = {"JointModelPX": 0, "JointModelPY": 1, "JointModelPZ": 2}
-_UNALIGNED = {"JointModelRevoluteUnaligned": "R", "JointModelPrismaticUnaligned": "P"}
 _CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
                "JointModelRevoluteUnboundedUnaligned")
-_SNAP = 1e-14  # URDF rpy round-off (cos(pi/2) = 6e-17) is snapped to exact 0 / +-1
 
 #: URDFs shipped by the ``example-robot-data`` wheel, relative to its ``robots`` folder.
 EXAMPLE_ROBOTS: dict[str, str] = {
@@ -53,80 +48,6 @@ EXAMPLE_JOINTS: dict[str, tuple[str, ...] | None] = {
     "ur10": None,
     "panda": tuple(f"panda_joint{i}" for i in range(1, 8)),  # fingers locked (closed)
 }
-
-
-# ---------------------------------------------------------------------- helpers
-def _snap(a: Array) -> Array:
-    a = np.array(a, dtype=float)
-    a[np.abs(a) < _SNAP] = 0.0
-    a[np.abs(a - 1.0) < _SNAP] = 1.0
-    a[np.abs(a + 1.0) < _SNAP] = -1.0
-    return a
-
-
-def _sx(a: Array) -> ca.SX:
-    """A numeric 3-vector or 3x3 matrix as an SX constant (exact zeros stay cheap)."""
-    return ca.SX(ca.DM(np.asarray(a, dtype=float)))
-
-
-class _Joint:
-    """What the Newton-Euler recursion needs to know about one 1-dof joint."""
-
-    def __init__(self, name: str, parent: int, kind: str, axis: Array, placement: pin.SE3,
-                 inertia: pin.Inertia):
-        self.name = name
-        self.parent = parent  # 0: the fixed base
-        self.kind = kind  # "R" revolute or "P" prismatic
-        self.axis = _snap(axis / np.linalg.norm(axis))
-        aligned = np.flatnonzero(self.axis)
-        # +-e_k axes get the cheap closed-form rotation, others Rodrigues' formula
-        self.k = int(aligned[0]) if aligned.size == 1 else None
-        self.sign = float(self.axis[self.k]) if self.k is not None else 1.0
-        self.R0 = _sx(_snap(placement.rotation))
-        self.R0T = _sx(_snap(placement.rotation.T))
-        self.p0 = _sx(_snap(placement.translation))
-        self.mass = float(inertia.mass)
-        self.lever = _sx(_snap(inertia.lever))
-        self.Ic = _sx(inertia.inertia)
-        self.a = _sx(self.axis)
-
-    # rotation of a 3-vector by the joint rotation (transpose=True: by its inverse)
-    def rotate(self, v: ca.SX, c: ca.SX, s: ca.SX, transpose: bool) -> ca.SX:
-        if transpose:
-            s = -s
-        if self.k is not None:
-            s = self.sign * s
-            i, j = (self.k + 1) % 3, (self.k + 2) % 3
-            out = [None, None, None]
-            out[self.k] = v[self.k]
-            out[i] = c * v[i] - s * v[j]
-            out[j] = s * v[i] + c * v[j]
-            return ca.vertcat(*out)
-        a = self.a
-        return c * v + s * ca.cross(a, v) + (1 - c) * ca.dot(a, v) * a
-
-    def motion_to_child(self, lin: ca.SX, ang: ca.SX, q: ca.SX, c, s):
-        """``liMi^{-1}`` acting on a parent-frame motion vector."""
-        lin = ca.mtimes(self.R0T, lin - ca.cross(self.p0, ang))
-        ang = ca.mtimes(self.R0T, ang)
-        if self.kind == "R":
-            return self.rotate(lin, c, s, True), self.rotate(ang, c, s, True)
-        return lin - ca.cross(q * self.a, ang), ang
-
-    def force_to_parent(self, f: ca.SX, n: ca.SX, q: ca.SX, c, s):
-        """``liMi`` acting on a child-frame force vector."""
-        if self.kind == "R":
-            f, n = self.rotate(f, c, s, False), self.rotate(n, c, s, False)
-        else:
-            n = n + ca.cross(q * self.a, f)
-        f = ca.mtimes(self.R0, f)
-        n = ca.mtimes(self.R0, n) + ca.cross(self.p0, f)
-        return f, n
-
-    def apply_inertia(self, lin: ca.SX, ang: ca.SX):
-        """Spatial inertia times a motion vector: momentum (linear, angular about origin)."""
-        h = self.mass * (lin - ca.cross(self.lever, ang))
-        return h, ca.mtimes(self.Ic, ang) + ca.cross(self.lever, h)
 
 
 def _payload_inertia(inertia) -> Array:
@@ -401,21 +322,21 @@ class URDFRobot(RobotModel):
         return model.frames[jframe].name
 
     @staticmethod
-    def _extract_joints(model: pin.Model) -> list[_Joint]:
+    def _extract_joints(model: pin.Model) -> list[Joint]:
         out = []
         for i in range(1, model.njoints):
             jm = model.joints[i]
             short = jm.shortname()
-            if short in _REVOLUTE_AXES:
-                kind, axis = "R", np.eye(3)[_REVOLUTE_AXES[short]]
-            elif short in _PRISMATIC_AXES:
-                kind, axis = "P", np.eye(3)[_PRISMATIC_AXES[short]]
-            elif short in _UNALIGNED:
-                kind, axis = _UNALIGNED[short], np.asarray(jm.extract().axis, dtype=float)
+            if short in REVOLUTE_AXES:
+                kind, axis = "R", np.eye(3)[REVOLUTE_AXES[short]]
+            elif short in PRISMATIC_AXES:
+                kind, axis = "P", np.eye(3)[PRISMATIC_AXES[short]]
+            elif short in UNALIGNED:
+                kind, axis = UNALIGNED[short], np.asarray(jm.extract().axis, dtype=float)
             else:
                 raise ValueError(f"joint {model.names[i]!r} has unsupported type {short}; "
                                  "only revolute and prismatic joints are supported")
-            out.append(_Joint(model.names[i], int(model.parents[i]), kind, axis,
+            out.append(Joint(model.names[i], int(model.parents[i]), kind, axis,
                               model.jointPlacements[i], model.inertias[i]))
         return out
 
@@ -449,7 +370,7 @@ class URDFRobot(RobotModel):
         joints = self._joints
         n = len(joints)
         zero3 = ca.SX.zeros(3)
-        g = _sx(_snap(self._model.gravity.linear))
+        g = sx(snap(self._model.gravity.linear))
         vel: list = [None] * (n + 1)  # (linear, angular) per body; index 0 = base
         acc: list = [None] * (n + 1)
         acc[0] = (-g, zero3)  # base accelerates upwards: gravity for free
