@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from paper_cases import T1At50_75
 
-from strongarm.certify.verification import Tolerances, check_limits, simulate, verify_x
+from strongarm.certify.dynamics import simulate
+from strongarm.certify.verification import Tolerances, check_limits, verify_x
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task

@@ -145,7 +145,8 @@ def motion_clearance(robot, clear, sim: Simulation, samples: int
         The clearance (m; a lower bound over the motion), the pair closest at a sample
         (``"a / b"``) and its time (s).
     """
-    from ..certify.clearance import StateMotion, check_motion_clearance
+    from ..certify.clearance import check_motion_clearance
+    from ..certify.motions import StateMotion
 
     fd = robot.forward_dynamics_reference()
     T = float(sim.boundaries[-1])

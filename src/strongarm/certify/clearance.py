@@ -31,7 +31,6 @@ clearance is at least the scene's margin.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -42,6 +41,8 @@ from ..model.scene.arm import ArmGeometry, arm_geometry
 from ..model.scene.batch import cheap_lower_bounds
 from ..model.spline import SplineTrajectory
 from ..nlp.constraints.clearance import task_postures
+from .certifier import certifier, contained
+from .motions import SplineMotion, StateMotion, speed_max
 
 ACCURACY = 1e-4  # m: the certified bound is refined to within this of the sampled minimum
 # The check starts on the N points and the knots (DENSE_FACTOR x N) and halves intervals
@@ -106,251 +107,6 @@ class ClearanceCheck:
     def to_dict(self) -> dict:
         """JSON-ready form."""
         return asdict(self)
-
-
-# ---------------------------------------------------------------------- geometry
-class _Certifier:
-    """Coal objects, bounding spheres, hulls and speed coefficients of one geometry."""
-
-    def __init__(self, geo: ArmGeometry):
-        import coal
-        import pinocchio as pin
-
-        self.geo = geo
-        self.model = geo.model
-        self.data = geo.model.createData()
-        self.gm = geo.geometry
-        self.gdata = pin.GeometryData(self.gm)
-        objs = list(self.gm.geometryObjects)
-        self.n_obj = len(objs)
-        self.shapes = [o.geometry for o in objs]
-        self.joint = [int(o.parentJoint) for o in objs]
-        self.centre = np.zeros((self.n_obj, 3))  # bounding sphere, in the object's frame
-        self.radius = np.zeros(self.n_obj)
-        self.hull: list = [None] * self.n_obj
-        self.plane: list = [None] * self.n_obj  # (normal, offset) of a half-space
-        extent = np.zeros(self.n_obj)  # max distance of the object's points from its joint
-        for k, (o, g) in enumerate(zip(objs, self.shapes, strict=True)):
-            M = o.placement
-            if isinstance(g, coal.Halfspace):
-                self.plane[k] = (np.asarray(g.n, float), float(g.d))
-                self.radius[k] = math.inf
-                continue
-            if isinstance(g, coal.BVHModelBase):
-                V = np.asarray(g.vertices(), float)
-                lo, hi = V.min(axis=0), V.max(axis=0)
-                c = 0.5 * (lo + hi)
-                self.centre[k], self.radius[k] = c, float(np.max(np.linalg.norm(V - c, axis=1)))
-                try:
-                    g.buildConvexHull(True, "Qt")
-                    self.hull[k] = g.convex
-                except Exception:  # no hull: the sphere bound, then the exact distance
-                    self.hull[k] = None
-                world = V @ M.rotation.T + M.translation
-                extent[k] = float(np.max(np.linalg.norm(world, axis=1)))
-                continue
-            if isinstance(g, coal.Box):
-                r = float(np.linalg.norm(g.halfSide))
-            elif isinstance(g, coal.Sphere):
-                r = float(g.radius)
-            elif isinstance(g, coal.Capsule):
-                r = float(g.radius + g.halfLength)
-            elif isinstance(g, coal.Cylinder):
-                r = math.hypot(g.radius, g.halfLength)
-            else:
-                raise InputError(f"collision object {o.name!r}: {type(g).__name__} is not "
-                                 "supported by the clearance check")
-            self.radius[k] = r
-            extent[k] = float(np.linalg.norm(M.translation)) + r
-        self.extent = extent
-        # link length between each joint's origin and its parent's (revolute: constant)
-        self.parent = [int(self.model.parents[i]) for i in range(self.model.njoints)]
-        self.step = [0.0] + [float(np.linalg.norm(self.model.jointPlacements[i].translation))
-                             for i in range(1, self.model.njoints)]
-        from ..model.scene.kinematics import joint_axes
-
-        self.kinds = ["-"] + [k for k, _ in joint_axes(self.model)]
-
-    def chain(self, j: int) -> list[int]:
-        """Joints from j up to (not including) the base, j first."""
-        out = []
-        while j > 0:
-            out.append(j)
-            j = self.parent[j]
-        return out
-
-    def coefficients(self, a: int, b: int, q_max: np.ndarray) -> np.ndarray:
-        """Per joint (index 0..dof-1), the factor on |qd_i| in the bound on the speed of
-        object b's points relative to object a (m/rad, or 1 for a prismatic joint)."""
-        coef = np.zeros(self.model.njoints - 1)
-        ca_, cb = self.chain(self.joint[a]), self.chain(self.joint[b])
-        common = set(ca_) & set(cb)
-        for obj, ch in ((a, ca_), (b, cb)):
-            reach = self.extent[obj]  # from the object's own joint outwards
-            for i in ch:  # j first, walking towards the base
-                if i in common:
-                    break
-                coef[i - 1] += 1.0 if self.kinds[i] == "P" else reach
-                # moving to the parent joint's origin: the link between them
-                reach += self.step[i] + (q_max[i - 1] if self.kinds[i] == "P" else 0.0)
-        return coef
-
-    def place(self, q: np.ndarray) -> list:
-        """coal transforms of every object at posture q."""
-        import coal
-        import pinocchio as pin
-
-        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
-        pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gdata)
-        return [coal.Transform3s(M.rotation.copy(), M.translation.copy())
-                for M in self.gdata.oMg]
-
-    def centres(self, Q: np.ndarray) -> np.ndarray:
-        """World centres (K, n_obj, 3) of every object's bounding sphere at postures Q."""
-        import pinocchio as pin
-
-        Q = np.atleast_2d(np.asarray(Q, float))
-        out = np.empty((Q.shape[0], self.n_obj, 3))
-        for k, q in enumerate(Q):
-            pin.forwardKinematics(self.model, self.data, q)
-            pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gdata)
-            R = np.array([M.rotation for M in self.gdata.oMg])
-            t = np.array([M.translation for M in self.gdata.oMg])
-            out[k] = np.einsum("oij,oj->oi", R, self.centre) + t
-        return out
-
-    def sphere_bounds(self, a: int, b: int, C: np.ndarray) -> np.ndarray:
-        """:meth:`sphere_bound` at many postures at once, from :meth:`centres` ``C``."""
-        if self.plane[b] is not None:
-            n, d = self.plane[b]
-            return C[:, a] @ n - d - self.radius[a]
-        if self.plane[a] is not None:
-            n, d = self.plane[a]
-            return C[:, b] @ n - d - self.radius[b]
-        return np.linalg.norm(C[:, a] - C[:, b], axis=1) - self.radius[a] - self.radius[b]
-
-    def sphere_bound(self, a: int, b: int, Ms: list) -> float:
-        """A lower bound of the distance from bounding spheres (or a half-space)."""
-        ca_ = Ms[a].transform(self.centre[a]) if self.plane[a] is None else None
-        cb = Ms[b].transform(self.centre[b]) if self.plane[b] is None else None
-        if self.plane[b] is not None:
-            n, d = self.plane[b]
-            return float(n @ ca_ - d - self.radius[a])
-        if self.plane[a] is not None:
-            n, d = self.plane[a]
-            return float(n @ cb - d - self.radius[b])
-        return float(np.linalg.norm(ca_ - cb) - self.radius[a] - self.radius[b])
-
-    def hull_bound(self, a: int, b: int, Ms: list) -> float:
-        """Distance between the convex hulls (never above the meshes' distance)."""
-        import coal
-
-        ga = self.hull[a] if self.hull[a] is not None else self.shapes[a]
-        gb = self.hull[b] if self.hull[b] is not None else self.shapes[b]
-        return float(coal.distance(ga, Ms[a], gb, Ms[b], coal.DistanceRequest(),
-                                   coal.DistanceResult()))
-
-    def exact(self, a: int, b: int, Ms: list) -> float:
-        """coal's distance between the objects themselves (negative: penetrating)."""
-        import coal
-
-        return float(coal.distance(self.shapes[a], Ms[a], self.shapes[b], Ms[b],
-                                   coal.DistanceRequest(), coal.DistanceResult()))
-
-    def depth(self, a: int, b: int, Ms: list) -> float:
-        """Penetration depth (m, >= 0) of two objects in contact."""
-        import coal
-
-        req = coal.CollisionRequest()
-        req.enable_contact = True
-        req.num_max_contacts = 100
-        res = coal.CollisionResult()
-        coal.collide(self.shapes[a], Ms[a], self.shapes[b], Ms[b], req, res)
-        depths = [abs(c.penetration_depth) for c in res.getContacts()]
-        return max(depths, default=0.0)
-
-    def object_pairs(self) -> list[tuple[int, int, int]]:
-        """(body pair index, object a, object b) for every checked pair."""
-        out = []
-        for k, (i, j) in enumerate(self.geo.pairs):
-            for a in self.geo.bodies[i].objects:
-                for b in self.geo.bodies[j].objects:
-                    out.append((k, a, b))
-        return out
-
-
-def certifier(geo: ArmGeometry) -> _Certifier:
-    """The exact-distance certifier of an arm's geometry (built once, kept on ``geo``):
-    what :func:`check_clearance` measures with, for a display that plots the same distances."""
-    cert = getattr(geo, "_certifier", None)
-    if cert is None:
-        cert = _Certifier(geo)
-        geo._certifier = cert
-    return cert
-
-
-def _speed_max(qd_a, qd_b, qdd_a, qdd_b, h) -> np.ndarray:
-    """Largest |qd| per joint on intervals where qdd is linear (one spline piece):
-    at the ends or where qdd crosses zero. Arrays (..., dof)."""
-    out = np.maximum(np.abs(qd_a), np.abs(qd_b))
-    cross = (qdd_a * qdd_b) < 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tau = np.where(cross, h[..., None] * qdd_a / (qdd_a - qdd_b), 0.0)
-        slope = np.where(cross, (qdd_b - qdd_a) / h[..., None], 0.0)
-    peak = qd_a + qdd_a * tau + 0.5 * slope * tau * tau
-    out = np.where(cross, np.maximum(out, np.abs(peak)), out)
-    return out * (1.0 + 1e-9) + 1e-12
-
-
-# ---------------------------------------------------------------------- motions
-class StateMotion:
-    """A motion given by its states at any times, as the certified check sees it: postures,
-    and the largest joint speed on an interval bounded as on a spline piece (qdd linear in
-    between). Exact for a spline (:class:`SplineMotion`); for a smooth motion (a simulated
-    torque history, the direct baselines') it holds to second order in the interval, so its
-    samples should break at every switch of the inputs."""
-
-    def __init__(self, states: Callable[[np.ndarray], tuple[np.ndarray, ...]]):
-        self._states = states
-
-    def states(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q, qd, qdd = self._states(np.asarray(t, float))[:3]
-        return q, np.hstack([qd, qdd])
-
-    def speed(self, ta, tb, aux_a, aux_b) -> np.ndarray:
-        dof = aux_a.shape[1] // 2
-        return _speed_max(aux_a[:, :dof], aux_b[:, :dof], aux_a[:, dof:], aux_b[:, dof:],
-                          np.asarray(tb) - np.asarray(ta))
-
-
-class SplineMotion(StateMotion):
-    """A spline trajectory as the certified check sees it: postures at times, and the
-    largest joint speed on an interval that lies within one piece (qdd is linear there)."""
-
-    def __init__(self, traj: SplineTrajectory):
-        super().__init__(traj.states)
-        self.traj = traj
-
-
-class PolylineMotion:
-    """A joint-space polyline parametrised by s in [0, K-1] (waypoint k at s = k): the
-    speed in s on segment k is ``|q_{k+1} - q_k|``, per joint."""
-
-    def __init__(self, Q: np.ndarray):
-        self.Q = np.atleast_2d(np.asarray(Q, float))
-        self.dq = np.abs(np.diff(self.Q, axis=0))
-
-    def segment(self, s: np.ndarray) -> np.ndarray:
-        return np.clip(np.floor(s).astype(int), 0, len(self.Q) - 2)
-
-    def states(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s = np.asarray(s, float)
-        k = self.segment(s)
-        u = (s - k)[:, None]
-        return self.Q[k] + u * (self.Q[k + 1] - self.Q[k]), s[:, None]
-
-    def speed(self, ta, tb, aux_a, aux_b) -> np.ndarray:
-        return self.dq[self.segment(0.5 * (np.asarray(ta) + np.asarray(tb)))]
 
 
 @dataclass
@@ -683,7 +439,7 @@ def check_motion_clearance(geo: ArmGeometry, t: np.ndarray, motion: StateMotion,
     qd, qdd = aux[:, :dof], aux[:, dof:]
     # joint range (prismatic link lengths), rigorous: grid values plus what speed adds
     h_grid = np.diff(t)
-    vmax_grid = _speed_max(qd[:-1], qd[1:], qdd[:-1], qdd[1:], h_grid)
+    vmax_grid = speed_max(qd[:-1], qd[1:], qdd[:-1], qdd[1:], h_grid)
     q_max = np.abs(q).max(axis=0) + (vmax_grid * h_grid[:, None]).max(axis=0)
     coef = pair_coefficients(geo, batch, q_max)
     mc = certify_motion(batch, coef, t, motion, geo.margin, accuracy, TIGHT,
@@ -724,59 +480,6 @@ def _report(geo: ArmGeometry, batch, mc: MotionClearance, samples: int, scene
                           scene.self_collision, reason=reason, notes=list(geo.notes))
 
 
-_RAYS = np.array([[0.5773, 0.5774, 0.5773], [-0.2672, 0.5345, 0.8018],
-                  [0.8729, -0.2182, 0.4364]])  # oblique directions, no symmetry of a mesh
-
-
-def _inside_mesh(mesh, point: np.ndarray) -> bool:
-    """Whether ``point`` (mesh frame) lies inside a closed triangle mesh: the parity of
-    the triangles a ray from it crosses (Moller & Trumbore 1997), the majority of three
-    rays (a ray grazing an edge counts wrongly; three rarely all do). The planner tests the
-    same with winding numbers (:mod:`strongarm.model.scene.exact`): two methods, so that
-    one's blind spot is not the other's."""
-    V = np.asarray(mesh.vertices(), float)
-    T = np.array([[t[0], t[1], t[2]] for t in (mesh.tri_indices(i)
-                                               for i in range(mesh.num_tris))], int)
-    a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
-    e1, e2 = b - a, c - a
-    votes = 0
-    for d in _RAYS:
-        h = np.cross(d, e2)
-        det = np.einsum("ij,ij->i", e1, h)
-        ok = np.abs(det) > 1e-12
-        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-        s = point - a
-        u = np.einsum("ij,ij->i", s, h) * inv
-        qv = np.cross(s, e1)
-        v = (qv @ d) * inv
-        t = np.einsum("ij,ij->i", e2, qv) * inv
-        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-        votes += int(np.count_nonzero(hit) % 2)
-    return votes >= 2
-
-
-def _contained(cert, a: int, b: int, M: list) -> bool:
-    """Whether object a lies wholly inside mesh b or b inside mesh a (their surfaces are
-    apart: coal's distance is positive, and would say so even then)."""
-    import coal
-
-    for inner, outer in ((a, b), (b, a)):
-        shape = cert.shapes[outer]
-        if not isinstance(shape, coal.BVHModelBase):
-            continue
-        # any point of the inner object: its placement's origin, or its first vertex
-        g = cert.shapes[inner]
-        p = np.asarray(g.vertices(), float)[0] if isinstance(g, coal.BVHModelBase) \
-            else np.zeros(3)
-        if cert.plane[inner] is not None:
-            continue
-        world = M[inner].transform(p)
-        R, t = np.asarray(M[outer].getRotation()), np.asarray(M[outer].getTranslation())
-        if _inside_mesh(shape, R.T @ (np.asarray(world) - t)):
-            return True
-    return False
-
-
 def check_postures(robot, scene, task) -> None:
     """Refuse a task whose start or end posture is in collision (exact meshes): surfaces
     that touch or cross, or one body wholly inside another's mesh (which no continuous
@@ -806,7 +509,7 @@ def check_postures(robot, scene, task) -> None:
                 raise InputError(f"the {label} posture is in collision: {na} and {nb} "
                                  f"penetrate by {1000 * depth:.3g} mm (exact meshes); move "
                                  "the posture, change the scene or allow the pair")
-            if cert.hull_bound(a, b, M) <= 0 and _contained(cert, a, b, M):
+            if cert.hull_bound(a, b, M) <= 0 and contained(cert, a, b, M):
                 raise InputError(f"the {label} posture is in collision: {na} and {nb}: one "
                                  "lies inside the other's mesh (exact meshes); move the "
                                  "posture, change the scene or allow the pair")

@@ -2,7 +2,7 @@
 
 :func:`view` writes the self-contained HTML page (:mod:`strongarm.display.view3d`);
 :func:`clearance_series` measures the exact distances along the plan on the certificate's
-own geometry (:func:`strongarm.certify.clearance.certifier`), so the plot shows what was
+own geometry (:func:`strongarm.certify.certifier.certifier`), so the plot shows what was
 certified. The command line (``strongarm view``, ``strongarm report``) calls these.
 """
 
@@ -52,7 +52,7 @@ def clearance_series(robot, scene, trajectory, certificate: dict | None = None,
     """
     import coal
 
-    from ..certify.clearance import certifier
+    from ..certify.certifier import certifier
     from ..model.scene.arm import arm_geometry
 
     geo = arm_geometry(robot, scene)

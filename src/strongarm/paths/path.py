@@ -7,7 +7,7 @@ The path planner stays behind this module (OMPL today) so that it can be swapped
   the URDF's exact collision meshes, the obstacles) and its pairs (arm against scene,
   self-collision pairs minus the SRDF's and the scene's ``allow``). A posture is valid when
   every pair is at least ``margin + padding`` apart, decided cheaply first: the bounding
-  spheres of :class:`~strongarm.certify.clearance._Certifier` against each other or an
+  spheres of :class:`~strongarm.certify.certifier.Certifier` against each other or an
   obstacle's box, for every pair at once, then coal collision tests with that security
   margin on the certifier's convex hulls and then on the exact meshes, only for the pairs
   the bounds leave (in C++ through Pinocchio). The padding (5 mm) gives the path room
@@ -468,7 +468,8 @@ class _Checker:
 
     def polyline(self, Q: np.ndarray) -> list[tuple[int, float, str]]:
         """Segments of Q not certified clear at the margin: (index, where in [0, 1], why)."""
-        from ..certify.clearance import PolylineMotion, certify_motion
+        from ..certify.clearance import certify_motion
+        from ..certify.motions import PolylineMotion
 
         Q = np.atleast_2d(np.asarray(Q, float))
         if len(Q) < 2 or not self.batch.n_pairs:

@@ -229,7 +229,7 @@ def _plan_outcomes(plans) -> list[StartOutcome]:
 def result_of_plan(problem, plan: PathTimedPlan, wall: float, **extra) -> TrajectoryResult:
     """A :class:`TrajectoryResult` holding a certified path-timed plan (its own spline
     count: the problem's variant on ``plan.n_splines`` pieces)."""
-    from ..certify.verification import open_loop_drift
+    from ..certify.dynamics import open_loop_drift
 
     traj = plan.trajectory
     pb = problem.variant(n_splines=plan.n_splines)

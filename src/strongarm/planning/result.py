@@ -11,11 +11,11 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from ..certify.dynamics import open_loop_drift
 from ..certify.verification import (
     Tolerances,
     VerificationReport,
     check_limits,
-    open_loop_drift,
     verify,
     verify_x,
 )
