@@ -5,8 +5,9 @@
 (``strongarm.effort_bound/1``, time-optimal results) and returns a :class:`SavedResult`
 with the same field names as a fresh result (``success``, ``duration``, ``t``, ``q``,
 ``qd``, ``qdd``, ``tau``, ...). :func:`check_document` validates a result document
-field by field, so display code never meets a malformed one: every error names the
-field and the file.
+against its format's schema (:mod:`strongarm.files.schema`) and then what the types cannot
+say, so display code never meets a malformed one: every error names the field and the
+file.
 """
 
 from __future__ import annotations
@@ -24,23 +25,10 @@ from ..model.limits import Limits
 from ..model.spline import SplineTrajectory
 from ..model.task import Task
 from .plans import TRAJECTORY_FORMAT
-from .validate import FLOAT_MAX, check_numbers, json_entry, read_text
+from .schema import PAYLOAD_FORMAT, Baseline, typed
+from .validate import check_numbers, json_entry, read_text
 
 SAMPLE_KEYS = ("t", "q", "qd", "qdd", "tau")
-PAYLOAD_FORMAT = "strongarm.questions.payload/1"
-# Numbers of the result formats (trajectory, time-optimal, effort bound, payload) that
-# must be finite where present; null is allowed where the format has no value (a failed
-# result has no duration; the writer turns inf and NaN into null). A NaN or an infinity
-# is a damaged or hand-made file.
-FINITE_KEYS = ("duration", "energy", "fun", "limit_scale", "payload_kg", "max_duration_s",
-               "wall_time_s", "max_violation", "max_torque_violation_nm",
-               "final_state_error", "boundary_error", "time_optimal_duration",
-               "time_optimal_ratio", "effort_bound", "effort_bound_duration",
-               "effort_bound_ratio", "direct_duration", "paper_duration", "max_defect",
-               "open_loop_error", "nit", "n_intervals", "status")
-PAYLOAD_KEYS = ("max_payload_kg", "static_capacity_kg", "ratio", "resolution",
-                "wall_time_s")
-CURVE_KEYS = ("max_duration_s", "max_payload_kg", "duration_s", "max_duration_x_time_optimal")
 ARC_KINDS = ("upper", "lower", "interior")
 
 
@@ -77,6 +65,8 @@ def read_document(path: str, label: str = "result") -> dict:
 
 
 def _array(data: dict, key: str, where: str, ndim: int) -> np.ndarray:
+    """A sample field as an array (its numbers are the schema's; the rows' lengths and
+    the dimension are checked here)."""
     v = data.get(key)
     if not isinstance(v, list):
         raise InputError(f"{where}: field {key!r} must be a list of numbers"
@@ -95,119 +85,43 @@ def _array(data: dict, key: str, where: str, ndim: int) -> np.ndarray:
     return a
 
 
-def _number(v, where: str, key: str, null: bool = True) -> float | None:
-    """``v`` as a finite number (None if null and allowed)."""
-    if v is None and null:
-        return None
-    if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v):
-        raise InputError(f"{where}: field {key!r} must be a finite number"
-                         + (" or null" if null else "") + f", got {v!r}")
-    return float(v)
-
-
-def _finite(v: int | float) -> bool:
-    """Finite as a float (an integer too large for one is not)."""
-    return abs(v) <= FLOAT_MAX and math.isfinite(v)
-
-
-def _numbers(v, where: str, key: str) -> list[float]:
-    """``v`` as a list of finite numbers (no null)."""
-    if not isinstance(v, list):
-        raise InputError(f"{where}: field {key!r} must be a list of numbers, got "
-                         f"{type(v).__name__}")
-    return [_number(e, where, key, null=False) for e in v]
-
-
-def _rows(v, where: str, key: str, null: bool = True) -> list[list[float]] | None:
-    """``v`` as a list of lists of finite numbers (one per joint), or None if null."""
-    if v is None and null:
-        return None
-    if not isinstance(v, list):
-        raise InputError(f"{where}: field {key!r} must be a list (one list per joint), got "
-                         f"{type(v).__name__}")
-    return [_numbers(r, where, key) for r in v]
-
-
-def _check_numbers(data: dict, where: str) -> None:
-    """Every number of the formats finite where the format says so (see FINITE_KEYS)."""
-    for key in FINITE_KEYS:
-        if key in data:
-            _number(data[key], where, key)
-    dur = data.get("duration")
-    top = dur * (1 + 1e-9) + 1e-12 if isinstance(dur, int | float) and _finite(dur) \
-        else math.inf
-    for key in ("knots", "knot_times"):
-        _rows(data.get(key), where, key)
-    if data.get("x") is not None:
-        _numbers(data["x"], where, "x")
-    switches = data.get("switch_times")
-    if isinstance(switches, list) and not any(isinstance(v, list) for v in switches):
+def _check_baseline(doc: Baseline, data: dict, where: str) -> None:
+    """What a baseline's types cannot say: switching times and arcs within
+    [0, ``duration``], switching times in order, ``mesh_history`` as [N, value] pairs, the
+    nodes of the direct solution and of the candidates as arrays."""
+    dur = doc.duration
+    top = dur * (1 + 1e-9) + 1e-12 if dur is not None else math.inf
+    switches = getattr(doc, "switch_times", None)
+    if switches and not any(isinstance(v, list) for v in switches):
         switches = [switches]  # one sequence for all joints (older stand-ins)
-    for times in _rows(switches, where, "switch_times") or []:
+    for times in switches or []:
+        times = times if isinstance(times, list) else [times]
         if np.any(np.diff(times) < 0) or any(not 0 <= t <= top for t in times):
             raise InputError(f"{where}: field 'switch_times' must hold, per joint, times "
-                             f"from 0 to 'duration' ({dur} s) in increasing order")
-    arcs = data.get("arcs")
-    if arcs is not None:
-        ok = isinstance(arcs, list) and all(isinstance(j, list) for j in arcs)
-        for joint in arcs if ok else []:
-            for arc in joint:
-                ok = ok and isinstance(arc, list) and len(arc) == 3 and arc[2] in ARC_KINDS
-                if ok:
-                    a, b = (_number(e, where, "arcs", null=False) for e in arc[:2])
-                    ok = 0 <= a <= b <= top
-        if not ok:
+                             f"from 0 to 'duration' ({data.get('duration')} s) in "
+                             "increasing order")
+    for joint in getattr(doc, "arcs", None) or []:
+        if any(not 0 <= a <= b <= top for a, b, _ in joint):
             raise InputError(f"{where}: field 'arcs' must hold, per joint, [start, end, kind] "
                              f"with 0 <= start <= end <= duration (s) and kind one of "
                              f"{', '.join(ARC_KINDS)}")
-    mesh = data.get("mesh_history")
-    if mesh is not None:
-        for row in _rows(mesh, where, "mesh_history"):
-            if len(row) != 2:
-                raise InputError(f"{where}: field 'mesh_history' must hold [N, value] pairs")
-    for key in ("direct",):
-        if data.get(key) is not None:
-            _check_nodes(data[key], where, key)
-    cands = data.get("candidates")
-    if cands is not None:
-        if not isinstance(cands, list):
-            raise InputError(f"{where}: field 'candidates' must be a list")
-        for k, c in enumerate(cands):
-            _check_nodes(c, where, f"candidates[{k}]")
-            _number(c.get("limit_scale"), where, f"candidates[{k}].limit_scale", null=False)
-
-
-def _check_nodes(d, where: str, key: str) -> None:
-    """A direct solution's nodes: ``t`` (s), ``q`` (rad), ``qd`` (rad/s), ``duration``."""
-    if not isinstance(d, dict):
-        raise InputError(f"{where}: field {key!r} must be an object")
-    if d.get("duration") is not None:
-        _number(d["duration"], where, f"{key}.duration", null=False)
-    for sub in ("t", "q", "qd"):
-        if sub in d:
-            _array(d, sub, f"{where}, field {key!r}", 1 if sub == "t" else 2)
-
-
-def _check_payload(data: dict, where: str) -> None:
-    """The numbers of a payload answer (``strongarm payload --out``)."""
-    for key in PAYLOAD_KEYS:
-        if key in data:
-            _number(data[key], where, key)
-    curve = data.get("curve")
-    if curve is not None:
-        if not isinstance(curve, list) or not all(isinstance(r, dict) for r in curve):
-            raise InputError(f"{where}: field 'curve' must be a list of objects")
-        for k, row in enumerate(curve):
-            for key in CURVE_KEYS:
-                if key in row:
-                    _number(row[key], where, f"curve[{k}].{key}")
+    if any(len(row) != 2 for row in doc.mesh_history):
+        raise InputError(f"{where}: field 'mesh_history' must hold [N, value] pairs")
+    nodes = [] if getattr(doc, "direct", None) is None else [("direct", data["direct"])]
+    nodes += [(f"candidates[{k}]", c) for k, c in enumerate(
+        data["candidates"] if getattr(doc, "candidates", None) else [])]
+    for key, d in nodes:
+        for sub in ("t", "q", "qd"):
+            if sub in d:
+                _array(d, sub, f"{where}, field {key!r}", 1 if sub == "t" else 2)
 
 
 def check_document(data: dict, where: str = "result", need_samples: bool = True,
                    all_finite: bool = False) -> dict:
-    """Check a result document's fields (see the README, "JSON result"); returns the
-    sample arrays ``{t, q, qd, qdd, tau}`` (those present; ``t`` and ``q`` required when
-    ``need_samples``). A payload answer's own numbers are checked, then its trajectory.
+    """Check a result document against its format's schema
+    (:mod:`strongarm.files.schema`), then what the types cannot say; returns the sample
+    arrays ``{t, q, qd, qdd, tau}`` (those present; ``t`` and ``q`` required when
+    ``need_samples``). A payload answer's own fields are checked, then its trajectory.
 
     Parameters
     ----------
@@ -237,8 +151,8 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True,
     """
     if not isinstance(data, dict):
         raise InputError(f"{where}: must be a JSON object (a strongarm result)")
-    if data.get("format") == PAYLOAD_FORMAT:
-        _check_payload(data, where)
+    if data.get("format") == PAYLOAD_FORMAT:  # its own fields, then its plan's
+        typed(data | {"trajectory": None}, where)
         if not isinstance(data.get("trajectory"), dict):
             raise InputError(f"{where}: the payload result has no trajectory (no payload was "
                              "found)")
@@ -247,8 +161,7 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True,
         if all_finite:
             check_numbers(data, where, json_entry, max_nodes=None)
         return out
-    if "success" in data and not isinstance(data["success"], bool):
-        raise InputError(f"{where}: field 'success' must be true or false")
+    doc = typed(data, where)
     out = {}
     t = _array(data, "t", where, 1) if ("t" in data or need_samples) else None
     if t is not None:
@@ -260,9 +173,9 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True,
             if t[0] != 0.0 or np.any(np.diff(t) <= 0):
                 raise InputError(f"{where}: field 't' must start at 0 s and increase "
                                  "strictly")
-            dur = data.get("duration")
+            dur = getattr(doc, "duration", None)
             if dur is not None:
-                if not isinstance(dur, int | float) or not _finite(dur) or dur <= 0:
+                if dur <= 0:
                     raise InputError(f"{where}: field 'duration' must be a time > 0 s, got "
                                      f"{dur!r}")
                 if abs(t[-1] - dur) > 1e-9 * max(1.0, dur):
@@ -282,19 +195,16 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True,
                 raise InputError(f"{where}: field {key!r} has {a.shape[1]} columns, the "
                                  f"others {dof}")
         out[key] = a
-    for key in ("limits", "robot", "task"):
-        v = data.get(key)
-        if v is not None and not isinstance(v, dict):
-            raise InputError(f"{where}: field {key!r} must be an object, got "
-                             f"{type(v).__name__}")
-    links = (data.get("robot") or {}).get("links")
+    robot = data.get("robot")  # an object, but the tracking document's names the robot
+    links = robot.get("links") if isinstance(robot, dict) else None
     if links is not None and not (isinstance(links, list) and all(
             isinstance(k, dict) and all(isinstance(k.get(f, 0.0), int | float)
                                         and not isinstance(k.get(f, 0.0), bool)
                                         for f in ("length", "mass")) for k in links)):
         raise InputError(f"{where}: field 'robot.links' must be a list of objects with "
                          f"numeric 'length' (m) and 'mass' (kg)")
-    _check_numbers(data, where)
+    if isinstance(doc, Baseline):
+        _check_baseline(doc, data, where)
     _check_dimensions(data, where, dof)
     if all_finite:  # after the checks above, which name their fields in their own terms
         check_numbers(data, where, json_entry, max_nodes=None)
