@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 
 from .. import defaults
-from .solve import robustness_lines, scene_lines
+from .summary import robustness_lines, scene_lines
 
 
 def register(sub) -> None:

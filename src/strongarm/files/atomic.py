@@ -26,6 +26,21 @@ def _clean(obj):
     return obj
 
 
+def json_values(obj):
+    """``obj`` with the values JSON holds: numpy arrays and scalars as lists and numbers,
+    tuples as lists, inf and NaN as None (what :func:`write_json` writes).
+
+    Parameters
+    ----------
+    obj : dict, list or value
+
+    Returns
+    -------
+    dict, list or value
+    """
+    return _clean(obj)
+
+
 def check_name(path: str, label: str, extra: int = 0) -> None:
     """Refuse an output name the file system would not take (``InputError`` naming
     ``label``), before any work: a file name longer than the directory's ``NAME_MAX``

@@ -159,7 +159,7 @@ class SceneDoc(Part):
     allow: list[list[str]] = []
     obstacles: list[Object] = []
     payload_shape: Object | None = None
-    self_collision: bool = True
+    self_collision: bool | None = None
     width_m: float | None = None
     widths_m: dict[str, float] = {}
     geometry: SceneGeometry | None = None
@@ -357,9 +357,7 @@ class Lifted(Part):
     moveit: Object | UnsetType = UNSET
 
 
-class PayloadDocument(Lifted, kw_only=True):
-    """``strongarm.questions.payload/1``: the heaviest certified payload (kg), its probes,
-    its plan (``trajectory``) and, with ``--durations``, the trade-off ``curve``."""
+class _PayloadAnswer(Part):
 
     format: str = PAYLOAD_FORMAT
     units: dict[str, str] = {}
@@ -379,9 +377,27 @@ class PayloadDocument(Lifted, kw_only=True):
     curve_time_optimal_note: str | UnsetType = UNSET
 
 
-class PayloadIntervalDocument(Lifted, kw_only=True):
-    """``strongarm.questions.payload_interval/1``: the widest payload interval (kg) one
-    plan is certified for, around ``nominal_kg``."""
+def _joined(name: str, doc: str, *parts: type[Struct]) -> type[Struct]:
+    """A struct with the fields of ``parts`` in their order (msgspec structs inherit from
+    one base only): a question's own fields, then its plan's lifted ones."""
+    fields = []
+    for part in parts:
+        for f in msgspec.structs.fields(part):
+            default = (f.default if f.default is not msgspec.NODEFAULT
+                       else msgspec.field(default_factory=f.default_factory))
+            fields.append((f.name, f.type, default))
+    return msgspec.defstruct(name, fields, bases=(Part,), kw_only=True, module=__name__,
+                             namespace={"__doc__": doc})
+
+
+PayloadDocument = _joined(
+    "PayloadDocument", """``strongarm.questions.payload/1``: the heaviest certified payload
+    (kg), its probes, its plan (``trajectory``) and, with ``--durations``, the trade-off
+    ``curve``; then its plan's scene and tracking check (:class:`Lifted`).""",
+    _PayloadAnswer, Lifted)
+
+
+class _PayloadInterval(Part):
 
     format: str = INTERVAL_FORMAT
     units: dict[str, str] = {}
@@ -394,6 +410,12 @@ class PayloadIntervalDocument(Lifted, kw_only=True):
     probes: list[Object] = []
     wall_time_s: Finite | None = None
     trajectory: TrajectoryDocument | None = None
+
+
+PayloadIntervalDocument = _joined(
+    "PayloadIntervalDocument", """``strongarm.questions.payload_interval/1``: the widest
+    payload interval (kg) one plan is certified for, around ``nominal_kg``; then its plan's
+    scene and tracking check (:class:`Lifted`).""", _PayloadInterval, Lifted)
 
 
 Arc = tuple[Finite, Finite, Literal["upper", "lower", "interior"]]

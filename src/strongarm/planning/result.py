@@ -11,6 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from ..files.schema import Starts, TrajectoryDocument, to_builtins
 from ..nlp.problem import TrajectoryProblem
 from .document import ROBUSTNESS_UNITS, input_fields, robustness_fields, scene_fields
 from .start import StartOutcome
@@ -227,80 +228,95 @@ class TrajectoryResult(OptimizeResult):
         return cached
 
     def to_dict(self, samples: int = 201) -> dict:
-        """JSON-ready result (see README, "JSON result").
+        """JSON-ready result (see README, "JSON result"): the
+        :class:`~strongarm.files.schema.TrajectoryDocument` of :meth:`document`.
 
         Parameters
         ----------
         samples : int
             Number of samples of the trajectory (``t``, ``q``, ...).
         """
+        return to_builtins(self.document(samples))
+
+    def document(self, samples: int = 201) -> TrajectoryDocument:
+        """The result as its typed document (format ``strongarm.trajectory/1``).
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory (``t``, ``q``, ...).
+
+        Returns
+        -------
+        TrajectoryDocument
+            The parts made elsewhere (the certificate, the start outcomes, the walk, ...)
+            are kept as their JSON-ready dicts; :func:`strongarm.files.schema.typed` of
+            :meth:`to_dict` types them too.
+        """
         pb: TrajectoryProblem = self.problem
+        units = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
+                 "duration": "s", "energy": "N^2*m^2*s", "knots": "rad",
+                 "final_state_error": "rad, rad/s (open-loop drift, information)",
+                 "simulation_defect_rate": "(rad, rad/s) per s of window"}
         d: dict = {
-            "format": "strongarm.trajectory/1",
-            "units": {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
-                      "duration": "s", "energy": "N^2*m^2*s", "knots": "rad",
-                      "final_state_error": "rad, rad/s (open-loop drift, information)",
-                      "simulation_defect_rate": "(rad, rad/s) per s of window"},
-            "success": bool(self.success), "status": int(self.status),
+            "units": units, "success": bool(self.success), "status": int(self.status),
             "message": str(self.message),
             "robot": (pb.robot if self.x is None else pb.robot_at(self.x)).describe(),
             "task": (pb.task if self.x is None else pb.task_at(self.x)).to_dict(),
             "limits": pb.limits.to_dict(), "objective": pb.options.objective,
             "n_splines": pb.n_splines, "n_points": pb.options.n_points,
             "solver": self.get("solver", "ipopt"),
-            "starts": {"tried": len(self.starts),
-                       "converged": sum(s.converged for s in self.starts),
-                       "succeeded": sum(s.feasible for s in self.starts),
-                       "seed": self.get("seed"), "init": self.get("init"),
-                       "winner_family": self.get("seed_family"),
-                       "families": _family_counts(self.starts)},
+            "starts": Starts(tried=len(self.starts),
+                             converged=sum(s.converged for s in self.starts),
+                             succeeded=sum(s.feasible for s in self.starts),
+                             seed=self.get("seed"), init=self.get("init"),
+                             winner_family=self.get("seed_family"),
+                             families=_family_counts(self.starts)),
             "max_duration_s": pb.options.max_duration,
             "wall_time_s": float(self.wall_time_s),
         }
         if pb.effort:
             d["limit_scale"] = (None if self.trajectory is None
                                 else float(pb.limit_scale_of(self.x)))
-            d["units"]["limit_scale"] = "fraction of the given limits"
+            units["limit_scale"] = "fraction of the given limits"
         if pb.payload:
             d["payload_kg"] = None if self.trajectory is None else float(pb.payload_of(self.x))
-            d["units"]["payload_kg"] = "kg"
+            units["payload_kg"] = "kg"
         if self.trajectory is not None:
             traj = self.trajectory
-            smp = self.sample(samples)
-            d |= {"duration": traj.duration,
-                  "energy": float(pb.energy(self.x)),
+            d |= {"duration": traj.duration, "energy": float(pb.energy(self.x)),
                   "knots": [k.tolist() for k in traj.knots],
                   "knot_times": [traj.knot_times(j).tolist() for j in range(traj.dof)],
                   "x": np.asarray(self.x).tolist(), "nit": int(self.nit)}
-            d |= {k: np.asarray(v).tolist() for k, v in smp.items()}
+            d |= {k: np.asarray(v).tolist() for k, v in self.sample(samples).items()}
         else:
             d |= {"duration": None, "knots": None, "t": [], "q": [], "qd": [], "qdd": [],
                   "tau": []}
         ver: VerificationReport | None = self.verification
         d["verification"] = None if ver is None else ver.to_dict()
-        d["max_violation"] = None if ver is None else ver.max_violation
-        d["max_torque_violation_nm"] = None if ver is None else ver.max_torque_violation_nm
-        d["final_state_error"] = None if ver is None else ver.final_state_error
-        d["simulation_defect_rate"] = None if ver is None else ver.simulation_defect_rate
-        d["boundary_error"] = None if ver is None else ver.boundary_error
+        for key in ("max_violation", "max_torque_violation_nm", "final_state_error",
+                    "simulation_defect_rate", "boundary_error"):
+            d[key] = None if ver is None else getattr(ver, key)
         d["start_outcomes"] = [s.to_dict() for s in self.starts]
         if pb.payload_range is not None:
             d["payload_range_kg"] = list(pb.payload_range)
         d |= input_fields(pb)
-        scene = pb.options.scene
-        if scene is not None:
-            d |= scene_fields(pb.robot, scene, d["verification"])
-            d["units"]["clearance_m"] = "m"
+        if pb.options.scene is not None:
+            d |= scene_fields(pb.robot, pb.options.scene, d["verification"])
+            units["clearance_m"] = "m"
         d |= self.robustness_fields()
         if d.get("robustness"):
-            d["units"]["robustness"] = ROBUSTNESS_UNITS
-        for key in ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
-                    "effort_bound_duration", "effort_bound_source", "effort_bound_ratio",
-                    "why", "payload_interval", "walk", "bounds_note", "plan_kind", "anytime",
-                    "ladder"):
-            if key in self:
-                d[key] = self[key]
-        return d
+            units["robustness"] = ROBUSTNESS_UNITS
+        # what the planner, the bounds and the anytime request added to the result
+        d |= {key: self[key] for key in ADDED_FIELDS if key in self}
+        return TrajectoryDocument(**d)
+
+
+# The document's fields that the planner (why, walk, ladder), the bounds (time-optimal and
+# effort bound) and the anytime request (plan_kind, anytime) set on the result
+ADDED_FIELDS = ("time_optimal_duration", "time_optimal_ratio", "effort_bound",
+                "effort_bound_duration", "effort_bound_source", "effort_bound_ratio", "why",
+                "payload_interval", "walk", "bounds_note", "plan_kind", "anytime", "ladder")
 
 
 def _tightest_scale(problem: TrajectoryProblem, x: np.ndarray, report: VerificationReport,

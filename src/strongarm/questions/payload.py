@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..files.schema import Lifted, PayloadDocument, PayloadIntervalDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
@@ -93,21 +94,15 @@ class PayloadResult:
         samples : int
             Number of samples of the trajectory at the answer.
         """
-        return {
-            "format": "strongarm.questions.payload/1",
-            "units": {"mass": "kg", "duration": "s"},
-            "success": self.trajectory is not None and bool(self.trajectory.success),
-            "max_payload_kg": self.max_payload_kg,
-            "static_capacity_kg": self.static_capacity_kg,
-            "ratio": self.ratio,
-            "static_capacity_reason": self.static_reason,
-            "resolution": self.resolution,
-            "message": self.message,
-            "probes": self.probes,
-            "wall_time_s": self.wall_time_s,
-            "trajectory": None if self.trajectory is None
-            else self.trajectory.to_dict(samples),
-        } | _lifted(self.trajectory)
+        return to_builtins(PayloadDocument(
+            units={"mass": "kg", "duration": "s"},
+            success=self.trajectory is not None and bool(self.trajectory.success),
+            max_payload_kg=self.max_payload_kg, static_capacity_kg=self.static_capacity_kg,
+            ratio=self.ratio, static_capacity_reason=self.static_reason,
+            resolution=self.resolution, message=self.message, probes=self.probes,
+            wall_time_s=self.wall_time_s,
+            trajectory=None if self.trajectory is None else self.trajectory.document(samples),
+            **_lifted(self.trajectory)))
 
 
 def _lifted(trajectory) -> dict:
@@ -115,11 +110,8 @@ def _lifted(trajectory) -> dict:
     (where ``strongarm view`` and the summaries read them)."""
     if trajectory is None:
         return {"robustness": None, "robustness_skipped": "no verified plan"}
-    plan = trajectory.to_dict(2)  # the fields below only (cached tracking check)
-    keys = ("scene", "clearance_m", "clearance_pair", "clearance_time_s", "robustness",
-            "robustness_wall_time_s", "robustness_skipped", "robustness_hint",
-            "robustness_interval_kg", "input_notes", "spec", "moveit")
-    return {k: plan[k] for k in keys if k in plan}
+    plan = trajectory.document(2)  # the fields below only (cached tracking check)
+    return {k: getattr(plan, k) for k in Lifted.__struct_fields__}
 
 
 METHODS = ("nlp", "bisect", "path")
@@ -454,17 +446,15 @@ class PayloadIntervalResult:
         samples : int
             Number of samples of the trajectory.
         """
-        return {
-            "format": "strongarm.questions.payload_interval/1",
-            "units": {"mass": "kg", "duration": "s"},
-            "success": self.trajectory is not None and bool(self.trajectory.success),
-            "nominal_kg": self.nominal_kg, "half_width_kg": self.half_width_kg,
-            "interval_kg": None if self.interval_kg is None else list(self.interval_kg),
-            "resolution_kg": self.resolution * self.nominal_kg, "message": self.message,
-            "probes": self.probes, "wall_time_s": self.wall_time_s,
-            "trajectory": None if self.trajectory is None
-            else self.trajectory.to_dict(samples),
-        } | _lifted(self.trajectory)
+        return to_builtins(PayloadIntervalDocument(
+            units={"mass": "kg", "duration": "s"},
+            success=self.trajectory is not None and bool(self.trajectory.success),
+            nominal_kg=self.nominal_kg, half_width_kg=self.half_width_kg,
+            interval_kg=None if self.interval_kg is None else list(self.interval_kg),
+            resolution_kg=self.resolution * self.nominal_kg, message=self.message,
+            probes=self.probes, wall_time_s=self.wall_time_s,
+            trajectory=None if self.trajectory is None else self.trajectory.document(samples),
+            **_lifted(self.trajectory)))
 
 
 def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal: float, *,
