@@ -116,6 +116,45 @@ def _check_baseline(doc: Baseline, data: dict, where: str) -> None:
                 _array(d, sub, f"{where}, field {key!r}", 1 if sub == "t" else 2)
 
 
+def _samples(data: dict, doc, where: str, need_samples: bool) -> tuple[dict, int | None]:
+    """The sample arrays of a typed document and its joint count: ``t`` from 0 to
+    ``duration``, strictly increasing, one row per time and one column per joint."""
+    out = {}
+    t = _array(data, "t", where, 1) if ("t" in data or need_samples) else None
+    if t is not None:
+        out["t"] = t
+        if need_samples and t.size < 2:
+            raise InputError(f"{where}: result has no trajectory samples (t is empty: the "
+                             "solve found no trajectory)")
+        if t.size >= 2:
+            if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+                raise InputError(f"{where}: field 't' must start at 0 s and increase "
+                                 "strictly")
+            dur = getattr(doc, "duration", None)
+            if dur is not None:
+                if dur <= 0:
+                    raise InputError(f"{where}: field 'duration' must be a time > 0 s, got "
+                                     f"{dur!r}")
+                if abs(t[-1] - dur) > 1e-9 * max(1.0, dur):
+                    raise InputError(f"{where}: field 't' must end at 'duration' "
+                                     f"({dur} s), ends at {t[-1]} s")
+    dof = None
+    for key in SAMPLE_KEYS[1:]:
+        if key not in data and not (need_samples and key == "q"):
+            continue
+        a = _array(data, key, where, 2)
+        if t is not None and t.size and a.shape[0] != t.size:
+            raise InputError(f"{where}: field {key!r} needs one row per time ({t.size}), has "
+                             f"{a.shape[0]}")
+        if a.size:
+            dof = a.shape[1] if dof is None else dof
+            if a.shape[1] != dof:
+                raise InputError(f"{where}: field {key!r} has {a.shape[1]} columns, the "
+                                 f"others {dof}")
+        out[key] = a
+    return out, dof
+
+
 def check_document(data: dict, where: str = "result", need_samples: bool = True,
                    all_finite: bool = False) -> dict:
     """Check a result document against its format's schema
@@ -162,39 +201,7 @@ def check_document(data: dict, where: str = "result", need_samples: bool = True,
             check_numbers(data, where, json_entry, max_nodes=None)
         return out
     doc = typed(data, where)
-    out = {}
-    t = _array(data, "t", where, 1) if ("t" in data or need_samples) else None
-    if t is not None:
-        out["t"] = t
-        if need_samples and t.size < 2:
-            raise InputError(f"{where}: result has no trajectory samples (t is empty: the "
-                             "solve found no trajectory)")
-        if t.size >= 2:
-            if t[0] != 0.0 or np.any(np.diff(t) <= 0):
-                raise InputError(f"{where}: field 't' must start at 0 s and increase "
-                                 "strictly")
-            dur = getattr(doc, "duration", None)
-            if dur is not None:
-                if dur <= 0:
-                    raise InputError(f"{where}: field 'duration' must be a time > 0 s, got "
-                                     f"{dur!r}")
-                if abs(t[-1] - dur) > 1e-9 * max(1.0, dur):
-                    raise InputError(f"{where}: field 't' must end at 'duration' "
-                                     f"({dur} s), ends at {t[-1]} s")
-    dof = None
-    for key in SAMPLE_KEYS[1:]:
-        if key not in data and not (need_samples and key == "q"):
-            continue
-        a = _array(data, key, where, 2)
-        if t is not None and t.size and a.shape[0] != t.size:
-            raise InputError(f"{where}: field {key!r} needs one row per time ({t.size}), has "
-                             f"{a.shape[0]}")
-        if a.size:
-            dof = a.shape[1] if dof is None else dof
-            if a.shape[1] != dof:
-                raise InputError(f"{where}: field {key!r} has {a.shape[1]} columns, the "
-                                 f"others {dof}")
-        out[key] = a
+    out, dof = _samples(data, doc, where, need_samples)
     robot = data.get("robot")  # an object, but the tracking document's names the robot
     links = robot.get("links") if isinstance(robot, dict) else None
     if links is not None and not (isinstance(links, list) and all(
