@@ -31,6 +31,8 @@ KINDS = {  # file -> the struct its format is read as
     "trajectory_effort.json": schema.TrajectoryDocument,
     "trajectory_payload_range.json": schema.TrajectoryDocument,
     "trajectory_failed.json": schema.TrajectoryDocument,
+    "trajectory_anytime.json": schema.TrajectoryDocument,
+    "trajectory_pose.json": schema.TrajectoryDocument,
     "payload.json": schema.PayloadDocument, "payload_curve.json": schema.PayloadDocument,
     "payload_interval.json": schema.PayloadIntervalDocument,
     "time_optimal.json": schema.TimeOptimalDocument,
@@ -85,6 +87,10 @@ def test_the_typed_document_has_the_parts_typed():
     assert failed.energy is schema.UNSET  # absent from the file, not null
     interval = schema.typed(_load("trajectory_payload_range.json")).payload_interval
     assert interval.ends["lower"].verification.passed
+    anytime = schema.typed(_load("trajectory_anytime.json"))
+    assert anytime.plan_kind == "path-timed" and anytime.anytime.paths[0].certified
+    geometry = schema.typed(_load("trajectory_pose.json")).verification.geometry
+    assert geometry.lines["approach"].distance_bound_m < geometry.lines["approach"].tolerance_m
     curve = schema.typed(_load("payload_curve.json"))
     assert [p.max_duration_s for p in curve.curve] == [1.0, 1.5]
     assert isinstance(curve.trajectory, schema.TrajectoryDocument)

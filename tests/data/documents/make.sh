@@ -24,3 +24,9 @@ $S solve --task T1 --splines 4 --limits 15% 15% --seed 0 --jobs 1 --no-progress 
     --samples 21 --time-limit 20 --out $D/trajectory_failed.json || true  # exit 1: no plan
 $S solve examples/planar3.toml --sphere 0.3,0.3,0,0.05 --seed 0 --jobs 1 --no-progress \
     --starts 2 --samples 21 --time-limit 20 --out $D/trajectory_urdf_scene.json
+$S solve examples/panda_mbm_box.toml --time-limit 10 --seed 0 --jobs 1 --no-progress \
+    --samples 21 --out $D/trajectory_anytime.json
+$S solve examples/panda_hand_pose.toml --starts 2 --seed 0 --jobs 1 --no-progress \
+    --samples 21 --out $D/trajectory_pose.json
+# the summaries of the fixtures, as the command line printed them
+python $D/summaries.py > $D/summaries.txt

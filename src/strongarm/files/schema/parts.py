@@ -59,10 +59,13 @@ class GeometricLine(Part):
     """A tool line certified between samples (m, rad, s)."""
 
     interval_s: list[float] | None = None
+    max_distance_m: float | None = None
     distance_bound_m: float | None = None
+    max_angle_rad: float | None = None
     angle_bound_rad: float | None = None
     tolerance_m: float | None = None
     angle_tolerance_rad: float | None = None
+    samples: int | None = None
 
 
 class Via(Part):
@@ -73,9 +76,11 @@ class Via(Part):
 class Geometry(Part):
     """Poses, lines and via points as forward kinematics found them."""
 
+    passed: bool | None = None
     pose_errors: dict[str, list[float]] = {}
     lines: dict[str, GeometricLine] = {}
     vias: list[Via] = []
+    reasons: list[str] = []
 
 
 class Verification(Part):
