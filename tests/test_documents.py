@@ -120,7 +120,11 @@ def test_the_typed_document_has_the_parts_typed():
     ("effort_bound.json", lambda d: d["candidates"][0].update(limit_scale=None),
      r"field 'candidates\[0\].limit_scale' must be a finite number, got null"),
     ("time_optimal.json", lambda d: d["arcs"][0][0].__setitem__(2, "sideways"),
-     r"field 'arcs' invalid enum value 'sideways'"),
+     r"field 'arcs' holds the invalid value 'sideways'"),
+    ("time_optimal.json", lambda d: d["arcs"][0][0].pop(),
+     r"field 'arcs' must be a list of length 3, got \[0.0, "),
+    ("effort_bound.json", lambda d: d["candidates"][1].pop("limit_scale"),
+     r"field 'candidates\[1\].limit_scale' is missing"),
     ("tracking.json", lambda d: d.update(kp="stiff"),
      r"field 'kp' must be a list, got str"),
 ])

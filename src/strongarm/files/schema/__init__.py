@@ -120,14 +120,23 @@ def _field(path: str) -> str:
 
 def _words(what: str, value) -> str:
     """msgspec's ``Expected `float | null`, got `str``` in the reader's words."""
-    m = re.match(r"Expected `(.*?)`(?:, got `(.*)`| (>=|<=) .*)?$", what)
+    m = re.match(r"Expected `(.*?)`(.*)$", what)
     if m is None:
+        enum = re.match(r"Invalid enum value (.*)$", what)
+        if enum:
+            return f"holds the invalid value {enum.group(1)}"
+        if what == "Number out of range":
+            return f"must be a finite number, got {value!r}"
         return what[:1].lower() + what[1:]
-    expected, got = m.group(1), m.group(2)
+    expected, rest = m.groups()
+    got = re.match(r", got `(.*)`$", rest)
+    got = got.group(1) if got else repr(value)
     null = " or null" if "null" in expected else ""
-    if m.group(3) or expected.startswith(("float", "int")):
+    if expected.startswith(("float", "int")):
         kind = "an integer" if expected.startswith("int") else "a finite number"
-        return f"must be {kind}{null}, got {got if got else repr(value)}"
+        return f"must be {kind}{null}, got {got}"
+    if rest.startswith(" of length"):  # a fixed-length entry: [start, end, kind]
+        return f"must be a list{rest.split(',')[0]}, got {value!r}"
     kinds = {"bool": "true or false", "str": "a string", "array": "a list",
              "object": "an object"}
     said = " or ".join(kinds.get(k.strip(), f"{k.strip()}") for k in expected.split("|")
@@ -175,6 +184,10 @@ def typed(data: dict, where: str = "result", schema: type[Struct] | None = None)
         if m is None:
             raise InputError(f"{where}: {err}") from None
         what, path = m.groups()
+        missing = re.match(r"Object missing required field `(.*)`$", what)
+        if missing:  # the one field without a default (a candidate's limit scale)
+            raise InputError(f"{where}: field {path.lstrip('.') + '.' + missing.group(1)!r} "
+                             "is missing") from None
         raise InputError(f"{where}: field {_field(path)!r} "
                          f"{_words(what, _value_at(data, path))}") from None
 
