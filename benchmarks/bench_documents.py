@@ -126,8 +126,7 @@ def main(path: str) -> None:
     data = json.loads(raw)
     print(f"document: {len(data['t'])} samples, {len(raw) / 1e3:.0f} kB")
     print(f"python -c 'import json; json.loads(...)': {timed(lambda: json.loads(raw)):.2f} ms")
-    for name, code in (("pydantic", "from pydantic import BaseModel"),
-                       ("msgspec", "import msgspec, msgspec.json")):
+    for code in ("from pydantic import BaseModel", "import msgspec, msgspec.json"):
         print(f"{code}: {import_ms(code):.1f} ms")
     t = time.perf_counter()
     P = pydantic_model()
