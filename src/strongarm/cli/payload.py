@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import defaults
 from ..files.outputs import check_output, writing
-from .solve import robustness_lines, scene_lines
+from .summary import robustness_lines, scene_lines
 
 
 def register(sub) -> None:

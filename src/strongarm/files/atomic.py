@@ -26,6 +26,21 @@ def _clean(obj):
     return obj
 
 
+def json_values(obj):
+    """``obj`` with the values JSON holds: numpy arrays and scalars as lists and numbers,
+    tuples as lists, inf and NaN as None (what :func:`write_json` writes).
+
+    Parameters
+    ----------
+    obj : dict, list or value
+
+    Returns
+    -------
+    dict, list or value
+    """
+    return _clean(obj)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str, suffix: str | None = None, mode: int = 0o644) -> Iterator[str]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (``mode``),
