@@ -259,6 +259,21 @@ class TrajectoryProblem:
                                      self.knot_s() if self.options.knot_points else [])
         self._build()
 
+    @classmethod
+    def from_request(cls, request, **options) -> TrajectoryProblem:
+        """The NLP of a :class:`~strongarm.model.request.Request`: its robot, task, limits,
+        splines, points, objective, horizon, weights, scene and payload interval, with
+        ``options`` (:class:`ProblemOptions` fields) in their place; it carries the
+        request's ``inputs``."""
+        fields = {"n_points": request.n_points, "objective": request.objective,
+                  "time_weight": request.time_weight, "energy_weight": request.energy_weight,
+                  "max_duration": request.horizon, "payload_range": request.payload_range,
+                  "scene": request.scene} | options
+        problem = cls(request.robot, request.task, request.limits, request.n_splines,
+                      ProblemOptions(**fields))
+        problem.inputs = dict(request.inputs or {})
+        return problem
+
     def variant(self, n_splines: int | Sequence[int] | None = None, limits: Limits | None = None,
                 **options) -> TrajectoryProblem:
         """The same problem with other spline counts, limits or options (``objective=``,
