@@ -9,7 +9,8 @@ After Gallant & Gosselin, *Parametric trajectory optimisation for increased payl
     robot = sa.PlanarRR()
     task = sa.Task(start_position=[-2.09, 0.0], end_position=[1.01, 0.26])
     limits = sa.Limits.percent_of_static(robot, [50, 75])
-    result = sa.solve(robot, task, limits, n_splines=6, starts=20, seed=0)
+    request = sa.Request(robot, task, limits, n_splines=6)   # also scene=, payload=
+    result = sa.solve(request, starts=20, seed=0)
     result.success, result.duration, result.t, result.q, result.tau
     fig = sa.plot(result)
     result.save("t1.json")
@@ -50,6 +51,7 @@ _API: dict[str, tuple[str, str]] = {
     "pose_task": ("model.posetask", "pose_task"),
     "paper_task": ("model.task", "get_task"),
     "Limits": ("model.limits", "Limits"),
+    "Request": ("model.request", "Request"),
     # the world around the arm
     "Scene": ("model.scene.scene", "Scene"),
     "Box": ("model.scene.scene", "Box"),
@@ -126,6 +128,7 @@ __all__ = [
     "PlanarLink",
     "PlanarRR",
     "Pose",
+    "Request",
     "ProblemOptions",
     "RobotModel",
     "SavedResult",
@@ -188,6 +191,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.limits import Limits
     from .model.pose import Line, Pose, Via
     from .model.posetask import pose_task
+    from .model.request import Request
     from .model.robots.base import RobotModel
     from .model.robots.planar import Payload, PlanarArm, PlanarLink, PlanarRR
     from .model.robots.urdf import URDFRobot, example_robot

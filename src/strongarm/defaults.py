@@ -18,6 +18,7 @@ SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
 SCENE_TIME_LIMIT = 10.0
 IMPROVE = False
 SEED = 0
+JOBS = None  # worker processes: None, the cores this process may use
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)
 SOLVER = "sqp"
 OBJECTIVE = "time"
@@ -30,6 +31,19 @@ SAMPLES = 201  # samples of a trajectory in its JSON form
 # STARTS random starts or more also gets for its seeds (strongarm.planning.budget)
 TIME_OPTIMAL_GUESSES = 64  # 8 miss the best minima of T2 and T4
 BOUND_GUESSES = 32  # the minimum-effort bound's
+INTERVALS = 100  # grid of the baselines' direct transcription (strongarm bangbang --intervals)
+
+# the payload questions (strongarm payload; strongarm.questions.payload)
+PAYLOAD_STARTS = 16  # random starts (nlp: of the unloaded problem and the payload NLP)
+PAYLOAD_METHOD = None  # None: "path" for a URDF arm in a scene, else "nlp"
+RESOLUTION = 0.01  # relative resolution of a bisection (1 %)
+MAX_MASS = 100.0  # kg, the search cap
+
+# collision-free paths (strongarm.planning.path)
+PATH_TIME_LIMIT = 10.0  # s the planner may search (simplification and repairs: their own)
+PATH_RESOLUTION = 0.05  # rad (L2 over the joints) between the postures checked on a motion
+PATH_PADDING = 0.005  # m of extra clearance asked of checked postures away from the ends
+PATH_PLANNER = "RRT-Connect"
 
 # What a reader refuses before any work (issue 36; strongarm.files.validate applies them),
 # so that no input file can hang the machine or exhaust its memory:

@@ -153,6 +153,7 @@ def time_optimal(robot, task, limits, intervals: int = 100,
     kept apart from the refined baselines, and a refined entry serves it too.
     ``scene``: a planar arm's scene, kept clear by the margin (part of the key).
     """
+    from ..model.request import Request
     from .timeoptimal import solve_time_optimal
 
     settings = {"intervals": int(intervals), "seed": int(seed)} | scene_key(scene)
@@ -162,9 +163,9 @@ def time_optimal(robot, task, limits, intervals: int = 100,
             hit = load(robot, task, limits, verified=False, guesses=guesses, **kind)
             if hit is not None and len(hit.get("t", [])) >= samples:
                 return hit
-    res = solve_time_optimal(robot, task, limits, n_intervals=intervals, guesses=guesses,
-                             seed=seed, jobs=jobs, progress=progress, refine_mesh=refine,
-                             bangbang=refine, scene=scene)
+    res = solve_time_optimal(Request(robot, task, limits, scene=scene), n_intervals=intervals,
+                             guesses=guesses, seed=seed, jobs=jobs, progress=progress,
+                             refine_mesh=refine, bangbang=refine)
     data = res.to_dict(samples)
     store(robot, task, limits, data, **kinds[-1])
     return data
@@ -306,6 +307,7 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
     margin (part of the key). Processes that need the same missing bound at the same
     time compute it once: the others wait for it (a lock file beside the entry).
     """
+    from ..model.request import Request
     from .effortbound import solve_effort_bound
 
     m, unit = unit_limits(limits)
@@ -320,9 +322,10 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
             hit = _cached_unit_bound(robot, task, unit, guesses, samples, settings)
             if hit is not None:
                 return _relative(hit, limits, m)
-        res = solve_effort_bound(robot, task, unit, max_duration=max_duration,
+        res = solve_effort_bound(Request(robot, task, unit, scene=scene,
+                                         max_duration=max_duration),
                                  n_intervals=intervals, guesses=guesses, seed=seed,
-                                 jobs=jobs, progress=progress, scene=scene)
+                                 jobs=jobs, progress=progress)
         data = res.to_dict(samples)
         store(robot, task, unit, data, "effort", **settings)
     return _relative(data, limits, m)

@@ -36,7 +36,6 @@ from .. import defaults
 from .._interrupt import interruptible
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
-from ..model.task import Task
 from ..progress import reporter
 from .transcription import (
     MIN_DURATION,
@@ -49,6 +48,15 @@ from .transcription import (
 )
 
 DEFAULT_HORIZON = defaults.EFFORT_HORIZON  # s: the effort objective's default max_duration
+
+
+def effort_horizon(request) -> float:
+    """The horizon of the effort questions (s): the request's ``max_duration``, else
+    :func:`~strongarm.model.request.default_horizon` of the effort objective."""
+    from ..model.request import default_horizon
+
+    return default_horizon("effort") if request.max_duration is None \
+        else request.max_duration
 CLEARANCE_CHECK_SAMPLES = 4001  # times at which a scene's clearance of the motion is checked
 CANDIDATES = 3  # distinct local minima kept as seeds for the spline NLP
 # Guesses swing back and forth up to this many times: the least effort often pumps
@@ -174,26 +182,24 @@ def exact_scale(torques: np.ndarray, limits: Limits) -> float:
 
 
 @interruptible
-def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
-                       max_duration: float = DEFAULT_HORIZON, n_intervals: int = 100,
-                       guesses: int = 32, seed: int = 0, refine_mesh: bool = False,
-                       rel_tol: float = 1e-3, max_intervals: int = 400,
-                       jobs: int | None = None, compile: bool = True,
-                       ipopt_options: Mapping | None = None,
+def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
+                       guesses: int = defaults.BOUND_GUESSES, seed: int = defaults.SEED,
+                       refine_mesh: bool = False, rel_tol: float = 1e-3,
+                       max_intervals: int = 400, jobs: int | None = defaults.JOBS,
+                       compile: bool = True, ipopt_options: Mapping | None = None,
                        trajectories: Sequence = (),
                        progress: bool | Callable[[str], None] | None = None,
-                       scene=None) -> EffortBoundResult:
+                       ) -> EffortBoundResult:
     """The least limit scale at which some torque history performs the task in time.
 
     Parameters
     ----------
-    robot : RobotModel
-    task : Task
-        Start and end positions (rad) and velocities (rad/s).
-    limits : Limits
-        Its constant torque limits (N*m) are the ones scaled; other limits are ignored.
-    max_duration : float
-        Horizon (s): T is free in (0, max_duration].
+    request : Request
+        The arm; the task (start and end positions, rad, and velocities, rad/s); the
+        limits, whose constant torque limits (N*m) are the ones scaled (other limits are
+        ignored); the horizon: T is free in (0, ``request.max_duration``], by default
+        :data:`~strongarm.defaults.EFFORT_HORIZON` s whatever the request's objective;
+        and the scene (below).
     n_intervals : int
         Grid of the guesses (piecewise-constant torques); refined by doubling.
     guesses : int
@@ -222,7 +228,7 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
         bound is then at most about their scale.
     progress : callable, optional
         Called with a short text after every solver stage.
-    scene : Scene, optional
+    request.scene
         A planar arm's scene: every checked pair keeps its margin (rows at the nodes,
         raised where the motion dips between them), checked on the interval-by-interval
         simulation at :data:`CLEARANCE_CHECK_SAMPLES` times. A URDF arm's scene is
@@ -233,8 +239,8 @@ def solve_effort_bound(robot: RobotModel, task: Task, limits: Limits, *,
     EffortBoundResult
     """
     t_start = time.perf_counter()
-    task.check_robot(robot)
-    limits.check_robot(robot)
+    robot, task, limits, scene = request.robot, request.task, request.limits, request.scene
+    max_duration = effort_horizon(request)
     if not (np.isfinite(max_duration) and max_duration > 2 * MIN_DURATION):
         raise ValueError(f"max_duration must be finite and > {2 * MIN_DURATION} s, got "
                          f"{max_duration}")

@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .. import defaults
 from .._interrupt import interruptible, watching
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
@@ -451,30 +452,27 @@ def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
 
 # ============================================================================ main
 @interruptible
-def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
-                       n_intervals: int = 100, guesses: int = 8, seed: int = 0,
+def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
+                       guesses: int = defaults.TIME_OPTIMAL_GUESSES, seed: int = defaults.SEED,
                        refine_mesh: bool = True, rel_tol: float = 1e-3,
                        max_intervals: int = 800, substeps: int | None = None,
                        switch_tol: float = 1e-3, bangbang: bool = True,
                        bangbang_steps: int = 1000,
-                       ipopt_options: Mapping | None = None, jobs: int | None = None,
+                       ipopt_options: Mapping | None = None, jobs: int | None = defaults.JOBS,
                        compile: bool = True,
                        progress: bool | Callable[[str], None] | None = None,
-                       scene=None) -> TimeOptimalResult:
+                       ) -> TimeOptimalResult:
     """Minimum-time trajectory under constant torque limits (the paper's Bang-bang baseline).
 
     Parameters
     ----------
-    robot : RobotModel
-        The arm; its CasADi forward dynamics are used by the optimiser and its
+    request : Request
+        The arm (its CasADi forward dynamics are used by the optimiser and its
         :meth:`~strongarm.model.robots.base.RobotModel.forward_dynamics_reference` for the
-        verification.
-    task : Task
-        Start and end positions (rad) and velocities (rad/s). Prescribed accelerations
-        are not imposed (Bang-bang torques fix them); the message says so.
-    limits : Limits
-        Only the constant torque limits ``torque_lower``/``torque_upper`` (N*m) apply;
-        other limits are ignored and the message says so.
+        verification), the task (start and end positions, rad, and velocities, rad/s;
+        prescribed accelerations are not imposed, Bang-bang torques fix them, and the
+        message says so), the limits (only the constant torque limits, N*m, apply; the
+        message names the others) and the scene (below).
     n_intervals : int
         Grid size N of the first direct solve (>= 2).
     guesses : int
@@ -510,7 +508,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         robot); False: CasADi's VM (same results, slower).
     progress : callable, optional
         Called with a short text after every solver stage.
-    scene : Scene, optional
+    request.scene
         A planar arm's scene: the trajectory keeps every checked pair its margin apart
         (rows at the grid nodes, raised where the motion dips between them; the Bang-bang
         form is kept only if its simulated motion keeps the margin too). The verified
@@ -529,8 +527,7 @@ def solve_time_optimal(robot: RobotModel, task: Task, limits: Limits, *,
         If task or limits do not match the robot's joint count, or for invalid options.
     """
     start_time = time.perf_counter()
-    task.check_robot(robot)
-    limits.check_robot(robot)
+    robot, task, limits, scene = request.robot, request.task, request.limits, request.scene
     for label, v, lo in (("n_intervals", n_intervals, 2), ("guesses", guesses, 1),
                          ("max_intervals", max_intervals, 2), ("bangbang_steps",
                                                                bangbang_steps, 1)):

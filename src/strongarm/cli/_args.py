@@ -395,23 +395,26 @@ def build_scene(args, robot, scene=None):
     return scene
 
 
-def make_problem(args, robot, task, limits, scene=None):
-    from ..baselines.effortbound import DEFAULT_HORIZON
-    from ..nlp.problem import ProblemOptions, TrajectoryProblem
+def make_request(args, robot, task, limits, scene=None, inputs=None):
+    """The request of ``strongarm solve`` (and ``compare``): the splines, points,
+    objective, horizon, weights and payload interval of the options, checked under their
+    flags' names first; the rules (the horizon's default) are the request's."""
+    from ..model.request import MIN_DURATION, Request
 
     if args.points is not None:
         positive_int("--points", args.points, 2)
     max_duration = args.max_duration
-    if max_duration is None:
-        max_duration = DEFAULT_HORIZON if args.objective == "effort" else 60.0
-    if not (np.isfinite(max_duration) and max_duration > 0.02):
-        raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
-    opts = ProblemOptions(n_points=args.points, objective=args.objective,
-                          time_weight=args.time_weight, energy_weight=args.energy_weight,
-                          max_duration=max_duration,
-                          payload_range=getattr(args, "payload_range", None),
-                          scene=scene)
-    return TrajectoryProblem(robot, task, limits, parse_splines(args.splines, robot.dof), opts)
+    if max_duration is not None and not (np.isfinite(max_duration)
+                                         and max_duration > MIN_DURATION):
+        raise InputError(f"--max-duration must be a finite time > {MIN_DURATION:g} s, got "
+                         f"{max_duration}")
+    splines = parse_splines(str(args.splines), robot.dof)
+    return Request(robot, task, limits, scene=scene,
+                   payload=getattr(args, "payload_range", None), objective=args.objective,
+                   n_splines=tuple(splines) if isinstance(splines, list) else splines,
+                   n_points=args.points, max_duration=max_duration,
+                   time_weight=args.time_weight, energy_weight=args.energy_weight,
+                   inputs=inputs)
 
 
 def problem_inputs(args):

@@ -35,7 +35,7 @@ def register(sub) -> None:
                    help="time: minimise T (s); effort: minimise the limit scale s")
     p.add_argument("--max-duration", type=float, default=None,
                    help="effort: horizon, s (T free up to it; default 5)")
-    p.add_argument("--intervals", type=int, default=100,
+    p.add_argument("--intervals", type=int, default=defaults.INTERVALS,
                    help="initial shooting intervals (time: doubled until T changes < 0.1%%)")
     p.add_argument("--guesses", type=int, default=None,
                    help="initial guesses of the direct method (default 64 for time: the "
@@ -118,7 +118,8 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if args.max_duration is not None:
         raise InputError("--max-duration applies to --objective effort only (the time-optimal "
                          "T is searched up to 20 s)")
-    data = time_optimal(robot, task, limits, args.intervals, args.guesses or 64, args.seed,
+    data = time_optimal(robot, task, limits, args.intervals,
+                        args.guesses or defaults.TIME_OPTIMAL_GUESSES, args.seed,
                         args.samples, use_cache=False, jobs=jobs, scene=scene)
     if note:
         data["scene_note"] = note
@@ -185,17 +186,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..nlp.solvers import SolverOptions
     from ..planning.multistart import default_jobs
     from ..planning.planner import solve
-    from ._args import EXIT_NOT_FOUND, check_out, make_problem, positive_int
+    from ._args import EXIT_NOT_FOUND, check_out, make_request, positive_int
 
     robot, task, limits = _setup(args)
     check_out(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_out(args.out, "--out", (".json",))
-    problem = make_problem(args, robot, task, limits)
+    request = make_request(args, robot, task, limits)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     bb = time_optimal(robot, task, limits, samples=args.samples)
     positive_int("--seed", args.seed, 0)
     starts = defaults.STARTS if args.starts is None else args.starts
-    res = solve(problem, starts=positive_int("--starts", starts), seed=args.seed,
+    res = solve(request, starts=positive_int("--starts", starts), seed=args.seed,
                 jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
                 progress=not args.no_progress)
     if bb.get("success") and res.trajectory is not None:

@@ -50,20 +50,23 @@ def register(sub) -> None:
                    help="the dual question: the widest payload interval [KG - w, KG + w] "
                         "that one verified plan holds for (its torque limits imposed at "
                         "both ends), by bisection on w to --resolution x KG")
-    p.add_argument("--splines", default="6", help="cubic splines per joint (default 6)")
+    p.add_argument("--splines", default=str(defaults.N_SPLINES),
+                   help=f"cubic splines per joint (default {defaults.N_SPLINES})")
     p.add_argument("--points", type=int, default=None,
                    help="N constraint points (default: 100 up to 10 splines, 10 per spline "
                         "beyond)")
     from ..planning.budget import rule
 
-    p.add_argument("--starts", type=int, default=16,
+    p.add_argument("--starts", type=int, default=defaults.PAYLOAD_STARTS,
                    help="random starts (nlp: of the unloaded problem and of the payload NLP; "
-                        f"bisect: per probe when the warm start fails; default 16); {rule()}")
+                        f"bisect: per probe when the warm start fails; default "
+                        f"{defaults.PAYLOAD_STARTS}); {rule()}")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--resolution", type=float, default=0.01,
+    p.add_argument("--resolution", type=float, default=defaults.RESOLUTION,
                    help="bisect: relative resolution of the answer (default 0.01 = 1%%)")
-    p.add_argument("--max-mass", type=float, default=100.0, help="search cap, kg (default 100)")
+    p.add_argument("--max-mass", type=float, default=defaults.MAX_MASS,
+                   help=f"search cap, kg (default {defaults.MAX_MASS:g})")
     p.add_argument("--max-duration", type=float, default=None,
                    help="upper bound on T, s (default 60)")
     p.add_argument("--samples", type=int, default=201, help="samples of the trajectory in JSON")
@@ -80,7 +83,8 @@ def register(sub) -> None:
 
 
 # the options a spec's [solve] section may set for this command, at their defaults
-SPEC_OPTIONS = {"splines": "6", "points": None, "starts": 16, "seed": 0, "max_duration": None,
+SPEC_OPTIONS = {"splines": str(defaults.N_SPLINES), "points": None,
+                "starts": defaults.PAYLOAD_STARTS, "seed": defaults.SEED, "max_duration": None,
                 "init": None}
 
 
@@ -90,7 +94,6 @@ def _num(v) -> str:
 
 def cmd_payload(args: argparse.Namespace) -> int:
     from ..files.atomic import write_json, write_text
-    from ..nlp.problem import ProblemOptions
     from ..planning.multistart import default_jobs
     from ..questions.payload import max_payload, parse_durations, payload_curve
     from ._args import (
@@ -141,9 +144,12 @@ def cmd_payload(args: argparse.Namespace) -> int:
         raise InputError(f"--resolution must be in (0, 1), got {args.resolution}")
     if not (np.isfinite(args.max_mass) and args.max_mass > 0):
         raise InputError(f"--max-mass must be > 0 kg, got {args.max_mass}")
-    max_duration = 60.0 if args.max_duration is None else float(args.max_duration)
-    if not (np.isfinite(max_duration) and max_duration > 0.02):
-        raise InputError(f"--max-duration must be a finite time > 0.02 s, got {max_duration}")
+    from ..model.request import MIN_DURATION, Request
+
+    if args.max_duration is not None and not (np.isfinite(args.max_duration)
+                                              and args.max_duration > MIN_DURATION):
+        raise InputError(f"--max-duration must be a finite time > {MIN_DURATION:g} s, got "
+                         f"{args.max_duration}")
     durations = None
     if args.method is None:  # a URDF arm in a scene: the path-timed bisection
         in_clutter = getattr(robot, "urdf_path", None) is not None and (
@@ -165,23 +171,26 @@ def cmd_payload(args: argparse.Namespace) -> int:
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     splines = parse_splines(str(args.splines), robot.dof)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
-    opts = ProblemOptions(n_points=args.points, max_duration=max_duration, scene=scene)
-    init = args.init or "seeded"
+    request = Request(robot, task, limits, scene=scene,
+                      n_splines=tuple(splines) if isinstance(splines, list) else splines,
+                      n_points=args.points, max_duration=args.max_duration)
+    max_duration = request.horizon
+    init = args.init or defaults.INIT
     progress = not args.no_progress
     if args.around is not None:
-        return _interval(args, robot, task, limits, splines, opts, jobs, init, progress)
-    res = max_payload(robot, task, limits, n_splines=splines, options=opts, starts=args.starts,
-                      seed=args.seed, jobs=jobs, resolution=args.resolution, max_mass=args.max_mass,
-                      progress=progress, method=args.method, init=init)
+        return _interval(args, request, jobs, init, progress)
+    res = max_payload(request, starts=args.starts, seed=args.seed, jobs=jobs,
+                      resolution=args.resolution, max_mass=args.max_mass, progress=progress,
+                      method=args.method, init=init)
     if args.no_robustness and res.trajectory is not None:
         res.trajectory.skip_robustness("--no-robustness")
     data = res.to_dict(args.samples)
     data["method"] = args.method
     curve = None
     if durations is not None:
-        curve = payload_curve(robot, task, limits, durations, n_splines=splines, options=opts,
-                              starts=args.starts, seed=args.seed, jobs=jobs,
-                              max_mass=args.max_mass, progress=progress, init=init)
+        curve = payload_curve(request, durations=durations, starts=args.starts,
+                              seed=args.seed, jobs=jobs, max_mass=args.max_mass,
+                              progress=progress, init=init)
         data["curve"] = curve.to_list()
         data["curve_time_optimal_duration_s"] = curve.time_optimal_duration
         if curve.time_optimal_note:
@@ -240,7 +249,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
     return 0 if data["success"] else EXIT_NOT_FOUND
 
 
-def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) -> int:
+def _interval(args, request, jobs, init, progress) -> int:
     """``strongarm payload --around KG``: the widest certified interval around KG."""
     from ..files.atomic import write_json
     from ..questions.payload import max_payload_interval
@@ -251,10 +260,9 @@ def _interval(args, robot, task, limits, splines, opts, jobs, init, progress) ->
     if args.durations is not None or args.method != "nlp":
         raise InputError("--around answers its own question: give neither --durations nor "
                          "--method")
-    res = max_payload_interval(robot, task, limits, args.around, n_splines=splines,
-                               options=opts,
-                               starts=args.starts, seed=args.seed, jobs=jobs,
-                               resolution=args.resolution, progress=progress, init=init)
+    res = max_payload_interval(request, nominal=args.around, starts=args.starts,
+                               seed=args.seed, jobs=jobs, resolution=args.resolution,
+                               progress=progress, init=init)
     if args.no_robustness and res.trajectory is not None:
         res.trajectory.skip_robustness("--no-robustness")
     data = res.to_dict(args.samples)

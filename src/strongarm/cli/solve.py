@@ -19,7 +19,7 @@ from ._args import (
     check_moveit_args,
     check_out,
     floats,
-    make_problem,
+    make_request,
     positive_int,
     problem_inputs,
 )
@@ -314,9 +314,8 @@ def cmd_solve(args) -> int:
             args.payload = 0.5 * sum(args.payload_range)  # the arm carries the midpoint
         robot, task, limits = problem_inputs(args)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
-    problem = make_problem(args, robot, task, limits, scene)
-    if spec is not None:
-        problem.inputs = spec.inputs()
+    request = make_request(args, robot, task, limits, scene,
+                           spec.inputs() if spec is not None else None)
     if args.starts is not None:
         positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
@@ -332,7 +331,7 @@ def cmd_solve(args) -> int:
         print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
               file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    res = solve(problem, starts=args.starts, seed=args.seed, jobs=jobs,
+    res = solve(request, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
                 progress=not args.no_progress,
                 transcription=TRANSCRIPTION[getattr(args, "transcription", "auto")],

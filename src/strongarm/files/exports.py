@@ -439,7 +439,7 @@ def write(s: ControllerSamples, path: str, fmt: str, topic: str = TOPIC) -> None
 
 
 # ---------------------------------------------------------------- the entry point
-Verifier = Callable  # (robot, task, limits, trajectory) -> report with .passed, .reasons
+Verifier = Callable  # strongarm.verify: (request, *, trajectory) -> report with .passed, .reasons
 
 
 class RetimeError(ValueError):
@@ -464,9 +464,11 @@ def retime(plan: Plan, rate: float, verify: Verifier) -> Plan:
     if plan.limits is None:
         raise InputError(f"{plan.where}: has no limits, so the retimed plan cannot be "
                          "re-verified")
+    from ..model.request import Request
+
     robots = [plan.robot, *(plan.robots_at_ends() or ())]
     for robot in robots:
-        report = verify(robot, plan.task, plan.limits, new.trajectory)
+        report = verify(Request(robot, plan.task, plan.limits), trajectory=new.trajectory)
         if not report.passed:
             from ..model.robots.payload import payload_mass
 
@@ -482,8 +484,10 @@ def _recheck(plan: Plan, verify: Verifier) -> None:
     """``InputError`` when a saved plan breaks its own file's limits (a file edited by
     hand says "verified" of a plan that is not): boundary conditions, the limits on the
     verifier's dense grid and the forward simulation, as after a solve."""
+    from ..model.request import Request
+
     for robot in [plan.robot, *(plan.robots_at_ends() or ())]:
-        report = verify(robot, plan.task, plan.limits, plan.trajectory)
+        report = verify(Request(robot, plan.task, plan.limits), trajectory=plan.trajectory)
         if not report.passed:
             raise InputError(f"{plan.where}: the saved plan does not meet its own task and "
                              "limits (" + "; ".join(report.reasons) + "); not exported")

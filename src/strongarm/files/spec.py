@@ -121,36 +121,47 @@ class Spec:
         return {"spec": str(self.path), "notes": list(self.notes),
                 "moveit": dict(self.moveit)}
 
+    def request(self, **changes):
+        """The request this spec states: robot, task, limits, scene, payload (interval)
+        and its ``[solve]`` section's splines, points, objective, max_duration and
+        weights, with ``changes`` (:class:`~strongarm.model.request.Request` fields) in
+        their place; it carries :meth:`inputs`, so its results write the document
+        ``strongarm solve SPEC --out`` writes.
+
+        Returns
+        -------
+        Request
+        """
+        from .. import defaults
+        from ..model.request import Request
+
+        s = self.solve
+        vals = [int(v) for v in str(s.get("splines", defaults.N_SPLINES)).split(",")]
+        fields = {"scene": self.scene, "payload": self.payload_range,
+                  "objective": s.get("objective", defaults.OBJECTIVE),
+                  "n_splines": vals[0] if len(vals) == 1 else tuple(vals),
+                  "n_points": s.get("points"), "max_duration": s.get("max_duration"),
+                  "time_weight": s.get("time_weight", defaults.TIME_WEIGHT),
+                  "energy_weight": s.get("energy_weight", defaults.ENERGY_WEIGHT),
+                  "inputs": self.inputs()} | changes
+        return Request(self.robot, self.task, self.limits, **fields)
+
     def problem(self, **options):
-        """The problem this spec states: robot, task, limits, scene, payload interval and
-        its ``[solve]`` section's splines, points, objective and max_duration, with
-        ``options`` (:class:`~strongarm.nlp.problem.ProblemOptions` fields, or
-        ``n_splines``) in their place; it carries :meth:`inputs`, so its results write the
-        document ``strongarm solve SPEC --out`` writes.
+        """The NLP of :meth:`request`, with ``options`` (request fields, or
+        :class:`~strongarm.nlp.problem.ProblemOptions` fields) in their place.
 
         Returns
         -------
         TrajectoryProblem
         """
-        from .. import defaults
-        from ..nlp.problem import ProblemOptions, TrajectoryProblem
+        from ..model.request import Request
+        from ..nlp.problem import TrajectoryProblem
 
-        s = self.solve
-        n = options.pop("n_splines", None)
-        if n is None:
-            vals = [int(v) for v in str(s.get("splines", defaults.N_SPLINES)).split(",")]
-            n = vals[0] if len(vals) == 1 else vals
-        objective = options.get("objective", s.get("objective", defaults.OBJECTIVE))
-        fields = {"n_points": s.get("points"), "objective": objective,
-                  "time_weight": s.get("time_weight", defaults.TIME_WEIGHT),
-                  "energy_weight": s.get("energy_weight", defaults.ENERGY_WEIGHT),
-                  "max_duration": s.get("max_duration", defaults.EFFORT_HORIZON if objective
-                                        == "effort" else defaults.MAX_DURATION),
-                  "payload_range": self.payload_range, "scene": self.scene} | options
-        problem = TrajectoryProblem(self.robot, self.task, self.limits, n,
-                                    ProblemOptions(**fields))
-        problem.inputs = self.inputs()
-        return problem
+        named = {f for f in Request.__dataclass_fields__ if f not in ("robot", "task", "limits")}
+        if "payload_range" in options:
+            options["payload"] = options.pop("payload_range")
+        request = self.request(**{k: options.pop(k) for k in list(options) if k in named})
+        return TrajectoryProblem.from_request(request, **options)
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:

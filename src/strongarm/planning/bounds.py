@@ -86,9 +86,10 @@ def attach_bounds(res, compute: bool = False, jobs: int | None = None,
         if polish if polish is not None else (robot.dof <= TRANSCRIPTION_MAX_DOF
                                               and budget.computes_bound):
             from ..baselines.effortbound import solve_effort_bound
+            from ..model.request import Request
 
-            own = solve_effort_bound(robot, task, limits, max_duration=h, guesses=0,
-                                     trajectories=[res.trajectory], jobs=1, scene=scene)
+            own = solve_effort_bound(Request(robot, task, limits, scene=scene, max_duration=h),
+                                     guesses=0, trajectories=[res.trajectory], jobs=1)
             if own.success:
                 found.append((own.limit_scale, own.duration, "smooth solution"))
         if found:

@@ -41,17 +41,18 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from .. import defaults
 from .._deadline import deadline, expired
 from .._interrupt import interrupted, interruptible
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
 
-TIME_LIMIT = 10.0  # s, for the planner (simplification and repairs have their own)
+TIME_LIMIT = defaults.PATH_TIME_LIMIT  # s, for the planner (simplification and repairs: their own)
 # rad, joint-space (L2) distance between the postures checked on a motion: about MoveIt's
 # default for the Panda (0.005 of the joint box's diagonal, 0.06 rad); what it misses
 # between them the certified check of the result catches
-RESOLUTION = 0.05
-PADDING = 0.005  # m, extra clearance asked of checked postures away from the ends
+RESOLUTION = defaults.PATH_RESOLUTION
+PADDING = defaults.PATH_PADDING  # m, extra clearance asked of checked postures away from the ends
 HOLD_TAPER = 0.5  # rad: near an end that needs more of the limits to hold, it is allowed
 TAPER = 0.2  # rad, distance from the start or goal over which the padding grows to full
 MAX_DEPTH = 24  # halvings of a segment in the certified check
@@ -590,11 +591,44 @@ class _Ompl:
 
 # ---------------------------------------------------------------------- planning
 @interruptible
-def plan_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIME_LIMIT,
-              seed: int = 0, margin: float | None = None, resolution: float = RESOLUTION,
-              padding: float = PADDING, simplify: bool = True,
-              hold: float | None = None, planner: str = "RRT-Connect") -> JointPath:
-    """A collision-free joint path from ``start`` to ``goal`` (see the module docstring).
+def plan_path(request, *, time_limit: float = defaults.PATH_TIME_LIMIT,
+              seed: int = defaults.SEED, margin: float | None = None,
+              resolution: float = defaults.PATH_RESOLUTION,
+              padding: float = defaults.PATH_PADDING, simplify: bool = True,
+              hold: float | None = None, planner: str = defaults.PATH_PLANNER) -> JointPath:
+    """A collision-free joint path for a request: from its task's start posture to its end
+    posture, in its scene, within its limits' position bounds (see the module docstring).
+
+    Parameters
+    ----------
+    request : Request
+        The arm (a URDF arm, or a built-in planar arm, with collision geometry for the
+        scene), the task (its start and end positions, rad or m), the limits and the
+        scene (obstacles, pairs allowed to touch, self-collision).
+    time_limit, seed, margin, resolution, padding, simplify, hold, planner
+        As for :func:`plan_joint_path`.
+
+    Returns
+    -------
+    JointPath
+    """
+    if request.scene is None:
+        raise InputError("plan_path: the request has no scene (a path is planned around "
+                         "the obstacles of one)")
+    return plan_joint_path(request.robot, request.scene, request.task.start_position,
+                           request.task.end_position, request.limits, time_limit=time_limit,
+                           seed=seed, margin=margin, resolution=resolution, padding=padding,
+                           simplify=simplify, hold=hold, planner=planner)
+
+
+@interruptible
+def plan_joint_path(robot, scene, start, goal, limits=None, *, time_limit: float = TIME_LIMIT,
+                    seed: int = 0, margin: float | None = None,
+                    resolution: float = RESOLUTION, padding: float = PADDING,
+                    simplify: bool = True, hold: float | None = None,
+                    planner: str = "RRT-Connect") -> JointPath:
+    """A collision-free joint path from ``start`` to ``goal`` (see the module docstring);
+    :func:`plan_path` of a request.
 
     Parameters
     ----------
@@ -857,10 +891,35 @@ def _spline(W: np.ndarray):
 
 
 @interruptible
-def time_path(robot, path, limits=None, *, scene=None, margin: float | None = None,
-              torque: bool = True, samples: int = 201) -> TimedPath:
+def time_path(request, *, path, margin: float | None = None, torque: bool = True,
+              samples: int = defaults.SAMPLES) -> TimedPath:
+    """Time a path for a request with TOP-RA under its limits (the velocity, acceleration
+    and, with ``torque``, torque limits), at rest at both ends.
+
+    Parameters
+    ----------
+    request : Request
+        The arm, its limits and the scene the spline is checked in (None: the one
+        ``path`` was planned in).
+    path : JointPath or ndarray (K, dof)
+        Waypoints (e.g. :func:`plan_path` of the request).
+    margin, torque, samples
+        As for :func:`time_joint_path`.
+
+    Returns
+    -------
+    TimedPath
+    """
+    return time_joint_path(request.robot, path, request.limits, scene=request.scene,
+                           margin=margin, torque=torque, samples=samples)
+
+
+@interruptible
+def time_joint_path(robot, path, limits=None, *, scene=None, margin: float | None = None,
+                    torque: bool = True, samples: int = 201) -> TimedPath:
     """Time a path with TOP-RA: a trajectory at rest at both ends that respects the
-    velocity, acceleration and (with ``torque``) torque limits.
+    velocity, acceleration and (with ``torque``) torque limits; :func:`time_path` of a
+    request.
 
     The geometric path is a natural cubic spline through the waypoints, parametrised by
     joint-space chord length. Where it strays into an obstacle (its chords

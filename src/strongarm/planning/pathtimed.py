@@ -36,7 +36,12 @@ import numpy as np
 
 from ..model.spline import SplineTrajectory, fit_spline
 from .clearance import check_clearance
-from .verification import Tolerances, VerificationReport, check_trajectory_limits, verify
+from .verification import (
+    Tolerances,
+    VerificationReport,
+    check_trajectory_limits,
+    verify_trajectory,
+)
 
 LADDER = (16, 32, 64)  # pieces per joint tried for the fit, in order
 SAFETY = 1e-3  # relative: the factor's margin over the dense grid's requirement
@@ -180,7 +185,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     -------
     PathTimedPlan
     """
-    from .path import time_path
+    from .path import time_joint_path
 
     t0 = time.perf_counter()
     tol = tolerances or Tolerances()
@@ -192,7 +197,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                                "why": "the task does not start and end at rest"}],
                              time.perf_counter() - t0)
     if timed is None:  # the spline through the waypoints kept clear of the scene
-        timed = time_path(robot, path, limits, torque=True,
+        timed = time_joint_path(robot, path, limits, torque=True,
                           scene=None if hasattr(path, "_checker") else scene)
     attempts: list[dict] = []
     report = None
@@ -226,7 +231,8 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                 factor *= 1.0 + 2.0 * excess + SAFETY
                 continue
             break
-        report = verify(robot, task, limits, traj, tolerances=tol, scene=scene, open_loop=False)
+        report = verify_trajectory(robot, task, limits, traj, tolerances=tol, scene=scene,
+                                   open_loop=False)
         if report.passed:
             attempts.append({"n": n, "outcome": "certified", "why": ""})
             return PathTimedPlan(traj, report, n, traj.duration, timed.duration,

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.robots.payload import with_payload_mass
-from .verification import Tolerances, VerificationReport, verify
+from .verification import Tolerances, VerificationReport, verify_trajectory
 
 RNEA_REL = 1e-9  # inverse dynamics vs Pinocchio's RNEA, relative to the torque limits
 
@@ -82,7 +82,7 @@ def verify_ends(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     ends, reasons = {}, []
     for label, m in zip(("lower", "upper"), problem.payload_range, strict=True):
         robot = with_payload_mass(problem.robot, m)
-        rep = verify(robot, problem.task, lim, traj, tolerances=tol)
+        rep = verify_trajectory(robot, problem.task, lim, traj, tolerances=tol)
         err = rnea_error(robot, t, traj)
         ok = rep.passed and not err > RNEA_REL * float(np.max(lim.torque_range()))
         ends[label] = {"mass_kg": m, "passed": bool(ok), "rnea_error_nm": err,

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import _deadline, defaults
 from .._interrupt import interruptible
+from ..errors import InputError
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..progress import shows_bar
@@ -20,28 +21,22 @@ from .verification import Tolerances
 
 
 @interruptible
-def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = defaults.N_SPLINES,
-          starts: int | None = None, seed: int = defaults.SEED, jobs: int | None = None,
-          solver: SolverOptions | None = None, init: str = defaults.INIT,
-          tolerances: Tolerances | None = None, progress=False,
+def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
+          jobs: int | None = defaults.JOBS, solver: SolverOptions | None = None,
+          init: str = defaults.INIT, tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
-          seeds: Sequence | None = None, budget=None, time_limit: float | None = None,
-          improve: bool = defaults.IMPROVE, explain: bool = True,
-          **options) -> TrajectoryResult:
+          seeds: Sequence | None = None, budget=None,
+          time_limit: float | None = None, improve: bool = defaults.IMPROVE,
+          explain: bool = True) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
 
     Parameters
     ----------
-    robot : RobotModel or TrajectoryProblem
-        The arm; or a whole problem (then ``task``, ``limits``, ``n_splines`` and the
-        problem options are its own and must not be given).
-    task : Task
-        Start and end states (rad, rad/s).
-    limits : Limits, optional
-        Actuator and joint limits (N*m, rad, rad/s, ...); default: the robot's own
-        (:meth:`~strongarm.model.robots.base.RobotModel.default_limits`, a URDF's).
-    n_splines : int or sequence of int
-        Cubic pieces per joint.
+    request : Request or TrajectoryProblem
+        What is asked (:class:`~strongarm.model.request.Request`: robot, task, limits,
+        scene, payload or payload interval, objective, splines, points, horizon); or the
+        NLP built from one (:meth:`TrajectoryProblem.from_request`, a spec's
+        :meth:`~strongarm.files.spec.Spec.problem`), whose own options then hold.
     starts : int, optional
         Number of random starts (the paper's guesses, §3.2.3), >= 0; default 100. For a
         URDF arm in a scene with ``init="seeded"``, each start is a collision-free path
@@ -100,12 +95,6 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         minimum-effort bound for an arm of up to 3 joints within the budget); the result
         document then says what ``strongarm solve`` says. False for a search inside
         another question.
-    **options
-        :class:`~strongarm.nlp.problem.ProblemOptions` fields: ``objective``
-        ("time", "energy", "weighted", "effort"), ``max_duration`` (s; default 60, 5 for
-        "effort"), ``n_points``, ``scene`` (a :class:`~strongarm.model.scene.scene.Scene`:
-        every body keeps its margin, certified on the exact meshes), ...
-
     Returns
     -------
     TrajectoryResult
@@ -113,7 +102,7 @@ def solve(robot, task=None, limits=None, *, n_splines: int | Sequence[int] = def
         ``seed_family`` says which family of starts produced it.
     """
     t0 = time.perf_counter()
-    problem = _problem(robot, task, limits, n_splines, options)
+    problem = _problem(request)
     if starts is None:
         starts = defaults.SCENE_STARTS if _path_starts(problem, init) else defaults.STARTS
     if problem.options.scene is not None:  # a posture in collision is bad input
@@ -224,38 +213,16 @@ def _path_starts(problem: TrajectoryProblem, init: str) -> bool:
     return init == "seeded" and bool(problem.external_constraints)
 
 
-def _problem(robot, task, limits, n_splines, options: dict) -> TrajectoryProblem:
+def _problem(request) -> TrajectoryProblem:
     """The problem ``solve`` was asked about (see its parameters)."""
-    from ..nlp.problem import ProblemOptions
+    from ..model.request import Request
 
-    if isinstance(robot, TrajectoryProblem):
-        if task is not None or limits is not None or options:
-            raise ValueError("solve(problem): give task, limits and options in the problem, "
-                             "not as arguments")
-        return robot
-    if task is None:
-        raise ValueError("solve(robot, task, limits): a task is needed")
-    if limits is None:
-        if not hasattr(robot, "default_limits"):
-            raise ValueError("solve(robot, task, limits): limits are needed (this robot has "
-                             "no limits of its own)")
-        limits = robot.default_limits()
-    from ..model.limits import Limits
-    from ..model.task import Task
-
-    if not isinstance(limits, Limits):
-        raise ValueError(f"solve(robot, task, limits): limits must be a strongarm.Limits "
-                         f"(e.g. Limits.symmetric(torques N*m)), got {type(limits).__name__}")
-    if not isinstance(task, Task):
-        raise ValueError(f"solve(robot, task, limits): task must be a strongarm.Task (or "
-                         f"sa.pose_task(...)), got {type(task).__name__}")
-    if options.get("objective") == "effort":
-        options.setdefault("max_duration", defaults.EFFORT_HORIZON)
-    try:
-        opts = ProblemOptions(**options)
-    except TypeError as err:
-        raise ValueError(f"solve: {err}") from None
-    return TrajectoryProblem(robot, task, limits, n_splines, opts)
+    if isinstance(request, TrajectoryProblem):
+        return request
+    if not isinstance(request, Request):
+        raise InputError(f"solve(request): request must be a strongarm.Request (sa.Request(robot, "
+                         f"task, limits, ...)), got {type(request).__name__}")
+    return TrajectoryProblem.from_request(request)
 
 
 def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int,

@@ -357,10 +357,10 @@ def waypoint_guess(problem: TrajectoryProblem) -> np.ndarray:
     """Knots fitted to the straight joint-space legs through :func:`task_waypoints`,
     timed under the velocity and acceleration limits (TOPP-RA,
     :func:`strongarm.planning.path.time_path`): a start near a task's lines and vias."""
-    from .path import time_path
+    from .path import time_joint_path
 
     W = np.vstack(task_waypoints(problem))
-    timed = time_path(problem.robot, W, problem.limits, torque=False)
+    timed = time_joint_path(problem.robot, W, problem.limits, torque=False)
     T = min(timed.duration, problem.options.max_duration)
     return fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
 
@@ -420,13 +420,13 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     strongarm.planning.path.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from .path import time_path
+    from .path import time_joint_path
 
     W, how, spent = start_path(problem, seed, index, time_limit)
     # timed along the spline through the waypoints as it is: the fit with the problem's
     # few splines departs from it more than any polyline-following would correct, and the
     # NLP's clearance rows take the motion out of whatever it then touches
-    timed = time_path(problem.robot, W, problem.limits, torque=False)
+    timed = time_joint_path(problem.robot, W, problem.limits, torque=False)
     T = min(timed.duration, problem.options.max_duration)
     x0 = fit_knots(problem, timed.t, timed.q, timed.qd, duration=T)
     return x0, (f"from a collision-free path ({how}, {spent:.2f} s; timed "
@@ -446,7 +446,7 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
     strongarm.planning.path.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from .path import plan_path
+    from .path import plan_joint_path
 
     scene = problem.options.scene
     rng = np.random.default_rng([int(seed), int(index) & 0xFFFFFFFF])
@@ -458,7 +458,7 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
     waypoints, spent, direct = [], 0.0, True
     for k, (a, b) in enumerate(zip(ends[:-1], ends[1:], strict=True)):
         try:
-            path = plan_path(problem.robot, scene, a, b, problem.limits,
+            path = plan_joint_path(problem.robot, scene, a, b, problem.limits,
                              time_limit=time_limit / (len(ends) - 1),
                              seed=int(rng.integers(0, 2**31 - 1)), hold=hold, planner=planner)
         except InputError as err:  # name the posture the leg really starts or ends at

@@ -588,11 +588,37 @@ class VerificationReport:
         return d
 
 
+def verify(request, *, trajectory, tolerances: Tolerances | None = None,
+           simulate_dynamics: bool = True, open_loop: bool = True) -> VerificationReport:
+    """Re-check a spline trajectory against a request: its robot (with its payload), task,
+    limits and scene (see module docstring).
+
+    Parameters
+    ----------
+    request : Request
+        What the trajectory must do; with a scene, the clearance is certified in it
+        (:func:`strongarm.planning.clearance.check_clearance`).
+    trajectory : SplineTrajectory or TrajectoryResult
+        The trajectory (a result's ``trajectory`` is taken).
+    tolerances, simulate_dynamics, open_loop
+        As for :func:`verify_trajectory`.
+
+    Returns
+    -------
+    VerificationReport
+        ``passed`` is the only basis for ``success``.
+    """
+    return verify_trajectory(request.robot, request.task, request.limits, trajectory,
+                             tolerances=tolerances, simulate_dynamics=simulate_dynamics,
+                             scene=request.scene, open_loop=open_loop)
+
+
 @single_threaded()  # small dense algebra: one BLAS thread (strongarm._blas)
-def verify(robot, task, limits, trajectory, *, tolerances: Tolerances | None = None,
-           simulate_dynamics: bool = True, scene=None,
-           open_loop: bool = True) -> VerificationReport:
-    """Re-check a spline trajectory against a task and limits (see module docstring).
+def verify_trajectory(robot, task, limits, trajectory, *, tolerances: Tolerances | None = None,
+                      simulate_dynamics: bool = True, scene=None,
+                      open_loop: bool = True) -> VerificationReport:
+    """Re-check a spline trajectory against a task and limits (see module docstring);
+    :func:`verify` of a request.
 
     Parameters
     ----------

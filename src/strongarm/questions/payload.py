@@ -19,7 +19,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import defaults
+from ..errors import InputError
 from ..model.limits import Limits
+from ..model.request import Request
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
 from ..model.task import Task
@@ -129,27 +132,25 @@ POLISH_ROUNDS = 4  # re-solves of the payload NLP's best starts from where they 
 PROBE_TIME_LIMIT = 4.0
 
 
-def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
-                options: ProblemOptions | None = None, solver: SolverOptions | None = None,
-                starts: int = 8, seed: int = 0, jobs: int = 1, resolution: float = 0.01,
-                max_mass: float = 1e3, progress=False, method: str = "nlp",
-                init: str = "seeded", scene=None) -> PayloadResult:
-    """Largest verified payload mass (kg) for ``task`` under ``limits``.
+def max_payload(request: Request, *, solver: SolverOptions | None = None,
+                starts: int = defaults.PAYLOAD_STARTS, seed: int = defaults.SEED,
+                jobs: int | None = defaults.JOBS, resolution: float = defaults.RESOLUTION,
+                max_mass: float = defaults.MAX_MASS, progress=False,
+                method: str | None = defaults.PAYLOAD_METHOD,
+                init: str = defaults.INIT) -> PayloadResult:
+    """Largest verified payload mass (kg) for a request's task under its limits.
 
     Parameters
     ----------
-    robot : RobotModel
-        The arm; its payload (frame, offset, inertia per kg) is where the mass goes
+    request : Request
+        The arm, whose payload (frame, offset, inertia per kg) is where the mass goes
         (:func:`~strongarm.model.robots.payload.with_payload_mass`: the tip, or the URDF
-        robot's payload frame). Its own payload mass is ignored.
-    task : Task
-        Start and end states (rad, rad/s).
-    limits : Limits
-        Absolute limits (N*m): percentages of static effort would change with the mass.
-    n_splines : int or sequence of int
-        Cubic pieces per joint.
-    options : ProblemOptions, optional
-        Problem options (``max_duration`` bounds T, s; the objective is set here).
+        robot's payload frame; its own payload mass, and the request's, are ignored); the
+        task (rad, rad/s); absolute limits (N*m: percentages of static effort would change
+        with the mass); the splines, points and horizon (``max_duration`` bounds T, s;
+        the objective is set here); and the scene every plan tried keeps clear by its
+        margin (the answer's plan is certified clear of it; the static capacity is along
+        the straight joint-space path, which the scene does not constrain).
     solver : SolverOptions, optional
         The NLP solver.
     starts : int
@@ -158,8 +159,8 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
         itself. ``"bisect"``: random starts per probe when the warm start fails.
     seed : int
         Seed of the random starts.
-    jobs : int
-        Worker processes.
+    jobs : int, optional
+        Worker processes (default: the cores this process may use).
     resolution : float
         ``"bisect"``: relative bracket width at which bisection stops (0.01 = 1 %);
         ``"nlp"``: only reported (the mass is a decision variable, certified as is).
@@ -168,22 +169,18 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
     progress : bool or callable
         Report each stage or probe (``True``: on stderr; a callable receives the
         messages; :mod:`strongarm.progress`).
-    method : {"nlp", "bisect", "path"}
-        ``"nlp"``: the payload mass joins the knots and T as a decision variable and is
-        maximised (one optimisation per start, warm-started from feasible unloaded
-        trajectories). ``"bisect"``: bracketing then bisection on the mass, one
-        feasibility search per probe. ``"path"`` (a URDF arm in a scene): bisection on
+    method : {"nlp", "bisect", "path"}, optional
+        Default ``"path"`` for a URDF arm in a scene, else ``"nlp"``
+        (:func:`default_method`). ``"nlp"``: the payload mass joins the knots and T as a
+        decision variable and is maximised (one optimisation per start, warm-started
+        from feasible unloaded trajectories). ``"bisect"``: bracketing then bisection on
+        the mass, one feasibility search per probe. ``"path"`` (a URDF arm in a scene): bisection on
         the mass up to what the end postures can hold at rest, each probe a request in
         clutter at that mass (:func:`strongarm.planning.anytime.solve_in_clutter`:
         paths whose postures hold the part at rest, timed under the torque limits with
         it, slowed and certified) -- fast, and every probe's answer is certified.
     init : {"seeded", "random", "continuation"}
         Initialisation of the unloaded time problem (``"nlp"``).
-    scene : Scene, optional
-        The cell every plan tried keeps clear by its margin (replaces
-        ``options.scene``); the answer's plan is certified clear of it. The static
-        capacity is along the straight joint-space path, which the scene does not
-        constrain.
 
     Returns
     -------
@@ -191,9 +188,12 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
         The trajectory at the answer is certified with the payload attached (dense grid
         and forward simulation at that mass).
     """
+    robot, task, limits, n_splines, options = _inputs(request)
+    jobs = _jobs(jobs)
+    if method is None:
+        method = default_method(request)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    options = _with_scene(options, scene)
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     if not (np.isfinite(max_mass) and max_mass > 0):
@@ -208,11 +208,28 @@ def max_payload(robot: RobotModel, task: Task, limits: Limits, *, n_splines=6,
                                jobs, resolution, max_mass, progress)
 
 
-def _with_scene(options: ProblemOptions | None, scene) -> ProblemOptions | None:
-    """``options`` with ``scene`` in place of its own (unchanged without one)."""
-    if scene is None:
-        return options
-    return replace(options or ProblemOptions(), scene=scene)
+def default_method(request: Request) -> str:
+    """``"path"`` for a URDF arm in a scene (bisection on path-timed plans), else
+    ``"nlp"`` (:data:`strongarm.defaults.PAYLOAD_METHOD`)."""
+    urdf = getattr(request.robot, "urdf_path", None) is not None
+    return "path" if urdf and request.scene is not None else "nlp"
+
+
+def _inputs(request: Request):
+    """Robot, task, limits, splines and the problem options (points, horizon, scene) of
+    a payload question's request."""
+    if not isinstance(request, Request):
+        raise InputError(f"request must be a strongarm.Request (sa.Request(robot, task, "
+                         f"limits, ...)), got {type(request).__name__}")
+    opts = ProblemOptions(n_points=request.n_points, max_duration=request.horizon,
+                          scene=request.scene)
+    return request.robot, request.task, request.limits, request.n_splines, opts
+
+
+def _jobs(jobs: int | None) -> int:
+    from ..planning.multistart import default_jobs
+
+    return default_jobs() if jobs is None else jobs
 
 
 def _ratio(mass: float, cap: float) -> float | None:
@@ -467,11 +484,12 @@ class PayloadIntervalResult:
         } | _lifted(self.trajectory)
 
 
-def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal: float, *,
-                         n_splines=6, options: ProblemOptions | None = None,
-                         solver: SolverOptions | None = None, starts: int = 4, seed: int = 0,
-                         jobs: int = 1, resolution: float = 0.01, progress=False,
-                         init: str = "seeded", scene=None) -> PayloadIntervalResult:
+def max_payload_interval(request: Request, *, nominal: float,
+                         solver: SolverOptions | None = None,
+                         starts: int = defaults.PAYLOAD_STARTS, seed: int = defaults.SEED,
+                         jobs: int | None = defaults.JOBS,
+                         resolution: float = defaults.RESOLUTION, progress=False,
+                         init: str = defaults.INIT) -> PayloadIntervalResult:
     """The widest payload interval ``[nominal - w, nominal + w]`` one plan is certified
     for: the dual of the payload-interval plan (``ProblemOptions.payload_range``).
 
@@ -481,23 +499,18 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
 
     Parameters
     ----------
-    robot : RobotModel
-        The arm; its payload gives the frame, offset and inertia shape (its mass is
-        ignored).
-    task : Task
-    limits : Limits
-        Absolute limits (N*m).
+    request : Request
+        The arm (its payload gives the frame, offset and inertia shape; its mass is
+        ignored), the task, absolute limits (N*m), the splines, points and horizon
+        (``max_duration`` bounds T, s) and the scene the plan keeps clear by its margin.
     nominal : float
         The nominal payload mass (kg, > 0).
-    n_splines : int or sequence of int
-        Cubic pieces per joint.
-    options : ProblemOptions, optional
-        Problem options (``max_duration`` bounds T, s).
     solver : SolverOptions, optional
     starts : int
         Random starts per probe (besides the warm start).
     seed : int
-    jobs : int
+    jobs : int, optional
+        Worker processes (default: the cores this process may use).
     resolution : float
         Bisection stops when the bracket on ``w`` is narrower than ``resolution`` times
         the nominal mass.
@@ -507,9 +520,6 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
         Initialisation of the first probe (the nominal mass); later probes start from
         the last certified plan and random starts.
 
-    scene : Scene, optional
-        The cell the plan keeps clear by its margin (replaces ``options.scene``).
-
     Returns
     -------
     PayloadIntervalResult
@@ -518,13 +528,14 @@ def max_payload_interval(robot: RobotModel, task: Task, limits: Limits, nominal:
     """
     from ..planning.payloadrange import payload_margins
 
+    robot, task, limits, n_splines, opts = _inputs(request)
+    jobs = _jobs(jobs)
     m0 = float(nominal)
     if not (np.isfinite(m0) and m0 > 0):
         raise ValueError(f"nominal payload must be finite and > 0 kg, got {nominal}")
     if not 0 < resolution < 1:
         raise ValueError(f"resolution must be in (0, 1), got {resolution}")
     t0 = time.perf_counter()
-    opts = _with_scene(options, scene) or ProblemOptions()
     probes: list[dict] = []
     best: dict = {}
 
@@ -632,11 +643,11 @@ def parse_durations(text: str) -> list[tuple[float, bool]]:
     return out
 
 
-def payload_curve(robot: RobotModel, task: Task, limits: Limits,
-                  durations: Sequence[float | tuple[float, bool]], *, n_splines=6,
-                  options: ProblemOptions | None = None, solver: SolverOptions | None = None,
-                  starts: int = 8, seed: int = 0, jobs: int = 1, max_mass: float = 1e3,
-                  progress=False, init: str = "seeded", scene=None) -> PayloadCurve:
+def payload_curve(request: Request, *, durations: Sequence[float | tuple[float, bool]],
+                  solver: SolverOptions | None = None, starts: int = defaults.PAYLOAD_STARTS,
+                  seed: int = defaults.SEED, jobs: int | None = defaults.JOBS,
+                  max_mass: float = defaults.MAX_MASS, progress=False,
+                  init: str = defaults.INIT) -> PayloadCurve:
     """The heaviest certified payload for each upper bound on the duration T.
 
     Bounds are taken in increasing order; each payload NLP starts from the previous
@@ -645,22 +656,23 @@ def payload_curve(robot: RobotModel, task: Task, limits: Limits,
 
     Parameters
     ----------
-    robot, task, limits
-        As for :func:`max_payload`.
+    request : Request
+        As for :func:`max_payload` (its ``max_duration`` is replaced by each bound). With
+        a URDF arm's scene the unloaded time-optimal T (for an ``x`` suffix) ignores the
+        scene (``time_optimal_note`` says so).
     durations : sequence of float or (float, bool)
         Upper bounds on T (s), or ``(k, True)`` for k times the unloaded time-optimal T
         (:func:`parse_durations`).
-    n_splines, options, solver, starts, seed, jobs, max_mass, progress, init, scene
-        As for :func:`max_payload` (method ``"nlp"``). With a URDF arm's scene the
-        unloaded time-optimal T (for an ``x`` suffix) ignores the scene
-        (``time_optimal_note`` says so).
+    solver, starts, seed, jobs, max_mass, progress, init
+        As for :func:`max_payload` (method ``"nlp"``).
 
     Returns
     -------
     PayloadCurve
     """
     t0 = time.perf_counter()
-    options = _with_scene(options, scene)
+    robot, task, limits, n_splines, options = _inputs(request)
+    jobs = _jobs(jobs)
     items = [d if isinstance(d, tuple) else (float(d), False) for d in durations]
     t_opt, note = None, ""
     if any(rel for _, rel in items):
