@@ -24,6 +24,12 @@ START = np.array([0.9, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
 GOAL = np.array([-0.9, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
 
 
+def _req(robot, scene=None, start=START, goal=GOAL, limits=None):
+    """The request of a path from ``start`` to ``goal`` (a time_path request without a
+    scene checks the path in the scene it was planned in)."""
+    return sa.Request(robot, sa.Task(start, goal), limits, scene=scene)
+
+
 @pytest.fixture(scope="module")
 def robot():
     # fingers open, as the MotionBenchMaker problems have them
@@ -64,7 +70,7 @@ def exact(robot, scene):
 
 @pytest.fixture(scope="module")
 def path(robot, scene):
-    return plan_path(robot, scene, START, GOAL, seed=0, time_limit=20.0)
+    return plan_path(_req(robot, scene), seed=0, time_limit=20.0)
 
 
 def _fine(W, step):
@@ -96,7 +102,7 @@ def test_the_straight_line_collides_and_the_path_is_clear(robot, scene, exact, p
 
 def test_timing_respects_the_limits_at_rest_at_both_ends(robot, exact, path):
     lim = robot.default_limits()
-    tp = time_path(robot, path, lim)
+    tp = time_path(_req(robot, limits=lim), path=path)
     t, q, qd = tp.samples()
     assert t[0] == 0.0 and np.all(np.diff(t) > 0) and t[-1] == pytest.approx(tp.duration)
     np.testing.assert_allclose(q[0], START, atol=1e-9)
@@ -117,15 +123,15 @@ def test_timing_respects_the_limits_at_rest_at_both_ends(robot, exact, path):
     assert min(exact.distance(x) for x in q) >= MARGIN
     assert "T =" in tp.summary()
     # plain waypoints: timed, not checked (no scene known)
-    bare = time_path(robot, path.waypoints, lim, torque=False)
+    bare = time_path(_req(robot, limits=lim), path=path.waypoints, torque=False)
     assert bare.clear is None and not bare.torque
     assert np.all(np.abs(bare.qd) <= lim.max_velocity * (1 + 1e-9))
     with pytest.raises(ValueError, match="zero length"):
-        time_path(robot, np.vstack([START, START]), lim)
+        time_path(_req(robot, limits=lim), path=np.vstack([START, START]))
 
 
 def test_same_seed_same_path(robot, scene, path):
-    again = plan_path(robot, scene, START, GOAL, seed=0, time_limit=20.0)
+    again = plan_path(_req(robot, scene), seed=0, time_limit=20.0)
     np.testing.assert_array_equal(again.waypoints, path.waypoints)
     np.testing.assert_array_equal(again.planned, path.planned)
 
@@ -142,7 +148,7 @@ def _boxed(robot, half=0.02):
 def test_no_path_in_the_time_limit(robot, scene):
     t0 = time.perf_counter()
     with pytest.raises(PathNotFound, match=r"no collision-free path found in 0.5 s") as err:
-        plan_path(robot, scene, START, GOAL, _boxed(robot), time_limit=0.5)
+        plan_path(_req(robot, scene, limits=_boxed(robot)), time_limit=0.5)
     assert time.perf_counter() - t0 < 3.0
     assert err.value.stats["states_checked"] > 0
 
@@ -153,7 +159,7 @@ def test_ctrl_c_stops_the_planner(robot, scene):
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            plan_path(robot, scene, START, GOAL, _boxed(robot), time_limit=30.0)
+            plan_path(_req(robot, scene, limits=_boxed(robot)), time_limit=30.0)
     finally:
         timer.cancel()
     assert time.perf_counter() - t0 < 2.0
@@ -162,11 +168,11 @@ def test_ctrl_c_stops_the_planner(robot, scene):
 def test_postures_in_collision_and_a_clear_line(robot, scene):
     inside = np.array([0.0, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])  # the hand in the wall
     with pytest.raises(InputError, match="the goal posture is in collision: .* wall"):
-        plan_path(robot, scene, START, inside)
-    with pytest.raises(InputError, match="start must be 7 finite numbers"):
-        plan_path(robot, scene, START[:6], GOAL)
+        plan_path(_req(robot, scene, goal=inside))
+    with pytest.raises(InputError, match="task 'custom' has 6 joints, robot 'panda' has 7"):
+        plan_path(_req(robot, scene, start=START[:6], goal=GOAL[:6]))
     near = START + np.array([0.2, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
-    direct = plan_path(robot, scene, START, near)
+    direct = plan_path(_req(robot, scene, goal=near))
     assert direct.direct and len(direct.waypoints) == 2 and "straight" in direct.summary()
 
 
@@ -175,7 +181,7 @@ def test_timing_along_the_polyline_when_the_spline_strays(robot, path, monkeypat
 
     monkeypatch.setattr(module, "_follow", lambda checker, W, lo, hi: (W, False))
     lim = robot.default_limits()
-    tp = time_path(robot, path, lim, torque=False)
+    tp = time_path(_req(robot, limits=lim), path=path, torque=False)
     assert tp.clear and "at rest at each waypoint" in tp.notes[-1]
     W = path.waypoints
     for w in W:  # passes every waypoint, at rest there
@@ -209,7 +215,7 @@ def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_fir
     scene = sa.read_moveit_scene(data, ur5).scene
     q0 = np.array([-0.363, -1.455, 0.897, -4.154, -4.712, -5.076])
     q1 = np.array([0.419, -0.175, 0.824, -5.366, -4.713, -6.014])
-    path = plan_path(ur5, scene, q0, q1, seed=0)
+    path = plan_path(_req(ur5, scene, q0, q1), seed=0)
     assert not path.direct  # the box's wall is between them
     W = path.waypoints
     assert np.all(W >= np.minimum(q0, q1) - np.pi - 1e-9)

@@ -124,8 +124,13 @@ class Request:
         if not isinstance(self.limits, Limits):
             raise InputError(f"Request: limits must be a strongarm.Limits (e.g. "
                              f"Limits.symmetric(torques N*m)), got {type(self.limits).__name__}")
-        self.task.check_robot(self.robot)
-        self.limits.check_robot(self.robot)
+        try:
+            self.task.check_robot(self.robot)
+            self.limits.check_robot(self.robot)
+        except InputError:
+            raise
+        except ValueError as err:  # a vector of the wrong length: bad input
+            raise InputError(f"Request: {err}") from None
         if self.scene is not None and not isinstance(self.scene, Scene):
             raise InputError(f"Request: scene must be a strongarm.Scene, got "
                              f"{type(self.scene).__name__}")
