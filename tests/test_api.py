@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import json
 import re
 import subprocess
 import sys
@@ -19,7 +20,7 @@ def test_the_readme_snippet_runs(tmp_path):
     robot = sa.PlanarRR()
     task = sa.Task(start_position=[-2.09, 0.0], end_position=[1.01, 0.26])
     limits = sa.Limits.percent_of_static(robot, [50, 75])
-    result = sa.solve(robot, task, limits, n_splines=6, starts=20, seed=0, jobs=1,
+    result = sa.solve(sa.Request(robot, task, limits, n_splines=6), starts=20, seed=0, jobs=1,
                       transcription=False)
     assert result.success
     k = result.SAMPLES
@@ -40,8 +41,8 @@ def test_the_readme_snippet_runs(tmp_path):
                                result.trajectory.evaluate([0.3], 0), atol=1e-12)
     assert len(sa.plot(again).axes) == 4
     # the result verifies the same through the public check
-    assert sa.verify(robot, task, limits, result).passed
-    assert sa.verify(robot, task, limits, again.trajectory).passed
+    assert sa.verify(sa.Request(robot, task, limits), trajectory=result).passed
+    assert sa.verify(sa.Request(robot, task, limits), trajectory=again.trajectory).passed
     assert "verified" in repr(result) and len(repr(result)) < 200
 
 
@@ -50,8 +51,8 @@ def test_plot_draws_on_given_axes():
 
     robot = sa.PlanarRR()
     task = sa.paper_task("T2")
-    res = sa.solve(robot, task, sa.Limits.percent_of_static(robot, [100, 150]),
-                   n_splines=4, starts=3, jobs=1, init="random")
+    res = sa.solve(sa.Request(robot, task, sa.Limits.percent_of_static(robot, [100, 150]),
+                              n_splines=4), starts=3, jobs=1, init="random")
     assert res.success
     fig = Figure()
     ax = fig.subplots()
@@ -105,7 +106,7 @@ def test_urdf_limits_by_default():
     with pytest.raises(ValueError, match="needs a robot read from a URDF"):
         sa.Limits.from_urdf(sa.PlanarRR())
     with pytest.raises(ValueError, match="limits are needed"):
-        sa.solve(sa.PlanarRR(), sa.paper_task("T1"))
+        sa.Request(sa.PlanarRR(), sa.paper_task("T1"))
 
 
 def test_urdf_without_effort_limits_is_reported(tmp_path):
@@ -211,27 +212,122 @@ def test_ur5_spec_without_limits_plans_within_the_urdf_limits(tmp_path, capsys):
     assert d["limits"]["sources"]["position"] == "URDF lower/upper"
 
 
-# The world of a question (robot, task, limits; a trajectory or a scene where the question
-# is about one) and the question's own quantity are positional; every option is keyword-only
-# (issue 34 item 2: one calling convention), with the command line's defaults.
-QUESTIONS = {
-    "solve": ("robot", "task", "limits"),
-    "max_payload": ("robot", "task", "limits"),
-    "max_payload_interval": ("robot", "task", "limits", "nominal"),
-    "payload_curve": ("robot", "task", "limits", "durations"),
-    "solve_time_optimal": ("robot", "task", "limits"),
-    "solve_effort_bound": ("robot", "task", "limits"),
-    "verify": ("robot", "task", "limits", "trajectory"),
+# Every question takes the request as its only positional parameter; every option is
+# keyword-only, with the command line's default, defined once in strongarm.defaults (issue
+# 39 item 1), under the option's own name in capitals or the name below.
+QUESTIONS = ("solve", "max_payload", "max_payload_interval", "payload_curve",
+             "solve_time_optimal", "solve_effort_bound", "verify", "plan_path", "time_path")
+PAYLOAD = {"starts": "PAYLOAD_STARTS", "method": "PAYLOAD_METHOD"}
+DEFAULT_NAMES = {
+    "max_payload": PAYLOAD, "max_payload_interval": PAYLOAD, "payload_curve": PAYLOAD,
+    "solve_time_optimal": {"n_intervals": "INTERVALS", "guesses": "TIME_OPTIMAL_GUESSES"},
+    "solve_effort_bound": {"n_intervals": "INTERVALS", "guesses": "BOUND_GUESSES"},
+    "plan_path": {"time_limit": "PATH_TIME_LIMIT", "resolution": "PATH_RESOLUTION",
+                  "padding": "PATH_PADDING", "planner": "PATH_PLANNER"},
+}
+# what the command line does not set: the direct transcription's solver settings
+SOLVER_KNOBS = {"solve_time_optimal": {"rel_tol", "max_intervals", "switch_tol",
+                                       "bangbang_steps"},
+                "solve_effort_bound": {"rel_tol", "max_intervals"}}
+# what each question shares with its command (strongarm solve, payload, bangbang)
+COMMAND_OPTIONS = {
+    "solve": {"starts": None, "seed": 0, "jobs": None, "init": "seeded", "improve": False,
+              "time_limit": None},
+    "max_payload": {"starts": 16, "seed": 0, "jobs": None, "resolution": 0.01,
+                    "max_mass": 100.0, "method": None, "init": "seeded"},
+    "max_payload_interval": {"starts": 16, "seed": 0, "jobs": None, "resolution": 0.01},
+    "payload_curve": {"starts": 16, "seed": 0, "jobs": None, "max_mass": 100.0},
+    "solve_time_optimal": {"n_intervals": 100, "guesses": 64, "seed": 0, "jobs": None},
+    "solve_effort_bound": {"n_intervals": 100, "guesses": 32, "seed": 0, "jobs": None},
 }
 
 
-@pytest.mark.parametrize("name", sorted(QUESTIONS))
-def test_questions_take_the_world_then_keyword_only_options(name):
+@pytest.mark.parametrize("name", QUESTIONS)
+def test_questions_take_the_request_then_keyword_only_options(name):
     import inspect
 
-    params = inspect.signature(getattr(sa, name)).parameters.values()
-    positional = tuple(p.name for p in params
-                       if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD))
-    assert positional == QUESTIONS[name]
+    from strongarm import defaults
+
+    params = list(inspect.signature(getattr(sa, name)).parameters.values())
+    kind = inspect.Parameter
+    assert [(p.name, p.kind) for p in params[:1]] == [("request", kind.POSITIONAL_OR_KEYWORD)]
+    assert all(p.kind == kind.KEYWORD_ONLY for p in params[1:]), params
+    names = DEFAULT_NAMES.get(name, {})
+    for p in params[1:]:
+        d = p.default
+        if d is p.empty or d is None or d == () or isinstance(d, bool) or \
+                p.name in SOLVER_KNOBS.get(name, ()):
+            continue  # required (the trajectory, the path ...), a rule, none, a switch, a knob
+        const = names.get(p.name, p.name.upper())
+        assert hasattr(defaults, const), f"{name}({p.name}={d!r}): not in defaults.py"
+        assert d == getattr(defaults, const), (name, p.name)
+    for option, value in COMMAND_OPTIONS.get(name, {}).items():  # the command line's
+        p = inspect.signature(getattr(sa, name)).parameters[option]
+        assert p.default == value, (name, option)
+        if value is not None:  # None: a rule (strongarm solve's starts, say)
+            assert getattr(defaults, names.get(option, option.upper())) == value
     with pytest.raises(TypeError, match="positional argument"):
-        getattr(sa, name)(*range(len(positional) + 1))
+        getattr(sa, name)(None, None)
+
+
+def test_a_request_round_trips_through_json_with_its_key():
+    robot = sa.PlanarRR(link2_length=0.3)
+    limits = sa.Limits.percent_of_static(robot, [50, 75], max_velocity=[8.0, 9.0])
+    scene = sa.Scene(margin=0.005, boxes=[sa.Box((0.2, 0.1), (0.05, 0.02), name="post")],
+                     spheres=[sa.Sphere((0.0, 0.3), 0.02)], allow=[("link1", "post")])
+    req = sa.Request(robot, sa.paper_task("T2"), limits, scene=scene, payload=(0.05, 0.1),
+                     objective="effort", n_splines=[4, 5], n_points=60, inputs={"spec": "x"})
+    again = sa.Request.from_json(req.to_json())
+    assert again.key == req.key and len(req.key) == 64 and again == req
+    assert again.to_dict() == req.to_dict()
+    from strongarm import defaults
+
+    assert again.horizon == 5.0 == defaults.EFFORT_HORIZON  # the effort horizon rule
+    assert again.payload_range == (0.05, 0.1) and again.n_splines == (4, 5)
+    assert again.robot.payload.mass == pytest.approx(0.075)  # it carries the midpoint
+    assert again.scene == scene and again.task.name == "T2"
+    # what states the problem changes the key; where it was read from does not
+    assert req.replace(max_duration=4.0).key != req.key
+    assert req.replace(payload=0.1).key != req.key
+    assert req.replace(inputs=None).key == req.key
+    # the same request built twice has the same key (a canonical form, not the object)
+    twice = sa.Request(sa.PlanarRR(link2_length=0.3), sa.paper_task("T2"), limits,
+                       scene=scene, payload=(0.05, 0.1), objective="effort",
+                       n_splines=(4, 5), n_points=60)
+    assert twice.key == req.key
+
+
+def test_a_urdf_request_writes_its_arm_by_example_name():
+    ur5 = sa.example_robot("ur5", payload=sa.Payload(2.0, frame="tool0", inertia=0.01))
+    task = sa.Task([0, -1.57, 1.57, -1.57, -1.57, 0], [0.3, -1.4, 1.4, -1.57, -1.57, 0])
+    req = sa.Request(ur5, task, scene=sa.Scene(floor=-0.3), max_duration=8.0)
+    d = json.loads(req.to_json())
+    assert d["robot"]["urdf"] == "example:ur5" and d["robot"]["payload"]["mass"] == 2.0
+    assert d["limits"]["sources"]["torque"].startswith("URDF effort")  # the robot's own
+    again = sa.Request.from_json(req.to_json())
+    assert again.key == req.key and again.horizon == 8.0
+    assert again.robot.dof == 6 and again.robot.payload_frame == "tool0"
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"objective": "payload"}, "objective must be one of"),
+    ({"n_splines": 1}, "n_splines must be an integer >= 2"),
+    ({"n_splines": [4, 4, 4]}, "n_splines needs 1 or 2 values"),
+    ({"n_points": 1}, "n_points must be an integer >= 2"),
+    ({"max_duration": 0.01}, "max_duration must be a finite time > 0.02 s"),
+    ({"max_duration": float("inf")}, "max_duration must be a finite number"),
+    ({"payload": -1.0}, "payload must be >= 0 kg"),
+    ({"payload": (2.0, 1.0)}, "payload interval must satisfy 0 <= lower <= upper"),
+    ({"time_weight": -1.0}, "time_weight must be finite and >= 0"),
+    ({"objective": "weighted", "time_weight": 0.0, "energy_weight": 0.0},
+     "weighted objective needs time_weight or energy_weight > 0"),
+    ({"scene": "floor"}, "scene must be a strongarm.Scene"),
+])
+def test_a_request_names_what_is_wrong(change, match):
+    robot = sa.PlanarRR()
+    base = {"robot": robot, "task": sa.paper_task("T1"),
+            "limits": sa.Limits.percent_of_static(robot, [50, 75])}
+    with pytest.raises(sa.InputError, match=match):
+        sa.Request(**base | change)
+    with pytest.raises(sa.InputError, match="format must be 'strongarm.request/1'"):
+        sa.Request.from_json('{"format": "strongarm.result/1"}')

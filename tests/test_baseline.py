@@ -7,6 +7,7 @@ import pytest
 from strongarm.baselines.timeoptimal import solve_time_optimal
 from strongarm.cli import main
 from strongarm.model.limits import Limits
+from strongarm.model.request import Request
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
 from strongarm.nlp.problem import TrajectoryProblem
@@ -21,7 +22,7 @@ def t2():
 
 def test_time_optimal_is_never_slower_than_a_feasible_smooth_trajectory(t2):
     robot, task, limits = t2
-    bb = solve_time_optimal(robot, task, limits)
+    bb = solve_time_optimal(Request(robot, task, limits), guesses=8)
     assert bb.success
     for n in (4, 6):
         res = solve(TrajectoryProblem(robot, task, limits, n), starts=3, seed=1,

@@ -142,8 +142,8 @@ def test_first_collision_agrees_with_coal_on_the_meshes(batches, postures):
 @pytest.fixture(scope="module")
 def timed(box):
     robot, task, lim, scene = box
-    path = sa.plan_path(robot, scene, task.start_position, task.end_position, lim, seed=0)
-    return path, sa.time_path(robot, path, lim, torque=True)
+    path = sa.plan_path(sa.Request(robot, task, lim, scene=scene), seed=0)
+    return path, sa.time_path(sa.Request(robot, task, lim), path=path, torque=True)
 
 
 def test_slowing_down_meets_the_binding_limit_exactly(box, timed):
@@ -229,7 +229,7 @@ def test_trajectory_limits_agree_with_the_problems_rows():
 # ---------------------------------------------------------------------- the request
 def test_default_request_in_clutter_returns_the_path_timed_plan(box):
     robot, task, lim, scene = box
-    res = sa.solve(robot, task, lim, scene=scene)
+    res = sa.solve(sa.Request(robot, task, lim, scene=scene))
     assert res.success, res.message
     assert res["plan_kind"] == "path-timed"
     assert res.verification.passed and res.verification.clearance["passed"]
@@ -291,8 +291,8 @@ def test_heaviest_payload_in_the_cell_is_certified_on_the_meshes(box):
     from strongarm.model.robots.payload import with_payload_mass
 
     robot, task, lim, scene = box
-    ans = sa.max_payload(robot, task, lim, scene=scene, method="path", resolution=0.05,
-                         jobs=1)
+    ans = sa.max_payload(sa.Request(robot, task, lim, scene=scene), method="path",
+                         resolution=0.05, jobs=1, starts=8, max_mass=1e3)
     assert ans.trajectory is not None and ans.trajectory.success, ans.message
     m = ans.max_payload_kg
     assert m > 3.0

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+import strongarm as sa
 from strongarm.baselines import cache
 from strongarm.baselines.effortbound import exact_scale, solve_effort_bound
 from strongarm.model.limits import Limits
@@ -57,7 +58,8 @@ def test_bound_of_a_double_integrator_is_the_closed_form(double_integrator):
     # bang-bang with the switch at H/2: DQ = (tau/I) H^2/4, so s = 4 DQ I / (H^2 tau_max).
     robot, task, limits = double_integrator
     expected = 4 * DQ * INERTIA / (HORIZON**2 * TAU_MAX)
-    res = solve_effort_bound(robot, task, limits, max_duration=HORIZON, guesses=3, jobs=1)
+    res = solve_effort_bound(sa.Request(robot, task, limits, max_duration=HORIZON), guesses=3,
+                             jobs=1)
     assert res.success, res.message
     assert res.limit_scale == pytest.approx(expected, rel=2e-3)
     assert res.duration == pytest.approx(HORIZON, rel=1e-6)

@@ -66,8 +66,8 @@ def velocity_bound():
     slowing it down (retiming) keeps it within every limit."""
     robot = sa.PlanarRR()
     limits = sa.Limits.percent_of_static(robot, [400, 400], max_velocity=[4.0, 4.0])
-    res = sa.solve(robot, sa.paper_task("T1"), limits, n_splines=4, starts=2, jobs=1,
-                   init="random", transcription=False)
+    res = sa.solve(sa.Request(robot, sa.paper_task("T1"), limits, n_splines=4), starts=2,
+                   jobs=1, init="random", transcription=False)
     assert res.success
     return res
 
@@ -195,7 +195,7 @@ def test_retime_stretches_to_whole_periods_and_reverifies(tmp_path, velocity_bou
                                  res.trajectory.knots, s.duration)
     _check_points(stretched, pb.robot, a[:, 0], a[:, 1:3], a[:, 3:5], a[:, 5:7], a[:, 7:9],
                   pb.task)
-    assert sa.verify(pb.robot, pb.task, pb.limits, stretched).passed
+    assert sa.verify(sa.Request(pb.robot, pb.task, pb.limits), trajectory=stretched).passed
     # a time-optimal plan rides its torque limits: slowed, it breaks them -> exit 1
     code = main(["export", str(DATA), "--rate", "500", "--retime", "--out",
                  str(tmp_path / "t1.csv")])

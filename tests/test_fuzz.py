@@ -53,7 +53,7 @@ def valid_document() -> dict:
     limits = sa.Limits.percent_of_static(robot, [50, 75])
     # the brief's T1 with 2 random starts finds nothing; these do (tried in this order)
     for task, seed in (("T2", 1), ("T2", 2), ("T4", 0), ("T4", 1), ("T1", 0)):
-        res = sa.solve(robot, sa.paper_task(task), limits, n_splines=4,
+        res = sa.solve(sa.Request(robot, sa.paper_task(task), limits, n_splines=4),
                        starts=2 if task != "T1" else 16, seed=seed, jobs=1, init="random")
         if res.success:
             break

@@ -115,12 +115,15 @@ def test_a_moveit_requests_velocity_scaling_is_said_not_silently_ignored():
 def test_the_python_api_names_a_wrong_limits_task_or_inertia():
     robot, task = sa.PlanarRR(), sa.paper_task("T1")
     with pytest.raises(ValueError, match="limits must be a strongarm.Limits"):
-        sa.solve(robot, task, [1.0, 1.0])  # was an AttributeError deep inside
+        sa.solve(sa.Request(robot, task, [1.0, 1.0]))  # was an AttributeError deep inside
     with pytest.raises(ValueError, match="task must be a strongarm.Task"):
-        sa.solve(robot, {"start_position": [0, 0]}, sa.Limits.symmetric([1.0, 1.0]))
+        sa.solve(sa.Request(robot, {"start_position": [0, 0]}, sa.Limits.symmetric([1.0, 1.0])))
     traj = sa.load_result(DATA).trajectory
-    with pytest.raises(sa.InputError, match="limits has 3 joints, robot 'planar_rr' has 2"):
-        sa.verify(robot, task, sa.Limits.symmetric([1.0, 1.0, 1.0]), traj)  # numpy broadcast
+    with pytest.raises(sa.InputError, match="limits are given for 3 joints, robot 'planar_rr' "
+                                            "has 2"):  # numpy broadcast
+        sa.verify(sa.Request(robot, task, sa.Limits.symmetric([1.0, 1.0, 1.0])), trajectory=traj)
+    with pytest.raises(sa.InputError, match="solve.request.: request must be a strongarm.Request"):
+        sa.solve(robot)
     with pytest.raises(ValueError, match="payload inertia must be finite"):
         sa.Payload(1.0, inertia=float("nan"))  # was Pinocchio's "should be symmetric"
 
@@ -137,11 +140,11 @@ def test_what_no_plan_can_do_is_refused_before_solving():
     slow = sa.Limits.percent_of_static(robot, [100, 100], max_velocity=[0.01, 0.01])
     # joint 1 moves 3.1 rad at 0.01 rad/s: at least 310 s, beyond max_duration
     with pytest.raises(ValueError, match=r"joint1 moves 3\.1 rad .* at least 310 s"):
-        sa.solve(robot, task, slow, max_duration=10.0)
+        sa.solve(sa.Request(robot, task, slow, max_duration=10.0))
     tight = sa.Limits.percent_of_static(robot, [100, 100], position_lower=[-2.0, -3.0],
                                         position_upper=[3.0, 3.0])
     with pytest.raises(ValueError, match="task start_position: joint1 = -2.09 is outside"):
-        sa.solve(robot, task, tight)
+        sa.solve(sa.Request(robot, task, tight))
 
 
 def test_a_start_pose_is_turned_towards_a_given_end_posture(tmp_path):
@@ -158,4 +161,4 @@ def test_a_via_posture_outside_the_position_limits_is_refused_before_solving():
     robot = sa.PlanarRR()
     lim = sa.Limits.symmetric([1.0, 1.0], position_lower=[-3, -3], position_upper=[3, 3])
     with pytest.raises(ValueError, match="via 1 position: joint1 = 3.5 is outside"):
-        sa.solve(robot, sa.Task([-2, 0], [1, 0], via=[sa.Via([3.5, 0])]), lim)
+        sa.solve(sa.Request(robot, sa.Task([-2, 0], [1, 0], via=[sa.Via([3.5, 0])]), lim))

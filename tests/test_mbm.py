@@ -144,7 +144,7 @@ def test_mbm_problem_is_planned_clear_of_the_meshes(scenario, record_property):
     robot, req, scene = _problem(scenario)
     assert robot.fixed_positions == FINGERS
     t0 = time.perf_counter()
-    result = sa.solve(robot, req.task, scene=scene, jobs=2)
+    result = sa.solve(sa.Request(robot, req.task, scene=scene), jobs=2)
     wall = time.perf_counter() - t0
     record_property("solve_wall_s", round(wall, 1))
     print(f"{scenario}: {result!r}, solve {wall:.1f} s")

@@ -9,6 +9,7 @@ import pytest
 
 from strongarm.cli import main
 from strongarm.model.limits import Limits
+from strongarm.model.request import Request
 from strongarm.model.robots import Payload, PlanarRR, example_robot
 from strongarm.model.robots.payload import payload_mass, with_payload_mass
 from strongarm.model.task import Task, get_task
@@ -73,7 +74,8 @@ def test_inertia_scales_with_the_mass():
 @pytest.mark.slow
 def test_nlp_payload_is_certified_and_at_least_the_bisection():
     robot, task, lim = PlanarRR(), get_task("T1"), Limits.symmetric(T1_LIMITS)
-    nlp = max_payload(robot, task, lim, n_splines=6, starts=16, seed=0, jobs=2)
+    nlp = max_payload(Request(robot, task, lim, n_splines=6), starts=16, seed=0, jobs=2,
+                      max_mass=1e3)
     assert nlp.trajectory.success and nlp.trajectory.verification.passed
     m = nlp.max_payload_kg
     assert m > 0 and nlp.static_capacity_kg == 0 and nlp.ratio is None
@@ -85,15 +87,16 @@ def test_nlp_payload_is_certified_and_at_least_the_bisection():
     ref = PlanarRR(payload_mass=m).inverse_dynamics(t.q, t.qd, t.qdd)
     assert t.tau == pytest.approx(ref, abs=1e-10)
     assert np.all(np.abs(t.tau) <= np.array(T1_LIMITS) * (1 + 1e-6))
-    bis = max_payload(robot, task, lim, n_splines=6, starts=4, seed=0, jobs=2, method="bisect",
-                      resolution=0.02)
+    bis = max_payload(Request(robot, task, lim, n_splines=6), starts=4, seed=0, jobs=2,
+                      method="bisect", resolution=0.02, max_mass=1e3)
     assert m >= bis.max_payload_kg * (1 - 0.02)
 
 
 @pytest.mark.slow
 def test_trade_off_curve_never_falls():
     robot, task, lim = PlanarRR(), get_task("T1"), Limits.symmetric(T1_LIMITS)
-    curve = payload_curve(robot, task, lim, [3.0, 1.0, 1.5], n_splines=6, starts=8, seed=0, jobs=2)
+    curve = payload_curve(Request(robot, task, lim, n_splines=6), durations=[3.0, 1.0, 1.5],
+                          starts=8, seed=0, jobs=2, max_mass=1e3)
     bounds = [p["max_duration_s"] for p in curve.points]
     assert bounds == [1.0, 1.5, 3.0]  # sorted
     masses = [p["max_payload_kg"] or 0.0 for p in curve.points]

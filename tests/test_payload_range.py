@@ -32,8 +32,9 @@ def planar():
     """The planar RR arm's T2 under absolute limits, certified for 40 .. 60 g."""
     robot = sa.PlanarRR(payload_mass=0.05)
     limits = sa.Limits.percent_of_static(robot, [100, 150])
-    res = sa.solve(robot, sa.paper_task("T2"), limits, n_splines=4, starts=2, jobs=1,
-                   init="random", transcription=False, payload_range=(LO, HI))
+    res = sa.solve(sa.Request(robot, sa.paper_task("T2"), limits, n_splines=4,
+                              payload=(LO, HI)), starts=2, jobs=1, init="random",
+                   transcription=False)
     assert res.success, res.message
     return res
 
@@ -46,11 +47,13 @@ def test_both_ends_verify_and_a_heavier_mass_breaks_the_bound_limit(planar):
     # independently: each mass of the interval passes the public check, with the arm built
     # afresh at that mass (not through with_payload_mass)
     for m in (LO, 0.05, HI):
-        assert sa.verify(sa.PlanarRR(payload_mass=m), pb.task, pb.limits, traj).passed, m
+        assert sa.verify(sa.Request(sa.PlanarRR(payload_mass=m), pb.task, pb.limits),
+                         trajectory=traj).passed, m
     # the time-optimal plan rides a torque limit at the upper end: a little heavier breaks it
     upper = pi["ends"]["upper"]["verification"]
     assert -1e-3 < upper["violation_by_kind"]["torque"] <= 1e-6
-    heavier = sa.verify(sa.PlanarRR(payload_mass=1.05 * HI), pb.task, pb.limits, traj)
+    heavier = sa.verify(sa.Request(sa.PlanarRR(payload_mass=1.05 * HI), pb.task, pb.limits),
+                        trajectory=traj)
     assert not heavier.passed and "torque limit exceeded" in heavier.reasons[0]
     # ... and the result said so: negative margins beyond the upper end, on the grid
     lo_m, hi_m = pi["holds_kg"]
@@ -163,9 +166,9 @@ def test_dual_widest_interval_around_a_nominal_mass():
     wider probe failed (bisection to 2 % of the nominal)."""
     robot = sa.PlanarRR(payload_mass=0.05)
     limits = sa.Limits.percent_of_static(robot, [100, 150])
-    res = sa.max_payload_interval(robot, sa.paper_task("T2"), limits, 0.05, n_splines=4,
-                                  options=sa.ProblemOptions(max_duration=0.62), starts=2,
-                                  resolution=0.02, init="random")
+    res = sa.max_payload_interval(sa.Request(robot, sa.paper_task("T2"), limits, n_splines=4,
+                                             max_duration=0.62), nominal=0.05, starts=2,
+                                  jobs=1, resolution=0.02, init="random")
     assert res.trajectory is not None and res.trajectory.success
     lo, hi = res.interval_kg
     assert lo == pytest.approx(0.05 - res.half_width_kg) and hi == pytest.approx(
@@ -204,7 +207,7 @@ def test_ur5_example_certified_for_7_5_to_8_5_kg(tmp_path, capsys):
         ours = with_payload_mass(sa.load_spec(spec).robot, m).inverse_dynamics(q, qd, qdd)
         np.testing.assert_allclose(ours, ref, atol=1e-9)
         if m == 8.5:  # the end whose torque limit binds, re-checked with the fresh arm
-            assert sa.verify(fresh, saved.task, saved.limits, traj).passed
+            assert sa.verify(sa.Request(fresh, saved.task, saved.limits), trajectory=traj).passed
 
 
 @pytest.mark.parametrize("argv, match", [

@@ -189,7 +189,8 @@ def test_via_posture_is_passed():
     via = np.array([-0.5, 0.5])
     task = Task(base.start_position, base.end_position, via=[{"position": via}])
     limits = sa.Limits.percent_of_static(robot, [100, 100])
-    res = sa.solve(robot, task, limits, n_splines=4, starts=4, init="random", jobs=1)
+    res = sa.solve(sa.Request(robot, task, limits, n_splines=4), starts=4, init="random",
+                   jobs=1)
     assert res.success, res.message
     traj = res.trajectory
     t = np.linspace(0.0, traj.duration, 20001)
@@ -229,8 +230,8 @@ def test_ur5_pick_place_poses_certified():
     import strongarm as sa
 
     spec = load_spec(EXAMPLES / "ur5_pick_place_poses.toml")
-    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60, starts=1,
-                   scene=spec.scene, max_duration=10.0, jobs=1)
+    res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60,
+                              scene=spec.scene, max_duration=10.0), starts=1, jobs=1)
     assert res.success, res.message
     traj, task = res.trajectory, spec.task
     for t, pose in ((0.0, task.start_pose), (traj.duration, task.end_pose)):
@@ -255,8 +256,8 @@ def test_lines_on_too_few_splines_go_up_the_ladder():
     import strongarm as sa
 
     spec = load_spec(EXAMPLES / "ur5_pick_place_poses.toml")
-    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=4, n_points=60, starts=2,
-                   scene=spec.scene, max_duration=10.0, jobs=1)
+    res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, n_splines=4, n_points=60,
+                              scene=spec.scene, max_duration=10.0), starts=2, jobs=1)
     assert res.success, res.message
     lad = res["ladder"]
     assert [s["n_splines"] for s in lad["tried"]] == [4] and lad["certified_n_splines"] == 8
@@ -292,7 +293,7 @@ def test_via_posture_in_collision_is_refused(ur5):
     down = np.array([0.0, 0.5, 0.5, 0.0, 0.0, 0.0])  # the arm folded into the floor
     task = Task(UR5_START, UR5_END, via=[{"position": down}])
     with pytest.raises(InputError, match="via 1 posture"):
-        sa.solve(ur5, task, n_splines=4, starts=0, scene=scene, jobs=1)
+        sa.solve(sa.Request(ur5, task, n_splines=4, scene=scene), starts=0, jobs=1)
 
 
 @pytest.mark.slow
@@ -305,8 +306,8 @@ def test_panda_reaches_hand_pose():
     spec = load_spec(EXAMPLES / "panda_hand_pose.toml")
     pose = spec.task.end_pose
     assert np.allclose(pose.rotation[:, 2], [0.0, 0.0, -1.0])  # pointing down
-    res = sa.solve(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60, starts=1,
-                   scene=spec.scene, max_duration=10.0, jobs=1)
+    res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, n_splines=6, n_points=60,
+                              scene=spec.scene, max_duration=10.0), starts=1, jobs=1)
     assert res.success, res.message
     assert res.problem.free_end  # 7 joints, an end pose: the end posture is variable
     q_end = res.trajectory.evaluate([res.trajectory.duration], 0)[0]

@@ -53,13 +53,14 @@ def test_known_colliding_plan_is_rejected():
 
 
 def test_verification_fails_a_colliding_plan():
-    """verify(..., scene=) adds the certificate: a swing through an obstacle fails."""
+    """verify of a request with a scene adds the certificate: a swing through an obstacle
+    fails."""
     arm, traj = _swing()
     scene = sa.Scene(boxes=[sa.Box((0.2, 0.0), (0.01, 0.004), name="slab")], mount=(),
                      width=0.02)
     task = sa.Task([-0.5], [0.5])
-    report = sa.verify(arm, task, sa.Limits.symmetric([100.0]), traj,
-                       simulate_dynamics=False, scene=scene)
+    report = sa.verify(sa.Request(arm, task, sa.Limits.symmetric([100.0]), scene=scene),
+                       trajectory=traj, simulate_dynamics=False)
     assert not report.passed
     assert any("link1 and slab penetrate" in r for r in report.reasons)
     assert report.clearance["clearance_m"] < 0
@@ -115,7 +116,7 @@ def test_start_posture_in_collision_is_bad_input():
         check_postures(arm, scene, task)
     limits = sa.Limits.symmetric([10.0])
     with pytest.raises(sa.InputError, match="start posture is in collision"):
-        sa.solve(arm, task, limits, scene=scene, starts=1, init="random", jobs=1)
+        sa.solve(sa.Request(arm, task, limits, scene=scene), starts=1, init="random", jobs=1)
 
 
 @pytest.mark.slow
@@ -127,11 +128,12 @@ def test_planar_swing_goes_around_an_obstacle():
     task = sa.paper_task("T1")
     limits = sa.Limits.percent_of_static(robot, [50, 75])
     scene = sa.Scene(spheres=[sa.Sphere((-0.08, -0.53), 0.03)], margin=0.01, width=0.02)
-    free = sa.solve(robot, task, limits, starts=4, init="continuation", jobs=1, seed=0)
+    free = sa.solve(sa.Request(robot, task, limits), starts=4, init="continuation", jobs=1,
+                    seed=0)
     assert free.success
     assert not check_clearance(robot, scene, free.trajectory).passed
-    res = sa.solve(robot, task, limits, starts=4, init="continuation", jobs=1, seed=0,
-                   scene=scene)
+    res = sa.solve(sa.Request(robot, task, limits, scene=scene), starts=4,
+                   init="continuation", jobs=1, seed=0)
     assert res.success, res.message
     cc = res.verification.clearance
     assert cc["passed"] and cc["clearance_m"] >= 0.01

@@ -64,13 +64,14 @@ class TestTimeOptimalInAScene:
     def test_post_on_the_swing_is_gone_round(self):
         spec = load_spec(POST_SPEC)
         scene = _moved_post(spec, (-0.1, -0.5), 0.025)
-        free = solve_time_optimal(spec.robot, spec.task, spec.limits, guesses=16, jobs=2)
+        free = solve_time_optimal(sa.Request(spec.robot, spec.task, spec.limits), guesses=16,
+                                  jobs=2)
         assert free.success, free.message
         width, margin = spec.scene.width, spec.scene.margin
         q_free = np.asarray(free.to_dict(801)["q"])
         assert post_clearance(spec.robot, q_free, (-0.1, -0.5), 0.025, width) < margin
-        kept = solve_time_optimal(spec.robot, spec.task, spec.limits, guesses=16, jobs=2,
-                                  scene=scene)
+        kept = solve_time_optimal(sa.Request(spec.robot, spec.task, spec.limits, scene=scene),
+                                  guesses=16, jobs=2)
         assert kept.success, kept.message
         q = np.asarray(kept.to_dict(801)["q"])
         assert post_clearance(spec.robot, q, (-0.1, -0.5), 0.025, width) >= margin
@@ -83,8 +84,8 @@ def test_effort_objective_keeps_post_margin():
     """``--objective effort`` around the post: certified, and the measured clearance of a
     dense sampling of the plan is at least the margin."""
     spec = load_spec(POST_SPEC)
-    res = sa.solve(spec.robot, spec.task, spec.limits, objective="effort", scene=spec.scene,
-                   starts=4, init="continuation", jobs=2)
+    res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, objective="effort",
+                              scene=spec.scene), starts=4, init="continuation", jobs=2)
     assert res.success, res.message
     traj = res.trajectory
     q = traj.states(np.linspace(0.0, traj.duration, 2001))[0]
@@ -177,8 +178,8 @@ class TestBaselineScene:
         robot = sa.example_robot("ur5")
         task = sa.Task(np.zeros(6), np.full(6, 0.1))
         with pytest.raises(ValueError, match="planar arm's scene only"):
-            solve_time_optimal(robot, task, robot.default_limits(), guesses=1,
-                               scene=sa.Scene(floor=-0.3))
+            solve_time_optimal(sa.Request(robot, task, robot.default_limits(),
+                                          scene=sa.Scene(floor=-0.3)), guesses=1)
 
 
 @pytest.mark.slow

@@ -16,6 +16,7 @@ from strongarm.baselines.timeoptimal import (
     solve_time_optimal,
 )
 from strongarm.model.limits import Limits
+from strongarm.model.request import Request
 from strongarm.model.robots.planar import PlanarArm, PlanarLink, PlanarRR
 from strongarm.model.task import Task, get_task
 
@@ -31,7 +32,7 @@ def single_joint():
                       gravity=0.0, name="single")
     task = Task(start_position=[0.3], end_position=[0.3 + DQ], name="rest-to-rest")
     limits = Limits.symmetric([TAU_MAX])
-    return robot, task, limits, solve_time_optimal(robot, task, limits, guesses=3)
+    return robot, task, limits, solve_time_optimal(Request(robot, task, limits), guesses=3)
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +40,7 @@ def rr_t1():
     robot = PlanarRR()
     limits = Limits.percent_of_static(robot, [50, 75])
     task = get_task("T1")
-    return robot, task, limits, solve_time_optimal(robot, task, limits)
+    return robot, task, limits, solve_time_optimal(Request(robot, task, limits), guesses=8)
 
 
 def test_closed_form_single_joint(single_joint):
@@ -108,11 +109,11 @@ def test_wrong_joint_count_raises():
     limits = Limits.percent_of_static(robot, [50, 75])
     task = Task(start_position=[0.0, 0.0, 0.0], end_position=[1.0, 0.0, 0.0], name="three")
     with pytest.raises(ValueError, match="task 'three' has 3 joints"):
-        solve_time_optimal(robot, task, limits)
+        solve_time_optimal(Request(robot, task, limits))
     with pytest.raises(ValueError, match="limits are given for 1 joints"):
-        solve_time_optimal(robot, get_task("T1"), Limits.symmetric([1.0]))
+        solve_time_optimal(Request(robot, get_task("T1"), Limits.symmetric([1.0])))
     with pytest.raises(ValueError, match="n_intervals"):
-        solve_time_optimal(robot, get_task("T1"), limits, n_intervals=1)
+        solve_time_optimal(Request(robot, get_task("T1"), limits), n_intervals=1)
 
 
 def test_paper_durations_table():
@@ -146,7 +147,7 @@ def test_singular_arc_falls_back_to_direct():
                       gravity=0.0)
     task = Task(start_position=[0.0, 0.0], end_position=[1.2, 0.1], name="strong-wrist")
     limits = Limits.symmetric([0.5, 5.0])
-    res = solve_time_optimal(robot, task, limits, guesses=2)
+    res = solve_time_optimal(Request(robot, task, limits), guesses=2)
     assert res.success, res.message
     assert res.method == "direct"
     assert "interior (singular) arcs" in res.message and "direct solution is kept" in res.message

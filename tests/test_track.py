@@ -22,8 +22,8 @@ def planar():
     limits, so any extra mass must show)."""
     robot = sa.PlanarRR(payload_mass=0.05)
     limits = sa.Limits.percent_of_static(robot, [100, 150])
-    res = sa.solve(robot, sa.paper_task("T2"), limits, n_splines=4, starts=2, jobs=1,
-                   init="random", transcription=False)
+    res = sa.solve(sa.Request(robot, sa.paper_task("T2"), limits, n_splines=4), starts=2,
+                   jobs=1, init="random", transcription=False)
     assert res.success
     return res
 

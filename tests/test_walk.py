@@ -55,8 +55,9 @@ def test_step_solves_at_its_scale():
     s = step(spec, 1.3, None, index=0, family=FAMILY)
     assert s.scale == 1.3 and s.outcome.family == FAMILY and s.iterations > 0
     if s.feasible:  # feasible at 1.3 x means within 1.3 x the limits on the dense grid
-        rep = sa.verify(spec.problem.robot, spec.problem.task,
-                        spec.problem.limits.scaled(1.3), spec.problem.trajectory(s.outcome.x))
+        pb = spec.problem
+        rep = sa.verify(sa.Request(pb.robot, pb.task, pb.limits.scaled(1.3)),
+                        trajectory=pb.trajectory(s.outcome.x))
         assert rep.passed, rep.reasons
 
 
@@ -101,7 +102,8 @@ def test_walk_reaches_the_requested_level_from_the_effort_solution():
     assert levels == sorted(levels, reverse=True) and len(set(levels)) == len(levels)
     assert "reached the requested limits" in w.message()
     # independent re-check at the REQUESTED limits, not a looser level
-    rep = sa.verify(robot, task, pt.limits, pt.trajectory(w.reached.outcome.x))
+    rep = sa.verify(sa.Request(robot, task, pt.limits),
+                    trajectory=pt.trajectory(w.reached.outcome.x))
     assert rep.passed, rep.reasons
 
 
@@ -119,8 +121,8 @@ def test_stalled_walk_reports_the_lowest_level_and_exits_1(tmp_path, capsys):
     assert f"certified at {w['lowest']:.3g} x the limits" in data["message"]
     assert 1.0 < w["lowest"] < w["start"]
     # independent re-check of "certified at s x": the limits scaled by s
-    rep = sa.verify(pb.robot, pb.task, pb.limits.scaled(w["lowest"]),
-                    pb.trajectory(np.asarray(w["lowest_x"])))
+    rep = sa.verify(sa.Request(pb.robot, pb.task, pb.limits.scaled(w["lowest"])),
+                    trajectory=pb.trajectory(np.asarray(w["lowest_x"])))
     assert rep.passed, rep.reasons
 
 
@@ -149,6 +151,6 @@ def test_low_level_request_certifies_close_to_the_minimum_time():
     pb = _problem("T4", 12, 40)
     res = sa.solve(pb, starts=2, jobs=1)
     assert res.success, res.message
-    rep = sa.verify(pb.robot, pb.task, pb.limits, res.trajectory)  # independent re-check
+    rep = sa.verify(sa.Request(pb.robot, pb.task, pb.limits), trajectory=res.trajectory)
     assert rep.passed, rep.reasons
     assert res.duration <= 1.15 * T_OPT

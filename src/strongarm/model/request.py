@@ -168,7 +168,12 @@ class Request:
         return self.payload if isinstance(self.payload, tuple) else None
 
     def replace(self, **changes) -> Request:
-        """A copy with ``changes`` (fields of this class), validated again.
+        """A copy with ``changes``, validated again.
+
+        Parameters
+        ----------
+        **changes
+            Fields of this class and their new values.
 
         Returns
         -------

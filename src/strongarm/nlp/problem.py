@@ -263,8 +263,18 @@ class TrajectoryProblem:
     def from_request(cls, request, **options) -> TrajectoryProblem:
         """The NLP of a :class:`~strongarm.model.request.Request`: its robot, task, limits,
         splines, points, objective, horizon, weights, scene and payload interval, with
-        ``options`` (:class:`ProblemOptions` fields) in their place; it carries the
-        request's ``inputs``."""
+        ``options`` in their place; it carries the request's ``inputs``.
+
+        Parameters
+        ----------
+        request : Request
+        **options
+            :class:`ProblemOptions` fields.
+
+        Returns
+        -------
+        TrajectoryProblem
+        """
         fields = {"n_points": request.n_points, "objective": request.objective,
                   "time_weight": request.time_weight, "energy_weight": request.energy_weight,
                   "max_duration": request.horizon, "payload_range": request.payload_range,
