@@ -31,6 +31,7 @@ def main() -> None:
     args = ap.parse_args()
     from strongarm.baselines.timeoptimal import solve_time_optimal
     from strongarm.model.limits import Limits
+    from strongarm.model.request import Request
     from strongarm.model.robots import PlanarRR
     from strongarm.model.task import get_task
 
@@ -45,7 +46,7 @@ def main() -> None:
             os.environ["STRONGARM_CACHE"] = cache  # empty: the compilation is timed too
             try:
                 t0 = time.perf_counter()
-                res = solve_time_optimal(robot, get_task(name), limits,
+                res = solve_time_optimal(Request(robot, get_task(name), limits),
                                          guesses=args.guesses, **kw)
                 out[label] = (time.perf_counter() - t0, res.duration, res.success)
             finally:

@@ -219,7 +219,7 @@ def run_warm(request: Path, scene: Path, work: Path, mass: float,
     t0 = time.perf_counter()
     try:
         spec = sa.load_spec(spec_path)
-        res = sa.solve(spec.robot, spec.task, spec.limits, scene=spec.scene)
+        res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, scene=spec.scene))
     except (ValueError, sa.InputError) as err:
         return {"outcome": "failed", "wall_s": f"{time.perf_counter() - t0:.3f}",
                 "duration_s": "", "plan": "", "exit": 2, "detail": str(err)[:200]}

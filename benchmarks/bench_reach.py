@@ -61,6 +61,7 @@ def _empty_cache():
 def _direct(task: str, n: int, pct: float, starts: int, jobs: int) -> dict:
     from strongarm import solve
     from strongarm.model.limits import Limits
+    from strongarm.model.request import Request
     from strongarm.model.robots import PlanarRR
     from strongarm.model.task import get_task
 
@@ -68,7 +69,8 @@ def _direct(task: str, n: int, pct: float, starts: int, jobs: int) -> dict:
     limits = Limits.percent_of_static(robot, (pct, 1.5 * pct))
     with _empty_cache():
         t0 = time.perf_counter()
-        res = solve(robot, get_task(task), limits, n_splines=n, starts=starts, jobs=jobs)
+        res = solve(Request(robot, get_task(task), limits, n_splines=n), starts=starts,
+                    jobs=jobs)
         wall = time.perf_counter() - t0
     return {"wall": wall, "success": bool(res.success), "family": res.seed_family,
             "walk": (res.get("walk") or {}).get("stopped"),

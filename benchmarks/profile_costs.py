@@ -89,12 +89,14 @@ def profile_starts(splines: int, starts: int) -> None:
 def profile_bound(task_name: str) -> None:
     from strongarm.baselines.effortbound import solve_effort_bound
     from strongarm.model.limits import Limits
+    from strongarm.model.request import Request
     from strongarm.model.robots import PlanarRR
     from strongarm.model.task import get_task
 
     robot = PlanarRR()
-    solve_effort_bound(robot, get_task(task_name), Limits.percent_of_static(robot, [50, 75]),
-                       max_duration=5.0, guesses=1, jobs=1,
+    solve_effort_bound(Request(robot, get_task(task_name),
+                               Limits.percent_of_static(robot, [50, 75]), max_duration=5.0),
+                       guesses=1, jobs=1,
                        ipopt_options={"print_timing_statistics": "yes", "print_level": 3,
                                       "print_time": True})
 

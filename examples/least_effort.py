@@ -11,9 +11,9 @@ if __name__ == "__main__":
     limits = sa.Limits.percent_of_static(robot, [100, 150])
     # random starts only (init="seeded" would fit the 32-guess bound first: a one-off
     # of a minute or two per task, cached)
-    smooth = sa.solve(robot, task, limits, n_splines=6, starts=10, seed=0, init="random",
-                      objective="effort", max_duration=5.0)
-    bound = sa.solve_effort_bound(robot, task, limits, max_duration=5.0, guesses=8)
+    request = sa.Request(robot, task, limits, objective="effort", max_duration=5.0)
+    smooth = sa.solve(request, starts=10, seed=0, init="random")
+    bound = sa.solve_effort_bound(request, guesses=8)
     print(f"smooth, 6 splines: {smooth.limit_scale:.4f} x the limits (T = "
           f"{smooth.duration:.3f} s)")
     print(f"any torque history found: {bound.limit_scale:.4f} x (T = {bound.duration:.3f} s)")
