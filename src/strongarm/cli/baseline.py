@@ -148,12 +148,12 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
 
 def _effort_bound(args, robot, task, limits, jobs, scene=None, note=None) -> int:
     from ..baselines.cache import effort_bound
-    from ..baselines.effortbound import DEFAULT_HORIZON
     from ..files.atomic import write_json
+    from ..model.request import default_horizon
     from ..planning.bounds import BOUND_GUESSES
     from ._args import EXIT_NOT_FOUND, InputError
 
-    horizon = DEFAULT_HORIZON if args.max_duration is None else args.max_duration
+    horizon = default_horizon("effort") if args.max_duration is None else args.max_duration
     if not (horizon == horizon and 0.02 < horizon < float("inf")):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {horizon}")
     data = effort_bound(robot, task, limits, horizon, args.guesses or BOUND_GUESSES,
