@@ -309,8 +309,8 @@ def test_bounds_on_demand_computes_a_wanted_bound_once(tmp_path, monkeypatch):
                     "q": np.zeros((samples, 2)).tolist(), "guesses": [{}] * 3,
                     "candidates": []}
 
-    def fake(robot, task, limits, **kw):
-        calls.append((task.name, kw["guesses"], kw["jobs"]))
+    def fake(request, **kw):
+        calls.append((request.task.name, kw["guesses"], kw["jobs"]))
         return Fake()
 
     monkeypatch.setattr(effortbound, "solve_effort_bound", fake)

@@ -271,8 +271,8 @@ def test_an_unholdable_goal_is_said_before_solving_and_not_refused(tmp_path, cap
 
     spec = _panda_spec(tmp_path, _heavy_request(tmp_path), mass=5.0)
 
-    def stub(problem, **kwargs):
-        raise _Stop(problem.task.end_position)
+    def stub(request, **kwargs):
+        raise _Stop(request.task.end_position)
 
     monkeypatch.setattr(planner, "solve", stub)
     with pytest.raises(_Stop):  # the request reached the planner: not refused
