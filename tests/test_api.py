@@ -331,3 +331,10 @@ def test_a_request_names_what_is_wrong(change, match):
         sa.Request(**base | change)
     with pytest.raises(sa.InputError, match="format must be 'strongarm.request/1'"):
         sa.Request.from_json('{"format": "strongarm.result/1"}')
+    d = sa.Request(**base).to_dict()
+    with pytest.raises(sa.InputError, match="a field is missing: 'link2_length'"):
+        sa.Request.from_dict(d | {"robot": {"kind": "planar_rr", "payload_mass": 0.0}})
+    with pytest.raises(sa.InputError, match="unknown field.*'splines'"):
+        sa.Request.from_dict(d | {"splines": 6})
+    with pytest.raises(sa.InputError, match="not valid JSON"):
+        sa.Request.from_json("{")

@@ -235,7 +235,9 @@ class Request:
             scene = None if d.get("scene") is None else scene_from_dict(d["scene"])
         except InputError:
             raise
-        except (TypeError, ValueError, KeyError, AttributeError) as err:
+        except KeyError as err:
+            raise InputError(f"request: a field is missing: {err}") from None
+        except (TypeError, ValueError, AttributeError) as err:
             raise InputError(f"request: {err}") from None
         payload = d.get("payload")
         n = d.get("n_splines", defaults.N_SPLINES)
