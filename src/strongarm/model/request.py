@@ -296,7 +296,12 @@ class Request:
         return hashlib.sha256(text.encode()).hexdigest()
 
     def __eq__(self, other) -> bool:
-        return isinstance(other, Request) and self.key == other.key
+        if not isinstance(other, Request):
+            return NotImplemented
+        try:
+            return self.key == other.key
+        except InputError:  # a robot that cannot be written: the same object only
+            return self is other
 
     __hash__ = None  # mutable members (arrays): compare by key, never hash in a set
 
