@@ -38,7 +38,8 @@ def main() -> None:
     os.environ.setdefault("STRONGARM_CACHE", tempfile.mkdtemp(prefix="strongarm-bench-scene-"))
     import strongarm as sa
     from strongarm.certify.clearance import check_clearance
-    from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+    from strongarm.nlp.options import ProblemOptions
+    from strongarm.nlp.problem import TrajectoryProblem
 
     spec = sa.load_spec(ROOT / "examples" / "ur5_payload.toml")
     opts = ProblemOptions(n_points=spec.solve.get("points"),

@@ -23,7 +23,8 @@ from strongarm.nlp.constraints import (
     TorqueSpeedLimit,
     VelocityLimit,
 )
-from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.options import ProblemOptions
+from strongarm.nlp.problem import TrajectoryProblem
 
 
 class SpeedSum(PointConstraint):

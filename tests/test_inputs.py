@@ -6,7 +6,8 @@ import pytest
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import PAPER_TASKS, Task, get_task
-from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.options import ProblemOptions
+from strongarm.nlp.problem import TrajectoryProblem
 
 
 def test_paper_tasks_table3():

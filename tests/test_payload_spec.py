@@ -12,7 +12,8 @@ from strongarm.files.spec import load_spec
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarArm, PlanarLink, PlanarRR
 from strongarm.model.task import Task, get_task
-from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.options import ProblemOptions
+from strongarm.nlp.problem import TrajectoryProblem
 from strongarm.planning.planner import solve
 from strongarm.questions.payload import static_capacity, with_payload_mass
 

@@ -120,7 +120,7 @@ def test_three_joint_arm_without_slots_equals_casadi_nlp():
     # A 3-link planar arm, no refinement slots, torque and velocity limits, different n
     # per joint. Reference: CasADi's functions of the problem's NLP dict.
     from strongarm.model.robots.planar import PlanarArm, PlanarLink
-    from strongarm.nlp.problem import ProblemOptions
+    from strongarm.nlp.options import ProblemOptions
 
     robot = PlanarArm([PlanarLink(0.4, 1.0, 0.2, 0.02), PlanarLink(0.3, 0.8, 0.15, 0.01),
                        PlanarLink(0.2, 0.5, 0.1, 0.004)])
@@ -147,7 +147,7 @@ def test_three_joint_arm_without_slots_equals_casadi_nlp():
 
 
 def test_energy_objective_is_refused_by_the_pointwise_functions():
-    from strongarm.nlp.problem import ProblemOptions
+    from strongarm.nlp.options import ProblemOptions
 
     robot = PlanarRR()
     pb = TrajectoryProblem(robot, get_task("T1"), Limits.percent_of_static(robot, [50, 75]),
@@ -217,7 +217,8 @@ def test_affine_positions_of_external_rows_match_casadi():
     boundary velocities and different spline counts per joint."""
     import strongarm as sa
     from strongarm.files.spec import load_spec
-    from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+    from strongarm.nlp.options import ProblemOptions
+    from strongarm.nlp.problem import TrajectoryProblem
 
     sp = load_spec(Path(__file__).parents[1] / "examples" / "panda_crate.toml")
     task = sa.Task(sp.task.start_position, sp.task.end_position,

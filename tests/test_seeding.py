@@ -9,7 +9,8 @@ from strongarm.certify.verification import boundary_error
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import Task, get_task
-from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.options import ProblemOptions
+from strongarm.nlp.problem import TrajectoryProblem
 from strongarm.planning.seeds import embed, fit_knots, nests, refinement_chain
 
 ROBOT = PlanarRR()

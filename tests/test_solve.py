@@ -69,7 +69,7 @@ def test_unsolvable_request_is_not_success():
     with pytest.warns(UserWarning, match="these are percent"):  # 1 % is meant here
         lim = Limits.percent_of_static(robot, [1, 1])
     pb = TrajectoryProblem(robot, get_task("T1"), lim, 3)
-    from strongarm.nlp.problem import ProblemOptions
+    from strongarm.nlp.options import ProblemOptions
 
     pb = TrajectoryProblem(robot, get_task("T1"), lim, 3, ProblemOptions(max_duration=2.0))
     res = solve(pb, starts=2, seed=0, solver=SolverOptions(max_iter=60))
@@ -111,7 +111,7 @@ def test_default_solver_succeeds_from_random_guesses():
 def test_knot_times_are_constraint_points():
     robot = PlanarRR()
     lim = Limits.percent_of_static(robot, [50, 75])
-    from strongarm.nlp.problem import ProblemOptions
+    from strongarm.nlp.options import ProblemOptions
 
     with_knots = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4])
     paper = TrajectoryProblem(robot, get_task("T1"), lim, [3, 4],

@@ -9,7 +9,8 @@ from strongarm.certify.verification import Tolerances, check_limits, verify_x
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
-from strongarm.nlp.problem import ProblemOptions, TrajectoryProblem
+from strongarm.nlp.options import ProblemOptions
+from strongarm.nlp.problem import TrajectoryProblem
 from strongarm.nlp.solvers import NLPSolver, SolverOptions
 
 

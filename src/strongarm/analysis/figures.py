@@ -101,7 +101,7 @@ def first_table(store: Store) -> list[dict]:
 
 def _label_value(r: dict, k: str):
     """A row's value of a label key; N is "auto" where it is the planner's default."""
-    from ..nlp.problem import default_points
+    from ..nlp.options import default_points
 
     if k == "n_points" and r[k] == default_points(r["n_splines"]):
         return "auto"

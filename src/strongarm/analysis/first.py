@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from ..model.limits import Limits
 from ..model.robots import PlanarRR
 from ..model.task import get_task
-from ..nlp.problem import ProblemOptions, TrajectoryProblem
+from ..nlp.options import ProblemOptions
+from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..planning.multistart import StartSpec
 from .protocol import (

@@ -56,7 +56,8 @@ from ..baselines.effortbound import DEFAULT_HORIZON
 from ..model.limits import Limits
 from ..model.robots import PlanarRR
 from ..model.task import get_task
-from ..nlp.problem import ProblemOptions, TrajectoryProblem
+from ..nlp.options import ProblemOptions
+from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import SolverOptions
 from ..planning.multistart import StartSpec
 from ..planning.seeds import embed, refinement_chain

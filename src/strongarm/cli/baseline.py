@@ -36,7 +36,7 @@ def register(sub) -> None:
                    help="time: minimise T (s); effort: minimise the limit scale s")
     p.add_argument("--max-duration", type=float, default=None,
                    help="effort: horizon, s (T free up to it; default 5)")
-    p.add_argument("--intervals", type=int, default=100,
+    p.add_argument("--intervals", type=int, default=defaults.INTERVALS,
                    help="initial shooting intervals (time: doubled until T changes < 0.1%%)")
     p.add_argument("--guesses", type=int, default=None,
                    help="initial guesses of the direct method (default 64 for time: the "
@@ -119,7 +119,8 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
     if args.max_duration is not None:
         raise InputError("--max-duration applies to --objective effort only (the time-optimal "
                          "T is searched up to 20 s)")
-    data = time_optimal(robot, task, limits, args.intervals, args.guesses or 64, args.seed,
+    data = time_optimal(robot, task, limits, args.intervals,
+                        args.guesses or defaults.TIME_OPTIMAL_GUESSES, args.seed,
                         args.samples, use_cache=False, jobs=jobs, scene=scene)
     if note:
         data["scene_note"] = note
@@ -150,12 +151,12 @@ def cmd_bangbang(args: argparse.Namespace) -> int:
 
 def _effort_bound(args, robot, task, limits, jobs, scene=None, note=None) -> int:
     from ..baselines.cache import effort_bound
-    from ..baselines.effortbound import DEFAULT_HORIZON
     from ..files.atomic import write_json
+    from ..model.request import default_horizon
     from ..planning.bounds import BOUND_GUESSES
     from ._args import EXIT_NOT_FOUND, InputError
 
-    horizon = DEFAULT_HORIZON if args.max_duration is None else args.max_duration
+    horizon = default_horizon("effort") if args.max_duration is None else args.max_duration
     if not (horizon == horizon and 0.02 < horizon < float("inf")):
         raise InputError(f"--max-duration must be a finite time > 0.02 s, got {horizon}")
     data = effort_bound(robot, task, limits, horizon, args.guesses or BOUND_GUESSES,
@@ -190,17 +191,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..nlp.solvers import SolverOptions
     from ..planning.multistart import default_jobs
     from ..planning.planner import solve
-    from ._args import EXIT_NOT_FOUND, make_problem, positive_int
+    from ._args import EXIT_NOT_FOUND, make_request, positive_int
 
     robot, task, limits = _setup(args)
     check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
     check_output(args.out, "--out", (".json",))
-    problem = make_problem(args, robot, task, limits)
+    request = make_request(args, robot, task, limits)
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     bb = time_optimal(robot, task, limits, samples=args.samples)
     positive_int("--seed", args.seed, 0)
     starts = defaults.STARTS if args.starts is None else args.starts
-    res = solve(problem, starts=positive_int("--starts", starts), seed=args.seed,
+    res = solve(request, starts=positive_int("--starts", starts), seed=args.seed,
                 jobs=jobs, solver=SolverOptions(method=args.solver), init=args.init,
                 progress=not args.no_progress)
     if bb.get("success") and res.trajectory is not None:
