@@ -45,7 +45,9 @@ def main() -> None:
     ap.add_argument("--limit", type=float, default=1.0, help="time limit (s)")
     limit = ap.parse_args().limit
     robot, task, boxed, lim, scene = request()
-    path = sa.plan_path(robot, scene, START, GOAL, lim, time_limit=20.0)  # not timed
+    boxed_request = sa.Request(robot, task, boxed, scene=scene)
+    open_request = sa.Request(robot, task, lim, scene=scene)
+    path = sa.plan_path(open_request, time_limit=20.0)  # not timed
     # the questions' modules imported first: a limit starts when the question is asked
     # (the first ``sa.solve`` imports CasADi and the solvers, ~1 s)
     solve, max_payload, time_path = sa.solve, sa.max_payload, sa.time_path
@@ -58,17 +60,16 @@ def main() -> None:
 
     def plan():
         try:
-            sa.plan_path(robot, scene, START, GOAL, boxed, time_limit=limit)
+            sa.plan_path(boxed_request, time_limit=limit)
         except sa.PathNotFound as err:
             return str(err)
         return "a path"
 
-    run("solve", lambda: solve(robot, task, boxed, scene=scene, time_limit=limit).message)
+    run("solve", lambda: solve(boxed_request, time_limit=limit).message)
     run("plan_path", plan)
     run("time_path", lambda: "; ".join(
-        time_path(robot, path, lim, time_limit=limit).notes) or "timed")
-    run("max_payload", lambda: max_payload(robot, task, boxed, scene=scene, jobs=1,
-                                           time_limit=limit).message)
+        time_path(open_request, path=path, time_limit=limit).notes) or "timed")
+    run("max_payload", lambda: max_payload(boxed_request, jobs=1, time_limit=limit).message)
     print(f"time limit {limit:g} s; a limit holds within {1.5 * limit:g} s")
     for name, wall, said in rows:
         ok = "holds" if wall <= 1.5 * limit else "OVER"

@@ -98,12 +98,13 @@ def test_certificate_and_explanation_report_the_excess(plain):
     toy = SpeedSum(0.7 * peak)  # the plain plan is 1 / 0.7 - 1 = 42.9 % over it
     want = peak / toy.bound - 1.0
     # the certificate of a trajectory: the part's numeric twin on the dense grid
-    rep = sa.verify(robot, task, limits, res.trajectory, simulate_dynamics=False,
-                    constraints=(toy,))
+    rep = sa.verify(sa.Request(robot, task, limits), trajectory=res.trajectory,
+                    simulate_dynamics=False, constraints=(toy,))
     assert not rep.passed
     assert rep.violation_by_kind["speed_sum"] == pytest.approx(want, rel=1e-6)
     assert any(r.startswith("speed_sum limit exceeded by 42.9%") for r in rep.reasons)
-    without = sa.verify(robot, task, limits, res.trajectory, simulate_dynamics=False)
+    without = sa.verify(sa.Request(robot, task, limits), trajectory=res.trajectory,
+                        simulate_dynamics=False)
     assert "speed_sum" not in without.violation_by_kind and without.max_violation <= 1e-6
     # the certificate of a decision vector: the problem's own rows, between the points
     pb = TrajectoryProblem(robot, task, limits, 6, ProblemOptions(constraints=(toy,)))

@@ -153,7 +153,7 @@ def test_a_fresh_result_is_written_as_its_schema_says():
     robot = sa.PlanarRR()
     task = sa.Task(start_position=[-2.09, 0.0], end_position=[1.01, 0.26])
     limits = sa.Limits.percent_of_static(robot, [50, 75])
-    res = sa.solve(robot, task, limits, n_splines=6, starts=2, seed=0, jobs=1,
+    res = sa.solve(sa.Request(robot, task, limits, n_splines=6), starts=2, seed=0, jobs=1,
                    transcription=False)
     data = res.to_dict(11)
     doc = schema.typed(json.loads(json.dumps(data)), "fresh")

@@ -89,7 +89,8 @@ def _timed(fn):
 
 def test_solve_stops_at_its_time_limit_and_says_so(request_):
     robot, task, boxed, _, scene = request_
-    res, wall = _timed(lambda: sa.solve(robot, task, boxed, scene=scene, time_limit=LIMIT))
+    request = sa.Request(robot, task, boxed, scene=scene)
+    res, wall = _timed(lambda: sa.solve(request, time_limit=LIMIT))
     assert not res.success
     assert res.message.startswith("no certified plan: no collision-free path")
     assert res.message.endswith("the time limit ran out")
@@ -98,17 +99,17 @@ def test_solve_stops_at_its_time_limit_and_says_so(request_):
 
 
 def test_plan_path_stops_at_its_time_limit_and_says_so(request_):
-    robot, _, boxed, _, scene = request_
+    robot, task, boxed, _, scene = request_
     t0 = time.perf_counter()
     with pytest.raises(sa.PathNotFound, match=r"no collision-free path found in 1 s") as err:
-        sa.plan_path(robot, scene, START, GOAL, boxed, time_limit=LIMIT)
+        sa.plan_path(sa.Request(robot, task, boxed, scene=scene), time_limit=LIMIT)
     assert time.perf_counter() - t0 < HANG
     assert err.value.stats["time_limit_s"] == LIMIT
 
 
 def test_max_payload_stops_at_its_time_limit_and_says_so(request_):
     robot, task, boxed, _, scene = request_
-    ans, wall = _timed(lambda: sa.max_payload(robot, task, boxed, scene=scene, jobs=1,
+    ans, wall = _timed(lambda: sa.max_payload(sa.Request(robot, task, boxed, scene=scene), jobs=1,
                                               time_limit=LIMIT))
     assert ans.trajectory is None and ans.max_payload_kg == 0.0
     assert ans.message == ("no verified trajectory even without payload; the time limit "
@@ -117,13 +118,14 @@ def test_max_payload_stops_at_its_time_limit_and_says_so(request_):
 
 
 def test_time_path_keeps_to_its_time_limit_and_says_when_it_ran_out(request_):
-    robot, _, _, lim, scene = request_
-    path = sa.plan_path(robot, scene, START, GOAL, lim, seed=0, time_limit=20.0)
-    timed, wall = _timed(lambda: sa.time_path(robot, path, lim, time_limit=LIMIT))
+    robot, task, _, lim, scene = request_
+    open_request = sa.Request(robot, task, lim, scene=scene)
+    path = sa.plan_path(open_request, seed=0, time_limit=20.0)
+    timed, wall = _timed(lambda: sa.time_path(open_request, path=path, time_limit=LIMIT))
     assert timed.clear and wall < HANG
     assert not any("time limit" in n for n in timed.notes)  # 1 s is enough here
     # a limit that passes before the first round: the certified polyline, at rest, said so
-    rushed = sa.time_path(robot, path, lim, time_limit=1e-9)
+    rushed = sa.time_path(open_request, path=path, time_limit=1e-9)
     assert rushed.clear  # the polyline's segments are the path's, certified by plan_path
     assert any(n.startswith("the time limit ran out before the spline") and
                n.endswith("at rest at each waypoint") for n in rushed.notes)
@@ -134,8 +136,9 @@ def test_time_path_keeps_to_its_time_limit_and_says_when_it_ran_out(request_):
 def test_bad_time_limits_are_refused(request_, value):
     robot, task, boxed, lim, scene = request_
     with pytest.raises(ValueError, match="time_limit must be a number of seconds > 0"):
-        sa.max_payload(robot, task, boxed, scene=scene, time_limit=value)
+        sa.max_payload(sa.Request(robot, task, boxed, scene=scene), time_limit=value)
     with pytest.raises(ValueError, match="time_limit must be a finite number > 0"):
-        sa.time_path(robot, np.vstack([START, GOAL]), lim, time_limit=value)
+        sa.time_path(sa.Request(robot, task, lim, scene=scene), path=np.vstack([START, GOAL]),
+                     time_limit=value)
     with pytest.raises(ValueError, match="time_limit must be a number of seconds > 0"):
-        sa.solve(robot, task, boxed, scene=scene, time_limit=value)
+        sa.solve(sa.Request(robot, task, boxed, scene=scene), time_limit=value)
