@@ -34,6 +34,7 @@ from scipy.optimize import OptimizeResult
 
 from .. import defaults
 from .._interrupt import interruptible
+from ..files.schema import Candidate, EffortBoundDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..progress import reporter
@@ -137,33 +138,44 @@ class EffortBoundResult(OptimizeResult):
         return {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
 
     def to_dict(self, samples: int = 201) -> dict:
-        """JSON-ready form (format ``strongarm.effort_bound/1``).
+        """JSON-ready form (format ``strongarm.effort_bound/1``): the
+        :class:`~strongarm.files.schema.EffortBoundDocument` of :meth:`document`.
 
         Parameters
         ----------
         samples : int
             Number of samples of the trajectory.
         """
-        d = {"format": "strongarm.effort_bound/1", "success": bool(self.success),
-             "status": int(self.status), "message": str(self.message),
-             "objective": "effort", "limit_scale": float(self.limit_scale),
-             "duration": float(self.duration), "max_duration_s": float(self.max_duration),
-             "max_defect": float(self.max_defect),
-             "open_loop_error": float(self.open_loop_error),
-             "n_intervals": int(self.n_intervals),
-             "mesh_history": [[int(n), float(s)] for n, s in self.mesh_history],
-             "guesses": self.guesses, "wall_time_s": float(self.wall_time_s),
-             "clearance": self.get("clearance"),
-             "robot": self._robot.describe(), "task": self._task.to_dict(),
-             "limits": self._limits.to_dict(),
-             "units": {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
-                       "duration": "s", "limit_scale": "fraction of the given limits"}}
-        d |= {k: np.asarray(v).tolist() for k, v in self.sample(samples).items()}
+        return to_builtins(self.document(samples))
+
+    def document(self, samples: int = 201) -> EffortBoundDocument:
+        """The result as its typed document (format ``strongarm.effort_bound/1``).
+
+        Parameters
+        ----------
+        samples : int
+            Number of samples of the trajectory.
+
+        Returns
+        -------
+        EffortBoundDocument
+        """
         dof = self._robot.dof
-        d["candidates"] = [{"limit_scale": c.limit_scale, "duration": c.duration,
-                            "t": c.times.tolist(), "q": c.states[:, :dof].tolist(),
-                            "qd": c.states[:, dof:].tolist()} for c in self.candidates]
-        return d
+        return EffortBoundDocument(
+            success=bool(self.success), status=int(self.status), message=str(self.message),
+            limit_scale=float(self.limit_scale), duration=float(self.duration),
+            max_duration_s=float(self.max_duration), max_defect=float(self.max_defect),
+            open_loop_error=float(self.open_loop_error), n_intervals=int(self.n_intervals),
+            mesh_history=[[int(n), float(s)] for n, s in self.mesh_history],
+            guesses=self.guesses, wall_time_s=float(self.wall_time_s),
+            clearance=self.get("clearance"), robot=self._robot.describe(),
+            task=self._task.to_dict(), limits=self._limits.to_dict(),
+            units={"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N*m",
+                   "duration": "s", "limit_scale": "fraction of the given limits"},
+            **{k: np.asarray(v).tolist() for k, v in self.sample(samples).items()},
+            candidates=[Candidate(limit_scale=c.limit_scale, duration=c.duration,
+                                  t=c.times.tolist(), q=c.states[:, :dof].tolist(),
+                                  qd=c.states[:, dof:].tolist()) for c in self.candidates])
 
 
 def _resampled(robot: RobotModel, traj, n: int) -> tuple[np.ndarray, np.ndarray, float]:

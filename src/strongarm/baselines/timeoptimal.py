@@ -40,6 +40,7 @@ from scipy.optimize import OptimizeResult
 
 from .. import defaults
 from .._interrupt import interruptible, watching
+from ..files.schema import Nodes, TimeOptimalDocument, to_builtins
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
 from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: E402
@@ -161,7 +162,8 @@ class TimeOptimalResult(OptimizeResult):
                 "tau": tau.tolist()}
 
     def to_dict(self, samples: int = 200) -> dict:
-        """JSON-ready summary with ``samples`` points of the verified trajectory.
+        """JSON-ready summary with ``samples`` points of the verified trajectory: the
+        :class:`~strongarm.files.schema.TimeOptimalDocument` of :meth:`document`.
 
         Parameters
         ----------
@@ -178,41 +180,44 @@ class TimeOptimalResult(OptimizeResult):
             ``paper_duration`` is the paper's Bang-bang time (s) when robot, task and
             limits are the paper's, else ``None``.
         """
-        s = self.sample(samples)
-        return {
-            "success": bool(self.success),
-            "status": int(self.status),
-            "message": str(self.message),
-            "method": self.method,
-            "duration": float(self.duration),
-            **s,
-            "switch_times": [[float(v) for v in ts] for ts in self.switch_times],
-            "arcs": [[[float(a), float(b), kind] for a, b, kind in arcs] for arcs in self.arcs],
-            "final_state_error": float(self.final_state_error),
-            "direct_duration": float(self.direct_duration),
-            "n_intervals": int(self.n_intervals),
-            "mesh_history": [[int(n), float(t)] for n, t in self.mesh_history],
-            "guesses": self.guesses,
-            "direct": self._direct_nodes(),
-            "wall_time_s": float(self.wall_time_s),
-            "limits": self._limits.to_dict(),
-            "task": self._task.to_dict(),
-            "robot": self._robot.describe(),
-            "paper_duration": paper_duration(self._robot, self._task, self._limits),
-            "clearance": self.get("clearance"),
-            "units": {"t": "s", "duration": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2",
-                      "tau": "N*m", "switch_times": "s", "arcs": "s",
-                      "final_state_error": "rad (positions), rad/s (velocities)",
-                      "paper_duration": "s"},
-        }
+        return to_builtins(self.document(samples))
 
+    def document(self, samples: int = 200) -> TimeOptimalDocument:
+        """The result as its typed document (no ``format`` field).
 
-    def _direct_nodes(self) -> dict:
+        Parameters
+        ----------
+        samples : int
+            Number of time samples (see :meth:`sample`).
+
+        Returns
+        -------
+        TimeOptimalDocument
+        """
+        return TimeOptimalDocument(
+            success=bool(self.success), status=int(self.status), message=str(self.message),
+            method=self.method, duration=float(self.duration), **self.sample(samples),
+            switch_times=[[float(v) for v in ts] for ts in self.switch_times],
+            arcs=[[[float(a), float(b), kind] for a, b, kind in arcs] for arcs in self.arcs],
+            final_state_error=float(self.final_state_error),
+            direct_duration=float(self.direct_duration), n_intervals=int(self.n_intervals),
+            mesh_history=[[int(n), float(t)] for n, t in self.mesh_history],
+            guesses=self.guesses, direct=self._direct_nodes(),
+            wall_time_s=float(self.wall_time_s), limits=self._limits.to_dict(),
+            task=self._task.to_dict(), robot=self._robot.describe(),
+            paper_duration=paper_duration(self._robot, self._task, self._limits),
+            clearance=self.get("clearance"),
+            units={"t": "s", "duration": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2",
+                   "tau": "N*m", "switch_times": "s", "arcs": "s",
+                   "final_state_error": "rad (positions), rad/s (velocities)",
+                   "paper_duration": "s"})
+
+    def _direct_nodes(self) -> Nodes:
         """The direct solution's node states (what seeds are fitted to): its times (s),
         positions (rad) and velocities (rad/s)."""
         d, dof = self._direct, self._robot.dof
-        return {"t": d.times.tolist(), "q": d.states[:, :dof].tolist(),
-                "qd": d.states[:, dof:].tolist(), "duration": float(d.duration)}
+        return Nodes(t=d.times.tolist(), q=d.states[:, :dof].tolist(),
+                     qd=d.states[:, dof:].tolist(), duration=float(d.duration))
 
 
 def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | None:

@@ -32,6 +32,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import OptimizeResult
 
 from ..files.plans import Plan, plan_of
+from ..files.schema import TrackingDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
@@ -44,6 +45,11 @@ ROBUSTNESS_MASS_ERROR = 0.05  # +-5 % of the planned payload mass
 ROBUSTNESS_LIMIT_RAD = 0.01  # a larger error at +5 %: the plan rides its torque limits
 ROBUSTNESS_SAMPLES = 201  # the errors and saturation measured there (and at the knots)
 ROBUSTNESS_TOL = 1e-6  # DOP853 rtol = atol: within 2e-5 rad of 1e-10 (measured), 3-4x faster
+
+
+def _python(value):
+    """A numpy scalar as its Python value (other values as they are)."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 class TrackingResult(OptimizeResult):
@@ -86,29 +92,37 @@ class TrackingResult(OptimizeResult):
                 f"{self.peak_torque_use:.3g}>")
 
     def to_dict(self) -> dict:
-        """JSON-ready form (format ``strongarm.tracking/1``).
+        """JSON-ready form (format ``strongarm.tracking/1``): the
+        :class:`~strongarm.files.schema.TrackingDocument` of :meth:`document`.
 
         Returns
         -------
         dict
         """
+        return to_builtins(self.document())
+
+    def document(self) -> TrackingDocument:
+        """The result as its typed document (format ``strongarm.tracking/1``).
+
+        Returns
+        -------
+        TrackingDocument
+        """
         arrays = ("t", "q", "q_desired", "qd", "qd_desired", "error", "tau_command",
                   "torque_use")
-        d = {"format": "strongarm.tracking/1",
-             "units": {"t": "s", "q": "rad", "qd": "rad/s", "error": "rad",
-                       "tau_command": "N*m", "torque_use": "fraction of the torque limit",
-                       "kp": "N*m/rad", "kd": "N*m*s/rad", "mass": "kg",
-                       "mass_error": "fraction of the planned mass"},
-             "success": bool(self.success), "message": str(self.message)}
-        for k in ("max_tracking_error", "max_tracking_error_joint", "max_tracking_error_time",
-                  "peak_torque_use", "peak_torque_joint", "saturated_fraction",
-                  "final_state_error", "mass_planned_kg", "mass_true_kg", "mass_error",
-                  "gains", "joint_names", "robot", "task"):
-            v = self.get(k)
-            d[k] = v.item() if isinstance(v, np.generic) else v
-        d["kp"], d["kd"] = np.asarray(self.kp).tolist(), np.asarray(self.kd).tolist()
-        d |= {k: np.asarray(self[k]).tolist() for k in arrays}
-        return d
+        scalars = ("max_tracking_error", "max_tracking_error_joint",
+                   "max_tracking_error_time", "peak_torque_use", "peak_torque_joint",
+                   "saturated_fraction", "final_state_error", "mass_planned_kg",
+                   "mass_true_kg", "mass_error", "gains", "joint_names", "robot", "task")
+        return TrackingDocument(
+            units={"t": "s", "q": "rad", "qd": "rad/s", "error": "rad",
+                   "tau_command": "N*m", "torque_use": "fraction of the torque limit",
+                   "kp": "N*m/rad", "kd": "N*m*s/rad", "mass": "kg",
+                   "mass_error": "fraction of the planned mass"},
+            success=bool(self.success), message=str(self.message),
+            **{k: _python(self.get(k)) for k in scalars},
+            kp=np.asarray(self.kp).tolist(), kd=np.asarray(self.kd).tolist(),
+            **{k: np.asarray(self[k]).tolist() for k in arrays})
 
     def save(self, path: str) -> None:
         """Write :meth:`to_dict` as JSON, atomically.

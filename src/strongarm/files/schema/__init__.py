@@ -38,9 +38,11 @@ from .documents import (
     TRACKING_FORMAT,
     TRAJECTORY_FORMAT,
     Baseline,
+    Candidate,
     CurvePoint,
     EffortBoundDocument,
     Lifted,
+    Nodes,
     PayloadDocument,
     PayloadIntervalDocument,
     TimeOptimalDocument,
@@ -61,8 +63,9 @@ from .parts import (
 )
 
 __all__ = ["EFFORT_BOUND_FORMAT", "INTERVAL_FORMAT", "PAYLOAD_FORMAT", "TRACKING_FORMAT",
-           "TRAJECTORY_FORMAT", "UNSET", "Anytime", "Baseline", "Clearance", "CurvePoint",
-           "EffortBoundDocument", "Geometry", "Ladder", "Lifted", "PayloadDocument",
+           "TRAJECTORY_FORMAT", "UNSET", "Anytime", "Baseline", "Candidate", "Clearance",
+           "CurvePoint", "EffortBoundDocument", "Geometry", "Ladder", "Lifted", "Nodes",
+           "PayloadDocument",
            "PayloadInterval", "PayloadIntervalDocument", "SceneDoc", "Starts",
            "TimeOptimalDocument", "Tracking", "TrackingDocument", "TrajectoryDocument",
            "Verification", "Walk", "given", "json_schemas", "schema_of", "to_builtins",

@@ -199,40 +199,42 @@ class Nodes(Part):
 
 
 class Baseline(Part):
-    """What the two baselines share: the samples of a torque history and its problem."""
-
-    success: bool = False
-    status: int | None = None
-    message: str = ""
-    duration: Finite | None = None
-    t: list[Finite] = []
-    q: list[list[Finite]] = []
-    qd: list[list[Finite]] | UnsetType = UNSET
-    qdd: list[list[Finite]] | UnsetType = UNSET
-    tau: list[list[Finite]] | UnsetType = UNSET
-    n_intervals: int | None = None
-    mesh_history: list[list[Finite]] = []  # [N, value] pairs
-    guesses: list[Object] = []
-    wall_time_s: Finite | None = None
-    clearance: Object | None = None
-    robot: Object | None = None
-    task: Object | None = None
-    limits: Object | None = None
-    units: dict[str, str] = {}
+    """A baseline document (:class:`TimeOptimalDocument`, :class:`EffortBoundDocument`):
+    the samples of a torque history and its problem. The two declare their fields
+    themselves, in the order their writers write them (a struct's inherited fields would
+    come first)."""
 
 
 class TimeOptimalDocument(Baseline, kw_only=True):
     """The time-optimal (Bang-bang) baseline, ``strongarm bangbang --out`` (no ``format``
     field): switching times and arcs per joint, the direct solution it was refined from."""
 
-    format: str | UnsetType = UNSET
+    success: bool = False
+    status: int | None = None
+    message: str = ""
     method: str | None = None
+    duration: Finite | None = None
+    t: list[Finite] = []
+    q: list[list[Finite]] = []
+    qd: list[list[Finite]] | UnsetType = UNSET
+    qdd: list[list[Finite]] | UnsetType = UNSET
+    tau: list[list[Finite]] | UnsetType = UNSET
     switch_times: list[Finite | list[Finite]] | None = None  # flat: older stand-ins
     arcs: list[list[Arc]] | None = None
     final_state_error: Finite | None = None
     direct_duration: Finite | None = None
+    n_intervals: int | None = None
+    mesh_history: list[list[Finite]] = []  # [N, T] pairs
+    guesses: list[Object] = []
     direct: Nodes | None = None
+    wall_time_s: Finite | None = None
+    limits: Object | None = None
+    task: Object | None = None
+    robot: Object | None = None
     paper_duration: Finite | None = None
+    clearance: Object | None = None
+    units: dict[str, str] = {}
+    format: str | UnsetType = UNSET
     # numbers a hand-made document of another kind may carry, checked as finite
     time_optimal_duration: Finite | None | UnsetType = UNSET
     energy: Finite | None | UnsetType = UNSET
@@ -248,8 +250,14 @@ class TimeOptimalDocument(Baseline, kw_only=True):
     nit: int | None | UnsetType = UNSET
 
 
-class Candidate(Nodes, kw_only=True):
+# A distinct local minimum of the effort bound: its scale, T (s) and nodes (no docstring:
+# the published schema's Candidate has no description)
+class Candidate(Part):
     limit_scale: Finite
+    duration: Finite | None = None
+    t: list[Finite] | UnsetType = UNSET
+    q: list[list[Finite]] | UnsetType = UNSET
+    qd: list[list[Finite]] | UnsetType = UNSET
 
 
 class EffortBoundDocument(Baseline, kw_only=True):
@@ -257,11 +265,29 @@ class EffortBoundDocument(Baseline, kw_only=True):
     ``max_duration_s`` needs, with its candidates."""
 
     format: str = EFFORT_BOUND_FORMAT
+    success: bool = False
+    status: int | None = None
+    message: str = ""
     objective: str = "effort"
     limit_scale: Finite | None = None
+    duration: Finite | None = None
     max_duration_s: Finite | None = None
     max_defect: Finite | None = None
     open_loop_error: Finite | None = None
+    n_intervals: int | None = None
+    mesh_history: list[list[Finite]] = []  # [N, s] pairs
+    guesses: list[Object] = []
+    wall_time_s: Finite | None = None
+    clearance: Object | None = None
+    robot: Object | None = None
+    task: Object | None = None
+    limits: Object | None = None
+    units: dict[str, str] = {}
+    t: list[Finite] = []
+    q: list[list[Finite]] = []
+    qd: list[list[Finite]] | UnsetType = UNSET
+    qdd: list[list[Finite]] | UnsetType = UNSET
+    tau: list[list[Finite]] | UnsetType = UNSET
     candidates: list[Candidate] | None = None
 
 
