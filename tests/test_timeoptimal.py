@@ -11,7 +11,7 @@ import pytest
 from strongarm.baselines.timeoptimal import (
     PAPER_BANGBANG_DURATIONS,
     TimeOptimalResult,
-    _extract_structure,
+    extract_structure,
     paper_duration,
     solve_time_optimal,
 )
@@ -129,13 +129,13 @@ def test_extract_structure_grid_switches():
     # 10 intervals of 0.1 s: upper, a switch 30 % into interval 4, lower, then an
     # interval that is 50 % upper again at the very end.
     tau = np.array([1, 1, 1, 1, 0.3 * 1 + 0.7 * -1, -1, -1, -1, -1, 0.0])
-    st = _extract_structure(tau, 1.0, -1.0, 1.0, tol=1e-3)
+    st = extract_structure(tau, 1.0, -1.0, 1.0, tol=1e-3)
     assert not st.interior
     assert [k for _, _, k in st.arcs] == ["upper", "lower", "upper"]
     assert st.switch_times == pytest.approx([0.43, 0.95])
     # a long run off the limits is an interior (singular) arc
     tau = np.array([1, 1, 0.2, 0.1, 0.0, -0.1, 0.2, -1, -1, -1])
-    st = _extract_structure(tau, 1.0, -1.0, 1.0, tol=1e-3)
+    st = extract_structure(tau, 1.0, -1.0, 1.0, tol=1e-3)
     assert st.interior
     assert [k for _, _, k in st.arcs] == ["upper", "interior", "lower"]
 

@@ -37,8 +37,10 @@ from .._interrupt import interruptible
 from ..files.schema import Candidate, EffortBoundDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
+from ..model.task import Task
 from ..progress import reporter
 from .simulation import (
+    Simulation,
     motion_clearance,
     scene_clearance,
     simulate_torques,
@@ -257,22 +259,15 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
     """
     t_start = time.perf_counter()
     robot, task, limits, scene = request.robot, request.task, request.limits, request.scene
-    max_duration = effort_horizon(request)
-    if not (np.isfinite(max_duration) and max_duration > 2 * MIN_DURATION):
-        raise ValueError(f"max_duration must be finite and > {2 * MIN_DURATION} s, got "
-                         f"{max_duration}")
-    for label, v, lo in (("n_intervals", n_intervals, 4),
-                         ("guesses", guesses, 0 if trajectories else 1),
-                         ("max_intervals", max_intervals, 4)):
-        if int(v) != v or v < lo:
-            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    h = float(_check_options(effort_horizon(request), n_intervals=n_intervals,
+                             guesses=guesses, max_intervals=max_intervals,
+                             trajectories=trajectories))
     jobs = default_jobs() if jobs is None else int(jobs)
     notes = []
     extra = limits.beyond_torque()
     if extra:
         notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
                      "limits are ignored")
-    h = float(max_duration)
     clear = scene_clearance(robot, scene, task)
     extra = [_resampled(robot, traj, n_intervals) for traj in trajectories
              if traj.duration <= h]
@@ -288,6 +283,53 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
     sol: DirectSolution = run.solution
     scale = exact_scale(sol.torques, limits)
     applied = np.clip(sol.torques, scale * limits.torque_lower, scale * limits.torque_upper)
+    sim, defect, open_loop = _verified(robot, task, sol, applied)
+    clearance = None
+    if clear is not None:
+        gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
+        clearance = {"clearance_m": gap, "pair": pair, "time_s": t_gap,
+                     "margin_m": clear.geometry.margin, "samples": CLEARANCE_CHECK_SAMPLES}
+    status, ok = _verdict(run.converged, clearance, defect, guesses, notes)
+    if ok:
+        notes.insert(0, f"limit scale {scale:.6g} (T = {sol.duration:.6f} s of at most "
+                     f"{h:g} s), best of {guesses} guesses, N = {sol.n}")
+    notes.append(f"largest node mismatch {defect:.2e}, open-loop end-state drift "
+                 f"{open_loop:.2e} (rad, rad/s)")
+    res = EffortBoundResult(
+        success=ok, status=status, message="; ".join(notes), fun=scale, limit_scale=scale,
+        duration=sol.duration, max_duration=h, torques=applied, times=sol.times,
+        max_defect=defect, open_loop_error=open_loop, n_intervals=sol.n,
+        mesh_history=run.mesh_history, guesses=run.guesses,
+        candidates=_distinct(sol, run.candidates, run.converged),
+        wall_time_s=time.perf_counter() - t_start,
+        x=np.r_[applied.ravel(), sol.duration], clearance=clearance)
+    for k, v in (("_simulation", sim), ("_robot", robot), ("_task", task),
+                 ("_limits", limits), ("_direct", sol)):
+        object.__setattr__(res, k, v)
+    return res
+
+
+def _check_options(max_duration: float, *, n_intervals: int, guesses: int,
+                   max_intervals: int, trajectories: Sequence) -> float:
+    """The horizon (s), after refusing an invalid one or invalid options of
+    :func:`solve_effort_bound` (ValueError naming it)."""
+    if not (np.isfinite(max_duration) and max_duration > 2 * MIN_DURATION):
+        raise ValueError(f"max_duration must be finite and > {2 * MIN_DURATION} s, got "
+                         f"{max_duration}")
+    for label, v, lo in (("n_intervals", n_intervals, 4),
+                         ("guesses", guesses, 0 if trajectories else 1),
+                         ("max_intervals", max_intervals, 4)):
+        if int(v) != v or v < lo:
+            raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    return max_duration
+
+
+def _verified(robot: RobotModel, task: Task, sol: DirectSolution, applied: np.ndarray
+              ) -> tuple[Simulation, float, float]:
+    """The direct solution's torques simulated: ``(sim, defect, open_loop)``, the
+    interval-by-interval simulation (restarted at every node), its largest node mismatch
+    (with the ends' distance to the task's states) and the end-state drift of one
+    open-loop simulation over the whole horizon (rad, rad/s)."""
     x0 = np.r_[task.start_position, task.start_velocity]
     xf = np.r_[task.end_position, task.end_velocity]
     sim = simulate_torques(robot, x0, sol.times, applied, restarts=sol.states)
@@ -296,43 +338,37 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
     defect = max(float(np.max(sim.defects)) if sim.defects.size else 0.0, ends)
     open_loop = float(np.max(np.abs(simulate_torques(robot, x0, sol.times, applied)
                                     .final_state - xf)))
-    clearance = None
-    if clear is not None:
-        gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
-        clearance = {"clearance_m": gap, "pair": pair, "time_s": t_gap,
-                     "margin_m": clear.geometry.margin, "samples": CLEARANCE_CHECK_SAMPLES}
-    if not run.converged:
-        status, ok = 1, False
+    return sim, defect, open_loop
+
+
+def _verdict(converged: bool, clearance: dict | None, defect: float, guesses: int,
+             notes: list[str]) -> tuple[int, bool]:
+    """``(status, success)`` (see :class:`EffortBoundResult`), a failure's reason first
+    in ``notes``."""
+    if not converged:
         notes.insert(0, f"no direct solve converged ({guesses} guesses)")
-    elif clearance is not None and gap < clear.geometry.margin:
-        status, ok = 3, False
-        notes.insert(0, f"the motion comes {1000 * gap:.2f} mm close ({pair}), inside the "
-                     f"scene's margin {1000 * clear.geometry.margin:g} mm")
-    elif not defect <= DEFECT_TOLERANCE:
-        status, ok = 2, False
+        return 1, False
+    if clearance is not None and clearance["clearance_m"] < clearance["margin_m"]:
+        notes.insert(0, f"the motion comes {1000 * clearance['clearance_m']:.2f} mm close "
+                     f"({clearance['pair']}), inside the scene's margin "
+                     f"{1000 * clearance['margin_m']:g} mm")
+        return 3, False
+    if not defect <= DEFECT_TOLERANCE:
         notes.insert(0, f"node mismatch {defect:.3g} exceeds {DEFECT_TOLERANCE:g} "
                      "(rad, rad/s)")
-    else:
-        status, ok = 0, True
-        notes.insert(0, f"limit scale {scale:.6g} (T = {sol.duration:.6f} s of at most "
-                     f"{h:g} s), best of {guesses} guesses, N = {sol.n}")
-    notes.append(f"largest node mismatch {defect:.2e}, open-loop end-state drift "
-                 f"{open_loop:.2e} (rad, rad/s)")
-    distinct: list[DirectSolution] = [sol] if run.converged else []
-    for c in run.candidates:
+        return 2, False
+    return 0, True
+
+
+def _distinct(best: DirectSolution, candidates: Sequence[DirectSolution],
+              converged: bool) -> list[DirectSolution]:
+    """The best solution (if converged) and up to :data:`CANDIDATES` in all distinct
+    local minima of ``candidates`` (s or T 1 % apart), best first."""
+    distinct: list[DirectSolution] = [best] if converged else []
+    for c in candidates:
         if len(distinct) >= CANDIDATES:
             break
         if all(abs(c.limit_scale - o.limit_scale) > 0.01 * o.limit_scale
                or abs(c.duration - o.duration) > 0.01 * o.duration for o in distinct):
             distinct.append(c)
-    res = EffortBoundResult(
-        success=ok, status=status, message="; ".join(notes), fun=scale, limit_scale=scale,
-        duration=sol.duration, max_duration=h, torques=applied, times=sol.times,
-        max_defect=defect, open_loop_error=open_loop, n_intervals=sol.n,
-        mesh_history=run.mesh_history,
-        guesses=run.guesses, candidates=distinct, wall_time_s=time.perf_counter() - t_start,
-        x=np.r_[applied.ravel(), sol.duration], clearance=clearance)
-    for k, v in (("_simulation", sim), ("_robot", robot), ("_task", task),
-                 ("_limits", limits), ("_direct", sol)):
-        object.__setattr__(res, k, v)
-    return res
+    return distinct

@@ -16,7 +16,8 @@ set of switching times. This module computes that baseline in three stages:
    then the arc durations (equivalently the switch times of every joint) and T, the end
    state is reached by many fixed RK4 steps per arc (step = arc duration / steps), and
    IPOPT minimises T warm-started from the direct solution. Interior (singular) arcs
-   cannot be written in this form, in which case the direct solution is kept.
+   cannot be written in this form, in which case the direct solution is kept. The
+   structure, its merging and the refinement live in :mod:`strongarm.baselines.bangbang`.
 3. **Verification.** The final torques are simulated from the start state with
    :func:`scipy.integrate.solve_ivp` (DOP853, ``rtol = atol = 1e-10``), arc by arc so the
    torque discontinuities fall on integration boundaries, using the robot's independent
@@ -29,17 +30,15 @@ All quantities are SI: s, rad, rad/s, rad/s^2, N*m.
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 from scipy.optimize import OptimizeResult
 
 from .. import defaults
-from .._interrupt import interruptible, watching
+from .._interrupt import interruptible
 from ..files.schema import Nodes, TimeOptimalDocument, to_builtins
 from ..model.limits import Limits
 from ..model.paper import BANGBANG_DURATIONS as PAPER_BANGBANG_DURATIONS  # noqa: E402
@@ -47,6 +46,15 @@ from ..model.paper import PERCENT_OF_STATIC as PAPER_PERCENT_OF_STATIC  # noqa: 
 from ..model.robots.base import RobotModel
 from ..model.task import Task
 from ..progress import reporter
+from .bangbang import (
+    Arc,
+    Segments,
+    Structure,
+    extract_structure,
+    merge,
+    refine_switch_times,
+    structures_from_segments,
+)
 from .simulation import (
     Simulation,
     motion_clearance,
@@ -54,11 +62,9 @@ from .simulation import (
     simulate_torques,
 )
 from .transcription import (
-    CONVERGED,
     MIN_DURATION,
+    DirectSolution,
     default_jobs,
-    ipopt_settings,
-    rk4_function,
     solve_direct,
 )
 
@@ -72,9 +78,9 @@ CLEARANCE_CHECK_SAMPLES = 4001  # first grid of the motion's clearance check (th
 # It counts iterations, never seconds: which guesses converge must not depend on the
 # machine (the 15 s wall-time cap this replaces rarely bound at 10 ms per iteration).
 _GUESS_IPOPT = {"max_iter": 1000}
-_CONVERGED = CONVERGED
 
-Arc = tuple[float, float, str]
+__all__ = ["Arc", "TimeOptimalResult", "extract_structure", "paper_duration",
+           "solve_time_optimal"]
 
 
 # ============================================================================ result
@@ -240,223 +246,6 @@ def paper_duration(robot: RobotModel, task: Task, limits: Limits) -> float | Non
     return PAPER_BANGBANG_DURATIONS[task.name] if same_task and same_limits else None
 
 
-# ============================================================================ structure
-@dataclass
-class _Structure:
-    """Switching structure of one joint from a direct solution."""
-
-    arcs: list[Arc]
-    switch_times: list[float]
-    first: str  # "upper" or "lower": the limit of the first arc
-    interior: bool  # some arc is interior (singular)
-
-
-def _extract_structure(torques: np.ndarray, duration: float, lower: float, upper: float,
-                       tol: float, max_transition: int = 2) -> _Structure:
-    """Arcs and switch times of one joint's piecewise-constant torques (N intervals).
-
-    An interval is at a limit when within ``tol * (upper - lower)`` of it. Runs of at
-    most ``max_transition`` off-limit intervals next to limit arcs are switches inside
-    those intervals (the interval average gives the switch time: a piecewise-constant
-    control on a grid averages a bang-bang one); longer runs are interior arcs.
-    """
-    n = torques.size
-    h = duration / n
-    span = upper - lower
-    label = np.where(torques >= upper - tol * span, 1,
-                     np.where(torques <= lower + tol * span, -1, 0))
-    frac_up = np.clip((torques - lower) / span, 0.0, 1.0)  # time fraction at upper
-    runs: list[list[int]] = []  # [label, start, stop)
-    for k in range(n):
-        if runs and runs[-1][0] == label[k]:
-            runs[-1][2] = k + 1
-        else:
-            runs.append([int(label[k]), k, k + 1])
-    # A piecewise "bang" description: list of (kind, t_start, t_end), kinds +1/-1/0.
-    pieces: list[list] = []
-
-    def push(kind, a, b):
-        if b - a <= 0:
-            return
-        if pieces and pieces[-1][0] == kind:
-            pieces[-1][2] = b
-        else:
-            pieces.append([kind, a, b])
-
-    for i, (lab, a, b) in enumerate(runs):
-        t0, t1 = a * h, b * h
-        if lab != 0:
-            push(lab, t0, t1)
-            continue
-        prev = runs[i - 1][0] if i > 0 else None
-        nxt = runs[i + 1][0] if i + 1 < len(runs) else None
-        up = float(np.sum(frac_up[a:b])) * h  # time at upper within the run
-        lo = (t1 - t0) - up
-        if b - a > max_transition or (prev in (None, 0) and nxt in (None, 0)):
-            push(0, t0, t1)
-        elif prev == 1 and nxt == -1:
-            push(1, t0, t0 + up)
-            push(-1, t0 + up, t1)
-        elif prev == -1 and nxt == 1:
-            push(-1, t0, t0 + lo)
-            push(1, t0 + lo, t1)
-        elif prev == nxt:  # a short arc of the other limit inside
-            other_time = lo if prev == 1 else up
-            if other_time <= tol * h:  # barely off the limit: no arc
-                push(prev, t0, t1)
-                continue
-            c = 0.5 * (t0 + t1)
-            push(prev, t0, c - other_time / 2)
-            push(-prev, c - other_time / 2, c + other_time / 2)
-            push(prev, c + other_time / 2, t1)
-        else:  # at the start or the end, or next to an interior arc
-            side = nxt if prev in (None, 0) else prev
-            other_time = lo if side == 1 else up
-            if other_time <= tol * h and 0 not in (prev, nxt):
-                push(side, t0, t1)
-                continue
-            if prev in (None, 0):  # short arc of the other limit first, then `side`
-                if prev == 0:
-                    push(0, t0, t1)
-                    continue
-                push(-side, t0, t0 + other_time)
-                push(side, t0 + other_time, t1)
-            else:
-                if nxt == 0:
-                    push(0, t0, t1)
-                    continue
-                push(side, t0, t1 - other_time)
-                push(-side, t1 - other_time, t1)
-    names = {1: "upper", -1: "lower", 0: "interior"}
-    arcs = [(float(a), float(b), names[k]) for k, a, b in pieces]
-    arcs[0] = (0.0, arcs[0][1], arcs[0][2])
-    arcs[-1] = (arcs[-1][0], float(duration), arcs[-1][2])
-    interior = any(kind == "interior" for _, _, kind in arcs)
-    switches = [arcs[i][1] for i in range(len(arcs) - 1)]
-    first = arcs[0][2] if arcs[0][2] != "interior" else "upper"
-    return _Structure(arcs=arcs, switch_times=switches, first=first, interior=interior)
-
-
-# ============================================================================ bang-bang
-@dataclass
-class _Segments:
-    """Constant-torque segments of the merged switching sequence of all joints."""
-
-    durations: np.ndarray  # (K,)
-    torques: np.ndarray  # (K, dof)
-    owners: list[int]  # joint whose switch ends segment i (len K - 1)
-
-    @property
-    def boundaries(self) -> np.ndarray:
-        return np.r_[0.0, np.cumsum(self.durations)]
-
-
-def _merge(structures: Sequence[_Structure], duration: float, limits: Limits) -> _Segments:
-    events = sorted((t, j) for j, st in enumerate(structures) for t in st.switch_times)
-    times = [0.0] + [t for t, _ in events] + [duration]
-    durations = np.diff(times)
-    dof = len(structures)
-    state = [1.0 if st.first == "upper" else -1.0 for st in structures]
-    torques = []
-    for i in range(len(durations)):
-        torques.append([limits.torque_upper[j] if state[j] > 0 else limits.torque_lower[j]
-                        for j in range(dof)])
-        if i < len(events):
-            state[events[i][1]] *= -1
-    return _Segments(durations=np.maximum(durations, 0.0), torques=np.asarray(torques),
-                     owners=[j for _, j in events])
-
-
-def _solve_switching(robot: RobotModel, seg: _Segments, x0: np.ndarray, xf: np.ndarray,
-                     states: np.ndarray, steps_total: int, ipopt_options: Mapping | None
-                     ) -> tuple[_Segments, str, int, np.ndarray]:
-    """Minimise T over the segment durations (switch times) with a fixed torque pattern.
-
-    Multiple shooting at the switch times; inside a segment ``m_i`` fixed RK4 steps of
-    length ``duration_i / m_i`` (``m_i`` proportional to the warm-start duration).
-    ``states`` are warm-start states at the inner boundaries, ``(K - 1, 2 dof)``.
-    """
-    k = seg.durations.size
-    t0 = float(np.sum(seg.durations))
-    h_target = t0 / steps_total
-    steps = [max(4, math.ceil(d / h_target)) for d in seg.durations]
-    step1 = rk4_function(robot, 1)
-    accum: dict[int, ca.Function] = {}
-    nx = x0.size
-    D = ca.MX.sym("D", k)
-    S = ca.MX.sym("S", nx, k - 1)
-    g = []
-    xi = ca.DM(x0)
-    for i in range(k):
-        m = steps[i]
-        if m not in accum:
-            accum[m] = step1.mapaccum(f"acc_{m}", m)
-        traj = accum[m](xi, ca.repmat(ca.DM(seg.torques[i]), 1, m), ca.repmat(D[i] / m, 1, m))
-        xe = traj[:, -1]
-        if i < k - 1:
-            g.append(xe - S[:, i])
-            xi = S[:, i]
-        else:
-            g.append(xe - xf)
-    total = ca.sum1(D)
-    g.append(total)
-    w = ca.vertcat(D, ca.vec(S))
-    solver = ca.nlpsol("time_optimal_switching", "ipopt", {"x": w, "f": total,
-                                                           "g": ca.vertcat(*g)},
-                       ipopt_settings(ipopt_options))
-    nS = nx * (k - 1)
-    lbw = np.r_[np.zeros(k), np.full(nS, -np.inf)]
-    ubw = np.r_[np.full(k, MAX_DURATION), np.full(nS, np.inf)]
-    lbg = np.r_[np.zeros(nx * k), MIN_DURATION]
-    ubg = np.r_[np.zeros(nx * k), MAX_DURATION]
-    w0 = np.r_[seg.durations, np.asarray(states, float).ravel()]
-    with watching():  # IPOPT swallows Ctrl-C: raised here instead of a failed solve
-        sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
-    stats = solver.stats()
-    w = np.asarray(sol["x"]).ravel()
-    durations = np.maximum(w[:k], 0.0)
-    new = _Segments(durations=durations, torques=seg.torques, owners=seg.owners)
-    return new, str(stats["return_status"]), int(stats["iter_count"]), \
-        w[k:].reshape(k - 1, nx) if k > 1 else np.zeros((0, nx))
-
-
-def _structures_from_segments(seg: _Segments, dof: int, limits: Limits,
-                              min_arc: float) -> list[_Structure]:
-    """Per-joint arcs of a segment sequence, dropping arcs shorter than ``min_arc`` s."""
-    bounds = seg.boundaries
-    out = []
-    for j in range(dof):
-        kinds = ["upper" if seg.torques[i, j] == limits.torque_upper[j] else "lower"
-                 for i in range(seg.durations.size)]
-        arcs: list[list] = []
-        for i, kind in enumerate(kinds):
-            a, b = bounds[i], bounds[i + 1]
-            if arcs and arcs[-1][2] == kind:
-                arcs[-1][1] = b
-            else:
-                arcs.append([a, b, kind])
-        # drop vanishing arcs (two switches of the same joint coinciding)
-        changed = True
-        while changed and len(arcs) > 1:
-            changed = False
-            for i, (a, b, _) in enumerate(arcs):
-                if b - a < min_arc:
-                    if i == 0:
-                        arcs[1][0] = a
-                    elif i == len(arcs) - 1:
-                        arcs[-2][1] = b
-                    else:
-                        arcs[i - 1][1] = arcs[i + 1][1]
-                        del arcs[i + 1]
-                    del arcs[i]
-                    changed = True
-                    break
-        tup = [(float(a), float(b), kind) for a, b, kind in arcs]
-        out.append(_Structure(arcs=tup, switch_times=[a[1] for a in tup[:-1]],
-                              first=tup[0][2], interior=False))
-    return out
-
-
 # ============================================================================ main
 @interruptible
 def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
@@ -536,6 +325,65 @@ def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
     """
     start_time = time.perf_counter()
     robot, task, limits, scene = request.robot, request.task, request.limits, request.scene
+    _check_options(n_intervals=n_intervals, guesses=guesses, max_intervals=max_intervals,
+                   bangbang_steps=bangbang_steps, rel_tol=rel_tol, switch_tol=switch_tol,
+                   substeps=substeps)
+    say = reporter(progress)
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
+    notes = _ignored(task, limits)
+    x0 = np.r_[task.start_position, task.start_velocity]
+    xf = np.r_[task.end_position, task.end_velocity]
+    clear = scene_clearance(robot, scene, task)
+
+    # ---- 1. direct method
+    run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
+                       guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
+                       refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
+                       substeps=substeps,
+                       ipopt_options=_GUESS_IPOPT | dict(ipopt_options or {}), jobs=jobs,
+                       compile=compile, progress=say, scene=scene)
+    notes.extend(run.notes)
+    direct = run.solution
+    # ---- 2. switching structure and Bang-bang refinement
+    structures = [extract_structure(direct.torques[:, j], direct.duration,
+                                    limits.torque_lower[j], limits.torque_upper[j],
+                                    switch_tol) for j in range(robot.dof)]
+    segments, nit = _bang_bang(robot, structures, direct, limits, x0, xf, notes,
+                               converged=run.converged, guesses=guesses, bangbang=bangbang,
+                               steps=bangbang_steps, ipopt_options=ipopt_options, say=say)
+    if segments is not None and not _keeps_margin(robot, clear, x0, segments, notes):
+        segments, nit = None, direct.iterations
+    # ---- 3. verification
+    motion = (_direct_motion(direct, structures, limits) if segments is None else
+              _bang_bang_motion(segments, structures, direct, limits, rel_tol, notes))
+    sim = simulate_torques(robot, x0, motion.boundaries, motion.torques)
+    final_error = float(np.max(np.abs(sim.final_state - xf)))
+    excess = _torque_excess(motion.torques, limits)
+    clearance = _clearance(robot, clear, sim)
+    status, ok = _verdict(run.converged, clearance, final_error, excess, notes)
+    notes.append(f"T = {motion.duration:.6f} s, verified end-state error {final_error:.2e}")
+    if clearance is not None:
+        notes.append(_clearance_note(clearance, ok))
+    result = TimeOptimalResult(
+        success=ok, status=status, message="; ".join(notes), x=motion.x, nit=nit,
+        fun=motion.duration, duration=motion.duration, method=motion.method,
+        switch_times=[list(st.switch_times) for st in motion.structures],
+        arcs=[list(st.arcs) for st in motion.structures], final_state_error=final_error,
+        final_state=sim.final_state, torque_excess=excess,
+        direct_duration=direct.duration, n_intervals=direct.n, mesh_history=run.mesh_history,
+        guesses=run.guesses, wall_time_s=time.perf_counter() - start_time, clearance=clearance)
+    for name, value in (("_direct", direct), ("_simulation", sim), ("_robot", robot),
+                        ("_task", task), ("_limits", limits)):
+        object.__setattr__(result, name, value)
+    return result
+
+
+def _check_options(*, n_intervals: int, guesses: int, max_intervals: int,
+                   bangbang_steps: int, rel_tol: float, switch_tol: float,
+                   substeps: int | None) -> None:
+    """Refuse invalid options of :func:`solve_time_optimal` (ValueError naming one)."""
     for label, v, lo in (("n_intervals", n_intervals, 2), ("guesses", guesses, 1),
                          ("max_intervals", max_intervals, 2), ("bangbang_steps",
                                                                bangbang_steps, 1)):
@@ -547,10 +395,11 @@ def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
         raise ValueError(f"switch_tol must be in (0, 0.5), got {switch_tol}")
     if substeps is not None and (int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
-    say = reporter(progress)
-    jobs = default_jobs() if jobs is None else int(jobs)
-    if jobs < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs}")
+
+
+def _ignored(task: Task, limits: Limits) -> list[str]:
+    """The notes on what the baseline does not impose: task accelerations, limits beyond
+    the constant torque limits."""
     notes = []
     if task.start_acceleration is not None or task.end_acceleration is not None:
         notes.append("task accelerations are not imposed (Bang-bang torques fix them)")
@@ -558,31 +407,18 @@ def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
     if extra:
         notes.append(f"only the constant torque limits are imposed; {', '.join(extra)} "
                      "limits are ignored")
-    dof = robot.dof
-    x0 = np.r_[task.start_position, task.start_velocity]
-    xf = np.r_[task.end_position, task.end_velocity]
-    clear = scene_clearance(robot, scene, task)
+    return notes
 
-    run = solve_direct(robot, task, limits, objective="time", n_intervals=n_intervals,
-                       guesses=guesses, seed=seed, duration_bounds=(MIN_DURATION, MAX_DURATION),
-                       refine_mesh=refine_mesh, rel_tol=rel_tol, max_intervals=max_intervals,
-                       substeps=substeps,
-                       ipopt_options=_GUESS_IPOPT | dict(ipopt_options or {}), jobs=jobs,
-                       compile=compile, progress=say, scene=scene)
-    converged, current, history, tried = run.converged, run.solution, run.mesh_history, \
-        run.guesses
-    notes.extend(run.notes)
-    direct = current
 
-    # ---- 2. switching structure and Bang-bang refinement
-    structures = [_extract_structure(direct.torques[:, j], direct.duration,
-                                     limits.torque_lower[j], limits.torque_upper[j],
-                                     switch_tol) for j in range(dof)]
+def _bang_bang(robot: RobotModel, structures: list[Structure], direct: DirectSolution,
+               limits: Limits, x0: np.ndarray, xf: np.ndarray, notes: list[str], *,
+               converged: bool, guesses: int, bangbang: bool, steps: int,
+               ipopt_options: Mapping | None, say: Callable[[str], None]
+               ) -> tuple[Segments | None, int]:
+    """The Bang-bang form of the direct solution, if it has one: ``(segments, nit)``, the
+    refined segments (None: the direct solution is kept, and ``notes`` says why first)
+    and the iterations of the final solve."""
     interior = [j for j, st in enumerate(structures) if st.interior]
-    n_direct_switches = sum(len(st.switch_times) for st in structures)
-    method = "direct"
-    nit = direct.iterations
-    final_segments: _Segments | None = None
     if not converged:
         notes.insert(0, f"no direct solve converged ({guesses} guesses); returning the "
                      "least infeasible one")
@@ -595,114 +431,118 @@ def solve_time_optimal(request, *, n_intervals: int = defaults.INTERVALS,
     elif not bangbang:
         notes.insert(0, "Bang-bang refinement disabled; direct solution kept")
     else:
-        seg = _merge(structures, direct.duration, limits)
-        t_grid = np.linspace(0.0, direct.duration, direct.n + 1)
-        inner = seg.boundaries[1:-1]
-        warm = np.column_stack([np.interp(inner, t_grid, direct.states[:, c])
-                                for c in range(2 * dof)]) if inner.size else \
-            np.zeros((0, 2 * dof))
-        status = ""
-        for _attempt in range(3):
-            new_seg, status, iters, warm_new = _solve_switching(
-                robot, seg, x0, xf, warm, bangbang_steps, ipopt_options)
-            say(f"bang-bang refinement ({seg.durations.size} arcs): {status}, "
-                f"T={new_seg.durations.sum():.6f} s")
-            if status not in _CONVERGED:
-                break
-            # re-solve if an arc grew so much that its RK4 steps became coarse
-            h_target = new_seg.durations.sum() / bangbang_steps
-            old_steps = [max(4, math.ceil(d / (seg.durations.sum() / bangbang_steps)))
-                         for d in seg.durations]
-            coarse = any(d / m > 2 * h_target for d, m in
-                         zip(new_seg.durations, old_steps, strict=True))
-            seg, warm = new_seg, warm_new
-            nit = iters
-            if not coarse:
-                break
-        if status in _CONVERGED:
-            final_segments = seg
-            method = "bang-bang"
-        else:
+        segments, status, nit = refine_switch_times(
+            robot, structures, direct, limits, x0, xf, steps, ipopt_options, MAX_DURATION, say)
+        if segments is None:
             notes.insert(0, f"Bang-bang refinement did not converge ({status}); direct "
                          "solution kept")
+        return segments, nit
+    return None, direct.iterations
 
-    # ---- 3. verification
-    if final_segments is not None and clear is not None:
-        sim_bb = simulate_torques(robot, x0, final_segments.boundaries, final_segments.torques)
-        gap, _pair, _t = motion_clearance(robot, clear, sim_bb, CLEARANCE_CHECK_SAMPLES)
-        if gap < clear.geometry.margin:
-            notes.insert(0, f"the Bang-bang form comes {1000 * gap:.2f} mm close in the "
-                         f"scene (margin {1000 * clear.geometry.margin:g} mm): its switch "
-                         "times ignore the scene; the direct solution is kept")
-            final_segments, method = None, "direct"
-            nit = direct.iterations
-    if final_segments is not None:
-        duration = float(final_segments.durations.sum())
-        structures = _structures_from_segments(final_segments, dof, limits, min_arc=MIN_ARC)
-        final_segments = _merge(structures, duration, limits)  # without vanished arcs
-        boundaries = final_segments.boundaries
-        applied = final_segments.torques
-        x = np.r_[[t for st in structures for t in st.switch_times], duration]
-        n_switches = sum(len(st.switch_times) for st in structures)
-        plural = "" if n_switches == 1 else "es"
-        text = (f"Bang-bang: {n_switches} switch{plural} refined from the direct solution "
-                f"(N={direct.n}, T={direct.duration:.6f} s)")
-        if duration > direct.duration * (1 + rel_tol):
-            text += (f"; note: longer than the direct solution by "
-                     f"{duration / direct.duration - 1:.2%}")
-        if n_switches < n_direct_switches:
-            text += f"; {n_direct_switches - n_switches} switches vanished (arcs < {MIN_ARC:g} s)"
-        notes.insert(0, text)
-    else:
-        duration = direct.duration
-        boundaries = np.linspace(0.0, duration, direct.n + 1)
-        applied = np.clip(direct.torques, limits.torque_lower, limits.torque_upper)
-        x = np.r_[applied.ravel(), duration]
-    sim = simulate_torques(robot, x0, boundaries, applied)
-    final_error = float(np.max(np.abs(sim.final_state - xf)))
+
+def _keeps_margin(robot: RobotModel, clear, x0: np.ndarray, segments: Segments,
+                  notes: list[str]) -> bool:
+    """Whether the Bang-bang form's simulated motion keeps the scene's margin (True
+    without a scene); if not, ``notes`` says so first."""
+    if clear is None:
+        return True
+    sim = simulate_torques(robot, x0, segments.boundaries, segments.torques)
+    gap, _pair, _t = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
+    if gap >= clear.geometry.margin:
+        return True
+    notes.insert(0, f"the Bang-bang form comes {1000 * gap:.2f} mm close in the "
+                 f"scene (margin {1000 * clear.geometry.margin:g} mm): its switch "
+                 "times ignore the scene; the direct solution is kept")
+    return False
+
+
+@dataclass
+class _Motion:
+    """The torques verified: piecewise constant between ``boundaries`` (s), N*m."""
+
+    method: str  # "bang-bang" or "direct"
+    duration: float
+    boundaries: np.ndarray
+    torques: np.ndarray
+    x: np.ndarray  # the decision vector reported (see TimeOptimalResult.x)
+    structures: list[Structure]
+
+
+def _bang_bang_motion(segments: Segments, direct_structures: list[Structure],
+                      direct: DirectSolution, limits: Limits, rel_tol: float,
+                      notes: list[str]) -> _Motion:
+    """The refined Bang-bang torques (vanished arcs dropped), with the note saying what
+    was refined first in ``notes``."""
+    dof = len(direct_structures)
+    duration = float(segments.durations.sum())
+    structures = structures_from_segments(segments, dof, limits, min_arc=MIN_ARC)
+    segments = merge(structures, duration, limits)  # without vanished arcs
+    x = np.r_[[t for st in structures for t in st.switch_times], duration]
+    n_switches = sum(len(st.switch_times) for st in structures)
+    n_direct_switches = sum(len(st.switch_times) for st in direct_structures)
+    plural = "" if n_switches == 1 else "es"
+    text = (f"Bang-bang: {n_switches} switch{plural} refined from the direct solution "
+            f"(N={direct.n}, T={direct.duration:.6f} s)")
+    if duration > direct.duration * (1 + rel_tol):
+        text += (f"; note: longer than the direct solution by "
+                 f"{duration / direct.duration - 1:.2%}")
+    if n_switches < n_direct_switches:
+        text += f"; {n_direct_switches - n_switches} switches vanished (arcs < {MIN_ARC:g} s)"
+    notes.insert(0, text)
+    return _Motion("bang-bang", duration, segments.boundaries, segments.torques, x,
+                   structures)
+
+
+def _direct_motion(direct: DirectSolution, structures: list[Structure],
+                   limits: Limits) -> _Motion:
+    """The direct solution's torques (clipped to the limits) on its grid, and its
+    switching ``structures``."""
+    applied = np.clip(direct.torques, limits.torque_lower, limits.torque_upper)
+    return _Motion("direct", direct.duration, np.linspace(0.0, direct.duration, direct.n + 1),
+                   applied, np.r_[applied.ravel(), direct.duration], structures)
+
+
+def _torque_excess(torques: np.ndarray, limits: Limits) -> float:
+    """Largest limit excess of ``torques`` (N*m), relative to the torque range."""
     span = limits.torque_upper - limits.torque_lower
-    excess = float(max(0.0, np.max((applied - limits.torque_upper) / span),
-                       np.max((limits.torque_lower - applied) / span)))
-    clearance = None
-    if clear is not None:
-        gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
-        clearance = {"clearance_m": gap, "pair": pair, "time_s": t_gap,
-                     "margin_m": clear.geometry.margin,
-                     "samples": CLEARANCE_CHECK_SAMPLES}
+    return float(max(0.0, np.max((torques - limits.torque_upper) / span),
+                     np.max((limits.torque_lower - torques) / span)))
+
+
+def _clearance(robot: RobotModel, clear, sim: Simulation) -> dict | None:
+    """The verified motion's clearance entry (m, s; None without a scene)."""
+    if clear is None:
+        return None
+    gap, pair, t_gap = motion_clearance(robot, clear, sim, CLEARANCE_CHECK_SAMPLES)
+    return {"clearance_m": gap, "pair": pair, "time_s": t_gap,
+            "margin_m": clear.geometry.margin, "samples": CLEARANCE_CHECK_SAMPLES}
+
+
+def _clearance_note(clearance: dict, ok: bool) -> str:
+    """The message's last note: the verified motion's clearance (mm)."""
+    gap, margin = 1000 * clearance["clearance_m"], 1000 * clearance["margin_m"]
+    if ok:
+        return (f"clearance {gap:.2f} mm >= margin {margin:g} mm over the simulated motion "
+                "(exact shapes, between samples too)")
+    return f"clearance {gap:.2f} mm over the simulated motion"
+
+
+def _verdict(converged: bool, clearance: dict | None, final_error: float, excess: float,
+             notes: list[str]) -> tuple[int, bool]:
+    """``(status, success)`` of the verified motion (see :class:`TimeOptimalResult`), the
+    reason of a failure first in ``notes``."""
     if not converged:
-        status_code, ok = 1, False
-    elif clearance is not None and clearance["clearance_m"] < clear.geometry.margin:
-        status_code, ok = 4, False
+        return 1, False
+    if clearance is not None and clearance["clearance_m"] < clearance["margin_m"]:
         notes.insert(0, f"the motion comes {1000 * clearance['clearance_m']:.2f} mm close "
                      f"({clearance['pair']}), inside the scene's margin "
-                     f"{1000 * clear.geometry.margin:g} mm")
-    elif final_error > STATE_TOLERANCE:
-        status_code, ok = 2, False
+                     f"{1000 * clearance['margin_m']:g} mm")
+        return 4, False
+    if final_error > STATE_TOLERANCE:
         notes.insert(0, f"verified end-state error {final_error:.3g} exceeds "
                      f"{STATE_TOLERANCE:g} (rad, rad/s)")
-    elif excess > TORQUE_TOLERANCE:
-        status_code, ok = 3, False
+        return 2, False
+    if excess > TORQUE_TOLERANCE:
         notes.insert(0, f"torques exceed the limits by {excess:.3g} of their range")
-    else:
-        status_code, ok = 0, True
-    notes.append(f"T = {duration:.6f} s, verified end-state error {final_error:.2e}")
-    if clearance is not None:
-        notes.append(f"clearance {1000 * clearance['clearance_m']:.2f} mm >= margin "
-                     f"{1000 * clear.geometry.margin:g} mm over the simulated motion (exact "
-                     "shapes, between samples too)" if ok else
-                     f"clearance {1000 * clearance['clearance_m']:.2f} mm over the simulated "
-                     "motion")
-    result = TimeOptimalResult(
-        success=ok, status=status_code, message="; ".join(notes), x=x, nit=nit,
-        fun=duration, duration=duration, method=method,
-        switch_times=[list(st.switch_times) for st in structures],
-        arcs=[list(st.arcs) for st in structures], final_state_error=final_error,
-        final_state=sim.final_state, torque_excess=excess,
-        direct_duration=direct.duration, n_intervals=direct.n, mesh_history=history,
-        guesses=tried, wall_time_s=time.perf_counter() - start_time, clearance=clearance)
-    object.__setattr__(result, "_direct", direct)
-    object.__setattr__(result, "_simulation", sim)
-    object.__setattr__(result, "_robot", robot)
-    object.__setattr__(result, "_task", task)
-    object.__setattr__(result, "_limits", limits)
-    return result
+        return 3, False
+    return 0, True
