@@ -25,7 +25,7 @@ from ..model.robots.base import RobotModel
 from .transcription import CONVERGED, MIN_DURATION, DirectSolution, ipopt_settings, rk4_function
 
 Arc = tuple[float, float, str]
-REFINEMENTS = 3  # re-solves of the refinement when an arc outgrows its RK4 steps
+REFINEMENTS = 3  # solves of the refinement at most (again while an arc outgrows its steps)
 
 
 @dataclass
@@ -46,6 +46,23 @@ def extract_structure(torques: np.ndarray, duration: float, lower: float, upper:
     most ``max_transition`` off-limit intervals next to limit arcs are switches inside
     those intervals (the interval average gives the switch time: a piecewise-constant
     control on a grid averages a bang-bang one); longer runs are interior arcs.
+
+    Parameters
+    ----------
+    torques : ndarray (N,)
+        The joint's torque in each interval (N*m).
+    duration : float
+        T (s) of the N equal intervals.
+    lower, upper : float
+        The joint's constant torque limits (N*m).
+    tol : float
+        Fraction of the torque range within which a torque is at a limit.
+    max_transition : int
+        Longest run of off-limit intervals read as a switch inside them.
+
+    Returns
+    -------
+    Structure
     """
     n = torques.size
     h = duration / n
@@ -140,7 +157,21 @@ class Segments:
 
 def merge(structures: Sequence[Structure], duration: float, limits: Limits) -> Segments:
     """The joints' arcs as one sequence of constant-torque segments (every joint at its
-    upper or lower limit in each), split at every joint's switch times."""
+    upper or lower limit in each), split at every joint's switch times.
+
+    Parameters
+    ----------
+    structures : sequence of Structure
+        Per joint, its switch times and the limit of its first arc.
+    duration : float
+        T (s).
+    limits : Limits
+        The constant torque limits (N*m).
+
+    Returns
+    -------
+    Segments
+    """
     events = sorted((t, j) for j, st in enumerate(structures) for t in st.switch_times)
     times = [0.0] + [t for t, _ in events] + [duration]
     durations = np.diff(times)
@@ -153,7 +184,7 @@ def merge(structures: Sequence[Structure], duration: float, limits: Limits) -> S
         if i < len(events):
             state[events[i][1]] *= -1
     return Segments(durations=np.maximum(durations, 0.0), torques=np.asarray(torques),
-                     owners=[j for _, j in events])
+                    owners=[j for _, j in events])
 
 
 def solve_switching(robot: RobotModel, seg: Segments, x0: np.ndarray, xf: np.ndarray,
@@ -165,6 +196,13 @@ def solve_switching(robot: RobotModel, seg: Segments, x0: np.ndarray, xf: np.nda
     length ``duration_i / m_i`` (``m_i`` proportional to the warm-start duration).
     ``states`` are warm-start states at the inner boundaries, ``(K - 1, 2 dof)``; T lies
     in [``MIN_DURATION``, ``max_duration``] (s).
+
+    Returns
+    -------
+    tuple
+        ``(segments, status, iterations, states)``: the segments with the solved
+        durations (s), IPOPT's return status and iteration count, and the solved states
+        at the inner boundaries (rad, rad/s).
     """
     k = seg.durations.size
     t0 = float(np.sum(seg.durations))
@@ -212,7 +250,13 @@ def solve_switching(robot: RobotModel, seg: Segments, x0: np.ndarray, xf: np.nda
 
 def structures_from_segments(seg: Segments, dof: int, limits: Limits,
                              min_arc: float) -> list[Structure]:
-    """Per-joint arcs of a segment sequence, dropping arcs shorter than ``min_arc`` s."""
+    """Per-joint arcs of a segment sequence, dropping arcs shorter than ``min_arc`` s.
+
+    Returns
+    -------
+    list of Structure
+        One per joint (none interior).
+    """
     bounds = seg.boundaries
     out = []
     for j in range(dof):
@@ -243,7 +287,7 @@ def structures_from_segments(seg: Segments, dof: int, limits: Limits,
                     break
         tup = [(float(a), float(b), kind) for a, b, kind in arcs]
         out.append(Structure(arcs=tup, switch_times=[a[1] for a in tup[:-1]],
-                              first=tup[0][2], interior=False))
+                             first=tup[0][2], interior=False))
     return out
 
 
