@@ -16,7 +16,9 @@ import strongarm as sa
 from strongarm.errors import InputError
 from strongarm.model.scene.arm import arm_geometry
 from strongarm.model.scene.scene import Box, Scene
-from strongarm.paths.path import PathNotFound, plan_path, time_path
+from strongarm.paths.path import plan_path
+from strongarm.paths.timing import time_path
+from strongarm.paths.types import PathNotFound
 
 MARGIN = 0.01
 # the hand 0.49 m to the left of the base, then to the right; the wall stands between
@@ -177,7 +179,7 @@ def test_postures_in_collision_and_a_clear_line(robot, scene):
 
 
 def test_timing_along_the_polyline_when_the_spline_strays(robot, path, monkeypatch):
-    import strongarm.paths.path as module
+    import strongarm.paths.timing as module
 
     monkeypatch.setattr(module, "_follow", lambda checker, W, lo, hi: (W, False))
     lim = robot.default_limits()
@@ -203,7 +205,7 @@ def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_fir
     # rounded to 1 mrad). Searched in the whole box, RRT-Connect's simplified paths wound
     # the wrists through 10-16 rad (range -5.4..1.0 rad on wrist 1); within pi of each
     # joint's start-goal span they take 1-2 rad.
-    from strongarm.paths.path import _narrowed
+    from strongarm.paths.checker import narrowed_bounds as _narrowed
 
     lo, hi = np.full(3, -2 * np.pi), np.full(3, 2 * np.pi)
     lo[0], hi[0] = -2.9, 2.9  # a Panda-like joint keeps its box

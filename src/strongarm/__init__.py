@@ -76,10 +76,10 @@ _API: dict[str, tuple[str, str]] = {
     "TrackingResult": ("certify.tracking", "TrackingResult"),
     "robustness": ("certify.tracking", "robustness"),
     "plan_path": ("paths.path", "plan_path"),
-    "time_path": ("paths.path", "time_path"),
-    "JointPath": ("paths.path", "JointPath"),
-    "TimedPath": ("paths.path", "TimedPath"),
-    "PathNotFound": ("paths.path", "PathNotFound"),
+    "time_path": ("paths.timing", "time_path"),
+    "JointPath": ("paths.types", "JointPath"),
+    "TimedPath": ("paths.types", "TimedPath"),
+    "PathNotFound": ("paths.types", "PathNotFound"),
     "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
@@ -203,7 +203,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .nlp.options import ProblemOptions
     from .nlp.problem import TrajectoryProblem
     from .nlp.solvers import SolverOptions
-    from .paths.path import JointPath, PathNotFound, TimedPath, plan_path, time_path
+    from .paths.path import plan_path
+    from .paths.timing import time_path
+    from .paths.types import JointPath, PathNotFound, TimedPath
     from .planning.budget import Budget
     from .planning.planner import solve
     from .planning.result import TrajectoryResult

@@ -4,7 +4,7 @@ The first answer of a request in clutter (:func:`strongarm.planning.planner.solv
 optimisation: the collision-free path (:func:`strongarm.paths.path.plan_path`) is timed
 along itself under the velocity, acceleration and torque limits *with the payload*
 (TOPP-RA's joint-torque constraint through the robot's inverse dynamics,
-:func:`~strongarm.paths.path.time_path`), the spline of ``n`` equal pieces that follows that
+:func:`~strongarm.paths.timing.time_path`), the spline of ``n`` equal pieces that follows that
 timing best is fitted (:func:`~strongarm.model.spline.fit_spline`), and the fit is then slowed
 down uniformly by the least factor that brings it within every limit:
 
@@ -188,7 +188,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     -------
     PathTimedPlan
     """
-    from .path import time_joint_path
+    from .timing import time_joint_path
 
     t0 = time.perf_counter()
     tol = tolerances or Tolerances()

@@ -82,7 +82,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     -------
     TrajectoryResult
     """
-    from ..paths.path import PathNotFound
+    from ..paths.types import PathNotFound
     from .multistart import StartSpec, run_starts
     from .seeds import fit_knots, start_path
 

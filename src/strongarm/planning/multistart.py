@@ -93,7 +93,7 @@ def _run_one(spec: StartSpec, index: int, x0: np.ndarray | None, as_is: bool) ->
     problem, solver = _built(spec)
     note = ""
     if x0 is None and spec.init == "path":
-        from ..paths.path import PathNotFound
+        from ..paths.types import PathNotFound
         from .seeds import path_guess
 
         t0 = time.perf_counter()

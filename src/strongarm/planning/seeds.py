@@ -356,8 +356,8 @@ def labelled_waypoints(problem: TrajectoryProblem) -> list[tuple[np.ndarray, str
 def waypoint_guess(problem: TrajectoryProblem) -> np.ndarray:
     """Knots fitted to the straight joint-space legs through :func:`task_waypoints`,
     timed under the velocity and acceleration limits (TOPP-RA,
-    :func:`strongarm.paths.path.time_path`): a start near a task's lines and vias."""
-    from ..paths.path import time_joint_path
+    :func:`strongarm.paths.timing.time_path`): a start near a task's lines and vias."""
+    from ..paths.timing import time_joint_path
 
     W = np.vstack(task_waypoints(problem))
     timed = time_joint_path(problem.robot, W, problem.limits, torque=False)
@@ -397,7 +397,7 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
     swings (folding the arm, going over or under) that torque limits may need. Each leg
     is planned on the exact geometry (:func:`strongarm.paths.path.plan_path`), the
     path is timed along its waypoints under the velocity and acceleration limits
-    (:func:`~strongarm.paths.path.time_path`; the torque limits are the NLP's) and
+    (:func:`~strongarm.paths.timing.time_path`; the torque limits are the NLP's) and
     fitted with the problem's splines (:func:`fit_knots`). The path itself is never the
     plan.
 
@@ -417,10 +417,10 @@ def path_guess(problem: TrajectoryProblem, seed: int, index: int,
 
     Raises
     ------
-    strongarm.paths.path.PathNotFound
+    strongarm.paths.types.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
-    from ..paths.path import time_joint_path
+    from ..paths.timing import time_joint_path
 
     W, how, spent = start_path(problem, seed, index, time_limit)
     # timed along the spline through the waypoints as it is: the fit with the problem's
@@ -443,7 +443,7 @@ def start_path(problem: TrajectoryProblem, seed: int, index: int,
 
     Raises
     ------
-    strongarm.paths.path.PathNotFound
+    strongarm.paths.types.PathNotFound
         When no collision-free path was found in ``time_limit`` s.
     """
     from ..paths.path import plan_joint_path
