@@ -51,7 +51,7 @@ def main() -> None:
     import strongarm as sa
     from strongarm.model.paper import LEVELS_JOINT1, LEVELS_JOINT2
     from strongarm.model.robots.payload import with_payload_mass
-    from strongarm.questions.payload import _payload_problem
+    from strongarm.questions.search import payload_problem as _payload_problem
 
     LEVELS = list(zip(LEVELS_JOINT1, LEVELS_JOINT2, strict=True))
     tasks = args.tasks.split(",")

@@ -120,7 +120,7 @@ class ReachedWork(BaseException):
 
 WORK = ("strongarm.planning.planner.solve", "strongarm.baselines.cache.time_optimal",
         "strongarm.baselines.cache.effort_bound", "strongarm.questions.payload.max_payload",
-        "strongarm.questions.payload.payload_curve", "strongarm.analysis.first.run_first",
+        "strongarm.questions.curve.payload_curve", "strongarm.analysis.first.run_first",
         "strongarm.display.animation.animate")
 
 

@@ -15,7 +15,8 @@ from strongarm.model.robots.payload import payload_mass, with_payload_mass
 from strongarm.model.task import Task, get_task
 from strongarm.nlp.options import ProblemOptions
 from strongarm.nlp.problem import TrajectoryProblem
-from strongarm.questions.payload import max_payload, parse_durations, payload_curve
+from strongarm.questions.curve import parse_durations, payload_curve
+from strongarm.questions.payload import max_payload
 
 # Limits of the README's payload example (N*m): the unloaded RR arm cannot hold T1's
 # straight path at rest with them (static capacity 0), yet a swing carries a payload.

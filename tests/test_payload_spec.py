@@ -11,11 +11,12 @@ from strongarm.cli import main
 from strongarm.files.spec import load_spec
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarArm, PlanarLink, PlanarRR
+from strongarm.model.robots.payload import with_payload_mass
 from strongarm.model.task import Task, get_task
 from strongarm.nlp.options import ProblemOptions
 from strongarm.nlp.problem import TrajectoryProblem
 from strongarm.planning.planner import solve
-from strongarm.questions.payload import static_capacity, with_payload_mass
+from strongarm.questions.capacity import static_capacity
 
 
 def test_static_capacity_of_paper_limits_is_zero():

@@ -87,11 +87,11 @@ _API: dict[str, tuple[str, str]] = {
     "solve_effort_bound": ("baselines.effortbound", "solve_effort_bound"),
     "EffortBoundResult": ("baselines.effortbound", "EffortBoundResult"),
     "max_payload": ("questions.payload", "max_payload"),
-    "max_payload_interval": ("questions.payload", "max_payload_interval"),
-    "PayloadIntervalResult": ("questions.payload", "PayloadIntervalResult"),
-    "PayloadResult": ("questions.payload", "PayloadResult"),
-    "payload_curve": ("questions.payload", "payload_curve"),
-    "PayloadCurve": ("questions.payload", "PayloadCurve"),
+    "max_payload_interval": ("questions.interval", "max_payload_interval"),
+    "PayloadIntervalResult": ("questions.answers", "PayloadIntervalResult"),
+    "PayloadResult": ("questions.answers", "PayloadResult"),
+    "payload_curve": ("questions.curve", "payload_curve"),
+    "PayloadCurve": ("questions.answers", "PayloadCurve"),
     "plot_payload_curve": ("display.plotting", "plot_payload_curve"),
     "load_spec": ("files.spec", "load_spec"),
     "read_moveit_scene": ("files.moveit", "read_moveit_scene"),
@@ -210,14 +210,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
     from .planning.walk import LevelWalk
-    from .questions.payload import (
-        PayloadCurve,
-        PayloadIntervalResult,
-        PayloadResult,
-        max_payload,
-        max_payload_interval,
-        payload_curve,
-    )
+    from .questions.answers import PayloadCurve, PayloadIntervalResult, PayloadResult
+    from .questions.curve import payload_curve
+    from .questions.interval import max_payload_interval
+    from .questions.payload import max_payload
 
 
 def __getattr__(name: str):

@@ -132,6 +132,10 @@ def certify_motion(batch, coef: np.ndarray, t: np.ndarray, motion, margin: float
                    deadline: Deadline | None = None) -> MotionClearance:
     """Certified clearance of a continuous motion, every object pair at once.
 
+    Long because its rounds share one state (each sample's bound and level, the open
+    intervals, the best distance so far, the budget and deadline) that closures read and
+    update; split, every piece would take and return all of it.
+
     Between two samples every point of a pair's bodies moves relative to the other body
     no faster than ``V = coef . speed`` (``coef`` (pairs, dof): m per unit joint speed), so
     the distance stays above ``(da + db - V h) / 2`` on the interval. Each sample starts with

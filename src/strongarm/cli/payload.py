@@ -94,77 +94,15 @@ def _num(v) -> str:
 
 
 def cmd_payload(args: argparse.Namespace) -> int:
-    from ..files.atomic import write_json, write_text
+    from ..model.request import Request
     from ..planning.multistart import default_jobs
-    from ..questions.payload import max_payload, parse_durations, payload_curve
-    from ._args import (
-        EXIT_NOT_FOUND,
-        InputError,
-        build_robot,
-        build_scene,
-        build_task,
-        check_moveit_args,
-        parse_limits,
-        parse_splines,
-        positive_int,
-        spec_inputs,
-    )
+    from ..questions.curve import payload_curve
+    from ..questions.payload import max_payload
+    from ._args import EXIT_NOT_FOUND, build_scene, parse_splines, positive_int
 
-    if args.payload:
-        raise InputError("--payload is what this command finds; do not give it")
-    args.init = None
-    check_moveit_args(args)
-    spec = None
-    if args.spec:
-        spec = spec_inputs(args, SPEC_OPTIONS)
-        robot, task, limits = spec.robot, spec.task, spec.limits
-    else:
-        from ._args import pose_overrides
-
-        pose_overrides(args)  # the pose options need a spec's URDF robot: says so
-        if args.payload_frame not in (None, "tip"):
-            raise InputError(f"--payload-frame: unknown frame {args.payload_frame!r}; the "
-                             "built-in arm carries its payload at the tip")
-        robot = build_robot(args)
-        task = build_task(args, robot)
-        if not args.limits:
-            raise InputError("--limits is required, in N*m (e.g. --limits 0.409 0.121)")
-        if any(t.endswith("%") for t in args.limits):
-            raise InputError("--limits: give absolute torques in N*m for the payload "
-                             "question (percentages of static effort change with the payload)")
-        limits = parse_limits(args.limits, robot)
-    if args.points is not None:
-        positive_int("--points", args.points, 2)
-    if args.starts is None:
-        args.starts = defaults.STARTS
-    positive_int("--starts", args.starts, 0)
-    positive_int("--seed", args.seed, 0)
-    positive_int("--samples", args.samples, 2)
-    if not 0 < args.resolution < 1:
-        raise InputError(f"--resolution must be in (0, 1), got {args.resolution}")
-    if not (np.isfinite(args.max_mass) and args.max_mass > 0):
-        raise InputError(f"--max-mass must be > 0 kg, got {args.max_mass}")
-    from ..model.request import MIN_DURATION, Request
-
-    if args.max_duration is not None and not (np.isfinite(args.max_duration)
-                                              and args.max_duration > MIN_DURATION):
-        raise InputError(f"--max-duration must be a finite time > {MIN_DURATION:g} s, got "
-                         f"{args.max_duration}")
-    durations = None
-    if args.method is None:  # a URDF arm in a scene: the path-timed bisection
-        in_clutter = getattr(robot, "urdf_path", None) is not None and (
-            spec is not None and spec.scene is not None or _scene_asked(args))
-        args.method = "path" if in_clutter and args.durations is None \
-            and args.around is None else "nlp"
-    if args.durations is not None:
-        if args.method != "nlp":
-            raise InputError("--durations needs --method nlp")
-        try:
-            durations = parse_durations(args.durations)
-        except ValueError as err:
-            raise InputError(f"--durations: {err}") from None
-    elif args.csv or args.plot:
-        raise InputError("--csv and --plot draw the trade-off curve: give --durations too")
+    spec, robot, task, limits = _world(args)
+    _check_numbers(args)
+    durations = _method_and_durations(args, robot, spec)
     check_output(args.out, "--out", (".json",))
     check_output(args.csv, "--csv", (".csv",))
     check_output(args.plot, "--plot", (".png", ".pdf", ".svg"))
@@ -174,7 +112,6 @@ def cmd_payload(args: argparse.Namespace) -> int:
     request = Request(robot, task, limits, scene=scene,
                       n_splines=tuple(splines) if isinstance(splines, list) else splines,
                       n_points=args.points, max_duration=args.max_duration)
-    max_duration = request.horizon
     init = args.init or defaults.INIT
     progress = not args.no_progress
     if args.around is not None:
@@ -195,6 +132,95 @@ def cmd_payload(args: argparse.Namespace) -> int:
         data["curve_time_optimal_duration_s"] = curve.time_optimal_duration
         if curve.time_optimal_note:
             data["curve_time_optimal_note"] = curve.time_optimal_note
+    _print_answer(args, res, data, scene, request.horizon)
+    if curve is not None:
+        _print_curve(curve)
+    _write(args, data, curve, f"{robot.name} {task.name}: payload against time allowed")
+    return 0 if data["success"] else EXIT_NOT_FOUND
+
+
+def _world(args):
+    """The spec (or None), robot, task and limits of ``strongarm payload``, refused where
+    the payload question cannot take them (a given payload, percentages of static effort)."""
+    from ._args import (
+        InputError,
+        build_robot,
+        build_task,
+        check_moveit_args,
+        parse_limits,
+        spec_inputs,
+    )
+
+    if args.payload:
+        raise InputError("--payload is what this command finds; do not give it")
+    args.init = None
+    check_moveit_args(args)
+    if args.spec:
+        spec = spec_inputs(args, SPEC_OPTIONS)
+        return spec, spec.robot, spec.task, spec.limits
+    from ._args import pose_overrides
+
+    pose_overrides(args)  # the pose options need a spec's URDF robot: says so
+    if args.payload_frame not in (None, "tip"):
+        raise InputError(f"--payload-frame: unknown frame {args.payload_frame!r}; the "
+                         "built-in arm carries its payload at the tip")
+    robot = build_robot(args)
+    task = build_task(args, robot)
+    if not args.limits:
+        raise InputError("--limits is required, in N*m (e.g. --limits 0.409 0.121)")
+    if any(t.endswith("%") for t in args.limits):
+        raise InputError("--limits: give absolute torques in N*m for the payload "
+                         "question (percentages of static effort change with the payload)")
+    return None, robot, task, parse_limits(args.limits, robot)
+
+
+def _check_numbers(args) -> None:
+    """The numeric options, each refused naming itself (``--starts`` defaulted)."""
+    from ..model.request import MIN_DURATION
+    from ._args import InputError, positive_int
+
+    if args.points is not None:
+        positive_int("--points", args.points, 2)
+    if args.starts is None:
+        args.starts = defaults.STARTS
+    positive_int("--starts", args.starts, 0)
+    positive_int("--seed", args.seed, 0)
+    positive_int("--samples", args.samples, 2)
+    if not 0 < args.resolution < 1:
+        raise InputError(f"--resolution must be in (0, 1), got {args.resolution}")
+    if not (np.isfinite(args.max_mass) and args.max_mass > 0):
+        raise InputError(f"--max-mass must be > 0 kg, got {args.max_mass}")
+    if args.max_duration is not None and not (np.isfinite(args.max_duration)
+                                              and args.max_duration > MIN_DURATION):
+        raise InputError(f"--max-duration must be a finite time > {MIN_DURATION:g} s, got "
+                         f"{args.max_duration}")
+
+
+def _method_and_durations(args, robot, spec):
+    """``args.method`` settled (a URDF arm in a scene: the path-timed bisection) and the
+    curve's durations, if asked for."""
+    from ..questions.curve import parse_durations
+    from ._args import InputError
+
+    if args.method is None:
+        in_clutter = getattr(robot, "urdf_path", None) is not None and (
+            spec is not None and spec.scene is not None or _scene_asked(args))
+        args.method = "path" if in_clutter and args.durations is None \
+            and args.around is None else "nlp"
+    if args.durations is not None:
+        if args.method != "nlp":
+            raise InputError("--durations needs --method nlp")
+        try:
+            return parse_durations(args.durations)
+        except ValueError as err:
+            raise InputError(f"--durations: {err}") from None
+    if args.csv or args.plot:
+        raise InputError("--csv and --plot draw the trade-off curve: give --durations too")
+    return None
+
+
+def _print_answer(args, res, data: dict, scene, max_duration: float) -> None:
+    """The answer's summary lines."""
     ratio = "null (static capacity is 0)" if res.ratio is None else f"{res.ratio:.3f}"
     how = ("payload mass as a decision variable" if args.method == "nlp"
            else f"bisection on path-timed plans in the scene, resolution "
@@ -217,17 +243,26 @@ def cmd_payload(args: argparse.Namespace) -> int:
         print(line)
     for line in robustness_lines(data, "", 18):
         print(line)
-    if curve is not None:
-        if curve.time_optimal_note:
-            print(f"\nnote: {curve.time_optimal_note}")
-        print("\nbound on T (s)  x T_opt   max payload (kg)   T (s)    verified")
-        for pnt in curve.points:
-            rel = pnt["max_duration_x_time_optimal"]
-            mp = pnt["max_payload_kg"]
-            print(f"{pnt['max_duration_s']:14.4g}  {'' if rel is None else f'{rel:6.3g}':>6}   "
-                  f"{_num(mp):>16}   "
-                  f"{_num(pnt['duration_s']):>6}"
-                  f"   {pnt['verified']}")
+
+
+def _print_curve(curve) -> None:
+    """The trade-off curve's table."""
+    if curve.time_optimal_note:
+        print(f"\nnote: {curve.time_optimal_note}")
+    print("\nbound on T (s)  x T_opt   max payload (kg)   T (s)    verified")
+    for pnt in curve.points:
+        rel = pnt["max_duration_x_time_optimal"]
+        mp = pnt["max_payload_kg"]
+        print(f"{pnt['max_duration_s']:14.4g}  {'' if rel is None else f'{rel:6.3g}':>6}   "
+              f"{_num(mp):>16}   "
+              f"{_num(pnt['duration_s']):>6}"
+              f"   {pnt['verified']}")
+
+
+def _write(args, data: dict, curve, title: str) -> None:
+    """The answer (``--out``), the curve's CSV and plot, each said once written."""
+    from ..files.atomic import write_json, write_text
+
     if args.out:
         with writing(args.out, "--out"):
             write_json(args.out, data)
@@ -243,19 +278,17 @@ def cmd_payload(args: argparse.Namespace) -> int:
         from ..display.plotting import plot_payload_curve
 
         with writing(args.plot, "--plot"):
-            plot_payload_curve(curve, path=args.plot,
-                               title=f"{robot.name} {task.name}: payload against time allowed")
+            plot_payload_curve(curve, path=args.plot, title=title)
     for label, path in (("result", args.out), ("curve CSV", args.csv),
                         ("curve plot", args.plot)):
         if path:
             print(f"{label:<18} {path}")
-    return 0 if data["success"] else EXIT_NOT_FOUND
 
 
 def _interval(args, request, jobs, init, progress) -> int:
     """``strongarm payload --around KG``: the widest certified interval around KG."""
     from ..files.atomic import write_json
-    from ..questions.payload import max_payload_interval
+    from ..questions.interval import max_payload_interval
     from ._args import EXIT_NOT_FOUND, InputError
 
     if not (np.isfinite(args.around) and args.around > 0):

@@ -383,7 +383,13 @@ class ElasticSQP:
     @single_threaded()  # small matrices: OpenBLAS's threads only wait (strongarm._blas)
     def solve(self, x0, p, lbx, ubx, lbg, ubg, lam_g0=None, warm: bool = False
               ) -> SQPResult:
-        """Solve from ``x0`` (``warm``: near a solution, so start with a small region)."""
+        """Solve from ``x0`` (``warm``: near a solution, so start with a small region).
+
+        Long because it is the one iteration loop of the method (steering, the penalty
+        update, the second-order correction, the region update and the stopping tests all
+        read and change the same iterate, region and penalty); issue 42 moves it to
+        compiled code as a whole.
+        """
         t_start = time.perf_counter()
         cfg = self.settings
         lbx = np.asarray(lbx, float)

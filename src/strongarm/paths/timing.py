@@ -110,6 +110,9 @@ def time_joint_path(robot, path, limits=None, *, scene=None, margin: float | Non
     velocity, acceleration and (with ``torque``) torque limits; :func:`time_path` of a
     request.
 
+    Long because TOP-RA's constraints are built here around one closure of the robot's
+    inverse dynamics and the limits, which the rounds that keep the spline clear reuse.
+
     The geometric path is a natural cubic spline through the waypoints, parametrised by
     joint-space chord length. Where it strays into an obstacle (its chords
     :data:`SPLINE_STEP` rad long are certified at the path's margin) or out of the

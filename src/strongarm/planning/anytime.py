@@ -53,6 +53,10 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                      t0: float, budget=None) -> TrajectoryResult:
     """Plan ``problem`` (a URDF arm in a scene) by ``deadline`` (see the module).
 
+    Long because it is the anytime loop: paths tried in turn, each outcome kept as the
+    best so far, the NLP in the time left; the steps share the best plan, the notes and
+    the deadline.
+
     Parameters
     ----------
     problem : TrajectoryProblem

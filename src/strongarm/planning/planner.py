@@ -235,7 +235,12 @@ def _solve_problem(problem: TrajectoryProblem, starts: int, seed: int, jobs: int
                    progress: bool, guesses, transcription: bool | None,
                    seeds, simulate: bool = True, budget=None,
                    fallbacks: bool = True) -> TrajectoryResult:
-    # fallbacks=False: a seed problem of another request (see seeded_only below)
+    """Solve one problem from its starts, then its fallbacks (the seeds' families in turn).
+
+    Long because the families of starts share one list of outcomes and one best, which
+    each fallback is decided on; ``fallbacks=False``: a seed problem of another request
+    (see ``seeded_only`` below).
+    """
     from .multistart import INITS, StartSpec, run_one, run_starts
     from .seeds import effort_seeds, seeds_for, time_optimal_seeds
 
