@@ -76,10 +76,10 @@ _API: dict[str, tuple[str, str]] = {
     "TrackingResult": ("certify.tracking", "TrackingResult"),
     "robustness": ("certify.tracking", "robustness"),
     "plan_path": ("paths.path", "plan_path"),
-    "time_path": ("paths.path", "time_path"),
-    "JointPath": ("paths.path", "JointPath"),
-    "TimedPath": ("paths.path", "TimedPath"),
-    "PathNotFound": ("paths.path", "PathNotFound"),
+    "time_path": ("paths.timing", "time_path"),
+    "JointPath": ("paths.types", "JointPath"),
+    "TimedPath": ("paths.types", "TimedPath"),
+    "PathNotFound": ("paths.types", "PathNotFound"),
     "plot_tracking": ("display.tracking", "plot_tracking"),
     # the questions
     "solve_time_optimal": ("baselines.timeoptimal", "solve_time_optimal"),
@@ -87,11 +87,11 @@ _API: dict[str, tuple[str, str]] = {
     "solve_effort_bound": ("baselines.effortbound", "solve_effort_bound"),
     "EffortBoundResult": ("baselines.effortbound", "EffortBoundResult"),
     "max_payload": ("questions.payload", "max_payload"),
-    "max_payload_interval": ("questions.payload", "max_payload_interval"),
-    "PayloadIntervalResult": ("questions.payload", "PayloadIntervalResult"),
-    "PayloadResult": ("questions.payload", "PayloadResult"),
-    "payload_curve": ("questions.payload", "payload_curve"),
-    "PayloadCurve": ("questions.payload", "PayloadCurve"),
+    "max_payload_interval": ("questions.interval", "max_payload_interval"),
+    "PayloadIntervalResult": ("questions.answers", "PayloadIntervalResult"),
+    "PayloadResult": ("questions.answers", "PayloadResult"),
+    "payload_curve": ("questions.curve", "payload_curve"),
+    "PayloadCurve": ("questions.answers", "PayloadCurve"),
     "plot_payload_curve": ("display.plotting", "plot_payload_curve"),
     "load_spec": ("files.spec", "load_spec"),
     "read_moveit_scene": ("files.moveit", "read_moveit_scene"),
@@ -203,19 +203,17 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .nlp.options import ProblemOptions
     from .nlp.problem import TrajectoryProblem
     from .nlp.solvers import SolverOptions
-    from .paths.path import JointPath, PathNotFound, TimedPath, plan_path, time_path
+    from .paths.path import plan_path
+    from .paths.timing import time_path
+    from .paths.types import JointPath, PathNotFound, TimedPath
     from .planning.budget import Budget
     from .planning.planner import solve
     from .planning.result import TrajectoryResult
     from .planning.walk import LevelWalk
-    from .questions.payload import (
-        PayloadCurve,
-        PayloadIntervalResult,
-        PayloadResult,
-        max_payload,
-        max_payload_interval,
-        payload_curve,
-    )
+    from .questions.answers import PayloadCurve, PayloadIntervalResult, PayloadResult
+    from .questions.curve import payload_curve
+    from .questions.interval import max_payload_interval
+    from .questions.payload import max_payload
 
 
 def __getattr__(name: str):
