@@ -164,3 +164,35 @@ def test_cli_imports_no_private_name():
                     if a.name.startswith("_"):
                         bad.append(f"{path.name}: {node.module}.{a.name}")
     assert not bad, "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- sizes
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80  # of code, the docstring not counted
+LONG_REASON = "Long because"  # a docstring that says why a function is one piece
+
+
+def _code_lines(node: ast.FunctionDef) -> int:
+    body = node.body
+    doc = (isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+           and isinstance(body[0].value.value, str))
+    start = (body[1].lineno if len(body) > 1 else body[0].end_lineno) if doc else body[0].lineno
+    return node.end_lineno - start + 1
+
+
+def test_no_module_is_over_600_lines():
+    # one file, one job (issue 39): there are no vendored Python modules to except
+    big = [f"{p.relative_to(ROOT)}: {n}" for p in ROOT.rglob("*.py")
+           if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES]
+    assert not big, "\n".join(sorted(big))
+
+
+def test_no_function_is_over_80_lines_without_a_reason():
+    long = []
+    for path in ROOT.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = _code_lines(node)
+                if n > MAX_FUNCTION_LINES and LONG_REASON not in (ast.get_docstring(node) or ""):
+                    long.append(f"{path.relative_to(ROOT)}: {node.name} ({n} lines)")
+    assert not long, "\n".join(sorted(long))
