@@ -5,11 +5,9 @@ import re
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
+from locations import ROOT
 
 
 def test_api_reference_builds_without_warnings(tmp_path):

@@ -6,8 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from locations import EXAMPLES
 
 
 def _run(name: str, cwd: Path) -> str:

@@ -7,6 +7,7 @@ import sqlite3
 from pathlib import Path
 
 import pytest
+from locations import EXAMPLES, ROOT
 
 from strongarm.analysis.first import FirstConfig, _check_existing_limits
 from strongarm.analysis.store import Store
@@ -14,7 +15,6 @@ from strongarm.cli import main
 from strongarm.files.spec import load_spec
 from strongarm.model.robots import URDFRobot
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SOLVE = ["solve", "--task", "T1", "--limits", "50%", "75%", "--no-progress"]
 
 
@@ -184,7 +184,7 @@ def test_interrupt_with_workers_stops_and_leaves_nothing(tmp_path, sig):
 # a wall-clock ceiling as the subprocess's timeout (a hang check, not a speed test).
 STOP_CEILING_S = 5.0  # after the signal (the contract: 130 within 2 s)
 ANSWER_CEILING_S = 30.0  # the four requests below (they answer in under 10 s here)
-REPO = Path(__file__).resolve().parent.parent
+REPO = ROOT
 
 
 def _cli(args, cache, **kw):

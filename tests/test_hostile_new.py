@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA as DATA_DIR
+from locations import EXAMPLES
 
 import strongarm as sa
 from strongarm.cli import main
@@ -20,7 +22,7 @@ from strongarm.files.messages import quaternion_matrix
 from strongarm.model.frames import FrameKinematics
 from strongarm.model.scene.primitives import rpy_matrix
 
-DATA = Path(__file__).parent / "data" / "t1_result.json"  # a verified planar RR plan (T1)
+DATA = DATA_DIR / "t1_result.json"  # a verified planar RR plan (T1)
 
 
 # ---------------------------------------------------------------------- silent wrong answers
@@ -111,8 +113,7 @@ def test_nan_free_copy_of_the_data_still_exports(tmp_path):
 
 
 # ---------------------------------------------------------------------- helpers
-EXAMPLES = Path(__file__).parents[1] / "examples"
-MBM = Path(__file__).parent / "data" / "mbm" / "box_panda"
+MBM = DATA_DIR / "mbm" / "box_panda"
 BIG = 10**400  # an integer Python keeps, but no float holds
 PANDA_JOINTS = [f"panda_joint{k}" for k in range(1, 8)]
 

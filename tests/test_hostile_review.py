@@ -8,13 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA as DATA_DIR
+from locations import EXAMPLES
 
 import strongarm as sa
 from strongarm.cli import main
 from strongarm.model.scene.arm import arm_geometry
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-DATA = Path(__file__).parent / "data" / "t1_result.json"  # a verified planar RR plan (T1)
+DATA = DATA_DIR / "t1_result.json"  # a verified planar RR plan (T1)
 PLANAR3 = (EXAMPLES / "planar3.urdf").resolve()
 TASK3 = ("[task]\nstart_position = [-1.5708, 0.0, 0.0]\nend_position = [1.5708, 0.0, 0.0]\n")
 
@@ -102,7 +103,7 @@ def test_export_refuses_a_saved_plan_that_breaks_its_own_limits(tmp_path, capsys
 def test_a_moveit_requests_velocity_scaling_is_said_not_silently_ignored():
     import yaml
 
-    path = Path(__file__).parent / "data" / "mbm" / "box_panda" / "request0001.yaml"
+    path = DATA_DIR / "mbm" / "box_panda" / "request0001.yaml"
     msg = yaml.safe_load(path.read_text())
     robot = sa.example_robot("panda", fixed_positions={"panda_finger_joint1": 0.04,
                                                        "panda_finger_joint2": 0.04})

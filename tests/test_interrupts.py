@@ -11,11 +11,12 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from locations import ROOT
 
 from strongarm import _interrupt
 from strongarm.planning.budget import FULL_STARTS, MIN_BOUND_GUESSES, Budget
 
-SRC = str(Path(__file__).resolve().parent.parent / "src")
+SRC = str(ROOT / "src")
 
 
 def _python(code: str, cwd, timeout: float = 120.0, env=None) -> subprocess.CompletedProcess:

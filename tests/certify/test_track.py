@@ -4,15 +4,14 @@ on the arm's reference (Pinocchio) dynamics, the command saturated at the limits
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA, EXAMPLES
 
 import strongarm as sa
 from strongarm.cli import main
 
-EXAMPLES = Path(__file__).parent.parent / "examples"
 ERRORS = (0.0, 0.05, 0.10, 0.20)
 
 
@@ -105,7 +104,7 @@ def test_bad_track_input(argv, match, tmp_path, planar, capsys, monkeypatch):
 
 
 def test_plan_without_payload_or_unverified_is_refused(tmp_path, capsys):
-    data = json.loads((Path(__file__).parent / "data" / "t1_result.json").read_text())
+    data = json.loads((DATA / "t1_result.json").read_text())
     src = tmp_path / "t1.json"
     src.write_text(json.dumps(data))
     assert main(["track", str(src)]) == 2

@@ -12,13 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA as DATA_DIR
+from locations import EXAMPLES
 
 import strongarm as sa
 from strongarm.cli import main
 from strongarm.files.exports import controller_times, retimed_duration
 
-DATA = Path(__file__).parent / "data" / "t1_result.json"  # a verified planar RR plan (T1)
-EXAMPLES = Path(__file__).parent.parent / "examples"
+DATA = DATA_DIR / "t1_result.json"  # a verified planar RR plan (T1)
 
 
 def _csv(path: Path) -> tuple[list[str], list[str], np.ndarray]:

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
+from locations import EXAMPLES
 
 import strongarm as sa
 from strongarm.certify import tracking
 from strongarm.cli import main
 
-EXAMPLES = Path(__file__).parent.parent / "examples"
 RR = ["solve", "--task", "T1", "--splines", "6", "--limits", "50%", "75%", "--starts", "4",
       "--jobs", "1", "--seed", "0", "--init", "random", "--transcription", "off",
       "--no-progress"]

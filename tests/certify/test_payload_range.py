@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import EXAMPLES
 
 import strongarm as sa
 from strongarm.cli import main
 from strongarm.model.robots.payload import with_payload_mass
 
-EXAMPLES = Path(__file__).parent.parent / "examples"
 LO, HI = 0.04, 0.06  # kg at the planar arm's tip
 
 

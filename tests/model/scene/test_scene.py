@@ -9,11 +9,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from locations import ROOT
 
 import strongarm as sa
 from strongarm.model.scene.arm import arm_geometry
-
-ROOT = Path(__file__).parents[1]
 
 
 @pytest.mark.parametrize("make,match", [

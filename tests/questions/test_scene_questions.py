@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import EXAMPLES, TESTS
 
 import strongarm as sa
 from strongarm.baselines import cache
 from strongarm.baselines.timeoptimal import solve_time_optimal
 from strongarm.files.spec import load_spec
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 POST_SPEC = EXAMPLES / "planar_obstacle.toml"  # T1 at 50 %/75 %, a post of radius 0.03 m
 
 
@@ -202,7 +202,7 @@ def test_ur5_payload_answer_is_clear_of_its_pedestal(tmp_path):
     assert data["clearance_m"] >= 0.01
     plan = tmp_path / "plan.json"  # the plan as a solve result, with the payload's scene
     plan.write_text(json.dumps(data["trajectory"] | {"scene": data["scene"]}))
-    check = subprocess.run([sys.executable, str(Path(__file__).parent / "scene_meshes.py"),
+    check = subprocess.run([sys.executable, str(TESTS / "scene_meshes.py"),
                             str(plan)], capture_output=True, text=True, timeout=600)
     assert check.returncode == 0, check.stdout + check.stderr
     d = float(check.stdout.split("smallest distance ")[1].split(" mm")[0])

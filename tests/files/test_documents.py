@@ -15,13 +15,14 @@ import os
 import sys
 
 import pytest
+from locations import TESTS
 
 import strongarm as sa
 from strongarm.errors import InputError
 from strongarm.files import schema
 from strongarm.files.results import check_document
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+HERE = str(TESTS)
 DOCS = os.path.join(HERE, "data", "documents")
 FIXTURES = sorted(glob.glob(os.path.join(DOCS, "*.json")))
 KINDS = {  # file -> the struct its format is read as

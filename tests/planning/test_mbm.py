@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from locations import DATA
 
 coal = pytest.importorskip("coal")
 pin = pytest.importorskip("pinocchio")
@@ -39,7 +39,7 @@ from strongarm.errors import InputError  # noqa: E402
 from strongarm.model.robots.planar import Payload  # noqa: E402
 from strongarm.model.scene.arm import arm_geometry  # noqa: E402
 
-MBM = Path(__file__).parent / "data" / "mbm"
+MBM = DATA / "mbm"
 FINGERS = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
 SAMPLES = 4001  # grid of the check (a 1.3 s plan: every 0.33 ms)
 TOL = 1e-9  # m

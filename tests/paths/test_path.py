@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pinocchio as pin
 import pytest
+from locations import DATA
 
 import strongarm as sa
 from strongarm.errors import InputError
@@ -211,7 +212,7 @@ def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_fir
     np.testing.assert_allclose(nlo, [-2.9, -2 * np.pi, 1.0 - np.pi])  # within the box
     np.testing.assert_allclose(nhi, [2.9, -4.0 + np.pi, 1.0 + np.pi])
     ur5 = sa.example_robot("ur5")
-    data = os.path.join(os.path.dirname(__file__), "data", "mbm", "box_panda", "scene0001.yaml")
+    data = os.path.join(DATA, "mbm", "box_panda", "scene0001.yaml")
     scene = sa.read_moveit_scene(data, ur5).scene
     q0 = np.array([-0.363, -1.455, 0.897, -4.154, -4.712, -5.076])
     q1 = np.array([0.419, -0.175, 0.824, -5.366, -4.713, -6.014])

@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import pickle
 import types
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
+from locations import EXAMPLES
 
 from strongarm.model.robots import Payload, PlanarArm, PlanarLink, URDFRobot, example_robot
 from strongarm.model.robots import urdf as urdf_mod
 from strongarm.model.robots.urdf import example_robot_urdf
 
-PLANAR3 = Path(__file__).resolve().parents[1] / "examples" / "planar3.urdf"
+PLANAR3 = EXAMPLES / "planar3.urdf"
 N_STATES = 25
 TOL = 1e-9
 

@@ -1,11 +1,11 @@
 """The point-by-point (compiled) NLP functions against CasADi's functions of the whole NLP."""
 
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
 from affine_reference import casadi_affine
+from locations import EXAMPLES
 
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
@@ -220,7 +220,7 @@ def test_affine_positions_of_external_rows_match_casadi():
     from strongarm.nlp.options import ProblemOptions
     from strongarm.nlp.problem import TrajectoryProblem
 
-    sp = load_spec(Path(__file__).parents[1] / "examples" / "panda_crate.toml")
+    sp = load_spec(EXAMPLES / "panda_crate.toml")
     task = sa.Task(sp.task.start_position, sp.task.end_position,
                    start_velocity=np.full(7, 0.1), end_velocity=np.full(7, -0.2))
     pb = TrajectoryProblem(sp.robot, task, sp.limits, [4, 5, 3, 4, 6, 4, 4],

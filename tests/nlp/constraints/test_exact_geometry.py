@@ -31,6 +31,7 @@ import zlib
 
 import numpy as np
 import pytest
+from locations import EXAMPLES
 
 coal = pytest.importorskip("coal")
 pin = pytest.importorskip("pinocchio")
@@ -196,9 +197,8 @@ def test_ur5_example_end_posture_with_wider_pedestal_is_accepted():
     """examples/ur5_payload.toml with the pedestal 0.18 m wide: at the end posture coal
     puts wrist_3_link 11.7 mm from the pedestal (margin 10 mm); both checks accept it."""
     import dataclasses
-    from pathlib import Path
 
-    spec = sa.load_spec(Path(__file__).parents[1] / "examples" / "ur5_payload.toml")
+    spec = sa.load_spec(EXAMPLES / "ur5_payload.toml")
     (pedestal,) = spec.scene.boxes
     scene = dataclasses.replace(spec.scene, boxes=(dataclasses.replace(
         pedestal, size=(0.18, 0.18, 0.34)),))

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA
 
 coal = pytest.importorskip("coal")
 pin = pytest.importorskip("pinocchio")
@@ -34,7 +34,7 @@ from strongarm.model.scene.batch import GeometryBatch  # noqa: E402
 from strongarm.model.spline import SplineTrajectory, fit_spline  # noqa: E402
 from strongarm.paths.pathtimed import path_timed, slow_down_factor, slowed  # noqa: E402
 
-MBM = Path(__file__).parent / "data" / "mbm"
+MBM = DATA / "mbm"
 FINGERS = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
 
 

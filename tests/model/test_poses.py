@@ -1,13 +1,13 @@
 """Tool poses, straight lines and via points: parsing, inverse kinematics, bad input, and
 the plans checked with Pinocchio's forward kinematics (not the NLP's expressions)."""
 
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
 from affine_reference import casadi_affine
+from locations import EXAMPLES
 
 from strongarm.cli import main
 from strongarm.errors import InputError
@@ -19,7 +19,6 @@ from strongarm.model.robots.urdf import URDFRobot, example_robot_urdf
 from strongarm.model.scene.scene import Box, Scene
 from strongarm.model.task import Task
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 UR5_START = np.array([0.0, -1.57, -2.4, -0.8, -1.57, 0.0])
 UR5_END = np.array([1.6, -0.4, 2.4, -1.57, -1.57, 0.0])
 

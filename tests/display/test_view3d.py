@@ -20,12 +20,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import TESTS
 
 import strongarm as sa
 from strongarm import cli
 from strongarm.display.scene3d import cluster_decimate
 
-HERE = Path(__file__).resolve().parent
+HERE = TESTS
 EXAMPLES = HERE.parent / "examples"
 T1 = HERE / "data" / "t1_result.json"
 MAX_BYTES = 5_000_000

@@ -19,20 +19,18 @@ import json
 import math
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, currently_in_test_context, event, given, note, settings
 from hypothesis import strategies as st
+from locations import DATA
 
 import strongarm as sa
 from strongarm.errors import InputError
 
-DATA = Path(__file__).parent / "data"
 MBM = DATA / "mbm" / "box_panda"
-EXAMPLES = Path(__file__).parents[1] / "examples"
 BIG = 10**400
 SECOND = 1.0
 

@@ -14,13 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from locations import DATA
 
 import strongarm as sa
 from strongarm.errors import InputError
 from strongarm.files.messages import quaternion_matrix, rpy_of_matrix
 from strongarm.model.scene.primitives import rpy_matrix
 
-MBM = Path(__file__).parent / "data" / "mbm"
+MBM = DATA / "mbm"
 BOX_SCENE = MBM / "box_panda" / "scene0001.yaml"
 BOX_REQUEST = MBM / "box_panda" / "request0001.yaml"
 H = math.sqrt(0.5)

@@ -16,13 +16,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA as DATA_DIR
+from locations import EXAMPLES
 
 from strongarm import cli
 from strongarm.display.animation import animate, arm_geometry
 from strongarm.display.report import write_report
 
-DATA = Path(__file__).resolve().parent / "data" / "t1_result.json"
-PLANAR3 = Path(__file__).resolve().parents[1] / "examples" / "planar3.urdf"
+DATA = DATA_DIR / "t1_result.json"
+PLANAR3 = EXAMPLES / "planar3.urdf"
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                  "--no-first-run", "--disable-background-networking",

@@ -5,10 +5,10 @@ collision are bad input."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from locations import DATA, EXAMPLES, TESTS
 
 pytest.importorskip("coal")
 
@@ -16,8 +16,6 @@ import strongarm as sa  # noqa: E402
 from strongarm.certify.clearance import check_clearance, check_postures  # noqa: E402
 from strongarm.model.robots import PlanarArm, PlanarLink  # noqa: E402
 from strongarm.model.spline import SplineTrajectory  # noqa: E402
-
-DATA = Path(__file__).parent / "data"
 
 
 def _known_plan():
@@ -32,7 +30,7 @@ def _known_plan():
 
 
 def _ur5():
-    return sa.load_spec(Path(__file__).parents[1] / "examples" / "ur5_payload.toml")
+    return sa.load_spec(EXAMPLES / "ur5_payload.toml")
 
 
 def test_known_colliding_plan_is_rejected():
@@ -147,7 +145,7 @@ def test_independent_mesh_check_finds_the_floor(tmp_path):
     import subprocess
     import sys
 
-    script = Path(__file__).parent / "scene_meshes.py"
+    script = TESTS / "scene_meshes.py"
     r = subprocess.run([sys.executable, str(script), str(DATA / "ur5_payload_no_scene.json"),
                         "--floor", "-0.35", "--samples", "401"], capture_output=True,
                        text=True, timeout=300)
