@@ -1,6 +1,6 @@
 """Wall time of the four questions given a 1 s time limit on a scene request (issue 39).
 
-The Panda between a wall and a joint box too narrow to pass it (``tests/test_path.py``'s
+The Panda between a wall and a joint box too narrow to pass it (``tests/paths/test_path.py``'s
 scene): no collision-free path exists, so every question runs until its time limit and
 must say so. Prints each question's wall time against the limit (the modules imported
 before: the first ``sa.solve`` imports CasADi and the solvers, ~1 s that no limit covers);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Install the headless browser used by tests/test_view.py (Debian's chromium package).
+# Install the headless browser used by tests/display/test_view.py (Debian's chromium package).
 # Idempotent: does nothing when /usr/bin/chromium already exists. Needs root (apt-get).
 # The Python side (playwright, pillow) comes from the "test" extra in pyproject.toml;
 # playwright's own browser download (`playwright install`) is never used.
@@ -35,7 +35,7 @@ if ! $SUDO apt-get update -qq; then
 fi
 if ! $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; then
     echo "install-browser: ERROR: 'apt-get install chromium' failed; the browser tests" \
-         "(tests/test_view.py) will fail under CI and be skipped elsewhere" >&2
+         "(tests/display/test_view.py) will fail under CI and be skipped elsewhere" >&2
     exit 1
 fi
 if [ ! -x "$CHROMIUM" ]; then

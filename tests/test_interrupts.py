@@ -1,7 +1,8 @@
 """Interrupts that C code swallows, worker start methods, request budgets (issue 20).
 
-The command-line cases (real signals to real commands) are in test_hostile.py; here the
-pieces they rest on, each against what it guards against."""
+The command-line cases (real signals to real commands) are in
+hostile/test_hostile_signals.py; here the pieces they rest on, each against what it
+guards against."""
 
 import os
 import signal

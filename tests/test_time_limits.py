@@ -1,7 +1,7 @@
 """One clock (issue 39): every deadline is a ``strongarm._deadline.Deadline``, and the four
 questions given a time limit on a scene request stop at it and say so.
 
-The scene is tests/test_path.py's: the Panda on either side of a wall, its joints boxed
+The scene is tests/paths/test_path.py's: the Panda on either side of a wall, its joints boxed
 so narrowly about the start that no collision-free path exists, so every question runs
 until its limit. No wall time is asserted but a generous bound (10 s for a 1 s limit,
 against hangs); ``benchmarks/bench_limits.py`` measures the walls (about 1.0 s each).

@@ -1,5 +1,5 @@
 """Property tests (hypothesis) of the readers added after issue 14 (issue 36), beside those
-of ``tests/test_fuzz.py``: a MoveIt scene (YAML), a MoveIt request (YAML), a spec's
+of ``tests/hostile/test_fuzz.py``: a MoveIt scene (YAML), a MoveIt request (YAML), a spec's
 pose / line / via tables (TOML) and a saved result (JSON). Any input either loads to
 finite, validated objects or raises :class:`strongarm.errors.InputError` (or the
 ValueError the API documents), within a second (the spec's, which solves inverse

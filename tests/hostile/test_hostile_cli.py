@@ -64,7 +64,7 @@ def test_argparse_errors_exit_2(capsys):
 @pytest.mark.parametrize("token", ["--payload=--", "--limits=--"])
 def test_option_given_dashdash_as_its_value_exits_2(token, capsys):
     # argparse reads "--payload=--" as --payload with no value ([]), which the payload's
-    # default then hid: bangbang ran with 0 kg (found by tests/test_fuzz.py)
+    # default then hid: bangbang ran with 0 kg (found by tests/hostile/test_fuzz.py)
     assert main(["bangbang", "--task", "T1", "--limits", "50%", "75%", token]) == 2
     assert f"argument {token[:-3]}: expected a value, got '--'" in capsys.readouterr().err
 

@@ -1,5 +1,5 @@
 """``python -m strongarm.files.schema [DIR]``: write the JSON Schema of every result
-format to ``DIR/NAME.json`` (default ``docs/schema``; tests/test_documents.py checks that
+format to ``DIR/NAME.json`` (default ``docs/schema``; tests/files/test_documents.py checks that
 the published ones are up to date)."""
 
 import sys
