@@ -1,4 +1,5 @@
-"""Payloads, richer limits, spec files (URDF arms)."""
+"""Spec files (strongarm.files.spec) for URDF arms: bad entries refused naming the key (exit 2,
+no file), the [solve] section applied, a UR5 spec solved and checked with Pinocchio."""
 
 import json
 
@@ -6,85 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from strongarm.certify.verification import check_limits, verify_x
 from strongarm.cli import main
 from strongarm.files.spec import load_spec
-from strongarm.model.limits import Limits
-from strongarm.model.robots import PlanarArm, PlanarLink, PlanarRR
-from strongarm.model.task import Task, get_task
-from strongarm.nlp.options import ProblemOptions
-from strongarm.nlp.problem import TrajectoryProblem
-from strongarm.planning.planner import solve
-from strongarm.questions.payload import static_capacity, with_payload_mass
-
-
-def test_static_capacity_of_paper_limits_is_zero():
-    # At 50 %/75 % of static effort the bare arm cannot hold itself horizontally, and
-    # T1's straight path passes within 0.09 rad of that posture.
-    robot = PlanarRR()
-    cap, why = static_capacity(robot, get_task("T1"), Limits.symmetric([0.409, 0.121]))
-    assert cap == 0.0 and "unloaded arm needs" in why
-
-
-def test_static_capacity_closed_form():
-    # One horizontal-start link, rest to rest from -90 deg to 0 deg: the worst posture is
-    # horizontal, where holding m at the tip (L = 0.3 m) with a massless link needs
-    # m g L <= tau_max  ->  m = tau_max / (g L).
-    arm = PlanarArm([PlanarLink(0.3, 0.0, 0.15, 0.0)])
-    task = Task([-np.pi / 2], [0.0])
-    cap, _ = static_capacity(arm, task, Limits.symmetric([1.0]))
-    assert cap == pytest.approx(1.0 / (9.81 * 0.3), rel=1e-9)
-
-
-def test_payload_changes_dynamics_like_pinocchio():
-    robot = with_payload_mass(PlanarRR(), 0.2)
-    model = robot.pinocchio_model()
-    data = model.createData()
-    q, qd, qdd = np.array([0.3, -0.7]), np.array([1.0, 2.0]), np.array([-3.0, 4.0])
-    assert robot(q, qd, qdd) == pytest.approx(pin.rnea(model, data, q, qd, qdd), abs=1e-10)
-    assert robot.gravity_torque([0, 0])[1] == pytest.approx(
-        9.81 * (0.115 * 0.143 + 0.2 * 0.286), rel=1e-12)
-
-
-def test_torque_speed_line_rejects_fast_trajectory():
-    robot = PlanarRR()
-    lim = Limits.symmetric([1.0, 1.0], stall_torque=[1.0, 1.0], no_load_speed=[2.0, 2.0])
-    pb = TrajectoryProblem(robot, get_task("T1"), lim, 6)
-    x = pb.straight_line_guess(0.5)  # ~6 rad/s on joint 1: far past the 2 rad/s line
-    check = check_limits(pb, x)
-    assert check.by_kind["torque_speed"] > 0.5
-    rep = verify_x(pb, x)
-    assert not rep.passed and any("torque_speed limit exceeded" in r for r in rep.reasons)
-
-
-def test_single_joint_with_torque_speed_and_jerk_limits_solves():
-    arm = PlanarArm([PlanarLink(0.3, 0.0, 0.0, 0.01)], gravity=0.0)
-    lim = Limits.symmetric([1.0], stall_torque=[1.2], no_load_speed=[6.0], max_jerk=[2000.0],
-                           max_velocity=[5.0])
-    pb = TrajectoryProblem(arm, Task([0.0], [1.0]), lim, 4, ProblemOptions(n_points=40))
-    res = solve(pb, starts=2, seed=0, init="random")
-    assert res.success, res.message
-    s = res.sample(501)
-    line = np.abs(s["tau"][:, 0] + 1.2 * s["qd"][:, 0] / 6.0)
-    assert np.all(line <= 1.2 * (1 + 1e-6))
-    assert np.all(np.abs(s["qd"]) <= 5.0 * (1 + 1e-6))
-    assert np.all(np.abs(res.trajectory.segment_jerk()[0]) <= 2000.0 * (1 + 1e-9))
-    # Minimum time for bang-bang torque 1 N*m on I = 0.01 kg m^2 is 2 sqrt(1 * 0.01 / 1)
-    # = 0.2 s; the speed line and smoothness can only make it slower.
-    assert res.duration > 0.2
-
-
-def test_energy_objective_differs_from_time():
-    arm = PlanarArm([PlanarLink(0.3, 0.0, 0.0, 0.01)], gravity=0.0)
-    lim = Limits.symmetric([1.0])
-    task = Task([0.0], [1.0])
-    fast = solve(TrajectoryProblem(arm, task, lim, 3, ProblemOptions(n_points=30)), starts=1)
-    slow = solve(TrajectoryProblem(arm, task, lim, 3, ProblemOptions(
-        n_points=30, objective="weighted", time_weight=1.0, energy_weight=10.0)), starts=1)
-    assert fast.success and slow.success
-    # The effort term penalises torque, so the weighted optimum is slower and cheaper.
-    assert slow.duration > fast.duration
-    assert slow.problem.energy(slow.x) < fast.problem.energy(fast.x)
 
 
 def write(tmp_path, text, name="spec.toml"):
