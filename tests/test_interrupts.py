@@ -1,7 +1,8 @@
 """Interrupts that C code swallows, worker start methods, request budgets (issue 20).
 
-The command-line cases (real signals to real commands) are in test_hostile.py; here the
-pieces they rest on, each against what it guards against."""
+The command-line cases (real signals to real commands) are in
+hostile/test_hostile_signals.py; here the pieces they rest on, each against what it
+guards against."""
 
 import os
 import signal
@@ -11,11 +12,12 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from locations import ROOT
 
 from strongarm import _interrupt
 from strongarm.planning.budget import FULL_STARTS, MIN_BOUND_GUESSES, Budget
 
-SRC = str(Path(__file__).resolve().parent.parent / "src")
+SRC = str(ROOT / "src")
 
 
 def _python(code: str, cwd, timeout: float = 120.0, env=None) -> subprocess.CompletedProcess:
