@@ -233,6 +233,7 @@ class TimeOptimalDocument(Baseline, kw_only=True):
     robot: Object | None = None
     paper_duration: Finite | None = None
     clearance: Object | None = None
+    scene_note: str | UnsetType = UNSET  # strongarm bangbang: what of the scene was left out
     units: dict[str, str] = {}
     format: str | UnsetType = UNSET
     # numbers a hand-made document of another kind may carry, checked as finite
@@ -279,6 +280,7 @@ class EffortBoundDocument(Baseline, kw_only=True):
     guesses: list[Object] = []
     wall_time_s: Finite | None = None
     clearance: Object | None = None
+    scene_note: str | UnsetType = UNSET  # strongarm bangbang: what of the scene was left out
     robot: Object | None = None
     task: Object | None = None
     limits: Object | None = None
