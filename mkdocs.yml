@@ -83,4 +83,5 @@ nav:
       - Reach and the level walk: benchmarks/reach.md
       - Tool poses: benchmarks/poses.md
       - Requests: benchmarks/requests.md
+      - The restructure: benchmarks/restructure.md
   - Design and decisions: design.md
