@@ -143,28 +143,12 @@ def _bad_daqp(real):
 
 
 def test_a_qp_answer_outside_its_bounds_is_never_stepped_on(monkeypatch):
-    """DAQP's answers are all moved outside the QP's box: each is refused and ProxQP solves
-    the subproblem instead -- the SQP still reaches HS71's optimum, every step from a
-    checked answer."""
+    """DAQP's answers all moved outside the QP's box (and its proximal retry's): each is
+    refused, and the SQP stops with a QP failure where it stands (the start, clipped to
+    its bounds), taking no step."""
     import strongarm.nlp.sqp as sqp
 
     monkeypatch.setattr(sqp.daqp, "solve", _bad_daqp(sqp.daqp.solve))
-    case = HS71
-    nlp = case.nlp()
-    solver = ElasticSQP(nlp)
-    r = solver.solve(case.x0, [], case.lbx, case.ubx, case.lbg, case.ubg)
-    f = float(ca.Function("f", [nlp["x"]], [nlp["f"]])(r.x))
-    assert r.success and f == pytest.approx(case.f_opt, abs=1e-6)
-    assert solver.qp_fallbacks >= r.iterations - 1  # every subproblem went to ProxQP
-
-
-def test_no_step_when_no_qp_solver_gives_an_answer_within_its_bounds(monkeypatch):
-    """Both solvers' answers refused: the SQP stops with a QP failure where it stands (the
-    start, clipped to its bounds), taking no step."""
-    import strongarm.nlp.sqp as sqp
-
-    monkeypatch.setattr(sqp.daqp, "solve", _bad_daqp(sqp.daqp.solve))
-    monkeypatch.setattr(sqp, "_proxqp", lambda *a: (None, None))
     case = HS71
     solver = ElasticSQP(case.nlp())
     r = solver.solve(case.x0, [], case.lbx, case.ubx, case.lbg, case.ubg)

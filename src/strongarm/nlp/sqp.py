@@ -50,7 +50,7 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf
 
 from .._blas import single_threaded
-from .._deadline import expired, remaining
+from .._deadline import expired
 from .._interrupt import check as check_interrupt
 from ._casadi import Buffered
 
@@ -61,30 +61,7 @@ QP_CHECK_TOL = 1e-7  # a QP answer beyond its box by more (relative to 1 + |boun
 # the merit line search takes such a step well (issue 29's T4 at 12 %/18 % certifies on them);
 # a box miss is refused tightly, as it would evaluate the model outside its variable bounds
 QP_ROW_TOL = 1e-3
-PROXQP_MAX_ITER = 1000  # ~0.1-0.25 s on 80-spline subproblems; what it solves, it solves in < 50
-# s: under a time limit ProxQP is not started with less left. On a 7-joint arm's scene
-# subproblems (thousands of dense rows) its calls ran the NLP 27 s past a 5 s deadline
-# (MotionBenchMaker table_pick 0012 at 5 kg with cached kernels)
-PROXQP_LEAST_S = 3.0
-
-
-def _proxqp(H, f, A, bl, bu, nb):
-    """The QP min 1/2 z'Hz + f'z, bl[:nb] <= z <= bu[:nb], bl[nb:] <= A z <= bu[nb:] by
-    ProxQP (proxsuite, dense, box constraints): (z, row multipliers in DAQP's signs), or
-    (None, None) if it does not solve it."""
-    import proxsuite
-
-    big = np.where(np.abs(bl) >= _BIG, -np.inf, bl), np.where(np.abs(bu) >= _BIG, np.inf, bu)
-    qp = proxsuite.proxqp.dense.QP(nb, 0, A.shape[0], True)
-    qp.settings.eps_abs = 1e-10
-    qp.settings.eps_rel = 0.0
-    qp.settings.max_iter = PROXQP_MAX_ITER
-    qp.init(H, f, None, None, A, big[0][nb:], big[1][nb:], big[0][:nb], big[1][:nb])
-    qp.solve()
-    r = qp.results
-    if r.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-        return None, None
-    return np.asarray(r.x, float), np.asarray(r.z, float)[:A.shape[0]]
+REFUSED = "outside its bounds"  # the QP failure of an answer the check refused
 _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
 
 
@@ -231,8 +208,7 @@ class ElasticSQP:
         self.verbose = verbose
         self.last_qp_flag = 0
         self.monitor = None  # (iteration, worst violation, objective) -> None, each iteration
-        self.qp_fallbacks = 0  # subproblems DAQP did not solve within their bounds
-        self.qp_rejected = 0  # ... nor ProxQP: no step taken
+        self.qp_rejected = 0  # subproblems DAQP did not solve within their bounds: no step
 
     # ------------------------------------------------------------------ pieces
     @staticmethod
@@ -294,7 +270,8 @@ class ElasticSQP:
         """The elastic QP, assembled once; returns ``solve(rho)``.
 
         ``step_box`` is :meth:`_step_box` at the iterate. ``solve(rho)`` gives (d, t,
-        multipliers of g, model value), or None if DAQP fails. Only the elastic
+        multipliers of g, model value), or None if DAQP fails or its answer lies outside
+        the QP's own bounds (``last_qp_flag`` says which). Only the elastic
         variable's cost depends on rho, so the steering rule's re-solves share the
         assembly.
         """
@@ -332,19 +309,25 @@ class ElasticSQP:
             if np.any(ds):
                 warm["dual_start"] = ds
 
+        # the check's bounds, once per subproblem (the steering rule re-solves it)
+        near = np.minimum(np.abs(bl), np.abs(bu))
+        box_lo = bl[:n + 1] - QP_CHECK_TOL * (1.0 + near[:n + 1])
+        box_hi = bu[:n + 1] + QP_CHECK_TOL * (1.0 + near[:n + 1])
+        row_slack = QP_ROW_TOL * (1.0 + near[n + 1:])
+        row_lo, row_hi, abs_a = bl[n + 1:], bu[n + 1:], np.abs(A)
+
         def feasible(z) -> bool:
             """z within the QP's own bounds and rows (a solver's "solved" is not enough:
-            DAQP has returned points 0.19 outside its box with flag 4)."""
+            DAQP has returned points 0.19 outside its box with flag 4, and "optimal"
+            answers tens of units outside it on T3's subproblems)."""
             z = np.asarray(z, float)
             if z.shape != (n + 1,) or not np.all(np.isfinite(z)):
                 return False
-            near = np.minimum(np.abs(bl), np.abs(bu))
-            tol = QP_CHECK_TOL * (1.0 + near[:n + 1])
+            if np.any(z < box_lo) or np.any(z > box_hi):
+                return False
             rows = A @ z
-            row_tol = QP_ROW_TOL * (1.0 + near[n + 1:] + np.abs(A) @ np.abs(z))
-            return bool(np.all(z >= bl[:n + 1] - tol) and np.all(z <= bu[:n + 1] + tol)
-                        and np.all(rows >= bl[n + 1:] - row_tol)
-                        and np.all(rows <= bu[n + 1:] + row_tol))
+            tol = row_slack + QP_ROW_TOL * (abs_a @ np.abs(z))
+            return not (np.any(rows < row_lo - tol) or np.any(rows > row_hi + tol))
 
         def solve(rho):
             fq = np.append(grad, rho)
@@ -354,20 +337,14 @@ class ElasticSQP:
                 z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,  # proximal iterations
                                               primal_tol=cfg.qp_primal_tol,
                                               eps_prox=1e-8, cycle_tol=50)
-            if flag < 1:  # an honest failure: the SQP's own handling (its region shrinks).
-                self.last_qp_flag = flag  # ProxQP solved none of these in the walk's runs
-                return None  # (huge elastic weights) and cost seconds each at 10k iterations
+            if flag < 1:  # an honest failure: the SQP's own handling (its region shrinks)
+                self.last_qp_flag = flag
+                return None
+            if not feasible(z):  # "solved" outside its own bounds: never a step on it
+                self.qp_rejected += 1
+                self.last_qp_flag = REFUSED
+                return None
             lam = np.asarray(info["lam"])[n + 1:]
-            if not feasible(z):  # "solved" outside its own bounds: ProxQP, for such QPs
-                self.qp_fallbacks += 1
-                self.last_qp_flag = "outside its bounds"
-                if remaining() < PROXQP_LEAST_S:  # it cannot be stopped once started
-                    self.qp_rejected += 1
-                    return None
-                z, lam = _proxqp(Hq, fq, A, bl, bu, n + 1)
-                if z is None or not feasible(z):
-                    self.qp_rejected += 1
-                    return None  # never a step on a point the QP itself does not allow
             z = np.asarray(z)
             mu = np.zeros(self.m)
             mu[lo_rows] += lam[:nl]  # rows are unique within each set
@@ -431,7 +408,10 @@ class ElasticSQP:
                 # (A step that removes 30 % of the violation passes whatever the best
                 # is, so the best is computed only when needed.)
                 feas = qp(cfg.rho_max)
-                t_best = feas[1] if feas is not None else 0.0
+                # the least linearised violation: unknown when that QP failed or its answer
+                # was refused; the current one then (no steering), as 0 would raise rho on
+                # a guess (on T3 that cost 28 % more iterations at the same optimum)
+                t_best = feas[1] if feas is not None else t
                 for _ in range(8):
                     if t <= 1e-12 + t_best or viol - t >= 0.3 * (viol - t_best):
                         break
