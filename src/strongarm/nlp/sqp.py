@@ -319,15 +319,19 @@ class ElasticSQP:
         def feasible(z) -> bool:
             """z within the QP's own bounds and rows (a solver's "solved" is not enough:
             DAQP has returned points 0.19 outside its box with flag 4, and "optimal"
-            answers tens of units outside it on T3's subproblems)."""
+            answers tens of units outside it on T3's subproblems). ndarray methods, not
+            numpy's functions: this runs once or twice per QP (their dispatch was half of
+            its cost)."""
             z = np.asarray(z, float)
-            if z.shape != (n + 1,) or not np.all(np.isfinite(z)):
+            if z.shape != (n + 1,) or not np.isfinite(z).all():
                 return False
-            if np.any(z < box_lo) or np.any(z > box_hi):
+            if (z < box_lo).any() or (z > box_hi).any():
                 return False
             rows = A @ z
-            tol = row_slack + QP_ROW_TOL * (abs_a @ np.abs(z))
-            return not (np.any(rows < row_lo - tol) or np.any(rows > row_hi + tol))
+            tol = abs_a @ np.abs(z)
+            tol *= QP_ROW_TOL
+            tol += row_slack
+            return not ((rows < row_lo - tol).any() or (rows > row_hi + tol).any())
 
         def solve(rho):
             fq = np.append(grad, rho)
