@@ -65,6 +65,36 @@ REFUSED = "outside its bounds"  # the QP failure of an answer the check refused
 _T_TOL = 1e-12  # elastic variable below this counts as zero (DAQP returns ~1e-25)
 
 
+class _AnswerCheck:
+    """Whether a QP answer z lies within the QP's own box (``bl[:nb] <= z <= bu[:nb]``) and
+    rows (``bl[nb:] <= A z <= bu[nb:]``), with the tolerances of :data:`QP_CHECK_TOL` and
+    :data:`QP_ROW_TOL`. A solver's "solved" is not enough: DAQP has returned points 0.19
+    outside its box with flag 4, and "optimal" answers tens of units outside it on T3's
+    subproblems. The bounds are computed once per subproblem (the steering rule re-solves
+    it), and ndarray methods stand for numpy's functions, whose dispatch was half the cost
+    of a check."""
+
+    def __init__(self, A: np.ndarray, bl: np.ndarray, bu: np.ndarray, nb: int):
+        near = np.minimum(np.abs(bl), np.abs(bu))
+        self.nb, self.A, self.abs_a = nb, A, np.abs(A)
+        self.box_lo = bl[:nb] - QP_CHECK_TOL * (1.0 + near[:nb])
+        self.box_hi = bu[:nb] + QP_CHECK_TOL * (1.0 + near[:nb])
+        self.row_lo, self.row_hi = bl[nb:], bu[nb:]
+        self.row_slack = QP_ROW_TOL * (1.0 + near[nb:])
+
+    def __call__(self, z) -> bool:
+        z = np.asarray(z, float)
+        if z.shape != (self.nb,) or not np.isfinite(z).all():
+            return False
+        if (z < self.box_lo).any() or (z > self.box_hi).any():
+            return False
+        rows = self.A @ z
+        tol = self.abs_a @ np.abs(z)
+        tol *= QP_ROW_TOL
+        tol += self.row_slack
+        return not ((rows < self.row_lo - tol).any() or (rows > self.row_hi + tol).any())
+
+
 def _positive_definite(M: np.ndarray) -> bool:
     """Whether the symmetric ``M`` is positive definite (a Cholesky factorisation exists)."""
     return dpotrf(M, lower=1, clean=0, overwrite_a=0)[1] == 0
@@ -309,29 +339,7 @@ class ElasticSQP:
             if np.any(ds):
                 warm["dual_start"] = ds
 
-        # the check's bounds, once per subproblem (the steering rule re-solves it)
-        near = np.minimum(np.abs(bl), np.abs(bu))
-        box_lo = bl[:n + 1] - QP_CHECK_TOL * (1.0 + near[:n + 1])
-        box_hi = bu[:n + 1] + QP_CHECK_TOL * (1.0 + near[:n + 1])
-        row_slack = QP_ROW_TOL * (1.0 + near[n + 1:])
-        row_lo, row_hi, abs_a = bl[n + 1:], bu[n + 1:], np.abs(A)
-
-        def feasible(z) -> bool:
-            """z within the QP's own bounds and rows (a solver's "solved" is not enough:
-            DAQP has returned points 0.19 outside its box with flag 4, and "optimal"
-            answers tens of units outside it on T3's subproblems). ndarray methods, not
-            numpy's functions: this runs once or twice per QP (their dispatch was half of
-            its cost)."""
-            z = np.asarray(z, float)
-            if z.shape != (n + 1,) or not np.isfinite(z).all():
-                return False
-            if (z < box_lo).any() or (z > box_hi).any():
-                return False
-            rows = A @ z
-            tol = abs_a @ np.abs(z)
-            tol *= QP_ROW_TOL
-            tol += row_slack
-            return not ((rows < row_lo - tol).any() or (rows > row_hi + tol).any())
+        feasible = _AnswerCheck(A, bl, bu, n + 1)
 
         def solve(rho):
             fq = np.append(grad, rho)
