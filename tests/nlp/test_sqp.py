@@ -155,3 +155,35 @@ def test_a_qp_answer_outside_its_bounds_is_never_stepped_on(monkeypatch):
     assert not r.success and r.status.startswith("QP failure")
     np.testing.assert_array_equal(r.x, np.clip(case.x0, case.lbx, case.ubx))
     assert solver.qp_rejected == 1
+
+
+def test_real_subproblems_answered_outside_their_box_are_never_stepped_on():
+    """T3's subproblems whose first DAQP answers lie outside their own box (saved from a
+    solve, tests/data/qp/README.md): the saved answers are refused by the SQP's check, and
+    whatever the QP path returns for them lies within the box and rows by the check's
+    tolerances, measured here independently."""
+    from locations import DATA
+
+    from strongarm.nlp.sqp import QP_CHECK_TOL, QP_ROW_TOL, REFUSED, _AnswerCheck, checked_qp
+
+    d = np.load(DATA / "qp" / "t3_outside_box.npz")
+    count = len({k.split("_")[0] for k in d.files})
+    assert count == 12
+    refused = 0
+    for i in range(count):
+        H, f, A, bu, bl, z0 = (d[f"{i}_{k}"] for k in ("H", "f", "A", "bu", "bl", "z"))
+        nb = H.shape[0]
+        check = _AnswerCheck(A, bl, bu, nb)
+        assert np.max(np.r_[bl[:nb] - z0, z0 - bu[:nb]]) > 1e-6 and not check(z0)
+        warm = {"dual_start": d[f"{i}_dual_start"]} if f"{i}_dual_start" in d.files else {}
+        z, info, flag = checked_qp(H, f, A, bu, bl, check, float(d[f"{i}_primal_tol"]), warm)
+        if z is None:
+            refused += flag == REFUSED
+            continue
+        near = np.minimum(np.abs(bl), np.abs(bu))
+        assert np.all(z >= bl[:nb] - QP_CHECK_TOL * (1 + near[:nb]))
+        assert np.all(z <= bu[:nb] + QP_CHECK_TOL * (1 + near[:nb]))
+        rows, scale = A @ z, 1 + near[nb:] + np.abs(A) @ np.abs(z)
+        assert np.all(rows >= bl[nb:] - QP_ROW_TOL * scale)
+        assert np.all(rows <= bu[nb:] + QP_ROW_TOL * scale)
+    assert refused < count  # the proximal retry answers most of them within bounds

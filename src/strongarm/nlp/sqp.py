@@ -95,6 +95,24 @@ class _AnswerCheck:
         return not ((rows < self.row_lo - tol).any() or (rows > self.row_hi + tol).any())
 
 
+def checked_qp(H, f, A, bu, bl, check, primal_tol: float, warm: dict | None = None):
+    """The elastic QP by DAQP, every answer checked (``check``, an :class:`_AnswerCheck`): a
+    cycle or an answer outside the QP's own bounds is tried again with DAQP's proximal
+    iterations; ``(z, info, flag)``, or ``(None, None, flag)`` for a failure (DAQP's flag <
+    1) or :data:`REFUSED` (the retry's answer outside its bounds too: never stepped on).
+    ``tests/data/qp/`` keeps T3's subproblems whose first answers DAQP gave outside their
+    box."""
+    z, _, flag, info = daqp.solve(H, f, A, bu, bl, primal_tol=primal_tol, **(warm or {}))
+    if flag < 1 or not check(z):  # cycling, or an answer outside its own box
+        z, _, flag, info = daqp.solve(H, f, A, bu, bl, primal_tol=primal_tol,
+                                      eps_prox=1e-8, cycle_tol=50)
+    if flag < 1:
+        return None, None, flag
+    if not check(z):
+        return None, None, REFUSED
+    return np.asarray(z), info, flag
+
+
 def _positive_definite(M: np.ndarray) -> bool:
     """Whether the symmetric ``M`` is positive definite (a Cholesky factorisation exists)."""
     return dpotrf(M, lower=1, clean=0, overwrite_a=0)[1] == 0
@@ -343,21 +361,12 @@ class ElasticSQP:
 
         def solve(rho):
             fq = np.append(grad, rho)
-            z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl, primal_tol=cfg.qp_primal_tol,
-                                          **warm)
-            if flag < 1 or not feasible(z):  # cycling, or an answer outside its own box:
-                z, _, flag, info = daqp.solve(Hq, fq, A, bu, bl,  # proximal iterations
-                                              primal_tol=cfg.qp_primal_tol,
-                                              eps_prox=1e-8, cycle_tol=50)
-            if flag < 1:  # an honest failure: the SQP's own handling (its region shrinks)
+            z, info, flag = checked_qp(Hq, fq, A, bu, bl, feasible, cfg.qp_primal_tol, warm)
+            if z is None:  # an honest failure (the trust region's to handle), or refused
+                self.qp_rejected += flag == REFUSED
                 self.last_qp_flag = flag
                 return None
-            if not feasible(z):  # "solved" outside its own bounds: never a step on it
-                self.qp_rejected += 1
-                self.last_qp_flag = REFUSED
-                return None
             lam = np.asarray(info["lam"])[n + 1:]
-            z = np.asarray(z)
             mu = np.zeros(self.m)
             mu[lo_rows] += lam[:nl]  # rows are unique within each set
             mu[up_rows] += lam[nl:]
