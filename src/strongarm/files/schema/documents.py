@@ -326,14 +326,3 @@ class TrackingDocument(Part):
     tau_command: list[list[Finite]] = []
     torque_use: list[list[Finite]] = []
     result: str | UnsetType = UNSET  # the plan's file (strongarm track)
-
-
-SCHEMAS: dict[str | None, type[Struct]] = {
-    TRAJECTORY_FORMAT: TrajectoryDocument, PAYLOAD_FORMAT: PayloadDocument,
-    INTERVAL_FORMAT: PayloadIntervalDocument, EFFORT_BOUND_FORMAT: EffortBoundDocument,
-    TRACKING_FORMAT: TrackingDocument, None: TimeOptimalDocument}
-# The published JSON Schema files (docs/schema/NAME.json) and the struct each is made from
-SCHEMA_FILES = {"trajectory": TrajectoryDocument, "payload": PayloadDocument,
-                "payload_interval": PayloadIntervalDocument,
-                "time_optimal": TimeOptimalDocument, "effort_bound": EffortBoundDocument,
-                "tracking": TrackingDocument}
