@@ -64,6 +64,9 @@ mass = {mass}                 # kg
 frame = "panda_hand_tcp"
 offset = [0.0, 0.0, 0.0]   # m
 
+[limits]
+profile = "{profile}"      # the URDF's limits and (auto) the Panda's libfranka profile
+
 [task]
 moveit = "{request}"
 
@@ -79,6 +82,9 @@ mass = {mass}                 # kg
 frame = "tool0"
 offset = [0.0, 0.0, {grip}]   # m: a gripper's length beyond the flange
 
+[limits]
+profile = "{profile}"
+
 [task]
 start_pose = {{ frame = "tool0", position = {p0}, quaternion = {q0} }}   # m, [x y z w]
 end_pose = {{ frame = "tool0", position = {p1}, quaternion = {q1} }}
@@ -87,6 +93,7 @@ end_pose = {{ frame = "tool0", position = {p1}, quaternion = {q1} }}
 moveit = "{scene}"
 margin = 0.0               # m
 """
+PROFILE = ["auto"]  # the specs' [limits] profile (--profile)
 UR5_GRIP = 0.15  # m, tool0 to the part (a Robotiq 2F-85's fingertips)
 FIELDS = ["mode", "robot", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
           "duration_s", "plan", "exit", "detail"]
@@ -171,10 +178,10 @@ def _spec(work: Path, request: Path, scene: Path, mass: float, robot: str = "pan
     if robot == "ur5":
         (p0, q0), (p1, q1) = _ur5_poses(request)
         spec.write_text(SPEC_UR5.format(mass=mass, grip=UR5_GRIP, p0=p0, q0=q0, p1=p1, q1=q1,
-                                        scene=scene.resolve()))
+                                        scene=scene.resolve(), profile=PROFILE[0]))
     else:
         spec.write_text(SPEC.format(joints=ARM, request=request.resolve(),
-                                    scene=scene.resolve(), mass=mass))
+                                    scene=scene.resolve(), mass=mass, profile=PROFILE[0]))
     return spec
 
 
@@ -299,6 +306,9 @@ def main() -> None:
                     help="the benchmark's Panda, or a UR5 given the Panda problems' tool poses")
     ap.add_argument("--mass", type=float, default=3.0,
                     help="payload (kg) at panda_hand_tcp (ur5: 0.15 m beyond tool0)")
+    ap.add_argument("--profile", choices=("auto", "none"), default="auto",
+                    help="the vendor limit profile (auto: the Panda's libfranka acceleration, "
+                         "jerk and torque-rate limits; none: the URDF's limits alone)")
     ap.add_argument("--only", default="", help="comma-separated scenarios (default: all)")
     ap.add_argument("--first", type=int, default=1)
     ap.add_argument("--last", type=int, default=10**6)
@@ -307,6 +317,7 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None,
                     help="folder for each problem's result JSON and output (cold)")
     args = ap.parse_args()
+    PROFILE[0] = args.profile
     if not args.problems.is_dir():
         ap.error(f"--problems {args.problems}: not a folder")
     os.environ.setdefault("STRONGARM_CACHE", tempfile.mkdtemp(prefix="strongarm-bench-mbm-"))

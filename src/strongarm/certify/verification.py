@@ -219,7 +219,9 @@ def _limit_values(robot, parts, traj: SplineTrajectory, t: np.ndarray):
 
     q, qd, qdd = traj.states(t)
     tau = robot.inverse_dynamics(q, qd, qdd)
-    point = Point(q, qd, qdd, tau, (tau,))
+    jerk = traj.evaluate(t, 3) if any(c.needs_jerk for c in parts) else None
+    point = Point(q, qd, qdd, tau, (tau,), qddd=jerk,
+                  dynamics=lambda q_, qd_, qdd_: (robot.inverse_dynamics(q_, qd_, qdd_),))
     rows = Rows.empty()
     for c in parts:
         if isinstance(c, PointConstraint):
@@ -239,10 +241,14 @@ def limit_parts(limits, constraints=()) -> list:
 
 
 def trajectory_times(traj: SplineTrajectory, dense_factor: int = 20,
-                     points: int = 100) -> np.ndarray:
+                     points: int = 100, knot_sides: bool = False) -> np.ndarray:
     """The dense grid of a trajectory without a problem: ``points x dense_factor + 1`` even
-    times and every knot time (s)."""
+    times and every knot time (s); with ``knot_sides``, also times just before and after
+    every knot (where the jerk, so the torque rate, jumps)."""
     knots = np.concatenate([traj.knot_times(j) for j in range(traj.dof)])
+    if knot_sides:
+        side = 1e-9 * traj.duration
+        knots = np.clip(np.r_[knots, knots - side, knots + side], 0.0, traj.duration)
     return np.unique(np.concatenate([np.linspace(0.0, traj.duration,
                                                  points * dense_factor + 1), knots]))
 
@@ -266,8 +272,9 @@ def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
     tol = tolerances or Tolerances()
     traj = trajectory
     T = traj.duration
-    t = trajectory_times(traj, tol.dense_factor)
     parts = limit_parts(limits, constraints)
+    t = trajectory_times(traj, tol.dense_factor,
+                         knot_sides=any(c.needs_jerk for c in parts))
     c, lo, hi, kinds = _limit_values(robot, parts, traj, t)
     viol = np.maximum(c - hi, lo - c)
     by_kind: dict[str, float] = {}

@@ -161,7 +161,13 @@ def summary(res, data) -> str:
         lines.append(f"  {'input' if k == 0 else '':<20} {note}")
     src = (doc.limits or {}).get("sources") or {}
     if src:
-        known = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
+        kinds: dict[str, list[str]] = {}  # one source, the kinds it gave
+        for k, v in src.items():
+            if k != "absent":
+                kinds.setdefault(str(v), []).append(k)
+        known = ", ".join(f"{' and '.join(ks)} from {v}" for v, ks in kinds.items())
+        if any("profile" in v for v in kinds):
+            known += " ([limits] profile = \"none\" or --no-profile: without it)"
         lines.append(f"  limits               {known}"
                      + (f"; not given by the URDF: {', '.join(src['absent'])}"
                         if src.get("absent") else ""))

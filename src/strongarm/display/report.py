@@ -180,7 +180,8 @@ def _limits_html(data: dict, names: list[str]) -> str:
     for key, label in (("position_lower", "q min (rad)"), ("position_upper", "q max (rad)"),
                        ("max_velocity", "|qd| max (rad/s)"),
                        ("max_acceleration", "|qdd| max (rad/s²)"),
-                       ("max_jerk", "|qddd| max (rad/s³)"), ("stall_torque", "stall (N·m)"),
+                       ("max_jerk", "|qddd| max (rad/s³)"),
+                       ("max_torque_rate", "|dτ/dt| max (N·m/s)"), ("stall_torque", "stall (N·m)"),
                        ("no_load_speed", "no-load speed (rad/s)")):
         vals = _per_joint(lim.get(key), dof)
         if any(v is not None for v in vals):

@@ -232,7 +232,8 @@ def _check_dimensions(data: dict, where: str, dof: int | None) -> None:
                                  "end_velocity", "start_acceleration", "end_acceleration")),
                        ("limits", ("torque_lower", "torque_upper", "stall_torque",
                                    "no_load_speed", "position_lower", "position_upper",
-                                   "max_velocity", "max_acceleration", "max_jerk")),
+                                   "max_velocity", "max_acceleration", "max_jerk",
+                                   "max_torque_rate")),
                        ("robot", ("joint_names", "links"))):
         d = data.get(part)
         for k in keys if isinstance(d, dict) else ():

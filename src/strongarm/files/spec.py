@@ -43,6 +43,9 @@ Example (see ``examples/``)::
     stall_torque = [...]          # optional torque-speed line, N*m
     no_load_speed = [...]         # rad/s
     max_velocity = [...]          # rad/s;  max_acceleration rad/s^2; max_jerk rad/s^3
+    max_torque_rate = [...]       # N*m/s (|d tau/dt|, e.g. libfranka's 1000)
+    profile = "none"              # a URDF arm's vendor profile ("auto": the Panda's
+                                  # libfranka acceleration/jerk/torque-rate limits)
     position_lower = [...]        # rad;    position_upper
 
     [task]
@@ -81,9 +84,10 @@ import numpy as np
 
 from ..defaults import MAX_LENGTH_M, MAX_PAYLOAD_KG
 from ..errors import InputError
-from ..model.limits import Limits
+from ..model.limits import Limits, apply_profile
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
+from ..model.robots.profiles import CHOICES
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
 from .validate import brief, check_numbers, number, read_text, toml_entry
@@ -92,7 +96,7 @@ ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
 LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "stall_torque",
               "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
-              "position_lower", "position_upper"}
+              "max_torque_rate", "position_lower", "position_upper", "profile"}
 TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
              "start_acceleration", "end_acceleration", "moveit", "start_pose", "end_pose",
              "retreat", "approach", "via"}
@@ -263,9 +267,12 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
                              "of its own)")
         return Limits.from_urdf(robot)
     _check_keys(d, LIMIT_KEYS, "[limits]")
+    profile = d.get("profile", "auto")
+    if not isinstance(profile, str) or profile not in CHOICES:
+        raise ValueError(f"[limits] profile must be one of {list(CHOICES)}, got {profile!r}")
     extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
-                               "max_acceleration", "max_jerk", "position_lower",
-                               "position_upper") if k in d}
+                               "max_acceleration", "max_jerk", "max_torque_rate",
+                               "position_lower", "position_upper") if k in d}
     if "torque_upper" in d and "torque_lower" not in d:  # else dropped for a URDF's efforts
         raise ValueError("[limits]: torque_upper needs torque_lower (N*m); for symmetric "
                          "limits give torque")
@@ -278,6 +285,7 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
     if urdf:  # the URDF's limits for every kind the spec does not give
         u = robot.urdf_limits()
         sources = {k: "spec" for k in (*given, *extra)}
+        apply_profile(extra, sources, robot.joint_names, profile)
         if "max_velocity" not in extra:
             extra["max_velocity"] = u["velocity"]
             sources["velocity"] = "URDF velocity"

@@ -8,7 +8,10 @@ Torque limits are per joint, lower and upper (N*m). Optional limits, each per jo
   i.e. ``|tau + stall * qd / w0| <= stall``, on top of the constant torque limits;
 * joint positions in [``position_lower``, ``position_upper``] (rad);
 * ``|qd| <= max_velocity`` (rad/s), ``|qdd| <= max_acceleration`` (rad/s^2),
-  ``|qddd| <= max_jerk`` (rad/s^3).
+  ``|qddd| <= max_jerk`` (rad/s^3);
+* ``|d tau / dt| <= max_torque_rate`` (N*m/s): what a torque-controlled arm's controller
+  refuses beyond (libfranka's ``kMaxTorqueRate``), the time derivative of the inverse
+  dynamics along the motion.
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ class Limits:
         Joint position limits (rad); ``-inf``/``inf`` for none.
     max_velocity, max_acceleration, max_jerk : ndarray (dof,)
         Symmetric bounds (rad/s, rad/s^2, rad/s^3); ``inf`` for none.
+    max_torque_rate : ndarray (dof,)
+        Symmetric bound on the torque's rate of change (N*m/s); ``inf`` for none.
     description : str
         Where the limits came from, in words.
     sources : dict
@@ -71,6 +76,7 @@ class Limits:
     max_velocity: np.ndarray | None = None
     max_acceleration: np.ndarray | None = None
     max_jerk: np.ndarray | None = None
+    max_torque_rate: np.ndarray | None = None
     description: str = field(default="", compare=False)
     sources: dict = field(default_factory=dict, compare=False)
 
@@ -87,7 +93,7 @@ class Limits:
         set_(self, "torque_lower", lo)
         set_(self, "torque_upper", hi)
         for label in ("stall_torque", "no_load_speed", "max_velocity", "max_acceleration",
-                      "max_jerk"):
+                      "max_jerk", "max_torque_rate"):
             set_(self, label, _optional(getattr(self, label), dof, label))
         st, w0 = self.stall_torque, self.no_load_speed
         if np.any(np.isfinite(st) != np.isfinite(w0)):
@@ -157,8 +163,11 @@ class Limits:
 
     @classmethod
     def from_urdf(cls, robot, torque_scale: float = 1.0, velocity: bool = True,
-                  position: bool = True, **kwargs) -> Limits:
-        """The limits a URDF gives its joints: effort (N*m), velocity (rad/s), position.
+                  position: bool = True, profile: str | None = "auto", **kwargs) -> Limits:
+        """The limits a URDF gives its joints: effort (N*m), velocity (rad/s), position --
+        and, by default, the arm's vendor profile for the kinds a URDF cannot state
+        (:mod:`strongarm.model.robots.profiles`: the Panda's libfranka acceleration, jerk
+        and torque-rate limits).
 
         Parameters
         ----------
@@ -168,6 +177,9 @@ class Limits:
             Factor (> 0) on the URDF's effort limits (e.g. 0.5 for half the rating).
         velocity, position : bool
             Also take the URDF's velocity and position limits.
+        profile : str or None
+            ``"auto"``: the vendor profile matching the arm's joints, if any; ``"none"`` or
+            None: none; or a profile's name. Its limits fill the kinds ``kwargs`` leaves out.
         **kwargs
             Other :class:`Limits` fields, which replace the URDF's of the same kind.
 
@@ -213,8 +225,10 @@ class Limits:
             sources["position"] = "URDF lower/upper"
         if absent:
             sources["absent"] = absent
+        vendor = apply_profile(kwargs, sources, names, profile)
         kwargs.setdefault("description", f"URDF limits of {robot.name}"
-                          + (f" (effort x {torque_scale:g})" if torque_scale != 1 else ""))
+                          + (f" (effort x {torque_scale:g})" if torque_scale != 1 else "")
+                          + (f", {vendor} profile" if vendor else ""))
         return cls(lo, hi, sources=sources, **kwargs)
 
     # ---------------------------------------------------------------- queries
@@ -254,10 +268,20 @@ class Limits:
     def has_jerk(self) -> bool:
         return bool(np.any(np.isfinite(self.max_jerk)))
 
+    @property
+    def has_torque_rate(self) -> bool:
+        return bool(np.any(np.isfinite(self.max_torque_rate)))
+
+    @property
+    def continuous_acceleration(self) -> bool:
+        """A jerk or torque-rate limit: the acceleration (and the torque) must not jump,
+        so a motion from rest starts, and one to rest ends, with zero acceleration."""
+        return self.has_jerk or self.has_torque_rate
+
     def beyond_torque(self) -> list[str]:
         """The kinds of limit set besides the constant torque limits (``"torque-speed"``,
-        ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``): what a method that
-        imposes only constant torque limits must say it ignores.
+        ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``, ``"torque-rate"``): what
+        a method that imposes only constant torque limits must say it ignores.
 
         Returns
         -------
@@ -267,7 +291,8 @@ class Limits:
                                         ("position", self.has_position),
                                         ("velocity", self.has_velocity),
                                         ("acceleration", self.has_acceleration),
-                                        ("jerk", self.has_jerk)) if flag]
+                                        ("jerk", self.has_jerk),
+                                        ("torque-rate", self.has_torque_rate)) if flag]
 
     def scaled(self, factor: float) -> Limits:
         """Torque limits (constant and stall) multiplied by ``factor`` > 0.
@@ -291,7 +316,8 @@ class Limits:
     def to_dict(self) -> dict:
         """JSON-ready form; ``inf`` becomes ``None``."""
         out: dict = {"units": {"torque": "N*m", "position": "rad", "velocity": "rad/s",
-                               "acceleration": "rad/s^2", "jerk": "rad/s^3"},
+                               "acceleration": "rad/s^2", "jerk": "rad/s^3",
+                               "torque_rate": "N*m/s"},
                      "description": self.description}
         for f in fields(self):
             if f.name in ("description", "sources"):
@@ -328,6 +354,34 @@ class Limits:
             if kw.get(k) is not None:
                 kw[k] = [-np.inf if not np.isfinite(x) else x for x in kw[k]]
         return cls(**kw)
+
+
+def apply_profile(kwargs: dict, sources: dict, joint_names, profile: str | None = "auto"
+                  ) -> str | None:
+    """Fill ``kwargs`` (Limits fields) with the vendor profile's limits for the kinds not
+    given, saying so in ``sources`` (in place); returns the profile's name, or None.
+
+    Parameters
+    ----------
+    kwargs : dict
+        :class:`Limits` fields given so far; the profile never replaces one.
+    sources : dict
+        Per kind, where its values come from.
+    joint_names : sequence of str
+        The arm's moving joints.
+    profile : str or None
+        As :meth:`Limits.from_urdf`'s.
+    """
+    from .robots.profiles import profile_for
+
+    p = profile_for(joint_names, profile)
+    if p is None:
+        return None
+    for key, values in p.values_for(joint_names).items():
+        if key not in kwargs:
+            kwargs[key] = values
+            sources[key.removeprefix("max_").replace("_", "-")] = f"{p.name} profile ({p.source})"
+    return p.name
 
 
 def holding_ratios(robot, limits: Limits, q) -> np.ndarray:

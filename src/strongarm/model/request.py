@@ -55,10 +55,13 @@ class Request:
     robot : RobotModel
         The arm (a built-in planar arm or a URDF arm).
     task : Task
-        Start and end states (rad, rad/s), and any tool poses, lines or vias.
+        Start and end states (rad, rad/s), and any tool poses, lines or vias. With a jerk
+        or torque-rate limit, an end at rest gets zero acceleration unless given
+        (:meth:`~strongarm.model.task.Task.from_rest_smoothly`).
     limits : Limits, optional
         Actuator and joint limits (N*m, rad, rad/s, ...); default the robot's own
-        (:meth:`~strongarm.model.robots.urdf.URDFRobot.default_limits`, a URDF's).
+        (:meth:`~strongarm.model.robots.urdf.URDFRobot.default_limits`: a URDF's, and its
+        vendor profile, e.g. the Panda's libfranka limits).
     scene : Scene, optional
         What the arm keeps clear of (m); None: nothing is checked.
     payload : float or (float, float), optional
@@ -124,6 +127,8 @@ class Request:
         if not isinstance(self.limits, Limits):
             raise InputError(f"Request: limits must be a strongarm.Limits (e.g. "
                              f"Limits.symmetric(torques N*m)), got {type(self.limits).__name__}")
+        if self.limits.continuous_acceleration:  # no jump from rest: zero acceleration
+            set_(self, "task", self.task.from_rest_smoothly())
         try:
             self.task.check_robot(self.robot)
             self.limits.check_robot(self.robot)

@@ -286,7 +286,8 @@ def fit_spline(task, t: np.ndarray, q: np.ndarray, n_splines: int,
                velocity_weight: float = 0.3) -> SplineTrajectory:
     """The spline trajectory of ``n_splines`` equal pieces per joint that follows samples
     ``(t, q, qd)`` best (least squares on positions and, weighted, velocities), with the
-    task's boundary positions and velocities exactly.
+    task's boundary positions and velocities exactly, and its boundary accelerations
+    where it gives them.
 
     Parameters
     ----------
@@ -343,6 +344,25 @@ def fit_knots_to(bases, task, t: np.ndarray, q: np.ndarray, qd: np.ndarray | Non
             r1 = b.rows(s, 1) * velocity_weight  # d/ds = T d/dt
             blocks.append(r1[:, 1:n])
             rhs.append(velocity_weight * T * qd_j - r1 @ fixed)
-        z, *_ = np.linalg.lstsq(np.vstack(blocks), np.concatenate(rhs), rcond=None)
+        A, y = np.vstack(blocks), np.concatenate(rhs)
+        # the task's end accelerations, when given, exactly: rows(s, 2) v = T^2 qdd
+        eq = [(s_end, a[j]) for s_end, a in ((0.0, task.start_acceleration),
+                                            (1.0, task.end_acceleration)) if a is not None]
+        if eq:
+            r2 = b.rows(np.array([e[0] for e in eq]), 2)
+            z = _constrained_lstsq(A, y, r2[:, 1:n],
+                                   np.array([T * T * e[1] for e in eq]) - r2 @ fixed)
+        else:
+            z, *_ = np.linalg.lstsq(A, y, rcond=None)
         knots.append(z)
     return knots, T
+
+
+def _constrained_lstsq(A: np.ndarray, y: np.ndarray, C: np.ndarray, d: np.ndarray
+                       ) -> np.ndarray:
+    """``argmin |A z - y|`` subject to ``C z = d`` (its KKT system, least squares so that a
+    rank-deficient A still gives an answer)."""
+    n, m = A.shape[1], C.shape[0]
+    K = np.block([[A.T @ A, C.T], [C, np.zeros((m, m))]])
+    sol, *_ = np.linalg.lstsq(K, np.concatenate([A.T @ y, d]), rcond=None)
+    return sol[:n]

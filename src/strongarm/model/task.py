@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -119,6 +119,22 @@ class Task:
                                  "first (strongarm.pose_task)")
             as_vector(v.position, dof, f"via {i + 1} position", bound=top)
         set_(self, "via", vias)
+
+    def from_rest_smoothly(self) -> Task:
+        """This task with zero acceleration at each end that is at rest and leaves its
+        acceleration free: what a jerk or torque-rate limit implies (the arm at rest
+        before the motion has no acceleration, and the acceleration cannot jump).
+
+        Returns
+        -------
+        Task
+        """
+        changes = {}
+        for end in ("start", "end"):
+            if getattr(self, f"{end}_acceleration") is None \
+                    and not np.any(getattr(self, f"{end}_velocity")):
+                changes[f"{end}_acceleration"] = np.zeros(self.start_position.size)
+        return replace(self, **changes) if changes else self
 
     @property
     def geometric(self) -> bool:

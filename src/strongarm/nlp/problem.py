@@ -52,6 +52,7 @@ from .options import ProblemOptions, check_payload_range, default_points
 
 SLOTS = 24  # refinement points (NLP parameters)
 SCENE_SLOTS = 60  # for a URDF arm in a scene
+KNOT_SIDE = 1e-9  # normalised time: a point just before a knot, on its left piece
 
 
 def _reachable(robot, task, limits, max_duration: float) -> None:
@@ -233,8 +234,10 @@ class TrajectoryProblem(DecisionVector):
 
     @property
     def n_params_per_slot(self) -> int:
-        """Entries of a point's rows: the spline rows, then the task's boundary values."""
-        return 3 * sum(n + 3 for n in self.n_splines) + 4 * self.robot.dof
+        """Entries of a point's rows: the spline rows, the task's boundary values, then
+        (for a part that needs it) the jerk rows of the point's piece."""
+        m = sum(n + 3 for n in self.n_splines)
+        return 3 * m + 4 * self.robot.dof + (m if self.needs_jerk else 0)
 
     def parameters(self, refine_s: Sequence[float] = (), torque_scale: float = 1.0,
                    shrink: float = 1.0) -> np.ndarray:
@@ -278,8 +281,9 @@ class TrajectoryProblem(DecisionVector):
         not constants in them, so that every task of a robot, its limits and spline
         counts shares one compiled library."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        jerk = [b.jerk_rows()[b.segment(s)[0]] for b in self.bases] if self.needs_jerk else []
         return np.concatenate([b.rows_012(s) for b in self.bases]
-                              + [np.tile(self._boundary(), (s.size, 1))], axis=1)
+                              + [np.tile(self._boundary(), (s.size, 1))] + jerk, axis=1)
 
     def _boundary(self) -> np.ndarray:
         """The task's [q0, qT, qd0, qdT] (rad, rad/s): the tail of every point's rows."""
@@ -295,6 +299,8 @@ class TrajectoryProblem(DecisionVector):
         from .constraints import problem_constraints
 
         self.constraints = problem_constraints(self, self.options.constraints)
+        # a part's rows that use the jerk (torque rate): every point's rows carry it
+        self.needs_jerk = any(c.needs_jerk for c in self.constraints)
         self._build_point()
         self._build_nlp()
 
@@ -310,7 +316,8 @@ class TrajectoryProblem(DecisionVector):
         rs = ca.SX.sym("rows", self.n_params_per_slot)
         ks_in = ks = ca.SX.sym("torque_scale")  # multiplies every torque limit (continuation)
         sh = ca.SX.sym("shrink")  # <= 1: safety factor on torque/velocity/acceleration rows
-        vs = self._v_expr(xs, rs[self.n_params_per_slot - 4 * dof:])  # the rows' tail
+        m_all = sum(b.n + 3 for b in self.bases)
+        vs = self._v_expr(xs, rs[3 * m_all:3 * m_all + 4 * dof])  # the boundary values
         T = xs[self.t_index]
         ks = self.objective_part.torque_scale(ks, xs)  # the effort's limit scale
         q, qd, qdd, i = [], [], [], 0
@@ -320,12 +327,24 @@ class TrajectoryProblem(DecisionVector):
             qd.append(ca.dot(rs[i + m:i + 2 * m], v) / T)
             qdd.append(ca.dot(rs[i + 2 * m:i + 3 * m], v) / T**2)
             i += 3 * m
+        qddd, i = None, 3 * m_all + 4 * dof
+        if self.needs_jerk:  # the jerk of the point's piece: its rows after the boundary's
+            qddd = []
+            for b, v in zip(self.bases, vs, strict=True):
+                qddd.append(ca.dot(rs[i:i + b.n + 3], v) / T**3)
+                i += b.n + 3
+            qddd = ca.vertcat(*qddd)
         q, qd, qdd = ca.vertcat(*q), ca.vertcat(*qd), ca.vertcat(*qdd)
         tau = self.objective_part.torque(robot, q, qd, qdd, xs)
         # a payload interval: the torque rows at both end masses (affine in the mass, so
         # they bound every mass between); the midpoint's tau stays for the energy
         torque = next(c for c in self.constraints if isinstance(c, TorqueLimit))
-        point = Point(q, qd, qdd, tau, torque.torques(q, qd, qdd, tau), ks, sh)
+
+        def dynamics(q_, qd_, qdd_):  # the torques held, at other states (torque rate)
+            return torque.torques(q_, qd_, qdd_, self.objective_part.torque(
+                robot, q_, qd_, qdd_, xs))
+
+        point = Point(q, qd, qdd, tau, torque.torques(q, qd, qdd, tau), ks, sh, qddd, dynamics)
         parts = [c for c in self.constraints if isinstance(c, PointConstraint)]
         rows = Rows.empty()
         for c in parts:
@@ -509,6 +528,9 @@ class TrajectoryProblem(DecisionVector):
         if factor not in self._grids:
             n = self.options.n_points
             s = merge_times(np.linspace(0.0, 1.0, factor * (n - 1) + 1), self.knot_s())
+            if self.needs_jerk:  # the jerk jumps at a knot: both of its sides
+                ks = self.knot_s()
+                s = np.union1d(s, np.clip(np.r_[ks - KNOT_SIDE, ks + KNOT_SIDE], 0.0, 1.0))
             self._grids[factor] = (s, np.ascontiguousarray(self._point_rows(s).T))
         return self._grids[factor]
 

@@ -16,6 +16,8 @@ down uniformly by the least factor that brings it within every limit:
   torque-speed line by bisection), wherever the path can be held at rest (|g| within the
   torque limits all along it; where it cannot, no slowing helps: the swing the NLP finds is
   needed, or another path).
+* a torque-rate limit: the rate is ``(r - gdot) / a^3 + gdot / a`` (``r`` the rate at a = 1,
+  ``gdot`` the gravity torque's along the path), bounded on the grid by a search in ``1/a``;
 * the slowed spline is then certified like every plan (:func:`strongarm.certify.verification.
   verify`: limits between samples, clearance on the exact meshes, the planned torques against
   Pinocchio, the forward simulation), and where the check finds a limit still exceeded
@@ -129,6 +131,8 @@ def slow_down_factor(robot, limits, traj: SplineTrajectory, t: np.ndarray
         jerk = max(float(np.max(np.abs(jk) / limits.max_jerk[j]))
                    for j, jk in enumerate(traj.segment_jerk()))
         u = min(u, jerk ** (-1.0 / 3.0)) if jerk > 0 else u
+    if limits.has_torque_rate:
+        u = min(u, _torque_rate_factor(robot, limits, traj, t, q, qd, qdd, u))
     if limits.has_torque_speed:  # |tau + k qd| <= stall: by bisection on u
         st, w0 = limits.stall_torque, limits.no_load_speed
         fin = np.isfinite(st)
@@ -149,6 +153,38 @@ def slow_down_factor(robot, limits, traj: SplineTrajectory, t: np.ndarray
     if not u > 0:
         return math.inf, "no slowing brings the fit within its limits"
     return max(1.0, 1.0 / u), ""
+
+
+def _torque_rate_factor(robot, limits, traj: SplineTrajectory, t, q, qd, qdd,
+                        u_max: float) -> float:
+    """The largest ``u = 1/a <= u_max`` at which the slowed spline's torque rate is within
+    its limits at times ``t``: slowed by ``a``, ``d tau/dt = (r - gdot) u^3 + gdot u`` with
+    ``r`` the rate at a = 1 and ``gdot`` the gravity torque's rate (the gravity torque
+    follows the path, not the speed). Not monotone in ``u``: the largest grid value of ``u``
+    that holds, then bisection towards the next one above."""
+    from ..nlp.constraints.torque_rate import torque_rate
+
+    jerk = traj.evaluate(t, 3)
+    (r,) = torque_rate(lambda a, b, c: (robot.inverse_dynamics(a, b, c),), q, qd, qdd, jerk)
+    zero = np.zeros_like(qd)
+    (gdot,) = torque_rate(lambda a, b, c: (robot.inverse_dynamics(a, zero, zero),), q, qd,
+                          qdd, jerk)
+    rate = limits.max_torque_rate
+    fin = np.isfinite(rate)
+    A, B = (r - gdot)[:, fin], gdot[:, fin]
+
+    def ok(x: float) -> bool:
+        return bool(np.all(np.abs(A * x**3 + B * x) <= rate[fin]))
+
+    if ok(u_max):
+        return u_max
+    grid = np.linspace(u_max, 0.0, 401)[1:]
+    k = next(i for i, x in enumerate(grid) if ok(x) or i == grid.size - 1)
+    lo, hi = grid[k], (grid[k - 1] if k else u_max)
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
 
 
 def slowed(traj: SplineTrajectory, factor: float) -> SplineTrajectory:
@@ -215,7 +251,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
         if not cc.passed:
             attempts.append({"n": n, "outcome": "not clear", "why": cc.reason})
             continue
-        grid = _grid(fit, tol)
+        grid = _grid(fit, tol, limits.continuous_acceleration)
         factor, why = slow_down_factor(robot, limits, fit, grid)
         if not math.isfinite(factor):
             attempts.append({"n": n, "outcome": "not held", "why": why})
@@ -246,7 +282,7 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                          time.perf_counter() - t0)
 
 
-def _grid(traj: SplineTrajectory, tol: Tolerances) -> np.ndarray:
+def _grid(traj: SplineTrajectory, tol: Tolerances, knot_sides: bool = False) -> np.ndarray:
     from ..certify.verification import trajectory_times
 
-    return trajectory_times(traj, tol.dense_factor)
+    return trajectory_times(traj, tol.dense_factor, knot_sides=knot_sides)

@@ -1,8 +1,8 @@
 """Constraint kinds as parts of the trajectory NLP, behind one interface
 (:mod:`~strongarm.nlp.constraints.base`): torque (with a payload interval's ends),
-torque-speed, position / velocity / acceleration, jerk, clearance, tool lines and vias,
-boundary accelerations. :func:`problem_constraints` lists a problem's parts in the order
-of its rows; the NLP, the certificate's dense check and a failure's explanation iterate
+torque-speed, position / velocity / acceleration, jerk, torque rate, clearance, tool lines
+and vias, boundary accelerations. :func:`problem_constraints` lists a problem's parts in
+the order of its rows; the NLP, the certificate's dense check and a failure's explanation iterate
 that list.
 """
 
@@ -25,19 +25,21 @@ from .geometric import GeometricConstraint
 from .jerk import JerkLimit
 from .limits import AccelerationLimit, PositionLimit, VelocityLimit
 from .torque import TorqueLimit
+from .torque_rate import TorqueRateLimit
 from .torque_speed import TorqueSpeedLimit
 
 __all__ = ["BOUNDARY", "EXTERNAL", "MOTION", "PLAIN", "Q_ONLY", "AccelerationLimit",
            "BoundaryAcceleration", "Constraint", "GeometricConstraint", "JerkLimit",
            "MotionConstraint", "Point", "PointConstraint", "PositionLimit", "Rows",
-           "TorqueLimit", "TorqueSpeedLimit", "VelocityLimit", "limit_constraints",
+           "TorqueLimit", "TorqueRateLimit", "TorqueSpeedLimit", "VelocityLimit",
+           "limit_constraints",
            "problem_constraints", "ordered"]
 
 
 def limit_constraints(limits, ends=None) -> list[Constraint]:
     """The parts of a set of limits: torque (held at ``ends``, the robot at a payload
     interval's two masses, when given), then torque-speed, position, velocity,
-    acceleration and jerk where ``limits`` has them.
+    acceleration, jerk and torque rate where ``limits`` has them.
 
     Parameters
     ----------
@@ -49,7 +51,8 @@ def limit_constraints(limits, ends=None) -> list[Constraint]:
                       (limits.has_position, PositionLimit),
                       (limits.has_velocity, VelocityLimit),
                       (limits.has_acceleration, AccelerationLimit),
-                      (limits.has_jerk, JerkLimit)):
+                      (limits.has_jerk, JerkLimit),
+                      (limits.has_torque_rate, TorqueRateLimit)):
         if has:
             parts.append(kind(limits))
     return parts

@@ -102,6 +102,12 @@ class Point:
     shrink : casadi.SX or float
         The refinement's safety factor (<= 1) on the torque, torque-speed, velocity and
         acceleration rows; 1 in the numeric twin.
+    qddd : casadi.SX or ndarray, optional
+        The jerk of the piece the point lies in, for a problem with a part that
+        :attr:`~Constraint.needs_jerk` (None otherwise).
+    dynamics : callable, optional
+        ``(q, qd, qdd) -> taus``: the torques the torque limits hold for at other states
+        (symbolic or numeric, like ``taus``), for a part that differentiates them.
     """
 
     q: Any
@@ -111,6 +117,8 @@ class Point:
     taus: tuple
     torque_scale: Any = 1.0
     shrink: Any = 1.0
+    qddd: Any = None
+    dynamics: Any = None
 
 
 def joint_name(robot, j) -> str:
@@ -134,6 +142,7 @@ class Constraint:
     kinds: tuple[str, ...] = ()
     stage: int = PLAIN
     external = False  # measured outside CasADi (strongarm.nlp.pointwise): bounds only
+    needs_jerk = False  # its point rows use the point's piece's jerk (Point.qddd)
 
     def name(self, kind: str, label, robot) -> str:
         """Row ``(kind, label)`` in words, for messages (default ``"kind label"``).
