@@ -247,6 +247,28 @@ def add_moveit_args(p: argparse.ArgumentParser) -> None:
                         "joints lock the URDF's (e.g. the fingers, m), clamped to its limits")
 
 
+def add_limit_args(p: argparse.ArgumentParser) -> None:
+    from ..model.robots.profiles import CHOICES
+
+    g = p.add_argument_group("controller limits (with a spec file giving a URDF robot)")
+    g.add_argument("--limit-profile", choices=CHOICES, default=None,
+                   help="the vendor profile of limits the URDF cannot state (auto, the "
+                        "default: the Panda's libfranka acceleration rad/s^2, jerk rad/s^3 "
+                        "and torque-rate N*m/s limits for an arm with Panda joints; none: "
+                        "the URDF's limits alone); replaces the spec's [limits] profile")
+
+
+def limit_overrides(args) -> dict:
+    """The ``[limits]`` entries the limit options replace (none given: empty)."""
+    out = {}
+    if getattr(args, "limit_profile", None) is not None:
+        out["profile"] = args.limit_profile
+    if out and not getattr(args, "spec", None):
+        raise InputError("--limit-profile needs a spec file giving a URDF robot ([robot] "
+                         "urdf = ...): the built-in planar arm has no vendor profile")
+    return out
+
+
 def add_pose_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("tool poses (with a spec file giving a URDF robot; m and rad, "
                              "base frame); each replaces the spec's [task] entry")
@@ -432,7 +454,7 @@ def spec_inputs(args, option_defaults: dict | None = None):
     refuse_with_spec(args)
     spec = load_spec(args.spec, moveit_scene=getattr(args, "moveit_scene", None),
                      moveit_request=getattr(args, "moveit_request", None),
-                     task_overrides=pose_overrides(args))
+                     task_overrides=pose_overrides(args), limit_overrides=limit_overrides(args))
     given = SOLVE_DEFAULTS if option_defaults is None else option_defaults
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
         if key in given and getattr(args, key, None) == given[key]:

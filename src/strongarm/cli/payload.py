@@ -12,7 +12,7 @@ from .summary import robustness_lines, scene_lines
 
 
 def register(sub) -> None:
-    from ._args import add_moveit_args, add_problem_args, add_scene_args
+    from ._args import add_limit_args, add_moveit_args, add_problem_args, add_scene_args
 
     p = sub.add_parser(
         "payload", help="largest payload (kg) for which the task is feasible",
@@ -80,6 +80,7 @@ def register(sub) -> None:
                    help="skip the tracking check at -5 %% / +5 %% payload mass")
     add_scene_args(p)
     add_moveit_args(p)
+    add_limit_args(p)
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
 
 

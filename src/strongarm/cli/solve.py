@@ -11,6 +11,7 @@ from ..files.outputs import check_output, writing
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
+    add_limit_args,
     add_moveit_args,
     add_pose_args,
     add_problem_args,
@@ -46,6 +47,7 @@ def register(sub) -> None:
                         "the spec's mass, keeping its frame, offset and inertia shape)")
     add_scene_args(p)
     add_moveit_args(p)
+    add_limit_args(p)
     add_pose_args(p)
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="seconds the whole request may take (default: "

@@ -165,9 +165,9 @@ def summary(res, data) -> str:
         for k, v in src.items():
             if k != "absent":
                 kinds.setdefault(str(v), []).append(k)
-        known = ", ".join(f"{' and '.join(ks)} from {v}" for v, ks in kinds.items())
+        known = ", ".join(f"{_and(ks)} from {v}" for v, ks in kinds.items())
         if any("profile" in v for v in kinds):
-            known += " ([limits] profile = \"none\" or --no-profile: without it)"
+            known += " ([limits] profile = \"none\" or --limit-profile none: without it)"
         lines.append(f"  limits               {known}"
                      + (f"; not given by the URDF: {', '.join(src['absent'])}"
                         if src.get("absent") else ""))
@@ -262,3 +262,8 @@ def _clearance_lines(doc: TrajectoryDocument) -> list[str]:
         if not note.startswith("self-collision not"):
             out.append(f"                       {note}")
     return out
+
+
+def _and(words: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]

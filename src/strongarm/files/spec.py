@@ -261,6 +261,8 @@ def _robot(d: dict, base: Path) -> RobotModel:
 def _limits(d: dict | None, robot: RobotModel) -> Limits:
     """The spec's limits; a URDF robot's own limits for every kind the spec leaves out."""
     urdf = hasattr(robot, "urdf_limits")
+    if d is not None and not urdf and set(d) <= {"profile"}:
+        d = None  # a profile alone: the built-in arm still has no limits of its own
     if d is None:
         if not urdf:
             raise ValueError("section [limits] is missing (the built-in arm has no limits "
@@ -323,7 +325,8 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
 
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
               moveit_request: str | Path | None = None,
-              task_overrides: dict | None = None) -> Spec:
+              task_overrides: dict | None = None, limit_overrides: dict | None = None
+              ) -> Spec:
     """Parse and validate a spec file; errors name the file, the section and the key.
 
     Parameters
@@ -338,6 +341,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     task_overrides : dict, optional
         ``[task]`` entries that replace the file's (``start_pose`` replaces
         ``start_position`` too, ``end_pose`` ``end_position``): the command line's poses.
+    limit_overrides : dict, optional
+        ``[limits]`` entries that replace the file's (``profile``): the command line's.
 
     Returns
     -------
@@ -345,7 +350,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     """
     p = Path(path)
     try:
-        return _load_spec(p, moveit_scene, moveit_request, task_overrides)
+        return _load_spec(p, moveit_scene, moveit_request, task_overrides, limit_overrides)
     except ValueError as err:  # InputError too: every message names the file
         msg = str(err)
         first = msg.split(":", 1)[0]
@@ -355,7 +360,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         raise type(err)(f"spec file {str(p)!r}: {msg}") from None
 
 
-def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
+def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides,
+               limit_overrides=None) -> Spec:
     text = read_text(p, str(p), "spec file")
     try:
         data = tomllib.loads(text)
@@ -396,6 +402,8 @@ def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
     if request is not None:  # the locked joints at the request's positions
         files["request"] = request.source
         robot = request.apply(robot)
+    if limit_overrides:
+        data["limits"] = dict(data.get("limits") or {}) | limit_overrides
     try:
         limits = _limits(data.get("limits"), robot)
     except (TypeError, AttributeError, OverflowError) as err:

@@ -5,8 +5,10 @@ optimisation: the collision-free path (:func:`strongarm.paths.path.plan_path`) i
 along itself under the velocity, acceleration and torque limits *with the payload*
 (TOPP-RA's joint-torque constraint through the robot's inverse dynamics,
 :func:`~strongarm.paths.timing.time_path`), the spline of ``n`` equal pieces that follows that
-timing best is fitted (:func:`~strongarm.model.spline.fit_spline`), and the fit is then slowed
-down uniformly by the least factor that brings it within every limit:
+timing best is fitted (:func:`~strongarm.model.spline.fit_spline`) -- its time stretched
+locally where the fit exceeds a limit, a few rounds (:func:`~strongarm.paths.retime.
+retime_locally`) --, and the fit is then slowed down uniformly by the least factor that
+brings it within every limit (:func:`~strongarm.paths.retime.slow_down_factor`):
 
 * slowing by ``a`` (q(t) -> q(t / a), at rest at both ends) keeps the geometric path -- so its
   certified clearance and the position limits do not change -- and divides the velocities by
@@ -32,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -46,6 +48,7 @@ from ..certify.verification import (
     verify_trajectory,
 )
 from ..model.spline import SplineTrajectory, fit_spline
+from .retime import ROUNDS, retime_locally, slow_down_factor
 
 LADDER = (16, 32, 64)  # pieces per joint tried for the fit, in order
 SAFETY = 1e-3  # relative: the factor's margin over the dense grid's requirement
@@ -100,93 +103,6 @@ class PathTimedPlan:
         return f"no path-timed plan ({why})"
 
 
-def slow_down_factor(robot, limits, traj: SplineTrajectory, t: np.ndarray
-                     ) -> tuple[float, str]:
-    """The least factor ``a >= 1`` on T that brings the spline within its velocity,
-    acceleration, jerk, torque and torque-speed limits at times ``t`` (see the module
-    docstring), and "" -- or ``(inf, why)`` where the path cannot be held at rest."""
-    q, qd, qdd = traj.states(t)
-    tau = robot.inverse_dynamics(q, qd, qdd)
-    g = robot.inverse_dynamics(q, np.zeros_like(qd), np.zeros_like(qdd))
-    D = tau - g
-    lo, hi = limits.torque_lower, limits.torque_upper
-    bad = (g < lo - 1e-12) | (g > hi + 1e-12)
-    if bad.any():
-        k, j = np.argwhere(bad)[0]
-        need = g[k, j] / (hi[j] if g[k, j] > 0 else lo[j])
-        return math.inf, (f"the path cannot be held at rest: {robot.joint_names[j]} needs "
-                          f"{need:.3g}x its torque limit against gravity at t = {t[k]:.3g} s "
-                          "of the fit")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        room = np.where(D > 0, (hi - g) / D, np.where(D < 0, (lo - g) / D, np.inf))
-    u2 = float(np.min(room)) if room.size else math.inf  # u = 1 / a: tau = D u^2 + g
-    u = math.sqrt(u2) if u2 > 0 else 0.0
-    if limits.has_velocity:
-        v = np.max(np.abs(qd) / limits.max_velocity)
-        u = min(u, 1.0 / v) if v > 0 else u
-    if limits.has_acceleration:
-        acc = np.max(np.abs(qdd) / limits.max_acceleration)
-        u = min(u, 1.0 / math.sqrt(acc)) if acc > 0 else u
-    if limits.has_jerk:
-        jerk = max(float(np.max(np.abs(jk) / limits.max_jerk[j]))
-                   for j, jk in enumerate(traj.segment_jerk()))
-        u = min(u, jerk ** (-1.0 / 3.0)) if jerk > 0 else u
-    if limits.has_torque_rate:
-        u = min(u, _torque_rate_factor(robot, limits, traj, t, q, qd, qdd, u))
-    if limits.has_torque_speed:  # |tau + k qd| <= stall: by bisection on u
-        st, w0 = limits.stall_torque, limits.no_load_speed
-        fin = np.isfinite(st)
-        k = np.where(fin, st / np.where(fin, w0, 1.0), 0.0)
-
-        def ok(x: float) -> bool:
-            val = np.abs(D * x * x + g + k * qd * x)
-            return bool(np.all(val[:, fin] <= st[fin]))
-
-        if not np.all(np.abs(g[:, fin]) <= st[fin]):
-            return math.inf, "the path cannot be held at rest within the torque-speed lines"
-        if not ok(min(u, 1.0)):
-            a, b = 0.0, min(u, 1.0)
-            for _ in range(60):
-                m = 0.5 * (a + b)
-                a, b = (m, b) if ok(m) else (a, m)
-            u = a
-    if not u > 0:
-        return math.inf, "no slowing brings the fit within its limits"
-    return max(1.0, 1.0 / u), ""
-
-
-def _torque_rate_factor(robot, limits, traj: SplineTrajectory, t, q, qd, qdd,
-                        u_max: float) -> float:
-    """The largest ``u = 1/a <= u_max`` at which the slowed spline's torque rate is within
-    its limits at times ``t``: slowed by ``a``, ``d tau/dt = (r - gdot) u^3 + gdot u`` with
-    ``r`` the rate at a = 1 and ``gdot`` the gravity torque's rate (the gravity torque
-    follows the path, not the speed). Not monotone in ``u``: the largest grid value of ``u``
-    that holds, then bisection towards the next one above."""
-    from ..nlp.constraints.torque_rate import torque_rate
-
-    jerk = traj.evaluate(t, 3)
-    (r,) = torque_rate(lambda a, b, c: (robot.inverse_dynamics(a, b, c),), q, qd, qdd, jerk)
-    zero = np.zeros_like(qd)
-    (gdot,) = torque_rate(lambda a, b, c: (robot.inverse_dynamics(a, zero, zero),), q, qd,
-                          qdd, jerk)
-    rate = limits.max_torque_rate
-    fin = np.isfinite(rate)
-    A, B = (r - gdot)[:, fin], gdot[:, fin]
-
-    def ok(x: float) -> bool:
-        return bool(np.all(np.abs(A * x**3 + B * x) <= rate[fin]))
-
-    if ok(u_max):
-        return u_max
-    grid = np.linspace(u_max, 0.0, 401)[1:]
-    k = next(i for i, x in enumerate(grid) if ok(x) or i == grid.size - 1)
-    lo, hi = grid[k], (grid[k - 1] if k else u_max)
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return lo
-
-
 def slowed(traj: SplineTrajectory, factor: float) -> SplineTrajectory:
     """``traj`` slowed uniformly: the same knots over ``factor`` times its T (exact for a
     motion at rest at both ends)."""
@@ -196,7 +112,8 @@ def slowed(traj: SplineTrajectory, factor: float) -> SplineTrajectory:
 
 def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | None = None,
                ladder: tuple[int, ...] = LADDER, max_duration: float = math.inf,
-               timed=None, deadline: Deadline | None = None) -> PathTimedPlan:
+               timed=None, deadline: Deadline | None = None,
+               rounds: int = ROUNDS) -> PathTimedPlan:
     """A certified plan from a collision-free path (see the module docstring).
 
     Parameters
@@ -219,6 +136,9 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
     deadline : Deadline, optional
         After it no further spline count is tried (None: the ambient one of
         :mod:`strongarm._deadline`, if any).
+    rounds : int
+        Rounds of the local retiming before the uniform slow-down
+        (:func:`~strongarm.paths.retime.retime_locally`; 0: the fit as TOPP-RA timed it).
 
     Returns
     -------
@@ -245,9 +165,15 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
             attempts.append({"n": n, "outcome": "time limit",
                              "why": "the request's time limit ran out first"})
             break
-        fit = fit_spline(task, timed.t, timed.q, n, timed.qd)
+        # the rounds' grid a quarter of the certificate's: the final check is on the full one
+        coarse = replace(tol, dense_factor=max(1, tol.dense_factor // 4))
+        fit, needs = retime_locally(robot, task, limits, timed, n, lambda f: _grid(
+            f, coarse, limits.continuous_acceleration), rounds=rounds)
         # the fit's clearance first (slowing keeps it): cheap, and it stops at a collision
         cc = check_clearance(robot, scene, fit, quick=True)
+        if not cc.passed and needs:  # the retimed fit strays: the plain one
+            fit, needs = fit_spline(task, timed.t, timed.q, n, timed.qd), []
+            cc = check_clearance(robot, scene, fit, quick=True)
         if not cc.passed:
             attempts.append({"n": n, "outcome": "not clear", "why": cc.reason})
             continue
