@@ -22,6 +22,7 @@ MoveIt's files (a MotionBenchMaker problem, say) come in through the files layer
     request = sa.read_moveit_request("request0001.yaml", robot)   # .task, .fixed, .notes
     robot = request.apply(robot)                   # the fingers at the request's opening
     scene = sa.read_moveit_scene("scene0001.yaml", robot).scene
+    limits = sa.read_moveit_limits("joint_limits.yaml", robot).limits  # over the URDF's
 
 All quantities are SI: rad, rad/s, rad/s^2, s, N*m, kg, m. The defaults are the command
 line's (:mod:`strongarm.defaults`).
@@ -98,6 +99,8 @@ _API: dict[str, tuple[str, str]] = {
     "read_moveit_request": ("files.moveit", "read_moveit_request"),
     "MoveItScene": ("files.moveit", "MoveItScene"),
     "MoveItRequest": ("files.moveit", "MoveItRequest"),
+    "read_moveit_limits": ("files.moveit_limits", "read_moveit_limits"),
+    "MoveItLimits": ("files.moveit_limits", "MoveItLimits"),
     # display
     "plot": ("display.plotting", "plot"),
     "animate": ("display.animation", "animate"),
@@ -118,6 +121,7 @@ __all__ = [
     "LevelWalk",
     "Limits",
     "Line",
+    "MoveItLimits",
     "MoveItRequest",
     "MoveItScene",
     "Payload",
@@ -161,6 +165,7 @@ __all__ = [
     "plot",
     "plot_payload_curve",
     "plot_tracking",
+    "read_moveit_limits",
     "read_moveit_request",
     "read_moveit_scene",
     "robustness",
@@ -188,6 +193,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .errors import InputError
     from .files.exports import ControllerSamples
     from .files.moveit import MoveItRequest, MoveItScene, read_moveit_request, read_moveit_scene
+    from .files.moveit_limits import MoveItLimits, read_moveit_limits
     from .files.results import SavedResult, load_result
     from .files.spec import load_spec
     from .model.limits import Limits

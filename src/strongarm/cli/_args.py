@@ -245,6 +245,11 @@ def add_moveit_args(p: argparse.ArgumentParser) -> None:
                    help="a moveit_msgs/MotionPlanRequest: start state and joint goal (rad or "
                         "m), at rest; replaces the spec's [task]; the start state's other "
                         "joints lock the URDF's (e.g. the fingers, m), clamped to its limits")
+    g.add_argument("--moveit-limits", metavar="JOINT_LIMITS.yaml",
+                   help="a MoveIt joint_limits.yaml: its velocity (rad/s), acceleration "
+                        "(rad/s^2), jerk (rad/s^3), effort (N*m) and position (rad) limits "
+                        "where tighter than the URDF's (the spec's own [limits] keys still "
+                        "hold); replaces the spec's [limits] moveit")
 
 
 def add_pose_args(p: argparse.ArgumentParser) -> None:
@@ -307,16 +312,17 @@ def pose_overrides(args) -> dict:
 
 
 def check_moveit_args(args) -> None:
-    """``--moveit-scene`` / ``--moveit-request`` need a spec (a URDF robot) and files."""
-    given = [f for f, k in (("--moveit-scene", "moveit_scene"),
-                            ("--moveit-request", "moveit_request"))
-             if getattr(args, k, None) is not None]
+    """``--moveit-scene`` / ``--moveit-request`` / ``--moveit-limits`` need a spec (a URDF
+    robot) and files."""
+    flags = (("--moveit-scene", "moveit_scene"), ("--moveit-request", "moveit_request"),
+             ("--moveit-limits", "moveit_limits"))
+    given = [f for f, k in flags if getattr(args, k, None) is not None]
     if given and not getattr(args, "spec", None):
         raise InputError(f"{' and '.join(given)} need{'s' if len(given) == 1 else ''} a "
                          "spec file giving a URDF robot "
                          "([robot] urdf = ...): the command line's own arm is the built-in "
                          "planar one")
-    for flag, key in (("--moveit-scene", "moveit_scene"), ("--moveit-request", "moveit_request")):
+    for flag, key in flags:
         path = getattr(args, key, None)
         if path is not None and not os.path.isfile(path):
             raise InputError(f"{flag}: file {path!r} does not exist")
@@ -426,13 +432,15 @@ def spec_inputs(args, option_defaults: dict | None = None):
     ``[solve]`` settings to ``args`` wherever the command line left the option at its
     default (``option_defaults``, default :data:`SOLVE_DEFAULTS`; keys not in it are
     the spec's to ignore). ``--moveit-scene`` / ``--moveit-request``, where the command
-    has them, replace the spec's MoveIt scene and its ``[task]``."""
+    has them, replace the spec's MoveIt scene and its ``[task]``; ``--moveit-limits`` its
+    ``[limits] moveit``."""
     from ..files.spec import load_spec
 
     refuse_with_spec(args)
     spec = load_spec(args.spec, moveit_scene=getattr(args, "moveit_scene", None),
                      moveit_request=getattr(args, "moveit_request", None),
-                     task_overrides=pose_overrides(args))
+                     task_overrides=pose_overrides(args),
+                     moveit_limits=getattr(args, "moveit_limits", None))
     given = SOLVE_DEFAULTS if option_defaults is None else option_defaults
     for key, value in spec.solve.items():  # the spec's value wherever the option was not given
         if key in given and getattr(args, key, None) == given[key]:

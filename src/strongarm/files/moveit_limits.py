@@ -75,18 +75,16 @@ from .validate import brief
 __all__ = ["MoveItLimits", "read_moveit_limits"]
 
 KIND = "joint_limits.yaml"
-# kind: (has key, value key, unit, the Limits field it bounds)
-_RATES = {"velocity": ("has_velocity_limits", "max_velocity", "rad/s (m/s)", "max_velocity"),
-          "acceleration": ("has_acceleration_limits", "max_acceleration", "rad/s^2 (m/s^2)",
-                           "max_acceleration"),
-          "deceleration": ("has_deceleration_limits", "max_deceleration", "rad/s^2 (m/s^2)",
-                           "max_acceleration"),
-          "jerk": ("has_jerk_limits", "max_jerk", "rad/s^3 (m/s^3)", "max_jerk"),
-          "effort": ("has_effort_limits", "max_effort", "N*m (N)", "torque")}
+# kind: (has key, value key, unit)
+_RATES = {"velocity": ("has_velocity_limits", "max_velocity", "rad/s (m/s)"),
+          "acceleration": ("has_acceleration_limits", "max_acceleration", "rad/s^2 (m/s^2)"),
+          "deceleration": ("has_deceleration_limits", "max_deceleration", "rad/s^2 (m/s^2)"),
+          "jerk": ("has_jerk_limits", "max_jerk", "rad/s^3 (m/s^3)"),
+          "effort": ("has_effort_limits", "max_effort", "N*m (N)")}
 _POSITION = ("has_position_limits", "min_position", "max_position")
 _IGNORED = {"angle_wraparound", "has_soft_limits", "k_position", "k_velocity",
             "soft_lower_limit", "soft_upper_limit"}
-_JOINT_KEYS = ({k for has, key, _, _ in _RATES.values() for k in (has, key)} | set(_POSITION)
+_JOINT_KEYS = ({k for has, key, _ in _RATES.values() for k in (has, key)} | set(_POSITION)
                | _IGNORED)
 _SCALING = ("default_velocity_scaling_factor", "default_acceleration_scaling_factor")
 _TOP_KEYS = {"joint_limits", *_SCALING, "cartesian_limits"}
@@ -265,7 +263,7 @@ def _joint(entry: Mapping, label: str, ignored: set, off: dict, joint: str
         if k.startswith(("has_", "angle")) and not isinstance(entry[k], bool):
             raise InputError(f"{label}: {k} must be true or false, got {brief(entry[k])}")
     out: dict[str, float] = {}
-    for kind, (has_key, key, unit, _) in _RATES.items():
+    for kind, (has_key, key, unit) in _RATES.items():
         used = _has(entry, has_key, label)
         if not used and kind != "deceleration":
             off.setdefault("torque" if kind == "effort" else kind, []).append(joint)
@@ -372,8 +370,9 @@ def _say_off(base: Limits, kind: str, off: dict, names: list[str], where: str,
     bound = np.isfinite(np.asarray(getattr(base, fld), float))
     joints = [j for j in off.get(kind, ()) if bound[names.index(j)]]
     if joints:
-        notes.append(f"{where}: {kind} limits switched off (has_*: false) for {joints}: the "
-                     "former limits hold there (MoveIt would plan them without)")
+        former = base.sources.get(kind) or "the limits it applies to"
+        notes.append(f"{where}: {kind} limits switched off (has_*: false) for {joints}: "
+                     f"{former} holds there (MoveIt would plan them without)")
 
 
 def _scale(limits: Limits, factors, scaling: bool, where: str, notes: list[str]) -> Limits:
@@ -402,3 +401,50 @@ def _scale(limits: Limits, factors, scaling: bool, where: str, notes: list[str])
     if not changes:
         return limits
     return replace(limits, **changes, sources=sources)
+
+
+# ---------------------------------------------------------------------- the spec
+def spec_moveit_limits(table: Mapping, limits: Limits, robot, base_dir: Path, path=None,
+                       notes: list | None = None, files: dict | None = None) -> Limits:
+    """A spec's ``[limits] moveit`` (``path``: the command line's file in its place) applied
+    to the limits the rest of ``[limits]`` gave: the file under the table's own keys,
+    over the URDF's; ``moveit_scaling = true`` applies its scaling factors.
+
+    Parameters
+    ----------
+    table : mapping
+        The ``[limits]`` table (empty if the spec has none).
+    limits : Limits
+        What the table gives without the file.
+    robot : URDFRobot
+    base_dir : Path
+        The spec's folder: a relative ``moveit`` path is relative to it.
+    path : str or Path, optional
+        A file that replaces the table's ``moveit`` (``--moveit-limits``).
+    notes, files : list and dict, optional
+        Get the reader's notes and ``files["limits"]`` (the file read).
+
+    Returns
+    -------
+    Limits
+    """
+    path = table.get("moveit") if path is None else Path(path).resolve()
+    if path is None:
+        raise InputError("[limits] moveit_scaling needs moveit (a MoveIt joint_limits.yaml)")
+    if isinstance(path, str) and path:
+        path = (Path(base_dir) / path).resolve()
+    elif not isinstance(path, Path):
+        raise InputError(f"[limits] moveit must be the path of a YAML file (relative to the "
+                         f"spec), got {brief(path)}")
+    if not hasattr(robot, "urdf_path"):
+        raise InputError("[limits] moveit: MoveIt joint limits need a URDF robot ([robot] urdf)")
+    scaling = table.get("moveit_scaling", False)
+    if not isinstance(scaling, bool):
+        raise InputError(f"[limits] moveit_scaling must be true or false, got {brief(scaling)}")
+    read = read_moveit_limits(path, robot, limits, set(table) - {"moveit", "moveit_scaling"},
+                              scaling)
+    if notes is not None:
+        notes += read.notes
+    if files is not None:
+        files["limits"] = read.source
+    return read.limits

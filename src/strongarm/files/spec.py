@@ -44,6 +44,8 @@ Example (see ``examples/``)::
     no_load_speed = [...]         # rad/s
     max_velocity = [...]          # rad/s;  max_acceleration rad/s^2; max_jerk rad/s^3
     position_lower = [...]        # rad;    position_upper
+    moveit = "joint_limits.yaml"  # optional, MoveIt's (files.moveit_limits; path relative to
+                                  # this file): under these keys, over the URDF's
 
     [task]
     name = "pick"
@@ -86,13 +88,14 @@ from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
+from .moveit_limits import spec_moveit_limits
 from .validate import brief, check_numbers, number, read_text, toml_entry
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
 LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "stall_torque",
               "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
-              "position_lower", "position_upper"}
+              "position_lower", "position_upper", "moveit", "moveit_scaling"}
 TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
              "start_acceleration", "end_acceleration", "moveit", "start_pose", "end_pose",
              "retreat", "approach", "via"}
@@ -315,7 +318,8 @@ def _limits(d: dict | None, robot: RobotModel) -> Limits:
 
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
               moveit_request: str | Path | None = None,
-              task_overrides: dict | None = None) -> Spec:
+              task_overrides: dict | None = None,
+              moveit_limits: str | Path | None = None) -> Spec:
     """Parse and validate a spec file; errors name the file, the section and the key.
 
     Parameters
@@ -330,6 +334,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     task_overrides : dict, optional
         ``[task]`` entries that replace the file's (``start_pose`` replaces
         ``start_position`` too, ``end_pose`` ``end_position``): the command line's poses.
+    moveit_limits : str or Path, optional
+        A MoveIt joint_limits.yaml that replaces the spec's ``[limits] moveit``.
 
     Returns
     -------
@@ -337,7 +343,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     """
     p = Path(path)
     try:
-        return _load_spec(p, moveit_scene, moveit_request, task_overrides)
+        return _load_spec(p, moveit_scene, moveit_request, task_overrides, moveit_limits)
     except ValueError as err:  # InputError too: every message names the file
         msg = str(err)
         first = msg.split(":", 1)[0]
@@ -347,7 +353,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         raise type(err)(f"spec file {str(p)!r}: {msg}") from None
 
 
-def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
+def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides, moveit_limits=None) -> Spec:
     text = read_text(p, str(p), "spec file")
     try:
         data = tomllib.loads(text)
@@ -390,6 +396,9 @@ def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides) -> Spec:
         robot = request.apply(robot)
     try:
         limits = _limits(data.get("limits"), robot)
+        table = data.get("limits", {})
+        if moveit_limits is not None or {"moveit", "moveit_scaling"} & set(table):
+            limits = spec_moveit_limits(table, limits, robot, p.parent, moveit_limits, notes, files)
     except (TypeError, AttributeError, OverflowError) as err:
         raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
     _check_keys(data["task"], TASK_KEYS, "[task]")
