@@ -192,6 +192,10 @@ def test_a_tighter_file_is_held_at_every_sample_of_a_solved_plan(tmp_path, monke
            "panda_joint7)" in line and "jerk from MoveIt joint_limits.yaml" in line, line
     saved = sa.load_result(tmp_path / "r.json")
     assert saved.data["moveit"] == {"limits": str(tmp_path / "joint_limits.yaml")}
+    sources = saved.data["limits"]["sources"]  # the document says it too
+    assert sources["acceleration"].startswith("MoveIt joint_limits.yaml (none for panda_joint3")
+    assert any("default_velocity_scaling_factor 0.1 not applied" in n
+               for n in saved.data["input_notes"])
     traj = saved.trajectory
     t = np.linspace(0.0, traj.duration, 20_001)
     for order, bound in ((1, vmax), (2, amax), (3, jmax)):

@@ -5,12 +5,18 @@ exits 2 on one line and writes nothing."""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 import yaml
-from hostile_helpers import _cli, _one_line, _panda_spec
+from hostile_helpers import PANDA_JOINTS, _cli, _one_line, _panda_spec
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import strongarm as sa
 from strongarm.errors import InputError
+from strongarm.files.moveit_limits import _JOINT_KEYS
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +55,7 @@ BAD = [  # (joint_limits, top-level keys, the message)
     ({"panda_joint1": {"min_position": 1.0, "max_position": -1.0}}, {},
      r"'panda_joint1': min_position 1 must be below max_position -1"),
     ({"panda_joint4": {"min_position": 0.5, "max_position": 1.0}}, {},
-     r"panda_joint4: its position range does not meet the limits it applies to"),
+     r"'panda_joint4': its position range does not meet the limits it applies to"),
     ({"default_velocity_scaling_factor": 0.5}, {},
      r"a scaling factor belongs at the top level of the file"),
     ({}, {"default_velocity_scaling_factor": 1.5},
@@ -135,3 +141,36 @@ def test_cli_bad_moveit_limits_exit_2_on_one_line_and_write_nothing(tmp_path, ca
     code, _, err = _cli(["solve", "--task", "T1", "--limits", "50%", "75%", "--moveit-limits",
                          bad, *out], capsys, tmp_path)
     assert code == 2 and "--moveit-limits needs a spec file giving a URDF robot" in err
+
+
+# ---------------------------------------------------------------------- property
+HOSTILE = st.sampled_from([math.nan, math.inf, -math.inf, 10**400, -1, 0, 0.0, 5e-324, 1e300,
+                           True, False, None, "x", "1e400", "nan", "", [], {}, [1.0],
+                           {"x": 1}])
+VALUE = st.one_of(HOSTILE, st.booleans(), st.floats(0.01, 10.0), st.floats(-5.0, 5.0))
+ENTRY = st.dictionaries(st.sampled_from([*sorted(_JOINT_KEYS), "max_velocty"]), VALUE,
+                        max_size=6)
+NAMES = st.sampled_from([*PANDA_JOINTS, "panda_finger_joint1", "panda_joint8", "nope", 7, ""])
+FILES = st.fixed_dictionaries(
+    {"joint_limits": st.dictionaries(NAMES, st.one_of(ENTRY, ENTRY, HOSTILE), max_size=5)},
+    optional={"default_velocity_scaling_factor": VALUE,
+              "default_acceleration_scaling_factor": VALUE})
+
+
+@settings(max_examples=150, deadline=None, database=None)
+@given(msg=FILES)
+def test_any_file_is_read_never_looser_than_the_urdf_or_refused(panda, msg):
+    # the module-scoped panda: hypothesis runs every example on the same robot
+    try:
+        lim = sa.read_moveit_limits(msg, panda).limits
+    except InputError as err:
+        assert str(err).startswith(("joint_limits.yaml: ", "joint_limits.yaml file")), err
+        return
+    u = panda.urdf_limits()
+    for arr in (lim.max_velocity, lim.max_acceleration, lim.max_jerk, lim.torque_upper):
+        assert not np.isnan(arr).any() and np.all(arr > 0)
+    assert np.all(lim.max_velocity <= u["velocity"]) and np.all(lim.torque_upper <= u["effort"])
+    assert np.all(lim.torque_lower >= -u["effort"])
+    assert np.all(lim.position_lower >= u["position_lower"])
+    assert np.all(lim.position_upper <= u["position_upper"])
+    assert np.all(lim.position_lower < lim.position_upper)

@@ -353,7 +353,7 @@ def _apply(base: Limits, values: dict, off: dict, keep: set, names: list[str], n
     hi = changes.get("position_upper", base.position_upper)
     if np.any(lo >= hi):
         j = int(np.flatnonzero(lo >= hi)[0])
-        raise InputError(f"{where}: joint_limits {names[j]}: its position range does not meet "
+        raise InputError(f"{where}: joint_limits {names[j]!r}: its position range does not meet "
                          f"the limits it applies to ([{base.position_lower[j]:g}, "
                          f"{base.position_upper[j]:g}] rad or m)")
     if not changes:
