@@ -205,3 +205,38 @@ def test_a_tighter_file_is_held_at_every_sample_of_a_solved_plan(tmp_path, monke
     # acceleration limits from the file, far below the URDF's 2.175 rad/s and none
     assert np.abs(traj.evaluate(t, 1)[:, 0]).max() > 0.5 * vmax[0]
     assert np.abs(traj.evaluate(t, 2)[:, 0]).max() > 0.5 * amax[0]
+
+
+TWO_JOINTS_URDF = """<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="10" velocity="1"/>
+  </joint>
+  <link name="l1"><inertial><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/><child link="l2"/><origin xyz="0.2 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="5" velocity="0"/>
+  </joint>
+  <link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="tool_joint" type="fixed"><parent link="l2"/><child link="tool"/></joint>
+  <link name="tool"/>
+</robot>
+"""
+
+
+def test_a_velocity_the_urdf_leaves_out_comes_from_the_file(tmp_path):
+    # the URDF's velocity="0" is no limit (Limits.sources["absent"]); the file gives one
+    (tmp_path / "two.urdf").write_text(TWO_JOINTS_URDF)
+    robot = sa.URDFRobot(tmp_path / "two.urdf")
+    assert robot.default_limits().sources["absent"] == ["j2: velocity"]
+    read = sa.read_moveit_limits(_file(tmp_path, {"j2": {"max_velocity": 1.5},
+                                                  "tool_joint": {"max_velocity": 1.0}}), robot)
+    lim = read.limits
+    np.testing.assert_array_equal(lim.max_velocity, [1.0, 1.5])
+    assert "absent" not in lim.sources
+    assert lim.sources["velocity"] == "MoveIt joint_limits.yaml (URDF velocity for j1)"
+    assert any("does not plan ignored: ['tool_joint']" in n for n in read.notes), read.notes

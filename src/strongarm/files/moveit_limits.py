@@ -359,6 +359,14 @@ def _apply(base: Limits, values: dict, off: dict, keep: set, names: list[str], n
     if not changes:
         notes.append(f"{where}: gives no limit of the robot's joints that applies")
         return base
+    vel = changes.get("max_velocity", base.max_velocity)
+    bounded = {f"{n}: velocity" for n, v in zip(names, vel, strict=True) if np.isfinite(v)}
+    bounded |= {f"{n}: position" for n, a, b in zip(names, lo, hi, strict=True)
+                if np.isfinite(a) and np.isfinite(b)}
+    if sources.get("absent"):  # what the URDF left out and the file gave is no longer absent
+        sources["absent"] = [a for a in sources["absent"] if a not in bounded]
+        if not sources["absent"]:
+            sources.pop("absent")
     return replace(base, **changes, sources=sources,
                    description=f"{base.description}; MoveIt {name}".lstrip("; "))
 
