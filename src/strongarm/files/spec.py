@@ -47,6 +47,8 @@ Example (see ``examples/``)::
     profile = "none"              # a URDF arm's vendor profile ("auto": the Panda's
                                   # libfranka acceleration/jerk/torque-rate limits)
     position_lower = [...]        # rad;    position_upper
+    moveit = "joint_limits.yaml"  # optional, MoveIt's (files.moveit_limits; path relative to
+                                  # this file): under these keys, over the URDF's
 
     [task]
     name = "pick"
@@ -84,19 +86,17 @@ import numpy as np
 
 from ..defaults import MAX_LENGTH_M, MAX_PAYLOAD_KG
 from ..errors import InputError
-from ..model.limits import Limits, apply_profile
+from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.planar import Payload, PlanarRR
-from ..model.robots.profiles import CHOICES
 from ..model.scene.scene import Scene, payload_shape
 from ..model.task import Task, as_vector
-from .validate import brief, check_numbers, number, read_text, toml_entry
+from .moveit_limits import spec_moveit_limits
+from .speclimits import spec_limits
+from .validate import brief, check_keys, check_numbers, number, read_text, toml_entry
 
 ROBOT_KEYS = {"urdf", "joints", "gravity", "fixed", "builtin", "link2_length", "payload", "name"}
 PAYLOAD_KEYS = {"mass", "frame", "offset", "inertia", "shape"}
-LIMIT_KEYS = {"torque", "torque_lower", "torque_upper", "percent_of_static", "stall_torque",
-              "no_load_speed", "max_velocity", "max_acceleration", "max_jerk",
-              "max_torque_rate", "position_lower", "position_upper", "profile"}
 TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_velocity",
              "start_acceleration", "end_acceleration", "moveit", "start_pose", "end_pose",
              "retreat", "approach", "via"}
@@ -168,20 +168,13 @@ class Spec:
         return TrajectoryProblem.from_request(request, **options)
 
 
-def _check_keys(section: dict, allowed: set[str], where: str) -> None:
-    unknown = set(section) - allowed
-    if unknown:
-        raise ValueError(f"{where}: unknown key(s) {brief(sorted(map(str, unknown)))}; allowed: "
-                         f"{sorted(allowed)}")
-
-
 def _payload(d: dict | None) -> Payload | None:
     if d is None:
         return None
     if not isinstance(d, dict):
         raise ValueError(f"[robot.payload] must be a table (mass, frame, offset, inertia), got "
                          f"{brief(d)}")
-    _check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
+    check_keys(d, PAYLOAD_KEYS, "[robot.payload]")
     if "mass" not in d:
         raise ValueError("[robot.payload]: mass (kg) is required")
     rng = _payload_range(d)
@@ -214,7 +207,7 @@ def _payload_range(d: dict | None) -> tuple[float, float] | None:
 
 
 def _robot(d: dict, base: Path) -> RobotModel:
-    _check_keys(d, ROBOT_KEYS, "[robot]")
+    check_keys(d, ROBOT_KEYS, "[robot]")
     payload = _payload(d.get("payload"))
     if "builtin" in d:
         if d["builtin"] != "planar_rr":
@@ -258,75 +251,10 @@ def _robot(d: dict, base: Path) -> RobotModel:
                      payload=payload, gravity=gravity, name=d.get("name"))
 
 
-def _limits(d: dict | None, robot: RobotModel) -> Limits:
-    """The spec's limits; a URDF robot's own limits for every kind the spec leaves out."""
-    urdf = hasattr(robot, "urdf_limits")
-    if d is not None and not urdf and set(d) <= {"profile"}:
-        d = None  # a profile alone: the built-in arm still has no limits of its own
-    if d is None:
-        if not urdf:
-            raise ValueError("section [limits] is missing (the built-in arm has no limits "
-                             "of its own)")
-        return Limits.from_urdf(robot)
-    _check_keys(d, LIMIT_KEYS, "[limits]")
-    profile = d.get("profile", "auto")
-    if not isinstance(profile, str) or profile not in CHOICES:
-        raise ValueError(f"[limits] profile must be one of {list(CHOICES)}, got {profile!r}")
-    extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
-                               "max_acceleration", "max_jerk", "max_torque_rate",
-                               "position_lower", "position_upper") if k in d}
-    if "torque_upper" in d and "torque_lower" not in d:  # else dropped for a URDF's efforts
-        raise ValueError("[limits]: torque_upper needs torque_lower (N*m); for symmetric "
-                         "limits give torque")
-    given = [k for k in ("torque", "percent_of_static", "torque_lower") if k in d]
-    if len(given) > 1 or (not given and not urdf):
-        raise ValueError("[limits]: give exactly one of torque (symmetric, N*m), "
-                         "percent_of_static (%) or torque_lower + torque_upper (N*m)")
-    for k, v in list(extra.items()):
-        extra[k] = as_vector(v, robot.dof, f"[limits] {k}")
-    if urdf:  # the URDF's limits for every kind the spec does not give
-        u = robot.urdf_limits()
-        sources = {k: "spec" for k in (*given, *extra)}
-        apply_profile(extra, sources, robot.joint_names, profile)
-        if "max_velocity" not in extra:
-            extra["max_velocity"] = u["velocity"]
-            sources["velocity"] = "URDF velocity"
-        if "position_lower" not in extra and "position_upper" not in extra:
-            extra["position_lower"], extra["position_upper"] = (u["position_lower"],
-                                                                u["position_upper"])
-            sources["position"] = "URDF lower/upper"
-        else:  # one side given: the other stays the URDF's (not "none")
-            for side in ("position_lower", "position_upper"):
-                if side not in extra:
-                    extra[side] = u[side]
-                    sources[side] = f"URDF {side.removeprefix('position_')}"
-        if not given:
-            base = Limits.from_urdf(robot, velocity=False, position=False)
-            sources["torque"] = "URDF effort"
-            lim = Limits(base.torque_lower, base.torque_upper, sources=sources,
-                         description=f"URDF limits of {robot.name}, spec overrides "
-                                     f"{sorted(k for k, v in sources.items() if v == 'spec')}",
-                         **extra)
-            lim.check_robot(robot)
-            return lim
-        extra["sources"] = sources
-    if "torque" in d:
-        lim = Limits.symmetric(as_vector(d["torque"], robot.dof, "[limits] torque"), **extra)
-    elif "percent_of_static" in d:
-        lim = Limits.percent_of_static(robot, d["percent_of_static"], **extra)
-    else:
-        if "torque_upper" not in d:
-            raise ValueError("[limits]: torque_lower needs torque_upper")
-        lim = Limits(as_vector(d["torque_lower"], robot.dof, "[limits] torque_lower"),
-                     as_vector(d["torque_upper"], robot.dof, "[limits] torque_upper"), **extra)
-    lim.check_robot(robot)
-    return lim
-
-
 def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
               moveit_request: str | Path | None = None,
-              task_overrides: dict | None = None, limit_overrides: dict | None = None
-              ) -> Spec:
+              task_overrides: dict | None = None, limit_overrides: dict | None = None,
+              moveit_limits: str | Path | None = None) -> Spec:
     """Parse and validate a spec file; errors name the file, the section and the key.
 
     Parameters
@@ -343,6 +271,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
         ``start_position`` too, ``end_pose`` ``end_position``): the command line's poses.
     limit_overrides : dict, optional
         ``[limits]`` entries that replace the file's (``profile``): the command line's.
+    moveit_limits : str or Path, optional
+        A MoveIt joint_limits.yaml that replaces the spec's ``[limits] moveit``.
 
     Returns
     -------
@@ -350,7 +280,8 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
     """
     p = Path(path)
     try:
-        return _load_spec(p, moveit_scene, moveit_request, task_overrides, limit_overrides)
+        return _load_spec(p, moveit_scene, moveit_request, task_overrides, limit_overrides,
+                          moveit_limits)
     except ValueError as err:  # InputError too: every message names the file
         msg = str(err)
         first = msg.split(":", 1)[0]
@@ -361,7 +292,7 @@ def load_spec(path: str | Path, moveit_scene: str | Path | None = None,
 
 
 def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides,
-               limit_overrides=None) -> Spec:
+               limit_overrides=None, moveit_limits=None) -> Spec:
     text = read_text(p, str(p), "spec file")
     try:
         data = tomllib.loads(text)
@@ -372,7 +303,7 @@ def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides,
                          f"{str(err).splitlines()[0][:200] or type(err).__name__}") from None
     # every number a finite float before any is used (10**400 is a TOML integer)
     check_numbers(data, f"spec file {str(p)!r}", toml_entry, index_after=True)
-    _check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
+    check_keys(data, {"robot", "limits", "task", "solve", "scene"}, str(p))
     if moveit_request is not None:  # the request replaces the [task] section
         data["task"] = {"moveit": Path(moveit_request).resolve()}
     if isinstance(data.get("task"), dict) and "moveit" in data["task"]:
@@ -405,10 +336,13 @@ def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides,
     if limit_overrides:
         data["limits"] = dict(data.get("limits") or {}) | limit_overrides
     try:
-        limits = _limits(data.get("limits"), robot)
+        limits = spec_limits(data.get("limits"), robot)
+        table = data.get("limits", {})
+        if moveit_limits is not None or {"moveit", "moveit_scaling"} & set(table):
+            limits = spec_moveit_limits(table, limits, robot, p.parent, moveit_limits, notes, files)
     except (TypeError, AttributeError, OverflowError) as err:
         raise ValueError(f"[limits]: a value has the wrong type ({err})") from None
-    _check_keys(data["task"], TASK_KEYS, "[task]")
+    check_keys(data["task"], TASK_KEYS, "[task]")
     for key in TASK_KEYS - {"name", "moveit"} - GEOMETRIC_KEYS:
         if key in data["task"]:
             as_vector(data["task"][key], robot.dof, f"[task] {key}")
@@ -423,7 +357,7 @@ def _load_spec(p: Path, moveit_scene, moveit_request, task_overrides,
     solve = data.get("solve", {})
     if not isinstance(solve, dict):
         raise ValueError("[solve] must be a table")
-    _check_keys(solve, SOLVE_KEYS, "[solve]")
+    check_keys(solve, SOLVE_KEYS, "[solve]")
     solve = {k: _solve_value(k, v) for k, v in solve.items()}
     _check_reachable(task, limits)
     return Spec(p, robot, limits, task, solve, _payload_range(data["robot"].get("payload")),

@@ -33,7 +33,7 @@ import numpy as np
 from .. import defaults
 from ..errors import InputError
 
-__all__ = ["brief", "check_numbers", "json_entry", "load_yaml", "number", "read_text",
+__all__ = ["brief", "check_keys", "check_numbers", "json_entry", "load_yaml", "number", "read_text",
            "toml_entry", "yaml_entry"]
 
 _REPR = reprlib.Repr()
@@ -429,3 +429,10 @@ def _index(k: int, item) -> str:
                 return f"[{k}] {brief(name)}" if key == "id" else f"[{k}] ({name[:60]})"
     return f"[{k}]"
 
+
+def check_keys(section: dict, allowed: set[str], where: str) -> None:
+    """Raise ``ValueError`` naming ``where`` for keys of ``section`` not in ``allowed``."""
+    unknown = set(section) - allowed
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {brief(sorted(map(str, unknown)))}; allowed: "
+                         f"{sorted(allowed)}")

@@ -160,13 +160,13 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                           scene=None if hasattr(path, "_checker") else scene)
     attempts: list[dict] = []
     report = None
+    # the retiming rounds' grid a quarter of the certificate's: the final check is on the full one
+    coarse = replace(tol, dense_factor=max(1, tol.dense_factor // 4))
     for n in ladder:
         if _deadline.current().earlier(deadline).expired():
             attempts.append({"n": n, "outcome": "time limit",
                              "why": "the request's time limit ran out first"})
             break
-        # the rounds' grid a quarter of the certificate's: the final check is on the full one
-        coarse = replace(tol, dense_factor=max(1, tol.dense_factor // 4))
         fit, needs = retime_locally(robot, task, limits, timed, n, lambda f: _grid(
             f, coarse, limits.continuous_acceleration), rounds=rounds)
         # the fit's clearance first (slowing keeps it): cheap, and it stops at a collision
