@@ -231,7 +231,7 @@ SOLVER_KNOBS = {"solve_time_optimal": {"rel_tol", "max_intervals", "switch_tol",
                 "solve_effort_bound": {"rel_tol", "max_intervals"}}
 # what each question shares with its command (strongarm solve, payload, bangbang)
 COMMAND_OPTIONS = {
-    "solve": {"starts": None, "seed": 0, "jobs": None, "init": "seeded", "improve": False,
+    "solve": {"starts": None, "seed": 0, "jobs": None, "init": "seeded", "improve": "auto",
               "time_limit": None},
     "max_payload": {"starts": 16, "seed": 0, "jobs": None, "resolution": 0.01,
                     "max_mass": 100.0, "method": None, "init": "seeded"},

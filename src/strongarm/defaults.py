@@ -14,9 +14,10 @@ STARTS = 100  # random starts after the seeded ones
 SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
 # a request in clutter is answered within this (s) unless it says otherwise: the first
 # certified plan (path-timed, strongarm.planning.anytime) usually comes within a second;
-# the NLP runs after it only with IMPROVE (or when no path gave a certified plan)
+# then the NLP (IMPROVE): "auto", one start from that plan in the time left; True, the
+# starts from further paths as well; False, none (it runs anyway when no path certified)
 SCENE_TIME_LIMIT = 10.0
-IMPROVE = False
+IMPROVE = "auto"
 SEED = 0
 JOBS = None  # worker processes: None, the cores this process may use
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)

@@ -227,17 +227,33 @@ def test_trajectory_limits_agree_with_the_problems_rows():
 
 
 # ---------------------------------------------------------------------- the request
-def test_default_request_in_clutter_returns_the_path_timed_plan(box):
+def test_without_improve_a_request_in_clutter_returns_the_path_timed_plan(box):
     robot, task, lim, scene = box
-    res = sa.solve(sa.Request(robot, task, lim, scene=scene))
+    res = sa.solve(sa.Request(robot, task, lim, scene=scene), improve=False)
     assert res.success, res.message
     assert res["plan_kind"] == "path-timed"
     assert res.verification.passed and res.verification.clearance["passed"]
     any_ = res["anytime"]
     assert any_["path_timed_duration_s"] == pytest.approx(res.duration)
     assert any_["optimised_duration_s"] is None  # not asked to improve
+    assert any_["phases_s"]["nlp_s"] == 0.0
     d = res.to_dict()
     assert d["plan_kind"] == "path-timed" and d["n_splines"][0] in (16, 32, 64)
+
+
+def test_by_default_the_nlp_starts_from_the_path_timed_plan_alone(box):
+    robot, task, lim, scene = box
+    res = sa.solve(sa.Request(robot, task, lim, scene=scene))
+    assert res.success, res.message
+    any_ = res["anytime"]
+    assert any_["improve"] == "auto" and any_["phases_s"]["nlp_s"] > 0.0
+    assert all(s.index < 0 for s in res.starts)  # no start from a further path
+    if res["plan_kind"] == "optimised":  # returned only when it beats the first plan
+        assert res.duration < any_["path_timed_duration_s"]
+    else:
+        assert res.duration == pytest.approx(any_["path_timed_duration_s"])
+    with pytest.raises(ValueError, match="improve must be True, False or 'auto'"):
+        sa.solve(sa.Request(robot, task, lim, scene=scene), improve="yes")
 
 
 def test_sqp_stops_at_the_deadline():

@@ -54,10 +54,14 @@ def register(sub) -> None:
                         f"{defaults.SCENE_TIME_LIMIT:g} s for a URDF arm in a scene, where the "
                         "first certified plan comes from a collision-free path timed under "
                         "the limits; none elsewhere)")
-    p.add_argument("--improve", action="store_true", default=defaults.IMPROVE,
+    p.add_argument("--improve", action="store_const", const=True, default=defaults.IMPROVE,
                    help="in a scene: after the first certified plan, spend the rest of "
-                        "--time-limit minimising T with the NLP; the lower certified T is "
-                        "returned")
+                        "--time-limit minimising T with the NLP from it and from further "
+                        "paths (--starts, in --jobs processes); by default the NLP runs from "
+                        "that plan alone, until it converges or the time is up; the lower "
+                        "certified T is returned")
+    p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
+                   help="in a scene: return the first certified plan (path-timed), no NLP")
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
     p.add_argument("--out", help="write the result as JSON (.json)")

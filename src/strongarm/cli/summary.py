@@ -194,8 +194,8 @@ def _anytime_lines(any_: Anytime | None, kind: str | None) -> list[str]:
     out.append(f"  {'':<20} path-timed T {pt_s} (paths {ph.get('paths_s', 0):.2f} s, timing "
                f"and certifying {ph.get('path_timed_s', 0):.2f} s); NLP T {opt_s}"
                + (f" ({ph['nlp_s']:.2f} s)" if ph.get("nlp_s") else
-                  " (not run: --improve spends the rest of --time-limit on it)"
-                  if pt else ""))
+                  (" (not run: --no-improve)" if any_.improve is False else
+                   " (not run: too little of --time-limit left)") if pt else ""))
     return out
 
 

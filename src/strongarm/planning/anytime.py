@@ -8,11 +8,12 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
    path_timed`: TOPP-RA with the payload's torques, the fitted spline slowed to its limits,
    certified) -- the first that certifies is the answer so far; a path that gives none is
    followed by another, until ``time_limit``;
-2. with ``improve`` (or when no path gave a certified plan), spends what is left of the time
-   limit on the paper's NLP (:func:`strongarm.planning.multistart.run_starts`): starts from
-   the path-timed plan fitted with the problem's splines and from further paths, every one
-   stopped at the deadline with its best feasible iterate; whatever it certifies replaces the
-   answer when its T is lower.
+2. then the paper's NLP (:func:`strongarm.planning.multistart.run_starts`) in what is left of
+   the time limit: with ``improve="auto"`` (the default) one start, from the path-timed plan
+   fitted with the problem's splines, in this process (no workers to start: the answer comes
+   when it converges); with ``improve=True`` (or when no path gave a certified plan) also
+   starts from further paths, in worker processes; every start stopped at the deadline with
+   its best feasible iterate. Whatever it certifies replaces the answer when its T is lower.
 
 The result says which plan was returned (``plan_kind``: ``"path-timed"`` or ``"optimised"``),
 the T each reached and the phases' times (``anytime``). A result is only ever a certified
@@ -76,8 +77,9 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
         it kept back to verify the NLP's result.
     deadline : Deadline
         When the whole request ends (its time limit from its start).
-    improve : bool
-        Spend the time left after the first certified plan on the NLP.
+    improve : bool or "auto"
+        After the first certified plan: the NLP from it alone (``"auto"``), from further
+        paths too (True), or not at all (False).
     t0 : float
         ``time.perf_counter()`` at the request's start (for the wall times reported).
     budget : Budget, optional
@@ -145,6 +147,9 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     nlp_deadline = deadline.before(NLP_RESERVE * time_limit)
     with _deadline.until(nlp_deadline):
         # the NLP starts from collision-free paths too: none found, none to start from
+        warm_only = improve == "auto" and best is not None  # the plan's own shape alone
+        if warm_only:
+            starts, jobs = 0, 1
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
                 and (starts or best) and found_any:
             t3 = time.perf_counter()
@@ -170,7 +175,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     wall = time.perf_counter() - t0
     res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held, deadline)
     res["anytime"] = {"time_limit_s": float(time_limit) if given else None,
-                      "paths_time_limit_s": float(time_limit), "improve": bool(improve),
+                      "paths_time_limit_s": float(time_limit), "improve": improve,
                       "paths": [{"index": i, "path": how, "why": why,
                                  "certified": bool(pt is not None and pt.certified),
                                  "duration_s": (pt.duration if pt is not None and pt.certified

@@ -27,7 +27,7 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
           init: str = defaults.INIT, tolerances: Tolerances | None = None, progress=False,
           guesses: Sequence[np.ndarray] | None = None, transcription: bool | None = None,
           seeds: Sequence | None = None, budget=None,
-          time_limit: float | None = None, improve: bool = defaults.IMPROVE,
+          time_limit: float | None = None, improve: bool | str = defaults.IMPROVE,
           explain: bool = True) -> TrajectoryResult:
     """Plan a verified smooth trajectory (paper §2) from seeded and random starts.
 
@@ -85,10 +85,12 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
         limit is given; if no path certifies, the NLP follows in the time left. Elsewhere
         there is no limit unless one is given (the NLP's iterations stop at it, keeping
         their best feasible point).
-    improve : bool
-        In a scene: after the first certified plan, spend the rest of ``time_limit``
-        minimising T with the NLP (the lower certified T is returned). Default
-        :data:`strongarm.defaults.IMPROVE`.
+    improve : bool or "auto"
+        In a scene, after the first certified plan: ``"auto"`` (the default,
+        :data:`strongarm.defaults.IMPROVE`) runs the NLP from that plan, in this process,
+        until it converges or ``time_limit`` is up; ``True`` also from further paths, in
+        ``jobs`` processes, for the rest of ``time_limit``; ``False`` returns the first plan.
+        The lower certified T is returned, and the result says which plan it is.
     explain : bool
         Add the cached baseline of the question (``time_optimal_duration``, ...:
         :func:`strongarm.planning.bounds.attach_bounds`) and, without a verified plan, why
@@ -133,7 +135,7 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
                                solver=solver or SolverOptions(), tolerances=tolerances,
                                progress=progress, time_limit=time_limit,
                                deadline=in_clutter.earlier(_deadline.current()),
-                               improve=bool(improve), t0=t0, budget=budget)
+                               improve=_improve(improve), t0=t0, budget=budget)
     else:
         with _deadline.until(given):
             res = _solve_problem(problem, starts, seed, jobs, solver, init, tolerances,
@@ -149,6 +151,13 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
             res["why"] = explain_failure(res, jobs=jobs)
     res.wall_time_s = time.perf_counter() - t0
     return res
+
+
+def _improve(improve) -> bool | str:
+    """``improve`` checked: True, False or "auto"."""
+    if improve == "auto" or isinstance(improve, bool):
+        return improve
+    raise ValueError(f"improve must be True, False or 'auto', got {improve!r}")
 
 
 # a task with straight lines or via points that finds no certified plan on its pieces is

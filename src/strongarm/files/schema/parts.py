@@ -225,7 +225,7 @@ class Anytime(Part):
 
     time_limit_s: float | None = None
     paths_time_limit_s: float | None = None
-    improve: bool = False
+    improve: bool | str = False  # "auto": the NLP from the first plan alone
     paths: list[PathAttempt] = []
     path_timed_duration_s: float | None = None
     optimised_duration_s: float | None = None
