@@ -5,7 +5,7 @@ Each problem of ``--problems DIR`` (``DIR/<scenario>_panda/requestNNNN.yaml`` +
 posed as a user would: a spec file that names the two MoveIt files (``[task] moveit``,
 ``[scene] moveit``), the example-robot-data Panda with its fingers locked (the request's
 0.065 m clamped to the URDF's 0.04 m), a payload of ``--mass`` kg (3 kg, the Panda's rating,
-by default) at ``panda_hand_tcp``, the URDF's limits, margin 0 (the benchmark's own meaning
+by default) at ``panda_hand_tcp``, its default limits (below), margin 0 (the benchmark's own meaning
 of collision-free; the SRDF's and the scene's allowed pairs excepted) and **default settings
 otherwise** -- one set for every scenario and problem. Two modes:
 
@@ -27,7 +27,8 @@ Usage::
 
     python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--mode cold|warm|both]
         [--robot panda|ur5] [--mass 3] [--only box,cage] [--first 1 --last 20] [--timeout 300]
-        [--csv docs/bench_mbm.csv] [--keep DIR]
+        [--profile auto|none] [--improve auto|true|false] [--time-limit S]
+        [--reference F] [--write-reference F] [--csv docs/bench_mbm.csv] [--keep DIR]
 
 ``--robot ur5`` poses the same scenes for a second arm: the example-robot-data UR5 (no
 gripper model; the payload, ``--mass`` kg, 0.15 m beyond ``tool0``, where a Robotiq 2F-85
@@ -37,6 +38,14 @@ them) given as ``start_pose`` / ``end_pose`` and turned into postures by stronga
 inverse kinematics. These are not the benchmark's UR5 problems (its UR5 + Robotiq model
 and scenes are not in the shared set): a pose no UR5 branch reaches clear of the scene
 (most cage problems: the UR5's wrist does not fit inside the cage) is counted invalid.
+
+The Panda is posed with its default limits: the URDF's and the libfranka profile's
+acceleration, jerk and torque-rate limits (``--profile none``: the URDF's alone). Each row also
+gives the cycle time (:mod:`mbm_cycle`): the first (path-timed) plan's T, the returned plan's,
+the reference T (``--reference``, default ``docs/bench/mbm_reference.csv``; a long run
+``--improve true --time-limit 120 --write-reference FILE`` writes it) and their ratio, and the
+plan's acceleration, jerk and torque-rate peaks as fractions of libfranka's limits. In warm
+mode the warm-up problem also waits for the NLP kernels compiled in the background.
 
 With ``--csv``, finished problems are appended as they end and skipped on a rerun (a long
 run loses nothing and resumes).
@@ -52,6 +61,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from mbm_cycle import COLUMNS, cycle, read_reference, with_ratio, write_reference
+from mbm_cycle import summary as cycle_summary
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 SPEC = """[robot]
@@ -93,10 +105,12 @@ end_pose = {{ frame = "tool0", position = {p1}, quaternion = {q1} }}
 moveit = "{scene}"
 margin = 0.0               # m
 """
+REFERENCE = Path(__file__).resolve().parent.parent / "docs" / "bench" / "mbm_reference.csv"
 PROFILE = ["auto"]  # the specs' [limits] profile (--profile)
 UR5_GRIP = 0.15  # m, tool0 to the part (a Robotiq 2F-85's fingertips)
 FIELDS = ["mode", "robot", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
-          "duration_s", "plan", "exit", "detail"]
+          "duration_s", "plan", "exit", *COLUMNS, "detail"]
+SOLVE = {"improve": "auto", "time_limit": None}  # --improve, --time-limit
 
 
 def problems(root: Path, only: set[str] | None, first: int, last: int):
@@ -191,6 +205,10 @@ def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float
     out = work / "r.json"
     cmd = [str(Path(sys.executable).parent / "strongarm"), "solve", str(spec), "--out", str(out),
            "--no-progress"]
+    if isinstance(SOLVE["improve"], bool):  # else strongarm's default, auto
+        cmd.append("--improve" if SOLVE["improve"] else "--no-improve")
+    if SOLVE["time_limit"] is not None:
+        cmd += ["--time-limit", str(SOLVE["time_limit"])]
     t0 = time.perf_counter()
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -205,17 +223,20 @@ def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float
         (keep / f"{stem}.txt").write_text(text)
         if out.is_file():
             (keep / f"{stem}.json").write_text(out.read_text())
-    duration, plan = "", ""
+    duration, plan, extra = "", "", {}
     if code == 0 and out.is_file():
-        import json
+        import strongarm as sa
+        from strongarm.files.plans import plan_of
 
-        doc = json.loads(out.read_text())
-        duration, plan = f"{doc['duration']:.6g}", str(doc.get("plan_kind") or "")
+        saved = sa.load_result(out)
+        duration, plan = f"{saved.duration:.6g}", str(saved.data.get("plan_kind") or "")
+        p = plan_of(saved)
+        extra = cycle(p.robot, p.trajectory, saved.data.get("anytime"))
     first = next((ln for ln in text.splitlines() if ln.startswith(("SUCCESS", "FAILED",
                                                                    "error", "strongarm"))),
                  text.strip().splitlines()[-1] if text.strip() else "")
     return {"outcome": "certified" if code == 0 else "failed", "wall_s": f"{wall:.3f}",
-            "duration_s": duration, "plan": plan, "exit": code, "detail": first[:200]}
+            "duration_s": duration, "plan": plan, "exit": code, "detail": first[:200], **extra}
 
 
 def run_warm(request: Path, scene: Path, work: Path, mass: float,
@@ -226,15 +247,27 @@ def run_warm(request: Path, scene: Path, work: Path, mass: float,
     t0 = time.perf_counter()
     try:
         spec = sa.load_spec(spec_path)
-        res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, scene=spec.scene))
+        res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, scene=spec.scene),
+                       improve=SOLVE["improve"], time_limit=SOLVE["time_limit"])
     except (ValueError, sa.InputError) as err:
         return {"outcome": "failed", "wall_s": f"{time.perf_counter() - t0:.3f}",
                 "duration_s": "", "plan": "", "exit": 2, "detail": str(err)[:200]}
     wall = time.perf_counter() - t0
+    extra = cycle(res.problem.robot, res.trajectory, res.get("anytime")) if res.success else {}
     return {"outcome": "certified" if res.success else "failed", "wall_s": f"{wall:.3f}",
             "duration_s": f"{res.duration:.6g}" if res.success else "",
             "plan": str(res.get("plan_kind") or ""), "exit": 0 if res.success else 1,
-            "detail": res.message[:200]}
+            "detail": res.message[:200], **extra}
+
+
+def _kernels_built(timeout: float = 600.0) -> None:
+    """Wait for the NLP kernels a request under a time limit compiles in the background
+    (strongarm.nlp.compiled: the VM meanwhile): warm means compiled."""
+    import threading
+
+    for t in threading.enumerate():
+        if t is not threading.current_thread() and t.daemon:
+            t.join(timeout)
 
 
 def _ur5_validity(request: Path, scene: Path, mass: float) -> tuple[str, bool]:
@@ -309,6 +342,15 @@ def main() -> None:
     ap.add_argument("--profile", choices=("auto", "none"), default="auto",
                     help="the vendor limit profile (auto: the Panda's libfranka acceleration, "
                          "jerk and torque-rate limits; none: the URDF's limits alone)")
+    ap.add_argument("--improve", choices=("auto", "true", "false"), default="auto",
+                    help="the NLP after the first plan (strongarm solve's default: auto)")
+    ap.add_argument("--time-limit", type=float, default=None,
+                    help="s per request (default: strongarm's, 10 s in a scene)")
+    ap.add_argument("--reference", type=Path, default=REFERENCE,
+                    help="best known T per problem (default docs/bench/mbm_reference.csv): "
+                         "ratios divide by min(it, the run's own T)")
+    ap.add_argument("--write-reference", type=Path, default=None,
+                    help="merge this run's certified T into this reference file (min)")
     ap.add_argument("--only", default="", help="comma-separated scenarios (default: all)")
     ap.add_argument("--first", type=int, default=1)
     ap.add_argument("--last", type=int, default=10**6)
@@ -318,6 +360,9 @@ def main() -> None:
                     help="folder for each problem's result JSON and output (cold)")
     args = ap.parse_args()
     PROFILE[0] = args.profile
+    SOLVE["improve"] = {"auto": "auto", "true": True, "false": False}[args.improve]
+    SOLVE["time_limit"] = args.time_limit
+    reference = read_reference(args.reference)
     if not args.problems.is_dir():
         ap.error(f"--problems {args.problems}: not a folder")
     os.environ.setdefault("STRONGARM_CACHE", tempfile.mkdtemp(prefix="strongarm-bench-mbm-"))
@@ -362,13 +407,15 @@ def main() -> None:
                 with tempfile.TemporaryDirectory() as tmp:
                     if not warmed:  # one problem of warm-up, not counted
                         run_warm(req, scene, Path(tmp), args.mass, args.robot)
+                        _kernels_built()
                         warmed = True
                     row = (run_cold(req, scene, args.timeout, Path(tmp), args.mass, args.keep,
                                     args.robot)
                            if mode == "cold" else
                            run_warm(req, scene, Path(tmp), args.mass, args.robot))
-            row = {"mode": mode, "robot": args.robot, "mass_kg": args.mass,
-                   "scenario": scenario, "problem": num, "holdable": str(holdable), **row}
+            row = with_ratio({"mode": mode, "robot": args.robot, "mass_kg": args.mass,
+                              "scenario": scenario, "problem": num, "holdable": str(holdable),
+                              **row}, reference)
             rows.append(row)
             print(f"{scenario:<18}{num:>5}  {row['outcome']:<10}{float(row['wall_s']):>8.2f}"
                   f"{row['duration_s']:>10}  {row['plan']:<11}"
@@ -376,7 +423,11 @@ def main() -> None:
             if writer:
                 writer.writerow(row)
                 fh.flush()
-    summary([{k: str(v) for k, v in r.items()} for r in rows])
+    rows = [{k: str(v) for k, v in r.items()} for r in rows]
+    summary(rows)
+    cycle_summary(rows)
+    if args.write_reference:
+        write_reference(args.write_reference, rows)
 
 
 if __name__ == "__main__":
