@@ -135,8 +135,9 @@ def max_payload_paths(robot, task, limits, n_splines, options, solver, seed, job
 
     def feasible(m: float) -> bool:
         pb = TrajectoryProblem(with_payload_mass(robot, m), task, limits, n_splines, options)
+        # a probe asks whether the mass is carried: the first certified plan answers it
         res = solve(pb, jobs=jobs, solver=solver, seed=seed, time_limit=PROBE_TIME_LIMIT,
-                    explain=False)
+                    explain=False, improve=False)
         probes.append({"mass_kg": m, "success": bool(res.success),
                        "duration": res.duration if res.success else None,
                        "plan": res.get("plan_kind"), "wall_time_s": res.wall_time_s})
