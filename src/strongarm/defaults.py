@@ -17,6 +17,9 @@ SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
 # the NLP runs after it only with IMPROVE (or when no path gave a certified plan)
 SCENE_TIME_LIMIT = 10.0
 IMPROVE = False
+# fraction of every torque limit kept free for feedback (strongarm solve --reserve, spec
+# [solve] reserve in %, Request(reserve=)): the plan is certified within the rest
+RESERVE = 0.0
 SEED = 0
 JOBS = None  # worker processes: None, the cores this process may use
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)

@@ -16,7 +16,11 @@ tracking error (rad) and the peak torque use (fraction of the limit) over [0, T]
 :func:`robustness` is the short form that ``strongarm solve`` and ``strongarm payload``
 run after every verified plan: the default controller at -5 % and +5 % of the planned
 mass (at the two ends of a payload interval), reporting each case's largest tracking
-error and saturated fraction.
+error and saturated fraction; :func:`fragility` judges them (:data:`FRAGILE_CRITERION`).
+
+The controller saturates at the actuators' own torque limits
+(:meth:`~strongarm.model.limits.Limits.actuator`): a plan made with a torque reserve
+(:meth:`~strongarm.model.limits.Limits.reserved`) leaves that reserve to the feedback.
 
 Default gains come from the arm's inertia at the start posture: joint ``j`` gets
 ``Kp = A_jj(q0) w^2`` and ``Kd = 2 A_jj(q0) w`` (critically damped, ``w = 2 pi f``,
@@ -45,6 +49,10 @@ ROBUSTNESS_MASS_ERROR = 0.05  # +-5 % of the planned payload mass
 ROBUSTNESS_LIMIT_RAD = 0.01  # a larger error at +5 %: the plan rides its torque limits
 ROBUSTNESS_SAMPLES = 201  # the errors and saturation measured there (and at the knots)
 ROBUSTNESS_TOL = 1e-6  # DOP853 rtol = atol: within 2e-5 rad of 1e-10 (measured), 3-4x faster
+FRAGILE_CRITERION = (
+    "fragile: at some mass of the tracking check (-5 % and +5 %, or a payload interval's "
+    f"ends) the simulation fails, some joint's command saturates at any sample, or the "
+    f"tracking error exceeds {ROBUSTNESS_LIMIT_RAD:g} rad")
 
 
 def _python(value):
@@ -70,6 +78,8 @@ class TrackingResult(OptimizeResult):
     peak_torque_joint : str
     saturated_fraction : float
         Fraction of the samples at which some joint's command was saturated.
+    saturated_joint : str or None
+        The joint saturated at the most samples (None: none was).
     final_state_error : float
         ``max |q - q_d|, |qd - qd_d|`` at T (rad, rad/s).
     mass_planned_kg, mass_true_kg, mass_error : float
@@ -305,7 +315,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     T = traj.duration
     fd = true_robot.forward_dynamics_reference()
     rnea = _inverse_dynamics(plan.robot)
-    sat = _saturation(plan.limits)
+    sat = _saturation(plan.limits.actuator())  # the reserve is the feedback's
 
     def desired(c, tau):
         # c: (4, 3 dof), the powers of tau to q, qd, qdd at once (one small product: the
@@ -354,10 +364,12 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
 def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> TrackingResult:
     names = list(plan.joint_names)
     err = sim["q"] - sim["q_desired"]
-    use = _use(sim["tau"], plan.limits)
+    use = _use(sim["tau"], plan.limits.actuator())
     i, j = np.unravel_index(np.argmax(np.abs(err)), err.shape)
     pi, pj = np.unravel_index(np.argmax(use), use.shape)
-    sat = np.any(use >= 1.0 - 1e-12, axis=1)
+    at_limit = use >= 1.0 - 1e-12
+    sat = np.any(at_limit, axis=1)
+    counts = at_limit.sum(axis=0)
     final = (float(np.max(np.abs(np.concatenate([err[-1], sim["qd"][-1]
                                                  - sim["qd_desired"][-1]]))))
              if sim["reached"] else float("inf"))
@@ -371,6 +383,7 @@ def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> Trackin
         max_tracking_error_time=float(sim["t"][i]),
         peak_torque_use=float(use[pi, pj]), peak_torque_joint=names[pj],
         saturated_fraction=float(np.mean(sat)), final_state_error=final,
+        saturated_joint=names[int(np.argmax(counts))] if counts.max() > 0 else None,
         mass_planned_kg=float(m_plan), mass_true_kg=float(m_true), mass_error=float(e),
         kp=np.asarray(kp), kd=np.asarray(kd), gains=gains, t=sim["t"], q=sim["q"],
         q_desired=sim["q_desired"], qd=sim["qd"], qd_desired=sim["qd_desired"], error=err,
@@ -415,7 +428,8 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
         mass), ``mass_kg`` (simulated), ``feed_forward_mass_kg``, ``end`` (``"lower"``
         or ``"upper"`` for an interval's ends, else None), ``max_tracking_error_rad``,
         ``max_tracking_error_joint``, ``saturated_fraction`` (of the samples, some
-        joint's command at its limit), ``peak_torque_use`` (fraction of the limit),
+        joint's command at its limit), ``saturated_joint`` (the joint saturated at the
+        most samples, or None), ``peak_torque_use`` (fraction of the actuator's limit),
         ``samples``, ``bandwidth_hz`` (Hz), ``success`` (the simulation reached T) and
         ``message``.
 
@@ -448,7 +462,42 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
                     "max_tracking_error_rad": tr.max_tracking_error,
                     "max_tracking_error_joint": tr.max_tracking_error_joint,
                     "saturated_fraction": tr.saturated_fraction,
+                    "saturated_joint": tr.saturated_joint,
                     "peak_torque_use": tr.peak_torque_use, "samples": int(tr.t.size),
                     "bandwidth_hz": float(bandwidth_hz), "success": bool(tr.success),
                     "message": str(tr.message)})
     return out
+
+
+def fragility(rob: list[dict]) -> tuple[bool, str]:
+    """Whether the tracking check's entries (:func:`robustness`) say the plan is fragile
+    (:data:`FRAGILE_CRITERION`), and why in words (the worst case; "" when not).
+
+    Parameters
+    ----------
+    rob : list of dict
+        :func:`robustness`'s entries (or the document's).
+
+    Returns
+    -------
+    fragile : bool
+    reason : str
+    """
+    reasons = []
+    for r in rob:
+        pct = f"{100 * r['mass_error']:+.3g} %"
+        who = (f"the interval's {r['end']} end ({r['mass_kg']:.4g} kg, {pct})" if r.get("end")
+               else f"{pct} mass")
+        err, frac = r.get("max_tracking_error_rad"), r.get("saturated_fraction") or 0.0
+        if not r.get("success"):
+            reasons.append((3.0, f"{who}: the tracking simulation fails"))
+        elif frac > 0:
+            joint = r.get("saturated_joint") or "a joint"
+            reasons.append((2.0 + frac, f"{who} saturates {joint} on {100 * frac:.3g} % of "
+                                        f"the samples ({err:.3g} rad off the plan)"))
+        elif err is not None and err > ROBUSTNESS_LIMIT_RAD:
+            reasons.append((1.0, f"{who} puts the plan {err:.3g} rad off its path (more "
+                                 f"than {ROBUSTNESS_LIMIT_RAD:g} rad)"))
+    if not reasons:
+        return False, ""
+    return True, max(reasons, key=lambda x: x[0])[1]

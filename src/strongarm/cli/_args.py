@@ -376,7 +376,7 @@ def build_scene(args, robot, scene=None):
     return scene
 
 
-def make_request(args, robot, task, limits, scene=None, inputs=None):
+def make_request(args, robot, task, limits, scene=None, inputs=None, reserve=None):
     """The request of ``strongarm solve`` (and ``compare``): the splines, points,
     objective, horizon, weights and payload interval of the options, checked under their
     flags' names first; the rules (the horizon's default) are the request's."""
@@ -395,7 +395,36 @@ def make_request(args, robot, task, limits, scene=None, inputs=None):
                    n_splines=tuple(splines) if isinstance(splines, list) else splines,
                    n_points=args.points, max_duration=max_duration,
                    time_weight=args.time_weight, energy_weight=args.energy_weight,
-                   inputs=inputs)
+                   reserve=reserve, inputs=inputs)
+
+
+def add_reserve_arg(p: argparse.ArgumentParser, more: str) -> None:
+    """``--reserve P%`` (solve, payload)."""
+    p.add_argument("--reserve", metavar="P%",
+                   help="torque reserve per joint kept free for feedback: the plan is made "
+                        "and certified within the torque limits (constant and torque-speed) "
+                        "reduced by P %% (5%% or 0.05; 0 <= P < 100), the tracking check "
+                        "saturating at the full ones; " + more + " (default: the spec's "
+                        f"[solve] reserve, in %%, else {100 * defaults.RESERVE:g})")
+
+
+def reserve_of(text: str | None, spec=None) -> float:
+    """``--reserve`` (``"5%"`` or ``"0.05"``), else the spec's ``[solve] reserve`` (%),
+    else :data:`~strongarm.defaults.RESERVE`: a fraction in [0, 1); errors name the
+    option."""
+    if text is None:
+        pct = (spec.solve if spec is not None else {}).get("reserve")
+        return defaults.RESERVE if pct is None else pct / 100.0
+    t = str(text).strip()
+    try:
+        v = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
+    except ValueError:
+        raise InputError(f"--reserve: expected a percentage (5%) or a fraction (0.05) of "
+                         f"the torque limits, got {text!r}") from None
+    if not (np.isfinite(v) and 0 <= v < 1):
+        raise InputError(f"--reserve must be at least 0 % and below 100 % of the torque "
+                         f"limits (finite), got {text!r}")
+    return v
 
 
 def problem_inputs(args):

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import defaults
 from ..files.outputs import check_output, writing
-from .summary import robustness_lines, scene_lines
+from .summary import fragile_words, robustness_lines, scene_lines
 
 
 def register(sub) -> None:
@@ -78,6 +78,9 @@ def register(sub) -> None:
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--no-robustness", action="store_true",
                    help="skip the tracking check at -5 %% / +5 %% payload mass")
+    from ._args import add_reserve_arg
+
+    add_reserve_arg(p, "the heaviest payload found is the heaviest with the reserve kept")
     add_scene_args(p)
     add_moveit_args(p)
     p.set_defaults(func=cmd_payload, objective="time", time_weight=1.0, energy_weight=1.0)
@@ -98,7 +101,7 @@ def cmd_payload(args: argparse.Namespace) -> int:
     from ..planning.multistart import default_jobs
     from ..questions.curve import payload_curve
     from ..questions.payload import max_payload
-    from ._args import EXIT_NOT_FOUND, build_scene, parse_splines, positive_int
+    from ._args import EXIT_NOT_FOUND, build_scene, parse_splines, positive_int, reserve_of
 
     spec, robot, task, limits = _world(args)
     _check_numbers(args)
@@ -109,9 +112,11 @@ def cmd_payload(args: argparse.Namespace) -> int:
     jobs = positive_int("--jobs", args.jobs) if args.jobs is not None else default_jobs()
     splines = parse_splines(str(args.splines), robot.dof)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
+    args.reserve = reserve_of(args.reserve, spec)
     request = Request(robot, task, limits, scene=scene,
                       n_splines=tuple(splines) if isinstance(splines, list) else splines,
-                      n_points=args.points, max_duration=args.max_duration)
+                      n_points=args.points, max_duration=args.max_duration,
+                      reserve=args.reserve)
     init = args.init or defaults.INIT
     progress = not args.no_progress
     if args.around is not None:
@@ -227,7 +232,9 @@ def _print_answer(args, res, data: dict, scene, max_duration: float) -> None:
                 f"{100 * res.resolution:g} %" if args.method == "path"
            else f"bisection, resolution {100 * res.resolution:g} %")
     capped = "search cap" in (res.message or "")  # heavier was never tried
-    print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s)"
+    reserve = f", {100 * args.reserve:g} % torque reserve kept" if args.reserve else ""
+    print(f"max payload        {res.max_payload_kg:.4g} kg ({how}, T <= {max_duration:g} s"
+          f"{reserve}){fragile_words(data)}"
           + (f"; at the search cap --max-mass {args.max_mass:g} kg: heavier was not tried"
              if capped else ""))
     print(f"static capacity    {res.static_capacity_kg:.4g} kg: {res.static_reason}"

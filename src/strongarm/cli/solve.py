@@ -14,6 +14,7 @@ from ._args import (
     add_moveit_args,
     add_pose_args,
     add_problem_args,
+    add_reserve_arg,
     add_scene_args,
     add_solver_args,
     build_scene,
@@ -22,6 +23,7 @@ from ._args import (
     make_request,
     positive_int,
     problem_inputs,
+    reserve_of,
 )
 from .summary import summary
 
@@ -44,6 +46,8 @@ def register(sub) -> None:
                         "limits imposed at both ends; the arm carries the midpoint); a spec "
                         "says it as [robot.payload] mass = [LO, HI] (this option replaces "
                         "the spec's mass, keeping its frame, offset and inertia shape)")
+    add_reserve_arg(p, "the fragility the tracking check finds is said on the summary's "
+                       "first line")
     add_scene_args(p)
     add_moveit_args(p)
     add_pose_args(p)
@@ -122,7 +126,8 @@ def cmd_solve(args) -> int:
         robot, task, limits = problem_inputs(args)
     scene = build_scene(args, robot, spec.scene if spec is not None else None)
     request = make_request(args, robot, task, limits, scene,
-                           spec.inputs() if spec is not None else None)
+                           spec.inputs() if spec is not None else None,
+                           reserve=reserve_of(args.reserve, spec))
     if args.starts is not None:
         positive_int("--starts", args.starts)
     positive_int("--seed", args.seed, 0)
@@ -133,7 +138,7 @@ def cmd_solve(args) -> int:
     check_output(getattr(args, "report", None), "--report", (".html",))
     from ..model.limits import unheld_notes
 
-    unheld = unheld_notes(robot, task, limits)  # said up front, not refused (README)
+    unheld = unheld_notes(robot, task, request.limits)  # said up front, not refused (README)
     for note in unheld:
         print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
               file=sys.stderr, flush=True)

@@ -38,6 +38,25 @@ def as_written(data, schema=None):
     return typed(json_values(data), "result", schema or schema_of(data))
 
 
+def fragile_words(data) -> str:
+    """`` (fragile: why; see --reserve)`` where the tracking check found the plan fragile
+    (the document's ``fragile``), else "": said on the summary's first line."""
+    doc = as_written(data)
+    if not given(doc.fragile):
+        return ""
+    return f" (fragile: {given(doc.fragile_reason) or 'see the tracking check'}; see --reserve)"
+
+
+def reserve_words(limits: dict | None) -> str:
+    """``; 5 % torque reserve kept: ...`` for limits (a document's) that keep one."""
+    r = (limits or {}).get("torque_reserve")
+    if not r:
+        return ""
+    return (f"; {100 * r:g} % torque reserve kept (--reserve): planned and certified within "
+            f"{100 * (1 - r):g} % of these torque limits, the tracking check saturating at "
+            f"the full ones")
+
+
 def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
     """The summary's lines of the tracking check at the mass errors (none when skipped
     for want of a payload or of a plan): of a plan or of a question's answer (whose plan's
@@ -146,7 +165,7 @@ def summary(res, data) -> str:
     str
     """
     doc = as_written(data, TrajectoryDocument)
-    lines = [f"{'SUCCESS' if res.success else 'FAILED'}: {res.message}"]
+    lines = [f"{'SUCCESS' if res.success else 'FAILED'}{fragile_words(doc)}: {res.message}"]
     if given(doc.why):
         lines.append(f"  why                  {doc.why}")
     if doc.duration is not None:
@@ -160,11 +179,12 @@ def summary(res, data) -> str:
     for k, note in enumerate(given(doc.input_notes) or ()):
         lines.append(f"  {'input' if k == 0 else '':<20} {note}")
     src = (doc.limits or {}).get("sources") or {}
-    if src:
-        known = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent")
+    if src or reserve_words(doc.limits):
+        known = ", ".join(f"{k} from {v}" for k, v in src.items() if k != "absent") or \
+            (doc.limits or {}).get("description", "")
         lines.append(f"  limits               {known}"
                      + (f"; not given by the URDF: {', '.join(src['absent'])}"
-                        if src.get("absent") else ""))
+                        if src.get("absent") else "") + reserve_words(doc.limits))
     lines += _anytime_lines(given(doc.anytime), given(doc.plan_kind))
     st = doc.starts
     lines.append(f"  starts               {st.tried} tried, {st.converged} converged, "

@@ -67,6 +67,7 @@ Example (see ``examples/``)::
     objective = "time"            # time | energy | weighted
     init = "continuation"
     max_duration = 10.0           # s
+    reserve = 5                   # % of every torque limit kept free for feedback (0 <= P < 100)
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ TASK_KEYS = {"name", "start_position", "end_position", "start_velocity", "end_ve
              "retreat", "approach", "via"}
 GEOMETRIC_KEYS = {"start_pose", "end_pose", "retreat", "approach", "via"}  # not per joint
 SOLVE_KEYS = {"splines", "points", "starts", "objective", "init", "max_duration", "seed",
-              "solver", "time_weight", "energy_weight"}
+              "solver", "time_weight", "energy_weight", "reserve"}
 
 
 @dataclass
@@ -143,6 +144,7 @@ class Spec:
                   "n_points": s.get("points"), "max_duration": s.get("max_duration"),
                   "time_weight": s.get("time_weight", defaults.TIME_WEIGHT),
                   "energy_weight": s.get("energy_weight", defaults.ENERGY_WEIGHT),
+                  "reserve": s.get("reserve", 100 * defaults.RESERVE) / 100.0,
                   "inputs": self.inputs()} | changes
         return Request(self.robot, self.task, self.limits, **fields)
 
@@ -568,8 +570,9 @@ def _solve_value(key: str, v):
     except (TypeError, ValueError, OverflowError):
         finite = False
     if not finite or not isinstance(v, int | float) or v < 0 \
-            or (key == "max_duration" and v <= 0):
-        need = "> 0 s" if key == "max_duration" else ">= 0"
+            or (key == "max_duration" and v <= 0) or (key == "reserve" and v >= 100):
+        need = {"max_duration": "> 0 s", "reserve": "in [0, 100) (% of the torque "
+                "limits)"}.get(key, ">= 0")
         raise ValueError(f"{where} must be a finite number {need}, got {brief(v)}")
     return float(v)
 

@@ -13,6 +13,7 @@ Torque limits are per joint, lower and upper (N*m). Optional limits, each per jo
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 
@@ -60,6 +61,11 @@ class Limits:
         Per kind of limit (``torque``, ``velocity``, ``position``, ...), where its values
         came from (e.g. ``"URDF effort"``), and under ``absent`` the limits a source
         left out (never silently "no limit").
+    torque_reserve : float
+        Fraction in [0, 1) of the actuators' torque kept free for feedback: the torque
+        limits above (constant and stall) are then the actuators' times
+        ``1 - torque_reserve``, what a plan is made and certified within;
+        :meth:`actuator` gives the actuators' own (:meth:`reserved` makes them).
     """
 
     torque_lower: np.ndarray
@@ -73,6 +79,7 @@ class Limits:
     max_jerk: np.ndarray | None = None
     description: str = field(default="", compare=False)
     sources: dict = field(default_factory=dict, compare=False)
+    torque_reserve: float = 0.0
 
     def __post_init__(self):
         lo = as_vector(self.torque_lower, None, "torque_lower")
@@ -102,6 +109,7 @@ class Limits:
                              f"{plo.tolist()} and {phi.tolist()} rad")
         set_(self, "position_lower", plo)
         set_(self, "position_upper", phi)
+        set_(self, "torque_reserve", check_reserve(self.torque_reserve, "torque_reserve"))
 
     # ---------------------------------------------------------------- constructors
     @classmethod
@@ -284,6 +292,48 @@ class Limits:
                        stall_torque=self.stall_torque * factor,
                        description=f"{factor:g} x ({self.description})")
 
+    def reserved(self, fraction: float) -> Limits:
+        """These limits with ``fraction`` of the actuators' torque kept free for feedback:
+        the constant torque limits and the stall torques of :meth:`actuator` times
+        ``1 - fraction`` (the plan is made and certified within them); 0: the actuators'.
+
+        Parameters
+        ----------
+        fraction : float
+            In [0, 1) (0.05: 5 % of every torque limit kept in reserve).
+
+        Returns
+        -------
+        Limits
+            ``torque_reserve`` = ``fraction``; a reserve these limits already keep is
+            replaced, not added to.
+        """
+        f = check_reserve(fraction, "torque reserve")
+        if f == self.torque_reserve:
+            return self
+        full = self.actuator()
+        if f == 0:
+            return full
+        return replace(full.scaled(1.0 - f), torque_reserve=f, sources=dict(full.sources),
+                       description=f"{full.description}{RESERVE_WORDS % (100 * f)}")
+
+    def actuator(self) -> Limits:
+        """The actuators' own limits: these without their ``torque_reserve`` (the torques
+        divided by ``1 - torque_reserve``); what a tracking controller saturates at.
+
+        Returns
+        -------
+        Limits
+        """
+        r = self.torque_reserve
+        if r == 0:
+            return self
+        k = 1.0 / (1.0 - r)
+        return replace(self, torque_lower=self.torque_lower * k,
+                       torque_upper=self.torque_upper * k, stall_torque=self.stall_torque * k,
+                       torque_reserve=0.0, sources=dict(self.sources),
+                       description=self.description.removesuffix(RESERVE_WORDS % (100 * r)))
+
     def torque_range(self) -> np.ndarray:
         """A scale per joint (N*m) for normalising torque violations."""
         return np.maximum(np.abs(self.torque_lower), np.abs(self.torque_upper))
@@ -294,7 +344,7 @@ class Limits:
                                "acceleration": "rad/s^2", "jerk": "rad/s^3"},
                      "description": self.description}
         for f in fields(self):
-            if f.name in ("description", "sources"):
+            if f.name in ("description", "sources", "torque_reserve"):
                 continue
             v = np.asarray(getattr(self, f.name), dtype=float)
             out[f.name] = [None if not np.isfinite(x) else float(x) for x in v]
@@ -302,6 +352,13 @@ class Limits:
         out["upper"] = out["torque_upper"]
         if self.sources:
             out["sources"] = self.sources
+        if self.torque_reserve:  # the actuators' own beside the reduced limits above
+            full = self.actuator()
+            out["torque_reserve"] = float(self.torque_reserve)
+            out["actuator"] = {k: [None if not np.isfinite(x) else float(x) for x in v]
+                               for k, v in (("torque_lower", full.torque_lower),
+                                            ("torque_upper", full.torque_upper),
+                                            ("stall_torque", full.stall_torque))}
         return out
 
     @classmethod
@@ -316,11 +373,11 @@ class Limits:
         names = {f.name for f in fields(cls)}
         kw = {}
         for k, v in d.items():
-            if k in ("units", "lower", "upper"):
+            if k in ("units", "lower", "upper", "actuator"):  # derived
                 continue
             if k not in names:
                 raise ValueError(f"unknown limits field {k!r}; expected one of {sorted(names)}")
-            if k in ("description", "sources"):
+            if k in ("description", "sources", "torque_reserve"):
                 kw[k] = v
                 continue
             kw[k] = None if v is None else [np.inf if x is None else x for x in v]
@@ -328,6 +385,21 @@ class Limits:
             if kw.get(k) is not None:
                 kw[k] = [-np.inf if not np.isfinite(x) else x for x in kw[k]]
         return cls(**kw)
+
+
+RESERVE_WORDS = ", %g %% torque reserve kept"  # a reserve, as a description says it
+
+
+def check_reserve(value, label: str) -> float:
+    """A torque reserve as a fraction in [0, 1), or ValueError naming ``label``."""
+    try:
+        f = float(value)
+    except (TypeError, ValueError, OverflowError):
+        f = math.nan
+    if isinstance(value, bool) or not (math.isfinite(f) and 0 <= f < 1):
+        raise ValueError(f"{label} must be a fraction in [0, 1) of the torque limits "
+                         f"(0.05: 5 %), got {value!r}")
+    return f
 
 
 def holding_ratios(robot, limits: Limits, q) -> np.ndarray:

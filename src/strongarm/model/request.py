@@ -76,6 +76,14 @@ class Request:
         (:attr:`horizon`).
     time_weight, energy_weight : float
         Weights of the ``"weighted"`` objective (>= 0).
+    reserve : float, optional
+        Fraction in [0, 1) of every torque limit (constant and stall) kept free for
+        feedback: the plan is made and certified within ``1 - reserve`` times the
+        actuators' torque limits (:meth:`Limits.reserved`), and the tracking check
+        saturates at the actuators' own (0.05: 5 %). None: the reserve ``limits`` keep
+        (:attr:`Limits.torque_reserve`; 0 for limits not made with one, as
+        ``strongarm solve`` without ``--reserve``). After validation, :attr:`limits` are
+        the reduced limits and ``reserve`` a float; ``limits.actuator()`` the full ones.
     inputs : mapping, optional
         Where the request was read from (spec file, MoveIt files, notes); carried into
         result documents, not part of :attr:`key`.
@@ -97,6 +105,7 @@ class Request:
     max_duration: float | None = field(default=None, kw_only=True)
     time_weight: float = field(default=defaults.TIME_WEIGHT, kw_only=True)
     energy_weight: float = field(default=defaults.ENERGY_WEIGHT, kw_only=True)
+    reserve: float | None = field(default=None, kw_only=True)
     inputs: Mapping | None = field(default=None, kw_only=True, repr=False)
 
     def __post_init__(self):
@@ -131,6 +140,12 @@ class Request:
             raise
         except ValueError as err:  # a vector of the wrong length: bad input
             raise InputError(f"Request: {err}") from None
+        try:
+            set_(self, "limits", self.limits if self.reserve is None
+                 else self.limits.reserved(self.reserve))
+        except ValueError as err:
+            raise InputError(f"Request: {err}") from None
+        set_(self, "reserve", float(self.limits.torque_reserve))
         if self.scene is not None and not isinstance(self.scene, Scene):
             raise InputError(f"Request: scene must be a strongarm.Scene, got "
                              f"{type(self.scene).__name__}")
@@ -199,6 +214,7 @@ class Request:
                 else self.n_splines,
                 "n_points": self.n_points, "max_duration": self.max_duration,
                 "time_weight": self.time_weight, "energy_weight": self.energy_weight,
+                **({"reserve": self.reserve} if self.reserve else {}),
                 "inputs": None if self.inputs is None else _plain(dict(self.inputs))}
 
     @classmethod
@@ -248,7 +264,7 @@ class Request:
                    n_points=d.get("n_points"), max_duration=d.get("max_duration"),
                    time_weight=d.get("time_weight", defaults.TIME_WEIGHT),
                    energy_weight=d.get("energy_weight", defaults.ENERGY_WEIGHT),
-                   inputs=d.get("inputs"))
+                   reserve=d.get("reserve"), inputs=d.get("inputs"))
 
     def to_json(self, indent: int | None = None) -> str:
         """This request as JSON text (:meth:`to_dict`).

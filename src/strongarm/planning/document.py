@@ -13,7 +13,11 @@ certificate:
   5 % lighter and 5 % heavier (:func:`strongarm.certify.tracking.robustness`), and, where
   the heavier one leaves the path by more than
   :data:`~strongarm.certify.tracking.ROBUSTNESS_LIMIT_RAD`, the payload interval that would
-  certify one plan for both -- :func:`robustness_fields`.
+  certify one plan for both -- :func:`robustness_fields`; and whether the check finds the
+  plan **fragile** (``fragile``, ``fragile_reason``: the criterion is
+  :data:`~strongarm.certify.tracking.FRAGILE_CRITERION`). A fragile plan is still a
+  certified one (``success``): fragility is the controller's headroom, not the plan's
+  limits.
 
 No flag names here: the command line adds its own words when it prints these fields.
 """
@@ -25,7 +29,7 @@ import time
 ROBUSTNESS_UNITS = ("mass_error: fraction of the feed-forward mass; mass_kg, "
                     "feed_forward_mass_kg: kg; max_tracking_error_rad: rad; "
                     "saturated_fraction: fraction of the samples; peak_torque_use: fraction "
-                    "of the limit; bandwidth_hz: Hz")
+                    "of the actuator's limit; bandwidth_hz: Hz")
 
 
 def input_fields(problem) -> dict:
@@ -62,7 +66,8 @@ def scene_fields(robot, scene, verification: dict | None) -> dict:
 
 def robustness_fields(result, skip: str | None = None, heaviest: bool = False) -> dict:
     """``robustness`` (the tracking check's entries, or None), ``robustness_wall_time_s``,
-    ``robustness_skipped`` (why not run) and ``robustness_hint`` (words) of a plan.
+    ``robustness_skipped`` (why not run), ``robustness_hint`` (words), and where the check
+    ran, ``fragile`` (bool) and ``fragile_reason`` (words, "" when not) of a plan.
 
     Parameters
     ----------
@@ -92,6 +97,7 @@ def robustness_fields(result, skip: str | None = None, heaviest: bool = False) -
     if skip:
         out["robustness_skipped"] = skip
     if rob:
+        out["fragile"], out["fragile_reason"] = tracking.fragility(rob)
         hint, interval = robustness_hint(rob, tracking.ROBUSTNESS_LIMIT_RAD, heaviest)
         if hint:
             out["robustness_hint"] = hint

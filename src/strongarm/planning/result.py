@@ -12,6 +12,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from ..certify.dynamics import open_loop_drift
+from ..certify.tracking import FRAGILE_CRITERION
 from ..certify.verification import (
     Tolerances,
     VerificationReport,
@@ -307,6 +308,7 @@ class TrajectoryResult(OptimizeResult):
         d |= self.robustness_fields()
         if d.get("robustness"):
             units["robustness"] = ROBUSTNESS_UNITS
+            units["fragile"] = FRAGILE_CRITERION
         # what the planner, the bounds and the anytime request added to the result
         d |= {key: self[key] for key in ADDED_FIELDS if key in self}
         return TrajectoryDocument(**d)

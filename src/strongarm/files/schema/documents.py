@@ -81,6 +81,8 @@ class TrajectoryDocument(Part):
     robustness_skipped: str | UnsetType = UNSET
     robustness_hint: str | UnsetType = UNSET
     robustness_interval_kg: list[float] | UnsetType = UNSET
+    fragile: bool | UnsetType = UNSET
+    fragile_reason: str | UnsetType = UNSET
     time_optimal_duration: Finite | None | UnsetType = UNSET
     time_optimal_ratio: Finite | None | UnsetType = UNSET
     effort_bound: Finite | None | UnsetType = UNSET
@@ -120,6 +122,8 @@ class Lifted(Part):
     robustness_skipped: str | UnsetType = UNSET
     robustness_hint: str | UnsetType = UNSET
     robustness_interval_kg: list[float] | UnsetType = UNSET
+    fragile: bool | UnsetType = UNSET
+    fragile_reason: str | UnsetType = UNSET
     input_notes: list[str] | UnsetType = UNSET
     spec: str | UnsetType = UNSET
     moveit: Object | UnsetType = UNSET

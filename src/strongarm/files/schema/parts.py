@@ -148,6 +148,7 @@ class Tracking(Part):
     max_tracking_error_rad: float | None = None
     max_tracking_error_joint: str | None = None
     saturated_fraction: float | None = None
+    saturated_joint: str | None = None
     peak_torque_use: float | None = None
     samples: int = 0
     bandwidth_hz: float = 0.0
