@@ -492,9 +492,12 @@ def fragility(rob: list[dict]) -> tuple[bool, str]:
         if not r.get("success"):
             reasons.append((3.0, f"{who}: the tracking simulation fails"))
         elif frac > 0:
-            joint = r.get("saturated_joint") or "a joint"
-            reasons.append((2.0 + frac, f"{who} saturates {joint} on {100 * frac:.3g} % of "
-                                        f"the samples ({err:.3g} rad off the plan)"))
+            joint = r.get("saturated_joint")
+            most = f" ({joint} most)" if joint else ""
+            off = r.get("max_tracking_error_joint")
+            reasons.append((2.0 + frac, f"{who} saturates on {100 * frac:.3g} % of the "
+                                        f"samples{most}, {err:.3g} rad off the plan"
+                                        + (f" ({off})" if off else "")))
         elif err is not None and err > ROBUSTNESS_LIMIT_RAD:
             reasons.append((1.0, f"{who} puts the plan {err:.3g} rad off its path (more "
                                  f"than {ROBUSTNESS_LIMIT_RAD:g} rad)"))

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from msgspec import Meta, Struct
+from msgspec import UNSET, Meta, Struct, UnsetType
 
 FLOAT_MAX = 1.7976931348623157e308
 # A finite number: the writers store null where there is no value (inf and NaN become
@@ -148,7 +148,7 @@ class Tracking(Part):
     max_tracking_error_rad: float | None = None
     max_tracking_error_joint: str | None = None
     saturated_fraction: float | None = None
-    saturated_joint: str | None = None
+    saturated_joint: str | None | UnsetType = UNSET
     peak_torque_use: float | None = None
     samples: int = 0
     bandwidth_hz: float = 0.0
