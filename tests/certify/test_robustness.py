@@ -6,9 +6,12 @@ the +5 % error exceeds 0.01 rad."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import re
 
+import numpy as np
 import pytest
 from locations import EXAMPLES
 
@@ -168,10 +171,25 @@ def _ur5(tmp_path, *extra, name="ur5.json"):
     return json.loads(out.read_text()), out
 
 
+def _ur5_run(path, *extra) -> tuple[dict, str]:
+    """``strongarm solve examples/ur5_payload.toml`` (2 starts, 1 job): its document and
+    what it printed."""
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        assert main(["solve", str(EXAMPLES / "ur5_payload.toml"), "--starts", "2", "--jobs",
+                     "1", "--no-progress", *extra, "--out", str(path)]) == 0
+    return json.loads(path.read_text()), text.getvalue()
+
+
+@pytest.fixture(scope="module")
+def ur5_default(tmp_path_factory):
+    """The UR5 example as asked (8 kg, default settings: the path-timed plan)."""
+    return _ur5_run(tmp_path_factory.mktemp("ur5") / "ur5.json")
+
+
 @pytest.mark.slow
-def test_ur5_example_prints_the_lines(tmp_path, capsys):
-    data, _ = _ur5(tmp_path)
-    text = capsys.readouterr().out
+def test_ur5_example_prints_the_lines(ur5_default):
+    data, text = ur5_default
     assert "at 7.6 kg          (-5 %) max error" in text
     assert "at 8.4 kg          (+5 %) max error" in text
     rob = data["robustness"]
@@ -181,6 +199,58 @@ def test_ur5_example_prints_the_lines(tmp_path, capsys):
     assert rob[1]["max_tracking_error_rad"] > 0.01 and rob[1]["saturated_fraction"] > 0.5
     assert "[robot.payload] mass = [7.6, 8.4] in a spec" in data["robustness_hint"]
     assert "(--payload-range 7.6,8.4 on the command line)" in text
+
+
+@pytest.mark.slow
+def test_ur5_default_plan_is_said_fragile_first(ur5_default):
+    """Issue 40 item 3: the default plan (certified, at 99.97 % of a limit) saturates at
+    +5 % of its payload: the summary's first line says so, the document says it in a field
+    a program can test, and success stays the certificate's."""
+    data, text = ur5_default
+    first = text.splitlines()[0]
+    heavy = data["robustness"][1]
+    assert data["success"] and heavy["saturated_fraction"] > 0.5
+    assert data["fragile"] is True
+    assert first.startswith("SUCCESS (fragile: +5 % mass saturates on "
+                            f"{100 * heavy['saturated_fraction']:.3g} % of the samples ("
+                            f"{heavy['saturated_joint']} most), "), first
+    assert first.endswith("see --reserve): " + data["message"]), first
+    assert data["fragile_reason"] in first
+    assert data["units"]["fragile"] == tracking.FRAGILE_CRITERION
+    assert "torque_reserve" not in data["limits"]
+
+
+@pytest.mark.slow
+def test_ur5_with_a_5_percent_reserve_is_not_fragile(tmp_path):
+    """``--reserve 5%``: planned and certified within 95 % of the torque limits, the +5 %
+    tracking check (the controller saturating at the full limits) saturates on no sample,
+    at the T the summary reports; checked again by strongarm track's own, tighter
+    simulation of the saved plan. (The default 10 s may go to the path-timed plans, which
+    at 95 % cannot hold 8 kg at rest along their paths: 60 s leaves the NLP its turn.)"""
+    out = tmp_path / "ur5_reserve.json"
+    data, text = _ur5_run(out, "--reserve", "5%", "--time-limit", "60")
+    full = np.array([150.0, 60.0, 45.0, 15.0, 15.0, 15.0])  # examples/ur5_payload.toml
+    lim = data["limits"]
+    assert lim["torque_reserve"] == 0.05
+    assert lim["actuator"]["torque_upper"] == pytest.approx(full.tolist(), rel=1e-12)
+    assert lim["torque_upper"] == pytest.approx((0.95 * full).tolist(), rel=1e-12)
+    tau = np.abs(np.array(data["tau"]))
+    assert data["success"] and np.all(tau <= 0.95 * full * (1 + 1e-6)), tau.max(axis=0)
+    heavy = data["robustness"][1]
+    assert heavy["mass_kg"] == pytest.approx(8.4) and heavy["success"]
+    assert heavy["saturated_fraction"] == 0.0 and heavy["max_tracking_error_rad"] < 0.01
+    assert data["fragile"] is False and data["fragile_reason"] == ""
+    lines = text.splitlines()
+    assert lines[0].startswith("SUCCESS: verified") and "fragile" not in lines[0]
+    assert f"  duration T           {data['duration']:.6f} s" in lines
+    assert re.search(r"^  limits .*; 5 % torque reserve kept \(--reserve\): planned and "
+                     r"certified within 95 % of these torque limits", text, re.M)
+    tr = sa.track(sa.load_result(str(out)), 0.05)
+    assert tr.success and tr.saturated_fraction == 0.0 and tr.max_tracking_error < 0.01, tr
+    assert tr.peak_torque_use < 1.0
+    print(f"UR5 8 kg, 5 % reserve: T = {data['duration']:.4f} s ({data.get('plan_kind')}); "
+          f"+5 %: {heavy['max_tracking_error_rad']:.3g} rad, peak torque use "
+          f"{tr.peak_torque_use:.4f} of the full limits")
 
 
 @pytest.mark.slow
