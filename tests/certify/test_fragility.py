@@ -11,6 +11,7 @@ import json
 
 import numpy as np
 import pytest
+from locations import DATA
 
 import strongarm as sa
 from strongarm.certify import tracking
@@ -117,3 +118,34 @@ def test_the_payload_question_keeps_the_reserve(tmp_path, capsys):
     assert text.startswith(f"max payload        {data['max_payload_kg']:.4g} kg (")
     assert ", 10 % torque reserve kept)" in text.splitlines()[0]
     assert "fragile" in data  # the plan's verdict, lifted to the answer
+
+
+# ------------------------------------------------------- the clearance of the tracked motion
+def test_tracked_clearance_of_an_exact_feed_forward_is_the_plans(tmp_path):
+    """Tracked with its own mass, the simulated arm follows the plan to 1e-12 rad: the
+    clearance of the tracked motion is the plan's, measured by the spline's own check on
+    the same grid (the planar obstacle fixture, 0.5 kg, written before this check)."""
+    import dataclasses
+
+    from strongarm.certify.clearance import check_clearance, default_times
+    from strongarm.certify.tracked import tracked_clearance
+    from strongarm.files.plans import plan_of
+    from strongarm.files.results import scene_of
+
+    res = sa.load_result(str(DATA / "documents" / "trajectory_scene.json"))
+    plan = dataclasses.replace(plan_of(res), scene=scene_of(res.data))
+    tr = sa.track(res, 0.0)
+    assert tr.max_tracking_error < 1e-9
+    got = tracked_clearance(plan, tr)
+    want = check_clearance(plan.robot, plan.scene, plan.trajectory,
+                           times=default_times(plan.trajectory))
+    assert got.sampled_min_m == pytest.approx(want.sampled_min_m, abs=1e-9)
+    assert got.clearance_m == pytest.approx(want.clearance_m, abs=1e-6)
+    assert got.pair == want.pair and got.passed
+    # the tracking check at +-5 % says it per mass, from the saved document's scene
+    rob = sa.robustness(res)
+    for r in rob:
+        assert r["clearance_margin_m"] == 0.01 and r["clearance_pair"] == ["link2", "post"]
+        assert 0.01 < r["clearance_m"] <= r["clearance_sampled_min_m"]
+    assert not tracking.fragility(rob)[0] or "collides" not in tracking.fragility(rob)[1]
+    assert all("clearance_m" not in r for r in sa.robustness(res, clearance=False))

@@ -218,6 +218,12 @@ def test_ur5_default_plan_is_said_fragile_first(ur5_default):
     assert data["fragile_reason"] in first
     assert data["units"]["fragile"] == tracking.FRAGILE_CRITERION
     assert "torque_reserve" not in data["limits"]
+    # the tracked motions measured against the scene: -5 % keeps clear, +5 % falls onto it
+    light = data["robustness"][0]
+    assert light["clearance_m"] > 0 and light["clearance_sampled_min_m"] > 0
+    assert heavy["clearance_sampled_min_m"] < 0, heavy
+    line = next(s for s in text.splitlines() if "at 8.4 kg" in s)
+    assert f"tracked motion COLLIDES ({' / '.join(heavy['clearance_pair'])} at t = " in line
 
 
 @pytest.mark.slow
@@ -240,6 +246,8 @@ def test_ur5_with_a_5_percent_reserve_is_not_fragile(tmp_path):
     assert heavy["mass_kg"] == pytest.approx(8.4) and heavy["success"]
     assert heavy["saturated_fraction"] == 0.0 and heavy["max_tracking_error_rad"] < 0.01
     assert data["fragile"] is False and data["fragile_reason"] == ""
+    assert 0 < heavy["clearance_m"] <= heavy["clearance_sampled_min_m"], heavy
+    assert heavy["clearance_m"] >= heavy["clearance_margin_m"] - 1e-3  # < 1 mm off the plan
     lines = text.splitlines()
     assert lines[0].startswith("SUCCESS: verified") and "fragile" not in lines[0]
     assert f"  duration T           {data['duration']:.6f} s" in lines
@@ -250,7 +258,8 @@ def test_ur5_with_a_5_percent_reserve_is_not_fragile(tmp_path):
     assert tr.peak_torque_use < 1.0
     print(f"UR5 8 kg, 5 % reserve: T = {data['duration']:.4f} s ({data.get('plan_kind')}); "
           f"+5 %: {heavy['max_tracking_error_rad']:.3g} rad, peak torque use "
-          f"{tr.peak_torque_use:.4f} of the full limits")
+          f"{tr.peak_torque_use:.4f} of the full limits, tracked clearance "
+          f"{1000 * heavy['clearance_m']:.3g} mm")
 
 
 @pytest.mark.slow

@@ -40,6 +40,7 @@ from ..files.schema import TrackingDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
+from .tracked import clearance_entry, tracked_clearance
 
 DEFAULT_BANDWIDTH_HZ = 5.0  # Hz: a position loop an industrial arm's servo drives manage
 DAMPING = 1.0  # critical
@@ -51,8 +52,9 @@ ROBUSTNESS_SAMPLES = 201  # the errors and saturation measured there (and at the
 ROBUSTNESS_TOL = 1e-6  # DOP853 rtol = atol: within 2e-5 rad of 1e-10 (measured), 3-4x faster
 FRAGILE_CRITERION = (
     "fragile: at some mass of the tracking check (-5 % and +5 %, or a payload interval's "
-    f"ends) the simulation fails, some joint's command saturates at any sample, or the "
-    f"tracking error exceeds {ROBUSTNESS_LIMIT_RAD:g} rad")
+    f"ends) the simulation fails, some joint's command saturates at any sample, the "
+    f"tracked motion collides with the scene (an exact distance below 0 at a sample), or "
+    f"the tracking error exceeds {ROBUSTNESS_LIMIT_RAD:g} rad")
 
 
 def _python(value):
@@ -94,6 +96,10 @@ class TrackingResult(OptimizeResult):
         Simulated and planned positions (rad) and velocities (rad/s), ``q - q_d`` (rad),
         the saturated command (N*m) and its use of the limit (fraction).
     joint_names : list of str
+    states : callable
+        ``t -> (q, qd, qdd)`` of the simulated motion at any times up to
+        ``simulated_to`` (s): its clearance is measured from it
+        (:func:`strongarm.certify.tracked.tracked_clearance`).
     """
 
     def __repr__(self) -> str:
@@ -336,6 +342,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     ys[0] = y
     tau_cmd = np.full((grid.size, dof), np.nan)
     ok, msg = True, "simulated to T"
+    dense = []  # (a, b, the piece's dense output, its coefficients): the motion at any t
     for k, (a, b) in enumerate(zip(breaks[:-1], breaks[1:], strict=True)):
         c = coeffs[k]
 
@@ -348,6 +355,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
         if not sol.success or not np.all(np.isfinite(sol.y)):
             ok, msg = False, f"integration failed at t = {a:.6g} s: {sol.message}"
             break
+        dense.append((a, b, sol.sol, c))
         inside = np.flatnonzero((grid >= a) & (grid <= b))
         ys[inside] = sol.sol(grid[inside]).T
         ys[inside[-1]] = y = sol.y[:, -1]
@@ -356,9 +364,21 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     done = np.all(np.isfinite(ys), axis=1)
     t = grid[done]
     q, qd = ys[done, :dof], ys[done, dof:]
+
+    def states(times):
+        """The simulated motion's q, qd, qdd at ``times`` within the pieces simulated."""
+        times = np.asarray(times, float)
+        k = np.clip(np.searchsorted([p[1] for p in dense], times), 0, len(dense) - 1)
+        y = np.array([dense[i][2](ti) for i, ti in zip(k, times, strict=True)])
+        qs, qds = y[:, :dof], y[:, dof:]
+        qdds = np.array([fd(qs[i], qds[i], command(dense[k[i]][3], times[i] - dense[k[i]][0],
+                                                   qs[i], qds[i])) for i in range(times.size)])
+        return qs, qds, qdds
+
     return {"ok": ok, "message": msg, "t": t, "q": q, "qd": qd,
             "q_desired": traj.evaluate(t, 0), "qd_desired": traj.evaluate(t, 1),
-            "tau": tau_cmd[done], "reached": bool(ok and t[-1] == T)}
+            "tau": tau_cmd[done], "reached": bool(ok and t[-1] == T), "states": states,
+            "simulated_to": dense[-1][1] if dense else 0.0}
 
 
 def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> TrackingResult:
@@ -388,12 +408,14 @@ def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> Trackin
         kp=np.asarray(kp), kd=np.asarray(kd), gains=gains, t=sim["t"], q=sim["q"],
         q_desired=sim["q_desired"], qd=sim["qd"], qd_desired=sim["qd_desired"], error=err,
         tau_command=sim["tau"], torque_use=use, joint_names=names,
-        robot=plan.robot.name, task=plan.task.name)
+        robot=plan.robot.name, task=plan.task.name, states=sim["states"],
+        simulated_to=float(sim["simulated_to"]))
 
 
 def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
                samples: int = ROBUSTNESS_SAMPLES, bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ,
-               rtol: float = ROBUSTNESS_TOL, atol: float = ROBUSTNESS_TOL) -> list[dict] | None:
+               rtol: float = ROBUSTNESS_TOL, atol: float = ROBUSTNESS_TOL,
+               clearance: bool = True) -> list[dict] | None:
     """How far a plan drifts when the payload is not the planned one: :func:`track` with the
     default gains, a little lighter and a little heavier.
 
@@ -419,6 +441,9 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
         Natural frequency of the default gains (Hz; :func:`default_gains`).
     rtol, atol : float
         Tolerances of the integration (DOP853).
+    clearance : bool
+        Where the plan has a scene, also certify the clearance of each tracked (simulated)
+        motion (:func:`strongarm.certify.tracked.tracked_clearance`).
 
     Returns
     -------
@@ -431,7 +456,10 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
         joint's command at its limit), ``saturated_joint`` (the joint saturated at the
         most samples, or None), ``peak_torque_use`` (fraction of the actuator's limit),
         ``samples``, ``bandwidth_hz`` (Hz), ``success`` (the simulation reached T) and
-        ``message``.
+        ``message``; in a scene (and ``clearance``), ``clearance_m`` (certified lower bound
+        over the tracked motion, m), ``clearance_sampled_min_m`` (the smallest exact
+        distance at a sample; negative: it collides), ``clearance_pair``,
+        ``clearance_time_s`` (that sample's) and ``clearance_margin_m`` (the scene's).
 
     Raises
     ------
@@ -446,6 +474,12 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
     if not (math.isfinite(e) and 0 < e <= 1):
         raise ValueError(f"mass_error must be a fraction in (0, 1], got {mass_error!r}")
     plan = plan_of(result)
+    if clearance and plan.scene is None and isinstance(getattr(result, "data", result), dict):
+        from dataclasses import replace
+
+        from ..files.results import scene_of
+
+        plan = replace(plan, scene=scene_of(getattr(result, "data", result), plan.where))
     m = plan.payload_kg
     if m == 0:
         return None
@@ -465,7 +499,8 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
                     "saturated_joint": tr.saturated_joint,
                     "peak_torque_use": tr.peak_torque_use, "samples": int(tr.t.size),
                     "bandwidth_hz": float(bandwidth_hz), "success": bool(tr.success),
-                    "message": str(tr.message)})
+                    "message": str(tr.message)}
+                   | (clearance_entry(tracked_clearance(plan, tr)) if clearance else {}))
     return out
 
 
@@ -498,6 +533,11 @@ def fragility(rob: list[dict]) -> tuple[bool, str]:
             reasons.append((2.0 + frac, f"{who} saturates on {100 * frac:.3g} % of the "
                                         f"samples{most}, {err:.3g} rad off the plan"
                                         + (f" ({off})" if off else "")))
+        elif (r.get("clearance_sampled_min_m") is not None
+              and r["clearance_sampled_min_m"] < 0):
+            reasons.append((1.5, f"{who}: the tracked motion collides ("
+                                 f"{' / '.join(r.get('clearance_pair') or ())} at t = "
+                                 f"{r.get('clearance_time_s', 0.0):.4g} s)"))
         elif err is not None and err > ROBUSTNESS_LIMIT_RAD:
             reasons.append((1.0, f"{who} puts the plan {err:.3g} rad off its path (more "
                                  f"than {ROBUSTNESS_LIMIT_RAD:g} rad)"))

@@ -79,6 +79,7 @@ def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
         state = (f"max error {r.max_tracking_error_rad:.3g} rad "
                  f"({r.max_tracking_error_joint}), saturated at "
                  f"{100 * r.saturated_fraction:.3g} % of {r.samples} samples")
+        state += _tracked_clearance_words(r)
         if not r.success:
             state = f"SIMULATION FAILED: {r.message}"
         out.append(f"{indent}{'  at ' + format(r.mass_kg, '.4g') + ' kg':<{width}} "
@@ -91,6 +92,23 @@ def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
             hint += f" (--payload-range {lo:.4g},{hi:.4g} on the command line)"
         out.append(f"{indent}{'robustness':<{width}} {hint}")
     return out
+
+
+def _tracked_clearance_words(r) -> str:
+    """``; tracked motion clear by >= X mm (pair)`` (or COLLIDES) of a tracking entry
+    measured in a scene, else ""."""
+    c, low = given(r.clearance_m), given(r.clearance_sampled_min_m)
+    if c is None and low is None:
+        return ""
+    pair = " / ".join(given(r.clearance_pair) or [])
+    if low is not None and low < 0:
+        return (f"; tracked motion COLLIDES ({pair} at t = "
+                f"{given(r.clearance_time_s) or 0.0:.4g} s)")
+    if c is None:  # no pair ever within the cutoff
+        return "; tracked motion clear of the scene"
+    if c < 0:
+        return f"; tracked motion NOT certified clear (closest sample {1000 * low:.3g} mm)"
+    return f"; tracked motion clear by >= {1000 * c:.3g} mm ({pair})"
 
 
 def payload_interval_lines(pi: PayloadInterval | None) -> list[str]:

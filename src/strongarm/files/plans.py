@@ -50,6 +50,9 @@ class Plan:
         The payload interval (kg) the plan is certified for, if any.
     where : str
         Names the plan in messages.
+    scene : Scene or None
+        The scene a fresh result was certified in (None: none; a document's is
+        :func:`strongarm.files.results.scene_of`'s).
     """
 
     trajectory: SplineTrajectory
@@ -59,6 +62,7 @@ class Plan:
     verified: bool
     payload_range: tuple[float, float] | None = None
     where: str = "result"
+    scene: object = None
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -84,7 +88,7 @@ class Plan:
         traj = SplineTrajectory(tr.start_position, tr.start_velocity, tr.end_position,
                                 tr.end_velocity, tr.knots, duration, breaks)
         return Plan(traj, self.robot, self.task, self.limits, False, self.payload_range,
-                    self.where)
+                    self.where, self.scene)
 
 
 def plan_of(result, where: str = "result") -> Plan:
@@ -129,7 +133,8 @@ def _plan_of_result(result, where: str) -> Plan:
         raise InputError(f"{where}: has no trajectory ({result.message})")
     pb = result.problem
     return Plan(result.trajectory, pb.robot_at(result.x), pb.task, pb.limits,
-                bool(result.success), getattr(pb.options, "payload_range", None), where)
+                bool(result.success), getattr(pb.options, "payload_range", None), where,
+                getattr(pb.options, "scene", None))
 
 
 def _stored(data: dict, where: str) -> dict:

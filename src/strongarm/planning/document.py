@@ -29,7 +29,9 @@ import time
 ROBUSTNESS_UNITS = ("mass_error: fraction of the feed-forward mass; mass_kg, "
                     "feed_forward_mass_kg: kg; max_tracking_error_rad: rad; "
                     "saturated_fraction: fraction of the samples; peak_torque_use: fraction "
-                    "of the actuator's limit; bandwidth_hz: Hz")
+                    "of the actuator's limit; bandwidth_hz: Hz; clearance_m (certified), "
+                    "clearance_sampled_min_m, clearance_margin_m: m, of the tracked motion; "
+                    "clearance_time_s: s")
 
 
 def input_fields(problem) -> dict:

@@ -154,6 +154,11 @@ class Tracking(Part):
     bandwidth_hz: float = 0.0
     success: bool = False
     message: str = ""
+    clearance_m: float | None | UnsetType = UNSET
+    clearance_sampled_min_m: float | None | UnsetType = UNSET
+    clearance_pair: list[str] | UnsetType = UNSET
+    clearance_time_s: float | None | UnsetType = UNSET
+    clearance_margin_m: float | None | UnsetType = UNSET
 
 
 class IntervalEnd(Part):
