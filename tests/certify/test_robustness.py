@@ -183,8 +183,10 @@ def _ur5_run(path, *extra) -> tuple[dict, str]:
 
 @pytest.fixture(scope="module")
 def ur5_default(tmp_path_factory):
-    """The UR5 example as asked (8 kg, default settings: the path-timed plan)."""
-    return _ur5_run(tmp_path_factory.mktemp("ur5") / "ur5.json")
+    """The UR5 example as asked (8 kg, default settings: the path-timed plan; 30 s rather
+    than 10 for it on a loaded machine, where 3 paths whose fits cannot be held at rest
+    took the 10 s once: the first certified plan is returned either way)."""
+    return _ur5_run(tmp_path_factory.mktemp("ur5") / "ur5.json", "--time-limit", "30")
 
 
 @pytest.mark.slow
