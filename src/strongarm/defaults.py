@@ -18,6 +18,9 @@ SCENE_STARTS = 2  # two ways round, one per core of a 2-core machine
 # starts from further paths as well; False, none (it runs anyway when no path certified)
 SCENE_TIME_LIMIT = 10.0
 IMPROVE = "auto"
+# fraction of every torque limit kept free for feedback (strongarm solve --reserve, spec
+# [solve] reserve in %, Request(reserve=)): the plan is certified within the rest
+RESERVE = 0.0
 SEED = 0
 JOBS = None  # worker processes: None, the cores this process may use
 INIT = "seeded"  # see strongarm.planning.seeds; "random" is the paper's protocol (§3.2.3)

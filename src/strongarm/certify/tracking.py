@@ -16,7 +16,11 @@ tracking error (rad) and the peak torque use (fraction of the limit) over [0, T]
 :func:`robustness` is the short form that ``strongarm solve`` and ``strongarm payload``
 run after every verified plan: the default controller at -5 % and +5 % of the planned
 mass (at the two ends of a payload interval), reporting each case's largest tracking
-error and saturated fraction.
+error and saturated fraction; :func:`fragility` judges them (:data:`FRAGILE_CRITERION`).
+
+The controller saturates at the actuators' own torque limits
+(:meth:`~strongarm.model.limits.Limits.actuator`): a plan made with a torque reserve
+(:meth:`~strongarm.model.limits.Limits.reserved`) leaves that reserve to the feedback.
 
 Default gains come from the arm's inertia at the start posture: joint ``j`` gets
 ``Kp = A_jj(q0) w^2`` and ``Kd = 2 A_jj(q0) w`` (critically damped, ``w = 2 pi f``,
@@ -36,6 +40,7 @@ from ..files.schema import TrackingDocument, to_builtins
 from ..model.limits import Limits
 from ..model.robots.base import RobotModel
 from ..model.robots.payload import with_payload_mass
+from .tracked import clearance_entry, tracked_clearance
 
 DEFAULT_BANDWIDTH_HZ = 5.0  # Hz: a position loop an industrial arm's servo drives manage
 DAMPING = 1.0  # critical
@@ -45,6 +50,11 @@ ROBUSTNESS_MASS_ERROR = 0.05  # +-5 % of the planned payload mass
 ROBUSTNESS_LIMIT_RAD = 0.01  # a larger error at +5 %: the plan rides its torque limits
 ROBUSTNESS_SAMPLES = 201  # the errors and saturation measured there (and at the knots)
 ROBUSTNESS_TOL = 1e-6  # DOP853 rtol = atol: within 2e-5 rad of 1e-10 (measured), 3-4x faster
+FRAGILE_CRITERION = (
+    "fragile: at some mass of the tracking check (-5 % and +5 %, or a payload interval's "
+    f"ends) the simulation fails, some joint's command saturates at any sample, the "
+    f"tracked motion collides with the scene (an exact distance below 0 at a sample), or "
+    f"the tracking error exceeds {ROBUSTNESS_LIMIT_RAD:g} rad")
 
 
 def _python(value):
@@ -70,6 +80,8 @@ class TrackingResult(OptimizeResult):
     peak_torque_joint : str
     saturated_fraction : float
         Fraction of the samples at which some joint's command was saturated.
+    saturated_joint : str or None
+        The joint saturated at the most samples (None: none was).
     final_state_error : float
         ``max |q - q_d|, |qd - qd_d|`` at T (rad, rad/s).
     mass_planned_kg, mass_true_kg, mass_error : float
@@ -84,6 +96,10 @@ class TrackingResult(OptimizeResult):
         Simulated and planned positions (rad) and velocities (rad/s), ``q - q_d`` (rad),
         the saturated command (N*m) and its use of the limit (fraction).
     joint_names : list of str
+    states : callable
+        ``t -> (q, qd, qdd)`` of the simulated motion at any times up to
+        ``simulated_to`` (s): its clearance is measured from it
+        (:func:`strongarm.certify.tracked.tracked_clearance`).
     """
 
     def __repr__(self) -> str:
@@ -305,7 +321,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     T = traj.duration
     fd = true_robot.forward_dynamics_reference()
     rnea = _inverse_dynamics(plan.robot)
-    sat = _saturation(plan.limits)
+    sat = _saturation(plan.limits.actuator())  # the reserve is the feedback's
 
     def desired(c, tau):
         # c: (4, 3 dof), the powers of tau to q, qd, qdd at once (one small product: the
@@ -326,6 +342,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     ys[0] = y
     tau_cmd = np.full((grid.size, dof), np.nan)
     ok, msg = True, "simulated to T"
+    dense = []  # (a, b, the piece's dense output, its coefficients): the motion at any t
     for k, (a, b) in enumerate(zip(breaks[:-1], breaks[1:], strict=True)):
         c = coeffs[k]
 
@@ -338,6 +355,7 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
         if not sol.success or not np.all(np.isfinite(sol.y)):
             ok, msg = False, f"integration failed at t = {a:.6g} s: {sol.message}"
             break
+        dense.append((a, b, sol.sol, c))
         inside = np.flatnonzero((grid >= a) & (grid <= b))
         ys[inside] = sol.sol(grid[inside]).T
         ys[inside[-1]] = y = sol.y[:, -1]
@@ -346,18 +364,32 @@ def _simulate(plan: Plan, true_robot: RobotModel, kp, kd, samples, rtol, atol) -
     done = np.all(np.isfinite(ys), axis=1)
     t = grid[done]
     q, qd = ys[done, :dof], ys[done, dof:]
+
+    def states(times):
+        """The simulated motion's q, qd, qdd at ``times`` within the pieces simulated."""
+        times = np.asarray(times, float)
+        k = np.clip(np.searchsorted([p[1] for p in dense], times), 0, len(dense) - 1)
+        y = np.array([dense[i][2](ti) for i, ti in zip(k, times, strict=True)])
+        qs, qds = y[:, :dof], y[:, dof:]
+        qdds = np.array([fd(qs[i], qds[i], command(dense[k[i]][3], times[i] - dense[k[i]][0],
+                                                   qs[i], qds[i])) for i in range(times.size)])
+        return qs, qds, qdds
+
     return {"ok": ok, "message": msg, "t": t, "q": q, "qd": qd,
             "q_desired": traj.evaluate(t, 0), "qd_desired": traj.evaluate(t, 1),
-            "tau": tau_cmd[done], "reached": bool(ok and t[-1] == T)}
+            "tau": tau_cmd[done], "reached": bool(ok and t[-1] == T), "states": states,
+            "simulated_to": dense[-1][1] if dense else 0.0}
 
 
 def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> TrackingResult:
     names = list(plan.joint_names)
     err = sim["q"] - sim["q_desired"]
-    use = _use(sim["tau"], plan.limits)
+    use = _use(sim["tau"], plan.limits.actuator())
     i, j = np.unravel_index(np.argmax(np.abs(err)), err.shape)
     pi, pj = np.unravel_index(np.argmax(use), use.shape)
-    sat = np.any(use >= 1.0 - 1e-12, axis=1)
+    at_limit = use >= 1.0 - 1e-12
+    sat = np.any(at_limit, axis=1)
+    counts = at_limit.sum(axis=0)
     final = (float(np.max(np.abs(np.concatenate([err[-1], sim["qd"][-1]
                                                  - sim["qd_desired"][-1]]))))
              if sim["reached"] else float("inf"))
@@ -371,16 +403,19 @@ def _outcome(plan: Plan, sim: dict, kp, kd, gains, m_plan, m_true, e) -> Trackin
         max_tracking_error_time=float(sim["t"][i]),
         peak_torque_use=float(use[pi, pj]), peak_torque_joint=names[pj],
         saturated_fraction=float(np.mean(sat)), final_state_error=final,
+        saturated_joint=names[int(np.argmax(counts))] if counts.max() > 0 else None,
         mass_planned_kg=float(m_plan), mass_true_kg=float(m_true), mass_error=float(e),
         kp=np.asarray(kp), kd=np.asarray(kd), gains=gains, t=sim["t"], q=sim["q"],
         q_desired=sim["q_desired"], qd=sim["qd"], qd_desired=sim["qd_desired"], error=err,
         tau_command=sim["tau"], torque_use=use, joint_names=names,
-        robot=plan.robot.name, task=plan.task.name)
+        robot=plan.robot.name, task=plan.task.name, states=sim["states"],
+        simulated_to=float(sim["simulated_to"]))
 
 
 def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
                samples: int = ROBUSTNESS_SAMPLES, bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ,
-               rtol: float = ROBUSTNESS_TOL, atol: float = ROBUSTNESS_TOL) -> list[dict] | None:
+               rtol: float = ROBUSTNESS_TOL, atol: float = ROBUSTNESS_TOL,
+               clearance: bool = True) -> list[dict] | None:
     """How far a plan drifts when the payload is not the planned one: :func:`track` with the
     default gains, a little lighter and a little heavier.
 
@@ -406,6 +441,9 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
         Natural frequency of the default gains (Hz; :func:`default_gains`).
     rtol, atol : float
         Tolerances of the integration (DOP853).
+    clearance : bool
+        Where the plan has a scene, also certify the clearance of each tracked (simulated)
+        motion (:func:`strongarm.certify.tracked.tracked_clearance`).
 
     Returns
     -------
@@ -415,9 +453,13 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
         mass), ``mass_kg`` (simulated), ``feed_forward_mass_kg``, ``end`` (``"lower"``
         or ``"upper"`` for an interval's ends, else None), ``max_tracking_error_rad``,
         ``max_tracking_error_joint``, ``saturated_fraction`` (of the samples, some
-        joint's command at its limit), ``peak_torque_use`` (fraction of the limit),
+        joint's command at its limit), ``saturated_joint`` (the joint saturated at the
+        most samples, or None), ``peak_torque_use`` (fraction of the actuator's limit),
         ``samples``, ``bandwidth_hz`` (Hz), ``success`` (the simulation reached T) and
-        ``message``.
+        ``message``; in a scene (and ``clearance``), ``clearance_m`` (certified lower bound
+        over the tracked motion, m), ``clearance_sampled_min_m`` (the smallest exact
+        distance at a sample; negative: it collides), ``clearance_pair``,
+        ``clearance_time_s`` (that sample's) and ``clearance_margin_m`` (the scene's).
 
     Raises
     ------
@@ -432,6 +474,12 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
     if not (math.isfinite(e) and 0 < e <= 1):
         raise ValueError(f"mass_error must be a fraction in (0, 1], got {mass_error!r}")
     plan = plan_of(result)
+    if clearance and plan.scene is None and isinstance(getattr(result, "data", result), dict):
+        from dataclasses import replace
+
+        from ..files.results import scene_of
+
+        plan = replace(plan, scene=scene_of(getattr(result, "data", result), plan.where))
     m = plan.payload_kg
     if m == 0:
         return None
@@ -448,7 +496,51 @@ def robustness(result, mass_error: float = ROBUSTNESS_MASS_ERROR,
                     "max_tracking_error_rad": tr.max_tracking_error,
                     "max_tracking_error_joint": tr.max_tracking_error_joint,
                     "saturated_fraction": tr.saturated_fraction,
+                    "saturated_joint": tr.saturated_joint,
                     "peak_torque_use": tr.peak_torque_use, "samples": int(tr.t.size),
                     "bandwidth_hz": float(bandwidth_hz), "success": bool(tr.success),
-                    "message": str(tr.message)})
+                    "message": str(tr.message)}
+                   | (clearance_entry(tracked_clearance(plan, tr)) if clearance else {}))
     return out
+
+
+def fragility(rob: list[dict]) -> tuple[bool, str]:
+    """Whether the tracking check's entries (:func:`robustness`) say the plan is fragile
+    (:data:`FRAGILE_CRITERION`), and why in words (the worst case; "" when not).
+
+    Parameters
+    ----------
+    rob : list of dict
+        :func:`robustness`'s entries (or the document's).
+
+    Returns
+    -------
+    fragile : bool
+    reason : str
+    """
+    reasons = []
+    for r in rob:
+        pct = f"{100 * r['mass_error']:+.3g} %"
+        who = (f"the interval's {r['end']} end ({r['mass_kg']:.4g} kg, {pct})" if r.get("end")
+               else f"{pct} mass")
+        err, frac = r.get("max_tracking_error_rad"), r.get("saturated_fraction") or 0.0
+        if not r.get("success"):
+            reasons.append((3.0, f"{who}: the tracking simulation fails"))
+        elif frac > 0:
+            joint = r.get("saturated_joint")
+            most = f" ({joint} most)" if joint else ""
+            off = r.get("max_tracking_error_joint")
+            reasons.append((2.0 + frac, f"{who} saturates on {100 * frac:.3g} % of the "
+                                        f"samples{most}, {err:.3g} rad off the plan"
+                                        + (f" ({off})" if off else "")))
+        elif (r.get("clearance_sampled_min_m") is not None
+              and r["clearance_sampled_min_m"] < 0):
+            reasons.append((1.5, f"{who}: the tracked motion collides ("
+                                 f"{' / '.join(r.get('clearance_pair') or ())} at t = "
+                                 f"{r.get('clearance_time_s', 0.0):.4g} s)"))
+        elif err is not None and err > ROBUSTNESS_LIMIT_RAD:
+            reasons.append((1.0, f"{who} puts the plan {err:.3g} rad off its path (more "
+                                 f"than {ROBUSTNESS_LIMIT_RAD:g} rad)"))
+    if not reasons:
+        return False, ""
+    return True, max(reasons, key=lambda x: x[0])[1]

@@ -38,6 +38,25 @@ def as_written(data, schema=None):
     return typed(json_values(data), "result", schema or schema_of(data))
 
 
+def fragile_words(data) -> str:
+    """`` (fragile: why; see --reserve)`` where the tracking check found the plan fragile
+    (the document's ``fragile``), else "": said on the summary's first line."""
+    doc = as_written(data)
+    if not given(doc.fragile):
+        return ""
+    return f" (fragile: {given(doc.fragile_reason) or 'see the tracking check'}; see --reserve)"
+
+
+def reserve_words(limits: dict | None) -> str:
+    """``; 5 % torque reserve kept: ...`` for limits (a document's) that keep one."""
+    r = (limits or {}).get("torque_reserve")
+    if not r:
+        return ""
+    return (f"; {100 * r:g} % torque reserve kept (--reserve): planned and certified within "
+            f"{100 * (1 - r):g} % of these torque limits, the tracking check saturating at "
+            f"the full ones")
+
+
 def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
     """The summary's lines of the tracking check at the mass errors (none when skipped
     for want of a payload or of a plan): of a plan or of a question's answer (whose plan's
@@ -60,6 +79,7 @@ def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
         state = (f"max error {r.max_tracking_error_rad:.3g} rad "
                  f"({r.max_tracking_error_joint}), saturated at "
                  f"{100 * r.saturated_fraction:.3g} % of {r.samples} samples")
+        state += _tracked_clearance_words(r)
         if not r.success:
             state = f"SIMULATION FAILED: {r.message}"
         out.append(f"{indent}{'  at ' + format(r.mass_kg, '.4g') + ' kg':<{width}} "
@@ -72,6 +92,23 @@ def robustness_lines(data, indent: str = "  ", width: int = 20) -> list[str]:
             hint += f" (--payload-range {lo:.4g},{hi:.4g} on the command line)"
         out.append(f"{indent}{'robustness':<{width}} {hint}")
     return out
+
+
+def _tracked_clearance_words(r) -> str:
+    """``; tracked motion clear by >= X mm (pair)`` (or COLLIDES) of a tracking entry
+    measured in a scene, else ""."""
+    c, low = given(r.clearance_m), given(r.clearance_sampled_min_m)
+    if c is None and low is None:
+        return ""
+    pair = " / ".join(given(r.clearance_pair) or [])
+    if low is not None and low < 0:
+        return (f"; tracked motion COLLIDES ({pair} at t = "
+                f"{given(r.clearance_time_s) or 0.0:.4g} s)")
+    if c is None:  # no pair ever within the cutoff
+        return "; tracked motion clear of the scene"
+    if c < 0:
+        return f"; tracked motion NOT certified clear (closest sample {1000 * low:.3g} mm)"
+    return f"; tracked motion clear by >= {1000 * c:.3g} mm ({pair})"
 
 
 def payload_interval_lines(pi: PayloadInterval | None) -> list[str]:
@@ -146,7 +183,7 @@ def summary(res, data) -> str:
     str
     """
     doc = as_written(data, TrajectoryDocument)
-    lines = [f"{'SUCCESS' if res.success else 'FAILED'}: {res.message}"]
+    lines = [f"{'SUCCESS' if res.success else 'FAILED'}{fragile_words(doc)}: {res.message}"]
     if given(doc.why):
         lines.append(f"  why                  {doc.why}")
     if doc.duration is not None:
@@ -160,17 +197,18 @@ def summary(res, data) -> str:
     for k, note in enumerate(given(doc.input_notes) or ()):
         lines.append(f"  {'input' if k == 0 else '':<20} {note}")
     src = (doc.limits or {}).get("sources") or {}
-    if src:
+    if src or reserve_words(doc.limits):
         kinds: dict[str, list[str]] = {}  # one source, the kinds it gave
         for k, v in src.items():
             if k != "absent":
                 kinds.setdefault(str(v), []).append(k)
-        known = ", ".join(f"{_and(ks)} from {v}" for v, ks in kinds.items())
+        known = ", ".join(f"{_and(ks)} from {v}" for v, ks in kinds.items()) or \
+            (doc.limits or {}).get("description", "")
         if any("profile" in v for v in kinds):
             known += " ([limits] profile = \"none\" or --limit-profile none: without it)"
         lines.append(f"  limits               {known}"
                      + (f"; not given by the URDF: {', '.join(src['absent'])}"
-                        if src.get("absent") else ""))
+                        if src.get("absent") else "") + reserve_words(doc.limits))
     lines += _anytime_lines(given(doc.anytime), given(doc.plan_kind))
     st = doc.starts
     lines.append(f"  starts               {st.tried} tried, {st.converged} converged, "
