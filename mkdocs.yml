@@ -84,4 +84,5 @@ nav:
       - Tool poses: benchmarks/poses.md
       - Requests: benchmarks/requests.md
       - The restructure: benchmarks/restructure.md
+      - Cycle time on a real arm: benchmarks/cycle_time.md
   - Design and decisions: design.md
