@@ -19,6 +19,14 @@ Environment:
 
 Any failure to compile or load falls back to the VM with a warning: compilation only
 ever changes speed. The cache keeps the ``MAX_LIBRARIES`` most recently used libraries.
+
+Writing the C source only to hash it costs more than building the functions (0.8 s of
+a 7-joint arm's 1.2 s). :func:`compile_keyed` skips both for functions the caller names
+by an exact ``key`` (a hash of what determines them, e.g. the serialized point function
+they are derived from): the functions of a key are kept in this process
+(``MEMO_SIZE`` keys), and a small ``.key`` file beside the library says which library a
+key's source compiled to, so another process finds it without the source. A library
+found by key is checked (names, shapes, and the caller's numeric check) before use.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import shlex
 import shutil
 import signal
@@ -33,6 +42,8 @@ import subprocess
 import tempfile
 import threading
 import warnings
+from collections import OrderedDict
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -44,6 +55,9 @@ _FLAGS = ("-shared", "-fPIC")
 # compile; above this many lines of C (a 6-joint arm's Hessian, say) -O0 is used.
 _O1_MAX_LINES = 20_000
 MAX_LIBRARIES = 300  # the cache keeps the most recently used (about 0.1-1 MB each)
+MEMO_SIZE = 8  # keys whose functions this process keeps (a VM key can hold 100 MB)
+_MEMO: OrderedDict[tuple, tuple[dict[str, ca.Function], bool]] = OrderedDict()
+_MEMO_LOCK = threading.Lock()
 
 
 def cache_dir() -> Path:
@@ -71,13 +85,14 @@ def compiler() -> list[str] | None:
     return [found] if found else None
 
 
-def compile_functions(functions: list[ca.Function], label: str = "kernel"
-                      ) -> tuple[dict[str, ca.Function], bool]:
+def compile_functions(functions: list[ca.Function], label: str = "kernel",
+                      key: str | None = None) -> tuple[dict[str, ca.Function], bool]:
     """Compiled versions of ``functions`` (by name), and whether they were compiled.
 
     Falls back to the functions themselves, expanded to SX, when there is no compiler
     or compiling fails (with a warning). A cached library that fails to load is
-    rebuilt once.
+    rebuilt once. ``key``: an exact name of ``functions`` (see :func:`compile_keyed`),
+    recorded beside their library.
     """
     names = [f.name() for f in functions]
     if len(set(names)) != len(names):
@@ -85,6 +100,8 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
     cc = compiler()
     if cc is not None:
         source = _source(functions, label)
+        if key is not None:
+            _record(key, label, cc, _library_path(source, label, cc), names)
         if math.isfinite(_deadline.remaining()) and not _library_path(source, label,
                                                                       cc).exists():
             # a request with a time limit does not wait for the compiler (a 7-joint arm's
@@ -106,6 +123,103 @@ def compile_functions(functions: list[ca.Function], label: str = "kernel"
             warnings.warn(f"strongarm: compiling {label} failed, using CasADi's VM "
                           f"(slower, same results): {first}", RuntimeWarning, stacklevel=2)
     return vm_functions(functions), False
+
+
+def compile_keyed(key: str | None, build: Callable[[], list[ca.Function]], label: str,
+                  compile: bool = True,
+                  check: Callable[[dict[str, ca.Function]], bool] | None = None
+                  ) -> tuple[dict[str, ca.Function], bool]:
+    """:func:`compile_functions` of ``build()`` (or, ``compile`` False, the VM's), reused
+    by ``key``.
+
+    ``key`` must name the functions exactly: equal keys, equal functions (None: no
+    reuse, today's build). The functions of a key are kept in this process; a library
+    compiled for it earlier (another process) is loaded without ``build`` when it has
+    the recorded names, and ``check`` (shapes, values at a point) accepts it; otherwise
+    (with a warning if the check refused it) the functions are built again.
+    """
+    cc = compiler() if compile else None
+    memo = (key, label, tuple(cc) if cc else None, str(cache_dir()))
+    if key is not None:
+        with _MEMO_LOCK:
+            if memo in _MEMO:
+                _MEMO.move_to_end(memo)
+                fns, ok = _MEMO[memo]
+                return dict(fns), ok
+        found = _by_key(key, label, cc, check) if cc is not None else None
+        if found is not None:
+            _remember(memo, found, True)
+            return dict(found), True
+    if cc is None:
+        fns, ok = vm_functions(build()), False
+    else:
+        fns, ok = compile_functions(build(), label, key)
+    if key is not None and ok == (cc is not None):  # not a fallback that may pass
+        _remember(memo, fns, ok)
+    return fns, ok
+
+
+def _remember(memo: tuple, fns: dict[str, ca.Function], ok: bool) -> None:
+    with _MEMO_LOCK:
+        _MEMO[memo] = (dict(fns), ok)
+        _MEMO.move_to_end(memo)
+        while len(_MEMO) > MEMO_SIZE:
+            _MEMO.popitem(last=False)
+
+
+def _key_path(key: str, label: str, cc: list[str]) -> Path:
+    """The file that names the library of ``key`` (for this compiler and CasADi)."""
+    digest = hashlib.sha256("\0".join([key, label, *cc, ca.__version__]).encode())
+    return cache_dir() / f"{label}_{digest.hexdigest()[:24]}.key"
+
+
+def _record(key: str, label: str, cc: list[str], library: Path, names: list[str]) -> None:
+    """Write which library (file name) and functions ``key`` compiles to; atomically, as
+    the libraries are. Failing to write only costs a later process the source."""
+    path = _key_path(key, label, cc)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False,
+                                         suffix=".tmp") as f:
+            f.write("\n".join([library.name, *names]) + "\n")
+        os.replace(f.name, path)
+    except OSError:
+        pass
+
+
+def _by_key(key: str, label: str, cc: list[str],
+            check: Callable[[dict[str, ca.Function]], bool] | None
+            ) -> dict[str, ca.Function] | None:
+    """The functions of the library recorded for ``key``, or None (no record, no
+    library, a damaged record or library, or ``check`` refused them)."""
+    record = _key_path(key, label, cc)
+    try:
+        lines = record.read_text().split()
+    except (OSError, UnicodeDecodeError):
+        return None
+    if len(lines) < 2 or not re.fullmatch(rf"{re.escape(label)}_[0-9a-f]{{24}}\.so",
+                                          lines[0]):
+        return None
+    library = record.parent / lines[0]
+    if not library.exists():  # pruned, or still being built
+        return None
+    try:
+        fns = {n: ca.external(n, str(library)) for n in lines[1:]}
+        good = check is None or check(fns)
+    except (RuntimeError, ValueError, IndexError):
+        good = False
+    if not good:
+        warnings.warn(f"strongarm: {library.name}, recorded for these functions, does not "
+                      "load or does not match them; building them again", RuntimeWarning,
+                      stacklevel=3)
+        record.unlink(missing_ok=True)
+        return None
+    for used in (library, record):
+        try:
+            os.utime(used)  # last use, for pruning
+        except OSError:
+            pass  # a read-only cache still serves
+    return fns
 
 
 def vm_functions(functions: list[ca.Function]) -> dict[str, ca.Function]:
@@ -249,3 +363,12 @@ def _prune(folder: Path, keep: Path) -> None:
     for _, p in libs[MAX_LIBRARIES:]:
         if p != keep:
             p.unlink(missing_ok=True)
+    records = []  # the key records (a few hundred bytes each) likewise
+    for p in folder.glob("*.key"):
+        try:
+            records.append((p.stat().st_mtime, p))
+        except OSError:
+            pass
+    records.sort(reverse=True)
+    for _, p in records[2 * MAX_LIBRARIES:]:
+        p.unlink(missing_ok=True)

@@ -30,11 +30,15 @@ the SQP falls back to CasADi's functions of the whole NLP for the energy objecti
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 
+from . import compiled
 from ._casadi import Buffered
-from .compiled import compile_functions, vm_functions
+from .compiled import compile_keyed
 
 
 def _mapped(name: str, fn: ca.Function, count: int) -> ca.Function:
@@ -65,6 +69,51 @@ def _derivatives(pb, c, xs, rs, w):
     return jac, ca.hessian(ca.dot(wp, plain), xs)[0]
 
 
+def _code_digest() -> bytes:
+    """A hash of the code that turns the point function into the compiled functions
+    (this module and :mod:`strongarm.nlp.compiled`): an edit gives other keys."""
+    global _CODE
+    if _CODE is None:
+        h = hashlib.sha256()
+        for path in (Path(__file__), Path(compiled.__file__)):
+            h.update(path.read_bytes())
+        _CODE = h.digest()
+    return _CODE
+
+
+_CODE: bytes | None = None
+
+
+def point_key(pb, n_points: int, chunks: tuple[int, ...], hess_chunk: int) -> str | None:
+    """An exact key of the compiled point functions of problem ``pb``: equal keys, equal
+    functions (None when it cannot be had: no reuse).
+
+    The functions are derived (:func:`_derivatives`, ``PointwiseNLP._point_functions``)
+    from the problem's SX point function ``c(x, rows, torque_scale, shrink)`` only, plus,
+    with clearance rows, its positions ``q(x, rows)`` and their rows ``d(q)``; CasADi's
+    serialization of an SX function is its instructions and its constants bit for bit,
+    so it holds everything the robot, payload, limits, splines and options put in them,
+    and nothing of the task (its boundary values are inputs). The key hashes those
+    serializations, the point counts, CasADi's version and this code.
+    """
+    try:
+        h = hashlib.sha256(_code_digest())
+        parts = [ca.__version__, repr((n_points, tuple(chunks), hess_chunk, pb.n_x,
+                                       pb.n_params_per_slot, pb.n_plain_rows,
+                                       pb.n_symbolic_rows)), pb._c_point.serialize()]
+        if pb.n_plain_rows != pb.n_symbolic_rows:  # _derivatives' rows in q
+            qs = ca.SX.sym("q", pb._q_point.size1_out(0))
+            d = ca.vertcat(*[e.q_function(qs) for e in pb.extra_constraints])
+            parts += [pb._q_point.serialize(), ca.Function("d", [qs], [d]).serialize()]
+        for part in parts:
+            data = part.encode("utf-8", "surrogateescape")
+            h.update(len(data).to_bytes(8, "little"))
+            h.update(data)
+    except (OSError, RuntimeError, AttributeError, TypeError):
+        return None
+    return h.hexdigest()
+
+
 class PointwiseNLP:
     """Point-by-point evaluation of a :class:`~strongarm.nlp.problem.TrajectoryProblem`.
 
@@ -86,33 +135,22 @@ class PointwiseNLP:
     CHUNKS = (32, 512)  # points per compiled call in values_at: few, many
     HESS_CHUNK = 16  # points per call of the summed point-Hessian function
 
-    def __init__(self, problem, compile: bool = True):
+    def __init__(self, problem, compile: bool = True, reuse: bool = True):
         pb = self.problem = problem
-        xs, rs, ks, sh, x, p, rest = pb._point_symbols
+        x, p, rest = pb._point_symbols[4:]
         self.n, self.m = pb.n_x, pb.lbg.size
         self.n_pc = len(pb.point_kinds)
-        n_pc = self.n_sym = pb.n_symbolic_rows  # rows of the compiled point functions
+        self.n_sym = pb.n_symbolic_rows  # rows of the compiled point functions
         self.external = list(pb.external_constraints)
         self.n_ext = self.n_pc - self.n_sym
         self.n_base, self.n_slots = pb.sample_s.size, pb.options.refine_slots
         self.slot_size = pb.n_params_per_slot
-        c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
-        pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
-        w = ca.SX.sym("w", n_pc)
-        jac, hess_w = _derivatives(pb, c, xs, rs, w)
-        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(jac)])
-        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w], [ca.densify(hess_w)])
-        # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
-        hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
-        hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)
-        hw = ca.MX.sym("w", n_pc, self.HESS_CHUNK)
-        hsum = pt_h.map("pt_h_sum", "serial", self.HESS_CHUNK, [0, 2, 3], [0])
-        hess = ca.Function("hess_chunk", [hx, hr, hks, hsh, hw], [hsum(hx, hr, hks, hsh, hw)])
         n_points = self.n_base + self.n_slots  # the NLP's points: fixed ones, then slots
-        functions = [_mapped("vj_points", pt_vj, n_points), _mapped("v_points", pt_v, n_points),
-                     *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
-        fns, self.compiled = compile_functions(functions, "strongarm_points") if compile \
-            else (vm_functions(functions), False)
+        self.key = point_key(pb, n_points, self.CHUNKS, self.HESS_CHUNK) if reuse else None
+        fns, self.compiled = compile_keyed(
+            self.key, lambda: self._point_functions(n_points), "strongarm_points", compile,
+            lambda found: self._matches(found, n_points))
+        self.functions = fns  # by name; shared with the problems of the same key
         self._fn = {name: Buffered(fn) for name, fn in fns.items()}
         self.n_rest = rest.shape[0]
         self.rest_from = (self.n_base + self.n_slots) * self.n_pc
@@ -130,13 +168,62 @@ class PointwiseNLP:
         self._rows = np.zeros((self.slot_size, n_points), order="F")
         self._rows[:, :self.n_base] = pb._base_rows
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
-        self._hess_w = np.zeros((n_pc, self.HESS_CHUNK), order="F")
+        self._hess_w = np.zeros((self.n_sym, self.HESS_CHUNK), order="F")
         # index of x that is the (linear) objective: T, or the effort's limit scale
         obj = pb.objective_part
         self.objective_index = obj.index(pb) if obj.linear else None
         self.objective_sign = obj.sign
         self._centre = pb._slot_centre
         self._affine_base = self._affine(pb._base_rows) if self.n_ext else None
+
+    def _point_functions(self, n_points: int) -> list[ca.Function]:
+        """The point functions of the problem, mapped: what is compiled (see the module)."""
+        pb = self.problem
+        xs, rs, ks, sh = pb._point_symbols[:4]
+        c = ca.densify(pb._c_point(xs, rs, ks, sh))  # Buffered reads dense outputs
+        pt_v = ca.Function("pt_v", [xs, rs, ks, sh], [c])
+        w = ca.SX.sym("w", self.n_sym)
+        jac, hess_w = _derivatives(pb, c, xs, rs, w)
+        pt_vj = ca.Function("pt_vj", [xs, rs, ks, sh], [c, ca.densify(jac)])
+        pt_h = ca.Function("pt_h", [xs, rs, ks, sh, w], [ca.densify(hess_w)])
+        # the Hessians of HESS_CHUNK points, summed (x and the scales shared)
+        hx, hks, hsh = ca.MX.sym("x", self.n), ca.MX.sym("torque_scale"), ca.MX.sym("shrink")
+        hr = ca.MX.sym("rows", self.slot_size, self.HESS_CHUNK)
+        hw = ca.MX.sym("w", self.n_sym, self.HESS_CHUNK)
+        hsum = pt_h.map("pt_h_sum", "serial", self.HESS_CHUNK, [0, 2, 3], [0])
+        hess = ca.Function("hess_chunk", [hx, hr, hks, hsh, hw], [hsum(hx, hr, hks, hsh, hw)])
+        return [_mapped("vj_points", pt_vj, n_points), _mapped("v_points", pt_v, n_points),
+                *(_mapped(f"v_chunk{k}", pt_v, k) for k in self.CHUNKS), hess]
+
+    def _matches(self, fns: dict[str, ca.Function], n_points: int) -> bool:
+        """Whether functions found by key (a library on disk) are this problem's: their
+        names and shapes, and the values of the smaller chunk at random points against
+        CasADi's VM. Only a second guard: the key is exact."""
+        n, m, s, k = self.n, self.n_sym, self.slot_size, self.CHUNKS[0]
+        scalar = [(1, 1), (1, 1)]
+        shapes = {"vj_points": ([(n, 1), (s, n_points), *scalar], [(m, n_points),
+                                                                   (m, n * n_points)]),
+                  "v_points": ([(n, 1), (s, n_points), *scalar], [(m, n_points)]),
+                  "hess_chunk": ([(n, 1), (s, self.HESS_CHUNK), *scalar,
+                                  (m, self.HESS_CHUNK)], [(n, n)])}
+        shapes.update({f"v_chunk{c}": ([(n, 1), (s, c), *scalar], [(m, c)])
+                       for c in self.CHUNKS})
+        if set(fns) != set(shapes):
+            return False
+        for name, (ins, outs) in shapes.items():
+            f = fns[name]
+            if ([f.sparsity_in(i).shape for i in range(f.n_in())] != ins
+                    or [f.sparsity_out(i).shape for i in range(f.n_out())] != outs):
+                return False
+        pb, rng = self.problem, np.random.default_rng()
+        x = rng.uniform(-1.0, 1.0, n)
+        x[pb.t_index:] = rng.uniform(0.5, 2.0, n - pb.t_index)  # T and the scales > 0
+        rows = pb._point_rows(rng.uniform(0.0, 1.0, k)).T
+        ks, sh = rng.uniform(0.8, 1.5), rng.uniform(0.9, 1.0)
+        mine = np.asarray(fns[f"v_chunk{k}"](x, rows, ks, sh))
+        ref = np.asarray(pb._c_point.map(k)(x, rows, ks, sh))
+        return bool(np.allclose(mine, ref, rtol=1e-9, atol=1e-9 * (1.0 + np.abs(ref).max()),
+                                equal_nan=True))
 
     # ------------------------------------------------------------------ external rows
     def _affine(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
