@@ -26,7 +26,7 @@ by an exact ``key`` (a hash of what determines them, e.g. the serialized point f
 they are derived from): the functions of a key are kept in this process
 (``MEMO_SIZE`` keys), and a small ``.key`` file beside the library says which library a
 key's source compiled to, so another process finds it without the source. A library
-found by key is checked (names, shapes, and the caller's numeric check) before use.
+found by key, or kept, is checked (names, shapes, the caller's numeric check) before use.
 """
 
 from __future__ import annotations
@@ -135,17 +135,24 @@ def compile_keyed(key: str | None, build: Callable[[], list[ca.Function]], label
     ``key`` must name the functions exactly: equal keys, equal functions (None: no
     reuse, today's build). The functions of a key are kept in this process; a library
     compiled for it earlier (another process) is loaded without ``build`` when it has
-    the recorded names, and ``check`` (shapes, values at a point) accepts it; otherwise
-    (with a warning if the check refused it) the functions are built again.
+    the recorded names. Either is used only if ``check`` (shapes, values at a point)
+    accepts it; otherwise (with a warning) the functions are built again.
     """
     cc = compiler() if compile else None
     memo = (key, label, tuple(cc) if cc else None, str(cache_dir()))
     if key is not None:
         with _MEMO_LOCK:
-            if memo in _MEMO:
+            kept = _MEMO.get(memo)
+            if kept is not None:
                 _MEMO.move_to_end(memo)
-                fns, ok = _MEMO[memo]
-                return dict(fns), ok
+        if kept is not None:
+            if check is None or check(kept[0]):  # a few ms: a second guard
+                return dict(kept[0]), kept[1]
+            warnings.warn(f"strongarm: the {label} functions kept for this key do not "
+                          "match this problem; building them again", RuntimeWarning,
+                          stacklevel=2)
+            with _MEMO_LOCK:
+                _MEMO.pop(memo, None)
         found = _by_key(key, label, cc, check) if cc is not None else None
         if found is not None:
             _remember(memo, found, True)

@@ -69,19 +69,20 @@ def _derivatives(pb, c, xs, rs, w):
     return jac, ca.hessian(ca.dot(wp, plain), xs)[0]
 
 
-def _code_digest() -> bytes:
+def _code_digest() -> bytes | None:
     """A hash of the code that turns the point function into the compiled functions
-    (this module and :mod:`strongarm.nlp.compiled`): an edit gives other keys."""
-    global _CODE
-    if _CODE is None:
+    (this module and :mod:`strongarm.nlp.compiled`), read as they are imported: an edit
+    gives other keys. None when the files cannot be read (no reuse)."""
+    try:
         h = hashlib.sha256()
         for path in (Path(__file__), Path(compiled.__file__)):
             h.update(path.read_bytes())
-        _CODE = h.digest()
-    return _CODE
+    except (OSError, TypeError):
+        return None
+    return h.digest()
 
 
-_CODE: bytes | None = None
+_CODE = _code_digest()
 
 
 def point_key(pb, n_points: int, chunks: tuple[int, ...], hess_chunk: int) -> str | None:
@@ -96,8 +97,10 @@ def point_key(pb, n_points: int, chunks: tuple[int, ...], hess_chunk: int) -> st
     and nothing of the task (its boundary values are inputs). The key hashes those
     serializations, the point counts, CasADi's version and this code.
     """
+    if _CODE is None:
+        return None
     try:
-        h = hashlib.sha256(_code_digest())
+        h = hashlib.sha256(_CODE)
         parts = [ca.__version__, repr((n_points, tuple(chunks), hess_chunk, pb.n_x,
                                        pb.n_params_per_slot, pb.n_plain_rows,
                                        pb.n_symbolic_rows)), pb._c_point.serialize()]
@@ -123,6 +126,10 @@ class PointwiseNLP:
     compile : bool
         Compile the point functions to machine code (see :mod:`strongarm.nlp.compiled`);
         False: CasADi's VM (same values).
+    reuse : bool
+        Reuse the functions of an earlier problem with the same :attr:`key` (this
+        process's, or a library another process recorded for it); False: build them
+        afresh (the same functions, slower).
 
     Attributes
     ----------
@@ -130,6 +137,12 @@ class PointwiseNLP:
         Number of variables and of rows of g.
     compiled : bool
         Whether the point functions run as compiled code.
+    key : str or None
+        The exact key of the point functions (:func:`point_key`): the problems of one
+        robot, payload, limits, splines and options share it, whatever their task. None
+        without ``reuse``.
+    functions : dict of str to casadi.Function
+        The mapped point functions by name (shared by the problems of one key).
     """
 
     CHUNKS = (32, 512)  # points per compiled call in values_at: few, many
@@ -215,7 +228,7 @@ class PointwiseNLP:
             if ([f.sparsity_in(i).shape for i in range(f.n_in())] != ins
                     or [f.sparsity_out(i).shape for i in range(f.n_out())] != outs):
                 return False
-        pb, rng = self.problem, np.random.default_rng()
+        pb, rng = self.problem, np.random.default_rng(40)
         x = rng.uniform(-1.0, 1.0, n)
         x[pb.t_index:] = rng.uniform(0.5, 2.0, n - pb.t_index)  # T and the scales > 0
         rows = pb._point_rows(rng.uniform(0.0, 1.0, k)).T
