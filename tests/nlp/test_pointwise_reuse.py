@@ -5,28 +5,35 @@ in the task only do, and a shared or found library never changes a value."""
 import subprocess
 import sys
 from collections import OrderedDict
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
+from strongarm.model.scene import Scene, Sphere
 from strongarm.model.task import get_task
 from strongarm.nlp import compiled, pointwise
 from strongarm.nlp.options import ProblemOptions
 from strongarm.nlp.pointwise import PointwiseNLP
 from strongarm.nlp.problem import TrajectoryProblem
 
-BASE = {"mass": 0.5, "percent": (50.0, 75.0), "n": 6, "options": {}, "task": "T1"}
+# a planar arm's clearance rows are CasADi expressions (stage Q_ONLY): in the functions
+SCENE = Scene(spheres=[Sphere((1.2, 1.5), 0.2)])
+BASE = {"mass": 0.5, "percent": (50.0, 75.0), "n": 6, "options": {"scene": SCENE},
+        "task": "T1"}
 # one ingredient of the compiled functions changed at a time
 CHANGES = {"payload mass": {"mass": 0.6}, "limit value": {"percent": (50.0, 76.0)},
            "spline count": {"n": 7}, "n_points": {"options": {"n_points": 31}},
            "objective": {"options": {"objective": "effort"}},
-           "refine_slots": {"options": {"refine_slots": 10}}}
+           "refine_slots": {"options": {"refine_slots": 10}},
+           "obstacle": {"options": {"scene": Scene(spheres=[Sphere((1.2, 1.501), 0.2)])}}}
 
 
 def _problem(**change):
     spec = {**BASE, **change}
+    spec["options"] = {**BASE["options"], **change.get("options", {})}
     robot = PlanarRR(payload_mass=spec["mass"])
     limits = Limits.percent_of_static(robot, list(spec["percent"]))
     return TrajectoryProblem(robot, get_task(spec["task"]), limits, spec["n"],
@@ -70,6 +77,7 @@ def test_problems_differing_in_one_ingredient_do_not_share(fresh, ingredient, co
     pb = _problem(**CHANGES[ingredient])
     pw = PointwiseNLP(pb, compile=compile_)
     assert pw.compiled == first.compiled == compile_
+    assert pb.n_plain_rows < pb.n_symbolic_rows  # clearance rows: q, d(q) in the key
     assert pw.key is not None and pw.key != first.key
     assert all(pw.functions[n] is not first.functions[n] for n in pw.functions)
     ref = PointwiseNLP(pb, compile=compile_, reuse=False)
@@ -77,7 +85,7 @@ def test_problems_differing_in_one_ingredient_do_not_share(fresh, ingredient, co
         np.testing.assert_array_equal(mine, theirs)
     # the ingredient is in the point function itself: the first problem's functions give
     # other values here (the others change the variables or the point counts: shapes)
-    if ingredient in ("payload mass", "limit value"):
+    if ingredient in ("payload mass", "limit value", "obstacle"):
         x, rows = _point(pb, 4)[0], pb.grid(40)[1]
         assert not np.allclose(first.values_at(x, rows), pw.values_at(x, rows))
 
@@ -168,14 +176,9 @@ def test_no_key_without_the_code_digest(fresh, monkeypatch):
 
 def test_key_is_the_same_in_another_process():
     # what lets another process find the library: serialization is deterministic
-    code = ("from strongarm.model.limits import Limits\n"
-            "from strongarm.model.robots import PlanarRR\n"
-            "from strongarm.model.task import get_task\n"
-            "from strongarm.nlp.pointwise import PointwiseNLP\n"
-            "from strongarm.nlp.problem import TrajectoryProblem\n"
-            "r = PlanarRR(payload_mass=0.5)\n"
-            "pb = TrajectoryProblem(r, get_task('T1'), Limits.percent_of_static(r, [50, 75]), 6)\n"
-            "print(PointwiseNLP(pb, compile=False).key)\n")
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+            "from test_pointwise_reuse import PointwiseNLP, _problem\n"
+            "print(PointwiseNLP(_problem(), compile=False).key)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out[-1] == PointwiseNLP(_problem(), compile=False).key
