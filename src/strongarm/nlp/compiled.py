@@ -55,7 +55,7 @@ _FLAGS = ("-shared", "-fPIC")
 # compile; above this many lines of C (a 6-joint arm's Hessian, say) -O0 is used.
 _O1_MAX_LINES = 20_000
 MAX_LIBRARIES = 300  # the cache keeps the most recently used (about 0.1-1 MB each)
-MEMO_SIZE = 8  # keys whose functions this process keeps (a VM key can hold 100 MB)
+MEMO_SIZE = 8  # keys whose functions this process keeps (a 7-joint arm's VM ones: 40 MB)
 _MEMO: OrderedDict[tuple, tuple[dict[str, ca.Function], bool]] = OrderedDict()
 _MEMO_LOCK = threading.Lock()
 

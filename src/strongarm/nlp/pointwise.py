@@ -24,6 +24,13 @@ against CasADi's own functions of it), only cheaper to evaluate:
   constants there, as an unused refinement slot does: the postures themselves are
   checked before any solve.
 
+The compiled functions hold the robot, payload, limits, splines and options, not the
+task (its boundary values are inputs): a problem whose :func:`point_key` (a hash of the
+serialized point function) equals an earlier one's reuses that one's functions, kept in
+this process or recorded beside their library on disk, without differentiating or
+writing C again (:func:`strongarm.nlp.compiled.compile_keyed`; 1.0 s -> 0.03 s for a
+7-joint arm in a scene).
+
 Only the linear objectives are evaluated here (time, ``f = T``, and effort, ``f = s``);
 the SQP falls back to CasADi's functions of the whole NLP for the energy objectives.
 """
