@@ -182,3 +182,19 @@ def test_key_is_the_same_in_another_process():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out[-1] == PointwiseNLP(_problem(), compile=False).key
+
+
+def test_kept_functions_that_do_not_match_are_refused(fresh):
+    # The in-process memo, corrupted: the 0.6 kg key holds the 0.5 kg functions (same
+    # shapes). The check against the VM at a point refuses them; values stay right.
+    light, heavy = PointwiseNLP(_problem(), compile=False), PointwiseNLP(_problem(mass=0.6),
+                                                                          compile=False)
+    memo = {k[0]: k for k in compiled._MEMO}
+    compiled._MEMO[memo[heavy.key]] = compiled._MEMO[memo[light.key]]
+    pb = _problem(mass=0.6, task="T2")
+    with pytest.warns(RuntimeWarning, match="kept for this key do not match this problem"):
+        pw = PointwiseNLP(pb, compile=False)
+    assert pw.functions["v_points"] is not light.functions["v_points"]
+    ref = PointwiseNLP(pb, compile=False, reuse=False)
+    for a, b in zip(_outputs(pw, pb, 10), _outputs(ref, pb, 10), strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -146,7 +146,7 @@ def compile_keyed(key: str | None, build: Callable[[], list[ca.Function]], label
             if kept is not None:
                 _MEMO.move_to_end(memo)
         if kept is not None:
-            if check is None or check(kept[0]):  # a few ms: a second guard
+            if _accepts(check, kept[0]):  # a few ms: a second guard
                 return dict(kept[0]), kept[1]
             warnings.warn(f"strongarm: the {label} functions kept for this key do not "
                           "match this problem; building them again", RuntimeWarning,
@@ -164,6 +164,15 @@ def compile_keyed(key: str | None, build: Callable[[], list[ca.Function]], label
     if key is not None and ok == (cc is not None):  # not a fallback that may pass
         _remember(memo, fns, ok)
     return fns, ok
+
+
+def _accepts(check: Callable[[dict[str, ca.Function]], bool] | None,
+             fns: dict[str, ca.Function]) -> bool:
+    """Whether ``check`` accepts ``fns``; a check that fails refuses them (rebuilt)."""
+    try:
+        return check is None or bool(check(fns))
+    except Exception:  # noqa: BLE001 - refusing only costs the build
+        return False
 
 
 def _remember(memo: tuple, fns: dict[str, ca.Function], ok: bool) -> None:
@@ -212,10 +221,9 @@ def _by_key(key: str, label: str, cc: list[str],
         return None
     try:
         fns = {n: ca.external(n, str(library)) for n in lines[1:]}
-        good = check is None or check(fns)
-    except (RuntimeError, ValueError, IndexError):
-        good = False
-    if not good:
+    except RuntimeError:  # a damaged library, or not these functions
+        fns = None
+    if fns is None or not _accepts(check, fns):
         warnings.warn(f"strongarm: {library.name}, recorded for these functions, does not "
                       "load or does not match them; building them again", RuntimeWarning,
                       stacklevel=3)
