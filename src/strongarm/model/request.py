@@ -56,8 +56,8 @@ class Request:
         The arm (a built-in planar arm or a URDF arm).
     task : Task
         Start and end states (rad, rad/s), and any tool poses, lines or vias. With a jerk
-        or torque-rate limit, an end at rest gets zero acceleration unless given
-        (:meth:`~strongarm.model.task.Task.from_rest_smoothly`).
+        or torque-rate limit, an end at rest gets zero acceleration unless given, in a task
+        without poses, lines or vias (:meth:`~strongarm.model.task.Task.from_rest_smoothly`).
     limits : Limits, optional
         Actuator and joint limits (N*m, rad, rad/s, ...); default the robot's own
         (:meth:`~strongarm.model.robots.urdf.URDFRobot.default_limits`: a URDF's, and its

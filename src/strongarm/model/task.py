@@ -125,13 +125,19 @@ class Task:
         acceleration free: what a jerk or torque-rate limit implies (the arm at rest
         before the motion has no acceleration, and the acceleration cannot jump).
 
+        A task with tool poses, lines or vias (:attr:`geometric`) keeps its accelerations
+        free: with the pose's rows (a redundant arm's free end posture, a straight
+        approach) and libfranka's limits, zero accelerations left the NLP no feasible
+        point on ``examples/panda_hand_pose.toml`` (none on 6, 12 or 24 pieces in 600 s;
+        with them free, T = 0.919 s in 8 s) -- a known limit, to be lifted.
+
         Returns
         -------
         Task
         """
         changes = {}
         for end in ("start", "end"):
-            if getattr(self, f"{end}_acceleration") is None \
+            if not self.geometric and getattr(self, f"{end}_acceleration") is None \
                     and not np.any(getattr(self, f"{end}_velocity")):
                 changes[f"{end}_acceleration"] = np.zeros(self.start_position.size)
         return replace(self, **changes) if changes else self
