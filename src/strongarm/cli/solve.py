@@ -62,8 +62,8 @@ def register(sub) -> None:
                    help="in a scene: after the first certified plan, spend the rest of "
                         "--time-limit minimising T with the NLP from it and from further "
                         "paths (--starts, in --jobs processes); by default the NLP runs from "
-                        "that plan alone, until it converges or the time is up; the lower "
-                        "certified T is returned")
+                        "that plan alone, until it converges or the time is up (4 s at "
+                        "most); the lower certified T is returned")
     p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
                    help="in a scene: return the first certified plan (path-timed), no NLP")
     p.add_argument("--samples", type=int, default=201,

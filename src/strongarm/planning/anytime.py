@@ -11,9 +11,10 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
 2. then the paper's NLP (:func:`strongarm.planning.multistart.run_starts`) in what is left of
    the time limit: with ``improve="auto"`` (the default) one start, from the path-timed plan
    fitted with the problem's splines, in this process (no workers to start: the answer comes
-   when it converges); with ``improve=True`` (or when no path gave a certified plan) also
-   starts from further paths, in worker processes; every start stopped at the deadline with
-   its best feasible iterate. Whatever it certifies replaces the answer when its T is lower.
+   when it converges), for :data:`AUTO_NLP_S` at most; with ``improve=True`` (or when no
+   path gave a certified plan) also starts from further paths, in worker processes; every
+   start stopped at the deadline with its best feasible iterate. Whatever it certifies
+   replaces the answer when its T is lower.
 
 The result says which plan was returned (``plan_kind``: ``"path-timed"`` or ``"optimised"``),
 the T each reached and the phases' times (``anytime``). A result is only ever a certified
@@ -41,6 +42,10 @@ PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other plann
 FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
 NLP_RESERVE = 0.15  # of the time limit, kept for verifying what the NLP returns
 NLP_LEAST_S = 2.0  # s: with less left the NLP is not started (it would return nothing)
+# s the default NLP (improve="auto", from the first plan) may take: on MotionBenchMaker's 125
+# Panda problems (warm, 2 cores) the 49 it improved took 0.9-3.6 s in all, median 1.8 s,
+# while the 9 it did not improve spent the whole request (8.7 s) getting nowhere
+AUTO_NLP_S = 4.0
 # of the time left, what one path's planning may take at most: a first path that is not found
 # in that time seldom is by another seed in the rest, one that is found usually certifies
 PATH_SHARE = 0.8
@@ -150,6 +155,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
         warm_only = improve == "auto" and best is not None  # the plan's own shape alone
         if warm_only:
             starts, jobs = 0, 1
+            nlp_deadline = nlp_deadline.earlier(Deadline.after(AUTO_NLP_S))
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
                 and (starts or best) and found_any:
             t3 = time.perf_counter()

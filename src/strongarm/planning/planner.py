@@ -88,7 +88,8 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
     improve : bool or "auto"
         In a scene, after the first certified plan: ``"auto"`` (the default,
         :data:`strongarm.defaults.IMPROVE`) runs the NLP from that plan, in this process,
-        until it converges or ``time_limit`` is up; ``True`` also from further paths, in
+        until it converges or ``time_limit`` is up (4 s at most,
+        :data:`strongarm.planning.anytime.AUTO_NLP_S`); ``True`` also from further paths, in
         ``jobs`` processes, for the rest of ``time_limit``; ``False`` returns the first plan.
         The lower certified T is returned, and the result says which plan it is.
     explain : bool
