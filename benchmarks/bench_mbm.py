@@ -44,8 +44,10 @@ acceleration, jerk and torque-rate limits (``--profile none``: the URDF's alone)
 gives the cycle time (:mod:`mbm_cycle`): the first (path-timed) plan's T, the returned plan's,
 the reference T (``--reference``, default ``docs/bench/mbm_reference.csv``; a long run
 ``--improve true --time-limit 120 --write-reference FILE`` writes it) and their ratio, and the
-plan's acceleration, jerk and torque-rate peaks as fractions of libfranka's limits. In warm
-mode the warm-up problem also waits for the NLP kernels compiled in the background.
+plan's acceleration, jerk and torque-rate peaks as fractions of libfranka's limits. Each mode
+starts with a warm-up problem in the benchmark's own process, which waits for the NLP kernels
+compiled in the background (in the run's fresh cache): cold then means a process each with
+the kernels on disk, as on a user's machine after a first run.
 
 With ``--csv``, finished problems are appended as they end and skipped on a rerun (a long
 run loses nothing and resumes).
@@ -391,7 +393,11 @@ def main() -> None:
     for mode in modes:
         print(f"\n{mode} mode, {args.robot}, {args.mass:g} kg\n{'scenario':<18}{'#':>5}  "
               f"{'outcome':<10}{'wall s':>8}{'T s':>10}  {'plan':<11}detail")
-        warmed = mode != "warm"
+        # warm mode: one problem of warm-up in this process; cold mode too, so that the
+        # processes find the NLP kernels compiled in the run's cache, as a user's second
+        # run finds them in ~/.cache/strongarm (a process under a time limit never waits
+        # for the compiler: it would plan every request on CasADi's VM)
+        warmed = False
         for scenario, num, req, scene in todo:
             key = (mode, args.robot, args.mass, scenario, num)
             if key in done:
