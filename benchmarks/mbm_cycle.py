@@ -61,12 +61,13 @@ def read_reference(path: Path | None) -> dict[tuple, float]:
 
 
 def with_ratio(row: dict, reference: dict[tuple, float]) -> dict:
-    """``row`` with ``ref_s`` = min(reference, its own T) and ``ratio`` = T / ref_s."""
-    if not row.get("duration_s"):
+    """``row`` with ``ref_s`` = min(reference, its own T) and ``ratio`` = T / ref_s; without a
+    reference for the problem, neither (a ratio to itself would read 1)."""
+    key = (row["robot"], float(row["mass_kg"]), row["scenario"], int(row["problem"]))
+    if not row.get("duration_s") or key not in reference:
         return row
     T = float(row["duration_s"])
-    key = (row["robot"], float(row["mass_kg"]), row["scenario"], int(row["problem"]))
-    ref = min(reference.get(key, math.inf), T)
+    ref = min(reference[key], T)
     return row | {"ref_s": f"{ref:.6g}", "ratio": f"{T / ref:.4f}"}
 
 

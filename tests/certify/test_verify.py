@@ -200,3 +200,24 @@ def test_planned_torques_are_checked_against_pinocchio_rnea(t1, sampled_optimum)
 def test_tolerances_name_the_defect_rate():
     with pytest.raises(ValueError, match="tolerance defect_rate"):
         Tolerances(defect_rate=float("nan"))
+
+
+def test_an_acceleration_step_from_rest_is_refused_under_a_jerk_or_rate_limit():
+    """Under a jerk or torque-rate limit the arm at rest before t = 0 cannot start with an
+    acceleration: the samples inside [0, T] never show that step, the certificate says it."""
+    from strongarm.certify.verification import acceleration_steps, verify_trajectory
+
+    robot = PlanarRR(2.0)
+    task = get_task("T1")
+    lim = Limits.symmetric([1e4, 1e4], max_torque_rate=[1e9, 1e9])
+    pb = TrajectoryProblem(robot, task, Limits.symmetric([1e4, 1e4]), 6)
+    traj = pb.trajectory(pb.straight_line_guess(1.0))
+    assert abs(traj.evaluate([0.0], 2)).max() > 1.0  # it starts accelerating at once
+    steps = acceleration_steps(task, lim, traj)
+    assert len(steps) == 2 and "jumps by" in steps[0] and "at the start" in steps[0]
+    rep = verify_trajectory(robot, task, lim, traj, simulate_dynamics=False)
+    assert not rep.passed and any("where the arm is at rest" in r for r in rep.reasons)
+    assert acceleration_steps(task, Limits.symmetric([1e4, 1e4]), traj) == []  # no such limit
+    moving = type(task)(task.start_position, task.end_position, start_velocity=[1.0, 0.0],
+                        end_velocity=[0.0, 1.0])
+    assert acceleration_steps(moving, lim, traj) == []  # not at rest there: no step

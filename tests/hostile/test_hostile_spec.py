@@ -26,6 +26,13 @@ def test_torque_upper_alone_is_refused_not_replaced_by_the_urdf_efforts(tmp_path
     _refused(spec, capsys, "torque_upper needs torque_lower")
 
 
+def test_a_profile_alone_keeps_the_urdfs_limits_and_their_notes(tmp_path):
+    spec = _write(tmp_path, f'[robot]\nurdf = "{PLANAR3}"\ngravity = [0.0, -9.81, 0.0]\n'
+                            '[limits]\nprofile = "none"\n' + TASK3)
+    lim = sa.load_spec(spec).limits
+    assert lim.sources == URDFRobot(PLANAR3, gravity=[0.0, -9.81, 0.0]).default_limits().sources
+
+
 def test_one_position_side_keeps_the_urdf_other_side(tmp_path):
     spec = _write(tmp_path, f'[robot]\nurdf = "{PLANAR3}"\ngravity = [0.0, -9.81, 0.0]\n'
                             "[limits]\ntorque = [4.0, 2.0, 0.8]\n"
@@ -41,10 +48,15 @@ def test_one_position_side_keeps_the_urdf_other_side(tmp_path):
     ("[robot]\nbuiltin = \"planar_rr\"\njoints = [\"shoulder\", \"elbow\"]\n", "[robot] joints"),
     ("[robot]\nbuiltin = \"planar_rr\"\n[robot.payload]\nmass = 1.0\noffset = [0.0, 0.0, 0.05]\n",
      "[robot.payload] offset"),
+    ("[robot]\nbuiltin = \"planar_rr\"\n[limits]\nprofile = \"libfranka-panda\"\n",
+     "profile 'libfranka-panda' needs a URDF arm"),
+    ("[robot]\nbuiltin = \"planar_rr\"\n[limits]\nprofile = \"franka\"\n",
+     "profile must be one of"),
 ])
 def test_what_the_built_in_arm_cannot_take_is_refused(tmp_path, capsys, entry, match):
     # each was accepted and ignored: T identical to the default run
-    spec = _write(tmp_path, entry + "[limits]\npercent_of_static = [50, 75]\n[task]\n"
+    limits = "" if "[limits]" in entry else "[limits]\n"
+    spec = _write(tmp_path, entry + limits + "percent_of_static = [50, 75]\n[task]\n"
                   "start_position = [-2.09, 0.0]\nend_position = [1.01, 0.26]\n")
     _refused(spec, capsys, match)
 

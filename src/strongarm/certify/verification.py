@@ -331,6 +331,36 @@ def boundary_error(task, trajectory: SplineTrajectory) -> float:
     return float(np.max(np.abs(np.concatenate(errs))))
 
 
+def acceleration_steps(task, limits, trajectory: SplineTrajectory,
+                       tolerances: Tolerances | None = None) -> list[str]:
+    """Under a jerk or torque-rate limit, an end at rest whose acceleration is not zero: the
+    arm at rest before t = 0 (or after T) would see its acceleration, and its torque, jump
+    there -- unbounded jerk and torque rate, which the samples inside [0, T] never show.
+    Returns the reasons (empty: none).
+
+    Parameters
+    ----------
+    task : Task
+    limits : Limits
+    trajectory : SplineTrajectory
+    tolerances : Tolerances, optional
+        ``boundary`` (rad/s^2) is the tolerance.
+    """
+    tol = tolerances or Tolerances()
+    if not limits.continuous_acceleration:
+        return []
+    ends = np.array([0.0, trajectory.duration])
+    qdd = trajectory.evaluate(ends, 2)
+    out = []
+    for k, (end, v) in enumerate((("start", task.start_velocity), ("end", task.end_velocity))):
+        step = float(np.max(np.abs(qdd[k])))
+        if not np.any(v) and step > tol.boundary:
+            out.append(f"the acceleration jumps by {step:.3g} rad/s^2 at the {end}, where the "
+                       "arm is at rest: a jerk or torque-rate limit cannot hold there (give "
+                       f"{end}_acceleration = 0, or plan without those limits)")
+    return out
+
+
 @dataclass
 class VerificationReport:
     """Outcome of :func:`verify`; ``passed`` is the only basis for ``success``.
@@ -495,6 +525,7 @@ def _report(robot, task, limits, traj: SplineTrajectory, lc: LimitCheck, tol: To
     be = boundary_error(task, traj)
     if not be <= tol.boundary:
         reasons.append(f"boundary conditions off by {be:.3g} (tolerance {tol.boundary:g})")
+    reasons += acceleration_steps(task, limits, traj, tol)
     if not lc.max_violation <= tol.limit_rel:
         kind = max(lc.by_kind, key=lc.by_kind.get)
         excess = (f"{1000 * lc.max_violation:.3g} mm (planner's shapes)" if kind == "clearance"

@@ -30,17 +30,20 @@ def spec_limits(d: dict | None, robot: RobotModel) -> Limits:
     Limits
     """
     urdf = hasattr(robot, "urdf_limits")
-    if d is not None and not urdf and set(d) <= {"profile"}:
-        d = None  # a profile alone: the built-in arm still has no limits of its own
+    profile = "auto" if d is None else d.get("profile", "auto")
+    if not isinstance(profile, str) or profile not in CHOICES:
+        raise ValueError(f"[limits] profile must be one of {list(CHOICES)}, got {profile!r}")
+    if not urdf and profile not in ("auto", "none"):
+        raise ValueError(f"[limits] profile {profile!r} needs a URDF arm ([robot] urdf = ...): "
+                         "the built-in planar arm has no vendor profile")
+    if d is not None and set(d) <= {"profile"}:  # a profile alone: the robot's own limits
+        d = None
     if d is None:
         if not urdf:
             raise ValueError("section [limits] is missing (the built-in arm has no limits "
                              "of its own)")
-        return Limits.from_urdf(robot)
+        return Limits.from_urdf(robot, profile=profile)
     check_keys(d, LIMIT_KEYS, "[limits]")
-    profile = d.get("profile", "auto")
-    if not isinstance(profile, str) or profile not in CHOICES:
-        raise ValueError(f"[limits] profile must be one of {list(CHOICES)}, got {profile!r}")
     extra = {k: d[k] for k in ("stall_torque", "no_load_speed", "max_velocity",
                                "max_acceleration", "max_jerk", "max_torque_rate",
                                "position_lower", "position_upper") if k in d}

@@ -122,7 +122,9 @@ class TrajectoryProblem(DecisionVector):
         if task.start_acceleration is not None or task.end_acceleration is not None:
             need = 1 + (task.start_acceleration is not None) + (task.end_acceleration is not None)
             if min(self.n_splines) < need:
-                raise ValueError(f"acceleration boundary conditions need n_splines >= {need}")
+                raise ValueError(f"acceleration boundary conditions need n_splines >= {need} "
+                                 "(the task's, or zero end accelerations that a jerk or "
+                                 "torque-rate limit implies: Task.from_rest_smoothly)")
         if self.options.refine_slots is None:
             from ..model.robots.planar import PlanarArm
 

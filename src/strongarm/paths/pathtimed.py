@@ -155,6 +155,8 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
                              [{"n": 0, "outcome": "skipped",
                                "why": "the task does not start and end at rest"}],
                              time.perf_counter() - t0)
+    if limits.continuous_acceleration:  # from rest and to rest without a jump (a direct
+        task = task.from_rest_smoothly()  # caller's task as a Request would make it)
     if timed is None:  # the spline through the waypoints kept clear of the scene
         timed = time_joint_path(robot, path, limits, torque=True,
                           scene=None if hasattr(path, "_checker") else scene)

@@ -159,7 +159,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
                 and (starts or best) and found_any:
             t3 = time.perf_counter()
-            left = f"for the {_deadline.remaining():.1f} s left"
+            left = f"for {max(0.0, nlp_deadline.remaining()):.1f} s at most"
             say(f"optimising with the NLP ({max(problem.n_splines)} splines) {left}"
                 + (f" (T = {best[1].duration:.4g} s to beat)" if best else ""))
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",

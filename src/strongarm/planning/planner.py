@@ -106,6 +106,7 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
         ``seed_family`` says which family of starts produced it.
     """
     t0 = time.perf_counter()
+    improve = _improve(improve)
     if time_limit is not None and not (isinstance(time_limit, int | float)
                                        and math.isfinite(time_limit) and time_limit > 0):
         raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")

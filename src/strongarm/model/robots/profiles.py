@@ -10,6 +10,12 @@ the matching one by default (``profile="auto"``) to every kind the caller leaves
 the limits' ``sources`` name it.
 
 Only published numbers are shipped. The FR3 has its own (lower) limits; they are not here.
+
+What the torque rate bounds: strongarm's torque-rate kind bounds the rate of the plan's whole
+inverse-dynamics torque, gravity included. libfranka applies ``kMaxTorqueRate`` to the torque
+a torque controller commands, which leaves gravity to the robot; neither bound implies the
+other. A joint motion generator (the usual way to run a planned trajectory) is held to the
+velocity, acceleration and jerk limits, which the plan holds exactly.
 """
 
 from __future__ import annotations
