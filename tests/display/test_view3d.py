@@ -47,8 +47,9 @@ ANY_SRC = re.compile(r"<[^>]*\s(?:src|href)\s*=\s*(?![\"']?data:)", re.I)
 def ur5_result(tmp_path_factory) -> Path:
     """The UR5 example in its pedestal scene, solved once (two starts, one worker)."""
     out = tmp_path_factory.mktemp("ur5") / "ur5.json"
+    # --no-improve: the first plan, the same in every run (the NLP after it stops at a time)
     code = cli.main(["solve", str(EXAMPLES / "ur5_payload.toml"), "--starts", "2",
-                     "--jobs", "1", "--no-progress", "--out", str(out)])
+                     "--jobs", "1", "--no-improve", "--no-progress", "--out", str(out)])
     data = json.loads(out.read_text())
     assert code in (0, 1) and data.get("knots"), "the UR5 solve found no trajectory"
     return out
@@ -407,7 +408,7 @@ def ur5_library_result(tmp_path_factory) -> Path:
     """The same UR5 request as ``ur5_result``, from Python: the spec's problem, saved."""
     out = tmp_path_factory.mktemp("ur5lib") / "ur5.json"
     spec = sa.load_spec(EXAMPLES / "ur5_payload.toml")
-    sa.solve(spec.problem(), starts=2, jobs=1).save(str(out))
+    sa.solve(spec.problem(), starts=2, jobs=1, improve=False).save(str(out))
     return out
 
 

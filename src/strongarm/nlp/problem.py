@@ -95,6 +95,9 @@ class TrajectoryProblem(DecisionVector):
     ----------
     robot : RobotModel
     task : Task
+        With a jerk or torque-rate limit, an end at rest gets zero acceleration unless given
+        (:meth:`~strongarm.model.task.Task.from_rest_smoothly`: the certificate refuses an
+        acceleration step from rest).
     limits : Limits
     n_splines : int or sequence of int
         Cubic pieces per joint (>= 2 for at least one free knot); one value for all joints
@@ -106,6 +109,8 @@ class TrajectoryProblem(DecisionVector):
                  n_splines: int | Sequence[int] = 6, options: ProblemOptions | None = None):
         task.check_robot(robot)
         limits.check_robot(robot)
+        if limits.continuous_acceleration:  # from rest without a jump, as a Request makes it
+            task = task.from_rest_smoothly()
         self.robot, self.task, self.limits = robot, task, limits
         self.options = options or ProblemOptions()
         _reachable(robot, task, limits, self.options.max_duration)

@@ -15,6 +15,7 @@ from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
 from strongarm.nlp.constraints import (
     AccelerationLimit,
+    BoundaryAcceleration,
     JerkLimit,
     PointConstraint,
     PositionLimit,
@@ -85,8 +86,10 @@ def test_parts_follow_the_limits():
                                     max_velocity=[5.0, 5.0], max_acceleration=[60.0, 80.0],
                                     stall_torque=[2.0, 1.0], no_load_speed=[20.0, 30.0])
     pb = TrajectoryProblem(robot, get_task("T1"), full, 6)
+    # the jerk limit: T1's ends at rest get zero accelerations (Task.from_rest_smoothly)
     assert [type(c) for c in pb.constraints] == [TorqueLimit, TorqueSpeedLimit,
-                                                  VelocityLimit, AccelerationLimit, JerkLimit]
+                                                  VelocityLimit, AccelerationLimit, JerkLimit,
+                                                  BoundaryAcceleration]
     assert PositionLimit not in [type(c) for c in pb.constraints]  # T1's limits: no positions
     assert [k for k, _ in pb.point_kinds] == ["torque"] * 2 + ["torque_speed"] * 2 + [
         "velocity"] * 2 + ["acceleration"] * 2
