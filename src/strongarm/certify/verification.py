@@ -247,7 +247,9 @@ def trajectory_times(traj: SplineTrajectory, dense_factor: int = 20,
     every knot (where the jerk, so the torque rate, jumps)."""
     knots = np.concatenate([traj.knot_times(j) for j in range(traj.dof)])
     if knot_sides:
-        side = 1e-9 * traj.duration
+        from ..nlp.problem import KNOT_SIDE  # the problem's grid takes the same sides
+
+        side = KNOT_SIDE * traj.duration
         knots = np.clip(np.r_[knots, knots - side, knots + side], 0.0, traj.duration)
     return np.unique(np.concatenate([np.linspace(0.0, traj.duration,
                                                  points * dense_factor + 1), knots]))
