@@ -169,12 +169,12 @@ def path_timed(robot, task, limits, scene, path, *, tolerances: Tolerances | Non
             attempts.append({"n": n, "outcome": "time limit",
                              "why": "the request's time limit ran out first"})
             break
-        fit, needs = retime_locally(robot, task, limits, timed, n, lambda f: _grid(
+        fit, retimed = retime_locally(robot, task, limits, timed, n, lambda f: _grid(
             f, coarse, limits.continuous_acceleration), rounds=rounds)
         # the fit's clearance first (slowing keeps it): cheap, and it stops at a collision
         cc = check_clearance(robot, scene, fit, quick=True)
-        if not cc.passed and needs:  # the retimed fit strays: the plain one
-            fit, needs = fit_spline(task, timed.t, timed.q, n, timed.qd), []
+        if not cc.passed and retimed:  # the retimed fit strays: the plain one
+            fit = fit_spline(task, timed.t, timed.q, n, timed.qd)
             cc = check_clearance(robot, scene, fit, quick=True)
         if not cc.passed:
             attempts.append({"n": n, "outcome": "not clear", "why": cc.reason})

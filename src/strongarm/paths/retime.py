@@ -185,13 +185,13 @@ def retime_locally(robot, task, limits, timed, n: int, grid_of, rounds: int = RO
 
     Returns
     -------
-    SplineTrajectory, list of float
-        The fit that needs the least T once slowed uniformly (the plain fit if no round
-        did better), and each round's worst need (for the record).
+    SplineTrajectory, bool
+        The fit that needs the least T once slowed uniformly, and whether it is a retimed
+        one (False: the plain fit did best, or no round ran).
     """
     t, q, qd = np.asarray(timed.t, float), np.asarray(timed.q, float), np.asarray(timed.qd,
                                                                                     float)
-    fit = fit_spline(task, t, q, n, qd)
+    plain = fit = fit_spline(task, t, q, n, qd)
     worst: list[float] = []
     best = (math.inf, fit)  # (T once uniformly slowed, the fit): a round may make it worse
     for _ in range(rounds + 1):
@@ -213,4 +213,4 @@ def retime_locally(robot, task, limits, timed, n: int, grid_of, rounds: int = RO
         t = np.concatenate([[0.0], np.cumsum(dt)])
         qd = qd / need[:, None]
         fit = fit_spline(task, t, q, n, qd)
-    return best[1], worst
+    return best[1], best[1] is not plain
