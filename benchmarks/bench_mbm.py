@@ -27,7 +27,7 @@ Usage::
 
     python benchmarks/bench_mbm.py --problems /tmp/mbm/problems [--mode cold|warm|both]
         [--robot panda|ur5] [--mass 3] [--only box,cage] [--first 1 --last 20] [--timeout 300]
-        [--profile auto|none] [--improve auto|true|false] [--time-limit S]
+        [--profile auto|none] [--improve auto|true|false] [--time-limit S] [--starts N]
         [--reference F] [--write-reference F] [--csv docs/bench_mbm.csv] [--keep DIR]
 
 ``--robot ur5`` poses the same scenes for a second arm: the example-robot-data UR5 (no
@@ -112,7 +112,7 @@ PROFILE = ["auto"]  # the specs' [limits] profile (--profile)
 UR5_GRIP = 0.15  # m, tool0 to the part (a Robotiq 2F-85's fingertips)
 FIELDS = ["mode", "robot", "mass_kg", "scenario", "problem", "outcome", "holdable", "wall_s",
           "duration_s", "plan", "exit", *COLUMNS, "detail"]
-SOLVE = {"improve": "auto", "time_limit": None}  # --improve, --time-limit
+SOLVE = {"improve": "auto", "time_limit": None, "starts": None}  # --improve, --time-limit, --starts
 
 
 def problems(root: Path, only: set[str] | None, first: int, last: int):
@@ -211,6 +211,8 @@ def run_cold(request: Path, scene: Path, timeout: float, work: Path, mass: float
         cmd.append("--improve" if SOLVE["improve"] else "--no-improve")
     if SOLVE["time_limit"] is not None:
         cmd += ["--time-limit", str(SOLVE["time_limit"])]
+    if SOLVE["starts"] is not None:
+        cmd += ["--starts", str(SOLVE["starts"])]
     t0 = time.perf_counter()
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -249,8 +251,9 @@ def run_warm(request: Path, scene: Path, work: Path, mass: float,
     t0 = time.perf_counter()
     try:
         spec = sa.load_spec(spec_path)
+        more = {} if SOLVE["starts"] is None else {"starts": SOLVE["starts"]}
         res = sa.solve(sa.Request(spec.robot, spec.task, spec.limits, scene=spec.scene),
-                       improve=SOLVE["improve"], time_limit=SOLVE["time_limit"])
+                       improve=SOLVE["improve"], time_limit=SOLVE["time_limit"], **more)
     except (ValueError, sa.InputError) as err:
         return {"outcome": "failed", "wall_s": f"{time.perf_counter() - t0:.3f}",
                 "duration_s": "", "plan": "", "exit": 2, "detail": str(err)[:200]}
@@ -348,6 +351,9 @@ def main() -> None:
                     help="the NLP after the first plan (strongarm solve's default: auto)")
     ap.add_argument("--time-limit", type=float, default=None,
                     help="s per request (default: strongarm's, 10 s in a scene)")
+    ap.add_argument("--starts", type=int, default=None,
+                    help="NLP starts from further paths with --improve true (default: "
+                         "strongarm's); a reference run asks more")
     ap.add_argument("--reference", type=Path, default=REFERENCE,
                     help="best known T per problem (default docs/bench/mbm_reference.csv): "
                          "ratios divide by min(it, the run's own T)")
@@ -364,6 +370,7 @@ def main() -> None:
     PROFILE[0] = args.profile
     SOLVE["improve"] = {"auto": "auto", "true": True, "false": False}[args.improve]
     SOLVE["time_limit"] = args.time_limit
+    SOLVE["starts"] = args.starts
     reference = read_reference(args.reference)
     if not args.problems.is_dir():
         ap.error(f"--problems {args.problems}: not a folder")

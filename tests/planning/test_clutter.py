@@ -296,6 +296,14 @@ def test_spline_time_scaling_is_exact():
     np.testing.assert_allclose(qdds, qdd / a**2, atol=1e-12)
 
 
+def _gravity(robot, q):
+    """Gravity torques (N*m) at ``q`` by ``pinocchio.rnea`` (zero velocity, acceleration)."""
+    import pinocchio as pin
+
+    model = robot.pinocchio_model()
+    return pin.rnea(model, model.createData(), q, 0 * q, 0 * q)
+
+
 @pytest.mark.slow
 def test_heaviest_payload_in_the_cell_is_certified_on_the_meshes(box):
     """The payload question in clutter (method "path"): the answer's plan carries that mass
@@ -312,6 +320,20 @@ def test_heaviest_payload_in_the_cell_is_certified_on_the_meshes(box):
     assert ans.trajectory is not None and ans.trajectory.success, ans.message
     m = ans.max_payload_kg
     assert m > 3.0
+    # no plan that starts and ends at rest carries more than both ends hold at rest:
+    # gravity by pinocchio.rnea at zero velocity and acceleration, affine in the mass
+    ends = np.inf
+    for q in (task.start_position, task.end_position):
+        g0, g1 = (_gravity(with_payload_mass(robot, mass), q) for mass in (0.0, 1.0))
+        slope, up, down = g1 - g0, lim.torque_upper - g0, lim.torque_lower - g0
+        with np.errstate(divide="ignore"):
+            ends = min(ends, np.min(np.where(slope > 0, up / slope,
+                                             np.where(slope < 0, down / slope, np.inf))))
+    assert 0.95 * ends <= m <= ends * (1 + 1e-9), (m, ends)  # resolution 5 %: within it
+    # found along one path that holds the top mass (questions/alongpath.py), no new path
+    # per probe; every probe's mass a certified plan's or a failure
+    assert ans.probes and all(p["along_path"] for p in ans.probes), ans.probes
+    assert m == max(p["mass_kg"] for p in ans.probes if p["success"])
     heavy = with_payload_mass(robot, m)
     traj = ans.trajectory.trajectory
     t = np.linspace(0.0, traj.duration, 4001)

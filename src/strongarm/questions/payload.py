@@ -64,11 +64,14 @@ def max_payload(request: Request, *, solver: SolverOptions | None = None,
         (:func:`default_method`). ``"nlp"``: the payload mass joins the knots and T as a
         decision variable and is maximised (one optimisation per start, warm-started
         from feasible unloaded trajectories). ``"bisect"``: bracketing then bisection on
-        the mass, one feasibility search per probe. ``"path"`` (a URDF arm in a scene): bisection on
-        the mass up to what the end postures can hold at rest, each probe a request in
-        clutter at that mass (:func:`strongarm.planning.anytime.solve_in_clutter`:
-        paths whose postures hold the part at rest, timed under the torque limits with
-        it, slowed and certified) -- fast, and every probe's answer is certified.
+        the mass, one feasibility search per probe. ``"path"`` (a URDF arm in a scene): the
+        mass probed down from what the end postures hold at rest along one collision-free
+        path whose postures hold that much (:mod:`strongarm.questions.alongpath`: each
+        probe the path timed under the torque limits with the mass, fitted, slowed and
+        certified), then, if the bracket is still wider than ``resolution``, bisection
+        with a request in clutter per probe
+        (:func:`strongarm.planning.anytime.solve_in_clutter`: new paths each time) --
+        every probe's answer is certified.
     init : {"seeded", "random", "continuation"}
         Initialisation of the unloaded time problem (``"nlp"``).
     time_limit : float, optional

@@ -1,6 +1,7 @@
 """The three ways to the heaviest payload: the payload NLP from several starts, polished
 (``nlp``), bisection on the mass with a plan certified at every probe (``bisect``), and
-bisection on path-timed plans in a scene (``path``)."""
+bisection on path-timed plans in a scene (``path``: along one path first,
+:mod:`~strongarm.questions.alongpath`)."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ from .. import _deadline
 from ..model.robots.payload import with_payload_mass
 from ..nlp.options import ProblemOptions
 from ..nlp.problem import TrajectoryProblem
+from ..planning.anytime import result_of_plan
 from ..planning.planner import solve
 from ..planning.result import TrajectoryResult
 from ..progress import reporter
+from .alongpath import along_path
 from .answers import PayloadResult
 from .capacity import capacity_ratio, end_capacity, mass_scale, static_capacity
 
@@ -124,7 +127,9 @@ def max_payload_nlp(robot, task, limits, n_splines, options, solver, starts, see
 
 def max_payload_paths(robot, task, limits, n_splines, options, solver, seed, jobs,
                        resolution, max_mass, progress) -> PayloadResult:
-    """Bisection on the mass, each probe a request in clutter (see :func:`max_payload`)."""
+    """Along one path that holds the ends' capacity, then bisection on the mass with a
+    request in clutter per probe where that left the bracket wide (see
+    :func:`max_payload`)."""
     t0 = time.perf_counter()
     cap, why = static_capacity(robot, task, limits)
     ends, ends_why = end_capacity(robot, task, limits)
@@ -148,20 +153,36 @@ def max_payload_paths(robot, task, limits, n_splines, options, solver, seed, job
         return bool(res.success)
 
     lo, hi = 0.0, top
-    if not feasible(0.0):
-        return PayloadResult(0.0, cap, capacity_ratio(0.0, cap), why, resolution, None, probes,
-                             time.perf_counter() - t0,
-                             "no verified trajectory even without payload")
-    if np.isfinite(top) and top > 0 and feasible(top * (1.0 - 1e-6)):
-        lo = hi = top * (1.0 - 1e-6)
+    # first along one path that holds the top mass: a probe there is a timing, not a search
+    found, failed, along = along_path(robot, task, limits, n_splines, options, seed, top,
+                                      resolution, progress)
+    probes.extend(along)
+    if found is not None:
+        m, pb, plan = found
+        res = result_of_plan(pb, plan, time.perf_counter() - t0, seed=seed, init="seeded")
+        res["plan_kind"] = "path-timed"
+        best["m"], best["res"] = m, res
+        lo, hi = m, failed  # what failed along that path, other paths may still carry
+    else:
+        if not feasible(0.0):
+            return PayloadResult(0.0, cap, capacity_ratio(0.0, cap), why, resolution, None,
+                                 probes, time.perf_counter() - t0,
+                                 "no verified trajectory even without payload")
+        if np.isfinite(top) and top > 0 and feasible(top * (1.0 - 1e-6)):
+            lo = hi = top * (1.0 - 1e-6)
     while np.isfinite(hi) and hi - lo > resolution * hi and not _deadline.expired():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
     m = best["m"]
-    msg = (f"largest verified payload {m:.4g} kg (bisection on the mass, each probe a "
-           f"path-timed request in the scene; {ends_why})")
-    if m < hi:
-        msg += f"; {hi:.4g} kg found no certified plan"
+    how = "bisection on the mass, each probe a path-timed request in the scene"
+    if found is not None:
+        how = ("bisection on the mass along a path planned to hold the ends' capacity at rest"
+               + (", then on path-timed requests in the scene"
+                  if any(not p.get("along_path") for p in probes) else ""))
+    msg = f"largest verified payload {m:.4g} kg ({how}; {ends_why})"
+    if any(not p["success"] and p["mass_kg"] == hi for p in probes):
+        msg += f"; {hi:.4g} kg found no certified plan" + (
+            " along that path" if found is not None and hi == failed else "")
     return PayloadResult(float(m), float(cap), capacity_ratio(m, cap), why, resolution, best["res"],
                          probes, time.perf_counter() - t0, msg)
 
