@@ -94,6 +94,9 @@ _API: dict[str, tuple[str, str]] = {
     "payload_curve": ("questions.curve", "payload_curve"),
     "PayloadCurve": ("questions.answers", "PayloadCurve"),
     "plot_payload_curve": ("display.plotting", "plot_payload_curve"),
+    # many requests
+    "solve_batch": ("analysis.batch", "solve_batch"),
+    "BatchSummary": ("analysis.batch", "BatchSummary"),
     "load_spec": ("files.spec", "load_spec"),
     "read_moveit_scene": ("files.moveit", "read_moveit_scene"),
     "read_moveit_request": ("files.moveit", "read_moveit_request"),
@@ -112,6 +115,7 @@ _API: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "BatchSummary",
     "Box",
     "Budget",
     "ControllerSamples",
@@ -170,6 +174,7 @@ __all__ = [
     "read_moveit_scene",
     "robustness",
     "solve",
+    "solve_batch",
     "solve_effort_bound",
     "solve_time_optimal",
     "time_path",
@@ -181,6 +186,7 @@ __all__ = [
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from ._pool import WorkerError
+    from .analysis.batch import BatchSummary, solve_batch
     from .baselines.effortbound import EffortBoundResult, solve_effort_bound
     from .baselines.timeoptimal import TimeOptimalResult, solve_time_optimal
     from .certify.tracking import TrackingResult, robustness, track

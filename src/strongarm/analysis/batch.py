@@ -50,6 +50,9 @@ class BatchOptions:
         In a scene: the NLP after the first certified plan (:func:`strongarm.solve`).
     seed : int or None
         Seed of every request; None: a spec's ``[solve] seed``, else 0.
+    starts : int or None
+        Random starts of every request; None: a spec's ``[solve] starts``, else
+        :func:`strongarm.solve`'s default.
     samples : int
         Samples of the trajectory written to each answer (>= 2).
     """
@@ -57,6 +60,7 @@ class BatchOptions:
     time_limit: float | None = None
     improve: bool | str = defaults.IMPROVE
     seed: int | None = None
+    starts: int | None = None
     samples: int = 201
 
     def __post_init__(self):
@@ -66,14 +70,15 @@ class BatchOptions:
             raise InputError(f"time_limit must be a number of seconds > 0, got {t!r}")
         if self.improve not in (True, False, "auto"):
             raise InputError(f"improve must be True, False or 'auto', got {self.improve!r}")
-        for label, v, least in (("seed", self.seed, 0), ("samples", self.samples, 2)):
+        for label, v, least in (("seed", self.seed, 0), ("starts", self.starts, 0),
+                                ("samples", self.samples, 2)):
             if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < least):
                 raise InputError(f"{label} must be an integer >= {least}, got {v!r}")
 
     def as_dict(self) -> dict:
         """The options as the index keeps them."""
         return {"time_limit": self.time_limit, "improve": self.improve, "seed": self.seed,
-                "samples": self.samples}
+                "starts": self.starts, "samples": self.samples}
 
 
 @dataclass
@@ -214,10 +219,11 @@ def _plan(path: str, text: str | None, options: dict):
         request, settings = _spec_request(path)
     else:
         request, settings = Request.from_json(text), {}
-    seed = options["seed"] if options["seed"] is not None else \
-        settings.get("seed", defaults.SEED)
+    given = {k: options[k] for k in ("seed", "starts") if options[k] is not None}
+    settings = settings | given  # the options over a spec's [solve]
     t0 = time.perf_counter()
-    res = solve(request, starts=settings.get("starts"), seed=seed, jobs=1,
+    res = solve(request, starts=settings.get("starts"),
+                seed=settings.get("seed", defaults.SEED), jobs=1,
                 solver=SolverOptions(method=settings.get("solver", defaults.SOLVER)),
                 init=settings.get("init", defaults.INIT), progress=False,
                 time_limit=options["time_limit"], improve=options["improve"])
@@ -228,8 +234,8 @@ def _plan(path: str, text: str | None, options: dict):
 # ---------------------------------------------------------------- parent side
 def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
                 improve: bool | str = defaults.IMPROVE, seed: int | None = None,
-                samples: int = 201, jobs: int | None = None, scheduler=None,
-                progress: bool = False,
+                starts: int | None = None, samples: int = 201, jobs: int | None = None,
+                scheduler=None, progress: bool = False,
                 on_row: Callable[[BatchRow], None] | None = None) -> BatchSummary:
     """Plan every request file of a folder; resumable (see :mod:`strongarm.analysis.batch`).
 
@@ -248,6 +254,9 @@ def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
         In a scene, the NLP after the first certified plan (:func:`strongarm.solve`).
     seed : int, optional
         Seed of every request (default: a spec's ``[solve] seed``, else 0).
+    starts : int, optional
+        Random starts of every request (default: a spec's ``[solve] starts``, else
+        :func:`strongarm.solve`'s).
     samples : int
         Trajectory samples in each answer (default 201).
     jobs : int, optional
@@ -275,7 +284,8 @@ def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
     from ..files.outputs import check_output, make_directory
 
     t0 = time.perf_counter()
-    opts = BatchOptions(time_limit=time_limit, improve=improve, seed=seed, samples=samples)
+    opts = BatchOptions(time_limit=time_limit, improve=improve, seed=seed, starts=starts,
+                        samples=samples)
     check_output(out, "out", kind="directory", required=True)
     items = find_requests(directory, out)
     make_directory(out, "out")

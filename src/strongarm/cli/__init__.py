@@ -34,7 +34,7 @@ EXIT_CODES = """exit codes: 0 success; 1 valid request, no verified result; 2 ba
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every sub-command."""
-    from . import analysis, baseline, export, payload, solve, track, view
+    from . import analysis, baseline, batch, export, payload, solve, track, view
 
     parser = argparse.ArgumentParser(
         prog="strongarm",
@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "payload (Gallant & Gosselin 2016). SI units throughout.",
         epilog=EXIT_CODES)
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (solve, baseline, payload, analysis, view, export, track):
+    for module in (solve, baseline, payload, analysis, batch, view, export, track):
         module.register(sub)
     return parser
 

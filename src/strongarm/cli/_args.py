@@ -497,3 +497,31 @@ def spec_inputs(args, option_defaults: dict | None = None):
         if key in given and getattr(args, key, None) == given[key]:
             setattr(args, key, value)
     return spec
+
+
+# ---------------------------------------------------------------- what every answer uses
+def add_answer_args(p: argparse.ArgumentParser, each: str = "") -> None:
+    """``--time-limit``, ``--improve`` / ``--no-improve`` and ``--samples``, with
+    ``strongarm solve``'s names and defaults (``each``: " of each request", ...)."""
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help=f"seconds the whole request{each} may take (default: "
+                        f"{defaults.SCENE_TIME_LIMIT:g} s for a URDF arm in a scene, where the "
+                        "first certified plan comes from a collision-free path timed under "
+                        "the limits; none elsewhere)")
+    p.add_argument("--improve", action="store_const", const=True, default=defaults.IMPROVE,
+                   help="in a scene: after the first certified plan, spend the rest of "
+                        "--time-limit minimising T with the NLP from it and from further "
+                        "paths; by default the NLP runs from that plan alone, until it "
+                        "converges or the time is up (4 s at most); the lower certified T "
+                        "is returned")
+    p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
+                   help="in a scene: return the first certified plan (path-timed), no NLP")
+    p.add_argument("--samples", type=int, default=201,
+                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+
+
+def time_limit_of(value: float | None) -> float | None:
+    """``--time-limit`` checked: seconds > 0, or None."""
+    if value is not None and not (value > 0 and value < 1e9):
+        raise InputError(f"--time-limit must be a number of seconds > 0, got {value}")
+    return value
