@@ -85,8 +85,9 @@ def test_a_second_run_plans_nothing(ran, capsys):
 
 
 def _summary(*outcomes):
-    return BatchSummary(rows=[BatchRow(name=f"r{k}", file="f", sha256="", options="",
-                                       outcome=o) for k, o in enumerate(outcomes)])
+    return BatchSummary(rows=[BatchRow(request=f"r{k}.toml", name=f"r{k}", file="f",
+                                       sha256="", options="", outcome=o)
+                              for k, o in enumerate(outcomes)])
 
 
 def test_the_exit_rule():

@@ -119,6 +119,7 @@ class BatchSummary:
 
 @dataclass
 class _Item:
+    request: str  # the file's name in the folder
     name: str
     path: str
     sha256: str
@@ -155,10 +156,10 @@ def find_requests(directory: str, out: str | None = None) -> list[_Item]:
             with open(path, "rb") as fh:
                 data = fh.read(defaults.MAX_INPUT_BYTES + 1)
         except OSError as err:
-            items.append(_Item(name, path, "", None, f"request file {path!r}: cannot be "
+            items.append(_Item(f, name, path, "", None, f"request file {path!r}: cannot be "
                                                      f"read ({err.strerror})"))
             continue
-        item = _Item(name, path, hashlib.sha256(data).hexdigest(),
+        item = _Item(f, name, path, hashlib.sha256(data).hexdigest(),
                      data.decode("utf-8", "replace") if f.lower().endswith(".json") else None)
         if name in seen:
             item.refused = (f"request file {path!r}: its answer {name}.json would replace "
@@ -296,17 +297,17 @@ def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
     text = options_text(opts.as_dict())
     with BatchIndex(out) as index:
         rows = index.rows()
-        todo = [it for it in items if not _done(rows.get(it.name), it, text, out)]
+        todo = [it for it in items if not _done(rows.get(it.request), it, text, out)]
         summary = BatchSummary(ran=len(todo), skipped=len(items) - len(todo),
                                out=os.path.abspath(out))
 
         def written(row: BatchRow) -> None:
-            rows[row.name] = row
+            rows[row.request] = row
             if on_row is not None:
                 on_row(row)
 
         _run(todo, opts, text, out, index, jobs, scheduler, progress, written)
-    summary.rows = [rows[it.name] for it in items]
+    summary.rows = [rows[it.request] for it in items]
     summary.wall_time_s = time.perf_counter() - t0
     return summary
 
@@ -343,7 +344,7 @@ def _run(todo: list[_Item], opts: BatchOptions, text: str, out: str, index: Batc
                 pending[pool.submit_call(plan_file, it.path, it.text, options)] = it
                 nxt += 1
             done, _ = pool.wait(pending)
-            for fut in sorted(done, key=lambda f: pending[f].name):
+            for fut in sorted(done, key=lambda f: pending[f].request):
                 it = pending.pop(fut)
                 row = _write(it, fut.result(), text, out, index)
                 bar.advance(row.outcome == "certified")
@@ -352,7 +353,8 @@ def _run(todo: list[_Item], opts: BatchOptions, text: str, out: str, index: Batc
 
 def _write(item: _Item, answer: dict, text: str, out: str, index: BatchIndex) -> BatchRow:
     """Write ``answer``'s document (atomically), then its row; a request without a
-    document loses any answer an earlier version of its file had."""
+    document loses any answer an earlier version of its file had (unless its name is
+    another file's)."""
     from ..files.atomic import write_json
     from ..files.outputs import writing
 
@@ -361,9 +363,10 @@ def _write(item: _Item, answer: dict, text: str, out: str, index: BatchIndex) ->
     if doc is not None:
         with writing(path, "out"):
             write_json(path, doc)
-    elif os.path.isfile(path):
+    elif item.refused is None and os.path.isfile(path):
         os.unlink(path)
-    row = BatchRow(name=item.name, file=item.path, sha256=item.sha256, options=text,
+    row = BatchRow(request=item.request, name=item.name, file=item.path,
+                   sha256=item.sha256, options=text,
                    outcome=answer["outcome"], duration=answer["duration"],
                    wall_time_s=answer["wall_time_s"], message=answer["message"],
                    answer=None if doc is None else os.path.basename(path),

@@ -1,18 +1,19 @@
 """The index of a batch's output directory: ``OUT/batch.sqlite`` (stdlib :mod:`sqlite3`).
 
-One row per request file, keyed by its name (the file name without its suffix, which is
-also the answer's name, ``OUT/<name>.json``). Columns: ``name``, ``file`` (the request
-file's path as found), ``sha256`` (of its bytes), ``options`` (the options every request
-ran with, canonical JSON), ``outcome`` (:data:`OUTCOMES`), ``duration`` (T, s; NULL
-without a certified plan), ``wall_time_s`` (reading, planning and writing the document,
-s), ``message`` (the answer's first line, or the bad input's message), ``answer`` (the
-answer file's name in OUT, NULL for bad input and internal errors), ``finished_at``
-(Unix time, s).
+One row per request file, keyed by its file name in the folder (``request``). Columns:
+``request``, ``name`` (the file name without its suffix: the answer is
+``OUT/<name>.json``), ``file`` (the request file's path as found), ``sha256`` (of its
+bytes), ``options`` (the options every request ran with, canonical JSON), ``outcome``
+(:data:`OUTCOMES`), ``duration`` (T, s; NULL without a certified plan), ``wall_time_s``
+(reading, planning and writing the document, s), ``message`` (the answer's first line,
+or the bad input's message), ``answer`` (the answer file's name in OUT, NULL for bad
+input and internal errors), ``finished_at`` (Unix time, s).
 
-A row is written after its answer file is in place (atomically, :mod:`strongarm.files.atomic`)
-and each write is its own transaction (WAL journal): a run killed at any moment leaves
-whole rows whose answers exist, and a re-run skips exactly the requests whose row has the
-same file bytes and the same options (and is not an internal error).
+A row is written after its answer file is in place (atomically,
+:mod:`strongarm.files.atomic`) and each write is its own transaction (WAL journal): a run
+killed at any moment leaves whole rows whose answers exist, and a re-run skips exactly
+the requests whose row has the same file bytes and the same options (and is not an
+internal error).
 """
 
 from __future__ import annotations
@@ -30,12 +31,13 @@ INDEX_NAME = "batch.sqlite"
 # document says why); bad-input: the request file was refused (the message names the
 # quantity); error: an internal error (redone by the next run)
 OUTCOMES = ("certified", "not-found", "bad-input", "error")
-COLUMNS = ("name", "file", "sha256", "options", "outcome", "duration", "wall_time_s",
+COLUMNS = ("request", "name", "file", "sha256", "options", "outcome", "duration", "wall_time_s",
            "message", "answer", "finished_at")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS requests (
-    name TEXT PRIMARY KEY,
+    request TEXT PRIMARY KEY,
+    name TEXT NOT NULL,
     file TEXT NOT NULL,
     sha256 TEXT NOT NULL,
     options TEXT NOT NULL,
@@ -55,8 +57,10 @@ class BatchRow:
 
     Attributes
     ----------
+    request : str
+        The request file's name in its folder (the row's key).
     name : str
-        The request's name: its file name without the suffix.
+        The request's name: its file name without the suffix (the answer's).
     file : str
         The request file.
     sha256 : str
@@ -77,6 +81,7 @@ class BatchRow:
         Unix time, s.
     """
 
+    request: str
     name: str
     file: str
     sha256: str
@@ -145,7 +150,8 @@ class BatchIndex:
         self.close()
 
     def record(self, row: BatchRow) -> None:
-        """Write ``row`` (replacing the row of the same name), in its own transaction."""
+        """Write ``row`` (replacing the row of the same request file), in its own
+        transaction."""
         values = asdict(row)
         values["finished_at"] = values["finished_at"] or time.time()
         self.conn.execute("BEGIN IMMEDIATE")
@@ -160,8 +166,8 @@ class BatchIndex:
         self.conn.execute("COMMIT")
 
     def rows(self) -> dict[str, BatchRow]:
-        """Every row, by name."""
-        cur = self.conn.execute(f"SELECT {', '.join(COLUMNS)} FROM requests ORDER BY name")
+        """Every row, by request file name."""
+        cur = self.conn.execute(f"SELECT {', '.join(COLUMNS)} FROM requests ORDER BY request")
         return {r[0]: BatchRow(**dict(zip(COLUMNS, r, strict=True))) for r in cur}
 
 
