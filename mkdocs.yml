@@ -67,6 +67,7 @@ nav:
       - bangbang: commands/bangbang.md
       - compare: commands/compare.md
       - analysis: commands/analysis.md
+      - batch: commands/batch.md
       - export: commands/export.md
       - track: commands/track.md
       - view: commands/view.md

@@ -7,7 +7,9 @@
 * :mod:`.store`: the SQLite database (one row per optimisation) that makes runs
   resumable after an interruption;
 * :mod:`.runner`: local worker processes or a Dask cluster;
-* :mod:`.figures`: CSV tables and figures redrawn from the database alone.
+* :mod:`.figures`: CSV tables and figures redrawn from the database alone;
+* :mod:`.batch`: a folder of requests planned on the same workers, resumable, its index
+  in :mod:`.batchindex` (``strongarm batch``, :func:`strongarm.solve_batch`).
 
 Imports ``questions/``, ``planning/`` and everything below them; never ``cli/``.
 """

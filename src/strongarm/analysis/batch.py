@@ -107,8 +107,16 @@ class BatchSummary:
     wall_time_s: float = 0.0
 
     def count(self, outcome: str) -> int:
-        """Rows with ``outcome`` (``"certified"``, ``"not-found"``, ``"bad-input"``,
-        ``"error"``)."""
+        """The number of rows with ``outcome``.
+
+        Parameters
+        ----------
+        outcome : {"certified", "not-found", "bad-input", "error"}
+
+        Returns
+        -------
+        int
+        """
         return sum(r.outcome == outcome for r in self.rows)
 
     @property
