@@ -98,6 +98,15 @@ def test_a_name_taken_twice_is_bad_input(tmp_path):
     assert os.path.isfile(str(tmp_path / "out" / "pick.json"))
 
 
+def test_a_json_file_not_utf8_is_bad_input(tmp_path):
+    d = write_requests(tmp_path / "in", ("easy",))
+    with open(os.path.join(d, "latin.json"), "wb") as f:
+        f.write(b'{"format": "strongarm.request/1", "task": "\xe9"}')
+    s = sa.solve_batch(d, str(tmp_path / "out"), **OPTS)
+    assert [r.outcome for r in s.rows] == ["certified", "bad-input"]
+    assert "latin.json" in s.rows[1].message and "UTF-8" in s.rows[1].message
+
+
 def test_dask_gives_the_same_answers(tmp_path):
     from dask.distributed import Client, LocalCluster
 

@@ -159,22 +159,34 @@ def find_requests(directory: str, out: str | None = None) -> list[_Item]:
     seen: dict[str, str] = {}
     for f in names:
         path = os.path.join(directory, f)
-        name = os.path.splitext(f)[0]
-        try:
-            with open(path, "rb") as fh:
-                data = fh.read(defaults.MAX_INPUT_BYTES + 1)
-        except OSError as err:
-            items.append(_Item(f, name, path, "", None, f"request file {path!r}: cannot be "
-                                                     f"read ({err.strerror})"))
-            continue
-        item = _Item(f, name, path, hashlib.sha256(data).hexdigest(),
-                     data.decode("utf-8", "replace") if f.lower().endswith(".json") else None)
+        item = _read(f, path)
+        name = item.name
         if name in seen:
             item.refused = (f"request file {path!r}: its answer {name}.json would replace "
                             f"that of {seen[name]!r}; rename one")
         seen.setdefault(name, path)
         items.append(item)
     return items
+
+
+def _read(f: str, path: str) -> _Item:
+    """Request file ``f``: hashed; a JSON request's text read (a file too large or not
+    UTF-8 text is refused here, a spec's by the worker that reads it)."""
+    from ..files.validate import read_text
+
+    name = os.path.splitext(f)[0]
+    try:
+        if f.lower().endswith(".json"):
+            text = read_text(path, path, "request file")
+            return _Item(f, name, path, hashlib.sha256(text.encode()).hexdigest(), text)
+        with open(path, "rb") as fh:
+            data = fh.read(defaults.MAX_INPUT_BYTES + 1)
+        return _Item(f, name, path, hashlib.sha256(data).hexdigest(), None)
+    except InputError as err:
+        return _Item(f, name, path, "", None, str(err))
+    except OSError as err:
+        return _Item(f, name, path, "", None, f"request file {path!r}: cannot be read "
+                                              f"({err.strerror})")
 
 
 # ---------------------------------------------------------------- worker side

@@ -62,7 +62,7 @@ def register(sub) -> None:
 
 
 def cmd_batch(args) -> int:
-    from ..analysis.batch import find_requests, solve_batch
+    from ..analysis.batch import solve_batch
     from ..files.outputs import check_output
 
     time_limit = time_limit_of(args.time_limit)
@@ -84,7 +84,6 @@ def cmd_batch(args) -> int:
     if os.path.isdir(args.out) and os.path.samefile(args.dir, args.out):
         raise InputError(f"--out {args.out!r} is DIR: its answers (*.json) would be read "
                          "as requests; give another directory")
-    find_requests(args.dir)  # a folder without requests is refused before any work
     summary = solve_batch(args.dir, args.out, time_limit=time_limit, improve=args.improve,
                           seed=args.seed, starts=args.starts, samples=args.samples, jobs=jobs,
                           scheduler=scheduler, progress=not args.no_progress)
