@@ -130,3 +130,25 @@ def test_bad_options_exit_2_before_any_work(tmp_path, capsys, case, message):
     assert message in capsys.readouterr().err
     assert not os.path.exists(tmp_path / "out")  # nothing made, nothing written
     assert sorted(os.listdir(d)) == ([] if case == "empty" else ["easy.toml"])
+
+
+def test_a_spec_is_the_request_solve_makes_of_it(tmp_path):
+    """A URDF arm without a [scene]: checked against itself, as strongarm solve SPEC does."""
+    from strongarm.analysis.batch import _spec_request
+    from strongarm.cli import build_parser
+    from strongarm.cli._args import build_scene, make_request, reserve_of, spec_inputs
+
+    spec = tmp_path / "ur5.toml"
+    spec.write_text('[robot]\nurdf = "example:ur5"\n[task]\n'
+                    'start_position = [0, -1.2, 1.2, 0, 0, 0]\n'
+                    'end_position = [1, -1.2, 1.2, 0, 0, 0]\n[solve]\nsplines = 5\n')
+    mine, settings = _spec_request(str(spec))
+    args = build_parser().parse_args(["solve", str(spec)])
+    args.payload_range = None
+    loaded = spec_inputs(args)
+    args.payload_range = loaded.payload_range
+    scene = build_scene(args, loaded.robot, loaded.scene)
+    theirs = make_request(args, loaded.robot, loaded.task, loaded.limits, scene,
+                          loaded.inputs(), reserve=reserve_of(args.reserve, loaded))
+    assert mine.scene is not None and mine.scene.self_collision
+    assert mine.key == theirs.key and settings == {"splines": "5"}
