@@ -310,6 +310,8 @@ def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
     check_output(out, "out", kind="directory", required=True)
     items = find_requests(directory, out)
     make_directory(out, "out")
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError(f"out: directory {out!r} is not writable")
     if jobs is None:
         from .._pool import usable_cores
 

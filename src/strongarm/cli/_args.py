@@ -500,11 +500,13 @@ def spec_inputs(args, option_defaults: dict | None = None):
 
 
 # ---------------------------------------------------------------- what every answer uses
-def add_answer_args(p: argparse.ArgumentParser, each: str = "") -> None:
+def add_answer_args(p: argparse.ArgumentParser, what: str = "the whole request",
+                    where: str = "the JSON") -> None:
     """``--time-limit``, ``--improve`` / ``--no-improve`` and ``--samples``, with
-    ``strongarm solve``'s names and defaults (``each``: " of each request", ...)."""
+    ``strongarm solve``'s names and defaults (``what`` may take the time, ``where`` the
+    samples go)."""
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
-                   help=f"seconds the whole request{each} may take (default: "
+                   help=f"seconds {what} may take (default: "
                         f"{defaults.SCENE_TIME_LIMIT:g} s for a URDF arm in a scene, where the "
                         "first certified plan comes from a collision-free path timed under "
                         "the limits; none elsewhere)")
@@ -517,7 +519,7 @@ def add_answer_args(p: argparse.ArgumentParser, each: str = "") -> None:
     p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
                    help="in a scene: return the first certified plan (path-timed), no NLP")
     p.add_argument("--samples", type=int, default=201,
-                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+                   help=f"K evenly spaced samples from 0 to T written to {where} (default 201)")
 
 
 def time_limit_of(value: float | None) -> float | None:

@@ -43,7 +43,7 @@ def register(sub) -> None:
     p.add_argument("dir", metavar="DIR", help="the folder of request files")
     p.add_argument("--out", required=True, metavar="OUT",
                    help="output directory (made if missing, in an existing parent; not DIR)")
-    add_answer_args(p, " of each request")
+    add_answer_args(p, "each request", "each answer")
     p.add_argument("--seed", type=int, default=None,
                    help="random seed of every request (default: a spec's [solve] seed, "
                         "else 0)")
