@@ -10,12 +10,21 @@ import sqlite3
 import pytest
 from batch_requests import OUTCOMES, read, without_wall_times, write_requests
 
+from strongarm.analysis import batch
 from strongarm.analysis.batch import BatchSummary
 from strongarm.analysis.batchindex import BatchRow
 from strongarm.cli import main
 from strongarm.cli.batch import exit_code
 
 ARGS = ["--jobs", "1", "--no-progress", "--starts", "2", "--samples", "21"]
+_PLAN = batch.plan_file
+
+
+def _dying(path, text, options):
+    """``plan_file``, but the worker dies (as if killed) on the JSON request."""
+    if path.endswith("pick.json"):
+        os._exit(1)
+    return _PLAN(path, text, options)
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +91,21 @@ def test_a_second_run_plans_nothing(ran, capsys):
     assert main(["batch", d, "--out", out, *ARGS]) == 2
     assert "0 planned now, 5 already done" in capsys.readouterr().out
     assert _rows(out) == before
+
+
+def test_a_killed_worker_stops_the_batch_keeping_its_answers(tmp_path, capsys, monkeypatch):
+    d = write_requests(tmp_path / "in", ("easy", "impossible", "pick"))
+    out = str(tmp_path / "out")
+    monkeypatch.setattr(batch, "plan_file", _dying)
+    assert main(["batch", d, "--out", out, *ARGS, "--jobs", "2"]) == 3
+    assert "worker processes stopped abruptly" in capsys.readouterr().err
+    assert not [f for f in os.listdir(out) if f.startswith(".tmp-")]
+    kept = set(_rows(out))
+    assert "pick" not in kept
+    monkeypatch.setattr(batch, "plan_file", _PLAN)
+    assert main(["batch", d, "--out", out, *ARGS]) == 1  # the impossible one: exit 1
+    assert f"{3 - len(kept)} planned now, {len(kept)} already done" in " ".join(
+        capsys.readouterr().out.split())
 
 
 def _summary(*outcomes):

@@ -84,9 +84,17 @@ def cmd_batch(args) -> int:
     if os.path.isdir(args.out) and os.path.samefile(args.dir, args.out):
         raise InputError(f"--out {args.out!r} is DIR: its answers (*.json) would be read "
                          "as requests; give another directory")
-    summary = solve_batch(args.dir, args.out, time_limit=time_limit, improve=args.improve,
-                          seed=args.seed, starts=args.starts, samples=args.samples, jobs=jobs,
-                          scheduler=scheduler, progress=not args.no_progress)
+    from .._pool import WorkerError
+
+    try:
+        summary = solve_batch(args.dir, args.out, time_limit=time_limit,
+                              improve=args.improve, seed=args.seed, starts=args.starts,
+                              samples=args.samples, jobs=jobs, scheduler=scheduler,
+                              progress=not args.no_progress)
+    except WorkerError as err:  # a worker killed (out of memory, kill -9): say so, once
+        print(f"strongarm batch: {err}; every answer written is kept and a re-run "
+              "resumes", file=sys.stderr)
+        return EXIT_INTERNAL
     print_summary(summary)
     return exit_code(summary)
 
