@@ -18,7 +18,6 @@ from ._args import (
     time_limit_of,
 )
 
-EXIT_INTERNAL = 3  # as strongarm.cli's: a request met an internal error
 LISTED = 50  # rows listed in the table; beyond, only those not certified
 RULE = ("exit code: 0 if every request is certified; 1 if some valid requests have no "
         "verified trajectory; 2 if some request files are bad input (each recorded with "
@@ -85,6 +84,7 @@ def cmd_batch(args) -> int:
         raise InputError(f"--out {args.out!r} is DIR: its answers (*.json) would be read "
                          "as requests; give another directory")
     from .._pool import WorkerError
+    from . import EXIT_INTERNAL
 
     try:
         summary = solve_batch(args.dir, args.out, time_limit=time_limit,
@@ -110,6 +110,8 @@ def _no_file_above(out: str) -> None:
 
 def exit_code(summary) -> int:
     """The batch's exit code (:data:`RULE`)."""
+    from . import EXIT_INTERNAL
+
     if summary.count("error"):
         return EXIT_INTERNAL
     if summary.count("bad-input"):
