@@ -307,15 +307,17 @@ def solve_batch(directory: str, out: str, *, time_limit: float | None = None,
     t0 = time.perf_counter()
     opts = BatchOptions(time_limit=time_limit, improve=improve, seed=seed, starts=starts,
                         samples=samples)
+    if jobs is None:
+        from .._pool import usable_cores
+
+        jobs = usable_cores()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")
     check_output(out, "out", kind="directory", required=True)
     items = find_requests(directory, out)
     make_directory(out, "out")
     if not os.access(out, os.W_OK | os.X_OK):
         raise InputError(f"out: directory {out!r} is not writable")
-    if jobs is None:
-        from .._pool import usable_cores
-
-        jobs = usable_cores()
     text = options_text(opts.as_dict())
     with BatchIndex(out) as index:
         rows = index.rows()
