@@ -229,3 +229,32 @@ def test_report_shows_the_payload_interval(planar, tmp_path):
     section = section[:section.index("</section>")]
     assert "0.04 kg" in section and "0.06 kg" in section
     assert section.count("passed") == 2 and "<svg" in section
+
+
+def test_the_masses_held_count_a_torque_rate_limit(planar):
+    """``holds_kg`` is where every torque limit holds, a torque-rate limit included (its
+    rate is affine in the mass too): with a rate limit set at the plan's own peak rate at
+    the upper mass, masses beyond the range its rate grows with break it. Reference: the
+    rates differentiated here in time from pinocchio.rnea on a fine grid (not the
+    certificate's central differences along the state)."""
+    import dataclasses
+
+    from strongarm.certify.payloadrange import payload_margins
+
+    traj = planar.trajectory
+    t = np.linspace(0.0, traj.duration, 20001)
+    q, qd, qdd = traj.states(t)
+
+    def peak_rate(m):
+        tau = _rnea(sa.PlanarRR(payload_mass=m), q, qd, qdd)
+        return np.max(np.abs(np.gradient(tau, t, axis=0)), axis=0)
+
+    rate = peak_rate(HI)
+    lim = dataclasses.replace(planar.problem.limits, max_torque_rate=rate * (1 + 1e-6))
+    pb = planar.problem.variant(limits=lim)
+    lo_m, hi_m = payload_margins(pb, planar.x)["holds_kg"]
+    without = payload_margins(planar.problem, planar.x)["holds_kg"]
+    assert hi_m < without[1], (hi_m, without)  # the rate binds before the torques do
+    assert hi_m == pytest.approx(HI, rel=0.02)  # the grids differ: the 1 % check's scale
+    assert np.all(peak_rate(0.97 * hi_m) <= rate * (1 + 1e-3))
+    assert np.any(peak_rate(1.03 * hi_m) > rate)

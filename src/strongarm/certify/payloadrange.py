@@ -117,8 +117,9 @@ def payload_margins(problem, x: np.ndarray, tolerances: Tolerances | None = None
     Returns
     -------
     dict
-        ``holds_kg``: the masses [low, high] for which every torque limit holds on the
-        grid, within the verification's tolerance (affine in the mass: exact there);
+        ``holds_kg``: the masses [low, high] for which every torque limit (the torques, a
+        torque-speed line, a torque-rate limit) holds on the grid, within the
+        verification's tolerance (affine in the mass: exact there);
         ``at``: ``mass_kg`` and ``torque_margin`` (fraction of the limit; negative: a limit
         broken) for each mass.
     """
@@ -130,28 +131,34 @@ def payload_margins(problem, x: np.ndarray, tolerances: Tolerances | None = None
     tau0 = with_payload_mass(problem.robot, 0.0).inverse_dynamics(q, qd, qdd)
     per_kg = with_payload_mass(problem.robot, 1.0).inverse_dynamics(q, qd, qdd) - tau0
     scale = lim.torque_range()
-    rows = [(tau0, lim.torque_lower, lim.torque_upper, scale)]  # a <= c + m g <= b
+    rows = [(tau0, per_kg, lim.torque_lower, lim.torque_upper, scale)]  # a <= c + m g <= b
     if lim.has_torque_speed:
         fin = np.isfinite(lim.stall_torque)
         st = np.where(fin, lim.stall_torque, np.inf)
         k = np.where(fin, np.where(fin, lim.stall_torque, 0.0)
                      / np.where(fin, lim.no_load_speed, 1.0), 0.0)
-        rows.append((tau0 + k * qd, -st, st, np.where(fin, st, 1.0)))
+        rows.append((tau0 + k * qd, per_kg, -st, st, np.where(fin, st, 1.0)))
+    if lim.has_torque_rate:  # the rate is affine in the mass too: d/dt (c + m g)
+        from ..nlp.constraints.torque_rate import torque_rate
+
+        qddd = traj.evaluate(s * traj.duration, 3)
+        r0, r1 = (torque_rate(lambda *a, m=m: (with_payload_mass(
+            problem.robot, m).inverse_dynamics(*a),), q, qd, qdd, qddd)[0] for m in (0.0, 1.0))
+        rate = np.where(np.isfinite(lim.max_torque_rate), lim.max_torque_rate, np.inf)
+        rows.append((r0, r1 - r0, -rate, rate, np.where(np.isfinite(rate), rate, 1.0)))
     lo_m, hi_m = 0.0, np.inf
-    for c, a, b, sc in rows:  # within the verification's tolerance, as the ends passed
+    for c, g, a, b, sc in rows:  # within the verification's tolerance, as the ends passed
         a, b = a - tol.limit_rel * sc, b + tol.limit_rel * sc
         with np.errstate(divide="ignore", invalid="ignore"):
-            up = np.where(per_kg > 0, (b - c) / per_kg, np.where(per_kg < 0, (a - c) / per_kg,
-                                                                  np.inf))
-            down = np.where(per_kg > 0, (a - c) / per_kg, np.where(per_kg < 0,
-                                                                    (b - c) / per_kg, -np.inf))
+            up = np.where(g > 0, (b - c) / g, np.where(g < 0, (a - c) / g, np.inf))
+            down = np.where(g > 0, (a - c) / g, np.where(g < 0, (b - c) / g, -np.inf))
         hi_m = min(hi_m, float(np.nanmin(up)))
         lo_m = max(lo_m, float(np.nanmax(down)))
 
     def margin(m: float) -> float:
         worst = -np.inf
-        for c, a, b, sc in rows:
-            v = c + m * per_kg
+        for c, g, a, b, sc in rows:
+            v = c + m * g
             worst = max(worst, float(np.max(np.maximum(v - b, a - v) / sc)))
         return -worst
 
