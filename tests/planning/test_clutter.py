@@ -241,13 +241,16 @@ def test_without_improve_a_request_in_clutter_returns_the_path_timed_plan(box):
     assert d["plan_kind"] == "path-timed" and d["n_splines"][0] in (16, 32, 64)
 
 
-def test_by_default_the_nlp_starts_from_the_path_timed_plan_alone(box):
+def test_by_default_the_nlp_starts_once_from_the_direct_path(box):
     robot, task, lim, scene = box
     res = sa.solve(sa.Request(robot, task, lim, scene=scene))
     assert res.success, res.message
     any_ = res["anytime"]
     assert any_["improve"] == "auto" and any_["phases_s"]["nlp_s"] > 0.0
-    assert all(s.index < 0 for s in res.starts)  # no start from a further path
+    # the path-timed attempts (indices < 0, family path-timed) and one NLP start, path 0
+    nlp = [s for s in res.starts if s.family != "path-timed"]
+    assert [s.index for s in nlp] == [0], res.starts
+    assert all(s.index < 0 for s in res.starts if s.family == "path-timed")
     if res["plan_kind"] == "optimised":  # returned only when it beats the first plan
         assert res.duration < any_["path_timed_duration_s"]
     else:

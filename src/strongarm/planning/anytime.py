@@ -9,10 +9,12 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
    certified) -- the first that certifies is the answer so far; a path that gives none is
    followed by another, until ``time_limit``;
 2. then the paper's NLP (:func:`strongarm.planning.multistart.run_starts`) in what is left of
-   the time limit: with ``improve="auto"`` (the default) one start, from the path-timed plan
-   fitted with the problem's splines, in this process (no workers to start: the answer comes
-   when it converges), for :data:`AUTO_NLP_S` at most; with ``improve=True`` (or when no
-   path gave a certified plan) also starts from further paths, in worker processes; every
+   the time limit: with ``improve="auto"`` (the default) one start, from the direct path
+   (start 0 of :func:`~strongarm.planning.seeds.start_path`, timed by the NLP's own first
+   guess), in this process (no workers to start: the answer comes when it converges), for
+   :data:`AUTO_NLP_S` at most; with ``improve=True`` (or when no path gave a certified
+   plan) from the path-timed plan fitted with the problem's splines and from further
+   paths, in worker processes; every
    start stopped at the deadline with its best feasible iterate. Whatever it certifies
    replaces the answer when its T is lower.
 
@@ -42,7 +44,7 @@ PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other plann
 FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
 NLP_RESERVE = 0.15  # of the time limit, kept for verifying what the NLP returns
 NLP_LEAST_S = 2.0  # s: with less left the NLP is not started (it would return nothing)
-# s the default NLP (improve="auto", from the first plan) may take: on MotionBenchMaker's 125
+# s the default NLP (improve="auto", one start) may take: on MotionBenchMaker's 125
 # Panda problems (warm, 2 cores) the 49 it improved took 0.9-3.6 s in all, median 1.8 s,
 # while the 9 it did not improve spent the whole request (8.7 s) getting nowhere
 AUTO_NLP_S = 4.0
@@ -152,9 +154,12 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     nlp_deadline = deadline.before(NLP_RESERVE * time_limit)
     with _deadline.until(nlp_deadline):
         # the NLP starts from collision-free paths too: none found, none to start from
-        warm_only = improve == "auto" and best is not None  # the plan's own shape alone
+        # "auto": one start, from the direct path with the NLP's own first timing (not the
+        # path-timed plan's shape: on 27 MotionBenchMaker problems, side by side, that one
+        # reached the shorter T in 8, the same in 19, at the same median wall time)
+        warm_only = improve == "auto" and best is not None
         if warm_only:
-            starts, jobs = 0, 1
+            starts, jobs = 1, 1
             nlp_deadline = nlp_deadline.earlier(Deadline.after(AUTO_NLP_S))
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
                 and (starts or best) and found_any:
@@ -165,7 +170,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",
                              seed=seed, deadline=nlp_deadline, progress=bool(progress))
             guesses = []
-            if best is not None:  # the path-timed plan's shape with the problem's splines
+            if best is not None and not warm_only:  # the path-timed plan's shape too
                 traj = best[1].trajectory
                 t = np.linspace(0.0, traj.duration, 201)
                 q, qd, _ = traj.states(t)

@@ -231,7 +231,7 @@ class Anytime(Part):
 
     time_limit_s: float | None = None
     paths_time_limit_s: float | None = None
-    improve: bool | str = False  # "auto": the NLP from the first plan alone
+    improve: bool | str = False  # "auto": one NLP start (the direct path), in-process
     paths: list[PathAttempt] = []
     path_timed_duration_s: float | None = None
     optimised_duration_s: float | None = None
