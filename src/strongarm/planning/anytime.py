@@ -9,12 +9,12 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
    certified) -- the first that certifies is the answer so far; a path that gives none is
    followed by another, until ``time_limit``;
 2. then the paper's NLP (:func:`strongarm.planning.multistart.run_starts`) in what is left of
-   the time limit: with ``improve="auto"`` (the default) one start, from the direct path
+   the time limit: with ``improve="auto"`` (the default) one start from the direct path
    (start 0 of :func:`~strongarm.planning.seeds.start_path`, timed by the NLP's own first
-   guess), in this process (no workers to start: the answer comes when it converges), for
-   :data:`AUTO_NLP_S` at most; with ``improve=True`` (or when no path gave a certified
-   plan) from the path-timed plan fitted with the problem's splines and from further
-   paths, in worker processes; every
+   guess) and, if it does not beat the path-timed plan, one from that plan fitted with the
+   problem's splines, in this process (no workers to start: the answer comes when they
+   converge), for :data:`AUTO_NLP_S` in all at most; with ``improve=True`` (or when no
+   path gave a certified plan) from both and further paths, in worker processes; every
    start stopped at the deadline with its best feasible iterate. Whatever it certifies
    replaces the answer when its T is lower.
 
@@ -48,6 +48,7 @@ NLP_LEAST_S = 2.0  # s: with less left the NLP is not started (it would return n
 # Panda problems (warm, 2 cores) the 49 it improved took 0.9-3.6 s in all, median 1.8 s,
 # while the 9 it did not improve spent the whole request (8.7 s) getting nowhere
 AUTO_NLP_S = 4.0
+AUTO_LEAST_S = 0.5  # s left of it below which the second auto start is not begun
 # of the time left, what one path's planning may take at most: a first path that is not found
 # in that time seldom is by another seed in the rest, one that is found usually certifies
 PATH_SHARE = 0.8
@@ -96,8 +97,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     TrajectoryResult
     """
     from ..paths.types import PathNotFound
-    from .multistart import StartSpec, run_starts
-    from .seeds import fit_knots, start_path
+    from .multistart import StartSpec
+    from .seeds import start_path
 
     say = reporter(progress)
     tol = tolerances or Tolerances()
@@ -154,12 +155,12 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     nlp_deadline = deadline.before(NLP_RESERVE * time_limit)
     with _deadline.until(nlp_deadline):
         # the NLP starts from collision-free paths too: none found, none to start from
-        # "auto": one start, from the direct path with the NLP's own first timing (not the
-        # path-timed plan's shape: on 27 MotionBenchMaker problems, side by side, that one
-        # reached the shorter T in 8, the same in 19, at the same median wall time)
+        # "auto": start 0 (the direct path, the NLP's own first timing), then the path-timed
+        # plan's shape if that did not beat the plan (MotionBenchMaker, 125 problems side by
+        # side: each alone reached the shorter T on 20 and 15 problems where the other did not)
         warm_only = improve == "auto" and best is not None
         if warm_only:
-            starts, jobs = 1, 1
+            starts, jobs = 1, 1  # then, if it does not beat the plan, from the plan's shape
             nlp_deadline = nlp_deadline.earlier(Deadline.after(AUTO_NLP_S))
         if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
                 and (starts or best) and found_any:
@@ -169,16 +170,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                 + (f" (T = {best[1].duration:.4g} s to beat)" if best else ""))
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",
                              seed=seed, deadline=nlp_deadline, progress=bool(progress))
-            guesses = []
-            if best is not None and not warm_only:  # the path-timed plan's shape too
-                traj = best[1].trajectory
-                t = np.linspace(0.0, traj.duration, 201)
-                q, qd, _ = traj.states(t)
-                guesses.append(fit_knots(problem, t, q, qd))
-            outcomes = run_starts(spec, range(int(starts)), jobs=jobs, guesses=guesses)
-            for o in outcomes:
-                if o.index < 0:
-                    o.family = "path-timed"
+            outcomes = _nlp_starts(problem, spec, best, int(starts), jobs, warm_only)
             nlp = finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
                          seed=seed, init="seeded")
             phases["nlp_s"] = time.perf_counter() - t3
@@ -198,6 +190,34 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                                                else None),
                       "phases_s": phases}
     return res
+
+
+def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list:
+    """The NLP's starts: ``range(starts)`` from paths and, with a certified plan ``best``,
+    one from its shape (the path-timed plan fitted with the problem's splines). ``auto``
+    (improve="auto"): start 0 first, then the plan's shape only if start 0 did not beat
+    the plan, in what is left of the deadline -- start 0 fails fast where it fails
+    (MotionBenchMaker: about a second), and each wins where the other does not."""
+    from .multistart import run_starts
+    from .seeds import fit_knots
+
+    guesses = []
+    if best is not None:
+        traj = best[1].trajectory
+        t = np.linspace(0.0, traj.duration, 201)
+        q, qd, _ = traj.states(t)
+        guesses.append(fit_knots(problem, t, q, qd))
+    if not auto:
+        outcomes = run_starts(spec, range(starts), jobs=jobs, guesses=guesses)
+    else:
+        outcomes = run_starts(spec, range(starts), jobs=1)
+        beaten = any(o.feasible and o.duration < best[1].duration for o in outcomes)
+        if guesses and not beaten and spec.deadline.remaining() > AUTO_LEAST_S:
+            outcomes += run_starts(spec, [], jobs=1, guesses=guesses)
+    for o in outcomes:
+        if o.index < 0:
+            o.family = "path-timed"
+    return outcomes
 
 
 def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held,
