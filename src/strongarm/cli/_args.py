@@ -513,9 +513,10 @@ def add_answer_args(p: argparse.ArgumentParser, what: str = "the whole request",
     p.add_argument("--improve", action="store_const", const=True, default=defaults.IMPROVE,
                    help="in a scene: after the first certified plan, spend the rest of "
                         "--time-limit minimising T with the NLP from it and from further "
-                        "paths; by default the NLP runs from that plan alone, until it "
-                        "converges or the time is up (4 s at most); the lower certified T "
-                        "is returned")
+                        "paths (--starts, in --jobs processes); by default the NLP starts "
+                        "once from the direct path, then from that plan if that did not "
+                        "beat it, in this process, until they converge or 4 s have passed; "
+                        "the lower certified T is returned")
     p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
                    help="in a scene: return the first certified plan (path-timed), no NLP")
     p.add_argument("--samples", type=int, default=201,

@@ -5,12 +5,12 @@ from __future__ import annotations
 import sys
 import time
 
-from .. import defaults
 from ..defaults import MAX_PAYLOAD_KG
 from ..files.outputs import check_output, writing
 from ._args import (
     EXIT_NOT_FOUND,
     InputError,
+    add_answer_args,
     add_limit_args,
     add_moveit_args,
     add_pose_args,
@@ -53,21 +53,7 @@ def register(sub) -> None:
     add_moveit_args(p)
     add_limit_args(p)
     add_pose_args(p)
-    p.add_argument("--time-limit", type=float, default=None, metavar="S",
-                   help="seconds the whole request may take (default: "
-                        f"{defaults.SCENE_TIME_LIMIT:g} s for a URDF arm in a scene, where the "
-                        "first certified plan comes from a collision-free path timed under "
-                        "the limits; none elsewhere)")
-    p.add_argument("--improve", action="store_const", const=True, default=defaults.IMPROVE,
-                   help="in a scene: after the first certified plan, spend the rest of "
-                        "--time-limit minimising T with the NLP from it and from further "
-                        "paths (--starts, in --jobs processes); by default the NLP runs from "
-                        "that plan alone, until it converges or the time is up (4 s at "
-                        "most); the lower certified T is returned")
-    p.add_argument("--no-improve", dest="improve", action="store_const", const=False,
-                   help="in a scene: return the first certified plan (path-timed), no NLP")
-    p.add_argument("--samples", type=int, default=201,
-                   help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+    add_answer_args(p)
     p.add_argument("--out", help="write the result as JSON (.json)")
     p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
     p.add_argument("--report", help="write a self-contained HTML report (.html)")
