@@ -346,3 +346,33 @@ def test_heaviest_payload_in_the_cell_is_certified_on_the_meshes(box):
     geo = arm_geometry(robot, scene)
     ref.set_pairs([geo.pair_names(k) for k in range(len(geo.pairs))])
     assert ref.distances(traj.states(t)[0], within=0.05).min() >= -1e-9
+
+
+def test_a_path_that_does_not_certify_is_followed_by_another(box, monkeypatch):
+    """A path whose plan fails its certificate is not the end of the request: the next path
+    (through a via posture) is planned and timed in the time left, and the result says what
+    happened to each. The failure is forced here (the first path's plan reported not
+    certified, as a segment that collides would), so the test does not depend on finding
+    such a path by chance."""
+    import strongarm.planning.anytime as anytime
+    from strongarm.paths.pathtimed import PathTimedPlan
+
+    real, calls = anytime.path_timed, []
+
+    def first_fails(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            return PathTimedPlan(None, None, 0, math.nan, 1.0, math.nan,
+                                 [{"n": 16, "outcome": "not clear",
+                                   "why": "collision: forced by the test"}], 0.0)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(anytime, "path_timed", first_fails)
+    robot, task, lim, scene = box
+    res = sa.solve(sa.Request(robot, task, lim, scene=scene), improve=False)
+    assert res.success and res["plan_kind"] == "path-timed", res.message
+    paths = res["anytime"]["paths"]
+    assert len(paths) == 2 and len(calls) == 2
+    assert not paths[0]["certified"] and paths[0]["attempts"][0]["outcome"] == "not clear"
+    assert paths[1]["certified"] and "via posture" in paths[1]["path"]
+    assert res.duration == pytest.approx(paths[1]["duration_s"])
