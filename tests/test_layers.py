@@ -12,7 +12,7 @@ ROOT = Path(strongarm.__file__).parent
 
 # lowest first; a module may import its own layer and the ones below. Each folder of
 # src/strongarm/ is one layer (../shared/design/layout.md); baselines/ and display/ are
-# siblings and may not import each other.
+# siblings and may not import each other, and so are serve/ and cli/.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("shared", ("errors", "defaults", "progress", "_pool", "_interrupt", "_blas", "_native",
                 "_deadline")),
@@ -26,9 +26,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("planning", ("planning",)),
     ("questions", ("questions",)),
     ("analysis", ("analysis",)),
+    ("serve", ("serve",)),  # the planning service: beside cli/, neither imports the other
     ("cli", ("cli",)),
 ]
-SIBLINGS = {frozenset({"baselines", "display"})}
+SIBLINGS = {frozenset({"baselines", "display"}), frozenset({"serve", "cli"})}
 SHARED_TOP = {"__init__.py", "py.typed", "errors.py", "defaults.py", "progress.py", "_pool.py",
               "_interrupt.py", "_blas.py", "_native.py", "_deadline.py"}
 

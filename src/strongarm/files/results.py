@@ -463,8 +463,34 @@ def load_result(path: str) -> SavedResult:
     InputError
         If the file is not a well-formed strongarm result (the message names the field).
     """
-    data = read_document(path)
-    where = f"result file {path!r}"
+    return result_of_document(read_document(path), f"result file {path!r}", str(path))
+
+
+def result_of_document(data: dict, where: str = "result", path: str | None = None
+                       ) -> SavedResult:
+    """A result document already in memory (a service's answer, say) as a result object,
+    with :func:`load_result`'s checks.
+
+    Parameters
+    ----------
+    data : dict
+        The JSON object.
+    where : str
+        Names the document in error messages.
+    path : str, optional
+        Where it came from (the result's ``path``).
+
+    Returns
+    -------
+    SavedResult
+
+    Raises
+    ------
+    InputError
+        If ``data`` is not a well-formed strongarm result (the message names the field).
+    """
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: not a JSON object (a strongarm result)")
     arrays = check_document(data, where, need_samples=False, all_finite=True)
     task = limits = traj = None
     try:
@@ -487,5 +513,5 @@ def load_result(path: str) -> SavedResult:
         success=bool(data.get("success", False)), status=data.get("status"),
         message=data.get("message", ""), duration=data.get("duration"),
         fun=data.get("fun", data.get("duration")), limit_scale=data.get("limit_scale"),
-        task=task, limits=limits, trajectory=traj, data=data, path=str(path),
+        task=task, limits=limits, trajectory=traj, data=data, path=path,
         **{k: arrays.get(k, np.zeros(0)) for k in SAMPLE_KEYS})

@@ -223,12 +223,16 @@ class Request:
                 "inputs": None if self.inputs is None else _plain(dict(self.inputs))}
 
     @classmethod
-    def from_dict(cls, d: Mapping) -> Request:
+    def from_dict(cls, d: Mapping, *, robot: RobotModel | None = None,
+                  scene: Scene | None = None) -> Request:
         """The request of a :meth:`to_dict` form.
 
         Parameters
         ----------
         d : mapping
+        robot, scene : optional
+            Objects already built from ``d["robot"]`` and ``d["scene"]`` (a cache's), used
+            instead of building them again.
 
         Returns
         -------
@@ -250,10 +254,11 @@ class Request:
             if key not in d:
                 raise InputError(f"request: field {key!r} is missing")
         try:
-            robot = robot_from_dict(d["robot"])
+            robot = robot_from_dict(d["robot"]) if robot is None else robot
             task = Task.from_dict(d["task"])
             limits = None if d.get("limits") is None else Limits.from_dict(d["limits"])
-            scene = None if d.get("scene") is None else scene_from_dict(d["scene"])
+            if scene is None and d.get("scene") is not None:
+                scene = scene_from_dict(d["scene"])
         except InputError:
             raise
         except KeyError as err:
