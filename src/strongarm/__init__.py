@@ -109,11 +109,15 @@ _API: dict[str, tuple[str, str]] = {
     # errors
     "InputError": ("errors", "InputError"),
     "WorkerError": ("_pool", "WorkerError"),
+    # the planning service's client (strongarm serve)
+    "Client": ("serve.client", "Client"),
+    "ServiceError": ("serve.client", "ServiceError"),
 }
 
 __all__ = [
     "Box",
     "Budget",
+    "Client",
     "ControllerSamples",
     "Cylinder",
     "EffortBoundResult",
@@ -137,6 +141,7 @@ __all__ = [
     "RobotModel",
     "SavedResult",
     "Scene",
+    "ServiceError",
     "SolverOptions",
     "Sphere",
     "Task",
@@ -220,6 +225,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .questions.curve import payload_curve
     from .questions.interval import max_payload_interval
     from .questions.payload import max_payload
+    from .serve.client import Client, ServiceError
 
 
 def __getattr__(name: str):

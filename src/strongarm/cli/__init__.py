@@ -34,7 +34,7 @@ EXIT_CODES = """exit codes: 0 success; 1 valid request, no verified result; 2 ba
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every sub-command."""
-    from . import analysis, baseline, export, payload, solve, track, view
+    from . import analysis, baseline, export, payload, serve, solve, track, view
 
     parser = argparse.ArgumentParser(
         prog="strongarm",
@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "payload (Gallant & Gosselin 2016). SI units throughout.",
         epilog=EXIT_CODES)
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (solve, baseline, payload, analysis, view, export, track):
+    for module in (solve, baseline, payload, analysis, view, export, track, serve):
         module.register(sub)
     return parser
 
@@ -79,8 +79,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["serve"]:  # the service's own program parses its options
+        from .serve import exec_serve
+
+        try:
+            return exec_serve(argv[1:])
+        except InputError as err:
+            print(f"strongarm serve: error: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    parser = build_parser()
     for token in argv:
         if token == "--":  # what follows is positional
             break

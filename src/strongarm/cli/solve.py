@@ -68,6 +68,10 @@ def register(sub) -> None:
                    help="in a scene: return the first certified plan (path-timed), no NLP")
     p.add_argument("--samples", type=int, default=201,
                    help="K evenly spaced samples from 0 to T written to the JSON (default 201)")
+    p.add_argument("--server", metavar="URL",
+                   help="ask a strongarm serve at URL (http://HOST:PORT) instead of planning "
+                        "here: the request goes with its files inline and the answer is "
+                        "written and printed like a local run's")
     p.add_argument("--out", help="write the result as JSON (.json)")
     p.add_argument("--plot", help="write q, qd, qdd, tau against time (.png/.pdf/.svg)")
     p.add_argument("--report", help="write a self-contained HTML report (.html)")
@@ -148,6 +152,8 @@ def cmd_solve(args) -> int:
     for note in unheld:
         print(f"strongarm solve: note: {note}; a plan must arrive there still accelerating",
               file=sys.stderr, flush=True)
+    if args.server:
+        return solve_remote(args, request)
     t0 = time.perf_counter()
     res = solve(request, starts=args.starts, seed=args.seed, jobs=jobs,
                 solver=SolverOptions(method=args.solver, jit=args.jit), init=args.init,
@@ -159,6 +165,22 @@ def cmd_solve(args) -> int:
         res.skip_robustness("--no-robustness")
     data = res.to_dict(samples=args.samples)  # the library's document, as result.save writes
     return emit(res, data, args)
+
+
+def solve_remote(args, request) -> int:
+    """``--server URL``: the plan asked of a service (:mod:`strongarm.cli.remote`)."""
+    from .remote import Unanswered, check_remote_args, plan_remote
+
+    check_remote_args(args)
+    try:
+        res = plan_remote(args, request)
+    except Unanswered as err:
+        print(f"strongarm solve: error: {err}", file=sys.stderr)
+        return EXIT_NOT_FOUND if err.status == 504 else EXIT_UNANSWERED
+    return emit(res, res.data, args)
+
+
+EXIT_UNANSWERED = 3  # the server could not answer (as the command line's internal error)
 
 
 def emit(res, data: dict, args) -> int:

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..defaults import MAX_INPUT_BYTES
+from ..files.inline import URDF_TEXT
 
 MAX_ID = 200  # characters of a client's request id
 ID_PATTERN = re.compile(r"[A-Za-z0-9._:@/-]{1,200}")
@@ -31,7 +32,6 @@ TOP_FIELDS = {"plan": {"request", "options", "id"}, "payload": {"request", "opti
               "verify": {"request", "document", "id"}}
 OPTIONS = {"plan": {"time_limit", "improve", "seed", "samples", "starts", "robustness"},
            "payload": {"time_limit", "seed", "samples", "starts"}, "verify": set()}
-URDF_TEXT = "urdf_text"
 _MESH = re.compile(r"""filename\s*=\s*["']([^"']*)["']""")
 
 

@@ -99,8 +99,8 @@ def _loopback(host: str) -> bool:
 
 
 def _warm_body(spec: str) -> dict:
+    from ..files.inline import request_body
     from ..files.spec import load_spec
-    from .wire import request_body
 
     return {"request": request_body(load_spec(spec).request()),
             "options": {"improve": False}}

@@ -29,7 +29,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..files.atomic import json_values  # what write_json writes: NaN and inf as null
-from .access import URDF_TEXT  # the robot field that carries a URDF's text
+from ..files.inline import URDF_TEXT  # the robot field that carries a URDF's text
 
 
 def world_key(request: Mapping) -> str:

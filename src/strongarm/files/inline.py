@@ -1,9 +1,10 @@
-"""A request as the service receives it: its JSON form with a URDF file's text inline.
+"""A request with its files inline: its JSON form with a URDF file's text in it.
 
-The server reads no path a request names (:mod:`strongarm.serve.access`), so a client
-sends what its files say: a URDF arm that is not an example robot goes as its text
-(``robot.urdf_text``); an example robot by its name; the MoveIt files a spec names are
-already read into the request's task and scene by :func:`strongarm.files.spec.load_spec`.
+What is sent to a planning service (``strongarm serve``), which reads no path a request
+names; so a client sends what its files say: a URDF arm that is not an example robot goes
+as its text (``robot.urdf_text``); an example robot by its name; the MoveIt files a spec
+names are already read into the request's task and scene by
+:func:`strongarm.files.spec.load_spec`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from pathlib import Path
 
 from ..defaults import MAX_INPUT_BYTES
 from ..errors import InputError
-from .access import URDF_TEXT
+
+URDF_TEXT = "urdf_text"  # the robot field that carries a URDF's text
 
 
 def request_body(request) -> dict:
