@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import os
+import signal
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -129,8 +130,19 @@ def run(settings, host: str, port: int) -> int:
                             timeout_graceful_shutdown=int(settings.max_time
                                                           + settings.grace + 1),
                             access_log=False)
-    Server(config).run()
+    # uvicorn raises a captured signal again once it has shut down, to the handler found
+    # at start: a no-op one here, so a drained server exits 0 (not "killed by SIGTERM")
+    previous = {s: signal.signal(s, _ignore) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        Server(config).run()
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     return 0
+
+
+def _ignore(signum, frame) -> None:
+    """A signal already handled (uvicorn drained the server)."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -165,6 +165,10 @@ def _limit(opts: Mapping, seconds: float) -> float | None:
 
 
 JOBS = {"plan": plan, "payload": payload, "verify": verify, "warm": warm}
+# Fault injection for the service's own tests and benchmark (never set in production):
+# every job first sleeps this long (s), so a job is certainly running when a test kills
+# its worker, fills the queue or passes a time limit.
+TEST_SLEEP = "STRONGARM_SERVE_TEST_SLEEP"
 
 
 def main(conn, worlds_size: int, urdf_dir: str) -> None:
@@ -175,14 +179,18 @@ def main(conn, worlds_size: int, urdf_dir: str) -> None:
     from ..errors import InputError
 
     worlds = Worlds(worlds_size, urdf_dir)
+    sleep = float(os.environ.get(TEST_SLEEP, "0") or 0)
     conn.send(("ready", os.getpid(), None))
     while True:
         try:
             job_id, kind, body, seconds = conn.recv()
         except (EOFError, OSError):
             return
+        deadline = time.monotonic() + seconds
+        if sleep > 0 and kind != "warm":
+            time.sleep(sleep)
         try:
-            answer, hit = JOBS[kind](worlds, body, seconds)
+            answer, hit = JOBS[kind](worlds, body, deadline - time.monotonic())
             conn.send((job_id, "ok", {"answer": answer, "cache_hit": hit,
                                       "worlds": worlds.keys()}))
         except (InputError, ValueError, KeyError, FileNotFoundError) as err:  # CLI's exit 2
