@@ -73,6 +73,7 @@ nav:
       - report: commands/report.md
       - animate: commands/animate.md
   - From Python: python.md
+  - The planning service: serve.md
   - API reference: api.md
   - Benchmarks:
       - Overview: benchmarks/index.md

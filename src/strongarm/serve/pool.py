@@ -302,6 +302,7 @@ class Pool:
                 "busy": self.busy, "queued": len(self.waiting), "queue": self.queue_size,
                 "replaced": self.replaced,
                 "worker_pids": [w.pid for w in self.workers],
+                "worker_busy": [w.job is not None for w in self.workers],
                 "worlds": [len(w.worlds) for w in self.workers]}
 
     async def drain(self, timeout: float) -> None:
