@@ -166,6 +166,22 @@ def test_a_token_is_needed_when_the_server_has_one(server):
     assert call(server, "/v1/health", token=None)[0] == 200
 
 
+def test_a_moveit_body_is_read_as_the_moveit_files_are(server):
+    import yaml
+
+    folder = Path(__file__).parents[1] / "data" / "mbm" / "box_panda"
+    mpr = yaml.safe_load((folder / "request0001.yaml").read_text())
+    del mpr["start_state"]["joint_state"]["position"][0]  # one joint short
+    body = {"moveit": {"robot": {"kind": "urdf", "urdf": "example:panda"},
+                       "motion_plan_request": mpr,
+                       "planning_scene": yaml.safe_load((folder / "scene0001.yaml")
+                                                        .read_text())}}
+    status, answer, _ = call(server, "/v1/plan", body)
+    assert status == 422 and "MotionPlanRequest" in answer["error"], answer
+    both = call(server, "/v1/plan", {**body, "request": rr_request()})
+    assert both[0] == 422 and "not both" in both[1]["error"]
+
+
 # ---------------------------------------------------------------------- access
 def test_a_request_naming_a_server_file_is_refused_and_reads_nothing(server):
     sentinel = server["tmp"] / "sentinel.urdf"
@@ -226,6 +242,27 @@ def test_a_killed_worker_fails_only_its_request_and_is_replaced(server):
     assert status == 200 and doc["success"] is True
     health = call(server, "/v1/health")[1]
     assert health["ready"] == 1 and health["worker_pids"][0] != pid
+
+
+def test_a_client_that_goes_away_cancels_its_request(server):
+    import socket
+    from urllib.parse import urlparse
+
+    replaced = call(server, "/v1/health")[1]["replaced"]
+    body = json.dumps(bad_task_body("gone-1")).encode()
+    where = urlparse(server["url"])
+    with socket.create_connection((where.hostname, where.port)) as sock:
+        sock.sendall(b"POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json"
+                     b"\r\nAuthorization: Bearer " + TOKEN.encode() +
+                     b"\r\nContent-Length: " + str(len(body)).encode() + b"\r\n\r\n" + body)
+        wait_busy(server)
+    for _ in range(500):  # its worker stopped (and replaced) before the job's sleep ends
+        health = call(server, "/v1/health")[1]
+        if health["replaced"] > replaced:
+            break
+        time.sleep(0.01)
+    assert health["replaced"] == replaced + 1
+    assert call(server, "/v1/plan", bad_task_body("after-gone"))[0] == 422
 
 
 def test_sigterm_drains_the_request_in_flight_and_exits(server):

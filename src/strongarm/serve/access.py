@@ -28,7 +28,8 @@ MAX_ID = 200  # characters of a client's request id
 ID_PATTERN = re.compile(r"[A-Za-z0-9._:@/-]{1,200}")
 MAX_SAMPLES = 100_000
 MAX_STARTS = 10_000
-TOP_FIELDS = {"plan": {"request", "options", "id"}, "payload": {"request", "options", "id"},
+TOP_FIELDS = {"plan": {"request", "moveit", "options", "id"},
+              "payload": {"request", "options", "id"},
               "verify": {"request", "document", "id"}}
 OPTIONS = {"plan": {"time_limit", "improve", "seed", "samples", "starts", "robustness"},
            "payload": {"time_limit", "seed", "samples", "starts"}, "verify": set()}
@@ -82,13 +83,15 @@ def check(kind: str, body: Mapping, max_time_limit: float) -> dict:
     if rid is not None and not (isinstance(rid, str) and ID_PATTERN.fullmatch(rid)):
         raise BadBody(422, f"id: must be 1 to {MAX_ID} characters of letters, digits and "
                            f"._:@/- , got {str(rid)[:60]!r}")
-    if not isinstance(body.get("request"), Mapping):
+    if "moveit" in body:
+        check_moveit(body)
+    elif not isinstance(body.get("request"), Mapping):
         raise BadBody(422, "request: field 'request' is missing or not an object (the JSON "
                            "form of sa.Request, format 'strongarm.request/1')")
     if kind == "verify" and not isinstance(body.get("document"), Mapping):
         raise BadBody(422, "document: field 'document' is missing or not an object (a "
                            "strongarm.trajectory/1 result)")
-    check_robot(body["request"].get("robot"))
+    check_robot((body["moveit"] if "moveit" in body else body["request"]).get("robot"))
     out = dict(body)
     out["options"] = options(kind, body.get("options"), max_time_limit)
     return out
@@ -126,6 +129,29 @@ def options(kind: str, opts, max_time_limit: float) -> dict:
             raise BadBody(422, f"options.{name} must be an integer from {lo} to {hi}, "
                                f"got {v!r}")
     return out
+
+
+MOVEIT_FIELDS = {"robot", "motion_plan_request", "planning_scene", "margin", "payload"}
+
+
+def check_moveit(body: Mapping) -> None:
+    """A MoveIt body: ``moveit`` = {robot, motion_plan_request, planning_scene?, margin?,
+    payload?}, instead of ``request``."""
+    m = body["moveit"]
+    if "request" in body:
+        raise BadBody(422, "body: give 'request' (sa.Request's JSON) or 'moveit' (a "
+                           "MotionPlanRequest and PlanningScene), not both")
+    if not isinstance(m, Mapping):
+        raise BadBody(422, f"moveit: must be an object, got {type(m).__name__}")
+    unknown = sorted(set(m) - MOVEIT_FIELDS)
+    if unknown:
+        raise BadBody(422, f"moveit: unknown field(s) {unknown}; expected "
+                           f"{sorted(MOVEIT_FIELDS)}")
+    for name in ("robot", "motion_plan_request"):
+        if not isinstance(m.get(name), Mapping):
+            raise BadBody(422, f"moveit.{name}: missing or not an object")
+    if m.get("planning_scene") is not None and not isinstance(m["planning_scene"], Mapping):
+        raise BadBody(422, "moveit.planning_scene: must be an object (a PlanningScene)")
 
 
 # ---------------------------------------------------------------------- access

@@ -107,38 +107,40 @@ class Service:
     async def answer(self, route: str, request: Request) -> Response:
         """The response of a POST route, counted and timed."""
         t0 = time.monotonic()
-        status, content, headers = await self._answer(route, request)
+        status, content, headers, job = await self._answer(route, request)
         self.metrics.requests.labels(route, str(status)).inc()
         self.metrics.seconds.labels(route).observe(time.monotonic() - t0)
         if status == 200:
-            return Response(content, media_type="application/json")
+            return Response(content, media_type="application/json",
+                            headers=_timing(job, time.monotonic() - t0))
         return _error(status, content, headers)
 
     async def _answer(self, route: str, request: Request):
         if not self.authorised(request):
-            return 401, UNAUTHORISED, {"WWW-Authenticate": "Bearer"}
+            return 401, UNAUTHORISED, {"WWW-Authenticate": "Bearer"}, None
         try:
             body = access.check(route, access.parse(await self.body_of(request),
                                                     self.settings.max_body),
                                 self.settings.max_time)
         except access.BadBody as err:
-            return err.status, str(err), None
+            return err.status, str(err), None, None
         rid, print_ = body.get("id"), fingerprint(route, body)
         seen = self.answers.get(rid, print_) if rid is not None else None
         if seen is not None and seen[0] == "conflict":
-            return 409, f"id: {rid!r} was already used for a different request", None
+            return 409, f"id: {rid!r} was already used for a different request", None, None
         if seen is not None and seen[0] == "done":
             self.metrics.replayed.inc()
-            return seen[1], seen[2], None
+            return seen[1], seen[2], None, None
         if seen is not None:  # the same request still running: wait for its answer
             job = seen[1]
         else:
             if self.draining:
-                return 503, "the server is shutting down", {"Retry-After": "5"}
+                return 503, "the server is shutting down", {"Retry-After": "5"}, None
             try:
-                job = self.pool.submit(route, body, world_key(body["request"]), rid)
+                where = body["moveit"] if "moveit" in body else body["request"]
+                job = self.pool.submit(route, body, world_key(where), rid)
             except Full as err:
-                return 503, str(err), {"Retry-After": str(RETRY_AFTER_S)}
+                return 503, str(err), {"Retry-After": str(RETRY_AFTER_S)}, None
             if rid is not None:
                 self.answers.running(rid, print_, job)
         status, content = await self._wait(job, request)
@@ -147,7 +149,7 @@ class Service:
                 self.answers.finish(rid, print_, status, content)
             if job.cache_hit is not None:
                 self.metrics.cache.labels("hit" if job.cache_hit else "miss").inc()
-        return status, content, None
+        return status, content, None, job
 
     async def _wait(self, job, request: Request):
         """The job's (status, content); a client gone away cancels it."""
@@ -172,6 +174,15 @@ class Service:
         """Liveness and the pool's state."""
         return {"status": "draining" if self.draining else "ok",
                 "uptime_s": time.time() - self.started, **self.pool.state()}
+
+
+def _timing(job, total: float) -> dict:
+    """A ``Server-Timing`` header: the wait for a worker, the worker's time, the total (ms)."""
+    if job is None or job.started is None or job.compute_s is None:
+        return {"Server-Timing": f"total;dur={total * 1e3:.1f}"}
+    wait = job.started - job.admitted
+    return {"Server-Timing": f"queue;dur={wait * 1e3:.1f}, worker;dur={job.compute_s * 1e3:.1f}"
+                             f", total;dur={total * 1e3:.1f}"}
 
 
 UNAUTHORISED = "authorization: a bearer token is required (Authorization: Bearer <token>)"

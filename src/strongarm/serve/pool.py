@@ -69,6 +69,7 @@ class Job:
     started: float | None = None
     timer: asyncio.TimerHandle | None = None
     cache_hit: bool | None = None
+    compute_s: float | None = None  # the worker's time on it (s)
     pin: int | None = None  # the worker that must answer it (warm-up), else any
 
     @property
@@ -186,6 +187,7 @@ class Pool:
         if job.timer is not None:
             job.timer.cancel()
         job.cache_hit = payload.get("cache_hit")
+        job.compute_s = payload.get("compute_s")
         if status == "ok":
             job.future.set_result(payload["answer"])
         elif status == "bad":
@@ -224,7 +226,7 @@ class Pool:
         index of the worker that must answer it."""
         if self.closing:
             raise Full("the server is shutting down")
-        idle = sum(1 for w in self.workers if w.ready and w.job is None)
+        idle = sum(1 for w in self.workers if w.job is None)  # a starting one counts
         if len(self.waiting) >= self.queue_size + idle:
             raise Full(f"all {self.size} workers are busy and {len(self.waiting)} requests "
                        f"wait (the queue holds {self.queue_size})")

@@ -44,7 +44,8 @@ def world_key(request: Mapping) -> str:
     -------
     str
     """
-    part = {"robot": request.get("robot"), "scene": request.get("scene")}
+    part = {"robot": request.get("robot"),
+            "scene": request.get("scene", request.get("planning_scene"))}
     text = json.dumps(part, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -65,7 +66,8 @@ class Worlds:
     def __init__(self, size: int, urdf_dir: str):
         self.size = max(1, int(size))
         self.urdf_dir = Path(urdf_dir)
-        self._kept: OrderedDict[str, tuple] = OrderedDict()
+        self._kept: OrderedDict[str, tuple] = OrderedDict()  # world -> (robot key, scene)
+        self._robots: OrderedDict[str, object] = OrderedDict()  # robot key -> robot
 
     def __contains__(self, key: str) -> bool:
         return key in self._kept
@@ -87,7 +89,10 @@ class Worlds:
 
     def request(self, d: Mapping):
         """The :class:`~strongarm.model.request.Request` of ``d``, its robot and scene
-        taken from the cache when held. Returns ``(request, hit)``."""
+        taken from the cache when held. Returns ``(request, hit)``: whether its world was.
+
+        Robots are kept apart from worlds: a new scene for a robot held builds no robot.
+        """
         from ..model.request import Request, robot_from_dict
 
         key = world_key(d)
@@ -96,17 +101,60 @@ class Worlds:
         if URDF_TEXT in robot_d:  # written once, under the server's own folder
             robot_d["urdf"] = self._urdf_path(robot_d.pop(URDF_TEXT))
         d["robot"] = robot_d
-        hit = key in self._kept
-        if hit:
-            robot, scene = self._kept[key]
-            self._kept.move_to_end(key)
-            return Request.from_dict(d, robot=robot, scene=scene), True
-        request = Request.from_dict(d)  # every field checked
-        robot = request.robot if d.get("payload") is None else robot_from_dict(robot_d)
-        self._kept[key] = (robot, request.scene)
+        rkey = world_key({"robot": d["robot"]})
+        robot = self._robots.get(rkey)
+        hit = key in self._kept and robot is not None
+        scene = self._kept[key][1] if hit else None
+        if robot is None:
+            request = Request.from_dict(d)  # every field checked
+            robot = request.robot if d.get("payload") is None else robot_from_dict(robot_d)
+        else:
+            request = Request.from_dict(d, robot=robot, scene=scene)
+        self._robots[rkey] = robot
+        self._robots.move_to_end(rkey)
+        self._kept[key] = (rkey, request.scene)
+        self._kept.move_to_end(key)
+        self._trim()
+        return request, hit
+
+    def _trim(self) -> None:
+        from ..model.scene.arm import forget_geometry
+
         while len(self._kept) > self.size:
-            self._kept.popitem(last=False)
-        return request, False
+            _, (rkey, scene) = self._kept.popitem(last=False)
+            robot = self._robots.get(rkey)
+            if robot is not None and scene is not None:
+                forget_geometry(robot, scene)
+        held = {rkey for rkey, _ in self._kept.values()}
+        for rkey in [k for k in self._robots if k not in held]:
+            del self._robots[rkey]
+
+
+def from_moveit(worlds: Worlds, m: Mapping) -> dict:
+    """The request (its JSON form) of a MoveIt ``MotionPlanRequest`` and ``PlanningScene``
+    sent as JSON (``body["moveit"]``: ``robot``, ``motion_plan_request``, optional
+    ``planning_scene``, ``margin`` m and ``payload`` kg), read as the MoveIt YAML files
+    are (:mod:`strongarm.files.moveit`)."""
+    from dataclasses import replace
+
+    from ..files.moveit import read_moveit_request, read_moveit_scene
+    from ..model.request import Request, robot_from_dict
+
+    robot_d = dict(m["robot"])
+    if URDF_TEXT in robot_d:
+        robot_d["urdf"] = worlds._urdf_path(robot_d.pop(URDF_TEXT))
+    robot = robot_from_dict(robot_d)
+    mr = read_moveit_request(m["motion_plan_request"], robot)
+    robot = mr.apply(robot)
+    scene = None
+    if m.get("planning_scene") is not None:
+        scene = read_moveit_scene(m["planning_scene"], robot).scene
+        if m.get("margin") is not None:
+            scene = replace(scene, margin=m["margin"])
+    req = Request(robot, mr.task, scene=scene, payload=m.get("payload"),
+                  inputs={"moveit": "MotionPlanRequest and PlanningScene (JSON)",
+                          "notes": list(mr.notes)})
+    return req.to_dict()
 
 
 # ---------------------------------------------------------------------- the jobs
@@ -115,6 +163,8 @@ def plan(worlds: Worlds, body: Mapping, seconds: float) -> tuple[dict, bool]:
     from ..planning.planner import solve
 
     opts = body.get("options") or {}
+    if body.get("moveit") is not None:
+        body = {**body, "request": from_moveit(worlds, body["moveit"])}
     request, hit = worlds.request(body["request"])
     t0 = time.perf_counter()
     res = solve(request, seed=opts.get("seed", 0), jobs=1, starts=opts.get("starts"),
@@ -189,10 +239,12 @@ def main(conn, worlds_size: int, urdf_dir: str) -> None:
         deadline = time.monotonic() + seconds
         if sleep > 0 and kind != "warm":
             time.sleep(sleep)
+        t0 = time.perf_counter()
         try:
             answer, hit = JOBS[kind](worlds, body, deadline - time.monotonic())
             conn.send((job_id, "ok", {"answer": answer, "cache_hit": hit,
-                                      "worlds": worlds.keys()}))
+                                      "worlds": worlds.keys(),
+                                      "compute_s": time.perf_counter() - t0}))
         except (InputError, ValueError, KeyError, FileNotFoundError) as err:  # CLI's exit 2
             msg = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
             conn.send((job_id, "bad", {"message": str(msg), "worlds": worlds.keys()}))

@@ -121,6 +121,14 @@ def arm_geometry(robot, scene: Scene) -> ArmGeometry:
     return per_robot[scene]
 
 
+def forget_geometry(robot, scene: Scene) -> None:
+    """Drop what :func:`arm_geometry` keeps for ``robot`` in ``scene`` (a cache of worlds
+    above it, the planning service's, bounds its memory so)."""
+    per_robot = _CACHE.get(robot)
+    if per_robot is not None:
+        per_robot.pop(scene, None)
+
+
 # ---------------------------------------------------------------------- building
 def _build(robot, scene: Scene) -> ArmGeometry:
     from ..robots.planar import PlanarArm
