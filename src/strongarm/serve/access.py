@@ -186,7 +186,8 @@ def package_roots() -> list[Path]:
     """The folders ``package://`` names resolve in: the installed packages' share dirs."""
     from ..model.robots.urdf import _example_robot_data_roots
 
-    return [r.parent.parent.resolve() for r in _example_robot_data_roots() if r.is_dir()]
+    return list(dict.fromkeys(r.parent.parent.resolve() for r in _example_robot_data_roots()
+                              if r.is_dir()))
 
 
 def check_meshes(text: str) -> None:
