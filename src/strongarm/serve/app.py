@@ -91,15 +91,19 @@ class Service:
         return hmac.compare_digest(given.encode(), f"Bearer {self.settings.token}".encode())
 
     async def body_of(self, request: Request) -> bytes:
-        """The raw body, refused (413) past the size bound without reading it all."""
+        """The raw body, refused (413) past the size bound. What is past it is read and
+        dropped up to :data:`DRAIN_BYTES` (a client still sending when the server closes
+        would see a reset, not the 413), never kept."""
         limit = self.settings.max_body
         n = request.headers.get("content-length")
         if n is not None and n.isdigit() and int(n) > limit:
+            await _drain(request, int(n))
             raise access.BadBody(413, f"body: {n} bytes, more than the {limit} accepted")
         chunks, size = [], 0
         async for chunk in request.stream():
             size += len(chunk)
             if size > limit:
+                await _drain(request, size)
                 raise access.BadBody(413, f"body: more than the {limit} bytes accepted")
             chunks.append(chunk)
         return b"".join(chunks)
@@ -174,6 +178,19 @@ class Service:
         """Liveness and the pool's state."""
         return {"status": "draining" if self.draining else "ok",
                 "uptime_s": time.time() - self.started, **self.pool.state()}
+
+
+DRAIN_BYTES = 100_000_000  # read and dropped at most past a refused body's bound
+
+
+async def _drain(request: Request, size: int) -> None:
+    if size > DRAIN_BYTES:
+        return  # the client gets a reset: better than reading without end
+    try:
+        async for _ in request.stream():
+            pass
+    except Exception:  # noqa: BLE001 - a client gone, or the stream already read: done
+        pass
 
 
 def _timing(job, total: float) -> dict:
