@@ -3,8 +3,8 @@
 Kept: the final answers -- a 200 (the document) and a 422 (bad input, which stays bad);
 not a 503, 504 or 500, after which nothing was answered and a retry may run again. A
 retry while the first is still running waits for that same job. An id sent again with a
-different body is a 409 (the id names one request). Bounded: the least recently used
-answer goes first.
+different body is a 409 (the id names one request). Bounded in count and bytes (256 MB:
+a plan's document is 50-200 kB): the least recently used answer goes first.
 """
 
 from __future__ import annotations
@@ -27,13 +27,16 @@ class Answers:
     Parameters
     ----------
     size : int
-        Answers kept.
+        Answers kept at most.
+    max_bytes : int
+        Their bytes at most.
     """
 
-    def __init__(self, size: int = 1024):
-        self.size = max(1, int(size))
+    def __init__(self, size: int = 1024, max_bytes: int = 256_000_000):
+        self.size, self.max_bytes = max(1, int(size)), int(max_bytes)
         self._done: OrderedDict[str, tuple[str, int, object]] = OrderedDict()
         self._running: dict[str, tuple[str, object]] = {}
+        self._bytes = 0
 
     def get(self, rid: str, print_: str):
         """``("done", status, body)``, ``("running", job)``, ``("conflict",)`` or None."""
@@ -53,7 +56,10 @@ class Answers:
     def finish(self, rid: str, print_: str, status: int | None, body) -> None:
         """The job of ``rid`` ended: keep its answer when final (``status`` 200 or 422)."""
         self._running.pop(rid, None)
-        if status in (200, 422):
+        if status in (200, 422) and rid not in self._done:
             self._done[rid] = (print_, status, body)
-            while len(self._done) > self.size:
-                self._done.popitem(last=False)
+            self._bytes += len(body)
+            while len(self._done) > self.size or (self._bytes > self.max_bytes
+                                                  and len(self._done) > 1):
+                _, (_, _, old) = self._done.popitem(last=False)
+                self._bytes -= len(old)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -138,6 +139,7 @@ def run(settings, host: str, port: int) -> int:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+        shutil.rmtree(settings.urdf_dir, ignore_errors=True)  # the URDF texts received
     return 0
 
 
