@@ -99,12 +99,19 @@ def start_server(workers: int, queue: int, max_body: int | None = None,
     return proc, line.split("ready on ")[1].split()[0], time.perf_counter() - t0
 
 
+TIMINGS: dict[bytes, dict[str, float]] = {}  # an answer's Server-Timing (ms), by its bytes
+
+
 def post(url: str, route: str, body: bytes, timeout: float = 120.0) -> tuple[int, bytes]:
     req = urllib.request.Request(url + route, data=body,
                                  headers={"content-type": "application/json"})
     try:
         with urllib.request.urlopen(req, timeout=timeout) as r:
-            return r.status, r.read()
+            text = r.read()
+            timing = r.headers.get("Server-Timing") or ""
+            TIMINGS[text] = {k: float(v) for k, v in re.findall(r"(\w+);dur=([0-9.]+)",
+                                                                 timing)}
+            return r.status, text
     except urllib.error.HTTPError as err:
         return err.code, err.read()
     except (urllib.error.URLError, OSError) as err:
@@ -161,7 +168,7 @@ def in_process(reqs) -> tuple[list[float], dict]:
 
 def over_http(url: str, reqs, clients: int, local: dict) -> dict:
     bodies = [(name, body_of(r)) for name, r in reqs]
-    lat, statuses, same = [], [], 0
+    lat, statuses, same, queue, worker = [], [], 0, [], []
 
     def one(item):
         name, body = item
@@ -175,11 +182,15 @@ def over_http(url: str, reqs, clients: int, local: dict) -> dict:
             statuses.append(status)
             if status == 200:
                 lat.append(wall)
+                timing = TIMINGS.pop(text, {})
+                queue.append(timing.get("queue", np.nan) / 1e3)
+                worker.append(timing.get("worker", np.nan) / 1e3)
                 from strongarm.files.atomic import json_values
 
                 same += bare(json.loads(text)) == bare(json_values(local[name]))
     total = time.perf_counter() - t0
     return {"clients": clients, "lat": lat, "statuses": statuses, "same": same,
+            "queue": queue, "worker": worker,
             "throughput": len(lat) / total, "total_s": total}
 
 
@@ -369,10 +380,15 @@ def main() -> None:
               f"{len(r['lat'])}/{len(reqs)} answered 200, {n503} x 503, other "
               f"{[s for s in r['statuses'] if s not in (200, 503)]}; documents equal to "
               f"in-process but walls: {r['same']}/{len(r['lat'])}", flush=True)
+        print(f"    of which waiting for a worker: {quantiles(r['queue'])}; the worker's "
+              f"own time: {quantiles(r['worker'])}", flush=True)
     one = rows[0]["lat"]
     if one and walls:
-        print(f"overhead per request at 1 client (HTTP p50 - in-process p50): "
-              f"{(np.median(one) - np.median(walls)) * 1e3:+.0f} ms", flush=True)
+        around = np.nanmedian(np.array(one) - np.array(rows[0]["worker"]))
+        print(f"overhead per request at 1 client: HTTP p50 - in-process p50 "
+              f"{(np.median(one) - np.median(walls)) * 1e3:+.0f} ms (two runs apart in time "
+              f"on a shared machine); median of (HTTP latency - the worker's own time) "
+              f"{around * 1e3:.1f} ms (transport, JSON, queue)", flush=True)
     print(f"worker RSS: idle {idle:.0f} MB before the first world, {rss_mb(pid):.0f} MB "
           f"after {len(reqs)} worlds (its LRU keeps {min(8, len(reqs))}) ", flush=True)
     s = soak(url, reqs, args.soak, args.soak_time, max_body)
