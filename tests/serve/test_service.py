@@ -131,6 +131,25 @@ def test_the_client_returns_the_library_result(server):
         client.plan(rr_request(), samples=1)
 
 
+def test_health_schema_and_metrics(server):
+    status, health, _ = call(server, "/v1/health", token=None)
+    assert status == 200 and health["workers"] == 1 and health["queue"] == 0
+    req = urllib.request.Request(server["url"] + "/v1/schema",
+                                 headers={"authorization": f"Bearer {TOKEN}"})
+    schema = json.loads(urllib.request.urlopen(req).read())
+    assert schema["properties"]["request"]["properties"]["format"]["const"] == \
+        "strongarm.request/1"
+    assert set(schema["properties"]["options"]["properties"]) == {
+        "time_limit", "improve", "seed", "samples", "starts", "robustness"}
+
+
+@pytest.mark.slow  # the payload NLP: a few seconds
+def test_payload_answers_the_payload_document(server):
+    body = {"request": rr_request(), "options": {"starts": 2, "samples": 11}, "id": "pay-1"}
+    status, doc, _ = call(server, "/v1/payload", body)
+    assert status == 200 and doc["format"] == "strongarm.questions.payload/1", doc
+
+
 # ---------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("raw,status,named", [
     (b'{"request": {"format"', 400, "not valid JSON"),
