@@ -61,7 +61,11 @@ def requests_of(root: Path, only, first: int, last: int, work: Path) -> list[tup
     for k, (scenario, num, req, scene) in enumerate(problems(root, only, first, last)):
         folder = work / f"p{k}"
         folder.mkdir()
-        out.append((f"{scenario}/{num}", sa.load_spec(_spec(folder, req, scene, 3.0)).request()))
+        try:
+            out.append((f"{scenario}/{num}",
+                        sa.load_spec(_spec(folder, req, scene, 3.0)).request()))
+        except ValueError as err:  # InputError too: a goal beyond this Panda's limits
+            print(f"  {scenario}/{num} left out: {str(err)[-100:]}", flush=True)
     return out
 
 
