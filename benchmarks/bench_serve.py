@@ -88,6 +88,18 @@ def bare(d):
     return d
 
 
+def differences(a, b, path: str = "") -> list[str]:
+    """Where two documents differ, besides what measures time."""
+    a, b = bare(a), bare(b)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in sorted(set(a) | set(b))
+                for d in differences(a.get(k), b.get(k), f"{path}.{k}")]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [d for i, (u, v) in enumerate(zip(a, b, strict=True))
+                for d in differences(u, v, f"{path}[{i}]")]
+    return [] if a == b else [f"{path}: {str(a)[:60]} | {str(b)[:60]}"]
+
+
 # ---------------------------------------------------------------------- the server
 def start_server(workers: int, queue: int, max_body: int | None = None,
                  warm: Path | None = None) -> tuple:
@@ -191,7 +203,11 @@ def over_http(url: str, reqs, clients: int, local: dict) -> dict:
                 worker.append(timing.get("worker", np.nan) / 1e3)
                 from strongarm.files.atomic import json_values
 
-                same += bare(json.loads(text)) == bare(json_values(local[name]))
+                equal = bare(json.loads(text)) == bare(json_values(local[name]))
+                same += equal
+                if not equal:
+                    print(f"    {name}: the document differs: "
+                          f"{differences(json.loads(text), json_values(local[name]))[:4]}")
     total = time.perf_counter() - t0
     return {"clients": clients, "lat": lat, "statuses": statuses, "same": same,
             "queue": queue, "worker": worker,

@@ -2,10 +2,12 @@
 
 * **Admission**: at most ``queue`` jobs wait; past that :meth:`Pool.submit` raises
   :class:`Full` at once (the route answers 503 with ``Retry-After``), never blocks.
-* **Routing**: an idle worker takes the oldest waiting job whose world it holds
-  (:func:`strongarm.serve.worker.world_key`), else the oldest job. A job does not wait
-  for a busy worker that holds its world: latency first; so each worker warms its own
-  copy of a world the first time it is sent one (at most ``workers`` copies).
+* **Routing**: an idle worker takes, among the next ``workers + 1`` waiting jobs, one
+  whose world it holds (:func:`strongarm.serve.worker.world_key`), else the oldest; a job
+  waiting longer than :data:`SKIP_WAIT` goes first regardless (no job starves behind warm
+  ones). A job does not wait for a busy worker that holds its world: latency first; so
+  each worker warms its own copy of a world the first time it is sent one (at most
+  ``workers`` copies).
 * **Time limits**: every job has a deadline (its ``time_limit``, or the server's
   ``max_time``, from admission) plus ``grace`` seconds; a job still waiting then is
   answered :class:`TimedOut`; a worker still computing is killed (SIGKILL), its job
@@ -32,6 +34,9 @@ from dataclasses import dataclass, field
 
 PRELOAD = ["strongarm.serve.worker", "strongarm.planning.planner", "strongarm.model.request",
            "strongarm.questions.payload", "strongarm.certify.verification"]
+
+
+SKIP_WAIT = 0.5  # s: a request waiting longer is not passed over for a warm world's
 
 
 class Full(RuntimeError):
@@ -248,7 +253,9 @@ class Pool:
             mine = [j for j in self.waiting if j.pin in (None, w.index)]
             if not mine:
                 continue
-            job = next((j for j in mine if j.world in w.worlds), mine[0])
+            job = mine[0]  # the oldest; another of the next few if its world is held here,
+            if time.monotonic() - job.admitted < SKIP_WAIT:  # unless the oldest has waited
+                job = next((j for j in mine[:self.size + 1] if j.world in w.worlds), job)
             self.waiting.remove(job)
             job.worker, job.started, w.job = w, time.monotonic(), job
             left = job.deadline - time.monotonic()
