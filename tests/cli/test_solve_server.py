@@ -28,10 +28,16 @@ WALL = {"wall_time_s", "robustness_wall_time_s"}  # what may differ between two 
 
 
 @pytest.fixture(scope="module")
-def url():
+def url(tmp_path_factory):
     env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    spec = tmp_path_factory.mktemp("warm") / "rr.toml"
+    task = sa.paper_task("T1")
+    q0, q1 = ([float(x) for x in q] for q in (task.start_position, task.end_position))
+    spec.write_text(f'[robot]\nbuiltin = "planar_rr"\n[limits]\npercent_of_static = [50, 75]'
+                    f'\n[task]\nstart_position = {q0}\nend_position = {q1}\n[solve]\n'
+                    f'splines = 6\nstarts = 2\n')
     proc = subprocess.Popen([sys.executable, "-m", "strongarm.cli", "serve", "--port", "0",
-                             "--workers", "1"], stdout=subprocess.PIPE,
+                             "--workers", "1", "--warm", str(spec)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
     line = proc.stdout.readline()
     if "ready on" not in line:
@@ -57,6 +63,11 @@ def test_solve_on_a_server_writes_what_a_local_run_writes(url, tmp_path, capsys)
     assert main([*ARGS, "--jobs", "1", "--out", str(local)]) == 0
     assert _without_walls(json.loads(remote.read_text())) == \
         _without_walls(json.loads(local.read_text()))
+
+
+def test_the_warmed_world_is_held(url):
+    health = sa.Client(url).health()
+    assert health["worlds"] == [1]  # --warm's, built before the server said ready
 
 
 def test_options_the_server_decides_are_refused_by_name(url, tmp_path, capsys):

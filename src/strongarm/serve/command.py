@@ -57,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bytes of a request body at most (default 20000000)")
     p.add_argument("--warm", nargs="+", default=[], metavar="SPEC",
                    help="TOML specs whose worlds every worker builds (and plans once, "
-                        "improve false) before the server says it is ready")
+                        "improve false, with the spec's [solve] starts and seed) before "
+                        "the server says it is ready")
     return p
 
 
@@ -104,8 +105,12 @@ def _warm_body(spec: str) -> dict:
     from ..files.inline import request_body
     from ..files.spec import load_spec
 
-    return {"request": request_body(load_spec(spec).request()),
-            "options": {"improve": False}}
+    spec = load_spec(spec)
+    opts = {"improve": False}
+    for key in ("starts", "seed"):  # the spec's [solve] choices that reach a plan's options
+        if spec.solve.get(key) is not None:
+            opts[key] = spec.solve[key]
+    return {"request": request_body(spec.request()), "options": opts}
 
 
 def run(settings, host: str, port: int) -> int:
