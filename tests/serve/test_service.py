@@ -239,6 +239,15 @@ def test_past_the_queue_503_at_once(server):
     assert out[0][0] == 422  # the admitted one was answered
 
 
+def test_a_retry_while_the_first_runs_waits_for_the_same_job(server):
+    # one worker, no queue: a second job would be a 503; the retry joins the first instead
+    t, out = in_thread(call, server, "/v1/plan", bad_task_body("same-1"))
+    wait_busy(server)
+    status, answer, _ = call(server, "/v1/plan", bad_task_body("same-1"))
+    t.join(60)
+    assert status == 422 and (status, answer) == out[0][:2]
+
+
 def test_past_the_time_limit_504_saying_what_was_tried(server):
     body = {"request": rr_request(), "options": {**OPTIONS, "time_limit": 0.2}}
     status, answer, _ = call(server, "/v1/plan", body)
