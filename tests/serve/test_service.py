@@ -201,6 +201,25 @@ def test_a_moveit_body_is_read_as_the_moveit_files_are(server):
     assert both[0] == 422 and "not both" in both[1]["error"]
 
 
+@pytest.mark.slow  # a Panda plan in a MotionBenchMaker box: a few seconds
+def test_a_moveit_body_plans_in_its_scene(server):
+    import yaml
+
+    folder = Path(__file__).parents[1] / "data" / "mbm" / "box_panda"
+    robot = {"kind": "urdf", "urdf": "example:panda",
+             "joints": [f"panda_joint{i}" for i in range(1, 8)],
+             "payload": {"mass": 3.0, "frame": "panda_hand_tcp"}}
+    body = {"moveit": {"robot": robot, "margin": 0.0,
+                       "motion_plan_request": yaml.safe_load(
+                           (folder / "request0001.yaml").read_text()),
+                       "planning_scene": yaml.safe_load((folder / "scene0001.yaml")
+                                                        .read_text())},
+            "options": {"improve": False, "samples": 11}}
+    status, doc, _ = call(server, "/v1/plan", body)
+    assert status == 200 and doc["success"] is True, doc
+    assert doc["moveit"]["scene"] == "PlanningScene (JSON body)"
+
+
 # ---------------------------------------------------------------------- access
 def test_a_request_naming_a_server_file_is_refused_and_reads_nothing(server):
     sentinel = server["tmp"] / "sentinel.urdf"

@@ -152,7 +152,9 @@ def from_moveit(worlds: Worlds, m: Mapping) -> dict:
         if m.get("margin") is not None:
             scene = replace(scene, margin=m["margin"])
     req = Request(robot, mr.task, scene=scene, payload=m.get("payload"),
-                  inputs={"moveit": "MotionPlanRequest and PlanningScene (JSON)",
+                  inputs={"moveit": {"request": "MotionPlanRequest (JSON body)",
+                                     **({"scene": "PlanningScene (JSON body)"}
+                                        if scene is not None else {})},
                           "notes": list(mr.notes)})
     return req.to_dict()
 
