@@ -31,6 +31,12 @@ def test_any_other_mesh_is_refused_naming_it(mesh):
     assert err.value.status == 400 and mesh[:40] in str(err.value)
 
 
+def test_an_entity_that_could_name_a_file_is_refused():
+    text = '<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]><robot name="&x;"/>'
+    with pytest.raises(BadBody, match="DOCTYPE or ENTITY"):
+        check_meshes(text)
+
+
 def test_numbers_no_float_holds_and_nan_are_400():
     with pytest.raises(BadBody, match="not valid JSON") as err:
         parse(b'{"request": {"x": Infinity}}')

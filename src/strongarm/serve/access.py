@@ -193,6 +193,9 @@ def package_roots() -> list[Path]:
 def check_meshes(text: str) -> None:
     """Every ``filename`` of a URDF text must be a ``package://`` file of an installed
     package; anything else is a 400 naming it (and nothing it names is opened)."""
+    if re.search(r"<!\s*(DOCTYPE|ENTITY)", text, re.IGNORECASE):
+        raise BadBody(400, f"request.robot.{URDF_TEXT}: a DOCTYPE or ENTITY declaration "
+                           f"(which could name a file) is not accepted in a URDF")
     roots = None
     for name in _MESH.findall(text):
         where = f"request.robot.{URDF_TEXT}: mesh {name[:200]!r}"
