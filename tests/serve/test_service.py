@@ -267,6 +267,21 @@ def test_a_retry_while_the_first_runs_waits_for_the_same_job(server):
     assert status == 422 and (status, answer) == out[0][:2]
 
 
+def test_the_client_retries_a_503_after_retry_after(server):
+    t, out = in_thread(call, server, "/v1/plan", bad_task_body("busy-3"))
+    wait_busy(server)
+    bad = bad_task_body("x")["request"]
+    with pytest.raises(sa.InputError, match="end_position"):  # a 503 first, then served
+        sa.Client(server["url"], token=TOKEN, retries=3).plan(bad)
+    t.join(60)
+    with pytest.raises(sa.ServiceError, match="HTTP 503") as err:
+        t, out = in_thread(call, server, "/v1/plan", bad_task_body("busy-4"))
+        wait_busy(server)
+        sa.Client(server["url"], token=TOKEN, retries=0).plan(bad)
+    t.join(60)
+    assert err.value.status == 503 and err.value.retry_after == 1
+
+
 def test_past_the_time_limit_504_saying_what_was_tried(server):
     body = {"request": rr_request(), "options": {**OPTIONS, "time_limit": 0.2}}
     status, answer, _ = call(server, "/v1/plan", body)
