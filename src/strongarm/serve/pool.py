@@ -37,6 +37,7 @@ PRELOAD = ["strongarm.serve.worker", "strongarm.planning.planner", "strongarm.mo
 
 
 SKIP_WAIT = 0.5  # s: a request waiting longer is not passed over for a warm world's
+MAX_START_FAILURES = 3  # workers dead before ready: then the server gives up
 
 
 class Full(RuntimeError):
@@ -122,6 +123,7 @@ class Pool:
         self.workers: list[Worker] = []
         self.closing = False
         self.replaced = 0
+        self._start_failures = 0
         self._serial = itertools.count(1)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._ctx = multiprocessing.get_context("forkserver")
@@ -137,6 +139,9 @@ class Pool:
         while not all(w.ready for w in self.workers):
             self._ready.clear()
             await self._ready.wait()
+            if self.closing:  # workers that die before they are ready, again and again
+                raise WorkerDied(f"the workers could not start ({self._start_failures} "
+                                 f"died before they were ready)")
 
     def _spawn(self, index: int) -> Worker:
         from .worker import main
@@ -215,6 +220,11 @@ class Pool:
         code = w.process.exitcode
         how = (f"killed by {signal.Signals(-code).name}" if code is not None and code < 0
                else f"exit code {code}")
+        if w.pid is None:  # it never said ready: do not respawn without end
+            self._start_failures += 1
+            if self._start_failures >= MAX_START_FAILURES:
+                self.closing = True
+                self._ready.set()
         job, w.job = w.job, None
         if job is not None and job.future is not None and not job.future.done():
             if job.timer is not None:
