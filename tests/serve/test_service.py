@@ -27,7 +27,7 @@ import strongarm as sa  # noqa: E402
 
 SRC = str(Path(sa.__file__).resolve().parent.parent)
 TOKEN = "test-token-0123456789abcdef"
-SLEEP = 0.6  # s every job sleeps first (fault injection, see the module docstring)
+SLEEP = 1.0  # s every job sleeps first (fault injection, see the module docstring)
 
 
 def _env(**more) -> dict:
@@ -311,14 +311,17 @@ def test_a_client_that_goes_away_cancels_its_request(server):
     from urllib.parse import urlparse
 
     replaced = call(server, "/v1/health")[1]["replaced"]
-    body = json.dumps(bad_task_body("gone-1")).encode()
+    # a job of many seconds (the cancel stops it long before), so a loaded machine's late
+    # notice of the disconnection still finds it running
+    body = json.dumps({"request": rr_request(), "id": "gone-1",
+                       "options": {**OPTIONS, "starts": 5000, "time_limit": 25}}).encode()
     where = urlparse(server["url"])
     with socket.create_connection((where.hostname, where.port)) as sock:
         sock.sendall(b"POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json"
                      b"\r\nAuthorization: Bearer " + TOKEN.encode() +
                      b"\r\nContent-Length: " + str(len(body)).encode() + b"\r\n\r\n" + body)
         wait_busy(server)
-    for _ in range(500):  # its worker stopped (and replaced) before the job's sleep ends
+    for _ in range(1000):  # its worker stopped (and replaced) long before the job's end
         health = call(server, "/v1/health")[1]
         if health["replaced"] > replaced:
             break
