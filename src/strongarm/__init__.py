@@ -112,12 +112,16 @@ _API: dict[str, tuple[str, str]] = {
     # errors
     "InputError": ("errors", "InputError"),
     "WorkerError": ("_pool", "WorkerError"),
+    # the planning service's client (strongarm serve)
+    "Client": ("serve.client", "Client"),
+    "ServiceError": ("serve.client", "ServiceError"),
 }
 
 __all__ = [
     "BatchSummary",
     "Box",
     "Budget",
+    "Client",
     "ControllerSamples",
     "Cylinder",
     "EffortBoundResult",
@@ -141,6 +145,7 @@ __all__ = [
     "RobotModel",
     "SavedResult",
     "Scene",
+    "ServiceError",
     "SolverOptions",
     "Sphere",
     "Task",
@@ -226,6 +231,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .questions.curve import payload_curve
     from .questions.interval import max_payload_interval
     from .questions.payload import max_payload
+    from .serve.client import Client, ServiceError
 
 
 def __getattr__(name: str):
