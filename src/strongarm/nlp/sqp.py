@@ -103,13 +103,14 @@ def checked_qp(H, f, A, bu, bl, check, primal_tol: float, warm: dict | None = No
     ``tests/data/qp/`` keeps T3's subproblems whose first answers DAQP gave outside their
     box."""
     z, _, flag, info = daqp.solve(H, f, A, bu, bl, primal_tol=primal_tol, **(warm or {}))
-    if flag < 1 or not check(z):  # cycling, or an answer outside its own box
+    inside = flag >= 1 and check(z)
+    if not inside:  # cycling, or an answer outside its own box: once more, proximal
         z, _, flag, info = daqp.solve(H, f, A, bu, bl, primal_tol=primal_tol,
                                       eps_prox=1e-8, cycle_tol=50)
-    if flag < 1:
-        return None, None, flag
-    if not check(z):
-        return None, None, REFUSED
+        if flag < 1:
+            return None, None, flag
+        if not check(z):
+            return None, None, REFUSED
     return np.asarray(z), info, flag
 
 
