@@ -376,3 +376,23 @@ def test_a_path_that_does_not_certify_is_followed_by_another(box, monkeypatch):
     assert not paths[0]["certified"] and paths[0]["attempts"][0]["outcome"] == "not clear"
     assert paths[1]["certified"] and "via posture" in paths[1]["path"]
     assert res.duration == pytest.approx(paths[1]["duration_s"])
+
+
+def test_an_end_no_plan_can_reach_is_answered_at_once(box):
+    """Under libfranka's jerk and torque-rate limits an end at rest has zero acceleration,
+    so every plan has exactly the gravity torque there: with 12 kg the Panda's end posture
+    needs more than a joint's limit (pinocchio.rnea, below), and the request fails at once
+    with that reason -- no path planned, no NLP -- instead of after its 10 s."""
+    from strongarm.model.robots.payload import with_payload_mass
+
+    robot, task, lim, scene = box
+    heavy = with_payload_mass(robot, 12.0)
+    assert lim.continuous_acceleration  # the profile's jerk limits
+    g = _gravity(heavy, task.end_position)
+    assert np.any((g > lim.torque_upper) | (g < lim.torque_lower))
+    res = sa.solve(sa.Request(heavy, task, lim, scene=scene))
+    assert not res.success
+    assert "the end state is at rest with zero acceleration" in res.message, res.message
+    assert "no plan can end there" in res.message
+    assert res["anytime"]["paths"] == [] and res["anytime"]["phases_s"]["nlp_s"] == 0.0
+    assert res.wall_time_s < res["anytime"]["paths_time_limit_s"]  # not the time limit

@@ -112,11 +112,14 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     held = "; ".join(unheld_notes(robot, task, limits))
     if held:
         say(held)
+    fixed = fixed_end_excess(robot, task, limits, tol)  # then no plan can: none is tried
+    if fixed:
+        held = f"{held}; {fixed}" if held else fixed
     found_any = False
     with _deadline.until(deadline):
         i, k = 0, 0  # the path (0: direct, i > 0 through a via posture), planner attempts
         unheld = 0  # paths whose fit could not be held at rest
-        for _ in range(MAX_PATHS):
+        for _ in range(0 if fixed else MAX_PATHS):
             left = _deadline.remaining()
             if left <= 0:
                 break
@@ -190,6 +193,37 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                                                else None),
                       "phases_s": phases}
     return res
+
+
+def fixed_end_excess(robot, task, limits, tol: Tolerances) -> str:
+    """Why no plan can do ``task``, if an end's state is given whole (position, velocity and
+    acceleration: an end at rest under a jerk or torque-rate limit has zero acceleration)
+    and the torque it needs there, the robot's inverse dynamics at that state, exceeds a
+    torque limit by more than the certificate's tolerance; else ``""``. Every plan has
+    exactly that torque at that instant, so the request is answered at once instead of
+    after its time limit."""
+    names = list(robot.joint_names)
+    upper = np.minimum(limits.torque_upper, limits.stall_torque)
+    lower = np.maximum(limits.torque_lower, -limits.stall_torque)
+    slack = 10.0 * tol.limit_rel * (limits.torque_upper - limits.torque_lower)
+    out = []
+    for end, q, v, a in (("start", task.start_position, task.start_velocity,
+                          task.start_acceleration),
+                         ("end", task.end_position, task.end_velocity, task.end_acceleration)):
+        if a is None:
+            continue  # a plan chooses its acceleration there
+        tau = np.asarray(robot.inverse_dynamics(np.atleast_2d(q), np.atleast_2d(v),
+                                                np.atleast_2d(a)), float).reshape(-1)
+        over = np.flatnonzero((tau > upper + slack) | (tau < lower - slack))
+        if over.size:
+            j = int(over[np.argmax(np.abs(tau[over]))])
+            how = ("at rest with zero acceleration (as a jerk or torque-rate limit makes it)"
+                   if not (np.any(v) or np.any(a)) else "given whole (position, velocity, "
+                   "acceleration)")
+            out.append(f"the {end} state is {how} and needs {tau[j]:.4g} N*m at {names[j]}, "
+                       f"beyond its limits [{lower[j]:.4g}, {upper[j]:.4g}]: no plan can "
+                       f"{end} there")
+    return "; ".join(out)
 
 
 def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list:
