@@ -159,6 +159,8 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
         left = np.concatenate([[-np.inf], v[:-1]])
         right = np.concatenate([v[1:], [-np.inf]])
         idx = np.where((v >= left) & (v >= right) & (v > near))[0]
+        if kinds[col][0] in POLYNOMIAL_KINDS:
+            idx = _plateau_ends(v, idx)
         candidates.extend((float(v[i]), float(s[i]), col) for i in idx)
     candidates.sort(reverse=True)
     if quick and candidates and candidates[0][0] > 100.0 * tol.limit_rel:
@@ -194,6 +196,27 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     duration = problem.duration_of(x)
     wt = max([*refined, grid_worst])[1] * duration  # time of the worst point-limit excess
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
+
+
+# the kinds whose rows are polynomials of time on each piece (the spline's derivatives)
+POLYNOMIAL_KINDS = frozenset({"position", "velocity", "acceleration", "jerk"})
+
+
+def _plateau_ends(v: np.ndarray, idx: np.ndarray, flat: float = 1e-12) -> np.ndarray:
+    """``idx`` (local maxima of the grid values ``v``) less the points inside a plateau:
+    where ``v`` is the same (within ``flat``) at a point and both its neighbours -- a
+    velocity riding its limit on a straight piece, hundreds of grid points that each look
+    like a maximum. For a kind of :data:`POLYNOMIAL_KINDS` a piece that takes one value at
+    three points in a row is constant between them to that precision (the dense grid has
+    many points a piece), so only the plateau's ends can hide a larger excess beside them,
+    and they are kept (a UR5 plan's check searched 803 such points,
+    4 s a round, beyond the request's time limit)."""
+    if idx.size < 3:
+        return idx
+    d = np.abs(np.diff(v))
+    inner = np.zeros(v.size, bool)
+    inner[1:-1] = (d[:-1] <= flat) & (d[1:] <= flat)
+    return idx[~inner[idx]]
 
 
 def _motion_excess(parts, trajectory) -> dict[str, float]:
@@ -288,6 +311,8 @@ def check_trajectory_limits(robot, limits, trajectory: SplineTrajectory,
         left = np.concatenate([[-np.inf], v[:-1]])
         right = np.concatenate([v[1:], [-np.inf]])
         idx = np.flatnonzero((v >= left) & (v >= right) & (v > -1e-3))
+        if kinds[col][0] in POLYNOMIAL_KINDS:
+            idx = _plateau_ends(v, idx)
         cand_t += t[idx].tolist()
         cand_col += [col] * idx.size
         cand_v += v[idx].tolist()
