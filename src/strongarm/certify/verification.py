@@ -198,21 +198,15 @@ def check_limits(problem, x: np.ndarray, tolerances: Tolerances | None = None,
     return LimitCheck(float(worst), by_kind, float(torque_nm), worst_s, wt, int(s.size))
 
 
-# the kinds whose rows are polynomials of time on each piece (the spline's derivatives)
-POLYNOMIAL_KINDS = frozenset({"position", "velocity", "acceleration", "jerk"})
+POLYNOMIAL_KINDS = frozenset({"position", "velocity", "acceleration", "jerk"})  # per piece
 
 
 def _plateau_ends(v: np.ndarray, idx: np.ndarray, flat: float = 1e-12) -> np.ndarray:
-    """``idx`` (local maxima of the grid values ``v``) less the points inside a plateau:
-    where ``v`` is the same (within ``flat``) at a point and both its neighbours -- a
-    velocity riding its limit on a straight piece, hundreds of grid points that each look
-    like a maximum. For a kind of :data:`POLYNOMIAL_KINDS` a piece that takes one value at
-    three points in a row is constant between them to that precision (the dense grid has
-    many points a piece), so only the plateau's ends can hide a larger excess beside them,
-    and they are kept (a UR5 plan's check searched 803 such points,
-    4 s a round, beyond the request's time limit)."""
-    if idx.size < 3:
-        return idx
+    """``idx`` (local maxima of grid values ``v``) less the points inside a plateau, where
+    ``v`` is the same (within ``flat``) at a point and both neighbours: a velocity riding
+    its limit on a straight piece (a UR5 plan: 803 such points, 4 s a search round). A
+    piece of a :data:`POLYNOMIAL_KINDS` row equal at three grid points in a row is constant
+    there, so only the plateau's ends can hide a larger excess beside them: kept."""
     d = np.abs(np.diff(v))
     inner = np.zeros(v.size, bool)
     inner[1:-1] = (d[:-1] <= flat) & (d[1:] <= flat)
