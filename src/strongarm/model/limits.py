@@ -456,6 +456,13 @@ def check_reserve(value, label: str) -> float:
     return f
 
 
+def _holding_bounds(limits: Limits) -> tuple[np.ndarray, np.ndarray]:
+    """The torque bounds at zero speed: the constant limits and a torque-speed line's
+    stall torque, whichever is tighter (N*m)."""
+    return (np.maximum(limits.torque_lower, -limits.stall_torque),
+            np.minimum(limits.torque_upper, limits.stall_torque))
+
+
 def holding_ratios(robot, limits: Limits, q) -> np.ndarray:
     """Per joint, the torque that holds the arm (with its payload) at rest at posture
     ``q`` -- its inverse dynamics at zero velocity and acceleration, gravity alone -- as a
@@ -478,8 +485,7 @@ def holding_ratios(robot, limits: Limits, q) -> np.ndarray:
     q = np.atleast_2d(np.asarray(q, float))
     z = np.zeros_like(q)
     tau = np.asarray(robot.inverse_dynamics(q, z, z), float).reshape(-1)
-    upper = np.minimum(limits.torque_upper, limits.stall_torque)
-    lower = np.maximum(limits.torque_lower, -limits.stall_torque)
+    lower, upper = _holding_bounds(limits)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tau >= 0, tau / upper, tau / lower)
     # a limit on the wrong side of zero: the holding torque is outside it whatever it is
@@ -520,3 +526,47 @@ def unheld_notes(robot, task, limits: Limits) -> list[str]:
             what = "its torque limit" if len(bad) == 1 else "their torque limits"
             out.append(f"{who} {what} to hold the {end} posture at rest")
     return out
+
+
+def fixed_end_excess(robot, task, limits: Limits, limit_rel: float = 1e-6) -> str:
+    """Why no plan can do ``task``, if an end's state is given whole (position, velocity and
+    acceleration: an end at rest under a jerk or torque-rate limit has zero acceleration,
+    :meth:`~strongarm.model.task.Task.from_rest_smoothly`) and the torque it needs there,
+    the robot's inverse dynamics at that state, exceeds a torque limit by more than ten
+    times the certificate's relative tolerance ``limit_rel``; else ``""``. Every plan has
+    exactly that torque at that instant, so such a request can be answered at once.
+
+    Parameters
+    ----------
+    robot : RobotModel
+    task : Task
+    limits : Limits
+    limit_rel : float
+        The certificate's tolerance, relative to each joint's torque range.
+
+    Returns
+    -------
+    str
+        The reasons, one per such end, joined by "; ".
+    """
+    names = list(robot.joint_names)
+    lower, upper = _holding_bounds(limits)
+    slack = 10.0 * limit_rel * (limits.torque_upper - limits.torque_lower)
+    out = []
+    for end, q, v, a in (("start", task.start_position, task.start_velocity,
+                          task.start_acceleration),
+                         ("end", task.end_position, task.end_velocity, task.end_acceleration)):
+        if a is None:
+            continue  # a plan chooses its acceleration there
+        tau = np.asarray(robot.inverse_dynamics(np.atleast_2d(q), np.atleast_2d(v),
+                                                np.atleast_2d(a)), float).reshape(-1)
+        over = np.flatnonzero((tau > upper + slack) | (tau < lower - slack))
+        if over.size:
+            j = int(over[np.argmax(np.abs(tau[over]))])
+            how = ("at rest with zero acceleration (as a jerk or torque-rate limit makes it)"
+                   if not (np.any(v) or np.any(a)) else "given whole (position, velocity, "
+                   "acceleration)")
+            out.append(f"the {end} state is {how} and needs {tau[j]:.4g} N*m at {names[j]}, "
+                       f"beyond its limits [{lower[j]:.4g}, {upper[j]:.4g}]: no plan can "
+                       f"{end} there")
+    return "; ".join(out)

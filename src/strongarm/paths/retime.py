@@ -192,17 +192,15 @@ def retime_locally(robot, task, limits, timed, n: int, grid_of, rounds: int = RO
     t, q, qd = np.asarray(timed.t, float), np.asarray(timed.q, float), np.asarray(timed.qd,
                                                                                     float)
     plain = fit = fit_spline(task, t, q, n, qd)
-    worst: list[float] = []
     best = (math.inf, fit)  # (T once uniformly slowed, the fit): a round may make it worse
-    for _ in range(rounds + 1):
+    for k in range(rounds + 1):
         grid = grid_of(fit)
         a, why = needed_slowdown(robot, limits, fit, grid)
         if why:
             break
-        worst.append(float(a.max()))
         if fit.duration * a.max() < best[0]:
             best = (fit.duration * float(a.max()), fit)
-        if a.max() <= 1.0 + 1e-3 or len(worst) > rounds:
+        if a.max() <= 1.0 + 1e-3 or k == rounds:
             break
         # the need at each sample: the largest within the window around its time
         w = WINDOW * fit.duration

@@ -33,7 +33,7 @@ import numpy as np
 from .. import _deadline, defaults
 from .._deadline import Deadline
 from ..certify.verification import Tolerances
-from ..model.limits import unheld_notes
+from ..model.limits import fixed_end_excess, unheld_notes
 from ..paths.pathtimed import PathTimedPlan, path_timed
 from ..progress import reporter
 from .result import TrajectoryResult, finish
@@ -44,7 +44,7 @@ PLANNER_ORDER = ("RRT-Connect", "LBKPIECE")  # a path not found: the other plann
 FIRST_PLANNER_S = 2.0  # s, RRT-Connect's first try (most problems: 0.01-0.5 s)
 NLP_RESERVE = 0.15  # of the time limit, kept for verifying what the NLP returns
 NLP_LEAST_S = 2.0  # s: with less left the NLP is not started (it would return nothing)
-# s the default NLP (improve="auto", one start) may take: on MotionBenchMaker's 125
+# s the default NLP (improve="auto", its one or two starts) may take: on MotionBenchMaker's 125
 # Panda problems (warm, 2 cores) the 49 it improved took 0.9-3.6 s in all, median 1.8 s,
 # while the 9 it did not improve spent the whole request (8.7 s) getting nowhere
 AUTO_NLP_S = 4.0
@@ -112,7 +112,7 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     held = "; ".join(unheld_notes(robot, task, limits))
     if held:
         say(held)
-    fixed = fixed_end_excess(robot, task, limits, tol)  # then no plan can: none is tried
+    fixed = fixed_end_excess(robot, task, limits, tol.limit_rel)  # no plan can: none tried
     if fixed:
         held = f"{held}; {fixed}" if held else fixed
     found_any = False
@@ -195,37 +195,6 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     return res
 
 
-def fixed_end_excess(robot, task, limits, tol: Tolerances) -> str:
-    """Why no plan can do ``task``, if an end's state is given whole (position, velocity and
-    acceleration: an end at rest under a jerk or torque-rate limit has zero acceleration)
-    and the torque it needs there, the robot's inverse dynamics at that state, exceeds a
-    torque limit by more than the certificate's tolerance; else ``""``. Every plan has
-    exactly that torque at that instant, so the request is answered at once instead of
-    after its time limit."""
-    names = list(robot.joint_names)
-    upper = np.minimum(limits.torque_upper, limits.stall_torque)
-    lower = np.maximum(limits.torque_lower, -limits.stall_torque)
-    slack = 10.0 * tol.limit_rel * (limits.torque_upper - limits.torque_lower)
-    out = []
-    for end, q, v, a in (("start", task.start_position, task.start_velocity,
-                          task.start_acceleration),
-                         ("end", task.end_position, task.end_velocity, task.end_acceleration)):
-        if a is None:
-            continue  # a plan chooses its acceleration there
-        tau = np.asarray(robot.inverse_dynamics(np.atleast_2d(q), np.atleast_2d(v),
-                                                np.atleast_2d(a)), float).reshape(-1)
-        over = np.flatnonzero((tau > upper + slack) | (tau < lower - slack))
-        if over.size:
-            j = int(over[np.argmax(np.abs(tau[over]))])
-            how = ("at rest with zero acceleration (as a jerk or torque-rate limit makes it)"
-                   if not (np.any(v) or np.any(a)) else "given whole (position, velocity, "
-                   "acceleration)")
-            out.append(f"the {end} state is {how} and needs {tau[j]:.4g} N*m at {names[j]}, "
-                       f"beyond its limits [{lower[j]:.4g}, {upper[j]:.4g}]: no plan can "
-                       f"{end} there")
-    return "; ".join(out)
-
-
 def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list:
     """The NLP's starts: ``range(starts)`` from paths and, with a certified plan ``best``,
     one from its shape (the path-timed plan fitted with the problem's splines). ``auto``
@@ -235,19 +204,21 @@ def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list
     from .multistart import run_starts
     from .seeds import fit_knots
 
-    guesses = []
-    if best is not None:
+    def shape() -> list:
+        if best is None:
+            return []
         traj = best[1].trajectory
         t = np.linspace(0.0, traj.duration, 201)
         q, qd, _ = traj.states(t)
-        guesses.append(fit_knots(problem, t, q, qd))
+        return [fit_knots(problem, t, q, qd)]
+
     if not auto:
-        outcomes = run_starts(spec, range(starts), jobs=jobs, guesses=guesses)
+        outcomes = run_starts(spec, range(starts), jobs=jobs, guesses=shape())
     else:
         outcomes = run_starts(spec, range(starts), jobs=1)
         beaten = any(o.feasible and o.duration < best[1].duration for o in outcomes)
-        if guesses and not beaten and spec.deadline.remaining() > AUTO_LEAST_S:
-            outcomes += run_starts(spec, [], jobs=1, guesses=guesses)
+        if not beaten and spec.deadline.remaining() > AUTO_LEAST_S:
+            outcomes += run_starts(spec, [], jobs=1, guesses=shape())
     for o in outcomes:
         if o.index < 0:
             o.family = "path-timed"

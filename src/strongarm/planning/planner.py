@@ -87,10 +87,12 @@ def solve(request, *, starts: int | None = None, seed: int = defaults.SEED,
         their best feasible point).
     improve : bool or "auto"
         In a scene, after the first certified plan: ``"auto"`` (the default,
-        :data:`strongarm.defaults.IMPROVE`) runs the NLP from that plan, in this process,
-        until it converges or ``time_limit`` is up (4 s at most,
-        :data:`strongarm.planning.anytime.AUTO_NLP_S`); ``True`` also from further paths, in
-        ``jobs`` processes, for the rest of ``time_limit``; ``False`` returns the first plan.
+        :data:`strongarm.defaults.IMPROVE`) runs the NLP once from the direct path and, if
+        that does not beat the plan, once from the plan's shape, in this process, until
+        they converge or ``time_limit`` is up (4 s at most,
+        :data:`strongarm.planning.anytime.AUTO_NLP_S`); ``True`` from both and further
+        paths, in ``jobs`` processes, for the rest of ``time_limit``; ``False`` returns the
+        first plan.
         The lower certified T is returned, and the result says which plan it is.
     explain : bool
         Add the cached baseline of the question (``time_optimal_duration``, ...:
