@@ -224,3 +224,38 @@ def test_joints_that_turn_more_than_a_full_turn_are_searched_near_their_ends_fir
     assert np.all(W >= np.minimum(q0, q1) - np.pi - 1e-9)
     assert np.all(W <= np.maximum(q0, q1) + np.pi + 1e-9)
     assert path.length < 2.5 * np.linalg.norm(q1 - q0)
+
+
+def test_a_path_at_the_ends_capacity_is_held_along_its_whole_length():
+    """examples/ur5_payload.toml at the mass its end postures hold at rest, exactly: the
+    straight line between them is clear of the pedestal but not holdable (Pinocchio's
+    gravity torque needs up to 1.6x a limit halfway), so the held path must leave it; every
+    posture of the returned path, 0.05 rad apart, is held within the limits."""
+    from locations import EXAMPLES
+
+    from strongarm.files.spec import load_spec
+    from strongarm.model.robots.payload import with_payload_mass
+    from strongarm.paths.path import plan_joint_path
+    from strongarm.questions.capacity import end_capacity
+
+    pb = load_spec(EXAMPLES / "ur5_payload.toml").problem()
+    top, _ = end_capacity(pb.robot, pb.task, pb.limits)
+    robot = with_payload_mass(pb.robot, top)
+    q0, q1 = (np.asarray(v, float) for v in (pb.task.start_position, pb.task.end_position))
+    model = robot.pinocchio_model()
+    data = model.createData()
+    lo, hi = np.asarray(pb.limits.torque_lower), np.asarray(pb.limits.torque_upper)
+
+    def ratio(q):
+        g = pin.computeGeneralizedGravity(model, data, q)
+        return float(np.max(np.where(g >= 0, g / hi, g / lo)))
+
+    assert max(ratio(q0), ratio(q1)) == pytest.approx(1.0, abs=1e-6)  # what "top" means
+    assert ratio(0.5 * (q0 + q1)) > 1.2
+    path = plan_joint_path(robot, pb.options.scene, q0, q1, pb.limits, hold=0.98,
+                           time_limit=2.0, seed=0)
+    assert not path.direct
+    W = path.waypoints
+    for a, b in zip(W[:-1], W[1:], strict=True):
+        k = max(1, int(np.ceil(np.linalg.norm(b - a) / 0.05)))
+        assert max(ratio(a + (b - a) * s) for s in np.linspace(0, 1, k + 1)) <= 1.0 + 1e-6

@@ -195,9 +195,9 @@ def test_ur5_payload_answer_is_clear_of_its_pedestal(tmp_path):
                           capture_output=True, text=True, timeout=1200)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     data = json.loads(out.read_text())
-    # beyond what the arm holds at rest along the straight path (1.79 kg): the answer of
-    # the path-timed bisection is 8.09 kg on an idle machine, 7.64 kg beside a full test
-    # run (its probes have time limits), so the example's own 8 kg is not asked here
+    # beyond what the arm holds at rest along the straight path (1.79 kg): the answer
+    # along one held path is 9.45 kg (2 probes; the ends hold 9.50 kg), but probes have
+    # time limits beside a full test run, so the example's own 8 kg is not asked here
     assert data["success"] and data["max_payload_kg"] > 2 * data["static_capacity_kg"]
     assert data["clearance_m"] >= 0.01
     plan = tmp_path / "plan.json"  # the plan as a solve result, with the payload's scene

@@ -14,6 +14,7 @@ from .. import _deadline
 from ..errors import InputError
 from ..model.scene.arm import arm_geometry
 
+HOLD_ROUNDING = 1e-6  # share of a limit: an end held at exactly its limit is held
 HOLD_TAPER = 0.5  # rad: near an end that needs more of the limits to hold, it is allowed
 
 
@@ -137,7 +138,7 @@ class Checker:
         self.hold = (model, model.createData(), np.asarray(limits.torque_lower, float),
                      np.asarray(limits.torque_upper, float), (float(share), []))
         ends = [(e, self.hold_ratio(e)) for e in self.ends]
-        if any(r > 1.0 for _, r in ends):
+        if any(r > 1.0 + HOLD_ROUNDING for _, r in ends):  # at the ends' capacity r is 1
             self.hold = None
             return False
         self.hold = self.hold[:4] + ((float(share), [(e, r) for e, r in ends if r > share]),)
@@ -190,6 +191,18 @@ class Checker:
             if w > 0:
                 allowed = max(allowed, share + (r - share) * w)
         return self.hold_ratio(q) <= allowed
+
+    def held_along(self, Q: np.ndarray, resolution: float) -> bool:
+        """Every posture of the polyline Q, sampled at most ``resolution`` rad apart, held
+        at rest as :meth:`valid` asks (True without a hold)."""
+        if self.hold is None:
+            return True
+        Q = np.atleast_2d(np.asarray(Q, float))
+        for a, b in zip(Q[:-1], Q[1:], strict=True):
+            k = max(1, math.ceil(float(np.linalg.norm(b - a)) / resolution))
+            if not all(self._held(a + (b - a) * s) for s in np.linspace(0, 1, k + 1)):
+                return False
+        return True
 
     def closest(self, q: np.ndarray) -> tuple[float, int]:
         """Smallest exact distance at q (negative: penetration depth) and its pair (index

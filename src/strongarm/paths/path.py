@@ -191,7 +191,8 @@ def plan_joint_path(robot, scene, start, goal, limits=None, *, time_limit: float
                   phases=phases, notes=notes + list(checker.geo.notes), _checker=checker)
     line = np.vstack([q0, q1])
     with _phase(phases, "direct", checker):
-        bad = checker.polyline(line)
+        # the straight line skips OMPL, whose motion check would apply the hold filter
+        bad = checker.polyline(line) or not checker.held_along(line, resolution)
     if not bad:
         return JointPath(line, line.copy(), total_s=time.perf_counter() - t_start,
                          direct=True, **common)
