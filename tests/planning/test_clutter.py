@@ -259,6 +259,24 @@ def test_by_default_the_nlp_starts_once_from_the_direct_path(box):
         sa.solve(sa.Request(robot, task, lim, scene=scene), improve="yes")
 
 
+def test_nlp_starts_no_shorter_than_the_plan_are_not_verified(monkeypatch):
+    """finish(shorter_than=T): a feasible start at T or above is not verified (the plan in
+    hand is shorter), and the message says none was shorter."""
+    from strongarm.planning import result as result_mod
+    from strongarm.planning.start import StartOutcome
+
+    robot = sa.PlanarRR()
+    pb = sa.TrajectoryProblem(robot, sa.paper_task("T1"), sa.Limits.percent_of_static(
+        robot, [50, 75]), 4)
+    x = pb.random_guess(np.random.default_rng(0), np.pi, 1.0)
+    T = pb.duration_of(x)
+    o = StartOutcome(0, True, True, T, T, 3, 0.1, "converged", 0.0, 0, x=list(x))
+    monkeypatch.setattr(result_mod, "verify_x", lambda *a, **k: pytest.fail("verified"))
+    res = result_mod.finish(pb, [o], None, 0.1, shorter_than=T)
+    assert not res.success
+    assert res.message == f"no start out of 1 reached a feasible trajectory shorter than {T:.6g} s"
+
+
 def test_sqp_stops_at_the_deadline():
     """An expired deadline stops the SQP before its first iteration ("time limit")."""
     robot = sa.PlanarRR()

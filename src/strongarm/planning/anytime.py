@@ -175,7 +175,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                              seed=seed, deadline=nlp_deadline, progress=bool(progress))
             outcomes = _nlp_starts(problem, spec, best, int(starts), jobs, warm_only)
             nlp = finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
-                         seed=seed, init="seeded")
+                         seed=seed, init="seeded",
+                         shorter_than=best[1].duration if best else math.inf)
             phases["nlp_s"] = time.perf_counter() - t3
             say(f"NLP: {nlp.message}")
     wall = time.perf_counter() - t0
@@ -239,8 +240,11 @@ def _choose(problem, best, nlp, plans, wall, tol, solver, seed, held,
                              init="seeded")
         res["plan_kind"] = "path-timed"
         res.starts = _plan_outcomes(plans) + (list(nlp.starts) if nlp is not None else [])
-        if nlp is not None and nlp.success:
-            res.message += f"; the NLP reached T = {nlp.duration:.6g} s, no better"
+        reached = [o.duration for o in (nlp.starts if nlp is not None else []) if o.feasible]
+        if reached and min(reached) < best[1].duration:  # a shorter one failed verification
+            res.message += f"; the NLP's T = {min(reached):.6g} s failed verification"
+        elif reached:  # not verified: finish() skips what the plan in hand beats
+            res.message += f"; the NLP reached T = {min(reached):.6g} s, no shorter"
         elif nlp is not None:
             res.message += "; the NLP found nothing better in the time left"
         return res

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -361,13 +362,16 @@ def _heaviest_payload(problem: TrajectoryProblem, x: np.ndarray, report: Verific
 
 
 def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolerances,
-           wall: float, simulate: bool = True, **extra) -> TrajectoryResult:
+           wall: float, simulate: bool = True, shorter_than: float = math.inf,
+           **extra) -> TrajectoryResult:
     """Pick the best feasible start and fully verify it (next best if it fails).
 
     ``simulate=False`` skips the forward simulation: only for results that serve as
     seeds of another problem (whose own result is then fully verified), never for a
-    result a user gets."""
-    feasible = sorted((o for o in outcomes if o.feasible), key=lambda o: o.objective)
+    result a user gets. ``shorter_than`` (s): starts whose T is not below it are not
+    verified (a plan that short is already in hand)."""
+    feasible = sorted((o for o in outcomes if o.feasible and o.duration < shorter_than),
+                      key=lambda o: o.objective)
     if feasible:  # a tie (within 1e-9) goes to the earliest start: seeds come first
         best = feasible[0].objective
         tied = [o for o in feasible if o.objective <= best + 1e-9 * max(1.0, abs(best))]
@@ -380,7 +384,9 @@ def finish(problem: TrajectoryProblem, outcomes: list[StartOutcome], tol: Tolera
                            fun=float("nan"),
                            problem=problem, wall_time_s=wall,
                            message=f"no start out of {len(outcomes)} reached a feasible "
-                                   f"trajectory", **extra)
+                                   "trajectory" + ("" if math.isinf(shorter_than) else
+                                                   f" shorter than {shorter_than:.6g} s"),
+                           **extra)
     first_report = None
     for o in feasible:
         x = np.asarray(o.x)
