@@ -11,10 +11,11 @@ For a URDF arm in a scene (``solve(init="seeded")``), :func:`solve_in_clutter`
 2. then the paper's NLP (:func:`strongarm.planning.multistart.run_starts`) in what is left of
    the time limit: with ``improve="auto"`` (the default) one start from the direct path
    (start 0 of :func:`~strongarm.planning.seeds.start_path`, timed by the NLP's own first
-   guess) and, if it does not beat the path-timed plan, one from that plan fitted with the
-   problem's splines, in this process (no workers to start: the answer comes when they
-   converge), for :data:`AUTO_NLP_S` in all at most; with ``improve=True`` (or when no
-   path gave a certified plan) from both and further paths, in worker processes; every
+   guess) and, if it neither beats the path-timed plan nor converges, one from that plan
+   fitted with the problem's splines, in this process (no workers to start: the answer
+   comes when they converge), for :data:`AUTO_NLP_S` in all at most; with
+   ``improve=True`` (or when no path gave a certified plan) from both and further paths,
+   in worker processes; every
    start stopped at the deadline with its best feasible iterate. Whatever it certifies
    replaces the answer when its T is lower.
 
@@ -199,9 +200,9 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
 def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list:
     """The NLP's starts: ``range(starts)`` from paths and, with a certified plan ``best``,
     one from its shape (the path-timed plan fitted with the problem's splines). ``auto``
-    (improve="auto"): start 0 first, then the plan's shape only if start 0 did not beat
-    the plan, in what is left of the deadline -- start 0 fails fast where it fails
-    (MotionBenchMaker: about a second), and each wins where the other does not."""
+    (improve="auto"): start 0 first, then the plan's shape only if start 0 neither beat
+    the plan nor converged, in what is left of the deadline -- start 0 fails fast where
+    it fails (MotionBenchMaker: about a second), and each wins where the other does not."""
     from .multistart import run_starts
     from .seeds import fit_knots
 
@@ -218,7 +219,10 @@ def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list
     else:
         outcomes = run_starts(spec, range(starts), jobs=1)
         beaten = any(o.feasible and o.duration < best[1].duration for o in outcomes)
-        if not beaten and spec.deadline.remaining() > AUTO_LEAST_S:
+        # start 0 at a feasible local optimum no shorter than the plan: the plan's shape
+        # converged to that same T on every such MotionBenchMaker problem measured (5 of 5)
+        settled = any(o.feasible and o.converged for o in outcomes)
+        if not beaten and not settled and spec.deadline.remaining() > AUTO_LEAST_S:
             outcomes += run_starts(spec, [], jobs=1, guesses=shape())
     for o in outcomes:
         if o.index < 0:
