@@ -139,6 +139,21 @@ def test_same_seed_same_path(robot, scene, path):
     np.testing.assert_array_equal(again.planned, path.planned)
 
 
+def test_the_padded_search_stops_at_a_count_of_postures_not_a_time(robot, scene,
+                                                                     monkeypatch):
+    """Its budget is postures checked (the path does not depend on the machine's load):
+    with a budget of 1, the padded search ends at once and the path is planned without
+    the padding, the same path for the same seed."""
+    import strongarm.paths.path as path_mod
+
+    monkeypatch.setattr(path_mod, "PADDED_STATES", 1)
+    a = plan_path(_req(robot, scene), seed=0, time_limit=20.0)
+    b = plan_path(_req(robot, scene), seed=0, time_limit=20.0)
+    assert a.padding_m == 0.0
+    assert "no path with 5 mm padding in 1 postures checked: planned without it" in a.notes
+    np.testing.assert_array_equal(a.waypoints, b.waypoints)
+
+
 def _boxed(robot, half=0.02):
     """Joint limits that keep joints 2-7 near their start values: the hand can only swing
     through the wall, so there is no path."""

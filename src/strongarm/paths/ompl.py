@@ -28,6 +28,7 @@ class Ompl:
         from ompl import base as ob
 
         self.ob = ob
+        self.checker = checker
         self.dof = dof = lo.size
         self.space = ob.RealVectorStateSpace(dof)
         bounds = ob.RealVectorBounds(dof)
@@ -67,14 +68,19 @@ class Ompl:
     def array(self, path) -> np.ndarray:
         return np.array([s[0:self.dof] for s in path.getStates()], float)
 
-    def ptc(self, deadline: Deadline):
-        """Stop at ``deadline``, the request's (:mod:`strongarm._deadline`) or Ctrl-C."""
+    def ptc(self, deadline: Deadline, states: float = math.inf):
+        """Stop at ``deadline``, the request's (:mod:`strongarm._deadline`), Ctrl-C, or
+        after ``states`` more postures checked (a budget the machine's load does not
+        change, unlike a time)."""
+        top = self.checker.states + states
         return self.ob.PlannerTerminationCondition(
-            lambda: deadline.expired() or interrupted() or expired())
+            lambda: deadline.expired() or interrupted() or expired()
+            or self.checker.states >= top)
 
     def solve(self, qa: np.ndarray, qb: np.ndarray, deadline: Deadline,
-              planner: str = "RRT-Connect"):
-        """An OMPL path qa -> qb, or None (no exact solution by the deadline)."""
+              planner: str = "RRT-Connect", states: float = math.inf):
+        """An OMPL path qa -> qb, or None (no exact solution by the deadline or within
+        ``states`` postures checked)."""
         from ompl import geometric as og
 
         pdef = self.ob.ProblemDefinition(self.si)
@@ -85,7 +91,7 @@ class Ompl:
             planner.setRange(RANGE)
         planner.setProblemDefinition(pdef)
         planner.setup()
-        status = planner.solve(self.ptc(deadline))
+        status = planner.solve(self.ptc(deadline, states))
         if interrupted():
             raise KeyboardInterrupt
         exact = self.ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION

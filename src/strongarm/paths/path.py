@@ -61,7 +61,10 @@ TIME_LIMIT = defaults.PATH_TIME_LIMIT  # s, for the planner (simplification and 
 RESOLUTION = defaults.PATH_RESOLUTION
 PADDING = defaults.PATH_PADDING  # m, extra clearance asked of checked postures away from the ends
 REPAIRS = 3  # rounds of re-planning uncertified segments
-PADDED_SHARE = 0.1  # of the time limit, searched with the padding before without it
+# postures checked with the padding before planning without it: a count, not a time, so that
+# the path (and the plan) does not change with the machine's load; on MotionBenchMaker's Panda
+# problems a padded path takes 130-2300 of them, about 0.2 s on 2 quiet cores for this many
+PADDED_STATES = 5000
 PLANNER = "RRT-Connect (OMPL)"
 
 
@@ -130,7 +133,7 @@ def plan_joint_path(robot, scene, start, goal, limits=None, *, time_limit: float
     padding : float
         Extra clearance (m) asked of checked postures, fading to 0 within
         :data:`TAPER` rad of the start and goal. The planner searches with it for
-        :data:`PADDED_SHARE` of the time limit, then without (``notes`` say so).
+        :data:`PADDED_STATES` postures checked, then without (``notes`` say so).
     simplify : bool
         Shorten the planner's path (OMPL's shortcutting).
     hold : float, optional
@@ -205,11 +208,11 @@ def plan_joint_path(robot, scene, start, goal, limits=None, *, time_limit: float
             end = Deadline.after(time_limit)  # the search's; the request's holds too
             path = None
             if padding > 0:
-                path = ompl.solve(q0, q1, Deadline.after(PADDED_SHARE * time_limit), planner)
+                path = ompl.solve(q0, q1, end, planner, states=PADDED_STATES)
                 if path is None:
                     common["notes"].append(
-                        f"no path with {1000 * padding:g} mm padding in "
-                        f"{PADDED_SHARE * time_limit:.3g} s: planned without it")
+                        f"no path with {1000 * padding:g} mm padding in {PADDED_STATES} "
+                        "postures checked: planned without it")
                     common["padding_m"] = checker.padding = 0.0
             if path is None:
                 path = ompl.solve(q0, q1, (Deadline.after(NARROW_SHARE * time_limit)
