@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import daqp
 import numpy as np
-from scipy.linalg.lapack import dpotrf
+from scipy.linalg.lapack import dpotrf, dsyevd
 
 from .._blas import single_threaded
 from .._deadline import expired
@@ -70,9 +70,10 @@ class _AnswerCheck:
     rows (``bl[nb:] <= A z <= bu[nb:]``), with the tolerances of :data:`QP_CHECK_TOL` and
     :data:`QP_ROW_TOL`. A solver's "solved" is not enough: DAQP has returned points 0.19
     outside its box with flag 4, and "optimal" answers tens of units outside it on T3's
-    subproblems. The bounds are computed once per subproblem (the steering rule re-solves
-    it), and ndarray methods stand for numpy's functions, whose dispatch was half the cost
-    of a check."""
+    subproblems (``tests/data/qp/``; their cause, the elastic weight rho = 1e8 against a
+    fixed curvature, is gone: :class:`SQPSettings`, ``t_reg``; the check stays). The
+    bounds are computed once per subproblem (the steering rule re-solves it), and ndarray
+    methods stand for numpy's functions, whose dispatch was half the cost of a check."""
 
     def __init__(self, A: np.ndarray, bl: np.ndarray, bu: np.ndarray, nb: int):
         near = np.minimum(np.abs(bl), np.abs(bu))
@@ -151,7 +152,11 @@ class SQPSettings:
     eig_min : float
         Floor of the convexified Hessian's eigenvalues, relative to max(1, largest).
     t_reg : float
-        Quadratic weight on the elastic variable (DAQP needs a positive definite QP).
+        Quadratic weight on the elastic variable, per unit of the penalty weight rho (the
+        QP's term is ``t_reg max(1, rho) t^2 / 2``; DAQP needs a positive definite QP). In
+        proportion to rho, the unconstrained minimum of t stays at ``-1 / t_reg`` instead
+        of ``-rho / t_reg``, where DAQP's dual iterations lose the digits that keep its
+        answer inside the box (``tests/data/qp/``).
     expand_ratio : float
         Actual/predicted decrease above which a step on the boundary doubles the radius.
     tol_pred : float
@@ -275,7 +280,7 @@ class ElasticSQP:
         definite; else ``H`` with its eigenvalues reflected and floored.
         """
         H = 0.5 * (H + H.T)
-        top = max(1.0, float(np.linalg.norm(H)))  # Frobenius norm >= largest |eigenvalue|
+        top = max(1.0, float(np.sqrt(np.vdot(H, H))))  # Frobenius >= largest |eigenvalue|
         floor = self.settings.eig_min * top
         act = np.flatnonzero(mu) if J is not None and mu is not None else np.zeros(0, int)
         if act.size:
@@ -299,7 +304,11 @@ class ElasticSQP:
                 if _positive_definite(Hs - shift):
                     return Hs
                 sigma *= 10.0
-        w, V = np.linalg.eigh(H)
+        # LAPACK's dsyevd, which numpy.linalg.eigh calls too (bitwise the same answers on
+        # 200 random matrices), without numpy's wrapper (a third of the call at this size)
+        w, V, info = dsyevd(H, compute_v=1, lower=1)
+        if info != 0:  # not converged: numpy's own call (it raises, as before)
+            w, V = np.linalg.eigh(H)
         if w[0] >= floor:
             return H
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
@@ -362,6 +371,11 @@ class ElasticSQP:
 
         def solve(rho):
             fq = np.append(grad, rho)
+            # the elastic variable's curvature grows with its cost (t_reg rho, see
+            # SQPSettings.t_reg): with t_reg alone, rho = 1e8 put the unconstrained minimum
+            # of t at -1e10, and DAQP's answers missed their own box by up to 25 (its
+            # arithmetic carries that number); now at -1 / t_reg whatever rho is
+            Hq[n, n] = cfg.t_reg * max(1.0, rho)
             z, info, flag = checked_qp(Hq, fq, A, bu, bl, feasible, cfg.qp_primal_tol, warm)
             if z is None:  # an honest failure (the trust region's to handle), or refused
                 self.qp_rejected += flag == REFUSED
