@@ -189,6 +189,11 @@ class PointwiseNLP:
         self._rows[:, :self.n_base] = pb._base_rows
         self._hess_rows = np.zeros((self.slot_size, self.HESS_CHUNK), order="F")
         self._hess_w = np.zeros((self.n_sym, self.HESS_CHUNK), order="F")
+        # ... which the compiled functions read where they are (no copy per call)
+        self._fn["vj_points"].bind(1, self._rows)
+        self._fn["v_points"].bind(1, self._rows)
+        self._fn["hess_chunk"].bind(1, self._hess_rows)
+        self._fn["hess_chunk"].bind(4, self._hess_w)
         # index of x that is the (linear) objective: T, or the effort's limit scale
         obj = pb.objective_part
         self.objective_index = obj.index(pb) if obj.linear else None
@@ -357,7 +362,7 @@ class PointwiseNLP:
         p = np.asarray(p, float)
         rows, on = self._nlp_rows(p)
         g, J = np.empty(self.m), np.empty((self.m, self.n))
-        c, jac = self._fn["vj_points"](x, rows, p[0], p[1])
+        c, jac = self._fn["vj_points"].views(x, rows, p[0], p[1])  # used before the next
         count = self.n_base + self.n_slots
         c, jac = self._with_external(np.asarray(c), x, p, self._per_point(jac, count))
         g[:self.rest_from] = self._mask_slots(c, on)
@@ -378,7 +383,8 @@ class PointwiseNLP:
         p = np.asarray(p, float)
         rows, on = self._nlp_rows(p)
         g = np.empty(self.m)
-        c = self._with_external(np.asarray(self._fn["v_points"](x, rows, p[0], p[1])[0]), x, p)[0]
+        c = self._fn["v_points"].views(x, rows, p[0], p[1])[0]
+        c = self._with_external(c, x, p)[0]
         g[:self.rest_from] = self._mask_slots(c, on)
         if self.n_rest:
             g[self.rest_from:] = self._rest_v(x, p)[0].ravel()
@@ -403,7 +409,7 @@ class PointwiseNLP:
             if used < k:  # pad with zero-weight copies of a real point
                 rbuf[:, used:] = r_[:, :1]
                 wbuf[:, used:] = 0.0
-            H = H + self._fn["hess_chunk"](x, rbuf, p[0], p[1], wbuf)[0]
+            H = H + self._fn["hess_chunk"].views(x, rbuf, p[0], p[1], wbuf)[0]
         return H
 
     def active_points(self, p: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
