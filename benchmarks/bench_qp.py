@@ -5,9 +5,12 @@ at 12 %/18 % of the static effort on 40 splines, two starts, the walk included):
 SQP hands to DAQP is recorded, then solved again by each solver in one run. Printed per
 solver: how many it solved (its own flag), how many of those lie within the QP's box (1e-7 of
 1 + |bound|) and rows (1e-3 of the row's scale, the SQP's acceptance test), the worst misses
-and the median and total time. Usage::
+and the median and total time; then how many of those DAQP misses its own proximal retry (the
+SQP's second try, ``strongarm.nlp.sqp.checked_qp``) and ProxQP answer. ``--save F`` writes the
+smallest ``--save-most`` missed ones to F (npz, the keys of ``tests/data/qp/README.md``).
+Usage::
 
-    python benchmarks/bench_qp.py [--task T4 --pct 12 --splines 40] [--max 300]
+    python benchmarks/bench_qp.py [--task T4 --pct 12 --splines 40] [--max 300] [--save F]
 """
 
 from __future__ import annotations
@@ -72,6 +75,24 @@ def by_daqp(H, f, A, bu, bl):
     return flag >= 1, np.asarray(z, float)
 
 
+def by_daqp_prox(H, f, A, bu, bl):
+    import daqp
+
+    z, _, flag, _ = daqp.solve(H, f, A, bu, bl, primal_tol=1e-11, eps_prox=1e-8, cycle_tol=50)
+    return flag >= 1, np.asarray(z, float)
+
+
+def save(path: str, qps: list[tuple], most: int) -> None:
+    """The ``most`` smallest of ``qps`` (by the size of A) to ``path``, compressed."""
+    keep = sorted(qps, key=lambda q: q[2].size)[:most]
+    arrays = {}
+    for i, (H, f, A, bu, bl) in enumerate(keep):
+        arrays |= {f"{i}_H": H, f"{i}_f": f, f"{i}_A": A, f"{i}_bu": bu, f"{i}_bl": bl,
+                   f"{i}_primal_tol": np.float64(1e-11)}
+    np.savez_compressed(path, **arrays)
+    print(f"{len(keep)} of them saved to {path}")
+
+
 def by_proxqp(H, f, A, bu, bl, max_iter=1000):
     import proxsuite
 
@@ -92,6 +113,8 @@ def main() -> None:
     ap.add_argument("--pct", type=float, default=12.0, help="first joint's limit, %% of static")
     ap.add_argument("--splines", type=int, default=40)
     ap.add_argument("--max", type=int, default=300, help="subproblems kept (a uniform sample)")
+    ap.add_argument("--save", help="write the subproblems DAQP misses to this .npz file")
+    ap.add_argument("--save-most", type=int, default=6)
     a = ap.parse_args()
     qps = capture(a.task, a.pct, a.splines, a.max)
     sizes = [q[0].shape[0] for q in qps]
@@ -100,7 +123,7 @@ def main() -> None:
     print(f"{'solver':8} {'solved':>7} {'within':>7} {'worst box':>10} {'worst row':>10} "
           f"{'median ms':>10} {'total s':>8}")
     good = {}
-    for name, fn in (("DAQP", by_daqp), ("ProxQP", by_proxqp)):
+    for name, fn in (("DAQP", by_daqp), ("DAQP-prox", by_daqp_prox), ("ProxQP", by_proxqp)):
         box_w = row_w = 0.0
         solved, good[name], times = 0, [], []
         for H, f, A, bu, bl in qps:
@@ -116,8 +139,11 @@ def main() -> None:
         print(f"{name:8} {solved:7d} {sum(good[name]):7d} {box_w:10.2g} {row_w:10.2g} "
               f"{1e3 * np.median(times):10.2f} {sum(times):8.2f}")
     missed = [i for i, g in enumerate(good["DAQP"]) if not g]
-    print(f"ProxQP answers {sum(good['ProxQP'][i] for i in missed)} of the {len(missed)} "
-          "that DAQP does not answer within their bounds")
+    for name in ("DAQP-prox", "ProxQP"):
+        print(f"{name} answers {sum(good[name][i] for i in missed)} of the {len(missed)} "
+              "that DAQP does not answer within their bounds")
+    if a.save:
+        save(a.save, [qps[i] for i in missed], a.save_most)
 
 if __name__ == "__main__":
     main()

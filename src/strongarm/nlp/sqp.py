@@ -323,11 +323,12 @@ class ElasticSQP:
         ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
         return lb_d, ub_d, np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
 
-    def _subproblem(self, H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows,
-                    mu_prev=None):
+    def _subproblem(self, H, grad, g, J, lbg, ubg, step_box, mu_prev=None):
         """The elastic QP, assembled once; returns ``solve(rho)``.
 
-        ``step_box`` is :meth:`_step_box` at the iterate. ``solve(rho)`` gives (d, t,
+        ``lbg`` and ``ubg`` are the row bounds with ``-inf`` and ``inf`` for "none" (also
+        where the caller had NaN), ``step_box`` is :meth:`_step_box` at the iterate.
+        ``solve(rho)`` gives (d, t,
         multipliers of g, model value), or None if DAQP fails or its answer lies outside
         the QP's own bounds (``last_qp_flag`` says which). Only the elastic
         variable's cost depends on rho, so the steering rule's re-solves share the
@@ -337,12 +338,13 @@ class ElasticSQP:
         n = self.n
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
-        Hq[n, n] = cfg.t_reg
         lb_d, ub_d, reach = step_box
         # Rows that no step inside the box can bring to their bound are left out: exact,
-        # and most rows far from the optimum's active set drop out.
-        lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
-        up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
+        # and most rows far from the optimum's active set drop out (no bound: an infinite
+        # gap; a NaN compares false)
+        gap_lo, gap_up = g - lbg, ubg - g
+        lo_rows = np.flatnonzero(gap_lo <= reach)
+        up_rows = np.flatnonzero(gap_up <= reach)
         nl, nh = lo_rows.size, up_rows.size
         A = np.empty((nl + nh, n + 1))
         A[:nl, :n] = J[lo_rows]
@@ -353,10 +355,10 @@ class ElasticSQP:
         bu = np.empty_like(bl)
         bl[:n], bu[:n] = lb_d, ub_d
         bl[n], bu[n] = 0.0, _BIG
-        bl[n + 1:n + 1 + nl] = lbg[lo_rows] - g[lo_rows]
+        bl[n + 1:n + 1 + nl] = -gap_lo[lo_rows]  # lbg - g, exactly (IEEE negation)
         bu[n + 1:n + 1 + nl] = _BIG
         bl[n + 1 + nl:] = -_BIG
-        bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
+        bu[n + 1 + nl:] = gap_up[up_rows]
 
         warm = {}
         if mu_prev is not None:
@@ -368,9 +370,11 @@ class ElasticSQP:
                 warm["dual_start"] = ds
 
         feasible = _AnswerCheck(A, bl, bu, n + 1)
+        fq = np.empty(n + 1)  # DAQP reads its arguments only (checked: none is changed)
+        fq[:n] = grad
 
         def solve(rho):
-            fq = np.append(grad, rho)
+            fq[n] = rho
             # the elastic variable's curvature grows with its cost (t_reg rho, see
             # SQPSettings.t_reg): with t_reg alone, rho = 1e8 put the unconstrained minimum
             # of t at -1e10, and DAQP's answers missed their own box by up to 25 (its
@@ -410,8 +414,8 @@ class ElasticSQP:
         lbg = np.asarray(lbg, float)
         ubg = np.asarray(ubg, float)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
-        lo_rows = np.flatnonzero(np.isfinite(lbg))
-        up_rows = np.flatnonzero(np.isfinite(ubg))
+        lo_bound = np.where(np.isfinite(lbg), lbg, -np.inf)  # the QP's rows: finite sides
+        up_bound = np.where(np.isfinite(ubg), ubg, np.inf)
         mu = np.zeros(self.m) if lam_g0 is None else np.asarray(lam_g0, float).ravel()
         delta, rho = (cfg.warm_delta if warm else cfg.delta0), cfg.rho0
         f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
@@ -423,15 +427,18 @@ class ElasticSQP:
         # the best feasible iterate, returned if the method stops elsewhere without success
         best = (f, x.copy(), mu.copy(), viol) if viol <= self.constr_viol_tol else None
         local = False
+        moves, h_at = 0, None  # accepted steps; (moves, local) of the convexified H
         while it < self.max_iter:
             it += 1
             check_interrupt()  # one that CasADi or DAQP swallowed in the last iteration
             if expired():  # the request's time limit (strongarm._deadline)
                 status = "time limit"
                 break
-            H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
+            if h_at != (moves, local):  # else x, mu and J are those of the last H
+                H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
+                h_at = (moves, local)
             step_box = self._step_box(x, lbx, ubx, delta, J)
-            qp = self._subproblem(H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows, mu)
+            qp = self._subproblem(H, grad, g, J, lo_bound, up_bound, step_box, mu)
             sol = qp(rho)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
@@ -498,8 +505,8 @@ class ElasticSQP:
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
-                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lbg, ubg, step_box,
-                                        lo_rows, up_rows)(rho)
+                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lo_bound, up_bound,
+                                        step_box)(rho)
                 if sol2 is not None:
                     d2 = sol2[0]
                     f2, g2 = (np.asarray(a, float) for a in self._values(x + d2, p))
@@ -514,6 +521,7 @@ class ElasticSQP:
             if ratio >= 0.1:
                 x = np.clip(x_try, lbx, ubx)
                 mu = mu_qp
+                moves += 1
                 f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
                 f, grad, g = float(f.item()), grad.ravel(), g.ravel()
                 viol = self._violation(g, lbg, ubg)
