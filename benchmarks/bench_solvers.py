@@ -27,22 +27,38 @@ its steady state (measured: ~950 us per SQP iteration in the first 3 s, ~500 us 
 for the same iterations; a 4 s busy loop beforehand removes the difference), so every
 worker first spends --warmup seconds on untimed starts.
 
+``--against REV`` measures the SQP (plain protocol: ``sqp``) here and at the git revision REV
+side by side in one run: REV is checked out in a temporary git worktree, and child processes
+of this script alternate between the two trees (``--rounds`` each, one process and one job
+per round, both trees sharing one fresh compile cache, so the first round of each compiles
+and later rounds load), then one row per task prints both trees' verified starts, best T and
+median ms per start (all rounds' starts pooled) and the ratio. Only ratios measured this way
+mean anything on a shared machine; the load average is printed before and after.
+
 Usage: python benchmarks/bench_solvers.py [--starts 100] [--tasks T1,T2,T3,T4]
+       python benchmarks/bench_solvers.py --against 34a1b6d --starts 20 --rounds 3
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
 
-from strongarm.certify.verification import check_limits
+try:
+    from strongarm.certify.verification import check_limits
+except ImportError:  # a revision from before certify/ (--against)
+    from strongarm.planning.verification import check_limits
 from strongarm.model.limits import Limits
 from strongarm.model.robots import PlanarRR
 from strongarm.model.task import get_task
@@ -124,7 +140,52 @@ def run(task: str, method: str, starts: int, seed: int, warmup: float = 0.0) -> 
     return {"task": task, "method": method, "starts": starts, "build": build,
             "at_points": sum(r[0] for r in rows), "verified": len(ok),
             "best": min((r[2] for r in ok), default=float("nan")),
-            "median_ms": 1000 * float(np.median([r[3] for r in rows]))}
+            "median_ms": 1000 * float(np.median([r[3] for r in rows])),
+            "walls": [r[3] for r in rows]}
+
+
+def _child(tree: Path, a, cache: str) -> list[dict]:
+    """This script's ``sqp`` cells for ``a.tasks`` in one child process on ``tree``'s code."""
+    env = dict(os.environ, PYTHONPATH=str(tree / "src"), STRONGARM_CACHE=cache)
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--keep-cache",
+           "--methods", "sqp", "--tasks", a.tasks, "--starts", str(a.starts), "--seed", str(a.seed),
+           "--jobs", "1", "--warmup", str(a.warmup)]
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def against(a) -> None:
+    """Both trees side by side (see the module's docstring)."""
+    here = Path(__file__).resolve().parents[1]
+    tmp = Path(tempfile.mkdtemp(prefix="strongarm-against-"))
+    other = tmp / "tree"
+    cache = str(tmp / "cache")
+    subprocess.run(["git", "-C", str(here), "worktree", "add", "--detach", str(other),
+                    a.against], check=True, capture_output=True)
+    rev = subprocess.run(["git", "-C", str(other), "rev-parse", "--short", "HEAD"],
+                         check=True, capture_output=True, text=True).stdout.strip()
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    runs: dict[str, list[list[dict]]] = {"this": [], rev: []}
+    try:
+        for _ in range(a.rounds):
+            for name, tree in ((rev, other), ("this", here)):
+                runs[name].append(_child(tree, a, cache))
+    finally:
+        subprocess.run(["git", "-C", str(here), "worktree", "remove", "--force", str(other)],
+                       capture_output=True)
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(f"sqp, {a.starts} starts per round, {a.rounds} rounds alternated ({rev} first)")
+    print(f"{'task':<5}{'verified':>14}{'best T (s)':>22}{'median ms/start':>22}{'ratio':>7}")
+    for i, task in enumerate(a.tasks.split(",")):
+        cells = {k: [r[i] for r in v] for k, v in runs.items()}
+        med = {k: 1000 * float(np.median([w for c in v for w in c["walls"]]))
+               for k, v in cells.items()}
+        ver = {k: "/".join(str(c["verified"]) for c in v) for k, v in cells.items()}
+        best = {k: v[0]["best"] for k, v in cells.items()}
+        print(f"{task:<5}{ver['this']:>7}{ver[rev]:>7}{best['this']:>11.5f}{best[rev]:>11.5f}"
+              f"{med['this']:>11.1f}{med[rev]:>11.1f}{med['this'] / med[rev]:>7.2f}")
+    print(f"(columns: this tree, then {rev})")
 
 
 def main() -> None:
@@ -138,7 +199,14 @@ def main() -> None:
                     help="untimed seconds of work per worker before its first cell")
     ap.add_argument("--keep-cache", action="store_true",
                     help="use the usual compile cache instead of a fresh one")
+    ap.add_argument("--against", metavar="REV",
+                    help="the sqp here and at git revision REV side by side, one run")
+    ap.add_argument("--rounds", type=int, default=2, help="with --against: rounds per tree")
+    ap.add_argument("--json", action="store_true", help="print the cells as one JSON line")
     a = ap.parse_args()
+    if a.against:
+        against(a)
+        return
     fresh = None if a.keep_cache else tempfile.mkdtemp(prefix="strongarm-bench-cache-")
     if fresh:
         os.environ["STRONGARM_CACHE"] = fresh
@@ -147,6 +215,15 @@ def main() -> None:
     with ProcessPoolExecutor(a.jobs) as pool:
         results = list(pool.map(run, *zip(*cells, strict=True), [a.starts] * len(cells),
                                 [a.seed] * len(cells), [a.warmup] * len(cells)))
+    if a.json:
+        print(json.dumps(results))
+    else:
+        _table(a, results, time.perf_counter() - t0)
+    if fresh:
+        shutil.rmtree(fresh, ignore_errors=True)
+
+
+def _table(a, results: list[dict], wall: float) -> None:
     print(f"{'task':<5}{'method':<13}{'starts':>7}{'ok@N':>6}{'verified':>9}{'best T (s)':>12}"
           f"{'median ms/start':>17}{'x ipopt':>9}{'build s':>9}")
     for t in a.tasks.split(","):
@@ -156,9 +233,7 @@ def main() -> None:
             print(f"{r['task']:<5}{r['method']:<13}{r['starts']:>7}{r['at_points']:>6}"
                   f"{r['verified']:>9}{r['best']:>12.5f}{r['median_ms']:>17.1f}"
                   f"{r['median_ms'] / base:>9.2f}{r['build']:>9.2f}")
-    print(f"total wall time {time.perf_counter() - t0:.1f} s, {a.jobs} processes")
-    if fresh:
-        shutil.rmtree(fresh, ignore_errors=True)
+    print(f"total wall time {wall:.1f} s, {a.jobs} processes")
 
 
 if __name__ == "__main__":
