@@ -298,12 +298,19 @@ class ElasticSQP:
             # the unmodified H) made them large far from convergence and measured worse
             # (success from random guesses fell from 55-78 to 45-52 of 100).
             G = Ja.T @ Ja
-            sigma = top
-            for _ in range(6):
-                Hs = H + sigma * G
-                if _positive_definite(Hs - shift):
-                    return Hs
-                sigma *= 10.0
+            sigmas = [top]
+            for _ in range(5):
+                sigmas.append(sigmas[-1] * 10.0)
+            # G is positive semidefinite, so if the largest sigma fails every smaller one
+            # does: tried first (on T3 it fails in 4 of 5 local iterations, which then cost
+            # one factorisation instead of six); else the smallest sigma that works
+            Hs = H + sigmas[-1] * G
+            if _positive_definite(Hs - shift):
+                for sigma in sigmas[:-1]:
+                    Hs_small = H + sigma * G
+                    if _positive_definite(Hs_small - shift):
+                        return Hs_small
+                return Hs
         # LAPACK's dsyevd, which numpy.linalg.eigh calls too (bitwise the same answers on
         # 200 random matrices), without numpy's wrapper (a third of the call at this size)
         w, V, info = dsyevd(H, compute_v=1, lower=1)
