@@ -157,33 +157,106 @@ def test_a_qp_answer_outside_its_bounds_is_never_stepped_on(monkeypatch):
     assert solver.qp_rejected == 1
 
 
-def test_real_subproblems_answered_outside_their_box_are_never_stepped_on():
-    """T3's subproblems whose first DAQP answers lie outside their own box (saved from a
-    solve, tests/data/qp/README.md): the saved answers are refused by the SQP's check, and
-    whatever the QP path returns for them lies within the box and rows by the check's
-    tolerances, measured here independently."""
+def _within(z, A, bl, bu) -> bool:
+    """Whether ``z`` lies within the QP's box and rows by the SQP's tolerances, measured
+    here independently of :class:`strongarm.nlp.sqp._AnswerCheck`."""
+    from strongarm.nlp.sqp import QP_CHECK_TOL, QP_ROW_TOL
+
+    nb = z.size
+    near = np.minimum(np.abs(bl), np.abs(bu))
+    box = QP_CHECK_TOL * (1 + near[:nb])
+    rows, scale = A @ z, 1 + near[nb:] + np.abs(A) @ np.abs(z)
+    return bool(np.all(np.isfinite(z)) and np.all(z >= bl[:nb] - box)
+                and np.all(z <= bu[:nb] + box)
+                and np.all(rows >= bl[nb:] - QP_ROW_TOL * scale)
+                and np.all(rows <= bu[nb:] + QP_ROW_TOL * scale))
+
+
+def _saved(name: str):
+    """The subproblems of ``tests/data/qp/<name>`` (README.md there): H, f, A, bu, bl, the
+    first DAQP answer, DAQP's primal tolerance and warm start."""
     from locations import DATA
 
-    from strongarm.nlp.sqp import QP_CHECK_TOL, QP_ROW_TOL, REFUSED, _AnswerCheck, checked_qp
-
-    d = np.load(DATA / "qp" / "t3_outside_box.npz")
-    count = len({k.split("_")[0] for k in d.files})
-    assert count == 12
-    refused = 0
-    for i in range(count):
+    d = np.load(DATA / "qp" / name)
+    for i in range(len({k.split("_")[0] for k in d.files})):
         H, f, A, bu, bl, z0 = (d[f"{i}_{k}"] for k in ("H", "f", "A", "bu", "bl", "z"))
+        warm = {"dual_start": d[f"{i}_dual_start"]} if f"{i}_dual_start" in d.files else {}
+        yield H, f, A, bu, bl, z0, float(d[f"{i}_primal_tol"]), warm
+
+
+@pytest.mark.parametrize("name, count", [("t3_outside_box.npz", 12),
+                                         ("t4_first_answer_outside.npz", 1)])
+def test_real_subproblems_answered_outside_their_box_are_never_stepped_on(name, count):
+    """Real subproblems whose first DAQP answers lie outside their own box (saved from
+    solves, tests/data/qp/README.md: T3's as the SQP assembled them at 668ad20, T4's as it
+    assembles them now): the saved answers are refused by the SQP's check, and whatever
+    the QP path returns for them lies within the box and rows, measured independently."""
+    from strongarm.nlp.sqp import REFUSED, _AnswerCheck, checked_qp
+
+    saved = list(_saved(name))
+    assert len(saved) == count
+    refused = 0
+    for H, f, A, bu, bl, z0, tol, warm in saved:
         nb = H.shape[0]
         check = _AnswerCheck(A, bl, bu, nb)
         assert np.max(np.r_[bl[:nb] - z0, z0 - bu[:nb]]) > 1e-6 and not check(z0)
-        warm = {"dual_start": d[f"{i}_dual_start"]} if f"{i}_dual_start" in d.files else {}
-        z, info, flag = checked_qp(H, f, A, bu, bl, check, float(d[f"{i}_primal_tol"]), warm)
+        z, info, flag = checked_qp(H, f, A, bu, bl, check, tol, warm)
         if z is None:
             refused += flag == REFUSED
             continue
-        near = np.minimum(np.abs(bl), np.abs(bu))
-        assert np.all(z >= bl[:nb] - QP_CHECK_TOL * (1 + near[:nb]))
-        assert np.all(z <= bu[:nb] + QP_CHECK_TOL * (1 + near[:nb]))
-        rows, scale = A @ z, 1 + near[nb:] + np.abs(A) @ np.abs(z)
-        assert np.all(rows >= bl[nb:] - QP_ROW_TOL * scale)
-        assert np.all(rows <= bu[nb:] + QP_ROW_TOL * scale)
+        assert _within(z, A, bl, bu)
     assert refused < count  # the proximal retry answers most of them within bounds
+
+
+def test_the_elastic_curvature_in_proportion_to_rho_keeps_daqp_in_its_box():
+    """The cause of T3's answers outside the box: the elastic variable's cost rho = 1e8
+    against its fixed curvature t_reg = 1e-2 (the unconstrained t at -1e10). With the
+    curvature the SQP now gives it (t_reg max(1, rho), SQPSettings.t_reg), DAQP's first
+    answer to each of the 12 lies within the box and rows (measured with daqp 0.11.0)."""
+    import daqp
+
+    from strongarm.nlp.sqp import SQPSettings
+
+    t_reg = SQPSettings().t_reg
+    for H, f, A, bu, bl, _, tol, warm in _saved("t3_outside_box.npz"):
+        assert H[-1, -1] == t_reg and f[-1] == 1e8  # as the SQP assembled them then
+        H = H.copy()
+        H[-1, -1] = t_reg * max(1.0, f[-1])
+        z, _, flag, _ = daqp.solve(H, f, A, bu, bl, primal_tol=tol, **warm)
+        assert flag >= 1 and _within(np.asarray(z), A, bl, bu)
+
+
+def test_the_sqp_takes_no_step_on_a_real_answer_outside_its_box(monkeypatch):
+    """The SQP's own QP (``ElasticSQP._subproblem``) on T4's saved subproblem, its DAQP
+    answers (first try and the proximal retry) replaced by the saved one, outside its
+    box: the subproblem gives no step at all (None, the answer refused and counted)."""
+    import strongarm.nlp.sqp as sqp
+
+    H, f, A, bu, bl, z0, _, _ = next(_saved("t4_first_answer_outside.npz"))
+    n = H.shape[0] - 1
+    real = sqp.daqp.solve
+
+    asked = []
+
+    def saved_answer(*args, **kw):
+        asked.append(args)
+        _, fval, _, info = real(*args, **kw)
+        return z0.copy(), fval, 1, info
+
+    monkeypatch.setattr(sqp.daqp, "solve", saved_answer)
+    solver = ElasticSQP.__new__(ElasticSQP)  # only what _subproblem reads
+    solver.n, solver.m = n, A.shape[0]
+    solver.settings, solver.qp_rejected, solver.last_qp_flag = sqp.SQPSettings(), 0, 0
+    # the QP as the SQP states it: rows g + J d - t <= ubg (J = A's rows; g = 0, ubg = bu)
+    lower = bl[n + 1:] > -1e29
+    J = A[:, :n]
+    g = np.zeros(A.shape[0])
+    lbg = np.where(lower, bl[n + 1:], -np.inf)
+    ubg = np.where(lower, np.inf, bu[n + 1:])
+    box = (bl[:n], bu[:n], np.full(A.shape[0], 1e300))  # every row within reach
+    qp = solver._subproblem(H[:n, :n], f[:n], g, J, lbg, ubg, box)
+    assert qp(f[-1]) is None
+    assert solver.qp_rejected == 1 and solver.last_qp_flag == sqp.REFUSED
+    for got, want in zip(asked[0], (H, f, A, bu, bl), strict=True):  # the saved QP itself
+        np.testing.assert_array_equal(got, want)
+    assert len(asked) == 2  # the first try and the proximal retry, both refused
