@@ -199,6 +199,10 @@ class PointwiseNLP:
         self.objective_index = obj.index(pb) if obj.linear else None
         self.objective_sign = obj.sign
         self._centre = pb._slot_centre
+        # the SQP may evaluate trial points with first(): its g is bitwise values' (the same
+        # compiled rows; 800 of 800 random points on T1-T4), the Jacobian comes cheap; not
+        # with rows measured on meshes, whose gradients cost more than their values
+        self.first_for_trials = not self.n_ext
         self._affine_base = self._affine(pb._base_rows) if self.n_ext else None
 
     def _point_functions(self, n_points: int) -> list[ca.Function]:

@@ -202,7 +202,9 @@ class CasadiFunctions:
     Any object with the same members can stand in for it (strongarm's trajectory
     problems use :class:`strongarm.nlp.pointwise.PointwiseNLP`): ``n`` and ``m`` (variables,
     rows of g), ``first(x, p) -> (f, grad f, g, dg/dx)``, ``values(x, p) -> (f, g)``
-    and ``hessian(x, p, mu) -> H``, the Hessian of ``f + mu . g``.
+    and ``hessian(x, p, mu) -> H``, the Hessian of ``f + mu . g``; optionally
+    ``first_for_trials`` (True: ``first``'s f and g are bitwise ``values``' and cost little
+    more, so the SQP evaluates its trial points with ``first``).
 
     Parameters
     ----------
@@ -254,6 +256,10 @@ class ElasticSQP:
                  settings: SQPSettings | None = None, verbose: bool = False):
         funcs = CasadiFunctions(nlp) if isinstance(nlp, dict) else nlp
         self._first, self._values, self._hess = funcs.first, funcs.values, funcs.hessian
+        # a trial point's f and g from ``first`` (its Jacobian kept for the next iteration if
+        # the step is taken, most are) where the functions say it gives bitwise the values
+        # of ``values`` and costs little more
+        self._trial_first = bool(getattr(funcs, "first_for_trials", False))
         self.n, self.m = int(funcs.n), int(funcs.m)
         self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
         self.step_scale = (np.ones(self.n) if step_scale is None
@@ -504,11 +510,16 @@ class ElasticSQP:
                     break
                 rho = min(cfg.rho_max, 10.0 * rho)  # weigh feasibility more and retry
                 continue
-            f_new, g_new = (np.asarray(a, float) for a in self._values(x + d, p))
-            f_new, g_new = float(f_new.item()), g_new.ravel()
+            x_try = x + d
+            if self._trial_first:  # g and its Jacobian at once: kept if the step is taken
+                at_try = [np.asarray(a, float) for a in self._first(x_try, p)]
+                f_new, g_new = float(at_try[0].item()), at_try[2].ravel()
+            else:
+                at_try = None
+                f_new, g_new = (np.asarray(a, float) for a in self._values(x_try, p))
+                f_new, g_new = float(f_new.item()), g_new.ravel()
             v_new = self._violation(g_new, lbg, ubg)
             ratio = (phi - (f_new + rho * v_new)) / pred
-            x_try = x + d
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
@@ -522,6 +533,7 @@ class ElasticSQP:
                     ratio2 = (phi - (f2 + rho * v2)) / pred
                     if ratio2 >= 0.1:
                         ratio, x_try, f_new, g_new, v_new = ratio2, x + d2, f2, g2, v2
+                        at_try = None
             if self.verbose:
                 print(f"{it:4d} f={f:.8g} viol={viol:.2e} t={t:.2e} rho={rho:.0e} "
                       f"radius={delta:.2e} step={step:.2e} ratio={ratio:.3f} pred={pred:.2e}")
@@ -529,7 +541,9 @@ class ElasticSQP:
                 x = np.clip(x_try, lbx, ubx)
                 mu = mu_qp
                 moves += 1
-                f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
+                if at_try is None or not np.array_equal(x, x_try):  # else evaluated there
+                    at_try = [np.asarray(a, float) for a in self._first(x, p)]
+                f, grad, g, J = at_try
                 f, grad, g = float(f.item()), grad.ravel(), g.ravel()
                 viol = self._violation(g, lbg, ubg)
                 if viol <= self.constr_viol_tol and (best is None or f < best[0]):
