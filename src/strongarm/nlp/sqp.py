@@ -288,13 +288,14 @@ class ElasticSQP:
         H = 0.5 * (H + H.T)
         top = max(1.0, float(np.sqrt(np.vdot(H, H))))  # Frobenius >= largest |eigenvalue|
         floor = self.settings.eig_min * top
-        act = np.flatnonzero(mu) if J is not None and mu is not None else np.zeros(0, int)
-        if act.size:
+        act = np.flatnonzero(mu) if J is not None and mu is not None else ()
+        if len(act):
             shift = floor * np.eye(H.shape[0])
             if _positive_definite(H - shift):
                 return H
-            norms = np.maximum(np.linalg.norm(J[act], axis=1), 1e-300)
-            Ja = J[act] / norms[:, None]
+            Ja = J[act]
+            # the rows' norms as numpy.linalg.norm(axis=1) computes them, without its wrapper
+            Ja /= np.maximum(np.sqrt(np.add.reduce(Ja * Ja, axis=1)), 1e-300)[:, None]
             # Near a minimiser the Hessian is positive definite on the null space of the
             # active rows; H + sigma Ja'Ja is then positive definite for a large enough
             # sigma and has the same curvature on that null space, where reflecting H's
