@@ -134,14 +134,16 @@ def run(task: str, method: str, starts: int, seed: int, warmup: float = 0.0) -> 
         solver = NLPSolver(pb, SolverOptions(method=name))
         cont = CONTINUATION_FACTORS if variant == "cont" else ()
         for i in range(starts):
+            c0 = time.process_time()
             o = optimise_start(pb, solver, initial_guess(pb, seed, i), i, continuation=cont)
-            rows.append((o.converged, o.feasible, o.duration, o.wall_time_s))
+            rows.append((o.converged, o.feasible, o.duration, o.wall_time_s,
+                         time.process_time() - c0))
     ok = [r for r in rows if r[1]]
     return {"task": task, "method": method, "starts": starts, "build": build,
             "at_points": sum(r[0] for r in rows), "verified": len(ok),
             "best": min((r[2] for r in ok), default=float("nan")),
             "median_ms": 1000 * float(np.median([r[3] for r in rows])),
-            "walls": [r[3] for r in rows]}
+            "walls": [r[3] for r in rows], "cpus": [r[4] for r in rows if len(r) > 4]}
 
 
 def _child(tree: Path, a, cache: str) -> list[dict]:
@@ -176,16 +178,20 @@ def against(a) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
     print(f"load average after:  {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"sqp, {a.starts} starts per round, {a.rounds} rounds alternated ({rev} first)")
-    print(f"{'task':<5}{'verified':>14}{'best T (s)':>22}{'median ms/start':>22}{'ratio':>7}")
+    print(f"{'task':<5}{'verified':>18}{'best T (s)':>22}{'median wall ms/start':>27}"
+          f"{'ratio':>7}{'median CPU ms/start':>26}{'ratio':>7}")
     for i, task in enumerate(a.tasks.split(",")):
         cells = {k: [r[i] for r in v] for k, v in runs.items()}
-        med = {k: 1000 * float(np.median([w for c in v for w in c["walls"]]))
-               for k, v in cells.items()}
+        med = {(k, m): 1000 * float(np.median([w for c in v for w in c[m]]))
+               for k, v in cells.items() for m in ("walls", "cpus")}
         ver = {k: "/".join(str(c["verified"]) for c in v) for k, v in cells.items()}
         best = {k: v[0]["best"] for k, v in cells.items()}
-        print(f"{task:<5}{ver['this']:>7}{ver[rev]:>7}{best['this']:>11.5f}{best[rev]:>11.5f}"
-              f"{med['this']:>11.1f}{med[rev]:>11.1f}{med['this'] / med[rev]:>7.2f}")
-    print(f"(columns: this tree, then {rev})")
+        line = f"{task:<5}{ver['this']:>9}{ver[rev]:>9}{best['this']:>11.5f}{best[rev]:>11.5f}"
+        for m in ("walls", "cpus"):
+            line += (f"{med['this', m]:>13.1f}{med[rev, m]:>13.1f}"
+                     f"{med['this', m] / med[rev, m]:>7.2f}")
+        print(line)
+    print(f"(columns: this tree, then {rev}; CPU: the process's, time.process_time)")
 
 
 def main() -> None:

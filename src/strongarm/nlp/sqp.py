@@ -418,8 +418,9 @@ class ElasticSQP:
 
         Long because it is the one iteration loop of the method (steering, the penalty
         update, the second-order correction, the region update and the stopping tests all
-        read and change the same iterate, region and penalty); issue 42 moves it to
-        compiled code as a whole.
+        read and change the same iterate, region and penalty). The numpy between its
+        compiled calls (CasADi's functions, DAQP, LAPACK) is about two thirds of its time
+        (docs/benchmarks/per_start.md): what a compiled loop would save.
         """
         t_start = time.perf_counter()
         cfg = self.settings
