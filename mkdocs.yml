@@ -81,6 +81,7 @@ nav:
       - Scenes and cluttered cells: benchmarks/clutter.md
       - The paper's tasks: benchmarks/paper.md
       - Solvers and speed: benchmarks/solvers.md
+      - Per-start cost: benchmarks/per_start.md
       - Payloads: benchmarks/payload.md
       - Reach and the level walk: benchmarks/reach.md
       - Tool poses: benchmarks/poses.md
