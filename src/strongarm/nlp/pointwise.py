@@ -200,7 +200,8 @@ class PointwiseNLP:
         self.objective_sign = obj.sign
         self._centre = pb._slot_centre
         # the SQP may evaluate trial points with first(): its g is bitwise values' (the same
-        # compiled rows; 800 of 800 random points on T1-T4), the Jacobian comes cheap; not
+        # compiled rows: 800 of 800 random points on T1-T4, 200 of 200 with the effort
+        # objective or jerk and torque-rate rows), the Jacobian comes cheap; not
         # with rows measured on meshes, whose gradients cost more than their values
         self.first_for_trials = not self.n_ext
         self._affine_base = self._affine(pb._base_rows) if self.n_ext else None

@@ -342,11 +342,10 @@ class ElasticSQP:
 
         ``lbg`` and ``ubg`` are the row bounds with ``-inf`` and ``inf`` for "none" (also
         where the caller had NaN), ``step_box`` is :meth:`_step_box` at the iterate.
-        ``solve(rho)`` gives (d, t,
-        multipliers of g, model value), or None if DAQP fails or its answer lies outside
-        the QP's own bounds (``last_qp_flag`` says which). Only the elastic
-        variable's cost depends on rho, so the steering rule's re-solves share the
-        assembly.
+        ``solve(rho)`` gives (d, t, multipliers of g, model value), or None if DAQP fails or
+        its answer lies outside the QP's own bounds (``last_qp_flag`` says which). Only the
+        elastic variable's cost and curvature depend on rho, so the steering rule's
+        re-solves share the assembly.
         """
         cfg = self.settings
         n = self.n
