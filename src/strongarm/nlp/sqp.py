@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import daqp
 import numpy as np
-from scipy.linalg.lapack import dpotrf
+from scipy.linalg.lapack import dpotrf, dsyevd
 
 from .._blas import single_threaded
 from .._deadline import expired
@@ -70,9 +70,10 @@ class _AnswerCheck:
     rows (``bl[nb:] <= A z <= bu[nb:]``), with the tolerances of :data:`QP_CHECK_TOL` and
     :data:`QP_ROW_TOL`. A solver's "solved" is not enough: DAQP has returned points 0.19
     outside its box with flag 4, and "optimal" answers tens of units outside it on T3's
-    subproblems. The bounds are computed once per subproblem (the steering rule re-solves
-    it), and ndarray methods stand for numpy's functions, whose dispatch was half the cost
-    of a check."""
+    subproblems (``tests/data/qp/``; their cause, the elastic weight rho = 1e8 against a
+    fixed curvature, is gone: :class:`SQPSettings`, ``t_reg``; the check stays). The
+    bounds are computed once per subproblem (the steering rule re-solves it), and ndarray
+    methods stand for numpy's functions, whose dispatch was half the cost of a check."""
 
     def __init__(self, A: np.ndarray, bl: np.ndarray, bu: np.ndarray, nb: int):
         near = np.minimum(np.abs(bl), np.abs(bu))
@@ -151,7 +152,11 @@ class SQPSettings:
     eig_min : float
         Floor of the convexified Hessian's eigenvalues, relative to max(1, largest).
     t_reg : float
-        Quadratic weight on the elastic variable (DAQP needs a positive definite QP).
+        Quadratic weight on the elastic variable, per unit of the penalty weight rho (the
+        QP's term is ``t_reg max(1, rho) t^2 / 2``; DAQP needs a positive definite QP). In
+        proportion to rho, the unconstrained minimum of t stays at ``-1 / t_reg`` instead
+        of ``-rho / t_reg``, where DAQP's dual iterations lose the digits that keep its
+        answer inside the box (``tests/data/qp/``).
     expand_ratio : float
         Actual/predicted decrease above which a step on the boundary doubles the radius.
     tol_pred : float
@@ -197,7 +202,9 @@ class CasadiFunctions:
     Any object with the same members can stand in for it (strongarm's trajectory
     problems use :class:`strongarm.nlp.pointwise.PointwiseNLP`): ``n`` and ``m`` (variables,
     rows of g), ``first(x, p) -> (f, grad f, g, dg/dx)``, ``values(x, p) -> (f, g)``
-    and ``hessian(x, p, mu) -> H``, the Hessian of ``f + mu . g``.
+    and ``hessian(x, p, mu) -> H``, the Hessian of ``f + mu . g``; optionally
+    ``first_for_trials`` (True: ``first``'s f and g are bitwise ``values``' and cost little
+    more, so the SQP evaluates its trial points with ``first``).
 
     Parameters
     ----------
@@ -249,6 +256,10 @@ class ElasticSQP:
                  settings: SQPSettings | None = None, verbose: bool = False):
         funcs = CasadiFunctions(nlp) if isinstance(nlp, dict) else nlp
         self._first, self._values, self._hess = funcs.first, funcs.values, funcs.hessian
+        # a trial point's f and g from ``first`` (its Jacobian kept for the next iteration if
+        # the step is taken, most are) where the functions say it gives bitwise the values
+        # of ``values`` and costs little more
+        self._trial_first = bool(getattr(funcs, "first_for_trials", False))
         self.n, self.m = int(funcs.n), int(funcs.m)
         self.max_iter, self.tol, self.constr_viol_tol = int(max_iter), tol, constr_viol_tol
         self.step_scale = (np.ones(self.n) if step_scale is None
@@ -275,15 +286,16 @@ class ElasticSQP:
         definite; else ``H`` with its eigenvalues reflected and floored.
         """
         H = 0.5 * (H + H.T)
-        top = max(1.0, float(np.linalg.norm(H)))  # Frobenius norm >= largest |eigenvalue|
+        top = max(1.0, float(np.sqrt(np.vdot(H, H))))  # Frobenius >= largest |eigenvalue|
         floor = self.settings.eig_min * top
-        act = np.flatnonzero(mu) if J is not None and mu is not None else np.zeros(0, int)
-        if act.size:
+        act = np.flatnonzero(mu) if J is not None and mu is not None else ()
+        if len(act):
             shift = floor * np.eye(H.shape[0])
             if _positive_definite(H - shift):
                 return H
-            norms = np.maximum(np.linalg.norm(J[act], axis=1), 1e-300)
-            Ja = J[act] / norms[:, None]
+            Ja = J[act]
+            # the rows' norms as numpy.linalg.norm(axis=1) computes them, without its wrapper
+            Ja /= np.maximum(np.sqrt(np.add.reduce(Ja * Ja, axis=1)), 1e-300)[:, None]
             # Near a minimiser the Hessian is positive definite on the null space of the
             # active rows; H + sigma Ja'Ja is then positive definite for a large enough
             # sigma and has the same curvature on that null space, where reflecting H's
@@ -293,13 +305,24 @@ class ElasticSQP:
             # the unmodified H) made them large far from convergence and measured worse
             # (success from random guesses fell from 55-78 to 45-52 of 100).
             G = Ja.T @ Ja
-            sigma = top
-            for _ in range(6):
-                Hs = H + sigma * G
-                if _positive_definite(Hs - shift):
-                    return Hs
-                sigma *= 10.0
-        w, V = np.linalg.eigh(H)
+            sigmas = [top]
+            for _ in range(5):
+                sigmas.append(sigmas[-1] * 10.0)
+            # G is positive semidefinite, so if the largest sigma fails every smaller one
+            # does: tried first (on T3 it fails in 4 of 5 local iterations, which then cost
+            # one factorisation instead of six); else the smallest sigma that works
+            Hs = H + sigmas[-1] * G
+            if _positive_definite(Hs - shift):
+                for sigma in sigmas[:-1]:
+                    Hs_small = H + sigma * G
+                    if _positive_definite(Hs_small - shift):
+                        return Hs_small
+                return Hs
+        # LAPACK's dsyevd, which numpy.linalg.eigh calls too (bitwise the same answers on
+        # 200 random matrices), without numpy's wrapper (a third of the call at this size)
+        w, V, info = dsyevd(H, compute_v=1, lower=1)
+        if info != 0:  # not converged: numpy's own call (it raises, as before)
+            w, V = np.linalg.eigh(H)
         if w[0] >= floor:
             return H
         w = np.maximum(np.abs(w), floor)  # reflect negative curvature, floor tiny ones
@@ -314,26 +337,27 @@ class ElasticSQP:
         ub_d = np.maximum(ub_d, lb_d)  # x already on a bound: zero-width interval
         return lb_d, ub_d, np.abs(J) @ np.maximum(np.abs(lb_d), np.abs(ub_d))
 
-    def _subproblem(self, H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows,
-                    mu_prev=None):
+    def _subproblem(self, H, grad, g, J, lbg, ubg, step_box, mu_prev=None):
         """The elastic QP, assembled once; returns ``solve(rho)``.
 
-        ``step_box`` is :meth:`_step_box` at the iterate. ``solve(rho)`` gives (d, t,
-        multipliers of g, model value), or None if DAQP fails or its answer lies outside
-        the QP's own bounds (``last_qp_flag`` says which). Only the elastic
-        variable's cost depends on rho, so the steering rule's re-solves share the
-        assembly.
+        ``lbg`` and ``ubg`` are the row bounds with ``-inf`` and ``inf`` for "none" (also
+        where the caller had NaN), ``step_box`` is :meth:`_step_box` at the iterate.
+        ``solve(rho)`` gives (d, t, multipliers of g, model value), or None if DAQP fails or
+        its answer lies outside the QP's own bounds (``last_qp_flag`` says which). Only the
+        elastic variable's cost and curvature depend on rho, so the steering rule's
+        re-solves share the assembly.
         """
         cfg = self.settings
         n = self.n
         Hq = np.zeros((n + 1, n + 1))
         Hq[:n, :n] = H
-        Hq[n, n] = cfg.t_reg
         lb_d, ub_d, reach = step_box
         # Rows that no step inside the box can bring to their bound are left out: exact,
-        # and most rows far from the optimum's active set drop out.
-        lo_rows = lo_rows[g[lo_rows] - lbg[lo_rows] <= reach[lo_rows]]
-        up_rows = up_rows[ubg[up_rows] - g[up_rows] <= reach[up_rows]]
+        # and most rows far from the optimum's active set drop out (no bound: an infinite
+        # gap; a NaN compares false)
+        gap_lo, gap_up = g - lbg, ubg - g
+        lo_rows = np.flatnonzero(gap_lo <= reach)
+        up_rows = np.flatnonzero(gap_up <= reach)
         nl, nh = lo_rows.size, up_rows.size
         A = np.empty((nl + nh, n + 1))
         A[:nl, :n] = J[lo_rows]
@@ -344,10 +368,10 @@ class ElasticSQP:
         bu = np.empty_like(bl)
         bl[:n], bu[:n] = lb_d, ub_d
         bl[n], bu[n] = 0.0, _BIG
-        bl[n + 1:n + 1 + nl] = lbg[lo_rows] - g[lo_rows]
+        bl[n + 1:n + 1 + nl] = -gap_lo[lo_rows]  # lbg - g, exactly (IEEE negation)
         bu[n + 1:n + 1 + nl] = _BIG
         bl[n + 1 + nl:] = -_BIG
-        bu[n + 1 + nl:] = ubg[up_rows] - g[up_rows]
+        bu[n + 1 + nl:] = gap_up[up_rows]
 
         warm = {}
         if mu_prev is not None:
@@ -359,9 +383,16 @@ class ElasticSQP:
                 warm["dual_start"] = ds
 
         feasible = _AnswerCheck(A, bl, bu, n + 1)
+        fq = np.empty(n + 1)  # DAQP reads its arguments only (checked: none is changed)
+        fq[:n] = grad
 
         def solve(rho):
-            fq = np.append(grad, rho)
+            fq[n] = rho
+            # the elastic variable's curvature grows with its cost (t_reg rho, see
+            # SQPSettings.t_reg): with t_reg alone, rho = 1e8 put the unconstrained minimum
+            # of t at -1e10, and DAQP's answers missed their own box by up to 25 (its
+            # arithmetic carries that number); now at -1 / t_reg whatever rho is
+            Hq[n, n] = cfg.t_reg * max(1.0, rho)
             z, info, flag = checked_qp(Hq, fq, A, bu, bl, feasible, cfg.qp_primal_tol, warm)
             if z is None:  # an honest failure (the trust region's to handle), or refused
                 self.qp_rejected += flag == REFUSED
@@ -386,8 +417,9 @@ class ElasticSQP:
 
         Long because it is the one iteration loop of the method (steering, the penalty
         update, the second-order correction, the region update and the stopping tests all
-        read and change the same iterate, region and penalty); issue 42 moves it to
-        compiled code as a whole.
+        read and change the same iterate, region and penalty). The numpy between its
+        compiled calls (CasADi's functions, DAQP, LAPACK) is about two thirds of its time
+        (docs/benchmarks/per_start.md): what a compiled loop would save.
         """
         t_start = time.perf_counter()
         cfg = self.settings
@@ -396,8 +428,8 @@ class ElasticSQP:
         lbg = np.asarray(lbg, float)
         ubg = np.asarray(ubg, float)
         x = np.clip(np.asarray(x0, float).ravel(), lbx, ubx)
-        lo_rows = np.flatnonzero(np.isfinite(lbg))
-        up_rows = np.flatnonzero(np.isfinite(ubg))
+        lo_bound = np.where(np.isfinite(lbg), lbg, -np.inf)  # the QP's rows: finite sides
+        up_bound = np.where(np.isfinite(ubg), ubg, np.inf)
         mu = np.zeros(self.m) if lam_g0 is None else np.asarray(lam_g0, float).ravel()
         delta, rho = (cfg.warm_delta if warm else cfg.delta0), cfg.rho0
         f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
@@ -409,15 +441,18 @@ class ElasticSQP:
         # the best feasible iterate, returned if the method stops elsewhere without success
         best = (f, x.copy(), mu.copy(), viol) if viol <= self.constr_viol_tol else None
         local = False
+        moves, h_at = 0, None  # accepted steps; (moves, local) of the convexified H
         while it < self.max_iter:
             it += 1
             check_interrupt()  # one that CasADi or DAQP swallowed in the last iteration
             if expired():  # the request's time limit (strongarm._deadline)
                 status = "time limit"
                 break
-            H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
+            if h_at != (moves, local):  # else x, mu and J are those of the last H
+                H = self._convexify(self._hess(x, p, mu), *((J, mu) if local else ()))
+                h_at = (moves, local)
             step_box = self._step_box(x, lbx, ubx, delta, J)
-            qp = self._subproblem(H, grad, g, J, lbg, ubg, step_box, lo_rows, up_rows, mu)
+            qp = self._subproblem(H, grad, g, J, lo_bound, up_bound, step_box, mu)
             sol = qp(rho)
             if sol is None:
                 status = f"QP failure {self.last_qp_flag}"
@@ -476,16 +511,21 @@ class ElasticSQP:
                     break
                 rho = min(cfg.rho_max, 10.0 * rho)  # weigh feasibility more and retry
                 continue
-            f_new, g_new = (np.asarray(a, float) for a in self._values(x + d, p))
-            f_new, g_new = float(f_new.item()), g_new.ravel()
+            x_try = x + d
+            if self._trial_first:  # g and its Jacobian at once: kept if the step is taken
+                at_try = [np.asarray(a, float) for a in self._first(x_try, p)]
+                f_new, g_new = float(at_try[0].item()), at_try[2].ravel()
+            else:
+                at_try = None
+                f_new, g_new = (np.asarray(a, float) for a in self._values(x_try, p))
+                f_new, g_new = float(f_new.item()), g_new.ravel()
             v_new = self._violation(g_new, lbg, ubg)
             ratio = (phi - (f_new + rho * v_new)) / pred
-            x_try = x + d
             if ratio < 0.1 and viol < 1e-2:
                 # second-order correction: same QP with the constraints re-linearised at
                 # x + d (removes the Maratos effect near a feasible point)
-                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lbg, ubg, step_box,
-                                        lo_rows, up_rows)(rho)
+                sol2 = self._subproblem(H, grad, g_new - J @ d, J, lo_bound, up_bound,
+                                        step_box)(rho)
                 if sol2 is not None:
                     d2 = sol2[0]
                     f2, g2 = (np.asarray(a, float) for a in self._values(x + d2, p))
@@ -494,13 +534,17 @@ class ElasticSQP:
                     ratio2 = (phi - (f2 + rho * v2)) / pred
                     if ratio2 >= 0.1:
                         ratio, x_try, f_new, g_new, v_new = ratio2, x + d2, f2, g2, v2
+                        at_try = None
             if self.verbose:
                 print(f"{it:4d} f={f:.8g} viol={viol:.2e} t={t:.2e} rho={rho:.0e} "
                       f"radius={delta:.2e} step={step:.2e} ratio={ratio:.3f} pred={pred:.2e}")
             if ratio >= 0.1:
                 x = np.clip(x_try, lbx, ubx)
                 mu = mu_qp
-                f, grad, g, J = (np.asarray(a, float) for a in self._first(x, p))
+                moves += 1
+                if at_try is None or not np.array_equal(x, x_try):  # else evaluated there
+                    at_try = [np.asarray(a, float) for a in self._first(x, p)]
+                f, grad, g, J = at_try
                 f, grad, g = float(f.item()), grad.ravel(), g.ravel()
                 viol = self._violation(g, lbg, ubg)
                 if viol <= self.constr_viol_tol and (best is None or f < best[0]):
