@@ -20,6 +20,11 @@ def spec():
 
 @pytest.mark.skipif(usable_cores() < 2, reason="a second core is what the worker runs on")
 def test_an_early_start_is_the_same_start_run_here(spec):
+    for t in threading.enumerate():  # an earlier test's compiler threads (no fork beside them)
+        if t is not threading.current_thread() and t.daemon:
+            t.join(120.0)
+    if threading.active_count() > 1:
+        pytest.skip("other threads still run in this process: no fork")
     early = start_early(spec, [0, 1], jobs=2)
     assert early is not None
     here = [run_one(spec, 0), run_one(spec, 1)]  # meanwhile, in this process

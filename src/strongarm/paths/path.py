@@ -206,14 +206,11 @@ def plan_joint_path(robot, scene, start, goal, limits=None, *, time_limit: float
             narrowed = bool(np.any(nlo > lo) or np.any(nhi < hi))
             ompl = Ompl(checker, nlo, nhi, resolution)
             end = Deadline.after(time_limit)  # the search's; the request's holds too
-            path = None
-            if padding > 0:
-                path = ompl.solve(q0, q1, end, planner, states=PADDED_STATES)
-                if path is None:
-                    common["notes"].append(
-                        f"no path with {1000 * padding:g} mm padding in {PADDED_STATES} "
-                        "postures checked: planned without it")
-                    common["padding_m"] = checker.padding = 0.0
+            path = ompl.solve(q0, q1, end, planner, states=PADDED_STATES) if padding else None
+            if padding > 0 and path is None:
+                common["notes"].append(f"no path with {1000 * padding:g} mm padding in "
+                                       f"{PADDED_STATES} postures checked: planned without it")
+                common["padding_m"] = checker.padding = 0.0
             if path is None:
                 path = ompl.solve(q0, q1, (Deadline.after(NARROW_SHARE * time_limit)
                                            if narrowed else end), planner)
