@@ -35,6 +35,7 @@ SAMPLES = 201  # samples of a trajectory in its JSON form
 # STARTS random starts or more also gets for its seeds (strongarm.planning.budget)
 TIME_OPTIMAL_GUESSES = 64  # 8 miss the best minima of T2 and T4
 BOUND_GUESSES = 32  # the minimum-effort bound's
+BOUND_SEARCH_STEP = 0.01  # s: RK4 step of the bound's guesses (the best re-solved at 2.5 ms)
 INTERVALS = 100  # grid of the baselines' direct transcription (strongarm bangbang --intervals)
 
 # the payload questions (strongarm payload; strongarm.questions.payload)

@@ -193,8 +193,10 @@ def unit_limits(limits):
 
 def _effort_settings(max_duration: float, seed: int, intervals: int, scene) -> dict:
     """The key settings of an effort bound (beside robot, task and the unit limits)."""
+    # "search_step": the guesses' RK4 step (s; entries from fine steps throughout have none)
     return {"max_duration": float(max_duration), "seed": int(seed),
-            "intervals": int(intervals)} | scene_key(scene)
+            "intervals": int(intervals),
+            "search_step": defaults.BOUND_SEARCH_STEP} | scene_key(scene)
 
 
 # effort-bound key -> guesses: bounds that a cache miss computes (see bounds_on_demand)

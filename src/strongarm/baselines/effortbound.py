@@ -20,6 +20,18 @@ local minima, so it is a *found* value, not a proven global minimum: a lower s m
 with time to spare, small torques can pump energy into the swing -- so the horizon is
 part of the question.
 
+Where the time goes, and why the cheap search keeps the bound: each guess costs 30-200
+IPOPT iterations through the exact derivatives of every RK4 step, so the guesses run
+with steps of at most ``search_step`` (:data:`~strongarm.defaults.BOUND_SEARCH_STEP`,
+10 ms: a quarter of the steps, about a third of the CPU time), and only the best
+:data:`POLISHED` distinct minima they reach are solved again, warm, on the
+:data:`MAX_STEP` NLP (:func:`~strongarm.baselines.transcription.polished`). The answer
+is always one of those fine solutions, checked node by node by DOP853 as above: the
+coarse steps only choose which local minima are polished, never the number reported,
+so s is still attained by a verified torque history of the same physics (the same
+kind of found value as with fine steps throughout; ``search_step=None`` runs every
+guess on the fine NLP, docs/benchmarks/effort_bound.md compares both).
+
 Only the constant torque limits scale; other limits are not imposed (the message says
 so). All quantities SI: s, rad, rad/s, N*m.
 """
@@ -72,6 +84,7 @@ HARMONICS = 3
 DEFECT_TOLERANCE = 1e-4  # rad, rad/s: allowed mismatch at a node of the interval check (the
 # RK4 step below leaves 1e-6 to 1.2e-5 on the paper's tasks)
 MAX_STEP = 0.0025  # s: RK4 step of the NLP (12.5 ms left 1e-3 rad errors on T1, 5 ms 1e-4)
+POLISHED = CANDIDATES + 1  # coarse minima re-solved on the MAX_STEP NLP (one spare)
 # IPOPT on the effort problem: most guesses converge in 30-150 iterations (50-100 ms
 # each, 20 RK4 steps per interval); the rest wander (restoration phase) for minutes, so
 # they are cut short -- at an iteration count, never a time, so that which guesses count
@@ -206,6 +219,7 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
                        max_intervals: int = 400, jobs: int | None = defaults.JOBS,
                        compile: bool = True, ipopt_options: Mapping | None = None,
                        trajectories: Sequence = (),
+                       search_step: float | None = defaults.BOUND_SEARCH_STEP,
                        progress: bool | Callable[[str], None] | None = None,
                        ) -> EffortBoundResult:
     """The least limit scale at which some torque history performs the task in time.
@@ -244,6 +258,10 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
         Known trajectories of the task (e.g. a smooth solution) to start from as well,
         resampled on the grid with their torques averaged over each interval: the
         bound is then at most about their scale.
+    search_step : float, optional
+        RK4 step cap (s) of the guesses; the best :data:`POLISHED` distinct minima are
+        re-solved with :data:`MAX_STEP` (see the module notes). None: every guess on
+        the :data:`MAX_STEP` NLP (slower; the same kind of answer).
     progress : callable, optional
         Called with a short text after every solver stage.
     request.scene
@@ -261,7 +279,7 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
     robot, task, limits, scene = request.robot, request.task, request.limits, request.scene
     h = float(_check_options(effort_horizon(request), n_intervals=n_intervals,
                              guesses=guesses, max_intervals=max_intervals,
-                             trajectories=trajectories))
+                             trajectories=trajectories, search_step=search_step))
     jobs = default_jobs() if jobs is None else int(jobs)
     notes = []
     extra = limits.beyond_torque()
@@ -278,7 +296,8 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
                        rel_tol=rel_tol, max_intervals=max_intervals, max_step=MAX_STEP,
                        ipopt_options=_IPOPT | dict(ipopt_options or {}), jobs=jobs,
                        compile=compile, extra_guesses=extra,
-                       progress=reporter(progress), scene=scene)
+                       progress=reporter(progress), scene=scene,
+                       search_step=search_step, polish=POLISHED)
     notes.extend(run.notes)
     sol: DirectSolution = run.solution
     scale = exact_scale(sol.torques, limits)
@@ -310,7 +329,8 @@ def solve_effort_bound(request, *, n_intervals: int = defaults.INTERVALS,
 
 
 def _check_options(max_duration: float, *, n_intervals: int, guesses: int,
-                   max_intervals: int, trajectories: Sequence) -> float:
+                   max_intervals: int, trajectories: Sequence,
+                   search_step: float | None = None) -> float:
     """The horizon (s), after refusing an invalid one or invalid options of
     :func:`solve_effort_bound` (ValueError naming it)."""
     if not (np.isfinite(max_duration) and max_duration > 2 * MIN_DURATION):
@@ -321,6 +341,8 @@ def _check_options(max_duration: float, *, n_intervals: int, guesses: int,
                          ("max_intervals", max_intervals, 4)):
         if int(v) != v or v < lo:
             raise ValueError(f"{label} must be an integer >= {lo}, got {v}")
+    if search_step is not None and not (np.isfinite(search_step) and search_step > 0):
+        raise ValueError(f"search_step must be None or a finite step > 0 s, got {search_step}")
     return max_duration
 
 

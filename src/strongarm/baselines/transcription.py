@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -413,7 +413,8 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
                  substeps: int | None = None, max_step: float | None = None,
                  ipopt_options: Mapping | None = None, jobs: int = 1,
                  compile: bool = True, extra_guesses: Sequence[tuple] = (),
-                 progress: Callable[[str], None] | None = None, scene=None) -> DirectRun:
+                 progress: Callable[[str], None] | None = None, scene=None,
+                 search_step: float | None = None, polish: int = 4) -> DirectRun:
     """Solve the direct problem from ``guesses`` guesses, then double the grid.
 
     ``extra_guesses`` are ``(states (N+1, 2 dof), torques (N, dof) N*m, T s)`` on the
@@ -424,6 +425,10 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
     compiled); the best converged one is warm-started on grids twice as fine until the
     objective (T, or s) changes by less than ``rel_tol`` or N would exceed
     ``max_intervals``. ``max_step`` (s) caps the RK4 step over the longest T allowed.
+
+    ``search_step`` (s, coarser than ``max_step``): the guesses run with RK4 steps of at
+    most this; the best ``polish`` distinct converged ones are re-solved with the fine
+    steps, and only those fine solutions are returned (:func:`polished`).
 
     With a ``scene`` (a planar arm's), the nodes keep every checked pair the scene's
     margin apart, and between the nodes too: where the motion integrated from a node
@@ -440,7 +445,8 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
     t_est = duration_estimate(robot, task, limits, t_hi) if t_estimate is None else t_estimate
     specs = (guess_specs(int(guesses), t_est, robot.dof, seed, t_factors, harmonics)
              if guesses else [])
-    job = GuessJob(robot, task, limits, n, steps(n), objective, tuple(duration_bounds),
+    search = steps(n) if search_step is None else default_substeps(n, t_hi, search_step)
+    job = GuessJob(robot, task, limits, n, search, objective, tuple(duration_bounds),
                    dict(ipopt_options) if ipopt_options else None, compile, scene)
     sols = solve_guesses(job, specs, jobs, progress) if specs else []
     for states, torques, t_guess in extra_guesses:
@@ -456,6 +462,10 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
               "iterations": s.iterations} for spec, s in zip(specs, sols, strict=True)]
     good = sorted((s for s in sols if s.converged), key=value)
     notes: list[str] = []
+    if search != steps(n):  # the coarse NLP only chose the minima: the fine one decides
+        job = replace(job, substeps=steps(n))
+        good, failed = polished(job, good, value, polish, say)
+        sols = good + failed or sols
     converged = bool(good)
     current = good[0] if good else min(sols, key=lambda s: s.infeasibility)
     history = [(current.n, value(current))]
@@ -495,6 +505,34 @@ def solve_direct(robot: RobotModel, task: Task, limits: Limits, *, objective: st
             notes.append("the scene's margin was not kept between the nodes after "
                          f"{CLEARANCE_ROUNDS} rounds of raised node bounds")
     return DirectRun(current, converged, tried, history, notes, good)
+
+
+# IPOPT re-solving a coarse minimum on the fine NLP: no push off the bounds (T sits at its
+# bound, and 1 % less T at 35 rad/s put IPOPT 0.16 rad off: it wandered to s = 1781 on
+# T1) and a small monotone barrier, so that it stays at the minimum it starts next to
+POLISH_OPTIONS = {"mu_strategy": "monotone", "mu_init": 1e-6, "bound_push": 1e-8,
+                  "bound_frac": 1e-8}
+
+
+def polished(job: GuessJob, good: Sequence[DirectSolution], value: Callable, count: int,
+             say: Callable[[str], None]) -> tuple[list[DirectSolution], list[DirectSolution]]:
+    """The best ``count`` distinct (objective or T 1 % apart) of the converged coarse
+    solutions ``good`` (best first) re-solved warm on ``job``'s (fine) NLP: ``(converged,
+    failed)``, each best first. Only these fine solutions are ever returned, verified or
+    kept as seeds: the coarse RK4 steps only decide which minima are worth it."""
+    nlp = _nlp_for(replace(job, ipopt_options=dict(job.ipopt_options or {})
+                           | POLISH_OPTIONS))
+    picked: list[DirectSolution] = []
+    for c in (c for c in good if len(picked) < count):
+        if all(abs(value(c) / value(o) - 1) > 0.01 or abs(c.duration / o.duration - 1) > 0.01
+               for o in picked):
+            picked.append(c)
+    out = [nlp.solve(job.task, job.limits, c.states, c.torques, c.duration,
+                     job.duration_bounds, c.limit_scale) for c in picked]
+    say(f"direct N={job.n} polished on {job.substeps} RK4 steps per interval: "
+        + ", ".join(f"{s.status} {value(s):.6g}" for s in out))
+    return (sorted((s for s in out if s.converged), key=value),
+            [s for s in out if not s.converged])
 
 
 CLEARANCE_SAMPLES = 16  # per interval, where the motion between two nodes is checked
