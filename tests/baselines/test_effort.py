@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 import strongarm as sa
+from strongarm import defaults
 from strongarm.baselines import cache
-from strongarm.baselines.effortbound import exact_scale, solve_effort_bound
+from strongarm.baselines.effortbound import MAX_STEP, exact_scale, solve_effort_bound
+from strongarm.baselines.transcription import default_substeps, rk4_function
 from strongarm.certify.verification import check_limits
 from strongarm.model.limits import Limits
 from strongarm.model.robots.planar import PlanarArm, PlanarLink, PlanarRR
@@ -66,6 +68,51 @@ def test_bound_of_a_double_integrator_is_the_closed_form(double_integrator):
     assert res.duration == pytest.approx(HORIZON, rel=1e-6)
     assert exact_scale(res.torques, limits) == pytest.approx(res.limit_scale)
     assert res.max_defect <= 1e-5
+
+
+def test_coarse_search_returns_the_fine_answer():
+    # A pendulum (gravity: the RK4 steps matter) swung through 3 rad within 1 s at a
+    # weak torque. The independent computation: every guess on the fine (2.5 ms) NLP,
+    # search_step=None (the code before the coarse search). The cheap search must report
+    # the same minimum, and its nodes must be those of the fine NLP: the fine RK4 steps
+    # join them to 1e-9 (IPOPT's constraint tolerance), the coarse ones (5 ms here) miss
+    # by 4.7e-8, so an unpolished coarse solution would fail the first check.
+    robot = PlanarArm([PlanarLink(length=0.1, mass=1.0, com=0.1, inertia=0.001)],
+                      gravity=9.81, name="pendulum")
+    task = Task(start_position=[-1.5], end_position=[1.5], name="swing")
+    req = sa.Request(robot, task, Limits.symmetric([1.0]), max_duration=1.0)
+    new = solve_effort_bound(req, guesses=2, jobs=1, compile=False)
+    fine = solve_effort_bound(req, guesses=2, jobs=1, compile=False, search_step=None)
+    assert new.success and fine.success, (new.message, fine.message)
+    assert new.limit_scale == pytest.approx(fine.limit_scale, rel=1e-6)
+    assert new.duration == pytest.approx(fine.duration, rel=1e-6)
+    sol = new._direct
+    h = sol.duration / sol.n
+
+    def mismatch(steps):
+        ends = rk4_function(robot, steps).map(sol.n)(sol.states[:-1].T, sol.torques.T,
+                                                      np.full((1, sol.n), h))
+        return float(np.max(np.abs(np.asarray(ends).T - sol.states[1:])))
+
+    fine_steps = default_substeps(sol.n, 1.0, MAX_STEP)
+    coarse_steps = default_substeps(sol.n, 1.0, defaults.BOUND_SEARCH_STEP)
+    assert (fine_steps, coarse_steps) == (4, 2)
+    assert mismatch(fine_steps) <= 1e-9 < 1e-8 < mismatch(coarse_steps)
+    assert new.max_defect <= 1e-6
+
+
+def test_search_step_is_in_the_cache_key_and_checked(monkeypatch):
+    robot = PlanarRR()
+    task, unit = get_task("T1"), Limits.percent_of_static(robot, [50, 75])
+
+    def name():
+        return cache.key(robot, task, unit, **cache._effort_settings(5.0, 0, 100, None))
+
+    before = name()
+    monkeypatch.setattr(defaults, "BOUND_SEARCH_STEP", 0.005)
+    assert name() != before  # a bound from other search steps is computed anew
+    with pytest.raises(ValueError, match="search_step must be None or a finite step"):
+        solve_effort_bound(sa.Request(robot, task, unit), search_step=0.0)
 
 
 def test_smooth_effort_of_a_double_integrator_is_above_the_bound(double_integrator):

@@ -329,7 +329,8 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
         res = solve_effort_bound(Request(robot, task, unit, scene=scene,
                                          max_duration=max_duration),
                                  n_intervals=intervals, guesses=guesses, seed=seed,
-                                 jobs=jobs, progress=progress)
+                                 jobs=jobs, progress=progress,
+                                 search_step=settings["search_step"])
         data = res.to_dict(samples)
         store(robot, task, unit, data, "effort", **settings)
     return _relative(data, limits, m)
