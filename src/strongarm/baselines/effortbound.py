@@ -126,7 +126,8 @@ class EffortBoundResult(OptimizeResult):
     mesh_history : list of (int, float)
         ``(N, s)`` of every grid of the refinement.
     guesses : list of dict
-        Every guess's initial T, final T and s, and IPOPT status.
+        Every guess's initial T, final T and s, and IPOPT status, on the search NLP
+        (``search_step``; the answer is a polished minimum, see the module notes).
     candidates : list of DirectSolution
         The best solution and up to two more distinct local minima (s or T 1 % apart),
         best first: seeds for the spline NLP.
