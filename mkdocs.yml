@@ -86,5 +86,6 @@ nav:
       - Tool poses: benchmarks/poses.md
       - Requests: benchmarks/requests.md
       - The restructure: benchmarks/restructure.md
+      - The minimum-effort bound: benchmarks/effort_bound.md
       - Cycle time on a real arm: benchmarks/cycle_time.md
   - Design and decisions: design.md

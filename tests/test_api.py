@@ -221,7 +221,8 @@ PAYLOAD = {"starts": "PAYLOAD_STARTS", "method": "PAYLOAD_METHOD"}
 DEFAULT_NAMES = {
     "max_payload": PAYLOAD, "max_payload_interval": PAYLOAD, "payload_curve": PAYLOAD,
     "solve_time_optimal": {"n_intervals": "INTERVALS", "guesses": "TIME_OPTIMAL_GUESSES"},
-    "solve_effort_bound": {"n_intervals": "INTERVALS", "guesses": "BOUND_GUESSES"},
+    "solve_effort_bound": {"n_intervals": "INTERVALS", "guesses": "BOUND_GUESSES",
+                           "search_step": "BOUND_SEARCH_STEP"},
     "plan_path": {"time_limit": "PATH_TIME_LIMIT", "resolution": "PATH_RESOLUTION",
                   "padding": "PATH_PADDING", "planner": "PATH_PLANNER"},
 }
