@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_effort_bound.py [--tasks T1,T2,T3,T4] \
-        [--horizon 5] [--limits 50 75] [--against REV]
+        [--horizon 5] [--limits 50 75] [--guesses 32] [--against REV]
 
 Each bound is :func:`strongarm.baselines.effortbound.solve_effort_bound` of the built-in
 RR arm on one task, at the limits divided by their largest magnitude (as the cache
@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def one(task: str, horizon: float, limits: list[float]) -> dict:
+def one(task: str, horizon: float, limits: list[float], guesses: int) -> dict:
     """Compute one bound here: its scale (of the unit limits), T (s), CPU (s)."""
     import strongarm as sa
     from strongarm.baselines.cache import unit_limits
@@ -42,7 +42,7 @@ def one(task: str, horizon: float, limits: list[float]) -> dict:
     _, unit = unit_limits(Limits.percent_of_static(robot, limits))
     c0, w0 = time.process_time(), time.perf_counter()
     res = solve_effort_bound(sa.Request(robot, get_task(task), unit, max_duration=horizon),
-                             jobs=1)
+                             guesses=guesses, jobs=1)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {"task": task, "limit_scale": float(res.limit_scale),
             "duration": float(res.duration), "success": bool(res.success),
@@ -58,11 +58,12 @@ def main(argv=None) -> int:
     p.add_argument("--horizon", type=float, default=5.0, help="max_duration (s)")
     p.add_argument("--limits", type=float, nargs=2, default=[50.0, 75.0],
                    help="torque limits, %% of static effort (only their shape matters)")
+    p.add_argument("--guesses", type=int, default=32, help="guesses per bound (default 32)")
     p.add_argument("--against", metavar="REV", default=None)
     p.add_argument("--one", default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.one:
-        print(json.dumps(one(args.one, args.horizon, args.limits)))
+        print(json.dumps(one(args.one, args.horizon, args.limits, args.guesses)))
         return 0
     base = Path(tempfile.mkdtemp(prefix="strongarm-bench-bound-"))
     trees = []
@@ -82,7 +83,8 @@ def main(argv=None) -> int:
                            STRONGARM_CACHE=str(base / f"cache-{k}"))
                 out = subprocess.run(
                     [sys.executable, __file__, "--one", task, "--horizon", str(args.horizon),
-                     "--limits", *map(str, args.limits)], env=env, check=True,
+                     "--limits", *map(str, args.limits), "--guesses", str(args.guesses)],
+                    env=env, check=True,
                     capture_output=True, text=True).stdout
                 r = json.loads(out.strip().splitlines()[-1])
                 print(f"{task:4} {label[:14]:>14} {r['limit_scale']:10.6f} "
