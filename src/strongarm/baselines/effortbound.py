@@ -28,9 +28,13 @@ with steps of at most ``search_step`` (:data:`~strongarm.defaults.BOUND_SEARCH_S
 :data:`MAX_STEP` NLP (:func:`~strongarm.baselines.transcription.polished`). The answer
 is always one of those fine solutions, checked node by node by DOP853 as above: the
 coarse steps only choose which local minima are polished, never the number reported,
-so s is still attained by a verified torque history of the same physics (the same
-kind of found value as with fine steps throughout; ``search_step=None`` runs every
-guess on the fine NLP, docs/benchmarks/effort_bound.md compares both).
+so s is still attained by a verified torque history of the same physics, a local
+minimum of exactly the fine problem. Its use as a lower bound on the spline limit scale
+(:func:`strongarm.planning.seeds.effort_seeds` skips the effort seed above 1) rests, as
+before, on it being the least scale found over all torque histories on the grid: only
+which guesses reach which minimum changed (``search_step=None`` runs every guess on the
+fine NLP; of T1-T4 at 3 s and 5 s, six bounds are the same to 6 digits, T1 at 5 s is
+0.5 % and T3 0.01 % higher: docs/benchmarks/effort_bound.md).
 
 Only the constant torque limits scale; other limits are not imposed (the message says
 so). All quantities SI: s, rad, rad/s, N*m.
