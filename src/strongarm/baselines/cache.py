@@ -193,8 +193,10 @@ def unit_limits(limits):
 
 def _effort_settings(max_duration: float, seed: int, intervals: int, scene) -> dict:
     """The key settings of an effort bound (beside robot, task and the unit limits)."""
+    # "search_step": the guesses' RK4 step (s; entries from fine steps throughout have none)
     return {"max_duration": float(max_duration), "seed": int(seed),
-            "intervals": int(intervals)} | scene_key(scene)
+            "intervals": int(intervals),
+            "search_step": defaults.BOUND_SEARCH_STEP} | scene_key(scene)
 
 
 # effort-bound key -> guesses: bounds that a cache miss computes (see bounds_on_demand)
@@ -327,7 +329,8 @@ def effort_bound(robot, task, limits, max_duration: float, guesses: int = BOUND_
         res = solve_effort_bound(Request(robot, task, unit, scene=scene,
                                          max_duration=max_duration),
                                  n_intervals=intervals, guesses=guesses, seed=seed,
-                                 jobs=jobs, progress=progress)
+                                 jobs=jobs, progress=progress,
+                                 search_step=settings["search_step"])
         data = res.to_dict(samples)
         store(robot, task, unit, data, "effort", **settings)
     return _relative(data, limits, m)
