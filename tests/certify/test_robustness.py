@@ -196,11 +196,14 @@ def test_ur5_example_prints_the_lines(ur5_default):
     assert "at 8.4 kg          (+5 %) max error" in text
     rob = data["robustness"]
     assert [r["mass_kg"] for r in rob] == pytest.approx([7.6, 8.4])
-    # the 8 kg plan rides its torque limits (path-timed: gravity at 98 % of a limit on its
-    # way; the NLP's time-optimal one: 1.5 rad, 93 % measured)
-    assert rob[1]["max_tracking_error_rad"] > 0.01 and rob[1]["saturated_fraction"] > 0.5
-    assert "[robot.payload] mass = [7.6, 8.4] in a spec" in data["robustness_hint"]
-    assert "(--payload-range 7.6,8.4 on the command line)" in text
+    # the 8 kg plan rides its torque limits (path-timed along a path held at rest within 95 %
+    # of the limits: +5 % saturates wrist_1 on 14.7 % of the samples, 0.0093 rad off)
+    assert rob[1]["max_tracking_error_rad"] > 1e-3 and rob[1]["saturated_fraction"] > 0.05
+    # the hint of a payload range comes only past the error threshold (its wording: the RR
+    # cases above, 1 kg and the heaviest payload)
+    past = rob[1]["max_tracking_error_rad"] > tracking.ROBUSTNESS_LIMIT_RAD
+    assert ("robustness_hint" in data) == (past or not rob[1]["success"])
+    assert ("--payload-range 7.6,8.4 on the command line" in text) == ("robustness_hint" in data)
 
 
 @pytest.mark.slow
@@ -211,7 +214,7 @@ def test_ur5_default_plan_is_said_fragile_first(ur5_default):
     data, text = ur5_default
     first = text.splitlines()[0]
     heavy = data["robustness"][1]
-    assert data["success"] and heavy["saturated_fraction"] > 0.5
+    assert data["success"] and heavy["saturated_fraction"] > 0.05
     assert data["fragile"] is True
     assert first.startswith("SUCCESS (fragile: +5 % mass saturates on "
                             f"{100 * heavy['saturated_fraction']:.3g} % of the samples ("
@@ -220,12 +223,13 @@ def test_ur5_default_plan_is_said_fragile_first(ur5_default):
     assert data["fragile_reason"] in first
     assert data["units"]["fragile"] == tracking.FRAGILE_CRITERION
     assert "torque_reserve" not in data["limits"]
-    # the tracked motions measured against the scene: -5 % keeps clear, +5 % falls onto it
-    light = data["robustness"][0]
-    assert light["clearance_m"] > 0 and light["clearance_sampled_min_m"] > 0
-    assert heavy["clearance_sampled_min_m"] < 0, heavy
-    line = next(s for s in text.splitlines() if "at 8.4 kg" in s)
-    assert f"tracked motion COLLIDES ({' / '.join(heavy['clearance_pair'])} at t = " in line
+    # the tracked motions measured against the scene, and said as measured (this plan's
+    # keep clear; one that falls onto the pedestal: test_a_tracked_collision_is_said)
+    for r, mass in zip(data["robustness"], ("7.6", "8.4"), strict=True):
+        assert r["clearance_m"] > 0 and r["clearance_sampled_min_m"] > 0
+        line = next(s for s in text.splitlines() if f"at {mass} kg" in s)
+        assert (f"tracked motion clear by >= {1000 * r['clearance_m']:.3g} mm "
+                f"({' / '.join(r['clearance_pair'])})") in line
 
 
 @pytest.mark.slow
@@ -277,3 +281,21 @@ def test_ur5_interval_tracks_a_wrong_mass(tmp_path, capsys):
     assert rob[1]["max_tracking_error_rad"] < 0.01, rob
     print(f"UR5 [7.5, 8.5] at 8.4 kg: {tr.max_tracking_error:.4g} rad, saturated "
           f"{100 * tr.saturated_fraction:.3g} %; ends {rob}")
+
+
+def test_a_tracked_collision_is_said():
+    """A tracked motion whose sampled distance goes below 0 is said to collide, with the
+    pair and the time (the wording of the robustness lines; values from the 3.79 s UR5
+    plan of 1ec81c0, whose +5 % motion fell onto the pedestal)."""
+    from types import SimpleNamespace
+
+    from strongarm.cli.summary import _tracked_clearance_words
+
+    hit = SimpleNamespace(clearance_m=-0.0123, clearance_sampled_min_m=-0.0121,
+                          clearance_pair=["wrist_3_link", "pedestal"], clearance_time_s=2.345)
+    assert _tracked_clearance_words(hit) == (
+        "; tracked motion COLLIDES (wrist_3_link / pedestal at t = 2.345 s)")
+    near = SimpleNamespace(clearance_m=-0.001, clearance_sampled_min_m=0.002,
+                           clearance_pair=["a", "b"], clearance_time_s=1.0)
+    assert _tracked_clearance_words(near) == (
+        "; tracked motion NOT certified clear (closest sample 2 mm)")

@@ -108,9 +108,8 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     if fixed:
         held = f"{held}; {fixed}" if held else fixed
     # "auto" with cores to spare: start 0 of the NLP in a forked worker, beside the paths
-    with _deadline.until(deadline):  # a solver built now does not wait for the compiler
-        early = None if fixed or improve != "auto" else _early_start(
-            problem, solver, tol, seed, jobs, deadline.before(NLP_RESERVE * time_limit))
+    early = None if fixed or improve != "auto" else _early_start(
+        problem, solver, tol, seed, jobs, deadline.before(NLP_RESERVE * time_limit))
     try:
         res = _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadline,
                        time_limit, t0, early, held, fixed)

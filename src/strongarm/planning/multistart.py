@@ -172,14 +172,12 @@ class EarlyStarts:
 
 
 def start_early(spec: StartSpec, indices: Sequence[int], jobs: int) -> EarlyStarts | None:
-    """Run ``indices`` of ``spec`` in one worker forked now, with the problem and its
-    solver as built here (nothing to import, build or send), while the caller goes on --
-    or None where that cannot be: ``jobs`` < 2, one core, or other threads running (a
-    fork is then unsafe, and a spawned worker would cost seconds to start)."""
-    if jobs < 2 or usable_cores() < 2:
-        return None
-    _built(spec)  # first: building may start a compiler thread (a request with a deadline)
-    if worker_context().get_start_method() != "fork":
+    """Run ``indices`` of ``spec`` in one worker forked now, with the problem as built
+    here (nothing to import or send; the worker builds its solver, so that the caller's
+    next steps do not wait for it), while the caller goes on -- or None where that cannot
+    be: ``jobs`` < 2, one core, or other threads running (a fork is then unsafe, and a
+    spawned worker would cost seconds to start)."""
+    if jobs < 2 or usable_cores() < 2 or worker_context().get_start_method() != "fork":
         return None
     _INHERITED[:] = [spec]
     try:  # a fork context starts its workers in the first submit, before its own thread
