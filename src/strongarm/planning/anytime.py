@@ -63,9 +63,9 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
                      t0: float, budget=None) -> TrajectoryResult:
     """Plan ``problem`` (a URDF arm in a scene) by ``deadline`` (see the module).
 
-    With ``improve="auto"``, ``jobs`` >= 2 and a core to spare, start 0 of the NLP runs in
-    a forked worker from the request's start, beside the paths and their timing (it needs
-    neither); elsewhere it runs after them, in this process.
+    Long because it is the anytime loop: paths tried in turn, each outcome kept as the
+    best so far, the NLP in the time left; the steps share the best plan, the notes and
+    the deadline.
 
     Parameters
     ----------
@@ -97,46 +97,25 @@ def solve_in_clutter(problem, *, starts: int, seed: int, jobs: int, solver, tole
     -------
     TrajectoryResult
     """
-    tol = tolerances or Tolerances()
-    given = time_limit is not None
-    time_limit = scene_time_limit(time_limit)
-    robot, task, limits = problem.robot, problem.task, problem.limits
-    held = "; ".join(unheld_notes(robot, task, limits))
-    if held:
-        reporter(progress)(held)
-    fixed = fixed_end_excess(robot, task, limits, tol.limit_rel)  # no plan can: none tried
-    if fixed:
-        held = f"{held}; {fixed}" if held else fixed
-    # "auto" with cores to spare: start 0 of the NLP in a forked worker, beside the paths
-    early = None if fixed or improve != "auto" else _early_start(
-        problem, solver, tol, seed, jobs, deadline.before(NLP_RESERVE * time_limit))
-    try:
-        res = _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadline,
-                       time_limit, t0, early, held, fixed)
-    finally:
-        if early is not None:
-            early.close()
-    res["anytime"]["time_limit_s"] = float(time_limit) if given else None
-    return res
-
-
-def _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadline,
-             time_limit, t0, early, held, fixed) -> TrajectoryResult:
-    """The paths, each timed, then the NLP (see :func:`solve_in_clutter`).
-
-    Long because it is the anytime loop: paths tried in turn, each outcome kept as the
-    best so far, the NLP in the time left; the steps share the best plan, the notes and
-    the deadline."""
     from ..paths.types import PathNotFound
     from .multistart import StartSpec
     from .seeds import start_path
 
     say = reporter(progress)
+    tol = tolerances or Tolerances()
+    given = time_limit is not None
+    time_limit = scene_time_limit(time_limit)
     robot, task, limits = problem.robot, problem.task, problem.limits
     scene = problem.options.scene
     plans: list[tuple[int, str, PathTimedPlan | None, str]] = []  # index, path, plan, why
     best: tuple[int, PathTimedPlan] | None = None
     phases = {"paths_s": 0.0, "path_timed_s": 0.0, "nlp_s": 0.0}
+    held = "; ".join(unheld_notes(robot, task, limits))
+    if held:
+        say(held)
+    fixed = fixed_end_excess(robot, task, limits, tol.limit_rel)  # no plan can: none tried
+    if fixed:
+        held = f"{held}; {fixed}" if held else fixed
     found_any = False
     with _deadline.until(deadline):
         i, k = 0, 0  # the path (0: direct, i > 0 through a via posture), planner attempts
@@ -186,18 +165,16 @@ def _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadli
         warm_only = improve == "auto" and best is not None
         if warm_only:
             starts, jobs = 1, 1  # then, if it does not beat the plan, from the plan's shape
-            # AUTO_NLP_S for both starts from start 0's: begun beside the paths, it ends sooner
-            nlp_deadline = nlp_deadline.earlier(early.deadline if early is not None
-                                                else Deadline.after(AUTO_NLP_S))
-        if (improve or best is None) and (starts or best) and found_any and (
-                early is not None or _deadline.remaining() > NLP_LEAST_S):
+            nlp_deadline = nlp_deadline.earlier(Deadline.after(AUTO_NLP_S))
+        if (improve or best is None) and _deadline.remaining() > NLP_LEAST_S \
+                and (starts or best) and found_any:
             t3 = time.perf_counter()
             left = f"for {max(0.0, nlp_deadline.remaining()):.1f} s at most"
             say(f"optimising with the NLP ({max(problem.n_splines)} splines) {left}"
                 + (f" (T = {best[1].duration:.4g} s to beat)" if best else ""))
             spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path",
                              seed=seed, deadline=nlp_deadline, progress=bool(progress))
-            outcomes = _nlp_starts(problem, spec, best, int(starts), jobs, warm_only, early)
+            outcomes = _nlp_starts(problem, spec, best, int(starts), jobs, warm_only)
             nlp = finish(problem, outcomes, tol, time.perf_counter() - t0, solver=solver.method,
                          seed=seed, init="seeded",
                          shorter_than=best[1].duration if best else math.inf)
@@ -205,9 +182,8 @@ def _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadli
             say(f"NLP: {nlp.message}")
     wall = time.perf_counter() - t0
     res = _choose(problem, best, nlp, plans, wall, tol, solver, seed, held, deadline)
-    res["anytime"] = {"time_limit_s": None,
+    res["anytime"] = {"time_limit_s": float(time_limit) if given else None,
                       "paths_time_limit_s": float(time_limit), "improve": improve,
-                      "nlp_beside_paths": early is not None,
                       "paths": [{"index": i, "path": how, "why": why,
                                  "certified": bool(pt is not None and pt.certified),
                                  "duration_s": (pt.duration if pt is not None and pt.certified
@@ -221,25 +197,12 @@ def _anytime(problem, improve, starts, seed, jobs, solver, tol, progress, deadli
     return res
 
 
-def _early_start(problem, solver, tol, seed: int, jobs: int, nlp_deadline: Deadline):
-    """Start 0 of the default NLP (:func:`~strongarm.planning.multistart.start_early`),
-    for :data:`AUTO_NLP_S` from now at most, or None (no worker to fork)."""
-    from .multistart import StartSpec, start_early
-
-    spec = StartSpec(problem=problem, solver=solver, tolerances=tol, init="path", seed=seed,
-                     deadline=nlp_deadline.earlier(Deadline.after(AUTO_NLP_S)))
-    return start_early(spec, [0], jobs)
-
-
-def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool,
-                early=None) -> list:
+def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool) -> list:
     """The NLP's starts: ``range(starts)`` from paths and, with a certified plan ``best``,
     one from its shape (the path-timed plan fitted with the problem's splines). ``auto``
     (improve="auto"): start 0 first, then the plan's shape only if start 0 neither beat
     the plan nor converged, in what is left of the deadline -- start 0 fails fast where
-    it fails (MotionBenchMaker: about a second), and each wins where the other does not.
-    ``early``: start 0, begun beside the paths (:func:`_early_start`): its outcome is
-    waited for, not run again."""
+    it fails (MotionBenchMaker: about a second), and each wins where the other does not."""
     from .multistart import run_starts
     from .seeds import fit_knots
 
@@ -251,13 +214,10 @@ def _nlp_starts(problem, spec, best, starts: int, jobs: int, auto: bool,
         q, qd, _ = traj.states(t)
         return [fit_knots(problem, t, q, qd)]
 
-    first = early.outcomes() if early is not None else []
     if not auto:
-        more = range(len(first), starts) if not first or spec.deadline.remaining() > \
-            NLP_LEAST_S else []
-        outcomes = first + run_starts(spec, more, jobs=jobs, guesses=shape())
+        outcomes = run_starts(spec, range(starts), jobs=jobs, guesses=shape())
     else:
-        outcomes = first or run_starts(spec, range(starts), jobs=1)
+        outcomes = run_starts(spec, range(starts), jobs=1)
         beaten = any(o.feasible and o.duration < best[1].duration for o in outcomes)
         # start 0 at a feasible local optimum no shorter than the plan: the plan's shape
         # converged to that same T on every such MotionBenchMaker problem measured (5 of 5)

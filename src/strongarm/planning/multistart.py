@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import _deadline
 from .._deadline import Deadline
-from .._pool import abort_pool, new_pool, pool_size, process_pool, usable_cores, worker_context
+from .._pool import pool_size, process_pool, usable_cores
 from ..certify.verification import Tolerances
 from ..nlp.problem import TrajectoryProblem
 from ..nlp.solvers import NLPSolver, SolverOptions
@@ -135,57 +135,6 @@ def _run_one(spec: StartSpec, index: int, x0: np.ndarray | None, as_is: bool) ->
 def _run_batch(spec_bytes: bytes, indices: Sequence[int]) -> list[StartOutcome]:
     spec = pickle.loads(spec_bytes)
     return [run_one(spec, i) for i in indices]
-
-
-_INHERITED: list[StartSpec] = []  # the spec a worker of start_early is forked with
-
-
-def _run_inherited(indices: Sequence[int]) -> list[StartOutcome]:
-    return [run_one(_INHERITED[0], i) for i in indices]
-
-
-class EarlyStarts:
-    """Starts running in one forked worker while this process goes on
-    (:func:`start_early`): :meth:`outcomes` waits for them, :meth:`close` stops them."""
-
-    def __init__(self, pool, future, deadline: Deadline | None):
-        self._pool, self._future = pool, future
-        self.deadline = deadline  # theirs (the spec's)
-
-    def outcomes(self) -> list[StartOutcome]:
-        """Their outcomes, once they end (each stops at the spec's deadline); none if the
-        worker died."""
-        from concurrent.futures.process import BrokenProcessPool
-
-        try:
-            return self._future.result()
-        except BrokenProcessPool:
-            return []
-        finally:
-            self.close()
-
-    def close(self) -> None:
-        """End the worker now if it still runs (nothing is kept of it)."""
-        if self._pool is not None:
-            abort_pool(self._pool)
-            self._pool = None
-
-
-def start_early(spec: StartSpec, indices: Sequence[int], jobs: int) -> EarlyStarts | None:
-    """Run ``indices`` of ``spec`` in one worker forked now, with the problem as built
-    here (nothing to import or send; the worker builds its solver, so that the caller's
-    next steps do not wait for it), while the caller goes on -- or None where that cannot
-    be: ``jobs`` < 2, one core, or other threads running (a fork is then unsafe, and a
-    spawned worker would cost seconds to start)."""
-    if jobs < 2 or usable_cores() < 2 or worker_context().get_start_method() != "fork":
-        return None
-    _INHERITED[:] = [spec]
-    try:  # a fork context starts its workers in the first submit, before its own thread
-        pool = new_pool(1)
-        future = pool.submit(_run_inherited, list(indices))
-    finally:
-        _INHERITED.clear()
-    return EarlyStarts(pool, future, spec.deadline)
 
 
 def default_jobs() -> int:

@@ -231,8 +231,7 @@ class Anytime(Part):
 
     time_limit_s: float | None = None
     paths_time_limit_s: float | None = None
-    improve: bool | str = False  # "auto": NLP start 0 (the direct path), then maybe the shape
-    nlp_beside_paths: bool = False  # start 0 ran in a forked worker beside the paths
+    improve: bool | str = False  # "auto": one NLP start (the direct path), in-process
     paths: list[PathAttempt] = []
     path_timed_duration_s: float | None = None
     optimised_duration_s: float | None = None
