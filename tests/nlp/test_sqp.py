@@ -211,7 +211,7 @@ def test_real_subproblems_answered_outside_their_box_are_never_stepped_on(name, 
 def test_the_elastic_curvature_in_proportion_to_rho_keeps_daqp_in_its_box():
     """The cause of T3's answers outside the box: the elastic variable's cost rho = 1e8
     against its fixed curvature t_reg = 1e-2 (the unconstrained t at -1e10). With the
-    curvature the SQP now gives it (t_reg max(1, rho), SQPSettings.t_reg), DAQP's first
+    curvature SQPSettings(t_reg_with_rho=True) gives it (t_reg max(1, rho)), DAQP's first
     answer to each of the 12 lies within the box and rows (measured with daqp 0.11.0)."""
     import daqp
 
@@ -246,7 +246,9 @@ def test_the_sqp_takes_no_step_on_a_real_answer_outside_its_box(monkeypatch):
     monkeypatch.setattr(sqp.daqp, "solve", saved_answer)
     solver = ElasticSQP.__new__(ElasticSQP)  # only what _subproblem reads
     solver.n, solver.m = n, A.shape[0]
-    solver.settings, solver.qp_rejected, solver.last_qp_flag = sqp.SQPSettings(), 0, 0
+    # saved with the curvature in proportion to rho
+    solver.settings = sqp.SQPSettings(t_reg_with_rho=True)
+    solver.qp_rejected, solver.last_qp_flag = 0, 0
     # the QP as the SQP states it: rows g + J d - t <= ubg (J = A's rows; g = 0, ubg = bu)
     lower = bl[n + 1:] > -1e29
     J = A[:, :n]

@@ -70,8 +70,8 @@ class _AnswerCheck:
     rows (``bl[nb:] <= A z <= bu[nb:]``), with the tolerances of :data:`QP_CHECK_TOL` and
     :data:`QP_ROW_TOL`. A solver's "solved" is not enough: DAQP has returned points 0.19
     outside its box with flag 4, and "optimal" answers tens of units outside it on T3's
-    subproblems (``tests/data/qp/``; their cause, the elastic weight rho = 1e8 against a
-    fixed curvature, is gone: :class:`SQPSettings`, ``t_reg``; the check stays). The
+    subproblems (``tests/data/qp/``; their cause: the elastic weight rho = 1e8 against a
+    fixed curvature, :class:`SQPSettings` ``t_reg_with_rho``). The
     bounds are computed once per subproblem (the steering rule re-solves it), and ndarray
     methods stand for numpy's functions, whose dispatch was half the cost of a check."""
 
@@ -152,11 +152,16 @@ class SQPSettings:
     eig_min : float
         Floor of the convexified Hessian's eigenvalues, relative to max(1, largest).
     t_reg : float
-        Quadratic weight on the elastic variable, per unit of the penalty weight rho (the
-        QP's term is ``t_reg max(1, rho) t^2 / 2``; DAQP needs a positive definite QP). In
-        proportion to rho, the unconstrained minimum of t stays at ``-1 / t_reg`` instead
-        of ``-rho / t_reg``, where DAQP's dual iterations lose the digits that keep its
-        answer inside the box (``tests/data/qp/``).
+        Quadratic weight on the elastic variable (the QP's term is ``t_reg t^2 / 2``; DAQP
+        needs a positive definite QP).
+    t_reg_with_rho : bool
+        The weight in proportion to the penalty weight rho (``t_reg max(1, rho)``): the
+        unconstrained minimum of t then stays at ``-1 / t_reg`` instead of ``-rho /
+        t_reg``, where DAQP's dual iterations lose the digits that keep its answer inside
+        the box (all 12 of ``tests/data/qp/``'s T3 cases inside with it). Off: with it the
+        NLP from a collision-free path failed (QP failure -2) on MotionBenchMaker problems
+        where it converges without (bookshelf_tall 6, box 6, cage 19, table_pick 15: their
+        returned T 1.10-2.23x longer); an answer outside the box is refused either way.
     expand_ratio : float
         Actual/predicted decrease above which a step on the boundary doubles the radius.
     tol_pred : float
@@ -186,6 +191,7 @@ class SQPSettings:
     rho_max: float = 1e8
     eig_min: float = 1e-6
     t_reg: float = 1e-2
+    t_reg_with_rho: bool = False
     expand_ratio: float = 0.75
     tol_pred: float = 1e-9
     qp_primal_tol: float = 1e-11
@@ -388,11 +394,8 @@ class ElasticSQP:
 
         def solve(rho):
             fq[n] = rho
-            # the elastic variable's curvature grows with its cost (t_reg rho, see
-            # SQPSettings.t_reg): with t_reg alone, rho = 1e8 put the unconstrained minimum
-            # of t at -1e10, and DAQP's answers missed their own box by up to 25 (its
-            # arithmetic carries that number); now at -1 / t_reg whatever rho is
-            Hq[n, n] = cfg.t_reg * max(1.0, rho)
+            # SQPSettings.t_reg_with_rho: the curvature in proportion to rho, off by default
+            Hq[n, n] = cfg.t_reg * (max(1.0, rho) if cfg.t_reg_with_rho else 1.0)
             z, info, flag = checked_qp(Hq, fq, A, bu, bl, feasible, cfg.qp_primal_tol, warm)
             if z is None:  # an honest failure (the trust region's to handle), or refused
                 self.qp_rejected += flag == REFUSED
